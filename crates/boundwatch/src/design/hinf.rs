@@ -1,0 +1,240 @@
+//! Theorem 4 (METHOD §4) as a semidefinite program solved by Clarabel.
+//!
+//! Variables x = [ρ, p (n), G⁺ (n×p), G⁻ (n×p)], all G entries ≥ 0, and
+//!   P A − (G⁺ − G⁻) C ≥ 0 elementwise                                   (9b)
+//!   [[P − I, 0, Xᵀ], [0, ρI, D̂ᵀ], [X, D̂, P]] ⪰ ε I,  X = P A − (G⁺−G⁻) C,
+//!   D̂ = [P, G⁺ + G⁻, P]                                                  (9c)
+//! minimising ρ. The strict inequality of (9c) is imposed with the margin ε.
+
+use super::Gain;
+use crate::error::{Error, Result};
+use crate::system::Model;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::NonnegativeConeT,
+    SupportedConeT::PSDTriangleConeT,
+};
+use nalgebra::DMatrix;
+
+/// Settings of the Theorem 4 design, with documented defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HinfSettings {
+    /// Margin ε for the strict LMI (9c): the matrix must be ⪰ ε I. Default 1e-7.
+    pub margin: f64,
+    /// Interior-point iteration limit. Default 200.
+    pub max_iter: u32,
+}
+
+impl Default for HinfSettings {
+    fn default() -> Self {
+        HinfSettings { margin: 1e-7, max_iter: 200 }
+    }
+}
+
+/// Index of the upper-triangular entry (r ≤ c) in Clarabel's column-major svec.
+fn svec_index(r: usize, c: usize) -> usize {
+    debug_assert!(r <= c);
+    c * (c + 1) / 2 + r
+}
+
+/// Sparse rows collected as triplets: constraint row, variable, coefficient.
+#[derive(Default)]
+struct Triplets {
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+}
+
+impl Triplets {
+    fn push(&mut self, row: usize, col: usize, val: f64) {
+        if val != 0.0 {
+            self.rows.push(row);
+            self.cols.push(col);
+            self.vals.push(val);
+        }
+    }
+}
+
+/// Variable layout.
+struct Vars {
+    n: usize,
+    p: usize,
+}
+
+impl Vars {
+    fn rho(&self) -> usize {
+        0
+    }
+    fn p(&self, i: usize) -> usize {
+        1 + i
+    }
+    fn gpos(&self, i: usize, k: usize) -> usize {
+        1 + self.n + i * self.p + k
+    }
+    fn gneg(&self, i: usize, k: usize) -> usize {
+        1 + self.n + self.n * self.p + i * self.p + k
+    }
+    fn count(&self) -> usize {
+        1 + self.n + 2 * self.n * self.p
+    }
+}
+
+/// Solves Theorem 4 for `model` and verifies the resulting gain.
+pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
+    if !(settings.margin.is_finite() && settings.margin >= 0.0) {
+        return Err(Error::invalid("design.margin", format!("must be finite and ≥ 0, got {}", settings.margin)));
+    }
+    // keep the pure-Rust LAPACK routines in the link
+    std::hint::black_box(boundwatch_lapack::link());
+    let (n, p) = (model.n(), model.p());
+    let (a, c) = (&model.a, &model.c);
+    let v = Vars { n, p };
+    let nvar = v.count();
+    let mut t = Triplets::default();
+    let mut b = Vec::new();
+    let mut row = 0;
+
+    // G± ≥ 0: −g + s = 0, s ≥ 0
+    for i in 0..n {
+        for k in 0..p {
+            t.push(row, v.gpos(i, k), -1.0);
+            b.push(0.0);
+            row += 1;
+            t.push(row, v.gneg(i, k), -1.0);
+            b.push(0.0);
+            row += 1;
+        }
+    }
+    // (9b): X_ij = p_i A_ij − Σ_k (G⁺_ik − G⁻_ik) C_kj ≥ 0
+    let add_x = |t: &mut Triplets, row: usize, i: usize, j: usize, sign: f64| {
+        t.push(row, v.p(i), sign * a[(i, j)]);
+        for k in 0..p {
+            t.push(row, v.gpos(i, k), -sign * c[(k, j)]);
+            t.push(row, v.gneg(i, k), sign * c[(k, j)]);
+        }
+    };
+    for i in 0..n {
+        for j in 0..n {
+            add_x(&mut t, row, i, j, -1.0);
+            b.push(0.0);
+            row += 1;
+        }
+    }
+    let nonneg = row;
+
+    // (9c): −svec(M(x) − M0) + s = svec(M0 − εI)
+    let dim = 4 * n + p;
+    let b2 = n; // ξ block start
+    let b3 = 3 * n + p; // P block start
+    let base = row;
+    let tri = dim * (dim + 1) / 2;
+    b.resize(base + tri, 0.0);
+    let sqrt2 = std::f64::consts::SQRT_2;
+    // diagonal: P − I, ρ I, P; constant part −I on the first block, then −ε on every diagonal
+    for i in 0..n {
+        t.push(base + svec_index(i, i), v.p(i), -1.0);
+        b[base + svec_index(i, i)] = -1.0;
+        t.push(base + svec_index(b3 + i, b3 + i), v.p(i), -1.0);
+    }
+    for k in 0..(2 * n + p) {
+        t.push(base + svec_index(b2 + k, b2 + k), v.rho(), -1.0);
+    }
+    for d in 0..dim {
+        b[base + svec_index(d, d)] -= settings.margin;
+    }
+    // X in the (block1, block3) corner: entry (j, b3 + i) = X_ij, scaled by √2
+    for i in 0..n {
+        for j in 0..n {
+            add_x(&mut t, base + svec_index(j, b3 + i), i, j, -sqrt2);
+        }
+    }
+    // D̂ in the (block2, block3) corner: entry (b2 + k, b3 + i) = D̂_ik
+    for i in 0..n {
+        t.push(base + svec_index(b2 + i, b3 + i), v.p(i), -sqrt2);
+        t.push(base + svec_index(b2 + n + p + i, b3 + i), v.p(i), -sqrt2);
+        for k in 0..p {
+            let r = base + svec_index(b2 + n + k, b3 + i);
+            t.push(r, v.gpos(i, k), -sqrt2);
+            t.push(r, v.gneg(i, k), -sqrt2);
+        }
+    }
+    let m = base + tri;
+    let amat = CscMatrix::new_from_triplets(m, nvar, t.rows, t.cols, t.vals);
+    let pmat = CscMatrix::zeros((nvar, nvar));
+    let mut q = vec![0.0; nvar];
+    q[v.rho()] = 1.0;
+    let cones = [NonnegativeConeT(nonneg), PSDTriangleConeT(dim)];
+    let solver_settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .max_iter(settings.max_iter)
+        .build()
+        .map_err(|e| Error::design(format!("solver settings rejected: {e:?}")))?;
+    let mut solver = DefaultSolver::new(&pmat, &q, &amat, &b, &cones, solver_settings)
+        .map_err(|e| Error::design(format!("the SDP could not be set up: {e}")))?;
+    solver.solve();
+    let sol = &solver.solution;
+    match sol.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            return Err(infeasibility(model));
+        }
+        other => return Err(Error::design(format!("the SDP solver stopped with status {other:?}"))),
+    }
+    let x = &sol.x;
+    let l = DMatrix::from_fn(n, p, |i, k| (x[v.gpos(i, k)].max(0.0) - x[v.gneg(i, k)].max(0.0)) / x[v.p(i)]);
+    let mut gain = Gain::verify(model, l)?;
+    gain.rho = Some(x[v.rho()]);
+    Ok(gain)
+}
+
+/// Names the condition that makes Theorem 4 infeasible: (9b) alone, checked as an LP, or (9c).
+fn infeasibility(model: &Model) -> Error {
+    let (n, p) = (model.n(), model.p());
+    let v = Vars { n, p };
+    let nvar = v.count();
+    let mut t = Triplets::default();
+    let mut b = Vec::new();
+    let mut row = 0;
+    for i in 0..n {
+        // p_i ≥ 1 (scale-free stand-in for P ≻ 0)
+        t.push(row, v.p(i), -1.0);
+        b.push(-1.0);
+        row += 1;
+        for k in 0..p {
+            t.push(row, v.gpos(i, k), -1.0);
+            b.push(0.0);
+            row += 1;
+            t.push(row, v.gneg(i, k), -1.0);
+            b.push(0.0);
+            row += 1;
+        }
+        for j in 0..n {
+            t.push(row, v.p(i), -model.a[(i, j)]);
+            for k in 0..p {
+                t.push(row, v.gpos(i, k), model.c[(k, j)]);
+                t.push(row, v.gneg(i, k), -model.c[(k, j)]);
+            }
+            b.push(0.0);
+            row += 1;
+        }
+    }
+    let amat = CscMatrix::new_from_triplets(row, nvar, t.rows, t.cols, t.vals);
+    let settings = DefaultSettingsBuilder::default().verbose(false).build();
+    let solvable = settings.ok().and_then(|s| {
+        DefaultSolver::new(&CscMatrix::zeros((nvar, nvar)), &vec![0.0; nvar], &amat, &b, &[NonnegativeConeT(row)], s).ok()
+    });
+    let lp_feasible = solvable
+        .map(|mut s| {
+            s.solve();
+            matches!(s.solution.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
+        })
+        .unwrap_or(false);
+    if lp_feasible {
+        Error::design(
+            "(9c) is infeasible: gains with A − L C ≥ 0 exist, but none with diagonal P makes the width \
+             dynamics Schur stable with a finite H∞ bound",
+        )
+    } else {
+        Error::design("(9b) is infeasible: no gain L makes A − L C elementwise non-negative")
+    }
+}

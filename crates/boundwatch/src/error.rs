@@ -1,0 +1,73 @@
+//! Errors: every variant names what was wrong and where.
+
+use thiserror::Error;
+
+/// The one error type of the library.
+#[derive(Debug, Error)]
+pub enum Error {
+    /// A value given by the user is invalid; `at` is the key path or argument name.
+    #[error("{at}: {problem}")]
+    Invalid { at: String, problem: String },
+    /// A file could not be parsed; `at` names the file (and line or key where known).
+    #[error("{at}: {problem}")]
+    Parse { at: String, problem: String },
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The gain design failed; `condition` names the condition that could not be met.
+    #[error("design failed: {condition}")]
+    Design { condition: String },
+}
+
+impl Error {
+    /// A validation error at key path `at`.
+    pub fn invalid(at: impl Into<String>, problem: impl Into<String>) -> Self {
+        Error::Invalid { at: at.into(), problem: problem.into() }
+    }
+    /// A parse error in `at`.
+    pub fn parse(at: impl Into<String>, problem: impl Into<String>) -> Self {
+        Error::Parse { at: at.into(), problem: problem.into() }
+    }
+    /// A design failure.
+    pub fn design(condition: impl Into<String>) -> Self {
+        Error::Design { condition: condition.into() }
+    }
+    /// An I/O error on `path`.
+    pub fn io(path: impl Into<String>, source: std::io::Error) -> Self {
+        Error::Io { path: path.into(), source }
+    }
+}
+
+/// The library's result type.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Checks that every entry of `values` is finite; `at` names the field.
+pub fn check_finite(at: &str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(Error::invalid(format!("{at}[{i}]"), format!("must be finite, got {}", values[i]))),
+    }
+}
+
+/// Checks `lower ≤ upper` elementwise, both finite and of length `len`.
+pub fn check_box(at: &str, lower: &[f64], upper: &[f64], len: usize) -> Result<()> {
+    if lower.len() != len {
+        return Err(Error::invalid(format!("{at}.lower"), format!("has {} entries, expected {len}", lower.len())));
+    }
+    if upper.len() != len {
+        return Err(Error::invalid(format!("{at}.upper"), format!("has {} entries, expected {len}", upper.len())));
+    }
+    check_finite(&format!("{at}.lower"), lower)?;
+    check_finite(&format!("{at}.upper"), upper)?;
+    match lower.iter().zip(upper).position(|(l, u)| l > u) {
+        None => Ok(()),
+        Some(i) => Err(Error::invalid(
+            format!("{at}[{i}]"),
+            format!("lower bound {} exceeds upper bound {}", lower[i], upper[i]),
+        )),
+    }
+}

@@ -1,0 +1,33 @@
+//! boundwatch: sound interval observers for neural-network-enabled control systems.
+//!
+//! The data flow is one direction: a [`system::Model`] (plant, network, bounds) →
+//! a verified [`design::Gain`] → an [`observer::Observer`] that turns each measurement into
+//! sound state intervals → [`monitor`] verdicts (safe / unknown / unsafe, alerts, faults).
+//!
+//! Soundness is the invariant everywhere: every interval returned contains the true value
+//! whenever the model's bounds (Assumption 1) hold, including floating-point rounding.
+//!
+//! ```
+//! use boundwatch::{design, io, observer::{Observer, ObserverOptions}};
+//! let spec = io::SystemFile::from_toml_str(include_str!("../../../examples/numerical.toml"),
+//!     std::path::Path::new("../../examples"))?;
+//! let model = spec.model()?;
+//! let gain = design::design(&model, &spec.design)?;
+//! let mut observer = Observer::new(&model, &gain, ObserverOptions::default())?;
+//! let step = observer.step(&[0.5, 0.5], &[-10.0], &[10.0])?;
+//! assert!(step.x_lower[0] <= step.x_upper[0]);
+//! # Ok::<(), boundwatch::Error>(())
+//! ```
+
+pub mod bounds;
+pub mod design;
+pub mod error;
+pub mod interval;
+pub mod io;
+pub mod monitor;
+pub mod network;
+pub mod observer;
+pub mod scenario;
+pub mod system;
+
+pub use error::{Error, Result};

@@ -1,0 +1,197 @@
+//! Run-time verdicts from sound intervals (METHOD §5): pure functions of intervals.
+//!
+//! Invariant: when the interval is sound, `Safe` means the true value certainly satisfies
+//! the constraint and `Unsafe` means it certainly violates it; `Unknown` claims nothing.
+//! A fault flag on channel i means the measurement is certainly inconsistent with the
+//! fault-free model (no false alarm under Assumption 1).
+
+use crate::error::{check_finite, Error, Result};
+use crate::interval::{dot_allowance, widen_down, widen_up};
+use crate::observer::Step;
+use serde::{Deserialize, Serialize};
+
+/// What a constraint is about.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum ConstraintKind {
+    /// lower ≤ x_state ≤ upper.
+    State { state: usize, lower: f64, upper: f64 },
+    /// lower ≤ y_output ≤ upper (the predicted output interval is used for alerts).
+    Output { output: usize, lower: f64, upper: f64 },
+    /// cᵀ x ≥ d.
+    Linear { c: Vec<f64>, d: f64 },
+}
+
+/// A named safety constraint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Constraint {
+    pub name: String,
+    #[serde(flatten)]
+    pub kind: ConstraintKind,
+}
+
+impl Constraint {
+    /// Checks indices and values against the state and output dimensions.
+    pub fn validate(&self, n: usize, p: usize, at: &str) -> Result<()> {
+        match &self.kind {
+            ConstraintKind::State { state, lower, upper } => {
+                if *state >= n {
+                    return Err(Error::invalid(format!("{at}.state"), format!("is {state}, but there are {n} states (0-based)")));
+                }
+                check_interval(at, *lower, *upper)
+            }
+            ConstraintKind::Output { output, lower, upper } => {
+                if *output >= p {
+                    return Err(Error::invalid(format!("{at}.output"), format!("is {output}, but there are {p} outputs (0-based)")));
+                }
+                check_interval(at, *lower, *upper)
+            }
+            ConstraintKind::Linear { c, d } => {
+                if c.len() != n {
+                    return Err(Error::invalid(format!("{at}.c"), format!("has {} entries, expected {n}", c.len())));
+                }
+                check_finite(&format!("{at}.c"), c)?;
+                check_finite(&format!("{at}.d"), &[*d])
+            }
+        }
+    }
+
+    /// The verdict on a state interval and the matching output interval.
+    pub fn verdict(&self, x_lower: &[f64], x_upper: &[f64], y_lower: &[f64], y_upper: &[f64]) -> Verdict {
+        match &self.kind {
+            ConstraintKind::State { state, lower, upper } => box_verdict(x_lower[*state], x_upper[*state], *lower, *upper),
+            ConstraintKind::Output { output, lower, upper } => {
+                box_verdict(y_lower[*output], y_upper[*output], *lower, *upper)
+            }
+            ConstraintKind::Linear { c, d } => {
+                let (lo, hi) = linear_range(c, x_lower, x_upper);
+                if lo >= *d {
+                    Verdict::Safe
+                } else if hi < *d {
+                    Verdict::Unsafe
+                } else {
+                    Verdict::Unknown
+                }
+            }
+        }
+    }
+}
+
+fn check_interval(at: &str, lower: f64, upper: f64) -> Result<()> {
+    if lower.is_nan() || upper.is_nan() || lower > upper {
+        return Err(Error::invalid(at, format!("needs lower ≤ upper, got [{lower}, {upper}]")));
+    }
+    Ok(())
+}
+
+/// Sound range of cᵀx over the box: [c⁺ᵀx̲ − c⁻ᵀx̄, c⁺ᵀx̄ − c⁻ᵀx̲], rounded outward.
+pub fn linear_range(c: &[f64], x_lower: &[f64], x_upper: &[f64]) -> (f64, f64) {
+    let (mut lo, mut hi, mut mag) = (0.0, 0.0, 0.0);
+    for ((ci, l), u) in c.iter().zip(x_lower).zip(x_upper) {
+        let (a, b) = if *ci >= 0.0 { (ci * l, ci * u) } else { (ci * u, ci * l) };
+        lo += a;
+        hi += b;
+        mag += a.abs().max(b.abs());
+    }
+    let allow = dot_allowance(c.len()) * mag;
+    (widen_down(lo, allow), widen_up(hi, allow))
+}
+
+fn box_verdict(lo: f64, hi: f64, lower: f64, upper: f64) -> Verdict {
+    if lo >= lower && hi <= upper {
+        Verdict::Safe
+    } else if hi < lower || lo > upper {
+        Verdict::Unsafe
+    } else {
+        Verdict::Unknown
+    }
+}
+
+/// The three-valued verdict of a constraint on an interval.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
+pub enum Verdict {
+    /// Certainly satisfied.
+    Safe,
+    /// Neither certainly satisfied nor certainly violated.
+    Unknown,
+    /// Certainly violated.
+    Unsafe,
+}
+
+/// Verdicts of all constraints for one step: now (on X[t]) and predicted (on X[t+1]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    pub now: Vec<Verdict>,
+    pub predicted: Vec<Verdict>,
+    /// alerts[k]: the predicted verdict of constraint k is not `Safe` (eq. 16–17).
+    pub alerts: Vec<bool>,
+    /// faults[i]: channel i is certainly faulty (eq. 19).
+    pub faults: Vec<bool>,
+}
+
+/// A compiled set of constraints; evaluation writes into its own buffers.
+#[derive(Debug, Clone)]
+pub struct Monitor {
+    constraints: Vec<Constraint>,
+    report: Report,
+}
+
+impl Monitor {
+    /// Validates the constraints for n states and p outputs.
+    pub fn new(constraints: Vec<Constraint>, n: usize, p: usize) -> Result<Monitor> {
+        for (k, c) in constraints.iter().enumerate() {
+            c.validate(n, p, &format!("safety[{k}] ({})", c.name))?;
+        }
+        let k = constraints.len();
+        Ok(Monitor {
+            constraints,
+            report: Report { now: vec![Verdict::Unknown; k], predicted: vec![Verdict::Unknown; k], alerts: vec![false; k], faults: vec![false; p] },
+        })
+    }
+
+    pub fn constraints(&self) -> &[Constraint] {
+        &self.constraints
+    }
+
+    /// Verdicts for one observer step. Allocation-free after construction.
+    pub fn evaluate(&mut self, step: &Step<'_>) -> &Report {
+        for (k, c) in self.constraints.iter().enumerate() {
+            // the current output interval is the one y[t] was predicted to lie in
+            self.report.now[k] = c.verdict(step.x_lower, step.x_upper, step.y_lower, step.y_upper);
+            let pred = c.verdict(step.x_pred_lower, step.x_pred_upper, step.y_pred_lower, step.y_pred_upper);
+            self.report.predicted[k] = pred;
+            self.report.alerts[k] = pred != Verdict::Safe;
+        }
+        self.report.faults.copy_from_slice(step.faults);
+        &self.report
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_and_linear_verdicts() {
+        let gap = Constraint { name: "gap".into(), kind: ConstraintKind::Linear { c: vec![1.0, -1.0], d: 5.0 } };
+        assert_eq!(gap.verdict(&[20.0, 0.0], &[21.0, 10.0], &[], &[]), Verdict::Safe);
+        assert_eq!(gap.verdict(&[10.0, 0.0], &[11.0, 10.0], &[], &[]), Verdict::Unknown);
+        assert_eq!(gap.verdict(&[0.0, 10.0], &[1.0, 11.0], &[], &[]), Verdict::Unsafe);
+        let speed = Constraint { name: "v".into(), kind: ConstraintKind::State { state: 1, lower: 0.0, upper: 30.0 } };
+        assert_eq!(speed.verdict(&[0.0, 1.0], &[0.0, 2.0], &[], &[]), Verdict::Safe);
+        assert_eq!(speed.verdict(&[0.0, 29.0], &[0.0, 31.0], &[], &[]), Verdict::Unknown);
+        assert_eq!(speed.verdict(&[0.0, 31.0], &[0.0, 32.0], &[], &[]), Verdict::Unsafe);
+    }
+
+    #[test]
+    fn bad_constraints_are_named() {
+        let c = Constraint { name: "gap".into(), kind: ConstraintKind::Linear { c: vec![1.0], d: 5.0 } };
+        let e = Monitor::new(vec![c], 2, 2).unwrap_err().to_string();
+        assert!(e.contains("safety[0] (gap).c") && e.contains("expected 2"), "{e}");
+        let c = Constraint { name: "s".into(), kind: ConstraintKind::State { state: 3, lower: 0.0, upper: 1.0 } };
+        assert!(Monitor::new(vec![c], 2, 2).unwrap_err().to_string().contains("there are 2 states"));
+        let c = Constraint { name: "o".into(), kind: ConstraintKind::Output { output: 0, lower: 2.0, upper: 1.0 } };
+        assert!(Monitor::new(vec![c], 2, 2).unwrap_err().to_string().contains("lower ≤ upper"));
+    }
+}

@@ -1,0 +1,299 @@
+//! Dense feed-forward networks: z_k = φ_k(W_k z_{k−1} + b_k).
+//!
+//! Every hidden activation is monotone non-decreasing, which is what makes interval bound
+//! propagation ([`crate::bounds`]) sound.
+
+use crate::error::{check_finite, Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// A monotone non-decreasing activation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Activation {
+    /// φ(x) = x.
+    Linear,
+    /// φ(x) = max(x, 0).
+    Relu,
+    /// φ(x) = tanh x.
+    Tanh,
+    /// φ(x) = 1 / (1 + e^{−x}).
+    Sigmoid,
+    /// φ(x) = x for x ≥ 0, `slope`·x otherwise; `slope` > 0 keeps it monotone.
+    LeakyRelu { slope: f64 },
+    /// φ(x) = min(max(x, lower), upper); hard-tanh is [−1, 1].
+    Clip { lower: f64, upper: f64 },
+}
+
+impl Activation {
+    /// Parses an activation name as used by the JSON and system files.
+    pub fn from_name(name: &str, at: &str) -> Result<Self> {
+        Ok(match name.to_ascii_lowercase().as_str() {
+            "linear" | "identity" | "purelin" | "none" => Activation::Linear,
+            "relu" | "poslin" => Activation::Relu,
+            "tanh" | "tansig" => Activation::Tanh,
+            "sigmoid" | "logsig" => Activation::Sigmoid,
+            "hardtanh" | "hard_tanh" | "satlins" => Activation::Clip { lower: -1.0, upper: 1.0 },
+            other => {
+                return Err(Error::invalid(
+                    at,
+                    format!(
+                        "unknown activation '{other}' (known: linear, relu, tanh, sigmoid, hardtanh, \
+                         leaky_relu with a slope, clip with bounds)"
+                    ),
+                ))
+            }
+        })
+    }
+
+    /// Checks the parameters: a positive finite leaky slope, finite clip bounds with lower ≤ upper.
+    pub fn validate(&self, at: &str) -> Result<()> {
+        match *self {
+            Activation::LeakyRelu { slope } if !(slope.is_finite() && slope > 0.0) => {
+                Err(Error::invalid(at, format!("leaky_relu slope must be finite and > 0, got {slope}")))
+            }
+            Activation::Clip { lower, upper } if !(lower.is_finite() && upper.is_finite() && lower <= upper) => {
+                Err(Error::invalid(at, format!("clip needs finite lower ≤ upper, got [{lower}, {upper}]")))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// φ(x) in plain floating point.
+    #[inline]
+    pub fn eval(&self, x: f64) -> f64 {
+        match *self {
+            Activation::Linear => x,
+            Activation::Relu => x.max(0.0),
+            Activation::Tanh => x.tanh(),
+            Activation::Sigmoid => 1.0 / (1.0 + (-x).exp()),
+            Activation::LeakyRelu { slope } => {
+                if x >= 0.0 {
+                    x
+                } else {
+                    slope * x
+                }
+            }
+            Activation::Clip { lower, upper } => x.clamp(lower, upper),
+        }
+    }
+
+    /// A number ≤ φ(x) for the exact φ (libm's tanh/exp carry a few ulps of error).
+    #[inline]
+    pub fn eval_down(&self, x: f64) -> f64 {
+        match *self {
+            Activation::Tanh => (x.tanh() - MATH_REL * x.tanh().abs() - MATH_ABS).max(-1.0),
+            Activation::Sigmoid => (self.eval(x) * (1.0 - MATH_REL) - MATH_ABS).max(0.0),
+            Activation::LeakyRelu { slope } if x < 0.0 => (slope * x).next_down(),
+            _ => self.eval(x),
+        }
+    }
+
+    /// A number ≥ φ(x) for the exact φ.
+    #[inline]
+    pub fn eval_up(&self, x: f64) -> f64 {
+        match *self {
+            Activation::Tanh => (x.tanh() + MATH_REL * x.tanh().abs() + MATH_ABS).min(1.0),
+            Activation::Sigmoid => (self.eval(x) * (1.0 + MATH_REL) + MATH_ABS).min(1.0),
+            Activation::LeakyRelu { slope } if x < 0.0 => (slope * x).next_up(),
+            _ => self.eval(x),
+        }
+    }
+
+    /// The largest slope of φ: its Lipschitz constant, used for the interval gain Γ.
+    pub fn max_slope(&self) -> f64 {
+        match *self {
+            Activation::Sigmoid => 0.25,
+            Activation::LeakyRelu { slope } => slope.max(1.0),
+            _ => 1.0,
+        }
+    }
+
+    /// The short name used in files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Activation::Linear => "linear",
+            Activation::Relu => "relu",
+            Activation::Tanh => "tanh",
+            Activation::Sigmoid => "sigmoid",
+            Activation::LeakyRelu { .. } => "leaky_relu",
+            Activation::Clip { .. } => "clip",
+        }
+    }
+}
+
+/// Relative error allowed for libm's tanh and the sigmoid formula (16 ulps, generous).
+const MATH_REL: f64 = 16.0 * f64::EPSILON;
+/// Absolute error allowance near zero and for subnormals.
+const MATH_ABS: f64 = 1e-300;
+
+/// One dense layer: z = φ(W z_in + b), W row-major (outputs × inputs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layer {
+    pub weights: Vec<f64>,
+    pub bias: Vec<f64>,
+    pub inputs: usize,
+    pub outputs: usize,
+    pub activation: Activation,
+}
+
+impl Layer {
+    /// Builds and validates a layer from row-major weights.
+    pub fn new(weights: Vec<f64>, bias: Vec<f64>, inputs: usize, activation: Activation, at: &str) -> Result<Self> {
+        let outputs = bias.len();
+        if outputs == 0 || inputs == 0 {
+            return Err(Error::invalid(at, "a layer needs at least one input and one output"));
+        }
+        if weights.len() != outputs * inputs {
+            return Err(Error::invalid(
+                format!("{at}.weights"),
+                format!("has {} entries, expected {outputs}×{inputs}", weights.len()),
+            ));
+        }
+        check_finite(&format!("{at}.weights"), &weights)?;
+        check_finite(&format!("{at}.bias"), &bias)?;
+        activation.validate(&format!("{at}.activation"))?;
+        Ok(Layer { weights, bias, inputs, outputs, activation })
+    }
+}
+
+/// A feed-forward network: a chain of dense layers with matching sizes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Network {
+    layers: Vec<Layer>,
+}
+
+impl Network {
+    /// Validates that consecutive layers fit together.
+    pub fn new(layers: Vec<Layer>) -> Result<Self> {
+        if layers.is_empty() {
+            return Err(Error::invalid("network", "has no layers"));
+        }
+        for k in 1..layers.len() {
+            if layers[k].inputs != layers[k - 1].outputs {
+                return Err(Error::invalid(
+                    format!("network.layers[{k}]"),
+                    format!(
+                        "takes {} inputs but layer {} gives {} outputs",
+                        layers[k].inputs,
+                        k - 1,
+                        layers[k - 1].outputs
+                    ),
+                ));
+            }
+        }
+        Ok(Network { layers })
+    }
+
+    pub fn layers(&self) -> &[Layer] {
+        &self.layers
+    }
+
+    pub fn inputs(&self) -> usize {
+        self.layers[0].inputs
+    }
+
+    pub fn outputs(&self) -> usize {
+        self.layers[self.layers.len() - 1].outputs
+    }
+
+    /// The largest layer width (for buffer sizing).
+    pub fn max_width(&self) -> usize {
+        self.layers.iter().map(|l| l.outputs.max(l.inputs)).max().unwrap_or(0)
+    }
+
+    /// f(z) in plain floating point (the simulated truth, not a bound).
+    pub fn eval(&self, z: &[f64]) -> Vec<f64> {
+        let mut cur = z.to_vec();
+        for layer in &self.layers {
+            let mut next = vec![0.0; layer.outputs];
+            for (i, out) in next.iter_mut().enumerate() {
+                let row = &layer.weights[i * layer.inputs..(i + 1) * layer.inputs];
+                let s: f64 = row.iter().zip(&cur).map(|(w, x)| w * x).sum::<f64>() + layer.bias[i];
+                *out = layer.activation.eval(s);
+            }
+            cur = next;
+        }
+        cur
+    }
+
+    /// The network with an exact linear layer `m` (rows × inputs(), row-major) put in front.
+    pub fn with_input_map(&self, m: &[f64], rows_in: usize, offset: &[f64]) -> Result<Network> {
+        let first = Layer::new(m.to_vec(), offset.to_vec(), rows_in, Activation::Linear, "input_map")?;
+        let mut layers = vec![first];
+        layers.extend(self.layers.iter().cloned());
+        Network::new(layers)
+    }
+
+    /// The network followed by an exact linear layer `b` (rows × outputs()), no bias.
+    pub fn with_output_matrix(&self, b: &[f64], rows: usize) -> Result<Network> {
+        let last = Layer::new(b.to_vec(), vec![0.0; rows], self.outputs(), Activation::Linear, "output_matrix")?;
+        let mut layers = self.layers.clone();
+        layers.push(last);
+        Network::new(layers)
+    }
+
+    /// The same network with the last layer's activation replaced by a clip to [lower, upper].
+    ///
+    /// Applied on top of a linear last layer this is actuator saturation.
+    pub fn with_output_clip(&self, lower: f64, upper: f64) -> Result<Network> {
+        let mut layers = self.layers.clone();
+        let last = layers.len() - 1;
+        let clip = Activation::Clip { lower, upper };
+        clip.validate("clip")?;
+        match layers[last].activation {
+            Activation::Linear => layers[last].activation = clip,
+            _ => {
+                let n = layers[last].outputs;
+                let mut eye = vec![0.0; n * n];
+                for i in 0..n {
+                    eye[i * n + i] = 1.0;
+                }
+                layers.push(Layer::new(eye, vec![0.0; n], n, clip, "clip")?);
+            }
+        }
+        Network::new(layers)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn activations_are_bracketed() {
+        let acts = [
+            Activation::Tanh,
+            Activation::Sigmoid,
+            Activation::Relu,
+            Activation::LeakyRelu { slope: 0.1 },
+            Activation::Clip { lower: -1.0, upper: 2.0 },
+            Activation::Linear,
+        ];
+        for a in acts {
+            for k in -200..=200 {
+                let x = k as f64 * 0.037;
+                assert!(a.eval_down(x) <= a.eval(x) && a.eval(x) <= a.eval_up(x), "{a:?} at {x}");
+            }
+        }
+    }
+
+    #[test]
+    fn invalid_parameters_are_named() {
+        let e = Activation::LeakyRelu { slope: -1.0 }.validate("net.layers[0]").unwrap_err();
+        assert!(e.to_string().contains("net.layers[0]") && e.to_string().contains("slope"));
+        let e = Activation::from_name("softplus", "layers[1].activation").unwrap_err();
+        assert!(e.to_string().contains("unknown activation 'softplus'"));
+        let e = Layer::new(vec![1.0, f64::NAN], vec![0.0], 2, Activation::Relu, "l").unwrap_err();
+        assert!(e.to_string().contains("l.weights[1]"));
+        let e = Layer::new(vec![1.0], vec![0.0], 2, Activation::Relu, "l").unwrap_err();
+        assert!(e.to_string().contains("expected 1×2"));
+    }
+
+    #[test]
+    fn mismatched_layers_are_rejected() {
+        let a = Layer::new(vec![1.0; 6], vec![0.0; 3], 2, Activation::Relu, "a").unwrap();
+        let b = Layer::new(vec![1.0; 2], vec![0.0], 2, Activation::Linear, "b").unwrap();
+        let e = Network::new(vec![a, b]).unwrap_err();
+        assert!(e.to_string().contains("layers[1]"));
+    }
+}

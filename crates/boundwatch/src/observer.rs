@@ -1,0 +1,388 @@
+//! The interval observer (METHOD §3, eq. 6 and 15).
+//!
+//! Invariant (soundness): if x[0] ∈ [x̲0, x̄0] and for every t the true w[t], v[t], d[t] and
+//! u[t] lie in their bounds, then after every call of [`Observer::step`] the returned
+//! `x_lower ≤ x[t] ≤ x_upper`, `x_pred_lower ≤ x[t+1] ≤ x_pred_upper` and
+//! `y_pred_lower ≤ y[t+1] ≤ y_pred_upper` hold for the exact values, in spite of floating
+//! point: every operation goes through the outward-rounded kernel of [`crate::interval`].
+//!
+//! The update is x[t+1] ∈ Ao[x] − L[v] + L y + [f] + [w] (Ao = A − L C), evaluated in
+//! interval arithmetic, which is exactly eq. 6 when Ao ≥ 0. A step allocates nothing.
+
+use crate::bounds::{BoundMethod, NetworkBounds};
+use crate::design::Gain;
+use crate::error::{Error, Result};
+use crate::interval::SoundAffine;
+use crate::system::{row_major, Model, NetworkInput};
+
+/// What one step of the observer reports; slices borrow the observer's buffers.
+#[derive(Debug, Clone, Copy)]
+pub struct Step<'a> {
+    /// Sound interval of x[t].
+    pub x_lower: &'a [f64],
+    pub x_upper: &'a [f64],
+    /// Sound interval of x[t+1] (eq. 15a–b).
+    pub x_pred_lower: &'a [f64],
+    pub x_pred_upper: &'a [f64],
+    /// Sound interval of y[t+1] (eq. 15c–d).
+    pub y_pred_lower: &'a [f64],
+    pub y_pred_upper: &'a [f64],
+    /// The interval y[t] was predicted to lie in; a measurement outside it is a certain fault.
+    pub y_lower: &'a [f64],
+    pub y_upper: &'a [f64],
+    /// faults[i]: measured y_i[t] lies outside [y_lower_i, y_upper_i] (eq. 19).
+    pub faults: &'a [bool],
+}
+
+/// Options of the observer beyond the model and gain.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ObserverOptions {
+    /// Intersect the state interval with {x : y − v̄ ≤ C x ≤ y − v̲} for every output row of C
+    /// with a single non-zero entry (METHOD §7); still sound, never wider. Off by default.
+    pub refine_with_measurement: bool,
+    /// The network bound method.
+    pub bound_method: BoundMethod,
+}
+
+/// A row of C that measures one state: y_row = coef · x_state + v_row.
+#[derive(Debug, Clone, Copy)]
+struct DirectRow {
+    row: usize,
+    state: usize,
+    coef: f64,
+}
+
+/// The run-time interval observer. Owns every buffer it uses.
+#[derive(Debug, Clone)]
+pub struct Observer {
+    n: usize,
+    p: usize,
+    m: usize,
+    source: NetworkInput,
+    /// [Ao | −L | L | I | I] over [x; v; y; f; w].
+    step_map: SoundAffine,
+    /// [A | I | I] over [x; f; w]: the prediction without a measurement.
+    open_map: SoundAffine,
+    /// [C | I] over [x; v].
+    output_map: SoundAffine,
+    net: NetworkBounds,
+    net_state: NetworkBounds,
+    direct_rows: Vec<DirectRow>,
+    refine: bool,
+    v_lower: Vec<f64>,
+    v_upper: Vec<f64>,
+    x0_lower: Vec<f64>,
+    x0_upper: Vec<f64>,
+    // state
+    x_lo: Vec<f64>,
+    x_hi: Vec<f64>,
+    y_lo: Vec<f64>,
+    y_hi: Vec<f64>,
+    // buffers
+    pred_lo: Vec<f64>,
+    pred_hi: Vec<f64>,
+    ypred_lo: Vec<f64>,
+    ypred_hi: Vec<f64>,
+    stack_lo: Vec<f64>,
+    stack_hi: Vec<f64>,
+    open_lo: Vec<f64>,
+    open_hi: Vec<f64>,
+    xv_lo: Vec<f64>,
+    xv_hi: Vec<f64>,
+    net_lo: Vec<f64>,
+    net_hi: Vec<f64>,
+    faults: Vec<bool>,
+    steps: u64,
+}
+
+impl Observer {
+    /// Builds the observer for `model` with a verified `gain`.
+    pub fn new(model: &Model, gain: &Gain, options: ObserverOptions) -> Result<Observer> {
+        let (n, p, m) = (model.n(), model.p(), model.m());
+        if gain.l.nrows() != n || gain.l.ncols() != p {
+            return Err(Error::invalid("gain", format!("must be {n}×{p}, got {}×{}", gain.l.nrows(), gain.l.ncols())));
+        }
+        let w = model.disturbance_box();
+        // step map [Ao | −L | L | I | I]
+        let cols = n + 2 * p + 2 * n;
+        let mut wts = vec![0.0; n * cols];
+        let mut err = vec![0.0; n * cols];
+        for i in 0..n {
+            let row = &mut wts[i * cols..(i + 1) * cols];
+            for j in 0..n {
+                row[j] = gain.ao[(i, j)];
+                err[i * cols + j] = gain.ao_error[(i, j)];
+            }
+            for k in 0..p {
+                row[n + k] = -gain.l[(i, k)];
+                row[n + p + k] = gain.l[(i, k)];
+            }
+            row[n + 2 * p + i] = 1.0;
+            row[2 * n + 2 * p + i] = 1.0;
+        }
+        let step_map = SoundAffine::with_error(n, cols, &wts, &vec![0.0; n], &err, &[]);
+        // open map [A | I | I]
+        let mut owts = vec![0.0; n * 3 * n];
+        for i in 0..n {
+            for j in 0..n {
+                owts[i * 3 * n + j] = model.a[(i, j)];
+            }
+            owts[i * 3 * n + n + i] = 1.0;
+            owts[i * 3 * n + 2 * n + i] = 1.0;
+        }
+        let open_map = SoundAffine::new(n, 3 * n, &owts, &vec![0.0; n]);
+        // output map [C | I]
+        let c = row_major(&model.c);
+        let mut cw = vec![0.0; p * (n + p)];
+        for i in 0..p {
+            cw[i * (n + p)..i * (n + p) + n].copy_from_slice(&c[i * n..(i + 1) * n]);
+            cw[i * (n + p) + n + i] = 1.0;
+        }
+        let output_map = SoundAffine::new(p, n + p, &cw, &vec![0.0; p]);
+        let source = model.coupling.source;
+        let net = NetworkBounds::new(&model.plant_network(source)?, options.bound_method);
+        let net_state = NetworkBounds::new(&model.plant_network(NetworkInput::StateInterval)?, options.bound_method);
+        let direct_rows = (0..p)
+            .filter_map(|i| {
+                let nz: Vec<usize> = (0..n).filter(|&j| model.c[(i, j)] != 0.0).collect();
+                (nz.len() == 1).then(|| DirectRow { row: i, state: nz[0], coef: model.c[(i, nz[0])] })
+            })
+            .collect();
+        let net_inputs = net.inputs().max(net_state.inputs());
+        let mut stack_lo = vec![0.0; cols];
+        let mut stack_hi = vec![0.0; cols];
+        stack_lo[n..n + p].copy_from_slice(&model.bounds.v.lower);
+        stack_hi[n..n + p].copy_from_slice(&model.bounds.v.upper);
+        stack_lo[2 * n + 2 * p..].copy_from_slice(&w.lower);
+        stack_hi[2 * n + 2 * p..].copy_from_slice(&w.upper);
+        let mut open_lo = vec![0.0; 3 * n];
+        let mut open_hi = vec![0.0; 3 * n];
+        open_lo[2 * n..].copy_from_slice(&w.lower);
+        open_hi[2 * n..].copy_from_slice(&w.upper);
+        let mut obs = Observer {
+            n,
+            p,
+            m,
+            source,
+            step_map,
+            open_map,
+            output_map,
+            net,
+            net_state,
+            direct_rows,
+            refine: options.refine_with_measurement,
+            v_lower: model.bounds.v.lower.clone(),
+            v_upper: model.bounds.v.upper.clone(),
+            x0_lower: model.bounds.x0.lower.clone(),
+            x0_upper: model.bounds.x0.upper.clone(),
+            x_lo: vec![0.0; n],
+            x_hi: vec![0.0; n],
+            y_lo: vec![0.0; p],
+            y_hi: vec![0.0; p],
+            pred_lo: vec![0.0; n],
+            pred_hi: vec![0.0; n],
+            ypred_lo: vec![0.0; p],
+            ypred_hi: vec![0.0; p],
+            stack_lo,
+            stack_hi,
+            open_lo,
+            open_hi,
+            xv_lo: vec![0.0; n + p],
+            xv_hi: vec![0.0; n + p],
+            net_lo: vec![0.0; net_inputs],
+            net_hi: vec![0.0; net_inputs],
+            faults: vec![false; p],
+            steps: 0,
+        };
+        obs.reset();
+        Ok(obs)
+    }
+
+    /// Back to t = 0: the state interval is [x̲0, x̄0].
+    pub fn reset(&mut self) {
+        self.x_lo.copy_from_slice(&self.x0_lower);
+        self.x_hi.copy_from_slice(&self.x0_upper);
+        Self::output_interval(
+            &self.output_map,
+            &self.x_lo,
+            &self.x_hi,
+            &self.v_lower,
+            &self.v_upper,
+            &mut self.xv_lo,
+            &mut self.xv_hi,
+            &mut self.y_lo,
+            &mut self.y_hi,
+        );
+        self.steps = 0;
+    }
+
+    /// Number of steps taken since the last reset.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The current state interval [x̲[t], x̄[t]] (before the next measurement).
+    pub fn state(&self) -> (&[f64], &[f64]) {
+        (&self.x_lo, &self.x_hi)
+    }
+
+    /// Replaces the current state interval (for example after a reset to a known box).
+    pub fn set_state(&mut self, lower: &[f64], upper: &[f64]) -> Result<()> {
+        crate::error::check_box("state", lower, upper, self.n)?;
+        self.x_lo.copy_from_slice(lower);
+        self.x_hi.copy_from_slice(upper);
+        Self::output_interval(
+            &self.output_map,
+            &self.x_lo,
+            &self.x_hi,
+            &self.v_lower,
+            &self.v_upper,
+            &mut self.xv_lo,
+            &mut self.xv_hi,
+            &mut self.y_lo,
+            &mut self.y_hi,
+        );
+        Ok(())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn output_interval(
+        map: &SoundAffine,
+        x_lo: &[f64],
+        x_hi: &[f64],
+        v_lo: &[f64],
+        v_hi: &[f64],
+        xv_lo: &mut [f64],
+        xv_hi: &mut [f64],
+        y_lo: &mut [f64],
+        y_hi: &mut [f64],
+    ) {
+        let n = x_lo.len();
+        xv_lo[..n].copy_from_slice(x_lo);
+        xv_hi[..n].copy_from_slice(x_hi);
+        xv_lo[n..].copy_from_slice(v_lo);
+        xv_hi[n..].copy_from_slice(v_hi);
+        map.apply(xv_lo, xv_hi, y_lo, y_hi);
+    }
+
+    fn check_input(&self, y: Option<&[f64]>, u_lower: &[f64], u_upper: &[f64]) -> Result<()> {
+        if let Some(y) = y {
+            if y.len() != self.p {
+                return Err(Error::invalid("y", format!("has {} entries, expected {}", y.len(), self.p)));
+            }
+            crate::error::check_finite("y", y)?;
+        }
+        crate::error::check_box("u", u_lower, u_upper, self.m)
+    }
+
+    /// One step with measurement y[t] and input bounds u[t] ∈ [u_lower, u_upper].
+    ///
+    /// Errors (wrong length, NaN/Inf, inverted input bounds) leave the observer unchanged.
+    pub fn step(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Result<Step<'_>> {
+        self.check_input(Some(y), u_lower, u_upper)?;
+        let (n, p, m) = (self.n, self.p, self.m);
+        for i in 0..p {
+            self.faults[i] = y[i] < self.y_lo[i] || y[i] > self.y_hi[i];
+        }
+        if self.refine {
+            for d in &self.direct_rows {
+                if self.faults[d.row] {
+                    continue;
+                }
+                // coef · x = y − v with v ∈ [v̲, v̄]
+                let lo = (y[d.row] - self.v_upper[d.row]).next_down();
+                let hi = (y[d.row] - self.v_lower[d.row]).next_up();
+                let (a, b) = if d.coef > 0.0 { (lo / d.coef, hi / d.coef) } else { (hi / d.coef, lo / d.coef) };
+                let (a, b) = (a.next_down(), b.next_up());
+                let (new_lo, new_hi) = (self.x_lo[d.state].max(a), self.x_hi[d.state].min(b));
+                if new_lo > new_hi {
+                    // the measurement contradicts the interval: a certain fault on this channel
+                    self.faults[d.row] = true;
+                } else {
+                    self.x_lo[d.state] = new_lo;
+                    self.x_hi[d.state] = new_hi;
+                }
+            }
+        }
+        // network bounds
+        match self.source {
+            NetworkInput::Measurement => {
+                self.net_lo[..p].copy_from_slice(y);
+                self.net_hi[..p].copy_from_slice(y);
+                self.net_lo[p..p + m].copy_from_slice(u_lower);
+                self.net_hi[p..p + m].copy_from_slice(u_upper);
+            }
+            NetworkInput::StateInterval => {
+                self.net_lo[..n].copy_from_slice(&self.x_lo);
+                self.net_hi[..n].copy_from_slice(&self.x_hi);
+                self.net_lo[n..n + p].copy_from_slice(&self.v_lower);
+                self.net_hi[n..n + p].copy_from_slice(&self.v_upper);
+                self.net_lo[n + p..n + p + m].copy_from_slice(u_lower);
+                self.net_hi[n + p..n + p + m].copy_from_slice(u_upper);
+            }
+        }
+        let k = self.net.inputs();
+        let (f_lo, f_hi) = (&mut self.stack_lo[n + 2 * p..2 * n + 2 * p], &mut self.stack_hi[n + 2 * p..2 * n + 2 * p]);
+        self.net.bound(&self.net_lo[..k], &self.net_hi[..k], f_lo, f_hi);
+        // [x; v; y; f; w]
+        self.stack_lo[..n].copy_from_slice(&self.x_lo);
+        self.stack_hi[..n].copy_from_slice(&self.x_hi);
+        self.stack_lo[n + p..n + 2 * p].copy_from_slice(y);
+        self.stack_hi[n + p..n + 2 * p].copy_from_slice(y);
+        self.step_map.apply(&self.stack_lo, &self.stack_hi, &mut self.pred_lo, &mut self.pred_hi);
+        Ok(self.finish_step())
+    }
+
+    /// One step without a measurement (a missing or rejected sample): the prediction uses
+    /// x[t+1] ∈ A[x] + [f] + [w] with the network bounded from the state interval. Sound,
+    /// wider than a step with a measurement; no fault can be flagged.
+    pub fn step_without_measurement(&mut self, u_lower: &[f64], u_upper: &[f64]) -> Result<Step<'_>> {
+        self.check_input(None, u_lower, u_upper)?;
+        let (n, p, m) = (self.n, self.p, self.m);
+        self.faults.iter_mut().for_each(|f| *f = false);
+        self.net_lo[..n].copy_from_slice(&self.x_lo);
+        self.net_hi[..n].copy_from_slice(&self.x_hi);
+        self.net_lo[n..n + p].copy_from_slice(&self.v_lower);
+        self.net_hi[n..n + p].copy_from_slice(&self.v_upper);
+        self.net_lo[n + p..n + p + m].copy_from_slice(u_lower);
+        self.net_hi[n + p..n + p + m].copy_from_slice(u_upper);
+        let k = self.net_state.inputs();
+        let (f_lo, f_hi) = (&mut self.open_lo[n..2 * n], &mut self.open_hi[n..2 * n]);
+        self.net_state.bound(&self.net_lo[..k], &self.net_hi[..k], f_lo, f_hi);
+        self.open_lo[..n].copy_from_slice(&self.x_lo);
+        self.open_hi[..n].copy_from_slice(&self.x_hi);
+        self.open_map.apply(&self.open_lo, &self.open_hi, &mut self.pred_lo, &mut self.pred_hi);
+        Ok(self.finish_step())
+    }
+
+    /// Predicted output, then the swap: the current interval becomes the prediction.
+    fn finish_step(&mut self) -> Step<'_> {
+        Self::output_interval(
+            &self.output_map,
+            &self.pred_lo,
+            &self.pred_hi,
+            &self.v_lower,
+            &self.v_upper,
+            &mut self.xv_lo,
+            &mut self.xv_hi,
+            &mut self.ypred_lo,
+            &mut self.ypred_hi,
+        );
+        std::mem::swap(&mut self.x_lo, &mut self.pred_lo);
+        std::mem::swap(&mut self.x_hi, &mut self.pred_hi);
+        std::mem::swap(&mut self.y_lo, &mut self.ypred_lo);
+        std::mem::swap(&mut self.y_hi, &mut self.ypred_hi);
+        self.steps += 1;
+        Step {
+            x_lower: &self.pred_lo,
+            x_upper: &self.pred_hi,
+            x_pred_lower: &self.x_lo,
+            x_pred_upper: &self.x_hi,
+            y_pred_lower: &self.y_lo,
+            y_pred_upper: &self.y_hi,
+            y_lower: &self.ypred_lo,
+            y_upper: &self.ypred_hi,
+            faults: &self.faults,
+        }
+    }
+}

@@ -1,0 +1,155 @@
+//! Closed-loop simulation: the true plant driven by signals that respect the model's bounds,
+//! with an observer (and the open-loop comparison) running beside it and every step checked
+//! for containment.
+
+pub mod signal;
+
+pub use signal::{Rng, Signal};
+
+use crate::design::Gain;
+use crate::error::{check_finite, Error, Result};
+use crate::observer::{Observer, ObserverOptions};
+use crate::system::Model;
+use serde::{Deserialize, Serialize};
+
+/// The `[simulation]` section of a system file: the true initial state and the signals.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    #[serde(default = "default_steps")]
+    pub steps: usize,
+    /// The true x[0]; must lie in bounds.x0.
+    pub x0: Vec<f64>,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub u: Signal,
+    #[serde(default)]
+    pub w: Signal,
+    #[serde(default)]
+    pub v: Signal,
+    #[serde(default)]
+    pub d: Signal,
+}
+
+fn default_steps() -> usize {
+    2000
+}
+
+impl SimulationSpec {
+    /// Checks that the true initial state and every signal respect the model's bounds.
+    pub fn validate(&self, model: &Model, at: &str) -> Result<()> {
+        let b = &model.bounds;
+        if self.x0.len() != model.n() {
+            return Err(Error::invalid(format!("{at}.x0"), format!("has {} entries, expected {}", self.x0.len(), model.n())));
+        }
+        check_finite(&format!("{at}.x0"), &self.x0)?;
+        if !b.x0.contains(&self.x0) {
+            return Err(Error::invalid(format!("{at}.x0"), "lies outside bounds.x0: the observer's assumption would not hold"));
+        }
+        self.u.validate(&b.u, &format!("{at}.u"))?;
+        self.w.validate(&b.w, &format!("{at}.w"))?;
+        self.v.validate(&b.v, &format!("{at}.v"))?;
+        self.d.validate(&b.d, &format!("{at}.d"))
+    }
+}
+
+/// Time series of one simulated run.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Trace {
+    /// Time in seconds (step · ts).
+    pub time: Vec<f64>,
+    /// True state per step.
+    pub truth: Vec<Vec<f64>>,
+    /// Measured output per step.
+    pub measured: Vec<Vec<f64>>,
+    /// Observer interval per step.
+    pub lower: Vec<Vec<f64>>,
+    pub upper: Vec<Vec<f64>>,
+    /// Open-loop (L = 0, no measurement) interval per step.
+    pub open_lower: Vec<Vec<f64>>,
+    pub open_upper: Vec<Vec<f64>>,
+}
+
+/// Outcome of [`simulate`].
+#[derive(Debug, Clone, Serialize)]
+pub struct Simulation {
+    pub trace: Trace,
+    /// Steps × states where the truth left the observer interval (must be 0).
+    pub violations: usize,
+    /// Same for the open-loop comparison (must be 0).
+    pub open_violations: usize,
+    /// Mean over steps and states of the observer width.
+    pub mean_width: f64,
+    /// Mean over steps and states of the open-loop width.
+    pub open_mean_width: f64,
+    /// mean_width / open_mean_width.
+    pub mean_width_ratio: f64,
+}
+
+/// Counts entries of `x` outside [lower, upper].
+pub fn count_outside(x: &[f64], lower: &[f64], upper: &[f64]) -> usize {
+    x.iter().zip(lower.iter().zip(upper)).filter(|(v, (l, u))| *v < *l || *v > *u).count()
+}
+
+/// Runs the true plant with `spec`'s signals for `steps` steps, the observer with `gain`, and
+/// the open-loop propagation beside it.
+pub fn simulate(model: &Model, gain: &Gain, options: ObserverOptions, spec: &SimulationSpec, steps: usize) -> Result<Simulation> {
+    let mut observer = Observer::new(model, gain, options)?;
+    let mut open = Observer::new(model, gain, options)?;
+    let mut rng = Rng::new(spec.seed);
+    let (n, b) = (model.n(), &model.bounds);
+    let mut x = spec.x0.clone();
+    let mut trace = Trace::default();
+    let (mut violations, mut open_violations) = (0, 0);
+    let (mut width, mut open_width) = (0.0, 0.0);
+    for t in 0..steps {
+        let v = spec.v.sample(t, &b.v, &mut rng);
+        let u = spec.u.sample(t, &b.u, &mut rng);
+        let w = spec.w.sample(t, &b.w, &mut rng);
+        let d = spec.d.sample(t, &b.d, &mut rng);
+        let y: Vec<f64> = (0..model.p()).map(|i| (0..n).map(|j| model.c[(i, j)] * x[j]).sum::<f64>() + v[i]).collect();
+        let step = observer.step(&y, &b.u.lower, &b.u.upper)?;
+        let open_step = open.step_without_measurement(&b.u.lower, &b.u.upper)?;
+        violations += count_outside(&x, step.x_lower, step.x_upper);
+        open_violations += count_outside(&x, open_step.x_lower, open_step.x_upper);
+        width += step.x_lower.iter().zip(step.x_upper).map(|(l, u)| u - l).sum::<f64>();
+        open_width += open_step.x_lower.iter().zip(open_step.x_upper).map(|(l, u)| u - l).sum::<f64>();
+        trace.time.push(t as f64 * model.ts);
+        trace.truth.push(x.clone());
+        trace.measured.push(y.clone());
+        trace.lower.push(step.x_lower.to_vec());
+        trace.upper.push(step.x_upper.to_vec());
+        trace.open_lower.push(open_step.x_lower.to_vec());
+        trace.open_upper.push(open_step.x_upper.to_vec());
+        x = next_state(model, &x, &y, &u, &d, &w);
+    }
+    let count = (steps * n).max(1) as f64;
+    let (mean_width, open_mean_width) = (width / count, open_width / count);
+    Ok(Simulation {
+        trace,
+        violations,
+        open_violations,
+        mean_width,
+        open_mean_width,
+        mean_width_ratio: mean_width / open_mean_width,
+    })
+}
+
+/// The true next state x⁺ = A x + B clip(f(z)) + E d + w, z from the measured y and u.
+pub fn next_state(model: &Model, x: &[f64], y: &[f64], u: &[f64], d: &[f64], w: &[f64]) -> Vec<f64> {
+    let f = model.network_effect(y, u);
+    next_state_with_effect(model, x, &f, d, w)
+}
+
+/// x⁺ = A x + f + E d + w for a given network effect f (n).
+pub fn next_state_with_effect(model: &Model, x: &[f64], f: &[f64], d: &[f64], w: &[f64]) -> Vec<f64> {
+    let n = model.n();
+    (0..n)
+        .map(|i| {
+            let ax: f64 = (0..n).map(|j| model.a[(i, j)] * x[j]).sum();
+            let ed: f64 = (0..d.len()).map(|j| model.e[(i, j)] * d[j]).sum();
+            ax + f[i] + ed + w[i]
+        })
+        .collect()
+}

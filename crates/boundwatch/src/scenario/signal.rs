@@ -1,0 +1,115 @@
+//! Exogenous signals for simulations, each kept inside its bound box.
+
+use crate::error::{check_finite, Error, Result};
+use crate::system::BoxBounds;
+use serde::{Deserialize, Serialize};
+
+/// A small deterministic generator (SplitMix64): the same seed gives the same run everywhere.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Rng(seed ^ 0x9E37_79B9_7F4A_7C15)
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1].
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / ((1u64 << 53) - 1) as f64
+    }
+
+    /// Uniform in [lo, hi], never outside.
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        (lo + (hi - lo) * self.unit()).clamp(lo, hi)
+    }
+}
+
+/// A signal kept inside its box.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind", deny_unknown_fields)]
+pub enum Signal {
+    /// Independent uniform samples in the box each step.
+    #[default]
+    Uniform,
+    /// A random vertex of the box each step (the extreme case).
+    Vertices,
+    /// A constant value.
+    Constant { value: Vec<f64> },
+    /// offset + amplitude · sin(omega · t + phase), t the step index.
+    Sine {
+        amplitude: Vec<f64>,
+        omega: f64,
+        #[serde(default)]
+        phase: f64,
+        #[serde(default)]
+        offset: Vec<f64>,
+    },
+}
+
+impl Signal {
+    /// Checks the signal never leaves `bounds`.
+    pub fn validate(&self, bounds: &BoxBounds, at: &str) -> Result<()> {
+        let len = bounds.len();
+        let check_len = |key: &str, v: &[f64]| {
+            if v.len() != len {
+                Err(Error::invalid(format!("{at}.{key}"), format!("has {} entries, expected {len}", v.len())))
+            } else {
+                check_finite(&format!("{at}.{key}"), v)
+            }
+        };
+        match self {
+            Signal::Uniform | Signal::Vertices => Ok(()),
+            Signal::Constant { value } => {
+                check_len("value", value)?;
+                if !bounds.contains(value) {
+                    return Err(Error::invalid(format!("{at}.value"), "lies outside the bounds"));
+                }
+                Ok(())
+            }
+            Signal::Sine { amplitude, omega, phase, offset } => {
+                check_len("amplitude", amplitude)?;
+                if !offset.is_empty() {
+                    check_len("offset", offset)?;
+                }
+                check_finite(&format!("{at}.omega"), &[*omega, *phase])?;
+                for i in 0..len {
+                    let o = offset.get(i).copied().unwrap_or(0.0);
+                    let a = amplitude[i].abs();
+                    if o - a < bounds.lower[i] || o + a > bounds.upper[i] {
+                        return Err(Error::invalid(
+                            format!("{at}.amplitude[{i}]"),
+                            format!("the sine reaches [{}, {}], outside the bounds [{}, {}]", o - a, o + a, bounds.lower[i], bounds.upper[i]),
+                        ));
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// The value at step t (inside `bounds` once validated).
+    pub fn sample(&self, t: usize, bounds: &BoxBounds, rng: &mut Rng) -> Vec<f64> {
+        let len = bounds.len();
+        match self {
+            Signal::Uniform => (0..len).map(|i| rng.uniform(bounds.lower[i], bounds.upper[i])).collect(),
+            Signal::Vertices => (0..len)
+                .map(|i| if rng.next_u64() & 1 == 0 { bounds.lower[i] } else { bounds.upper[i] })
+                .collect(),
+            Signal::Constant { value } => value.clone(),
+            Signal::Sine { amplitude, omega, phase, offset } => (0..len)
+                .map(|i| {
+                    let o = offset.get(i).copied().unwrap_or(0.0);
+                    (o + amplitude[i] * (omega * t as f64 + phase).sin()).clamp(bounds.lower[i], bounds.upper[i])
+                })
+                .collect(),
+        }
+    }
+}

@@ -1,0 +1,376 @@
+//! The plant model (METHOD §1): x[t+1] = A x[t] + B f(z[t]) + E d[t] + w[t], y[t] = C x[t] + v[t].
+//!
+//! z[t] = H_y y[t] + H_u u[t] + h₀ is what the network reads; an optional clip saturates the
+//! network's output before the output matrix B. A [`Model`] is validated once and then
+//! immutable; everything downstream relies on its invariants (finite entries, matching sizes,
+//! lower ≤ upper for every bound, (A, C) observable).
+
+use crate::error::{check_box, check_finite, Error, Result};
+use crate::network::Network;
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// A box [lower, upper] (elementwise, lower ≤ upper).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BoxBounds {
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+}
+
+impl BoxBounds {
+    /// A validated box of length `len`; `at` names the field for errors.
+    pub fn new(lower: Vec<f64>, upper: Vec<f64>, len: usize, at: &str) -> Result<Self> {
+        check_box(at, &lower, &upper, len)?;
+        Ok(BoxBounds { lower, upper })
+    }
+
+    /// The box [−r, r]ⁿ.
+    pub fn symmetric(radius: f64, len: usize) -> Self {
+        BoxBounds { lower: vec![-radius; len], upper: vec![radius; len] }
+    }
+
+    /// The degenerate box {point}.
+    pub fn point(point: &[f64]) -> Self {
+        BoxBounds { lower: point.to_vec(), upper: point.to_vec() }
+    }
+
+    pub fn len(&self) -> usize {
+        self.lower.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.lower.is_empty()
+    }
+
+    /// True when `x` lies in the box.
+    pub fn contains(&self, x: &[f64]) -> bool {
+        x.iter().zip(self.lower.iter().zip(&self.upper)).all(|(v, (l, u))| l <= v && v <= u)
+    }
+}
+
+/// Where the network's input interval comes from at run time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NetworkInput {
+    /// From the state interval: y ∈ C⁺x̲ − C⁻x̄ + v̲ .. C⁺x̄ − C⁻x̲ + v̄ (the paper's construction).
+    #[default]
+    StateInterval,
+    /// From the measured y[t] itself (a controller reads it): only u is uncertain. Tighter.
+    Measurement,
+}
+
+/// How the network enters the plant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coupling {
+    pub network: Network,
+    /// H_y (k × p): network input from the measurement.
+    pub input_from_y: DMatrix<f64>,
+    /// H_u (k × m): network input from the known input u.
+    pub input_from_u: DMatrix<f64>,
+    /// h₀ (k): constant network input offset.
+    pub input_offset: Vec<f64>,
+    /// B (n × outputs): how the (clipped) network output drives the state.
+    pub output_matrix: DMatrix<f64>,
+    /// Saturation of the network output, [lower, upper] on every output.
+    pub output_clip: Option<(f64, f64)>,
+    pub source: NetworkInput,
+}
+
+/// Assumption 1: known bounds on x[0], u, w, v and the exogenous disturbance d.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bounds {
+    pub x0: BoxBounds,
+    pub u: BoxBounds,
+    pub w: BoxBounds,
+    pub v: BoxBounds,
+    /// d[t] ∈ [d̲, d̄], entering through E (empty when there is no such input).
+    pub d: BoxBounds,
+}
+
+/// A validated discrete-time plant with its network and bounds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub a: DMatrix<f64>,
+    pub c: DMatrix<f64>,
+    /// E (n × q): exogenous disturbance input (q = 0 when absent).
+    pub e: DMatrix<f64>,
+    /// Sampling time in seconds (1 when the model was given in discrete time without one).
+    pub ts: f64,
+    pub coupling: Coupling,
+    pub bounds: Bounds,
+}
+
+impl Model {
+    /// Validates and builds a model. `at` prefixes the key paths in errors.
+    pub fn new(a: DMatrix<f64>, c: DMatrix<f64>, e: DMatrix<f64>, ts: f64, coupling: Coupling, bounds: Bounds) -> Result<Self> {
+        let n = a.nrows();
+        if n == 0 || a.ncols() != n {
+            return Err(Error::invalid("plant.a", format!("must be square and non-empty, got {}×{}", a.nrows(), a.ncols())));
+        }
+        if c.ncols() != n || c.nrows() == 0 {
+            return Err(Error::invalid("plant.c", format!("must be p×{n} with p ≥ 1, got {}×{}", c.nrows(), c.ncols())));
+        }
+        if e.nrows() != n && e.ncols() > 0 {
+            return Err(Error::invalid("plant.e", format!("must have {n} rows, got {}", e.nrows())));
+        }
+        if !(ts.is_finite() && ts > 0.0) {
+            return Err(Error::invalid("plant.ts", format!("must be finite and > 0, got {ts}")));
+        }
+        check_matrix("plant.a", &a)?;
+        check_matrix("plant.c", &c)?;
+        check_matrix("plant.e", &e)?;
+        let p = c.nrows();
+        let cp = &coupling;
+        let k = cp.network.inputs();
+        let m = cp.input_from_u.ncols();
+        if cp.input_from_y.nrows() != k || cp.input_from_y.ncols() != p {
+            return Err(Error::invalid(
+                "network.input.from_y",
+                format!("must be {k}×{p} (network inputs × outputs y), got {}×{}", cp.input_from_y.nrows(), cp.input_from_y.ncols()),
+            ));
+        }
+        if cp.input_from_u.nrows() != k {
+            return Err(Error::invalid(
+                "network.input.from_u",
+                format!("must have {k} rows (network inputs), got {}", cp.input_from_u.nrows()),
+            ));
+        }
+        if cp.input_offset.len() != k {
+            return Err(Error::invalid("network.input.offset", format!("has {} entries, expected {k}", cp.input_offset.len())));
+        }
+        let outs = cp.network.outputs();
+        if cp.output_matrix.nrows() != n || cp.output_matrix.ncols() != outs {
+            return Err(Error::invalid(
+                "network.output_matrix",
+                format!("must be {n}×{outs} (states × network outputs), got {}×{}", cp.output_matrix.nrows(), cp.output_matrix.ncols()),
+            ));
+        }
+        check_matrix("network.input.from_y", &cp.input_from_y)?;
+        check_matrix("network.input.from_u", &cp.input_from_u)?;
+        check_matrix("network.output_matrix", &cp.output_matrix)?;
+        check_finite("network.input.offset", &cp.input_offset)?;
+        if let Some((lo, hi)) = cp.output_clip {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(Error::invalid("network.clip", format!("needs finite lower ≤ upper, got [{lo}, {hi}]")));
+            }
+        }
+        let b = &bounds;
+        check_box("bounds.x0", &b.x0.lower, &b.x0.upper, n)?;
+        check_box("bounds.u", &b.u.lower, &b.u.upper, m)?;
+        check_box("bounds.w", &b.w.lower, &b.w.upper, n)?;
+        check_box("bounds.v", &b.v.lower, &b.v.upper, p)?;
+        check_box("bounds.d", &b.d.lower, &b.d.upper, e.ncols())?;
+        let rank = observability_rank(&a, &c);
+        if rank < n {
+            return Err(Error::invalid(
+                "plant",
+                format!("(A, C) is not observable: the observability matrix has rank {rank} < n = {n}"),
+            ));
+        }
+        Ok(Model { a, c, e, ts, coupling, bounds })
+    }
+
+    /// State dimension n.
+    pub fn n(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// Output dimension p.
+    pub fn p(&self) -> usize {
+        self.c.nrows()
+    }
+
+    /// Input dimension m.
+    pub fn m(&self) -> usize {
+        self.coupling.input_from_u.ncols()
+    }
+
+    /// The total disturbance box: w + E d, computed soundly.
+    pub fn disturbance_box(&self) -> BoxBounds {
+        let n = self.n();
+        let q = self.e.ncols();
+        let mut w = self.bounds.w.clone();
+        if q > 0 {
+            let map = crate::interval::SoundAffine::new(n, q, &row_major(&self.e), &vec![0.0; n]);
+            let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
+            map.apply(&self.bounds.d.lower, &self.bounds.d.upper, &mut lo, &mut hi);
+            for i in 0..n {
+                w.lower[i] = crate::interval::widen_down(w.lower[i] + lo[i], (w.lower[i].abs() + lo[i].abs()) * f64::EPSILON);
+                w.upper[i] = crate::interval::widen_up(w.upper[i] + hi[i], (w.upper[i].abs() + hi[i].abs()) * f64::EPSILON);
+            }
+        }
+        w
+    }
+
+    /// The network input z = H_y y + H_u u + h₀ (plain floating point).
+    pub fn network_input(&self, y: &[f64], u: &[f64]) -> Vec<f64> {
+        let cp = &self.coupling;
+        (0..cp.network.inputs())
+            .map(|i| {
+                let from_y: f64 = (0..self.p()).map(|j| cp.input_from_y[(i, j)] * y[j]).sum();
+                let from_u: f64 = (0..self.m()).map(|j| cp.input_from_u[(i, j)] * u[j]).sum();
+                from_y + from_u + cp.input_offset[i]
+            })
+            .collect()
+    }
+
+    /// The network's raw output at the current measurement and input, after the clip.
+    pub fn network_output(&self, y: &[f64], u: &[f64]) -> Vec<f64> {
+        let mut out = self.coupling.network.eval(&self.network_input(y, u));
+        if let Some((lo, hi)) = self.coupling.output_clip {
+            out.iter_mut().for_each(|v| *v = v.clamp(lo, hi));
+        }
+        out
+    }
+
+    /// B·clip(f(z)): the network's effect on the next state (the simulated truth).
+    pub fn network_effect(&self, y: &[f64], u: &[f64]) -> Vec<f64> {
+        let out = self.network_output(y, u);
+        let b = &self.coupling.output_matrix;
+        (0..self.n()).map(|i| (0..out.len()).map(|j| b[(i, j)] * out[j]).sum()).collect()
+    }
+
+    /// The chain whose bounds the observer needs, as one network with input
+    /// [y; u] (`Measurement`) or [x; v; u] (`StateInterval`) and output B·clip(f(z)) (n).
+    ///
+    /// All added layers are exact linear maps, folded into their neighbours when bounded.
+    pub fn plant_network(&self, source: NetworkInput) -> Result<Network> {
+        let (n, p, m) = (self.n(), self.p(), self.m());
+        let cp = &self.coupling;
+        let k = cp.network.inputs();
+        // input map [H_y | H_u] over [y; u]
+        let mut h = vec![0.0; k * (p + m)];
+        for i in 0..k {
+            for j in 0..p {
+                h[i * (p + m) + j] = cp.input_from_y[(i, j)];
+            }
+            for j in 0..m {
+                h[i * (p + m) + p + j] = cp.input_from_u[(i, j)];
+            }
+        }
+        let mut net = cp.network.with_input_map(&h, p + m, &cp.input_offset)?;
+        if source == NetworkInput::StateInterval {
+            // [y; u] = [C I 0; 0 0 I] [x; v; u]
+            let cols = n + p + m;
+            let mut s = vec![0.0; (p + m) * cols];
+            for i in 0..p {
+                for j in 0..n {
+                    s[i * cols + j] = self.c[(i, j)];
+                }
+                s[i * cols + n + i] = 1.0;
+            }
+            for i in 0..m {
+                s[(p + i) * cols + n + p + i] = 1.0;
+            }
+            net = net.with_input_map(&s, cols, &vec![0.0; p + m])?;
+        }
+        if let Some((lo, hi)) = cp.output_clip {
+            net = net.with_output_clip(lo, hi)?;
+        }
+        net.with_output_matrix(&row_major(&cp.output_matrix), n)
+    }
+}
+
+/// Zero-order-hold discretisation of ẋ = A_c x + B_c u: returns (A, B) = (e^{A_c Ts}, ∫₀^Ts e^{A_c s} ds B_c).
+pub fn zoh(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+    let n = ac.nrows();
+    if ac.ncols() != n || n == 0 {
+        return Err(Error::invalid("plant.continuous.a", "must be square and non-empty"));
+    }
+    if bc.nrows() != n {
+        return Err(Error::invalid("plant.continuous.b", format!("must have {n} rows, got {}", bc.nrows())));
+    }
+    if !(ts.is_finite() && ts > 0.0) {
+        return Err(Error::invalid("plant.ts", format!("must be finite and > 0, got {ts}")));
+    }
+    check_matrix("plant.continuous.a", ac)?;
+    check_matrix("plant.continuous.b", bc)?;
+    let m = bc.ncols();
+    let mut aug = DMatrix::zeros(n + m, n + m);
+    aug.view_mut((0, 0), (n, n)).copy_from(&(ac * ts));
+    aug.view_mut((0, n), (n, m)).copy_from(&(bc * ts));
+    let ex = aug.exp();
+    if ex.iter().any(|v| !v.is_finite()) {
+        return Err(Error::invalid("plant.continuous", "the matrix exponential overflowed; check A_c and ts"));
+    }
+    Ok((ex.view((0, 0), (n, n)).into_owned(), ex.view((0, n), (n, m)).into_owned()))
+}
+
+/// Rank of [C; CA; …; CA^{n−1}] (numerical, by SVD with a relative tolerance).
+pub fn observability_rank(a: &DMatrix<f64>, c: &DMatrix<f64>) -> usize {
+    let n = a.nrows();
+    let p = c.nrows();
+    let mut obs = DMatrix::zeros(n * p, n);
+    let mut block = c.clone();
+    for k in 0..n {
+        obs.view_mut((k * p, 0), (p, n)).copy_from(&block);
+        block = &block * a;
+    }
+    let sv = obs.singular_values();
+    let max = sv.iter().cloned().fold(0.0, f64::max);
+    let tol = max * (n * p) as f64 * f64::EPSILON * 16.0;
+    sv.iter().filter(|s| **s > tol).count()
+}
+
+/// Checks every entry of a matrix is finite.
+pub fn check_matrix(at: &str, m: &DMatrix<f64>) -> Result<()> {
+    for r in 0..m.nrows() {
+        for c in 0..m.ncols() {
+            if !m[(r, c)].is_finite() {
+                return Err(Error::invalid(format!("{at}[{r}][{c}]"), format!("must be finite, got {}", m[(r, c)])));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Row-major copy of a matrix (the layout of the run-time kernels).
+pub fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
+    let mut out = Vec::with_capacity(m.len());
+    for r in 0..m.nrows() {
+        for c in 0..m.ncols() {
+            out.push(m[(r, c)]);
+        }
+    }
+    out
+}
+
+/// A matrix from rows, validated to be rectangular; `at` names the field.
+pub fn matrix_from_rows(at: &str, rows: &[Vec<f64>]) -> Result<DMatrix<f64>> {
+    let cols = rows.first().map(|r| r.len()).unwrap_or(0);
+    if let Some(i) = rows.iter().position(|r| r.len() != cols) {
+        return Err(Error::invalid(format!("{at}[{i}]"), format!("has {} entries, expected {cols} like row 0", rows[i].len())));
+    }
+    let m = DMatrix::from_fn(rows.len(), cols, |r, c| rows[r][c]);
+    check_matrix(at, &m)?;
+    Ok(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zoh_of_double_integrator() {
+        let ac = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+        let bc = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+        let (a, b) = zoh(&ac, &bc, 0.1).unwrap();
+        assert!((a[(0, 1)] - 0.1).abs() < 1e-14 && (a[(0, 0)] - 1.0).abs() < 1e-14);
+        assert!((b[(0, 0)] - 0.005).abs() < 1e-14 && (b[(1, 0)] - 0.1).abs() < 1e-14);
+    }
+
+    #[test]
+    fn unobservable_pair_is_rejected_by_rank() {
+        let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 0.5]);
+        let c = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
+        assert_eq!(observability_rank(&a, &c), 1);
+        let c2 = DMatrix::from_row_slice(1, 2, &[1.0, 1.0]);
+        assert_eq!(observability_rank(&a, &c2), 2);
+    }
+
+    #[test]
+    fn ragged_rows_are_named() {
+        let e = matrix_from_rows("plant.a", &[vec![1.0, 2.0], vec![3.0]]).unwrap_err();
+        assert_eq!(e.to_string(), "plant.a[1]: has 1 entries, expected 2 like row 0");
+    }
+}
