@@ -1,1 +1,151 @@
-fn main(){}
+//! The `boundwatch` command: a thin layer over the library.
+
+mod demo;
+mod numerical;
+mod plot;
+mod report;
+
+use boundwatch::bounds::{compute_bounds, BoundMethod};
+use boundwatch::design::{design, GainReport};
+use boundwatch::io::{load_network, SystemFile};
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "boundwatch", version, about = "Sound interval observers and run-time monitors for neural-network-enabled control systems")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Design (or verify) the observer gain of a system file and print it.
+    Design {
+        /// System file (TOML).
+        file: PathBuf,
+        /// Replace the file's network.
+        #[arg(long)]
+        network: Option<PathBuf>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Simulate the system file's [simulation] with the observer and the open-loop comparison.
+    Simulate {
+        file: PathBuf,
+        #[arg(long)]
+        network: Option<PathBuf>,
+        /// Number of steps (default: the file's simulation.steps).
+        #[arg(long)]
+        steps: Option<usize>,
+        /// Output folder for CSV, figures and summary.
+        #[arg(long, default_value = "boundwatch-sim")]
+        out: PathBuf,
+    },
+    /// Sound output bounds of a network over an input box.
+    Bounds {
+        /// Network file (.json).
+        network: PathBuf,
+        /// Lower corner, comma-separated.
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        lower: Vec<f64>,
+        /// Upper corner, comma-separated.
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        upper: Vec<f64>,
+        /// Bound method.
+        #[arg(long, default_value = "ibp")]
+        method: String,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run every paper experiment and write the report.
+    Demo {
+        /// Output folder.
+        #[arg(long, default_value = "boundwatch-demo")]
+        out: PathBuf,
+        /// Also run the ACC case study with this controller network (for example the paper's).
+        #[arg(long)]
+        controller: Option<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Design { file, network, json } => cmd_design(&file, network.as_deref(), json),
+        Command::Simulate { file, network, steps, out } => numerical::cmd_simulate(&file, network.as_deref(), steps, &out),
+        Command::Bounds { network, lower, upper, method, json } => cmd_bounds(&network, &lower, &upper, &method, json),
+        Command::Demo { out, controller } => demo::run(&out, controller.as_deref()),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Errors of the CLI: the library's, or a message of its own.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error(transparent)]
+    Lib(#[from] boundwatch::Error),
+    #[error("{0}")]
+    Msg(String),
+}
+
+pub type CliResult = Result<ExitCode, CliError>;
+
+/// Writes `text` to `path`, naming the path on failure.
+pub fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
+    std::fs::write(path, text).map_err(|e| CliError::Msg(format!("{}: {e}", path.display())))
+}
+
+/// Creates the output folder.
+pub fn make_dir(path: &Path) -> Result<(), CliError> {
+    std::fs::create_dir_all(path).map_err(|e| CliError::Msg(format!("{}: {e}", path.display())))
+}
+
+fn cmd_design(file: &Path, network: Option<&Path>, json: bool) -> CliResult {
+    let spec = SystemFile::load(file, network)?;
+    let gain = design(&spec.model, &spec.design)?;
+    let report = GainReport::from(&gain);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| CliError::Msg(e.to_string()))?);
+    } else {
+        println!("{}", if spec.name.is_empty() { file.display().to_string() } else { spec.name.clone() });
+        println!("gain L (n×p):");
+        for row in &report.gain {
+            println!("  {}", row.iter().map(|v| format!("{v:>10.5}")).collect::<Vec<_>>().join(" "));
+        }
+        if let Some(rho) = report.rho {
+            println!("rho = {rho:.5}   (H∞ gain ≤ √ρ = {:.5})", rho.sqrt());
+        }
+        println!("spectral radius of |A − LC| = {:.6}", report.spectral_radius);
+        println!("spectral radius with the network coupling = {:.6}", report.coupled_spectral_radius);
+        println!("min entry of A − LC = {:.3e}", report.min_ao);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_bounds(network: &Path, lower: &[f64], upper: &[f64], method: &str, json: bool) -> CliResult {
+    let net = load_network(network)?;
+    let method = BoundMethod::from_name(method, "--method")?;
+    let (lo, hi) = compute_bounds(&net, lower, upper, method).map_err(|e| match e {
+        boundwatch::Error::Invalid { at, problem } => {
+            CliError::Msg(format!("--lower/--upper ({at}): {problem}"))
+        }
+        other => CliError::Lib(other),
+    })?;
+    if json {
+        println!("{}", serde_json::json!({"lower": lo, "upper": hi}));
+    } else {
+        for (i, (l, u)) in lo.iter().zip(&hi).enumerate() {
+            println!("output {i}: [{l:.9}, {u:.9}]");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

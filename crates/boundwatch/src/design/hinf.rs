@@ -21,13 +21,17 @@ use nalgebra::DMatrix;
 pub struct HinfSettings {
     /// Margin ε for the strict LMI (9c): the matrix must be ⪰ ε I. Default 1e-7.
     pub margin: f64,
+    /// Margin for (9b): P A − G C ≥ this margin on every entry that the gain can change
+    /// (column j of C non-zero), so that the solver's tolerance cannot leave A − L C with
+    /// negative round-off. Default 1e-7.
+    pub nonnegativity_margin: f64,
     /// Interior-point iteration limit. Default 200.
     pub max_iter: u32,
 }
 
 impl Default for HinfSettings {
     fn default() -> Self {
-        HinfSettings { margin: 1e-7, max_iter: 200 }
+        HinfSettings { margin: 1e-7, nonnegativity_margin: 1e-7, max_iter: 200 }
     }
 }
 
@@ -84,6 +88,12 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     if !(settings.margin.is_finite() && settings.margin >= 0.0) {
         return Err(Error::invalid("design.margin", format!("must be finite and ≥ 0, got {}", settings.margin)));
     }
+    if !(settings.nonnegativity_margin.is_finite() && settings.nonnegativity_margin >= 0.0) {
+        return Err(Error::invalid(
+            "design.nonnegativity_margin",
+            format!("must be finite and ≥ 0, got {}", settings.nonnegativity_margin),
+        ));
+    }
     // keep the pure-Rust LAPACK routines in the link
     std::hint::black_box(boundwatch_lapack::link());
     let (n, p) = (model.n(), model.p());
@@ -116,7 +126,8 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     for i in 0..n {
         for j in 0..n {
             add_x(&mut t, row, i, j, -1.0);
-            b.push(0.0);
+            let adjustable = (0..p).any(|k| c[(k, j)] != 0.0);
+            b.push(if adjustable { -settings.nonnegativity_margin } else { 0.0 });
             row += 1;
         }
     }

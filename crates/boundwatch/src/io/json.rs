@@ -1,7 +1,8 @@
 //! The project's JSON weights format:
 //! `{"layers": [{"weights": [[..]..], "bias": [..], "activation": "tanh"}, ..]}`,
 //! weights row-major (outputs × inputs). `leaky_relu` takes `"slope"`, `clip` takes
-//! `"lower"` and `"upper"`.
+//! `"lower"` and `"upper"`. Optional metadata keys: `description`, `inputs` and `outputs`
+//! (names), `training_input_range`, `training_output_range`.
 
 use crate::error::{Error, Result};
 use crate::network::{Activation, Layer, Network};
@@ -11,6 +12,17 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields)]
 struct JsonNetwork {
     layers: Vec<JsonLayer>,
+    /// Optional metadata, kept out of the way of the weights.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    description: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    inputs: Option<Vec<String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    outputs: Option<Vec<String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    training_input_range: Option<serde_json::Value>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    training_output_range: Option<serde_json::Value>,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -86,5 +98,13 @@ pub fn to_json(network: &Network) -> String {
             }
         })
         .collect();
-    serde_json::to_string_pretty(&JsonNetwork { layers }).unwrap_or_default()
+    let doc = JsonNetwork {
+        layers,
+        description: None,
+        inputs: None,
+        outputs: None,
+        training_input_range: None,
+        training_output_range: None,
+    };
+    serde_json::to_string_pretty(&doc).unwrap_or_default()
 }

@@ -120,6 +120,7 @@ enum RawMethod {
 struct RawDesign {
     method: RawMethod,
     margin: Option<f64>,
+    nonnegativity_margin: Option<f64>,
     gain: Option<Vec<Vec<f64>>>,
 }
 
@@ -149,6 +150,7 @@ impl SystemFile {
         let shown = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(&shown, e))?;
         let dir = path.parent().unwrap_or(Path::new("."));
+        let network = network.map(load_network).transpose()?;
         Self::parse(&text, &shown, dir, network)
     }
 
@@ -157,7 +159,13 @@ impl SystemFile {
         Self::parse(text, "system file", dir, None)
     }
 
-    fn parse(text: &str, shown: &str, dir: &Path, network_override: Option<&Path>) -> Result<SystemFile> {
+    /// Parses system-file text named `shown` with an already loaded network (which replaces
+    /// the file's `network.file`).
+    pub fn from_parts(text: &str, shown: &str, network: Network) -> Result<SystemFile> {
+        Self::parse(text, shown, Path::new("."), Some(network))
+    }
+
+    fn parse(text: &str, shown: &str, dir: &Path, network_override: Option<Network>) -> Result<SystemFile> {
         let raw: RawFile = toml::from_str(text).map_err(|e| Error::parse(shown, e.to_string().trim_end().to_string()))?;
         let at = |key: &str| format!("{shown}: {key}");
         let rows = |key: &str, r: &[Vec<f64>]| matrix_from_rows(&at(key), r);
@@ -210,7 +218,7 @@ impl SystemFile {
         // network
         let rn = &raw.network;
         let network = match (network_override, &rn.file) {
-            (Some(path), _) => load_network(path)?,
+            (Some(net), _) => net,
             (None, Some(file)) => load_network(&dir.join(file))?,
             (None, None) => return Err(Error::invalid(at("network.file"), "missing (or pass --network PATH)")),
         };
@@ -284,9 +292,15 @@ impl SystemFile {
                     if let Some(m) = d.margin {
                         s.margin = m;
                     }
+                    if let Some(m) = d.nonnegativity_margin {
+                        s.nonnegativity_margin = m;
+                    }
                     DesignMethod::Hinf(s)
                 }
                 RawMethod::Fixed => {
+                    if d.margin.is_some() || d.nonnegativity_margin.is_some() {
+                        return Err(Error::invalid(at("design"), "margins are only used with method = \"hinf\""));
+                    }
                     let g = d.gain.as_ref().ok_or_else(|| Error::invalid(at("design.gain"), "is required with method = \"fixed\""))?;
                     DesignMethod::Fixed(rows("design.gain", g)?)
                 }

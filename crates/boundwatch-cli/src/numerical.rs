@@ -1,0 +1,109 @@
+//! `simulate` and the numerical example of the demo: CSV, Figure 1, summary.
+
+use crate::plot::{self, Figure, Panel, Series};
+use crate::{make_dir, write_file, CliError, CliResult};
+use boundwatch::design::{design, Gain};
+use boundwatch::io::SystemFile;
+use boundwatch::scenario::{simulate, Simulation};
+use std::fmt::Write as _;
+use std::path::Path;
+use std::process::ExitCode;
+
+/// The result of one simulated system file, for the report.
+pub struct Outcome {
+    pub spec: SystemFile,
+    pub gain: Gain,
+    pub sim: Simulation,
+    pub svg: String,
+}
+
+/// Designs, simulates `steps` steps and writes `<prefix>.csv`, `<prefix>.svg/.png` into `out`.
+pub fn run(spec: SystemFile, steps: Option<usize>, out: &Path, prefix: &str, title: &str) -> Result<Outcome, CliError> {
+    let sim_spec = spec
+        .simulation
+        .clone()
+        .ok_or_else(|| CliError::Msg("the system file has no [simulation] section".into()))?;
+    let steps = steps.unwrap_or(sim_spec.steps);
+    let gain = design(&spec.model, &spec.design)?;
+    let sim = simulate(&spec.model, &gain, spec.options, &sim_spec, steps)?;
+    make_dir(out)?;
+    write_file(&out.join(format!("{prefix}.csv")), &csv(&spec, &sim))?;
+    let fig = figure(&spec, &sim, title);
+    let svg = plot::write(&fig, &out.join(prefix)).map_err(CliError::Msg)?;
+    Ok(Outcome { spec, gain, sim, svg })
+}
+
+fn csv(spec: &SystemFile, sim: &Simulation) -> String {
+    let mut s = String::from("t");
+    for name in &spec.state_names {
+        let _ = write!(s, ",{name},{name}_lower,{name}_upper,{name}_open_lower,{name}_open_upper");
+    }
+    s.push('\n');
+    let tr = &sim.trace;
+    for k in 0..tr.time.len() {
+        let _ = write!(s, "{}", tr.time[k]);
+        for i in 0..spec.state_names.len() {
+            let _ = write!(s, ",{},{},{},{},{}", tr.truth[k][i], tr.lower[k][i], tr.upper[k][i], tr.open_lower[k][i], tr.open_upper[k][i]);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn figure(spec: &SystemFile, sim: &Simulation, title: &str) -> Figure {
+    let tr = &sim.trace;
+    let col = |v: &Vec<Vec<f64>>, i: usize| v.iter().map(|r| r[i]).collect::<Vec<f64>>();
+    let panels = spec
+        .state_names
+        .iter()
+        .enumerate()
+        .map(|(i, name)| Panel {
+            title: format!("{name}: true state and sound intervals"),
+            y_label: format!("{name} (state units)"),
+            time: tr.time.clone(),
+            series: vec![
+                Series::Band { name: "open loop (L = 0)".into(), lower: col(&tr.open_lower, i), upper: col(&tr.open_upper, i), color: plot::COMPARISON, fill: 0.15 },
+                Series::Band { name: "interval observer".into(), lower: col(&tr.lower, i), upper: col(&tr.upper, i), color: plot::OBSERVER, fill: 0.35 },
+                Series::Line { name: "true state".into(), values: col(&tr.truth, i), color: plot::TRUTH, width: 1 },
+            ],
+            y_range: None,
+        })
+        .collect();
+    Figure { title: title.to_string(), panels }
+}
+
+/// Prints the design and simulation numbers.
+pub fn print_summary(o: &Outcome) {
+    if let Some(rho) = o.gain.rho {
+        println!("  design: rho = {rho:.5}, spectral radius |A − LC| = {:.3e}, with network coupling = {:.4}", o.gain.spectral_radius, o.gain.coupled_spectral_radius);
+    }
+    println!(
+        "  simulation: {} steps, {} containment violations (open loop: {}), mean width {:.4} vs open loop {:.4} (ratio {:.4})",
+        o.sim.trace.time.len(),
+        o.sim.violations,
+        o.sim.open_violations,
+        o.sim.mean_width,
+        o.sim.open_mean_width,
+        o.sim.mean_width_ratio
+    );
+}
+
+pub fn cmd_simulate(file: &Path, network: Option<&Path>, steps: Option<usize>, out: &Path) -> CliResult {
+    let spec = SystemFile::load(file, network)?;
+    let title = if spec.name.is_empty() { file.display().to_string() } else { spec.name.clone() };
+    let o = run(spec, steps, out, "simulation", &title)?;
+    let summary = serde_json::json!({
+        "violations": o.sim.violations,
+        "open_loop_violations": o.sim.open_violations,
+        "mean_width": o.sim.mean_width,
+        "open_loop_mean_width": o.sim.open_mean_width,
+        "mean_width_ratio_vs_open_loop": o.sim.mean_width_ratio,
+        "rho": o.gain.rho,
+        "spectral_radius": o.gain.spectral_radius,
+    });
+    write_file(&out.join("summary.json"), &format!("{summary:#}\n"))?;
+    println!("{title}");
+    print_summary(&o);
+    println!("  wrote {}/simulation.csv, simulation.svg, simulation.png, summary.json", out.display());
+    Ok(if o.sim.violations == 0 && o.sim.open_violations == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}

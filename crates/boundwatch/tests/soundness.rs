@@ -1,0 +1,211 @@
+//! Property tests of every soundness claim: network bounds against dense sampling, and the
+//! observer on random systems, random networks and random disturbances (uniform and at the
+//! vertices of their boxes), over more than 10⁵ steps in total.
+
+use boundwatch::bounds::{compute_bounds, BoundMethod};
+use boundwatch::design::{spectral_radius, Gain};
+use boundwatch::network::{Activation, Layer, Network};
+use boundwatch::observer::{Observer, ObserverOptions};
+use boundwatch::scenario::{next_state, Rng};
+use boundwatch::system::{observability_rank, BoxBounds, Bounds, Coupling, Model, NetworkInput};
+use nalgebra::DMatrix;
+use proptest::prelude::*;
+use proptest::test_runner::TestCaseError;
+
+fn activation(rng: &mut Rng) -> Activation {
+    match rng.next_u64() % 7 {
+        0 => Activation::Relu,
+        1 => Activation::Tanh,
+        2 => Activation::Sigmoid,
+        3 => Activation::LeakyRelu { slope: rng.uniform(0.01, 0.5) },
+        4 => Activation::Clip { lower: -rng.uniform(0.0, 2.0), upper: rng.uniform(0.0, 2.0) },
+        5 => Activation::Linear,
+        _ => Activation::Tanh,
+    }
+}
+
+/// A random network with `inputs` inputs and `outputs` outputs, weights in [−scale, scale].
+fn random_network(rng: &mut Rng, inputs: usize, outputs: usize, scale: f64) -> Network {
+    let depth = 1 + (rng.next_u64() % 3) as usize;
+    let mut layers = Vec::new();
+    let mut width_in = inputs;
+    for k in 0..depth {
+        let last = k + 1 == depth;
+        let width = if last { outputs } else { 1 + (rng.next_u64() % 8) as usize };
+        let w = (0..width * width_in).map(|_| rng.uniform(-scale, scale)).collect();
+        let b = (0..width).map(|_| rng.uniform(-scale, scale)).collect();
+        let act = if last && rng.next_u64() % 2 == 0 { Activation::Linear } else { activation(rng) };
+        layers.push(Layer::new(w, b, width_in, act, "layer").unwrap());
+        width_in = width;
+    }
+    Network::new(layers).unwrap()
+}
+
+/// A random box; a fifth of its entries are degenerate (radius `min_radius`).
+fn random_box(rng: &mut Rng, len: usize, centre: f64, radius: f64, min_radius: f64) -> BoxBounds {
+    let mut lower = Vec::with_capacity(len);
+    let mut upper = Vec::with_capacity(len);
+    for _ in 0..len {
+        let c = rng.uniform(-centre, centre);
+        // sometimes degenerate (a known value)
+        let r = if rng.next_u64() % 5 == 0 { min_radius } else { rng.uniform(min_radius, radius) };
+        lower.push(c - r);
+        upper.push(c + r);
+    }
+    BoxBounds { lower, upper }
+}
+
+/// A point of the box: uniform, or at a vertex. The simulated truth is computed in floating
+/// point, whose rounding acts like extra disturbance; vertices are taken 10⁻⁷ of the width
+/// inside the box so that this rounding (≈ 10⁻¹⁶) does not push the effective disturbance out.
+fn sample_in(rng: &mut Rng, b: &BoxBounds, vertices: bool) -> Vec<f64> {
+    (0..b.len())
+        .map(|i| {
+            if vertices {
+                let inset = 1e-7 * (b.upper[i] - b.lower[i]);
+                if rng.next_u64() & 1 == 0 {
+                    b.lower[i] + inset
+                } else {
+                    b.upper[i] - inset
+                }
+            } else {
+                rng.uniform(b.lower[i], b.upper[i])
+            }
+        })
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// IBP contains f(z) for every sampled z in the box, vertices included.
+    #[test]
+    fn ibp_contains_every_sample(seed in any::<u64>()) {
+        let mut rng = Rng::new(seed);
+        let inputs = 1 + (rng.next_u64() % 5) as usize;
+        let outputs = 1 + (rng.next_u64() % 3) as usize;
+        let net = random_network(&mut rng, inputs, outputs, 2.0);
+        let b = random_box(&mut rng, inputs, 3.0, 2.0, 0.0);
+        let (lo, hi) = compute_bounds(&net, &b.lower, &b.upper, BoundMethod::Ibp).unwrap();
+        for s in 0..400 {
+            let z = sample_in(&mut rng, &b, s % 2 == 0);
+            let f = net.eval(&z);
+            for i in 0..outputs {
+                prop_assert!(lo[i] <= f[i] && f[i] <= hi[i], "output {i}: {} not in [{}, {}]", f[i], lo[i], hi[i]);
+            }
+        }
+    }
+}
+
+/// A random plant with a valid gain: Ao ≥ 0 with ρ(Ao) < 1, A = Ao + L C.
+struct Case {
+    model: Model,
+    gain: Gain,
+    vertices: bool,
+    refine: bool,
+}
+
+fn random_case(seed: u64) -> Option<Case> {
+    let mut rng = Rng::new(seed);
+    let n = 1 + (rng.next_u64() % 5) as usize;
+    let p = 1 + (rng.next_u64() % n as u64) as usize;
+    let m = (rng.next_u64() % 3) as usize;
+    let q = (rng.next_u64() % 2) as usize;
+    let mut ao = DMatrix::from_fn(n, n, |_, _| rng.uniform(0.01, 1.0));
+    let target = rng.uniform(0.2, 0.9);
+    ao *= target / spectral_radius(&ao);
+    let c = if rng.next_u64() % 3 == 0 {
+        DMatrix::from_fn(p, n, |i, j| if i == j { 1.0 } else { 0.0 })
+    } else {
+        DMatrix::from_fn(p, n, |_, _| rng.uniform(-1.0, 1.0))
+    };
+    let l = DMatrix::from_fn(n, p, |_, _| rng.uniform(-0.4, 0.4));
+    let a = &ao + &l * &c;
+    if spectral_radius(&a) >= 0.98 || observability_rank(&a, &c) < n {
+        return None;
+    }
+    let outs = 1 + (rng.next_u64() % 3) as usize;
+    let k = p + m;
+    let network = random_network(&mut rng, k, outs, 0.6);
+    let source = if rng.next_u64() % 2 == 0 { NetworkInput::Measurement } else { NetworkInput::StateInterval };
+    let clip = (rng.next_u64() % 3 == 0).then(|| (-rng.uniform(0.1, 1.0), rng.uniform(0.1, 1.0)));
+    let coupling = Coupling {
+        network,
+        input_from_y: DMatrix::from_fn(k, p, |i, j| if i == j { 1.0 } else { 0.0 }),
+        input_from_u: DMatrix::from_fn(k, m, |i, j| if i == p + j { 1.0 } else { 0.0 }),
+        input_offset: (0..k).map(|_| rng.uniform(-0.2, 0.2)).collect(),
+        output_matrix: DMatrix::from_fn(n, outs, |_, _| rng.uniform(-0.2, 0.2)),
+        output_clip: clip,
+        source,
+    };
+    let bounds = Bounds {
+        x0: random_box(&mut rng, n, 1.0, 0.5, 0.0),
+        u: random_box(&mut rng, m, 1.0, 0.5, 0.0),
+        // w and v absorb the simulator's own rounding: never exactly degenerate
+        w: random_box(&mut rng, n, 0.05, 0.05, 1e-6),
+        v: random_box(&mut rng, p, 0.02, 0.02, 1e-6),
+        d: random_box(&mut rng, q, 0.5, 0.5, 0.0),
+    };
+    let e = DMatrix::from_fn(n, q, |_, _| rng.uniform(-0.3, 0.3));
+    let model = Model::new(a, c, e, 0.1, coupling, bounds).ok()?;
+    let gain = Gain::verify(&model, l).ok()?;
+    if source == NetworkInput::StateInterval && gain.coupled_spectral_radius >= 1.0 {
+        return None;
+    }
+    Some(Case { model, gain, vertices: rng.next_u64() % 2 == 0, refine: rng.next_u64() % 2 == 0 })
+}
+
+const STEPS: usize = 250;
+
+fn run_case(case: &Case, seed: u64) -> Result<usize, TestCaseError> {
+    let Case { model, gain, vertices, refine } = case;
+    let options = ObserverOptions { refine_with_measurement: *refine, ..Default::default() };
+    let mut obs = Observer::new(model, gain, options).unwrap();
+    let mut rng = Rng::new(seed ^ 0xABCD);
+    let b = &model.bounds;
+    let mut x = sample_in(&mut rng, &b.x0, *vertices);
+    let mut steps = 0;
+    for t in 0..STEPS {
+        let v = sample_in(&mut rng, &b.v, *vertices);
+        let u = sample_in(&mut rng, &b.u, *vertices);
+        let w = sample_in(&mut rng, &b.w, *vertices);
+        let d = sample_in(&mut rng, &b.d, *vertices);
+        let y: Vec<f64> = (0..model.p()).map(|i| (0..model.n()).map(|j| model.c[(i, j)] * x[j]).sum::<f64>() + v[i]).collect();
+        let x_next = next_state(model, &x, &y, &u, &d, &w);
+        let skip = t % 17 == 16; // a missing sample now and then
+        let step = if skip { obs.step_without_measurement(&b.u.lower, &b.u.upper) } else { obs.step(&y, &b.u.lower, &b.u.upper) }.unwrap();
+        for i in 0..model.n() {
+            prop_assert!(step.x_lower[i].is_finite() && step.x_upper[i].is_finite());
+            prop_assert!(step.x_lower[i] <= x[i] && x[i] <= step.x_upper[i], "t={t} state {i}: {} not in [{}, {}]", x[i], step.x_lower[i], step.x_upper[i]);
+            prop_assert!(step.x_pred_lower[i] <= x_next[i] && x_next[i] <= step.x_pred_upper[i], "t={t} prediction {i}");
+        }
+        prop_assert!(!step.faults.iter().any(|f| *f), "false alarm at t={t}");
+        steps += 1;
+        x = x_next;
+    }
+    Ok(steps)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(520))]
+
+    /// Zero containment violations and zero false alarms on random systems.
+    #[test]
+    fn observer_contains_the_truth(seed in any::<u64>()) {
+        let Some(case) = random_case(seed) else { return Ok(()); };
+        run_case(&case, seed)?;
+    }
+}
+
+#[test]
+fn property_runs_cover_enough_steps() {
+    // The property above skips seeds that give no valid case; check enough remain.
+    let mut total = 0;
+    for seed in 0..520u64 {
+        if let Some(case) = random_case(seed.wrapping_mul(0x9E37_79B9)) {
+            total += run_case(&case, seed).unwrap();
+        }
+    }
+    println!("{total} observer steps checked");
+    assert!(total >= 100_000, "only {total} steps");
+}

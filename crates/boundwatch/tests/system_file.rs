@@ -1,0 +1,169 @@
+//! Every validation error path of the system file names the key and the problem.
+
+use boundwatch::design::design;
+use boundwatch::io::{parse_json_network, SystemFile};
+use boundwatch::network::Network;
+
+const NET: &str = r#"{"layers": [{"weights": [[0.1, 0.2, 0.3]], "bias": [0.0], "activation": "tanh"},
+                                 {"weights": [[1.0], [0.5]], "bias": [0.0, 0.0], "activation": "linear"}]}"#;
+
+const BASE: &str = r#"
+[plant]
+a = [[0.9, 0.05], [0.15, 0.75]]
+c = [[1.0, 0.0], [0.0, 1.0]]
+ts = 0.05
+
+[network]
+from_y = [[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]
+from_u = [[0.0], [0.0], [1.0]]
+output_matrix = [[0.05, 0.0], [0.0, 0.05]]
+
+[bounds]
+x0 = { lower = [-0.6, -0.6], upper = [0.6, 0.6] }
+u = { lower = [-10.0], upper = [10.0] }
+w = { lower = [-0.1, -0.1], upper = [0.1, 0.1] }
+v = { lower = [-0.01, -0.01], upper = [0.01, 0.01] }
+"#;
+
+fn net() -> Network {
+    parse_json_network(NET, "net.json").unwrap()
+}
+
+fn parse(text: &str) -> Result<SystemFile, String> {
+    SystemFile::from_parts(text, "sys.toml", net()).map_err(|e| e.to_string())
+}
+
+fn err(text: &str) -> String {
+    match parse(text) {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => e,
+    }
+}
+
+#[test]
+fn base_file_is_valid_and_designs() {
+    let spec = parse(BASE).unwrap();
+    assert!(design(&spec.model, &spec.design).is_ok());
+}
+
+#[test]
+fn unknown_key_is_named() {
+    let e = err(&BASE.replace("ts = 0.05", "ts = 0.05\nsampling = 1"));
+    assert!(e.contains("sys.toml") && e.contains("unknown field `sampling`"), "{e}");
+}
+
+#[test]
+fn dimension_errors_are_named() {
+    let e = err(&BASE.replace("c = [[1.0, 0.0], [0.0, 1.0]]", "c = [[1.0, 0.0, 0.0]]"));
+    assert!(e.contains("plant.c") && e.contains("p×2"), "{e}");
+    let e = err(&BASE.replace("a = [[0.9, 0.05], [0.15, 0.75]]", "a = [[0.9, 0.05], [0.15]]"));
+    assert!(e.contains("sys.toml: plant.a[1]"), "{e}");
+    let e = err(&BASE.replace("output_matrix = [[0.05, 0.0], [0.0, 0.05]]", "output_matrix = [[0.05, 0.0]]"));
+    assert!(e.contains("network.output_matrix") && e.contains("must be 2×2"), "{e}");
+    let e = err(&BASE.replace("from_u = [[0.0], [0.0], [1.0]]", "from_u = [[0.0], [1.0]]"));
+    assert!(e.contains("network.input.from_u") && e.contains("3 rows"), "{e}");
+    let e = err(&BASE.replace("x0 = { lower = [-0.6, -0.6]", "x0 = { lower = [-0.6]"));
+    assert!(e.contains("bounds.x0.lower") && e.contains("expected 2"), "{e}");
+}
+
+#[test]
+fn non_finite_and_inverted_bounds_are_named() {
+    let e = err(&BASE.replace("a = [[0.9, 0.05]", "a = [[nan, 0.05]"));
+    assert!(e.contains("plant.a[0][0]") && e.contains("finite"), "{e}");
+    let e = err(&BASE.replace("w = { lower = [-0.1, -0.1], upper = [0.1, 0.1] }", "w = { lower = [-0.1, 0.2], upper = [0.1, 0.1] }"));
+    assert!(e.contains("bounds.w[1]") && e.contains("exceeds"), "{e}");
+    let e = err(&BASE.replace("v = { lower = [-0.01, -0.01]", "v = { lower = [-inf, -0.01]"));
+    assert!(e.contains("bounds.v.lower[0]") && e.contains("finite"), "{e}");
+}
+
+#[test]
+fn unobservable_pair_is_rejected() {
+    let text = BASE
+        .replace("a = [[0.9, 0.05], [0.15, 0.75]]", "a = [[0.9, 0.0], [0.0, 0.75]]")
+        .replace("c = [[1.0, 0.0], [0.0, 1.0]]", "c = [[1.0, 0.0]]")
+        .replace("from_y = [[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]", "from_y = [[1.0], [0.0], [0.0]]")
+        .replace("v = { lower = [-0.01, -0.01], upper = [0.01, 0.01] }", "v = { lower = [-0.01], upper = [0.01] }");
+    let e = err(&text);
+    assert!(e.contains("not observable") && e.contains("rank 1"), "{e}");
+}
+
+#[test]
+fn plant_given_twice_or_not_at_all() {
+    let e = err(&BASE.replace("ts = 0.05", "ts = 0.05\n[plant.continuous]\na = [[0.0]]\nb = [[1.0]]"));
+    assert!(e.contains("plant") && e.contains("not both"), "{e}");
+    let e = err(&BASE.replace("a = [[0.9, 0.05], [0.15, 0.75]]\n", ""));
+    assert!(e.contains("plant") && e.contains("missing"), "{e}");
+}
+
+#[test]
+fn design_section_is_checked() {
+    let e = err(&format!("{BASE}\n[design]\nmethod = \"fixed\"\n"));
+    assert!(e.contains("design.gain") && e.contains("required"), "{e}");
+    let e = err(&format!("{BASE}\n[design]\nmethod = \"lqr\"\n"));
+    assert!(e.contains("unknown variant `lqr`"), "{e}");
+    let fixed = parse(&format!("{BASE}\n[design]\nmethod = \"fixed\"\ngain = [[0.9, 0.05], [0.15, 0.75]]\n")).unwrap();
+    let g = design(&fixed.model, &fixed.design).unwrap();
+    assert_eq!(g.ao.amax(), 0.0);
+    let bad = parse(&format!("{BASE}\n[design]\nmethod = \"fixed\"\ngain = [[1.0, 0.5], [0.5, 1.0]]\n")).unwrap();
+    let e = design(&bad.model, &bad.design).unwrap_err().to_string();
+    assert!(e.contains("non-negative") && e.contains("entry (0, 0)"), "{e}");
+}
+
+#[test]
+fn infeasible_design_says_which_condition() {
+    let text = BASE
+        .replace("a = [[0.9, 0.05], [0.15, 0.75]]", "a = [[0.5, -0.3], [0.4, 0.2]]")
+        .replace("c = [[1.0, 0.0], [0.0, 1.0]]", "c = [[1.0, 0.0]]")
+        .replace("from_y = [[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]", "from_y = [[1.0], [0.0], [0.0]]")
+        .replace("v = { lower = [-0.01, -0.01], upper = [0.01, 0.01] }", "v = { lower = [-0.01], upper = [0.01] }");
+    let spec = parse(&text).unwrap();
+    let e = design(&spec.model, &spec.design).unwrap_err().to_string();
+    assert!(e.contains("design failed") && e.contains("(9b)"), "{e}");
+}
+
+#[test]
+fn simulation_section_must_respect_the_bounds() {
+    let e = err(&format!("{BASE}\n[simulation]\nx0 = [0.7, 0.0]\n"));
+    assert!(e.contains("simulation.x0") && e.contains("outside bounds.x0"), "{e}");
+    let e = err(&format!("{BASE}\n[simulation]\nx0 = [0.0, 0.0]\nu = {{ kind = \"sine\", amplitude = [11.0], omega = 0.1 }}\n"));
+    assert!(e.contains("simulation.u.amplitude[0]") && e.contains("outside the bounds"), "{e}");
+}
+
+#[test]
+fn network_errors_are_named() {
+    let e = parse_json_network(r#"{"layers": [{"weights": [[1.0]], "bias": [0.0], "activation": "softplus"}]}"#, "n.json")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("n.json: layers[0].activation") && e.contains("unknown activation 'softplus'"), "{e}");
+    let e = parse_json_network(r#"{"layers": [{"weights": [[1.0, 2.0]], "bias": [0.0, 1.0], "activation": "relu"}]}"#, "n.json")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("layers[0].bias") && e.contains("2 entries but weights has 1 rows"), "{e}");
+    let e = parse_json_network("{\"layers\": [", "n.json").unwrap_err().to_string();
+    assert!(e.starts_with("n.json:"), "{e}");
+    let e = parse_json_network(r#"{"layers": [{"weights": [[1.0]], "bias": [0.0], "activation": "leaky_relu"}]}"#, "n.json")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("slope"), "{e}");
+    let e = parse_json_network(
+        r#"{"layers": [{"weights": [[1.0]], "bias": [0.0], "activation": "tanh"}, {"weights": [[1.0, 1.0]], "bias": [0.0], "activation": "linear"}]}"#,
+        "n.json",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("n.json: network.layers[1]") && e.contains("takes 2 inputs"), "{e}");
+    let e = SystemFile::load(std::path::Path::new("/nonexistent/sys.toml"), None).unwrap_err().to_string();
+    assert!(e.contains("/nonexistent/sys.toml"), "{e}");
+}
+
+#[test]
+fn the_shared_acc_controller_matches_its_reference_value() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/acc_tanh20_xiang.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        eprintln!("skipped: {} not present", path.display());
+        return;
+    };
+    let net = parse_json_network(&text, "acc_tanh20_xiang.json").unwrap();
+    let out = net.eval(&[30.0, 1.4, 30.1, 89.5, 2.0]);
+    assert!((out[0] - 0.00194007).abs() < 1e-8, "{}", out[0]);
+}
