@@ -32,9 +32,17 @@ pub fn run(out: &Path, _controller: Option<&Path>) -> CliResult {
         vec!["L = L⁺ − L⁻".into(), fmt_rows(&g.l), "—".into()],
         vec!["A − LC (min entry)".into(), format!("{:.2e}", g.min_ao), "≥ 0".into()],
         vec!["spectral radius of A − LC".into(), format!("{:.2e}", g.spectral_radius), "< 1".into()],
-        vec!["spectral radius with network coupling (METHOD §3)".into(), format!("{:.4}", g.coupled_spectral_radius), "not reported".into()],
+        vec![
+            "spectral radius with network coupling (METHOD §3)".into(),
+            format!("{:.4}", g.coupled_spectral_radius),
+            "not reported".into(),
+        ],
         vec!["containment violations (2000 steps)".into(), num.sim.violations.to_string(), "0 (sound)".into()],
-        vec!["mean width, observer / open loop".into(), format!("{:.4} / {:.4} = {:.4}", num.sim.mean_width, num.sim.open_mean_width, num.sim.mean_width_ratio), "tighter than the existing method".into()],
+        vec![
+            "mean width, observer / open loop".into(),
+            format!("{:.4} / {:.4} = {:.4}", num.sim.mean_width, num.sim.open_mean_width, num.sim.mean_width_ratio),
+            "tighter than the existing method".into(),
+        ],
     ];
     let mut sections = vec![Section {
         heading: "Numerical example (paper §5.1)".into(),

@@ -13,7 +13,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "boundwatch", version, about = "Sound interval observers and run-time monitors for neural-network-enabled control systems")]
+#[command(
+    name = "boundwatch",
+    version,
+    about = "Sound interval observers and run-time monitors for neural-network-enabled control systems"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -75,7 +79,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Design { file, network, json } => cmd_design(&file, network.as_deref(), json),
-        Command::Simulate { file, network, steps, out } => numerical::cmd_simulate(&file, network.as_deref(), steps, &out),
+        Command::Simulate { file, network, steps, out } => {
+            numerical::cmd_simulate(&file, network.as_deref(), steps, &out)
+        }
         Command::Bounds { network, lower, upper, method, json } => cmd_bounds(&network, &lower, &upper, &method, json),
         Command::Demo { out, controller } => demo::run(&out, controller.as_deref()),
     };
@@ -135,9 +141,7 @@ fn cmd_bounds(network: &Path, lower: &[f64], upper: &[f64], method: &str, json: 
     let net = load_network(network)?;
     let method = BoundMethod::from_name(method, "--method")?;
     let (lo, hi) = compute_bounds(&net, lower, upper, method).map_err(|e| match e {
-        boundwatch::Error::Invalid { at, problem } => {
-            CliError::Msg(format!("--lower/--upper ({at}): {problem}"))
-        }
+        boundwatch::Error::Invalid { at, problem } => CliError::Msg(format!("--lower/--upper ({at}): {problem}")),
         other => CliError::Lib(other),
     })?;
     if json {

@@ -19,10 +19,8 @@ pub struct Outcome {
 
 /// Designs, simulates `steps` steps and writes `<prefix>.csv`, `<prefix>.svg/.png` into `out`.
 pub fn run(spec: SystemFile, steps: Option<usize>, out: &Path, prefix: &str, title: &str) -> Result<Outcome, CliError> {
-    let sim_spec = spec
-        .simulation
-        .clone()
-        .ok_or_else(|| CliError::Msg("the system file has no [simulation] section".into()))?;
+    let sim_spec =
+        spec.simulation.clone().ok_or_else(|| CliError::Msg("the system file has no [simulation] section".into()))?;
     let steps = steps.unwrap_or(sim_spec.steps);
     let gain = design(&spec.model, &spec.design)?;
     let sim = simulate(&spec.model, &gain, spec.options, &sim_spec, steps)?;
@@ -43,7 +41,11 @@ fn csv(spec: &SystemFile, sim: &Simulation) -> String {
     for k in 0..tr.time.len() {
         let _ = write!(s, "{}", tr.time[k]);
         for i in 0..spec.state_names.len() {
-            let _ = write!(s, ",{},{},{},{},{}", tr.truth[k][i], tr.lower[k][i], tr.upper[k][i], tr.open_lower[k][i], tr.open_upper[k][i]);
+            let _ = write!(
+                s,
+                ",{},{},{},{},{}",
+                tr.truth[k][i], tr.lower[k][i], tr.upper[k][i], tr.open_lower[k][i], tr.open_upper[k][i]
+            );
         }
         s.push('\n');
     }
@@ -62,8 +64,20 @@ fn figure(spec: &SystemFile, sim: &Simulation, title: &str) -> Figure {
             y_label: format!("{name} (state units)"),
             time: tr.time.clone(),
             series: vec![
-                Series::Band { name: "open loop (L = 0)".into(), lower: col(&tr.open_lower, i), upper: col(&tr.open_upper, i), color: plot::COMPARISON, fill: 0.15 },
-                Series::Band { name: "interval observer".into(), lower: col(&tr.lower, i), upper: col(&tr.upper, i), color: plot::OBSERVER, fill: 0.35 },
+                Series::Band {
+                    name: "open loop (L = 0)".into(),
+                    lower: col(&tr.open_lower, i),
+                    upper: col(&tr.open_upper, i),
+                    color: plot::COMPARISON,
+                    fill: 0.15,
+                },
+                Series::Band {
+                    name: "interval observer".into(),
+                    lower: col(&tr.lower, i),
+                    upper: col(&tr.upper, i),
+                    color: plot::OBSERVER,
+                    fill: 0.35,
+                },
                 Series::Line { name: "true state".into(), values: col(&tr.truth, i), color: plot::TRUTH, width: 1 },
             ],
             y_range: None,
@@ -75,7 +89,10 @@ fn figure(spec: &SystemFile, sim: &Simulation, title: &str) -> Figure {
 /// Prints the design and simulation numbers.
 pub fn print_summary(o: &Outcome) {
     if let Some(rho) = o.gain.rho {
-        println!("  design: rho = {rho:.5}, spectral radius |A − LC| = {:.3e}, with network coupling = {:.4}", o.gain.spectral_radius, o.gain.coupled_spectral_radius);
+        println!(
+            "  design: rho = {rho:.5}, spectral radius |A − LC| = {:.3e}, with network coupling = {:.4}",
+            o.gain.spectral_radius, o.gain.coupled_spectral_radius
+        );
     }
     println!(
         "  simulation: {} steps, {} containment violations (open loop: {}), mean width {:.4} vs open loop {:.4} (ratio {:.4})",

@@ -129,8 +129,9 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
                             .draw_series(std::iter::once(PathElement::new(vec![(*t, lo), (*t, hi)], c.stroke_width(1))))
                             .map_err(err)?;
                         if first {
-                            ann.label(name.as_str())
-                                .legend(move |(x, y)| PathElement::new(vec![(x + 10, y - 6), (x + 10, y + 6)], c.stroke_width(2)));
+                            ann.label(name.as_str()).legend(move |(x, y)| {
+                                PathElement::new(vec![(x + 10, y - 6), (x + 10, y + 6)], c.stroke_width(2))
+                            });
                             first = false;
                         }
                     }

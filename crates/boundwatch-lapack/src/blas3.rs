@@ -53,11 +53,9 @@ pub unsafe extern "C" fn dgemm_(
         return;
     }
     let (alpha, beta) = (real(alpha), real(beta));
-    let (Some(av), Some(bv), Some(mut cv)) = (
-        view(a, ar, ac, lda as usize),
-        view(b, br, bc, ldb as usize),
-        view_mut(c, m, n, ldc as usize),
-    ) else {
+    let (Some(av), Some(bv), Some(mut cv)) =
+        (view(a, ar, ac, lda as usize), view(b, br, bc, ldb as usize), view_mut(c, m, n, ldc as usize))
+    else {
         return;
     };
     for j in 0..n {
@@ -89,16 +87,24 @@ pub unsafe extern "C" fn dgemv_(
     y: *mut f64,
     incy: *const c_int,
 ) {
-    let Some(t) = is_trans(chr(trans)) else { return };
+    let Some(t) = is_trans(chr(trans)) else {
+        return;
+    };
     let (m, n, lda, incx, incy) = (int(m), int(n), int(lda), int(incx), int(incy));
     if m < 0 || n < 0 || incx == 0 || incy == 0 || lda < m.max(1) {
         return;
     }
     let (m, n) = (m as usize, n as usize);
     let (len_x, len_y) = if t { (m, n) } else { (n, m) };
-    let Some(av) = view(a, m, n, lda as usize) else { return };
-    let Some(xs) = strided(x, len_x, incx) else { return };
-    let Some(mut ys) = strided_mut(y, len_y, incy) else { return };
+    let Some(av) = view(a, m, n, lda as usize) else {
+        return;
+    };
+    let Some(xs) = strided(x, len_x, incx) else {
+        return;
+    };
+    let Some(mut ys) = strided_mut(y, len_y, incy) else {
+        return;
+    };
     let (alpha, beta) = (real(alpha), real(beta));
     for i in 0..len_y {
         let mut acc = 0.0;
@@ -134,9 +140,15 @@ pub unsafe extern "C" fn dsymv_(
         return;
     }
     let n = n as usize;
-    let Some(av) = view(a, n, n, lda as usize) else { return };
-    let Some(xs) = strided(x, n, incx) else { return };
-    let Some(mut ys) = strided_mut(y, n, incy) else { return };
+    let Some(av) = view(a, n, n, lda as usize) else {
+        return;
+    };
+    let Some(xs) = strided(x, n, incx) else {
+        return;
+    };
+    let Some(mut ys) = strided_mut(y, n, incy) else {
+        return;
+    };
     let (alpha, beta) = (real(alpha), real(beta));
     for i in 0..n {
         let mut acc = 0.0;
@@ -204,7 +216,9 @@ unsafe fn rank_k_update(
         b'L' => false,
         _ => return,
     };
-    let Some(t) = is_trans(chr(trans)) else { return };
+    let Some(t) = is_trans(chr(trans)) else {
+        return;
+    };
     let (n, k, lda, ldc) = (int(n), int(k), int(lda), int(ldc));
     if n < 0 || k < 0 || ldc < n.max(1) {
         return;
@@ -214,7 +228,9 @@ unsafe fn rank_k_update(
     if (lda as i64) < rows.max(1) as i64 {
         return;
     }
-    let Some(av) = view(a, rows, cols, lda as usize) else { return };
+    let Some(av) = view(a, rows, cols, lda as usize) else {
+        return;
+    };
     let bv = match b {
         None => None,
         Some((bp, ldb)) => {
@@ -228,7 +244,9 @@ unsafe fn rank_k_update(
             }
         }
     };
-    let Some(mut cv) = view_mut(c, n, n, ldc as usize) else { return };
+    let Some(mut cv) = view_mut(c, n, n, ldc as usize) else {
+        return;
+    };
     let (alpha, beta) = (real(alpha), real(beta));
     // row i of op(X) as an n×k matrix: X[i, l] for N, X[l, i] for T.
     let x_at = |x: &crate::dense::View<'_>, i: usize, l: usize| op_at(x, t, i, l);

@@ -81,12 +81,7 @@ pub(crate) unsafe fn view<'a>(p: *const f64, rows: usize, cols: usize, ld: usize
 }
 
 /// Builds a mutable view, or `None` for a null pointer with a non-empty extent.
-pub(crate) unsafe fn view_mut<'a>(
-    p: *mut f64,
-    rows: usize,
-    cols: usize,
-    ld: usize,
-) -> Option<ViewMut<'a>> {
+pub(crate) unsafe fn view_mut<'a>(p: *mut f64, rows: usize, cols: usize, ld: usize) -> Option<ViewMut<'a>> {
     let len = span(rows, cols, ld);
     if len == 0 {
         return Some(ViewMut { data: &mut [], ld });

@@ -76,7 +76,9 @@ pub unsafe extern "C" fn dsyevr_(
     if n == 0 {
         return;
     }
-    let Some(av) = view(a, n, n, int(lda) as usize) else { return put(info, -5) };
+    let Some(av) = view(a, n, n, int(lda) as usize) else {
+        return put(info, -5);
+    };
     let sym = DMatrix::from_fn(n, n, |r, c| {
         let (i, j) = if (r <= c) == upper { (r, c) } else { (c, r) };
         av.at(i, j)
@@ -87,12 +89,16 @@ pub unsafe extern "C" fn dsyevr_(
     let eig = nalgebra::SymmetricEigen::new(sym);
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-    let Some(wv) = view_mut(w, n, 1, n) else { return put(info, -13) };
+    let Some(wv) = view_mut(w, n, 1, n) else {
+        return put(info, -13);
+    };
     for (dst, &src) in order.iter().enumerate() {
         wv.data[dst] = eig.eigenvalues[src];
     }
     if vectors {
-        let Some(mut zv) = view_mut(z, n, n, int(ldz) as usize) else { return put(info, -14) };
+        let Some(mut zv) = view_mut(z, n, n, int(ldz) as usize) else {
+            return put(info, -14);
+        };
         for (dst, &src) in order.iter().enumerate() {
             for r in 0..n {
                 zv.set(r, dst, eig.eigenvectors[(r, src)]);
@@ -126,9 +132,17 @@ pub unsafe extern "C" fn dpotrf_(
     if (int(lda) as i64) < n.max(1) as i64 {
         return put(info, -4);
     }
-    let Some(mut av) = view_mut(a, n, n, int(lda) as usize) else { return put(info, -3) };
+    let Some(mut av) = view_mut(a, n, n, int(lda) as usize) else {
+        return put(info, -3);
+    };
     // Work on the lower factor L; for 'U' the stored triangle is its transpose.
-    let get = |av: &crate::dense::ViewMut<'_>, r: usize, c: usize| if upper { av.at(c, r) } else { av.at(r, c) };
+    let get = |av: &crate::dense::ViewMut<'_>, r: usize, c: usize| {
+        if upper {
+            av.at(c, r)
+        } else {
+            av.at(r, c)
+        }
+    };
     for j in 0..n {
         let mut d = get(&av, j, j);
         for l in 0..j {
@@ -186,8 +200,12 @@ pub unsafe extern "C" fn dpotrs_(
     if (int(ldb) as i64) < n.max(1) as i64 {
         return put(info, -7);
     }
-    let Some(av) = view(a, n, n, int(lda) as usize) else { return put(info, -4) };
-    let Some(mut bv) = view_mut(b, n, nrhs, int(ldb) as usize) else { return put(info, -6) };
+    let Some(av) = view(a, n, n, int(lda) as usize) else {
+        return put(info, -4);
+    };
+    let Some(mut bv) = view_mut(b, n, nrhs, int(ldb) as usize) else {
+        return put(info, -6);
+    };
     let l_at = |r: usize, c: usize| if upper { av.at(c, r) } else { av.at(r, c) };
     for col in 0..nrhs {
         // forward: L y = b
@@ -230,7 +248,9 @@ unsafe fn thin_svd(
     if k == 0 {
         return 0;
     }
-    let Some(av) = view(a, m, n, lda as usize) else { return -5 };
+    let Some(av) = view(a, m, n, lda as usize) else {
+        return -5;
+    };
     let mat = to_matrix(&av, m, n);
     if mat.iter().any(|x| !x.is_finite()) {
         return 1;
@@ -240,12 +260,16 @@ unsafe fn thin_svd(
     };
     let mut order: Vec<usize> = (0..k).collect();
     order.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
-    let Some(sv) = view_mut(s, k, 1, k) else { return -7 };
+    let Some(sv) = view_mut(s, k, 1, k) else {
+        return -7;
+    };
     for (dst, &src) in order.iter().enumerate() {
         sv.data[dst] = svd.singular_values[src];
     }
     if want_u {
-        let (Some(um), Some(mut uv)) = (svd.u.as_ref(), view_mut(u, m, k, ldu as usize)) else { return -8 };
+        let (Some(um), Some(mut uv)) = (svd.u.as_ref(), view_mut(u, m, k, ldu as usize)) else {
+            return -8;
+        };
         for (dst, &src) in order.iter().enumerate() {
             for r in 0..m {
                 uv.set(r, dst, um[(r, src)]);
@@ -253,7 +277,9 @@ unsafe fn thin_svd(
         }
     }
     if want_vt {
-        let (Some(vm), Some(mut vv)) = (svd.v_t.as_ref(), view_mut(vt, k, n, ldvt as usize)) else { return -10 };
+        let (Some(vm), Some(mut vv)) = (svd.v_t.as_ref(), view_mut(vt, k, n, ldvt as usize)) else {
+            return -10;
+        };
         for (dst, &src) in order.iter().enumerate() {
             for c in 0..n {
                 vv.set(dst, c, vm[(src, c)]);
@@ -399,9 +425,19 @@ pub unsafe extern "C" fn dgesv_(
     if (int(ldb) as i64) < n.max(1) as i64 {
         return put(info, -7);
     }
-    let Some(mut av) = view_mut(a, n, n, int(lda) as usize) else { return put(info, -3) };
-    let Some(mut bv) = view_mut(b, n, nrhs, int(ldb) as usize) else { return put(info, -6) };
-    let Some(pv) = (if n == 0 { Some(&mut [][..]) } else if ipiv.is_null() { None } else { Some(std::slice::from_raw_parts_mut(ipiv, n)) }) else {
+    let Some(mut av) = view_mut(a, n, n, int(lda) as usize) else {
+        return put(info, -3);
+    };
+    let Some(mut bv) = view_mut(b, n, nrhs, int(ldb) as usize) else {
+        return put(info, -6);
+    };
+    let Some(pv) = (if n == 0 {
+        Some(&mut [][..])
+    } else if ipiv.is_null() {
+        None
+    } else {
+        Some(std::slice::from_raw_parts_mut(ipiv, n))
+    }) else {
         return put(info, -5);
     };
     for j in 0..n {

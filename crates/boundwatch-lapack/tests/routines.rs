@@ -13,8 +13,7 @@ fn col_major(m: &DMatrix<f64>) -> Vec<f64> {
 }
 
 fn mat(rows: usize, cols: usize) -> impl Strategy<Value = DMatrix<f64>> {
-    proptest::collection::vec(-2.0f64..2.0, rows * cols)
-        .prop_map(move |v| DMatrix::from_column_slice(rows, cols, &v))
+    proptest::collection::vec(-2.0f64..2.0, rows * cols).prop_map(move |v| DMatrix::from_column_slice(rows, cols, &v))
 }
 
 fn spd(n: usize) -> impl Strategy<Value = DMatrix<f64>> {
@@ -194,14 +193,59 @@ fn failures_are_reported_through_info() {
     assert_eq!(info, 1);
     // NaN input to the eigen solver
     let mut nan = vec![f64::NAN; 4];
-    let (mut w, mut z, mut isuppz, mut work, mut iwork, mut m) = (vec![0.0; 2], vec![0.0; 4], vec![0; 4], vec![0.0; 64], vec![0; 32], 0);
+    let (mut w, mut z, mut isuppz, mut work, mut iwork, mut m) =
+        (vec![0.0; 2], vec![0.0; 4], vec![0; 4], vec![0.0; 64], vec![0; 32], 0);
     unsafe {
-        dsyevr_(&c(b'N'), &c(b'A'), &c(b'U'), &2, nan.as_mut_ptr(), &2, &0.0, &0.0, &0, &0, &-1.0, &mut m, w.as_mut_ptr(), z.as_mut_ptr(), &2, isuppz.as_mut_ptr(), work.as_mut_ptr(), &64, iwork.as_mut_ptr(), &32, &mut info)
+        dsyevr_(
+            &c(b'N'),
+            &c(b'A'),
+            &c(b'U'),
+            &2,
+            nan.as_mut_ptr(),
+            &2,
+            &0.0,
+            &0.0,
+            &0,
+            &0,
+            &-1.0,
+            &mut m,
+            w.as_mut_ptr(),
+            z.as_mut_ptr(),
+            &2,
+            isuppz.as_mut_ptr(),
+            work.as_mut_ptr(),
+            &64,
+            iwork.as_mut_ptr(),
+            &32,
+            &mut info,
+        )
     };
     assert!(info > 0);
     // unsupported range
     unsafe {
-        dsyevr_(&c(b'N'), &c(b'I'), &c(b'U'), &2, nan.as_mut_ptr(), &2, &0.0, &0.0, &0, &0, &-1.0, &mut m, w.as_mut_ptr(), z.as_mut_ptr(), &2, isuppz.as_mut_ptr(), work.as_mut_ptr(), &64, iwork.as_mut_ptr(), &32, &mut info)
+        dsyevr_(
+            &c(b'N'),
+            &c(b'I'),
+            &c(b'U'),
+            &2,
+            nan.as_mut_ptr(),
+            &2,
+            &0.0,
+            &0.0,
+            &0,
+            &0,
+            &-1.0,
+            &mut m,
+            w.as_mut_ptr(),
+            z.as_mut_ptr(),
+            &2,
+            isuppz.as_mut_ptr(),
+            work.as_mut_ptr(),
+            &64,
+            iwork.as_mut_ptr(),
+            &32,
+            &mut info,
+        )
     };
     assert_eq!(info, -2);
     assert!(link() != 0);

@@ -203,7 +203,12 @@ impl NetworkBounds {
 /// Sound output bounds of `network` over the box [lower, upper] with `method`.
 ///
 /// The one-call entry point: validates the box, returns (lower, upper) of f.
-pub fn compute_bounds(network: &Network, lower: &[f64], upper: &[f64], method: BoundMethod) -> Result<(Vec<f64>, Vec<f64>)> {
+pub fn compute_bounds(
+    network: &Network,
+    lower: &[f64],
+    upper: &[f64],
+    method: BoundMethod,
+) -> Result<(Vec<f64>, Vec<f64>)> {
     check_box("input", lower, upper, network.inputs())?;
     let mut compiled = NetworkBounds::new(network, method);
     let mut lo = vec![0.0; network.outputs()];

@@ -36,13 +36,19 @@ impl Constraint {
         match &self.kind {
             ConstraintKind::State { state, lower, upper } => {
                 if *state >= n {
-                    return Err(Error::invalid(format!("{at}.state"), format!("is {state}, but there are {n} states (0-based)")));
+                    return Err(Error::invalid(
+                        format!("{at}.state"),
+                        format!("is {state}, but there are {n} states (0-based)"),
+                    ));
                 }
                 check_interval(at, *lower, *upper)
             }
             ConstraintKind::Output { output, lower, upper } => {
                 if *output >= p {
-                    return Err(Error::invalid(format!("{at}.output"), format!("is {output}, but there are {p} outputs (0-based)")));
+                    return Err(Error::invalid(
+                        format!("{at}.output"),
+                        format!("is {output}, but there are {p} outputs (0-based)"),
+                    ));
                 }
                 check_interval(at, *lower, *upper)
             }
@@ -59,7 +65,9 @@ impl Constraint {
     /// The verdict on a state interval and the matching output interval.
     pub fn verdict(&self, x_lower: &[f64], x_upper: &[f64], y_lower: &[f64], y_upper: &[f64]) -> Verdict {
         match &self.kind {
-            ConstraintKind::State { state, lower, upper } => box_verdict(x_lower[*state], x_upper[*state], *lower, *upper),
+            ConstraintKind::State { state, lower, upper } => {
+                box_verdict(x_lower[*state], x_upper[*state], *lower, *upper)
+            }
             ConstraintKind::Output { output, lower, upper } => {
                 box_verdict(y_lower[*output], y_upper[*output], *lower, *upper)
             }
@@ -146,7 +154,12 @@ impl Monitor {
         let k = constraints.len();
         Ok(Monitor {
             constraints,
-            report: Report { now: vec![Verdict::Unknown; k], predicted: vec![Verdict::Unknown; k], alerts: vec![false; k], faults: vec![false; p] },
+            report: Report {
+                now: vec![Verdict::Unknown; k],
+                predicted: vec![Verdict::Unknown; k],
+                alerts: vec![false; k],
+                faults: vec![false; p],
+            },
         })
     }
 

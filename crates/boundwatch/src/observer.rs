@@ -67,6 +67,8 @@ pub struct Observer {
     output_map: SoundAffine,
     net: NetworkBounds,
     net_state: NetworkBounds,
+    /// B over the network's (clipped) output: for a known applied command.
+    applied_map: SoundAffine,
     direct_rows: Vec<DirectRow>,
     refine: bool,
     v_lower: Vec<f64>,
@@ -142,6 +144,8 @@ impl Observer {
         let source = model.coupling.source;
         let net = NetworkBounds::new(&model.plant_network(source)?, options.bound_method);
         let net_state = NetworkBounds::new(&model.plant_network(NetworkInput::StateInterval)?, options.bound_method);
+        let outs = model.coupling.network.outputs();
+        let applied_map = SoundAffine::new(n, outs, &row_major(&model.coupling.output_matrix), &vec![0.0; n]);
         let direct_rows = (0..p)
             .filter_map(|i| {
                 let nz: Vec<usize> = (0..n).filter(|&j| model.c[(i, j)] != 0.0).collect();
@@ -169,6 +173,7 @@ impl Observer {
             output_map,
             net,
             net_state,
+            applied_map,
             direct_rows,
             refine: options.refine_with_measurement,
             v_lower: model.bounds.v.lower.clone(),
@@ -280,6 +285,37 @@ impl Observer {
     /// Errors (wrong length, NaN/Inf, inverted input bounds) leave the observer unchanged.
     pub fn step(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Result<Step<'_>> {
         self.check_input(Some(y), u_lower, u_upper)?;
+        self.step_checked(y, u_lower, u_upper, None)
+    }
+
+    /// One step where the network's (clipped) output that reached the plant is known, for
+    /// example the command sent to the actuator, or an override such as emergency braking.
+    /// The state then sees exactly B · `applied`; sound when that is what the plant received.
+    pub fn step_with_applied_output(
+        &mut self,
+        y: &[f64],
+        u_lower: &[f64],
+        u_upper: &[f64],
+        applied: &[f64],
+    ) -> Result<Step<'_>> {
+        self.check_input(Some(y), u_lower, u_upper)?;
+        if applied.len() != self.applied_map.cols() {
+            return Err(Error::invalid(
+                "applied",
+                format!("has {} entries, expected {}", applied.len(), self.applied_map.cols()),
+            ));
+        }
+        crate::error::check_finite("applied", applied)?;
+        self.step_checked(y, u_lower, u_upper, Some(applied))
+    }
+
+    fn step_checked(
+        &mut self,
+        y: &[f64],
+        u_lower: &[f64],
+        u_upper: &[f64],
+        applied: Option<&[f64]>,
+    ) -> Result<Step<'_>> {
         let (n, p, m) = (self.n, self.p, self.m);
         for i in 0..p {
             self.faults[i] = y[i] < self.y_lo[i] || y[i] > self.y_hi[i];
@@ -304,26 +340,31 @@ impl Observer {
                 }
             }
         }
-        // network bounds
-        match self.source {
-            NetworkInput::Measurement => {
-                self.net_lo[..p].copy_from_slice(y);
-                self.net_hi[..p].copy_from_slice(y);
-                self.net_lo[p..p + m].copy_from_slice(u_lower);
-                self.net_hi[p..p + m].copy_from_slice(u_upper);
-            }
-            NetworkInput::StateInterval => {
-                self.net_lo[..n].copy_from_slice(&self.x_lo);
-                self.net_hi[..n].copy_from_slice(&self.x_hi);
-                self.net_lo[n..n + p].copy_from_slice(&self.v_lower);
-                self.net_hi[n..n + p].copy_from_slice(&self.v_upper);
-                self.net_lo[n + p..n + p + m].copy_from_slice(u_lower);
-                self.net_hi[n + p..n + p + m].copy_from_slice(u_upper);
+        // network bounds (not needed when the applied output is known)
+        if applied.is_none() {
+            match self.source {
+                NetworkInput::Measurement => {
+                    self.net_lo[..p].copy_from_slice(y);
+                    self.net_hi[..p].copy_from_slice(y);
+                    self.net_lo[p..p + m].copy_from_slice(u_lower);
+                    self.net_hi[p..p + m].copy_from_slice(u_upper);
+                }
+                NetworkInput::StateInterval => {
+                    self.net_lo[..n].copy_from_slice(&self.x_lo);
+                    self.net_hi[..n].copy_from_slice(&self.x_hi);
+                    self.net_lo[n..n + p].copy_from_slice(&self.v_lower);
+                    self.net_hi[n..n + p].copy_from_slice(&self.v_upper);
+                    self.net_lo[n + p..n + p + m].copy_from_slice(u_lower);
+                    self.net_hi[n + p..n + p + m].copy_from_slice(u_upper);
+                }
             }
         }
         let k = self.net.inputs();
         let (f_lo, f_hi) = (&mut self.stack_lo[n + 2 * p..2 * n + 2 * p], &mut self.stack_hi[n + 2 * p..2 * n + 2 * p]);
-        self.net.bound(&self.net_lo[..k], &self.net_hi[..k], f_lo, f_hi);
+        match applied {
+            Some(a) => self.applied_map.apply(a, a, f_lo, f_hi),
+            None => self.net.bound(&self.net_lo[..k], &self.net_hi[..k], f_lo, f_hi),
+        }
         // [x; v; y; f; w]
         self.stack_lo[..n].copy_from_slice(&self.x_lo);
         self.stack_hi[..n].copy_from_slice(&self.x_hi);

@@ -102,13 +102,26 @@ pub struct Model {
 
 impl Model {
     /// Validates and builds a model. `at` prefixes the key paths in errors.
-    pub fn new(a: DMatrix<f64>, c: DMatrix<f64>, e: DMatrix<f64>, ts: f64, coupling: Coupling, bounds: Bounds) -> Result<Self> {
+    pub fn new(
+        a: DMatrix<f64>,
+        c: DMatrix<f64>,
+        e: DMatrix<f64>,
+        ts: f64,
+        coupling: Coupling,
+        bounds: Bounds,
+    ) -> Result<Self> {
         let n = a.nrows();
         if n == 0 || a.ncols() != n {
-            return Err(Error::invalid("plant.a", format!("must be square and non-empty, got {}×{}", a.nrows(), a.ncols())));
+            return Err(Error::invalid(
+                "plant.a",
+                format!("must be square and non-empty, got {}×{}", a.nrows(), a.ncols()),
+            ));
         }
         if c.ncols() != n || c.nrows() == 0 {
-            return Err(Error::invalid("plant.c", format!("must be p×{n} with p ≥ 1, got {}×{}", c.nrows(), c.ncols())));
+            return Err(Error::invalid(
+                "plant.c",
+                format!("must be p×{n} with p ≥ 1, got {}×{}", c.nrows(), c.ncols()),
+            ));
         }
         if e.nrows() != n && e.ncols() > 0 {
             return Err(Error::invalid("plant.e", format!("must have {n} rows, got {}", e.nrows())));
@@ -126,7 +139,11 @@ impl Model {
         if cp.input_from_y.nrows() != k || cp.input_from_y.ncols() != p {
             return Err(Error::invalid(
                 "network.input.from_y",
-                format!("must be {k}×{p} (network inputs × outputs y), got {}×{}", cp.input_from_y.nrows(), cp.input_from_y.ncols()),
+                format!(
+                    "must be {k}×{p} (network inputs × outputs y), got {}×{}",
+                    cp.input_from_y.nrows(),
+                    cp.input_from_y.ncols()
+                ),
             ));
         }
         if cp.input_from_u.nrows() != k {
@@ -136,13 +153,20 @@ impl Model {
             ));
         }
         if cp.input_offset.len() != k {
-            return Err(Error::invalid("network.input.offset", format!("has {} entries, expected {k}", cp.input_offset.len())));
+            return Err(Error::invalid(
+                "network.input.offset",
+                format!("has {} entries, expected {k}", cp.input_offset.len()),
+            ));
         }
         let outs = cp.network.outputs();
         if cp.output_matrix.nrows() != n || cp.output_matrix.ncols() != outs {
             return Err(Error::invalid(
                 "network.output_matrix",
-                format!("must be {n}×{outs} (states × network outputs), got {}×{}", cp.output_matrix.nrows(), cp.output_matrix.ncols()),
+                format!(
+                    "must be {n}×{outs} (states × network outputs), got {}×{}",
+                    cp.output_matrix.nrows(),
+                    cp.output_matrix.ncols()
+                ),
             ));
         }
         check_matrix("network.input.from_y", &cp.input_from_y)?;
@@ -195,8 +219,10 @@ impl Model {
             let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
             map.apply(&self.bounds.d.lower, &self.bounds.d.upper, &mut lo, &mut hi);
             for i in 0..n {
-                w.lower[i] = crate::interval::widen_down(w.lower[i] + lo[i], (w.lower[i].abs() + lo[i].abs()) * f64::EPSILON);
-                w.upper[i] = crate::interval::widen_up(w.upper[i] + hi[i], (w.upper[i].abs() + hi[i].abs()) * f64::EPSILON);
+                w.lower[i] =
+                    crate::interval::widen_down(w.lower[i] + lo[i], (w.lower[i].abs() + lo[i].abs()) * f64::EPSILON);
+                w.upper[i] =
+                    crate::interval::widen_up(w.upper[i] + hi[i], (w.upper[i].abs() + hi[i].abs()) * f64::EPSILON);
             }
         }
         w
@@ -339,7 +365,10 @@ pub fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
 pub fn matrix_from_rows(at: &str, rows: &[Vec<f64>]) -> Result<DMatrix<f64>> {
     let cols = rows.first().map(|r| r.len()).unwrap_or(0);
     if let Some(i) = rows.iter().position(|r| r.len() != cols) {
-        return Err(Error::invalid(format!("{at}[{i}]"), format!("has {} entries, expected {cols} like row 0", rows[i].len())));
+        return Err(Error::invalid(
+            format!("{at}[{i}]"),
+            format!("has {} entries, expected {cols} like row 0", rows[i].len()),
+        ));
     }
     let m = DMatrix::from_fn(rows.len(), cols, |r, c| rows[r][c]);
     check_matrix(at, &m)?;

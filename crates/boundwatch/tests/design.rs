@@ -4,7 +4,7 @@
 use boundwatch::design::{design, spectral_radius, DesignMethod, Gain, HinfSettings};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;
-use boundwatch::system::{BoxBounds, Bounds, Coupling, Model, NetworkInput};
+use boundwatch::system::{Bounds, BoxBounds, Coupling, Model, NetworkInput};
 use boundwatch::Error;
 use nalgebra::DMatrix;
 
@@ -41,7 +41,15 @@ fn random_designs_are_verified_or_explained() {
         a *= rng.uniform(0.3, 1.2) / spectral_radius(&a).max(1e-9);
         let full = rng.next_u64() % 2 == 0;
         let p = if full { n } else { p };
-        let c = DMatrix::from_fn(p, n, |i, j| if i == j { 1.0 } else if !full && rng.next_u64() % 3 == 0 { rng.uniform(-1.0, 1.0) } else { 0.0 });
+        let c = DMatrix::from_fn(p, n, |i, j| {
+            if i == j {
+                1.0
+            } else if !full && rng.next_u64() % 3 == 0 {
+                rng.uniform(-1.0, 1.0)
+            } else {
+                0.0
+            }
+        });
         if boundwatch::system::observability_rank(&a, &c) < n {
             continue;
         }
@@ -59,7 +67,10 @@ fn random_designs_are_verified_or_explained() {
             Err(Error::Design { condition }) => {
                 failed += 1;
                 println!("infeasible: {condition}");
-                assert!(condition.contains("(9b)") || condition.contains("(9c)") || condition.contains("status"), "{condition}");
+                assert!(
+                    condition.contains("(9b)") || condition.contains("(9c)") || condition.contains("status"),
+                    "{condition}"
+                );
             }
             Err(other) => panic!("unexpected error {other}"),
         }

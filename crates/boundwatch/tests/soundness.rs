@@ -7,7 +7,7 @@ use boundwatch::design::{spectral_radius, Gain};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::scenario::{next_state, Rng};
-use boundwatch::system::{observability_rank, BoxBounds, Bounds, Coupling, Model, NetworkInput};
+use boundwatch::system::{observability_rank, Bounds, BoxBounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
@@ -170,14 +170,29 @@ fn run_case(case: &Case, seed: u64) -> Result<usize, TestCaseError> {
         let u = sample_in(&mut rng, &b.u, *vertices);
         let w = sample_in(&mut rng, &b.w, *vertices);
         let d = sample_in(&mut rng, &b.d, *vertices);
-        let y: Vec<f64> = (0..model.p()).map(|i| (0..model.n()).map(|j| model.c[(i, j)] * x[j]).sum::<f64>() + v[i]).collect();
+        let y: Vec<f64> =
+            (0..model.p()).map(|i| (0..model.n()).map(|j| model.c[(i, j)] * x[j]).sum::<f64>() + v[i]).collect();
         let x_next = next_state(model, &x, &y, &u, &d, &w);
         let skip = t % 17 == 16; // a missing sample now and then
-        let step = if skip { obs.step_without_measurement(&b.u.lower, &b.u.upper) } else { obs.step(&y, &b.u.lower, &b.u.upper) }.unwrap();
+        let step = if skip {
+            obs.step_without_measurement(&b.u.lower, &b.u.upper)
+        } else {
+            obs.step(&y, &b.u.lower, &b.u.upper)
+        }
+        .unwrap();
         for i in 0..model.n() {
             prop_assert!(step.x_lower[i].is_finite() && step.x_upper[i].is_finite());
-            prop_assert!(step.x_lower[i] <= x[i] && x[i] <= step.x_upper[i], "t={t} state {i}: {} not in [{}, {}]", x[i], step.x_lower[i], step.x_upper[i]);
-            prop_assert!(step.x_pred_lower[i] <= x_next[i] && x_next[i] <= step.x_pred_upper[i], "t={t} prediction {i}");
+            prop_assert!(
+                step.x_lower[i] <= x[i] && x[i] <= step.x_upper[i],
+                "t={t} state {i}: {} not in [{}, {}]",
+                x[i],
+                step.x_lower[i],
+                step.x_upper[i]
+            );
+            prop_assert!(
+                step.x_pred_lower[i] <= x_next[i] && x_next[i] <= step.x_pred_upper[i],
+                "t={t} prediction {i}"
+            );
         }
         prop_assert!(!step.faults.iter().any(|f| *f), "false alarm at t={t}");
         steps += 1;

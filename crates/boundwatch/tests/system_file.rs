@@ -70,7 +70,10 @@ fn dimension_errors_are_named() {
 fn non_finite_and_inverted_bounds_are_named() {
     let e = err(&BASE.replace("a = [[0.9, 0.05]", "a = [[nan, 0.05]"));
     assert!(e.contains("plant.a[0][0]") && e.contains("finite"), "{e}");
-    let e = err(&BASE.replace("w = { lower = [-0.1, -0.1], upper = [0.1, 0.1] }", "w = { lower = [-0.1, 0.2], upper = [0.1, 0.1] }"));
+    let e = err(&BASE.replace(
+        "w = { lower = [-0.1, -0.1], upper = [0.1, 0.1] }",
+        "w = { lower = [-0.1, 0.2], upper = [0.1, 0.1] }",
+    ));
     assert!(e.contains("bounds.w[1]") && e.contains("exceeds"), "{e}");
     let e = err(&BASE.replace("v = { lower = [-0.01, -0.01]", "v = { lower = [-inf, -0.01]"));
     assert!(e.contains("bounds.v.lower[0]") && e.contains("finite"), "{e}");
@@ -125,25 +128,34 @@ fn infeasible_design_says_which_condition() {
 fn simulation_section_must_respect_the_bounds() {
     let e = err(&format!("{BASE}\n[simulation]\nx0 = [0.7, 0.0]\n"));
     assert!(e.contains("simulation.x0") && e.contains("outside bounds.x0"), "{e}");
-    let e = err(&format!("{BASE}\n[simulation]\nx0 = [0.0, 0.0]\nu = {{ kind = \"sine\", amplitude = [11.0], omega = 0.1 }}\n"));
+    let e = err(&format!(
+        "{BASE}\n[simulation]\nx0 = [0.0, 0.0]\nu = {{ kind = \"sine\", amplitude = [11.0], omega = 0.1 }}\n"
+    ));
     assert!(e.contains("simulation.u.amplitude[0]") && e.contains("outside the bounds"), "{e}");
 }
 
 #[test]
 fn network_errors_are_named() {
-    let e = parse_json_network(r#"{"layers": [{"weights": [[1.0]], "bias": [0.0], "activation": "softplus"}]}"#, "n.json")
-        .unwrap_err()
-        .to_string();
+    let e =
+        parse_json_network(r#"{"layers": [{"weights": [[1.0]], "bias": [0.0], "activation": "softplus"}]}"#, "n.json")
+            .unwrap_err()
+            .to_string();
     assert!(e.contains("n.json: layers[0].activation") && e.contains("unknown activation 'softplus'"), "{e}");
-    let e = parse_json_network(r#"{"layers": [{"weights": [[1.0, 2.0]], "bias": [0.0, 1.0], "activation": "relu"}]}"#, "n.json")
-        .unwrap_err()
-        .to_string();
+    let e = parse_json_network(
+        r#"{"layers": [{"weights": [[1.0, 2.0]], "bias": [0.0, 1.0], "activation": "relu"}]}"#,
+        "n.json",
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("layers[0].bias") && e.contains("2 entries but weights has 1 rows"), "{e}");
     let e = parse_json_network("{\"layers\": [", "n.json").unwrap_err().to_string();
     assert!(e.starts_with("n.json:"), "{e}");
-    let e = parse_json_network(r#"{"layers": [{"weights": [[1.0]], "bias": [0.0], "activation": "leaky_relu"}]}"#, "n.json")
-        .unwrap_err()
-        .to_string();
+    let e = parse_json_network(
+        r#"{"layers": [{"weights": [[1.0]], "bias": [0.0], "activation": "leaky_relu"}]}"#,
+        "n.json",
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("slope"), "{e}");
     let e = parse_json_network(
         r#"{"layers": [{"weights": [[1.0]], "bias": [0.0], "activation": "tanh"}, {"weights": [[1.0, 1.0]], "bias": [0.0], "activation": "linear"}]}"#,

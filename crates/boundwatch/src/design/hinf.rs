@@ -232,7 +232,8 @@ fn infeasibility(model: &Model) -> Error {
     let amat = CscMatrix::new_from_triplets(row, nvar, t.rows, t.cols, t.vals);
     let settings = DefaultSettingsBuilder::default().verbose(false).build();
     let solvable = settings.ok().and_then(|s| {
-        DefaultSolver::new(&CscMatrix::zeros((nvar, nvar)), &vec![0.0; nvar], &amat, &b, &[NonnegativeConeT(row)], s).ok()
+        DefaultSolver::new(&CscMatrix::zeros((nvar, nvar)), &vec![0.0; nvar], &amat, &b, &[NonnegativeConeT(row)], s)
+            .ok()
     });
     let lp_feasible = solvable
         .map(|mut s| {

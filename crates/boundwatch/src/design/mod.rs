@@ -63,7 +63,10 @@ impl Gain {
     pub fn verify(model: &Model, l: DMatrix<f64>) -> Result<Gain> {
         let (n, p) = (model.n(), model.p());
         if l.nrows() != n || l.ncols() != p {
-            return Err(Error::invalid("gain", format!("must be {n}×{p} (states × outputs), got {}×{}", l.nrows(), l.ncols())));
+            return Err(Error::invalid(
+                "gain",
+                format!("must be {n}×{p} (states × outputs), got {}×{}", l.nrows(), l.ncols()),
+            ));
         }
         check_matrix("gain", &l)?;
         let (lc, lc_err) = product_with_error(&row_major(&l), &[], &row_major(&model.c), &[], n, p, n);

@@ -13,7 +13,7 @@ use crate::monitor::Constraint;
 use crate::network::Network;
 use crate::observer::ObserverOptions;
 use crate::scenario::SimulationSpec;
-use crate::system::{matrix_from_rows, zoh, BoxBounds, Bounds, Coupling, Model, NetworkInput};
+use crate::system::{matrix_from_rows, zoh, Bounds, BoxBounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -27,10 +27,7 @@ pub fn load_network(path: &Path) -> Result<Network> {
             let text = std::fs::read_to_string(path).map_err(|e| Error::io(&shown, e))?;
             parse_json_network(&text, &shown)
         }
-        other => Err(Error::invalid(
-            shown,
-            format!("unknown network format '.{other}' (known: .json)"),
-        )),
+        other => Err(Error::invalid(shown, format!("unknown network format '.{other}' (known: .json)"))),
     }
 }
 
@@ -166,19 +163,26 @@ impl SystemFile {
     }
 
     fn parse(text: &str, shown: &str, dir: &Path, network_override: Option<Network>) -> Result<SystemFile> {
-        let raw: RawFile = toml::from_str(text).map_err(|e| Error::parse(shown, e.to_string().trim_end().to_string()))?;
+        let raw: RawFile =
+            toml::from_str(text).map_err(|e| Error::parse(shown, e.to_string().trim_end().to_string()))?;
         let at = |key: &str| format!("{shown}: {key}");
         let rows = |key: &str, r: &[Vec<f64>]| matrix_from_rows(&at(key), r);
         let wrap = |e: Error| match e {
-            Error::Invalid { at: a, problem } if !a.starts_with(shown) => Error::invalid(format!("{shown}: {a}"), problem),
+            Error::Invalid { at: a, problem } if !a.starts_with(shown) => {
+                Error::invalid(format!("{shown}: {a}"), problem)
+            }
             other => other,
         };
 
         // plant
         let c = rows("plant.c", &raw.plant.c)?;
         let (a, b_from_plant, e, ts) = match (&raw.plant.a, &raw.plant.continuous) {
-            (Some(_), Some(_)) => return Err(Error::invalid(at("plant"), "give either a (discrete) or [plant.continuous], not both")),
-            (None, None) => return Err(Error::invalid(at("plant"), "missing: give a (discrete) or [plant.continuous]")),
+            (Some(_), Some(_)) => {
+                return Err(Error::invalid(at("plant"), "give either a (discrete) or [plant.continuous], not both"))
+            }
+            (None, None) => {
+                return Err(Error::invalid(at("plant"), "missing: give a (discrete) or [plant.continuous]"))
+            }
             (Some(a), None) => {
                 let a = rows("plant.a", a)?;
                 let e = match &raw.plant.e {
@@ -188,7 +192,10 @@ impl SystemFile {
                 (a, None, e, raw.plant.ts.unwrap_or(1.0))
             }
             (None, Some(cont)) => {
-                let ts = raw.plant.ts.ok_or_else(|| Error::invalid(at("plant.ts"), "is required with [plant.continuous]"))?;
+                let ts = raw
+                    .plant
+                    .ts
+                    .ok_or_else(|| Error::invalid(at("plant.ts"), "is required with [plant.continuous]"))?;
                 if raw.plant.e.is_some() {
                     return Err(Error::invalid(at("plant.e"), "give the disturbance matrix as plant.continuous.e"));
                 }
@@ -199,7 +206,10 @@ impl SystemFile {
                     None => DMatrix::zeros(ac.nrows(), 0),
                 };
                 if ec.ncols() > 0 && ec.nrows() != bc.nrows() {
-                    return Err(Error::invalid(at("plant.continuous.e"), format!("must have {} rows like b", bc.nrows())));
+                    return Err(Error::invalid(
+                        at("plant.continuous.e"),
+                        format!("must have {} rows like b", bc.nrows()),
+                    ));
                 }
                 let mut both = DMatrix::zeros(bc.nrows(), bc.ncols() + ec.ncols());
                 if bc.nrows() > 0 {
@@ -243,7 +253,10 @@ impl SystemFile {
         };
         let output_matrix = match (&rn.output_matrix, b_from_plant) {
             (Some(_), Some(_)) => {
-                return Err(Error::invalid(at("network.output_matrix"), "is given by plant.continuous.b already; remove one"))
+                return Err(Error::invalid(
+                    at("network.output_matrix"),
+                    "is given by plant.continuous.b already; remove one",
+                ))
             }
             (Some(r), None) => rows("network.output_matrix", r)?,
             (None, Some(b)) => b,
@@ -301,7 +314,10 @@ impl SystemFile {
                     if d.margin.is_some() || d.nonnegativity_margin.is_some() {
                         return Err(Error::invalid(at("design"), "margins are only used with method = \"hinf\""));
                     }
-                    let g = d.gain.as_ref().ok_or_else(|| Error::invalid(at("design.gain"), "is required with method = \"fixed\""))?;
+                    let g = d
+                        .gain
+                        .as_ref()
+                        .ok_or_else(|| Error::invalid(at("design.gain"), "is required with method = \"fixed\""))?;
                     DesignMethod::Fixed(rows("design.gain", g)?)
                 }
             },

@@ -2,6 +2,7 @@
 //! with an observer (and the open-loop comparison) running beside it and every step checked
 //! for containment.
 
+pub mod acc;
 pub mod signal;
 
 pub use signal::{Rng, Signal};
@@ -41,11 +42,17 @@ impl SimulationSpec {
     pub fn validate(&self, model: &Model, at: &str) -> Result<()> {
         let b = &model.bounds;
         if self.x0.len() != model.n() {
-            return Err(Error::invalid(format!("{at}.x0"), format!("has {} entries, expected {}", self.x0.len(), model.n())));
+            return Err(Error::invalid(
+                format!("{at}.x0"),
+                format!("has {} entries, expected {}", self.x0.len(), model.n()),
+            ));
         }
         check_finite(&format!("{at}.x0"), &self.x0)?;
         if !b.x0.contains(&self.x0) {
-            return Err(Error::invalid(format!("{at}.x0"), "lies outside bounds.x0: the observer's assumption would not hold"));
+            return Err(Error::invalid(
+                format!("{at}.x0"),
+                "lies outside bounds.x0: the observer's assumption would not hold",
+            ));
         }
         self.u.validate(&b.u, &format!("{at}.u"))?;
         self.w.validate(&b.w, &format!("{at}.w"))?;
@@ -94,7 +101,13 @@ pub fn count_outside(x: &[f64], lower: &[f64], upper: &[f64]) -> usize {
 
 /// Runs the true plant with `spec`'s signals for `steps` steps, the observer with `gain`, and
 /// the open-loop propagation beside it.
-pub fn simulate(model: &Model, gain: &Gain, options: ObserverOptions, spec: &SimulationSpec, steps: usize) -> Result<Simulation> {
+pub fn simulate(
+    model: &Model,
+    gain: &Gain,
+    options: ObserverOptions,
+    spec: &SimulationSpec,
+    steps: usize,
+) -> Result<Simulation> {
     let mut observer = Observer::new(model, gain, options)?;
     let mut open = Observer::new(model, gain, options)?;
     let mut rng = Rng::new(spec.seed);

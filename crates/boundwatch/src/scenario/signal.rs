@@ -86,7 +86,13 @@ impl Signal {
                     if o - a < bounds.lower[i] || o + a > bounds.upper[i] {
                         return Err(Error::invalid(
                             format!("{at}.amplitude[{i}]"),
-                            format!("the sine reaches [{}, {}], outside the bounds [{}, {}]", o - a, o + a, bounds.lower[i], bounds.upper[i]),
+                            format!(
+                                "the sine reaches [{}, {}], outside the bounds [{}, {}]",
+                                o - a,
+                                o + a,
+                                bounds.lower[i],
+                                bounds.upper[i]
+                            ),
                         ));
                     }
                 }
@@ -100,9 +106,9 @@ impl Signal {
         let len = bounds.len();
         match self {
             Signal::Uniform => (0..len).map(|i| rng.uniform(bounds.lower[i], bounds.upper[i])).collect(),
-            Signal::Vertices => (0..len)
-                .map(|i| if rng.next_u64() & 1 == 0 { bounds.lower[i] } else { bounds.upper[i] })
-                .collect(),
+            Signal::Vertices => {
+                (0..len).map(|i| if rng.next_u64() & 1 == 0 { bounds.lower[i] } else { bounds.upper[i] }).collect()
+            }
             Signal::Constant { value } => value.clone(),
             Signal::Sine { amplitude, omega, phase, offset } => (0..len)
                 .map(|i| {

@@ -1,0 +1,96 @@
+//! The ACC case study (paper §5.2) with the project's controller and, when present, the
+//! paper's own controller from ../shared/models.
+
+use boundwatch::design::{design, Gain};
+use boundwatch::io::SystemFile;
+use boundwatch::scenario::acc::{
+    fault_case, paper_faults, run, smallest_detectable, AccConfig, LeadProfile, CASE_DURATION_S,
+};
+use std::path::{Path, PathBuf};
+
+const X0: [f64; 6] = [50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+fn shared_controller() -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/acc_tanh20_xiang.json");
+    p.exists().then_some(p)
+}
+
+fn setup(network: Option<&Path>) -> (SystemFile, Gain) {
+    let spec = SystemFile::load(&examples().join("acc.toml"), network).expect("acc.toml loads");
+    let gain = design(&spec.model, &spec.design).expect("ACC design");
+    (spec, gain)
+}
+
+fn case_study(network: Option<&Path>) {
+    let (s, gain) = setup(network);
+    assert!(gain.spectral_radius < 1.0 && gain.min_ao >= 0.0);
+    // Case 1: sound over the whole run
+    let cfg = AccConfig {
+        duration_s: CASE_DURATION_S,
+        lead: LeadProfile::Cruise,
+        faults: vec![],
+        emergency_braking: false,
+        seed: 3,
+    };
+    let r = run(&s.model, &gain, s.options, &X0, &cfg).unwrap();
+    assert_eq!(r.violations, 0);
+    assert!(!r.collided);
+    // fault-free: no alarm at all
+    assert!(r.faults.iter().all(|f| f.iter().all(|x| !x)), "false alarm");
+    // Case 2: every offset at least as large as the smallest detectable one is detected
+    for (channel, mags, paper) in paper_faults() {
+        let (run2, rows) = fault_case(&s.model, &gain, s.options, &X0, channel, &mags, &paper).unwrap();
+        assert_eq!(run2.violations_before(200.0), 0);
+        let min = smallest_detectable(&s.model, &gain, s.options, &X0, channel).unwrap();
+        println!(
+            "channel {channel}: smallest detectable {min:.4}; {:?}",
+            rows.iter().map(|r| (r.magnitude, r.detected_at_s)).collect::<Vec<_>>()
+        );
+        for row in &rows {
+            if row.magnitude.abs() >= min * 1.01 && row.magnitude > 0.0 {
+                assert!(row.detected, "{row:?}");
+            }
+            if row.detected {
+                assert!(row.detected_at_s.unwrap() >= row.onset_s);
+            }
+        }
+    }
+}
+
+#[test]
+fn acc_case_study_with_project_controller() {
+    case_study(None);
+    // Case 3 with the project controller: the unmonitored loop collides, the monitored does not
+    let (s, gain) = setup(None);
+    let mut cfg = AccConfig {
+        duration_s: 120.0,
+        lead: LeadProfile::stop_and_go(),
+        faults: vec![],
+        emergency_braking: false,
+        seed: 5,
+    };
+    let without = run(&s.model, &gain, s.options, &X0, &cfg).unwrap();
+    cfg.emergency_braking = true;
+    let with = run(&s.model, &gain, s.options, &X0, &cfg).unwrap();
+    println!(
+        "without: collision {:?}; with: min gap {:.3}, alerts {:?}",
+        without.collision_time, with.min_gap, with.alert_times
+    );
+    assert!(without.collided);
+    assert!(!with.collided && with.min_gap > 0.0);
+    assert!(!with.alert_times.is_empty());
+    assert_eq!(without.violations + with.violations, 0);
+}
+
+#[test]
+fn acc_case_study_with_paper_controller() {
+    let Some(path) = shared_controller() else {
+        eprintln!("skipped: ../shared/models not present");
+        return;
+    };
+    case_study(Some(&path));
+}
