@@ -1,1 +1,69 @@
-fn main() {}
+//! Criterion benchmarks: one observer step (numerical example; 6 states with a 5-20-1 tanh
+//! network), the network bound alone, and the Theorem 4 design for n = p = 6.
+
+use boundwatch::bounds::{BoundMethod, NetworkBounds};
+use boundwatch::design::{design, Gain};
+use boundwatch::io::SystemFile;
+use boundwatch::observer::{Observer, ObserverOptions};
+use boundwatch::system::NetworkInput;
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+use std::path::Path;
+
+fn load(name: &str) -> (SystemFile, Gain) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name);
+    let spec = SystemFile::load(&path, None).expect("example loads");
+    let gain = design(&spec.model, &spec.design).expect("design");
+    (spec, gain)
+}
+
+fn observer_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("observer_step");
+    let (num, num_gain) = load("numerical.toml");
+    let mut obs = Observer::new(&num.model, &num_gain, num.options).unwrap();
+    let (u_lo, u_hi) = (num.model.bounds.u.lower.clone(), num.model.bounds.u.upper.clone());
+    let y = [0.3, -0.2];
+    group.bench_function("numerical_2_states_3_5_2_tanh", |b| {
+        b.iter(|| {
+            let s = obs.step(black_box(&y), &u_lo, &u_hi).unwrap();
+            black_box(s.x_pred_upper[0]);
+        })
+    });
+    let (acc, acc_gain) = load("acc.toml");
+    let y = [50.0, 20.0, 0.1, 10.0, 20.0, -0.1];
+    let (u_lo, u_hi) = (acc.model.bounds.u.lower.clone(), acc.model.bounds.u.upper.clone());
+    for source in [NetworkInput::Measurement, NetworkInput::StateInterval] {
+        let mut model = acc.model.clone();
+        model.coupling.source = source;
+        let mut obs = Observer::new(&model, &acc_gain, ObserverOptions::default()).unwrap();
+        let name = match source {
+            NetworkInput::Measurement => "acc_6_states_5_20_1_tanh_measured_input",
+            NetworkInput::StateInterval => "acc_6_states_5_20_1_tanh_state_interval_input",
+        };
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let s = obs.step(black_box(&y), &u_lo, &u_hi).unwrap();
+                black_box(s.x_pred_upper[0]);
+            })
+        });
+    }
+    group.finish();
+
+    let mut net = NetworkBounds::new(&acc.model.coupling.network, BoundMethod::Ibp);
+    let (lo, hi) = ([30.0, 1.4, 19.0, 39.0, -1.0], [30.0, 1.4, 21.0, 41.0, 1.0]);
+    let (mut out_lo, mut out_hi) = ([0.0], [0.0]);
+    c.bench_function("ibp_5_20_1_tanh", |b| {
+        b.iter(|| {
+            net.bound(black_box(&lo), black_box(&hi), &mut out_lo, &mut out_hi);
+            black_box(out_hi[0]);
+        })
+    });
+}
+
+fn theorem4(c: &mut Criterion) {
+    let (acc, _) = load("acc.toml");
+    c.bench_function("theorem4_design_n6_p6", |b| b.iter(|| black_box(design(&acc.model, &acc.design).unwrap())));
+}
+
+criterion_group!(benches, observer_step, theorem4);
+criterion_main!(benches);

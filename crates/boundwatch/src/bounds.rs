@@ -167,13 +167,12 @@ impl NetworkBounds {
         let n_in = self.inputs;
         self.lo[..n_in].copy_from_slice(&lower[..n_in]);
         self.hi[..n_in].copy_from_slice(&upper[..n_in]);
-        for stage in &self.stages {
+        for stage in &mut self.stages {
             let (r, c) = (stage.affine.rows(), stage.affine.cols());
             stage.affine.apply(&self.lo[..c], &self.hi[..c], &mut self.lo2[..r], &mut self.hi2[..r]);
             let act = stage.activation;
             for i in 0..r {
-                self.lo[i] = act.eval_down(self.lo2[i]);
-                self.hi[i] = act.eval_up(self.hi2[i]);
+                (self.lo[i], self.hi[i]) = act.bounds(self.lo2[i], self.hi2[i]);
             }
         }
         out_lower[..self.outputs].copy_from_slice(&self.lo[..self.outputs]);

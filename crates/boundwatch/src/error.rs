@@ -61,8 +61,13 @@ pub fn check_box(at: &str, lower: &[f64], upper: &[f64], len: usize) -> Result<(
     if upper.len() != len {
         return Err(Error::invalid(format!("{at}.upper"), format!("has {} entries, expected {len}", upper.len())));
     }
-    check_finite(&format!("{at}.lower"), lower)?;
-    check_finite(&format!("{at}.upper"), upper)?;
+    // keys are only formatted on error: this runs on every observer step
+    if let Some(i) = lower.iter().position(|v| !v.is_finite()) {
+        return Err(Error::invalid(format!("{at}.lower[{i}]"), format!("must be finite, got {}", lower[i])));
+    }
+    if let Some(i) = upper.iter().position(|v| !v.is_finite()) {
+        return Err(Error::invalid(format!("{at}.upper[{i}]"), format!("must be finite, got {}", upper[i])));
+    }
     match lower.iter().zip(upper).position(|(l, u)| l > u) {
         None => Ok(()),
         Some(i) => Err(Error::invalid(

@@ -31,21 +31,32 @@ pub fn widen_up(value: f64, allow: f64) -> f64 {
 }
 
 /// A row-major affine map x ↦ W x + b prepared for sound interval evaluation.
+///
+/// Evaluation is in midpoint-radius form: with [l, u] ⊆ [m − ρ, m + ρ], W x + b lies in
+/// [W m + b − |W| ρ, W m + b + |W| ρ], which in exact arithmetic is the same box as
+/// W⁺u − W⁻l etc. Two multiply-adds per weight, no branches.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SoundAffine {
     rows: usize,
     cols: usize,
-    /// W⁺ = max(W, 0), row-major.
-    pos: Vec<f64>,
-    /// W⁻ = max(−W, 0), row-major.
-    neg: Vec<f64>,
-    /// Elementwise bound on |W_exact − Ŵ| (empty when the weights are exact).
+    /// Ŵ, row-major.
+    w: Vec<f64>,
+    /// |Ŵ|, row-major.
+    abs: Vec<f64>,
+    /// Per row, max_j E_ij: a bound on the weights' own error (0 when exact).
+    err_row: Vec<f64>,
+    /// Elementwise error bound, kept for [`SoundAffine::abs_weights`].
     err: Vec<f64>,
     bias: Vec<f64>,
     /// Bound on |b_exact − b̂| (empty when the bias is exact).
     bias_err: Vec<f64>,
-    /// Dot-product allowance for `cols + 1` terms.
+    /// Dot-product allowance for `cols + 2` terms.
     allow: f64,
+    /// Whether any weight or bias error bound is non-zero.
+    has_error: bool,
+    /// Scratch: midpoints and inflated radii of the input box.
+    mid: Vec<f64>,
+    tau: Vec<f64>,
 }
 
 impl SoundAffine {
@@ -59,15 +70,29 @@ impl SoundAffine {
     pub fn with_error(rows: usize, cols: usize, w: &[f64], bias: &[f64], err: &[f64], bias_err: &[f64]) -> Self {
         debug_assert_eq!(w.len(), rows * cols);
         debug_assert_eq!(bias.len(), rows);
+        let err_row =
+            (0..rows)
+                .map(|i| {
+                    if err.is_empty() {
+                        0.0
+                    } else {
+                        err[i * cols..(i + 1) * cols].iter().cloned().fold(0.0, f64::max)
+                    }
+                })
+                .collect();
         SoundAffine {
             rows,
             cols,
-            pos: w.iter().map(|v| v.max(0.0)).collect(),
-            neg: w.iter().map(|v| (-v).max(0.0)).collect(),
+            w: w.to_vec(),
+            abs: w.iter().map(|v| v.abs()).collect(),
+            err_row,
             err: err.to_vec(),
             bias: bias.to_vec(),
             bias_err: bias_err.to_vec(),
-            allow: dot_allowance(cols + 1),
+            allow: dot_allowance(cols + 2),
+            has_error: err.iter().chain(bias_err).any(|e| *e != 0.0),
+            mid: vec![0.0; cols],
+            tau: vec![0.0; cols],
         }
     }
 
@@ -85,48 +110,77 @@ impl SoundAffine {
     ///
     /// Slices must have lengths `cols` (inputs) and `rows` (outputs).
     #[inline]
-    pub fn apply(&self, lower: &[f64], upper: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) {
+    pub fn apply(&mut self, lower: &[f64], upper: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) {
+        self.apply_with_offset(lower, upper, None, out_lower, out_upper)
+    }
+
+    /// Sound enclosure of { W x + b + o : x ∈ [lower, upper], o ∈ [offset.0, offset.1] }:
+    /// [`SoundAffine::apply`] with an interval added to every output, without spending an
+    /// identity block of weights on it. Allocation-free, branch-free in the inner loops.
+    ///
+    /// Rounding: with g = [`dot_allowance`]`(cols + 2)` (at least 12 units of roundoff),
+    /// every non-negative quantity rounded a few times is inflated by (1 + g), which covers
+    /// those roundings; the centre's error, at most g(|b| + |o| + Σ|w||m|), is carried in the
+    /// radius through τ = ρ + g|m|; the final c ∓ R is covered by adding g|c| to R.
+    #[inline]
+    pub fn apply_with_offset(
+        &mut self,
+        lower: &[f64],
+        upper: &[f64],
+        offset: Option<(&[f64], &[f64])>,
+        out_lower: &mut [f64],
+        out_upper: &mut [f64],
+    ) {
         let cols = self.cols;
-        let lower = &lower[..cols];
-        let upper = &upper[..cols];
+        let g = self.allow;
+        let inflate = 1.0 + g;
+        for (((l, u), mid), tau) in
+            lower[..cols].iter().zip(&upper[..cols]).zip(self.mid.iter_mut()).zip(self.tau.iter_mut())
+        {
+            let m = l + 0.5 * (u - l);
+            // ρ ≥ max(u − m, m − l) exactly; τ = ρ + g|m| covers the centre's rounding
+            let rho = (u - m).max(m - l) * inflate;
+            *mid = m;
+            *tau = (rho + g * m.abs()) * inflate + TINY;
+        }
+        // Σ_j (|m_j| + τ_j) ≥ Σ_j max(|l_j|, |u_j|): the factor of the weights' own error
+        let spread = if self.has_error {
+            let s: f64 = self.mid.iter().zip(&self.tau).map(|(m, t)| m.abs() + t).sum();
+            s * inflate
+        } else {
+            0.0
+        };
+        let (mid, tau) = (&self.mid[..cols], &self.tau[..cols]);
         for i in 0..self.rows {
-            let pos = &self.pos[i * cols..(i + 1) * cols];
-            let neg = &self.neg[i * cols..(i + 1) * cols];
+            let w = &self.w[i * cols..(i + 1) * cols];
+            let a = &self.abs[i * cols..(i + 1) * cols];
             let b = self.bias[i];
-            let (mut lo, mut hi) = (b, b);
-            let (mut mag_lo, mut mag_hi) = (b.abs(), b.abs());
-            for j in 0..cols {
-                let (p, q) = (pos[j], neg[j]);
-                let (l, u) = (lower[j], upper[j]);
-                let lo_term = p * l - q * u;
-                let hi_term = p * u - q * l;
-                lo += lo_term;
-                hi += hi_term;
-                mag_lo += (p * l).abs() + (q * u).abs();
-                mag_hi += (p * u).abs() + (q * l).abs();
+            let mut centre = b;
+            let mut radius = 0.0;
+            for ((w, a), (m, t)) in w.iter().zip(a).zip(mid.iter().zip(tau)) {
+                centre += w * m;
+                radius += a * t;
             }
-            let mut extra = 0.0;
-            if !self.err.is_empty() {
-                let err = &self.err[i * cols..(i + 1) * cols];
-                for j in 0..cols {
-                    extra += err[j] * lower[j].abs().max(upper[j].abs());
-                }
+            let mut magnitude = b.abs();
+            if let Some((ol, ou)) = offset {
+                let m = ol[i] + 0.5 * (ou[i] - ol[i]);
+                centre += m;
+                magnitude += m.abs();
+                radius += (ou[i] - m).max(m - ol[i]) * inflate;
             }
-            if !self.bias_err.is_empty() {
-                extra += self.bias_err[i];
+            let mut r = radius * inflate + g * (magnitude + centre.abs());
+            if self.has_error {
+                r += self.err_row[i] * spread + self.bias_err.get(i).copied().unwrap_or(0.0);
             }
-            // `extra` is a sum of non-negative products: inflate it by the same allowance.
-            let extra = extra * (1.0 + self.allow);
-            out_lower[i] = widen_down(lo, self.allow * mag_lo + extra);
-            out_upper[i] = widen_up(hi, self.allow * mag_hi + extra);
+            let r = r * inflate + TINY;
+            out_lower[i] = centre - r;
+            out_upper[i] = centre + r;
         }
     }
 
-    /// |Ŵ| + E, row-major: the width gain of this map (width out ≤ |W| · width in + 2·allowance).
+    /// |Ŵ| + E, row-major: the width gain of this map (width out ≤ |W| · width in + rounding).
     pub fn abs_weights(&self) -> Vec<f64> {
-        (0..self.rows * self.cols)
-            .map(|k| self.pos[k] + self.neg[k] + self.err.get(k).copied().unwrap_or(0.0))
-            .collect()
+        (0..self.rows * self.cols).map(|k| self.abs[k] + self.err.get(k).copied().unwrap_or(0.0)).collect()
     }
 }
 
@@ -172,21 +226,21 @@ mod tests {
     fn encloses_exact_value_of_badly_rounded_sum() {
         // 0.1 + 0.2 − 0.3 is not 0 in f64; the exact value with these f64 inputs is tiny and
         // positive; the enclosure must contain it.
-        let map = SoundAffine::new(1, 3, &[1.0, 1.0, -1.0], &[0.0]);
+        let mut map = SoundAffine::new(1, 3, &[1.0, 1.0, -1.0], &[0.0]);
         let x = [0.1, 0.2, 0.3];
         let (mut lo, mut hi) = ([0.0], [0.0]);
         map.apply(&x, &x, &mut lo, &mut hi);
         assert!(lo[0] < 0.0 && hi[0] > 0.0, "[{}, {}]", lo[0], hi[0]);
-        assert!(hi[0] - lo[0] < 1e-14);
+        assert!(hi[0] - lo[0] < 1e-13);
     }
 
     #[test]
     fn weight_error_widens() {
-        let exact = SoundAffine::new(1, 1, &[2.0], &[0.0]);
-        let inexact = SoundAffine::with_error(1, 1, &[2.0], &[0.0], &[0.5], &[]);
+        let mut exact = SoundAffine::new(1, 1, &[2.0], &[0.0]);
+        let mut inexact = SoundAffine::with_error(1, 1, &[2.0], &[0.0], &[0.5], &[]);
         let (mut lo, mut hi) = ([0.0], [0.0]);
         exact.apply(&[1.0], &[1.0], &mut lo, &mut hi);
-        assert!(lo[0] <= 2.0 && hi[0] >= 2.0 && hi[0] - lo[0] < 1e-14);
+        assert!(lo[0] <= 2.0 && hi[0] >= 2.0 && hi[0] - lo[0] < 1e-13);
         inexact.apply(&[1.0], &[1.0], &mut lo, &mut hi);
         assert!(lo[0] <= 1.5 && hi[0] >= 2.5);
     }

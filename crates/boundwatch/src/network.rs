@@ -81,7 +81,7 @@ impl Activation {
     #[inline]
     pub fn eval_down(&self, x: f64) -> f64 {
         match *self {
-            Activation::Tanh => (x.tanh() - MATH_REL * x.tanh().abs() - MATH_ABS).max(-1.0),
+            Activation::Tanh => (fast_tanh(x) - TANH_ABS).max(-1.0),
             Activation::Sigmoid => (self.eval(x) * (1.0 - MATH_REL) - MATH_ABS).max(0.0),
             Activation::LeakyRelu { slope } if x < 0.0 => (slope * x).next_down(),
             _ => self.eval(x),
@@ -92,10 +92,33 @@ impl Activation {
     #[inline]
     pub fn eval_up(&self, x: f64) -> f64 {
         match *self {
-            Activation::Tanh => (x.tanh() + MATH_REL * x.tanh().abs() + MATH_ABS).min(1.0),
+            Activation::Tanh => (fast_tanh(x) + TANH_ABS).min(1.0),
             Activation::Sigmoid => (self.eval(x) * (1.0 + MATH_REL) + MATH_ABS).min(1.0),
             Activation::LeakyRelu { slope } if x < 0.0 => (slope * x).next_up(),
             _ => self.eval(x),
+        }
+    }
+
+    /// A sound enclosure [a, b] of φ([lo, hi]) for the exact φ.
+    ///
+    /// For a narrow interval (a measured input gives width ~1e-15) tanh and sigmoid are
+    /// evaluated once, at the midpoint, and widened by their Lipschitz constant times the
+    /// width: sound because φ is monotone and σ-Lipschitz, and as tight as two evaluations.
+    #[inline]
+    pub fn bounds(&self, lo: f64, hi: f64) -> (f64, f64) {
+        let narrow = hi - lo <= 1e-9 * (1.0 + lo.abs());
+        match *self {
+            Activation::Tanh if narrow => {
+                let t = fast_tanh(lo + 0.5 * (hi - lo));
+                let d = (hi - lo) * (1.0 + 1e-12) + TANH_ABS;
+                ((t - d).max(-1.0), (t + d).min(1.0))
+            }
+            Activation::Sigmoid if narrow => {
+                let s = self.eval(lo + 0.5 * (hi - lo));
+                let d = 0.25 * (hi - lo) * (1.0 + 1e-12) + MATH_REL * s + MATH_ABS;
+                ((s - d).max(0.0), (s + d).min(1.0))
+            }
+            _ => (self.eval_down(lo), self.eval_up(hi)),
         }
     }
 
@@ -121,7 +144,26 @@ impl Activation {
     }
 }
 
-/// Relative error allowed for libm's tanh and the sigmoid formula (16 ulps, generous).
+/// tanh x = sign(x) (1 − 2 / (e^{2|x|} + 1)): one `exp` instead of libm's slower `tanh`.
+///
+/// Error analysis: with e = exp(2|x|) within 1 ulp, d = e + 1 ≥ 2, q = 2/d ≤ 1 and r = 1 − q,
+/// each rounded once, |r − tanh|x|| ≤ |q| · 4u + u ≤ 5 · 2⁻⁵³ < 6e-16 in absolute terms, for
+/// every x (for |x| > 19, r = 1 exactly and tanh|x| ∈ (1 − 2e-16, 1)).
+#[inline]
+pub fn fast_tanh(x: f64) -> f64 {
+    let e = (2.0 * x.abs()).exp();
+    let r = 1.0 - 2.0 / (e + 1.0);
+    if x.is_sign_negative() {
+        -r
+    } else {
+        r
+    }
+}
+
+/// Absolute error allowance of [`fast_tanh`]: ten times its error bound.
+const TANH_ABS: f64 = 6e-15;
+
+/// Relative error allowed for the sigmoid formula (16 ulps, generous).
 const MATH_REL: f64 = 16.0 * f64::EPSILON;
 /// Absolute error allowance near zero and for subnormals.
 const MATH_ABS: f64 = 1e-300;
@@ -273,8 +315,34 @@ mod tests {
             for k in -200..=200 {
                 let x = k as f64 * 0.037;
                 assert!(a.eval_down(x) <= a.eval(x) && a.eval(x) <= a.eval_up(x), "{a:?} at {x}");
+                for width in [0.0, 1e-15, 1e-10, 1e-3, 0.5] {
+                    let (lo, hi) = a.bounds(x, x + width);
+                    for s in 0..=10 {
+                        let z = x + width * s as f64 / 10.0;
+                        let exact = match a {
+                            Activation::Tanh => z.tanh(),
+                            _ => a.eval(z),
+                        };
+                        assert!(lo <= exact && exact <= hi, "{a:?} on [{x}, {}] at {z}", x + width);
+                    }
+                }
             }
         }
+    }
+
+    #[test]
+    fn fast_tanh_is_within_its_allowance() {
+        let mut x = -40.0;
+        while x < 40.0 {
+            for v in [x, x * 1e-3, x * 1e-9] {
+                let (d, e) = ((fast_tanh(v) - v.tanh()).abs(), 1e-15);
+                assert!(d <= e, "tanh({v}): {} vs {}", fast_tanh(v), v.tanh());
+                assert!(Activation::Tanh.eval_down(v) <= v.tanh() && v.tanh() <= Activation::Tanh.eval_up(v));
+            }
+            x += 0.000731;
+        }
+        assert_eq!(fast_tanh(f64::INFINITY), 1.0);
+        assert_eq!(fast_tanh(-800.0), -1.0);
     }
 
     #[test]

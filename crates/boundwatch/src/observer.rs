@@ -6,8 +6,9 @@
 //! `y_pred_lower ≤ y[t+1] ≤ y_pred_upper` hold for the exact values, in spite of floating
 //! point: every operation goes through the outward-rounded kernel of [`crate::interval`].
 //!
-//! The update is x[t+1] ∈ Ao[x] − L[v] + L y + [f] + [w] (Ao = A − L C), evaluated in
-//! interval arithmetic, which is exactly eq. 6 when Ao ≥ 0. A step allocates nothing.
+//! The update is x[t+1] ∈ Ao[x] + L y + [f] + ([w] − L[v]) (Ao = A − L C), evaluated in
+//! interval arithmetic, which is exactly eq. 6 when Ao ≥ 0; the last box is constant and
+//! computed once. A step allocates nothing.
 
 use crate::bounds::{BoundMethod, NetworkBounds};
 use crate::design::Gain;
@@ -59,11 +60,11 @@ pub struct Observer {
     p: usize,
     m: usize,
     source: NetworkInput,
-    /// [Ao | −L | L | I | I] over [x; v; y; f; w].
+    /// [Ao | L] over [x; y], offset [f] + drive.
     step_map: SoundAffine,
-    /// [A | I | I] over [x; f; w]: the prediction without a measurement.
+    /// A over x, offset [f] + [w]: the prediction without a measurement.
     open_map: SoundAffine,
-    /// [C | I] over [x; v].
+    /// C over x, offset [v].
     output_map: SoundAffine,
     net: NetworkBounds,
     net_state: NetworkBounds,
@@ -73,6 +74,12 @@ pub struct Observer {
     refine: bool,
     v_lower: Vec<f64>,
     v_upper: Vec<f64>,
+    /// [w] + E[d], the disturbance box.
+    w_lower: Vec<f64>,
+    w_upper: Vec<f64>,
+    /// [w] − L[v]: the constant part of the update.
+    drive_lower: Vec<f64>,
+    drive_upper: Vec<f64>,
     x0_lower: Vec<f64>,
     x0_upper: Vec<f64>,
     // state
@@ -85,16 +92,26 @@ pub struct Observer {
     pred_hi: Vec<f64>,
     ypred_lo: Vec<f64>,
     ypred_hi: Vec<f64>,
-    stack_lo: Vec<f64>,
-    stack_hi: Vec<f64>,
-    open_lo: Vec<f64>,
-    open_hi: Vec<f64>,
-    xv_lo: Vec<f64>,
-    xv_hi: Vec<f64>,
+    xy_lo: Vec<f64>,
+    xy_hi: Vec<f64>,
+    f_lo: Vec<f64>,
+    f_hi: Vec<f64>,
+    off_lo: Vec<f64>,
+    off_hi: Vec<f64>,
     net_lo: Vec<f64>,
     net_hi: Vec<f64>,
     faults: Vec<bool>,
     steps: u64,
+}
+
+/// Sound sum of two boxes into `out` (outward rounding by four units of roundoff).
+fn add_boxes(a: (&[f64], &[f64]), b: (&[f64], &[f64]), out_lo: &mut [f64], out_hi: &mut [f64]) {
+    for i in 0..out_lo.len() {
+        let lo = a.0[i] + b.0[i];
+        let hi = a.1[i] + b.1[i];
+        out_lo[i] = lo - (a.0[i].abs() + b.0[i].abs()) * (2.0 * f64::EPSILON) - 1e-300;
+        out_hi[i] = hi + (a.1[i].abs() + b.1[i].abs()) * (2.0 * f64::EPSILON) + 1e-300;
+    }
 }
 
 impl Observer {
@@ -105,47 +122,39 @@ impl Observer {
             return Err(Error::invalid("gain", format!("must be {n}×{p}, got {}×{}", gain.l.nrows(), gain.l.ncols())));
         }
         let w = model.disturbance_box();
-        // step map [Ao | −L | L | I | I]
-        let cols = n + 2 * p + 2 * n;
+        let zeros = vec![0.0; n];
+        // step map [Ao | L] over [x; y]
+        let cols = n + p;
         let mut wts = vec![0.0; n * cols];
         let mut err = vec![0.0; n * cols];
         for i in 0..n {
-            let row = &mut wts[i * cols..(i + 1) * cols];
             for j in 0..n {
-                row[j] = gain.ao[(i, j)];
+                wts[i * cols + j] = gain.ao[(i, j)];
                 err[i * cols + j] = gain.ao_error[(i, j)];
             }
             for k in 0..p {
-                row[n + k] = -gain.l[(i, k)];
-                row[n + p + k] = gain.l[(i, k)];
+                wts[i * cols + n + k] = gain.l[(i, k)];
             }
-            row[n + 2 * p + i] = 1.0;
-            row[2 * n + 2 * p + i] = 1.0;
         }
-        let step_map = SoundAffine::with_error(n, cols, &wts, &vec![0.0; n], &err, &[]);
-        // open map [A | I | I]
-        let mut owts = vec![0.0; n * 3 * n];
-        for i in 0..n {
-            for j in 0..n {
-                owts[i * 3 * n + j] = model.a[(i, j)];
-            }
-            owts[i * 3 * n + n + i] = 1.0;
-            owts[i * 3 * n + 2 * n + i] = 1.0;
-        }
-        let open_map = SoundAffine::new(n, 3 * n, &owts, &vec![0.0; n]);
-        // output map [C | I]
-        let c = row_major(&model.c);
-        let mut cw = vec![0.0; p * (n + p)];
-        for i in 0..p {
-            cw[i * (n + p)..i * (n + p) + n].copy_from_slice(&c[i * n..(i + 1) * n]);
-            cw[i * (n + p) + n + i] = 1.0;
-        }
-        let output_map = SoundAffine::new(p, n + p, &cw, &vec![0.0; p]);
+        let step_map = SoundAffine::with_error(n, cols, &wts, &zeros, &err, &[]);
+        // drive = [w] − L[v], once
+        let neg_l: Vec<f64> = row_major(&gain.l).iter().map(|v| -v).collect();
+        let mut drive_map = SoundAffine::new(n, p, &neg_l, &zeros);
+        let (mut drive_lower, mut drive_upper) = (vec![0.0; n], vec![0.0; n]);
+        drive_map.apply_with_offset(
+            &model.bounds.v.lower,
+            &model.bounds.v.upper,
+            Some((&w.lower, &w.upper)),
+            &mut drive_lower,
+            &mut drive_upper,
+        );
+        let open_map = SoundAffine::new(n, n, &row_major(&model.a), &zeros);
+        let output_map = SoundAffine::new(p, n, &row_major(&model.c), &vec![0.0; p]);
         let source = model.coupling.source;
         let net = NetworkBounds::new(&model.plant_network(source)?, options.bound_method);
         let net_state = NetworkBounds::new(&model.plant_network(NetworkInput::StateInterval)?, options.bound_method);
         let outs = model.coupling.network.outputs();
-        let applied_map = SoundAffine::new(n, outs, &row_major(&model.coupling.output_matrix), &vec![0.0; n]);
+        let applied_map = SoundAffine::new(n, outs, &row_major(&model.coupling.output_matrix), &zeros);
         let direct_rows = (0..p)
             .filter_map(|i| {
                 let nz: Vec<usize> = (0..n).filter(|&j| model.c[(i, j)] != 0.0).collect();
@@ -153,16 +162,6 @@ impl Observer {
             })
             .collect();
         let net_inputs = net.inputs().max(net_state.inputs());
-        let mut stack_lo = vec![0.0; cols];
-        let mut stack_hi = vec![0.0; cols];
-        stack_lo[n..n + p].copy_from_slice(&model.bounds.v.lower);
-        stack_hi[n..n + p].copy_from_slice(&model.bounds.v.upper);
-        stack_lo[2 * n + 2 * p..].copy_from_slice(&w.lower);
-        stack_hi[2 * n + 2 * p..].copy_from_slice(&w.upper);
-        let mut open_lo = vec![0.0; 3 * n];
-        let mut open_hi = vec![0.0; 3 * n];
-        open_lo[2 * n..].copy_from_slice(&w.lower);
-        open_hi[2 * n..].copy_from_slice(&w.upper);
         let mut obs = Observer {
             n,
             p,
@@ -178,6 +177,10 @@ impl Observer {
             refine: options.refine_with_measurement,
             v_lower: model.bounds.v.lower.clone(),
             v_upper: model.bounds.v.upper.clone(),
+            w_lower: w.lower.clone(),
+            w_upper: w.upper.clone(),
+            drive_lower,
+            drive_upper,
             x0_lower: model.bounds.x0.lower.clone(),
             x0_upper: model.bounds.x0.upper.clone(),
             x_lo: vec![0.0; n],
@@ -188,12 +191,12 @@ impl Observer {
             pred_hi: vec![0.0; n],
             ypred_lo: vec![0.0; p],
             ypred_hi: vec![0.0; p],
-            stack_lo,
-            stack_hi,
-            open_lo,
-            open_hi,
-            xv_lo: vec![0.0; n + p],
-            xv_hi: vec![0.0; n + p],
+            xy_lo: vec![0.0; n + p],
+            xy_hi: vec![0.0; n + p],
+            f_lo: vec![0.0; n],
+            f_hi: vec![0.0; n],
+            off_lo: vec![0.0; n],
+            off_hi: vec![0.0; n],
             net_lo: vec![0.0; net_inputs],
             net_hi: vec![0.0; net_inputs],
             faults: vec![false; p],
@@ -207,14 +210,10 @@ impl Observer {
     pub fn reset(&mut self) {
         self.x_lo.copy_from_slice(&self.x0_lower);
         self.x_hi.copy_from_slice(&self.x0_upper);
-        Self::output_interval(
-            &self.output_map,
+        self.output_map.apply_with_offset(
             &self.x_lo,
             &self.x_hi,
-            &self.v_lower,
-            &self.v_upper,
-            &mut self.xv_lo,
-            &mut self.xv_hi,
+            Some((&self.v_lower, &self.v_upper)),
             &mut self.y_lo,
             &mut self.y_hi,
         );
@@ -231,43 +230,24 @@ impl Observer {
         (&self.x_lo, &self.x_hi)
     }
 
+    /// The interval the next measurement y[t] is predicted to lie in.
+    pub fn predicted_output(&self) -> (&[f64], &[f64]) {
+        (&self.y_lo, &self.y_hi)
+    }
+
     /// Replaces the current state interval (for example after a reset to a known box).
     pub fn set_state(&mut self, lower: &[f64], upper: &[f64]) -> Result<()> {
         crate::error::check_box("state", lower, upper, self.n)?;
         self.x_lo.copy_from_slice(lower);
         self.x_hi.copy_from_slice(upper);
-        Self::output_interval(
-            &self.output_map,
+        self.output_map.apply_with_offset(
             &self.x_lo,
             &self.x_hi,
-            &self.v_lower,
-            &self.v_upper,
-            &mut self.xv_lo,
-            &mut self.xv_hi,
+            Some((&self.v_lower, &self.v_upper)),
             &mut self.y_lo,
             &mut self.y_hi,
         );
         Ok(())
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn output_interval(
-        map: &SoundAffine,
-        x_lo: &[f64],
-        x_hi: &[f64],
-        v_lo: &[f64],
-        v_hi: &[f64],
-        xv_lo: &mut [f64],
-        xv_hi: &mut [f64],
-        y_lo: &mut [f64],
-        y_hi: &mut [f64],
-    ) {
-        let n = x_lo.len();
-        xv_lo[..n].copy_from_slice(x_lo);
-        xv_hi[..n].copy_from_slice(x_hi);
-        xv_lo[n..].copy_from_slice(v_lo);
-        xv_hi[n..].copy_from_slice(v_hi);
-        map.apply(xv_lo, xv_hi, y_lo, y_hi);
     }
 
     fn check_input(&self, y: Option<&[f64]>, u_lower: &[f64], u_upper: &[f64]) -> Result<()> {
@@ -309,6 +289,17 @@ impl Observer {
         self.step_checked(y, u_lower, u_upper, Some(applied))
     }
 
+    /// Fills net_lo/net_hi with the network's input box [x; v; u] from the state interval.
+    fn state_network_input(&mut self, u_lower: &[f64], u_upper: &[f64]) {
+        let (n, p, m) = (self.n, self.p, self.m);
+        self.net_lo[..n].copy_from_slice(&self.x_lo);
+        self.net_hi[..n].copy_from_slice(&self.x_hi);
+        self.net_lo[n..n + p].copy_from_slice(&self.v_lower);
+        self.net_hi[n..n + p].copy_from_slice(&self.v_upper);
+        self.net_lo[n + p..n + p + m].copy_from_slice(u_lower);
+        self.net_hi[n + p..n + p + m].copy_from_slice(u_upper);
+    }
+
     fn step_checked(
         &mut self,
         y: &[f64],
@@ -340,37 +331,36 @@ impl Observer {
                 }
             }
         }
-        // network bounds (not needed when the applied output is known)
-        if applied.is_none() {
-            match self.source {
-                NetworkInput::Measurement => {
-                    self.net_lo[..p].copy_from_slice(y);
-                    self.net_hi[..p].copy_from_slice(y);
-                    self.net_lo[p..p + m].copy_from_slice(u_lower);
-                    self.net_hi[p..p + m].copy_from_slice(u_upper);
+        // the network's effect [f]
+        match applied {
+            Some(a) => self.applied_map.apply(a, a, &mut self.f_lo, &mut self.f_hi),
+            None => {
+                match self.source {
+                    NetworkInput::Measurement => {
+                        self.net_lo[..p].copy_from_slice(y);
+                        self.net_hi[..p].copy_from_slice(y);
+                        self.net_lo[p..p + m].copy_from_slice(u_lower);
+                        self.net_hi[p..p + m].copy_from_slice(u_upper);
+                    }
+                    NetworkInput::StateInterval => self.state_network_input(u_lower, u_upper),
                 }
-                NetworkInput::StateInterval => {
-                    self.net_lo[..n].copy_from_slice(&self.x_lo);
-                    self.net_hi[..n].copy_from_slice(&self.x_hi);
-                    self.net_lo[n..n + p].copy_from_slice(&self.v_lower);
-                    self.net_hi[n..n + p].copy_from_slice(&self.v_upper);
-                    self.net_lo[n + p..n + p + m].copy_from_slice(u_lower);
-                    self.net_hi[n + p..n + p + m].copy_from_slice(u_upper);
-                }
+                let k = self.net.inputs();
+                self.net.bound(&self.net_lo[..k], &self.net_hi[..k], &mut self.f_lo, &mut self.f_hi);
             }
         }
-        let k = self.net.inputs();
-        let (f_lo, f_hi) = (&mut self.stack_lo[n + 2 * p..2 * n + 2 * p], &mut self.stack_hi[n + 2 * p..2 * n + 2 * p]);
-        match applied {
-            Some(a) => self.applied_map.apply(a, a, f_lo, f_hi),
-            None => self.net.bound(&self.net_lo[..k], &self.net_hi[..k], f_lo, f_hi),
-        }
-        // [x; v; y; f; w]
-        self.stack_lo[..n].copy_from_slice(&self.x_lo);
-        self.stack_hi[..n].copy_from_slice(&self.x_hi);
-        self.stack_lo[n + p..n + 2 * p].copy_from_slice(y);
-        self.stack_hi[n + p..n + 2 * p].copy_from_slice(y);
-        self.step_map.apply(&self.stack_lo, &self.stack_hi, &mut self.pred_lo, &mut self.pred_hi);
+        add_boxes((&self.f_lo, &self.f_hi), (&self.drive_lower, &self.drive_upper), &mut self.off_lo, &mut self.off_hi);
+        // [x; y]
+        self.xy_lo[..n].copy_from_slice(&self.x_lo);
+        self.xy_hi[..n].copy_from_slice(&self.x_hi);
+        self.xy_lo[n..].copy_from_slice(y);
+        self.xy_hi[n..].copy_from_slice(y);
+        self.step_map.apply_with_offset(
+            &self.xy_lo,
+            &self.xy_hi,
+            Some((&self.off_lo, &self.off_hi)),
+            &mut self.pred_lo,
+            &mut self.pred_hi,
+        );
         Ok(self.finish_step())
     }
 
@@ -379,33 +369,27 @@ impl Observer {
     /// wider than a step with a measurement; no fault can be flagged.
     pub fn step_without_measurement(&mut self, u_lower: &[f64], u_upper: &[f64]) -> Result<Step<'_>> {
         self.check_input(None, u_lower, u_upper)?;
-        let (n, p, m) = (self.n, self.p, self.m);
         self.faults.iter_mut().for_each(|f| *f = false);
-        self.net_lo[..n].copy_from_slice(&self.x_lo);
-        self.net_hi[..n].copy_from_slice(&self.x_hi);
-        self.net_lo[n..n + p].copy_from_slice(&self.v_lower);
-        self.net_hi[n..n + p].copy_from_slice(&self.v_upper);
-        self.net_lo[n + p..n + p + m].copy_from_slice(u_lower);
-        self.net_hi[n + p..n + p + m].copy_from_slice(u_upper);
+        self.state_network_input(u_lower, u_upper);
         let k = self.net_state.inputs();
-        let (f_lo, f_hi) = (&mut self.open_lo[n..2 * n], &mut self.open_hi[n..2 * n]);
-        self.net_state.bound(&self.net_lo[..k], &self.net_hi[..k], f_lo, f_hi);
-        self.open_lo[..n].copy_from_slice(&self.x_lo);
-        self.open_hi[..n].copy_from_slice(&self.x_hi);
-        self.open_map.apply(&self.open_lo, &self.open_hi, &mut self.pred_lo, &mut self.pred_hi);
+        self.net_state.bound(&self.net_lo[..k], &self.net_hi[..k], &mut self.f_lo, &mut self.f_hi);
+        add_boxes((&self.f_lo, &self.f_hi), (&self.w_lower, &self.w_upper), &mut self.off_lo, &mut self.off_hi);
+        self.open_map.apply_with_offset(
+            &self.x_lo,
+            &self.x_hi,
+            Some((&self.off_lo, &self.off_hi)),
+            &mut self.pred_lo,
+            &mut self.pred_hi,
+        );
         Ok(self.finish_step())
     }
 
     /// Predicted output, then the swap: the current interval becomes the prediction.
     fn finish_step(&mut self) -> Step<'_> {
-        Self::output_interval(
-            &self.output_map,
+        self.output_map.apply_with_offset(
             &self.pred_lo,
             &self.pred_hi,
-            &self.v_lower,
-            &self.v_upper,
-            &mut self.xv_lo,
-            &mut self.xv_hi,
+            Some((&self.v_lower, &self.v_upper)),
             &mut self.ypred_lo,
             &mut self.ypred_hi,
         );

@@ -215,7 +215,7 @@ impl Model {
         let q = self.e.ncols();
         let mut w = self.bounds.w.clone();
         if q > 0 {
-            let map = crate::interval::SoundAffine::new(n, q, &row_major(&self.e), &vec![0.0; n]);
+            let mut map = crate::interval::SoundAffine::new(n, q, &row_major(&self.e), &vec![0.0; n]);
             let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
             map.apply(&self.bounds.d.lower, &self.bounds.d.upper, &mut lo, &mut hi);
             for i in 0..n {
