@@ -28,11 +28,35 @@ impl BoundMethod {
     }
 }
 
+/// Whether consecutive linear layers are folded into one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Folding {
+    /// Always fold: tighter bounds when the input box has width (dependency is kept).
+    Tightest,
+    /// Fold only when the folded matrix is not larger than the two: for inputs that are
+    /// points (a measured y, a known u), where folding gains no tightness, only cost.
+    Cheapest,
+}
+
 /// One stage of the compiled network: an affine map then an activation.
 #[derive(Debug, Clone)]
 struct Stage {
     affine: SoundAffine,
     activation: Activation,
+    /// The stage's weights as built (row-major), for [`NetworkBounds::take_final_linear`].
+    raw: LinearMap,
+}
+
+/// A linear map W z + b (row-major, rows × cols) with error bounds on W and b
+/// (empty when exact): a folded linear stage, also the accumulator while folding.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearMap {
+    pub rows: usize,
+    pub cols: usize,
+    pub w: Vec<f64>,
+    pub w_err: Vec<f64>,
+    pub b: Vec<f64>,
+    pub b_err: Vec<f64>,
 }
 
 /// A network compiled for repeated, allocation-free bound computation.
@@ -52,19 +76,9 @@ pub struct NetworkBounds {
     hi2: Vec<f64>,
 }
 
-/// A linear map accumulated while folding: W (rows × cols), b, with error bounds.
-struct Pending {
-    rows: usize,
-    cols: usize,
-    w: Vec<f64>,
-    w_err: Vec<f64>,
-    b: Vec<f64>,
-    b_err: Vec<f64>,
-}
-
-impl Pending {
+impl LinearMap {
     /// self ← (W2, b2) ∘ self, with W2 exact.
-    fn then(self, w2: &[f64], b2: &[f64], rows: usize) -> Pending {
+    fn then(self, w2: &[f64], b2: &[f64], rows: usize) -> LinearMap {
         let m = self.rows;
         let c = self.cols + 1;
         // [W | b] as an m × (cols+1) matrix.
@@ -92,13 +106,14 @@ impl Pending {
             b[i] = sum;
             b_err[i] = widen_up(e[i * c + self.cols] + sum.abs() * f64::EPSILON, 0.0);
         }
-        Pending { rows, cols: self.cols, w, w_err, b, b_err }
+        LinearMap { rows, cols: self.cols, w, w_err, b, b_err }
     }
 
     fn into_stage(self, activation: Activation) -> Stage {
         Stage {
             affine: SoundAffine::with_error(self.rows, self.cols, &self.w, &self.b, &self.w_err, &self.b_err),
             activation,
+            raw: self,
         }
     }
 }
@@ -106,11 +121,25 @@ impl Pending {
 impl NetworkBounds {
     /// Compiles `network` for bound method `method`.
     pub fn new(network: &Network, method: BoundMethod) -> Self {
+        Self::with_folding(network, method, Folding::Tightest)
+    }
+
+    /// Compiles `network`, folding consecutive linear layers as `folding` says.
+    pub fn with_folding(network: &Network, method: BoundMethod, folding: Folding) -> Self {
         let mut stages = Vec::new();
-        let mut pending: Option<Pending> = None;
+        let mut pending: Option<LinearMap> = None;
         for layer in network.layers() {
+            if let (Folding::Cheapest, Some(p)) = (folding, &pending) {
+                let folded = layer.outputs * p.cols;
+                let separate = p.rows * p.cols + layer.outputs * layer.inputs;
+                if folded > separate {
+                    if let Some(p) = pending.take() {
+                        stages.push(p.into_stage(Activation::Linear));
+                    }
+                }
+            }
             let step = match pending.take() {
-                None => Pending {
+                None => LinearMap {
                     rows: layer.outputs,
                     cols: layer.inputs,
                     w: layer.weights.clone(),
@@ -139,6 +168,20 @@ impl NetworkBounds {
             hi: vec![0.0; width],
             lo2: vec![0.0; width],
             hi2: vec![0.0; width],
+        }
+    }
+
+    /// Removes the final stage when it is linear (and not the only one) and returns it, so
+    /// that a caller can merge it into its own affine map (the observer puts it into the
+    /// update, saving a pass). The remaining network then outputs that stage's input.
+    pub fn take_final_linear(&mut self) -> Option<LinearMap> {
+        match self.stages.last() {
+            Some(stage) if self.stages.len() > 1 && stage.activation == Activation::Linear => {
+                let stage = self.stages.pop()?;
+                self.outputs = stage.raw.cols;
+                Some(stage.raw)
+            }
+            _ => None,
         }
     }
 
@@ -171,9 +214,7 @@ impl NetworkBounds {
             let (r, c) = (stage.affine.rows(), stage.affine.cols());
             stage.affine.apply(&self.lo[..c], &self.hi[..c], &mut self.lo2[..r], &mut self.hi2[..r]);
             let act = stage.activation;
-            for i in 0..r {
-                (self.lo[i], self.hi[i]) = act.bounds(self.lo2[i], self.hi2[i]);
-            }
+            act.bounds_slice(&self.lo2[..r], &self.hi2[..r], &mut self.lo[..r], &mut self.hi[..r]);
         }
         out_lower[..self.outputs].copy_from_slice(&self.lo[..self.outputs]);
         out_upper[..self.outputs].copy_from_slice(&self.hi[..self.outputs]);

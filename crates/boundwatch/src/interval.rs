@@ -30,6 +30,21 @@ pub fn widen_up(value: f64, allow: f64) -> f64 {
     (value + allow + TINY).next_up()
 }
 
+/// How the weights of a [`SoundAffine`] are stored; chosen by shape, invisible to callers.
+#[derive(Debug, Clone, PartialEq)]
+enum Layout {
+    /// Row-major: one dot product per row (few rows).
+    Rows,
+    /// Column-major: one axpy over all rows per column, which vectorises (many rows).
+    Columns,
+    /// At most half full: row i's non-zeros are `w[starts[i]..starts[i + 1]]` in columns
+    /// `index[..]`. Zeros contribute nothing exactly.
+    Sparse { starts: Vec<usize>, index: Vec<usize> },
+}
+
+/// Row count from which the column-major layout is faster.
+const COLUMN_LAYOUT_ROWS: usize = 8;
+
 /// A row-major affine map x ↦ W x + b prepared for sound interval evaluation.
 ///
 /// Evaluation is in midpoint-radius form: with [l, u] ⊆ [m − ρ, m + ρ], W x + b lies in
@@ -39,10 +54,13 @@ pub fn widen_up(value: f64, allow: f64) -> f64 {
 pub struct SoundAffine {
     rows: usize,
     cols: usize,
-    /// Ŵ, row-major.
+    /// Ŵ stored as `layout` says.
     w: Vec<f64>,
-    /// |Ŵ|, row-major.
+    /// |Ŵ|, in the same layout.
     abs: Vec<f64>,
+    layout: Layout,
+    /// Ŵ row-major, for [`SoundAffine::abs_weights`].
+    dense: Vec<f64>,
     /// Per row, max_j E_ij: a bound on the weights' own error (0 when exact).
     err_row: Vec<f64>,
     /// Elementwise error bound, kept for [`SoundAffine::abs_weights`].
@@ -54,9 +72,14 @@ pub struct SoundAffine {
     allow: f64,
     /// Whether any weight or bias error bound is non-zero.
     has_error: bool,
-    /// Scratch: midpoints and inflated radii of the input box.
+    /// Per row, the part of the radius that does not depend on the input:
+    /// (g |b| + bias error)(1 + g) + tiny.
+    row_const: Vec<f64>,
+    /// Scratch: midpoints and inflated radii of the input box; centres and radii of the rows.
     mid: Vec<f64>,
     tau: Vec<f64>,
+    centre: Vec<f64>,
+    radius: Vec<f64>,
 }
 
 impl SoundAffine {
@@ -80,19 +103,55 @@ impl SoundAffine {
                     }
                 })
                 .collect();
+        let nonzeros = w.iter().filter(|v| **v != 0.0).count();
+        let (values, layout) = if 2 * nonzeros <= w.len() {
+            let mut starts = vec![0];
+            let mut index = Vec::with_capacity(nonzeros);
+            let mut values = Vec::with_capacity(nonzeros);
+            for i in 0..rows {
+                for j in 0..cols {
+                    if w[i * cols + j] != 0.0 {
+                        index.push(j);
+                        values.push(w[i * cols + j]);
+                    }
+                }
+                starts.push(values.len());
+            }
+            (values, Layout::Sparse { starts, index })
+        } else if rows >= COLUMN_LAYOUT_ROWS {
+            let mut column_major = vec![0.0; rows * cols];
+            for i in 0..rows {
+                for j in 0..cols {
+                    column_major[j * rows + i] = w[i * cols + j];
+                }
+            }
+            (column_major, Layout::Columns)
+        } else {
+            (w.to_vec(), Layout::Rows)
+        };
         SoundAffine {
             rows,
             cols,
-            w: w.to_vec(),
-            abs: w.iter().map(|v| v.abs()).collect(),
+            abs: values.iter().map(|v| v.abs()).collect(),
+            w: values,
+            layout,
+            dense: w.to_vec(),
             err_row,
             err: err.to_vec(),
             bias: bias.to_vec(),
             bias_err: bias_err.to_vec(),
             allow: dot_allowance(cols + 2),
             has_error: err.iter().chain(bias_err).any(|e| *e != 0.0),
+            row_const: (0..rows)
+                .map(|i| {
+                    let g = dot_allowance(cols + 2);
+                    (g * bias[i].abs() + bias_err.get(i).copied().unwrap_or(0.0)) * (1.0 + g) + TINY
+                })
+                .collect(),
             mid: vec![0.0; cols],
             tau: vec![0.0; cols],
+            centre: vec![0.0; rows],
+            radius: vec![0.0; rows],
         }
     }
 
@@ -134,14 +193,15 @@ impl SoundAffine {
         let cols = self.cols;
         let g = self.allow;
         let inflate = 1.0 + g;
-        for (((l, u), mid), tau) in
-            lower[..cols].iter().zip(&upper[..cols]).zip(self.mid.iter_mut()).zip(self.tau.iter_mut())
-        {
+        let (lower, upper) = (&lower[..cols], &upper[..cols]);
+        let (mid, tau) = (&mut self.mid[..cols], &mut self.tau[..cols]);
+        for j in 0..cols {
+            let (l, u) = (lower[j], upper[j]);
             let m = l + 0.5 * (u - l);
             // ρ ≥ max(u − m, m − l) exactly; τ = ρ + g|m| covers the centre's rounding
             let rho = (u - m).max(m - l) * inflate;
-            *mid = m;
-            *tau = (rho + g * m.abs()) * inflate + TINY;
+            mid[j] = m;
+            tau[j] = (rho + g * m.abs()) * inflate + TINY;
         }
         // Σ_j (|m_j| + τ_j) ≥ Σ_j max(|l_j|, |u_j|): the factor of the weights' own error
         let spread = if self.has_error {
@@ -150,37 +210,68 @@ impl SoundAffine {
         } else {
             0.0
         };
+        let rows = self.rows;
         let (mid, tau) = (&self.mid[..cols], &self.tau[..cols]);
-        for i in 0..self.rows {
-            let w = &self.w[i * cols..(i + 1) * cols];
-            let a = &self.abs[i * cols..(i + 1) * cols];
-            let b = self.bias[i];
-            let mut centre = b;
-            let mut radius = 0.0;
-            for ((w, a), (m, t)) in w.iter().zip(a).zip(mid.iter().zip(tau)) {
-                centre += w * m;
-                radius += a * t;
+        let (w, a) = (&self.w[..], &self.abs[..]);
+        let centre = &mut self.centre[..rows];
+        let radius = &mut self.radius[..rows];
+        centre.copy_from_slice(&self.bias[..rows]);
+        radius.iter_mut().for_each(|r| *r = 0.0);
+        match &self.layout {
+            Layout::Rows => {
+                for i in 0..rows {
+                    let (wi, ai) = (&w[i * cols..(i + 1) * cols], &a[i * cols..(i + 1) * cols]);
+                    let (mut c, mut r) = (centre[i], 0.0);
+                    for j in 0..cols {
+                        c += wi[j] * mid[j];
+                        r += ai[j] * tau[j];
+                    }
+                    centre[i] = c;
+                    radius[i] = r;
+                }
             }
-            let mut magnitude = b.abs();
-            if let Some((ol, ou)) = offset {
+            Layout::Columns => {
+                // column by column: independent rows, so the loop vectorises; each row still
+                // sums its terms in the order j = 0, 1, …
+                for j in 0..cols {
+                    let (wj, aj) = (&w[j * rows..(j + 1) * rows], &a[j * rows..(j + 1) * rows]);
+                    let (m, t) = (mid[j], tau[j]);
+                    for i in 0..rows {
+                        centre[i] += wj[i] * m;
+                        radius[i] += aj[i] * t;
+                    }
+                }
+            }
+            Layout::Sparse { starts, index } => {
+                for i in 0..rows {
+                    for k in starts[i]..starts[i + 1] {
+                        let j = index[k];
+                        centre[i] += w[k] * mid[j];
+                        radius[i] += a[k] * tau[j];
+                    }
+                }
+            }
+        }
+        if let Some((ol, ou)) = offset {
+            let (ol, ou) = (&ol[..rows], &ou[..rows]);
+            for i in 0..rows {
                 let m = ol[i] + 0.5 * (ou[i] - ol[i]);
-                centre += m;
-                magnitude += m.abs();
-                radius += (ou[i] - m).max(m - ol[i]) * inflate;
+                centre[i] += m;
+                radius[i] += ((ou[i] - m).max(m - ol[i]) + g * m.abs()) * inflate;
             }
-            let mut r = radius * inflate + g * (magnitude + centre.abs());
-            if self.has_error {
-                r += self.err_row[i] * spread + self.bias_err.get(i).copied().unwrap_or(0.0);
-            }
-            let r = r * inflate + TINY;
-            out_lower[i] = centre - r;
-            out_upper[i] = centre + r;
+        }
+        let (row_const, err_row) = (&self.row_const[..rows], &self.err_row[..rows]);
+        let (out_lower, out_upper) = (&mut out_lower[..rows], &mut out_upper[..rows]);
+        for i in 0..rows {
+            let r = (radius[i] * inflate + g * centre[i].abs() + err_row[i] * spread) * inflate + row_const[i];
+            out_lower[i] = centre[i] - r;
+            out_upper[i] = centre[i] + r;
         }
     }
 
     /// |Ŵ| + E, row-major: the width gain of this map (width out ≤ |W| · width in + rounding).
     pub fn abs_weights(&self) -> Vec<f64> {
-        (0..self.rows * self.cols).map(|k| self.abs[k] + self.err.get(k).copied().unwrap_or(0.0)).collect()
+        (0..self.rows * self.cols).map(|k| self.dense[k].abs() + self.err.get(k).copied().unwrap_or(0.0)).collect()
     }
 }
 
@@ -232,6 +323,20 @@ mod tests {
         map.apply(&x, &x, &mut lo, &mut hi);
         assert!(lo[0] < 0.0 && hi[0] > 0.0, "[{}, {}]", lo[0], hi[0]);
         assert!(hi[0] - lo[0] < 1e-13);
+    }
+
+    #[test]
+    fn sparse_and_dense_layouts_agree() {
+        let w = [0.0, 2.0, 0.0, 0.0, -1.5, 0.0, 0.0, 0.0, 3.0];
+        let mut sparse = SoundAffine::new(3, 3, &w, &[1.0, 0.0, -1.0]);
+        assert!(matches!(sparse.layout, Layout::Sparse { .. }));
+        let (lo, hi) = ([-1.0, 0.5, 2.0], [1.0, 0.75, 2.5]);
+        let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+        sparse.apply(&lo, &hi, &mut a, &mut b);
+        let exact = [(2.0, 2.5), (-1.125, -0.75), (5.0, 6.5)];
+        for i in 0..3 {
+            assert!(a[i] <= exact[i].0 && b[i] >= exact[i].1 && b[i] - a[i] < exact[i].1 - exact[i].0 + 1e-13);
+        }
     }
 
     #[test]

@@ -122,6 +122,28 @@ impl Activation {
         }
     }
 
+    /// [`Activation::bounds`] over slices, with the choice of φ made once for all entries.
+    #[inline]
+    pub fn bounds_slice(&self, lo: &[f64], hi: &[f64], out_lo: &mut [f64], out_hi: &mut [f64]) {
+        let n = lo.len().min(hi.len()).min(out_lo.len()).min(out_hi.len());
+        match *self {
+            Activation::Linear => {
+                out_lo[..n].copy_from_slice(&lo[..n]);
+                out_hi[..n].copy_from_slice(&hi[..n]);
+            }
+            Activation::Tanh => {
+                for i in 0..n {
+                    (out_lo[i], out_hi[i]) = Activation::Tanh.bounds(lo[i], hi[i]);
+                }
+            }
+            act => {
+                for i in 0..n {
+                    (out_lo[i], out_hi[i]) = act.bounds(lo[i], hi[i]);
+                }
+            }
+        }
+    }
+
     /// The largest slope of φ: its Lipschitz constant, used for the interval gain Γ.
     pub fn max_slope(&self) -> f64 {
         match *self {
@@ -146,13 +168,14 @@ impl Activation {
 
 /// tanh x = sign(x) (1 − 2 / (e^{2|x|} + 1)): one `exp` instead of libm's slower `tanh`.
 ///
-/// Error analysis: with e = exp(2|x|) within 1 ulp, d = e + 1 ≥ 2, q = 2/d ≤ 1 and r = 1 − q,
-/// each rounded once, |r − tanh|x|| ≤ |q| · 4u + u ≤ 5 · 2⁻⁵³ < 6e-16 in absolute terms, for
-/// every x (for |x| > 19, r = 1 exactly and tanh|x| ∈ (1 − 2e-16, 1)).
+/// Error analysis: with e = e^{2|x|}(1 + δ), |δ| ≤ 2.3e-16 (libm's exp is within 1 ulp), the
+/// exact 1 − 2/(e + 1) moves by at most |δ|/2; the rounding of e + 1, of 2/d (d ≥ 2, so q ≤ 1)
+/// and of 1 − q add at most 3 units of roundoff of 1: |fast_tanh(x) − tanh x| < 6e-16. For
+/// |x| > 20 the result is ±1, within 1e-17 of tanh x.
 #[inline]
 pub fn fast_tanh(x: f64) -> f64 {
-    let e = (2.0 * x.abs()).exp();
-    let r = 1.0 - 2.0 / (e + 1.0);
+    let a = x.abs();
+    let r = if a > 20.0 { 1.0 } else { 1.0 - 2.0 / ((2.0 * a).exp() + 1.0) };
     if x.is_sign_negative() {
         -r
     } else {

@@ -10,7 +10,7 @@
 //! interval arithmetic, which is exactly eq. 6 when Ao ≥ 0; the last box is constant and
 //! computed once. A step allocates nothing.
 
-use crate::bounds::{BoundMethod, NetworkBounds};
+use crate::bounds::{BoundMethod, Folding, LinearMap, NetworkBounds};
 use crate::design::Gain;
 use crate::error::{Error, Result};
 use crate::interval::SoundAffine;
@@ -60,8 +60,11 @@ pub struct Observer {
     p: usize,
     m: usize,
     source: NetworkInput,
-    /// [Ao | L] over [x; y], offset [f] + drive.
+    /// [Ao | L | W] over [x; y; h], offset the drive: h is the input of the network chain's
+    /// final linear stage W (merged here, which saves a pass).
     step_map: SoundAffine,
+    /// [Ao | L] over [x; y], offset [f] + drive: for a known applied output.
+    applied_step_map: SoundAffine,
     /// A over x, offset [f] + [w]: the prediction without a measurement.
     open_map: SoundAffine,
     /// C over x, offset [v].
@@ -92,8 +95,8 @@ pub struct Observer {
     pred_hi: Vec<f64>,
     ypred_lo: Vec<f64>,
     ypred_hi: Vec<f64>,
-    xy_lo: Vec<f64>,
-    xy_hi: Vec<f64>,
+    xyh_lo: Vec<f64>,
+    xyh_hi: Vec<f64>,
     f_lo: Vec<f64>,
     f_hi: Vec<f64>,
     off_lo: Vec<f64>,
@@ -102,6 +105,15 @@ pub struct Observer {
     net_hi: Vec<f64>,
     faults: Vec<bool>,
     steps: u64,
+}
+
+/// The identity as a linear map (n × n), for a network chain without a final linear stage.
+fn identity_map(n: usize) -> LinearMap {
+    let mut w = vec![0.0; n * n];
+    for i in 0..n {
+        w[i * n + i] = 1.0;
+    }
+    LinearMap { rows: n, cols: n, w, w_err: Vec::new(), b: vec![0.0; n], b_err: Vec::new() }
 }
 
 /// Sound sum of two boxes into `out` (outward rounding by four units of roundoff).
@@ -123,8 +135,16 @@ impl Observer {
         }
         let w = model.disturbance_box();
         let zeros = vec![0.0; n];
-        // step map [Ao | L] over [x; y]
-        let cols = n + p;
+        let source = model.coupling.source;
+        // a measured input is a point up to u: folding the input map buys nothing there
+        let folding = match source {
+            NetworkInput::Measurement => Folding::Cheapest,
+            NetworkInput::StateInterval => Folding::Tightest,
+        };
+        let mut net = NetworkBounds::with_folding(&model.plant_network(source)?, options.bound_method, folding);
+        let last = net.take_final_linear().unwrap_or_else(|| identity_map(n));
+        // [Ao | L | W] over [x; y; h], and [Ao | L] over [x; y]
+        let cols = n + p + last.cols;
         let mut wts = vec![0.0; n * cols];
         let mut err = vec![0.0; n * cols];
         for i in 0..n {
@@ -135,8 +155,21 @@ impl Observer {
             for k in 0..p {
                 wts[i * cols + n + k] = gain.l[(i, k)];
             }
+            for k in 0..last.cols {
+                wts[i * cols + n + p + k] = last.w[i * last.cols + k];
+                err[i * cols + n + p + k] = last.w_err.get(i * last.cols + k).copied().unwrap_or(0.0);
+            }
         }
-        let step_map = SoundAffine::with_error(n, cols, &wts, &zeros, &err, &[]);
+        let step_map = SoundAffine::with_error(n, cols, &wts, &last.b, &err, &last.b_err);
+        let keep: Vec<usize> = (0..n * cols).filter(|k| k % cols < n + p).collect();
+        let applied_step_map = SoundAffine::with_error(
+            n,
+            n + p,
+            &keep.iter().map(|&k| wts[k]).collect::<Vec<_>>(),
+            &zeros,
+            &keep.iter().map(|&k| err[k]).collect::<Vec<_>>(),
+            &[],
+        );
         // drive = [w] − L[v], once
         let neg_l: Vec<f64> = row_major(&gain.l).iter().map(|v| -v).collect();
         let mut drive_map = SoundAffine::new(n, p, &neg_l, &zeros);
@@ -150,8 +183,6 @@ impl Observer {
         );
         let open_map = SoundAffine::new(n, n, &row_major(&model.a), &zeros);
         let output_map = SoundAffine::new(p, n, &row_major(&model.c), &vec![0.0; p]);
-        let source = model.coupling.source;
-        let net = NetworkBounds::new(&model.plant_network(source)?, options.bound_method);
         let net_state = NetworkBounds::new(&model.plant_network(NetworkInput::StateInterval)?, options.bound_method);
         let outs = model.coupling.network.outputs();
         let applied_map = SoundAffine::new(n, outs, &row_major(&model.coupling.output_matrix), &zeros);
@@ -168,6 +199,7 @@ impl Observer {
             m,
             source,
             step_map,
+            applied_step_map,
             open_map,
             output_map,
             net,
@@ -191,8 +223,8 @@ impl Observer {
             pred_hi: vec![0.0; n],
             ypred_lo: vec![0.0; p],
             ypred_hi: vec![0.0; p],
-            xy_lo: vec![0.0; n + p],
-            xy_hi: vec![0.0; n + p],
+            xyh_lo: vec![0.0; cols],
+            xyh_hi: vec![0.0; cols],
             f_lo: vec![0.0; n],
             f_hi: vec![0.0; n],
             off_lo: vec![0.0; n],
@@ -331,9 +363,28 @@ impl Observer {
                 }
             }
         }
-        // the network's effect [f]
+        self.xyh_lo[..n].copy_from_slice(&self.x_lo);
+        self.xyh_hi[..n].copy_from_slice(&self.x_hi);
+        self.xyh_lo[n..n + p].copy_from_slice(y);
+        self.xyh_hi[n..n + p].copy_from_slice(y);
         match applied {
-            Some(a) => self.applied_map.apply(a, a, &mut self.f_lo, &mut self.f_hi),
+            Some(a) => {
+                // [f] = B · applied, then [Ao | L] [x; y] + [f] + drive
+                self.applied_map.apply(a, a, &mut self.f_lo, &mut self.f_hi);
+                add_boxes(
+                    (&self.f_lo, &self.f_hi),
+                    (&self.drive_lower, &self.drive_upper),
+                    &mut self.off_lo,
+                    &mut self.off_hi,
+                );
+                self.applied_step_map.apply_with_offset(
+                    &self.xyh_lo[..n + p],
+                    &self.xyh_hi[..n + p],
+                    Some((&self.off_lo, &self.off_hi)),
+                    &mut self.pred_lo,
+                    &mut self.pred_hi,
+                );
+            }
             None => {
                 match self.source {
                     NetworkInput::Measurement => {
@@ -344,23 +395,19 @@ impl Observer {
                     }
                     NetworkInput::StateInterval => self.state_network_input(u_lower, u_upper),
                 }
+                // the network up to its final linear stage writes h into [x; y; h]
                 let k = self.net.inputs();
-                self.net.bound(&self.net_lo[..k], &self.net_hi[..k], &mut self.f_lo, &mut self.f_hi);
+                let (h_lo, h_hi) = (&mut self.xyh_lo[n + p..], &mut self.xyh_hi[n + p..]);
+                self.net.bound(&self.net_lo[..k], &self.net_hi[..k], h_lo, h_hi);
+                self.step_map.apply_with_offset(
+                    &self.xyh_lo,
+                    &self.xyh_hi,
+                    Some((&self.drive_lower, &self.drive_upper)),
+                    &mut self.pred_lo,
+                    &mut self.pred_hi,
+                );
             }
         }
-        add_boxes((&self.f_lo, &self.f_hi), (&self.drive_lower, &self.drive_upper), &mut self.off_lo, &mut self.off_hi);
-        // [x; y]
-        self.xy_lo[..n].copy_from_slice(&self.x_lo);
-        self.xy_hi[..n].copy_from_slice(&self.x_hi);
-        self.xy_lo[n..].copy_from_slice(y);
-        self.xy_hi[n..].copy_from_slice(y);
-        self.step_map.apply_with_offset(
-            &self.xy_lo,
-            &self.xy_hi,
-            Some((&self.off_lo, &self.off_hi)),
-            &mut self.pred_lo,
-            &mut self.pred_hi,
-        );
         Ok(self.finish_step())
     }
 

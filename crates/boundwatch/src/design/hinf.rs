@@ -193,7 +193,15 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     }
     let x = &sol.x;
     let l = DMatrix::from_fn(n, p, |i, k| (x[v.gpos(i, k)].max(0.0) - x[v.gneg(i, k)].max(0.0)) / x[v.p(i)]);
-    let mut gain = Gain::verify(model, l)?;
+    // Polish: entries at the solver's tolerance (the margins leave ~1e-7 everywhere) are
+    // set to zero when the result still verifies; this restores the structure of the
+    // optimum (zeros where A − L C can be exactly zero) and makes the run-time step sparse.
+    let scale = l.amax().max(1.0);
+    let polished = l.map(|v| if v.abs() < 1e-6 * scale { 0.0 } else { v });
+    let mut gain = match Gain::verify(model, polished) {
+        Ok(g) => g,
+        Err(_) => Gain::verify(model, l)?,
+    };
     gain.rho = Some(x[v.rho()]);
     Ok(gain)
 }

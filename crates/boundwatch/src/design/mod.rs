@@ -52,8 +52,12 @@ pub struct Gain {
     /// Spectral radius of |Ao| + Γ_x, Γ_x the network's interval gain from the state interval
     /// (METHOD §3 caveat); < 1 certifies bounded widths with the coupling included.
     pub coupled_spectral_radius: f64,
-    /// ρ of Theorem 4 (H∞ gain ≤ √ρ), when the gain came from that design.
+    /// ρ of Theorem 4 (H∞ gain ≤ √ρ for the solver's P, G±), when the gain came from it.
     pub rho: Option<f64>,
+    /// The H∞ gain of the width dynamics (7) with this L: δx⁺ = |Ao| δx + [I, |L|, I] ξ is a
+    /// positive system, so its H∞ norm is reached at zero frequency:
+    /// ‖(I − |Ao|)⁻¹ [I, |L|, I]‖₂ (the spectral norm).
+    pub hinf_gain: f64,
     /// Entries of Ao in [−tolerance, 0) that were accepted as round-off.
     pub repaired_entries: usize,
 }
@@ -113,7 +117,9 @@ impl Gain {
             }
         };
         let min_ao = ao.min();
+        let hinf_gain = positive_hinf_gain(&abs_ao, &l.map(f64::abs));
         Ok(Gain {
+            hinf_gain,
             l_pos: l.map(|v| v.max(0.0)),
             l_neg: l.map(|v| (-v).max(0.0)),
             l,
@@ -141,6 +147,21 @@ pub fn design(model: &Model, method: &DesignMethod) -> Result<Gain> {
     }
 }
 
+/// ‖(I − M)⁻¹ [I, K, I]‖₂ for M ≥ 0 with ρ(M) < 1 (the zero-frequency gain of a positive
+/// system, which is its H∞ norm); infinity if I − M is singular.
+pub fn positive_hinf_gain(m: &DMatrix<f64>, k: &DMatrix<f64>) -> f64 {
+    let n = m.nrows();
+    let Some(inv) = (DMatrix::identity(n, n) - m).try_inverse() else {
+        return f64::INFINITY;
+    };
+    let p = k.ncols();
+    let mut d = DMatrix::zeros(n, 2 * n + p);
+    d.view_mut((0, 0), (n, n)).copy_from(&DMatrix::identity(n, n));
+    d.view_mut((0, n), (n, p)).copy_from(k);
+    d.view_mut((0, n + p), (n, n)).copy_from(&DMatrix::identity(n, n));
+    (inv * d).singular_values().iter().cloned().fold(0.0, f64::max)
+}
+
 /// Largest modulus of the eigenvalues of a square matrix.
 pub fn spectral_radius(m: &DMatrix<f64>) -> f64 {
     if m.iter().any(|v| !v.is_finite()) {
@@ -158,6 +179,7 @@ pub struct GainReport {
     pub ao: Vec<Vec<f64>>,
     pub rho: Option<f64>,
     pub hinf_bound: Option<f64>,
+    pub hinf_gain: f64,
     pub spectral_radius: f64,
     pub coupled_spectral_radius: f64,
     pub min_ao: f64,
@@ -174,6 +196,7 @@ impl From<&Gain> for GainReport {
             ao: rows(&g.ao),
             rho: g.rho,
             hinf_bound: g.rho.map(f64::sqrt),
+            hinf_gain: g.hinf_gain,
             spectral_radius: g.spectral_radius,
             coupled_spectral_radius: g.coupled_spectral_radius,
             min_ao: g.min_ao,
