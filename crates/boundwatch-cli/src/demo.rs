@@ -1,39 +1,48 @@
 //! `boundwatch demo`: every paper experiment, the report, the figures, the data, the summary.
 
-use crate::numerical;
 use crate::report::{esc, page, table, Section};
+use crate::{acc, numerical};
 use crate::{make_dir, write_file, CliError, CliResult};
-use boundwatch::io::{parse_json_network, SystemFile};
+use boundwatch::io::{load_network, parse_json_network, SystemFile};
+use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 use std::process::ExitCode;
 
 const NUMERICAL_TOML: &str = include_str!("../../../examples/numerical.toml");
 const NUMERICAL_NET: &str = include_str!("../../../examples/numerical_net.json");
+const ACC_TOML: &str = include_str!("../../../examples/acc.toml");
+const ACC_NET: &str = include_str!("../../../examples/acc_controller.json");
 
-pub fn run(out: &Path, _controller: Option<&Path>) -> CliResult {
+fn fmt_rows(m: &nalgebra::DMatrix<f64>) -> String {
+    (0..m.nrows())
+        .map(|r| format!("[{}]", m.row(r).iter().map(|v| format!("{v:.5}")).collect::<Vec<_>>().join(", ")))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
     make_dir(out)?;
+    let bar = ProgressBar::new(7);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message("numerical example");
+
+    // numerical example
     let net = parse_json_network(NUMERICAL_NET, "examples/numerical_net.json")?;
     let spec = SystemFile::from_parts(NUMERICAL_TOML, "examples/numerical.toml", net)?;
-    println!("Numerical example (paper §5.1)");
     let num = numerical::run(spec, None, out, "figure1", "Figure 1: numerical example, states and their intervals")?;
-    numerical::print_summary(&num);
-    let mut sound = num.sim.violations == 0 && num.sim.open_violations == 0;
-
+    bar.inc(1);
     let g = &num.gain;
-    let fmt_rows = |m: &nalgebra::DMatrix<f64>| {
-        (0..m.nrows())
-            .map(|r| format!("[{}]", m.row(r).iter().map(|v| format!("{v:.5}")).collect::<Vec<_>>().join(", ")))
-            .collect::<Vec<_>>()
-            .join("; ")
-    };
     let rows = vec![
         vec!["ρ (Theorem 4)".into(), g.rho.map(|r| format!("{r:.5}")).unwrap_or_default(), "2.905".into()],
+        vec!["H∞ gain of the width dynamics".into(), format!("{:.5}", g.hinf_gain), "≤ √ρ".into()],
         vec!["L⁺".into(), fmt_rows(&g.l_pos), "[0.45, 0.025; 0.0275, 0.375]".into()],
         vec!["L = L⁺ − L⁻".into(), fmt_rows(&g.l), "—".into()],
         vec!["A − LC (min entry)".into(), format!("{:.2e}", g.min_ao), "≥ 0".into()],
         vec!["spectral radius of A − LC".into(), format!("{:.2e}", g.spectral_radius), "< 1".into()],
         vec![
-            "spectral radius with network coupling (METHOD §3)".into(),
+            "spectral radius with the network coupling (METHOD §3)".into(),
             format!("{:.4}", g.coupled_spectral_radius),
             "not reported".into(),
         ],
@@ -45,33 +54,92 @@ pub fn run(out: &Path, _controller: Option<&Path>) -> CliResult {
         ],
     ];
     let mut sections = vec![Section {
-        heading: "Numerical example (paper §5.1)".into(),
+        heading: "Numerical example (paper §5.1, Fig. 1)".into(),
         html: format!(
             "<p>{}</p>{}",
             esc("A = [0.9, 0.05; 0.15, 0.75], C = I, f = 0.05·Φ(y, u) with a 3-5-2 tanh network made by the project \
                  (the paper's weights are not published), u = 10 sin(0.25 t), w = 0.1 cos(0.1π t), |v| ≤ 0.01. \
-                 The comparison is open-loop interval propagation (L = 0)."),
+                 The comparison is open-loop interval propagation (L = 0). The paper's L⁺ comes from its own network and \
+                 sign convention; the structure (L ≈ A, A − LC ≈ 0) is the same."),
             table(&["quantity", "boundwatch", "paper"], &rows)
         ),
         figures: vec![num.svg.clone()],
     }];
-    let _ = &mut sections;
+
+    // ACC
+    bar.set_message("ACC case study");
+    let acc_net = match controller {
+        Some(path) => load_network(path)?,
+        None => parse_json_network(ACC_NET, "examples/acc_controller.json")?,
+    };
+    let acc_spec = SystemFile::from_parts(ACC_TOML, "examples/acc.toml", acc_net)?;
+    let acc = acc::run_all(&acc_spec, out, &bar)?;
+    sections.extend(acc.sections);
+    bar.finish_and_clear();
+
+    let faults: Vec<serde_json::Value> = acc
+        .faults
+        .iter()
+        .map(|f| {
+            serde_json::json!({"channel": f.channel, "magnitude": f.magnitude, "onset_s": f.onset_s,
+                               "detected": f.detected, "detected_at_s": f.detected_at_s, "paper_detected": f.paper_detected})
+        })
+        .collect();
     let summary = serde_json::json!({
         "numerical": {
             "violations": num.sim.violations,
+            "open_loop_violations": num.sim.open_violations,
             "mean_width_ratio_vs_open_loop": num.sim.mean_width_ratio,
             "rho": g.rho,
             "spectral_radius": g.spectral_radius,
+        },
+        "acc": {
+            "controller": controller.map(|p| p.display().to_string()).unwrap_or_else(|| "examples/acc_controller.json".into()),
+            "rho": acc.gain.rho,
+            "violations": acc.violations,
+            "false_alarms": acc.false_alarms,
+            "faults": faults,
+            "smallest_detectable": acc.smallest.iter().map(|(c, m)| serde_json::json!({"channel": c, "magnitude": m})).collect::<Vec<_>>(),
+            "collision_without_monitor": acc.collision_without,
+            "collision_time_without_monitor_s": acc.collision_time_without,
+            "collision_with_monitor": acc.collision_with,
+            "min_gap_with_monitor_m": acc.min_gap_with,
+            "min_gap_without_monitor_m": acc.min_gap_without,
+            "alert_times_s": acc.alert_times,
         }
     });
-    sound &= true;
     write_file(&out.join("summary.json"), &format!("{summary:#}\n"))?;
     let intro = format!(
         "<p>{}</p>",
-        esc("Every interval below is sound: it contains the true value whenever the stated bounds hold, with floating-point rounding accounted for.")
+        esc("Every interval below is sound: it contains the true value whenever the stated bounds hold, with floating-point \
+             rounding accounted for. Figures are also written as PNG and SVG files; the data behind them as CSV.")
     );
-    write_file(&out.join("report.html"), &page("boundwatch demo: the paper's experiments", &intro, &sections))?;
-    println!("wrote {}/report.html, summary.json, figures (SVG, PNG) and CSV data", out.display());
+    write_file(&out.join("report.html"), &page("boundwatch: the paper's experiments", &intro, &sections))?;
+
+    println!("Numerical example (paper §5.1)");
+    numerical::print_summary(&num);
+    println!("ACC (paper §5.2)");
+    println!("  design: rho = {:.5}, H∞ gain {:.5}", acc.gain.rho.unwrap_or(f64::NAN), acc.gain.hinf_gain);
+    println!("  case 1: {} containment violations, {} false alarms", acc.violations, acc.false_alarms);
+    for f in &acc.faults {
+        println!(
+            "  case 2: {} offset {} at {} s: {} (paper: {})",
+            f.channel,
+            f.magnitude,
+            f.onset_s,
+            f.detected_at_s.map(|t| format!("detected at {t:.2} s")).unwrap_or_else(|| "not detected".into()),
+            if f.paper_detected { "detected" } else { "not detected" }
+        );
+    }
+    println!(
+        "  case 3: without monitor {}; with monitor {} (min gap {:.2} m), alerts at {:?} s",
+        if acc.collision_without { "collides" } else { "no collision" },
+        if acc.collision_with { "collides" } else { "no collision" },
+        acc.min_gap_with,
+        acc.alert_times.iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>()
+    );
+    println!("wrote {}/report.html, summary.json, figure1..8 (.svg, .png) and the CSV data", out.display());
+    let sound = num.sim.violations == 0 && num.sim.open_violations == 0 && acc.violations == 0 && acc.false_alarms == 0;
     if sound {
         Ok(ExitCode::SUCCESS)
     } else {

@@ -1,5 +1,8 @@
 //! The `boundwatch` command: a thin layer over the library.
 
+#![allow(clippy::needless_range_loop)]
+
+mod acc;
 mod demo;
 mod numerical;
 mod plot;

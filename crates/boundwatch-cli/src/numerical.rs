@@ -11,7 +11,6 @@ use std::process::ExitCode;
 
 /// The result of one simulated system file, for the report.
 pub struct Outcome {
-    pub spec: SystemFile,
     pub gain: Gain,
     pub sim: Simulation,
     pub svg: String,
@@ -28,7 +27,7 @@ pub fn run(spec: SystemFile, steps: Option<usize>, out: &Path, prefix: &str, tit
     write_file(&out.join(format!("{prefix}.csv")), &csv(&spec, &sim))?;
     let fig = figure(&spec, &sim, title);
     let svg = plot::write(&fig, &out.join(prefix)).map_err(CliError::Msg)?;
-    Ok(Outcome { spec, gain, sim, svg })
+    Ok(Outcome { gain, sim, svg })
 }
 
 fn csv(spec: &SystemFile, sim: &Simulation) -> String {

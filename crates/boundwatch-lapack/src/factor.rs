@@ -149,7 +149,7 @@ pub unsafe extern "C" fn dpotrf_(
             let x = get(&av, j, l);
             d -= x * x;
         }
-        if !(d > 0.0) || !d.is_finite() {
+        if d.is_nan() || d <= 0.0 || d.is_infinite() {
             return put(info, (j + 1) as c_int);
         }
         let d = d.sqrt();

@@ -12,7 +12,7 @@
 //!
 //! Factorisations are computed with `nalgebra`; the level-3 BLAS kernels are plain loops,
 //! which is what the small dense blocks of an observer-design SDP need.
-#![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
+#![allow(clippy::missing_safety_doc, clippy::too_many_arguments, clippy::needless_range_loop)]
 
 mod blas3;
 mod dense;

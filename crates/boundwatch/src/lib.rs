@@ -19,6 +19,9 @@
 //! # Ok::<(), boundwatch::Error>(())
 //! ```
 
+// numerical kernels index several arrays in step: indices read clearer than zipped iterators
+#![allow(clippy::needless_range_loop)]
+
 pub mod bounds;
 pub mod design;
 pub mod error;

@@ -39,12 +39,12 @@ fn random_designs_are_verified_or_explained() {
         let p = 1 + (rng.next_u64() % n as u64) as usize;
         let mut a = DMatrix::from_fn(n, n, |_, _| rng.uniform(-1.0, 1.0));
         a *= rng.uniform(0.3, 1.2) / spectral_radius(&a).max(1e-9);
-        let full = rng.next_u64() % 2 == 0;
+        let full = rng.next_u64().is_multiple_of(2);
         let p = if full { n } else { p };
         let c = DMatrix::from_fn(p, n, |i, j| {
             if i == j {
                 1.0
-            } else if !full && rng.next_u64() % 3 == 0 {
+            } else if !full && rng.next_u64().is_multiple_of(3) {
                 rng.uniform(-1.0, 1.0)
             } else {
                 0.0

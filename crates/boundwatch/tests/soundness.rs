@@ -34,7 +34,7 @@ fn random_network(rng: &mut Rng, inputs: usize, outputs: usize, scale: f64) -> N
         let width = if last { outputs } else { 1 + (rng.next_u64() % 8) as usize };
         let w = (0..width * width_in).map(|_| rng.uniform(-scale, scale)).collect();
         let b = (0..width).map(|_| rng.uniform(-scale, scale)).collect();
-        let act = if last && rng.next_u64() % 2 == 0 { Activation::Linear } else { activation(rng) };
+        let act = if last && rng.next_u64().is_multiple_of(2) { Activation::Linear } else { activation(rng) };
         layers.push(Layer::new(w, b, width_in, act, "layer").unwrap());
         width_in = width;
     }
@@ -48,7 +48,7 @@ fn random_box(rng: &mut Rng, len: usize, centre: f64, radius: f64, min_radius: f
     for _ in 0..len {
         let c = rng.uniform(-centre, centre);
         // sometimes degenerate (a known value)
-        let r = if rng.next_u64() % 5 == 0 { min_radius } else { rng.uniform(min_radius, radius) };
+        let r = if rng.next_u64().is_multiple_of(5) { min_radius } else { rng.uniform(min_radius, radius) };
         lower.push(c - r);
         upper.push(c + r);
     }
@@ -114,7 +114,7 @@ fn random_case(seed: u64) -> Option<Case> {
     let mut ao = DMatrix::from_fn(n, n, |_, _| rng.uniform(0.01, 1.0));
     let target = rng.uniform(0.2, 0.9);
     ao *= target / spectral_radius(&ao);
-    let c = if rng.next_u64() % 3 == 0 {
+    let c = if rng.next_u64().is_multiple_of(3) {
         DMatrix::from_fn(p, n, |i, j| if i == j { 1.0 } else { 0.0 })
     } else {
         DMatrix::from_fn(p, n, |_, _| rng.uniform(-1.0, 1.0))
@@ -127,8 +127,8 @@ fn random_case(seed: u64) -> Option<Case> {
     let outs = 1 + (rng.next_u64() % 3) as usize;
     let k = p + m;
     let network = random_network(&mut rng, k, outs, 0.6);
-    let source = if rng.next_u64() % 2 == 0 { NetworkInput::Measurement } else { NetworkInput::StateInterval };
-    let clip = (rng.next_u64() % 3 == 0).then(|| (-rng.uniform(0.1, 1.0), rng.uniform(0.1, 1.0)));
+    let source = if rng.next_u64().is_multiple_of(2) { NetworkInput::Measurement } else { NetworkInput::StateInterval };
+    let clip = rng.next_u64().is_multiple_of(3).then(|| (-rng.uniform(0.1, 1.0), rng.uniform(0.1, 1.0)));
     let coupling = Coupling {
         network,
         input_from_y: DMatrix::from_fn(k, p, |i, j| if i == j { 1.0 } else { 0.0 }),
@@ -152,7 +152,7 @@ fn random_case(seed: u64) -> Option<Case> {
     if source == NetworkInput::StateInterval && gain.coupled_spectral_radius >= 1.0 {
         return None;
     }
-    Some(Case { model, gain, vertices: rng.next_u64() % 2 == 0, refine: rng.next_u64() % 2 == 0 })
+    Some(Case { model, gain, vertices: rng.next_u64().is_multiple_of(2), refine: rng.next_u64().is_multiple_of(2) })
 }
 
 const STEPS: usize = 250;

@@ -101,7 +101,7 @@ impl Gain {
         }
         let abs_ao = ao.map(f64::abs) + &ao_error;
         let spectral_radius = spectral_radius(&abs_ao);
-        if !(spectral_radius < 1.0) {
+        if spectral_radius.is_nan() || spectral_radius >= 1.0 {
             return Err(Error::design(format!(
                 "the spectral radius of A − L C is {spectral_radius:.6} ≥ 1: the interval widths would not stay bounded"
             )));

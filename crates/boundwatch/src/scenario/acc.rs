@@ -80,7 +80,7 @@ pub fn train_controller() -> (Network, String) {
     let mut m1 = vec![0.0; params.len()];
     let mut m2 = vec![0.0; params.len()];
     let mut grad = vec![0.0; params.len()];
-    let mut hidden = vec![0.0; HIDDEN];
+    let mut hidden = [0.0; HIDDEN];
     let (beta1, beta2, lr) = (0.9f64, 0.999f64, 0.01);
     let mut loss = 0.0;
     for epoch in 1..=EPOCHS {
@@ -207,6 +207,9 @@ pub struct AccRun {
     pub measured: Vec<[f64; 6]>,
     pub lower: Vec<[f64; 6]>,
     pub upper: Vec<[f64; 6]>,
+    /// The interval each measurement y[t] was predicted to lie in (the fault test).
+    pub y_lower: Vec<[f64; 6]>,
+    pub y_upper: Vec<[f64; 6]>,
     /// Predicted lower bound of h[t+1].
     pub gap_pred_lower: Vec<f64>,
     pub ego_command: Vec<f64>,
@@ -283,6 +286,8 @@ pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], con
         run.measured.push(arr(&y));
         run.lower.push(arr(step.x_lower));
         run.upper.push(arr(step.x_upper));
+        run.y_lower.push(arr(step.y_lower));
+        run.y_upper.push(arr(step.y_upper));
         run.faults.push([
             step.faults[0],
             step.faults[1],
