@@ -20,7 +20,7 @@ pub enum Activation {
     Sigmoid,
     /// φ(x) = x for x ≥ 0, `slope`·x otherwise; `slope` > 0 keeps it monotone.
     LeakyRelu { slope: f64 },
-    /// φ(x) = min(max(x, lower), upper); hard-tanh is [−1, 1].
+    /// φ(x) = min(max(x, lower), upper); hard-tanh is [−1, 1]; a bound may be infinite.
     Clip { lower: f64, upper: f64 },
 }
 
@@ -51,8 +51,8 @@ impl Activation {
             Activation::LeakyRelu { slope } if !(slope.is_finite() && slope > 0.0) => {
                 Err(Error::invalid(at, format!("leaky_relu slope must be finite and > 0, got {slope}")))
             }
-            Activation::Clip { lower, upper } if !(lower.is_finite() && upper.is_finite() && lower <= upper) => {
-                Err(Error::invalid(at, format!("clip needs finite lower ≤ upper, got [{lower}, {upper}]")))
+            Activation::Clip { lower, upper } if lower.is_nan() || upper.is_nan() || lower > upper || lower == f64::INFINITY || upper == f64::NEG_INFINITY => {
+                Err(Error::invalid(at, format!("clip needs lower ≤ upper, got [{lower}, {upper}]")))
             }
             _ => Ok(()),
         }

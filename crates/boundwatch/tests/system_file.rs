@@ -179,3 +179,20 @@ fn the_shared_acc_controller_matches_its_reference_value() {
     let out = net.eval(&[30.0, 1.4, 30.1, 89.5, 2.0]);
     assert!((out[0] - 0.00194007).abs() < 1e-8, "{}", out[0]);
 }
+
+#[test]
+fn the_shared_onnx_controller_loads_and_matches() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models");
+    let onnx = dir.join("acc_tanh20_xiang.onnx");
+    if !onnx.exists() {
+        eprintln!("skipped: {} not present", onnx.display());
+        return;
+    }
+    let net = boundwatch::io::load_network(&onnx).unwrap();
+    assert_eq!((net.inputs(), net.outputs(), net.layers().len()), (5, 1, 2));
+    let out = net.eval(&[30.0, 1.4, 30.1, 89.5, 2.0])[0];
+    // float32 weights evaluated in f64: within float32 rounding of the reference 0.00193977
+    assert!((out - 0.00193977).abs() < 2e-6, "{out}");
+    let json = boundwatch::io::load_network(&dir.join("acc_tanh20_xiang.json")).unwrap();
+    assert!((out - json.eval(&[30.0, 1.4, 30.1, 89.5, 2.0])[0]).abs() < 1e-6);
+}

@@ -3,8 +3,12 @@
 //! Every error names the file and the key path of the offending value.
 
 mod json;
+mod nnet;
+mod onnx;
 
 pub use json::{parse_json_network, to_json};
+pub use nnet::parse_nnet;
+pub use onnx::parse_onnx;
 
 use crate::bounds::BoundMethod;
 use crate::design::{DesignMethod, HinfSettings};
@@ -18,7 +22,7 @@ use nalgebra::DMatrix;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-/// Loads a network, choosing the format by extension (`.json`).
+/// Loads a network, choosing the format by extension (`.json`, `.onnx`, `.nnet`).
 pub fn load_network(path: &Path) -> Result<Network> {
     let shown = path.display().to_string();
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
@@ -27,7 +31,15 @@ pub fn load_network(path: &Path) -> Result<Network> {
             let text = std::fs::read_to_string(path).map_err(|e| Error::io(&shown, e))?;
             parse_json_network(&text, &shown)
         }
-        other => Err(Error::invalid(shown, format!("unknown network format '.{other}' (known: .json)"))),
+        "onnx" => {
+            let bytes = std::fs::read(path).map_err(|e| Error::io(&shown, e))?;
+            parse_onnx(&bytes, &shown)
+        }
+        "nnet" => {
+            let text = std::fs::read_to_string(path).map_err(|e| Error::io(&shown, e))?;
+            parse_nnet(&text, &shown)
+        }
+        other => Err(Error::invalid(shown, format!("unknown network format '.{other}' (known: .json, .onnx, .nnet)"))),
     }
 }
 
