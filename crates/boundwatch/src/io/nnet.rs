@@ -157,7 +157,7 @@ mod tests {
     fn errors_name_the_line() {
         let e = parse_nnet(&SMALL.replace("1.0,-1.0,", "1.0,abc,"), "s.nnet").unwrap_err().to_string();
         assert!(e.starts_with("s.nnet:9") && e.contains("layer 0 weight row 0"), "{e}");
-        let e = parse_nnet(&SMALL.replace("2,2,1,\n", "2,3,1,\n"), "s.nnet").unwrap_err().to_string();
+        let e = parse_nnet(&SMALL.replace("2,2,1,\n", "3,2,1,\n"), "s.nnet").unwrap_err().to_string();
         assert!(e.contains("do not match"), "{e}");
         let e = parse_nnet("2,2,1,2,\n", "s.nnet").unwrap_err().to_string();
         assert!(e.contains("ends before the layer sizes"), "{e}");
