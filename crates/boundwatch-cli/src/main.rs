@@ -67,13 +67,27 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Monitor a measurement stream: CSV rows t,y1..yp[,u1..um] in, one JSON line per row out.
+    Monitor {
+        /// System file (TOML).
+        file: PathBuf,
+        #[arg(long)]
+        network: Option<PathBuf>,
+        /// CSV input, or - for standard input.
+        #[arg(long)]
+        input: String,
+        /// JSON-lines output, or - for standard output (the default).
+        #[arg(long, default_value = "-")]
+        output: String,
+    },
     /// Run every paper experiment and write the report.
     Demo {
         /// Output folder.
         #[arg(long, default_value = "boundwatch-demo")]
         out: PathBuf,
-        /// Also run the ACC case study with this controller network (for example the paper's).
-        #[arg(long)]
+        /// Run the ACC case study with this controller network instead of the shipped one
+        /// (for example the paper's, as .onnx, .nnet or .json).
+        #[arg(long, alias = "network")]
         controller: Option<PathBuf>,
     },
 }
@@ -86,6 +100,7 @@ fn main() -> ExitCode {
             numerical::cmd_simulate(&file, network.as_deref(), steps, &out)
         }
         Command::Bounds { network, lower, upper, method, json } => cmd_bounds(&network, &lower, &upper, &method, json),
+        Command::Monitor { file, network, input, output } => cmd_monitor(&file, network.as_deref(), &input, &output),
         Command::Demo { out, controller } => demo::run(&out, controller.as_deref()),
     };
     match result {
@@ -154,5 +169,27 @@ fn cmd_bounds(network: &Path, lower: &[f64], upper: &[f64], method: &str, json: 
             println!("output {i}: [{l:.9}, {u:.9}]");
         }
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_monitor(file: &Path, network: Option<&Path>, input: &str, output: &str) -> CliResult {
+    let spec = SystemFile::load(file, network)?;
+    let gain = design(&spec.model, &spec.design)?;
+    let monitor = boundwatch::monitor::Monitor::new(spec.safety.clone(), spec.model.n(), spec.model.p())?;
+    let reader: Box<dyn std::io::Read> = if input == "-" {
+        Box::new(std::io::stdin().lock())
+    } else {
+        Box::new(std::fs::File::open(input).map_err(|e| CliError::Msg(format!("{input}: {e}")))?)
+    };
+    let writer: Box<dyn std::io::Write> = if output == "-" {
+        Box::new(std::io::stdout().lock())
+    } else {
+        Box::new(std::fs::File::create(output).map_err(|e| CliError::Msg(format!("{output}: {e}")))?)
+    };
+    let reader = std::io::BufReader::with_capacity(1 << 16, reader);
+    let writer = std::io::BufWriter::with_capacity(1 << 16, writer);
+    let stats =
+        boundwatch::io::run_stream(&spec.model, &gain, spec.options, monitor, &spec.output_names, reader, writer)?;
+    eprintln!("{} records, {} rows rejected", stats.records, stats.errors);
     Ok(ExitCode::SUCCESS)
 }

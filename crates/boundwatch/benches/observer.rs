@@ -65,5 +65,48 @@ fn theorem4(c: &mut Criterion) {
     c.bench_function("theorem4_design_n6_p6", |b| b.iter(|| black_box(design(&acc.model, &acc.design).unwrap())));
 }
 
-criterion_group!(benches, observer_step, theorem4);
+/// The monitor end to end: a 10⁶-line CSV of the ACC closed loop, parsed, observed, judged and
+/// written as JSON lines (to a sink).
+fn monitor_stream(c: &mut Criterion) {
+    let (acc, gain) = load("acc.toml");
+    let model = &acc.model;
+    let u = model.bounds.u.lower.clone();
+    let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+    let mut csv = String::from("t,p_l,v_l,a_l,p_e,v_e,a_e\n");
+    let lines = 1_000_000;
+    for k in 0..lines {
+        let t = k as f64 * model.ts;
+        let lead = 0.6 * (t / 40.0 * std::f64::consts::TAU).sin();
+        csv.push_str(&format!("{t}"));
+        for v in &x {
+            csv.push_str(&format!(",{v}"));
+        }
+        csv.push('\n');
+        let f = model.network_effect(&x, &u);
+        x = boundwatch::scenario::next_state_with_effect(model, &x, &f, &[lead], &[0.0; 6]);
+    }
+    let mut group = c.benchmark_group("monitor_stream");
+    group.sample_size(10);
+    group.throughput(criterion::Throughput::Elements(lines as u64));
+    group.bench_function("acc_1e6_lines", |b| {
+        b.iter(|| {
+            let monitor = boundwatch::monitor::Monitor::new(acc.safety.clone(), 6, 6).unwrap();
+            let input = std::io::BufReader::with_capacity(1 << 16, csv.as_bytes());
+            let stats = boundwatch::io::run_stream(
+                model,
+                &gain,
+                acc.options,
+                monitor,
+                &acc.output_names,
+                input,
+                std::io::sink(),
+            )
+            .unwrap();
+            assert_eq!(stats.records, lines as u64);
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, observer_step, theorem4, monitor_stream);
 criterion_main!(benches);

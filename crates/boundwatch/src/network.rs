@@ -51,7 +51,13 @@ impl Activation {
             Activation::LeakyRelu { slope } if !(slope.is_finite() && slope > 0.0) => {
                 Err(Error::invalid(at, format!("leaky_relu slope must be finite and > 0, got {slope}")))
             }
-            Activation::Clip { lower, upper } if lower.is_nan() || upper.is_nan() || lower > upper || lower == f64::INFINITY || upper == f64::NEG_INFINITY => {
+            Activation::Clip { lower, upper }
+                if lower.is_nan()
+                    || upper.is_nan()
+                    || lower > upper
+                    || lower == f64::INFINITY
+                    || upper == f64::NEG_INFINITY =>
+            {
                 Err(Error::invalid(at, format!("clip needs lower ≤ upper, got [{lower}, {upper}]")))
             }
             _ => Ok(()),

@@ -5,10 +5,12 @@
 mod json;
 mod nnet;
 mod onnx;
+mod stream;
 
 pub use json::{parse_json_network, to_json};
 pub use nnet::parse_nnet;
 pub use onnx::parse_onnx;
+pub use stream::{run_stream, StreamStats};
 
 use crate::bounds::BoundMethod;
 use crate::design::{DesignMethod, HinfSettings};

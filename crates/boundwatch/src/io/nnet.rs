@@ -13,11 +13,8 @@ use crate::network::{Activation, Layer, Network};
 
 /// Parses NNet text; `source` names it in errors (with line numbers).
 pub fn parse_nnet(text: &str, source: &str) -> Result<Network> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with("//"));
+    let mut lines =
+        text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty() && !l.starts_with("//"));
     let mut next = |what: &str| -> Result<(usize, Vec<f64>)> {
         let (no, line) = lines.next().ok_or_else(|| Error::parse(source, format!("ends before {what}")))?;
         let values: std::result::Result<Vec<f64>, _> =
@@ -30,7 +27,7 @@ pub fn parse_nnet(text: &str, source: &str) -> Result<Network> {
     };
     let (no, head) = next("the header (layers, inputs, outputs, max width)")?;
     let count = |v: f64, what: &str| -> Result<usize> {
-        if v >= 1.0 && v <= 1e6 && v.fract() == 0.0 {
+        if (1.0..=1e6).contains(&v) && v.fract() == 0.0 {
             Ok(v as usize)
         } else {
             Err(Error::parse(format!("{source}:{no}"), format!("{what} must be a positive whole number, got {v}")))
@@ -63,7 +60,7 @@ pub fn parse_nnet(text: &str, source: &str) -> Result<Network> {
     let mut net_layers = Vec::new();
     // clamp: (x − min)/(max − min) clipped to [0, 1]
     let spans: Vec<f64> = (0..inputs).map(|i| maxs[i] - mins[i]).collect();
-    if let Some(i) = spans.iter().position(|s| !(*s > 0.0)) {
+    if let Some(i) = spans.iter().position(|s| s.is_nan() || *s <= 0.0) {
         return Err(Error::parse(source, format!("input {i}: maximum {} is not above minimum {}", maxs[i], mins[i])));
     }
     if let Some(i) = ranges.iter().position(|r| *r == 0.0) {

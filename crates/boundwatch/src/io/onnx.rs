@@ -136,7 +136,7 @@ fn tensor_values(t: &TensorProto, at: &str) -> Result<Constant> {
         dims.push(*d as usize);
     }
     let count = dims.iter().try_fold(1usize, |acc, d| acc.checked_mul(*d));
-    let Some(count) = count.filter(|c| *c <= 1 << 28) else {
+    let Some(count) = count.filter(|c| *c <= 1 << 24) else {
         return Err(Error::parse(at, format!("tensor '{}' is too large", t.name)));
     };
     let values: Vec<f64> = match t.data_type {
@@ -163,7 +163,10 @@ fn tensor_values(t: &TensorProto, at: &str) -> Result<Constant> {
         other => {
             return Err(Error::parse(
                 at,
-                format!("tensor '{}' has data type {other}; supported: float32 (1), float64 (11), int64 (7), int32 (6)", t.name),
+                format!(
+                    "tensor '{}' has data type {other}; supported: float32 (1), float64 (11), int64 (7), int32 (6)",
+                    t.name
+                ),
             ))
         }
     };
@@ -244,7 +247,8 @@ impl Builder {
         let is_identity = self.layers.last().is_some()
             && self.cols == self.width
             && self.b.iter().all(|v| *v == 0.0)
-            && (0..self.width).all(|i| (0..self.cols).all(|j| self.w[i * self.cols + j] == if i == j { 1.0 } else { 0.0 }));
+            && (0..self.width)
+                .all(|i| (0..self.cols).all(|j| self.w[i * self.cols + j] == if i == j { 1.0 } else { 0.0 }));
         if !is_identity {
             self.activation(Activation::Linear, at)?;
         }
@@ -271,7 +275,11 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
         many => {
             return Err(Error::parse(
                 source,
-                format!("the graph has {} real inputs ({}); one is supported", many.len(), many.iter().map(|i| i.name.as_str()).collect::<Vec<_>>().join(", ")),
+                format!(
+                    "the graph has {} real inputs ({}); one is supported",
+                    many.len(),
+                    many.iter().map(|i| i.name.as_str()).collect::<Vec<_>>().join(", ")
+                ),
             ))
         }
     };
@@ -284,7 +292,7 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
         .ok_or_else(|| Error::parse(source, format!("input '{}' has no tensor shape", input.name)))?;
     let n: i64 = dims.iter().map(|d| (*d).max(1)).product();
     let non_unit = dims.iter().filter(|d| **d > 1).count();
-    if n < 1 || non_unit > 1 || n > 1 << 20 {
+    if n < 1 || non_unit > 1 || n > 4096 {
         return Err(Error::parse(
             source,
             format!("input '{}' has shape {dims:?}; a vector ([1, n], [n], [1, 1, 1, n], …) is supported", input.name),
@@ -296,17 +304,25 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
         let at = format!("{source}: node {k} ('{}', {})", node.name, node.op_type);
         let out = node.output.first().cloned().unwrap_or_default();
         if node.op_type == "Constant" {
-            let t = attr(node, "value").and_then(|a| a.t.as_ref()).ok_or_else(|| Error::parse(&at, "Constant without a tensor 'value'"))?;
+            let t = attr(node, "value")
+                .and_then(|a| a.t.as_ref())
+                .ok_or_else(|| Error::parse(&at, "Constant without a tensor 'value'"))?;
             constants.insert(out, tensor_values(t, &at)?);
             continue;
         }
         let uses: Vec<usize> = (0..node.input.len()).filter(|&i| node.input[i] == current).collect();
         if uses.is_empty() {
-            return Err(Error::parse(&at, format!("does not read the network's running value '{current}': only chains are supported")));
+            return Err(Error::parse(
+                &at,
+                format!("does not read the network's running value '{current}': only chains are supported"),
+            ));
         }
         let konst = |i: usize| -> Result<&Constant> {
             node.input.get(i).and_then(|name| constants.get(name)).ok_or_else(|| {
-                Error::parse(&at, format!("input {i} ('{}') must be a constant", node.input.get(i).cloned().unwrap_or_default()))
+                Error::parse(
+                    &at,
+                    format!("input {i} ('{}') must be a constant", node.input.get(i).cloned().unwrap_or_default()),
+                )
             })
         };
         let width = b.width;
@@ -324,13 +340,27 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
                 }
                 let (r, c) = (w.dims[0], w.dims[1]);
                 // M (out × width) with current ← M current
-                let (transposed, m_rows) = if value_first { (!tb, if tb { r } else { c }) } else { (ta, if ta { c } else { r }) };
-                let m_cols = if value_first { if tb { c } else { r } } else if ta { r } else { c };
-                if value_first && ta != b.column || !value_first && tb != !b.column && gemm {
+                let (transposed, m_rows) =
+                    if value_first { (!tb, if tb { r } else { c }) } else { (ta, if ta { c } else { r }) };
+                let m_cols = if value_first {
+                    if tb {
+                        c
+                    } else {
+                        r
+                    }
+                } else if ta {
+                    r
+                } else {
+                    c
+                };
+                if (value_first && ta != b.column) || (!value_first && gemm && tb == b.column) {
                     return Err(Error::parse(&at, "transA/transB do not match the orientation of the running vector"));
                 }
                 if m_cols != width {
-                    return Err(Error::parse(&at, format!("weight has shape {:?} but the running value has {width} entries", w.dims)));
+                    return Err(Error::parse(
+                        &at,
+                        format!("weight has shape {:?} but the running value has {width} entries", w.dims),
+                    ));
                 }
                 let m: Vec<f64> = (0..m_rows)
                     .flat_map(|i| (0..m_cols).map(move |j| (i, j)))
@@ -339,7 +369,10 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
                 let bias = if gemm && node.input.len() > 2 && !node.input[2].is_empty() {
                     let cst = konst(2)?;
                     if cst.values.len() != 1 && cst.values.len() != m_rows {
-                        return Err(Error::parse(&at, format!("bias has {} values, expected {m_rows}", cst.values.len())));
+                        return Err(Error::parse(
+                            &at,
+                            format!("bias has {} values, expected {m_rows}", cst.values.len()),
+                        ));
                     }
                     (0..m_rows).map(|i| beta * cst.values[if cst.values.len() == 1 { 0 } else { i }]).collect()
                 } else {
@@ -362,7 +395,11 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
                     return Err(Error::parse(&at, "padding or groups are not supported for Conv as a dense layer"));
                 }
                 let rows = w.dims[0];
-                let bias = if node.input.len() > 2 && !node.input[2].is_empty() { konst(2)?.values.clone() } else { vec![0.0; rows] };
+                let bias = if node.input.len() > 2 && !node.input[2].is_empty() {
+                    konst(2)?.values.clone()
+                } else {
+                    vec![0.0; rows]
+                };
                 if bias.len() != rows {
                     return Err(Error::parse(&at, format!("bias has {} values, expected {rows}", bias.len())));
                 }
@@ -382,7 +419,7 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
                     ("Sub", false) => b.scale_shift(&[-1.0], v),
                     ("Mul", _) => b.scale_shift(v, &zeros),
                     ("Div", true) => {
-                        if v.iter().any(|x| *x == 0.0) {
+                        if v.contains(&0.0) {
                             return Err(Error::parse(&at, "division by zero"));
                         }
                         b.scale_shift(&v.iter().map(|x| 1.0 / x).collect::<Vec<_>>(), &zeros)
@@ -400,7 +437,9 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
             "Clip" => {
                 let from_input = |i: usize| -> Result<Option<f64>> {
                     match node.input.get(i) {
-                        Some(name) if !name.is_empty() => Ok(Some(*konst(i)?.values.first().ok_or_else(|| Error::parse(&at, "empty clip bound"))?)),
+                        Some(name) if !name.is_empty() => {
+                            Ok(Some(*konst(i)?.values.first().ok_or_else(|| Error::parse(&at, "empty clip bound"))?))
+                        }
                         _ => Ok(None),
                     }
                 };
@@ -419,7 +458,10 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
     }
     if let Some(o) = graph.output.first() {
         if o.name != current {
-            return Err(Error::parse(source, format!("the graph output '{}' is not the end of the chain ('{current}')", o.name)));
+            return Err(Error::parse(
+                source,
+                format!("the graph output '{}' is not the end of the chain ('{current}')", o.name),
+            ));
         }
     }
     b.finish(source)
@@ -430,7 +472,12 @@ mod tests {
     use super::*;
 
     fn tensor(name: &str, dims: &[i64], values: &[f64], double: bool, raw: bool) -> TensorProto {
-        let mut t = TensorProto { name: name.into(), dims: dims.to_vec(), data_type: if double { 11 } else { 1 }, ..Default::default() };
+        let mut t = TensorProto {
+            name: name.into(),
+            dims: dims.to_vec(),
+            data_type: if double { 11 } else { 1 },
+            ..Default::default()
+        };
         match (double, raw) {
             (false, false) => t.float_data = values.iter().map(|v| *v as f32).collect(),
             (false, true) => t.raw_data = values.iter().flat_map(|v| (*v as f32).to_le_bytes()).collect(),
@@ -444,7 +491,9 @@ mod tests {
         let dim = dims.iter().map(|d| Dimension { dim_value: *d, dim_param: String::new() }).collect();
         ValueInfoProto {
             name: name.into(),
-            r#type: Some(TypeProto { tensor_type: Some(TensorTypeProto { elem_type: 1, shape: Some(TensorShapeProto { dim }) }) }),
+            r#type: Some(TypeProto {
+                tensor_type: Some(TensorTypeProto { elem_type: 1, shape: Some(TensorShapeProto { dim }) }),
+            }),
         }
     }
 
@@ -467,7 +516,13 @@ mod tests {
     }
 
     fn encode(nodes: Vec<NodeProto>, inits: Vec<TensorProto>, inputs: Vec<ValueInfoProto>, output: &str) -> Vec<u8> {
-        let graph = GraphProto { node: nodes, name: "g".into(), initializer: inits, input: inputs, output: vec![value(output, &[1, 1])] };
+        let graph = GraphProto {
+            node: nodes,
+            name: "g".into(),
+            initializer: inits,
+            input: inputs,
+            output: vec![value(output, &[1, 1])],
+        };
         ModelProto { graph: Some(graph) }.encode_to_vec()
     }
 
@@ -477,7 +532,12 @@ mod tests {
         let w1 = [1.0, -1.0, 0.5, 0.25, 2.0, -0.5];
         let bytes = encode(
             vec![
-                node("Gemm", &["x", "W1", "b1"], "h", vec![int_attr("transB", 1), float_attr("alpha", 2.0), float_attr("beta", 0.5)]),
+                node(
+                    "Gemm",
+                    &["x", "W1", "b1"],
+                    "h",
+                    vec![int_attr("transB", 1), float_attr("alpha", 2.0), float_attr("beta", 0.5)],
+                ),
                 node("Tanh", &["h"], "t", vec![]),
                 node("MatMul", &["t", "W2"], "m", vec![]),
                 node("Add", &["m", "b2"], "y", vec![]),
@@ -494,7 +554,9 @@ mod tests {
         );
         let net = parse_onnx(&bytes, "t.onnx").unwrap();
         let x = [0.3, -0.7, 1.1];
-        let h: Vec<f64> = (0..2).map(|i| (2.0 * (0..3).map(|j| w1[i * 3 + j] * x[j]).sum::<f64>() + 0.5 * [0.2, -0.4][i]).tanh()).collect();
+        let h: Vec<f64> = (0..2)
+            .map(|i| (2.0 * (0..3).map(|j| w1[i * 3 + j] * x[j]).sum::<f64>() + 0.5 * [0.2, -0.4][i]).tanh())
+            .collect();
         let expect = 1.5 * h[0] - 2.0 * h[1] + 0.125;
         assert!((net.eval(&x)[0] - expect).abs() < 1e-12, "{} vs {expect}", net.eval(&x)[0]);
     }
@@ -509,7 +571,16 @@ mod tests {
                 node("Div", &["a", "std"], "b", vec![]),
                 node("Conv", &["b", "K", "kb"], "c", vec![]),
                 node("LeakyRelu", &["c"], "d", vec![float_attr("alpha", 0.1)]),
-                node("Constant", &[], "hi", vec![AttributeProto { name: "value".into(), t: Some(tensor("", &[], &[0.75], false, false)), ..Default::default() }]),
+                node(
+                    "Constant",
+                    &[],
+                    "hi",
+                    vec![AttributeProto {
+                        name: "value".into(),
+                        t: Some(tensor("", &[], &[0.75], false, false)),
+                        ..Default::default()
+                    }],
+                ),
                 node("Clip", &["d", "lo", "hi"], "e", vec![]),
                 node("Flatten", &["e"], "y", vec![]),
             ],

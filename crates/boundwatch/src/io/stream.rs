@@ -1,0 +1,297 @@
+//! The streaming monitor: CSV rows `t,y1,…,yp[,u1,…,um]` in, one JSON line per row out.
+//!
+//! A header line (first field not a number, e.g. `t,y1,y2,u1`) is optional; blank lines are
+//! skipped. Each data row gives a record with `t`, `x_lower`, `x_upper`, `x_pred_lower`,
+//! `x_pred_upper`, `y_pred_lower`, `y_pred_upper`, `verdicts` (constraint name → SAFE /
+//! UNKNOWN / UNSAFE on the current interval), `alerts` (names whose predicted verdict is not
+//! SAFE), `faults` (output names whose measurement is certainly inconsistent) and `degraded`.
+//! A row that cannot be used (NaN/Inf, a missing or extra field, text, a time that does not
+//! increase by a whole number of sampling periods, u outside its bounds) gives
+//! `{"line": N, "error": "..."}` instead. Time decides the steps: a valid row k sampling
+//! periods after the previous valid one first predicts through the k − 1 missing samples
+//! (sound, without a measurement, using the output interval implied by the state interval),
+//! and its record says `"degraded": true`; the next record from consecutive samples is
+//! `"degraded": false` again. Memory is constant: one line is held at a time.
+
+use crate::design::Gain;
+use crate::error::{Error, Result};
+use crate::monitor::{Monitor, Verdict};
+use crate::observer::{Observer, ObserverOptions, Step};
+use crate::system::Model;
+use std::io::{BufRead, BufReader, Read, Write};
+
+/// Counts of what a stream contained.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StreamStats {
+    pub records: u64,
+    pub errors: u64,
+}
+
+/// Runs the monitor over `input`, writing JSON lines to `output`.
+///
+/// The output is flushed whenever the input holds no complete line yet (the next read may
+/// wait), so an interactive stream gets each record as soon as its row arrives, while a file
+/// is processed in large writes. Errors of the output stream are
+/// returned; problems of rows become error records.
+pub fn run_stream<R: Read, W: Write>(
+    model: &Model,
+    gain: &Gain,
+    options: ObserverOptions,
+    monitor: Monitor,
+    output_names: &[String],
+    mut input: BufReader<R>,
+    mut output: W,
+) -> Result<StreamStats> {
+    let mut monitor = monitor;
+    let mut observer = Observer::new(model, gain, options)?;
+    let (p, m) = (model.p(), model.m());
+    let bounds = &model.bounds.u;
+    let names: Vec<String> = monitor.constraints().iter().map(|c| json_string(&c.name)).collect();
+    let outputs: Vec<String> = output_names.iter().map(|c| json_string(c)).collect();
+    let io_err = |e: std::io::Error| Error::io("output", e);
+    let mut line = String::new();
+    let mut row = Row { values: Vec::with_capacity(1 + p + m) };
+    let mut number = 0u64;
+    let mut last_t: Option<f64> = None;
+    let mut header_allowed = true;
+    let mut stats = StreamStats::default();
+    let mut out = String::with_capacity(1024);
+    let (mut u_lo, mut u_hi) = (bounds.lower.clone(), bounds.upper.clone());
+    loop {
+        // about to wait for input: hand out what is written so far
+        if !input.buffer().contains(&b'\n') {
+            output.flush().map_err(io_err)?;
+        }
+        line.clear();
+        let read = input.read_line(&mut line).map_err(|e| Error::io("input", e))?;
+        if read == 0 {
+            break;
+        }
+        number += 1;
+        let text = line.trim();
+        if text.is_empty() {
+            continue;
+        }
+        if header_allowed {
+            header_allowed = false;
+            let first = text.split(',').next().unwrap_or("").trim();
+            if first.parse::<f64>().is_err() {
+                let fields = text.split(',').count();
+                if fields != 1 + p && fields != 1 + p + m {
+                    return Err(Error::parse(
+                        format!("input line {number}"),
+                        format!(
+                            "the header has {fields} columns; expected t and {p} outputs (and optionally {m} inputs)"
+                        ),
+                    ));
+                }
+                continue;
+            }
+        }
+        out.clear();
+        match row.parse(text, p, m, last_t, model.ts).and_then(|(t, steps)| {
+            if row.values.len() == 1 + p + m {
+                let u = &row.values[1 + p..];
+                if let Some(i) = (0..m).find(|&i| u[i] < bounds.lower[i] || u[i] > bounds.upper[i]) {
+                    return Err(format!(
+                        "u{} = {} lies outside its bounds [{}, {}]",
+                        i + 1,
+                        u[i],
+                        bounds.lower[i],
+                        bounds.upper[i]
+                    ));
+                }
+            }
+            Ok((t, steps))
+        }) {
+            Err(problem) => {
+                out.push_str("{\"line\":");
+                out.push_str(&number.to_string());
+                out.push_str(",\"error\":");
+                out.push_str(&json_string(&problem));
+                out.push_str("}\n");
+                stats.errors += 1;
+            }
+            Ok((t, steps)) => {
+                // predict through the samples that are missing
+                for _ in 1..steps {
+                    observer.step_without_measurement(&bounds.lower, &bounds.upper)?;
+                }
+                let degraded = steps > 1;
+                let y = &row.values[1..1 + p];
+                if row.values.len() == 1 + p + m {
+                    u_lo.copy_from_slice(&row.values[1 + p..]);
+                    u_hi.copy_from_slice(&row.values[1 + p..]);
+                } else {
+                    u_lo.copy_from_slice(&bounds.lower);
+                    u_hi.copy_from_slice(&bounds.upper);
+                }
+                let step = observer.step(y, &u_lo, &u_hi)?;
+                let report = monitor.evaluate(&step);
+                write_record(
+                    &mut out,
+                    t,
+                    &step,
+                    &report.now,
+                    &report.alerts,
+                    &report.faults,
+                    &names,
+                    &outputs,
+                    degraded,
+                );
+                stats.records += 1;
+                last_t = Some(t);
+            }
+        }
+        output.write_all(out.as_bytes()).map_err(io_err)?;
+    }
+    output.flush().map_err(io_err)?;
+    Ok(stats)
+}
+
+/// One parsed CSV row.
+struct Row {
+    values: Vec<f64>,
+}
+
+impl Row {
+    /// Parses `t, y…[, u…]` and returns t and the number of sampling periods since the
+    /// previous valid row (1 for the first); the error says what is wrong with the row.
+    fn parse(
+        &mut self,
+        text: &str,
+        p: usize,
+        m: usize,
+        last_t: Option<f64>,
+        ts: f64,
+    ) -> std::result::Result<(f64, u64), String> {
+        self.values.clear();
+        let mut fields = 0;
+        for (k, field) in text.split(',').enumerate() {
+            fields += 1;
+            if self.values.len() == 1 + p + m {
+                continue;
+            }
+            let field = field.trim();
+            let v: f64 = field.parse().map_err(|_| format!("field {} ('{}') is not a number", k + 1, short(field)))?;
+            if !v.is_finite() {
+                return Err(format!("field {} is {v}; measurements must be finite", k + 1));
+            }
+            self.values.push(v);
+        }
+        if fields != 1 + p && fields != 1 + p + m {
+            let expected = if m > 0 {
+                format!("{} (t, {p} outputs) or {} (with {m} inputs)", 1 + p, 1 + p + m)
+            } else {
+                format!("{} (t, {p} outputs)", 1 + p)
+            };
+            return Err(format!("{fields} fields, expected {expected}"));
+        }
+        let t = self.values[0];
+        let Some(last) = last_t else { return Ok((t, 1)) };
+        if t <= last {
+            return Err(format!("time {t} does not increase (previous {last})"));
+        }
+        let periods = (t - last) / ts;
+        let steps = periods.round();
+        if (periods - steps).abs() > 1e-3 * periods.max(1.0) || steps < 1.0 {
+            return Err(format!("time {t} is not a whole number of sampling periods ({ts} s) after {last}"));
+        }
+        if steps > MAX_GAP as f64 {
+            return Err(format!(
+                "time {t} is {steps} sampling periods after {last}: more than {MAX_GAP} to predict through"
+            ));
+        }
+        Ok((t, steps as u64))
+    }
+}
+
+/// The longest gap (in sampling periods) the monitor predicts through.
+const MAX_GAP: u64 = 100_000;
+
+fn short(s: &str) -> String {
+    s.chars().take(40).collect()
+}
+
+/// A JSON string literal.
+fn json_string(s: &str) -> String {
+    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
+}
+
+fn push_f64(out: &mut String, v: f64) {
+    let mut buf = zmij::Buffer::new();
+    out.push_str(buf.format_finite(v));
+}
+
+fn push_array(out: &mut String, key: &str, values: &[f64]) {
+    out.push_str(",\"");
+    out.push_str(key);
+    out.push_str("\":[");
+    for (i, v) in values.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        push_f64(out, *v);
+    }
+    out.push(']');
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write_record(
+    out: &mut String,
+    t: f64,
+    step: &Step<'_>,
+    verdicts: &[Verdict],
+    alerts: &[bool],
+    faults: &[bool],
+    names: &[String],
+    outputs: &[String],
+    degraded: bool,
+) {
+    out.push_str("{\"t\":");
+    push_f64(out, t);
+    push_array(out, "x_lower", step.x_lower);
+    push_array(out, "x_upper", step.x_upper);
+    push_array(out, "x_pred_lower", step.x_pred_lower);
+    push_array(out, "x_pred_upper", step.x_pred_upper);
+    push_array(out, "y_pred_lower", step.y_pred_lower);
+    push_array(out, "y_pred_upper", step.y_pred_upper);
+    out.push_str(",\"verdicts\":{");
+    for (i, (name, v)) in names.iter().zip(verdicts).enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        out.push_str(name);
+        out.push(':');
+        out.push_str(match v {
+            Verdict::Safe => "\"SAFE\"",
+            Verdict::Unknown => "\"UNKNOWN\"",
+            Verdict::Unsafe => "\"UNSAFE\"",
+        });
+    }
+    out.push_str("},\"alerts\":[");
+    let mut first = true;
+    for (name, a) in names.iter().zip(alerts) {
+        if *a {
+            if !first {
+                out.push(',');
+            }
+            out.push_str(name);
+            first = false;
+        }
+    }
+    out.push_str("],\"faults\":[");
+    let mut first = true;
+    for (name, f) in outputs.iter().zip(faults) {
+        if *f {
+            if !first {
+                out.push(',');
+            }
+            out.push_str(name);
+            first = false;
+        }
+    }
+    out.push_str("],\"degraded\":");
+    out.push_str(if degraded { "true" } else { "false" });
+    out.push_str("}\n");
+}

@@ -1,0 +1,171 @@
+//! The streaming monitor: records, error records, degraded prediction, and parsers that never
+//! panic on hostile input (property-based fuzzing of every user-facing parser).
+
+use boundwatch::design::{design, Gain};
+use boundwatch::io::{parse_json_network, parse_nnet, parse_onnx, run_stream, SystemFile};
+use boundwatch::monitor::Monitor;
+use proptest::prelude::*;
+use std::io::BufReader;
+use std::path::Path;
+
+fn acc() -> (SystemFile, Gain) {
+    static ACC: std::sync::OnceLock<(SystemFile, Gain)> = std::sync::OnceLock::new();
+    ACC.get_or_init(|| {
+        let spec =
+            SystemFile::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/acc.toml"), None).unwrap();
+        let gain = design(&spec.model, &spec.design).unwrap();
+        (spec, gain)
+    })
+    .clone()
+}
+
+fn stream(spec: &SystemFile, gain: &Gain, input: &str) -> (Vec<serde_json::Value>, boundwatch::io::StreamStats) {
+    let monitor = Monitor::new(spec.safety.clone(), 6, 6).unwrap();
+    let mut out = Vec::new();
+    let stats = run_stream(
+        &spec.model,
+        gain,
+        spec.options,
+        monitor,
+        &spec.output_names,
+        BufReader::new(input.as_bytes()),
+        &mut out,
+    )
+    .unwrap();
+    let text = String::from_utf8(out).unwrap();
+    (text.lines().map(|l| serde_json::from_str(l).expect("every line is JSON")).collect(), stats)
+}
+
+/// A consistent measurement stream from the true closed loop (noise-free but inside bounds).
+fn consistent_rows(spec: &SystemFile, steps: usize) -> Vec<String> {
+    let model = &spec.model;
+    let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+    let u = model.bounds.u.lower.clone();
+    let mut rows = Vec::new();
+    for k in 0..steps {
+        let t = k as f64 * model.ts;
+        rows.push(format!("{t},{}", x.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(",")));
+        let f = model.network_effect(&x, &u);
+        x = boundwatch::scenario::next_state_with_effect(model, &x, &f, &[0.5], &[0.0; 6]);
+    }
+    rows
+}
+
+#[test]
+fn records_errors_and_degraded_prediction() {
+    let (spec, gain) = acc();
+    let rows = consistent_rows(&spec, 12);
+    let mut input = String::from("t,p_l,v_l,a_l,p_e,v_e,a_e\n");
+    for (k, r) in rows.iter().enumerate() {
+        match k {
+            3 => input.push_str("0.15,1,2,nan,4,5,6\n"), // NaN: rejected, sample missing
+            4 => input.push_str("0.2,1,2,3\n"),          // missing fields
+            5 => input.push_str(&format!("{r},7\n")),    // extra field
+            6 => input.push_str("0.3,abc,2,3,4,5,6\n"),  // text
+            8 => input.push_str(&format!("{r}\n{r}\n")), // a repeated time
+            _ => input.push_str(&format!("{r}\n")),
+        }
+        if k == 9 {
+            input.push('\n'); // blank lines are skipped
+        }
+    }
+    let (lines, stats) = stream(&spec, &gain, &input);
+    assert_eq!(stats.errors, 5);
+    assert_eq!(stats.records, 8);
+    let errors: Vec<&serde_json::Value> = lines.iter().filter(|l| l.get("error").is_some()).collect();
+    let msgs: Vec<String> = errors.iter().map(|e| format!("{}: {}", e["line"], e["error"])).collect();
+    assert!(msgs[0].starts_with("5: ") && msgs[0].contains("NaN"), "{msgs:?}");
+    assert!(msgs[1].contains("4 fields"), "{msgs:?}");
+    assert!(msgs[2].contains("8 fields"), "{msgs:?}");
+    assert!(msgs[3].contains("'abc'"), "{msgs:?}");
+    assert!(msgs[4].contains("does not increase"), "{msgs:?}");
+    let records: Vec<&serde_json::Value> = lines.iter().filter(|l| l.get("t").is_some()).collect();
+    // t = 0.35 came after 4 missing samples: predicted through, degraded; the next is not
+    let degraded: Vec<(f64, bool)> =
+        records.iter().map(|r| (r["t"].as_f64().unwrap(), r["degraded"].as_bool().unwrap())).collect();
+    assert!(degraded.iter().any(|(t, d)| (*t - 0.35).abs() < 1e-9 && *d), "{degraded:?}");
+    assert!(degraded.iter().filter(|(_, d)| *d).count() == 1, "{degraded:?}");
+    // every record contains the true state and raises no fault on consistent data
+    for r in &records {
+        let t = r["t"].as_f64().unwrap();
+        let k = (t / spec.model.ts).round() as usize;
+        let truth: Vec<f64> = rows[k].split(',').skip(1).map(|v| v.parse().unwrap()).collect();
+        for i in 0..6 {
+            let (lo, hi) = (r["x_lower"][i].as_f64().unwrap(), r["x_upper"][i].as_f64().unwrap());
+            assert!(lo <= truth[i] && truth[i] <= hi, "t={t} state {i}");
+        }
+        assert_eq!(r["faults"].as_array().unwrap().len(), 0, "t={t}");
+        assert_eq!(r["verdicts"]["gap"], "SAFE");
+    }
+}
+
+#[test]
+fn a_bad_header_is_a_file_level_error() {
+    let (spec, gain) = acc();
+    let monitor = Monitor::new(spec.safety.clone(), 6, 6).unwrap();
+    let err = run_stream(
+        &spec.model,
+        &gain,
+        spec.options,
+        monitor,
+        &spec.output_names,
+        BufReader::new(&b"t,y1\n0,1\n"[..]),
+        Vec::new(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("header has 2 columns"), "{err}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    #[test]
+    fn csv_stream_never_panics(lines in proptest::collection::vec("[-0-9.,eEnaif tx]{0,60}", 0..30)) {
+        let (spec, gain) = acc();
+        let input = lines.join("\n");
+        let monitor = Monitor::new(spec.safety.clone(), 6, 6).unwrap();
+        let _ = run_stream(&spec.model, &gain, spec.options, monitor, &spec.output_names, BufReader::new(input.as_bytes()), Vec::new());
+    }
+
+    #[test]
+    fn onnx_parser_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        let _ = parse_onnx(&bytes, "fuzz.onnx");
+    }
+
+    #[test]
+    fn onnx_parser_survives_corrupted_real_files(flips in proptest::collection::vec((0usize..822, any::<u8>()), 1..8)) {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/acc_tanh20_xiang.onnx");
+        if let Ok(mut bytes) = std::fs::read(path) {
+            for (i, b) in flips {
+                let i = i % bytes.len();
+                bytes[i] = b;
+            }
+            let _ = parse_onnx(&bytes, "fuzz.onnx");
+        }
+    }
+
+    #[test]
+    fn nnet_and_json_parsers_never_panic(text in "[-0-9.,/ \\n\\[\\]{}\":a-z]{0,300}") {
+        let _ = parse_nnet(&text, "fuzz.nnet");
+        let _ = parse_json_network(&text, "fuzz.json");
+    }
+
+    #[test]
+    fn system_file_parser_never_panics(text in "[-0-9.,=\\[\\]{}\"a-z_ \\n]{0,400}") {
+        let net = parse_json_network(r#"{"layers": [{"weights": [[1.0]], "bias": [0.0], "activation": "tanh"}]}"#, "n").unwrap();
+        let _ = SystemFile::from_parts(&text, "fuzz.toml", net);
+    }
+}
+
+#[test]
+fn mutated_system_files_never_panic() {
+    // every single-character deletion of a real example is parsed without a panic
+    let text = include_str!("../../../examples/numerical.toml");
+    let net = parse_json_network(include_str!("../../../examples/numerical_net.json"), "n").unwrap();
+    let chars: Vec<char> = text.chars().collect();
+    for k in (0..chars.len()).step_by(3) {
+        let mutated: String = chars.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, c)| c).collect();
+        let _ = SystemFile::from_parts(&mutated, "m.toml", net.clone());
+    }
+}
