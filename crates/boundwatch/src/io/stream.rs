@@ -29,10 +29,10 @@ pub struct StreamStats {
 
 /// Runs the monitor over `input`, writing JSON lines to `output`.
 ///
-/// The output is flushed whenever the input holds no complete line yet (the next read may
-/// wait), so an interactive stream gets each record as soon as its row arrives, while a file
-/// is processed in large writes. Errors of the output stream are
-/// returned; problems of rows become error records.
+/// Lines are handled where they lie in the input buffer (no copy); the output is flushed each
+/// time the buffer is used up, before a read that may wait, so an interactive stream gets each
+/// record as soon as its row arrives, while a file is processed in large writes. Errors of the
+/// output stream are returned; problems of rows become error records.
 pub fn run_stream<R: Read, W: Write>(
     model: &Model,
     gain: &Gain,
@@ -42,38 +42,110 @@ pub fn run_stream<R: Read, W: Write>(
     mut input: BufReader<R>,
     mut output: W,
 ) -> Result<StreamStats> {
-    let mut monitor = monitor;
-    let mut observer = Observer::new(model, gain, options)?;
-    let (p, m) = (model.p(), model.m());
-    let bounds = &model.bounds.u;
-    let names: Vec<String> = monitor.constraints().iter().map(|c| json_string(&c.name)).collect();
-    let outputs: Vec<String> = output_names.iter().map(|c| json_string(c)).collect();
+    let mut session = Session::new(model, gain, options, monitor, output_names)?;
     let io_err = |e: std::io::Error| Error::io("output", e);
-    let mut line = String::new();
-    let mut row = Row { values: Vec::with_capacity(1 + p + m) };
-    let mut number = 0u64;
-    let mut last_t: Option<f64> = None;
-    let mut header_allowed = true;
-    let mut stats = StreamStats::default();
-    let mut out = String::with_capacity(1024);
-    let (mut u_lo, mut u_hi) = (bounds.lower.clone(), bounds.upper.clone());
+    let mut partial: Vec<u8> = Vec::new();
     loop {
-        // about to wait for input: hand out what is written so far
-        if !input.buffer().contains(&b'\n') {
-            output.flush().map_err(io_err)?;
-        }
-        line.clear();
-        let read = input.read_line(&mut line).map_err(|e| Error::io("input", e))?;
-        if read == 0 {
+        let buf = input.fill_buf().map_err(|e| Error::io("input", e))?;
+        if buf.is_empty() {
+            if !partial.is_empty() {
+                session.line(&partial)?;
+                output.write_all(session.out.as_bytes()).map_err(io_err)?;
+            }
             break;
         }
-        number += 1;
-        let text = line.trim();
-        if text.is_empty() {
-            continue;
+        let mut start = 0;
+        while let Some(pos) = buf[start..].iter().position(|&c| c == b'\n') {
+            let end = start + pos;
+            if partial.is_empty() {
+                session.line(&buf[start..end])?;
+            } else {
+                partial.extend_from_slice(&buf[start..end]);
+                session.line(&partial)?;
+                partial.clear();
+            }
+            output.write_all(session.out.as_bytes()).map_err(io_err)?;
+            start = end + 1;
         }
-        if header_allowed {
-            header_allowed = false;
+        partial.extend_from_slice(&buf[start..]);
+        if partial.len() > MAX_LINE {
+            return Err(Error::parse(
+                format!("input line {}", session.number + 1),
+                format!("is longer than {MAX_LINE} bytes"),
+            ));
+        }
+        let used = buf.len();
+        input.consume(used);
+        output.flush().map_err(io_err)?;
+    }
+    output.flush().map_err(io_err)?;
+    Ok(session.stats)
+}
+
+/// The longest input line accepted.
+const MAX_LINE: usize = 1 << 20;
+
+/// The state of a stream between lines.
+struct Session<'a> {
+    observer: Observer,
+    monitor: Monitor,
+    model: &'a Model,
+    names: Vec<String>,
+    outputs: Vec<String>,
+    row: Row,
+    number: u64,
+    last_t: Option<f64>,
+    header_allowed: bool,
+    u_lo: Vec<f64>,
+    u_hi: Vec<f64>,
+    stats: StreamStats,
+    /// What the last line produced (possibly nothing).
+    out: String,
+}
+
+impl<'a> Session<'a> {
+    fn new(
+        model: &'a Model,
+        gain: &Gain,
+        options: ObserverOptions,
+        monitor: Monitor,
+        output_names: &[String],
+    ) -> Result<Self> {
+        let (p, m) = (model.p(), model.m());
+        Ok(Session {
+            observer: Observer::new(model, gain, options)?,
+            names: monitor.constraints().iter().map(|c| json_string(&c.name)).collect(),
+            outputs: output_names.iter().map(|c| json_string(c)).collect(),
+            monitor,
+            model,
+            row: Row { values: Vec::with_capacity(1 + p + m) },
+            number: 0,
+            last_t: None,
+            header_allowed: true,
+            u_lo: model.bounds.u.lower.clone(),
+            u_hi: model.bounds.u.upper.clone(),
+            stats: StreamStats::default(),
+            out: String::with_capacity(1024),
+        })
+    }
+
+    /// Handles one input line (without its newline); the record, if any, is left in `out`.
+    fn line(&mut self, bytes: &[u8]) -> Result<()> {
+        self.number += 1;
+        self.out.clear();
+        let number = self.number;
+        let Ok(text) = std::str::from_utf8(bytes) else {
+            self.error(number, "the line is not UTF-8 text");
+            return Ok(());
+        };
+        let text = text.trim();
+        if text.is_empty() {
+            return Ok(());
+        }
+        let (p, m) = (self.model.p(), self.model.m());
+        let bounds = &self.model.bounds.u;
+        if self.header_allowed {
+            self.header_allowed = false;
             let first = text.split(',').next().unwrap_or("").trim();
             if first.parse::<f64>().is_err() {
                 let fields = text.split(',').count();
@@ -85,13 +157,12 @@ pub fn run_stream<R: Read, W: Write>(
                         ),
                     ));
                 }
-                continue;
+                return Ok(());
             }
         }
-        out.clear();
-        match row.parse(text, p, m, last_t, model.ts).and_then(|(t, steps)| {
-            if row.values.len() == 1 + p + m {
-                let u = &row.values[1 + p..];
+        let parsed = self.row.parse(text, p, m, self.last_t, self.model.ts).and_then(|(t, steps)| {
+            if self.row.values.len() == 1 + p + m {
+                let u = &self.row.values[1 + p..];
                 if let Some(i) = (0..m).find(|&i| u[i] < bounds.lower[i] || u[i] > bounds.upper[i]) {
                     return Err(format!(
                         "u{} = {} lies outside its bounds [{}, {}]",
@@ -103,50 +174,52 @@ pub fn run_stream<R: Read, W: Write>(
                 }
             }
             Ok((t, steps))
-        }) {
+        });
+        let (t, steps) = match parsed {
             Err(problem) => {
-                out.push_str("{\"line\":");
-                out.push_str(&number.to_string());
-                out.push_str(",\"error\":");
-                out.push_str(&json_string(&problem));
-                out.push_str("}\n");
-                stats.errors += 1;
+                self.error(number, &problem);
+                return Ok(());
             }
-            Ok((t, steps)) => {
-                // predict through the samples that are missing
-                for _ in 1..steps {
-                    observer.step_without_measurement(&bounds.lower, &bounds.upper)?;
-                }
-                let degraded = steps > 1;
-                let y = &row.values[1..1 + p];
-                if row.values.len() == 1 + p + m {
-                    u_lo.copy_from_slice(&row.values[1 + p..]);
-                    u_hi.copy_from_slice(&row.values[1 + p..]);
-                } else {
-                    u_lo.copy_from_slice(&bounds.lower);
-                    u_hi.copy_from_slice(&bounds.upper);
-                }
-                let step = observer.step(y, &u_lo, &u_hi)?;
-                let report = monitor.evaluate(&step);
-                write_record(
-                    &mut out,
-                    t,
-                    &step,
-                    &report.now,
-                    &report.alerts,
-                    &report.faults,
-                    &names,
-                    &outputs,
-                    degraded,
-                );
-                stats.records += 1;
-                last_t = Some(t);
-            }
+            Ok(v) => v,
+        };
+        // predict through the samples that are missing
+        for _ in 1..steps {
+            self.observer.step_without_measurement(&bounds.lower, &bounds.upper)?;
         }
-        output.write_all(out.as_bytes()).map_err(io_err)?;
+        let y = &self.row.values[1..1 + p];
+        if self.row.values.len() == 1 + p + m {
+            self.u_lo.copy_from_slice(&self.row.values[1 + p..]);
+            self.u_hi.copy_from_slice(&self.row.values[1 + p..]);
+        } else {
+            self.u_lo.copy_from_slice(&bounds.lower);
+            self.u_hi.copy_from_slice(&bounds.upper);
+        }
+        let step = self.observer.step(y, &self.u_lo, &self.u_hi)?;
+        let report = self.monitor.evaluate(&step);
+        write_record(
+            &mut self.out,
+            t,
+            &step,
+            &report.now,
+            &report.alerts,
+            &report.faults,
+            &self.names,
+            &self.outputs,
+            steps > 1,
+        );
+        self.stats.records += 1;
+        self.last_t = Some(t);
+        Ok(())
     }
-    output.flush().map_err(io_err)?;
-    Ok(stats)
+
+    fn error(&mut self, number: u64, problem: &str) {
+        self.out.push_str("{\"line\":");
+        self.out.push_str(&number.to_string());
+        self.out.push_str(",\"error\":");
+        self.out.push_str(&json_string(problem));
+        self.out.push_str("}\n");
+        self.stats.errors += 1;
+    }
 }
 
 /// One parsed CSV row.
