@@ -38,7 +38,7 @@ pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
         vec!["ρ (Theorem 4)".into(), g.rho.map(|r| format!("{r:.5}")).unwrap_or_default(), "2.905".into()],
         vec!["H∞ gain of the width dynamics".into(), format!("{:.5}", g.hinf_gain), "≤ √ρ".into()],
         vec!["L⁺".into(), fmt_rows(&g.l_pos), "[0.45, 0.025; 0.0275, 0.375]".into()],
-        vec!["L = L⁺ − L⁻".into(), fmt_rows(&g.l), "—".into()],
+        vec!["L = L⁺ − L⁻".into(), fmt_rows(&g.l), "2·L⁺ = [0.9, 0.05; 0.055, 0.75] (its printed L⁻ is −L⁺)".into()],
         vec!["A − LC (min entry)".into(), format!("{:.2e}", g.min_ao), "≥ 0".into()],
         vec!["spectral radius of A − LC".into(), format!("{:.2e}", g.spectral_radius), "< 1".into()],
         vec![
