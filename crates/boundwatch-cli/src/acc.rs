@@ -6,8 +6,8 @@ use crate::{write_file, CliError};
 use boundwatch::design::{design, Gain};
 use boundwatch::io::SystemFile;
 use boundwatch::scenario::acc::{
-    fault_case, paper_faults, run, smallest_detectable, AccConfig, AccRun, FaultOutcome, LeadProfile, CASE_DURATION_S,
-    CHANNELS, FAULT_DURATION_S, FAULT_ONSETS_S, H_SAFE, P_E, P_L,
+    case1, case3, fault_case, paper_faults, smallest_detectable, AccRun, FaultOutcome, CHANNELS, FAULT_DURATION_S,
+    FAULT_ONSETS_S, H_SAFE, P_E, P_L,
 };
 use indicatif::ProgressBar;
 use rayon::prelude::*;
@@ -154,19 +154,7 @@ pub fn run_all(spec: &SystemFile, out: &Path, bar: &ProgressBar) -> Result<AccOu
     let gain = design(&spec.model, &spec.design)?;
     let (model, options) = (&spec.model, spec.options);
     // Case 1
-    let case1 = run(
-        model,
-        &gain,
-        options,
-        &X0,
-        &AccConfig {
-            duration_s: CASE_DURATION_S,
-            lead: LeadProfile::Cruise,
-            faults: vec![],
-            emergency_braking: false,
-            seed: 3,
-        },
-    )?;
+    let case1 = case1(model, &gain, options, &X0)?;
     bar.inc(1);
     write_csv(&out.join("acc_case1.csv"), &case1)?;
     let false_alarms: usize = case1.faults.iter().map(|f| f.iter().filter(|x| **x).count()).sum();
@@ -223,16 +211,7 @@ pub fn run_all(spec: &SystemFile, out: &Path, bar: &ProgressBar) -> Result<AccOu
     }
 
     // Case 3
-    let mut cfg = AccConfig {
-        duration_s: 120.0,
-        lead: LeadProfile::stop_and_go(),
-        faults: vec![],
-        emergency_braking: false,
-        seed: 5,
-    };
-    let without = run(model, &gain, options, &X0, &cfg)?;
-    cfg.emergency_braking = true;
-    let with = run(model, &gain, options, &X0, &cfg)?;
+    let (without, with) = case3(model, &gain, options, &X0)?;
     bar.inc(1);
     violations += without.violations + with.violations;
     write_csv(&out.join("acc_case3_without_monitor.csv"), &without)?;

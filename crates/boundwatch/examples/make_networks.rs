@@ -27,7 +27,7 @@ fn numerical_network() -> Network {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "examples".into()));
     std::fs::write(dir.join("numerical_net.json"), to_json(&numerical_network()) + "\n")?;
-    let (controller, report) = boundwatch::scenario::acc::train_controller();
+    let (controller, report) = boundwatch::scenario::acc::train_controller()?;
     std::fs::write(dir.join("acc_controller.json"), to_json(&controller) + "\n")?;
     println!("wrote numerical_net.json and acc_controller.json ({report})");
     Ok(())

@@ -3,9 +3,7 @@
 
 use boundwatch::design::{design, Gain};
 use boundwatch::io::SystemFile;
-use boundwatch::scenario::acc::{
-    fault_case, paper_faults, run, smallest_detectable, AccConfig, LeadProfile, CASE_DURATION_S,
-};
+use boundwatch::scenario::acc::{case1, case3, fault_case, paper_faults, smallest_detectable};
 use std::path::{Path, PathBuf};
 
 const X0: [f64; 6] = [50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
@@ -15,7 +13,7 @@ fn examples() -> PathBuf {
 }
 
 fn shared_controller() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/acc_tanh20_xiang.json");
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/acc_tanh20_xiang.onnx");
     p.exists().then_some(p)
 }
 
@@ -29,14 +27,7 @@ fn case_study(network: Option<&Path>) {
     let (s, gain) = setup(network);
     assert!(gain.spectral_radius < 1.0 && gain.min_ao >= 0.0);
     // Case 1: sound over the whole run
-    let cfg = AccConfig {
-        duration_s: CASE_DURATION_S,
-        lead: LeadProfile::Cruise,
-        faults: vec![],
-        emergency_braking: false,
-        seed: 3,
-    };
-    let r = run(&s.model, &gain, s.options, &X0, &cfg).unwrap();
+    let r = case1(&s.model, &gain, s.options, &X0).unwrap();
     assert_eq!(r.violations, 0);
     assert!(!r.collided);
     // fault-free: no alarm at all
@@ -66,16 +57,7 @@ fn acc_case_study_with_project_controller() {
     case_study(None);
     // Case 3 with the project controller: the unmonitored loop collides, the monitored does not
     let (s, gain) = setup(None);
-    let mut cfg = AccConfig {
-        duration_s: 120.0,
-        lead: LeadProfile::stop_and_go(),
-        faults: vec![],
-        emergency_braking: false,
-        seed: 5,
-    };
-    let without = run(&s.model, &gain, s.options, &X0, &cfg).unwrap();
-    cfg.emergency_braking = true;
-    let with = run(&s.model, &gain, s.options, &X0, &cfg).unwrap();
+    let (without, with) = case3(&s.model, &gain, s.options, &X0).unwrap();
     println!(
         "without: collision {:?}; with: min gap {:.3}, alerts {:?}",
         without.collision_time, with.min_gap, with.alert_times

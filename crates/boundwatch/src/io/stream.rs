@@ -296,6 +296,20 @@ fn push_f64(out: &mut String, v: f64) {
     out.push_str(buf.format_finite(v));
 }
 
+/// The (already quoted) names whose flag is set, comma-separated.
+fn push_flagged(out: &mut String, names: &[String], flags: &[bool]) {
+    let mut first = true;
+    for (name, flag) in names.iter().zip(flags) {
+        if *flag {
+            if !first {
+                out.push(',');
+            }
+            out.push_str(name);
+            first = false;
+        }
+    }
+}
+
 fn push_array(out: &mut String, key: &str, values: &[f64]) {
     out.push_str(",\"");
     out.push_str(key);
@@ -343,27 +357,9 @@ fn write_record(
         });
     }
     out.push_str("},\"alerts\":[");
-    let mut first = true;
-    for (name, a) in names.iter().zip(alerts) {
-        if *a {
-            if !first {
-                out.push(',');
-            }
-            out.push_str(name);
-            first = false;
-        }
-    }
+    push_flagged(out, names, alerts);
     out.push_str("],\"faults\":[");
-    let mut first = true;
-    for (name, f) in outputs.iter().zip(faults) {
-        if *f {
-            if !first {
-                out.push(',');
-            }
-            out.push_str(name);
-            first = false;
-        }
-    }
+    push_flagged(out, outputs, faults);
     out.push_str("],\"degraded\":");
     out.push_str(if degraded { "true" } else { "false" });
     out.push_str("}\n");

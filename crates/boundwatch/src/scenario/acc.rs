@@ -50,7 +50,7 @@ pub fn acc_law(z: &[f64]) -> f64 {
 /// Trains the 5-20-1 tanh controller by imitation of [`acc_law`] (deterministic: fixed seed,
 /// full-batch Adam). Returns the network (input normalisation folded into the first layer)
 /// and a one-line report of the fit.
-pub fn train_controller() -> (Network, String) {
+pub fn train_controller() -> Result<(Network, String)> {
     const HIDDEN: usize = 20;
     const SAMPLES: usize = 6000;
     const EPOCHS: usize = 6000;
@@ -129,11 +129,14 @@ pub fn train_controller() -> (Network, String) {
     }
     let w2 = params[o_w2..o_w2 + HIDDEN].to_vec();
     let layers = vec![
-        Layer::new(w1, b1, 5, Activation::Tanh, "hidden").expect("sizes match"),
-        Layer::new(w2, vec![params[o_b2]], HIDDEN, Activation::Linear, "output").expect("sizes match"),
+        Layer::new(w1, b1, 5, Activation::Tanh, "hidden")?,
+        Layer::new(w2, vec![params[o_b2]], HIDDEN, Activation::Linear, "output")?,
     ];
-    let net = Network::new(layers).expect("sizes match");
-    (net, format!("imitation fit: training RMSE {:.4} m/s² after {EPOCHS} epochs on {SAMPLES} samples", loss.sqrt()))
+    let net = Network::new(layers)?;
+    Ok((
+        net,
+        format!("imitation fit: training RMSE {:.4} m/s² after {EPOCHS} epochs on {SAMPLES} samples", loss.sqrt()),
+    ))
 }
 
 /// The lead vehicle's command profile (m/s², always within [−3, 2]).
@@ -312,6 +315,32 @@ pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], con
         x = super::next_state_with_effect(model, &x, &effect, &[lead], &w);
     }
     Ok(run)
+}
+
+/// Case 1: the fault-free closed loop over [`CASE_DURATION_S`] with the cruising lead.
+pub fn case1(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64]) -> Result<AccRun> {
+    let config = AccConfig {
+        duration_s: CASE_DURATION_S,
+        lead: LeadProfile::Cruise,
+        faults: vec![],
+        emergency_braking: false,
+        seed: 3,
+    };
+    run(model, gain, options, x0, &config)
+}
+
+/// Case 3: the stop-and-go lead for 120 s, without and with the alert and emergency braking.
+pub fn case3(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64]) -> Result<(AccRun, AccRun)> {
+    let mut config = AccConfig {
+        duration_s: 120.0,
+        lead: LeadProfile::stop_and_go(),
+        faults: vec![],
+        emergency_braking: false,
+        seed: 5,
+    };
+    let without = run(model, gain, options, x0, &config)?;
+    config.emergency_braking = true;
+    Ok((without, run(model, gain, options, x0, &config)?))
 }
 
 /// The paper's fault experiment (Case 2): offsets switched on at 200, 210 and 220 s.
