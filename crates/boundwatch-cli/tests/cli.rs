@@ -1,0 +1,128 @@
+//! The `boundwatch` binary end to end: outputs, JSON keys, exit statuses, error messages.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Output, Stdio};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_boundwatch")).args(args).current_dir(root()).output().expect("the binary runs")
+}
+
+fn run_with_input(args: &[&str], input: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_boundwatch"))
+        .args(args)
+        .current_dir(root())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    child.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn design_json_has_the_documented_keys() {
+    let out = run(&["design", "examples/numerical.toml", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["gain"].as_array().unwrap().len(), 2);
+    assert!((v["rho"].as_f64().unwrap() - 2.905).abs() < 2e-3);
+    assert!(v["spectral_radius"].as_f64().unwrap() < 1.0);
+}
+
+#[test]
+fn bounds_json_contains_the_evaluation() {
+    let out = run(&[
+        "bounds",
+        "examples/acc_controller.json",
+        "--lower",
+        "30,1.4,20,40,-1",
+        "--upper",
+        "30,1.4,21,41,1",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (lo, hi) = (v["lower"][0].as_f64().unwrap(), v["upper"][0].as_f64().unwrap());
+    assert!(lo < hi);
+    let bad = run(&["bounds", "examples/acc_controller.json", "--lower", "1,2", "--upper", "3,4"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("expected 5"));
+    let bad =
+        run(&["bounds", "examples/acc_controller.json", "--lower", "30,1.4,22,40,-1", "--upper", "30,1.4,21,41,1"]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("exceeds upper bound"));
+    let bad = run(&[
+        "bounds",
+        "examples/acc_controller.json",
+        "--lower",
+        "30,1.4,20,40,-1",
+        "--upper",
+        "30,1.4,21,41,1",
+        "--method",
+        "crown",
+    ]);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown bound method 'crown'"));
+}
+
+#[test]
+fn file_level_problems_exit_with_status_2() {
+    for (args, needle) in [
+        (vec!["design", "examples/missing.toml"], "examples/missing.toml"),
+        (vec!["design", "examples/acc.toml", "--network", "nowhere.onnx"], "nowhere.onnx"),
+        (vec!["design", "examples/acc.toml", "--network", "README.md"], "unknown network format"),
+        (vec!["design", "examples/acc.toml", "--network", "examples/numerical_net.json"], "network.input.from_y"),
+    ] {
+        let out = run(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn monitor_streams_records_and_error_records() {
+    let input = "t,p_l,v_l,a_l,p_e,v_e,a_e\n0,50,20,0,10,20,0\nbad\n0.05,51,20,0,11,20,0\n";
+    let out = run_with_input(&["monitor", "examples/acc.toml", "--input", "-"], input);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let lines: Vec<serde_json::Value> =
+        String::from_utf8_lossy(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 3);
+    for key in [
+        "t",
+        "x_lower",
+        "x_upper",
+        "x_pred_lower",
+        "x_pred_upper",
+        "y_pred_lower",
+        "y_pred_upper",
+        "verdicts",
+        "alerts",
+        "faults",
+        "degraded",
+    ] {
+        assert!(lines[0].get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(lines[1]["line"], 3);
+    assert!(lines[1]["error"].as_str().unwrap().contains("'bad'"));
+}
+
+#[test]
+fn simulate_writes_csv_figures_and_summary() {
+    let dir = std::env::temp_dir().join(format!("boundwatch-sim-{}", std::process::id()));
+    let out = run(&["simulate", "examples/numerical.toml", "--steps", "300", "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in ["simulation.csv", "simulation.svg", "simulation.png", "summary.json"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["violations"], 0);
+    let csv = std::fs::read_to_string(dir.join("simulation.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 301);
+    let _ = std::fs::remove_dir_all(dir);
+}
