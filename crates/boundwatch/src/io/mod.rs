@@ -2,6 +2,7 @@
 //!
 //! Every error names the file and the key path of the offending value.
 
+pub mod decimal;
 mod json;
 mod nnet;
 mod onnx;

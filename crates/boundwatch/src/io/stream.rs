@@ -5,6 +5,7 @@
 //! `x_pred_upper`, `y_pred_lower`, `y_pred_upper`, `verdicts` (constraint name → SAFE /
 //! UNKNOWN / UNSAFE on the current interval), `alerts` (names whose predicted verdict is not
 //! SAFE), `faults` (output names whose measurement is certainly inconsistent) and `degraded`.
+//! Bounds are written as decimal text rounded to their safe side, so the text itself is sound.
 //! A row that cannot be used (NaN/Inf, a missing or extra field, text, a time that does not
 //! increase by a whole number of sampling periods, u outside its bounds) gives
 //! `{"line": N, "error": "..."}` instead. Time decides the steps: a valid row k sampling
@@ -13,6 +14,7 @@
 //! and its record says `"degraded": true`; the next record from consecutive samples is
 //! `"degraded": false` again. Memory is constant: one line is held at a time.
 
+use super::decimal::{push_bound, Direction};
 use crate::design::Gain;
 use crate::error::{Error, Result};
 use crate::monitor::{Monitor, Verdict};
@@ -310,7 +312,8 @@ fn push_flagged(out: &mut String, names: &[String], flags: &[bool]) {
     }
 }
 
-fn push_array(out: &mut String, key: &str, values: &[f64]) {
+/// A JSON array of bounds, each written on its safe side (see [`super::decimal`]).
+fn push_array(out: &mut String, key: &str, values: &[f64], direction: Direction) {
     out.push_str(",\"");
     out.push_str(key);
     out.push_str("\":[");
@@ -318,7 +321,7 @@ fn push_array(out: &mut String, key: &str, values: &[f64]) {
         if i > 0 {
             out.push(',');
         }
-        push_f64(out, *v);
+        push_bound(out, *v, direction);
     }
     out.push(']');
 }
@@ -337,12 +340,12 @@ fn write_record(
 ) {
     out.push_str("{\"t\":");
     push_f64(out, t);
-    push_array(out, "x_lower", step.x_lower);
-    push_array(out, "x_upper", step.x_upper);
-    push_array(out, "x_pred_lower", step.x_pred_lower);
-    push_array(out, "x_pred_upper", step.x_pred_upper);
-    push_array(out, "y_pred_lower", step.y_pred_lower);
-    push_array(out, "y_pred_upper", step.y_pred_upper);
+    push_array(out, "x_lower", step.x_lower, Direction::Down);
+    push_array(out, "x_upper", step.x_upper, Direction::Up);
+    push_array(out, "x_pred_lower", step.x_pred_lower, Direction::Down);
+    push_array(out, "x_pred_upper", step.x_pred_upper, Direction::Up);
+    push_array(out, "y_pred_lower", step.y_pred_lower, Direction::Down);
+    push_array(out, "y_pred_upper", step.y_pred_upper, Direction::Up);
     out.push_str(",\"verdicts\":{");
     for (i, (name, v)) in names.iter().zip(verdicts).enumerate() {
         if i > 0 {
