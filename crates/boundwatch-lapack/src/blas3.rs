@@ -268,7 +268,17 @@ unsafe fn rank_k_update(
     }
 }
 
-/// A strided vector argument (negative increments start from the far end, as in BLAS).
+/// Position of element i of a strided vector of `len` elements (a negative increment starts
+/// from the far end, as in BLAS).
+fn strided_index(i: usize, len: usize, inc: isize) -> usize {
+    if inc > 0 {
+        i * inc as usize
+    } else {
+        (len - 1 - i) * inc.unsigned_abs()
+    }
+}
+
+/// A read-only strided vector argument.
 struct Strided<'a> {
     data: &'a [f64],
     inc: isize,
@@ -276,18 +286,12 @@ struct Strided<'a> {
 }
 
 impl Strided<'_> {
-    fn index(&self, i: usize) -> usize {
-        if self.inc > 0 {
-            i * self.inc as usize
-        } else {
-            (self.len - 1 - i) * (-self.inc) as usize
-        }
-    }
     fn get(&self, i: usize) -> f64 {
-        self.data[self.index(i)]
+        self.data[strided_index(i, self.len, self.inc)]
     }
 }
 
+/// A mutable strided vector argument.
 struct StridedMut<'a> {
     data: &'a mut [f64],
     inc: isize,
@@ -295,19 +299,11 @@ struct StridedMut<'a> {
 }
 
 impl StridedMut<'_> {
-    fn index(&self, i: usize) -> usize {
-        if self.inc > 0 {
-            i * self.inc as usize
-        } else {
-            (self.len - 1 - i) * (-self.inc) as usize
-        }
-    }
     fn get(&self, i: usize) -> f64 {
-        self.data[self.index(i)]
+        self.data[strided_index(i, self.len, self.inc)]
     }
     fn set(&mut self, i: usize, v: f64) {
-        let idx = self.index(i);
-        self.data[idx] = v;
+        self.data[strided_index(i, self.len, self.inc)] = v;
     }
 }
 

@@ -191,62 +191,39 @@ fn failures_are_reported_through_info() {
     let mut ipiv = vec![0; 2];
     unsafe { dgesv_(&2, &1, s.as_mut_ptr(), &2, ipiv.as_mut_ptr(), b.as_mut_ptr(), &2, &mut info) };
     assert_eq!(info, 1);
-    // NaN input to the eigen solver
-    let mut nan = vec![f64::NAN; 4];
-    let (mut w, mut z, mut isuppz, mut work, mut iwork, mut m) =
-        (vec![0.0; 2], vec![0.0; 4], vec![0; 4], vec![0.0; 64], vec![0; 32], 0);
-    unsafe {
-        dsyevr_(
-            &c(b'N'),
-            &c(b'A'),
-            &c(b'U'),
-            &2,
-            nan.as_mut_ptr(),
-            &2,
-            &0.0,
-            &0.0,
-            &0,
-            &0,
-            &-1.0,
-            &mut m,
-            w.as_mut_ptr(),
-            z.as_mut_ptr(),
-            &2,
-            isuppz.as_mut_ptr(),
-            work.as_mut_ptr(),
-            &64,
-            iwork.as_mut_ptr(),
-            &32,
-            &mut info,
-        )
+    // NaN input to the eigen solver, then an unsupported range
+    let eigenvalues_info = |range: u8| {
+        let mut a = vec![f64::NAN; 4];
+        let (mut w, mut z, mut isuppz, mut work, mut iwork, mut m, mut info) =
+            (vec![0.0; 2], vec![0.0; 4], vec![0; 4], vec![0.0; 64], vec![0; 32], 0, 0);
+        unsafe {
+            dsyevr_(
+                &c(b'N'),
+                &c(range),
+                &c(b'U'),
+                &2,
+                a.as_mut_ptr(),
+                &2,
+                &0.0,
+                &0.0,
+                &0,
+                &0,
+                &-1.0,
+                &mut m,
+                w.as_mut_ptr(),
+                z.as_mut_ptr(),
+                &2,
+                isuppz.as_mut_ptr(),
+                work.as_mut_ptr(),
+                &64,
+                iwork.as_mut_ptr(),
+                &32,
+                &mut info,
+            )
+        };
+        info
     };
-    assert!(info > 0);
-    // unsupported range
-    unsafe {
-        dsyevr_(
-            &c(b'N'),
-            &c(b'I'),
-            &c(b'U'),
-            &2,
-            nan.as_mut_ptr(),
-            &2,
-            &0.0,
-            &0.0,
-            &0,
-            &0,
-            &-1.0,
-            &mut m,
-            w.as_mut_ptr(),
-            z.as_mut_ptr(),
-            &2,
-            isuppz.as_mut_ptr(),
-            work.as_mut_ptr(),
-            &64,
-            iwork.as_mut_ptr(),
-            &32,
-            &mut info,
-        )
-    };
-    assert_eq!(info, -2);
+    assert!(eigenvalues_info(b'A') > 0);
+    assert_eq!(eigenvalues_info(b'I'), -2);
     assert!(link() != 0);
 }
