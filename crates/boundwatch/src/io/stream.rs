@@ -268,7 +268,8 @@ impl Row {
             return Err(format!("time {t} does not increase (previous {last})"));
         }
         let periods = (t - last) / ts;
-        let steps = periods.round();
+        // periods > 0 here: truncating periods + 0.5 rounds to nearest without a libm call
+        let steps = if periods < MAX_GAP as f64 * 2.0 { ((periods + 0.5) as u64) as f64 } else { periods };
         if (periods - steps).abs() > 1e-3 * periods.max(1.0) || steps < 1.0 {
             return Err(format!("time {t} is not a whole number of sampling periods ({ts} s) after {last}"));
         }
