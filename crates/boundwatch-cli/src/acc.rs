@@ -14,6 +14,9 @@ use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// The multi-step alert's horizon: 40 steps of 0.05 s.
+pub const HORIZON_STEPS: usize = 40;
+
 /// The paper's initial state.
 pub const X0: [f64; 6] = [50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
 
@@ -30,6 +33,8 @@ pub struct AccOutcome {
     pub min_gap_with: f64,
     pub min_gap_without: f64,
     pub alert_times: Vec<f64>,
+    /// Case 3 with the 2 s horizon alert: collided, minimum gap, alert times.
+    pub horizon: (bool, f64, Vec<f64>),
     pub sections: Vec<Section>,
 }
 
@@ -211,7 +216,10 @@ pub fn run_all(spec: &SystemFile, out: &Path, bar: &ProgressBar) -> Result<AccOu
     }
 
     // Case 3
-    let (without, with) = case3(model, &gain, options, &X0)?;
+    let (without, with) = case3(model, &gain, options, &X0, 1)?;
+    // the same with a 2 s prediction horizon (METHOD §7): any ego command in [a_min, a_max]
+    let (_, with_horizon) = case3(model, &gain, options, &X0, HORIZON_STEPS)?;
+    violations += with_horizon.violations;
     bar.inc(1);
     violations += without.violations + with.violations;
     write_csv(&out.join("acc_case3_without_monitor.csv"), &without)?;
@@ -287,6 +295,7 @@ pub fn run_all(spec: &SystemFile, out: &Path, bar: &ProgressBar) -> Result<AccOu
         &smallest,
         &without,
         &with,
+        &with_horizon,
         [fig2, fig3, fig4],
         fault_figs,
         fig8_svg,
@@ -303,6 +312,7 @@ pub fn run_all(spec: &SystemFile, out: &Path, bar: &ProgressBar) -> Result<AccOu
         min_gap_with: with.min_gap,
         min_gap_without: without.min_gap,
         alert_times: with.alert_times.clone(),
+        horizon: (with_horizon.collided, with_horizon.min_gap, with_horizon.alert_times.clone()),
         sections,
     })
 }
@@ -317,6 +327,7 @@ fn report_sections(
     smallest: &[(String, f64)],
     without: &AccRun,
     with: &AccRun,
+    with_horizon: &AccRun,
     figs_case1: [String; 3],
     figs_case2: Vec<String>,
     fig8: String,
@@ -370,29 +381,35 @@ fn report_sections(
         esc("Smallest positive offset detected at onset (bisection to 0.1 %). The observer's predicted intervals are much narrower than the paper's (whose a_l interval stays [−3, 2] m/s²), so it detects faults the paper misses:"),
         table(&["channel", "smallest detectable offset"], &sweep_rows)
     );
+    let yes_no = |r: &AccRun| {
+        if r.collided {
+            format!("yes, at {:.2} s", r.collision_time.unwrap_or(0.0))
+        } else {
+            "no".into()
+        }
+    };
+    let alerts = |r: &AccRun| {
+        let first: Vec<String> = r.alert_times.iter().take(6).map(|t| format!("{t:.2}")).collect();
+        let more =
+            if r.alert_times.len() > 6 { format!(" … ({} alerts)", r.alert_times.len()) } else { String::new() };
+        format!("{}{more}", first.join(", "))
+    };
     let case3_rows = vec![
+        vec!["collision".into(), yes_no(without), yes_no(with), yes_no(with_horizon), "without: yes; with: no".into()],
         vec![
-            "collision".into(),
-            if without.collided {
-                format!("yes, at {:.2} s", without.collision_time.unwrap_or(0.0))
-            } else {
-                "no".into()
-            },
-            if with.collided { "yes".into() } else { "no".into() },
-            "without: yes; with: no".into(),
-        ],
-        vec!["minimum gap (m)".into(), format!("{:.2}", without.min_gap), format!("{:.2}", with.min_gap), "—".into()],
-        vec![
-            "alert times (s)".into(),
+            "minimum gap (m)".into(),
+            format!("{:.2}", without.min_gap),
+            format!("{:.2}", with.min_gap),
+            format!("{:.2}", with_horizon.min_gap),
             "—".into(),
-            with.alert_times.iter().map(|t| format!("{t:.2}")).collect::<Vec<_>>().join(", "),
-            "≈ 21, 66, 69".into(),
         ],
+        vec!["alert times (s)".into(), "—".into(), alerts(with), alerts(with_horizon), "≈ 21, 66, 69".into()],
     ];
     let case3_html = format!(
-        "<p>{}</p>{}",
+        "<p>{}</p>{}<p>{}</p>",
         esc("Alert when the predicted lower bound of h[t+1] is ≤ 5 m; on alert the ego brakes at −3 m/s². The lead drives stop-and-go and brakes at −3 m/s², harder than the comfort-limited controller (−2 m/s²). The paper's lead profile is not published; alert times differ accordingly."),
-        table(&["", "without monitor", "with monitor", "paper"], &case3_rows)
+        table(&["", "without monitor", "alert on h[t+1] (paper's rule)", "alert on h[t+1..t+40] (2 s)", "paper"], &case3_rows),
+        esc("The 2 s column predicts 40 steps ahead without measurements, for any ego command in [−3, 2] m/s² (sound, METHOD §7): earlier alerts, at the price of repeated alerts while the vehicles stand close together. The figure shows the paper's rule.")
     );
     vec![
         Section {

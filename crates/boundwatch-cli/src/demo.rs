@@ -106,6 +106,11 @@ pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
             "min_gap_with_monitor_m": acc.min_gap_with,
             "min_gap_without_monitor_m": acc.min_gap_without,
             "alert_times_s": acc.alert_times,
+            "horizon_2s": {
+                "collision_with_monitor": acc.horizon.0,
+                "min_gap_with_monitor_m": acc.horizon.1,
+                "alert_times_s": acc.horizon.2,
+            },
         }
     });
     write_file(&out.join("summary.json"), &format!("{summary:#}\n"))?;
@@ -137,6 +142,12 @@ pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
         if acc.collision_with { "collides" } else { "no collision" },
         acc.min_gap_with,
         acc.alert_times.iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>()
+    );
+    println!(
+        "  case 3, alert on a 2 s horizon: {} (min gap {:.2} m), {} alerts",
+        if acc.horizon.0 { "collides" } else { "no collision" },
+        acc.horizon.1,
+        acc.horizon.2.len()
     );
     println!("wrote {}/report.html, summary.json, figure1..8 (.svg, .png) and the CSV data", out.display());
     let sound = num.sim.violations == 0 && num.sim.open_violations == 0 && acc.violations == 0 && acc.false_alarms == 0;

@@ -101,6 +101,10 @@ pub struct Observer {
     f_hi: Vec<f64>,
     off_lo: Vec<f64>,
     off_hi: Vec<f64>,
+    ahead_lo: Vec<f64>,
+    ahead_hi: Vec<f64>,
+    ahead_next_lo: Vec<f64>,
+    ahead_next_hi: Vec<f64>,
     net_lo: Vec<f64>,
     net_hi: Vec<f64>,
     faults: Vec<bool>,
@@ -229,6 +233,10 @@ impl Observer {
             f_hi: vec![0.0; n],
             off_lo: vec![0.0; n],
             off_hi: vec![0.0; n],
+            ahead_lo: vec![0.0; n],
+            ahead_hi: vec![0.0; n],
+            ahead_next_lo: vec![0.0; n],
+            ahead_next_hi: vec![0.0; n],
             net_lo: vec![0.0; net_inputs],
             net_hi: vec![0.0; net_inputs],
             faults: vec![false; p],
@@ -409,6 +417,41 @@ impl Observer {
             }
         }
         Ok(self.finish_step())
+    }
+
+    /// Multi-step prediction (METHOD §7): calls `visit(k, lower, upper)` with a sound interval
+    /// of x[t+k] for k = 1 ..= `steps`, where x[t+1] is the last step's prediction and each
+    /// further step assumes only that the network's (clipped) output lies in
+    /// [`out_lower`, `out_upper`] (for a controller: its actuator range, whatever it commands),
+    /// with no measurement: x ← A[x] + B[a] + [w]. The observer's own state is not changed;
+    /// nothing is allocated.
+    pub fn predict_ahead(
+        &mut self,
+        steps: usize,
+        out_lower: &[f64],
+        out_upper: &[f64],
+        mut visit: impl FnMut(usize, &[f64], &[f64]),
+    ) -> Result<()> {
+        crate::error::check_box("network output", out_lower, out_upper, self.applied_map.cols())?;
+        self.applied_map.apply(out_lower, out_upper, &mut self.f_lo, &mut self.f_hi);
+        add_boxes((&self.f_lo, &self.f_hi), (&self.w_lower, &self.w_upper), &mut self.off_lo, &mut self.off_hi);
+        self.ahead_lo.copy_from_slice(&self.x_lo);
+        self.ahead_hi.copy_from_slice(&self.x_hi);
+        for k in 1..=steps {
+            if k > 1 {
+                self.open_map.apply_with_offset(
+                    &self.ahead_lo,
+                    &self.ahead_hi,
+                    Some((&self.off_lo, &self.off_hi)),
+                    &mut self.ahead_next_lo,
+                    &mut self.ahead_next_hi,
+                );
+                std::mem::swap(&mut self.ahead_lo, &mut self.ahead_next_lo);
+                std::mem::swap(&mut self.ahead_hi, &mut self.ahead_next_hi);
+            }
+            visit(k, &self.ahead_lo, &self.ahead_hi);
+        }
+        Ok(())
     }
 
     /// One step without a measurement (a missing or rejected sample): the prediction uses

@@ -57,7 +57,7 @@ fn acc_case_study_with_project_controller() {
     case_study(None);
     // Case 3 with the project controller: the unmonitored loop collides, the monitored does not
     let (s, gain) = setup(None);
-    let (without, with) = case3(&s.model, &gain, s.options, &X0).unwrap();
+    let (without, with) = case3(&s.model, &gain, s.options, &X0, 1).unwrap();
     println!(
         "without: collision {:?}; with: min gap {:.3}, alerts {:?}",
         without.collision_time, with.min_gap, with.alert_times
@@ -75,4 +75,63 @@ fn acc_case_study_with_paper_controller() {
         return;
     };
     case_study(Some(&path));
+}
+
+/// The multi-step prediction contains the true state k steps later for k = 1..=40 when the
+/// ego's command stays in [a_min, a_max] (it does: the controller's output is clipped).
+#[test]
+fn multi_step_prediction_contains_the_future() {
+    use boundwatch::observer::Observer;
+    use boundwatch::scenario::acc::{LeadProfile, A_MAX, A_MIN};
+    use boundwatch::scenario::{count_outside, next_state_with_effect, Rng};
+    let (s, gain) = setup(None);
+    let model = &s.model;
+    let mut obs = Observer::new(model, &gain, s.options).unwrap();
+    let mut rng = Rng::new(9);
+    let u = model.bounds.u.lower.clone();
+    const K: usize = 40;
+    let steps = 1500;
+    let mut truth = vec![X0.to_vec()];
+    let mut predictions: Vec<Vec<(Vec<f64>, Vec<f64>)>> = Vec::new();
+    let mut x = X0.to_vec();
+    for k in 0..steps {
+        let t = k as f64 * model.ts;
+        let y: Vec<f64> =
+            (0..6).map(|i| x[i] + rng.uniform(model.bounds.v.lower[i], model.bounds.v.upper[i])).collect();
+        let command = model.network_output(&y, &u)[0];
+        obs.step_with_applied_output(&y, &u, &u, &[command]).unwrap();
+        let mut ahead = Vec::new();
+        obs.predict_ahead(K, &[A_MIN], &[A_MAX], |_, lo, hi| ahead.push((lo.to_vec(), hi.to_vec()))).unwrap();
+        predictions.push(ahead);
+        let lead = LeadProfile::stop_and_go().command(t, x[1]);
+        let effect: Vec<f64> = (0..6).map(|i| model.coupling.output_matrix[(i, 0)] * command).collect();
+        let w: Vec<f64> = (0..6).map(|i| rng.uniform(model.bounds.w.lower[i], model.bounds.w.upper[i])).collect();
+        x = next_state_with_effect(model, &x, &effect, &[lead], &w);
+        truth.push(x.clone());
+    }
+    let mut checked = 0;
+    for (k, ahead) in predictions.iter().enumerate() {
+        for (j, (lo, hi)) in ahead.iter().enumerate() {
+            if let Some(future) = truth.get(k + j + 1) {
+                assert_eq!(count_outside(future, lo, hi), 0, "step {k}, {} ahead", j + 1);
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 50_000, "{checked}");
+}
+
+#[test]
+fn a_two_second_alert_horizon_avoids_the_collision_with_either_controller() {
+    let horizon = 40;
+    let (s, gain) = setup(None);
+    let (_, with) = case3(&s.model, &gain, s.options, &X0, horizon).unwrap();
+    assert!(!with.collided && with.min_gap > 0.0);
+    if let Some(path) = shared_controller() {
+        let (s, gain) = setup(Some(&path));
+        let (without, with) = case3(&s.model, &gain, s.options, &X0, horizon).unwrap();
+        assert!(without.collided);
+        assert!(!with.collided && with.min_gap > 0.0, "min gap {}", with.min_gap);
+        assert_eq!(without.violations + with.violations, 0);
+    }
 }

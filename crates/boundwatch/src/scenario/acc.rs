@@ -199,6 +199,9 @@ pub struct AccConfig {
     pub faults: Vec<Fault>,
     /// Brake at −3 m/s² while the predicted gap may be ≤ h_safe.
     pub emergency_braking: bool,
+    /// Prediction horizon of the alert in steps: 1 is the paper's rule (h[t+1]); k > 1 also
+    /// checks h[t+2..=t+k] for any ego command in [a_min, a_max] (METHOD §7).
+    pub horizon_steps: usize,
     pub seed: u64,
 }
 
@@ -278,11 +281,6 @@ pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], con
         let pred = gap.verdict(step.x_pred_lower, step.x_pred_upper, step.y_pred_lower, step.y_pred_upper);
         let (h_pred_lo, _) =
             crate::monitor::linear_range(&[1.0, 0.0, 0.0, -1.0, 0.0, 0.0], step.x_pred_lower, step.x_pred_upper);
-        let new_alert = pred != Verdict::Safe;
-        if new_alert && !alert {
-            run.alert_times.push(t);
-        }
-        alert = new_alert;
         let arr = |s: &[f64]| -> [f64; 6] { [s[0], s[1], s[2], s[3], s[4], s[5]] };
         run.time.push(t);
         run.truth.push(arr(&x));
@@ -301,6 +299,16 @@ pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], con
         ]);
         run.gap_pred_lower.push(h_pred_lo);
         run.ego_command.push(command);
+        let mut new_alert = pred != Verdict::Safe;
+        if config.horizon_steps > 1 && !new_alert {
+            observer.predict_ahead(config.horizon_steps, &[A_MIN], &[A_MAX], |_, lo, hi| {
+                new_alert |= gap.verdict(lo, hi, &[], &[]) != Verdict::Safe;
+            })?;
+        }
+        if new_alert && !alert {
+            run.alert_times.push(t);
+        }
+        alert = new_alert;
         run.alerts.push(alert);
         let h = x[P_L] - x[P_E];
         run.min_gap = run.min_gap.min(h);
@@ -324,18 +332,27 @@ pub fn case1(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64]) -
         lead: LeadProfile::Cruise,
         faults: vec![],
         emergency_braking: false,
+        horizon_steps: 1,
         seed: 3,
     };
     run(model, gain, options, x0, &config)
 }
 
-/// Case 3: the stop-and-go lead for 120 s, without and with the alert and emergency braking.
-pub fn case3(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64]) -> Result<(AccRun, AccRun)> {
+/// Case 3: the stop-and-go lead for 120 s, without and with the alert and emergency braking,
+/// the alert looking `horizon_steps` ahead (1: the paper's rule).
+pub fn case3(
+    model: &Model,
+    gain: &Gain,
+    options: ObserverOptions,
+    x0: &[f64],
+    horizon_steps: usize,
+) -> Result<(AccRun, AccRun)> {
     let mut config = AccConfig {
         duration_s: 120.0,
         lead: LeadProfile::stop_and_go(),
         faults: vec![],
         emergency_braking: false,
+        horizon_steps,
         seed: 5,
     };
     let without = run(model, gain, options, x0, &config)?;
@@ -399,6 +416,7 @@ pub fn fault_case(
         lead: LeadProfile::Cruise,
         faults: faults.clone(),
         emergency_braking: false,
+        horizon_steps: 1,
         seed: 11 + channel as u64,
     };
     let run = run(model, gain, options, x0, &config)?;
@@ -434,6 +452,7 @@ pub fn smallest_detectable(
             lead: LeadProfile::Cruise,
             faults: vec![Fault { channel, magnitude: m, onset_s: FAULT_ONSETS_S[0], duration_s: 1.0 }],
             emergency_braking: false,
+            horizon_steps: 1,
             seed: 11 + channel as u64,
         };
         let r = run(model, gain, options, x0, &config)?;
