@@ -11,9 +11,8 @@
 //! use boundwatch::{design, io, observer::{Observer, ObserverOptions}};
 //! let spec = io::SystemFile::from_toml_str(include_str!("../../../examples/numerical.toml"),
 //!     std::path::Path::new("../../examples"))?;
-//! let model = spec.model()?;
-//! let gain = design::design(&model, &spec.design)?;
-//! let mut observer = Observer::new(&model, &gain, ObserverOptions::default())?;
+//! let gain = design::design(&spec.model, &spec.design)?;
+//! let mut observer = Observer::new(&spec.model, &gain, ObserverOptions::default())?;
 //! let step = observer.step(&[0.5, 0.5], &[-10.0], &[10.0])?;
 //! assert!(step.x_lower[0] <= step.x_upper[0]);
 //! # Ok::<(), boundwatch::Error>(())

@@ -29,11 +29,6 @@ impl BoxBounds {
         BoxBounds { lower: vec![-radius; len], upper: vec![radius; len] }
     }
 
-    /// The degenerate box {point}.
-    pub fn point(point: &[f64]) -> Self {
-        BoxBounds { lower: point.to_vec(), upper: point.to_vec() }
-    }
-
     pub fn len(&self) -> usize {
         self.lower.len()
     }
@@ -226,6 +221,11 @@ impl Model {
             }
         }
         w
+    }
+
+    /// The measured output y = C x + v (plain floating point: the simulated truth).
+    pub fn output(&self, x: &[f64], v: &[f64]) -> Vec<f64> {
+        (0..self.p()).map(|i| (0..self.n()).map(|j| self.c[(i, j)] * x[j]).sum::<f64>() + v[i]).collect()
     }
 
     /// The network input z = H_y y + H_u u + h₀ (plain floating point).

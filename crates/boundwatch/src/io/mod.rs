@@ -367,9 +367,4 @@ impl SystemFile {
             simulation: raw.simulation,
         })
     }
-
-    /// The validated model.
-    pub fn model(&self) -> Result<Model> {
-        Ok(self.model.clone())
-    }
 }

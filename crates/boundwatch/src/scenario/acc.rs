@@ -268,7 +268,8 @@ pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], con
     let mut alert = false;
     for k in 0..steps {
         let t = k as f64 * model.ts;
-        let mut y: Vec<f64> = (0..6).map(|i| x[i] + rng.uniform(b.v.lower[i], b.v.upper[i])).collect();
+        let v: Vec<f64> = (0..6).map(|i| rng.uniform(b.v.lower[i], b.v.upper[i])).collect();
+        let mut y = model.output(&x, &v);
         for f in &config.faults {
             if t >= f.onset_s - 1e-9 && t < f.onset_s + f.duration_s - 1e-9 {
                 y[f.channel] += f.magnitude;

@@ -121,7 +121,7 @@ pub fn simulate(
         let u = spec.u.sample(t, &b.u, &mut rng);
         let w = spec.w.sample(t, &b.w, &mut rng);
         let d = spec.d.sample(t, &b.d, &mut rng);
-        let y: Vec<f64> = (0..model.p()).map(|i| (0..n).map(|j| model.c[(i, j)] * x[j]).sum::<f64>() + v[i]).collect();
+        let y = model.output(&x, &v);
         let step = observer.step(&y, &b.u.lower, &b.u.upper)?;
         let open_step = open.step_without_measurement(&b.u.lower, &b.u.upper)?;
         violations += count_outside(&x, step.x_lower, step.x_upper);
