@@ -5,7 +5,7 @@
 //! one variant of [`BoundMethod`].
 
 use crate::error::{check_box, Error, Result};
-use crate::interval::{product_with_error, widen_up, SoundAffine};
+use crate::interval::{product_with_error, widen_down, widen_up, SoundAffine};
 use crate::network::{Activation, Network};
 use serde::{Deserialize, Serialize};
 
@@ -26,16 +26,6 @@ impl BoundMethod {
             other => Err(Error::invalid(at, format!("unknown bound method '{other}' (known: ibp)"))),
         }
     }
-}
-
-/// Whether consecutive linear layers are folded into one.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Folding {
-    /// Always fold: tighter bounds when the input box has width (dependency is kept).
-    Tightest,
-    /// Fold only when the folded matrix is not larger than the two: for inputs that are
-    /// points (a measured y, a known u), where folding gains no tightness, only cost.
-    Cheapest,
 }
 
 /// One stage of the compiled network: an affine map then an activation.
@@ -121,23 +111,9 @@ impl LinearMap {
 impl NetworkBounds {
     /// Compiles `network` for bound method `method`.
     pub fn new(network: &Network, method: BoundMethod) -> Self {
-        Self::with_folding(network, method, Folding::Tightest)
-    }
-
-    /// Compiles `network`, folding consecutive linear layers as `folding` says.
-    pub fn with_folding(network: &Network, method: BoundMethod, folding: Folding) -> Self {
         let mut stages = Vec::new();
         let mut pending: Option<LinearMap> = None;
         for layer in network.layers() {
-            if let (Folding::Cheapest, Some(p)) = (folding, &pending) {
-                let folded = layer.outputs * p.cols;
-                let separate = p.rows * p.cols + layer.outputs * layer.inputs;
-                if folded > separate {
-                    if let Some(p) = pending.take() {
-                        stages.push(p.into_stage(Activation::Linear));
-                    }
-                }
-            }
             let step = match pending.take() {
                 None => LinearMap {
                     rows: layer.outputs,
@@ -208,6 +184,9 @@ impl NetworkBounds {
 
     fn ibp(&mut self, lower: &[f64], upper: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) {
         let n_in = self.inputs;
+        if lower[..n_in] == upper[..n_in] && self.point(&lower[..n_in], out_lower, out_upper) {
+            return;
+        }
         self.lo[..n_in].copy_from_slice(&lower[..n_in]);
         self.hi[..n_in].copy_from_slice(&upper[..n_in]);
         for stage in &mut self.stages {
@@ -218,6 +197,34 @@ impl NetworkBounds {
         }
         out_lower[..self.outputs].copy_from_slice(&self.lo[..self.outputs]);
         out_upper[..self.outputs].copy_from_slice(&self.hi[..self.outputs]);
+    }
+
+    /// Bounds at a point input (a measured y and a known u): one floating-point pass that
+    /// carries a single bound on the distance of every computed value from its exact
+    /// counterpart ([`SoundAffine::apply_point`], [`Activation::point_slice`]). Returns false,
+    /// leaving the outputs to interval propagation, when that bound exceeds 10⁻⁶ (1 + |f|) (large
+    /// weights or inputs), as the entrywise propagation is then tighter.
+    fn point(&mut self, z: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) -> bool {
+        self.lo[..z.len()].copy_from_slice(z);
+        let mut e = 0.0;
+        let mut range = (f64::NEG_INFINITY, f64::INFINITY);
+        for stage in &self.stages {
+            let (r, c) = (stage.affine.rows(), stage.affine.cols());
+            e = stage.affine.apply_point(&self.lo[..c], e, &mut self.lo2[..r]);
+            e = stage.activation.point_slice(&self.lo2[..r], e, &mut self.lo[..r]);
+            range = stage.activation.range();
+        }
+        let out = &self.lo[..self.outputs];
+        let size = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        // (a NaN bound fails the test too)
+        if e.is_nan() || e > 1e-6 * (1.0 + size) {
+            return false;
+        }
+        for (i, &v) in out.iter().enumerate() {
+            out_lower[i] = widen_down(v, e).max(range.0);
+            out_upper[i] = widen_up(v, e).min(range.1);
+        }
+        true
     }
 
     /// The interval gain Γ (outputs × inputs, row-major): width(f) ≤ Γ · width(z) + O(rounding)

@@ -75,6 +75,14 @@ pub struct SoundAffine {
     /// Per row, the part of the radius that does not depend on the input:
     /// (g |b| + bias error)(1 + g) + tiny.
     row_const: Vec<f64>,
+    /// For [`SoundAffine::apply_point`]: an upper bound on every row's Σ_j |Ŵ_ij|, on every
+    /// row's g |b_i| + bias error, and on every row's Σ_j E_ij (all rows share one bound).
+    abs_row_max: f64,
+    const_max: f64,
+    err_sum_max: f64,
+    /// When every row picks one input with weight exactly 1 and the weights and bias are
+    /// exact (an output map C = I, a selection): the picked input of each row.
+    select: Option<Vec<usize>>,
     /// Scratch: midpoints and inflated radii of the input box; centres and radii of the rows.
     mid: Vec<f64>,
     tau: Vec<f64>,
@@ -129,7 +137,23 @@ impl SoundAffine {
         } else {
             (w.to_vec(), Layout::Rows)
         };
+        let exact = !err.iter().chain(bias_err).any(|e| *e != 0.0);
+        let select = exact
+            .then(|| {
+                (0..rows)
+                    .map(|i| {
+                        let row = &w[i * cols..(i + 1) * cols];
+                        let mut picked = row.iter().enumerate().filter(|(_, v)| **v != 0.0);
+                        match (picked.next(), picked.next()) {
+                            (Some((j, v)), None) if *v == 1.0 => Some(j),
+                            _ => None,
+                        }
+                    })
+                    .collect::<Option<Vec<usize>>>()
+            })
+            .flatten();
         SoundAffine {
+            select,
             rows,
             cols,
             abs: values.iter().map(|v| v.abs()).collect(),
@@ -141,6 +165,20 @@ impl SoundAffine {
             bias: bias.to_vec(),
             bias_err: bias_err.to_vec(),
             allow: dot_allowance(cols + 2),
+            abs_row_max: (0..rows)
+                .map(|i| w[i * cols..(i + 1) * cols].iter().map(|v| v.abs()).sum::<f64>())
+                .fold(0.0, f64::max)
+                * (1.0 + dot_allowance(cols)),
+            const_max: (0..rows)
+                .map(|i| dot_allowance(cols + 2) * bias[i].abs() + bias_err.get(i).copied().unwrap_or(0.0))
+                .fold(0.0, f64::max)
+                * (1.0 + dot_allowance(2)),
+            err_sum_max: if err.is_empty() {
+                0.0
+            } else {
+                (0..rows).map(|i| err[i * cols..(i + 1) * cols].iter().sum::<f64>()).fold(0.0, f64::max)
+                    * (1.0 + dot_allowance(cols))
+            },
             has_error: err.iter().chain(bias_err).any(|e| *e != 0.0),
             row_const: (0..rows)
                 .map(|i| {
@@ -191,9 +229,28 @@ impl SoundAffine {
         out_upper: &mut [f64],
     ) {
         let cols = self.cols;
+        let (lower, upper) = (&lower[..cols], &upper[..cols]);
+        if let Some(index) = &self.select {
+            // x_j + b_i (+ o_i), each sum rounded outward by one step: exact bounds of a sum
+            // lie within the neighbours of its rounded value
+            let rows = self.rows;
+            let (out_lower, out_upper) = (&mut out_lower[..rows], &mut out_upper[..rows]);
+            for (i, &j) in index.iter().enumerate() {
+                let (mut lo, mut hi) = (lower[j], upper[j]);
+                let b = self.bias[i];
+                if b != 0.0 {
+                    (lo, hi) = ((lo + b).next_down(), (hi + b).next_up());
+                }
+                if let Some((ol, ou)) = offset {
+                    (lo, hi) = ((lo + ol[i]).next_down(), (hi + ou[i]).next_up());
+                }
+                out_lower[i] = lo;
+                out_upper[i] = hi;
+            }
+            return;
+        }
         let g = self.allow;
         let inflate = 1.0 + g;
-        let (lower, upper) = (&lower[..cols], &upper[..cols]);
         let (mid, tau) = (&mut self.mid[..cols], &mut self.tau[..cols]);
         for j in 0..cols {
             let (l, u) = (lower[j], upper[j]);
@@ -267,6 +324,52 @@ impl SoundAffine {
             out_lower[i] = centre[i] - r;
             out_upper[i] = centre[i] + r;
         }
+    }
+
+    /// W x + b at a point: `x` is within `e` (in every entry) of an exact input z. Writes the
+    /// computed W x + b to `out` and returns a bound on |W z + b − out_i| for every row, W and
+    /// b the exact weights. One dot product per row; allocation-free.
+    ///
+    /// Rounding: the computed dot product is within g (Σ|Ŵ_ij||x_j| + |b_i|) of its exact value
+    /// and Σ|Ŵ_ij||x_j| ≤ (Σ_j |Ŵ_ij|) max|x|; the input error adds Σ|Ŵ_ij| e, the weights' error
+    /// Σ E_ij (max|x| + e). Each row's sums are bounded by the shared maxima, and the bound's own
+    /// computation is covered by two factors (1 + g) and the underflow term.
+    pub fn apply_point(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
+        let (rows, cols) = (self.rows, self.cols);
+        let (x, out) = (&x[..cols], &mut out[..rows]);
+        let w = &self.w[..];
+        out.copy_from_slice(&self.bias[..rows]);
+        match &self.layout {
+            Layout::Rows => {
+                for (i, o) in out.iter_mut().enumerate() {
+                    let wi = &w[i * cols..(i + 1) * cols];
+                    let mut c = *o;
+                    for j in 0..cols {
+                        c += wi[j] * x[j];
+                    }
+                    *o = c;
+                }
+            }
+            Layout::Columns => {
+                for (j, &xj) in x.iter().enumerate() {
+                    let wj = &w[j * rows..(j + 1) * rows];
+                    for i in 0..rows {
+                        out[i] += wj[i] * xj;
+                    }
+                }
+            }
+            Layout::Sparse { starts, index } => {
+                for (i, o) in out.iter_mut().enumerate() {
+                    for k in starts[i]..starts[i + 1] {
+                        *o += w[k] * x[index[k]];
+                    }
+                }
+            }
+        }
+        let size = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let g = self.allow;
+        let bound = g * self.abs_row_max * size + self.const_max + self.abs_row_max * e + self.err_sum_max * (size + e);
+        bound * (1.0 + g) * (1.0 + g) + TINY
     }
 
     /// |Ŵ| + E, row-major: the width gain of this map (width out ≤ |W| · width in + rounding).

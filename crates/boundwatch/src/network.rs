@@ -150,6 +150,56 @@ impl Activation {
         }
     }
 
+    /// φ over a slice of points `x`, each within `e` of an exact value z: writes the computed
+    /// φ(x_i) to `out` and returns a bound on |φ(z_i) − out_i| for the exact φ (the Lipschitz
+    /// constant times e, plus the evaluation error of φ).
+    #[inline]
+    pub fn point_slice(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
+        let n = x.len().min(out.len());
+        let (x, out) = (&x[..n], &mut out[..n]);
+        let bound = match *self {
+            Activation::Tanh => {
+                for i in 0..n {
+                    out[i] = fast_tanh(x[i]);
+                }
+                e + TANH_ABS
+            }
+            Activation::Sigmoid => {
+                for i in 0..n {
+                    out[i] = self.eval(x[i]);
+                }
+                0.25 * e + MATH_REL + MATH_ABS
+            }
+            Activation::LeakyRelu { slope } => {
+                let mut size = 0.0f64;
+                for i in 0..n {
+                    out[i] = self.eval(x[i]);
+                    size = size.max(x[i].abs());
+                }
+                slope.max(1.0) * e + f64::EPSILON * slope * size
+            }
+            // exact operations, 1-Lipschitz
+            _ => {
+                for i in 0..n {
+                    out[i] = self.eval(x[i]);
+                }
+                e
+            }
+        };
+        bound * (1.0 + 4.0 * f64::EPSILON) + MATH_ABS
+    }
+
+    /// The range of φ: every output lies in it.
+    pub fn range(&self) -> (f64, f64) {
+        match *self {
+            Activation::Relu => (0.0, f64::INFINITY),
+            Activation::Tanh => (-1.0, 1.0),
+            Activation::Sigmoid => (0.0, 1.0),
+            Activation::Clip { lower, upper } => (lower, upper),
+            Activation::Linear | Activation::LeakyRelu { .. } => (f64::NEG_INFINITY, f64::INFINITY),
+        }
+    }
+
     /// The largest slope of φ: its Lipschitz constant, used for the interval gain Γ.
     pub fn max_slope(&self) -> f64 {
         match *self {

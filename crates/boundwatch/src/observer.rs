@@ -10,7 +10,7 @@
 //! interval arithmetic, which is exactly eq. 6 when Ao ≥ 0; the last box is constant and
 //! computed once. A step allocates nothing.
 
-use crate::bounds::{BoundMethod, Folding, LinearMap, NetworkBounds};
+use crate::bounds::{BoundMethod, LinearMap, NetworkBounds};
 use crate::design::Gain;
 use crate::error::{Error, Result};
 use crate::interval::SoundAffine;
@@ -140,12 +140,7 @@ impl Observer {
         let w = model.disturbance_box();
         let zeros = vec![0.0; n];
         let source = model.coupling.source;
-        // a measured input is a point up to u: folding the input map buys nothing there
-        let folding = match source {
-            NetworkInput::Measurement => Folding::Cheapest,
-            NetworkInput::StateInterval => Folding::Tightest,
-        };
-        let mut net = NetworkBounds::with_folding(&model.plant_network(source)?, options.bound_method, folding);
+        let mut net = NetworkBounds::new(&model.plant_network(source)?, options.bound_method);
         let last = net.take_final_linear().unwrap_or_else(|| identity_map(n));
         // [Ao | L | W] over [x; y; h], and [Ao | L] over [x; y]
         let cols = n + p + last.cols;

@@ -97,6 +97,32 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    /// At a point input (a measured y, a known u) the single-pass bound contains f(z) and is
+    /// narrow; with large weights and inputs the entrywise propagation takes over and is just
+    /// as sound.
+    #[test]
+    fn point_bounds_contain_the_value(seed in any::<u64>()) {
+        let mut rng = Rng::new(seed);
+        let inputs = 1 + (rng.next_u64() % 6) as usize;
+        let outputs = 1 + (rng.next_u64() % 3) as usize;
+        let scale = [0.5, 2.0, 50.0][(rng.next_u64() % 3) as usize];
+        let size = [1.0, 1e3, 1e6][(rng.next_u64() % 3) as usize];
+        let net = random_network(&mut rng, inputs, outputs, scale);
+        let z: Vec<f64> = (0..inputs).map(|_| rng.uniform(-size, size)).collect();
+        let (lo, hi) = compute_bounds(&net, &z, &z, BoundMethod::Ibp).unwrap();
+        let f = net.eval(&z);
+        for i in 0..outputs {
+            prop_assert!(lo[i] <= f[i] && f[i] <= hi[i], "output {i}: {} not in [{}, {}]", f[i], lo[i], hi[i]);
+            if scale <= 2.0 && size <= 1e3 {
+                prop_assert!(hi[i] - lo[i] <= 1e-6 * (1.0 + f[i].abs()) + 1e-9, "output {i}: [{}, {}]", lo[i], hi[i]);
+            }
+        }
+    }
+}
+
 /// A random plant with a valid gain: Ao ≥ 0 with ρ(Ao) < 1, A = Ao + L C.
 struct Case {
     model: Model,

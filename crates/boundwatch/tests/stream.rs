@@ -99,6 +99,89 @@ fn records_errors_and_degraded_prediction() {
     }
 }
 
+/// Every record's arrays are exactly the text of the observer's own bounds, with and without
+/// refinement by the measurement (the current interval's text is reused from the last
+/// prediction only when the values are the same), through gaps and error lines.
+#[test]
+fn records_are_the_observers_bounds() {
+    use boundwatch::io::decimal::{push_bounds, Direction};
+    use boundwatch::observer::Observer;
+    let (spec, gain) = acc();
+    let mut rng = boundwatch::scenario::Rng::new(3);
+    let rows: Vec<String> = consistent_rows(&spec, 600)
+        .iter()
+        .map(|r| {
+            // measurement noise inside the bounds, so that refinement cuts now and then
+            let mut f: Vec<String> = r.split(',').map(str::to_string).collect();
+            for v in f.iter_mut().skip(1) {
+                *v = (v.parse::<f64>().unwrap() + rng.uniform(-9e-4, 9e-4)).to_string();
+            }
+            f.join(",")
+        })
+        .collect();
+    for refine in [false, true] {
+        let mut spec = spec.clone();
+        spec.options.refine_with_measurement = refine;
+        let mut input = String::new();
+        let mut kept = Vec::new();
+        for (k, r) in rows.iter().enumerate() {
+            if k % 97 == 50 {
+                continue; // a gap: predicted through
+            }
+            if k % 89 == 10 {
+                input.push_str("0,bad\n");
+            }
+            input.push_str(r);
+            input.push('\n');
+            kept.push(k);
+        }
+        let monitor = Monitor::new(spec.safety.clone(), 6, 6).unwrap();
+        let mut out = Vec::new();
+        run_stream(
+            &spec.model,
+            &gain,
+            spec.options,
+            monitor,
+            &spec.output_names,
+            BufReader::new(input.as_bytes()),
+            &mut out,
+        )
+        .unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let records: Vec<&str> = text.lines().filter(|l| l.starts_with("{\"t\"")).collect();
+        assert_eq!(records.len(), kept.len());
+        let mut obs = Observer::new(&spec.model, &gain, spec.options).unwrap();
+        let (u_lo, u_hi) = (&spec.model.bounds.u.lower, &spec.model.bounds.u.upper);
+        let mut last = None;
+        let mut consecutive = 0;
+        for (record, &k) in records.iter().zip(&kept) {
+            if let Some(l) = last {
+                for _ in l + 1..k {
+                    obs.step_without_measurement(u_lo, u_hi).unwrap();
+                }
+            }
+            last = Some(k);
+            let y: Vec<f64> = rows[k].split(',').skip(1).map(|v| v.parse().unwrap()).collect();
+            let step = obs.step(&y, u_lo, u_hi).unwrap();
+            for (key, values, direction) in [
+                ("x_lower", step.x_lower, Direction::Down),
+                ("x_upper", step.x_upper, Direction::Up),
+                ("x_pred_lower", step.x_pred_lower, Direction::Down),
+                ("x_pred_upper", step.x_pred_upper, Direction::Up),
+                ("y_pred_lower", step.y_pred_lower, Direction::Down),
+                ("y_pred_upper", step.y_pred_upper, Direction::Up),
+            ] {
+                let mut expected = Vec::new();
+                push_bounds(&mut expected, values, direction);
+                let expected = format!("\"{key}\":[{}]", String::from_utf8(expected).unwrap());
+                assert!(record.contains(&expected), "refine {refine}, row {k}: {key} differs in {record}");
+            }
+            consecutive += record.contains("\"degraded\":false") as usize;
+        }
+        assert!(consecutive > 500);
+    }
+}
+
 #[test]
 fn a_bad_header_is_a_file_level_error() {
     let (spec, gain) = acc();
