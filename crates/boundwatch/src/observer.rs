@@ -300,6 +300,13 @@ impl Observer {
     /// Errors (wrong length, NaN/Inf, inverted input bounds) leave the observer unchanged.
     pub fn step(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Result<Step<'_>> {
         self.check_input(Some(y), u_lower, u_upper)?;
+        Ok(self.step_checked(y, u_lower, u_upper, None))
+    }
+
+    /// [`Observer::step`] for a caller that has checked y (p finite entries) and u (m entries,
+    /// lower ≤ upper, within the model's bounds) itself, as the streaming monitor does.
+    pub(crate) fn step_validated(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Step<'_> {
+        debug_assert!(self.check_input(Some(y), u_lower, u_upper).is_ok());
         self.step_checked(y, u_lower, u_upper, None)
     }
 
@@ -321,7 +328,7 @@ impl Observer {
             ));
         }
         crate::error::check_finite("applied", applied)?;
-        self.step_checked(y, u_lower, u_upper, Some(applied))
+        Ok(self.step_checked(y, u_lower, u_upper, Some(applied)))
     }
 
     /// Fills net_lo/net_hi with the network's input box [x; v; u] from the state interval.
@@ -335,13 +342,7 @@ impl Observer {
         self.net_hi[n + p..n + p + m].copy_from_slice(u_upper);
     }
 
-    fn step_checked(
-        &mut self,
-        y: &[f64],
-        u_lower: &[f64],
-        u_upper: &[f64],
-        applied: Option<&[f64]>,
-    ) -> Result<Step<'_>> {
+    fn step_checked(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64], applied: Option<&[f64]>) -> Step<'_> {
         let (n, p, m) = (self.n, self.p, self.m);
         for i in 0..p {
             self.faults[i] = y[i] < self.y_lo[i] || y[i] > self.y_hi[i];
@@ -411,7 +412,7 @@ impl Observer {
                 );
             }
         }
-        Ok(self.finish_step())
+        self.finish_step()
     }
 
     /// Multi-step prediction (METHOD §7): calls `visit(k, lower, upper)` with a sound interval

@@ -183,6 +183,23 @@ fn records_are_the_observers_bounds() {
 }
 
 #[test]
+fn bytes_that_are_not_text_give_error_records() {
+    let (spec, gain) = acc();
+    let rows = consistent_rows(&spec, 3);
+    let mut input = format!("{}\n", rows[0]).into_bytes();
+    input.extend_from_slice(b"0.05,1,2,\xff\xfe,4,5,6\n");
+    input.extend_from_slice(format!("{}\n", rows[2]).as_bytes());
+    let monitor = Monitor::new(spec.safety.clone(), 6, 6).unwrap();
+    let mut out = Vec::new();
+    let stats =
+        run_stream(&spec.model, &gain, spec.options, monitor, &spec.output_names, BufReader::new(&input[..]), &mut out)
+            .unwrap();
+    assert_eq!((stats.records, stats.errors), (2, 1));
+    let text = String::from_utf8(out).unwrap();
+    assert!(text.lines().nth(1).unwrap().contains("\"line\":2,\"error\":\"the line is not UTF-8 text\""), "{text}");
+}
+
+#[test]
 fn a_bad_header_is_a_file_level_error() {
     let (spec, gain) = acc();
     let monitor = Monitor::new(spec.safety.clone(), 6, 6).unwrap();

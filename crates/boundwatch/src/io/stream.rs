@@ -114,8 +114,6 @@ struct Session<'a> {
     number: u64,
     last_t: Option<f64>,
     header_allowed: bool,
-    u_lo: Vec<f64>,
-    u_hi: Vec<f64>,
     stats: StreamStats,
     /// The text of the last record's predictions (see [`write_record`]).
     pred_text: [BoundsText; 2],
@@ -142,8 +140,6 @@ impl<'a> Session<'a> {
             number: 0,
             last_t: None,
             header_allowed: true,
-            u_lo: model.bounds.u.lower.clone(),
-            u_hi: model.bounds.u.upper.clone(),
             stats: StreamStats::default(),
             pred_text: Default::default(),
             out: Vec::with_capacity(1024),
@@ -155,11 +151,7 @@ impl<'a> Session<'a> {
         self.number += 1;
         self.out.clear();
         let number = self.number;
-        let Ok(text) = std::str::from_utf8(bytes) else {
-            self.error(number, "the line is not UTF-8 text");
-            return Ok(());
-        };
-        let text = text.trim_ascii();
+        let text = bytes.trim_ascii();
         if text.is_empty() {
             return Ok(());
         }
@@ -167,6 +159,10 @@ impl<'a> Session<'a> {
         let bounds = &self.model.bounds.u;
         if self.header_allowed {
             self.header_allowed = false;
+            let Ok(text) = std::str::from_utf8(text) else {
+                self.error(number, "the line is not UTF-8 text");
+                return Ok(());
+            };
             let first = text.split(',').next().unwrap_or("").trim();
             if first.parse::<f64>().is_err() {
                 let fields = text.split(',').count();
@@ -208,14 +204,15 @@ impl<'a> Session<'a> {
             self.observer.step_without_measurement(&bounds.lower, &bounds.upper)?;
         }
         let y = &self.row.values[1..1 + p];
-        if self.row.values.len() == 1 + p + m {
-            self.u_lo.copy_from_slice(&self.row.values[1 + p..]);
-            self.u_hi.copy_from_slice(&self.row.values[1 + p..]);
+        // a row's u is known exactly; without it, u is anywhere in its bounds
+        let (u_lo, u_hi) = if self.row.values.len() == 1 + p + m {
+            let u = &self.row.values[1 + p..];
+            (u, u)
         } else {
-            self.u_lo.copy_from_slice(&bounds.lower);
-            self.u_hi.copy_from_slice(&bounds.upper);
-        }
-        let step = self.observer.step(y, &self.u_lo, &self.u_hi)?;
+            (&bounds.lower[..], &bounds.upper[..])
+        };
+        // the row was checked (finite y, u within its bounds): no second validation
+        let step = self.observer.step_validated(y, u_lo, u_hi);
         let report = self.monitor.evaluate(&step);
         write_record(
             &mut self.out,
@@ -254,7 +251,7 @@ impl Row {
     /// previous valid row (1 for the first); the error says what is wrong with the row.
     fn parse(
         &mut self,
-        text: &str,
+        text: &[u8],
         p: usize,
         m: usize,
         last_t: Option<f64>,
@@ -270,6 +267,7 @@ impl Row {
                 let v = match fast {
                     Some(v) => v,
                     None => {
+                        let field = std::str::from_utf8(field).map_err(|_| "the line is not UTF-8 text".to_string())?;
                         field.parse().map_err(|_| format!("field {fields} ('{}') is not a number", short(field)))?
                     }
                 };
@@ -323,12 +321,12 @@ const POW10: [f64; 23] = {
 };
 
 /// Splits the first field off `text` (up to the first ',') and returns (value, field, rest
-/// after the comma). The field is trimmed of ASCII white space. The value is there when the
+/// after the comma); the bytes need not be UTF-8 (a field that is used as text is checked). The field is trimmed of ASCII white space. The value is there when the
 /// field is a plain decimal `[±]digits[.digits]` of at most 19 digits that [`quotient`] can
 /// convert: it is then the correctly rounded value, what `str::parse` gives; otherwise the
 /// caller parses the field.
-fn split_field(text: &str) -> (Option<f64>, &str, Option<&str>) {
-    let b = text.as_bytes();
+fn split_field(text: &[u8]) -> (Option<f64>, &[u8], Option<&[u8]>) {
+    let b = text;
     let mut i = 0;
     while i < b.len() && b[i].is_ascii_whitespace() {
         i += 1;
@@ -582,12 +580,12 @@ mod tests {
             if field.contains(',') {
                 return Ok(());
             }
-            let (fast, f, next) = split_field(&text);
-            prop_assert_eq!(f, field.trim_ascii());
-            prop_assert_eq!(next, rest.as_deref());
+            let (fast, f, next) = split_field(text.as_bytes());
+            prop_assert_eq!(f, field.trim_ascii().as_bytes());
+            prop_assert_eq!(next, rest.as_deref().map(str::as_bytes));
             if let Some(v) = fast {
-                let reference: f64 = f.parse().unwrap();
-                prop_assert_eq!(v.to_bits(), reference.to_bits(), "{}", f);
+                let reference: f64 = std::str::from_utf8(f).unwrap().parse().unwrap();
+                prop_assert_eq!(v.to_bits(), reference.to_bits(), "{:?}", f);
             }
         }
 
@@ -597,7 +595,7 @@ mod tests {
         fn quotient_is_correctly_rounded(bits in any::<u64>(), scale in -8i32..12, decimals in 0usize..20) {
             let v = (f64::from_bits(bits) % 1.0).abs() * 10f64.powi(scale);
             for text in [format!("{v}"), format!("{v:.decimals$}")] {
-                let (fast, _, _) = split_field(&text);
+                let (fast, _, _) = split_field(text.as_bytes());
                 if let Some(x) = fast {
                     prop_assert_eq!(x.to_bits(), text.parse::<f64>().unwrap().to_bits(), "{}", text);
                 }
@@ -616,7 +614,7 @@ mod tests {
         let mut fast = 0;
         for _ in 0..100_000 {
             let text = format!("{}", rng.uniform(-2000.0, 2000.0));
-            let (v, _, _) = split_field(&text);
+            let (v, _, _) = split_field(text.as_bytes());
             if let Some(v) = v {
                 assert_eq!(v.to_bits(), text.parse::<f64>().unwrap().to_bits(), "{text}");
                 fast += 1;
@@ -629,11 +627,11 @@ mod tests {
     fn typical_fields_take_the_fast_path() {
         for (text, v) in [("12.5", 12.5), (" -0.001 ", -0.001), ("+7", 7.0), ("0.05", 0.05), ("-0", -0.0), (".5", 0.5)]
         {
-            let (fast, _, _) = split_field(text);
+            let (fast, _, _) = split_field(text.as_bytes());
             assert_eq!(fast.map(f64::to_bits), Some(f64::to_bits(v)), "{text}");
         }
         for text in ["1e5", "inf", "nan", "1.2.3", "12345678901234567890", "", "-", "."] {
-            assert_eq!(split_field(text).0, None, "{text}");
+            assert_eq!(split_field(text.as_bytes()).0, None, "{text}");
         }
     }
 }
