@@ -19,20 +19,18 @@ fn acc() -> (SystemFile, Gain) {
     .clone()
 }
 
-fn stream(spec: &SystemFile, gain: &Gain, input: &str) -> (Vec<serde_json::Value>, boundwatch::io::StreamStats) {
+/// The monitor's raw output and counts for `input`.
+fn raw_stream(spec: &SystemFile, gain: &Gain, input: &[u8]) -> (String, boundwatch::io::StreamStats) {
     let monitor = Monitor::new(spec.safety.clone(), 6, 6).unwrap();
     let mut out = Vec::new();
-    let stats = run_stream(
-        &spec.model,
-        gain,
-        spec.options,
-        monitor,
-        &spec.output_names,
-        BufReader::new(input.as_bytes()),
-        &mut out,
-    )
-    .unwrap();
-    let text = String::from_utf8(out).unwrap();
+    let stats =
+        run_stream(&spec.model, gain, spec.options, monitor, &spec.output_names, BufReader::new(input), &mut out)
+            .unwrap();
+    (String::from_utf8(out).unwrap(), stats)
+}
+
+fn stream(spec: &SystemFile, gain: &Gain, input: &str) -> (Vec<serde_json::Value>, boundwatch::io::StreamStats) {
+    let (text, stats) = raw_stream(spec, gain, input.as_bytes());
     (text.lines().map(|l| serde_json::from_str(l).expect("every line is JSON")).collect(), stats)
 }
 
@@ -135,19 +133,7 @@ fn records_are_the_observers_bounds() {
             input.push('\n');
             kept.push(k);
         }
-        let monitor = Monitor::new(spec.safety.clone(), 6, 6).unwrap();
-        let mut out = Vec::new();
-        run_stream(
-            &spec.model,
-            &gain,
-            spec.options,
-            monitor,
-            &spec.output_names,
-            BufReader::new(input.as_bytes()),
-            &mut out,
-        )
-        .unwrap();
-        let text = String::from_utf8(out).unwrap();
+        let (text, _) = raw_stream(&spec, &gain, input.as_bytes());
         let records: Vec<&str> = text.lines().filter(|l| l.starts_with("{\"t\"")).collect();
         assert_eq!(records.len(), kept.len());
         let mut obs = Observer::new(&spec.model, &gain, spec.options).unwrap();
@@ -189,13 +175,8 @@ fn bytes_that_are_not_text_give_error_records() {
     let mut input = format!("{}\n", rows[0]).into_bytes();
     input.extend_from_slice(b"0.05,1,2,\xff\xfe,4,5,6\n");
     input.extend_from_slice(format!("{}\n", rows[2]).as_bytes());
-    let monitor = Monitor::new(spec.safety.clone(), 6, 6).unwrap();
-    let mut out = Vec::new();
-    let stats =
-        run_stream(&spec.model, &gain, spec.options, monitor, &spec.output_names, BufReader::new(&input[..]), &mut out)
-            .unwrap();
+    let (text, stats) = raw_stream(&spec, &gain, &input);
     assert_eq!((stats.records, stats.errors), (2, 1));
-    let text = String::from_utf8(out).unwrap();
     assert!(text.lines().nth(1).unwrap().contains("\"line\":2,\"error\":\"the line is not UTF-8 text\""), "{text}");
 }
 

@@ -1,0 +1,26 @@
+//! The streaming monitor on arbitrary bytes (the ACC example): records or error records,
+//! never a panic; a file-level error only for a bad header.
+#![no_main]
+
+use boundwatch::design::{design, Gain};
+use boundwatch::io::{run_stream, SystemFile};
+use boundwatch::monitor::Monitor;
+use libfuzzer_sys::fuzz_target;
+use std::sync::OnceLock;
+
+fn acc() -> &'static (SystemFile, Gain) {
+    static ACC: OnceLock<(SystemFile, Gain)> = OnceLock::new();
+    ACC.get_or_init(|| {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/acc.toml");
+        let spec = SystemFile::load(&path, None).expect("the example loads");
+        let gain = design(&spec.model, &spec.design).expect("the example's design");
+        (spec, gain)
+    })
+}
+
+fuzz_target!(|data: &[u8]| {
+    let (spec, gain) = acc();
+    let monitor = Monitor::new(spec.safety.clone(), 6, 6).expect("the example's constraints");
+    let input = std::io::BufReader::with_capacity(64, data);
+    let _ = run_stream(&spec.model, gain, spec.options, monitor, &spec.output_names, input, std::io::sink());
+});
