@@ -48,10 +48,6 @@ struct FaultCase {
     y_pred: Vec<(f64, f64)>,
 }
 
-fn col(v: &[[f64; 6]], i: usize) -> Vec<f64> {
-    v.iter().map(|r| r[i]).collect()
-}
-
 fn write_csv(path: &Path, r: &AccRun) -> Result<(), CliError> {
     let mut s = String::from("t");
     for c in CHANNELS {
@@ -76,7 +72,7 @@ fn write_csv(path: &Path, r: &AccRun) -> Result<(), CliError> {
 fn state_figure(r: &AccRun, title: &str, states: [usize; 2], unit: &str) -> Figure {
     let mut panels = Vec::new();
     for &i in &states {
-        let truth = col(&r.truth, i);
+        let truth = plot::column(&r.truth, i);
         panels.push(Panel {
             title: format!("{}: true value and sound interval", CHANNELS[i]),
             y_label: format!("{} ({unit})", CHANNELS[i]),
@@ -84,8 +80,8 @@ fn state_figure(r: &AccRun, title: &str, states: [usize; 2], unit: &str) -> Figu
             series: vec![
                 Series::Band {
                     name: "interval observer".into(),
-                    lower: col(&r.lower, i),
-                    upper: col(&r.upper, i),
+                    lower: plot::column(&r.lower, i),
+                    upper: plot::column(&r.upper, i),
                     color: plot::OBSERVER,
                     fill: 0.35,
                 },

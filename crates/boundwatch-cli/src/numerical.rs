@@ -53,7 +53,6 @@ fn csv(spec: &SystemFile, sim: &Simulation) -> String {
 
 fn figure(spec: &SystemFile, sim: &Simulation, title: &str) -> Figure {
     let tr = &sim.trace;
-    let col = |v: &Vec<Vec<f64>>, i: usize| v.iter().map(|r| r[i]).collect::<Vec<f64>>();
     let panels = spec
         .state_names
         .iter()
@@ -65,19 +64,24 @@ fn figure(spec: &SystemFile, sim: &Simulation, title: &str) -> Figure {
             series: vec![
                 Series::Band {
                     name: "open loop (L = 0)".into(),
-                    lower: col(&tr.open_lower, i),
-                    upper: col(&tr.open_upper, i),
+                    lower: plot::column(&tr.open_lower, i),
+                    upper: plot::column(&tr.open_upper, i),
                     color: plot::COMPARISON,
                     fill: 0.15,
                 },
                 Series::Band {
                     name: "interval observer".into(),
-                    lower: col(&tr.lower, i),
-                    upper: col(&tr.upper, i),
+                    lower: plot::column(&tr.lower, i),
+                    upper: plot::column(&tr.upper, i),
                     color: plot::OBSERVER,
                     fill: 0.35,
                 },
-                Series::Line { name: "true state".into(), values: col(&tr.truth, i), color: plot::TRUTH, width: 1 },
+                Series::Line {
+                    name: "true state".into(),
+                    values: plot::column(&tr.truth, i),
+                    color: plot::TRUTH,
+                    width: 1,
+                },
             ],
             y_range: None,
         })

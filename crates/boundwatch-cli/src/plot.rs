@@ -31,6 +31,11 @@ pub struct Figure {
     pub panels: Vec<Panel>,
 }
 
+/// Column `i` of a series of rows (one row per time step): the values to plot for one channel.
+pub fn column<R: AsRef<[f64]>>(rows: &[R], i: usize) -> Vec<f64> {
+    rows.iter().map(|r| r.as_ref()[i]).collect()
+}
+
 pub const TRUTH: RGBColor = RGBColor(20, 20, 20);
 pub const OBSERVER: RGBColor = RGBColor(31, 119, 180);
 pub const COMPARISON: RGBColor = RGBColor(230, 120, 20);

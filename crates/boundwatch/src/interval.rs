@@ -40,6 +40,9 @@ enum Layout {
     /// At most half full: row i's non-zeros are `w[starts[i]..starts[i + 1]]` in columns
     /// `index[..]`. Zeros contribute nothing exactly.
     Sparse { starts: Vec<usize>, index: Vec<usize> },
+    /// Exact weights and bias, and row i is input `index[i]` with weight 1 (an output map
+    /// C = I, a selection): evaluated as sums rounded outward, without the midpoint-radius form.
+    Select { index: Vec<usize> },
 }
 
 /// Row count from which the column-major layout is faster.
@@ -80,9 +83,6 @@ pub struct SoundAffine {
     abs_row_max: f64,
     const_max: f64,
     err_sum_max: f64,
-    /// When every row picks one input with weight exactly 1 and the weights and bias are
-    /// exact (an output map C = I, a selection): the picked input of each row.
-    select: Option<Vec<usize>>,
     /// Scratch: midpoints and inflated radii of the input box; centres and radii of the rows.
     mid: Vec<f64>,
     tau: Vec<f64>,
@@ -111,8 +111,24 @@ impl SoundAffine {
                     }
                 })
                 .collect();
+        let has_error = err.iter().chain(bias_err).any(|e| *e != 0.0);
+        let select = (!has_error)
+            .then(|| {
+                (0..rows)
+                    .map(|i| {
+                        let mut picked = w[i * cols..(i + 1) * cols].iter().enumerate().filter(|(_, v)| **v != 0.0);
+                        match (picked.next(), picked.next()) {
+                            (Some((j, v)), None) if *v == 1.0 => Some(j),
+                            _ => None,
+                        }
+                    })
+                    .collect::<Option<Vec<usize>>>()
+            })
+            .flatten();
         let nonzeros = w.iter().filter(|v| **v != 0.0).count();
-        let (values, layout) = if 2 * nonzeros <= w.len() {
+        let (values, layout) = if let Some(index) = select {
+            (vec![1.0; rows], Layout::Select { index })
+        } else if 2 * nonzeros <= w.len() {
             let mut starts = vec![0];
             let mut index = Vec::with_capacity(nonzeros);
             let mut values = Vec::with_capacity(nonzeros);
@@ -137,23 +153,8 @@ impl SoundAffine {
         } else {
             (w.to_vec(), Layout::Rows)
         };
-        let exact = !err.iter().chain(bias_err).any(|e| *e != 0.0);
-        let select = exact
-            .then(|| {
-                (0..rows)
-                    .map(|i| {
-                        let row = &w[i * cols..(i + 1) * cols];
-                        let mut picked = row.iter().enumerate().filter(|(_, v)| **v != 0.0);
-                        match (picked.next(), picked.next()) {
-                            (Some((j, v)), None) if *v == 1.0 => Some(j),
-                            _ => None,
-                        }
-                    })
-                    .collect::<Option<Vec<usize>>>()
-            })
-            .flatten();
+        let g = dot_allowance(cols + 2);
         SoundAffine {
-            select,
             rows,
             cols,
             abs: values.iter().map(|v| v.abs()).collect(),
@@ -164,13 +165,13 @@ impl SoundAffine {
             err: err.to_vec(),
             bias: bias.to_vec(),
             bias_err: bias_err.to_vec(),
-            allow: dot_allowance(cols + 2),
+            allow: g,
             abs_row_max: (0..rows)
                 .map(|i| w[i * cols..(i + 1) * cols].iter().map(|v| v.abs()).sum::<f64>())
                 .fold(0.0, f64::max)
                 * (1.0 + dot_allowance(cols)),
             const_max: (0..rows)
-                .map(|i| dot_allowance(cols + 2) * bias[i].abs() + bias_err.get(i).copied().unwrap_or(0.0))
+                .map(|i| g * bias[i].abs() + bias_err.get(i).copied().unwrap_or(0.0))
                 .fold(0.0, f64::max)
                 * (1.0 + dot_allowance(2)),
             err_sum_max: if err.is_empty() {
@@ -179,12 +180,9 @@ impl SoundAffine {
                 (0..rows).map(|i| err[i * cols..(i + 1) * cols].iter().sum::<f64>()).fold(0.0, f64::max)
                     * (1.0 + dot_allowance(cols))
             },
-            has_error: err.iter().chain(bias_err).any(|e| *e != 0.0),
+            has_error,
             row_const: (0..rows)
-                .map(|i| {
-                    let g = dot_allowance(cols + 2);
-                    (g * bias[i].abs() + bias_err.get(i).copied().unwrap_or(0.0)) * (1.0 + g) + TINY
-                })
+                .map(|i| (g * bias[i].abs() + bias_err.get(i).copied().unwrap_or(0.0)) * (1.0 + g) + TINY)
                 .collect(),
             mid: vec![0.0; cols],
             tau: vec![0.0; cols],
@@ -230,7 +228,7 @@ impl SoundAffine {
     ) {
         let cols = self.cols;
         let (lower, upper) = (&lower[..cols], &upper[..cols]);
-        if let Some(index) = &self.select {
+        if let Layout::Select { index } = &self.layout {
             // x_j + b_i (+ o_i), each sum rounded outward by one step: exact bounds of a sum
             // lie within the neighbours of its rounded value
             let rows = self.rows;
@@ -308,6 +306,13 @@ impl SoundAffine {
                     }
                 }
             }
+            // (evaluated without this form above; this is the same map in it)
+            Layout::Select { index } => {
+                for (i, &j) in index.iter().enumerate() {
+                    centre[i] += mid[j];
+                    radius[i] += tau[j];
+                }
+            }
         }
         if let Some((ol, ou)) = offset {
             let (ol, ou) = (&ol[..rows], &ou[..rows]);
@@ -363,6 +368,11 @@ impl SoundAffine {
                     for k in starts[i]..starts[i + 1] {
                         *o += w[k] * x[index[k]];
                     }
+                }
+            }
+            Layout::Select { index } => {
+                for (o, &j) in out.iter_mut().zip(index) {
+                    *o += x[j];
                 }
             }
         }
@@ -440,6 +450,25 @@ mod tests {
         for i in 0..3 {
             assert!(a[i] <= exact[i].0 && b[i] >= exact[i].1 && b[i] - a[i] < exact[i].1 - exact[i].0 + 1e-13);
         }
+    }
+
+    #[test]
+    fn a_selection_is_evaluated_as_outward_rounded_sums() {
+        // C = I with a bias and an offset: sums of the picked input, rounded outward
+        let mut select = SoundAffine::new(2, 2, &[1.0, 0.0, 0.0, 1.0], &[0.1, 0.0]);
+        assert!(matches!(select.layout, Layout::Select { .. }));
+        let (lo, hi) = ([0.2, -1.0], [0.3, 1.0]);
+        let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+        select.apply_with_offset(&lo, &hi, Some((&[-0.001, -0.001], &[0.001, 0.001])), &mut a, &mut b);
+        assert!(a[0] < 0.299 && b[0] > 0.401 && b[0] - a[0] < 0.202 + 1e-15);
+        assert!(a[1] <= -1.001 && b[1] >= 1.001 && b[1] - a[1] < 2.002 + 1e-15);
+        let mut out = [0.0; 2];
+        let e = select.apply_point(&[0.2, 0.5], 0.0, &mut out);
+        assert!(out == [0.2 + 0.1, 0.5] && e > 0.0 && e < 1e-14, "{out:?} ± {e:e}");
+        // an inexact weight, or a weight other than 1, is not a selection
+        assert!(!matches!(SoundAffine::new(1, 2, &[2.0, 0.0], &[0.0]).layout, Layout::Select { .. }));
+        let inexact = SoundAffine::with_error(1, 2, &[1.0, 0.0], &[0.0], &[1e-17, 0.0], &[]);
+        assert!(!matches!(inexact.layout, Layout::Select { .. }));
     }
 
     #[test]
