@@ -3,49 +3,17 @@
 use crate::plot::{self, Figure, Panel, Series};
 use crate::report::{esc, table, Section};
 use crate::{write_file, CliError};
-use boundwatch::design::{design, Gain};
 use boundwatch::io::SystemFile;
-use boundwatch::scenario::acc::{
-    case1, case3, fault_case, paper_faults, smallest_detectable, AccRun, FaultOutcome, CHANNELS, FAULT_DURATION_S,
-    FAULT_ONSETS_S, H_SAFE, P_E, P_L,
-};
+use boundwatch::scenario::acc::study::{true_gap, AccStudy, FaultChannel};
+use boundwatch::scenario::acc::{study, AccRun, CHANNELS, FAULT_DURATION_S, FAULT_ONSETS_S, H_SAFE, P_E, P_L};
 use indicatif::ProgressBar;
-use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The multi-step alert's horizon: 40 steps of 0.05 s.
-pub const HORIZON_STEPS: usize = 40;
-
-/// The paper's initial state.
-pub const X0: [f64; 6] = [50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
-
-/// Everything the report and the summary need from the ACC study.
+/// The ACC study and the report sections made from it.
 pub struct AccOutcome {
-    pub gain: Gain,
-    pub violations: usize,
-    pub false_alarms: usize,
-    pub faults: Vec<FaultOutcome>,
-    pub smallest: Vec<(String, f64)>,
-    pub collision_without: bool,
-    pub collision_time_without: Option<f64>,
-    pub collision_with: bool,
-    pub min_gap_with: f64,
-    pub min_gap_without: f64,
-    pub alert_times: Vec<f64>,
-    /// Case 3 with the 2 s horizon alert: collided, minimum gap, alert times.
-    pub horizon: (bool, f64, Vec<f64>),
+    pub study: AccStudy,
     pub sections: Vec<Section>,
-}
-
-/// One channel of Case 2: its run, table rows, smallest detectable offset, and the
-/// predicted output interval of the channel at every step.
-struct FaultCase {
-    channel: usize,
-    run: AccRun,
-    rows: Vec<FaultOutcome>,
-    smallest: f64,
-    y_pred: Vec<(f64, f64)>,
 }
 
 fn write_csv(path: &Path, r: &AccRun) -> Result<(), CliError> {
@@ -119,7 +87,9 @@ fn state_figure(r: &AccRun, title: &str, states: [usize; 2], unit: &str) -> Figu
 
 /// Figures 5–7: around the fault onsets, the measured output against its predicted interval,
 /// as residual y − midpoint and half-width; detections marked.
-fn fault_figure(r: &AccRun, channel: usize, title: &str, unit: &str, y_pred: &[(f64, f64)]) -> Figure {
+fn fault_figure(case: &FaultChannel, title: &str, unit: &str) -> Figure {
+    let (r, channel) = (&case.run, case.index);
+    let y_pred: Vec<(f64, f64)> = r.y_lower.iter().zip(&r.y_upper).map(|(l, u)| (l[channel], u[channel])).collect();
     let keep: Vec<usize> = (0..r.time.len()).filter(|&k| r.time[k] >= 195.0 && r.time[k] <= 230.0).collect();
     let time: Vec<f64> = keep.iter().map(|&k| r.time[k]).collect();
     let residual: Vec<f64> = keep.iter().map(|&k| r.measured[k][channel] - 0.5 * (y_pred[k].0 + y_pred[k].1)).collect();
@@ -150,79 +120,42 @@ fn fault_figure(r: &AccRun, channel: usize, title: &str, unit: &str, y_pred: &[(
     }
 }
 
-/// Runs the three cases; `controller` replaces the shipped controller network.
+/// Runs the study, writes its CSV data and figures into `out`, and makes the report sections.
 pub fn run_all(spec: &SystemFile, out: &Path, bar: &ProgressBar) -> Result<AccOutcome, CliError> {
-    let gain = design(&spec.model, &spec.design)?;
-    let (model, options) = (&spec.model, spec.options);
-    // Case 1
-    let case1 = case1(model, &gain, options, &X0)?;
-    bar.inc(1);
-    write_csv(&out.join("acc_case1.csv"), &case1)?;
-    let false_alarms: usize = case1.faults.iter().map(|f| f.iter().filter(|x| **x).count()).sum();
-    let fig2 = plot::write(
-        &state_figure(&case1, "Figure 2: vehicle positions and their intervals", [P_L, P_E], "m"),
-        &out.join("figure2"),
-    )
-    .map_err(CliError::Msg)?;
-    let fig3 = plot::write(
-        &state_figure(&case1, "Figure 3: vehicle velocities and their intervals", [1, 4], "m/s"),
-        &out.join("figure3"),
-    )
-    .map_err(CliError::Msg)?;
-    let fig4 = plot::write(
-        &state_figure(&case1, "Figure 4: vehicle accelerations and their intervals", [2, 5], "m/s²"),
-        &out.join("figure4"),
-    )
-    .map_err(CliError::Msg)?;
-    bar.inc(1);
-
-    // Case 2 (channels in parallel)
-    let results: Vec<Result<FaultCase, CliError>> = paper_faults()
-        .into_par_iter()
-        .map(|(channel, mags, paper)| {
-            let (r, rows) = fault_case(model, &gain, options, &X0, channel, &mags, &paper)?;
-            let min = smallest_detectable(model, &gain, options, &X0, channel)?;
-            let y_pred: Vec<(f64, f64)> =
-                r.y_lower.iter().zip(&r.y_upper).map(|(l, u)| (l[channel], u[channel])).collect();
-            bar.inc(1);
-            Ok(FaultCase { channel, run: r, rows, smallest: min, y_pred })
-        })
-        .collect();
-    let mut faults = Vec::new();
-    let mut smallest = Vec::new();
-    let mut fault_figs = Vec::new();
-    let mut violations = case1.violations;
-    for (k, res) in results.into_iter().enumerate() {
-        let FaultCase { channel, run: r, rows, smallest: min, y_pred } = res?;
-        // after the first fault the measurement model no longer holds: only the fault-free
-        // part of the run is a soundness check
-        violations += r.violations_before(FAULT_ONSETS_S[0]);
-        write_csv(&out.join(format!("acc_case2_{}.csv", CHANNELS[channel])), &r)?;
-        let unit = ["m", "m/s", "m/s²"][k];
-        let fig = fault_figure(
-            &r,
-            channel,
-            &format!("Figure {}: detection of faults on the lead vehicle's {}", 5 + k, CHANNELS[channel]),
-            unit,
-            &y_pred,
-        );
-        fault_figs.push(plot::write(&fig, &out.join(format!("figure{}", 5 + k))).map_err(CliError::Msg)?);
-        faults.extend(rows);
-        smallest.push((CHANNELS[channel].to_string(), min));
+    let study = study(spec, &|_| bar.inc(1))?;
+    let case1 = &study.case1.run;
+    write_csv(&out.join("acc_case1.csv"), case1)?;
+    let mut figs_case1 = Vec::new();
+    for (k, (what, states, unit)) in
+        [("positions", [P_L, P_E], "m"), ("velocities", [1, 4], "m/s"), ("accelerations", [2, 5], "m/s²")]
+            .into_iter()
+            .enumerate()
+    {
+        let title = format!("Figure {}: vehicle {what} and their intervals", 2 + k);
+        let fig = state_figure(case1, &title, states, unit);
+        figs_case1.push(plot::write(&fig, &out.join(format!("figure{}", 2 + k))).map_err(CliError::Msg)?);
     }
+    let mut figs_case2 = Vec::new();
+    for (k, c) in study.case2.iter().enumerate() {
+        write_csv(&out.join(format!("acc_case2_{}.csv", c.channel)), &c.run)?;
+        let title = format!("Figure {}: detection of faults on the lead vehicle's {}", 5 + k, c.channel);
+        let fig = fault_figure(c, &title, ["m", "m/s", "m/s²"][k % 3]);
+        figs_case2.push(plot::write(&fig, &out.join(format!("figure{}", 5 + k))).map_err(CliError::Msg)?);
+    }
+    let c3 = &study.case3;
+    write_csv(&out.join("acc_case3_without_monitor.csv"), &c3.without_monitor.run)?;
+    write_csv(&out.join("acc_case3_with_monitor.csv"), &c3.paper_rule.run)?;
+    write_csv(&out.join("acc_case3_horizon.csv"), &c3.horizon_rule.run)?;
+    let fig8 = plot::write(&braking_figure(&study), &out.join("figure8")).map_err(CliError::Msg)?;
+    let sections = report_sections(&study, figs_case1, figs_case2, fig8);
+    Ok(AccOutcome { study, sections })
+}
 
-    // Case 3
-    let (without, with) = case3(model, &gain, options, &X0, 1)?;
-    // the same with a 2 s prediction horizon (METHOD §7): any ego command in [a_min, a_max]
-    let (_, with_horizon) = case3(model, &gain, options, &X0, HORIZON_STEPS)?;
-    violations += with_horizon.violations;
-    bar.inc(1);
-    violations += without.violations + with.violations;
-    write_csv(&out.join("acc_case3_without_monitor.csv"), &without)?;
-    write_csv(&out.join("acc_case3_with_monitor.csv"), &with)?;
-    let gap = |r: &AccRun| r.truth.iter().map(|x| x[P_L] - x[P_E]).collect::<Vec<f64>>();
+/// Figure 8: the gap and the ego's command with and without the alert.
+fn braking_figure(study: &AccStudy) -> Figure {
+    let (without, with) = (&study.case3.without_monitor.run, &study.case3.paper_rule.run);
     let len = with.time.len();
-    let fig8 = Figure {
+    Figure {
         title: "Figure 8: relative position and ego acceleration with and without the safety alert".into(),
         panels: vec![
             Panel {
@@ -232,13 +165,13 @@ pub fn run_all(spec: &SystemFile, out: &Path, bar: &ProgressBar) -> Result<AccOu
                 series: vec![
                     Series::Line {
                         name: "h, with alert and braking".into(),
-                        values: gap(&with),
+                        values: true_gap(with),
                         color: plot::OBSERVER,
                         width: 2,
                     },
                     Series::Line {
                         name: "h, without monitor".into(),
-                        values: gap(&without),
+                        values: true_gap(without),
                         color: plot::COMPARISON,
                         width: 2,
                     },
@@ -279,55 +212,12 @@ pub fn run_all(spec: &SystemFile, out: &Path, bar: &ProgressBar) -> Result<AccOu
                 y_range: Some((-3.5, 2.5)),
             },
         ],
-    };
-    let fig8_svg = plot::write(&fig8, &out.join("figure8")).map_err(CliError::Msg)?;
-
-    let sections = report_sections(
-        &gain,
-        &case1,
-        violations,
-        false_alarms,
-        &faults,
-        &smallest,
-        &without,
-        &with,
-        &with_horizon,
-        [fig2, fig3, fig4],
-        fault_figs,
-        fig8_svg,
-    );
-    Ok(AccOutcome {
-        gain,
-        violations,
-        false_alarms,
-        faults,
-        smallest,
-        collision_without: without.collided,
-        collision_time_without: without.collision_time,
-        collision_with: with.collided,
-        min_gap_with: with.min_gap,
-        min_gap_without: without.min_gap,
-        alert_times: with.alert_times.clone(),
-        horizon: (with_horizon.collided, with_horizon.min_gap, with_horizon.alert_times.clone()),
-        sections,
-    })
+    }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn report_sections(
-    gain: &Gain,
-    case1: &AccRun,
-    violations: usize,
-    false_alarms: usize,
-    faults: &[FaultOutcome],
-    smallest: &[(String, f64)],
-    without: &AccRun,
-    with: &AccRun,
-    with_horizon: &AccRun,
-    figs_case1: [String; 3],
-    figs_case2: Vec<String>,
-    fig8: String,
-) -> Vec<Section> {
+fn report_sections(study: &AccStudy, figs_case1: Vec<String>, figs_case2: Vec<String>, fig8: String) -> Vec<Section> {
+    let gain = &study.gain;
+    let checks = &study.checks;
     let diag =
         |m: &nalgebra::DMatrix<f64>| (0..m.nrows()).map(|i| format!("{:.4}", m[(i, i)])).collect::<Vec<_>>().join(", ");
     let design_rows = vec![
@@ -337,22 +227,36 @@ fn report_sections(
         vec!["spectral radius of A − LC".into(), format!("{:.2e}", gain.spectral_radius), "< 1".into()],
         vec!["min entry of A − LC".into(), format!("{:.2e}", gain.min_ao), "≥ 0".into()],
     ];
-    let widths: Vec<String> = (0..6)
-        .map(|i| {
-            let w: f64 = case1.lower.iter().zip(&case1.upper).skip(20).map(|(l, u)| u[i] - l[i]).sum::<f64>()
-                / (case1.time.len().saturating_sub(20).max(1)) as f64;
-            format!("{}: {w:.4}", CHANNELS[i])
-        })
-        .collect();
+    let widths: Vec<String> = study.case1.mean_widths.iter().map(|(name, w)| format!("{name}: {w:.4}")).collect();
     let case1_html = format!(
         "<p>{}</p>{}<p>{}</p>",
         esc("Six states, zero-order hold at 0.05 s, y = x + v with |v| ≤ 0.001. The lead's command (unknown to the observer, bounded in [−3, 2] m/s²) is 0.6 sin(2πt/40) + 0.3 sin(2πt/13) m/s²; the ego follows its network controller, clipped to [−3, 2] m/s²."),
         table(&["design quantity", "boundwatch", "paper"], &design_rows),
         esc(&format!(
-            "Containment violations over all ACC runs: {violations}. False alarms in the fault-free 250 s run: {false_alarms}. Mean interval widths (after the first second): {}.",
+            "Soundness checks over every run where the assumptions hold (Cases 1 and 3 whole, Case 2 before its first fault): {} containment violations in {} sample × state checks, {} false alarms in {} sample × channel checks. Case 1 alone: {} violations, {} false alarms in {} samples. Mean interval widths (after the first second): {}.",
+            checks.violations,
+            checks.containment_checks,
+            checks.false_alarms,
+            checks.alarm_checks,
+            study.case1.violations,
+            study.case1.false_alarms,
+            study.case1.samples,
             widths.join(", ")
         ))
     );
+    let faults: Vec<&boundwatch::scenario::acc::FaultOutcome> = study.case2.iter().flat_map(|c| &c.faults).collect();
+    let smallest: Vec<(String, f64)> =
+        study.case2.iter().map(|c| (c.channel.clone(), c.smallest_detectable)).collect();
+    let under_faults: Vec<String> = study
+        .case2
+        .iter()
+        .map(|c| {
+            format!(
+                "{}: {} containment violations, other channels flagged in {} samples",
+                c.channel, c.nominal_violations_under_faults, c.other_channels_flagged
+            )
+        })
+        .collect();
     let fault_rows: Vec<Vec<String>> = faults
         .iter()
         .map(|f| {
@@ -375,7 +279,13 @@ fn report_sections(
         )),
         table(&["channel", "magnitude", "onset (s)", "detected", "detected at (s)", "paper: detected"], &fault_rows),
         esc("Smallest positive offset detected at onset (bisection to 0.1 %). The observer's predicted intervals are much narrower than the paper's (whose a_l interval stays [−3, 2] m/s²), so it detects faults the paper misses:"),
-        table(&["channel", "smallest detectable offset"], &sweep_rows)
+        table(&["channel", "smallest detectable offset"], &sweep_rows),
+    ) + &format!(
+        "<p>{}</p>",
+        esc(&format!(
+            "From the first fault on, the nominal observer keeps using the faulty measurement, whose noise bound no longer holds; its intervals are then not guaranteed, and it may flag healthy channels. Measured over the rest of each run: {}.",
+            under_faults.join("; ")
+        ))
     );
     let yes_no = |r: &AccRun| {
         if r.collided {
@@ -390,6 +300,9 @@ fn report_sections(
             if r.alert_times.len() > 6 { format!(" … ({} alerts)", r.alert_times.len()) } else { String::new() };
         format!("{}{more}", first.join(", "))
     };
+    let (without, with, with_horizon) =
+        (&study.case3.without_monitor.run, &study.case3.paper_rule.run, &study.case3.horizon_rule.run);
+    let horizon_s = study.case3.alert_horizon_steps as f64 * 0.05;
     let case3_rows = vec![
         vec!["collision".into(), yes_no(without), yes_no(with), yes_no(with_horizon), "without: yes; with: no".into()],
         vec![
@@ -404,14 +317,23 @@ fn report_sections(
     let case3_html = format!(
         "<p>{}</p>{}<p>{}</p>",
         esc("Alert when the predicted lower bound of h[t+1] is ≤ 5 m; on alert the ego brakes at −3 m/s². The lead drives stop-and-go and brakes at −3 m/s², harder than the comfort-limited controller (−2 m/s²). The paper's lead profile is not published; alert times differ accordingly."),
-        table(&["", "without monitor", "alert on h[t+1] (paper's rule)", "alert on h[t+1..t+40] (2 s)", "paper"], &case3_rows),
-        esc("The 2 s column predicts 40 steps ahead without measurements, for any ego command in [−3, 2] m/s² (sound, METHOD §7): earlier alerts, at the price of repeated alerts while the vehicles stand close together. The figure shows the paper's rule.")
+        table(
+            &[
+                "",
+                "without monitor",
+                "alert on h[t+1] (paper's rule)",
+                &format!("alert on h[t+1..t+{}] ({horizon_s} s)", study.case3.alert_horizon_steps),
+                "paper"
+            ],
+            &case3_rows
+        ),
+        esc(&format!("The {horizon_s} s column predicts {} steps ahead without measurements, for any ego command in [−3, 2] m/s² (sound, METHOD §7): earlier alerts, at the price of repeated alerts while the vehicles stand close together. The figure shows the paper's rule.", study.case3.alert_horizon_steps))
     );
     vec![
         Section {
             heading: "ACC, Case 1: sound intervals (paper Figs. 2–4)".into(),
             html: case1_html,
-            figures: figs_case1.to_vec(),
+            figures: figs_case1,
         },
         Section {
             heading: "ACC, Case 2: sensor faults on the lead's data (paper Figs. 5–7)".into(),

@@ -22,7 +22,7 @@ fn fmt_rows(m: &nalgebra::DMatrix<f64>) -> String {
 
 pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
     make_dir(out)?;
-    let bar = ProgressBar::new(7);
+    let bar = ProgressBar::new(6);
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
@@ -77,14 +77,7 @@ pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
     sections.extend(acc.sections);
     bar.finish_and_clear();
 
-    let faults: Vec<serde_json::Value> = acc
-        .faults
-        .iter()
-        .map(|f| {
-            serde_json::json!({"channel": f.channel, "magnitude": f.magnitude, "onset_s": f.onset_s,
-                               "detected": f.detected, "detected_at_s": f.detected_at_s, "paper_detected": f.paper_detected})
-        })
-        .collect();
+    let study = &acc.study;
     let summary = serde_json::json!({
         "numerical": {
             "violations": num.sim.violations,
@@ -95,22 +88,7 @@ pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
         },
         "acc": {
             "controller": controller.map(|p| p.display().to_string()).unwrap_or_else(|| "examples/acc_controller.json".into()),
-            "rho": acc.gain.rho,
-            "violations": acc.violations,
-            "false_alarms": acc.false_alarms,
-            "faults": faults,
-            "smallest_detectable": acc.smallest.iter().map(|(c, m)| serde_json::json!({"channel": c, "magnitude": m})).collect::<Vec<_>>(),
-            "collision_without_monitor": acc.collision_without,
-            "collision_time_without_monitor_s": acc.collision_time_without,
-            "collision_with_monitor": acc.collision_with,
-            "min_gap_with_monitor_m": acc.min_gap_with,
-            "min_gap_without_monitor_m": acc.min_gap_without,
-            "alert_times_s": acc.alert_times,
-            "horizon_2s": {
-                "collision_with_monitor": acc.horizon.0,
-                "min_gap_with_monitor_m": acc.horizon.1,
-                "alert_times_s": acc.horizon.2,
-            },
+            "study": study,
         }
     });
     write_file(&out.join("summary.json"), &format!("{summary:#}\n"))?;
@@ -124,9 +102,13 @@ pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
     println!("Numerical example (paper §5.1)");
     numerical::print_summary(&num);
     println!("ACC (paper §5.2)");
-    println!("  design: rho = {:.5}, H∞ gain {:.5}", acc.gain.rho.unwrap_or(f64::NAN), acc.gain.hinf_gain);
-    println!("  case 1: {} containment violations, {} false alarms", acc.violations, acc.false_alarms);
-    for f in &acc.faults {
+    println!("  design: rho = {:.5}, H∞ gain {:.5}", study.gain.rho.unwrap_or(f64::NAN), study.gain.hinf_gain);
+    let checks = &study.checks;
+    println!(
+        "  soundness (Cases 1, 3 and Case 2 before its faults): {} containment violations in {} checks, {} false alarms in {} checks",
+        checks.violations, checks.containment_checks, checks.false_alarms, checks.alarm_checks
+    );
+    for f in study.case2.iter().flat_map(|c| &c.faults) {
         println!(
             "  case 2: {} offset {} at {} s: {} (paper: {})",
             f.channel,
@@ -136,21 +118,24 @@ pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
             if f.paper_detected { "detected" } else { "not detected" }
         );
     }
+    let c3 = &study.case3;
+    let collides = |r: &boundwatch::scenario::acc::study::BrakingRun| if r.collided { "collides" } else { "no collision" };
     println!(
-        "  case 3: without monitor {}; with monitor {} (min gap {:.2} m), alerts at {:?} s",
-        if acc.collision_without { "collides" } else { "no collision" },
-        if acc.collision_with { "collides" } else { "no collision" },
-        acc.min_gap_with,
-        acc.alert_times.iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>()
+        "  case 3: without monitor {}; with the alert on h[t+1] {} (min gap {:.2} m), alerts at {:?} s",
+        collides(&c3.without_monitor),
+        collides(&c3.paper_rule),
+        c3.paper_rule.min_gap_m,
+        c3.paper_rule.alert_times_s.iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>()
     );
     println!(
-        "  case 3, alert on a 2 s horizon: {} (min gap {:.2} m), {} alerts",
-        if acc.horizon.0 { "collides" } else { "no collision" },
-        acc.horizon.1,
-        acc.horizon.2.len()
+        "  case 3, alert on a {}-step horizon: {} (min gap {:.2} m), {} alert(s)",
+        c3.alert_horizon_steps,
+        collides(&c3.horizon_rule),
+        c3.horizon_rule.min_gap_m,
+        c3.horizon_rule.alert_times_s.len()
     );
     println!("wrote {}/report.html, summary.json, figure1..8 (.svg, .png) and the CSV data", out.display());
-    let sound = num.sim.violations == 0 && num.sim.open_violations == 0 && acc.violations == 0 && acc.false_alarms == 0;
+    let sound = num.sim.violations == 0 && num.sim.open_violations == 0 && study.checks.passed();
     if sound {
         Ok(ExitCode::SUCCESS)
     } else {

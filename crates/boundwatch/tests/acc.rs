@@ -3,10 +3,8 @@
 
 use boundwatch::design::{design, Gain};
 use boundwatch::io::SystemFile;
-use boundwatch::scenario::acc::{case1, case3, fault_case, paper_faults, smallest_detectable};
+use boundwatch::scenario::acc::{study, AccStudy, FAULT_DURATION_S};
 use std::path::{Path, PathBuf};
-
-const X0: [f64; 6] = [50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
 
 fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
@@ -23,58 +21,64 @@ fn setup(network: Option<&Path>) -> (SystemFile, Gain) {
     (spec, gain)
 }
 
-fn case_study(network: Option<&Path>) {
-    let (s, gain) = setup(network);
-    assert!(gain.spectral_radius < 1.0 && gain.min_ao >= 0.0);
-    // Case 1: sound over the whole run
-    let r = case1(&s.model, &gain, s.options, &X0).unwrap();
-    assert_eq!(r.violations, 0);
-    assert!(!r.collided);
-    // fault-free: no alarm at all
-    assert!(r.faults.iter().all(|f| f.iter().all(|x| !x)), "false alarm");
-    // Case 2: every offset at least as large as the smallest detectable one is detected
-    for (channel, mags, paper) in paper_faults() {
-        let (run2, rows) = fault_case(&s.model, &gain, s.options, &X0, channel, &mags, &paper).unwrap();
-        assert_eq!(run2.violations_before(200.0), 0);
-        let min = smallest_detectable(&s.model, &gain, s.options, &X0, channel).unwrap();
-        println!(
-            "channel {channel}: smallest detectable {min:.4}; {:?}",
-            rows.iter().map(|r| (r.magnitude, r.detected_at_s)).collect::<Vec<_>>()
-        );
-        for row in &rows {
-            if row.magnitude.abs() >= min * 1.01 && row.magnitude > 0.0 {
+/// The demo's own study: every soundness check passes, every offset at least as large as the
+/// smallest detectable one is detected at or after its onset, and the counts add up.
+fn case_study(network: Option<&Path>) -> AccStudy {
+    let (s, _) = setup(network);
+    let study = study(&s, &|_| ()).expect("the ACC study runs");
+    assert!(study.gain.spectral_radius < 1.0 && study.gain.min_ao >= 0.0);
+    let checks = study.checks;
+    assert!(checks.passed(), "{checks:?}");
+    assert_eq!(study.case1.violations, 0);
+    assert_eq!(study.case1.false_alarms, 0);
+    assert!(!study.case1.run.collided);
+    // 250 s of Case 1, three Case 2 runs up to 200 s, and the three Case 3 runs
+    let case3: usize = [&study.case3.without_monitor, &study.case3.paper_rule, &study.case3.horizon_rule]
+        .iter()
+        .map(|r| r.run.time.len())
+        .sum();
+    assert_eq!(checks.containment_checks, 6 * (5000 + 3 * 4000 + case3));
+    assert_eq!(study.case2.len(), 3);
+    for c in &study.case2 {
+        assert_eq!(c.violations_before_faults, 0, "{}", c.channel);
+        assert_eq!(c.false_alarms_before_faults, 0, "{}", c.channel);
+        assert!(c.smallest_detectable > 0.0 && c.smallest_detectable.is_finite());
+        for row in &c.faults {
+            if row.magnitude.abs() >= c.smallest_detectable * 1.01 && row.magnitude > 0.0 {
                 assert!(row.detected, "{row:?}");
             }
-            if row.detected {
-                assert!(row.detected_at_s.unwrap() >= row.onset_s);
+            if let Some(at) = row.detected_at_s {
+                assert!(at >= row.onset_s && at < row.onset_s + FAULT_DURATION_S, "{row:?}");
             }
         }
     }
+    // the summary is the serialised study
+    let json = serde_json::to_value(&study).unwrap();
+    assert_eq!(json["checks"]["violations"], 0);
+    assert_eq!(json["case2"].as_array().map(|a| a.len()), Some(3));
+    study
 }
 
 #[test]
 fn acc_case_study_with_project_controller() {
-    case_study(None);
+    let study = case_study(None);
     // Case 3 with the project controller: the unmonitored loop collides, the monitored does not
-    let (s, gain) = setup(None);
-    let (without, with) = case3(&s.model, &gain, s.options, &X0, 1).unwrap();
-    println!(
-        "without: collision {:?}; with: min gap {:.3}, alerts {:?}",
-        without.collision_time, with.min_gap, with.alert_times
-    );
-    assert!(without.collided);
-    assert!(!with.collided && with.min_gap > 0.0);
-    assert!(!with.alert_times.is_empty());
-    assert_eq!(without.violations + with.violations, 0);
+    let c3 = &study.case3;
+    assert!(c3.without_monitor.collided);
+    assert!(!c3.paper_rule.collided && c3.paper_rule.min_gap_m > 0.0);
+    assert!(!c3.paper_rule.alert_times_s.is_empty());
+    assert_eq!(c3.alert_horizon_steps, 40);
+    assert!(!c3.horizon_rule.collided && c3.horizon_rule.min_gap_m > 0.0);
 }
 
 #[test]
+#[ignore = "needs ../shared/models/acc_tanh20_xiang.onnx; CI runs it with --ignored where present"]
 fn acc_case_study_with_paper_controller() {
-    let Some(path) = shared_controller() else {
-        eprintln!("skipped: ../shared/models not present");
-        return;
-    };
-    case_study(Some(&path));
+    let path = shared_controller().expect("../shared/models/acc_tanh20_xiang.onnx is present");
+    let study = case_study(Some(&path));
+    let c3 = &study.case3;
+    assert!(c3.without_monitor.collided);
+    assert!(!c3.horizon_rule.collided && c3.horizon_rule.min_gap_m > 0.0, "{:?}", c3.horizon_rule.min_gap_m);
 }
 
 /// The multi-step prediction contains the true state k steps later for k = 1..=40 when the
@@ -91,9 +95,10 @@ fn multi_step_prediction_contains_the_future() {
     let u = model.bounds.u.lower.clone();
     const K: usize = 40;
     let steps = 1500;
-    let mut truth = vec![X0.to_vec()];
+    let x0 = s.simulation.as_ref().expect("acc.toml has [simulation]").x0.clone();
+    let mut truth = vec![x0.clone()];
     let mut predictions: Vec<Vec<(Vec<f64>, Vec<f64>)>> = Vec::new();
-    let mut x = X0.to_vec();
+    let mut x = x0;
     for k in 0..steps {
         let t = k as f64 * model.ts;
         let y: Vec<f64> =
@@ -119,19 +124,4 @@ fn multi_step_prediction_contains_the_future() {
         }
     }
     assert!(checked > 50_000, "{checked}");
-}
-
-#[test]
-fn a_two_second_alert_horizon_avoids_the_collision_with_either_controller() {
-    let horizon = 40;
-    let (s, gain) = setup(None);
-    let (_, with) = case3(&s.model, &gain, s.options, &X0, horizon).unwrap();
-    assert!(!with.collided && with.min_gap > 0.0);
-    if let Some(path) = shared_controller() {
-        let (s, gain) = setup(Some(&path));
-        let (without, with) = case3(&s.model, &gain, s.options, &X0, horizon).unwrap();
-        assert!(without.collided);
-        assert!(!with.collided && with.min_gap > 0.0, "min gap {}", with.min_gap);
-        assert_eq!(without.violations + with.violations, 0);
-    }
 }

@@ -31,10 +31,19 @@ pub struct SimulationSpec {
     pub v: Signal,
     #[serde(default)]
     pub d: Signal,
+    /// Steps of a multi-step alert in closed-loop studies (METHOD §7): the ACC study's
+    /// Case 3 also alerts when the gap may fall below h_safe within this many steps. 1 (the
+    /// default) is the paper's one-step rule.
+    #[serde(default = "default_horizon")]
+    pub alert_horizon_steps: usize,
 }
 
 fn default_steps() -> usize {
     2000
+}
+
+fn default_horizon() -> usize {
+    1
 }
 
 impl SimulationSpec {
@@ -48,6 +57,9 @@ impl SimulationSpec {
             ));
         }
         check_finite(&format!("{at}.x0"), &self.x0)?;
+        if self.alert_horizon_steps == 0 {
+            return Err(Error::invalid(format!("{at}.alert_horizon_steps"), "must be at least 1"));
+        }
         if !b.x0.contains(&self.x0) {
             return Err(Error::invalid(
                 format!("{at}.x0"),
