@@ -53,7 +53,7 @@ enum Command {
     },
     /// Sound output bounds of a network over an input box.
     Bounds {
-        /// Network file (.json).
+        /// Network file: .json, .onnx or .nnet (chosen by extension).
         network: PathBuf,
         /// Lower corner, comma-separated.
         #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
@@ -175,7 +175,7 @@ fn cmd_bounds(network: &Path, lower: &[f64], upper: &[f64], method: &str, json: 
 fn cmd_monitor(file: &Path, network: Option<&Path>, input: &str, output: &str) -> CliResult {
     let spec = SystemFile::load(file, network)?;
     let gain = design(&spec.model, &spec.design)?;
-    let monitor = boundwatch::monitor::Monitor::new(spec.safety.clone(), spec.model.n(), spec.model.p())?;
+    let config = boundwatch::runtime::RuntimeConfig::from_system_file(&spec, &gain);
     let reader: Box<dyn std::io::Read> = if input == "-" {
         Box::new(std::io::stdin().lock())
     } else {
@@ -188,8 +188,7 @@ fn cmd_monitor(file: &Path, network: Option<&Path>, input: &str, output: &str) -
     };
     let reader = std::io::BufReader::with_capacity(1 << 16, reader);
     let writer = std::io::BufWriter::with_capacity(1 << 16, writer);
-    let stats =
-        boundwatch::io::run_stream(&spec.model, &gain, spec.options, monitor, &spec.output_names, reader, writer)?;
+    let stats = boundwatch::runtime::run_stream(config, reader, writer)?;
     eprintln!("{} records, {} rows rejected", stats.records, stats.errors);
     Ok(ExitCode::SUCCESS)
 }

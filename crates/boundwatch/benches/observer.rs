@@ -26,7 +26,7 @@ fn observer_step(c: &mut Criterion) {
     group.bench_function("numerical_2_states_3_5_2_tanh", |b| {
         b.iter(|| {
             let s = obs.step(black_box(&y), &u_lo, &u_hi).unwrap();
-            black_box(s.x_pred_upper[0]);
+            black_box(s.x_pred.upper()[0]);
         })
     });
     let (acc, acc_gain) = load("acc.toml");
@@ -43,7 +43,7 @@ fn observer_step(c: &mut Criterion) {
         group.bench_function(name, |b| {
             b.iter(|| {
                 let s = obs.step(black_box(&y), &u_lo, &u_hi).unwrap();
-                black_box(s.x_pred_upper[0]);
+                black_box(s.x_pred.upper()[0]);
             })
         });
     }
@@ -90,18 +90,9 @@ fn monitor_stream(c: &mut Criterion) {
     group.throughput(criterion::Throughput::Elements(lines as u64));
     group.bench_function("acc_1e6_lines", |b| {
         b.iter(|| {
-            let monitor = boundwatch::monitor::Monitor::new(acc.safety.clone(), 6, 6).unwrap();
+            let config = boundwatch::runtime::RuntimeConfig::from_system_file(&acc, &gain);
             let input = std::io::BufReader::with_capacity(1 << 16, csv.as_bytes());
-            let stats = boundwatch::io::run_stream(
-                model,
-                &gain,
-                acc.options,
-                monitor,
-                &acc.output_names,
-                input,
-                std::io::sink(),
-            )
-            .unwrap();
+            let stats = boundwatch::runtime::run_stream(config, input, std::io::sink()).unwrap();
             assert_eq!(stats.records, lines as u64);
         })
     });

@@ -14,7 +14,7 @@
 //! let gain = design::design(&spec.model, &spec.design)?;
 //! let mut observer = Observer::new(&spec.model, &gain, ObserverOptions::default())?;
 //! let step = observer.step(&[0.5, 0.5], &[-10.0], &[10.0])?;
-//! assert!(step.x_lower[0] <= step.x_upper[0]);
+//! assert!(step.x.lower()[0] <= step.x.upper()[0]);
 //! # Ok::<(), boundwatch::Error>(())
 //! ```
 
@@ -29,6 +29,7 @@ pub mod io;
 pub mod monitor;
 pub mod network;
 pub mod observer;
+pub mod runtime;
 pub mod scenario;
 pub mod system;
 

@@ -6,7 +6,7 @@
 //! fault-free model (no false alarm under Assumption 1).
 
 use crate::error::{check_finite, Error, Result};
-use crate::interval::{dot_allowance, widen_down, widen_up};
+use crate::interval::{dot_allowance, widen_down, widen_up, Intervals};
 use crate::observer::Step;
 use serde::{Deserialize, Serialize};
 
@@ -62,17 +62,21 @@ impl Constraint {
         }
     }
 
-    /// The verdict on a state interval and the matching output interval.
-    pub fn verdict(&self, x_lower: &[f64], x_upper: &[f64], y_lower: &[f64], y_upper: &[f64]) -> Verdict {
+    /// The verdict on a state interval `x` and the matching output interval `y` (of the
+    /// dimensions the constraint was validated for; an output constraint reads only `y`, the
+    /// others only `x`).
+    pub fn verdict(&self, x: Intervals<'_>, y: Intervals<'_>) -> Verdict {
         match &self.kind {
             ConstraintKind::State { state, lower, upper } => {
-                box_verdict(x_lower[*state], x_upper[*state], *lower, *upper)
+                let (lo, hi) = x.get(*state);
+                box_verdict(lo, hi, *lower, *upper)
             }
             ConstraintKind::Output { output, lower, upper } => {
-                box_verdict(y_lower[*output], y_upper[*output], *lower, *upper)
+                let (lo, hi) = y.get(*output);
+                box_verdict(lo, hi, *lower, *upper)
             }
             ConstraintKind::Linear { c, d } => {
-                let (lo, hi) = linear_range(c, x_lower, x_upper);
+                let (lo, hi) = linear_range(c, x);
                 if lo >= *d {
                     Verdict::Safe
                 } else if hi < *d {
@@ -92,10 +96,11 @@ fn check_interval(at: &str, lower: f64, upper: f64) -> Result<()> {
     Ok(())
 }
 
-/// Sound range of cᵀx over the box: [c⁺ᵀx̲ − c⁻ᵀx̄, c⁺ᵀx̄ − c⁻ᵀx̲], rounded outward.
-pub fn linear_range(c: &[f64], x_lower: &[f64], x_upper: &[f64]) -> (f64, f64) {
+/// Sound range of cᵀx over the box x: [c⁺ᵀx̲ − c⁻ᵀx̄, c⁺ᵀx̄ − c⁻ᵀx̲], rounded outward (the
+/// exact range lies inside whenever x ∋ the true state).
+pub fn linear_range(c: &[f64], x: Intervals<'_>) -> (f64, f64) {
     let (mut lo, mut hi, mut mag) = (0.0, 0.0, 0.0);
-    for ((ci, l), u) in c.iter().zip(x_lower).zip(x_upper) {
+    for (ci, (l, u)) in c.iter().zip(x.iter()) {
         let (a, b) = if *ci >= 0.0 { (ci * l, ci * u) } else { (ci * u, ci * l) };
         lo += a;
         hi += b;
@@ -163,6 +168,7 @@ impl Monitor {
         })
     }
 
+    /// The constraints, in the order of the report's entries.
     pub fn constraints(&self) -> &[Constraint] {
         &self.constraints
     }
@@ -171,8 +177,8 @@ impl Monitor {
     pub fn evaluate(&mut self, step: &Step<'_>) -> &Report {
         for (k, c) in self.constraints.iter().enumerate() {
             // the current output interval is the one y[t] was predicted to lie in
-            self.report.now[k] = c.verdict(step.x_lower, step.x_upper, step.y_lower, step.y_upper);
-            let pred = c.verdict(step.x_pred_lower, step.x_pred_upper, step.y_pred_lower, step.y_pred_upper);
+            self.report.now[k] = c.verdict(step.x, step.y);
+            let pred = c.verdict(step.x_pred, step.y_pred);
             self.report.predicted[k] = pred;
             self.report.alerts[k] = pred != Verdict::Safe;
         }
@@ -185,16 +191,20 @@ impl Monitor {
 mod tests {
     use super::*;
 
+    fn b<'a>(lo: &'a [f64], hi: &'a [f64]) -> Intervals<'a> {
+        Intervals::new("test", lo, hi).unwrap()
+    }
+
     #[test]
     fn box_and_linear_verdicts() {
         let gap = Constraint { name: "gap".into(), kind: ConstraintKind::Linear { c: vec![1.0, -1.0], d: 5.0 } };
-        assert_eq!(gap.verdict(&[20.0, 0.0], &[21.0, 10.0], &[], &[]), Verdict::Safe);
-        assert_eq!(gap.verdict(&[10.0, 0.0], &[11.0, 10.0], &[], &[]), Verdict::Unknown);
-        assert_eq!(gap.verdict(&[0.0, 10.0], &[1.0, 11.0], &[], &[]), Verdict::Unsafe);
+        assert_eq!(gap.verdict(b(&[20.0, 0.0], &[21.0, 10.0]), b(&[], &[])), Verdict::Safe);
+        assert_eq!(gap.verdict(b(&[10.0, 0.0], &[11.0, 10.0]), b(&[], &[])), Verdict::Unknown);
+        assert_eq!(gap.verdict(b(&[0.0, 10.0], &[1.0, 11.0]), b(&[], &[])), Verdict::Unsafe);
         let speed = Constraint { name: "v".into(), kind: ConstraintKind::State { state: 1, lower: 0.0, upper: 30.0 } };
-        assert_eq!(speed.verdict(&[0.0, 1.0], &[0.0, 2.0], &[], &[]), Verdict::Safe);
-        assert_eq!(speed.verdict(&[0.0, 29.0], &[0.0, 31.0], &[], &[]), Verdict::Unknown);
-        assert_eq!(speed.verdict(&[0.0, 31.0], &[0.0, 32.0], &[], &[]), Verdict::Unsafe);
+        assert_eq!(speed.verdict(b(&[0.0, 1.0], &[0.0, 2.0]), b(&[], &[])), Verdict::Safe);
+        assert_eq!(speed.verdict(b(&[0.0, 29.0], &[0.0, 31.0]), b(&[], &[])), Verdict::Unknown);
+        assert_eq!(speed.verdict(b(&[0.0, 31.0], &[0.0, 32.0]), b(&[], &[])), Verdict::Unsafe);
     }
 
     #[test]

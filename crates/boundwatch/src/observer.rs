@@ -13,25 +13,24 @@
 use crate::bounds::{BoundMethod, LinearMap, NetworkBounds};
 use crate::design::Gain;
 use crate::error::{Error, Result};
-use crate::interval::SoundAffine;
+use crate::interval::{IntervalVec, Intervals, SoundAffine};
 use crate::system::{row_major, Model, NetworkInput};
 
-/// What one step of the observer reports; slices borrow the observer's buffers.
+/// What one step of the observer reports; the intervals borrow the observer's buffers.
+///
+/// Invariant (under the model's assumptions): `x` ∋ x[t], `x_pred` ∋ x[t+1], `y_pred` ∋ y[t+1]
+/// and `y` ∋ the fault-free y[t] for the exact values.
 #[derive(Debug, Clone, Copy)]
 pub struct Step<'a> {
-    /// Sound interval of x[t].
-    pub x_lower: &'a [f64],
-    pub x_upper: &'a [f64],
+    /// Sound interval of x[t] (after the measurement refined it, if enabled).
+    pub x: Intervals<'a>,
     /// Sound interval of x[t+1] (eq. 15a–b).
-    pub x_pred_lower: &'a [f64],
-    pub x_pred_upper: &'a [f64],
+    pub x_pred: Intervals<'a>,
     /// Sound interval of y[t+1] (eq. 15c–d).
-    pub y_pred_lower: &'a [f64],
-    pub y_pred_upper: &'a [f64],
+    pub y_pred: Intervals<'a>,
     /// The interval y[t] was predicted to lie in; a measurement outside it is a certain fault.
-    pub y_lower: &'a [f64],
-    pub y_upper: &'a [f64],
-    /// faults[i]: measured y_i[t] lies outside [y_lower_i, y_upper_i] (eq. 19).
+    pub y: Intervals<'a>,
+    /// faults[i]: measured y_i[t] lies outside `y` (eq. 19); never set without a measurement.
     pub faults: &'a [bool],
 }
 
@@ -75,40 +74,42 @@ pub struct Observer {
     applied_map: SoundAffine,
     direct_rows: Vec<DirectRow>,
     refine: bool,
-    v_lower: Vec<f64>,
-    v_upper: Vec<f64>,
+    /// [v], the measurement noise box.
+    v: IntervalVec,
     /// [w] + E[d], the disturbance box.
-    w_lower: Vec<f64>,
-    w_upper: Vec<f64>,
+    w: IntervalVec,
     /// [w] − L[v]: the constant part of the update.
-    drive_lower: Vec<f64>,
-    drive_upper: Vec<f64>,
-    x0_lower: Vec<f64>,
-    x0_upper: Vec<f64>,
-    // state
-    x_lo: Vec<f64>,
-    x_hi: Vec<f64>,
-    y_lo: Vec<f64>,
-    y_hi: Vec<f64>,
-    // buffers
-    pred_lo: Vec<f64>,
-    pred_hi: Vec<f64>,
-    ypred_lo: Vec<f64>,
-    ypred_hi: Vec<f64>,
-    xyh_lo: Vec<f64>,
-    xyh_hi: Vec<f64>,
-    f_lo: Vec<f64>,
-    f_hi: Vec<f64>,
-    off_lo: Vec<f64>,
-    off_hi: Vec<f64>,
-    ahead_lo: Vec<f64>,
-    ahead_hi: Vec<f64>,
-    ahead_next_lo: Vec<f64>,
-    ahead_next_hi: Vec<f64>,
-    net_lo: Vec<f64>,
-    net_hi: Vec<f64>,
+    drive: IntervalVec,
+    x0: IntervalVec,
+    /// The interval of x at the next measurement (x[0]'s box, then the last prediction).
+    state: IntervalVec,
+    /// The interval the next measurement y is predicted to lie in (C [state] + [v]).
+    expected_y: IntervalVec,
+    /// The last step's x[t]; the next prediction is written here, then swapped with `state`.
+    last_state: IntervalVec,
+    /// The interval the last step's y[t] was predicted in; swapped with `expected_y` likewise.
+    last_expected_y: IntervalVec,
+    // work buffers
+    /// [x; y; h], the input of `step_map`.
+    xyh: IntervalVec,
+    /// The network's effect B [a] on the state.
+    effect: IntervalVec,
+    /// The offset of a step: effect + drive or effect + [w].
+    offset: IntervalVec,
+    /// x[t+k] and x[t+k+1] of [`Observer::predict_ahead`].
+    ahead: IntervalVec,
+    ahead_next: IntervalVec,
+    /// The network's input box.
+    net_in: IntervalVec,
     faults: Vec<bool>,
-    steps: u64,
+}
+
+/// `map` applied to the box `x` plus the box `offset` into `out`: the sound enclosure of
+/// {W z + b + o : z ∈ x, o ∈ offset} (see [`SoundAffine::apply_with_offset`]).
+#[inline]
+fn apply(map: &mut SoundAffine, x: Intervals<'_>, offset: Option<Intervals<'_>>, out: &mut IntervalVec) {
+    let (lo, hi) = out.parts_mut();
+    map.apply_with_offset(x.lower(), x.upper(), offset.map(|o| (o.lower(), o.upper())), lo, hi);
 }
 
 /// The identity as a linear map (n × n), for a network chain without a final linear stage.
@@ -121,12 +122,14 @@ fn identity_map(n: usize) -> LinearMap {
 }
 
 /// Sound sum of two boxes into `out` (outward rounding by four units of roundoff).
-fn add_boxes(a: (&[f64], &[f64]), b: (&[f64], &[f64]), out_lo: &mut [f64], out_hi: &mut [f64]) {
+fn add_boxes(a: Intervals<'_>, b: Intervals<'_>, out: &mut IntervalVec) {
+    let (out_lo, out_hi) = out.parts_mut();
+    let (al, au, bl, bu) = (a.lower(), a.upper(), b.lower(), b.upper());
     for i in 0..out_lo.len() {
-        let lo = a.0[i] + b.0[i];
-        let hi = a.1[i] + b.1[i];
-        out_lo[i] = lo - (a.0[i].abs() + b.0[i].abs()) * (2.0 * f64::EPSILON) - 1e-300;
-        out_hi[i] = hi + (a.1[i].abs() + b.1[i].abs()) * (2.0 * f64::EPSILON) + 1e-300;
+        let lo = al[i] + bl[i];
+        let hi = au[i] + bu[i];
+        out_lo[i] = lo - (al[i].abs() + bl[i].abs()) * (2.0 * f64::EPSILON) - 1e-300;
+        out_hi[i] = hi + (au[i].abs() + bu[i].abs()) * (2.0 * f64::EPSILON) + 1e-300;
     }
 }
 
@@ -171,15 +174,10 @@ impl Observer {
         );
         // drive = [w] − L[v], once
         let neg_l: Vec<f64> = row_major(&gain.l).iter().map(|v| -v).collect();
-        let mut drive_map = SoundAffine::new(n, p, &neg_l, &zeros);
-        let (mut drive_lower, mut drive_upper) = (vec![0.0; n], vec![0.0; n]);
-        drive_map.apply_with_offset(
-            &model.bounds.v.lower,
-            &model.bounds.v.upper,
-            Some((&w.lower, &w.upper)),
-            &mut drive_lower,
-            &mut drive_upper,
-        );
+        let v = IntervalVec::new("bounds.v", model.bounds.v.lower.clone(), model.bounds.v.upper.clone())?;
+        let w = IntervalVec::new("bounds.w", w.lower, w.upper)?;
+        let mut drive = IntervalVec::zeros(n);
+        apply(&mut SoundAffine::new(n, p, &neg_l, &zeros), v.view(), Some(w.view()), &mut drive);
         let open_map = SoundAffine::new(n, n, &row_major(&model.a), &zeros);
         let output_map = SoundAffine::new(p, n, &row_major(&model.c), &vec![0.0; p]);
         let net_state = NetworkBounds::new(&model.plant_network(NetworkInput::StateInterval)?, options.bound_method);
@@ -206,36 +204,21 @@ impl Observer {
             applied_map,
             direct_rows,
             refine: options.refine_with_measurement,
-            v_lower: model.bounds.v.lower.clone(),
-            v_upper: model.bounds.v.upper.clone(),
-            w_lower: w.lower.clone(),
-            w_upper: w.upper.clone(),
-            drive_lower,
-            drive_upper,
-            x0_lower: model.bounds.x0.lower.clone(),
-            x0_upper: model.bounds.x0.upper.clone(),
-            x_lo: vec![0.0; n],
-            x_hi: vec![0.0; n],
-            y_lo: vec![0.0; p],
-            y_hi: vec![0.0; p],
-            pred_lo: vec![0.0; n],
-            pred_hi: vec![0.0; n],
-            ypred_lo: vec![0.0; p],
-            ypred_hi: vec![0.0; p],
-            xyh_lo: vec![0.0; cols],
-            xyh_hi: vec![0.0; cols],
-            f_lo: vec![0.0; n],
-            f_hi: vec![0.0; n],
-            off_lo: vec![0.0; n],
-            off_hi: vec![0.0; n],
-            ahead_lo: vec![0.0; n],
-            ahead_hi: vec![0.0; n],
-            ahead_next_lo: vec![0.0; n],
-            ahead_next_hi: vec![0.0; n],
-            net_lo: vec![0.0; net_inputs],
-            net_hi: vec![0.0; net_inputs],
+            v,
+            w,
+            drive,
+            x0: IntervalVec::new("bounds.x0", model.bounds.x0.lower.clone(), model.bounds.x0.upper.clone())?,
+            state: IntervalVec::zeros(n),
+            expected_y: IntervalVec::zeros(p),
+            last_state: IntervalVec::zeros(n),
+            last_expected_y: IntervalVec::zeros(p),
+            xyh: IntervalVec::zeros(cols),
+            effect: IntervalVec::zeros(n),
+            offset: IntervalVec::zeros(n),
+            ahead: IntervalVec::zeros(n),
+            ahead_next: IntervalVec::zeros(n),
+            net_in: IntervalVec::zeros(net_inputs),
             faults: vec![false; p],
-            steps: 0,
         };
         obs.reset();
         Ok(obs)
@@ -243,46 +226,24 @@ impl Observer {
 
     /// Back to t = 0: the state interval is [x̲0, x̄0].
     pub fn reset(&mut self) {
-        self.x_lo.copy_from_slice(&self.x0_lower);
-        self.x_hi.copy_from_slice(&self.x0_upper);
-        self.output_map.apply_with_offset(
-            &self.x_lo,
-            &self.x_hi,
-            Some((&self.v_lower, &self.v_upper)),
-            &mut self.y_lo,
-            &mut self.y_hi,
-        );
-        self.steps = 0;
+        self.state.copy_at(0, self.x0.view());
+        apply(&mut self.output_map, self.state.view(), Some(self.v.view()), &mut self.expected_y);
     }
 
-    /// Number of steps taken since the last reset.
-    pub fn steps(&self) -> u64 {
-        self.steps
+    /// The current state interval: x[t] before the measurement y[t] arrives (x[0]'s box, then
+    /// the last step's prediction).
+    pub fn state(&self) -> Intervals<'_> {
+        self.state.view()
     }
 
-    /// The current state interval [x̲[t], x̄[t]] (before the next measurement).
-    pub fn state(&self) -> (&[f64], &[f64]) {
-        (&self.x_lo, &self.x_hi)
+    /// The number of outputs p (entries of a measurement).
+    pub fn outputs(&self) -> usize {
+        self.p
     }
 
-    /// The interval the next measurement y[t] is predicted to lie in.
-    pub fn predicted_output(&self) -> (&[f64], &[f64]) {
-        (&self.y_lo, &self.y_hi)
-    }
-
-    /// Replaces the current state interval (for example after a reset to a known box).
-    pub fn set_state(&mut self, lower: &[f64], upper: &[f64]) -> Result<()> {
-        crate::error::check_box("state", lower, upper, self.n)?;
-        self.x_lo.copy_from_slice(lower);
-        self.x_hi.copy_from_slice(upper);
-        self.output_map.apply_with_offset(
-            &self.x_lo,
-            &self.x_hi,
-            Some((&self.v_lower, &self.v_upper)),
-            &mut self.y_lo,
-            &mut self.y_hi,
-        );
-        Ok(())
+    /// The number of exogenous inputs m.
+    pub fn inputs(&self) -> usize {
+        self.m
     }
 
     fn check_input(&self, y: Option<&[f64]>, u_lower: &[f64], u_upper: &[f64]) -> Result<()> {
@@ -300,14 +261,14 @@ impl Observer {
     /// Errors (wrong length, NaN/Inf, inverted input bounds) leave the observer unchanged.
     pub fn step(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Result<Step<'_>> {
         self.check_input(Some(y), u_lower, u_upper)?;
-        Ok(self.step_checked(y, u_lower, u_upper, None))
+        Ok(self.step_unchecked(y, u_lower, u_upper, None))
     }
 
     /// [`Observer::step`] for a caller that has checked y (p finite entries) and u (m entries,
-    /// lower ≤ upper, within the model's bounds) itself, as the streaming monitor does.
-    pub(crate) fn step_validated(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Step<'_> {
+    /// lower ≤ upper, finite) itself, as the run-time monitor does.
+    pub(crate) fn step_prechecked(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Step<'_> {
         debug_assert!(self.check_input(Some(y), u_lower, u_upper).is_ok());
-        self.step_checked(y, u_lower, u_upper, None)
+        self.step_unchecked(y, u_lower, u_upper, None)
     }
 
     /// One step where the network's (clipped) output that reached the plant is known, for
@@ -328,95 +289,81 @@ impl Observer {
             ));
         }
         crate::error::check_finite("applied", applied)?;
-        Ok(self.step_checked(y, u_lower, u_upper, Some(applied)))
+        Ok(self.step_unchecked(y, u_lower, u_upper, Some(applied)))
     }
 
-    /// Fills net_lo/net_hi with the network's input box [x; v; u] from the state interval.
+    /// Fills `net_in` with the network's input box [x; v; u] from the state interval.
     fn state_network_input(&mut self, u_lower: &[f64], u_upper: &[f64]) {
-        let (n, p, m) = (self.n, self.p, self.m);
-        self.net_lo[..n].copy_from_slice(&self.x_lo);
-        self.net_hi[..n].copy_from_slice(&self.x_hi);
-        self.net_lo[n..n + p].copy_from_slice(&self.v_lower);
-        self.net_hi[n..n + p].copy_from_slice(&self.v_upper);
-        self.net_lo[n + p..n + p + m].copy_from_slice(u_lower);
-        self.net_hi[n + p..n + p + m].copy_from_slice(u_upper);
+        let (n, p) = (self.n, self.p);
+        self.net_in.copy_at(0, self.state.view());
+        self.net_in.copy_at(n, self.v.view());
+        self.net_in.copy_at(n + p, Intervals::from_parts(u_lower, u_upper));
     }
 
-    fn step_checked(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64], applied: Option<&[f64]>) -> Step<'_> {
-        let (n, p, m) = (self.n, self.p, self.m);
+    /// The step on checked inputs: faults, refinement, prediction.
+    fn step_unchecked(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64], applied: Option<&[f64]>) -> Step<'_> {
+        let (n, p) = (self.n, self.p);
+        let (y_lo, y_hi) = (self.expected_y.lower(), self.expected_y.upper());
         for i in 0..p {
-            self.faults[i] = y[i] < self.y_lo[i] || y[i] > self.y_hi[i];
+            self.faults[i] = y[i] < y_lo[i] || y[i] > y_hi[i];
         }
         if self.refine {
+            let (x_lo, x_hi) = self.state.parts_mut();
+            let (v_lo, v_hi) = (self.v.lower(), self.v.upper());
             for d in &self.direct_rows {
                 if self.faults[d.row] {
                     continue;
                 }
                 // coef · x = y − v with v ∈ [v̲, v̄]
-                let lo = (y[d.row] - self.v_upper[d.row]).next_down();
-                let hi = (y[d.row] - self.v_lower[d.row]).next_up();
+                let lo = (y[d.row] - v_hi[d.row]).next_down();
+                let hi = (y[d.row] - v_lo[d.row]).next_up();
                 let (a, b) = if d.coef > 0.0 { (lo / d.coef, hi / d.coef) } else { (hi / d.coef, lo / d.coef) };
                 let (a, b) = (a.next_down(), b.next_up());
-                let (new_lo, new_hi) = (self.x_lo[d.state].max(a), self.x_hi[d.state].min(b));
+                let (new_lo, new_hi) = (x_lo[d.state].max(a), x_hi[d.state].min(b));
                 if new_lo > new_hi {
                     // the measurement contradicts the interval: a certain fault on this channel
                     self.faults[d.row] = true;
                 } else {
-                    self.x_lo[d.state] = new_lo;
-                    self.x_hi[d.state] = new_hi;
+                    x_lo[d.state] = new_lo;
+                    x_hi[d.state] = new_hi;
                 }
             }
         }
-        self.xyh_lo[..n].copy_from_slice(&self.x_lo);
-        self.xyh_hi[..n].copy_from_slice(&self.x_hi);
-        self.xyh_lo[n..n + p].copy_from_slice(y);
-        self.xyh_hi[n..n + p].copy_from_slice(y);
+        self.xyh.copy_at(0, self.state.view());
+        self.xyh.copy_point_at(n, y);
         match applied {
             Some(a) => {
                 // [f] = B · applied, then [Ao | L] [x; y] + [f] + drive
-                self.applied_map.apply(a, a, &mut self.f_lo, &mut self.f_hi);
-                add_boxes(
-                    (&self.f_lo, &self.f_hi),
-                    (&self.drive_lower, &self.drive_upper),
-                    &mut self.off_lo,
-                    &mut self.off_hi,
-                );
-                self.applied_step_map.apply_with_offset(
-                    &self.xyh_lo[..n + p],
-                    &self.xyh_hi[..n + p],
-                    Some((&self.off_lo, &self.off_hi)),
-                    &mut self.pred_lo,
-                    &mut self.pred_hi,
-                );
+                apply(&mut self.applied_map, Intervals::from_parts(a, a), None, &mut self.effect);
+                add_boxes(self.effect.view(), self.drive.view(), &mut self.offset);
+                let xy = Intervals::from_parts(&self.xyh.lower()[..n + p], &self.xyh.upper()[..n + p]);
+                apply(&mut self.applied_step_map, xy, Some(self.offset.view()), &mut self.last_state);
             }
             None => {
                 match self.source {
                     NetworkInput::Measurement => {
-                        self.net_lo[..p].copy_from_slice(y);
-                        self.net_hi[..p].copy_from_slice(y);
-                        self.net_lo[p..p + m].copy_from_slice(u_lower);
-                        self.net_hi[p..p + m].copy_from_slice(u_upper);
+                        self.net_in.copy_point_at(0, y);
+                        self.net_in.copy_at(p, Intervals::from_parts(u_lower, u_upper));
                     }
                     NetworkInput::StateInterval => self.state_network_input(u_lower, u_upper),
                 }
                 // the network up to its final linear stage writes h into [x; y; h]
                 let k = self.net.inputs();
-                let (h_lo, h_hi) = (&mut self.xyh_lo[n + p..], &mut self.xyh_hi[n + p..]);
-                self.net.bound(&self.net_lo[..k], &self.net_hi[..k], h_lo, h_hi);
-                self.step_map.apply_with_offset(
-                    &self.xyh_lo,
-                    &self.xyh_hi,
-                    Some((&self.drive_lower, &self.drive_upper)),
-                    &mut self.pred_lo,
-                    &mut self.pred_hi,
+                let (h_lo, h_hi) = self.xyh.parts_mut();
+                self.net.bound(
+                    &self.net_in.lower()[..k],
+                    &self.net_in.upper()[..k],
+                    &mut h_lo[n + p..],
+                    &mut h_hi[n + p..],
                 );
+                apply(&mut self.step_map, self.xyh.view(), Some(self.drive.view()), &mut self.last_state);
             }
         }
         self.finish_step()
     }
 
-    /// Multi-step prediction (METHOD §7): calls `visit(k, lower, upper)` with a sound interval
-    /// of x[t+k] for k = 1 ..= `steps`, where x[t+1] is the last step's prediction and each
+    /// Multi-step prediction (METHOD §7): calls `visit(k, x)` with a sound interval x of
+    /// x[t+k] for k = 1 ..= `steps`, where x[t+1] is the last step's prediction and each
     /// further step assumes only that the network's (clipped) output lies in
     /// [`out_lower`, `out_upper`] (for a controller: its actuator range, whatever it commands),
     /// with no measurement: x ← A[x] + B[a] + [w]. The observer's own state is not changed;
@@ -426,26 +373,18 @@ impl Observer {
         steps: usize,
         out_lower: &[f64],
         out_upper: &[f64],
-        mut visit: impl FnMut(usize, &[f64], &[f64]),
+        mut visit: impl FnMut(usize, Intervals<'_>),
     ) -> Result<()> {
         crate::error::check_box("network output", out_lower, out_upper, self.applied_map.cols())?;
-        self.applied_map.apply(out_lower, out_upper, &mut self.f_lo, &mut self.f_hi);
-        add_boxes((&self.f_lo, &self.f_hi), (&self.w_lower, &self.w_upper), &mut self.off_lo, &mut self.off_hi);
-        self.ahead_lo.copy_from_slice(&self.x_lo);
-        self.ahead_hi.copy_from_slice(&self.x_hi);
+        apply(&mut self.applied_map, Intervals::from_parts(out_lower, out_upper), None, &mut self.effect);
+        add_boxes(self.effect.view(), self.w.view(), &mut self.offset);
+        self.ahead.copy_at(0, self.state.view());
         for k in 1..=steps {
             if k > 1 {
-                self.open_map.apply_with_offset(
-                    &self.ahead_lo,
-                    &self.ahead_hi,
-                    Some((&self.off_lo, &self.off_hi)),
-                    &mut self.ahead_next_lo,
-                    &mut self.ahead_next_hi,
-                );
-                std::mem::swap(&mut self.ahead_lo, &mut self.ahead_next_lo);
-                std::mem::swap(&mut self.ahead_hi, &mut self.ahead_next_hi);
+                apply(&mut self.open_map, self.ahead.view(), Some(self.offset.view()), &mut self.ahead_next);
+                std::mem::swap(&mut self.ahead, &mut self.ahead_next);
             }
-            visit(k, &self.ahead_lo, &self.ahead_hi);
+            visit(k, self.ahead.view());
         }
         Ok(())
     }
@@ -455,44 +394,33 @@ impl Observer {
     /// wider than a step with a measurement; no fault can be flagged.
     pub fn step_without_measurement(&mut self, u_lower: &[f64], u_upper: &[f64]) -> Result<Step<'_>> {
         self.check_input(None, u_lower, u_upper)?;
+        Ok(self.step_without_measurement_prechecked(u_lower, u_upper))
+    }
+
+    /// [`Observer::step_without_measurement`] for a caller that has checked u itself.
+    pub(crate) fn step_without_measurement_prechecked(&mut self, u_lower: &[f64], u_upper: &[f64]) -> Step<'_> {
+        debug_assert!(self.check_input(None, u_lower, u_upper).is_ok());
         self.faults.iter_mut().for_each(|f| *f = false);
         self.state_network_input(u_lower, u_upper);
         let k = self.net_state.inputs();
-        self.net_state.bound(&self.net_lo[..k], &self.net_hi[..k], &mut self.f_lo, &mut self.f_hi);
-        add_boxes((&self.f_lo, &self.f_hi), (&self.w_lower, &self.w_upper), &mut self.off_lo, &mut self.off_hi);
-        self.open_map.apply_with_offset(
-            &self.x_lo,
-            &self.x_hi,
-            Some((&self.off_lo, &self.off_hi)),
-            &mut self.pred_lo,
-            &mut self.pred_hi,
-        );
-        Ok(self.finish_step())
+        let (f_lo, f_hi) = self.effect.parts_mut();
+        self.net_state.bound(&self.net_in.lower()[..k], &self.net_in.upper()[..k], f_lo, f_hi);
+        add_boxes(self.effect.view(), self.w.view(), &mut self.offset);
+        apply(&mut self.open_map, self.state.view(), Some(self.offset.view()), &mut self.last_state);
+        self.finish_step()
     }
 
-    /// Predicted output, then the swap: the current interval becomes the prediction.
+    /// Predicted output, then the swap: `state` becomes the prediction x[t+1] and
+    /// `last_state` this step's x[t].
     fn finish_step(&mut self) -> Step<'_> {
-        self.output_map.apply_with_offset(
-            &self.pred_lo,
-            &self.pred_hi,
-            Some((&self.v_lower, &self.v_upper)),
-            &mut self.ypred_lo,
-            &mut self.ypred_hi,
-        );
-        std::mem::swap(&mut self.x_lo, &mut self.pred_lo);
-        std::mem::swap(&mut self.x_hi, &mut self.pred_hi);
-        std::mem::swap(&mut self.y_lo, &mut self.ypred_lo);
-        std::mem::swap(&mut self.y_hi, &mut self.ypred_hi);
-        self.steps += 1;
+        apply(&mut self.output_map, self.last_state.view(), Some(self.v.view()), &mut self.last_expected_y);
+        std::mem::swap(&mut self.state, &mut self.last_state);
+        std::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
         Step {
-            x_lower: &self.pred_lo,
-            x_upper: &self.pred_hi,
-            x_pred_lower: &self.x_lo,
-            x_pred_upper: &self.x_hi,
-            y_pred_lower: &self.y_lo,
-            y_pred_upper: &self.y_hi,
-            y_lower: &self.ypred_lo,
-            y_upper: &self.ypred_hi,
+            x: self.last_state.view(),
+            x_pred: self.state.view(),
+            y_pred: self.expected_y.view(),
+            y: self.last_expected_y.view(),
             faults: &self.faults,
         }
     }

@@ -101,7 +101,7 @@ fn multi_step_prediction_contains_the_future() {
         let command = model.network_output(&y, &u)[0];
         obs.step_with_applied_output(&y, &u, &u, &[command]).unwrap();
         let mut ahead = Vec::new();
-        obs.predict_ahead(K, &[A_MIN], &[A_MAX], |_, lo, hi| ahead.push((lo.to_vec(), hi.to_vec()))).unwrap();
+        obs.predict_ahead(K, &[A_MIN], &[A_MAX], |_, x| ahead.push((x.lower().to_vec(), x.upper().to_vec()))).unwrap();
         predictions.push(ahead);
         let lead = LeadProfile::stop_and_go().command(t, x[1]);
         let effect: Vec<f64> = (0..6).map(|i| model.coupling.output_matrix[(i, 0)] * command).collect();

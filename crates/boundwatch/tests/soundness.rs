@@ -207,18 +207,11 @@ fn run_case(case: &Case, seed: u64) -> Result<usize, TestCaseError> {
         }
         .unwrap();
         for i in 0..model.n() {
-            prop_assert!(step.x_lower[i].is_finite() && step.x_upper[i].is_finite());
-            prop_assert!(
-                step.x_lower[i] <= x[i] && x[i] <= step.x_upper[i],
-                "t={t} state {i}: {} not in [{}, {}]",
-                x[i],
-                step.x_lower[i],
-                step.x_upper[i]
-            );
-            prop_assert!(
-                step.x_pred_lower[i] <= x_next[i] && x_next[i] <= step.x_pred_upper[i],
-                "t={t} prediction {i}"
-            );
+            let (lo, hi) = step.x.get(i);
+            prop_assert!(lo.is_finite() && hi.is_finite());
+            prop_assert!(lo <= x[i] && x[i] <= hi, "t={t} state {i}: {} not in [{lo}, {hi}]", x[i]);
+            let (lo, hi) = step.x_pred.get(i);
+            prop_assert!(lo <= x_next[i] && x_next[i] <= hi, "t={t} prediction {i}");
         }
         prop_assert!(!step.faults.iter().any(|f| *f), "false alarm at t={t}");
         steps += 1;

@@ -2,8 +2,8 @@
 //! panic on hostile input (property-based fuzzing of every user-facing parser).
 
 use boundwatch::design::{design, Gain};
-use boundwatch::io::{parse_json_network, parse_nnet, parse_onnx, run_stream, SystemFile};
-use boundwatch::monitor::Monitor;
+use boundwatch::io::{parse_json_network, parse_nnet, parse_onnx, SystemFile};
+use boundwatch::runtime::{run_stream, RuntimeConfig, StreamStats};
 use proptest::prelude::*;
 use std::io::BufReader;
 use std::path::Path;
@@ -20,16 +20,13 @@ fn acc() -> (SystemFile, Gain) {
 }
 
 /// The monitor's raw output and counts for `input`.
-fn raw_stream(spec: &SystemFile, gain: &Gain, input: &[u8]) -> (String, boundwatch::io::StreamStats) {
-    let monitor = Monitor::new(spec.safety.clone(), 6, 6).unwrap();
+fn raw_stream(spec: &SystemFile, gain: &Gain, input: &[u8]) -> (String, StreamStats) {
     let mut out = Vec::new();
-    let stats =
-        run_stream(&spec.model, gain, spec.options, monitor, &spec.output_names, BufReader::new(input), &mut out)
-            .unwrap();
+    let stats = run_stream(RuntimeConfig::from_system_file(spec, gain), BufReader::new(input), &mut out).unwrap();
     (String::from_utf8(out).unwrap(), stats)
 }
 
-fn stream(spec: &SystemFile, gain: &Gain, input: &str) -> (Vec<serde_json::Value>, boundwatch::io::StreamStats) {
+fn stream(spec: &SystemFile, gain: &Gain, input: &str) -> (Vec<serde_json::Value>, StreamStats) {
     let (text, stats) = raw_stream(spec, gain, input.as_bytes());
     (text.lines().map(|l| serde_json::from_str(l).expect("every line is JSON")).collect(), stats)
 }
@@ -150,12 +147,12 @@ fn records_are_the_observers_bounds() {
             let y: Vec<f64> = rows[k].split(',').skip(1).map(|v| v.parse().unwrap()).collect();
             let step = obs.step(&y, u_lo, u_hi).unwrap();
             for (key, values, direction) in [
-                ("x_lower", step.x_lower, Direction::Down),
-                ("x_upper", step.x_upper, Direction::Up),
-                ("x_pred_lower", step.x_pred_lower, Direction::Down),
-                ("x_pred_upper", step.x_pred_upper, Direction::Up),
-                ("y_pred_lower", step.y_pred_lower, Direction::Down),
-                ("y_pred_upper", step.y_pred_upper, Direction::Up),
+                ("x_lower", step.x.lower(), Direction::Down),
+                ("x_upper", step.x.upper(), Direction::Up),
+                ("x_pred_lower", step.x_pred.lower(), Direction::Down),
+                ("x_pred_upper", step.x_pred.upper(), Direction::Up),
+                ("y_pred_lower", step.y_pred.lower(), Direction::Down),
+                ("y_pred_upper", step.y_pred.upper(), Direction::Up),
             ] {
                 let mut expected = Vec::new();
                 push_bounds(&mut expected, values, direction);
@@ -181,32 +178,46 @@ fn bytes_that_are_not_text_give_error_records() {
 }
 
 #[test]
-fn a_bad_header_is_a_file_level_error() {
+fn a_first_line_that_is_neither_header_nor_data_is_an_error_record() {
     let (spec, gain) = acc();
-    let monitor = Monitor::new(spec.safety.clone(), 6, 6).unwrap();
-    let err = run_stream(
-        &spec.model,
-        &gain,
-        spec.options,
-        monitor,
-        &spec.output_names,
-        BufReader::new(&b"t,y1\n0,1\n"[..]),
-        Vec::new(),
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(err.contains("header has 2 columns"), "{err}");
+    let rows = consistent_rows(&spec, 2);
+    for first in ["t,y1", "abc", "t,1,2,3,4,5,6"] {
+        let input = format!("{first}\n{}\n{}\n", rows[0], rows[1]);
+        let (lines, stats) = stream(&spec, &gain, &input);
+        assert_eq!((stats.records, stats.errors), (2, 1), "{first}");
+        assert_eq!(lines[0]["line"], 1);
+        assert!(lines[0]["error"].as_str().unwrap().contains("neither a header"), "{first}: {lines:?}");
+    }
+}
+
+/// The lines a stream's input has that are rows (not blank, not comments, not the header).
+fn input_rows(input: &str, p: usize, m: usize) -> usize {
+    let content: Vec<&str> =
+        input.split('\n').map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#')).collect();
+    let header = content.first().is_some_and(|l| {
+        let fields: Vec<&str> = l.split(',').collect();
+        fields.iter().all(|f| f.trim().parse::<f64>().is_err()) && (fields.len() == 1 + p || fields.len() == 1 + p + m)
+    });
+    content.len() - header as usize
 }
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(400))]
 
+    /// Hostile input: no panic, every output line is JSON (a record or an error record), and
+    /// every row gives exactly one of them.
     #[test]
-    fn csv_stream_never_panics(lines in proptest::collection::vec("[-0-9.,eEnaif tx]{0,60}", 0..30)) {
+    fn csv_stream_never_panics(lines in proptest::collection::vec("[-0-9.,eEnaif tx#]{0,60}", 0..30)) {
         let (spec, gain) = acc();
         let input = lines.join("\n");
-        let monitor = Monitor::new(spec.safety.clone(), 6, 6).unwrap();
-        let _ = run_stream(&spec.model, &gain, spec.options, monitor, &spec.output_names, BufReader::new(input.as_bytes()), Vec::new());
+        let (text, stats) = raw_stream(&spec, &gain, input.as_bytes());
+        let mut counted = (0, 0);
+        for line in text.lines() {
+            let v: serde_json::Value = serde_json::from_str(line).expect("every output line is JSON");
+            if v.get("error").is_some() { counted.1 += 1 } else { prop_assert!(v.get("t").is_some()); counted.0 += 1 }
+        }
+        prop_assert_eq!(counted, (stats.records, stats.errors));
+        prop_assert_eq!((stats.records + stats.errors) as usize, input_rows(&input, 6, spec.model.m()), "{:?}", input);
     }
 
     #[test]
@@ -248,5 +259,149 @@ fn mutated_system_files_never_panic() {
     for k in (0..chars.len()).step_by(3) {
         let mutated: String = chars.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, c)| c).collect();
         let _ = SystemFile::from_parts(&mutated, "m.toml", net.clone());
+    }
+}
+
+/// x[t+1] = 0.5 x[t], y = x, no noise, x[0] = 1 exactly, L = 0 (issue 12, item 1).
+fn halving() -> (SystemFile, Gain) {
+    let net = parse_json_network(r#"{"layers": [{"weights": [[0.0]], "bias": [0.0], "activation": "relu"}]}"#, "zero")
+        .unwrap();
+    let text = r#"
+        [plant]
+        a = [[0.5]]
+        c = [[1.0]]
+        ts = 1.0
+        [network]
+        [bounds]
+        x0 = { lower = [1.0], upper = [1.0] }
+        v = { lower = [0.0], upper = [0.0] }
+        [design]
+        method = "fixed"
+        gain = [[0.0]]
+    "#;
+    let spec = SystemFile::from_parts(text, "halving.toml", net).unwrap();
+    let gain = design(&spec.model, &spec.design).unwrap();
+    (spec, gain)
+}
+
+/// The records of `input` as (t, x interval, faults, degraded).
+fn halving_records(input: &[u8]) -> (Vec<(f64, f64, f64, usize, bool)>, StreamStats) {
+    let (spec, gain) = halving();
+    let (text, stats) = raw_stream(&spec, &gain, input);
+    let records = text
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|r| r.get("t").is_some())
+        .map(|r| {
+            (
+                r["t"].as_f64().unwrap(),
+                r["x_lower"][0].as_f64().unwrap(),
+                r["x_upper"][0].as_f64().unwrap(),
+                r["faults"].as_array().unwrap().len(),
+                r["degraded"].as_bool().unwrap(),
+            )
+        })
+        .collect();
+    (records, stats)
+}
+
+#[test]
+fn a_rejected_first_row_still_fixes_the_time_origin() {
+    for first in ["0,NaN", "0,1,7", "0,abc"] {
+        let input = format!("{first}\n1,0.5\n2,0.25\n");
+        let (records, stats) = halving_records(input.as_bytes());
+        assert_eq!((stats.records, stats.errors), (2, 1), "{first}");
+        let (t, lo, hi, faults, degraded) = records[0];
+        assert_eq!(t, 1.0);
+        assert!(lo <= 0.5 && 0.5 <= hi && hi < 0.51, "{first}: x[1] ∈ [{lo}, {hi}]");
+        assert_eq!(faults, 0, "{first}: a false alarm");
+        assert!(degraded, "{first}: the first sample was predicted through");
+        let (t, lo, hi, faults, degraded) = records[1];
+        assert!(t == 2.0 && lo <= 0.25 && 0.25 <= hi && faults == 0 && !degraded, "{records:?}");
+    }
+}
+
+#[test]
+fn a_byte_order_mark_is_skipped_and_comments_are_not_rows() {
+    let input = b"\xEF\xBB\xBF0,1\n# a comment\n  # another, with 1,2\n1,0.5\n";
+    let (records, stats) = halving_records(input);
+    assert_eq!((stats.records, stats.errors), (2, 0));
+    assert!(records.iter().all(|r| r.3 == 0 && !r.4), "{records:?}");
+    assert_eq!(records[0].0, 0.0);
+    // with a header after the mark
+    let (records, stats) = halving_records(b"\xEF\xBB\xBFt,y\n0,1\n");
+    assert_eq!((stats.records, stats.errors, records.len()), (1, 0, 1));
+}
+
+#[test]
+fn whole_periods_are_checked_with_a_tolerance_that_does_not_grow_with_the_gap() {
+    let (spec, gain) = halving();
+    let truth = |k: i32| 0.5f64.powi(k);
+    // 500.5 periods after t = 2 is not a sample time; 500 periods is, predicted through
+    let input = format!("0,1\n1,0.5\n2,0.25\n502.5,0\n502,{:e}\n", truth(502));
+    let (lines, stats) = stream(&spec, &gain, &input);
+    assert_eq!((stats.records, stats.errors), (4, 1));
+    assert!(lines[3]["error"].as_str().unwrap().contains("not a whole number of sampling periods"), "{lines:?}");
+    assert_eq!(lines[4]["degraded"], true);
+    assert_eq!(lines[4]["faults"].as_array().unwrap().len(), 0);
+    // times within a thousandth of a period are accepted, at any distance from the origin
+    let input = "0,1\n1.0005,0.5\n90000.0004,0\n90001.0015,0\n";
+    let (lines, stats) = stream(&spec, &gain, input);
+    assert_eq!((stats.records, stats.errors), (3, 1), "{lines:?}");
+    assert!(lines[3]["error"].is_string());
+}
+
+#[test]
+fn times_are_echoed_as_the_row_gave_them() {
+    let (spec, gain) = halving();
+    let (text, _) = raw_stream(&spec, &gain, b"0.0,1\n1.000,0.5\n+2,0.25\n3e0,0.125\n");
+    let times: Vec<&str> = text.lines().map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(times, ["{\"t\":0.0", "{\"t\":1.000", "{\"t\":2.0", "{\"t\":3e0"], "{text}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Rows rejected anywhere (the first, the middle, the last) and rows left out: every
+    /// record still contains the true state of its own time, raises no fault, and is
+    /// degraded exactly when samples before it were missing; every row gives one line.
+    #[test]
+    fn rejected_and_missing_rows_keep_records_sound(
+        mut fate in proptest::collection::vec(0u8..6, 2..40),
+        bad in prop_oneof![Just("nan"), Just("x"), Just("1,2"), Just("inf")],
+    ) {
+        let (spec, gain) = acc();
+        // the first sample is there (perhaps rejected): x[0]'s box is for its time
+        if fate[0] == 1 {
+            fate[0] = 2;
+        }
+        let rows = consistent_rows(&spec, fate.len());
+        let mut input = String::new();
+        let (mut expected, mut lines) = (Vec::new(), 0usize);
+        let mut missed = false;
+        for (k, row) in rows.iter().enumerate() {
+            let t = row.split(',').next().unwrap();
+            match fate[k] {
+                // rejected: the time is right, a value is not
+                0 => { input.push_str(&format!("{t},{bad},2,3,4,5,6\n")); lines += 1; missed = true; }
+                // left out
+                1 => missed = true,
+                _ => { input.push_str(row); input.push('\n'); lines += 1; expected.push((k, missed)); missed = false; }
+            }
+        }
+        let (out, stats) = stream(&spec, &gain, &input);
+        prop_assert_eq!(out.len(), lines);
+        prop_assert_eq!((stats.records + stats.errors) as usize, lines);
+        let records: Vec<&serde_json::Value> = out.iter().filter(|l| l.get("t").is_some()).collect();
+        prop_assert_eq!(records.len(), expected.len());
+        for (r, (k, degraded)) in records.iter().zip(&expected) {
+            let truth: Vec<f64> = rows[*k].split(',').skip(1).map(|v| v.parse().unwrap()).collect();
+            for i in 0..6 {
+                let (lo, hi) = (r["x_lower"][i].as_f64().unwrap(), r["x_upper"][i].as_f64().unwrap());
+                prop_assert!(lo <= truth[i] && truth[i] <= hi, "row {} state {}: {} ∉ [{}, {}]", k, i, truth[i], lo, hi);
+            }
+            prop_assert_eq!(r["faults"].as_array().unwrap().len(), 0, "row {}", k);
+            prop_assert_eq!(r["degraded"].as_bool().unwrap(), *degraded, "row {}", k);
+        }
     }
 }

@@ -249,7 +249,7 @@ pub fn gap_constraint(h_safe: f64) -> Constraint {
     }
 }
 
-/// Runs the closed loop. The model must have 6 states, C = I, a network reading
+/// Runs the closed loop. The model must have 6 states and 6 outputs, a network reading
 /// [v_set, t_gap, v_ego, d_rel, v_rel] through the measurement, and one exogenous input
 /// (the lead's command) through E.
 pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
@@ -278,18 +278,17 @@ pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], con
         // the ego's command: the controller on the measured data, or emergency braking
         let command = if config.emergency_braking && alert { A_MIN } else { model.network_output(&y, &u)[0] };
         let step = observer.step_with_applied_output(&y, u_lo, u_hi, &[command])?;
-        run.violations += super::count_outside(&x, step.x_lower, step.x_upper);
-        let pred = gap.verdict(step.x_pred_lower, step.x_pred_upper, step.y_pred_lower, step.y_pred_upper);
-        let (h_pred_lo, _) =
-            crate::monitor::linear_range(&[1.0, 0.0, 0.0, -1.0, 0.0, 0.0], step.x_pred_lower, step.x_pred_upper);
+        run.violations += super::count_outside(&x, step.x.lower(), step.x.upper());
+        let pred = gap.verdict(step.x_pred, step.y_pred);
+        let (h_pred_lo, _) = crate::monitor::linear_range(&[1.0, 0.0, 0.0, -1.0, 0.0, 0.0], step.x_pred);
         let arr = |s: &[f64]| -> [f64; 6] { [s[0], s[1], s[2], s[3], s[4], s[5]] };
         run.time.push(t);
         run.truth.push(arr(&x));
         run.measured.push(arr(&y));
-        run.lower.push(arr(step.x_lower));
-        run.upper.push(arr(step.x_upper));
-        run.y_lower.push(arr(step.y_lower));
-        run.y_upper.push(arr(step.y_upper));
+        run.lower.push(arr(step.x.lower()));
+        run.upper.push(arr(step.x.upper()));
+        run.y_lower.push(arr(step.y.lower()));
+        run.y_upper.push(arr(step.y.upper()));
         run.faults.push([
             step.faults[0],
             step.faults[1],
@@ -302,8 +301,9 @@ pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], con
         run.ego_command.push(command);
         let mut new_alert = pred != Verdict::Safe;
         if config.horizon_steps > 1 && !new_alert {
-            observer.predict_ahead(config.horizon_steps, &[A_MIN], &[A_MAX], |_, lo, hi| {
-                new_alert |= gap.verdict(lo, hi, &[], &[]) != Verdict::Safe;
+            observer.predict_ahead(config.horizon_steps, &[A_MIN], &[A_MAX], |_, x| {
+                // a linear constraint reads only the state interval
+                new_alert |= gap.verdict(x, Default::default()) != Verdict::Safe;
             })?;
         }
         if new_alert && !alert {

@@ -1,0 +1,395 @@
+//! The system file (TOML): plant, network coupling, bounds, design, observer options, safety
+//! constraints and an optional simulation; one function per section.
+//!
+//! Every error names the file and the key path of the offending value.
+
+use super::load_network;
+use crate::bounds::BoundMethod;
+use crate::design::{DesignMethod, HinfSettings};
+use crate::error::{Error, Result};
+use crate::monitor::Constraint;
+use crate::network::Network;
+use crate::observer::ObserverOptions;
+use crate::scenario::SimulationSpec;
+use crate::system::{matrix_from_rows, zoh, Bounds, BoxBounds, Coupling, Model, NetworkInput};
+use nalgebra::DMatrix;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFile {
+    #[serde(default)]
+    name: String,
+    plant: RawPlant,
+    network: RawNetwork,
+    bounds: RawBounds,
+    #[serde(default)]
+    design: Option<RawDesign>,
+    #[serde(default)]
+    observer: Option<RawObserver>,
+    #[serde(default)]
+    safety: Vec<Constraint>,
+    #[serde(default)]
+    simulation: Option<SimulationSpec>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPlant {
+    a: Option<Vec<Vec<f64>>>,
+    c: Vec<Vec<f64>>,
+    e: Option<Vec<Vec<f64>>>,
+    ts: Option<f64>,
+    continuous: Option<RawContinuous>,
+    #[serde(default)]
+    state_names: Vec<String>,
+    #[serde(default)]
+    output_names: Vec<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawContinuous {
+    a: Vec<Vec<f64>>,
+    /// input matrix of the network's output
+    b: Vec<Vec<f64>>,
+    /// input matrix of the exogenous disturbance d
+    e: Option<Vec<Vec<f64>>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawNetwork {
+    file: Option<PathBuf>,
+    #[serde(default)]
+    source: NetworkInput,
+    from_y: Option<Vec<Vec<f64>>>,
+    from_u: Option<Vec<Vec<f64>>>,
+    offset: Option<Vec<f64>>,
+    output_matrix: Option<Vec<Vec<f64>>>,
+    clip: Option<[f64; 2]>,
+    #[serde(default)]
+    bound_method: BoundMethod,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBox {
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBounds {
+    x0: RawBox,
+    u: Option<RawBox>,
+    w: Option<RawBox>,
+    v: RawBox,
+    d: Option<RawBox>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "snake_case")]
+enum RawMethod {
+    Hinf,
+    Fixed,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDesign {
+    method: RawMethod,
+    margin: Option<f64>,
+    nonnegativity_margin: Option<f64>,
+    gain: Option<Vec<Vec<f64>>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObserver {
+    #[serde(default)]
+    refine_with_measurement: bool,
+}
+
+/// A parsed and validated system file.
+#[derive(Debug, Clone)]
+pub struct SystemFile {
+    /// The system's name (`name`, may be empty).
+    pub name: String,
+    /// The validated plant model with its network and bounds.
+    pub model: Model,
+    /// How the gain is obtained (`[design]`).
+    pub design: DesignMethod,
+    /// Observer options (`[observer]`, `network.bound_method`).
+    pub options: ObserverOptions,
+    /// The safety constraints (`[[safety]]`), validated against the dimensions.
+    pub safety: Vec<Constraint>,
+    /// The `[simulation]` section, validated against the bounds.
+    pub simulation: Option<SimulationSpec>,
+    /// One name per state (`plant.state_names`, or x1, x2, …).
+    pub state_names: Vec<String>,
+    /// One name per output (`plant.output_names`, or y1, y2, …).
+    pub output_names: Vec<String>,
+}
+
+impl SystemFile {
+    /// Reads a system file; `network` replaces the file's `network.file` when given.
+    pub fn load(path: &Path, network: Option<&Path>) -> Result<SystemFile> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(&shown, e))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let network = network.map(load_network).transpose()?;
+        Self::parse(&text, &shown, dir, network)
+    }
+
+    /// Parses system-file text; relative network paths resolve against `dir`.
+    pub fn from_toml_str(text: &str, dir: &Path) -> Result<SystemFile> {
+        Self::parse(text, "system file", dir, None)
+    }
+
+    /// Parses system-file text named `shown` with an already loaded network (which replaces
+    /// the file's `network.file`).
+    pub fn from_parts(text: &str, shown: &str, network: Network) -> Result<SystemFile> {
+        Self::parse(text, shown, Path::new("."), Some(network))
+    }
+
+    fn parse(text: &str, shown: &str, dir: &Path, network_override: Option<Network>) -> Result<SystemFile> {
+        let raw: RawFile =
+            toml::from_str(text).map_err(|e| Error::parse(shown, e.to_string().trim_end().to_string()))?;
+        let ctx = Context { shown };
+        let plant = ctx.plant(&raw.plant)?;
+        let (n, p) = (plant.a.nrows(), plant.c.nrows());
+        let network = match (network_override, &raw.network.file) {
+            (Some(net), _) => net,
+            (None, Some(file)) => load_network(&dir.join(file))?,
+            (None, None) => return Err(Error::invalid(ctx.at("network.file"), "missing (or pass --network PATH)")),
+        };
+        let u_len = raw.bounds.u.as_ref().map(|u| u.lower.len()).unwrap_or(0);
+        let coupling = ctx.coupling(&raw.network, network, n, p, u_len, plant.b)?;
+        let bounds = bounds(&raw.bounds, n, plant.e.ncols());
+        let model = Model::new(plant.a, plant.c, plant.e, plant.ts, coupling, bounds).map_err(|e| ctx.wrap(e))?;
+        let design = ctx.design(raw.design.as_ref())?;
+        let options = ObserverOptions {
+            refine_with_measurement: raw.observer.as_ref().map(|o| o.refine_with_measurement).unwrap_or(false),
+            bound_method: raw.network.bound_method,
+        };
+        for (i, s) in raw.safety.iter().enumerate() {
+            s.validate(n, p, &ctx.at(&format!("safety[{i}]")))?;
+        }
+        if let Some(sim) = &raw.simulation {
+            sim.validate(&model, &ctx.at("simulation"))?;
+        }
+        Ok(SystemFile {
+            name: raw.name,
+            state_names: ctx.names(&raw.plant.state_names, n, "plant.state_names", "x")?,
+            output_names: ctx.names(&raw.plant.output_names, p, "plant.output_names", "y")?,
+            model,
+            design,
+            options,
+            safety: raw.safety,
+            simulation: raw.simulation,
+        })
+    }
+}
+
+/// The discrete plant of the `[plant]` section; `b` is the input matrix of the network's
+/// output when the plant was given in continuous time.
+struct Plant {
+    a: DMatrix<f64>,
+    b: Option<DMatrix<f64>>,
+    c: DMatrix<f64>,
+    e: DMatrix<f64>,
+    ts: f64,
+}
+
+/// The file being parsed, for error paths.
+struct Context<'a> {
+    shown: &'a str,
+}
+
+impl Context<'_> {
+    /// The key path `key` in this file.
+    fn at(&self, key: &str) -> String {
+        format!("{}: {key}", self.shown)
+    }
+
+    fn rows(&self, key: &str, r: &[Vec<f64>]) -> Result<DMatrix<f64>> {
+        matrix_from_rows(&self.at(key), r)
+    }
+
+    /// Prefixes the file name to an error from model validation.
+    fn wrap(&self, e: Error) -> Error {
+        match e {
+            Error::Invalid { at: a, problem } if !a.starts_with(self.shown) => {
+                Error::invalid(format!("{}: {a}", self.shown), problem)
+            }
+            other => other,
+        }
+    }
+
+    /// `[plant]`: a discrete `a` (with `e`, `ts`), or `[plant.continuous]` discretised by ZOH.
+    fn plant(&self, raw: &RawPlant) -> Result<Plant> {
+        let c = self.rows("plant.c", &raw.c)?;
+        match (&raw.a, &raw.continuous) {
+            (Some(_), Some(_)) => {
+                Err(Error::invalid(self.at("plant"), "give either a (discrete) or [plant.continuous], not both"))
+            }
+            (None, None) => Err(Error::invalid(self.at("plant"), "missing: give a (discrete) or [plant.continuous]")),
+            (Some(a), None) => {
+                let a = self.rows("plant.a", a)?;
+                let e = match &raw.e {
+                    Some(e) => self.rows("plant.e", e)?,
+                    None => DMatrix::zeros(a.nrows(), 0),
+                };
+                Ok(Plant { a, b: None, c, e, ts: raw.ts.unwrap_or(1.0) })
+            }
+            (None, Some(cont)) => {
+                let ts =
+                    raw.ts.ok_or_else(|| Error::invalid(self.at("plant.ts"), "is required with [plant.continuous]"))?;
+                if raw.e.is_some() {
+                    return Err(Error::invalid(
+                        self.at("plant.e"),
+                        "give the disturbance matrix as plant.continuous.e",
+                    ));
+                }
+                let ac = self.rows("plant.continuous.a", &cont.a)?;
+                let bc = self.rows("plant.continuous.b", &cont.b)?;
+                let ec = match &cont.e {
+                    Some(e) => self.rows("plant.continuous.e", e)?,
+                    None => DMatrix::zeros(ac.nrows(), 0),
+                };
+                if ec.ncols() > 0 && ec.nrows() != bc.nrows() {
+                    return Err(Error::invalid(
+                        self.at("plant.continuous.e"),
+                        format!("must have {} rows like b", bc.nrows()),
+                    ));
+                }
+                let mut both = DMatrix::zeros(bc.nrows(), bc.ncols() + ec.ncols());
+                if bc.nrows() > 0 {
+                    both.view_mut((0, 0), (bc.nrows(), bc.ncols())).copy_from(&bc);
+                    both.view_mut((0, bc.ncols()), (ec.nrows(), ec.ncols())).copy_from(&ec);
+                }
+                let (a, bd) = zoh(&ac, &both, ts).map_err(|e| self.wrap(e))?;
+                let b = bd.columns(0, bc.ncols()).into_owned();
+                let e = bd.columns(bc.ncols(), ec.ncols()).into_owned();
+                Ok(Plant { a, b: Some(b), c, e, ts })
+            }
+        }
+    }
+
+    /// `[network]`: how the network reads y and u and how its output enters the state (the
+    /// input matrix B: `network.output_matrix`, or `plant.continuous.b`, not both).
+    fn coupling(
+        &self,
+        rn: &RawNetwork,
+        network: Network,
+        n: usize,
+        p: usize,
+        u_len: usize,
+        b_from_plant: Option<DMatrix<f64>>,
+    ) -> Result<Coupling> {
+        let k = network.inputs();
+        let outs = network.outputs();
+        let from_y = match &rn.from_y {
+            Some(r) => self.rows("network.from_y", r)?,
+            None if k == p + u_len => DMatrix::from_fn(k, p, |i, j| if i == j { 1.0 } else { 0.0 }),
+            None => {
+                return Err(Error::invalid(
+                    self.at("network.from_y"),
+                    format!("missing: the network reads {k} inputs, so give how they come from the {p} outputs"),
+                ))
+            }
+        };
+        let from_u = match &rn.from_u {
+            Some(r) if r.is_empty() => DMatrix::zeros(k, u_len),
+            Some(r) => self.rows("network.from_u", r)?,
+            None if k == p + u_len => DMatrix::from_fn(k, u_len, |i, j| if i == p + j { 1.0 } else { 0.0 }),
+            None => DMatrix::zeros(k, u_len),
+        };
+        let output_matrix = match (&rn.output_matrix, b_from_plant) {
+            (Some(_), Some(_)) => {
+                return Err(Error::invalid(
+                    self.at("network.output_matrix"),
+                    "is given by plant.continuous.b already; remove one",
+                ))
+            }
+            (Some(r), None) => self.rows("network.output_matrix", r)?,
+            (None, Some(b)) => b,
+            (None, None) if outs == n => DMatrix::identity(n, n),
+            (None, None) => {
+                return Err(Error::invalid(
+                    self.at("network.output_matrix"),
+                    format!("missing: the network has {outs} outputs and the plant {n} states"),
+                ))
+            }
+        };
+        Ok(Coupling {
+            network,
+            input_from_y: from_y,
+            input_from_u: from_u,
+            input_offset: rn.offset.clone().unwrap_or_else(|| vec![0.0; k]),
+            output_matrix,
+            output_clip: rn.clip.map(|[l, u]| (l, u)),
+            source: rn.source,
+        })
+    }
+
+    /// `[design]`: Theorem 4 (`hinf`, the default) or a `fixed` gain.
+    fn design(&self, raw: Option<&RawDesign>) -> Result<DesignMethod> {
+        let Some(d) = raw else { return Ok(DesignMethod::default()) };
+        match d.method {
+            RawMethod::Hinf => {
+                if d.gain.is_some() {
+                    return Err(Error::invalid(self.at("design.gain"), "is only used with method = \"fixed\""));
+                }
+                let mut s = HinfSettings::default();
+                if let Some(m) = d.margin {
+                    s.margin = m;
+                }
+                if let Some(m) = d.nonnegativity_margin {
+                    s.nonnegativity_margin = m;
+                }
+                Ok(DesignMethod::Hinf(s))
+            }
+            RawMethod::Fixed => {
+                if d.margin.is_some() || d.nonnegativity_margin.is_some() {
+                    return Err(Error::invalid(self.at("design"), "margins are only used with method = \"hinf\""));
+                }
+                let g = d
+                    .gain
+                    .as_ref()
+                    .ok_or_else(|| Error::invalid(self.at("design.gain"), "is required with method = \"fixed\""))?;
+                Ok(DesignMethod::Fixed(self.rows("design.gain", g)?))
+            }
+        }
+    }
+
+    /// Names of states or outputs: as given (len of them), or `prefix1`, `prefix2`, ….
+    fn names(&self, given: &[String], len: usize, key: &str, prefix: &str) -> Result<Vec<String>> {
+        if given.is_empty() {
+            Ok((0..len).map(|i| format!("{prefix}{}", i + 1)).collect())
+        } else if given.len() != len {
+            Err(Error::invalid(self.at(key), format!("has {} names, expected {len}", given.len())))
+        } else {
+            Ok(given.to_vec())
+        }
+    }
+}
+
+/// `[bounds]`: x0 and v are required; u, w, d default to empty or zero boxes (validated with
+/// the model).
+fn bounds(rb: &RawBounds, n: usize, q: usize) -> Bounds {
+    let to_box = |b: &Option<RawBox>, len: usize| match b {
+        Some(b) => BoxBounds { lower: b.lower.clone(), upper: b.upper.clone() },
+        None => BoxBounds::symmetric(0.0, len),
+    };
+    Bounds {
+        x0: BoxBounds { lower: rb.x0.lower.clone(), upper: rb.x0.upper.clone() },
+        u: to_box(&rb.u, 0),
+        w: to_box(&rb.w, n),
+        v: BoxBounds { lower: rb.v.lower.clone(), upper: rb.v.upper.clone() },
+        d: to_box(&rb.d, q),
+    }
+}

@@ -1,0 +1,195 @@
+//! The JSON-lines writer: one line per [`Record`], `{"line": N, "error": "..."}` per rejected
+//! row.
+//!
+//! A record is `{"t", "x_lower", "x_upper", "x_pred_lower", "x_pred_upper", "y_pred_lower",
+//! "y_pred_upper", "verdicts", "alerts", "faults", "degraded"}`. Bounds are written as decimal
+//! text rounded to their safe side (see [`crate::io::decimal`]), so the text itself is sound
+//! whether it is read back as f64 or as an exact decimal.
+
+use super::{Record, Runtime};
+use crate::interval::Intervals;
+use crate::io::decimal::{push_bounds, Direction};
+use crate::monitor::Verdict;
+
+/// Bounds and their text, as last written.
+#[derive(Debug, Default, Clone)]
+struct BoundsText {
+    values: Vec<f64>,
+    text: Vec<u8>,
+}
+
+/// Writes records of one [`Runtime`] as JSON lines; keeps the quoted names and the text of
+/// the last prediction (the next record's current interval is usually the same values).
+#[derive(Debug, Clone)]
+pub struct JsonLines {
+    constraint_names: Vec<String>,
+    output_names: Vec<String>,
+    /// The text of the last record's predicted state (lower, upper).
+    pred_text: [BoundsText; 2],
+}
+
+impl JsonLines {
+    /// A writer for the records of `runtime`.
+    pub fn new(runtime: &Runtime) -> Self {
+        let r = runtime.record();
+        JsonLines {
+            constraint_names: r.constraint_names.iter().map(|n| json_string(n)).collect(),
+            output_names: r.output_names.iter().map(|n| json_string(n)).collect(),
+            pred_text: Default::default(),
+        }
+    }
+
+    /// Appends the record as one line to `out`. `t_text` is the time as the input gave it;
+    /// it is echoed when it is a JSON number, otherwise the time is written as the shortest
+    /// text that reads back to it.
+    pub fn write_record(&mut self, out: &mut Vec<u8>, record: &Record, t_text: Option<&str>) {
+        let [pred_lower, pred_upper] = &mut self.pred_text;
+        out.extend_from_slice(b"{\"t\":");
+        match t_text.filter(|t| is_json_number(t.as_bytes())) {
+            Some(text) => out.extend_from_slice(text.as_bytes()),
+            None => push_f64(out, record.t()),
+        }
+        let x = record.x();
+        // the current interval x[t] is the last prediction unless the measurement tightened
+        // it: its text is then reused (same f64 values, same text)
+        push_array(out, "x_lower", x.lower(), Direction::Down, Some(pred_lower), None);
+        push_array(out, "x_upper", x.upper(), Direction::Up, Some(pred_upper), None);
+        let xp = record.x_pred();
+        push_array(out, "x_pred_lower", xp.lower(), Direction::Down, None, Some(pred_lower));
+        push_array(out, "x_pred_upper", xp.upper(), Direction::Up, None, Some(pred_upper));
+        let yp: Intervals<'_> = record.y_pred();
+        push_array(out, "y_pred_lower", yp.lower(), Direction::Down, None, None);
+        push_array(out, "y_pred_upper", yp.upper(), Direction::Up, None, None);
+        out.extend_from_slice(b",\"verdicts\":{");
+        for (i, (name, v)) in self.constraint_names.iter().zip(&record.now).enumerate() {
+            if i > 0 {
+                out.push(b',');
+            }
+            out.extend_from_slice(name.as_bytes());
+            out.push(b':');
+            out.extend_from_slice(match v {
+                Verdict::Safe => b"\"SAFE\"",
+                Verdict::Unknown => b"\"UNKNOWN\"",
+                Verdict::Unsafe => b"\"UNSAFE\"",
+            });
+        }
+        out.extend_from_slice(b"},\"alerts\":[");
+        push_flagged(out, &self.constraint_names, &record.alerts);
+        out.extend_from_slice(b"],\"faults\":[");
+        push_flagged(out, &self.output_names, &record.faults);
+        out.extend_from_slice(b"],\"degraded\":");
+        out.extend_from_slice(if record.degraded() { b"true" } else { b"false" });
+        out.extend_from_slice(b"}\n");
+    }
+}
+
+/// Appends `{"line": N, "error": "problem"}` and a newline.
+pub fn write_error(out: &mut Vec<u8>, line: u64, problem: &str) {
+    out.extend_from_slice(b"{\"line\":");
+    out.extend_from_slice(itoa::Buffer::new().format(line).as_bytes());
+    out.extend_from_slice(b",\"error\":");
+    out.extend_from_slice(json_string(problem).as_bytes());
+    out.extend_from_slice(b"}\n");
+}
+
+/// True when `b` is a number in JSON's grammar: `-?(0|[1-9][0-9]*)(.[0-9]+)?([eE][+-]?[0-9]+)?`.
+fn is_json_number(b: &[u8]) -> bool {
+    let digits = |i: usize| b[i.min(b.len())..].iter().take_while(|c| c.is_ascii_digit()).count();
+    let mut i = usize::from(b.first() == Some(&b'-'));
+    match digits(i) {
+        0 => return false,
+        d if d > 1 && b[i] == b'0' => return false,
+        d => i += d,
+    }
+    if b.get(i) == Some(&b'.') {
+        let d = digits(i + 1);
+        if d == 0 {
+            return false;
+        }
+        i += 1 + d;
+    }
+    if matches!(b.get(i), Some(b'e' | b'E')) {
+        i += 1;
+        if matches!(b.get(i), Some(b'+' | b'-')) {
+            i += 1;
+        }
+        let d = digits(i);
+        if d == 0 {
+            return false;
+        }
+        i += d;
+    }
+    i == b.len()
+}
+
+/// A JSON string literal.
+fn json_string(s: &str) -> String {
+    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
+}
+
+/// The shortest text that reads back to the finite `v`.
+fn push_f64(out: &mut Vec<u8>, v: f64) {
+    let mut buf = zmij::Buffer::new();
+    out.extend_from_slice(buf.format_finite(v).as_bytes());
+}
+
+/// The (already quoted) names whose flag is set, comma-separated.
+fn push_flagged(out: &mut Vec<u8>, names: &[String], flags: &[bool]) {
+    let mut first = true;
+    for (name, flag) in names.iter().zip(flags) {
+        if *flag {
+            if !first {
+                out.push(b',');
+            }
+            out.extend_from_slice(name.as_bytes());
+            first = false;
+        }
+    }
+}
+
+/// A JSON array of bounds, each written on its safe side; when `known` holds exactly these
+/// values, its text is copied instead. When `keep` is given, the values and their text are
+/// stored in it.
+fn push_array(
+    out: &mut Vec<u8>,
+    key: &str,
+    values: &[f64],
+    direction: Direction,
+    known: Option<&BoundsText>,
+    keep: Option<&mut BoundsText>,
+) {
+    out.extend_from_slice(b",\"");
+    out.extend_from_slice(key.as_bytes());
+    out.extend_from_slice(b"\":[");
+    let start = out.len();
+    match known {
+        Some(k) if k.values == values => out.extend_from_slice(&k.text),
+        _ => push_bounds(out, values, direction),
+    }
+    if let Some(keep) = keep {
+        keep.values.clear();
+        keep.values.extend_from_slice(values);
+        keep.text.clear();
+        keep.text.extend_from_slice(&out[start..]);
+    }
+    out.push(b']');
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_numbers_are_recognised() {
+        for ok in ["0", "-0", "9.95", "1e5", "-1.5E-3", "12", "0.001"] {
+            assert!(is_json_number(ok.as_bytes()), "{ok}");
+        }
+        for bad in ["", "-", "+7", ".5", "1.", "007", "1e", "1e+", "inf", "NaN", "1,2", " 1", "0x1"] {
+            assert!(!is_json_number(bad.as_bytes()), "{bad}");
+        }
+        for (text, ok) in [("9.95", true), ("01", false)] {
+            let v: serde_json::Result<serde_json::Value> = serde_json::from_str(text);
+            assert_eq!(v.is_ok(), ok, "{text}");
+        }
+    }
+}
