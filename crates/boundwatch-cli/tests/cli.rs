@@ -49,7 +49,18 @@ fn bounds_json_contains_the_evaluation() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let (lo, hi) = (v["lower"][0].as_f64().unwrap(), v["upper"][0].as_f64().unwrap());
-    assert!(lo < hi);
+    // the values are the library's, and they contain the network's output over the box
+    let net = boundwatch::io::load_network(&root().join("examples/acc_controller.json")).unwrap();
+    let (lower, upper) = ([30.0, 1.4, 20.0, 40.0, -1.0], [30.0, 1.4, 21.0, 41.0, 1.0]);
+    let (l, u) =
+        boundwatch::bounds::compute_bounds(&net, &lower, &upper, boundwatch::bounds::BoundMethod::Ibp).unwrap();
+    assert_eq!((lo, hi), (l[0], u[0]));
+    for k in 0..=20 {
+        let s = k as f64 / 20.0;
+        let z: Vec<f64> = lower.iter().zip(&upper).map(|(a, b)| a + s * (b - a)).collect();
+        let out = net.eval(&z)[0];
+        assert!(lo <= out && out <= hi, "{out} ∉ [{lo}, {hi}] at {z:?}");
+    }
     let bad = run(&["bounds", "examples/acc_controller.json", "--lower", "1,2", "--upper", "3,4"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("expected 5"));
@@ -109,6 +120,25 @@ fn monitor_streams_records_and_error_records() {
     }
     assert_eq!(lines[1]["line"], 3);
     assert!(lines[1]["error"].as_str().unwrap().contains("'bad'"));
+    // the bounds are the library's run-time monitor's, on the same samples
+    let spec = boundwatch::io::SystemFile::load(&root().join("examples/acc.toml"), None).unwrap();
+    let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
+    let mut monitor =
+        boundwatch::runtime::Runtime::new(boundwatch::runtime::RuntimeConfig::from_system_file(&spec, &gain)).unwrap();
+    for (line, (t, y)) in
+        [(0, (0.0, [50.0, 20.0, 0.0, 10.0, 20.0, 0.0])), (2, (0.05, [51.0, 20.0, 0.0, 11.0, 20.0, 0.0]))]
+    {
+        let record = monitor.update(t, &y, None).unwrap();
+        for (key, values, down) in [("x_lower", record.x().lower(), true), ("x_upper", record.x().upper(), false)] {
+            let written: Vec<f64> = lines[line][key].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            for (w, v) in written.iter().zip(values) {
+                // written on the safe side of the computed bound, and close to it
+                assert!(if down { w <= v } else { w >= v }, "{key}: {w} vs {v}");
+                assert!((w - v).abs() <= 1e-12 * v.abs().max(1.0), "{key}: {w} vs {v}");
+            }
+        }
+        assert_eq!(lines[line]["degraded"], false);
+    }
 }
 
 #[test]
