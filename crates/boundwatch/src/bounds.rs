@@ -5,7 +5,7 @@
 //! one variant of [`BoundMethod`].
 
 use crate::error::{check_box, Error, Result};
-use crate::interval::{product_with_error, widen_down, widen_up, SoundAffine};
+use crate::interval::{finite_with_error, product_with_error, widen_down, widen_up, SoundAffine};
 use crate::network::{Activation, Network};
 use serde::{Deserialize, Serialize};
 
@@ -93,8 +93,7 @@ impl LinearMap {
                 w_err[i * self.cols + j] = e[i * c + j];
             }
             let sum = p[i * c + self.cols] + b2[i];
-            b[i] = sum;
-            b_err[i] = widen_up(e[i * c + self.cols] + sum.abs() * f64::EPSILON, 0.0);
+            (b[i], b_err[i]) = finite_with_error(sum, widen_up(e[i * c + self.cols] + sum.abs() * f64::EPSILON, 0.0));
         }
         LinearMap { rows, cols: self.cols, w, w_err, b, b_err }
     }
@@ -216,8 +215,9 @@ impl NetworkBounds {
         }
         let out = &self.lo[..self.outputs];
         let size = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        // (a NaN bound fails the test too)
-        if e.is_nan() || e > 1e-6 * (1.0 + size) {
+        // an overflow (an infinite or NaN value or bound) fails the test too
+        let finite = out.iter().fold(size, |s, v| s + v.abs()) < f64::INFINITY;
+        if !(finite && e <= 1e-6 * (1.0 + size)) {
             return false;
         }
         for (i, &v) in out.iter().enumerate() {

@@ -5,6 +5,13 @@
 //! returns `out_lower ≤ W x + b ≤ out_upper` for the *exact* real value of W x + b, although
 //! it computes in f64: each dot product carries an a-priori rounding allowance
 //! (Higham's γ_K bound, doubled) plus a tiny absolute term for underflow.
+//!
+//! Overflow: bounds may be infinite (a lower bound −∞, an upper bound +∞: that side is
+//! unbounded), and no result is ever NaN. Inputs must be NaN-free intervals with a lower bound
+//! below +∞ and an upper bound above −∞ (what every function here returns). A bound whose
+//! computation overflows becomes ±∞ on its safe side; the fast evaluation detects this with
+//! one test per row and evaluates only such rows again in a form that handles infinite
+//! inputs (see [`SoundAffine::apply_with_offset`]).
 
 /// Unit roundoff of f64 (2⁻⁵³).
 const UNIT: f64 = f64::EPSILON / 2.0;
@@ -18,16 +25,44 @@ pub fn dot_allowance(terms: usize) -> f64 {
     2.0 * (terms as f64 + 4.0) * UNIT
 }
 
-/// Rounds a computed lower bound down by `allow · magnitude` plus the underflow term.
+/// A lower bound of every real within `allow` (≥ 0) of the computed `value`, rounded down
+/// beyond the underflow term. Never NaN: an infinite or NaN value or allowance carries no
+/// information and gives −∞ (as does an overflow of the subtraction).
 #[inline]
 pub fn widen_down(value: f64, allow: f64) -> f64 {
-    (value - allow - TINY).next_down()
+    let w = value - allow - TINY;
+    if w < f64::INFINITY {
+        w.next_down()
+    } else {
+        f64::NEG_INFINITY
+    }
 }
 
-/// Rounds a computed upper bound up by `allow · magnitude` plus the underflow term.
+/// An upper bound of every real within `allow` (≥ 0) of the computed `value`, rounded up
+/// beyond the underflow term. Never NaN: an infinite or NaN value or allowance carries no
+/// information and gives +∞.
 #[inline]
 pub fn widen_up(value: f64, allow: f64) -> f64 {
-    (value + allow + TINY).next_up()
+    let w = value + allow + TINY;
+    if w > f64::NEG_INFINITY {
+        w.next_up()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// A computed value and a bound on its error, made finite-valued: when either is not finite
+/// (an overflow), the value is clamped to [−MAX, MAX] (NaN to 0) and the error bound becomes
+/// +∞, which every exact value satisfies. Otherwise both are returned unchanged.
+#[inline]
+pub fn finite_with_error(value: f64, err: f64) -> (f64, f64) {
+    if value.is_finite() && err < f64::INFINITY && err >= 0.0 {
+        (value, err)
+    } else if value.is_nan() {
+        (0.0, f64::INFINITY)
+    } else {
+        (value.clamp(f64::MIN, f64::MAX), f64::INFINITY)
+    }
 }
 
 /// How the weights of a [`SoundAffine`] are stored; chosen by shape, invisible to callers.
@@ -230,7 +265,9 @@ impl SoundAffine {
         let (lower, upper) = (&lower[..cols], &upper[..cols]);
         if let Layout::Select { index } = &self.layout {
             // x_j + b_i (+ o_i), each sum rounded outward by one step: exact bounds of a sum
-            // lie within the neighbours of its rounded value
+            // lie within the neighbours of its rounded value. An overflow to +∞ of a lower
+            // bound's sum steps down to MAX, below the exact sum; an infinite input stays
+            // infinite on its side; with NaN-free inputs no sum is NaN.
             let rows = self.rows;
             let (out_lower, out_upper) = (&mut out_lower[..rows], &mut out_upper[..rows]);
             for (i, &j) in index.iter().enumerate() {
@@ -324,16 +361,86 @@ impl SoundAffine {
         }
         let (row_const, err_row) = (&self.row_const[..rows], &self.err_row[..rows]);
         let (out_lower, out_upper) = (&mut out_lower[..rows], &mut out_upper[..rows]);
+        // an overflow anywhere in a row's computation reaches its bounds as ±∞ or NaN (no
+        // operation above drops an infinity or a NaN), so a row whose width is finite is sound
+        let mut finite = true;
         for i in 0..rows {
             let r = (radius[i] * inflate + g * centre[i].abs() + err_row[i] * spread) * inflate + row_const[i];
-            out_lower[i] = centre[i] - r;
-            out_upper[i] = centre[i] + r;
+            let (lo, hi) = (centre[i] - r, centre[i] + r);
+            out_lower[i] = lo;
+            out_upper[i] = hi;
+            finite &= hi - lo < f64::INFINITY;
+        }
+        if !finite {
+            self.endpoint_rows(lower, upper, offset, out_lower, out_upper);
+        }
+    }
+
+    /// The rows of [`SoundAffine::apply_with_offset`] whose midpoint-radius bounds are not
+    /// finite (NaN, ±∞, or a width that overflows), evaluated again in endpoint form:
+    /// lower_i = Σ_j (Ŵ_ij x̲_j if Ŵ_ij > 0, Ŵ_ij x̄_j if Ŵ_ij < 0) + b̂_i + o̲_i
+    /// − Σ_j E_ij max(|x̲_j|, |x̄_j|) − bias error, upper likewise. Zero weights and zero
+    /// factors contribute nothing (exactly), so an infinite input only reaches the rows that
+    /// use it, and only on the side it bounds. Rounding: the K = 2 cols + 3 computed terms t̂
+    /// are summed with error ≤ γ_K Σ|t̂|, covered by [`dot_allowance`]`(K)` times the computed
+    /// Σ|t̂| (1 + g); an infinite term or magnitude gives ±∞ on its side through
+    /// [`widen_down`] / [`widen_up`], never NaN.
+    #[cold]
+    #[inline(never)]
+    fn endpoint_rows(
+        &self,
+        lower: &[f64],
+        upper: &[f64],
+        offset: Option<(&[f64], &[f64])>,
+        out_lower: &mut [f64],
+        out_upper: &mut [f64],
+    ) {
+        let (rows, cols) = (self.rows, self.cols);
+        let g = dot_allowance(2 * cols + 3);
+        for i in 0..rows {
+            if out_upper[i] - out_lower[i] < f64::INFINITY {
+                continue;
+            }
+            let (mut lo, mut hi) = (self.bias[i], self.bias[i]);
+            let (mut lo_mag, mut hi_mag) = (lo.abs(), hi.abs());
+            let mut err = self.bias_err.get(i).copied().unwrap_or(0.0);
+            if let Some((ol, ou)) = offset {
+                lo += ol[i];
+                hi += ou[i];
+                lo_mag += ol[i].abs();
+                hi_mag += ou[i].abs();
+            }
+            for j in 0..cols {
+                let w = self.dense[i * cols + j];
+                let (l, u) = (lower[j], upper[j]);
+                let (a, b) = if w > 0.0 {
+                    (w * l, w * u)
+                } else if w < 0.0 {
+                    (w * u, w * l)
+                } else {
+                    (0.0, 0.0)
+                };
+                lo += a;
+                hi += b;
+                lo_mag += a.abs();
+                hi_mag += b.abs();
+                let e = self.err.get(i * cols + j).copied().unwrap_or(0.0);
+                let size = l.abs().max(u.abs());
+                if e > 0.0 && size > 0.0 {
+                    err += e * size;
+                }
+            }
+            lo -= err;
+            hi += err;
+            out_lower[i] = widen_down(lo, g * (lo_mag + err) * (1.0 + g));
+            out_upper[i] = widen_up(hi, g * (hi_mag + err) * (1.0 + g));
         }
     }
 
     /// W x + b at a point: `x` is within `e` (in every entry) of an exact input z. Writes the
     /// computed W x + b to `out` and returns a bound on |W z + b − out_i| for every row, W and
-    /// b the exact weights. One dot product per row; allocation-free.
+    /// b the exact weights. One dot product per row; allocation-free. The bound is +∞ (never
+    /// NaN) when anything overflows or an input or `e` is not finite.
     ///
     /// Rounding: the computed dot product is within g (Σ|Ŵ_ij||x_j| + |b_i|) of its exact value
     /// and Σ|Ŵ_ij||x_j| ≤ (Σ_j |Ŵ_ij|) max|x|; the input error adds Σ|Ŵ_ij| e, the weights' error
@@ -379,7 +486,14 @@ impl SoundAffine {
         let size = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let g = self.allow;
         let bound = g * self.abs_row_max * size + self.const_max + self.abs_row_max * e + self.err_sum_max * (size + e);
-        bound * (1.0 + g) * (1.0 + g) + TINY
+        let bound = bound * (1.0 + g) * (1.0 + g) + TINY;
+        // an overflow (or an infinite or NaN input) leaves no bound
+        let finite = out.iter().fold(size + bound, |s, v| s + v.abs());
+        if finite < f64::INFINITY {
+            bound
+        } else {
+            f64::INFINITY
+        }
     }
 
     /// |Ŵ| + E, row-major: the width gain of this map (width out ≤ |W| · width in + rounding).
@@ -391,7 +505,8 @@ impl SoundAffine {
 /// Row-major product of `a` (r × m) and `b` (m × c) with an elementwise bound on the rounding
 /// error of the computed product, given error bounds `ea`, `eb` on the factors (empty: exact).
 ///
-/// Returns (product, error bound): |A_exact B_exact − P̂| ≤ E.
+/// Returns (product, error bound): |A_exact B_exact − P̂| ≤ E, with P̂ finite and E never NaN
+/// (an entry that overflows is clamped with the error bound +∞, see [`finite_with_error`]).
 pub fn product_with_error(
     a: &[f64],
     ea: &[f64],
@@ -415,8 +530,7 @@ pub fn product_with_error(
                 mag += (x * y).abs();
                 e += x.abs() * ey + ex * y.abs() + ex * ey;
             }
-            prod[i * c + j] = s;
-            err[i * c + j] = widen_up(allow * mag + e * (1.0 + allow), 0.0);
+            (prod[i * c + j], err[i * c + j]) = finite_with_error(s, widen_up(allow * mag + e * (1.0 + allow), 0.0));
         }
     }
     (prod, err)
@@ -469,6 +583,203 @@ mod tests {
         assert!(!matches!(SoundAffine::new(1, 2, &[2.0, 0.0], &[0.0]).layout, Layout::Select { .. }));
         let inexact = SoundAffine::with_error(1, 2, &[1.0, 0.0], &[0.0], &[1e-17, 0.0], &[]);
         assert!(!matches!(inexact.layout, Layout::Select { .. }));
+    }
+
+    use dashu_int::IBig;
+    use proptest::prelude::*;
+
+    /// Exact values as integers times 2⁻²¹⁴⁸ (every f64 and every product of two is one).
+    const SHIFT: i64 = 2148;
+
+    /// v = m · 2^q exactly.
+    fn binary(v: f64) -> (IBig, i64) {
+        assert!(v.is_finite());
+        let bits = v.to_bits();
+        let exp_bits = ((bits >> 52) & 0x7ff) as i64;
+        let frac = bits & ((1u64 << 52) - 1);
+        let (m, q) = if exp_bits == 0 { (frac, -1074) } else { (frac | (1u64 << 52), exp_bits - 1075) };
+        let m = IBig::from(m);
+        (if bits >> 63 == 1 { -m } else { m }, q)
+    }
+
+    fn exact(v: f64) -> IBig {
+        let (m, q) = binary(v);
+        m << (q + SHIFT) as usize
+    }
+
+    fn product(a: f64, b: f64) -> IBig {
+        let ((ma, qa), (mb, qb)) = (binary(a), binary(b));
+        (ma * mb) << (qa + qb + SHIFT) as usize
+    }
+
+    /// lower ≤ value exactly, for a possibly infinite bound.
+    fn below(lower: f64, value: &IBig) -> bool {
+        lower == f64::NEG_INFINITY || (lower.is_finite() && exact(lower) <= *value)
+    }
+
+    fn above(upper: f64, value: &IBig) -> bool {
+        upper == f64::INFINITY || (upper.is_finite() && exact(upper) >= *value)
+    }
+
+    /// A value of one of the classes that break naive interval arithmetic: ordinary, near
+    /// ±MAX, subnormal, zero.
+    fn edge_value() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            -10.0f64..10.0,
+            (0.5f64..1.0, any::<bool>()).prop_map(|(u, neg)| if neg { -u * f64::MAX } else { u * f64::MAX }),
+            (1u64..(1 << 52), any::<bool>()).prop_map(|(m, neg)| if neg { -f64::from_bits(m) } else { f64::from_bits(m) }),
+            Just(0.0),
+            Just(f64::MAX),
+            Just(f64::MIN),
+        ]
+    }
+
+    /// An interval of edge values, sometimes with an infinite side, and a point in it (finite).
+    fn edge_interval() -> impl Strategy<Value = (f64, f64, f64)> {
+        (edge_value(), edge_value(), 0u8..6, 0.0f64..=1.0).prop_map(|(a, b, unbounded, t)| {
+            let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+            // a point of [lo, hi]: an end, or between them (computed without overflow)
+            let point = match unbounded % 3 {
+                0 => lo,
+                1 => hi,
+                _ => (lo * (1.0 - t) + hi * t).clamp(lo, hi),
+            };
+            let lo = if unbounded == 4 { f64::NEG_INFINITY } else { lo };
+            let hi = if unbounded == 5 { f64::INFINITY } else { hi };
+            (lo, hi, point)
+        })
+    }
+
+    /// Weights of one of the kernel's layouts: dense, sparse, many rows, a selection.
+    fn weights() -> impl Strategy<Value = (usize, usize, Vec<f64>, Vec<f64>)> {
+        (1usize..10, 1usize..5, 0u8..4).prop_flat_map(|(rows, cols, kind)| {
+            let w = proptest::collection::vec(
+                prop_oneof![3 => -2.0f64..2.0, 1 => Just(0.0), 1 => edge_value(), 1 => Just(1.0)],
+                rows * cols,
+            );
+            let b = proptest::collection::vec(prop_oneof![-1.0f64..1.0, edge_value()], rows);
+            (Just(rows), Just(cols), w, b, Just(kind)).prop_map(|(rows, cols, mut w, mut b, kind)| {
+                if kind == 0 {
+                    // a selection: row i picks input i mod cols with weight 1, no bias
+                    w.iter_mut().for_each(|v| *v = 0.0);
+                    for i in 0..rows {
+                        w[i * cols + i % cols] = 1.0;
+                    }
+                    b.iter_mut().for_each(|v| *v = 0.0);
+                }
+                (rows, cols, w, b)
+            })
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+
+        /// Inputs and offsets near ±MAX, subnormal or unbounded: the bounds are never NaN and
+        /// contain the exact W x + b + o for a point of the box (exact rational arithmetic).
+        #[test]
+        fn bounds_are_sound_and_never_nan_at_the_edges(
+            (rows, cols, w, b) in weights(),
+            inputs in proptest::collection::vec(edge_interval(), 10),
+            offsets in proptest::collection::vec(edge_interval(), 10),
+            with_offset in any::<bool>(),
+            weight_error in prop_oneof![Just(0.0), 0.0f64..1e-3, Just(f64::INFINITY)],
+        ) {
+            let err = vec![weight_error; rows * cols];
+            let mut map = if weight_error == 0.0 {
+                SoundAffine::new(rows, cols, &w, &b)
+            } else {
+                SoundAffine::with_error(rows, cols, &w, &b, &err, &[])
+            };
+            let (lower, upper): (Vec<f64>, Vec<f64>) = inputs[..cols].iter().map(|i| (i.0, i.1)).unzip();
+            let (ol, ou): (Vec<f64>, Vec<f64>) = offsets[..rows].iter().map(|i| (i.0, i.1)).unzip();
+            let (mut lo, mut hi) = (vec![0.0; rows], vec![0.0; rows]);
+            map.apply_with_offset(&lower, &upper, with_offset.then_some((&ol[..], &ou[..])), &mut lo, &mut hi);
+            for i in 0..rows {
+                prop_assert!(!lo[i].is_nan() && !hi[i].is_nan(), "row {}: [{}, {}]", i, lo[i], hi[i]);
+                prop_assert!(lo[i] < f64::INFINITY && hi[i] > f64::NEG_INFINITY, "row {}: [{}, {}]", i, lo[i], hi[i]);
+                let mut value = exact(b[i]);
+                for j in 0..cols {
+                    value += product(w[i * cols + j], inputs[j].2);
+                }
+                if with_offset {
+                    value += exact(offsets[i].2);
+                }
+                prop_assert!(below(lo[i], &value) && above(hi[i], &value), "row {}: [{:e}, {:e}] misses the exact value", i, lo[i], hi[i]);
+            }
+            // the point evaluation: a bound that holds exactly, or +∞
+            let x: Vec<f64> = inputs[..cols].iter().map(|i| i.2).collect();
+            let mut out = vec![0.0; rows];
+            let bound = map.apply_point(&x, 0.0, &mut out);
+            prop_assert!(!bound.is_nan());
+            if bound < f64::INFINITY {
+                for i in 0..rows {
+                    let mut value = exact(b[i]);
+                    for j in 0..cols {
+                        value += product(w[i * cols + j], x[j]);
+                    }
+                    let d = exact(out[i]) - value;
+                    prop_assert!(d <= exact(bound) && -d <= exact(bound), "row {}: point value {:e} ± {:e}", i, out[i], bound);
+                }
+            }
+        }
+
+        /// Products of factors near ±MAX: finite entries, error bounds that are never NaN and
+        /// hold exactly.
+        #[test]
+        fn products_stay_finite_with_sound_errors(
+            a in proptest::collection::vec(edge_value(), 6),
+            b in proptest::collection::vec(edge_value(), 6),
+        ) {
+            let (p, e) = product_with_error(&a, &[], &b, &[], 2, 3, 2);
+            for i in 0..2 {
+                for j in 0..2 {
+                    let k = i * 2 + j;
+                    prop_assert!(p[k].is_finite() && !e[k].is_nan() && e[k] >= 0.0, "{} ± {}", p[k], e[k]);
+                    if e[k] < f64::INFINITY {
+                        let mut value = exact(0.0);
+                        for m in 0..3 {
+                            value += product(a[i * 3 + m], b[m * 2 + j]);
+                        }
+                        let d = exact(p[k]) - value;
+                        prop_assert!(d <= exact(e[k]) && -d <= exact(e[k]), "{} ± {}", p[k], e[k]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Issue 12's minimal case at the kernel: x ↦ 0.9 x over [−1e308, 1e308] (the width
+    /// overflows) stays finite and sound; an unbounded input reaches only the rows that use it.
+    #[test]
+    fn overflowing_widths_give_finite_or_infinite_bounds_never_nan() {
+        let mut map = SoundAffine::new(1, 1, &[0.9], &[0.0]);
+        let (mut lo, mut hi) = ([0.0], [0.0]);
+        map.apply(&[-1e308], &[1e308], &mut lo, &mut hi);
+        assert!(lo[0] <= -0.9e308 && lo[0] > -0.90001e308 && hi[0] >= 0.9e308 && hi[0] < 0.90001e308, "{lo:?} {hi:?}");
+        map.apply_with_offset(&[-1e308], &[1e308], Some((&[-0.01], &[0.01])), &mut lo, &mut hi);
+        assert!(lo[0].is_finite() && hi[0].is_finite() && lo[0] <= -0.9e308 && hi[0] >= 0.9e308);
+        // dense rows: x1 unbounded above enters row 0 only, with a positive weight
+        let mut dense = SoundAffine::new(2, 2, &[1.0, 2.0, 3.0, 0.0], &[0.0, 0.0]);
+        let (mut lo, mut hi) = ([0.0; 2], [0.0; 2]);
+        dense.apply(&[-1.0, 0.0], &[1.0, f64::INFINITY], &mut lo, &mut hi);
+        assert!(lo[0] <= -1.0 && lo[0] > -1.001 && hi[0] == f64::INFINITY, "{lo:?} {hi:?}");
+        assert!(lo[1] <= -3.0 && lo[1] > -3.001 && hi[1] >= 3.0 && hi[1] < 3.001, "{lo:?} {hi:?}");
+        // a negative weight turns an upper infinity into a lower one
+        let mut neg = SoundAffine::new(1, 2, &[-1.0, 0.5], &[0.0]);
+        neg.apply(&[0.0, 0.0], &[f64::INFINITY, 1.0], &mut lo[..1], &mut hi[..1]);
+        assert!(lo[0] == f64::NEG_INFINITY && hi[0] >= 0.5 && hi[0] < 0.501, "{lo:?} {hi:?}");
+        // a selection adds without NaN; an overflowing sum steps to the largest finite value
+        let mut select = SoundAffine::new(1, 1, &[1.0], &[0.0]);
+        select.apply_with_offset(&[f64::MAX], &[f64::INFINITY], Some((&[f64::MAX], &[f64::MAX])), &mut lo[..1], &mut hi[..1]);
+        assert!(lo[0] == f64::MAX && hi[0] == f64::INFINITY);
+        // an overflowing folded product: finite value, unbounded error
+        let (p, e) = product_with_error(&[1e300], &[], &[1e300], &[], 1, 1, 1);
+        assert!(p[0] == f64::MAX && e[0] == f64::INFINITY);
+        assert_eq!(widen_down(f64::NAN, 0.0), f64::NEG_INFINITY);
+        assert_eq!(widen_up(f64::NAN, 0.0), f64::INFINITY);
+        assert_eq!(widen_down(f64::INFINITY, 1.0), f64::NEG_INFINITY);
+        assert!(widen_up(f64::MIN, 0.0) > f64::MIN && widen_down(f64::MAX, 0.0) < f64::MAX);
     }
 
     #[test]

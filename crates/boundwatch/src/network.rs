@@ -2,6 +2,12 @@
 //!
 //! Every hidden activation is monotone non-decreasing, which is what makes interval bound
 //! propagation ([`crate::bounds`]) sound.
+//!
+//! tanh and the sigmoid are evaluated through `libm` (one pure-Rust implementation on every
+//! target, so the error allowances below hold everywhere, not only where the platform's libm
+//! happens to be accurate); the allowances are tested against a correctly rounded
+//! high-precision reference. Bounds of an interval with infinite ends are exact limits
+//! (φ(±∞)), never NaN.
 
 use crate::error::{check_finite, Error, Result};
 use serde::{Deserialize, Serialize};
@@ -70,8 +76,8 @@ impl Activation {
         match *self {
             Activation::Linear => x,
             Activation::Relu => x.max(0.0),
-            Activation::Tanh => x.tanh(),
-            Activation::Sigmoid => 1.0 / (1.0 + (-x).exp()),
+            Activation::Tanh => libm::tanh(x),
+            Activation::Sigmoid => sigmoid(x),
             Activation::LeakyRelu { slope } => {
                 if x >= 0.0 {
                     x
@@ -83,7 +89,8 @@ impl Activation {
         }
     }
 
-    /// A number ≤ φ(x) for the exact φ (libm's tanh/exp carry a few ulps of error).
+    /// A number ≤ φ(x) for the exact φ: the computed tanh is within 6e-15 of the exact value,
+    /// the computed sigmoid within 16 ε·φ + 1e-300.
     #[inline]
     pub fn eval_down(&self, x: f64) -> f64 {
         match *self {
@@ -110,9 +117,11 @@ impl Activation {
     /// For a narrow interval (a measured input gives width ~1e-15) tanh and sigmoid are
     /// evaluated once, at the midpoint, and widened by their Lipschitz constant times the
     /// width: sound because φ is monotone and σ-Lipschitz, and as tight as two evaluations.
+    /// Needs lo ≤ hi, no NaN, lo < +∞ and hi > −∞ (an interval with an infinite side is never
+    /// narrow); then the result is NaN-free.
     #[inline]
     pub fn bounds(&self, lo: f64, hi: f64) -> (f64, f64) {
-        let narrow = hi - lo <= 1e-9 * (1.0 + lo.abs());
+        let narrow = lo > f64::NEG_INFINITY && hi - lo <= 1e-9 * (1.0 + lo.abs());
         match *self {
             Activation::Tanh if narrow => {
                 let t = fast_tanh(lo + 0.5 * (hi - lo));
@@ -136,11 +145,6 @@ impl Activation {
             Activation::Linear => {
                 out_lo[..n].copy_from_slice(&lo[..n]);
                 out_hi[..n].copy_from_slice(&hi[..n]);
-            }
-            Activation::Tanh => {
-                for i in 0..n {
-                    (out_lo[i], out_hi[i]) = Activation::Tanh.bounds(lo[i], hi[i]);
-                }
             }
             act => {
                 for i in 0..n {
@@ -222,7 +226,13 @@ impl Activation {
     }
 }
 
-/// tanh x = sign(x) (1 − 2 / (e^{2|x|} + 1)): one `exp` instead of libm's slower `tanh`.
+/// 1 / (1 + e^{−x}) with `libm::exp`; 0 at −∞ and 1 at +∞.
+#[inline]
+fn sigmoid(x: f64) -> f64 {
+    1.0 / (1.0 + libm::exp(-x))
+}
+
+/// tanh x = sign(x) (1 − 2 / (e^{2|x|} + 1)): one `libm::exp` instead of the slower `tanh`.
 ///
 /// Error analysis: with e = e^{2|x|}(1 + δ), |δ| ≤ 2.3e-16 (libm's exp is within 1 ulp), the
 /// exact 1 − 2/(e + 1) moves by at most |δ|/2; the rounding of e + 1, of 2/d (d ≥ 2, so q ≤ 1)
@@ -231,7 +241,7 @@ impl Activation {
 #[inline]
 pub fn fast_tanh(x: f64) -> f64 {
     let a = x.abs();
-    let r = if a > 20.0 { 1.0 } else { 1.0 - 2.0 / ((2.0 * a).exp() + 1.0) };
+    let r = if a > 20.0 { 1.0 } else { 1.0 - 2.0 / (libm::exp(2.0 * a) + 1.0) };
     if x.is_sign_negative() {
         -r
     } else {
@@ -380,11 +390,128 @@ impl Network {
 mod tests {
     use super::*;
 
+    use dashu_float::FBig;
+    use proptest::prelude::*;
+
+    /// Working precision of the reference (bits); each dashu operation is correctly rounded.
+    const PRECISION: usize = 256;
+    /// Beyond this magnitude the reference uses monotonicity: φ(x) lies between φ(±LIMIT) and
+    /// the limit φ(±∞).
+    const LIMIT: f64 = 1e4;
+
+    fn big(x: f64) -> FBig {
+        FBig::try_from(x).expect("finite").with_precision(PRECISION).value()
+    }
+
+    /// A rigorous enclosure [lo, hi] of the exact φ(x) for tanh or the sigmoid: the value at
+    /// 256 bits widened by 2⁻²⁴⁰ relative (a few roundings of 2⁻²⁵⁶ each).
+    fn reference(act: Activation, x: f64) -> (FBig, FBig) {
+        let value = |x: f64| -> FBig {
+            match act {
+                Activation::Tanh => big(x).tanh(),
+                Activation::Sigmoid => big(1.0) / (big(1.0) + big(-x).exp()),
+                _ => unreachable!("only tanh and sigmoid have a reference"),
+            }
+        };
+        let widen = |v: FBig| {
+            let magnitude = if v < big(0.0) { -v.clone() } else { v.clone() };
+            let slack = magnitude * big(2f64.powi(-240));
+            (v.clone() - slack.clone(), v + slack)
+        };
+        let (bottom, top) = match act {
+            Activation::Tanh => (-1.0, 1.0),
+            _ => (0.0, 1.0),
+        };
+        if x > LIMIT {
+            (widen(value(LIMIT)).0, big(top))
+        } else if x < -LIMIT {
+            (big(bottom), widen(value(-LIMIT)).1)
+        } else {
+            widen(value(x))
+        }
+    }
+
+    /// a ≤ b exactly, for a possibly infinite f64 a and a reference b.
+    fn below(a: f64, b: &FBig) -> bool {
+        a == f64::NEG_INFINITY || (a.is_finite() && big(a) <= *b)
+    }
+
+    fn above(a: f64, b: &FBig) -> bool {
+        a == f64::INFINITY || (a.is_finite() && big(a) >= *b)
+    }
+
+    /// eval_down ≤ φ(x) ≤ eval_up, the point evaluation within its returned bound, and
+    /// fast_tanh within the 6e-16 of its error analysis, all against the reference.
+    fn check_point(x: f64) {
+        for act in [Activation::Tanh, Activation::Sigmoid] {
+            let (lo, hi) = reference(act, x);
+            assert!(below(act.eval_down(x), &lo), "{act:?}: eval_down({x:e}) = {:e}", act.eval_down(x));
+            assert!(above(act.eval_up(x), &hi), "{act:?}: eval_up({x:e}) = {:e}", act.eval_up(x));
+            let mut out = [0.0];
+            let bound = act.point_slice(&[x], 0.0, &mut out);
+            assert!(below(out[0] - bound, &lo) && above(out[0] + bound, &hi), "{act:?}: point({x:e})");
+        }
+        if x.abs() <= LIMIT {
+            let (lo, hi) = reference(Activation::Tanh, x);
+            let t = big(fast_tanh(x));
+            let e = big(6e-16);
+            assert!(t.clone() - lo <= e && hi - t <= e, "fast_tanh({x:e}) = {:e}", fast_tanh(x));
+        }
+    }
+
+    /// bounds(lo, hi) encloses φ(lo) and φ(hi) (so φ of the interval, φ being monotone).
+    fn check_interval(a: f64, b: f64) {
+        for act in [Activation::Tanh, Activation::Sigmoid] {
+            let (lo, hi) = act.bounds(a, b);
+            assert!(below(lo, &reference(act, a).0), "{act:?} on [{a:e}, {b:e}]: lower {lo:e}");
+            assert!(above(hi, &reference(act, b).1), "{act:?} on [{a:e}, {b:e}]: upper {hi:e}");
+        }
+    }
+
+    /// Edge inputs: zeros, subnormals, powers of two, where exp overflows or underflows, the
+    /// switch of fast_tanh at 20, and the largest values.
+    fn edge_inputs() -> Vec<f64> {
+        let mut xs = vec![0.0, -0.0, f64::from_bits(1), f64::MIN_POSITIVE, 20.0, 20.0f64.next_up(), 19.999];
+        xs.extend([354.0, 355.0, 709.0, 709.8, 710.0, 744.0, 746.0, 1e4, 1e5, 1e300, f64::MAX]);
+        for k in -1074..=10 {
+            xs.push(2f64.powi(k));
+            xs.push(2f64.powi(k).next_down());
+        }
+        let negatives: Vec<f64> = xs.iter().map(|x| -x).collect();
+        xs.extend(negatives);
+        xs
+    }
+
     #[test]
-    fn activations_are_bracketed() {
+    fn activation_allowances_hold_against_a_high_precision_reference() {
+        for x in edge_inputs() {
+            check_point(x);
+        }
+        let mut x = -40.0;
+        while x < 40.0 {
+            for v in [x, x * 1e-3, x * 1e-9] {
+                check_point(v);
+            }
+            x += 0.0137;
+        }
+        let mut x = -800.0;
+        while x < 800.0 {
+            check_point(x);
+            for width in [0.0, 1e-15, 1e-10, 1e-3, 0.5] {
+                check_interval(x, x + width);
+            }
+            x += 1.37;
+        }
+        for x in [-1e-300, 0.0, 0.3, -7.5, 25.0] {
+            for width in [0.0, 1e-15, 1e-10, 1e-3, 0.5, 30.0] {
+                check_interval(x, x + width);
+            }
+        }
+    }
+
+    #[test]
+    fn piecewise_linear_activations_are_exact_or_rounded_outward() {
         let acts = [
-            Activation::Tanh,
-            Activation::Sigmoid,
             Activation::Relu,
             Activation::LeakyRelu { slope: 0.1 },
             Activation::Clip { lower: -1.0, upper: 2.0 },
@@ -393,35 +520,56 @@ mod tests {
         for a in acts {
             for k in -200..=200 {
                 let x = k as f64 * 0.037;
-                assert!(a.eval_down(x) <= a.eval(x) && a.eval(x) <= a.eval_up(x), "{a:?} at {x}");
-                for width in [0.0, 1e-15, 1e-10, 1e-3, 0.5] {
-                    let (lo, hi) = a.bounds(x, x + width);
-                    for s in 0..=10 {
-                        let z = x + width * s as f64 / 10.0;
-                        let exact = match a {
-                            Activation::Tanh => z.tanh(),
-                            _ => a.eval(z),
-                        };
-                        assert!(lo <= exact && exact <= hi, "{a:?} on [{x}, {}] at {z}", x + width);
-                    }
-                }
+                let exact = match a {
+                    Activation::LeakyRelu { slope } if x < 0.0 => big(slope) * big(x),
+                    _ => big(a.eval(x)),
+                };
+                assert!(below(a.eval_down(x), &exact) && above(a.eval_up(x), &exact), "{a:?} at {x}");
             }
         }
     }
 
     #[test]
-    fn fast_tanh_is_within_its_allowance() {
-        let mut x = -40.0;
-        while x < 40.0 {
-            for v in [x, x * 1e-3, x * 1e-9] {
-                let (d, e) = ((fast_tanh(v) - v.tanh()).abs(), 1e-15);
-                assert!(d <= e, "tanh({v}): {} vs {}", fast_tanh(v), v.tanh());
-                assert!(Activation::Tanh.eval_down(v) <= v.tanh() && v.tanh() <= Activation::Tanh.eval_up(v));
+    fn infinite_ends_give_the_limits_and_never_nan() {
+        let acts = [
+            Activation::Tanh,
+            Activation::Sigmoid,
+            Activation::Relu,
+            Activation::LeakyRelu { slope: 0.1 },
+            Activation::Clip { lower: -1.0, upper: 2.0 },
+            Activation::Linear,
+        ];
+        let (inf, max) = (f64::INFINITY, f64::MAX);
+        for a in acts {
+            let range = a.range();
+            for (lo, hi) in [(-inf, inf), (-inf, 0.0), (0.0, inf), (-max, max), (-inf, -max), (max, inf)] {
+                let (l, h) = a.bounds(lo, hi);
+                assert!(!l.is_nan() && !h.is_nan() && l <= h, "{a:?} on [{lo}, {hi}]: [{l}, {h}]");
+                assert!(l >= range.0 - 1e-14 && h <= range.1 + 1e-14, "{a:?}: [{l}, {h}] outside its range");
             }
-            x += 0.000731;
+            let (l, h) = a.bounds(-inf, inf);
+            assert!(l <= range.0 && h >= range.1, "{a:?}: the whole line maps onto [{l}, {h}]");
+            let mut out = [0.0; 2];
+            let bound = a.point_slice(&[inf, -inf], 0.0, &mut out);
+            assert!(!bound.is_nan(), "{a:?}: point bound {bound}");
         }
-        assert_eq!(fast_tanh(f64::INFINITY), 1.0);
-        assert_eq!(fast_tanh(-800.0), -1.0);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+        #[test]
+        fn allowances_hold_for_any_input(bits in any::<u64>()) {
+            let x = f64::from_bits(bits);
+            if x.is_finite() {
+                check_point(x);
+            }
+        }
+
+        #[test]
+        fn allowances_hold_in_the_curved_range(x in -30.0f64..30.0, width in 0.0f64..1e-6) {
+            check_point(x);
+            check_interval(x, x + width);
+        }
     }
 
     #[test]
