@@ -413,14 +413,16 @@ mod tests {
                 _ => unreachable!("only tanh and sigmoid have a reference"),
             }
         };
-        let widen = |v: FBig| {
-            let magnitude = if v < big(0.0) { -v.clone() } else { v.clone() };
-            let slack = magnitude * big(2f64.powi(-240));
-            (v.clone() - slack.clone(), v + slack)
-        };
         let (bottom, top) = match act {
             Activation::Tanh => (-1.0, 1.0),
             _ => (0.0, 1.0),
+        };
+        // (φ lies strictly inside its range, which caps the widening)
+        let widen = |v: FBig| {
+            let magnitude = if v < big(0.0) { -v.clone() } else { v.clone() };
+            let slack = magnitude * big(2f64.powi(-240));
+            let (lo, hi) = (v.clone() - slack.clone(), v + slack);
+            (if lo < big(bottom) { big(bottom) } else { lo }, if hi > big(top) { big(top) } else { hi })
         };
         if x > LIMIT {
             (widen(value(LIMIT)).0, big(top))

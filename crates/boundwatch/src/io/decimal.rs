@@ -37,12 +37,13 @@ pub const MAX_LEN: usize = 32;
 const EXACT_INTEGER: f64 = 9_007_199_254_740_992.0; // 2^53
 
 /// Whether `v` is written as a number (false: it is written as [`UNBOUNDED`]) when rounded in
-/// `direction`: finite, and not ±MAX on its outer side.
+/// `direction`: finite, and not ±MAX on its outer side. A record's "unbounded" flag is the
+/// negation of this over its bounds.
 #[inline]
 pub fn is_bounded(v: f64, direction: Direction) -> bool {
     match direction {
-        Direction::Down => v > f64::MIN,
-        Direction::Up => v < f64::MAX,
+        Direction::Down => v > f64::MIN && v < f64::INFINITY,
+        Direction::Up => v < f64::MAX && v > f64::NEG_INFINITY,
     }
 }
 
@@ -77,12 +78,12 @@ pub fn write_bound(text: &mut [u8; MAX_LEN], v: f64, direction: Direction) -> us
     }
     // (NaN fails both tests below and is written as unbounded)
     let neighbour = match direction {
-        Direction::Down if v > f64::MIN && v < f64::INFINITY => v.next_down(),
-        Direction::Up if v < f64::MAX && v > f64::NEG_INFINITY => v.next_up(),
-        _ => {
+        _ if !is_bounded(v, direction) => {
             text[..UNBOUNDED.len()].copy_from_slice(UNBOUNDED);
             return UNBOUNDED.len();
         }
+        Direction::Down => v.next_down(),
+        Direction::Up => v.next_up(),
     };
     let mut shortest = zmij::Buffer::new();
     let shortest = shortest.format_finite(neighbour).as_bytes();
@@ -220,7 +221,7 @@ mod tests {
         assert_eq!(text(0.1, Direction::Down), "0.09999999999999999");
         assert_eq!(text(0.1, Direction::Up), "0.10000000000000002");
         assert_eq!(text(-1234.5, Direction::Up), "-1234.4999999999998");
-        assert_eq!(text(1e300, Direction::Up), "1.0000000000000002e300");
+        assert_eq!(text(1e300, Direction::Up), "1.0000000000000002e+300");
     }
 
     #[test]
@@ -228,8 +229,8 @@ mod tests {
         // ±MAX rounded outward has no finite safe neighbour
         assert_eq!(text(f64::MAX, Direction::Up), "null");
         assert_eq!(text(f64::MIN, Direction::Down), "null");
-        assert_eq!(text(f64::MAX, Direction::Down), "1.7976931348623155e308");
-        assert_eq!(text(f64::MIN, Direction::Up), "-1.7976931348623155e308");
+        assert_eq!(text(f64::MAX, Direction::Down), "1.7976931348623155e+308");
+        assert_eq!(text(f64::MIN, Direction::Up), "-1.7976931348623155e+308");
         assert_eq!(text(f64::INFINITY, Direction::Up), "null");
         assert_eq!(text(f64::NEG_INFINITY, Direction::Down), "null");
         // no information: written as unbounded
