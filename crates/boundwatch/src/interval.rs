@@ -627,7 +627,11 @@ mod tests {
         prop_oneof![
             -10.0f64..10.0,
             (0.5f64..1.0, any::<bool>()).prop_map(|(u, neg)| if neg { -u * f64::MAX } else { u * f64::MAX }),
-            (1u64..(1 << 52), any::<bool>()).prop_map(|(m, neg)| if neg { -f64::from_bits(m) } else { f64::from_bits(m) }),
+            (1u64..(1 << 52), any::<bool>()).prop_map(|(m, neg)| if neg {
+                -f64::from_bits(m)
+            } else {
+                f64::from_bits(m)
+            }),
             Just(0.0),
             Just(f64::MAX),
             Just(f64::MIN),
@@ -771,7 +775,13 @@ mod tests {
         assert!(lo[0] == f64::NEG_INFINITY && hi[0] >= 0.5 && hi[0] < 0.501, "{lo:?} {hi:?}");
         // a selection adds without NaN; an overflowing sum steps to the largest finite value
         let mut select = SoundAffine::new(1, 1, &[1.0], &[0.0]);
-        select.apply_with_offset(&[f64::MAX], &[f64::INFINITY], Some((&[f64::MAX], &[f64::MAX])), &mut lo[..1], &mut hi[..1]);
+        select.apply_with_offset(
+            &[f64::MAX],
+            &[f64::INFINITY],
+            Some((&[f64::MAX], &[f64::MAX])),
+            &mut lo[..1],
+            &mut hi[..1],
+        );
         assert!(lo[0] == f64::MAX && hi[0] == f64::INFINITY);
         // an overflowing folded product: finite value, unbounded error
         let (p, e) = product_with_error(&[1e300], &[], &[1e300], &[], 1, 1, 1);
