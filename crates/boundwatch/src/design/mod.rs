@@ -43,7 +43,8 @@ pub struct Gain {
     pub l_neg: DMatrix<f64>,
     /// Ao = A − L C as computed in f64.
     pub ao: DMatrix<f64>,
-    /// Elementwise bound on |Ao − (A − L C)_exact|.
+    /// Elementwise bound on |Ao − (A − L C)_exact| for every A within the model's radius
+    /// `a_error` (the rounding of A − L C plus that radius).
     pub ao_error: DMatrix<f64>,
     /// Smallest entry of Ao.
     pub min_ao: f64,
@@ -80,7 +81,9 @@ impl Gain {
             for j in 0..n {
                 let v = model.a[(i, j)] - lc[i * n + j];
                 ao[(i, j)] = v;
-                ao_error[(i, j)] = crate::interval::widen_up(lc_err[i * n + j] + v.abs() * f64::EPSILON, 0.0);
+                // the rounding of A − L C, plus the model's own error radius of A
+                let rounding = crate::interval::widen_up(lc_err[i * n + j] + v.abs() * f64::EPSILON, 0.0);
+                ao_error[(i, j)] = crate::interval::widen_up(rounding + model.a_error[(i, j)], 0.0);
             }
         }
         let scale = model.a.amax().max(1.0);

@@ -108,3 +108,28 @@ pub fn to_json(network: &Network) -> String {
     };
     serde_json::to_string_pretty(&doc).unwrap_or_default()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seventeen_digit_weights_are_read_to_the_nearest_f64() {
+        // each of these is read one ulp off by serde_json's default (fast, inexact) float
+        // parser; the workspace asks for its `float_roundtrip` feature
+        for text in ["0.76407620303134488", "0.37334821103137157", "0.22780213362657402e-2", "0.20262160341149186e-3"] {
+            let json = format!(
+                r#"{{"layers": [{{"weights": [[{text}, -{text}]], "bias": [{text}], "activation": "linear"}}]}}"#
+            );
+            let net = parse_json_network(&json, "w.json").unwrap();
+            let nearest: f64 = text.parse().unwrap();
+            let layer = &net.layers()[0];
+            assert_eq!(layer.weights[0].to_bits(), nearest.to_bits(), "{text}");
+            assert_eq!(layer.weights[1].to_bits(), (-nearest).to_bits(), "-{text}");
+            assert_eq!(layer.bias[0].to_bits(), nearest.to_bits(), "{text}");
+            // and it survives the writer
+            let back = parse_json_network(&to_json(&net), "back.json").unwrap();
+            assert_eq!(back.layers()[0].weights[0].to_bits(), nearest.to_bits());
+        }
+    }
+}

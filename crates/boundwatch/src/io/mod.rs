@@ -191,7 +191,7 @@ impl SystemFile {
 
         // plant
         let c = rows("plant.c", &raw.plant.c)?;
-        let (a, b_from_plant, e, ts) = match (&raw.plant.a, &raw.plant.continuous) {
+        let (a, b_from_plant, e, ts, zoh_error) = match (&raw.plant.a, &raw.plant.continuous) {
             (Some(_), Some(_)) => {
                 return Err(Error::invalid(at("plant"), "give either a (discrete) or [plant.continuous], not both"))
             }
@@ -204,7 +204,7 @@ impl SystemFile {
                     Some(e) => rows("plant.e", e)?,
                     None => DMatrix::zeros(a.nrows(), 0),
                 };
-                (a, None, e, raw.plant.ts.unwrap_or(1.0))
+                (a, None, e, raw.plant.ts.unwrap_or(1.0), None)
             }
             (None, Some(cont)) => {
                 let ts = raw
@@ -231,10 +231,16 @@ impl SystemFile {
                     both.view_mut((0, 0), (bc.nrows(), bc.ncols())).copy_from(&bc);
                     both.view_mut((0, bc.ncols()), (ec.nrows(), ec.ncols())).copy_from(&ec);
                 }
-                let (a, bd) = zoh(&ac, &both, ts).map_err(wrap)?;
+                let sampled = zoh(&ac, &both, ts).map_err(wrap)?;
+                let (bd, bd_error) = (&sampled.b, &sampled.b_error);
                 let b = bd.columns(0, bc.ncols()).into_owned();
                 let e = bd.columns(bc.ncols(), ec.ncols()).into_owned();
-                (a, Some(b), e, ts)
+                let errors = (
+                    sampled.a_error.clone(),
+                    bd_error.columns(0, bc.ncols()).into_owned(),
+                    bd_error.columns(bc.ncols(), ec.ncols()).into_owned(),
+                );
+                (sampled.a, Some(b), e, ts, Some(errors))
             }
         };
         let n = a.nrows();
@@ -306,7 +312,10 @@ impl SystemFile {
             v: BoxBounds { lower: rb.v.lower.clone(), upper: rb.v.upper.clone() },
             d: to_box(&rb.d, e.ncols()),
         };
-        let model = Model::new(a, c, e, ts, coupling, bounds).map_err(wrap)?;
+        let mut model = Model::new(a, c, e, ts, coupling, bounds).map_err(wrap)?;
+        if let Some((a_error, b_error, e_error)) = zoh_error {
+            model = model.with_matrix_errors(a_error, b_error, e_error).map_err(wrap)?;
+        }
 
         // design
         let design = match &raw.design {

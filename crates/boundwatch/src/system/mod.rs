@@ -3,9 +3,24 @@
 //! z[t] = H_y y[t] + H_u u[t] + h₀ is what the network reads; an optional clip saturates the
 //! network's output before the output matrix B. A [`Model`] is validated once and then
 //! immutable; everything downstream relies on its invariants (finite entries, matching sizes,
-//! lower ≤ upper for every bound, (A, C) observable).
+//! lower ≤ upper for every bound, non-negative finite matrix error radii).
+//!
+//! The matrices may be known only up to an elementwise radius (a plant given in continuous
+//! time is sampled by [`zoh`], whose exponential carries a rigorous error bound): the exact A
+//! lies in [Â − ΔA, Â + ΔA] (`a`, `a_error`), and likewise B and E. Everything downstream is
+//! sound for every matrix in those boxes: ΔA is carried as a weight error of the interval
+//! kernel (in Ao = A − L C and in the open-loop prediction), and ΔB·|f|, ΔE·|d| are added to
+//! the disturbance box w (f is bounded a priori by the network's output clip or by its last
+//! bounded activation; d by its box). (A, C) need not be observable: a fixed gain's soundness
+//! does not depend on it, and a design decides detectability by succeeding or failing.
 
+pub mod discretise;
+
+pub use discretise::{zoh, Zoh};
+
+use crate::bounds::{compute_bounds, BoundMethod};
 use crate::error::{check_box, check_finite, Error, Result};
+use crate::interval::widen_up;
 use crate::network::Network;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -83,12 +98,22 @@ pub struct Bounds {
 }
 
 /// A validated discrete-time plant with its network and bounds.
+///
+/// Invariant: the true plant's matrices lie within the stored error radii of `a`,
+/// `coupling.output_matrix` and `e` (zero radii: given exactly).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
+    /// Â (n × n); the exact A satisfies |A − Â| ≤ `a_error`.
     pub a: DMatrix<f64>,
+    /// ΔA ≥ 0 (n × n): elementwise error radius of `a` (zero for a discrete plant as given).
+    pub a_error: DMatrix<f64>,
     pub c: DMatrix<f64>,
     /// E (n × q): exogenous disturbance input (q = 0 when absent).
     pub e: DMatrix<f64>,
+    /// ΔE ≥ 0 (n × q): elementwise error radius of `e`.
+    pub e_error: DMatrix<f64>,
+    /// ΔB ≥ 0 (n × network outputs): elementwise error radius of `coupling.output_matrix`.
+    pub output_matrix_error: DMatrix<f64>,
     /// Sampling time in seconds (1 when the model was given in discrete time without one).
     pub ts: f64,
     pub coupling: Coupling,
@@ -179,14 +204,84 @@ impl Model {
         check_box("bounds.w", &b.w.lower, &b.w.upper, n)?;
         check_box("bounds.v", &b.v.lower, &b.v.upper, p)?;
         check_box("bounds.d", &b.d.lower, &b.d.upper, e.ncols())?;
-        let rank = observability_rank(&a, &c);
-        if rank < n {
+        let (q, outs) = (e.ncols(), coupling.network.outputs());
+        Ok(Model {
+            a_error: DMatrix::zeros(n, n),
+            e_error: DMatrix::zeros(n, q),
+            output_matrix_error: DMatrix::zeros(n, outs),
+            a,
+            c,
+            e,
+            ts,
+            coupling,
+            bounds,
+        })
+    }
+
+    /// The model with its matrices known only to within elementwise radii (for example from
+    /// [`zoh`]): the exact A, B (`coupling.output_matrix`) and E satisfy |A − Â| ≤ `a_error`,
+    /// |B − B̂| ≤ `b_error`, |E − Ê| ≤ `e_error`.
+    ///
+    /// Errors: a radius of the wrong shape, negative or not finite; ΔB ≠ 0 while the network's
+    /// output has no a-priori bound (no output clip and no bounded activation after which the
+    /// network is affine), because ΔB·|f| must be bounded for every f: give `network.clip`.
+    pub fn with_matrix_errors(
+        mut self,
+        a_error: DMatrix<f64>,
+        b_error: DMatrix<f64>,
+        e_error: DMatrix<f64>,
+    ) -> Result<Self> {
+        for (at, radius, shape) in [
+            ("plant.a", &a_error, self.a.shape()),
+            ("network.output_matrix", &b_error, self.coupling.output_matrix.shape()),
+            ("plant.e", &e_error, self.e.shape()),
+        ] {
+            if radius.shape() != shape {
+                return Err(Error::invalid(
+                    at,
+                    format!("error radius must be {}×{}, got {}×{}", shape.0, shape.1, radius.nrows(), radius.ncols()),
+                ));
+            }
+            if let Some(v) = radius.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+                return Err(Error::invalid(at, format!("error radius must be finite and ≥ 0, got {v}")));
+            }
+        }
+        self.a_error = a_error;
+        self.output_matrix_error = b_error;
+        self.e_error = e_error;
+        if self.output_matrix_error.iter().any(|v| *v != 0.0) && self.network_output_bound().is_none() {
             return Err(Error::invalid(
-                "plant",
-                format!("(A, C) is not observable: the observability matrix has rank {rank} < n = {n}"),
+                "network.output_matrix",
+                "is known only to within a rounding radius (the sampled plant.continuous.b), which needs an a-priori bound \
+                 on the network's output (for example actuator limits): give network.clip",
             ));
         }
-        Ok(Model { a, c, e, ts, coupling, bounds })
+        Ok(self)
+    }
+
+    /// An a-priori bound g with |clip(f(z))_j| ≤ g_j for every input z, when one exists: from
+    /// the output clip, or else from the last layer with a bounded activation range (tanh,
+    /// sigmoid, clip), propagated soundly through the affine layers after it.
+    pub fn network_output_bound(&self) -> Option<Vec<f64>> {
+        let outs = self.coupling.network.outputs();
+        if let Some((lo, hi)) = self.coupling.output_clip {
+            return Some(vec![lo.abs().max(hi.abs()); outs]);
+        }
+        let layers = self.coupling.network.layers();
+        let k = layers.iter().rposition(|l| {
+            let (lo, hi) = l.activation.range();
+            lo.is_finite() && hi.is_finite()
+        })?;
+        let (lo, hi) = layers[k].activation.range();
+        let width = layers[k].outputs;
+        let (lower, upper) = if k + 1 == layers.len() {
+            (vec![lo; width], vec![hi; width])
+        } else {
+            let rest = Network::new(layers[k + 1..].to_vec()).ok()?;
+            compute_bounds(&rest, &vec![lo; width], &vec![hi; width], BoundMethod::Ibp).ok()?
+        };
+        let bound: Vec<f64> = lower.iter().zip(&upper).map(|(l, u)| l.abs().max(u.abs())).collect();
+        bound.iter().all(|v| v.is_finite()).then_some(bound)
     }
 
     /// State dimension n.
@@ -204,11 +299,32 @@ impl Model {
         self.coupling.input_from_u.ncols()
     }
 
-    /// The total disturbance box: w + E d, computed soundly.
+    /// The total disturbance box: w + E d plus the matrix errors ΔB·|f| + ΔE·|d| (f bounded by
+    /// [`Model::network_output_bound`], d by its box), computed soundly: for every w, d in their
+    /// boxes, every network output and every B, E within their radii,
+    /// (B − B̂) clip(f) + E d + w lies in the returned box.
     pub fn disturbance_box(&self) -> BoxBounds {
         let n = self.n();
         let q = self.e.ncols();
         let mut w = self.bounds.w.clone();
+        let d_size: Vec<f64> =
+            self.bounds.d.lower.iter().zip(&self.bounds.d.upper).map(|(l, u)| l.abs().max(u.abs())).collect();
+        let f_size = self.network_output_bound();
+        for i in 0..n {
+            let mut slack = 0.0f64;
+            for (j, size) in d_size.iter().enumerate() {
+                slack = widen_up(slack + widen_up(self.e_error[(i, j)] * size, 0.0), 0.0);
+            }
+            if let Some(g) = &f_size {
+                for (j, size) in g.iter().enumerate() {
+                    slack = widen_up(slack + widen_up(self.output_matrix_error[(i, j)] * size, 0.0), 0.0);
+                }
+            }
+            if slack > 0.0 {
+                w.lower[i] = (w.lower[i] - slack).next_down();
+                w.upper[i] = (w.upper[i] + slack).next_up();
+            }
+        }
         if q > 0 {
             let mut map = crate::interval::SoundAffine::new(n, q, &row_major(&self.e), &vec![0.0; n]);
             let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
@@ -297,45 +413,53 @@ impl Model {
     }
 }
 
-/// Zero-order-hold discretisation of ẋ = A_c x + B_c u: returns (A, B) = (e^{A_c Ts}, ∫₀^Ts e^{A_c s} ds B_c).
-pub fn zoh(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
-    let n = ac.nrows();
-    if ac.ncols() != n || n == 0 {
-        return Err(Error::invalid("plant.continuous.a", "must be square and non-empty"));
-    }
-    if bc.nrows() != n {
-        return Err(Error::invalid("plant.continuous.b", format!("must have {n} rows, got {}", bc.nrows())));
-    }
-    if !(ts.is_finite() && ts > 0.0) {
-        return Err(Error::invalid("plant.ts", format!("must be finite and > 0, got {ts}")));
-    }
-    check_matrix("plant.continuous.a", ac)?;
-    check_matrix("plant.continuous.b", bc)?;
-    let m = bc.ncols();
-    let mut aug = DMatrix::zeros(n + m, n + m);
-    aug.view_mut((0, 0), (n, n)).copy_from(&(ac * ts));
-    aug.view_mut((0, n), (n, m)).copy_from(&(bc * ts));
-    let ex = aug.exp();
-    if ex.iter().any(|v| !v.is_finite()) {
-        return Err(Error::invalid("plant.continuous", "the matrix exponential overflowed; check A_c and ts"));
-    }
-    Ok((ex.view((0, 0), (n, n)).into_owned(), ex.view((0, n), (n, m)).into_owned()))
-}
-
-/// Rank of [C; CA; …; CA^{n−1}] (numerical, by SVD with a relative tolerance).
+/// Numerical rank of the observability matrix [C; CA; …; CA^{n−1}], decided scale-aware.
+///
+/// Rank is invariant under non-singular row and column scaling, so the matrix is first
+/// equilibrated (each block CA^k normalised as it is built, which also keeps the powers from
+/// overflowing; then rows and columns alternately scaled to unit ∞-norm by powers of two,
+/// which is exact), and only then are singular values below a relative tolerance discarded.
+/// A pair whose badness is only scale (entries from 1e-7 to 1e14) keeps its full rank.
+/// Informational: no model or gain is rejected on it.
 pub fn observability_rank(a: &DMatrix<f64>, c: &DMatrix<f64>) -> usize {
     let n = a.nrows();
     let p = c.nrows();
     let mut obs = DMatrix::zeros(n * p, n);
     let mut block = c.clone();
     for k in 0..n {
+        let size = block.amax();
+        if size > 0.0 && size.is_finite() {
+            block /= power_of_two_at_least(size);
+        }
         obs.view_mut((k * p, 0), (p, n)).copy_from(&block);
         block = &block * a;
+    }
+    if obs.iter().any(|v| !v.is_finite()) {
+        return 0;
+    }
+    for _ in 0..8 {
+        for mut row in obs.row_iter_mut() {
+            let size = row.amax();
+            if size > 0.0 {
+                row /= power_of_two_at_least(size);
+            }
+        }
+        for mut col in obs.column_iter_mut() {
+            let size = col.amax();
+            if size > 0.0 {
+                col /= power_of_two_at_least(size);
+            }
+        }
     }
     let sv = obs.singular_values();
     let max = sv.iter().cloned().fold(0.0, f64::max);
     let tol = max * (n * p) as f64 * f64::EPSILON * 16.0;
     sv.iter().filter(|s| **s > tol).count()
+}
+
+/// The smallest power of two ≥ v (v > 0 finite): dividing by it is exact barring underflow.
+fn power_of_two_at_least(v: f64) -> f64 {
+    2f64.powi((v.log2().ceil() as i32).clamp(-1000, 1023))
 }
 
 /// Checks every entry of a matrix is finite.
@@ -380,12 +504,16 @@ mod tests {
     use super::*;
 
     #[test]
-    fn zoh_of_double_integrator() {
-        let ac = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
-        let bc = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
-        let (a, b) = zoh(&ac, &bc, 0.1).unwrap();
-        assert!((a[(0, 1)] - 0.1).abs() < 1e-14 && (a[(0, 0)] - 1.0).abs() < 1e-14);
-        assert!((b[(0, 0)] - 0.005).abs() < 1e-14 && (b[(1, 0)] - 0.1).abs() < 1e-14);
+    fn badly_scaled_full_rank_pair_keeps_its_rank() {
+        // issue 12 item 5: C = I has rank 3 whatever A is; C A² has entries of 1e14
+        let a = DMatrix::from_row_slice(3, 3, &[0.5, 1e7, 0.0, 0.0, 0.5, 1e7, 0.0, 0.0, 0.5]);
+        assert_eq!(observability_rank(&a, &DMatrix::identity(3, 3)), 3);
+        // one output at the head of the chain: O = [1 0 0; .5 1e7 0; .25 1e7 1e14], triangular
+        let c = DMatrix::from_row_slice(1, 3, &[1.0, 0.0, 0.0]);
+        assert_eq!(observability_rank(&a, &c), 3);
+        // the tail of the chain sees nothing upstream
+        let c = DMatrix::from_row_slice(1, 3, &[0.0, 0.0, 1.0]);
+        assert_eq!(observability_rank(&a, &c), 1);
     }
 
     #[test]
