@@ -118,9 +118,7 @@ fn ref_product(a: &RefMatrix, b: &RefMatrix) -> RefMatrix {
     let (r, m, c) = (a.len(), b.len(), b[0].len());
     (0..r)
         .map(|i| {
-            (0..c)
-                .map(|j| (0..m).fold(Ref::point(BigInt::from(0)), |s, k| s.add(&a[i][k].mul(&b[k][j]))))
-                .collect()
+            (0..c).map(|j| (0..m).fold(Ref::point(BigInt::from(0)), |s, k| s.add(&a[i][k].mul(&b[k][j])))).collect()
         })
         .collect()
 }
@@ -141,11 +139,8 @@ fn reference_exp(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> RefMatrix {
         }
     }
     // ‖M‖∞, rounded up (at scale)
-    let norm: BigInt = big_m
-        .iter()
-        .map(|row| row.iter().map(|x| x.magnitude()).sum::<BigInt>())
-        .max()
-        .unwrap_or_default();
+    let norm: BigInt =
+        big_m.iter().map(|row| row.iter().map(|x| x.magnitude()).sum::<BigInt>()).max().unwrap_or_default();
     let one = BigInt::from(1) << SCALE as usize;
     let mut sum: RefMatrix = (0..size)
         .map(|i| (0..size).map(|j| if i == j { Ref::point(one.clone()) } else { zero.clone() }).collect())
@@ -237,14 +232,26 @@ gain = [[0.0]]
     let v_bound = exact(1e-30);
     for t in 0..4 {
         let y = approx(&x.lo);
-        assert!((exact(y) - &x.lo).magnitude() <= v_bound.magnitude() && (exact(y) - &x.hi).magnitude() <= v_bound.magnitude());
+        assert!(
+            (exact(y) - &x.lo).magnitude() <= v_bound.magnitude()
+                && (exact(y) - &x.hi).magnitude() <= v_bound.magnitude()
+        );
         let step = observer.step(&[y], &[], &[]).unwrap();
         assert!(!step.faults[0], "false fault alarm at t = {t}");
-        assert!(x.lo >= exact(step.x_lower[0]) && x.hi <= exact(step.x_upper[0]),
-            "x[{t}] outside [{:e}, {:e}]", step.x_lower[0], step.x_upper[0]);
+        assert!(
+            x.lo >= exact(step.x_lower[0]) && x.hi <= exact(step.x_upper[0]),
+            "x[{t}] outside [{:e}, {:e}]",
+            step.x_lower[0],
+            step.x_upper[0]
+        );
         let next = x.mul(e40);
-        assert!(next.lo >= exact(step.x_pred_lower[0]) && next.hi <= exact(step.x_pred_upper[0]),
-            "x[{}] outside the prediction [{:e}, {:e}]", t + 1, step.x_pred_lower[0], step.x_pred_upper[0]);
+        assert!(
+            next.lo >= exact(step.x_pred_lower[0]) && next.hi <= exact(step.x_pred_upper[0]),
+            "x[{}] outside the prediction [{:e}, {:e}]",
+            t + 1,
+            step.x_pred_lower[0],
+            step.x_pred_upper[0]
+        );
         x = next;
     }
     // the interval reported for x[1] before (from nalgebra's exponential) missed the truth

@@ -80,14 +80,16 @@ fn non_finite_and_inverted_bounds_are_named() {
 }
 
 #[test]
-fn unobservable_pair_is_rejected() {
+fn unobservable_pair_is_accepted_for_a_fixed_gain() {
+    // observability is not needed for a fixed gain's soundness: L = 0 gives Ao = A ≥ 0, Schur
     let text = BASE
         .replace("a = [[0.9, 0.05], [0.15, 0.75]]", "a = [[0.9, 0.0], [0.0, 0.75]]")
         .replace("c = [[1.0, 0.0], [0.0, 1.0]]", "c = [[1.0, 0.0]]")
         .replace("from_y = [[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]", "from_y = [[1.0], [0.0], [0.0]]")
         .replace("v = { lower = [-0.01, -0.01], upper = [0.01, 0.01] }", "v = { lower = [-0.01], upper = [0.01] }");
-    let e = err(&text);
-    assert!(e.contains("not observable") && e.contains("rank 1"), "{e}");
+    let spec = parse(&format!("{text}\n[design]\nmethod = \"fixed\"\ngain = [[0.0], [0.0]]\n")).unwrap();
+    let gain = design(&spec.model, &spec.design).unwrap();
+    assert!((gain.spectral_radius - 0.9).abs() < 1e-9, "{}", gain.spectral_radius);
 }
 
 #[test]
