@@ -169,7 +169,10 @@ impl SystemFile {
         let u_len = raw.bounds.u.as_ref().map(|u| u.lower.len()).unwrap_or(0);
         let coupling = ctx.coupling(&raw.network, network, n, p, u_len, plant.b)?;
         let bounds = bounds(&raw.bounds, n, plant.e.ncols());
-        let model = Model::new(plant.a, plant.c, plant.e, plant.ts, coupling, bounds).map_err(|e| ctx.wrap(e))?;
+        let mut model = Model::new(plant.a, plant.c, plant.e, plant.ts, coupling, bounds).map_err(|e| ctx.wrap(e))?;
+        if let Some((a_error, b_error, e_error)) = plant.errors {
+            model = model.with_matrix_errors(a_error, b_error, e_error).map_err(|e| ctx.wrap(e))?;
+        }
         let design = ctx.design(raw.design.as_ref())?;
         let options = ObserverOptions {
             refine_with_measurement: raw.observer.as_ref().map(|o| o.refine_with_measurement).unwrap_or(false),
@@ -202,6 +205,8 @@ struct Plant {
     c: DMatrix<f64>,
     e: DMatrix<f64>,
     ts: f64,
+    /// Elementwise error radii of (A, B, E) when they come from the rigorous discretisation.
+    errors: Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)>,
 }
 
 /// The file being parsed, for error paths.
@@ -243,7 +248,7 @@ impl Context<'_> {
                     Some(e) => self.rows("plant.e", e)?,
                     None => DMatrix::zeros(a.nrows(), 0),
                 };
-                Ok(Plant { a, b: None, c, e, ts: raw.ts.unwrap_or(1.0) })
+                Ok(Plant { a, b: None, c, e, ts: raw.ts.unwrap_or(1.0), errors: None })
             }
             (None, Some(cont)) => {
                 let ts =
@@ -271,10 +276,16 @@ impl Context<'_> {
                     both.view_mut((0, 0), (bc.nrows(), bc.ncols())).copy_from(&bc);
                     both.view_mut((0, bc.ncols()), (ec.nrows(), ec.ncols())).copy_from(&ec);
                 }
-                let (a, bd) = zoh(&ac, &both, ts).map_err(|e| self.wrap(e))?;
+                let sampled = zoh(&ac, &both, ts).map_err(|e| self.wrap(e))?;
+                let (bd, bd_error) = (&sampled.b, &sampled.b_error);
                 let b = bd.columns(0, bc.ncols()).into_owned();
                 let e = bd.columns(bc.ncols(), ec.ncols()).into_owned();
-                Ok(Plant { a, b: Some(b), c, e, ts })
+                let errors = (
+                    sampled.a_error.clone(),
+                    bd_error.columns(0, bc.ncols()).into_owned(),
+                    bd_error.columns(bc.ncols(), ec.ncols()).into_owned(),
+                );
+                Ok(Plant { a: sampled.a, b: Some(b), c, e, ts, errors: Some(errors) })
             }
         }
     }
