@@ -151,6 +151,20 @@ fn cmd_design(file: &Path, network: Option<&Path>, json: bool) -> CliResult {
         println!("spectral radius of |A − LC| = {:.6}", report.spectral_radius);
         println!("spectral radius with the network coupling = {:.6}", report.coupled_spectral_radius);
         println!("min entry of A − LC = {:.3e}", report.min_ao);
+        if let Some(gamma) = report.gamma {
+            println!("gamma = {gamma:.5}   (ℓ1 gain of the width dynamics < γ)");
+        }
+        if let Some(s) = &report.solve {
+            println!(
+                "solver: {} {} after {} iterations ({} attempt(s){}, {:.3} s)",
+                s.method,
+                s.status,
+                s.iterations,
+                s.attempts,
+                if s.balanced { ", balanced plant" } else { "" },
+                s.solve_seconds
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -9,6 +9,15 @@ fn to_matrix(v: &View<'_>, rows: usize, cols: usize) -> DMatrix<f64> {
     DMatrix::from_fn(rows, cols, |r, c| v.at(r, c))
 }
 
+/// QR sweeps allowed per row or column before an iterative routine reports no convergence
+/// (`info > 0`, as LAPACK does); the reference routines need about 2–3 on average.
+pub const MAX_SWEEPS: usize = 100;
+
+/// The total iteration cap of an n×n iterative decomposition.
+fn iteration_cap(n: usize) -> usize {
+    MAX_SWEEPS * n.max(1)
+}
+
 /// Answers a workspace query: the optimal `lwork` goes in `work[0]`.
 unsafe fn answer_query(work: *mut f64, size: usize) {
     put(work, size.max(1) as f64);
@@ -86,7 +95,10 @@ pub unsafe extern "C" fn dsyevr_(
     if sym.iter().any(|x| !x.is_finite()) {
         return put(info, 1);
     }
-    let eig = nalgebra::SymmetricEigen::new(sym);
+    // bounded: at most MAX_SWEEPS QR sweeps per row; no convergence is reported as info > 0
+    let Some(eig) = nalgebra::SymmetricEigen::try_new(sym, f64::EPSILON, iteration_cap(n)) else {
+        return put(info, 1);
+    };
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
     let Some(wv) = view_mut(w, n, 1, n) else {
@@ -255,7 +267,7 @@ unsafe fn thin_svd(
     if mat.iter().any(|x| !x.is_finite()) {
         return 1;
     }
-    let Some(svd) = nalgebra::SVD::try_new(mat, want_u, want_vt, f64::EPSILON, 0) else {
+    let Some(svd) = nalgebra::SVD::try_new(mat, want_u, want_vt, f64::EPSILON, iteration_cap(k)) else {
         return 1;
     };
     let mut order: Vec<usize> = (0..k).collect();

@@ -19,7 +19,7 @@ mod dense;
 mod factor;
 
 pub use blas3::{dgemm_, dgemv_, dsymv_, dsyr2k_, dsyrk_};
-pub use factor::{dgesdd_, dgesv_, dgesvd_, dpotrf_, dpotrs_, dsyevr_};
+pub use factor::{dgesdd_, dgesv_, dgesvd_, dpotrf_, dpotrs_, dsyevr_, MAX_SWEEPS};
 
 /// Forces the linker to keep this crate's symbols; call it once from code that links Clarabel.
 #[inline(never)]

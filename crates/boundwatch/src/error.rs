@@ -18,9 +18,9 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// The gain design failed; `condition` names the condition that could not be met.
-    #[error("design failed: {condition}")]
-    Design { condition: String },
+    /// The gain design (or the verification of a gain) failed; the typed outcome says why.
+    #[error("design failed: {0}")]
+    Design(#[from] crate::design::DesignError),
 }
 
 impl Error {
@@ -31,10 +31,6 @@ impl Error {
     /// A parse error in `at`.
     pub fn parse(at: impl Into<String>, problem: impl Into<String>) -> Self {
         Error::Parse { at: at.into(), problem: problem.into() }
-    }
-    /// A design failure.
-    pub fn design(condition: impl Into<String>) -> Self {
-        Error::Design { condition: condition.into() }
     }
     /// An I/O error on `path`.
     pub fn io(path: impl Into<String>, source: std::io::Error) -> Self {

@@ -1,7 +1,9 @@
 //! Theorem 4 on random systems: a solved design always passes verification, an infeasible
 //! one names the condition; user gains are verified the same way.
 
-use boundwatch::design::{design, spectral_radius, DesignMethod, Gain, HinfSettings};
+use boundwatch::design::{
+    design, spectral_radius, Check, Constraint, DesignError, DesignMethod, Gain, HinfSettings, LpSettings, SolveStatus,
+};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;
 use boundwatch::system::{Bounds, BoxBounds, Coupling, Model, NetworkInput};
@@ -59,18 +61,18 @@ fn random_designs_are_verified_or_explained() {
                 solved += 1;
                 assert!(g.min_ao >= -1e-9 * m.a.amax().max(1.0));
                 assert!(g.spectral_radius < 1.0);
-                assert!(g.rho.unwrap() > 0.0);
+                let solve = g.solve.as_ref().expect("a designed gain records its solve");
+                assert!(solve.status == SolveStatus::Solved || solve.status == SolveStatus::AlmostSolved);
+                assert!(solve.iterations > 0 && solve.iterations <= 200);
+                assert!(g.rho.is_some() != solve.balanced && g.rho.is_none_or(|r| r > 0.0));
                 // L⁺ − L⁻ = L and both non-negative
                 assert_eq!(&g.l_pos - &g.l_neg, g.l);
                 assert!(g.l_pos.min() >= 0.0 && g.l_neg.min() >= 0.0);
             }
-            Err(Error::Design { condition }) => {
+            Err(Error::Design(DesignError::Infeasible { constraint, .. })) => {
+                // only a certified infeasibility is acceptable: a solver breakdown fails the test
                 failed += 1;
-                println!("infeasible: {condition}");
-                assert!(
-                    condition.contains("(9b)") || condition.contains("(9c)") || condition.contains("status"),
-                    "{condition}"
-                );
+                println!("infeasible: {constraint}");
             }
             Err(other) => panic!("unexpected error {other}"),
         }
@@ -93,25 +95,99 @@ fn infeasible_nonnegativity_is_named() {
     // y = x1 only; A has a negative entry in a column C cannot touch: (9b) is impossible.
     let a = DMatrix::from_row_slice(2, 2, &[0.5, -0.3, 0.4, 0.2]);
     let c = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
-    let err = design(&model(a, c), &DesignMethod::default()).unwrap_err().to_string();
-    assert!(err.contains("(9b)"), "{err}");
+    for method in [DesignMethod::default(), DesignMethod::Lp(LpSettings::default())] {
+        match design(&model(a.clone(), c.clone()), &method) {
+            Err(Error::Design(DesignError::Infeasible { constraint: Constraint::Nonnegativity, .. })) => {}
+            other => panic!("expected the (9b) infeasibility, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn infeasible_stability_is_named() {
+    // y = x1; x2 is unmeasured with a⁺ = 1.5 a, not reachable by the gain: every A − L C ≥ 0
+    // keeps the eigenvalue 1.5
+    let a = DMatrix::from_row_slice(2, 2, &[0.5, 0.3, 0.0, 1.5]);
+    let c = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
+    for method in [DesignMethod::default(), DesignMethod::Lp(LpSettings::default())] {
+        match design(&model(a.clone(), c.clone()), &method) {
+            Err(Error::Design(DesignError::Infeasible { constraint: Constraint::Stability, .. })) => {}
+            other => panic!("expected the stability infeasibility, got {other:?}"),
+        }
+    }
 }
 
 #[test]
 fn user_gains_are_checked() {
     let a = DMatrix::from_row_slice(2, 2, &[0.9, 0.05, 0.15, 0.75]);
     let m = model(a.clone(), DMatrix::identity(2, 2));
-    let err = Gain::verify(&m, DMatrix::from_element(2, 2, 0.5)).unwrap_err().to_string();
-    assert!(err.contains("non-negative") && err.contains("entry (0, 1)"), "{err}");
+    match Gain::verify(&m, DMatrix::from_element(2, 2, 0.5)) {
+        Err(Error::Design(DesignError::Rejected(Check::Negative { row: 0, col: 1, value }))) => {
+            assert_eq!(value, 0.05 - 0.5)
+        }
+        other => panic!("expected entry (0, 1) to be rejected, got {other:?}"),
+    }
     let err = Gain::verify(&m, DMatrix::zeros(3, 2)).unwrap_err().to_string();
     assert!(err.contains("must be 2×2"), "{err}");
     let unstable = model(DMatrix::from_row_slice(2, 2, &[1.2, 0.0, 0.0, 0.5]), DMatrix::identity(2, 2));
-    let err = Gain::verify(&unstable, DMatrix::zeros(2, 2)).unwrap_err().to_string();
-    assert!(err.contains("spectral radius") && err.contains("≥ 1"), "{err}");
+    match Gain::verify(&unstable, DMatrix::zeros(2, 2)) {
+        Err(Error::Design(DesignError::Rejected(Check::Unstable { upper, lower }))) => {
+            assert!(lower <= 1.2 && 1.2 <= upper && lower >= 1.2 * (1.0 - 1e-12), "[{lower}, {upper}]")
+        }
+        other => panic!("expected an unstable rejection, got {other:?}"),
+    }
     let mut nan = DMatrix::zeros(2, 2);
     nan[(1, 0)] = f64::NAN;
     assert!(Gain::verify(&m, nan).unwrap_err().to_string().contains("gain[1][0]"));
     // an exact deadbeat gain is accepted with Ao = 0
     let g = Gain::verify(&m, a).unwrap();
     assert_eq!(g.ao.amax(), 0.0);
+}
+
+/// Issue 12 item 4: gains whose A − L C has repeated eigenvalues (0.25 I) made the eigenvalue
+/// iteration run forever; the certificate now terminates with the exact radius.
+#[test]
+fn repeated_eigenvalues_verify_quickly() {
+    let started = std::time::Instant::now();
+    let a3 = DMatrix::from_row_slice(3, 3, &[-1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0, 0.0]);
+    // a 5-state signed permutation
+    let a5 = DMatrix::from_fn(5, 5, |i, j| if j == (i + 2) % 5 { if i % 2 == 0 { -1.0 } else { 1.0 } } else { 0.0 });
+    for a in [a3, a5] {
+        let n = a.nrows();
+        let m = model(a.clone(), DMatrix::identity(n, n));
+        let l = &a - DMatrix::from_diagonal_element(n, n, 0.25);
+        let g = Gain::verify(&m, l).unwrap();
+        assert!(g.spectral_radius >= 0.25 && g.spectral_radius < 0.25 * (1.0 + 1e-9), "{}", g.spectral_radius);
+        assert_eq!(g.min_ao, 0.0);
+        // the general estimate terminates on the same matrices
+        assert!((spectral_radius(&g.ao) - 0.25).abs() < 1e-9);
+        assert!(spectral_radius(&a).is_finite());
+    }
+    assert!(started.elapsed().as_secs_f64() < 2.0, "{:?}", started.elapsed());
+}
+
+#[test]
+fn lp_designs_verify_and_record_their_solve() {
+    let mut rng = Rng::new(7);
+    for n in [2usize, 4, 6] {
+        let mut a = DMatrix::from_fn(n, n, |_, _| rng.uniform(0.0, 1.0));
+        a *= 0.95 / spectral_radius(&a);
+        let m = model(a, DMatrix::identity(n, n));
+        let g = design(&m, &DesignMethod::Lp(LpSettings::default())).unwrap();
+        assert!(g.spectral_radius < 1.0 && g.min_ao >= -1e-9);
+        let solve = g.solve.as_ref().unwrap();
+        assert_eq!(solve.method, "lp");
+        assert!(solve.status.has_solution() && solve.iterations > 0);
+        // γ bounds the ℓ1 gain: γ > max λ ≥ 1, and the DC gain column sums of (I − |Ao|)⁻¹[I, |L|, I]
+        let gamma = g.gamma.unwrap();
+        let abs_ao = g.ao.abs();
+        let inv = (DMatrix::identity(n, n) - &abs_ao).try_inverse().unwrap();
+        let mut big = DMatrix::zeros(n, 3 * n);
+        big.view_mut((0, 0), (n, n)).fill_with_identity();
+        big.view_mut((0, n), (n, n)).copy_from(&g.l.abs());
+        big.view_mut((0, 2 * n), (n, n)).fill_with_identity();
+        let dc = inv * big;
+        let l1 = (0..3 * n).map(|j| dc.column(j).sum()).fold(0.0, f64::max);
+        assert!(l1 <= gamma * (1.0 + 1e-6), "ℓ1 gain {l1} > γ {gamma}");
+    }
 }

@@ -6,13 +6,14 @@
 //!   D̂ = [P, G⁺ + G⁻, P]                                                  (9c)
 //! minimising ρ. The strict inequality of (9c) is imposed with the margin ε.
 
+use super::attempt::{self, Candidate, Method};
+use super::outcome::{DesignError, SolveStatus};
 use super::Gain;
 use crate::error::{Error, Result};
 use crate::system::Model;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::NonnegativeConeT,
-    SupportedConeT::PSDTriangleConeT,
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT::NonnegativeConeT, SupportedConeT::PSDTriangleConeT,
 };
 use nalgebra::DMatrix;
 
@@ -84,6 +85,16 @@ impl Vars {
 }
 
 /// Solves Theorem 4 for `model` and verifies the resulting gain.
+///
+/// The SDP is solved for the plant as given; if that gives no gain that verifies (a solver
+/// status without a solution, or a solution whose gain fails the checks even after
+/// polishing), it is solved again for the balanced plant ([`super::scaling`]). `AlmostSolved`
+/// is accepted only when the gain verifies, and recorded in [`Gain::solve`]. `rho` is the
+/// solver's ρ when the plant as given was solved (`None` after balancing: ρ then refers to
+/// other coordinates; `hinf_gain` is the true H∞ gain of the returned L in both cases).
+///
+/// Errors: `Error::Invalid` for bad settings; `DesignError::Infeasible { constraint }` when an
+/// LP certifies that no gain exists; `DesignError::Solver { status, .. }` otherwise.
 pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     if !(settings.margin.is_finite() && settings.margin >= 0.0) {
         return Err(Error::invalid("design.margin", format!("must be finite and ≥ 0, got {}", settings.margin)));
@@ -96,8 +107,17 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     }
     // keep the pure-Rust LAPACK routines in the link
     std::hint::black_box(boundwatch_lapack::link());
-    let (n, p) = (model.n(), model.p());
-    let (a, c) = (&model.a, &model.c);
+    let (gain, rho, balanced) = attempt::run(model, Method::Hinf, |a, c| solve(a, c, settings))?;
+    let mut gain = gain;
+    if !balanced {
+        gain.rho = Some(rho);
+    }
+    Ok(gain)
+}
+
+/// Builds and solves the SDP for (a, c).
+fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<Candidate> {
+    let (n, p) = (a.nrows(), c.nrows());
     let v = Vars { n, p };
     let nvar = v.count();
     let mut t = Triplets::default();
@@ -179,82 +199,15 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
         .verbose(false)
         .max_iter(settings.max_iter)
         .build()
-        .map_err(|e| Error::design(format!("solver settings rejected: {e:?}")))?;
+        .map_err(|e| DesignError::Setup(format!("SDP settings rejected: {e:?}")))?;
     let mut solver = DefaultSolver::new(&pmat, &q, &amat, &b, &cones, solver_settings)
-        .map_err(|e| Error::design(format!("the SDP could not be set up: {e}")))?;
+        .map_err(|e| DesignError::Setup(format!("the SDP: {e}")))?;
     solver.solve();
     let sol = &solver.solution;
-    match sol.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-            return Err(infeasibility(model));
-        }
-        other => return Err(Error::design(format!("the SDP solver stopped with status {other:?}"))),
-    }
+    let status = SolveStatus::from(sol.status);
     let x = &sol.x;
-    let l = DMatrix::from_fn(n, p, |i, k| (x[v.gpos(i, k)].max(0.0) - x[v.gneg(i, k)].max(0.0)) / x[v.p(i)]);
-    // Polish: entries at the solver's tolerance (the margins leave ~1e-7 everywhere) are
-    // set to zero when the result still verifies; this restores the structure of the
-    // optimum (zeros where A − L C can be exactly zero) and makes the run-time step sparse.
-    let scale = l.amax().max(1.0);
-    let polished = l.map(|v| if v.abs() < 1e-6 * scale { 0.0 } else { v });
-    let mut gain = match Gain::verify(model, polished) {
-        Ok(g) => g,
-        Err(_) => Gain::verify(model, l)?,
-    };
-    gain.rho = Some(x[v.rho()]);
-    Ok(gain)
-}
-
-/// Names the condition that makes Theorem 4 infeasible: (9b) alone, checked as an LP, or (9c).
-fn infeasibility(model: &Model) -> Error {
-    let (n, p) = (model.n(), model.p());
-    let v = Vars { n, p };
-    let nvar = v.count();
-    let mut t = Triplets::default();
-    let mut b = Vec::new();
-    let mut row = 0;
-    for i in 0..n {
-        // p_i ≥ 1 (scale-free stand-in for P ≻ 0)
-        t.push(row, v.p(i), -1.0);
-        b.push(-1.0);
-        row += 1;
-        for k in 0..p {
-            t.push(row, v.gpos(i, k), -1.0);
-            b.push(0.0);
-            row += 1;
-            t.push(row, v.gneg(i, k), -1.0);
-            b.push(0.0);
-            row += 1;
-        }
-        for j in 0..n {
-            t.push(row, v.p(i), -model.a[(i, j)]);
-            for k in 0..p {
-                t.push(row, v.gpos(i, k), model.c[(k, j)]);
-                t.push(row, v.gneg(i, k), -model.c[(k, j)]);
-            }
-            b.push(0.0);
-            row += 1;
-        }
-    }
-    let amat = CscMatrix::new_from_triplets(row, nvar, t.rows, t.cols, t.vals);
-    let settings = DefaultSettingsBuilder::default().verbose(false).build();
-    let solvable = settings.ok().and_then(|s| {
-        DefaultSolver::new(&CscMatrix::zeros((nvar, nvar)), &vec![0.0; nvar], &amat, &b, &[NonnegativeConeT(row)], s)
-            .ok()
-    });
-    let lp_feasible = solvable
-        .map(|mut s| {
-            s.solve();
-            matches!(s.solution.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
-        })
-        .unwrap_or(false);
-    if lp_feasible {
-        Error::design(
-            "(9c) is infeasible: gains with A − L C ≥ 0 exist, but none with diagonal P makes the width \
-             dynamics Schur stable with a finite H∞ bound",
-        )
-    } else {
-        Error::design("(9b) is infeasible: no gain L makes A − L C elementwise non-negative")
-    }
+    let l = status
+        .has_solution()
+        .then(|| DMatrix::from_fn(n, p, |i, k| (x[v.gpos(i, k)].max(0.0) - x[v.gneg(i, k)].max(0.0)) / x[v.p(i)]));
+    Ok(Candidate { status, iterations: sol.iterations, seconds: sol.solve_time, l, objective: x[v.rho()] })
 }

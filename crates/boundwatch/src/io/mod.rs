@@ -14,7 +14,7 @@ pub use onnx::parse_onnx;
 pub use stream::{run_stream, StreamStats};
 
 use crate::bounds::BoundMethod;
-use crate::design::{DesignMethod, HinfSettings};
+use crate::design::{DesignMethod, HinfSettings, LpSettings};
 use crate::error::{Error, Result};
 use crate::monitor::Constraint;
 use crate::network::Network;
@@ -124,6 +124,7 @@ struct RawBounds {
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 enum RawMethod {
     Hinf,
+    Lp,
     Fixed,
 }
 
@@ -325,9 +326,22 @@ impl SystemFile {
                     }
                     DesignMethod::Hinf(s)
                 }
+                RawMethod::Lp => {
+                    if d.gain.is_some() {
+                        return Err(Error::invalid(at("design.gain"), "is only used with method = \"fixed\""));
+                    }
+                    let mut s = LpSettings::default();
+                    if let Some(m) = d.margin {
+                        s.margin = m;
+                    }
+                    if let Some(m) = d.nonnegativity_margin {
+                        s.nonnegativity_margin = m;
+                    }
+                    DesignMethod::Lp(s)
+                }
                 RawMethod::Fixed => {
                     if d.margin.is_some() || d.nonnegativity_margin.is_some() {
-                        return Err(Error::invalid(at("design"), "margins are only used with method = \"hinf\""));
+                        return Err(Error::invalid(at("design"), "margins are only used with method = \"hinf\" or \"lp\""));
                     }
                     let g = d
                         .gain

@@ -1,0 +1,161 @@
+//! Typed outcomes of a design: why it failed, or how the solver got the gain it returned.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// The solver's final status, as reported by Clarabel (mirrored so that it can be stored,
+/// compared and serialised without depending on the solver's types).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolveStatus {
+    /// Solved to the requested accuracy.
+    Solved,
+    /// Solved to the reduced accuracy; accepted only if the gain then verifies.
+    AlmostSolved,
+    /// A certificate of primal infeasibility.
+    PrimalInfeasible,
+    /// Primal infeasibility to the reduced accuracy.
+    AlmostPrimalInfeasible,
+    /// A certificate of dual infeasibility (unbounded objective).
+    DualInfeasible,
+    /// Dual infeasibility to the reduced accuracy.
+    AlmostDualInfeasible,
+    /// The interior-point iteration limit was reached.
+    MaxIterations,
+    /// The time limit was reached.
+    MaxTime,
+    /// The solver hit a numerical error (e.g. a singular KKT system).
+    NumericalError,
+    /// The solver stopped because it made no progress.
+    InsufficientProgress,
+    /// The solver did not run.
+    Unsolved,
+}
+
+impl From<clarabel::solver::SolverStatus> for SolveStatus {
+    fn from(s: clarabel::solver::SolverStatus) -> Self {
+        use clarabel::solver::SolverStatus as S;
+        match s {
+            S::Solved => SolveStatus::Solved,
+            S::AlmostSolved => SolveStatus::AlmostSolved,
+            S::PrimalInfeasible => SolveStatus::PrimalInfeasible,
+            S::AlmostPrimalInfeasible => SolveStatus::AlmostPrimalInfeasible,
+            S::DualInfeasible => SolveStatus::DualInfeasible,
+            S::AlmostDualInfeasible => SolveStatus::AlmostDualInfeasible,
+            S::MaxIterations => SolveStatus::MaxIterations,
+            S::MaxTime => SolveStatus::MaxTime,
+            S::NumericalError => SolveStatus::NumericalError,
+            S::InsufficientProgress => SolveStatus::InsufficientProgress,
+            S::Unsolved | S::CallbackTerminated => SolveStatus::Unsolved,
+        }
+    }
+}
+
+impl SolveStatus {
+    /// Solved or almost solved: the point is worth verifying.
+    pub fn has_solution(self) -> bool {
+        matches!(self, SolveStatus::Solved | SolveStatus::AlmostSolved)
+    }
+    /// A (possibly reduced-accuracy) certificate of infeasibility.
+    pub fn claims_infeasible(self) -> bool {
+        matches!(self, SolveStatus::PrimalInfeasible | SolveStatus::AlmostPrimalInfeasible)
+    }
+}
+
+impl fmt::Display for SolveStatus {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(self, f)
+    }
+}
+
+/// How a designed gain was obtained: recorded in [`super::Gain`] and the JSON report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SolveRecord {
+    /// The method: "hinf" or "lp".
+    pub method: String,
+    /// The solver's status for the accepted solution (`AlmostSolved` only if the gain verified).
+    pub status: SolveStatus,
+    /// Interior-point iterations of the accepted solve.
+    pub iterations: u32,
+    /// Solver attempts made (1: the problem as given; 2: retried on the balanced plant).
+    pub attempts: u32,
+    /// Whether the accepted solve used the balanced (diagonally scaled) plant.
+    pub balanced: bool,
+    /// Entries of L set to zero by polishing (the gain verified with them zeroed).
+    pub polished_entries: usize,
+    /// Solver wall time of the accepted solve, seconds.
+    pub solve_seconds: f64,
+}
+
+/// The condition of the design problem that cannot be met.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Constraint {
+    /// (9b): no L makes A − L C elementwise non-negative.
+    Nonnegativity,
+    /// No L makes A − L C non-negative *and* Schur stable (an LP certificate: for a
+    /// non-negative matrix Schur stability is equivalent to λᵀ(A − LC) < λᵀ for some λ > 0).
+    Stability,
+}
+
+impl fmt::Display for Constraint {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Constraint::Nonnegativity => write!(f, "(9b) is infeasible: no gain L makes A − L C elementwise non-negative"),
+            Constraint::Stability => write!(
+                f,
+                "stability is infeasible: gains with A − L C ≥ 0 exist, but none makes A − L C Schur stable"
+            ),
+        }
+    }
+}
+
+/// Why a gain was rejected by the verification that every gain passes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Check {
+    /// Entry (row, col) of A − L C is negative beyond round-off.
+    Negative { row: usize, col: usize, value: f64 },
+    /// The certified upper bound on ρ(|A − L C|) is ≥ 1 (`lower` is a proven lower bound).
+    Unstable { upper: f64, lower: f64 },
+}
+
+impl fmt::Display for Check {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Check::Negative { row, col, value } => write!(
+                f,
+                "A − L C must be elementwise non-negative (9b), but entry ({row}, {col}) is {value:.6e}"
+            ),
+            Check::Unstable { lower, .. } if *lower >= 1.0 => write!(
+                f,
+                "the spectral radius of A − L C is {lower:.6} ≥ 1: the interval widths would not stay bounded"
+            ),
+            Check::Unstable { upper, lower } => write!(
+                f,
+                "the spectral radius of A − L C could not be certified < 1: it lies in [{lower:.6}, {upper:.6}] \
+                 (upper bound ≥ 1)"
+            ),
+        }
+    }
+}
+
+/// A design failure: a typed outcome, never a message to grep.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DesignError {
+    /// No gain satisfies `constraint` (shown by an LP on the problem as given).
+    #[error("{constraint} (solver status of the design: {status})")]
+    Infeasible { constraint: Constraint, status: SolveStatus },
+    /// The solver stopped without a gain that verifies, although the LP shows that gains exist
+    /// (or the LP check itself did not conclude).
+    #[error(
+        "the solver stopped with status {status} after {iterations} iterations ({attempts} attempt(s)) \
+         without a gain that verifies{}", rejected.as_ref().map(|c| format!("; last candidate: {c}")).unwrap_or_default()
+    )]
+    Solver { status: SolveStatus, iterations: u32, attempts: u32, rejected: Option<Check> },
+    /// A gain (given, or the solver's) failed verification.
+    #[error("{0}")]
+    Rejected(Check),
+    /// The solver refused the problem data or the settings.
+    #[error("the solver could not be set up: {0}")]
+    Setup(String),
+}

@@ -1,0 +1,186 @@
+//! The checks every gain passes before it is used, and the gain's report.
+//!
+//! A [`Gain`] is only ever built by [`Gain::verify`]: whatever produced L (an SDP or LP solver,
+//! a file), the observer runs on L as stored, with Ao = A − L C recomputed with a rigorous
+//! rounding-error bound, L⁺/L⁻ the exact positive and negative parts of L, Ao checked to be
+//! non-negative (tiny negative round-off tolerated and handled by interval arithmetic) and
+//! |Ao| + (its error bound) certified Schur stable by a rigorous upper bound on its spectral
+//! radius ([`spectral_radius_bound`], which always terminates).
+
+use super::outcome::{Check, DesignError, SolveRecord};
+use super::spectral::{positive_hinf_gain, spectral_radius_bound};
+use crate::bounds::{BoundMethod, NetworkBounds};
+use crate::error::{Error, Result};
+use crate::interval::product_with_error;
+use crate::system::{check_matrix, row_major, Model, NetworkInput};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// Entries of A − L C in [−NEGATIVE_TOLERANCE · max(1, max|A|), 0) are accepted as round-off
+/// (the observer's interval arithmetic carries them soundly).
+pub const NEGATIVE_TOLERANCE: f64 = 1e-9;
+
+/// A verified observer gain.
+///
+/// Invariant: `spectral_radius < 1` is a rigorous upper bound on ρ(|Ao_exact|) for the exact
+/// A − L C of the stored L (so the width dynamics (7) are stable), and `min_ao ≥ −1e-9 ·
+/// max(1, max|A|)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gain {
+    /// L (n × p).
+    pub l: DMatrix<f64>,
+    /// L⁺ = max(L, 0).
+    pub l_pos: DMatrix<f64>,
+    /// L⁻ = max(−L, 0).
+    pub l_neg: DMatrix<f64>,
+    /// Ao = A − L C as computed in f64.
+    pub ao: DMatrix<f64>,
+    /// Elementwise bound on |Ao − (A − L C)_exact|.
+    pub ao_error: DMatrix<f64>,
+    /// Smallest entry of Ao.
+    pub min_ao: f64,
+    /// Rigorous upper bound on the spectral radius of |Ao| (< 1: the width dynamics (7) are
+    /// stable).
+    pub spectral_radius: f64,
+    /// Rigorous upper bound on the spectral radius of |Ao| + Γ_x, Γ_x the network's interval
+    /// gain from the state interval (METHOD §3 caveat); < 1 certifies bounded widths with the
+    /// coupling included.
+    pub coupled_spectral_radius: f64,
+    /// ρ of Theorem 4 (H∞ gain ≤ √ρ for the solver's P, G±), when the gain came from it.
+    pub rho: Option<f64>,
+    /// γ of the LP design (ℓ1 gain bound of the width dynamics), when the gain came from it.
+    pub gamma: Option<f64>,
+    /// The H∞ gain of the width dynamics (7) with this L: δx⁺ = |Ao| δx + [I, |L|, I] ξ is a
+    /// positive system, so its H∞ norm is reached at zero frequency:
+    /// ‖(I − |Ao|)⁻¹ [I, |L|, I]‖₂ (the spectral norm).
+    pub hinf_gain: f64,
+    /// Entries of Ao in [−tolerance, 0) that were accepted as round-off.
+    pub repaired_entries: usize,
+    /// How the solver obtained L (status, iterations, scaling); `None` for a fixed gain.
+    pub solve: Option<SolveRecord>,
+}
+
+impl Gain {
+    /// Verifies `l` for `model`: sizes, finiteness, Ao ≥ 0 up to round-off, ρ(|Ao|) < 1
+    /// (certified by a rigorous upper bound).
+    ///
+    /// Errors: `Error::Invalid` for a wrong size or a non-finite entry (naming the entry),
+    /// `Error::Design(DesignError::Rejected(check))` when a check fails.
+    pub fn verify(model: &Model, l: DMatrix<f64>) -> Result<Gain> {
+        let (n, p) = (model.n(), model.p());
+        if l.nrows() != n || l.ncols() != p {
+            return Err(Error::invalid(
+                "gain",
+                format!("must be {n}×{p} (states × outputs), got {}×{}", l.nrows(), l.ncols()),
+            ));
+        }
+        check_matrix("gain", &l)?;
+        let (lc, lc_err) = product_with_error(&row_major(&l), &[], &row_major(&model.c), &[], n, p, n);
+        let mut ao = DMatrix::zeros(n, n);
+        let mut ao_error = DMatrix::zeros(n, n);
+        for i in 0..n {
+            for j in 0..n {
+                let v = model.a[(i, j)] - lc[i * n + j];
+                ao[(i, j)] = v;
+                ao_error[(i, j)] = crate::interval::widen_up(lc_err[i * n + j] + v.abs() * f64::EPSILON, 0.0);
+            }
+        }
+        let tolerance = NEGATIVE_TOLERANCE * model.a.amax().max(1.0);
+        let mut repaired = 0;
+        for i in 0..n {
+            for j in 0..n {
+                let value = ao[(i, j)];
+                if value < -tolerance {
+                    return Err(DesignError::Rejected(Check::Negative { row: i, col: j, value }).into());
+                }
+                if value < 0.0 {
+                    repaired += 1;
+                }
+            }
+        }
+        let abs_ao = ao.abs() + &ao_error;
+        let bound = spectral_radius_bound(&abs_ao)?;
+        if bound.upper.is_nan() || bound.upper >= 1.0 {
+            return Err(DesignError::Rejected(Check::Unstable { upper: bound.upper, lower: bound.lower }).into());
+        }
+        let coupled_spectral_radius = match model.coupling.source {
+            NetworkInput::Measurement => bound.upper,
+            NetworkInput::StateInterval => {
+                let chain = model.plant_network(NetworkInput::StateInterval)?;
+                let gamma = NetworkBounds::new(&chain, BoundMethod::Ibp).interval_gain();
+                let cols = chain.inputs();
+                let gx = DMatrix::from_fn(n, n, |i, j| gamma[i * cols + j].abs());
+                spectral_radius_bound(&(abs_ao.clone() + gx))?.upper
+            }
+        };
+        let min_ao = ao.min();
+        let hinf_gain = positive_hinf_gain(&abs_ao, &l.abs());
+        Ok(Gain {
+            hinf_gain,
+            l_pos: l.map(|v| v.max(0.0)),
+            l_neg: l.map(|v| (-v).max(0.0)),
+            l,
+            ao,
+            ao_error,
+            min_ao,
+            spectral_radius: bound.upper,
+            coupled_spectral_radius,
+            rho: None,
+            gamma: None,
+            repaired_entries: repaired,
+            solve: None,
+        })
+    }
+}
+
+/// The verified gain and how it was obtained, as the CLI's JSON output.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct GainReport {
+    /// L (rows).
+    pub gain: Vec<Vec<f64>>,
+    /// L⁺ (rows).
+    pub gain_pos: Vec<Vec<f64>>,
+    /// L⁻ (rows).
+    pub gain_neg: Vec<Vec<f64>>,
+    /// A − L C (rows).
+    pub ao: Vec<Vec<f64>>,
+    /// ρ of Theorem 4.
+    pub rho: Option<f64>,
+    /// √ρ, the H∞ bound of Theorem 4.
+    pub hinf_bound: Option<f64>,
+    /// γ of the LP design.
+    pub gamma: Option<f64>,
+    /// The exact positive-system H∞ gain of the width dynamics with this L.
+    pub hinf_gain: f64,
+    /// Rigorous upper bound on ρ(|A − L C|).
+    pub spectral_radius: f64,
+    /// Rigorous upper bound on ρ(|A − L C| + Γ_x).
+    pub coupled_spectral_radius: f64,
+    /// Smallest entry of A − L C.
+    pub min_ao: f64,
+    /// Entries of A − L C accepted as round-off.
+    pub repaired_entries: usize,
+    /// Solver status, iterations and scaling of the design (absent for a fixed gain).
+    pub solve: Option<SolveRecord>,
+}
+
+impl From<&Gain> for GainReport {
+    fn from(g: &Gain) -> Self {
+        let rows = |m: &DMatrix<f64>| (0..m.nrows()).map(|r| m.row(r).iter().copied().collect()).collect();
+        GainReport {
+            gain: rows(&g.l),
+            gain_pos: rows(&g.l_pos),
+            gain_neg: rows(&g.l_neg),
+            ao: rows(&g.ao),
+            rho: g.rho,
+            hinf_bound: g.rho.map(f64::sqrt),
+            gamma: g.gamma,
+            hinf_gain: g.hinf_gain,
+            spectral_radius: g.spectral_radius,
+            coupled_spectral_radius: g.coupled_spectral_radius,
+            min_ao: g.min_ao,
+            repaired_entries: g.repaired_entries,
+            solve: g.solve.clone(),
+        }
+    }
+}
