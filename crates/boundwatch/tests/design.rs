@@ -191,3 +191,41 @@ fn lp_designs_verify_and_record_their_solve() {
         assert!(l1 <= gamma * (1.0 + 1e-6), "ℓ1 gain {l1} > γ {gamma}");
     }
 }
+
+/// A badly scaled plant with a known gain (issue 12 item 6): A = T B T⁻¹ with B ≥ 0 small,
+/// T diagonal with entries up to 1e5 and random signs of the off-diagonal coupling undone by
+/// the gain, C = I; L = A − D for a small non-negative D gives A − L C = D (ρ(D) < 1).
+fn badly_scaled_plant(seed: u64) -> Model {
+    let mut rng = Rng::new(seed);
+    let n = 2 + (rng.next_u64() % 4) as usize;
+    let t: Vec<f64> = (0..n).map(|_| 10f64.powf(rng.uniform(-2.5, 2.5))).collect();
+    let a = DMatrix::from_fn(n, n, |i, j| {
+        let b = if rng.uniform(0.0, 1.0) < 0.3 { 0.0 } else { rng.uniform(-1.0, 1.0) };
+        b * t[i] / t[j]
+    });
+    model(a, DMatrix::identity(n, n))
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+
+    /// Where a gain exists, the design finds one that verifies; a typed infeasibility would have
+    /// to be true, and here it never is (a gain is known), so any error fails.
+    #[test]
+    fn badly_scaled_plants_with_a_known_gain_are_designed(seed in proptest::prelude::any::<u64>()) {
+        let m = badly_scaled_plant(seed);
+        let n = m.n();
+        // the known gain: L = A − D, D = 0.2 I (≥ 0, ρ = 0.2)
+        let known = &m.a - DMatrix::from_diagonal_element(n, n, 0.2);
+        Gain::verify(&m, known).expect("the known gain verifies");
+        for method in [DesignMethod::default(), DesignMethod::Lp(LpSettings::default())] {
+            match design(&m, &method) {
+                Ok(g) => {
+                    proptest::prop_assert!(g.spectral_radius < 1.0);
+                    proptest::prop_assert!(g.min_ao >= -1e-9 * m.a.amax().max(1.0));
+                }
+                Err(e) => proptest::prop_assert!(false, "{method:?} failed on a plant with a known gain: {e}\nA = {}", m.a),
+            }
+        }
+    }
+}

@@ -153,10 +153,16 @@ fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<
     }
     let nonneg = row;
 
-    // (9c): −svec(M(x) − M0) + s = svec(M0 − εI)
-    let dim = 4 * n + p;
+    // (9c), reduced: the columns of D̂ for δf and δw are equal (both P), so an orthogonal
+    // change of the ξ coordinates, (ξ_f, ξ_w) → ((ξ_f + ξ_w)/√2, (ξ_f − ξ_w)/√2), turns D̂
+    // into [√2 P, G⁺ + G⁻, 0] and splits off a block ρ I_n that only asks ρ ≥ ε (implied by
+    // the remaining ρ I). The LMI is therefore exactly
+    //   [[P − I, 0, Xᵀ], [0, ρ I_{n+p}, D̂ᵀ], [X, D̂, P]] ⪰ ε I,  D̂ = [√2 P, G⁺ + G⁻],
+    // of dimension 3n + p instead of 4n + p, with the same feasible set and optimum.
+    // Clarabel form: −svec(M(x) − M0) + s = svec(M0 − εI)
+    let dim = 3 * n + p;
     let b2 = n; // ξ block start
-    let b3 = 3 * n + p; // P block start
+    let b3 = 2 * n + p; // P block start
     let base = row;
     let tri = dim * (dim + 1) / 2;
     b.resize(base + tri, 0.0);
@@ -167,22 +173,21 @@ fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<
         b[base + svec_index(i, i)] = -1.0;
         t.push(base + svec_index(b3 + i, b3 + i), v.p(i), -1.0);
     }
-    for k in 0..(2 * n + p) {
+    for k in 0..(n + p) {
         t.push(base + svec_index(b2 + k, b2 + k), v.rho(), -1.0);
     }
     for d in 0..dim {
         b[base + svec_index(d, d)] -= settings.margin;
     }
-    // X in the (block1, block3) corner: entry (j, b3 + i) = X_ij, scaled by √2
+    // X in the (block1, block3) corner: entry (j, b3 + i) = X_ij, scaled by √2 (svec)
     for i in 0..n {
         for j in 0..n {
             add_x(&mut t, base + svec_index(j, b3 + i), i, j, -sqrt2);
         }
     }
-    // D̂ in the (block2, block3) corner: entry (b2 + k, b3 + i) = D̂_ik
+    // D̂ in the (block2, block3) corner: entry (b2 + k, b3 + i) = D̂_ik, scaled by √2 (svec)
     for i in 0..n {
-        t.push(base + svec_index(b2 + i, b3 + i), v.p(i), -sqrt2);
-        t.push(base + svec_index(b2 + n + p + i, b3 + i), v.p(i), -sqrt2);
+        t.push(base + svec_index(b2 + i, b3 + i), v.p(i), -2.0);
         for k in 0..p {
             let r = base + svec_index(b2 + n + k, b3 + i);
             t.push(r, v.gpos(i, k), -sqrt2);
@@ -195,11 +200,16 @@ fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<
     let mut q = vec![0.0; nvar];
     q[v.rho()] = 1.0;
     let cones = [NonnegativeConeT(nonneg), PSDTriangleConeT(dim)];
-    let solver_settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .max_iter(settings.max_iter)
-        .build()
-        .map_err(|e| DesignError::Setup(format!("SDP settings rejected: {e:?}")))?;
+    let mut builder = DefaultSettingsBuilder::default();
+    builder.verbose(std::env::var("BW_VERBOSE").is_ok()).max_iter(settings.max_iter);
+    if std::env::var("BW_NOCHORDAL").is_ok() {
+        builder.chordal_decomposition_enable(false);
+    }
+    if let Ok(m) = std::env::var("BW_MERGE") {
+        builder.chordal_decomposition_merge_method(m);
+    }
+    let solver_settings =
+        builder.build().map_err(|e| DesignError::Setup(format!("SDP settings rejected: {e:?}")))?;
     let mut solver = DefaultSolver::new(&pmat, &q, &amat, &b, &cones, solver_settings)
         .map_err(|e| DesignError::Setup(format!("the SDP: {e}")))?;
     solver.solve();
