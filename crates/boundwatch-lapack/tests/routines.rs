@@ -20,6 +20,27 @@ fn spd(n: usize) -> impl Strategy<Value = DMatrix<f64>> {
     mat(n, n).prop_map(move |m| &m * m.transpose() + DMatrix::identity(n, n) * (n as f64))
 }
 
+/// Q diag(values) Qᵀ with Q orthogonal from the QR factorisation of `seed` (n×n).
+fn with_spectrum(seed: &DMatrix<f64>, values: &[f64]) -> DMatrix<f64> {
+    let n = values.len();
+    let q = (seed.view((0, 0), (n, n)).into_owned() + DMatrix::identity(n, n) * 3.0).qr().q();
+    &q * DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(values)) * q.transpose()
+}
+
+/// The spectrum of case `kind`: 0 random (from `seed`), 1 repeated, 2 clustered (gaps 1e-9).
+fn spectrum(kind: u8, n: usize) -> Option<Vec<f64>> {
+    match kind {
+        1 => Some((0..n).map(|i| if i + 1 < n { 1.5 } else { -0.5 }).collect()),
+        2 => Some((0..n).map(|i| 1.0 + i as f64 * 1e-9).collect()),
+        _ => None,
+    }
+}
+
+/// ‖QᵀQ − I‖_max ≤ tol.
+fn orthonormal_columns(q: &DMatrix<f64>, tol: f64) -> bool {
+    (q.transpose() * q - DMatrix::identity(q.ncols(), q.ncols())).amax() <= tol
+}
+
 fn close(a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) -> bool {
     (a - b).amax() <= tol * (1.0 + b.amax())
 }
@@ -74,9 +95,13 @@ proptest! {
     }
 
     #[test]
-    fn syevr_gives_ascending_eigenpairs(n in 1usize..8, seed in mat(8, 8), vectors in any::<bool>()) {
+    fn syevr_gives_ascending_eigenpairs(n in 1usize..8, seed in mat(8, 8), vectors in any::<bool>(), kind in 0u8..3) {
         let m = seed.view((0, 0), (n, n)).into_owned();
-        let sym = &m + m.transpose();
+        let exact = spectrum(kind, n);
+        let sym = match &exact {
+            Some(values) => with_spectrum(&seed, values),
+            None => &m + m.transpose(),
+        };
         let ni = n as i32;
         let mut abuf = col_major(&sym);
         // scramble the lower triangle: only 'U' may be read
@@ -99,8 +124,15 @@ proptest! {
         let mut reference: Vec<f64> = sym.symmetric_eigenvalues().iter().copied().collect();
         reference.sort_by(f64::total_cmp);
         for (x, y) in w.iter().zip(&reference) { prop_assert!((x - y).abs() < 1e-10); }
+        if let Some(mut values) = exact {
+            values.sort_by(f64::total_cmp);
+            for (x, y) in w.iter().zip(&values) { prop_assert!((x - y).abs() < 1e-12, "{} vs {}", x, y); }
+        }
         if vectors {
             let zm = DMatrix::from_column_slice(n, n, &z);
+            // Z = 0 would pass A Z = Z Λ: the eigenvectors must be orthonormal, also for
+            // repeated and clustered eigenvalues
+            prop_assert!(orthonormal_columns(&zm, 1e-12), "ZᵀZ ≠ I");
             let lam = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(w.clone()));
             prop_assert!(close(&(&sym * &zm), &(&zm * lam), 1e-10));
         }
@@ -125,8 +157,13 @@ proptest! {
     }
 
     #[test]
-    fn gesdd_and_gesvd_reconstruct(n in 1usize..8, seed in mat(8, 8), qr in any::<bool>()) {
-        let a = seed.view((0, 0), (n, n)).into_owned();
+    fn gesdd_and_gesvd_reconstruct(n in 1usize..8, seed in mat(8, 8), qr in any::<bool>(), kind in 0u8..3) {
+        // repeated (with a zero: rank-deficient) and clustered singular values as well
+        let exact = spectrum(kind, n).map(|v| v.iter().map(|x| x.abs().min(1.0) * (x.signum() + 1.0) / 2.0).collect::<Vec<_>>());
+        let a = match &exact {
+            Some(values) => with_spectrum(&seed, values),
+            None => seed.view((0, 0), (n, n)).into_owned(),
+        };
         let ni = n as i32;
         let mut abuf = col_major(&a);
         let (mut s, mut u, mut vt) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; n * n]);
@@ -147,6 +184,12 @@ proptest! {
         prop_assert!(s.windows(2).all(|p| p[0] >= p[1]));
         let (um, vm) = (DMatrix::from_column_slice(n, n, &u), DMatrix::from_column_slice(n, n, &vt));
         let sm = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(s.clone()));
+        prop_assert!(orthonormal_columns(&um, 1e-12), "UᵀU ≠ I");
+        prop_assert!(orthonormal_columns(&vm.transpose(), 1e-12), "V Vᵀ ≠ I");
+        if let Some(mut values) = exact {
+            values.sort_by(|x, y| y.total_cmp(x));
+            for (x, y) in s.iter().zip(&values) { prop_assert!((x - y).abs() < 1e-12, "{} vs {}", x, y); }
+        }
         prop_assert!(close(&(um * sm * vm), &a, 1e-10));
     }
 

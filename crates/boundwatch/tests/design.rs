@@ -151,7 +151,17 @@ fn repeated_eigenvalues_verify_quickly() {
     let started = std::time::Instant::now();
     let a3 = DMatrix::from_row_slice(3, 3, &[-1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0, 0.0]);
     // a 5-state signed permutation
-    let a5 = DMatrix::from_fn(5, 5, |i, j| if j == (i + 2) % 5 { if i % 2 == 0 { -1.0 } else { 1.0 } } else { 0.0 });
+    let a5 = DMatrix::from_fn(5, 5, |i, j| {
+        if j == (i + 2) % 5 {
+            if i % 2 == 0 {
+                -1.0
+            } else {
+                1.0
+            }
+        } else {
+            0.0
+        }
+    });
     for a in [a3, a5] {
         let n = a.nrows();
         let m = model(a.clone(), DMatrix::identity(n, n));

@@ -55,8 +55,7 @@ pub(super) fn run(
 ) -> Result<(Gain, f64, bool)> {
     let (a, c) = (&model.a, &model.c);
     let balance = Scaling::balance(a, c);
-    let plans: Vec<Option<&Scaling>> =
-        if balance.is_identity() { vec![None] } else { vec![None, Some(&balance)] };
+    let plans: Vec<Option<&Scaling>> = if balance.is_identity() { vec![None] } else { vec![None, Some(&balance)] };
     let mut last = (SolveStatus::Unsolved, 0, None);
     for (index, plan) in plans.iter().enumerate() {
         let scaled = plan.map(|s| s.apply(a, c));

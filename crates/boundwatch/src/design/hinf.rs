@@ -4,7 +4,11 @@
 //!   P A − (G⁺ − G⁻) C ≥ 0 elementwise                                   (9b)
 //!   [[P − I, 0, Xᵀ], [0, ρI, D̂ᵀ], [X, D̂, P]] ⪰ ε I,  X = P A − (G⁺−G⁻) C,
 //!   D̂ = [P, G⁺ + G⁻, P]                                                  (9c)
-//! minimising ρ. The strict inequality of (9c) is imposed with the margin ε.
+//! minimising ρ. The strict inequality of (9c) is imposed with the margin ε, and (9c) is
+//! solved in its exactly equivalent reduced form of dimension 3n + p (see [`solve`]).
+//! Clarabel's chordal decomposition splits the PSD cone into cliques; profiling n = 16 puts
+//! ≈ 80 % of the time in its sparse LDL factorisation of the KKT system and ≈ 3 % in the
+//! LAPACK shim's kernels.
 
 use super::attempt::{self, Candidate, Method};
 use super::outcome::{DesignError, SolveStatus};
@@ -200,16 +204,11 @@ fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<
     let mut q = vec![0.0; nvar];
     q[v.rho()] = 1.0;
     let cones = [NonnegativeConeT(nonneg), PSDTriangleConeT(dim)];
-    let mut builder = DefaultSettingsBuilder::default();
-    builder.verbose(std::env::var("BW_VERBOSE").is_ok()).max_iter(settings.max_iter);
-    if std::env::var("BW_NOCHORDAL").is_ok() {
-        builder.chordal_decomposition_enable(false);
-    }
-    if let Ok(m) = std::env::var("BW_MERGE") {
-        builder.chordal_decomposition_merge_method(m);
-    }
-    let solver_settings =
-        builder.build().map_err(|e| DesignError::Setup(format!("SDP settings rejected: {e:?}")))?;
+    let solver_settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .max_iter(settings.max_iter)
+        .build()
+        .map_err(|e| DesignError::Setup(format!("SDP settings rejected: {e:?}")))?;
     let mut solver = DefaultSolver::new(&pmat, &q, &amat, &b, &cones, solver_settings)
         .map_err(|e| DesignError::Setup(format!("the SDP: {e}")))?;
     solver.solve();

@@ -213,7 +213,9 @@ pub(super) fn diagnose(a: &DMatrix<f64>, c: &DMatrix<f64>) -> std::result::Resul
 /// Errors: `Error::Invalid` for bad settings; `DesignError::Infeasible { constraint }` when an
 /// LP certifies that no gain exists; `DesignError::Solver { status, .. }` otherwise.
 pub fn design_lp(model: &Model, settings: &LpSettings) -> Result<Gain> {
-    for (key, value) in [("design.margin", settings.margin), ("design.nonnegativity_margin", settings.nonnegativity_margin)] {
+    for (key, value) in
+        [("design.margin", settings.margin), ("design.nonnegativity_margin", settings.nonnegativity_margin)]
+    {
         if !(value.is_finite() && value >= 0.0) {
             return Err(Error::invalid(key, format!("must be finite and ≥ 0, got {value}")));
         }

@@ -101,11 +101,12 @@ pub enum Constraint {
 impl fmt::Display for Constraint {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Constraint::Nonnegativity => write!(f, "(9b) is infeasible: no gain L makes A − L C elementwise non-negative"),
-            Constraint::Stability => write!(
-                f,
-                "stability is infeasible: gains with A − L C ≥ 0 exist, but none makes A − L C Schur stable"
-            ),
+            Constraint::Nonnegativity => {
+                write!(f, "(9b) is infeasible: no gain L makes A − L C elementwise non-negative")
+            }
+            Constraint::Stability => {
+                write!(f, "stability is infeasible: gains with A − L C ≥ 0 exist, but none makes A − L C Schur stable")
+            }
         }
     }
 }
@@ -122,10 +123,9 @@ pub enum Check {
 impl fmt::Display for Check {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Check::Negative { row, col, value } => write!(
-                f,
-                "A − L C must be elementwise non-negative (9b), but entry ({row}, {col}) is {value:.6e}"
-            ),
+            Check::Negative { row, col, value } => {
+                write!(f, "A − L C must be elementwise non-negative (9b), but entry ({row}, {col}) is {value:.6e}")
+            }
             Check::Unstable { lower, .. } if *lower >= 1.0 => write!(
                 f,
                 "the spectral radius of A − L C is {lower:.6} ≥ 1: the interval widths would not stay bounded"

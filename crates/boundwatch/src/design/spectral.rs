@@ -200,7 +200,11 @@ mod tests {
         let mut rng = crate::scenario::Rng::new(3);
         for n in [1usize, 2, 3, 5, 8, 13] {
             for _ in 0..20 {
-                let m = DMatrix::from_fn(n, n, |_, _| if rng.uniform(0.0, 1.0) < 0.4 { 0.0 } else { rng.uniform(0.0, 1.0) });
+                let m = DMatrix::from_fn(
+                    n,
+                    n,
+                    |_, _| if rng.uniform(0.0, 1.0) < 0.4 { 0.0 } else { rng.uniform(0.0, 1.0) },
+                );
                 let b = spectral_radius_bound(&m).unwrap();
                 let exact = m.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
                 assert!(b.lower <= exact * (1.0 + 1e-12) + 1e-300, "{b:?} vs {exact}");

@@ -341,7 +341,10 @@ impl SystemFile {
                 }
                 RawMethod::Fixed => {
                     if d.margin.is_some() || d.nonnegativity_margin.is_some() {
-                        return Err(Error::invalid(at("design"), "margins are only used with method = \"hinf\" or \"lp\""));
+                        return Err(Error::invalid(
+                            at("design"),
+                            "margins are only used with method = \"hinf\" or \"lp\"",
+                        ));
                     }
                     let g = d
                         .gain
