@@ -5,7 +5,7 @@
 
 use super::load_network;
 use crate::bounds::BoundMethod;
-use crate::design::{DesignMethod, HinfSettings};
+use crate::design::{DesignMethod, HinfSettings, LpSettings};
 use crate::error::{Error, Result};
 use crate::monitor::Constraint;
 use crate::network::Network;
@@ -94,6 +94,7 @@ struct RawBounds {
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 enum RawMethod {
     Hinf,
+    Lp,
     Fixed,
 }
 
@@ -347,7 +348,7 @@ impl Context<'_> {
         })
     }
 
-    /// `[design]`: Theorem 4 (`hinf`, the default) or a `fixed` gain.
+    /// `[design]`: Theorem 4 (`hinf`, the default), the positive-systems LP (`lp`) or a `fixed` gain.
     fn design(&self, raw: Option<&RawDesign>) -> Result<DesignMethod> {
         let Some(d) = raw else { return Ok(DesignMethod::default()) };
         match d.method {
@@ -364,9 +365,25 @@ impl Context<'_> {
                 }
                 Ok(DesignMethod::Hinf(s))
             }
+            RawMethod::Lp => {
+                if d.gain.is_some() {
+                    return Err(Error::invalid(self.at("design.gain"), "is only used with method = \"fixed\""));
+                }
+                let mut s = LpSettings::default();
+                if let Some(m) = d.margin {
+                    s.margin = m;
+                }
+                if let Some(m) = d.nonnegativity_margin {
+                    s.nonnegativity_margin = m;
+                }
+                Ok(DesignMethod::Lp(s))
+            }
             RawMethod::Fixed => {
                 if d.margin.is_some() || d.nonnegativity_margin.is_some() {
-                    return Err(Error::invalid(self.at("design"), "margins are only used with method = \"hinf\""));
+                    return Err(Error::invalid(
+                        self.at("design"),
+                        "margins are only used with method = \"hinf\" or \"lp\"",
+                    ));
                 }
                 let g = d
                     .gain
