@@ -7,6 +7,7 @@ mod json;
 mod nnet;
 mod onnx;
 mod stream;
+pub mod vnnlib;
 
 pub use json::{parse_json_network, to_json};
 pub use nnet::parse_nnet;

@@ -1,12 +1,19 @@
-//! Sound output bounds of a network over an input box.
+//! Sound output bounds of a network over an input box, and of linear functions of its output.
 //!
 //! Invariant: for every z with `lower ≤ z ≤ upper`, the exact f(z) (real arithmetic on the
-//! stored weights) lies in the returned box. The bound method is a parameter; each method is
-//! one variant of [`BoundMethod`].
+//! stored weights) lies in the returned box, and c·f(z) in the returned interval of every
+//! functional c. The bound method is a parameter; each method is one variant of
+//! [`BoundMethod`]: interval propagation ([`ibp`]) and linear relaxation ([`crown`], with one
+//! relaxation per activation in [`relaxation`]).
 
-use crate::error::{check_box, Error, Result};
-use crate::interval::{product_with_error, widen_down, widen_up, SoundAffine};
+mod crown;
+mod ibp;
+pub mod relaxation;
+
+use crate::error::{check_box, check_finite, Error, Result};
+use crate::interval::{product_with_error, widen_up, SoundAffine};
 use crate::network::{Activation, Network};
+use crown::{Crown, Functionals};
 use serde::{Deserialize, Serialize};
 
 /// How network bounds are computed.
@@ -16,14 +23,27 @@ pub enum BoundMethod {
     /// Interval bound propagation (METHOD §2): z̲_k = φ(W⁺z̲ − W⁻z̄ + b), z̄_k likewise.
     #[default]
     Ibp,
+    /// Backward linear relaxation (METHOD §8.3, CROWN): every layer's bounds and the output's
+    /// by back-substitution through linear lines of the activations, intersected with IBP,
+    /// so never looser than it.
+    Crown,
 }
 
 impl BoundMethod {
-    /// Parses a method name (`ibp`).
+    /// Parses a method name (`ibp`, `crown`).
     pub fn from_name(name: &str, at: &str) -> Result<Self> {
         match name.to_ascii_lowercase().as_str() {
             "ibp" => Ok(BoundMethod::Ibp),
-            other => Err(Error::invalid(at, format!("unknown bound method '{other}' (known: ibp)"))),
+            "crown" => Ok(BoundMethod::Crown),
+            other => Err(Error::invalid(at, format!("unknown bound method '{other}' (known: ibp, crown)"))),
+        }
+    }
+
+    /// The method's name as [`BoundMethod::from_name`] reads it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            BoundMethod::Ibp => "ibp",
+            BoundMethod::Crown => "crown",
         }
     }
 }
@@ -64,6 +84,8 @@ pub struct NetworkBounds {
     hi: Vec<f64>,
     lo2: Vec<f64>,
     hi2: Vec<f64>,
+    /// CROWN's workspace (for [`BoundMethod::Crown`]).
+    crown: Option<Box<Crown>>,
 }
 
 impl LinearMap {
@@ -135,6 +157,7 @@ impl NetworkBounds {
             stages.push(p.into_stage(Activation::Linear));
         }
         let width = network.max_width();
+        let crown = (method == BoundMethod::Crown).then(|| Box::new(Crown::new(&stages, network.inputs(), 0)));
         NetworkBounds {
             stages,
             method,
@@ -144,14 +167,21 @@ impl NetworkBounds {
             hi: vec![0.0; width],
             lo2: vec![0.0; width],
             hi2: vec![0.0; width],
+            crown,
         }
     }
 
     /// Removes the final stage when it is linear (and not the only one) and returns it, so
     /// that a caller can merge it into its own affine map (the observer puts it into the
     /// update, saving a pass). The remaining network then outputs that stage's input.
+    ///
+    /// With [`BoundMethod::Crown`] nothing is removed (returns None): the final linear stage
+    /// (for the observer: the network's output map B folded in) stays inside, so that CROWN
+    /// back-substitutes its rows — it bounds B·f directly instead of boxing f first, which is
+    /// where linear relaxation gains most.
     pub fn take_final_linear(&mut self) -> Option<LinearMap> {
         match self.stages.last() {
+            Some(_) if self.method == BoundMethod::Crown => None,
             Some(stage) if self.stages.len() > 1 && stage.activation == Activation::Linear => {
                 let stage = self.stages.pop()?;
                 self.outputs = stage.raw.cols;
@@ -175,75 +205,66 @@ impl NetworkBounds {
 
     /// Sound bounds of f over [lower, upper]; allocation-free.
     ///
-    /// Slices: `lower`, `upper` of length `inputs()`, outputs of length `outputs()`.
+    /// Invariant: for every z in the box, `out_lower ≤ f(z) ≤ out_upper` for the exact f.
+    /// Slices: `lower`, `upper` of length `inputs()` (lower ≤ upper, finite: the caller
+    /// validates), outputs of length `outputs()`. A point input (lower = upper) takes one
+    /// floating-point pass with a rigorous error bound whatever the method.
     pub fn bound(&mut self, lower: &[f64], upper: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) {
-        match self.method {
-            BoundMethod::Ibp => self.ibp(lower, upper, out_lower, out_upper),
-        }
-    }
-
-    fn ibp(&mut self, lower: &[f64], upper: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) {
         let n_in = self.inputs;
         if lower[..n_in] == upper[..n_in] && self.point(&lower[..n_in], out_lower, out_upper) {
             return;
         }
-        self.lo[..n_in].copy_from_slice(&lower[..n_in]);
-        self.hi[..n_in].copy_from_slice(&upper[..n_in]);
-        for stage in &mut self.stages {
-            let (r, c) = (stage.affine.rows(), stage.affine.cols());
-            stage.affine.apply(&self.lo[..c], &self.hi[..c], &mut self.lo2[..r], &mut self.hi2[..r]);
-            let act = stage.activation;
-            act.bounds_slice(&self.lo2[..r], &self.hi2[..r], &mut self.lo[..r], &mut self.hi[..r]);
+        if let Some(crown) = self.crown.as_mut() {
+            if crown.bound(&mut self.stages, lower, upper, Functionals::Outputs, out_lower, out_upper) {
+                return;
+            }
         }
-        out_lower[..self.outputs].copy_from_slice(&self.lo[..self.outputs]);
-        out_upper[..self.outputs].copy_from_slice(&self.hi[..self.outputs]);
+        self.ibp(lower, upper, out_lower, out_upper);
     }
 
-    /// Bounds at a point input (a measured y and a known u): one floating-point pass that
-    /// carries a single bound on the distance of every computed value from its exact
-    /// counterpart ([`SoundAffine::apply_point`], [`Activation::point_slice`]). Returns false,
-    /// leaving the outputs to interval propagation, when that bound exceeds 10⁻⁶ (1 + |f|) (large
-    /// weights or inputs), as the entrywise propagation is then tighter.
-    fn point(&mut self, z: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) -> bool {
-        self.lo[..z.len()].copy_from_slice(z);
-        let mut e = 0.0;
-        let mut range = (f64::NEG_INFINITY, f64::INFINITY);
-        for stage in &self.stages {
-            let (r, c) = (stage.affine.rows(), stage.affine.cols());
-            e = stage.affine.apply_point(&self.lo[..c], e, &mut self.lo2[..r]);
-            e = stage.activation.point_slice(&self.lo2[..r], e, &mut self.lo[..r]);
-            range = stage.activation.range();
+    /// Sound bounds of the functionals C·f over [lower, upper]: `c` is q × `outputs()`,
+    /// row-major; the outputs have length q.
+    ///
+    /// Invariant: for every z in the box and every row c_i, `out_lower_i ≤ c_i·f(z) ≤
+    /// out_upper_i` (exact arithmetic on the stored C and weights). CROWN back-substitutes the
+    /// rows themselves (tighter than boxing f); the result is intersected with C applied to
+    /// the IBP box. Allocates (a map for C, and CROWN rows beyond its capacity).
+    pub fn bound_linear(
+        &mut self,
+        lower: &[f64],
+        upper: &[f64],
+        c: &[f64],
+        out_lower: &mut [f64],
+        out_upper: &mut [f64],
+    ) -> Result<()> {
+        let outs = self.outputs;
+        if outs == 0 || c.len() % outs != 0 {
+            return Err(Error::invalid("functionals", format!("has {} entries, not a multiple of {outs} outputs", c.len())));
         }
-        let out = &self.lo[..self.outputs];
-        let size = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        // (a NaN bound fails the test too)
-        if e.is_nan() || e > 1e-6 * (1.0 + size) {
-            return false;
+        check_finite("functionals", c)?;
+        let q = c.len() / outs;
+        if out_lower.len() < q || out_upper.len() < q {
+            return Err(Error::invalid("functionals", format!("{q} rows need outputs of length {q}")));
         }
-        for (i, &v) in out.iter().enumerate() {
-            out_lower[i] = widen_down(v, e).max(range.0);
-            out_upper[i] = widen_up(v, e).min(range.1);
-        }
-        true
-    }
-
-    /// The interval gain Γ (outputs × inputs, row-major): width(f) ≤ Γ · width(z) + O(rounding)
-    /// for this method. For IBP, Γ = Π_k σ_k |W_k| with σ_k the largest slope of φ_k.
-    pub fn interval_gain(&self) -> Vec<f64> {
-        let mut gain: Option<(Vec<f64>, usize)> = None; // (rows × inputs, rows)
-        for stage in &self.stages {
-            let (r, c) = (stage.affine.rows(), stage.affine.cols());
-            let s = stage.activation.max_slope();
-            let abs: Vec<f64> = stage.affine.abs_weights().iter().map(|v| v * s).collect();
-            gain = Some(match gain {
-                None => (abs, r),
-                Some((g, _)) => {
-                    let (p, e) = product_with_error(&abs, &[], &g, &[], r, c, self.inputs);
-                    (p.iter().zip(&e).map(|(a, b)| a + b).collect(), r)
+        let mut map = SoundAffine::new(q, outs, c, &vec![0.0; q]);
+        let (mut f_lo, mut f_hi) = (vec![0.0; outs], vec![0.0; outs]);
+        self.ibp(lower, upper, &mut f_lo, &mut f_hi);
+        map.apply(&f_lo, &f_hi, out_lower, out_upper);
+        if self.method == BoundMethod::Crown {
+            if self.crown.as_ref().is_none_or(|w| w.functional_capacity() < q) {
+                self.crown = Some(Box::new(Crown::new(&self.stages, self.inputs, q)));
+            }
+            let (mut lo, mut hi) = (vec![0.0; q], vec![0.0; q]);
+            if let Some(crown) = self.crown.as_mut() {
+                if crown.bound(&mut self.stages, lower, upper, Functionals::Rows(c, q), &mut lo, &mut hi) {
+                    for i in 0..q {
+                        out_lower[i] = out_lower[i].max(lo[i]);
+                        out_upper[i] = out_upper[i].min(hi[i]);
+                    }
                 }
-            });
+            }
         }
-        gain.map(|(g, _)| g).unwrap_or_default()
+        Ok(())
     }
 }
 
@@ -261,5 +282,25 @@ pub fn compute_bounds(
     let mut lo = vec![0.0; network.outputs()];
     let mut hi = vec![0.0; network.outputs()];
     compiled.bound(lower, upper, &mut lo, &mut hi);
+    Ok((lo, hi))
+}
+
+/// Sound bounds of C·f over the box [lower, upper] with `method`: `c` is q × outputs,
+/// row-major; returns (lower, upper) of length q.
+///
+/// The one-call entry point for linear functions of the output (auto_LiRPA's `C` argument):
+/// with CROWN each row is back-substituted, which is tighter than bounding f and applying C.
+pub fn compute_functional_bounds(
+    network: &Network,
+    lower: &[f64],
+    upper: &[f64],
+    c: &[f64],
+    method: BoundMethod,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    check_box("input", lower, upper, network.inputs())?;
+    let mut compiled = NetworkBounds::new(network, method);
+    let q = c.len() / network.outputs().max(1);
+    let (mut lo, mut hi) = (vec![0.0; q], vec![0.0; q]);
+    compiled.bound_linear(lower, upper, c, &mut lo, &mut hi)?;
     Ok((lo, hi))
 }

@@ -1,0 +1,402 @@
+//! CROWN: backward linear bound propagation (METHOD §8.3), sound in floating point.
+//!
+//! Invariant: for every input z in the box and the exact network (real arithmetic on the stored
+//! weights, within their stored error bounds), every row c of the functionals satisfies
+//! `lower ≤ c·f(z) ≤ upper` for the returned bounds, although everything is computed in f64.
+//!
+//! The upper bound of c·a_K goes back from Λ = c: through an activation, Λ_j takes the upper
+//! line where Λ_j ≥ 0 and the lower one elsewhere (μ_j = Λ_j α_j, constant += Λ_j β_j); through
+//! an affine layer, Λ ← μ W, constant += μ·b; at the input, max over the box of Λ x. The lower
+//! bound is minus the upper bound of −c. Intermediate bounds of every layer come from the same
+//! procedure with c = ±e_j (only for the neurons whose activation is not affine on their
+//! interval bounds: the lines of the others are exact whatever the bounds), intersected with
+//! interval propagation from the previous layer's bounds.
+//!
+//! Rounding. The computed Λ is just some row vector; what must be rigorous is the inequality
+//! c·a_K ≤ Λ̂·a_k + constant at every level. Each rounded product or dot product moves it by at
+//! most its rounding error times a bound on the variable it multiplies:
+//! - μ̂_j = fl(Λ_j α_j) is within 2u|μ̂_j| of Λ_j α_j, which multiplies z_j, |z_j| ≤ ẑ_j;
+//! - ν̂_i = fl(Σ_j μ̂_j Ŵ_ji) is within γ_r Σ_j |μ̂_j||Ŵ_ji| of μ̂ Ŵ and the exact W is within
+//!   E of Ŵ, which multiplies a_i, |a_i| ≤ â_i; the exact bias is within its error bound of b̂.
+//!
+//! Summed over i this is |μ̂|·t with t_j = 2u ẑ_j + γ_r (|Ŵ| â)_j + (E â)_j + b_err_j, one
+//! vector per layer per call, so the allowance of a whole row costs one extra dot product per
+//! layer. The constant (all Λβ, μb and the final Λx terms, N in all) is a floating-point sum
+//! within γ_N of its magnitude; an absolute term covers underflow.
+
+use super::relaxation::{self, Lines};
+use super::Stage;
+use crate::interval::dot_allowance;
+use crate::network::Activation;
+
+/// Unit roundoff of f64.
+const UNIT: f64 = f64::EPSILON / 2.0;
+
+/// The workspace of one layer: its weights and, per call, its bounds and lines.
+#[derive(Debug, Clone)]
+struct Layer {
+    rows: usize,
+    cols: usize,
+    activation: Activation,
+    /// Ŵ row-major (rows × cols) and |Ŵ|; the elementwise error bound (empty: exact).
+    w: Vec<f64>,
+    abs_w: Vec<f64>,
+    w_err: Vec<f64>,
+    b: Vec<f64>,
+    /// Bound on |b − b̂| per row (zeros when exact).
+    b_err: Vec<f64>,
+    /// Pre-activation bounds z, activation bounds a = φ(z), lines of φ on [z_lo, z_hi].
+    z_lo: Vec<f64>,
+    z_hi: Vec<f64>,
+    a_lo: Vec<f64>,
+    a_hi: Vec<f64>,
+    /// max(|a_lo|, |a_hi|).
+    a_mag: Vec<f64>,
+    lines: Vec<Lines>,
+    /// Allowance vectors: of the affine step alone, and of activation step then affine step.
+    t_affine: Vec<f64>,
+    t_full: Vec<f64>,
+}
+
+/// What is bounded at the output.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Functionals<'a> {
+    /// Every output of the network.
+    Outputs,
+    /// The rows of C (q × outputs, row-major): bounds of C·f.
+    Rows(&'a [f64], usize),
+}
+
+/// CROWN's workspace, allocated once per compiled network.
+#[derive(Debug, Clone)]
+pub(super) struct Crown {
+    layers: Vec<Layer>,
+    inputs: usize,
+    /// Row stride of the back-substitution matrices.
+    width: usize,
+    rows_capacity: usize,
+    /// Back-substitution rows (rows_capacity × width), and the next level's.
+    lam: Vec<f64>,
+    next: Vec<f64>,
+    /// Per row: the constant, the magnitude of its terms, the rounding slack.
+    konst: Vec<f64>,
+    mag: Vec<f64>,
+    slack: Vec<f64>,
+    /// The per-row upper bounds of the last back-substitution.
+    upper: Vec<f64>,
+    /// Neurons refined by back-substitution in the current layer.
+    select: Vec<usize>,
+    in_mag: Vec<f64>,
+    /// The largest magnitude of any input, pre-activation or activation bound so far (for
+    /// the underflow allowance).
+    scale: f64,
+    /// Relative allowance of the constant's sum and the slack's (N terms).
+    allow: f64,
+}
+
+impl Crown {
+    /// The workspace for `stages`, able to bound `functionals` rows at once at the output.
+    pub(super) fn new(stages: &[Stage], inputs: usize, functionals: usize) -> Crown {
+        let layers: Vec<Layer> = stages
+            .iter()
+            .map(|s| {
+                let raw = &s.raw;
+                let r = raw.rows;
+                Layer {
+                    rows: r,
+                    cols: raw.cols,
+                    activation: s.activation,
+                    w: raw.w.clone(),
+                    abs_w: raw.w.iter().map(|v| v.abs()).collect(),
+                    w_err: raw.w_err.clone(),
+                    b: raw.b.clone(),
+                    b_err: if raw.b_err.is_empty() { vec![0.0; r] } else { raw.b_err.clone() },
+                    z_lo: vec![0.0; r],
+                    z_hi: vec![0.0; r],
+                    a_lo: vec![0.0; r],
+                    a_hi: vec![0.0; r],
+                    a_mag: vec![0.0; r],
+                    lines: vec![Lines { lower_slope: 0.0, lower_offset: 0.0, upper_slope: 0.0, upper_offset: 0.0 }; r],
+                    t_affine: vec![0.0; r],
+                    t_full: vec![0.0; r],
+                }
+            })
+            .collect();
+        let width = layers.iter().map(|l| l.rows.max(l.cols)).max().unwrap_or(0).max(inputs);
+        let outputs = layers.last().map_or(0, |l| l.rows);
+        let rows_capacity = 2 * width.max(outputs).max(functionals);
+        let terms = 2 * layers.iter().map(|l| 2 * l.rows).sum::<usize>() + inputs + 2;
+        Crown {
+            inputs,
+            width,
+            rows_capacity,
+            lam: vec![0.0; rows_capacity * width],
+            next: vec![0.0; rows_capacity * width],
+            konst: vec![0.0; rows_capacity],
+            mag: vec![0.0; rows_capacity],
+            slack: vec![0.0; rows_capacity],
+            upper: vec![0.0; rows_capacity],
+            select: Vec::with_capacity(width),
+            in_mag: vec![0.0; inputs],
+            scale: 0.0,
+            allow: dot_allowance(terms),
+            layers,
+        }
+    }
+
+    /// How many output functionals fit at once.
+    pub(super) fn functional_capacity(&self) -> usize {
+        self.rows_capacity / 2
+    }
+
+    /// Sound bounds of the functionals over [lower, upper] into `out_lower`/`out_upper`
+    /// (length: outputs, or q for rows), each intersected with interval propagation.
+    /// Allocation-free. Returns false, writing nothing, when a bound is not finite (the caller
+    /// then falls back to plain interval propagation).
+    pub(super) fn bound(
+        &mut self,
+        stages: &mut [Stage],
+        lower: &[f64],
+        upper: &[f64],
+        functionals: Functionals<'_>,
+        out_lower: &mut [f64],
+        out_upper: &mut [f64],
+    ) -> bool {
+        let n_in = self.inputs;
+        let (lower, upper) = (&lower[..n_in], &upper[..n_in]);
+        self.scale = 0.0;
+        for i in 0..n_in {
+            self.in_mag[i] = lower[i].abs().max(upper[i].abs());
+            self.scale = self.scale.max(self.in_mag[i]);
+        }
+        let last = self.layers.len() - 1;
+        for k in 0..=last {
+            let (done, rest) = self.layers.split_at_mut(k);
+            let layer = &mut rest[0];
+            let (src_lo, src_hi, src_mag) = match done.last() {
+                None => (lower, upper, &self.in_mag[..]),
+                Some(prev) => (&prev.a_lo[..], &prev.a_hi[..], &prev.a_mag[..]),
+            };
+            stages[k].affine.apply(src_lo, src_hi, &mut layer.z_lo, &mut layer.z_hi);
+            layer.affine_allowance(src_mag);
+            if k > 0 && layer.activation != Activation::Linear {
+                self.refine(k, lower, upper);
+            }
+            match self.layers[k].prepare() {
+                Some(size) => self.scale = self.scale.max(size),
+                None => return false,
+            }
+        }
+        // output rows: +c then −c
+        let out = &self.layers[last];
+        let q = match functionals {
+            Functionals::Outputs => out.rows,
+            Functionals::Rows(_, q) => q,
+        };
+        if 2 * q > self.rows_capacity {
+            return false;
+        }
+        let w = self.width;
+        let outs = out.rows;
+        let from = match functionals {
+            Functionals::Outputs if out.activation == Activation::Linear => {
+                // c = e_i on the last (linear) stage: its weight rows, exactly
+                for i in 0..outs {
+                    self.start_row(last, i, i, 1.0);
+                    self.start_row(last, i, q + i, -1.0);
+                }
+                last
+            }
+            _ => {
+                for r in 0..2 * q {
+                    let sign = if r < q { 1.0 } else { -1.0 };
+                    let row = &mut self.lam[r * w..r * w + outs];
+                    match functionals {
+                        Functionals::Outputs => {
+                            row.iter_mut().for_each(|v| *v = 0.0);
+                            row[r % q] = sign;
+                        }
+                        Functionals::Rows(c, _) => {
+                            let src = &c[(r % q) * outs..(r % q + 1) * outs];
+                            row.iter_mut().zip(src).for_each(|(v, s)| *v = sign * s);
+                        }
+                    }
+                    self.konst[r] = 0.0;
+                    self.mag[r] = 0.0;
+                    self.slack[r] = 0.0;
+                }
+                last + 1
+            }
+        };
+        self.back_substitute(from, 2 * q, lower, upper);
+        let out = &self.layers[last];
+        for i in 0..q {
+            out_lower[i] = -self.upper[q + i];
+            out_upper[i] = self.upper[i];
+            if let Functionals::Outputs = functionals {
+                // (f64::max/min keep the interval bound if a back-substituted one is NaN)
+                out_lower[i] = out.a_lo[i].max(out_lower[i]);
+                out_upper[i] = out.a_hi[i].min(out_upper[i]);
+            }
+        }
+        true
+    }
+
+    /// Pre-activation bounds of layer k's non-affine neurons by back-substitution, intersected
+    /// with the interval bounds already in z_lo, z_hi.
+    fn refine(&mut self, k: usize, lower: &[f64], upper: &[f64]) {
+        self.select.clear();
+        let layer = &self.layers[k];
+        for j in 0..layer.rows {
+            if !relaxation::is_affine_on(layer.activation, layer.z_lo[j], layer.z_hi[j]) {
+                self.select.push(j);
+            }
+        }
+        let count = self.select.len();
+        if count == 0 {
+            return;
+        }
+        for s in 0..count {
+            let j = self.select[s];
+            self.start_row(k, j, s, 1.0);
+            self.start_row(k, j, count + s, -1.0);
+        }
+        self.back_substitute(k, 2 * count, lower, upper);
+        let layer = &mut self.layers[k];
+        for s in 0..count {
+            let j = self.select[s];
+            // (f64::max/min keep the interval bound if a back-substituted one is NaN)
+            layer.z_hi[j] = layer.z_hi[j].min(self.upper[s]);
+            layer.z_lo[j] = layer.z_lo[j].max(-self.upper[count + s]);
+        }
+    }
+
+    /// Row `r` ← sign·e_j on z of layer k, written as the row of Ŵ_k on layer k − 1's output
+    /// (exact: the product by ±1 is), with the constant ±b_j and the allowance t_affine_j.
+    fn start_row(&mut self, k: usize, j: usize, r: usize, sign: f64) {
+        let layer = &self.layers[k];
+        let c = layer.cols;
+        let w = self.width;
+        let row = &mut self.lam[r * w..r * w + c];
+        row.iter_mut().zip(&layer.w[j * c..(j + 1) * c]).for_each(|(v, x)| *v = sign * x);
+        self.konst[r] = sign * layer.b[j];
+        self.mag[r] = layer.b[j].abs();
+        self.slack[r] = layer.t_affine[j];
+    }
+
+    /// Back-substitutes `rows` rows of `lam`, which live on the output of layer `from − 1`,
+    /// down to the input, and writes their rigorous upper bounds over the box to `upper`.
+    fn back_substitute(&mut self, from: usize, rows: usize, lower: &[f64], upper: &[f64]) {
+        let w = self.width;
+        for k in (0..from).rev() {
+            let layer = &self.layers[k];
+            let (r, c) = (layer.rows, layer.cols);
+            let act = layer.activation != Activation::Linear;
+            let t = if act { &layer.t_full } else { &layer.t_affine };
+            for q in 0..rows {
+                let lam = &mut self.lam[q * w..q * w + r];
+                let (mut konst, mut mag, mut slack) = (self.konst[q], self.mag[q], self.slack[q]);
+                for j in 0..r {
+                    let mut m = lam[j];
+                    if act {
+                        let line = &layer.lines[j];
+                        let (alpha, beta) = if m >= 0.0 {
+                            (line.upper_slope, line.upper_offset)
+                        } else {
+                            (line.lower_slope, line.lower_offset)
+                        };
+                        let cb = m * beta;
+                        konst += cb;
+                        mag += cb.abs();
+                        m *= alpha;
+                        lam[j] = m;
+                    }
+                    let mb = m * layer.b[j];
+                    konst += mb;
+                    mag += mb.abs();
+                    slack += m.abs() * t[j];
+                }
+                self.konst[q] = konst;
+                self.mag[q] = mag;
+                self.slack[q] = slack;
+                let next = &mut self.next[q * w..q * w + c];
+                next.iter_mut().for_each(|v| *v = 0.0);
+                for j in 0..r {
+                    let m = lam[j];
+                    if m != 0.0 {
+                        let wj = &layer.w[j * c..(j + 1) * c];
+                        for i in 0..c {
+                            next[i] += m * wj[i];
+                        }
+                    }
+                }
+            }
+            std::mem::swap(&mut self.lam, &mut self.next);
+        }
+        // max over the box of Λ x, then the allowances
+        let g = self.allow;
+        let tiny = 1e-290 * (1.0 + self.scale);
+        let n_in = self.inputs;
+        for q in 0..rows {
+            let lam = &self.lam[q * w..q * w + n_in];
+            let (mut konst, mut mag) = (self.konst[q], self.mag[q]);
+            for i in 0..n_in {
+                let v = lam[i];
+                let term = if v >= 0.0 { v * upper[i] } else { v * lower[i] };
+                konst += term;
+                mag += term.abs();
+            }
+            let slack = (self.slack[q] * (1.0 + g)).next_up();
+            let sum = (konst + slack).next_up();
+            let allowance = (g * mag).next_up();
+            self.upper[q] = ((sum + allowance).next_up() + tiny).next_up();
+        }
+    }
+}
+
+impl Layer {
+    /// t_affine_j ≥ γ_r (|Ŵ| â)_j + (E â)_j + b_err_j for the input magnitudes â.
+    fn affine_allowance(&mut self, src_mag: &[f64]) {
+        let (r, c) = (self.rows, self.cols);
+        let g = dot_allowance(r);
+        let sum_up = 1.0 + dot_allowance(c);
+        for j in 0..r {
+            let abs_row = &self.abs_w[j * c..(j + 1) * c];
+            let mut s = 0.0;
+            for i in 0..c {
+                s += abs_row[i] * src_mag[i];
+            }
+            let mut e = 0.0;
+            if !self.w_err.is_empty() {
+                let err_row = &self.w_err[j * c..(j + 1) * c];
+                for i in 0..c {
+                    e += err_row[i] * src_mag[i];
+                }
+            }
+            self.t_affine[j] = ((g * s + e) * sum_up + self.b_err[j]).next_up() * (1.0 + 4.0 * UNIT);
+        }
+    }
+
+    /// Lines, activation bounds and the full allowance from the (final) z bounds. Returns the
+    /// largest magnitude of a bound, or None when a bound is not finite.
+    fn prepare(&mut self) -> Option<f64> {
+        let act = self.activation;
+        act.bounds_slice(&self.z_lo, &self.z_hi, &mut self.a_lo, &mut self.a_hi);
+        let mut finite = true;
+        let mut size = 0.0f64;
+        for j in 0..self.rows {
+            let (l, u) = (self.z_lo[j], self.z_hi[j]);
+            finite &= l.is_finite() && u.is_finite() && l <= u;
+            self.a_mag[j] = self.a_lo[j].abs().max(self.a_hi[j].abs());
+            size = size.max(self.a_mag[j]).max(l.abs()).max(u.abs());
+            if act != Activation::Linear {
+                self.lines[j] = relaxation::lines(act, l, u);
+                let z_mag = l.abs().max(u.abs());
+                self.t_full[j] = ((2.0 * UNIT * z_mag).next_up() + self.t_affine[j]).next_up();
+            } else {
+                self.t_full[j] = self.t_affine[j];
+            }
+        }
+        (finite && size.is_finite()).then_some(size)
+    }
+}
