@@ -214,12 +214,18 @@ impl NetworkBounds {
         if lower[..n_in] == upper[..n_in] && self.point(&lower[..n_in], out_lower, out_upper) {
             return;
         }
+        self.ibp(lower, upper, out_lower, out_upper);
         if let Some(crown) = self.crown.as_mut() {
-            if crown.bound(&mut self.stages, lower, upper, Functionals::Outputs, out_lower, out_upper) {
-                return;
+            let outs = self.outputs;
+            let (lo, hi) = (&mut self.lo2[..outs], &mut self.hi2[..outs]);
+            if crown.bound(&mut self.stages, lower, upper, Functionals::Outputs, lo, hi) {
+                // (f64::max/min keep the interval bound if a back-substituted one is NaN)
+                for i in 0..outs {
+                    out_lower[i] = out_lower[i].max(lo[i]);
+                    out_upper[i] = out_upper[i].min(hi[i]);
+                }
             }
         }
-        self.ibp(lower, upper, out_lower, out_upper);
     }
 
     /// Sound bounds of the functionals C·f over [lower, upper]: `c` is q × `outputs()`,
