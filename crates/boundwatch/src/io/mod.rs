@@ -8,6 +8,7 @@ mod nnet;
 mod onnx;
 
 mod system_file;
+pub mod vnnlib;
 
 pub use json::{parse_json_network, to_json};
 pub use nnet::parse_nnet;
