@@ -56,7 +56,7 @@ pub fn widen_up(value: f64, allow: f64) -> f64 {
 /// +∞, which every exact value satisfies. Otherwise both are returned unchanged.
 #[inline]
 pub fn finite_with_error(value: f64, err: f64) -> (f64, f64) {
-    if value.is_finite() && err < f64::INFINITY && err >= 0.0 {
+    if value.is_finite() && (0.0..f64::INFINITY).contains(&err) {
         (value, err)
     } else if value.is_nan() {
         (0.0, f64::INFINITY)
