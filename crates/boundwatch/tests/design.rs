@@ -132,7 +132,8 @@ fn user_gains_are_checked() {
     let unstable = model(DMatrix::from_row_slice(2, 2, &[1.2, 0.0, 0.0, 0.5]), DMatrix::identity(2, 2));
     match Gain::verify(&unstable, DMatrix::zeros(2, 2)) {
         Err(Error::Design(DesignError::Rejected(Check::Unstable { upper, lower }))) => {
-            assert!(lower <= 1.2 && 1.2 <= upper && lower >= 1.2 * (1.0 - 1e-12), "[{lower}, {upper}]")
+            // the certified matrix is |Ao| + its rounding-error bound, hence the 1e-12
+            assert!((lower - 1.2).abs() <= 1e-12 && 1.2 <= upper && upper - lower <= 1e-9, "[{lower}, {upper}]")
         }
         other => panic!("expected an unstable rejection, got {other:?}"),
     }
