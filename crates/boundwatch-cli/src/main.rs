@@ -51,9 +51,9 @@ enum Command {
         #[arg(long, default_value = "boundwatch-sim")]
         out: PathBuf,
     },
-    /// Sound output bounds of a network over an input box.
+    /// Sound output bounds of a network over an input box (--lower/--upper, or --spec).
     Bounds {
-        /// Network file (.json).
+        /// Network file (.json, .onnx, .nnet).
         network: PathBuf,
         /// Lower corner, comma-separated.
         #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
@@ -61,7 +61,10 @@ enum Command {
         /// Upper corner, comma-separated.
         #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
         upper: Vec<f64>,
-        /// Bound method.
+        /// Take the box from a VNN-LIB property's input constraints instead.
+        #[arg(long, conflicts_with_all = ["lower", "upper"])]
+        spec: Option<PathBuf>,
+        /// Bound method: ibp or crown.
         #[arg(long, default_value = "ibp")]
         method: String,
         #[arg(long)]
@@ -99,7 +102,9 @@ fn main() -> ExitCode {
         Command::Simulate { file, network, steps, out } => {
             numerical::cmd_simulate(&file, network.as_deref(), steps, &out)
         }
-        Command::Bounds { network, lower, upper, method, json } => cmd_bounds(&network, &lower, &upper, &method, json),
+        Command::Bounds { network, lower, upper, spec, method, json } => {
+            cmd_bounds(&network, &lower, &upper, spec.as_deref(), &method, json)
+        }
         Command::Monitor { file, network, input, output } => cmd_monitor(&file, network.as_deref(), &input, &output),
         Command::Demo { out, controller } => demo::run(&out, controller.as_deref()),
     };
@@ -155,11 +160,25 @@ fn cmd_design(file: &Path, network: Option<&Path>, json: bool) -> CliResult {
     Ok(ExitCode::SUCCESS)
 }
 
-fn cmd_bounds(network: &Path, lower: &[f64], upper: &[f64], method: &str, json: bool) -> CliResult {
+fn cmd_bounds(
+    network: &Path,
+    lower: &[f64],
+    upper: &[f64],
+    spec: Option<&Path>,
+    method: &str,
+    json: bool,
+) -> CliResult {
     let net = load_network(network)?;
     let method = BoundMethod::from_name(method, "--method")?;
-    let (lo, hi) = compute_bounds(&net, lower, upper, method).map_err(|e| match e {
-        boundwatch::Error::Invalid { at, problem } => CliError::Msg(format!("--lower/--upper ({at}): {problem}")),
+    let (lower, upper, source) = match spec {
+        Some(path) => {
+            let b = boundwatch::io::vnnlib::load_vnnlib(path)?;
+            (b.lower, b.upper, path.display().to_string())
+        }
+        None => (lower.to_vec(), upper.to_vec(), "--lower/--upper".to_string()),
+    };
+    let (lo, hi) = compute_bounds(&net, &lower, &upper, method).map_err(|e| match e {
+        boundwatch::Error::Invalid { at, problem } => CliError::Msg(format!("{source} ({at}): {problem}")),
         other => CliError::Lib(other),
     })?;
     if json {

@@ -64,9 +64,40 @@ fn bounds_json_contains_the_evaluation() {
         "--upper",
         "30,1.4,21,41,1",
         "--method",
-        "crown",
+        "deeppoly",
     ]);
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown bound method 'crown'"));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown bound method 'deeppoly'"));
+}
+
+#[test]
+fn bounds_with_crown_and_a_vnnlib_spec() {
+    let dir = std::env::temp_dir().join(format!("boundwatch-cli-vnnlib-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("box.vnnlib");
+    let mut text = String::from("; the box of bounds_json_contains_the_evaluation\n");
+    for (i, (lo, hi)) in [(30.0, 30.0), (1.4, 1.4), (20.0, 21.0), (40.0, 41.0), (-1.0, 1.0)].iter().enumerate() {
+        text += &format!("(declare-const X_{i} Real)\n(assert (and (>= X_{i} {lo}) (<= X_{i} {hi})))\n");
+    }
+    text += "(declare-const Y_0 Real)\n(assert (<= Y_0 0.0))\n";
+    std::fs::write(&spec, text).unwrap();
+    let spec_arg = spec.display().to_string();
+    let mut widths = Vec::new();
+    for method in ["ibp", "crown"] {
+        let out = run(&["bounds", "examples/acc_controller.json", "--spec", &spec_arg, "--method", method, "--json"]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let (lo, hi) = (v["lower"][0].as_f64().unwrap(), v["upper"][0].as_f64().unwrap());
+        assert!(lo < hi);
+        widths.push(hi - lo);
+    }
+    assert!(widths[1] <= widths[0], "CROWN {} wider than IBP {}", widths[1], widths[0]);
+    // a disjunction of two input regions is not one box: the line is named
+    std::fs::write(&spec, "(declare-const X_0 Real)\n(assert (or (<= X_0 1) (>= X_0 2)))\n").unwrap();
+    let bad = run(&["bounds", "examples/acc_controller.json", "--spec", &spec_arg]);
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("box.vnnlib:2") && err.contains("disjunction"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

@@ -25,7 +25,14 @@ fn activation(rng: &mut Rng) -> Activation {
 
 /// A random network: depth 1..=`max_depth`, widths 1..=8, weights in [−scale, scale], mixed
 /// activations (or only `only` when given) and a linear or non-linear last layer.
-fn random_network(rng: &mut Rng, inputs: usize, outputs: usize, max_depth: usize, scale: f64, only: Option<Activation>) -> Network {
+fn random_network(
+    rng: &mut Rng,
+    inputs: usize,
+    outputs: usize,
+    max_depth: usize,
+    scale: f64,
+    only: Option<Activation>,
+) -> Network {
     let depth = 1 + (rng.next_u64() % max_depth as u64) as usize;
     let mut layers = Vec::new();
     let mut width_in = inputs;
@@ -78,8 +85,8 @@ fn eval_with_error(net: &Network, z: &[f64]) -> (Vec<f64>, Vec<f64>) {
                 a => a.eval(s),
             };
             next[i] = out;
-            next_e[i] = 2.0 * (layer.activation.max_slope() * (prop + eps * (layer.inputs as f64 + 2.0) * mag)
-                + eps * out.abs())
+            next_e[i] = 2.0
+                * (layer.activation.max_slope() * (prop + eps * (layer.inputs as f64 + 2.0) * mag) + eps * out.abs())
                 + 1e-300;
         }
         x = next;
@@ -365,3 +372,30 @@ fn functional_rows_must_fit_the_outputs() {
     assert!(BoundMethod::from_name("deeppoly", "m").unwrap_err().to_string().contains("known: ibp, crown"));
 }
 
+/// `bound_method = "crown"` in a system file whose network reads the state interval: the
+/// observer is sound over 2000 simulated steps (random noise and disturbance) and its
+/// intervals are no wider than with IBP.
+#[test]
+fn observer_with_crown_is_sound_and_no_wider() {
+    use boundwatch::io::SystemFile;
+    use boundwatch::scenario::simulate;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let text = std::fs::read_to_string(dir.join("numerical.toml")).unwrap();
+    assert!(text.contains("bound_method = \"ibp\""));
+    let mut widths = Vec::new();
+    for method in ["ibp", "crown"] {
+        let spec = SystemFile::from_toml_str(
+            &text.replace("bound_method = \"ibp\"", &format!("bound_method = \"{method}\"")),
+            &dir,
+        )
+        .unwrap();
+        assert_eq!(spec.options.bound_method.name(), method);
+        let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
+        let sim = simulate(&spec.model, &gain, spec.options, spec.simulation.as_ref().unwrap(), 2000).unwrap();
+        assert_eq!(sim.violations, 0, "{method}");
+        assert_eq!(sim.open_violations, 0, "{method}");
+        widths.push((sim.mean_width, sim.open_mean_width));
+        println!("{method}: mean width {:.6}, without measurements {:.6}", sim.mean_width, sim.open_mean_width);
+    }
+    assert!(widths[1].0 <= widths[0].0 * (1.0 + 1e-9) && widths[1].1 <= widths[0].1 * (1.0 + 1e-9), "{widths:?}");
+}
