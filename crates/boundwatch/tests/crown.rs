@@ -149,7 +149,7 @@ proptest! {
         let q = 1 + (rng.next_u64() % 3) as usize;
         let scale = [1.0, 5.0][(rng.next_u64() % 2) as usize];
         let net = random_network(&mut rng, inputs, outputs, 5, scale, None);
-        let c: Vec<f64> = (0..q * outputs).map(|_| if rng.next_u64() % 3 == 0 { 0.0 } else { rng.uniform(-2.0, 2.0) }).collect();
+        let c: Vec<f64> = (0..q * outputs).map(|_| if rng.next_u64().is_multiple_of(3) { 0.0 } else { rng.uniform(-2.0, 2.0) }).collect();
         let (lower, upper) = random_box(&mut rng, inputs, 1.0);
         let (lo, hi) = compute_functional_bounds(&net, &lower, &upper, &c, BoundMethod::Crown).unwrap();
         let (ibp_lo, ibp_hi) = compute_functional_bounds(&net, &lower, &upper, &c, BoundMethod::Ibp).unwrap();

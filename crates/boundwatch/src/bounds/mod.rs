@@ -244,7 +244,7 @@ impl NetworkBounds {
         out_upper: &mut [f64],
     ) -> Result<()> {
         let outs = self.outputs;
-        if outs == 0 || c.len() % outs != 0 {
+        if outs == 0 || !c.len().is_multiple_of(outs) {
             return Err(Error::invalid(
                 "functionals",
                 format!("has {} entries, not a multiple of {outs} outputs", c.len()),
