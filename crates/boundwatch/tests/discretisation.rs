@@ -158,9 +158,23 @@ fn reference_exp(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> RefMatrix {
         // tail Σ_{j > k} ‖M‖^j / j! ≤ 2 t_k ‖M‖ / (k + 1) once ‖M‖ / (k + 2) ≤ ½
         let tail = ceil_scale(&(&t_k * &norm)) * 2 / BigInt::from(k + 1) + 1;
         if BigInt::from(2 * (k + 2)) * &one >= &norm * 4 && tail < tiny {
+            // the tail Σ_{j > k} M^j / j! vanishes where no path of M's graph leads from i to j
+            let mut reach: Vec<Vec<bool>> =
+                (0..size).map(|i| (0..size).map(|j| i == j || big_m[i][j].magnitude() != BigInt::from(0)).collect()).collect();
+            for _ in 0..size {
+                reach = (0..size)
+                    .map(|i| (0..size).map(|j| (0..size).any(|l| reach[i][l] && reach[l][j])).collect())
+                    .collect();
+            }
             return sum
                 .into_iter()
-                .map(|row| row.into_iter().map(|x| Ref { lo: x.lo - &tail, hi: x.hi + &tail }).collect())
+                .enumerate()
+                .map(|(i, row)| {
+                    row.into_iter()
+                        .enumerate()
+                        .map(|(j, x)| if reach[i][j] { Ref { lo: x.lo - &tail, hi: x.hi + &tail } } else { x })
+                        .collect()
+                })
                 .collect();
         }
         assert!(k < 2000, "reference series did not converge");
@@ -239,18 +253,18 @@ gain = [[0.0]]
         let step = observer.step(&[y], &[], &[]).unwrap();
         assert!(!step.faults[0], "false fault alarm at t = {t}");
         assert!(
-            x.lo >= exact(step.x_lower[0]) && x.hi <= exact(step.x_upper[0]),
+            x.lo >= exact(step.x.lower()[0]) && x.hi <= exact(step.x.upper()[0]),
             "x[{t}] outside [{:e}, {:e}]",
-            step.x_lower[0],
-            step.x_upper[0]
+            step.x.lower()[0],
+            step.x.upper()[0]
         );
         let next = x.mul(e40);
         assert!(
-            next.lo >= exact(step.x_pred_lower[0]) && next.hi <= exact(step.x_pred_upper[0]),
+            next.lo >= exact(step.x_pred.lower()[0]) && next.hi <= exact(step.x_pred.upper()[0]),
             "x[{}] outside the prediction [{:e}, {:e}]",
             t + 1,
-            step.x_pred_lower[0],
-            step.x_pred_upper[0]
+            step.x_pred.lower()[0],
+            step.x_pred.upper()[0]
         );
         x = next;
     }
@@ -371,8 +385,8 @@ d = {{ lower = [-0.5], upper = [0.5] }}
             let step = observer.step(&y, &[], &[]).unwrap();
             for i in 0..n {
                 prop_assert!(!step.faults[i], "false fault alarm on y{i} at t = {t}");
-                prop_assert!(x[i].lo >= exact(step.x_lower[i]) && x[i].hi <= exact(step.x_upper[i]),
-                    "x{i}[{t}] outside [{:e}, {:e}]", step.x_lower[i], step.x_upper[i]);
+                prop_assert!(x[i].lo >= exact(step.x.lower()[i]) && x[i].hi <= exact(step.x.upper()[i]),
+                    "x{i}[{t}] outside [{:e}, {:e}]", step.x.lower()[i], step.x.upper()[i]);
             }
             // the exact network output at the measured y, clipped
             let z = w.iter().zip(&y).fold(Ref::point(exact(b0)), |s, (wi, yi)| {
@@ -388,8 +402,8 @@ d = {{ lower = [-0.5], upper = [0.5] }}
                 ax.add(&r[i][n].mul(&f)).add(&r[i][n + 1].mul(&d))
             }).collect();
             for i in 0..n {
-                prop_assert!(next[i].lo >= exact(step.x_pred_lower[i]) && next[i].hi <= exact(step.x_pred_upper[i]),
-                    "x{i}[{}] outside the prediction [{:e}, {:e}]", t + 1, step.x_pred_lower[i], step.x_pred_upper[i]);
+                prop_assert!(next[i].lo >= exact(step.x_pred.lower()[i]) && next[i].hi <= exact(step.x_pred.upper()[i]),
+                    "x{i}[{}] outside the prediction [{:e}, {:e}]", t + 1, step.x_pred.lower()[i], step.x_pred.upper()[i]);
             }
             x = next;
         }

@@ -61,9 +61,9 @@ fn overflowing_network() -> Network {
 /// exactly for the unbounded sides.
 fn check(step: &Step<'_>, x: f64, next: f64, at: &str) {
     let pairs = [
-        (step.x_lower, step.x_upper, x),
-        (step.x_pred_lower, step.x_pred_upper, next),
-        (step.y_pred_lower, step.y_pred_upper, next),
+        (step.x.lower(), step.x.upper(), x),
+        (step.x_pred.lower(), step.x_pred.upper(), next),
+        (step.y_pred.lower(), step.y_pred.upper(), next),
     ];
     for (lower, upper, truth) in pairs {
         for (&lo, &hi) in lower.iter().zip(upper) {
@@ -93,10 +93,11 @@ fn a_huge_initial_box_stays_finite_and_sound() {
         for t in 0..200 {
             let step = observer.step(&[0.0], &[], &[]).expect("step");
             check(&step, 0.0, 0.0, &format!("L = {l}, t = {t}"));
-            assert!(step.x_lower[0].is_finite() && step.x_upper[0].is_finite(), "t = {t}");
+            assert!(step.x.lower()[0].is_finite() && step.x.upper()[0].is_finite(), "t = {t}");
             assert!(!step.faults[0], "t = {t}: a false fault");
         }
-        let (lo, hi) = observer.state();
+        let state = observer.state();
+        let (lo, hi) = (state.lower(), state.upper());
         assert!(hi[0] - lo[0] < 1e300, "the box shrinks: [{:e}, {:e}]", lo[0], hi[0]);
         let step = observer.step_without_measurement(&[], &[]).expect("step");
         check(&step, 0.0, 0.0, "without a measurement");
