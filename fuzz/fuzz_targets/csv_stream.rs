@@ -3,8 +3,8 @@
 #![no_main]
 
 use boundwatch::design::{design, Gain};
-use boundwatch::io::{run_stream, SystemFile};
-use boundwatch::monitor::Monitor;
+use boundwatch::io::SystemFile;
+use boundwatch::runtime::{run_stream, RuntimeConfig};
 use libfuzzer_sys::fuzz_target;
 use std::sync::OnceLock;
 
@@ -20,7 +20,6 @@ fn acc() -> &'static (SystemFile, Gain) {
 
 fuzz_target!(|data: &[u8]| {
     let (spec, gain) = acc();
-    let monitor = Monitor::new(spec.safety.clone(), 6, 6).expect("the example's constraints");
     let input = std::io::BufReader::with_capacity(64, data);
-    let _ = run_stream(&spec.model, gain, spec.options, monitor, &spec.output_names, input, std::io::sink());
+    let _ = run_stream(RuntimeConfig::from_system_file(spec, gain), input, std::io::sink());
 });

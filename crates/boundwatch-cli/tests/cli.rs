@@ -146,9 +146,11 @@ fn monitor_streams_records_and_error_records() {
         "alerts",
         "faults",
         "degraded",
+        "unbounded",
     ] {
         assert!(lines[0].get(key).is_some(), "missing {key}");
     }
+    assert_eq!(lines[0]["unbounded"], false);
     assert_eq!(lines[1]["line"], 3);
     assert!(lines[1]["error"].as_str().unwrap().contains("'bad'"));
     // the bounds are the library's run-time monitor's, on the same samples

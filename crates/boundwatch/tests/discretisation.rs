@@ -138,6 +138,28 @@ fn reference_exp(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> RefMatrix {
             big_m[i][n + j] = Ref::point(exact(bc[(i, j)])).mul(&t);
         }
     }
+    // scaling and squaring: e^M = (e^{M / 2^s})^{2^s} with ‖M‖∞ / 2^s ≤ ½, so the series
+    // converges fast even for stiff or badly scaled plants; squarings are outward rounded
+    let norm_of = |m: &RefMatrix| -> BigInt {
+        m.iter().map(|row| row.iter().map(|x| x.magnitude()).sum::<BigInt>()).max().unwrap_or_default()
+    };
+    let one = BigInt::from(1) << SCALE as usize;
+    let mut squarings = 0u32;
+    while norm_of(&big_m) * 2 > one && squarings < 62 {
+        big_m = big_m.iter().map(|row| row.iter().map(|x| x.div(2)).collect()).collect();
+        squarings += 1;
+    }
+    let mut e = series_exp(&big_m);
+    for _ in 0..squarings {
+        e = ref_product(&e, &e);
+    }
+    e
+}
+
+/// e^M by its Taylor series with a rigorous tail bound (M small: ‖M‖∞ ≤ ½ after scaling).
+fn series_exp(big_m: &RefMatrix) -> RefMatrix {
+    let size = big_m.len();
+    let zero = Ref::point(BigInt::from(0));
     // ‖M‖∞, rounded up (at scale)
     let norm: BigInt =
         big_m.iter().map(|row| row.iter().map(|x| x.magnitude()).sum::<BigInt>()).max().unwrap_or_default();
@@ -152,7 +174,7 @@ fn reference_exp(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> RefMatrix {
     let mut k: u64 = 0;
     loop {
         k += 1;
-        term = ref_product(&term, &big_m).iter().map(|row| row.iter().map(|x| x.div(k)).collect()).collect();
+        term = ref_product(&term, big_m).iter().map(|row| row.iter().map(|x| x.div(k)).collect()).collect();
         sum = sum.iter().zip(&term).map(|(a, b)| a.iter().zip(b).map(|(x, y)| x.add(y)).collect()).collect();
         t_k = ceil_scale(&(&t_k * &norm)) / BigInt::from(k) + 1;
         // tail Σ_{j > k} ‖M‖^j / j! ≤ 2 t_k ‖M‖ / (k + 1) once ‖M‖ / (k + 2) ≤ ½
@@ -228,6 +250,7 @@ ts = 2.0
 [plant.continuous]
 a = [[-20.0]]
 b = [[0.0]]
+[network]
 [bounds]
 x0 = { lower = [1.0], upper = [1.0] }
 v = { lower = [-1e-30], upper = [1e-30] }

@@ -150,3 +150,31 @@ fn an_overflowing_network_gives_unbounded_sides_not_nan() {
     let (lo, hi) = compute_bounds(&net, &[1e-110], &[1e-110], BoundMethod::Ibp).expect("bounds");
     assert!(lo[0] <= 1e-110 && hi[0] >= 1e-110 && hi[0] - lo[0] < 1e-120, "[{lo:?}, {hi:?}]");
 }
+
+/// Through the run-time monitor: the record of an overflowing network says `"unbounded": true`
+/// and writes the infinite side as `null`; a record with finite bounds says `false`.
+#[test]
+fn the_stream_says_when_a_state_is_unbounded() {
+    use boundwatch::runtime::{run_stream, RuntimeConfig};
+    let names = ["y1".to_string()];
+    let csv = "t,y1\n0,0\n1,0\n2,0\n";
+    let run = |model: &Model, gain: &Gain| -> Vec<serde_json::Value> {
+        let config = RuntimeConfig {
+            model,
+            gain,
+            options: ObserverOptions::default(),
+            safety: &[],
+            output_names: &names,
+        };
+        let mut out = Vec::new();
+        run_stream(config, std::io::BufReader::new(csv.as_bytes()), &mut out).expect("stream");
+        String::from_utf8(out).expect("utf-8").lines().map(|l| serde_json::from_str(l).expect("JSON")).collect()
+    };
+    let (model, gain) = scalar(0.9, 1e110, 0.01, overflowing_network(), 1.0, NetworkInput::StateInterval, 0.0);
+    let records = run(&model, &gain);
+    assert_eq!(records.len(), 3);
+    assert!(records.iter().all(|r| r["unbounded"] == true), "{records:?}");
+    assert!(records[0]["x_pred_upper"][0].is_null(), "{}", records[0]);
+    let (model, gain) = scalar(0.9, 1.0, 0.01, zero_network(), 1.0, NetworkInput::StateInterval, 0.0);
+    assert!(run(&model, &gain).iter().all(|r| r["unbounded"] == false));
+}

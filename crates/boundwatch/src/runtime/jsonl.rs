@@ -2,7 +2,7 @@
 //! row.
 //!
 //! A record is `{"t", "x_lower", "x_upper", "x_pred_lower", "x_pred_upper", "y_pred_lower",
-//! "y_pred_upper", "verdicts", "alerts", "faults", "degraded"}`. Bounds are written as decimal
+//! "y_pred_upper", "verdicts", "alerts", "faults", "degraded", "unbounded"}`. Bounds are written as decimal
 //! text rounded to their safe side (see [`crate::io::decimal`]), so the text itself is sound
 //! whether it is read back as f64 or as an exact decimal.
 
@@ -79,6 +79,8 @@ impl JsonLines {
         push_flagged(out, &self.output_names, &record.faults);
         out.extend_from_slice(b"],\"degraded\":");
         out.extend_from_slice(if record.degraded() { b"true" } else { b"false" });
+        out.extend_from_slice(b",\"unbounded\":");
+        out.extend_from_slice(if record.unbounded() { b"true" } else { b"false" });
         out.extend_from_slice(b"}\n");
     }
 }

@@ -136,6 +136,17 @@ impl Record {
         self.missed > 0
     }
 
+    /// True when some side of the state interval x[t] or x[t + ts] has no finite bound (it
+    /// overflowed, or a bound is ±MAX, whose safe-side text is infinite): the interval is still
+    /// sound, it only claims nothing on that side. Written as `null` in the record's arrays.
+    pub fn unbounded(&self) -> bool {
+        use crate::io::decimal::{is_bounded, Direction};
+        [self.x.view(), self.x_pred.view()].iter().any(|b| {
+            b.lower().iter().any(|v| !is_bounded(*v, Direction::Down))
+                || b.upper().iter().any(|v| !is_bounded(*v, Direction::Up))
+        })
+    }
+
     /// How many samples before this one were predicted through without a measurement.
     pub fn missed(&self) -> u64 {
         self.missed
@@ -234,7 +245,8 @@ impl Runtime {
         // the rounding of t − t0 and of the division, in periods
         let rounding = 4.0 * f64::EPSILON * (t.abs() + t0.abs()) / self.ts + 4.0 * f64::EPSILON * periods.abs();
         let k = periods.round();
-        if !(k >= 0.0) || (periods - k).abs() > PERIOD_TOLERANCE + rounding {
+        // (a NaN k fails too)
+        if k.is_nan() || k < 0.0 || (periods - k).abs() > PERIOD_TOLERANCE + rounding {
             return Err(Error::invalid(
                 "t",
                 format!(
