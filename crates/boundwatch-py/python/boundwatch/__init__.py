@@ -1,0 +1,51 @@
+"""Sound run-time bounds for control systems with a neural network in the loop.
+
+boundwatch designs an interval observer for a plant with a neural network in the loop and,
+step by step on live measurements, reports lower and upper bounds of the true state that are
+guaranteed (rounding included) whenever the system file's bounds hold::
+
+    import boundwatch as bw
+    system = bw.System.load("examples/acc.toml")
+    gain = system.design()                       # Theorem 4, verified
+    observer = bw.Observer(system, gain)
+    run = observer.run(Y)                        # Y: T x p measurements -> T x n bounds
+    run.x_lower, run.x_upper
+
+Errors: ``InputError`` (a ``ValueError``) names the file and key or the argument,
+``DesignError`` (a ``ValueError``) the design condition that failed, ``OSError`` a file that
+cannot be read; numpy arrays of a dtype other than float64 raise ``TypeError``.
+"""
+
+from ._boundwatch import (
+    DesignError,
+    Gain,
+    InputError,
+    Monitor,
+    Network,
+    Observer,
+    Run,
+    Simulation,
+    Step,
+    System,
+    __version__,
+    _network_from_json,
+    _system_from_parts,
+    bounds,
+    load_network,
+)
+
+__all__ = [
+    "DesignError",
+    "Gain",
+    "InputError",
+    "Monitor",
+    "Network",
+    "Observer",
+    "Run",
+    "Simulation",
+    "Step",
+    "System",
+    "__version__",
+    "bounds",
+    "load_network",
+]

@@ -1,0 +1,357 @@
+//! `System` (a validated system file), `Gain` (a verified observer gain) and `Simulation`.
+
+use crate::array::{matrix_to_numpy, rows_to_numpy, to_numpy, vector};
+use crate::error::{invalid, IntoPyResult};
+use crate::network::{network_from, Network, NetworkArg};
+use boundwatch::design::{self, GainReport};
+use boundwatch::io::{parse_json_network, to_json, SystemFile};
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// A plant with its network, bounds, design method and safety constraints, read from a system
+/// file (TOML, documented in docs/system-file.md) and validated once; immutable afterwards.
+///
+/// Pickles as its TOML text with the network it uses embedded, so a worker process (or a
+/// cluster node) rebuilds exactly the same system without reading files.
+#[pyclass(frozen, module = "boundwatch")]
+pub struct System {
+    pub(crate) spec: Arc<SystemFile>,
+    /// The file text and the name errors use: the pickled form, with the network.
+    text: String,
+    shown: String,
+}
+
+impl System {
+    fn from_spec(spec: SystemFile, text: String, shown: String) -> System {
+        System { spec: Arc::new(spec), text, shown }
+    }
+}
+
+#[pymethods]
+impl System {
+    /// Reads a system file; `network` (a path or a `Network`) replaces its `network.file`.
+    /// Raises `OSError` for unreadable files and `InputError` (a `ValueError`) naming the file
+    /// and key for invalid content.
+    #[staticmethod]
+    #[pyo3(signature = (path, network = None))]
+    fn load(py: Python<'_>, path: PathBuf, network: Option<&Bound<'_, PyAny>>) -> PyResult<System> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(&path).map_err(|e| boundwatch::Error::io(&shown, e)).py()?;
+        let spec = match network {
+            None => py.detach(|| SystemFile::load(&path, None)).py()?,
+            Some(net) => match network_from(net)? {
+                NetworkArg::Path(p) => py.detach(|| SystemFile::load(&path, Some(&p))).py()?,
+                NetworkArg::Loaded(n) => py.detach(|| SystemFile::from_parts(&text, &shown, n)).py()?,
+            },
+        };
+        Ok(System::from_spec(spec, text, shown))
+    }
+
+    /// Parses system-file text; a relative `network.file` resolves against `base_dir`, and
+    /// `network` (a path or a `Network`) replaces it.
+    #[staticmethod]
+    #[pyo3(signature = (text, base_dir = PathBuf::from("."), network = None))]
+    fn from_toml(text: String, base_dir: PathBuf, network: Option<&Bound<'_, PyAny>>) -> PyResult<System> {
+        let shown = "system file".to_string();
+        let spec = match network.map(network_from).transpose()? {
+            None => SystemFile::from_toml_str(&text, &base_dir).py()?,
+            Some(NetworkArg::Path(p)) => {
+                let net = boundwatch::io::load_network(&base_dir.join(p)).py()?;
+                SystemFile::from_parts(&text, &shown, net).py()?
+            }
+            Some(NetworkArg::Loaded(n)) => SystemFile::from_parts(&text, &shown, n).py()?,
+        };
+        Ok(System::from_spec(spec, text, shown))
+    }
+
+    /// The file's `name`.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.spec.name
+    }
+    /// Number of states n.
+    #[getter]
+    fn n(&self) -> usize {
+        self.spec.model.n()
+    }
+    /// Number of measured outputs p.
+    #[getter]
+    fn p(&self) -> usize {
+        self.spec.model.p()
+    }
+    /// Number of known inputs m (the `u` the network reads besides y).
+    #[getter]
+    fn m(&self) -> usize {
+        self.spec.model.m()
+    }
+    /// Sampling period in seconds.
+    #[getter]
+    fn ts(&self) -> f64 {
+        self.spec.model.ts
+    }
+    /// State names (x1, x2, … when the file gives none).
+    #[getter]
+    fn state_names(&self) -> Vec<String> {
+        self.spec.state_names.clone()
+    }
+    /// Output names (y1, y2, … when the file gives none).
+    #[getter]
+    fn output_names(&self) -> Vec<String> {
+        self.spec.output_names.clone()
+    }
+    /// Names of the safety constraints, in file order.
+    #[getter]
+    fn constraint_names(&self) -> Vec<String> {
+        self.spec.safety.iter().map(|c| c.name.clone()).collect()
+    }
+    /// The discrete state matrix A (n × n).
+    #[getter(A)]
+    fn a(&self, py: Python<'_>) -> PyResult<Py<PyArray2<f64>>> {
+        matrix_to_numpy(py, &self.spec.model.a)
+    }
+    /// The output matrix C (p × n).
+    #[getter(C)]
+    fn c(&self, py: Python<'_>) -> PyResult<Py<PyArray2<f64>>> {
+        matrix_to_numpy(py, &self.spec.model.c)
+    }
+    /// The matrix E of the exogenous disturbance d (n × q).
+    #[getter(E)]
+    fn e(&self, py: Python<'_>) -> PyResult<Py<PyArray2<f64>>> {
+        matrix_to_numpy(py, &self.spec.model.e)
+    }
+    /// The matrix B through which the network's (clipped) output enters the state.
+    #[getter(B)]
+    fn b(&self, py: Python<'_>) -> PyResult<Py<PyArray2<f64>>> {
+        matrix_to_numpy(py, &self.spec.model.coupling.output_matrix)
+    }
+    /// The bounds of Assumption 1 as `{"x0" | "u" | "w" | "v" | "d": (lower, upper)}`.
+    #[getter]
+    fn bounds<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let b = &self.spec.model.bounds;
+        let dict = PyDict::new(py);
+        for (key, bx) in [("x0", &b.x0), ("u", &b.u), ("w", &b.w), ("v", &b.v), ("d", &b.d)] {
+            dict.set_item(key, (to_numpy(py, &bx.lower), to_numpy(py, &bx.upper)))?;
+        }
+        Ok(dict)
+    }
+    /// The network the system uses.
+    #[getter]
+    fn network(&self) -> Network {
+        Network::new(self.spec.model.coupling.network.clone())
+    }
+
+    /// Designs the observer gain with the file's `[design]` method (Theorem 4 by default) and
+    /// verifies it (Ao = A − LC ≥ 0, ρ(|Ao|) < 1). Raises `DesignError` when it cannot.
+    fn design(&self, py: Python<'_>) -> PyResult<Gain> {
+        let spec = self.spec.clone();
+        let gain = py.detach(|| design::design(&spec.model, &spec.design)).py()?;
+        Ok(Gain { gain: Arc::new(gain) })
+    }
+
+    /// The true next state x⁺ = A x + B clip(f(z)) + E d + w, z from the measured y and the
+    /// input u (plain floating point: for simulating the truth, not a bound). `d` and `w`
+    /// default to zero.
+    #[pyo3(signature = (x, y, u = None, d = None, w = None))]
+    fn next_state<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        y: &Bound<'py, PyAny>,
+        u: Option<&Bound<'py, PyAny>>,
+        d: Option<&Bound<'py, PyAny>>,
+        w: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let model = &self.spec.model;
+        let (n, p, m, q) = (model.n(), model.p(), model.m(), model.e.ncols());
+        let or_zero = |arg: Option<&Bound<'py, PyAny>>, name: &str, len: usize| match arg {
+            Some(a) => vector(a, name, len),
+            None => Ok(vec![0.0; len]),
+        };
+        let x = vector(x, "x", n)?;
+        let y = vector(y, "y", p)?;
+        let u = match u {
+            Some(u) => vector(u, "u", m)?,
+            None if model.bounds.u.lower == model.bounds.u.upper => model.bounds.u.lower.clone(),
+            None => return Err(invalid("u", "is required: the system's u is not known exactly")),
+        };
+        let d = or_zero(d, "d", q)?;
+        let w = or_zero(w, "w", n)?;
+        Ok(to_numpy(py, &boundwatch::scenario::next_state(model, &x, &y, &u, &d, &w)))
+    }
+
+    /// Runs the file's `[simulation]`: the true plant driven by its signals for `steps` steps
+    /// (default: the file's), the observer with `gain` (default: designed) and the open-loop
+    /// comparison beside it, every step checked for containment.
+    #[pyo3(signature = (steps = None, gain = None))]
+    fn simulate(&self, py: Python<'_>, steps: Option<usize>, gain: Option<&Gain>) -> PyResult<Simulation> {
+        let spec = self.spec.clone();
+        let Some(sim_spec) = spec.simulation.clone() else {
+            return Err(invalid(&self.shown, "has no [simulation] section"));
+        };
+        let steps = steps.unwrap_or(sim_spec.steps);
+        let given = gain.map(|g| g.gain.clone());
+        let sim = py
+            .detach(|| {
+                let gain = match given {
+                    Some(g) => g,
+                    None => Arc::new(design::design(&spec.model, &spec.design)?),
+                };
+                boundwatch::scenario::simulate(&spec.model, &gain, spec.options, &sim_spec, steps)
+            })
+            .py()?;
+        Simulation::new(py, sim, spec.model.n(), spec.model.p())
+    }
+
+    fn __repr__(&self) -> String {
+        let name = if self.spec.name.is_empty() { &self.shown } else { &self.spec.name };
+        format!("System({name:?}, n={}, p={}, m={})", self.n(), self.p(), self.m())
+    }
+
+    /// Pickle support: the TOML text, its name and the network as JSON (exact round trip).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let me = slf.get();
+        let rebuild = py.import("boundwatch")?.getattr("_system_from_parts")?;
+        let args = PyTuple::new(py, [me.text.clone(), me.shown.clone(), to_json(&me.spec.model.coupling.network)])?;
+        Ok((rebuild, args))
+    }
+}
+
+
+/// Rebuilds a pickled [`System`].
+#[pyfunction]
+pub fn _system_from_parts(text: String, shown: String, network_json: String) -> PyResult<System> {
+    let network = parse_json_network(&network_json, &format!("{shown} (pickled network)")).py()?;
+    let spec = SystemFile::from_parts(&text, &shown, network).py()?;
+    Ok(System::from_spec(spec, text, shown))
+}
+
+/// A verified observer gain L with its certificate. Built only by `System.design()` or
+/// `Gain.verify(system, L)`, so the observer never runs on an unchecked gain.
+#[pyclass(frozen, module = "boundwatch")]
+pub struct Gain {
+    pub(crate) gain: Arc<design::Gain>,
+}
+
+#[pymethods]
+impl Gain {
+    /// Verifies a given gain matrix L (n × p) for `system`, like a designed one.
+    #[staticmethod]
+    fn verify(system: &System, matrix: &Bound<'_, PyAny>) -> PyResult<Gain> {
+        let model = &system.spec.model;
+        let rows = crate::array::matrix(matrix, "matrix", Some(model.n()), model.p(), false)?;
+        let l = nalgebra::DMatrix::from_row_slice(rows.rows, rows.cols, &rows.values);
+        Ok(Gain { gain: Arc::new(design::Gain::verify(model, l).py()?) })
+    }
+
+    /// The gain L (n × p).
+    #[getter]
+    fn matrix(&self, py: Python<'_>) -> PyResult<Py<PyArray2<f64>>> {
+        matrix_to_numpy(py, &self.gain.l)
+    }
+    /// Ao = A − L C as computed (n × n).
+    #[getter]
+    fn ao(&self, py: Python<'_>) -> PyResult<Py<PyArray2<f64>>> {
+        matrix_to_numpy(py, &self.gain.ao)
+    }
+    /// ρ of Theorem 4 (H∞ gain ≤ √ρ), or None for a gain that did not come from it.
+    #[getter]
+    fn rho(&self) -> Option<f64> {
+        self.gain.rho
+    }
+    /// Spectral radius of |Ao| (< 1: the interval widths stay bounded).
+    #[getter]
+    fn spectral_radius(&self) -> f64 {
+        self.gain.spectral_radius
+    }
+    /// What the verification established, as a dict with the keys of `boundwatch design
+    /// --json`: `gain`, `gain_pos`, `gain_neg`, `ao` (nested lists), `rho`, `hinf_bound`,
+    /// `hinf_gain`, `spectral_radius`, `coupled_spectral_radius`, `min_ao`, `repaired_entries`.
+    #[getter]
+    fn certificate<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let r = GainReport::from(&*self.gain);
+        let dict = PyDict::new(py);
+        dict.set_item("gain", r.gain)?;
+        dict.set_item("gain_pos", r.gain_pos)?;
+        dict.set_item("gain_neg", r.gain_neg)?;
+        dict.set_item("ao", r.ao)?;
+        dict.set_item("rho", r.rho)?;
+        dict.set_item("hinf_bound", r.hinf_bound)?;
+        dict.set_item("hinf_gain", r.hinf_gain)?;
+        dict.set_item("spectral_radius", r.spectral_radius)?;
+        dict.set_item("coupled_spectral_radius", r.coupled_spectral_radius)?;
+        dict.set_item("min_ao", r.min_ao)?;
+        dict.set_item("repaired_entries", r.repaired_entries)?;
+        Ok(dict)
+    }
+
+    fn __repr__(&self) -> String {
+        let rho = self.gain.rho.map(|r| format!("{r:.6}")).unwrap_or_else(|| "None".into());
+        format!(
+            "Gain({}×{}, rho={rho}, spectral_radius={:.6})",
+            self.gain.l.nrows(),
+            self.gain.l.ncols(),
+            self.gain.spectral_radius
+        )
+    }
+}
+
+/// The outcome of `System.simulate`: time series (T rows) and the containment counts.
+#[pyclass(frozen, module = "boundwatch")]
+pub struct Simulation {
+    /// Time in seconds (T).
+    #[pyo3(get)]
+    time: Py<PyArray1<f64>>,
+    /// True state (T × n).
+    #[pyo3(get)]
+    truth: Py<PyArray2<f64>>,
+    /// Measured output (T × p).
+    #[pyo3(get)]
+    measured: Py<PyArray2<f64>>,
+    /// Observer interval (T × n).
+    #[pyo3(get)]
+    lower: Py<PyArray2<f64>>,
+    #[pyo3(get)]
+    upper: Py<PyArray2<f64>>,
+    /// Open-loop interval (L = 0, no measurement) (T × n).
+    #[pyo3(get)]
+    open_lower: Py<PyArray2<f64>>,
+    #[pyo3(get)]
+    open_upper: Py<PyArray2<f64>>,
+    /// Steps × states where the truth left the observer interval (0 when sound).
+    #[pyo3(get)]
+    violations: usize,
+    /// The same for the open-loop interval.
+    #[pyo3(get)]
+    open_violations: usize,
+    /// Mean observer width over steps and states.
+    #[pyo3(get)]
+    mean_width: f64,
+    /// Mean observer width / mean open-loop width.
+    #[pyo3(get)]
+    mean_width_ratio: f64,
+}
+
+impl Simulation {
+    fn new(py: Python<'_>, sim: boundwatch::scenario::Simulation, n: usize, p: usize) -> PyResult<Simulation> {
+        let tr = sim.trace;
+        let t = tr.time.len();
+        let flat = |rows: Vec<Vec<f64>>, cols: usize| rows_to_numpy(py, rows.concat(), t, cols);
+        Ok(Simulation {
+            time: PyArray1::from_vec(py, tr.time).unbind(),
+            truth: flat(tr.truth, n)?,
+            measured: flat(tr.measured, p)?,
+            lower: flat(tr.lower, n)?,
+            upper: flat(tr.upper, n)?,
+            open_lower: flat(tr.open_lower, n)?,
+            open_upper: flat(tr.open_upper, n)?,
+            violations: sim.violations,
+            open_violations: sim.open_violations,
+            mean_width: sim.mean_width,
+            mean_width_ratio: sim.mean_width_ratio,
+        })
+    }
+}

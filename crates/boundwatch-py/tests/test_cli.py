@@ -1,0 +1,119 @@
+"""The Python package gives the numbers of the command line: bit for bit where the same code
+runs (design, simulation, observer), and within the directed 16-digit rounding of the monitor's
+decimal text (which is written to its safe side)."""
+
+import csv
+import json
+import subprocess
+from decimal import Decimal
+
+import numpy as np
+import pytest
+
+import boundwatch as bw
+from conftest import EXAMPLES, acc_log, float_bits
+
+
+def cli_json(cli, *args):
+    out = subprocess.run([cli, *map(str, args)], check=True, capture_output=True, text=True).stdout
+    return json.loads(out)
+
+
+@pytest.mark.parametrize("name", ["numerical", "acc"])
+def test_design_matches_cli(cli, name):
+    system = bw.System.load(EXAMPLES / f"{name}.toml")
+    gain = system.design()
+    report = cli_json(cli, "design", EXAMPLES / f"{name}.toml", "--json")
+    assert gain.certificate == report  # every key, every float bit (shortest round-trip text)
+    assert np.array_equal(float_bits(gain.matrix), float_bits(np.array(report["gain"])))
+    assert gain.rho == report["rho"] and gain.spectral_radius == report["spectral_radius"]
+    assert gain.spectral_radius < 1.0
+
+
+def test_numerical_simulation_matches_cli(cli, numerical, tmp_path):
+    system, gain = numerical
+    steps = 400
+    subprocess.run(
+        [cli, "simulate", EXAMPLES / "numerical.toml", "--steps", str(steps), "--out", tmp_path],
+        check=True,
+        capture_output=True,
+    )
+    with open(tmp_path / "simulation.csv") as f:
+        rows = list(csv.reader(f))
+    header, rows = rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
+    assert rows.shape == (steps, 1 + 5 * system.n)
+    sim = system.simulate(steps)
+    assert sim.violations == 0 and sim.open_violations == 0
+    for i, name in enumerate(system.state_names):
+        for key, series in [
+            ("", sim.truth),
+            ("_lower", sim.lower),
+            ("_upper", sim.upper),
+            ("_open_lower", sim.open_lower),
+            ("_open_upper", sim.open_upper),
+        ]:
+            column = rows[:, header.index(name + key)]
+            assert np.array_equal(float_bits(column), float_bits(series[:, i])), name + key
+    # the observer over the simulated measurements is the simulation's observer, bit for bit
+    run = bw.Observer(system, gain).run(sim.measured)
+    assert np.array_equal(float_bits(run.x_lower), float_bits(sim.lower))
+    assert np.array_equal(float_bits(run.x_upper), float_bits(sim.upper))
+
+
+def within_one_digit(text, value, direction):
+    """`text` is `value` rounded to 16 significant digits towards `direction` (or closer)."""
+    exact = Decimal(float(value))  # the float's exact value
+    bound = Decimal(text)
+    unit = Decimal(1).scaleb(exact.adjusted() - 15) if exact != 0 else Decimal("1e-300")
+    if direction == "down":
+        return bound <= exact and exact - bound <= unit
+    return bound >= exact and bound - exact <= unit
+
+
+def test_acc_monitor_matches_cli(cli, acc, tmp_path):
+    system, gain = acc
+    steps = 300
+    _, measured = acc_log(system, steps, seed=3)
+    log = tmp_path / "log.csv"
+    with open(log, "w") as f:
+        f.write("t," + ",".join(system.output_names) + "\n")
+        for k, y in enumerate(measured):
+            # repr: the shortest text that reads back as the same float
+            f.write(repr(k * system.ts) + "," + ",".join(repr(float(v)) for v in y) + "\n")
+    out = subprocess.run(
+        [cli, "monitor", EXAMPLES / "acc.toml", "--input", log], check=True, capture_output=True, text=True
+    ).stdout
+    records = [json.loads(line, parse_float=Decimal) for line in out.splitlines()]
+    assert len(records) == steps and not any("error" in r for r in records)
+
+    observer, monitor = bw.Observer(system, gain), bw.Monitor(system)
+    run = bw.Observer(system, gain).run(measured)
+    for k, record in enumerate(records):
+        step = observer.step(measured[k])
+        report = monitor.evaluate(step)
+        for key in ["x_lower", "x_pred_lower", "y_pred_lower", "x_upper", "x_pred_upper", "y_pred_upper"]:
+            ours = getattr(step, key)
+            assert np.array_equal(float_bits(ours), float_bits(getattr(run, key)[k]))
+            direction = "down" if key.endswith("lower") else "up"
+            for text, value in zip(record[key], ours):
+                assert within_one_digit(str(text), value, direction), (k, key, text, value)
+        assert report["verdicts"] == record["verdicts"]
+        assert report["alerts"] == record["alerts"]
+        assert report["faults"] == record["faults"]
+        assert not record["degraded"]
+
+
+def test_bounds_match_cli(cli):
+    network = bw.load_network(EXAMPLES / "acc_controller.json")
+    lower, upper = [30.0, 1.4, 20.0, 40.0, -1.0], [30.0, 1.4, 21.0, 41.0, 1.0]
+    ours = bw.bounds(network, np.array(lower), np.array(upper))
+    report = cli_json(
+        cli,
+        "bounds",
+        EXAMPLES / "acc_controller.json",
+        "--lower=" + ",".join(map(repr, lower)),
+        "--upper=" + ",".join(map(repr, upper)),
+        "--json",
+    )
+    assert np.array_equal(float_bits(ours[0]), float_bits(np.array(report["lower"])))
+    assert np.array_equal(float_bits(ours[1]), float_bits(np.array(report["upper"])))
