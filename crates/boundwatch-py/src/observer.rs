@@ -10,7 +10,7 @@ use crate::system::{Gain, System};
 use boundwatch::observer::{self, ObserverOptions};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 /// The fields of a step, in order: the state interval, the predicted state and output
 /// intervals, the interval the measurement was predicted in, and the fault flags.
@@ -264,8 +264,8 @@ impl Step {
 impl Step {
     /// The field names, in order (as a named tuple's `_fields`).
     #[classattr]
-    fn _fields() -> [&'static str; 9] {
-        FIELDS
+    fn _fields(py: Python<'_>) -> PyResult<Py<PyTuple>> {
+        Ok(PyTuple::new(py, FIELDS)?.unbind())
     }
     #[getter]
     fn x_lower<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
@@ -364,8 +364,8 @@ impl Run {
 #[pymethods]
 impl Run {
     #[classattr]
-    fn _fields() -> [&'static str; 9] {
-        FIELDS
+    fn _fields(py: Python<'_>) -> PyResult<Py<PyTuple>> {
+        Ok(PyTuple::new(py, FIELDS)?.unbind())
     }
     /// Number of steps T.
     fn __len__(&self, py: Python<'_>) -> usize {

@@ -156,7 +156,7 @@ def test_step_fields_and_state(acc):
     assert step.faults.dtype == np.bool_ and step.x_lower.dtype == np.float64
     assert (step.x_lower <= step.x_upper).all() and (step.x_pred_lower <= step.x_pred_upper).all()
     observer.set_state(step.x_lower, step.x_upper)
-    with pytest.raises(bw.InputError, match=r"state\.lower"):
+    with pytest.raises(bw.InputError, match=r"state\[0\]: lower bound 0 exceeds upper bound -1"):
         observer.set_state(np.zeros(6), np.zeros(6) - 1.0)
     missing = observer.step_without_measurement()
     assert not missing.faults.any() and (missing.x_pred_lower <= missing.x_pred_upper).all()
