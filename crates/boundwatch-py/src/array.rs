@@ -76,13 +76,7 @@ pub fn vector(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f6
 
 /// A `rows × cols` matrix (rows free unless `rows` is given), in row-major order. With
 /// `broadcast`, a vector of `cols` numbers stands for the same row repeated `rows` times.
-pub fn matrix(
-    obj: &Bound<'_, PyAny>,
-    name: &str,
-    rows: Option<usize>,
-    cols: usize,
-    broadcast: bool,
-) -> PyResult<Rows> {
+pub fn matrix(obj: &Bound<'_, PyAny>, name: &str, rows: Option<usize>, cols: usize, broadcast: bool) -> PyResult<Rows> {
     let array = float_array(obj, name)?;
     let view = array.readonly();
     let view = view.as_array();

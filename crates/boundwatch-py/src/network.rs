@@ -148,7 +148,9 @@ pub fn load_network(py: Python<'_>, source: &Bound<'_, PyAny>, format: Option<&s
         None | Some("onnx") => parse_onnx(&bytes, "network bytes"),
         Some("json") => parse_json_network(text()?, "network bytes"),
         Some("nnet") => parse_nnet(text()?, "network bytes"),
-        Some(other) => return Err(invalid("format", format!("unknown network format '{other}' (known: onnx, json, nnet)"))),
+        Some(other) => {
+            return Err(invalid("format", format!("unknown network format '{other}' (known: onnx, json, nnet)")))
+        }
     };
     Ok(Network::new(network.py()?))
 }
@@ -185,7 +187,9 @@ pub fn bounds<'py>(
     for b in 0..lo.rows {
         let (l, h) = compute_bounds(net, lo.row(b), hi.row(b), method)
             .map_err(|e| match e {
-                boundwatch::Error::Invalid { at, problem } => boundwatch::Error::invalid(format!("row {b}: {at}"), problem),
+                boundwatch::Error::Invalid { at, problem } => {
+                    boundwatch::Error::invalid(format!("row {b}: {at}"), problem)
+                }
                 other => other,
             })
             .py()?;

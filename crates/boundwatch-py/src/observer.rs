@@ -14,8 +14,17 @@ use pyo3::types::{PyDict, PyTuple};
 
 /// The fields of a step, in order: the state interval, the predicted state and output
 /// intervals, the interval the measurement was predicted in, and the fault flags.
-pub const FIELDS: [&str; 9] =
-    ["x_lower", "x_upper", "x_pred_lower", "x_pred_upper", "y_pred_lower", "y_pred_upper", "y_lower", "y_upper", "faults"];
+pub const FIELDS: [&str; 9] = [
+    "x_lower",
+    "x_upper",
+    "x_pred_lower",
+    "x_pred_upper",
+    "y_pred_lower",
+    "y_pred_upper",
+    "y_lower",
+    "y_upper",
+    "faults",
+];
 
 /// A library step copied out of the observer's buffers: the one place that reads
 /// `observer::Step`, so an API change of the library is adapted here only.
@@ -193,7 +202,8 @@ impl Observer {
         let inner = &mut self.inner;
         let (parts, faults) = py
             .detach(|| {
-                let mut parts: [Vec<f64>; 8] = std::array::from_fn(|k| Vec::with_capacity(rows * if k < 4 { n } else { p }));
+                let mut parts: [Vec<f64>; 8] =
+                    std::array::from_fn(|k| Vec::with_capacity(rows * if k < 4 { n } else { p }));
                 let mut faults = Vec::with_capacity(rows * p);
                 for t in 0..rows {
                     let step = inner.step(y.row(t), lo.row(t), hi.row(t)).map_err(|e| match e {

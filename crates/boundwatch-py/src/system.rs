@@ -220,7 +220,6 @@ impl System {
     }
 }
 
-
 /// Rebuilds a pickled [`System`].
 #[pyfunction]
 pub fn _system_from_parts(text: String, shown: String, network_json: String) -> PyResult<System> {
