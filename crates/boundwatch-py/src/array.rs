@@ -15,17 +15,29 @@ use numpy::{
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
-/// A 2-D input read into row-major order.
+/// A 2-D input read into row-major order; one stored row stands for every row when it was
+/// given as a vector (`stride` 0), so a broadcast input is never copied T times.
+#[derive(Clone)]
 pub struct Rows {
     pub values: Vec<f64>,
     pub rows: usize,
     pub cols: usize,
+    stride: usize,
 }
 
 impl Rows {
+    /// `rows` rows of `cols` values, row-major.
+    pub fn new(values: Vec<f64>, rows: usize, cols: usize) -> Rows {
+        Rows { values, rows, cols, stride: cols }
+    }
+    /// The same row `values` (of length `cols`) `rows` times.
+    pub fn repeated(values: Vec<f64>, rows: usize) -> Rows {
+        let cols = values.len();
+        Rows { values, rows, cols, stride: 0 }
+    }
     /// Row `k` as a slice.
     pub fn row(&self, k: usize) -> &[f64] {
-        &self.values[k * self.cols..(k + 1) * self.cols]
+        &self.values[k * self.stride..k * self.stride + self.cols]
     }
 }
 
@@ -90,13 +102,9 @@ pub fn matrix(obj: &Bound<'_, PyAny>, name: &str, rows: Option<usize>, cols: usi
                 Some(s) => s.to_vec(),
                 None => view.iter().copied().collect(),
             };
-            Ok(Rows { values, rows: r, cols })
+            Ok(Rows::new(values, r, cols))
         }
-        [c] if broadcast && c == cols => {
-            let r = rows.unwrap_or(1);
-            let one: Vec<f64> = view.iter().copied().collect();
-            Ok(Rows { values: one.repeat(r), rows: r, cols })
-        }
+        [c] if broadcast && c == cols => Ok(Rows::repeated(view.iter().copied().collect(), rows.unwrap_or(1))),
         _ => {
             let also = if broadcast { format!(" or ({cols},)") } else { String::new() };
             Err(invalid(name, format!("expected shape {expected}{also}, got {}", shape_text(view.shape()))))

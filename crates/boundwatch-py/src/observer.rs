@@ -113,12 +113,12 @@ impl Observer {
         u_lower: Option<&Bound<'_, PyAny>>,
         u_upper: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<(Rows, Rows)> {
-        let system = |v: &[f64]| Rows { values: v.repeat(rows), rows, cols: self.m };
+        let system = |v: &[f64]| Rows::repeated(v.to_vec(), rows);
         match (u_lower, u_upper) {
             (None, None) => Ok((system(&self.u_lower), system(&self.u_upper))),
             (Some(lo), None) => {
                 let u = matrix(lo, "U_lower", Some(rows), self.m, true)?;
-                let same = Rows { values: u.values.clone(), rows, cols: self.m };
+                let same = u.clone();
                 Ok((u, same))
             }
             (None, Some(_)) => Err(crate::error::invalid("U_upper", "given without U_lower")),
