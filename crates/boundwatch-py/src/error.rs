@@ -34,9 +34,9 @@ pub fn to_py(error: boundwatch::Error) -> PyErr {
             set_attrs(py, &err, &[("at", at), ("problem", problem)]);
             err
         }
-        Error::Design { condition } => {
+        Error::Design(outcome) => {
             let err = DesignError::new_err(message);
-            set_attrs(py, &err, &[("condition", condition)]);
+            set_attrs(py, &err, &[("condition", outcome.to_string())]);
             err
         }
         Error::Io { path, source } => match source.raw_os_error() {

@@ -7,6 +7,7 @@
 use crate::array::{flags_to_numpy, matrix, rows_to_numpy, to_numpy, vector, Rows};
 use crate::error::IntoPyResult;
 use crate::system::{Gain, System};
+use boundwatch::interval::Intervals;
 use boundwatch::observer::{self, ObserverOptions};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -37,14 +38,14 @@ pub struct StepData {
 /// Appends the step's float fields (in [`FIELDS`] order) to `out[0..8]` and its faults.
 pub fn push_step(step: &observer::Step<'_>, out: &mut [Vec<f64>; 8], faults: &mut Vec<bool>) {
     let parts: [&[f64]; 8] = [
-        step.x_lower,
-        step.x_upper,
-        step.x_pred_lower,
-        step.x_pred_upper,
-        step.y_pred_lower,
-        step.y_pred_upper,
-        step.y_lower,
-        step.y_upper,
+        step.x.lower(),
+        step.x.upper(),
+        step.x_pred.lower(),
+        step.x_pred.upper(),
+        step.y_pred.lower(),
+        step.y_pred.upper(),
+        step.y.lower(),
+        step.y.upper(),
     ];
     for (buffer, part) in out.iter_mut().zip(parts) {
         buffer.extend_from_slice(part);
@@ -53,20 +54,16 @@ pub fn push_step(step: &observer::Step<'_>, out: &mut [Vec<f64>; 8], faults: &mu
 }
 
 /// Rebuilds a library step borrowing `data` (for the monitor's verdicts).
-pub fn as_library_step(data: &StepData, n: usize, p: usize) -> observer::Step<'_> {
+pub fn as_library_step(data: &StepData, n: usize, p: usize) -> boundwatch::Result<observer::Step<'_>> {
     let v = &data.values;
-    let (x, y) = (4 * n, 4 * n);
-    observer::Step {
-        x_lower: &v[0..n],
-        x_upper: &v[n..2 * n],
-        x_pred_lower: &v[2 * n..3 * n],
-        x_pred_upper: &v[3 * n..x],
-        y_pred_lower: &v[y..y + p],
-        y_pred_upper: &v[y + p..y + 2 * p],
-        y_lower: &v[y + 2 * p..y + 3 * p],
-        y_upper: &v[y + 3 * p..y + 4 * p],
+    let y = 4 * n;
+    Ok(observer::Step {
+        x: Intervals::new("step.x", &v[0..n], &v[n..2 * n])?,
+        x_pred: Intervals::new("step.x_pred", &v[2 * n..3 * n], &v[3 * n..y])?,
+        y_pred: Intervals::new("step.y_pred", &v[y..y + p], &v[y + p..y + 2 * p])?,
+        y: Intervals::new("step.y", &v[y + 2 * p..y + 3 * p], &v[y + 3 * p..y + 4 * p])?,
         faults: &data.faults,
-    }
+    })
 }
 
 fn step_data(step: &observer::Step<'_>) -> StepData {
@@ -86,6 +83,8 @@ pub struct Observer {
     m: usize,
     u_lower: Vec<f64>,
     u_upper: Vec<f64>,
+    /// Steps taken since construction or the last reset.
+    steps: u64,
 }
 
 impl Observer {
@@ -150,6 +149,7 @@ impl Observer {
             m: model.m(),
             u_lower: model.bounds.u.lower.clone(),
             u_upper: model.bounds.u.upper.clone(),
+            steps: 0,
         })
     }
 
@@ -167,6 +167,7 @@ impl Observer {
         let y = vector(y, "y", self.p)?;
         let (lo, hi) = self.input(u_lower, u_upper)?;
         let data = step_data(&self.inner.step(&y, &lo, &hi).py()?);
+        self.steps += 1;
         Ok(Step { data, n: self.n, p: self.p })
     }
 
@@ -179,6 +180,7 @@ impl Observer {
     ) -> PyResult<Step> {
         let (lo, hi) = self.input(u_lower, u_upper)?;
         let data = step_data(&self.inner.step_without_measurement(&lo, &hi).py()?);
+        self.steps += 1;
         Ok(Step { data, n: self.n, p: self.p })
     }
 
@@ -199,7 +201,7 @@ impl Observer {
         let y = matrix(Y, "Y", None, self.p, false)?;
         let (lo, hi) = self.input_rows(y.rows, U_lower, U_upper)?;
         let (rows, n, p) = (y.rows, self.n, self.p);
-        let inner = &mut self.inner;
+        let (inner, taken) = (&mut self.inner, &mut self.steps);
         let (parts, faults) = py
             .detach(|| {
                 let mut parts: [Vec<f64>; 8] =
@@ -213,6 +215,7 @@ impl Observer {
                         other => other,
                     })?;
                     push_step(&step, &mut parts, &mut faults);
+                    *taken += 1;
                 }
                 Ok::<_, boundwatch::Error>((parts, faults))
             })
@@ -223,29 +226,24 @@ impl Observer {
     /// Back to t = 0: the state interval is bounds.x0.
     fn reset(&mut self) {
         self.inner.reset();
+        self.steps = 0;
     }
 
     /// Number of steps since the last reset.
     #[getter]
     fn steps(&self) -> u64 {
-        self.inner.steps()
+        self.steps
     }
 
     /// The current state interval `(lower, upper)` (before the next measurement).
     #[getter]
     fn state<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
-        let (lo, hi) = self.inner.state();
-        (to_numpy(py, lo), to_numpy(py, hi))
-    }
-
-    /// Replaces the current state interval (for example after a reset to a known box).
-    fn set_state(&mut self, lower: &Bound<'_, PyAny>, upper: &Bound<'_, PyAny>) -> PyResult<()> {
-        let (lo, hi) = (vector(lower, "lower", self.n)?, vector(upper, "upper", self.n)?);
-        self.inner.set_state(&lo, &hi).py()
+        let state = self.inner.state();
+        (to_numpy(py, state.lower()), to_numpy(py, state.upper()))
     }
 
     fn __repr__(&self) -> String {
-        format!("Observer(n={}, p={}, m={}, steps={})", self.n, self.p, self.m, self.inner.steps())
+        format!("Observer(n={}, p={}, m={}, steps={})", self.n, self.p, self.m, self.steps)
     }
 }
 

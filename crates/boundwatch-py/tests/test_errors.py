@@ -72,8 +72,9 @@ def test_design_and_gain_errors(numerical):
 
 def test_simulate_without_section_and_next_state_arguments(acc):
     system, _ = acc
-    with pytest.raises(bw.InputError, match=r"acc\.toml: has no \[simulation\] section"):
-        system.simulate()
+    without = bw.System.from_toml(NUMERICAL.split("[simulation]")[0], EXAMPLES)
+    with pytest.raises(bw.InputError, match=r"system file: has no \[simulation\] section"):
+        without.simulate()
     with pytest.raises(bw.InputError, match=r"d: expected shape \(1,\)"):
         system.next_state(np.zeros(6), np.zeros(6), d=np.zeros(2))
 
