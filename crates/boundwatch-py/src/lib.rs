@@ -10,6 +10,7 @@ mod error;
 mod monitor;
 mod network;
 mod observer;
+mod runtime;
 mod system;
 
 use pyo3::prelude::*;
@@ -25,6 +26,7 @@ fn _boundwatch(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<observer::Step>()?;
     m.add_class::<observer::Run>()?;
     m.add_class::<monitor::Monitor>()?;
+    m.add_class::<runtime::Runtime>()?;
     m.add_class::<network::Network>()?;
     m.add_function(wrap_pyfunction!(network::load_network, m)?)?;
     m.add_function(wrap_pyfunction!(network::bounds, m)?)?;

@@ -266,25 +266,15 @@ impl Gain {
     fn spectral_radius(&self) -> f64 {
         self.gain.spectral_radius
     }
-    /// What the verification established, as a dict with the keys of `boundwatch design
-    /// --json`: `gain`, `gain_pos`, `gain_neg`, `ao` (nested lists), `rho`, `hinf_bound`,
-    /// `hinf_gain`, `spectral_radius`, `coupled_spectral_radius`, `min_ao`, `repaired_entries`.
+    /// What the design and verification established, as the dict `boundwatch design --json`
+    /// prints (`gain`, `ao`, `rho`, `hinf_gain`, `spectral_radius`, `coupled_spectral_radius`,
+    /// `min_ao`, the solver's outcome, …).
     #[getter]
-    fn certificate<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let r = GainReport::from(&*self.gain);
-        let dict = PyDict::new(py);
-        dict.set_item("gain", r.gain)?;
-        dict.set_item("gain_pos", r.gain_pos)?;
-        dict.set_item("gain_neg", r.gain_neg)?;
-        dict.set_item("ao", r.ao)?;
-        dict.set_item("rho", r.rho)?;
-        dict.set_item("hinf_bound", r.hinf_bound)?;
-        dict.set_item("hinf_gain", r.hinf_gain)?;
-        dict.set_item("spectral_radius", r.spectral_radius)?;
-        dict.set_item("coupled_spectral_radius", r.coupled_spectral_radius)?;
-        dict.set_item("min_ao", r.min_ao)?;
-        dict.set_item("repaired_entries", r.repaired_entries)?;
-        Ok(dict)
+    fn certificate<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        // the CLI's own serialisation, so both always carry the same keys and float bits
+        let text =
+            serde_json::to_string(&GainReport::from(&*self.gain)).map_err(|e| invalid("certificate", e.to_string()))?;
+        py.import("json")?.call_method1("loads", (text,))
     }
 
     fn __repr__(&self) -> String {

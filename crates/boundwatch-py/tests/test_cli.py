@@ -1,8 +1,9 @@
-"""The Python package gives the numbers of the command line: bit for bit where the same code
-runs (design, simulation, observer), and within the directed 16-digit rounding of the monitor's
-decimal text (which is written to its safe side)."""
+"""The Python package gives the numbers of the command line, bit for bit: design, simulation
+and observer directly, the monitor's records through their directed decimal text (the safe
+neighbour of each bound, which reads back exactly)."""
 
 import csv
+import math
 import json
 import subprocess
 from decimal import Decimal
@@ -24,7 +25,11 @@ def test_design_matches_cli(cli, name):
     system = bw.System.load(EXAMPLES / f"{name}.toml")
     gain = system.design()
     report = cli_json(cli, "design", EXAMPLES / f"{name}.toml", "--json")
-    assert gain.certificate == report  # every key, every float bit (shortest round-trip text)
+    ours = gain.certificate
+    # every key and float bit (shortest round-trip text), except the solver's wall-clock time
+    for timed in (ours, report):
+        timed.get("solve", {}).pop("solve_seconds", None)
+    assert ours == report
     assert np.array_equal(float_bits(gain.matrix), float_bits(np.array(report["gain"])))
     assert gain.rho == report["rho"] and gain.spectral_radius == report["spectral_radius"]
     assert gain.spectral_radius < 1.0
@@ -60,14 +65,15 @@ def test_numerical_simulation_matches_cli(cli, numerical, tmp_path):
     assert np.array_equal(float_bits(run.x_upper), float_bits(sim.upper))
 
 
-def within_one_digit(text, value, direction):
-    """`text` is `value` rounded to 16 significant digits towards `direction` (or closer)."""
-    exact = Decimal(float(value))  # the float's exact value
-    bound = Decimal(text)
-    unit = Decimal(1).scaleb(exact.adjusted() - 15) if exact != 0 else Decimal("1e-300")
-    if direction == "down":
-        return bound <= exact and exact - bound <= unit
-    return bound >= exact and bound - exact <= unit
+def directed_text(text, value, direction):
+    """`text` is the monitor's text of `value` (docs of io/decimal.rs): an integer below 2⁵³
+    exactly, any other float as the shortest text of its neighbour on the safe side — so the
+    text reads back to exactly that float, and lies on the safe side of `value` as a decimal."""
+    v = float(value)
+    toward = -math.inf if direction == "down" else math.inf
+    expected = v if v.is_integer() and abs(v) < 2**53 else math.nextafter(v, toward)
+    safe = Decimal(text) <= Decimal(v) if direction == "down" else Decimal(text) >= Decimal(v)
+    return safe and float(text) == expected
 
 
 def test_acc_monitor_matches_cli(cli, acc, tmp_path):
@@ -96,7 +102,7 @@ def test_acc_monitor_matches_cli(cli, acc, tmp_path):
             assert np.array_equal(float_bits(ours), float_bits(getattr(run, key)[k]))
             direction = "down" if key.endswith("lower") else "up"
             for text, value in zip(record[key], ours):
-                assert within_one_digit(str(text), value, direction), (k, key, text, value)
+                assert directed_text(str(text), value, direction), (k, key, text, value)
         assert report["verdicts"] == record["verdicts"]
         assert report["alerts"] == record["alerts"]
         assert report["faults"] == record["faults"]
@@ -117,3 +123,32 @@ def test_bounds_match_cli(cli):
     )
     assert np.array_equal(float_bits(ours[0]), float_bits(np.array(report["lower"])))
     assert np.array_equal(float_bits(ours[1]), float_bits(np.array(report["upper"])))
+
+
+def test_runtime_update_matches_run_and_the_cli_monitor(cli, acc, tmp_path):
+    system, gain = acc
+    _, measured = acc_log(system, 120, seed=8)
+    log = tmp_path / "log.csv"
+    with open(log, "w") as f:
+        for k, y in enumerate(measured):
+            f.write(repr(k * system.ts) + "," + ",".join(repr(float(v)) for v in y) + "\n")
+    out = subprocess.run(
+        [cli, "monitor", EXAMPLES / "acc.toml", "--input", log], check=True, capture_output=True, text=True
+    ).stdout
+    records = [json.loads(line, parse_float=Decimal) for line in out.splitlines()]
+    run = bw.Observer(system, gain).run(measured)
+    runtime = bw.Runtime(system, gain)
+    for k, y in enumerate(measured):
+        record = runtime.update(k * system.ts, y)
+        assert record["index"] == k and not record["degraded"]
+        assert np.array_equal(float_bits(record["x_lower"]), float_bits(run.x_lower[k]))
+        assert np.array_equal(float_bits(record["x_pred_upper"]), float_bits(run.x_pred_upper[k]))
+        for key in ("verdicts", "alerts", "faults"):
+            assert record[key] == records[k][key]
+    # a missing sample is predicted through: the next record is degraded, still sound
+    record = runtime.update(122 * system.ts, measured[-1])
+    assert record["degraded"] and record["missed"] == 2
+    with pytest.raises(bw.InputError):
+        runtime.update(0.0, measured[0])  # time does not advance
+    with pytest.raises(bw.InputError, match=r"y: expected shape \(6,\)"):
+        runtime.update(200.0, measured[0][:3])
