@@ -159,13 +159,8 @@ fn the_stream_says_when_a_state_is_unbounded() {
     let names = ["y1".to_string()];
     let csv = "t,y1\n0,0\n1,0\n2,0\n";
     let run = |model: &Model, gain: &Gain| -> Vec<serde_json::Value> {
-        let config = RuntimeConfig {
-            model,
-            gain,
-            options: ObserverOptions::default(),
-            safety: &[],
-            output_names: &names,
-        };
+        let config =
+            RuntimeConfig { model, gain, options: ObserverOptions::default(), safety: &[], output_names: &names };
         let mut out = Vec::new();
         run_stream(config, std::io::BufReader::new(csv.as_bytes()), &mut out).expect("stream");
         String::from_utf8(out).expect("utf-8").lines().map(|l| serde_json::from_str(l).expect("JSON")).collect()

@@ -198,3 +198,46 @@ fn the_shared_onnx_controller_loads_and_matches() {
     let json = boundwatch::io::load_network(&dir.join("acc_tanh20_xiang.json")).unwrap();
     assert!((out - json.eval(&[30.0, 1.4, 30.1, 89.5, 2.0])[0]).abs() < 1e-6);
 }
+
+/// A linear plant needs no `[network]`: the observer sees f = 0 and stays sound.
+#[test]
+fn a_linear_plant_needs_no_network_section() {
+    let text = r#"
+[plant]
+a = [[0.5, 0.1], [0.0, 0.4]]
+c = [[1.0, 0.0]]
+[bounds]
+x0 = { lower = [-1.0, -1.0], upper = [1.0, 1.0] }
+v = { lower = [-0.01], upper = [0.01] }
+w = { lower = [-0.001, -0.001], upper = [0.001, 0.001] }
+[design]
+method = "fixed"
+gain = [[0.4], [0.0]]
+"#;
+    let spec = SystemFile::from_toml_str(text, std::path::Path::new(".")).expect("a linear plant loads");
+    let gain = boundwatch::design::design(&spec.model, &spec.design).expect("the fixed gain verifies");
+    let mut observer = boundwatch::observer::Observer::new(&spec.model, &gain, spec.options).expect("observer");
+    // x[t+1] = A x[t] + w from x = 0 with w = 0: the truth stays 0
+    for _ in 0..50 {
+        let step = observer.step(&[0.0], &[], &[]).expect("step");
+        assert!(step.x.contains(&[0.0, 0.0]));
+        assert!(step.x_pred.upper()[1] - step.x_pred.lower()[1] < 1.0);
+    }
+}
+
+/// A network file that cannot be read is named together with the system file and key.
+#[test]
+fn a_missing_network_file_names_the_system_file_and_key() {
+    let text = r#"
+[plant]
+a = [[0.5]]
+c = [[1.0]]
+[network]
+file = "nonexistent.json"
+[bounds]
+x0 = { lower = [-1.0], upper = [1.0] }
+v = { lower = [-0.01], upper = [0.01] }
+"#;
+    let e = SystemFile::from_toml_str(text, std::path::Path::new(".")).unwrap_err().to_string();
+    assert!(e.contains("nonexistent.json") && e.contains("network.file of system file"), "{e}");
+}

@@ -8,7 +8,7 @@ use crate::bounds::BoundMethod;
 use crate::design::{DesignMethod, HinfSettings, LpSettings};
 use crate::error::{Error, Result};
 use crate::monitor::Constraint;
-use crate::network::Network;
+use crate::network::{Activation, Layer, Network};
 use crate::observer::ObserverOptions;
 use crate::scenario::SimulationSpec;
 use crate::system::{matrix_from_rows, zoh, Bounds, BoxBounds, Coupling, Model, NetworkInput};
@@ -22,7 +22,9 @@ struct RawFile {
     #[serde(default)]
     name: String,
     plant: RawPlant,
-    network: RawNetwork,
+    /// Absent: a linear plant (no network; the observer sees f = 0).
+    #[serde(default)]
+    network: Option<RawNetwork>,
     bounds: RawBounds,
     #[serde(default)]
     design: Option<RawDesign>,
@@ -58,7 +60,7 @@ struct RawContinuous {
     e: Option<Vec<Vec<f64>>>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawNetwork {
     file: Option<PathBuf>,
@@ -162,13 +164,36 @@ impl SystemFile {
         let ctx = Context { shown };
         let plant = ctx.plant(&raw.plant)?;
         let (n, p) = (plant.a.nrows(), plant.c.nrows());
-        let network = match (network_override, &raw.network.file) {
-            (Some(net), _) => net,
-            (None, Some(file)) => load_network(&dir.join(file))?,
-            (None, None) => return Err(Error::invalid(ctx.at("network.file"), "missing (or pass --network PATH)")),
-        };
         let u_len = raw.bounds.u.as_ref().map(|u| u.lower.len()).unwrap_or(0);
-        let coupling = ctx.coupling(&raw.network, network, n, p, u_len, plant.b)?;
+        let linear = RawNetwork::default();
+        let network = match (network_override, &raw.network) {
+            (Some(net), _) => net,
+            (None, Some(RawNetwork { file: Some(file), .. })) => {
+                load_network(&dir.join(file)).map_err(|e| match e {
+                    Error::Io { path, source } => {
+                        Error::Io { path: format!("{path} (network.file of {shown})"), source }
+                    }
+                    other => other,
+                })?
+            }
+            (None, Some(_)) => return Err(Error::invalid(ctx.at("network.file"), "missing (or pass --network PATH)")),
+            // a linear plant: a network of zero weights (its bounds are exactly 0)
+            (None, None) => {
+                let outs = plant.b.as_ref().map(|b| b.ncols()).unwrap_or(n);
+                let layer = Layer::new(
+                    vec![0.0; outs * (p + u_len)],
+                    vec![0.0; outs],
+                    p + u_len,
+                    Activation::Linear,
+                    "linear plant",
+                )
+                .and_then(|l| Network::new(vec![l]))
+                .map_err(|e| ctx.wrap(e))?;
+                layer
+            }
+        };
+        let raw_network = raw.network.as_ref().unwrap_or(&linear);
+        let coupling = ctx.coupling(raw_network, network, n, p, u_len, plant.b)?;
         let bounds = bounds(&raw.bounds, n, plant.e.ncols());
         let mut model = Model::new(plant.a, plant.c, plant.e, plant.ts, coupling, bounds).map_err(|e| ctx.wrap(e))?;
         if let Some((a_error, b_error, e_error)) = plant.errors {
@@ -177,7 +202,7 @@ impl SystemFile {
         let design = ctx.design(raw.design.as_ref())?;
         let options = ObserverOptions {
             refine_with_measurement: raw.observer.as_ref().map(|o| o.refine_with_measurement).unwrap_or(false),
-            bound_method: raw.network.bound_method,
+            bound_method: raw_network.bound_method,
         };
         for (i, s) in raw.safety.iter().enumerate() {
             s.validate(n, p, &ctx.at(&format!("safety[{i}]")))?;
