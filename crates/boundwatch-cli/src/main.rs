@@ -29,6 +29,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Design (or verify) the observer gain of a system file and print it.
+    #[command(after_help = "The system file is TOML (docs/system-file.md); --network takes .json, .onnx or .nnet.\n\nExample:\n  boundwatch design examples/acc.toml --json")]
     Design {
         /// System file (TOML).
         file: PathBuf,
@@ -40,6 +41,7 @@ enum Command {
         json: bool,
     },
     /// Simulate the system file's [simulation] with the observer and the open-loop comparison.
+    #[command(after_help = "Writes <out>/simulation.csv, simulation.svg/.png and summary.json.\n\nExample:\n  boundwatch simulate examples/numerical.toml --steps 2000 --out sim")]
     Simulate {
         file: PathBuf,
         #[arg(long)]
@@ -52,14 +54,17 @@ enum Command {
         out: PathBuf,
     },
     /// Sound output bounds of a network over an input box (--lower/--upper, or --spec).
+    #[command(after_help = "Networks: .json (this project's format), .onnx (dense Gemm/MatMul/Add and activations), .nnet.\n\nExamples:\n  boundwatch bounds examples/acc_controller.json --lower 30,1.4,20,40,-1 --upper 30,1.4,21,41,1\n  boundwatch bounds net.onnx --spec prop.vnnlib --method crown --json")]
     Bounds {
         /// Network file: .json, .onnx or .nnet (chosen by extension).
         network: PathBuf,
-        /// Lower corner, comma-separated.
-        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        /// Lower corner, comma-separated (negative values and spaces allowed: "-1, 0, 2.5").
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = parse_number,
+              required_unless_present = "spec")]
         lower: Vec<f64>,
         /// Upper corner, comma-separated.
-        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = parse_number,
+              required_unless_present = "spec")]
         upper: Vec<f64>,
         /// Take the box from a VNN-LIB property's input constraints instead.
         #[arg(long, conflicts_with_all = ["lower", "upper"])]
@@ -71,6 +76,7 @@ enum Command {
         json: bool,
     },
     /// Monitor a measurement stream: CSV rows t,y1..yp[,u1..um] in, one JSON line per row out.
+    #[command(after_help = "Input: CSV t,y1..yp[,u1..um] with an optional header and # comments (docs/system-file.md).\nOutput: one JSON record per row, or {\"line\": N, \"error\": ...} for a rejected row.\n\nExample:\n  boundwatch simulate examples/acc.toml --out sim && boundwatch monitor examples/acc.toml --input sim/measurements.csv")]
     Monitor {
         /// System file (TOML).
         file: PathBuf,
@@ -84,6 +90,7 @@ enum Command {
         output: String,
     },
     /// Run every paper experiment and write the report.
+    #[command(after_help = "--controller takes .json, .onnx or .nnet.\n\nExample:\n  boundwatch demo --out boundwatch-demo --controller ../shared/models/acc_tanh20_xiang.onnx")]
     Demo {
         /// Output folder.
         #[arg(long, default_value = "boundwatch-demo")]
@@ -115,6 +122,12 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// A number of a comma-separated list; spaces around it are allowed.
+fn parse_number(text: &str) -> Result<f64, String> {
+    let t = text.trim();
+    t.parse::<f64>().map_err(|_| format!("'{t}' is not a number"))
 }
 
 /// Errors of the CLI: the library's, or a message of its own.
@@ -153,8 +166,12 @@ fn cmd_design(file: &Path, network: Option<&Path>, json: bool) -> CliResult {
         if let Some(rho) = report.rho {
             println!("rho = {rho:.5}   (H∞ gain ≤ √ρ = {:.5})", rho.sqrt());
         }
-        println!("spectral radius of |A − LC| = {:.6}", report.spectral_radius);
-        println!("spectral radius with the network coupling = {:.6}", report.coupled_spectral_radius);
+        println!("A − LC (n×n):");
+        for row in &report.ao {
+            println!("  {}", row.iter().map(|v| format!("{v:>11.4e}")).collect::<Vec<_>>().join(" "));
+        }
+        println!("spectral radius of |A − LC| ≤ {:.4e} (certified upper bound)", report.spectral_radius);
+        println!("spectral radius with the network coupling ≤ {:.4e}", report.coupled_spectral_radius);
         println!("min entry of A − LC = {:.3e}", report.min_ao);
         if let Some(gamma) = report.gamma {
             println!("gamma = {gamma:.5}   (ℓ1 gain of the width dynamics < γ)");

@@ -18,16 +18,36 @@ pub struct Outcome {
 
 /// Designs, simulates `steps` steps and writes `<prefix>.csv`, `<prefix>.svg/.png` into `out`.
 pub fn run(spec: SystemFile, steps: Option<usize>, out: &Path, prefix: &str, title: &str) -> Result<Outcome, CliError> {
-    let sim_spec =
-        spec.simulation.clone().ok_or_else(|| CliError::Msg("the system file has no [simulation] section".into()))?;
+    let sim_spec = spec.simulation.clone().ok_or_else(|| {
+        CliError::Msg(format!("{title}: the system file has no [simulation] section (see docs/system-file.md)"))
+    })?;
     let steps = steps.unwrap_or(sim_spec.steps);
+    if steps == 0 {
+        return Err(CliError::Msg("--steps must be at least 1".into()));
+    }
     let gain = design(&spec.model, &spec.design)?;
     let sim = simulate(&spec.model, &gain, spec.options, &sim_spec, steps)?;
     make_dir(out)?;
     write_file(&out.join(format!("{prefix}.csv")), &csv(&spec, &sim))?;
+    write_file(&out.join("measurements.csv"), &measurements(&spec, &sim))?;
     let fig = figure(&spec, &sim, title);
     let svg = plot::write(&fig, &out.join(prefix)).map_err(CliError::Msg)?;
     Ok(Outcome { gain, sim, svg })
+}
+
+/// The measured outputs as the `monitor` command reads them: `t,y1,…,yp` (u is left to its
+/// bounds, as the simulation's observer does).
+fn measurements(spec: &SystemFile, sim: &Simulation) -> String {
+    let mut s = format!("t,{}\n", spec.output_names.join(","));
+    let tr = &sim.trace;
+    for (t, y) in tr.time.iter().zip(&tr.measured) {
+        let _ = write!(s, "{t:?}");
+        for v in y {
+            let _ = write!(s, ",{v:?}");
+        }
+        s.push('\n');
+    }
+    s
 }
 
 fn csv(spec: &SystemFile, sim: &Simulation) -> String {
@@ -124,6 +144,9 @@ pub fn cmd_simulate(file: &Path, network: Option<&Path>, steps: Option<usize>, o
     write_file(&out.join("summary.json"), &format!("{summary:#}\n"))?;
     println!("{title}");
     print_summary(&o);
-    println!("  wrote {}/simulation.csv, simulation.svg, simulation.png, summary.json", out.display());
+    println!(
+        "  wrote {}, simulation.svg, simulation.png, measurements.csv (for `boundwatch monitor`), summary.json",
+        out.join("simulation.csv").display()
+    );
     Ok(if o.sim.violations == 0 && o.sim.open_violations == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }
