@@ -10,6 +10,8 @@
 //! interval arithmetic, which is exactly eq. 6 when Ao ≥ 0; the last box is constant and
 //! computed once. A step allocates nothing.
 
+pub mod bank;
+
 use crate::bounds::{BoundMethod, LinearMap, NetworkBounds};
 use crate::design::Gain;
 use crate::error::{Error, Result};

@@ -297,6 +297,35 @@ impl Model {
     }
 }
 
+/// Reduced models for fault hypotheses (the bank of observers, [`crate::observer::bank`]).
+impl Model {
+    /// The model as seen by an observer that does not read the output channels `dropped`:
+    /// C, the noise bounds v and the network's input map H_y without those rows / columns.
+    ///
+    /// It is meant for designing that observer's gain on the pair (A, C without the rows).
+    /// Unlike [`Model::new`] it does not require that pair to be observable (without a
+    /// sensor, an integrator such as a position may be unobservable); everything else keeps
+    /// the validated model's invariants. Errors: a channel index ≥ p, or dropping every channel.
+    pub fn without_outputs(&self, dropped: &[usize]) -> Result<Model> {
+        let p = self.p();
+        if let Some(&bad) = dropped.iter().find(|&&j| j >= p) {
+            return Err(Error::invalid("outputs", format!("channel {bad} does not exist (there are {p} outputs)")));
+        }
+        let kept: Vec<usize> = (0..p).filter(|j| !dropped.contains(j)).collect();
+        if kept.is_empty() {
+            return Err(Error::invalid("outputs", "cannot drop every output channel"));
+        }
+        let mut reduced = self.clone();
+        reduced.c = self.c.select_rows(&kept);
+        reduced.coupling.input_from_y = self.coupling.input_from_y.select_columns(&kept);
+        reduced.bounds.v = BoxBounds {
+            lower: kept.iter().map(|&j| self.bounds.v.lower[j]).collect(),
+            upper: kept.iter().map(|&j| self.bounds.v.upper[j]).collect(),
+        };
+        Ok(reduced)
+    }
+}
+
 /// Zero-order-hold discretisation of ẋ = A_c x + B_c u: returns (A, B) = (e^{A_c Ts}, ∫₀^Ts e^{A_c s} ds B_c).
 pub fn zoh(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
     let n = ac.nrows();

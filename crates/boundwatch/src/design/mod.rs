@@ -65,6 +65,21 @@ pub struct Gain {
 impl Gain {
     /// Verifies `l` for `model`: sizes, finiteness, Ao ≥ 0 up to round-off, ρ(|Ao|) < 1.
     pub fn verify(model: &Model, l: DMatrix<f64>) -> Result<Gain> {
+        let gain = Gain::verify_nonnegative(model, l)?;
+        let spectral_radius = gain.spectral_radius;
+        if spectral_radius.is_nan() || spectral_radius >= 1.0 {
+            return Err(Error::design(format!(
+                "the spectral radius of A − L C is {spectral_radius:.6} ≥ 1: the interval widths would not stay bounded"
+            )));
+        }
+        Ok(gain)
+    }
+
+    /// [`Gain::verify`] without the stability requirement: sizes, finiteness and Ao ≥ 0 up to
+    /// round-off are checked, ρ(|Ao|) is only reported (`hinf_gain` is infinite when it is
+    /// ≥ 1). The observer stays sound with such a gain (soundness needs no stability); its
+    /// widths may grow. For a pair with an undetectable mode, where no stable gain exists.
+    pub fn verify_nonnegative(model: &Model, l: DMatrix<f64>) -> Result<Gain> {
         let (n, p) = (model.n(), model.p());
         if l.nrows() != n || l.ncols() != p {
             return Err(Error::invalid(
@@ -101,11 +116,6 @@ impl Gain {
         }
         let abs_ao = ao.map(f64::abs) + &ao_error;
         let spectral_radius = spectral_radius(&abs_ao);
-        if spectral_radius.is_nan() || spectral_radius >= 1.0 {
-            return Err(Error::design(format!(
-                "the spectral radius of A − L C is {spectral_radius:.6} ≥ 1: the interval widths would not stay bounded"
-            )));
-        }
         let coupled_spectral_radius = match model.coupling.source {
             NetworkInput::Measurement => spectral_radius,
             NetworkInput::StateInterval => {
@@ -117,7 +127,8 @@ impl Gain {
             }
         };
         let min_ao = ao.min();
-        let hinf_gain = positive_hinf_gain(&abs_ao, &l.map(f64::abs));
+        let hinf_gain =
+            if spectral_radius < 1.0 { positive_hinf_gain(&abs_ao, &l.map(f64::abs)) } else { f64::INFINITY };
         Ok(Gain {
             hinf_gain,
             l_pos: l.map(|v| v.max(0.0)),

@@ -18,6 +18,7 @@ use crate::design::{DesignMethod, HinfSettings};
 use crate::error::{Error, Result};
 use crate::monitor::Constraint;
 use crate::network::Network;
+use crate::observer::bank::FaultModel;
 use crate::observer::ObserverOptions;
 use crate::scenario::SimulationSpec;
 use crate::system::{matrix_from_rows, zoh, Bounds, BoxBounds, Coupling, Model, NetworkInput};
@@ -62,6 +63,8 @@ struct RawFile {
     safety: Vec<Constraint>,
     #[serde(default)]
     simulation: Option<SimulationSpec>,
+    #[serde(default)]
+    faults: Option<FaultModel>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -152,6 +155,8 @@ pub struct SystemFile {
     pub options: ObserverOptions,
     pub safety: Vec<Constraint>,
     pub simulation: Option<SimulationSpec>,
+    /// The `[faults]` table (defaults when absent): what the bank of observers assumes.
+    pub faults: FaultModel,
     pub state_names: Vec<String>,
     pub output_names: Vec<String>,
 }
@@ -347,6 +352,8 @@ impl SystemFile {
         if let Some(sim) = &raw.simulation {
             sim.validate(&model, &at("simulation"))?;
         }
+        let faults = raw.faults.unwrap_or_default();
+        faults.validate(p).map_err(wrap)?;
         let names = |given: &[String], len: usize, key: &str, prefix: &str| -> Result<Vec<String>> {
             if given.is_empty() {
                 Ok((0..len).map(|i| format!("{prefix}{}", i + 1)).collect())
@@ -365,6 +372,7 @@ impl SystemFile {
             options,
             safety: raw.safety,
             simulation: raw.simulation,
+            faults,
         })
     }
 }

@@ -1,0 +1,303 @@
+//! Fault isolation that stays sound: a bank of interval observers (METHOD §8.1).
+//!
+//! The output channels are partitioned into *units*: the sensor groups the system file
+//! declares (channels that fail together, e.g. a radar giving gap and relative speed) and one
+//! unit per remaining channel. For `max_faulty = k` there is one hypothesis per set S of at
+//! most k units, "only the units in S may be faulty", and one [`Observer`] per hypothesis that
+//! never uses the channels of S: its gain has zero columns there, designed and verified on the
+//! pair (A, C without those rows). Member S is sound under its hypothesis: if no channel
+//! outside S has been faulty since the member was last initialised from a sound interval, its
+//! intervals contain the truth (the network reads the measured y as the plant's network did).
+//! The empty set is the nominal observer (all p channels, the caller's options).
+//!
+//! Cost: Σ_{i ≤ k} C(u, i) observer updates per step for u units — p + 1 for single faults,
+//! 1 + p + p(p − 1)/2 for two (22 for the ACC's six channels).
+//!
+//! **Refutation** (sound): member S is refuted when a channel it trusts lies outside the
+//! output interval that member predicted (eq. 19 applied to it). A true hypothesis is never
+//! refuted, so the **tolerant estimate**, the hull of the members still standing, contains the
+//! truth whenever the fault assumption holds. It is never intersected with the nominal estimate,
+//! which is sound only when the channels it uses are healthy.
+//!
+//! **Isolation as proofs.** Unit g is *proven* (in `faults`) when every standing member has g
+//! in its S, i.e. every hypothesis leaving g healthy is refuted. Under the assumption the minimal true hypothesis stands, so a proven unit
+//! has been faulty at some sample since that member's start: a unit healthy throughout is never
+//! named. `suspects` are the units of the standing members once the nominal hypothesis is
+//! refuted. A proven unit is *excluded*: the nominal estimate is then the member that does not
+//! use it (re-initialised from the tolerant interval if it had been refuted). A unit is
+//! *consistent* at a sample when no standing member that does not use it finds its channels
+//! outside the predicted output; after `readmit_after` consistent samples an excluded unit is
+//! re-admitted, and every refuted member whose trusted units have all been consistent that long
+//! is re-initialised from the tolerant interval. Re-initialising only adds members to the hull
+//! (the true one still stands), so it never makes the tolerant interval unsound; it only makes
+//! fewer units proven.
+//!
+//! **The assumption**, precisely: at every step some hypothesis S (at most `max_faulty` units)
+//! is such that no channel outside S has been faulty since member S was last initialised. It
+//! holds when at most `max_faulty` units are faulty over the whole run, and when faults on other
+//! units begin only after the earlier ones have ended and the refuted members have been
+//! re-initialised. If the evidence refutes every hypothesis, the assumption is proven false:
+//! the step says so (`assumption_refuted`), names no unit as proven, reports the hull of all
+//! members (no longer guaranteed) and re-initialises every member from it.
+
+use crate::design::{design_hinf, DesignMethod, Gain, HinfSettings};
+use crate::error::{Error, Result};
+use crate::observer::{Observer, ObserverOptions, Step};
+use crate::system::Model;
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// Most hypotheses a fault model may ask for (each is one observer update per step).
+pub const MAX_HYPOTHESES: usize = 4096;
+
+/// A named set of output channels that fails as one unit (for example one physical sensor).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorGroup {
+    /// Name, unique among the groups.
+    pub name: String,
+    /// Output channels (0-based rows of C), disjoint from every other group's.
+    pub channels: Vec<usize>,
+}
+
+/// The `[faults]` table of the system file: what the bank of observers assumes.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FaultModel {
+    /// At most this many units (groups or single channels) are faulty. Default 1.
+    pub max_faulty: usize,
+    /// Channels that fail together; channels in no group are a unit of their own.
+    pub groups: Vec<SensorGroup>,
+    /// Consistent samples before an excluded unit is re-admitted and refuted members are
+    /// re-initialised. Default 20 (≥ 1).
+    pub readmit_after: u32,
+    /// Verdicts and alerts always use the tolerant estimate (otherwise only once a hypothesis
+    /// has been refuted). Default false.
+    pub tolerant_verdicts: bool,
+}
+
+impl Default for FaultModel {
+    fn default() -> Self {
+        FaultModel { max_faulty: 1, groups: Vec::new(), readmit_after: 20, tolerant_verdicts: false }
+    }
+}
+
+/// Number of subsets of at most `k` of `units` elements (saturating).
+pub fn hypothesis_count(units: usize, k: usize) -> usize {
+    let mut total: usize = 0;
+    let mut binom: usize = 1; // C(units, i)
+    for i in 0..=k.min(units) {
+        total = total.saturating_add(binom);
+        binom = binom.saturating_mul(units - i) / (i + 1);
+    }
+    total
+}
+
+impl FaultModel {
+    /// Checks the fault model for p output channels; errors name the key (`faults.…`).
+    pub fn validate(&self, p: usize) -> Result<()> {
+        let mut seen = vec![None::<usize>; p];
+        for (g, group) in self.groups.iter().enumerate() {
+            let at = format!("faults.groups[{g}]");
+            if group.name.trim().is_empty() {
+                return Err(Error::invalid(format!("{at}.name"), "must not be empty"));
+            }
+            if let Some(first) = self.groups[..g].iter().position(|o| o.name == group.name) {
+                return Err(Error::invalid(
+                    format!("{at}.name"),
+                    format!("'{}' is also the name of group {first}", group.name),
+                ));
+            }
+            if group.channels.is_empty() {
+                return Err(Error::invalid(format!("{at}.channels"), "must list at least one output channel"));
+            }
+            for &c in &group.channels {
+                if c >= p {
+                    return Err(Error::invalid(
+                        format!("{at}.channels"),
+                        format!("channel {c} does not exist (there are {p} outputs, numbered from 0)"),
+                    ));
+                }
+                if let Some(other) = seen[c] {
+                    let whose = if other == g { "this group".to_string() } else { format!("group {other}") };
+                    return Err(Error::invalid(format!("{at}.channels"), format!("channel {c} is already in {whose}")));
+                }
+                seen[c] = Some(g);
+            }
+        }
+        let units = self.units(p).len();
+        if self.max_faulty > units {
+            return Err(Error::invalid(
+                "faults.max_faulty",
+                format!("is {}, but there are only {units} sensor units", self.max_faulty),
+            ));
+        }
+        let count = hypothesis_count(units, self.max_faulty);
+        if count > MAX_HYPOTHESES {
+            return Err(Error::invalid(
+                "faults.max_faulty",
+                format!(
+                    "{} with {units} units needs {count} observers per step (at most {MAX_HYPOTHESES})",
+                    self.max_faulty
+                ),
+            ));
+        }
+        if self.readmit_after == 0 {
+            return Err(Error::invalid("faults.readmit_after", "must be at least 1 sample"));
+        }
+        Ok(())
+    }
+
+    /// The units for p channels: the declared groups in order, then every channel in no group.
+    pub fn units(&self, p: usize) -> Vec<Vec<usize>> {
+        let mut units: Vec<Vec<usize>> = self.groups.iter().map(|g| g.channels.clone()).collect();
+        for c in 0..p {
+            if !self.groups.iter().any(|g| g.channels.contains(&c)) {
+                units.push(vec![c]);
+            }
+        }
+        units
+    }
+}
+
+/// Every set of at most `k` of `units` indices, by size, then lexicographically.
+fn subsets(units: usize, k: usize) -> Vec<Vec<usize>> {
+    let mut out = vec![Vec::new()];
+    let mut level: Vec<Vec<usize>> = vec![Vec::new()];
+    for _ in 0..k.min(units) {
+        let mut next = Vec::new();
+        for s in &level {
+            let from = s.last().map_or(0, |l| l + 1);
+            for u in from..units {
+                let mut t = s.clone();
+                t.push(u);
+                next.push(t);
+            }
+        }
+        out.extend(next.iter().cloned());
+        level = next;
+    }
+    out
+}
+
+/// How a hypothesis got its gain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GainOrigin {
+    /// The nominal gain (all channels), as given.
+    Nominal,
+    /// Theorem 4 on (A, C without the hypothesis' rows): A − L C ≥ 0 and Schur stable.
+    Designed,
+    /// No such gain exists (an undetectable mode, e.g. an unmeasured integrator): Theorem 4 on
+    /// (A/α, C without the rows), L = α·L_α, so A − L C ≥ 0 with spectral radius < α. Sound;
+    /// the widths of the undetectable part may grow.
+    Scaled { alpha: f64 },
+    /// No gain was found at all: L = 0 (open-loop propagation; needs A ≥ 0). Sound; the widths
+    /// may grow.
+    OpenLoop,
+}
+
+/// One hypothesis "only these units may be faulty" with its verified gain.
+#[derive(Debug, Clone)]
+pub struct Hypothesis {
+    /// Units (indices into [`Bank::units`]) that may be faulty.
+    pub units: Vec<usize>,
+    /// Their channels, sorted: the rows of C the member never uses.
+    pub channels: Vec<usize>,
+    /// The gain (n × p, zero columns on `channels`), verified on the full model.
+    pub gain: Gain,
+    /// Where the gain came from.
+    pub origin: GainOrigin,
+}
+
+impl Hypothesis {
+    /// True when A − L C is Schur stable (bounded widths); false for a fallback gain.
+    pub fn stable(&self) -> bool {
+        self.gain.spectral_radius < 1.0
+    }
+}
+
+/// The Theorem 4 settings for the members: the nominal method's, or the defaults when the
+/// nominal gain was given (`fixed`; its columns cannot simply be dropped).
+fn member_settings(method: &DesignMethod) -> HinfSettings {
+    match method {
+        DesignMethod::Hinf(s) => s.clone(),
+        DesignMethod::Fixed(_) => HinfSettings::default(),
+    }
+}
+
+/// Scales tried, in order, when no stable gain exists for a reduced pair.
+const FALLBACK_SCALES: [f64; 7] = [1.0005, 1.002, 1.01, 1.05, 1.2, 1.5, 2.0];
+
+/// Designs the gain of the member that never uses `channels` (non-empty).
+fn design_member(model: &Model, channels: &[usize], settings: &HinfSettings) -> Result<(Gain, GainOrigin)> {
+    let (n, p) = (model.n(), model.p());
+    let kept: Vec<usize> = (0..p).filter(|j| !channels.contains(j)).collect();
+    // L on the kept columns, zero on the dropped ones
+    let embed = |reduced: &DMatrix<f64>, scale: f64| {
+        let mut l = DMatrix::zeros(n, p);
+        for (k, &j) in kept.iter().enumerate() {
+            for i in 0..n {
+                l[(i, j)] = scale * reduced[(i, k)];
+            }
+        }
+        l
+    };
+    if kept.is_empty() {
+        return Ok((Gain::verify_nonnegative(model, DMatrix::zeros(n, p))?, GainOrigin::OpenLoop));
+    }
+    let reduced = model.without_outputs(channels)?;
+    if let Ok(g) = design_hinf(&reduced, settings) {
+        if let Ok(gain) = Gain::verify(model, embed(&g.l, 1.0)) {
+            return Ok((Gain { rho: g.rho, ..gain }, GainOrigin::Designed));
+        }
+    }
+    for alpha in FALLBACK_SCALES {
+        let mut scaled = reduced.clone();
+        scaled.a = &reduced.a / alpha;
+        if let Ok(g) = design_hinf(&scaled, settings) {
+            if let Ok(gain) = Gain::verify_nonnegative(model, embed(&g.l, alpha)) {
+                return Ok((gain, GainOrigin::Scaled { alpha }));
+            }
+        }
+    }
+    match Gain::verify_nonnegative(model, DMatrix::zeros(n, p)) {
+        Ok(gain) => Ok((gain, GainOrigin::OpenLoop)),
+        Err(_) => Err(Error::design(format!(
+            "no gain keeps A − L C ≥ 0 for the observer without output channels {channels:?} \
+             (not even L = 0: A has negative entries)"
+        ))),
+    }
+}
+
+/// Designs and verifies one gain per hypothesis of `faults` (validated here); the nominal
+/// hypothesis (first) gets `nominal`. `method` is the nominal design method (its Theorem 4
+/// settings are reused). Errors: an invalid fault model, a nominal gain of the wrong size, a
+/// hypothesis for which no gain keeps A − L C ≥ 0.
+pub fn design_hypotheses(
+    model: &Model,
+    nominal: &Gain,
+    method: &DesignMethod,
+    faults: &FaultModel,
+) -> Result<Vec<Hypothesis>> {
+    let p = model.p();
+    faults.validate(p)?;
+    let units = faults.units(p);
+    let settings = member_settings(method);
+    subsets(units.len(), faults.max_faulty)
+        .into_iter()
+        .map(|set| {
+            let mut channels: Vec<usize> = set.iter().flat_map(|&u| units[u].iter().copied()).collect();
+            channels.sort_unstable();
+            let (gain, origin) = if set.is_empty() {
+                (nominal.clone(), GainOrigin::Nominal)
+            } else {
+                design_member(model, &channels, &settings)?
+            };
+            Ok(Hypothesis { units: set, channels, gain, origin })
+        })
+        .collect()
+}
+
+mod run;
+
+pub use run::{Bank, BankStep};

@@ -1,0 +1,474 @@
+//! The bank's run-time step: refutation, the tolerant hull, proofs, exclusion and
+//! re-admission (the method and its assumption are in [`super`]). Allocation-free per step.
+
+use super::{FaultModel, Hypothesis};
+use crate::error::{Error, Result};
+use crate::observer::{Observer, ObserverOptions, Step};
+use crate::system::Model;
+
+/// The slices of an observer [`Step`], owned by the bank.
+#[derive(Debug, Clone)]
+struct Estimate {
+    x_lo: Vec<f64>,
+    x_hi: Vec<f64>,
+    pred_lo: Vec<f64>,
+    pred_hi: Vec<f64>,
+    ypred_lo: Vec<f64>,
+    ypred_hi: Vec<f64>,
+    y_lo: Vec<f64>,
+    y_hi: Vec<f64>,
+    faults: Vec<bool>,
+}
+
+impl Estimate {
+    fn new(n: usize, p: usize) -> Self {
+        Estimate {
+            x_lo: vec![0.0; n],
+            x_hi: vec![0.0; n],
+            pred_lo: vec![0.0; n],
+            pred_hi: vec![0.0; n],
+            ypred_lo: vec![0.0; p],
+            ypred_hi: vec![0.0; p],
+            y_lo: vec![0.0; p],
+            y_hi: vec![0.0; p],
+            faults: vec![false; p],
+        }
+    }
+
+    /// Empty hulls (lower +∞, upper −∞), ready for [`hull_into`].
+    fn clear(&mut self) {
+        for v in [&mut self.x_lo, &mut self.pred_lo, &mut self.ypred_lo, &mut self.y_lo] {
+            v.fill(f64::INFINITY);
+        }
+        for v in [&mut self.x_hi, &mut self.pred_hi, &mut self.ypred_hi, &mut self.y_hi] {
+            v.fill(f64::NEG_INFINITY);
+        }
+    }
+
+    fn copy_from(&mut self, other: &Estimate) {
+        self.x_lo.copy_from_slice(&other.x_lo);
+        self.x_hi.copy_from_slice(&other.x_hi);
+        self.pred_lo.copy_from_slice(&other.pred_lo);
+        self.pred_hi.copy_from_slice(&other.pred_hi);
+        self.ypred_lo.copy_from_slice(&other.ypred_lo);
+        self.ypred_hi.copy_from_slice(&other.ypred_hi);
+        self.y_lo.copy_from_slice(&other.y_lo);
+        self.y_hi.copy_from_slice(&other.y_hi);
+        self.faults.copy_from_slice(&other.faults);
+    }
+
+    fn as_step(&self) -> Step<'_> {
+        Step {
+            x_lower: &self.x_lo,
+            x_upper: &self.x_hi,
+            x_pred_lower: &self.pred_lo,
+            x_pred_upper: &self.pred_hi,
+            y_pred_lower: &self.ypred_lo,
+            y_pred_upper: &self.ypred_hi,
+            y_lower: &self.y_lo,
+            y_upper: &self.y_hi,
+            faults: &self.faults,
+        }
+    }
+}
+
+/// Widens [lo, hi] to contain [src_lo, src_hi]; a NaN bound counts as unbounded.
+fn hull_into(lo: &mut [f64], hi: &mut [f64], src_lo: &[f64], src_hi: &[f64]) {
+    for i in 0..lo.len() {
+        lo[i] = if src_lo[i].is_nan() { f64::NEG_INFINITY } else { lo[i].min(src_lo[i]) };
+        hi[i] = if src_hi[i].is_nan() { f64::INFINITY } else { hi[i].max(src_hi[i]) };
+    }
+}
+
+/// What a step receives.
+#[derive(Clone, Copy)]
+enum Sample<'a> {
+    Measured(&'a [f64]),
+    Applied(&'a [f64], &'a [f64]),
+    Missing,
+}
+
+/// What one step of the bank reports; slices borrow the bank's buffers.
+///
+/// Per-unit slices are indexed like [`Bank::units`]: the declared sensor groups first, then
+/// every channel in no group.
+#[derive(Debug, Clone, Copy)]
+pub struct BankStep<'a> {
+    /// The nominal estimate: the member that uses every channel not excluded. Sound while the
+    /// channels it uses are healthy (not during an undetected fault). Its `faults` are eq. 19
+    /// of that member.
+    pub nominal: Step<'a>,
+    /// The fault-tolerant estimate: the hull of the standing members. Sound under the fault
+    /// assumption (see [`super`]) unless `assumption_refuted`. Its `faults[c]`: y_c lies
+    /// outside the hull of the predictions, so channel c is certainly faulty at this sample
+    /// under the assumption.
+    pub tolerant: Step<'a>,
+    /// Units proven faulty: every hypothesis leaving the unit healthy is refuted. Under the
+    /// assumption, a proven unit has been faulty at some sample (never one healthy throughout).
+    pub faults: &'a [bool],
+    /// Units in a standing hypothesis once the nominal one is refuted (possible culprits).
+    pub suspects: &'a [bool],
+    /// Units proven faulty and not yet re-admitted; the nominal estimate does not use them.
+    pub excluded: &'a [bool],
+    /// Per hypothesis ([`Bank::hypotheses`]): not refuted (after this step's re-initialisations).
+    pub standing: &'a [bool],
+    /// Every hypothesis was refuted at this step or since, and not every unit has been
+    /// consistent for `readmit_after` samples since: more than `max_faulty` units are faulty
+    /// (or another bound of the model failed). The tolerant estimate is then not guaranteed
+    /// (at the refuting step it is the hull of all members, from which every member restarts)
+    /// and no unit is named as proven.
+    pub assumption_refuted: bool,
+    /// A unit is excluded, or the assumption was refuted.
+    pub degraded: bool,
+    /// Verdicts should use the tolerant estimate: the fault model asks for it always, or some
+    /// hypothesis was refuted at this step, or `degraded`.
+    pub use_tolerant: bool,
+}
+
+impl<'a> BankStep<'a> {
+    /// The estimate verdicts and alerts should use (see `use_tolerant`).
+    pub fn for_verdicts(&self) -> &Step<'a> {
+        if self.use_tolerant {
+            &self.tolerant
+        } else {
+            &self.nominal
+        }
+    }
+}
+
+/// A bank of interval observers, one per fault hypothesis (see [`super`]).
+#[derive(Debug, Clone)]
+pub struct Bank {
+    n: usize,
+    p: usize,
+    readmit_after: u32,
+    tolerant_verdicts: bool,
+    units: Vec<Vec<usize>>,
+    unit_names: Vec<Option<String>>,
+    hypotheses: Vec<Hypothesis>,
+    members: Vec<Observer>,
+    /// members × units: member i does not use unit u.
+    ignores: Vec<bool>,
+    /// members × p: member i uses channel c.
+    trusts: Vec<bool>,
+    standing: Vec<bool>,
+    was_standing: Vec<bool>,
+    reinitialised: Vec<bool>,
+    /// members × n and × p: each member's x[t], the interval it predicted for y[t], its eq. 19 flags.
+    now_lo: Vec<f64>,
+    now_hi: Vec<f64>,
+    yn_lo: Vec<f64>,
+    yn_hi: Vec<f64>,
+    flags: Vec<bool>,
+    /// Per unit: consecutive consistent samples.
+    counters: Vec<u32>,
+    proven: Vec<bool>,
+    suspects: Vec<bool>,
+    excluded: Vec<bool>,
+    inconsistent: Vec<bool>,
+    nominal_member: Option<usize>,
+    nominal: Estimate,
+    tolerant: Estimate,
+    assumption_refuted: bool,
+    use_tolerant: bool,
+}
+
+impl Bank {
+    /// Builds the bank from the hypotheses of [`super::design_hypotheses`] for the same
+    /// `model` and `faults`. The nominal member runs with `options`; the others without
+    /// measurement refinement (it would use the channels they must ignore).
+    pub fn new(model: &Model, hypotheses: Vec<Hypothesis>, options: ObserverOptions, faults: &FaultModel) -> Result<Bank> {
+        let (n, p) = (model.n(), model.p());
+        faults.validate(p)?;
+        let units = faults.units(p);
+        let expected = super::subsets(units.len(), faults.max_faulty);
+        if hypotheses.len() != expected.len() || hypotheses.iter().zip(&expected).any(|(h, e)| &h.units != e) {
+            return Err(Error::invalid(
+                "hypotheses",
+                format!("expected the {} hypotheses of the fault model, in order", expected.len()),
+            ));
+        }
+        let h_count = hypotheses.len();
+        let mut members = Vec::with_capacity(h_count);
+        let mut ignores = vec![false; h_count * units.len()];
+        let mut trusts = vec![true; h_count * p];
+        for (i, h) in hypotheses.iter().enumerate() {
+            let member_options =
+                if h.units.is_empty() { options } else { ObserverOptions { refine_with_measurement: false, ..options } };
+            if let Some(c) = h.channels.iter().find(|&&c| (0..model.n()).any(|r| h.gain.l[(r, c)] != 0.0)) {
+                return Err(Error::invalid(
+                    format!("hypotheses[{i}].gain"),
+                    format!("uses channel {c}, which the hypothesis may not trust"),
+                ));
+            }
+            members.push(Observer::new(model, &h.gain, member_options)?);
+            for &u in &h.units {
+                ignores[i * units.len() + u] = true;
+            }
+            for &c in &h.channels {
+                trusts[i * p + c] = false;
+            }
+        }
+        let unit_names = faults
+            .groups
+            .iter()
+            .map(|g| Some(g.name.clone()))
+            .chain(std::iter::repeat(None))
+            .take(units.len())
+            .collect();
+        let u = units.len();
+        let mut bank = Bank {
+            n,
+            p,
+            readmit_after: faults.readmit_after,
+            tolerant_verdicts: faults.tolerant_verdicts,
+            units,
+            unit_names,
+            hypotheses,
+            members,
+            ignores,
+            trusts,
+            standing: vec![true; h_count],
+            was_standing: vec![true; h_count],
+            reinitialised: vec![false; h_count],
+            now_lo: vec![0.0; h_count * n],
+            now_hi: vec![0.0; h_count * n],
+            yn_lo: vec![0.0; h_count * p],
+            yn_hi: vec![0.0; h_count * p],
+            flags: vec![false; h_count * p],
+            counters: vec![0; u],
+            proven: vec![false; u],
+            suspects: vec![false; u],
+            excluded: vec![false; u],
+            inconsistent: vec![false; u],
+            nominal_member: Some(0),
+            nominal: Estimate::new(n, p),
+            tolerant: Estimate::new(n, p),
+            assumption_refuted: false,
+            use_tolerant: faults.tolerant_verdicts,
+        };
+        bank.reset();
+        Ok(bank)
+    }
+
+    /// Designs every hypothesis' gain ([`super::design_hypotheses`]) and builds the bank.
+    pub fn design(
+        model: &Model,
+        nominal: &crate::design::Gain,
+        method: &crate::design::DesignMethod,
+        options: ObserverOptions,
+        faults: &FaultModel,
+    ) -> Result<Bank> {
+        let hypotheses = super::design_hypotheses(model, nominal, method, faults)?;
+        Bank::new(model, hypotheses, options, faults)
+    }
+
+    /// Back to t = 0: every member at [x̲0, x̄0], every hypothesis standing, nothing excluded.
+    pub fn reset(&mut self) {
+        self.members.iter_mut().for_each(Observer::reset);
+        self.standing.fill(true);
+        self.counters.fill(0);
+        self.proven.fill(false);
+        self.suspects.fill(false);
+        self.excluded.fill(false);
+        self.nominal_member = Some(0);
+        self.assumption_refuted = false;
+        self.use_tolerant = self.tolerant_verdicts;
+    }
+
+    /// The units: channels of each declared group, then one per channel in no group.
+    pub fn units(&self) -> &[Vec<usize>] {
+        &self.units
+    }
+
+    /// The declared name of unit `u` (None for a single channel in no group).
+    pub fn unit_name(&self, u: usize) -> Option<&str> {
+        self.unit_names.get(u).and_then(|n| n.as_deref())
+    }
+
+    /// The hypotheses, nominal first; one observer update each per step.
+    pub fn hypotheses(&self) -> &[Hypothesis] {
+        &self.hypotheses
+    }
+
+    /// One step with measurement y[t] and input bounds u[t] ∈ [u_lower, u_upper]. Errors
+    /// (wrong length, NaN/Inf, inverted bounds) are found before any member changes.
+    pub fn step(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Result<BankStep<'_>> {
+        self.advance(Sample::Measured(y), u_lower, u_upper)
+    }
+
+    /// [`Bank::step`] with the network's (clipped) output that reached the plant known
+    /// ([`Observer::step_with_applied_output`]).
+    pub fn step_with_applied_output(
+        &mut self,
+        y: &[f64],
+        u_lower: &[f64],
+        u_upper: &[f64],
+        applied: &[f64],
+    ) -> Result<BankStep<'_>> {
+        self.advance(Sample::Applied(y, applied), u_lower, u_upper)
+    }
+
+    /// One step without a measurement: every member predicts open loop; nothing is refuted
+    /// and the consistency counts do not advance.
+    pub fn step_without_measurement(&mut self, u_lower: &[f64], u_upper: &[f64]) -> Result<BankStep<'_>> {
+        self.advance(Sample::Missing, u_lower, u_upper)
+    }
+
+    fn advance(&mut self, sample: Sample<'_>, u_lower: &[f64], u_upper: &[f64]) -> Result<BankStep<'_>> {
+        let (n, p, units) = (self.n, self.p, self.units.len());
+        let count = self.members.len();
+        self.was_standing.copy_from_slice(&self.standing);
+        self.reinitialised.fill(false);
+        for i in 0..count {
+            let member = &mut self.members[i];
+            let s = match sample {
+                Sample::Measured(y) => member.step(y, u_lower, u_upper)?,
+                Sample::Applied(y, a) => member.step_with_applied_output(y, u_lower, u_upper, a)?,
+                Sample::Missing => member.step_without_measurement(u_lower, u_upper)?,
+            };
+            self.now_lo[i * n..(i + 1) * n].copy_from_slice(s.x_lower);
+            self.now_hi[i * n..(i + 1) * n].copy_from_slice(s.x_upper);
+            self.yn_lo[i * p..(i + 1) * p].copy_from_slice(s.y_lower);
+            self.yn_hi[i * p..(i + 1) * p].copy_from_slice(s.y_upper);
+            self.flags[i * p..(i + 1) * p].copy_from_slice(s.faults);
+            // refutation: a trusted channel outside this member's predicted output interval
+            let trusts = &self.trusts[i * p..(i + 1) * p];
+            if self.standing[i] && s.faults.iter().zip(trusts).any(|(f, t)| *f && *t) {
+                self.standing[i] = false;
+            }
+        }
+        let any_standing = self.standing.iter().any(|s| *s);
+        // latched until every unit has been consistent for readmit_after samples
+        self.assumption_refuted = !any_standing
+            || (self.assumption_refuted && self.counters.iter().any(|c| *c < self.readmit_after));
+        let refuted_now = self.standing.iter().any(|s| !*s);
+
+        // the tolerant estimate: hull of the standing members (of all, if none stands)
+        let t = &mut self.tolerant;
+        t.clear();
+        for i in 0..count {
+            if self.was_standing[i] {
+                hull_into(&mut t.y_lo, &mut t.y_hi, &self.yn_lo[i * p..(i + 1) * p], &self.yn_hi[i * p..(i + 1) * p]);
+            }
+            if any_standing && !self.standing[i] {
+                continue;
+            }
+            hull_into(&mut t.x_lo, &mut t.x_hi, &self.now_lo[i * n..(i + 1) * n], &self.now_hi[i * n..(i + 1) * n]);
+            let (lo, hi) = self.members[i].state();
+            hull_into(&mut t.pred_lo, &mut t.pred_hi, lo, hi);
+            let (lo, hi) = self.members[i].predicted_output();
+            hull_into(&mut t.ypred_lo, &mut t.ypred_hi, lo, hi);
+        }
+        let measured = match sample {
+            Sample::Measured(y) | Sample::Applied(y, _) => Some(y),
+            Sample::Missing => None,
+        };
+        for c in 0..p {
+            t.faults[c] = measured.is_some_and(|y| y[c] < t.y_lo[c] || y[c] > t.y_hi[c]);
+        }
+
+        // consistency of each unit: no standing member that ignores it finds it outside its prediction
+        self.inconsistent.fill(false);
+        for i in 0..count {
+            if any_standing && !self.standing[i] {
+                continue;
+            }
+            for u in 0..units {
+                let checked = self.ignores[i * units + u] || !any_standing;
+                if checked && self.units[u].iter().any(|&c| self.flags[i * p + c]) {
+                    self.inconsistent[u] = true;
+                }
+            }
+        }
+        for u in 0..units {
+            self.counters[u] = if self.inconsistent[u] {
+                0
+            } else if measured.is_some() {
+                self.counters[u].saturating_add(1)
+            } else {
+                self.counters[u]
+            };
+        }
+
+        // proofs, suspects, exclusion
+        let nominal_standing = self.standing[0];
+        for u in 0..units {
+            let ignored_by_all =
+                (0..count).filter(|&i| self.standing[i]).all(|i| self.ignores[i * units + u]);
+            self.proven[u] = !self.assumption_refuted && ignored_by_all;
+            self.suspects[u] = if any_standing {
+                !nominal_standing && (0..count).any(|i| self.standing[i] && self.ignores[i * units + u])
+            } else {
+                self.inconsistent[u]
+            };
+            self.excluded[u] = self.proven[u] || (self.excluded[u] && self.counters[u] < self.readmit_after);
+        }
+
+        // re-initialisation from the tolerant prediction (never makes the hull unsound)
+        if !any_standing {
+            self.counters.fill(0);
+        }
+        for i in 0..count {
+            if self.standing[i] {
+                continue;
+            }
+            let ready = !any_standing
+                || (0..units).all(|u| self.ignores[i * units + u] || self.counters[u] >= self.readmit_after);
+            if ready {
+                self.reinitialise(i);
+            }
+        }
+        let nominal_member = (0..count).find(|&i| (0..units).all(|u| self.ignores[i * units + u] == self.excluded[u]));
+        if nominal_member != self.nominal_member {
+            if let Some(i) = nominal_member {
+                if !self.standing[i] {
+                    self.reinitialise(i);
+                }
+            }
+            self.nominal_member = nominal_member;
+        }
+
+        // the nominal estimate: a copy of its member (the tolerant one if there is none)
+        match self.nominal_member {
+            Some(i) if !self.reinitialised[i] => {
+                let e = &mut self.nominal;
+                e.x_lo.copy_from_slice(&self.now_lo[i * n..(i + 1) * n]);
+                e.x_hi.copy_from_slice(&self.now_hi[i * n..(i + 1) * n]);
+                e.y_lo.copy_from_slice(&self.yn_lo[i * p..(i + 1) * p]);
+                e.y_hi.copy_from_slice(&self.yn_hi[i * p..(i + 1) * p]);
+                e.faults.copy_from_slice(&self.flags[i * p..(i + 1) * p]);
+                let (lo, hi) = self.members[i].state();
+                e.pred_lo.copy_from_slice(lo);
+                e.pred_hi.copy_from_slice(hi);
+                let (lo, hi) = self.members[i].predicted_output();
+                e.ypred_lo.copy_from_slice(lo);
+                e.ypred_hi.copy_from_slice(hi);
+            }
+            _ => self.nominal.copy_from(&self.tolerant),
+        }
+        let degraded = self.assumption_refuted || self.excluded.iter().any(|e| *e);
+        self.use_tolerant = self.tolerant_verdicts || refuted_now || degraded;
+        Ok(BankStep {
+            nominal: self.nominal.as_step(),
+            tolerant: self.tolerant.as_step(),
+            faults: &self.proven,
+            suspects: &self.suspects,
+            excluded: &self.excluded,
+            standing: &self.standing,
+            assumption_refuted: self.assumption_refuted,
+            degraded,
+            use_tolerant: self.use_tolerant,
+        })
+    }
+
+    /// Member i restarts from the tolerant prediction and stands again (skipped when that
+    /// interval is not finite).
+    fn reinitialise(&mut self, i: usize) {
+        let t = &self.tolerant;
+        if self.members[i].set_state(&t.pred_lo, &t.pred_hi).is_ok() {
+            self.standing[i] = true;
+            self.reinitialised[i] = true;
+        }
+    }
+}
