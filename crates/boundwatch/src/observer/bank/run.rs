@@ -311,6 +311,12 @@ impl Bank {
 
     /// One step without a measurement: every member predicts open loop; nothing is refuted
     /// and the consistency counts do not advance.
+    ///
+    /// The open-loop prediction bounds the network from the state interval
+    /// ([`Observer::step_without_measurement`]). When the network reads the measurement
+    /// (`NetworkInput::Measurement`, a controller) and a channel it reads is faulty, what it
+    /// read is not bounded by that, so the tolerant estimate of such a step is guaranteed only
+    /// when the channels the network reads are healthy.
     pub fn step_without_measurement(&mut self, u_lower: &[f64], u_upper: &[f64]) -> Result<BankStep<'_>> {
         self.advance(Sample::Missing, u_lower, u_upper)
     }
