@@ -394,7 +394,8 @@ fn redundant_run(fault: Fault, readmit_after: u32, steps: usize) -> Vec<(bool, b
         y[fault.channel] += fault.value(t);
         let x_next = next_state(&model, &x, &y, &[], &[], &w);
         let s = bank.step(&y, &[], &[]).unwrap();
-        let inside = |st: &boundwatch::observer::Step<'_>| (0..2).all(|i| st.x_lower[i] <= x[i] && x[i] <= st.x_upper[i]);
+        let inside =
+            |st: &boundwatch::observer::Step<'_>| (0..2).all(|i| st.x_lower[i] <= x[i] && x[i] <= st.x_upper[i]);
         out.push((s.excluded[0], s.faults[0], inside(&s.tolerant), inside(&s.nominal)));
         assert!(!s.faults[1] && !s.faults[2] && !s.excluded[1] && !s.excluded[2], "t={t}: healthy channel named");
         x = x_next;
@@ -439,7 +440,8 @@ fn a_slow_drift_is_isolated_once_it_shows() {
 #[test]
 fn a_group_is_one_hypothesis() {
     let (model, gain) = redundant_model(NetworkInput::StateInterval);
-    let fm = FaultModel { groups: vec![SensorGroup { name: "front".into(), channels: vec![0, 2] }], ..Default::default() };
+    let fm =
+        FaultModel { groups: vec![SensorGroup { name: "front".into(), channels: vec![0, 2] }], ..Default::default() };
     let hyps = design_hypotheses(&model, &gain, &DesignMethod::default(), &fm).unwrap();
     // units: the group, then channel 1; hypotheses: none, {group}, {channel 1}
     assert_eq!(hyps.len(), 3);

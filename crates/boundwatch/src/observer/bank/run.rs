@@ -177,7 +177,12 @@ impl Bank {
     /// Builds the bank from the hypotheses of [`super::design_hypotheses`] for the same
     /// `model` and `faults`. The nominal member runs with `options`; the others without
     /// measurement refinement (it would use the channels they must ignore).
-    pub fn new(model: &Model, hypotheses: Vec<Hypothesis>, options: ObserverOptions, faults: &FaultModel) -> Result<Bank> {
+    pub fn new(
+        model: &Model,
+        hypotheses: Vec<Hypothesis>,
+        options: ObserverOptions,
+        faults: &FaultModel,
+    ) -> Result<Bank> {
         let (n, p) = (model.n(), model.p());
         faults.validate(p)?;
         let units = faults.units(p);
@@ -193,8 +198,11 @@ impl Bank {
         let mut ignores = vec![false; h_count * units.len()];
         let mut trusts = vec![true; h_count * p];
         for (i, h) in hypotheses.iter().enumerate() {
-            let member_options =
-                if h.units.is_empty() { options } else { ObserverOptions { refine_with_measurement: false, ..options } };
+            let member_options = if h.units.is_empty() {
+                options
+            } else {
+                ObserverOptions { refine_with_measurement: false, ..options }
+            };
             if let Some(c) = h.channels.iter().find(|&&c| (0..model.n()).any(|r| h.gain.l[(r, c)] != 0.0)) {
                 return Err(Error::invalid(
                     format!("hypotheses[{i}].gain"),
@@ -346,8 +354,8 @@ impl Bank {
         }
         let any_standing = self.standing.iter().any(|s| *s);
         // latched until every unit has been consistent for readmit_after samples
-        self.assumption_refuted = !any_standing
-            || (self.assumption_refuted && self.counters.iter().any(|c| *c < self.readmit_after));
+        self.assumption_refuted =
+            !any_standing || (self.assumption_refuted && self.counters.iter().any(|c| *c < self.readmit_after));
         let refuted_now = self.standing.iter().any(|s| !*s);
 
         // the tolerant estimate: hull of the standing members (of all, if none stands)
@@ -400,8 +408,7 @@ impl Bank {
         // proofs, suspects, exclusion
         let nominal_standing = self.standing[0];
         for u in 0..units {
-            let ignored_by_all =
-                (0..count).filter(|&i| self.standing[i]).all(|i| self.ignores[i * units + u]);
+            let ignored_by_all = (0..count).filter(|&i| self.standing[i]).all(|i| self.ignores[i * units + u]);
             self.proven[u] = !self.assumption_refuted && ignored_by_all;
             self.suspects[u] = if any_standing {
                 !nominal_standing && (0..count).any(|i| self.standing[i] && self.ignores[i * units + u])
