@@ -53,7 +53,7 @@ enum Command {
     },
     /// Sound output bounds of a network over an input box.
     Bounds {
-        /// Network file (.json).
+        /// Network file: .json, .onnx or .nnet (chosen by extension).
         network: PathBuf,
         /// Lower corner, comma-separated.
         #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
@@ -151,6 +151,20 @@ fn cmd_design(file: &Path, network: Option<&Path>, json: bool) -> CliResult {
         println!("spectral radius of |A − LC| = {:.6}", report.spectral_radius);
         println!("spectral radius with the network coupling = {:.6}", report.coupled_spectral_radius);
         println!("min entry of A − LC = {:.3e}", report.min_ao);
+        if let Some(gamma) = report.gamma {
+            println!("gamma = {gamma:.5}   (ℓ1 gain of the width dynamics < γ)");
+        }
+        if let Some(s) = &report.solve {
+            println!(
+                "solver: {} {} after {} iterations ({} attempt(s){}, {:.3} s)",
+                s.method,
+                s.status,
+                s.iterations,
+                s.attempts,
+                if s.balanced { ", balanced plant" } else { "" },
+                s.solve_seconds
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -175,7 +189,7 @@ fn cmd_bounds(network: &Path, lower: &[f64], upper: &[f64], method: &str, json: 
 fn cmd_monitor(file: &Path, network: Option<&Path>, input: &str, output: &str) -> CliResult {
     let spec = SystemFile::load(file, network)?;
     let gain = design(&spec.model, &spec.design)?;
-    let monitor = boundwatch::monitor::Monitor::new(spec.safety.clone(), spec.model.n(), spec.model.p())?;
+    let config = boundwatch::runtime::RuntimeConfig::from_system_file(&spec, &gain);
     let reader: Box<dyn std::io::Read> = if input == "-" {
         Box::new(std::io::stdin().lock())
     } else {
@@ -188,8 +202,7 @@ fn cmd_monitor(file: &Path, network: Option<&Path>, input: &str, output: &str) -
     };
     let reader = std::io::BufReader::with_capacity(1 << 16, reader);
     let writer = std::io::BufWriter::with_capacity(1 << 16, writer);
-    let stats =
-        boundwatch::io::run_stream(&spec.model, &gain, spec.options, monitor, &spec.output_names, reader, writer)?;
+    let stats = boundwatch::runtime::run_stream(config, reader, writer)?;
     eprintln!("{} records, {} rows rejected", stats.records, stats.errors);
     Ok(ExitCode::SUCCESS)
 }

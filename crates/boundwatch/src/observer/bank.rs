@@ -40,7 +40,7 @@
 //! the step says so (`assumption_refuted`), names no unit as proven, reports the hull of all
 //! members (no longer guaranteed) and re-initialises every member from it.
 
-use crate::design::{design_hinf, DesignMethod, Gain, HinfSettings};
+use crate::design::{design, DesignMethod, Gain, HinfSettings};
 use crate::error::{Error, Result};
 use crate::system::Model;
 use nalgebra::DMatrix;
@@ -184,7 +184,7 @@ fn subsets(units: usize, k: usize) -> Vec<Vec<usize>> {
 pub enum GainOrigin {
     /// The nominal gain (all channels), as given.
     Nominal,
-    /// Theorem 4 on (A, C without the hypothesis' rows): A − L C ≥ 0 and Schur stable.
+    /// The design method on (A, C without the hypothesis' rows): A − L C ≥ 0 and Schur stable.
     Designed,
     /// No such gain exists (an undetectable mode, e.g. an unmeasured integrator): Theorem 4 on
     /// (A/α, C without the rows), L = α·L_α, so A − L C ≥ 0 with spectral radius < α. Sound;
@@ -215,12 +215,12 @@ impl Hypothesis {
     }
 }
 
-/// The Theorem 4 settings for the members: the nominal method's, or the defaults when the
+/// The design method of the members: the nominal one, or Theorem 4 with its defaults when the
 /// nominal gain was given (`fixed`; its columns cannot simply be dropped).
-fn member_settings(method: &DesignMethod) -> HinfSettings {
+fn member_method(method: &DesignMethod) -> DesignMethod {
     match method {
-        DesignMethod::Hinf(s) => s.clone(),
-        DesignMethod::Fixed(_) => HinfSettings::default(),
+        DesignMethod::Fixed(_) => DesignMethod::Hinf(HinfSettings::default()),
+        other => other.clone(),
     }
 }
 
@@ -228,7 +228,7 @@ fn member_settings(method: &DesignMethod) -> HinfSettings {
 const FALLBACK_SCALES: [f64; 7] = [1.0005, 1.002, 1.01, 1.05, 1.2, 1.5, 2.0];
 
 /// Designs the gain of the member that never uses `channels` (non-empty).
-fn design_member(model: &Model, channels: &[usize], settings: &HinfSettings) -> Result<(Gain, GainOrigin)> {
+fn design_member(model: &Model, channels: &[usize], method: &DesignMethod) -> Result<(Gain, GainOrigin)> {
     let (n, p) = (model.n(), model.p());
     let kept: Vec<usize> = (0..p).filter(|j| !channels.contains(j)).collect();
     // L on the kept columns, zero on the dropped ones
@@ -245,7 +245,7 @@ fn design_member(model: &Model, channels: &[usize], settings: &HinfSettings) -> 
         return Ok((Gain::verify_nonnegative(model, DMatrix::zeros(n, p))?, GainOrigin::OpenLoop));
     }
     let reduced = model.without_outputs(channels)?;
-    if let Ok(g) = design_hinf(&reduced, settings) {
+    if let Ok(g) = design(&reduced, method) {
         if let Ok(gain) = Gain::verify(model, embed(&g.l, 1.0)) {
             return Ok((Gain { rho: g.rho, ..gain }, GainOrigin::Designed));
         }
@@ -253,7 +253,8 @@ fn design_member(model: &Model, channels: &[usize], settings: &HinfSettings) -> 
     for alpha in FALLBACK_SCALES {
         let mut scaled = reduced.clone();
         scaled.a = &reduced.a / alpha;
-        if let Ok(g) = design_hinf(&scaled, settings) {
+        scaled.a_error = &reduced.a_error / alpha;
+        if let Ok(g) = design(&scaled, method) {
             if let Ok(gain) = Gain::verify_nonnegative(model, embed(&g.l, alpha)) {
                 return Ok((gain, GainOrigin::Scaled { alpha }));
             }
@@ -261,16 +262,16 @@ fn design_member(model: &Model, channels: &[usize], settings: &HinfSettings) -> 
     }
     match Gain::verify_nonnegative(model, DMatrix::zeros(n, p)) {
         Ok(gain) => Ok((gain, GainOrigin::OpenLoop)),
-        Err(_) => Err(Error::design(format!(
-            "no gain keeps A − L C ≥ 0 for the observer without output channels {channels:?} \
-             (not even L = 0: A has negative entries)"
-        ))),
+        Err(e) => Err(Error::invalid(
+            "faults",
+            format!("no gain keeps A − L C ≥ 0 for the observer without output channels {channels:?} (L = 0: {e})"),
+        )),
     }
 }
 
 /// Designs and verifies one gain per hypothesis of `faults` (validated here); the nominal
-/// hypothesis (first) gets `nominal`. `method` is the nominal design method (its Theorem 4
-/// settings are reused). Errors: an invalid fault model, a nominal gain of the wrong size, a
+/// hypothesis (first) gets `nominal`. `method` is the nominal design method, reused for the
+/// members (Theorem 4 when it is `fixed`). Errors: an invalid fault model, a nominal gain of the wrong size, a
 /// hypothesis for which no gain keeps A − L C ≥ 0.
 pub fn design_hypotheses(
     model: &Model,
@@ -281,7 +282,7 @@ pub fn design_hypotheses(
     let p = model.p();
     faults.validate(p)?;
     let units = faults.units(p);
-    let settings = member_settings(method);
+    let member = member_method(method);
     subsets(units.len(), faults.max_faulty)
         .into_iter()
         .map(|set| {
@@ -290,7 +291,7 @@ pub fn design_hypotheses(
             let (gain, origin) = if set.is_empty() {
                 (nominal.clone(), GainOrigin::Nominal)
             } else {
-                design_member(model, &channels, &settings)?
+                design_member(model, &channels, &member)?
             };
             Ok(Hypothesis { units: set, channels, gain, origin })
         })

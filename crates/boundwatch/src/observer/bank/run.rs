@@ -3,6 +3,7 @@
 
 use super::{FaultModel, Hypothesis};
 use crate::error::{Error, Result};
+use crate::interval::Intervals;
 use crate::observer::{Observer, ObserverOptions, Step};
 use crate::system::Model;
 
@@ -59,14 +60,10 @@ impl Estimate {
 
     fn as_step(&self) -> Step<'_> {
         Step {
-            x_lower: &self.x_lo,
-            x_upper: &self.x_hi,
-            x_pred_lower: &self.pred_lo,
-            x_pred_upper: &self.pred_hi,
-            y_pred_lower: &self.ypred_lo,
-            y_pred_upper: &self.ypred_hi,
-            y_lower: &self.y_lo,
-            y_upper: &self.y_hi,
+            x: Intervals::from_parts(&self.x_lo, &self.x_hi),
+            x_pred: Intervals::from_parts(&self.pred_lo, &self.pred_hi),
+            y_pred: Intervals::from_parts(&self.ypred_lo, &self.ypred_hi),
+            y: Intervals::from_parts(&self.y_lo, &self.y_hi),
             faults: &self.faults,
         }
     }
@@ -154,11 +151,14 @@ pub struct Bank {
     standing: Vec<bool>,
     was_standing: Vec<bool>,
     reinitialised: Vec<bool>,
-    /// members × n and × p: each member's x[t], the interval it predicted for y[t], its eq. 19 flags.
+    /// members × n and × p: each member's x[t], the interval it predicted for y[t], its
+    /// prediction of y[t+1], its eq. 19 flags.
     now_lo: Vec<f64>,
     now_hi: Vec<f64>,
     yn_lo: Vec<f64>,
     yn_hi: Vec<f64>,
+    yp_lo: Vec<f64>,
+    yp_hi: Vec<f64>,
     flags: Vec<bool>,
     /// Per unit: consecutive consistent samples.
     counters: Vec<u32>,
@@ -243,6 +243,8 @@ impl Bank {
             now_hi: vec![0.0; h_count * n],
             yn_lo: vec![0.0; h_count * p],
             yn_hi: vec![0.0; h_count * p],
+            yp_lo: vec![0.0; h_count * p],
+            yp_hi: vec![0.0; h_count * p],
             flags: vec![false; h_count * p],
             counters: vec![0; u],
             proven: vec![false; u],
@@ -341,10 +343,12 @@ impl Bank {
                 Sample::Applied(y, a) => member.step_with_applied_output(y, u_lower, u_upper, a)?,
                 Sample::Missing => member.step_without_measurement(u_lower, u_upper)?,
             };
-            self.now_lo[i * n..(i + 1) * n].copy_from_slice(s.x_lower);
-            self.now_hi[i * n..(i + 1) * n].copy_from_slice(s.x_upper);
-            self.yn_lo[i * p..(i + 1) * p].copy_from_slice(s.y_lower);
-            self.yn_hi[i * p..(i + 1) * p].copy_from_slice(s.y_upper);
+            self.now_lo[i * n..(i + 1) * n].copy_from_slice(s.x.lower());
+            self.now_hi[i * n..(i + 1) * n].copy_from_slice(s.x.upper());
+            self.yn_lo[i * p..(i + 1) * p].copy_from_slice(s.y.lower());
+            self.yn_hi[i * p..(i + 1) * p].copy_from_slice(s.y.upper());
+            self.yp_lo[i * p..(i + 1) * p].copy_from_slice(s.y_pred.lower());
+            self.yp_hi[i * p..(i + 1) * p].copy_from_slice(s.y_pred.upper());
             self.flags[i * p..(i + 1) * p].copy_from_slice(s.faults);
             // refutation: a trusted channel outside this member's predicted output interval
             let trusts = &self.trusts[i * p..(i + 1) * p];
@@ -369,10 +373,14 @@ impl Bank {
                 continue;
             }
             hull_into(&mut t.x_lo, &mut t.x_hi, &self.now_lo[i * n..(i + 1) * n], &self.now_hi[i * n..(i + 1) * n]);
-            let (lo, hi) = self.members[i].state();
-            hull_into(&mut t.pred_lo, &mut t.pred_hi, lo, hi);
-            let (lo, hi) = self.members[i].predicted_output();
-            hull_into(&mut t.ypred_lo, &mut t.ypred_hi, lo, hi);
+            let state = self.members[i].state();
+            hull_into(&mut t.pred_lo, &mut t.pred_hi, state.lower(), state.upper());
+            hull_into(
+                &mut t.ypred_lo,
+                &mut t.ypred_hi,
+                &self.yp_lo[i * p..(i + 1) * p],
+                &self.yp_hi[i * p..(i + 1) * p],
+            );
         }
         let measured = match sample {
             Sample::Measured(y) | Sample::Applied(y, _) => Some(y),
@@ -451,12 +459,11 @@ impl Bank {
                 e.y_lo.copy_from_slice(&self.yn_lo[i * p..(i + 1) * p]);
                 e.y_hi.copy_from_slice(&self.yn_hi[i * p..(i + 1) * p]);
                 e.faults.copy_from_slice(&self.flags[i * p..(i + 1) * p]);
-                let (lo, hi) = self.members[i].state();
-                e.pred_lo.copy_from_slice(lo);
-                e.pred_hi.copy_from_slice(hi);
-                let (lo, hi) = self.members[i].predicted_output();
-                e.ypred_lo.copy_from_slice(lo);
-                e.ypred_hi.copy_from_slice(hi);
+                let state = self.members[i].state();
+                e.pred_lo.copy_from_slice(state.lower());
+                e.pred_hi.copy_from_slice(state.upper());
+                e.ypred_lo.copy_from_slice(&self.yp_lo[i * p..(i + 1) * p]);
+                e.ypred_hi.copy_from_slice(&self.yp_hi[i * p..(i + 1) * p]);
             }
             _ => self.nominal.copy_from(&self.tolerant),
         }
