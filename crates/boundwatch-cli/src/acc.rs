@@ -245,7 +245,8 @@ fn report_sections(study: &AccStudy, figs_case1: Vec<String>, figs_case2: Vec<St
         ))
     );
     let faults: Vec<&boundwatch::scenario::acc::FaultOutcome> = study.case2.iter().flat_map(|c| &c.faults).collect();
-    let smallest: Vec<(String, f64)> = study.case2.iter().map(|c| (c.channel.clone(), c.smallest_detectable)).collect();
+    let smallest: Vec<(String, f64)> =
+        study.case2.iter().map(|c| (c.channel.clone(), c.smallest_detectable)).collect();
     let under_faults: Vec<String> = study
         .case2
         .iter()

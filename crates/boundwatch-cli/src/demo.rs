@@ -119,8 +119,7 @@ pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
         );
     }
     let c3 = &study.case3;
-    let collides =
-        |r: &boundwatch::scenario::acc::study::BrakingRun| if r.collided { "collides" } else { "no collision" };
+    let collides = |r: &boundwatch::scenario::acc::study::BrakingRun| if r.collided { "collides" } else { "no collision" };
     println!(
         "  case 3: without monitor {}; with the alert on h[t+1] {} (min gap {:.2} m), alerts at {:?} s",
         collides(&c3.without_monitor),

@@ -25,14 +25,7 @@ fn activation(rng: &mut Rng) -> Activation {
 
 /// A random network: depth 1..=`max_depth`, widths 1..=8, weights in [−scale, scale], mixed
 /// activations (or only `only` when given) and a linear or non-linear last layer.
-fn random_network(
-    rng: &mut Rng,
-    inputs: usize,
-    outputs: usize,
-    max_depth: usize,
-    scale: f64,
-    only: Option<Activation>,
-) -> Network {
+fn random_network(rng: &mut Rng, inputs: usize, outputs: usize, max_depth: usize, scale: f64, only: Option<Activation>) -> Network {
     let depth = 1 + (rng.next_u64() % max_depth as u64) as usize;
     let mut layers = Vec::new();
     let mut width_in = inputs;
@@ -85,8 +78,8 @@ fn eval_with_error(net: &Network, z: &[f64]) -> (Vec<f64>, Vec<f64>) {
                 a => a.eval(s),
             };
             next[i] = out;
-            next_e[i] = 2.0
-                * (layer.activation.max_slope() * (prop + eps * (layer.inputs as f64 + 2.0) * mag) + eps * out.abs())
+            next_e[i] = 2.0 * (layer.activation.max_slope() * (prop + eps * (layer.inputs as f64 + 2.0) * mag)
+                + eps * out.abs())
                 + 1e-300;
         }
         x = next;
@@ -371,3 +364,4 @@ fn functional_rows_must_fit_the_outputs() {
     assert!(BoundMethod::from_name("CROWN", "m").unwrap() == BoundMethod::Crown);
     assert!(BoundMethod::from_name("deeppoly", "m").unwrap_err().to_string().contains("known: ibp, crown"));
 }
+

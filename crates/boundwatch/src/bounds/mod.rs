@@ -244,10 +244,7 @@ impl NetworkBounds {
     ) -> Result<()> {
         let outs = self.outputs;
         if outs == 0 || c.len() % outs != 0 {
-            return Err(Error::invalid(
-                "functionals",
-                format!("has {} entries, not a multiple of {outs} outputs", c.len()),
-            ));
+            return Err(Error::invalid("functionals", format!("has {} entries, not a multiple of {outs} outputs", c.len())));
         }
         check_finite("functionals", c)?;
         let q = c.len() / outs;

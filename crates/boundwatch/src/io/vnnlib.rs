@@ -97,10 +97,7 @@ pub fn parse_vnnlib(text: &str, at: &str) -> Result<BoxBounds> {
                 hi.push(u);
             }
             (Some(l), Some(u)) => {
-                return Err(Error::parse(
-                    at,
-                    format!("X_{i}: the lower bound {l} exceeds the upper bound {u} (empty box)"),
-                ))
+                return Err(Error::parse(at, format!("X_{i}: the lower bound {l} exceeds the upper bound {u} (empty box)")))
             }
             (None, _) => return Err(Error::parse(at, format!("X_{i} has no lower bound (assert (>= X_{i} …))"))),
             (_, None) => return Err(Error::parse(at, format!("X_{i} has no upper bound (assert (<= X_{i} …))"))),
@@ -290,8 +287,9 @@ fn parse_exprs(text: &str, at: &str) -> Result<Vec<Expr>> {
             }
             '(' => stack.push((Vec::new(), line)),
             ')' => {
-                let (items, opened) =
-                    stack.pop().ok_or_else(|| Error::parse(format!("{at}:{line}"), "')' without a matching '('"))?;
+                let (items, opened) = stack
+                    .pop()
+                    .ok_or_else(|| Error::parse(format!("{at}:{line}"), "')' without a matching '('"))?;
                 let e = Expr::List(items, opened);
                 match stack.last_mut() {
                     Some((parent, _)) => parent.push(e),

@@ -12,8 +12,8 @@
 //! - **collisions**: the true gap h = p_l − p_e reached 0.
 
 use super::{
-    case1, case3, fault_case, paper_faults, smallest_detectable, AccRun, FaultOutcome, CHANNELS, FAULT_ONSETS_S, P_E,
-    P_L,
+    case1, case3, fault_case, paper_faults, smallest_detectable, AccRun, FaultOutcome, CHANNELS,
+    FAULT_ONSETS_S, P_E, P_L,
 };
 use crate::design::{design, Gain, GainReport};
 use crate::error::{Error, Result};
@@ -236,9 +236,8 @@ pub fn study(spec: &SystemFile, progress: &(dyn Fn(&str) + Sync)) -> Result<AccS
 
     let case3_runs = [&case3.without_monitor.run, &case3.paper_rule.run, &case3.horizon_rule.run];
     let pre_fault = |c: &FaultChannel| c.run.time.iter().filter(|t| **t < first_onset).count();
-    let fault_free_samples = case1.samples
-        + case3_runs.iter().map(|r| r.time.len()).sum::<usize>()
-        + case2.iter().map(pre_fault).sum::<usize>();
+    let fault_free_samples =
+        case1.samples + case3_runs.iter().map(|r| r.time.len()).sum::<usize>() + case2.iter().map(pre_fault).sum::<usize>();
     let checks = Checks {
         containment_checks: 6 * fault_free_samples,
         violations: case1.violations
