@@ -338,7 +338,10 @@ impl Bank {
         self.reinitialised.fill(false);
         for i in 0..count {
             let member = &mut self.members[i];
+            // the first member validates the input (errors leave every member unchanged)
             let s = match sample {
+                Sample::Measured(y) if i > 0 => member.step_prechecked(y, u_lower, u_upper),
+                Sample::Missing if i > 0 => member.step_without_measurement_prechecked(u_lower, u_upper),
                 Sample::Measured(y) => member.step(y, u_lower, u_upper)?,
                 Sample::Applied(y, a) => member.step_with_applied_output(y, u_lower, u_upper, a)?,
                 Sample::Missing => member.step_without_measurement(u_lower, u_upper)?,
