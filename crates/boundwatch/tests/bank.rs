@@ -2,6 +2,9 @@
 //! systems, networks and bounds with injected sensor faults of random size, channel, onset and
 //! duration (steps, pulses, slow drifts), plus re-admission, sensor groups and the ACC bank.
 
+// the checks index several vectors by state and channel
+#![allow(clippy::needless_range_loop)]
+
 use boundwatch::design::{design, spectral_radius, DesignMethod, Gain};
 use boundwatch::io::SystemFile;
 use boundwatch::network::{Activation, Layer, Network};
