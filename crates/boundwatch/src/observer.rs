@@ -10,6 +10,8 @@
 //! interval arithmetic, which is exactly eq. 6 when Ao ≥ 0; the last box is constant and
 //! computed once. A step allocates nothing.
 
+pub mod bank;
+
 use crate::bounds::{BoundMethod, LinearMap, NetworkBounds};
 use crate::design::Gain;
 use crate::error::{Error, Result};
@@ -241,6 +243,16 @@ impl Observer {
     /// the last step's prediction).
     pub fn state(&self) -> Intervals<'_> {
         self.state.view()
+    }
+
+    /// Replaces the current state interval x[t] (a restart from a box known to be sound, such
+    /// as the bank's tolerant interval); the predicted output follows. Errors (wrong length,
+    /// non-finite or inverted bounds) leave the observer unchanged.
+    pub fn set_state(&mut self, lower: &[f64], upper: &[f64]) -> Result<()> {
+        crate::error::check_box("state", lower, upper, self.n)?;
+        self.state.copy_at(0, Intervals::from_parts(lower, upper));
+        apply(&mut self.output_map, self.state.view(), Some(self.v.view()), &mut self.expected_y);
+        Ok(())
     }
 
     /// The number of outputs p (entries of a measurement).

@@ -68,6 +68,19 @@ impl Gain {
     /// Errors: `Error::Invalid` for a wrong size or a non-finite entry (naming the entry),
     /// `Error::Design(DesignError::Rejected(check))` when a check fails.
     pub fn verify(model: &Model, l: DMatrix<f64>) -> Result<Gain> {
+        Gain::verify_with(model, l, true)
+    }
+
+    /// [`Gain::verify`] without the stability requirement (so the invariant's
+    /// `spectral_radius < 1` may fail: it is only reported, and `hinf_gain` is infinite when
+    /// it is ≥ 1). The observer stays sound with such a gain (soundness needs Ao ≥ 0 at most,
+    /// not stability); its widths may grow. For a pair with an undetectable mode, where no
+    /// stable gain exists (the bank of observers, [`crate::observer::bank`]).
+    pub fn verify_nonnegative(model: &Model, l: DMatrix<f64>) -> Result<Gain> {
+        Gain::verify_with(model, l, false)
+    }
+
+    fn verify_with(model: &Model, l: DMatrix<f64>, require_stable: bool) -> Result<Gain> {
         let (n, p) = (model.n(), model.p());
         if l.nrows() != n || l.ncols() != p {
             return Err(Error::invalid(
@@ -103,7 +116,7 @@ impl Gain {
         }
         let abs_ao = ao.abs() + &ao_error;
         let bound = spectral_radius_bound(&abs_ao)?;
-        if bound.upper.is_nan() || bound.upper >= 1.0 {
+        if require_stable && (bound.upper.is_nan() || bound.upper >= 1.0) {
             return Err(DesignError::Rejected(Check::Unstable { upper: bound.upper, lower: bound.lower }).into());
         }
         let coupled_spectral_radius = match model.coupling.source {
@@ -117,7 +130,7 @@ impl Gain {
             }
         };
         let min_ao = ao.min();
-        let hinf_gain = positive_hinf_gain(&abs_ao, &l.abs());
+        let hinf_gain = if bound.upper < 1.0 { positive_hinf_gain(&abs_ao, &l.abs()) } else { f64::INFINITY };
         Ok(Gain {
             hinf_gain,
             l_pos: l.map(|v| v.max(0.0)),

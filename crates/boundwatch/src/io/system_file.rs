@@ -9,6 +9,7 @@ use crate::design::{DesignMethod, HinfSettings, LpSettings};
 use crate::error::{Error, Result};
 use crate::monitor::Constraint;
 use crate::network::{Activation, Layer, Network};
+use crate::observer::bank::FaultModel;
 use crate::observer::ObserverOptions;
 use crate::scenario::SimulationSpec;
 use crate::system::{matrix_from_rows, zoh, Bounds, BoxBounds, Coupling, Model, NetworkInput};
@@ -34,6 +35,8 @@ struct RawFile {
     safety: Vec<Constraint>,
     #[serde(default)]
     simulation: Option<SimulationSpec>,
+    #[serde(default)]
+    faults: Option<FaultModel>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -131,6 +134,8 @@ pub struct SystemFile {
     pub safety: Vec<Constraint>,
     /// The `[simulation]` section, validated against the bounds.
     pub simulation: Option<SimulationSpec>,
+    /// The `[faults]` table (defaults when absent): what the bank of observers assumes.
+    pub faults: FaultModel,
     /// One name per state (`plant.state_names`, or x1, x2, …).
     pub state_names: Vec<String>,
     /// One name per output (`plant.output_names`, or y1, y2, …).
@@ -210,6 +215,8 @@ impl SystemFile {
         if let Some(sim) = &raw.simulation {
             sim.validate(&model, &ctx.at("simulation"))?;
         }
+        let faults = raw.faults.unwrap_or_default();
+        faults.validate(p).map_err(|e| ctx.wrap(e))?;
         Ok(SystemFile {
             name: raw.name,
             state_names: ctx.names(&raw.plant.state_names, n, "plant.state_names", "x")?,
@@ -219,6 +226,7 @@ impl SystemFile {
             options,
             safety: raw.safety,
             simulation: raw.simulation,
+            faults,
         })
     }
 }
