@@ -3,6 +3,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod acc;
+mod campaign;
 mod demo;
 mod numerical;
 mod plot;
@@ -90,6 +91,9 @@ enum Command {
         #[arg(long, alias = "network")]
         controller: Option<PathBuf>,
     },
+    /// Random closed-loop runs: containment of the observer, or with --shield the ACC's
+    /// runtime assurance against randomised leads.
+    Campaign(campaign::CampaignArgs),
 }
 
 fn main() -> ExitCode {
@@ -102,6 +106,7 @@ fn main() -> ExitCode {
         Command::Bounds { network, lower, upper, method, json } => cmd_bounds(&network, &lower, &upper, &method, json),
         Command::Monitor { file, network, input, output } => cmd_monitor(&file, network.as_deref(), &input, &output),
         Command::Demo { out, controller } => demo::run(&out, controller.as_deref()),
+        Command::Campaign(args) => campaign::run(&args),
     };
     match result {
         Ok(code) => code,

@@ -30,6 +30,7 @@ pub mod monitor;
 pub mod network;
 pub mod observer;
 pub mod scenario;
+pub mod shield;
 pub mod system;
 
 pub use error::{Error, Result};

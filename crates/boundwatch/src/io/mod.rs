@@ -20,6 +20,7 @@ use crate::monitor::Constraint;
 use crate::network::Network;
 use crate::observer::ObserverOptions;
 use crate::scenario::SimulationSpec;
+use crate::shield::ShieldSpec;
 use crate::system::{matrix_from_rows, zoh, Bounds, BoxBounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
 use serde::Deserialize;
@@ -62,6 +63,8 @@ struct RawFile {
     safety: Vec<Constraint>,
     #[serde(default)]
     simulation: Option<SimulationSpec>,
+    #[serde(default)]
+    shield: Option<ShieldSpec>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -152,6 +155,8 @@ pub struct SystemFile {
     pub options: ObserverOptions,
     pub safety: Vec<Constraint>,
     pub simulation: Option<SimulationSpec>,
+    /// The `[shield]` section (runtime assurance), validated against the model and `safety`.
+    pub shield: Option<ShieldSpec>,
     pub state_names: Vec<String>,
     pub output_names: Vec<String>,
 }
@@ -347,6 +352,9 @@ impl SystemFile {
         if let Some(sim) = &raw.simulation {
             sim.validate(&model, &at("simulation"))?;
         }
+        if let Some(shield) = &raw.shield {
+            shield.validate(&model, &raw.safety, &at("shield"))?;
+        }
         let names = |given: &[String], len: usize, key: &str, prefix: &str| -> Result<Vec<String>> {
             if given.is_empty() {
                 Ok((0..len).map(|i| format!("{prefix}{}", i + 1)).collect())
@@ -365,6 +373,7 @@ impl SystemFile {
             options,
             safety: raw.safety,
             simulation: raw.simulation,
+            shield: raw.shield,
         })
     }
 }

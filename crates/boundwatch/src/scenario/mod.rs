@@ -3,6 +3,7 @@
 //! for containment.
 
 pub mod acc;
+pub mod campaign;
 pub mod signal;
 
 pub use signal::{Rng, Signal};
