@@ -4,6 +4,8 @@
 //!
 //! `cargo run --release -p boundwatch --example make_relu_controller -- examples`
 
+#![allow(clippy::needless_range_loop)]
+
 use boundwatch::io::to_json;
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::acc::{acc_law, T_GAP, V_SET};

@@ -533,7 +533,7 @@ impl Shield {
                 next_hi[state] = next_hi[state].min(upper);
             }
             // an empty box (or NaN from an overflow) certifies nothing
-            if next_lo.iter().zip(next_hi.iter()).any(|(l, h)| !(l <= h) || !l.is_finite() || !h.is_finite()) {
+            if next_lo.iter().zip(next_hi.iter()).any(|(l, h)| !(l.is_finite() && h.is_finite()) || l > h) {
                 return TubeOutcome::Fails;
             }
             if let Some(c_map) = &mut self.c_map {

@@ -286,7 +286,7 @@ impl ContainmentRunner {
             for i in 0..self.x.len() {
                 let margin = (self.x[i] - step.x_lower[i]).min(step.x_upper[i] - self.x[i]);
                 out.worst_margin = out.worst_margin.min(margin);
-                out.violations += u64::from(!(margin >= 0.0));
+                out.violations += u64::from(margin < 0.0 || margin.is_nan());
             }
             out.false_alarms += step.faults.iter().filter(|f| **f).count() as u64;
             self.plant.command(&self.y, &self.uk, &mut self.command);
