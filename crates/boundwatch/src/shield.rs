@@ -194,7 +194,7 @@ enum Policy {
     /// The command and the offset box B a + W, computed once.
     Constant { command: Vec<f64>, offset_lower: Vec<f64>, offset_upper: Vec<f64> },
     /// K x + k as a sound affine map, then the clip.
-    Affine { map: SoundAffine, lower: Vec<f64>, upper: Vec<f64> },
+    Affine { map: Box<SoundAffine>, lower: Vec<f64>, upper: Vec<f64> },
 }
 
 /// What [`Shield::decide`] chose for this step.
@@ -305,7 +305,7 @@ impl Shield {
             Backup::Affine { gain, offset, lower, upper } => {
                 let flat: Vec<f64> = gain.iter().flatten().copied().collect();
                 Policy::Affine {
-                    map: SoundAffine::new(m, n, &flat, offset),
+                    map: Box::new(SoundAffine::new(m, n, &flat, offset)),
                     lower: lower.clone(),
                     upper: upper.clone(),
                 }

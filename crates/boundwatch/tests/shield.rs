@@ -99,9 +99,9 @@ fn adversary(rng: &mut Rng, plant: &RandomPlant, x: &[f64], out: &mut [f64]) {
     let big = 5.0 * plant.c.max(0.1);
     match rng.next_u64() % 4 {
         0 => {
-            for j in 0..m {
+            for (j, o) in out.iter_mut().enumerate() {
                 let push: f64 = (0..n).map(|i| plant.b[i * m + j] * x[i]).sum();
-                out[j] = big * push.signum();
+                *o = big * push.signum();
             }
         }
         1 => out.iter_mut().for_each(|v| *v = if rng.next_u64() & 1 == 0 { -big } else { big }),
