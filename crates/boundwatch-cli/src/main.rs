@@ -52,9 +52,9 @@ enum Command {
         #[arg(long, default_value = "boundwatch-sim")]
         out: PathBuf,
     },
-    /// Sound output bounds of a network over an input box.
+    /// Sound output bounds of a network over an input box (--lower/--upper, or --spec).
     Bounds {
-        /// Network file (.json).
+        /// Network file: .json, .onnx or .nnet (chosen by extension).
         network: PathBuf,
         /// Lower corner, comma-separated.
         #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
@@ -62,7 +62,10 @@ enum Command {
         /// Upper corner, comma-separated.
         #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
         upper: Vec<f64>,
-        /// Bound method.
+        /// Take the box from a VNN-LIB property's input constraints instead.
+        #[arg(long, conflicts_with_all = ["lower", "upper"])]
+        spec: Option<PathBuf>,
+        /// Bound method: ibp or crown.
         #[arg(long, default_value = "ibp")]
         method: String,
         #[arg(long)]
@@ -103,7 +106,9 @@ fn main() -> ExitCode {
         Command::Simulate { file, network, steps, out } => {
             numerical::cmd_simulate(&file, network.as_deref(), steps, &out)
         }
-        Command::Bounds { network, lower, upper, method, json } => cmd_bounds(&network, &lower, &upper, &method, json),
+        Command::Bounds { network, lower, upper, spec, method, json } => {
+            cmd_bounds(&network, &lower, &upper, spec.as_deref(), &method, json)
+        }
         Command::Monitor { file, network, input, output } => cmd_monitor(&file, network.as_deref(), &input, &output),
         Command::Demo { out, controller } => demo::run(&out, controller.as_deref()),
         Command::Campaign(args) => campaign::run(&args),
@@ -156,15 +161,43 @@ fn cmd_design(file: &Path, network: Option<&Path>, json: bool) -> CliResult {
         println!("spectral radius of |A − LC| = {:.6}", report.spectral_radius);
         println!("spectral radius with the network coupling = {:.6}", report.coupled_spectral_radius);
         println!("min entry of A − LC = {:.3e}", report.min_ao);
+        if let Some(gamma) = report.gamma {
+            println!("gamma = {gamma:.5}   (ℓ1 gain of the width dynamics < γ)");
+        }
+        if let Some(s) = &report.solve {
+            println!(
+                "solver: {} {} after {} iterations ({} attempt(s){}, {:.3} s)",
+                s.method,
+                s.status,
+                s.iterations,
+                s.attempts,
+                if s.balanced { ", balanced plant" } else { "" },
+                s.solve_seconds
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn cmd_bounds(network: &Path, lower: &[f64], upper: &[f64], method: &str, json: bool) -> CliResult {
+fn cmd_bounds(
+    network: &Path,
+    lower: &[f64],
+    upper: &[f64],
+    spec: Option<&Path>,
+    method: &str,
+    json: bool,
+) -> CliResult {
     let net = load_network(network)?;
     let method = BoundMethod::from_name(method, "--method")?;
-    let (lo, hi) = compute_bounds(&net, lower, upper, method).map_err(|e| match e {
-        boundwatch::Error::Invalid { at, problem } => CliError::Msg(format!("--lower/--upper ({at}): {problem}")),
+    let (lower, upper, source) = match spec {
+        Some(path) => {
+            let b = boundwatch::io::vnnlib::load_vnnlib(path)?;
+            (b.lower, b.upper, path.display().to_string())
+        }
+        None => (lower.to_vec(), upper.to_vec(), "--lower/--upper".to_string()),
+    };
+    let (lo, hi) = compute_bounds(&net, &lower, &upper, method).map_err(|e| match e {
+        boundwatch::Error::Invalid { at, problem } => CliError::Msg(format!("{source} ({at}): {problem}")),
         other => CliError::Lib(other),
     })?;
     if json {
@@ -180,7 +213,7 @@ fn cmd_bounds(network: &Path, lower: &[f64], upper: &[f64], method: &str, json: 
 fn cmd_monitor(file: &Path, network: Option<&Path>, input: &str, output: &str) -> CliResult {
     let spec = SystemFile::load(file, network)?;
     let gain = design(&spec.model, &spec.design)?;
-    let monitor = boundwatch::monitor::Monitor::new(spec.safety.clone(), spec.model.n(), spec.model.p())?;
+    let config = boundwatch::runtime::RuntimeConfig::from_system_file(&spec, &gain);
     let reader: Box<dyn std::io::Read> = if input == "-" {
         Box::new(std::io::stdin().lock())
     } else {
@@ -193,8 +226,7 @@ fn cmd_monitor(file: &Path, network: Option<&Path>, input: &str, output: &str) -
     };
     let reader = std::io::BufReader::with_capacity(1 << 16, reader);
     let writer = std::io::BufWriter::with_capacity(1 << 16, writer);
-    let stats =
-        boundwatch::io::run_stream(&spec.model, &gain, spec.options, monitor, &spec.output_names, reader, writer)?;
+    let stats = boundwatch::runtime::run_stream(config, reader, writer)?;
     eprintln!("{} records, {} rows rejected", stats.records, stats.errors);
     Ok(ExitCode::SUCCESS)
 }

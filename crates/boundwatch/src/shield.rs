@@ -15,7 +15,8 @@
 //! R_{k+1} = (A R_k + B U_k + W) ∩ I,   U_k ⊇ { b(x) : x ∈ R_k },   k = 1, 2, …
 //! ```
 //!
-//! in outward-rounded interval arithmetic ([`SoundAffine`]), and **accepts** a_c iff for some
+//! in outward-rounded interval arithmetic ([`SoundAffine`], with the error radii of Â and B̂
+//! of a discretised plant), and **accepts** a_c iff for some
 //! K ≤ H every R_1 … R_K satisfies every constraint of S (verdict `Safe`) and R_K satisfies
 //! every constraint of T. The scan stops at the first R_k that leaves S (reject) or enters T
 //! (accept). A box that the invariants make empty (which the truth cannot be in) rejects.
@@ -59,7 +60,7 @@
 //! Per decision nothing is allocated: the tubes live in buffers sized at construction.
 
 use crate::error::{check_box, check_finite, Error, Result};
-use crate::interval::SoundAffine;
+use crate::interval::{Intervals, SoundAffine};
 use crate::monitor::{Constraint, ConstraintKind, Verdict};
 use crate::system::{row_major, Model};
 use serde::{Deserialize, Serialize};
@@ -294,8 +295,16 @@ impl Shield {
         let m = model.coupling.network.outputs();
         let w = model.disturbance_box();
         let zeros = vec![0.0; n];
-        let a_map = SoundAffine::new(n, n, &row_major(&model.a), &zeros);
-        let mut b_map = SoundAffine::new(n, m, &row_major(&model.coupling.output_matrix), &zeros);
+        // Â and B̂ with their error radii: the exact matrices are within them (a discretised plant)
+        let a_map = SoundAffine::with_error(n, n, &row_major(&model.a), &zeros, &row_major(&model.a_error), &[]);
+        let mut b_map = SoundAffine::with_error(
+            n,
+            m,
+            &row_major(&model.coupling.output_matrix),
+            &zeros,
+            &row_major(&model.output_matrix_error),
+            &[],
+        );
         let policy = match &spec.backup {
             Backup::Constant { command } => {
                 let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
@@ -546,10 +555,14 @@ impl Shield {
                 );
             }
             let (yl, yh) = (&self.y_lower, &self.y_upper);
-            if self.enforced.iter().any(|c| c.verdict(next_lo, next_hi, yl, yh) != Verdict::Safe) {
+            if self.enforced.iter().any(|c| {
+                c.verdict(Intervals::from_parts(next_lo, next_hi), Intervals::from_parts(yl, yh)) != Verdict::Safe
+            }) {
                 return TubeOutcome::Fails;
             }
-            if self.terminal.iter().all(|c| c.verdict(next_lo, next_hi, yl, yh) == Verdict::Safe) {
+            if self.terminal.iter().all(|c| {
+                c.verdict(Intervals::from_parts(next_lo, next_hi), Intervals::from_parts(yl, yh)) == Verdict::Safe
+            }) {
                 return TubeOutcome::Reaches(k + 1);
             }
         }

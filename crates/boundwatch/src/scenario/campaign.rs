@@ -18,6 +18,7 @@ use super::acc::{A_MAX, A_MIN, H_SAFE, P_E, P_L, V_L};
 use super::signal::Rng;
 use crate::design::Gain;
 use crate::error::{Error, Result};
+use crate::interval::Intervals;
 use crate::monitor::{linear_range, Constraint, ConstraintKind, Verdict};
 use crate::network::Network;
 use crate::observer::{Observer, ObserverOptions};
@@ -284,7 +285,7 @@ impl ContainmentRunner {
             self.plant.output(&self.x, &self.vk, &mut self.y);
             let step = self.observer.step(&self.y, &self.uk, &self.uk)?;
             for i in 0..self.x.len() {
-                let margin = (self.x[i] - step.x_lower[i]).min(step.x_upper[i] - self.x[i]);
+                let margin = (self.x[i] - step.x.lower()[i]).min(step.x.upper()[i] - self.x[i]);
                 out.worst_margin = out.worst_margin.min(margin);
                 out.violations += u64::from(margin < 0.0 || margin.is_nan());
             }
@@ -476,6 +477,8 @@ impl LeadDriver {
 #[derive(Debug, Clone)]
 pub struct AccShieldRunner {
     model: Model,
+    gain: Gain,
+    options: ObserverOptions,
     observer: Observer,
     shield: Shield,
     plant: Plant,
@@ -516,6 +519,8 @@ impl AccShieldRunner {
             lead: LeadDriver::new(model),
             invariants: spec.invariants.clone(),
             model: model.clone(),
+            gain: gain.clone(),
+            options,
             x: vec![0.0; 6],
             y: vec![0.0; 6],
             vk: vec![0.0; 6],
@@ -534,7 +539,8 @@ impl AccShieldRunner {
     /// The sound box of x[t]: the observer's interval intersected with the measurement
     /// (C = I: x ∈ [y − v̄, y − v̲], rounded outward) into x_lo/x_hi.
     fn state_box(&mut self) {
-        let (lo, hi) = self.observer.state();
+        let state = self.observer.state();
+        let (lo, hi) = (state.lower(), state.upper());
         let v = &self.model.bounds.v;
         for i in 0..6 {
             let (ml, mh) = ((self.y[i] - v.upper[i]).next_down(), (self.y[i] - v.lower[i]).next_up());
@@ -556,7 +562,10 @@ impl AccShieldRunner {
             let lower: Vec<f64> = self.x.iter().map(|v| v - r).collect();
             let upper: Vec<f64> = self.x.iter().map(|v| v + r).collect();
             if self.shield.recoverable(&lower, &upper)? || gap > 500.0 {
-                self.observer.set_state(&lower, &upper)?;
+                // the observer starts from this box (a model whose x0 bound it is)
+                let mut model = self.model.clone();
+                model.bounds.x0 = BoxBounds { lower, upper };
+                self.observer = Observer::new(&model, &self.gain, self.options)?;
                 // the truth anywhere in the initial box, by the run's sampling
                 let mut offset = [0.0; 6];
                 sampling.sample(rng, &[-r; 6], &[r; 6], &mut offset);
@@ -605,8 +614,8 @@ impl AccShieldRunner {
             out.intervention_steps += u64::from(intervene);
             intervening = intervene;
             let step = self.observer.step_with_applied_output(&self.y, &u, &u, &self.command)?;
-            out.containment_violations += super::count_outside(&self.x, step.x_lower, step.x_upper) as u64;
-            let (h_pred, _) = linear_range(&gap_c, step.x_pred_lower, step.x_pred_upper);
+            out.containment_violations += super::count_outside(&self.x, step.x.lower(), step.x.upper()) as u64;
+            let (h_pred, _) = linear_range(&gap_c, step.x_pred);
             alert = h_pred <= H_SAFE;
             // the truth against the enforced constraints and the declared invariants
             let margin = self
@@ -617,8 +626,10 @@ impl AccShieldRunner {
                 .fold(f64::INFINITY, f64::min);
             out.min_margin = out.min_margin.min(margin);
             out.safety_violations += u64::from(margin < 0.0);
-            out.invariant_violations +=
-                u64::from(self.invariants.iter().any(|c| c.verdict(&self.x, &self.x, &[], &[]) != Verdict::Safe));
+            out.invariant_violations += u64::from(self.invariants.iter().any(|c| {
+                c.verdict(Intervals::from_parts(&self.x, &self.x), Intervals::from_parts(&self.y, &self.y))
+                    != Verdict::Safe
+            }));
             if self.x[P_L] - self.x[P_E] <= 0.0 {
                 out.collisions += 1;
                 break;
