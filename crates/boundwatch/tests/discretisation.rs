@@ -159,9 +159,8 @@ fn reference_exp(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> RefMatrix {
         let tail = ceil_scale(&(&t_k * &norm)) * 2 / BigInt::from(k + 1) + 1;
         if BigInt::from(2 * (k + 2)) * &one >= &norm * 4 && tail < tiny {
             // the tail Σ_{j > k} M^j / j! vanishes where no path of M's graph leads from i to j
-            let mut reach: Vec<Vec<bool>> = (0..size)
-                .map(|i| (0..size).map(|j| i == j || big_m[i][j].magnitude() != BigInt::from(0)).collect())
-                .collect();
+            let mut reach: Vec<Vec<bool>> =
+                (0..size).map(|i| (0..size).map(|j| i == j || big_m[i][j].magnitude() != BigInt::from(0)).collect()).collect();
             for _ in 0..size {
                 reach = (0..size)
                     .map(|i| (0..size).map(|j| (0..size).any(|l| reach[i][l] && reach[l][j])).collect())
