@@ -31,6 +31,7 @@ pub mod network;
 pub mod observer;
 pub mod runtime;
 pub mod scenario;
+pub mod shield;
 pub mod system;
 
 pub use error::{Error, Result};

@@ -12,6 +12,7 @@ use crate::network::{Activation, Layer, Network};
 use crate::observer::bank::FaultModel;
 use crate::observer::ObserverOptions;
 use crate::scenario::SimulationSpec;
+use crate::shield::ShieldSpec;
 use crate::system::{matrix_from_rows, zoh, Bounds, BoxBounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
 use serde::Deserialize;
@@ -37,6 +38,7 @@ struct RawFile {
     simulation: Option<SimulationSpec>,
     #[serde(default)]
     faults: Option<FaultModel>,
+    shield: Option<ShieldSpec>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -136,6 +138,8 @@ pub struct SystemFile {
     pub simulation: Option<SimulationSpec>,
     /// The `[faults]` table (defaults when absent): what the bank of observers assumes.
     pub faults: FaultModel,
+    /// The `[shield]` section (runtime assurance), validated against the model and `safety`.
+    pub shield: Option<ShieldSpec>,
     /// One name per state (`plant.state_names`, or x1, x2, …).
     pub state_names: Vec<String>,
     /// One name per output (`plant.output_names`, or y1, y2, …).
@@ -217,6 +221,9 @@ impl SystemFile {
         }
         let faults = raw.faults.unwrap_or_default();
         faults.validate(p).map_err(|e| ctx.wrap(e))?;
+        if let Some(shield) = &raw.shield {
+            shield.validate(&model, &raw.safety, &ctx.at("shield"))?;
+        }
         Ok(SystemFile {
             name: raw.name,
             state_names: ctx.names(&raw.plant.state_names, n, "plant.state_names", "x")?,
@@ -227,6 +234,7 @@ impl SystemFile {
             safety: raw.safety,
             simulation: raw.simulation,
             faults,
+            shield: raw.shield,
         })
     }
 }
