@@ -30,7 +30,9 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Design (or verify) the observer gain of a system file and print it.
-    #[command(after_help = "The system file is TOML (docs/system-file.md); --network takes .json, .onnx or .nnet.\n\nExample:\n  boundwatch design examples/acc.toml --json")]
+    #[command(
+        after_help = "The system file is TOML (docs/system-file.md); --network takes .json, .onnx or .nnet.\n\nExample:\n  boundwatch design examples/acc.toml --json"
+    )]
     Design {
         /// System file (TOML).
         file: PathBuf,
@@ -42,7 +44,9 @@ enum Command {
         json: bool,
     },
     /// Simulate the system file's [simulation] with the observer and the open-loop comparison.
-    #[command(after_help = "Writes <out>/simulation.csv, simulation.svg/.png and summary.json.\n\nExample:\n  boundwatch simulate examples/numerical.toml --steps 2000 --out sim")]
+    #[command(
+        after_help = "Writes <out>/simulation.csv, simulation.svg/.png and summary.json.\n\nExample:\n  boundwatch simulate examples/numerical.toml --steps 2000 --out sim"
+    )]
     Simulate {
         file: PathBuf,
         #[arg(long)]
@@ -55,7 +59,9 @@ enum Command {
         out: PathBuf,
     },
     /// Sound output bounds of a network over an input box (--lower/--upper, or --spec).
-    #[command(after_help = "Networks: .json (this project's format), .onnx (dense Gemm/MatMul/Add and activations), .nnet.\n\nExamples:\n  boundwatch bounds examples/acc_controller.json --lower 30,1.4,20,40,-1 --upper 30,1.4,21,41,1\n  boundwatch bounds net.onnx --spec prop.vnnlib --method crown --json")]
+    #[command(
+        after_help = "Networks: .json (this project's format), .onnx (dense Gemm/MatMul/Add and activations), .nnet.\n\nExamples:\n  boundwatch bounds examples/acc_controller.json --lower 30,1.4,20,40,-1 --upper 30,1.4,21,41,1\n  boundwatch bounds net.onnx --spec prop.vnnlib --method crown --json"
+    )]
     Bounds {
         /// Network file: .json, .onnx or .nnet (chosen by extension).
         network: PathBuf,
@@ -77,7 +83,9 @@ enum Command {
         json: bool,
     },
     /// Monitor a measurement stream: CSV rows t,y1..yp[,u1..um] in, one JSON line per row out.
-    #[command(after_help = "Input: CSV t,y1..yp[,u1..um] with an optional header and # comments (docs/system-file.md).\nOutput: one JSON record per row, or {\"line\": N, \"error\": ...} for a rejected row.\n\nExample:\n  boundwatch simulate examples/acc.toml --out sim && boundwatch monitor examples/acc.toml --input sim/measurements.csv")]
+    #[command(
+        after_help = "Input: CSV t,y1..yp[,u1..um] with an optional header and # comments (docs/system-file.md).\nOutput: one JSON record per row, or {\"line\": N, \"error\": ...} for a rejected row.\n\nExample:\n  boundwatch simulate examples/acc.toml --out sim && boundwatch monitor examples/acc.toml --input sim/measurements.csv"
+    )]
     Monitor {
         /// System file (TOML).
         file: PathBuf,
@@ -91,7 +99,9 @@ enum Command {
         output: String,
     },
     /// Run every paper experiment and write the report.
-    #[command(after_help = "--controller takes .json, .onnx or .nnet.\n\nExample:\n  boundwatch demo --out boundwatch-demo --controller ../shared/models/acc_tanh20_xiang.onnx")]
+    #[command(
+        after_help = "--controller takes .json, .onnx or .nnet.\n\nExample:\n  boundwatch demo --out boundwatch-demo --controller ../shared/models/acc_tanh20_xiang.onnx"
+    )]
     Demo {
         /// Output folder.
         #[arg(long, default_value = "boundwatch-demo")]

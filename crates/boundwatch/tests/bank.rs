@@ -87,7 +87,8 @@ fn random_case(rng: &mut Rng) -> Option<Case> {
             rng.uniform(0.0, 1.0)
         }
     });
-    let mut a = DMatrix::from_fn(n, n, |_, _| if rng.next_u64() % 3 == 0 { 0.0 } else { rng.uniform(0.0, 1.0) });
+    let mut a =
+        DMatrix::from_fn(n, n, |_, _| if rng.next_u64().is_multiple_of(3) { 0.0 } else { rng.uniform(0.0, 1.0) });
     let radius = spectral_radius(&a);
     if radius < 1e-3 {
         return None;
@@ -283,7 +284,7 @@ proptest! {
         let mut rng = Rng::new(seed);
         let Some(case) = random_case(&mut rng) else { return Ok(()); };
         let p = case.model.p();
-        let faults = if rng.next_u64() % 5 == 0 {
+        let faults = if rng.next_u64().is_multiple_of(5) {
             vec![]
         } else {
             let channel = (rng.next_u64() % p as u64) as usize;

@@ -1,9 +1,9 @@
 //! The zero-order-hold discretisation against an exact reference (issue 12 items 3 and 8).
 //!
-//! The reference encloses e^{M}, M = [A_c B_c; 0 0]·ts, by its Taylor series summed in
+//! The reference encloses e^{M}, M = [A_c B_c; 0 0]·ts, by scaling and squaring of its Taylor series summed in
 //! big-integer fixed point at 2⁻¹²⁰⁰ (every product rounded outward, the series' tail bounded
-//! by its norm), without scaling and squaring: an independent computation whose enclosure is
-//! ~10⁻³⁰⁰ wide, so it stands in for the exact value. Every f64 is converted to that scale
+//! by its norm, squarings rounded outward): an independent computation at 1200 bits whose
+//! enclosure is far narrower than any f64 step, so it stands in for the exact value. Every f64 is converted to that scale
 //! exactly (2⁻¹⁰⁷⁴ is the smallest f64 step), so every comparison is exact.
 //!
 //! Properties: [`zoh`]'s enclosure contains the reference for random stiff plants, for
@@ -11,6 +11,9 @@
 //! plant simulated in that exact arithmetic (disturbances at the vertices of their boxes, a
 //! clipped network driving the plant through the sampled B), reports intervals containing the
 //! true state and flags no fault.
+
+// reference computations index several matrices in step
+#![allow(clippy::needless_range_loop)]
 
 use boundwatch::design::Gain;
 use boundwatch::io::SystemFile;
@@ -316,7 +319,7 @@ fn random_plant(rng: &mut Rng, n: usize, kind: u64) -> DMatrix<f64> {
             DMatrix::from_fn(n, n, |i, j| {
                 if i == j {
                     lambda
-                } else if j == i + 1 && rng.next_u64() % 3 != 0 {
+                } else if j == i + 1 && !rng.next_u64().is_multiple_of(3) {
                     rng.uniform(0.1, 5.0)
                 } else {
                     0.0
@@ -420,7 +423,7 @@ d = {{ lower = [-0.5], upper = [0.5] }}
             let clip = |v: &BigInt| v.clone().max(lo1.clone()).min(hi1.clone());
             let f = Ref { lo: clip(&z.lo), hi: clip(&z.hi) };
             // d at a vertex
-            let d = Ref::point(exact(if rng.next_u64() % 2 == 0 { -0.5 } else { 0.5 }));
+            let d = Ref::point(exact(if rng.next_u64().is_multiple_of(2) { -0.5 } else { 0.5 }));
             let next: Vec<Ref> = (0..n).map(|i| {
                 let ax = (0..n).fold(Ref::point(BigInt::from(0)), |s, j| s.add(&r[i][j].mul(&x[j])));
                 ax.add(&r[i][n].mul(&f)).add(&r[i][n + 1].mul(&d))

@@ -285,7 +285,10 @@ fn halving() -> (SystemFile, Gain) {
 }
 
 /// The records of `input` as (t, x interval, faults, degraded).
-fn halving_records(input: &[u8]) -> (Vec<(f64, f64, f64, usize, bool)>, StreamStats) {
+/// (t, lower, upper, line, degraded) of one record.
+type HalvingRecord = (f64, f64, f64, usize, bool);
+
+fn halving_records(input: &[u8]) -> (Vec<HalvingRecord>, StreamStats) {
     let (spec, gain) = halving();
     let (text, stats) = raw_stream(&spec, &gain, input);
     let records = text
@@ -313,7 +316,7 @@ fn a_rejected_first_row_still_fixes_the_time_origin() {
         assert_eq!((stats.records, stats.errors), (2, 1), "{first}");
         let (t, lo, hi, faults, degraded) = records[0];
         assert_eq!(t, 1.0);
-        assert!(lo <= 0.5 && 0.5 <= hi && hi < 0.51, "{first}: x[1] ∈ [{lo}, {hi}]");
+        assert!(lo <= 0.5 && (0.5..0.51).contains(&hi), "{first}: x[1] ∈ [{lo}, {hi}]");
         assert_eq!(faults, 0, "{first}: a false alarm");
         assert!(degraded, "{first}: the first sample was predicted through");
         let (t, lo, hi, faults, degraded) = records[1];

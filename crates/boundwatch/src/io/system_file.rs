@@ -189,7 +189,7 @@ impl SystemFile {
             // a linear plant: a network of zero weights (its bounds are exactly 0)
             (None, None) => {
                 let outs = plant.b.as_ref().map(|b| b.ncols()).unwrap_or(n);
-                let layer = Layer::new(
+                Layer::new(
                     vec![0.0; outs * (p + u_len)],
                     vec![0.0; outs],
                     p + u_len,
@@ -197,8 +197,7 @@ impl SystemFile {
                     "linear plant",
                 )
                 .and_then(|l| Network::new(vec![l]))
-                .map_err(|e| ctx.wrap(e))?;
-                layer
+                .map_err(|e| ctx.wrap(e))?
             }
         };
         let raw_network = raw.network.as_ref().unwrap_or(&linear);
