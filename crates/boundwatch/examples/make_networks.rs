@@ -6,7 +6,8 @@
 //!   not publish its weights; these are drawn from a fixed-seed generator (hidden weights and
 //!   biases uniform in [−1, 1] and [−0.5, 0.5], output weights uniform in [−1, 1], zero output
 //!   bias).
-//! - `acc_controller.json`: the 5-20-1 tanh ACC controller, trained by imitation of the ACC
+//! - `acc_controller.json` (and the same network as `acc_controller.onnx`, float64 weights):
+//!   the 5-20-1 tanh ACC controller, trained by imitation of the ACC
 //!   law ([`acc_law`]): deterministic full-batch Adam from a fixed seed, input
 //!   normalisation folded into the first layer.
 
@@ -123,6 +124,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::write(dir.join("numerical_net.json"), to_json(&numerical_network()) + "\n")?;
     let (controller, report) = train_controller()?;
     std::fs::write(dir.join("acc_controller.json"), to_json(&controller) + "\n")?;
-    println!("wrote numerical_net.json and acc_controller.json ({report})");
+    std::fs::write(dir.join("acc_controller.onnx"), boundwatch::io::to_onnx(&controller))?;
+    println!("wrote numerical_net.json and acc_controller.json/.onnx ({report})");
     Ok(())
 }

@@ -12,7 +12,7 @@ pub mod vnnlib;
 
 pub use json::{parse_json_network, to_json};
 pub use nnet::parse_nnet;
-pub use onnx::parse_onnx;
+pub use onnx::{parse_onnx, to_onnx};
 pub use system_file::SystemFile;
 
 use crate::error::{Error, Result};

@@ -467,6 +467,89 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
     b.finish(source)
 }
 
+/// A value of the graph's signature (input or output) with the given shape.
+fn value(name: &str, dims: &[i64]) -> ValueInfoProto {
+    let dim = dims.iter().map(|d| Dimension { dim_value: *d, dim_param: String::new() }).collect();
+    ValueInfoProto {
+        name: name.into(),
+        r#type: Some(TypeProto {
+            tensor_type: Some(TensorTypeProto { elem_type: 1, shape: Some(TensorShapeProto { dim }) }),
+        }),
+    }
+}
+
+fn node(op: &str, inputs: &[&str], output: &str, attribute: Vec<AttributeProto>) -> NodeProto {
+    NodeProto {
+        input: inputs.iter().map(|s| s.to_string()).collect(),
+        output: vec![output.into()],
+        name: format!("{op}_{output}"),
+        op_type: op.into(),
+        attribute,
+    }
+}
+
+/// A float64 constant (ONNX data type 11): weights are written exactly.
+fn double_tensor(name: &str, dims: &[i64], values: &[f64]) -> TensorProto {
+    TensorProto {
+        name: name.into(),
+        dims: dims.to_vec(),
+        data_type: 11,
+        double_data: values.to_vec(),
+        ..Default::default()
+    }
+}
+
+/// The network as an ONNX model: per layer a Gemm (x · Wᵀ + b, float64 weights, so exact)
+/// followed by its activation node (`Relu`, `Tanh`, `Sigmoid`, `LeakyRelu`, `Clip` with
+/// float64 bounds as inputs). [`parse_onnx`] reads it back to the same network, except that a
+/// leaky ReLU's slope is an ONNX float32 attribute.
+pub fn to_onnx(network: &Network) -> Vec<u8> {
+    let mut nodes = Vec::new();
+    let mut inits = Vec::new();
+    let mut current = "x".to_string();
+    for (k, layer) in network.layers().iter().enumerate() {
+        let (w, b, z) = (format!("W{k}"), format!("b{k}"), format!("z{k}"));
+        inits.push(double_tensor(&w, &[layer.outputs as i64, layer.inputs as i64], &layer.weights));
+        inits.push(double_tensor(&b, &[layer.outputs as i64], &layer.bias));
+        let trans_b = AttributeProto { name: "transB".into(), i: 1, ..Default::default() };
+        nodes.push(node("Gemm", &[&current, &w, &b], &z, vec![trans_b]));
+        let a = format!("a{k}");
+        let activation = match layer.activation {
+            Activation::Linear => None,
+            Activation::Relu => Some(node("Relu", &[&z], &a, vec![])),
+            Activation::Tanh => Some(node("Tanh", &[&z], &a, vec![])),
+            Activation::Sigmoid => Some(node("Sigmoid", &[&z], &a, vec![])),
+            Activation::LeakyRelu { slope } => {
+                let alpha = AttributeProto { name: "alpha".into(), f: slope as f32, ..Default::default() };
+                Some(node("LeakyRelu", &[&z], &a, vec![alpha]))
+            }
+            Activation::Clip { lower, upper } => {
+                let (lo, hi) = (format!("clip_lower{k}"), format!("clip_upper{k}"));
+                inits.push(double_tensor(&lo, &[], &[lower]));
+                inits.push(double_tensor(&hi, &[], &[upper]));
+                Some(node("Clip", &[&z, &lo, &hi], &a, vec![]))
+            }
+        };
+        current = match activation {
+            Some(n) => {
+                nodes.push(n);
+                a
+            }
+            None => z,
+        };
+    }
+    // the last value is the graph's output "y"
+    nodes.push(node("Identity", &[&current], "y", vec![]));
+    let graph = GraphProto {
+        node: nodes,
+        name: "boundwatch".into(),
+        initializer: inits,
+        input: vec![value("x", &[1, network.inputs() as i64])],
+        output: vec![value("y", &[1, network.outputs() as i64])],
+    };
+    ModelProto { graph: Some(graph) }.encode_to_vec()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -487,26 +570,6 @@ mod tests {
         t
     }
 
-    fn value(name: &str, dims: &[i64]) -> ValueInfoProto {
-        let dim = dims.iter().map(|d| Dimension { dim_value: *d, dim_param: String::new() }).collect();
-        ValueInfoProto {
-            name: name.into(),
-            r#type: Some(TypeProto {
-                tensor_type: Some(TensorTypeProto { elem_type: 1, shape: Some(TensorShapeProto { dim }) }),
-            }),
-        }
-    }
-
-    fn node(op: &str, inputs: &[&str], output: &str, attribute: Vec<AttributeProto>) -> NodeProto {
-        NodeProto {
-            input: inputs.iter().map(|s| s.to_string()).collect(),
-            output: vec![output.into()],
-            name: format!("{op}_{output}"),
-            op_type: op.into(),
-            attribute,
-        }
-    }
-
     fn int_attr(name: &str, i: i64) -> AttributeProto {
         AttributeProto { name: name.into(), i, ..Default::default() }
     }
@@ -524,6 +587,22 @@ mod tests {
             output: vec![value(output, &[1, 1])],
         };
         ModelProto { graph: Some(graph) }.encode_to_vec()
+    }
+
+    #[test]
+    fn a_written_network_reads_back_exactly() {
+        let layers = vec![
+            Layer::new(vec![0.1, -0.2, 1.0 / 3.0, 4.0, 5.5, -6.25], vec![0.7, -1e-17], 3, Activation::Tanh, "a")
+                .unwrap(),
+            Layer::new(vec![1.0, -2.0, 0.5, 0.25], vec![0.0, 1.0], 2, Activation::Relu, "b").unwrap(),
+            Layer::new(vec![2.0, 1.0], vec![0.1], 2, Activation::Clip { lower: -0.3, upper: 2.0 }, "c").unwrap(),
+            Layer::new(vec![3.0], vec![-0.5], 1, Activation::Sigmoid, "d").unwrap(),
+        ];
+        let net = Network::new(layers).unwrap();
+        let back = parse_onnx(&to_onnx(&net), "written").unwrap();
+        for z in [[0.0, 0.0, 0.0], [1.0, -2.0, 0.5], [-3.0, 0.25, 7.0]] {
+            assert_eq!(net.eval(&z), back.eval(&z), "{z:?}");
+        }
     }
 
     #[test]
