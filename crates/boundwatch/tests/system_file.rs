@@ -241,3 +241,24 @@ v = { lower = [-0.01], upper = [0.01] }
     let e = SystemFile::from_toml_str(text, std::path::Path::new(".")).unwrap_err().to_string();
     assert!(e.contains("nonexistent.json") && e.contains("network.file of system file"), "{e}");
 }
+
+/// Issue case: C = I with entries 1e7 in A is observable (rank 3 exactly) and must not be
+/// rejected; a fixed gain with A − LC = 0.25 I verifies, and the design runs.
+#[test]
+fn a_badly_scaled_full_rank_pair_is_accepted() {
+    let plant = r#"
+[plant]
+a = [[0.5, 1e7, 0.0], [0.0, 0.5, 1e7], [0.0, 0.0, 0.5]]
+c = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+[bounds]
+x0 = { lower = [-1.0, -1.0, -1.0], upper = [1.0, 1.0, 1.0] }
+v = { lower = [-0.01, -0.01, -0.01], upper = [0.01, 0.01, 0.01] }
+"#;
+    let fixed = format!("{plant}[design]\nmethod = \"fixed\"\ngain = [[0.25, 1e7, 0.0], [0.0, 0.25, 1e7], [0.0, 0.0, 0.25]]\n");
+    let spec = SystemFile::from_toml_str(&fixed, std::path::Path::new(".")).expect("a full-rank pair loads");
+    let gain = design(&spec.model, &spec.design).expect("A − LC = 0.25 I verifies");
+    assert!(gain.spectral_radius >= 0.25 && gain.spectral_radius < 0.2501, "{}", gain.spectral_radius);
+    let spec = SystemFile::from_toml_str(plant, std::path::Path::new(".")).expect("loads for a design");
+    let gain = design(&spec.model, &spec.design).expect("Theorem 4 designs the badly scaled plant");
+    assert!(gain.spectral_radius < 1.0 && gain.min_ao >= 0.0);
+}
