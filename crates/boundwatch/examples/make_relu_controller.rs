@@ -8,7 +8,7 @@
 
 use boundwatch::io::to_json;
 use boundwatch::network::{Activation, Layer, Network};
-use boundwatch::scenario::acc::{acc_law, T_GAP, V_SET};
+use boundwatch::scenario::acc::{acc_law, imitation_input};
 use boundwatch::scenario::Rng;
 use std::path::PathBuf;
 
@@ -40,13 +40,7 @@ fn train() -> Result<(Network, f64), Box<dyn std::error::Error>> {
     let mut xs = Vec::with_capacity(SAMPLES);
     let mut ts = Vec::with_capacity(SAMPLES);
     for _ in 0..SAMPLES {
-        let z = [
-            if rng.unit() < 0.7 { V_SET } else { rng.uniform(20.0, 35.0) },
-            if rng.unit() < 0.7 { T_GAP } else { rng.uniform(1.0, 1.8) },
-            rng.uniform(0.0, 40.0),
-            rng.uniform(0.0, 120.0),
-            rng.uniform(-10.0, 10.0),
-        ];
+        let z = imitation_input(&mut rng);
         ts.push(acc_law(&z));
         xs.push((0..5).map(|i| (z[i] - CENTRE[i]) / SCALE[i]).collect::<Vec<f64>>());
     }

@@ -50,6 +50,19 @@ pub fn acc_law(z: &[f64]) -> f64 {
     speed.min(spacing).clamp(-2.0, A_MAX)
 }
 
+/// One training input [v_set, t_gap, v_ego, d_rel, v_rel] for imitating [`acc_law`]: the
+/// paper's v_set and t_gap 70 % of the time, otherwise nearby values; speeds, gaps and relative
+/// speeds uniform over the ranges the ACC study visits.
+pub fn imitation_input(rng: &mut Rng) -> [f64; 5] {
+    [
+        if rng.unit() < 0.7 { V_SET } else { rng.uniform(20.0, 35.0) },
+        if rng.unit() < 0.7 { T_GAP } else { rng.uniform(1.0, 1.8) },
+        rng.uniform(0.0, 40.0),
+        rng.uniform(0.0, 120.0),
+        rng.uniform(-10.0, 10.0),
+    ]
+}
+
 /// The lead vehicle's command profile (m/s², always within [−3, 2]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
