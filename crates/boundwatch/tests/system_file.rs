@@ -254,7 +254,8 @@ c = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 x0 = { lower = [-1.0, -1.0, -1.0], upper = [1.0, 1.0, 1.0] }
 v = { lower = [-0.01, -0.01, -0.01], upper = [0.01, 0.01, 0.01] }
 "#;
-    let fixed = format!("{plant}[design]\nmethod = \"fixed\"\ngain = [[0.25, 1e7, 0.0], [0.0, 0.25, 1e7], [0.0, 0.0, 0.25]]\n");
+    let fixed =
+        format!("{plant}[design]\nmethod = \"fixed\"\ngain = [[0.25, 1e7, 0.0], [0.0, 0.25, 1e7], [0.0, 0.0, 0.25]]\n");
     let spec = SystemFile::from_toml_str(&fixed, std::path::Path::new(".")).expect("a full-rank pair loads");
     let gain = design(&spec.model, &spec.design).expect("A − LC = 0.25 I verifies");
     assert!(gain.spectral_radius >= 0.25 && gain.spectral_radius < 0.2501, "{}", gain.spectral_radius);
