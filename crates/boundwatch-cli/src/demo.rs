@@ -21,6 +21,12 @@ fn fmt_rows(m: &nalgebra::DMatrix<f64>) -> String {
 }
 
 pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
+    // every input is checked before anything is written
+    let acc_net = match controller {
+        Some(path) => load_network(path)?,
+        None => parse_json_network(ACC_NET, "examples/acc_controller.json")?,
+    };
+    let acc_spec = SystemFile::from_parts(ACC_TOML, "examples/acc.toml", acc_net)?;
     make_dir(out)?;
     let bar = ProgressBar::new(6);
     bar.set_style(
@@ -68,11 +74,6 @@ pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
 
     // ACC
     bar.set_message("ACC case study");
-    let acc_net = match controller {
-        Some(path) => load_network(path)?,
-        None => parse_json_network(ACC_NET, "examples/acc_controller.json")?,
-    };
-    let acc_spec = SystemFile::from_parts(ACC_TOML, "examples/acc.toml", acc_net)?;
     let acc = acc::run_all(&acc_spec, out, &bar)?;
     sections.extend(acc.sections);
     bar.finish_and_clear();

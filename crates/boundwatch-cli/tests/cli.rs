@@ -189,3 +189,18 @@ fn simulate_writes_csv_figures_and_summary() {
     assert_eq!(csv.lines().count(), 301);
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// A demo with a controller that cannot be read fails before it writes anything.
+#[test]
+fn demo_checks_its_controller_before_writing() {
+    let out = std::env::temp_dir().join(format!("boundwatch-demo-bad-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_boundwatch"))
+        .args(["demo", "--controller", "nope.onnx", "--out"])
+        .arg(&out)
+        .output()
+        .expect("runs");
+    assert_eq!(status.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&status.stderr).contains("nope.onnx"));
+    assert!(!out.exists(), "the demo wrote {} before checking its inputs", out.display());
+}
