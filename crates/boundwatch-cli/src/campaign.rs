@@ -52,6 +52,36 @@ fn parse_pair(text: &str, key: &str, sep: char) -> Result<(u64, u64), CliError> 
     Ok((a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?))
 }
 
+/// Runs `run` for every index across the cores (each thread with its own copy of `runner`),
+/// with a progress bar unless `quiet`, and merges the summaries; returns them and the wall time.
+fn run_parallel<R, S>(
+    runner: &R,
+    indices: &[u64],
+    quiet: bool,
+    merge: fn(S, &S) -> S,
+    run: impl Fn(&mut R, u64) -> Result<S, boundwatch::Error> + Sync + Send,
+) -> Result<(S, f64), CliError>
+where
+    R: Clone + Send + Sync,
+    S: Default + Send,
+{
+    let progress = bar(indices.len() as u64, quiet);
+    let start = Instant::now();
+    let summary = indices
+        .par_iter()
+        .map_init(
+            || runner.clone(),
+            |runner, &index| {
+                let out = run(runner, index);
+                progress.inc(1);
+                out
+            },
+        )
+        .try_reduce(S::default, |a, b| Ok(merge(a, &b)))?;
+    progress.finish_and_clear();
+    Ok((summary, start.elapsed().as_secs_f64()))
+}
+
 fn bar(runs: u64, quiet: bool) -> ProgressBar {
     if quiet {
         return ProgressBar::hidden();
@@ -91,21 +121,9 @@ pub fn run(args: &CampaignArgs) -> CliResult {
         (None, None) => return Err(CliError::Msg("give a system file or --random n,p".into())),
     };
     let runner = ContainmentRunner::new(&model, &gain, options)?;
-    let progress = bar(indices.len() as u64, args.json);
-    let start = Instant::now();
-    let summary = indices
-        .par_iter()
-        .map_init(
-            || runner.clone(),
-            |runner, &index| {
-                let out = runner.run(args.seed, index, args.steps);
-                progress.inc(1);
-                out
-            },
-        )
-        .try_reduce(ContainmentSummary::default, |a, b| Ok(a.merge(&b)))?;
-    progress.finish_and_clear();
-    let seconds = start.elapsed().as_secs_f64();
+    let (summary, seconds) = run_parallel(&runner, &indices, args.json, ContainmentSummary::merge, |r, index| {
+        r.run(args.seed, index, args.steps)
+    })?;
     let steps_per_second = summary.steps as f64 / seconds.max(1e-9);
     let ok = summary.violations == 0 && summary.false_alarms == 0;
     if args.json {
@@ -135,21 +153,9 @@ fn shield_campaign(
         .ok_or_else(|| CliError::Msg(format!("{}: --shield needs a [shield] section", file.display())))?;
     let gain = design(&spec.model, &spec.design)?;
     let runner = AccShieldRunner::new(&spec.model, &gain, spec.options, &spec.safety, &shield)?;
-    let progress = bar(indices.len() as u64, args.json);
-    let start = Instant::now();
-    let summary = indices
-        .par_iter()
-        .map_init(
-            || runner.clone(),
-            |runner, &index| {
-                let out = runner.run(args.seed, index, args.steps, assurance);
-                progress.inc(1);
-                out
-            },
-        )
-        .try_reduce(ShieldSummary::default, |a, b| Ok(a.merge(&b)))?;
-    progress.finish_and_clear();
-    Ok((summary, start.elapsed().as_secs_f64()))
+    run_parallel(&runner, indices, args.json, ShieldSummary::merge, |r, index| {
+        r.run(args.seed, index, args.steps, assurance)
+    })
 }
 
 fn run_shield(args: &CampaignArgs, indices: &[u64]) -> CliResult {

@@ -432,15 +432,7 @@ impl Shield {
             _ => {}
         }
         // a fresh tube "backup now": U_0 ⊇ b(X_t), then the same scan
-        self.backup_box(x_lower, x_upper);
-        let (ul, uh) = (&self.u_lower, &self.u_upper);
-        self.b_map.apply_with_offset(
-            ul,
-            uh,
-            Some((&self.w_lower, &self.w_upper)),
-            &mut self.off_lower,
-            &mut self.off_upper,
-        );
+        self.backup_offset(x_lower, x_upper);
         for i in 0..self.n {
             self.point[i] = x_lower[i] + 0.5 * (x_upper[i] - x_lower[i]);
         }
@@ -477,6 +469,20 @@ impl Shield {
                 }
             }
         }
+    }
+
+    /// The first step's offset of a fresh "backup now" tube: U ⊇ b([lower, upper]) into
+    /// u_lower/u_upper, then B U + [w] into off_lower/off_upper.
+    fn backup_offset(&mut self, lower: &[f64], upper: &[f64]) {
+        self.backup_box(lower, upper);
+        let (ul, uh) = (&self.u_lower, &self.u_upper);
+        self.b_map.apply_with_offset(
+            ul,
+            uh,
+            Some((&self.w_lower, &self.w_upper)),
+            &mut self.off_lower,
+            &mut self.off_upper,
+        );
     }
 
     /// A box U ⊇ { b(x) : x ∈ [lower, upper] } into u_lower/u_upper.
@@ -573,15 +579,7 @@ impl Shield {
     /// the fresh "backup now" tube reaches T inside S. Does not change the stored tube.
     pub fn recoverable(&mut self, x_lower: &[f64], x_upper: &[f64]) -> Result<bool> {
         check_box("state", x_lower, x_upper, self.n)?;
-        self.backup_box(x_lower, x_upper);
-        let (ul, uh) = (&self.u_lower, &self.u_upper);
-        self.b_map.apply_with_offset(
-            ul,
-            uh,
-            Some((&self.w_lower, &self.w_upper)),
-            &mut self.off_lower,
-            &mut self.off_upper,
-        );
+        self.backup_offset(x_lower, x_upper);
         Ok(matches!(self.build_tube(x_lower, x_upper), TubeOutcome::Reaches(_)))
     }
 
