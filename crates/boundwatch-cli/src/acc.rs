@@ -4,8 +4,10 @@ use crate::plot::{self, Figure, Panel, Series};
 use crate::report::{esc, table, Section};
 use crate::{write_file, CliError};
 use boundwatch::io::SystemFile;
-use boundwatch::scenario::acc::study::{true_gap, AccStudy, FaultChannel};
-use boundwatch::scenario::acc::{study, AccRun, CHANNELS, FAULT_DURATION_S, FAULT_ONSETS_S, H_SAFE, P_E, P_L};
+use boundwatch::scenario::acc::study::{true_gap, AccStudy, BrakingRun, ControllerRuns, FaultChannel};
+use boundwatch::scenario::acc::{
+    study, AccRun, Controller, CHANNELS, FAULT_DURATION_S, FAULT_ONSETS_S, H_SAFE, P_E, P_L,
+};
 use indicatif::ProgressBar;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -17,11 +19,16 @@ pub struct AccOutcome {
 }
 
 fn write_csv(path: &Path, r: &AccRun) -> Result<(), CliError> {
+    let bank = !r.tolerant_lower.is_empty();
     let mut s = String::from("t");
     for c in CHANNELS {
         let _ = write!(s, ",{c},{c}_measured,{c}_lower,{c}_upper,{c}_fault");
+        if bank {
+            let _ = write!(s, ",{c}_tolerant_lower,{c}_tolerant_upper,{c}_proven,{c}_excluded");
+        }
     }
-    s.push_str(",gap_pred_lower,ego_command,alert\n");
+    s.push_str(",gap_pred_lower,candidate_command,ego_command,intervention,alert");
+    s.push_str(if bank { ",nominal_refuted\n" } else { "\n" });
     for k in 0..r.time.len() {
         let _ = write!(s, "{}", r.time[k]);
         for i in 0..6 {
@@ -30,8 +37,23 @@ fn write_csv(path: &Path, r: &AccRun) -> Result<(), CliError> {
                 ",{},{},{},{},{}",
                 r.truth[k][i], r.measured[k][i], r.lower[k][i], r.upper[k][i], r.faults[k][i] as u8
             );
+            if bank {
+                let _ = write!(
+                    s,
+                    ",{},{},{},{}",
+                    r.tolerant_lower[k][i], r.tolerant_upper[k][i], r.proven[k][i] as u8, r.excluded[k][i] as u8
+                );
+            }
         }
-        let _ = writeln!(s, ",{},{},{}", r.gap_pred_lower[k], r.ego_command[k], r.alerts[k] as u8);
+        let _ = write!(
+            s,
+            ",{},{},{},{},{}",
+            r.gap_pred_lower[k], r.candidate_command[k], r.ego_command[k], r.interventions[k] as u8, r.alerts[k] as u8
+        );
+        if bank {
+            let _ = write!(s, ",{}", r.nominal_refuted[k] as u8);
+        }
+        s.push('\n');
     }
     write_file(path, &s)
 }
@@ -85,8 +107,10 @@ fn state_figure(r: &AccRun, title: &str, states: [usize; 2], unit: &str) -> Figu
     Figure { title: title.into(), panels }
 }
 
-/// Figures 5–7: around the fault onsets, the measured output against its predicted interval,
-/// as residual y − midpoint and half-width; detections marked.
+/// Figures 5–7: around the fault onsets, (top) the measured output against the interval the
+/// paper's observer predicted for it, as residual y − midpoint and half-width, detections
+/// marked; (bottom) the faulty channel's state interval of the paper's observer and of the
+/// bank's fault-tolerant estimate, relative to the truth, with the channel's exclusion shaded.
 fn fault_figure(case: &FaultChannel, title: &str, unit: &str) -> Figure {
     let (r, channel) = (&case.run, case.index);
     let y_pred: Vec<(f64, f64)> = r.y_lower.iter().zip(&r.y_upper).map(|(l, u)| (l[channel], u[channel])).collect();
@@ -95,34 +119,76 @@ fn fault_figure(case: &FaultChannel, title: &str, unit: &str) -> Figure {
     let residual: Vec<f64> = keep.iter().map(|&k| r.measured[k][channel] - 0.5 * (y_pred[k].0 + y_pred[k].1)).collect();
     let half: Vec<f64> = keep.iter().map(|&k| 0.5 * (y_pred[k].1 - y_pred[k].0)).collect();
     let detections: Vec<f64> = keep.iter().filter(|&&k| r.faults[k][channel]).map(|&k| r.time[k]).collect();
+    let excluded = plot::spans(&time, keep.iter().map(|&k| r.excluded[k][channel]), 0.05);
     let name = CHANNELS[channel];
+    let rel = |v: &[[f64; 6]]| keep.iter().map(|&k| v[k][channel] - r.truth[k][channel]).collect::<Vec<f64>>();
+    let (tol_lo, tol_hi) = (rel(&r.tolerant_lower), rel(&r.tolerant_upper));
+    let (paper_lo, paper_hi) = (rel(&r.lower), rel(&r.upper));
+    let max_abs = |a: &[f64], b: &[f64]| a.iter().chain(b).fold(0.0f64, |m, v| m.max(v.abs())).max(1e-9);
+    // the scale of the paper's observer; a wider tolerant band is clipped at the edges
+    let extent = max_abs(&paper_lo, &paper_hi) * 2.5;
+    let tol_extent = max_abs(&tol_lo, &tol_hi);
+    let tolerant_name = if tol_extent > extent {
+        format!("fault-tolerant estimate (bank; clipped, up to ±{tol_extent:.3} {unit})")
+    } else {
+        "fault-tolerant estimate (bank of observers)".to_string()
+    };
+    let residual_extent = residual.iter().chain(&half).fold(0.0f64, |m, v| m.max(v.abs())).max(1e-9) * 1.15;
     Figure {
         title: title.into(),
-        panels: vec![Panel {
-            title: format!(
-                "{name}: measurement against its predicted interval (faults switched on at 200, 210, 220 s)"
-            ),
-            y_label: format!("{name} − interval midpoint ({unit})"),
-            time,
-            series: vec![
-                Series::Band {
-                    name: "predicted output interval".into(),
-                    lower: half.iter().map(|h| -h).collect(),
-                    upper: half,
-                    color: plot::OBSERVER,
-                    fill: 0.35,
-                },
-                Series::Line { name: "measured output".into(), values: residual, color: plot::TRUTH, width: 1 },
-                Series::Events { name: "fault detected".into(), times: detections, color: plot::ALERT },
-            ],
-            y_range: None,
-        }],
+        panels: vec![
+            Panel {
+                title: format!(
+                    "{name}: measurement against the paper's observer's predicted interval (faults on at 200, 210, 220 s)"
+                ),
+                y_label: format!("{name} − interval midpoint ({unit})"),
+                time: time.clone(),
+                series: vec![
+                    Series::Spans { name: "channel excluded by the bank".into(), spans: excluded.clone(), color: plot::ALERT },
+                    Series::Band {
+                        name: "predicted output interval".into(),
+                        lower: half.iter().map(|h| -h).collect(),
+                        upper: half,
+                        color: plot::OBSERVER,
+                        fill: 0.35,
+                    },
+                    Series::Line { name: "measured output".into(), values: residual, color: plot::TRUTH, width: 1 },
+                    Series::Events { name: "fault detected (eq. 19)".into(), times: detections, color: plot::ALERT },
+                ],
+                y_range: Some((-residual_extent, residual_extent)),
+            },
+            Panel {
+                title: format!("{name}: state intervals minus the true value (the truth is the zero line)"),
+                y_label: format!("bound − {name} ({unit})"),
+                time: time.clone(),
+                series: vec![
+                    Series::Spans { name: "channel excluded by the bank".into(), spans: excluded, color: plot::ALERT },
+                    Series::Band { name: tolerant_name, lower: tol_lo, upper: tol_hi, color: plot::OBSERVER, fill: 0.3 },
+                    Series::Band {
+                        name: "paper's observer (uses the faulty sensor)".into(),
+                        lower: paper_lo,
+                        upper: paper_hi,
+                        color: plot::COMPARISON,
+                        fill: 0.45,
+                    },
+                    Series::Line { name: "truth".into(), values: vec![0.0; time.len()], color: plot::TRUTH, width: 1 },
+                ],
+                y_range: Some((-extent, extent)),
+            },
+        ],
     }
 }
 
-/// Runs the study, writes its CSV data and figures into `out`, and makes the report sections.
-pub fn run_all(spec: &SystemFile, out: &Path, bar: &ProgressBar) -> Result<AccOutcome, CliError> {
-    let study = study(spec, &|_| bar.inc(1))?;
+/// Runs the study (Case 3 also for the controllers of `compare`), writes its CSV data and
+/// figures into `out`, and makes the report sections.
+pub fn run_all(
+    spec: &SystemFile,
+    primary: &str,
+    compare: &[Controller],
+    out: &Path,
+    bar: &ProgressBar,
+) -> Result<AccOutcome, CliError> {
+    let study = study(spec, primary, compare, &|_| bar.inc(1))?;
     let case1 = &study.case1.run;
     write_csv(&out.join("acc_case1.csv"), case1)?;
     let mut figs_case1 = Vec::new();
@@ -138,23 +204,38 @@ pub fn run_all(spec: &SystemFile, out: &Path, bar: &ProgressBar) -> Result<AccOu
     let mut figs_case2 = Vec::new();
     for (k, c) in study.case2.iter().enumerate() {
         write_csv(&out.join(format!("acc_case2_{}.csv", c.channel)), &c.run)?;
-        let title = format!("Figure {}: detection of faults on the lead vehicle's {}", 5 + k, c.channel);
+        let title = format!("Figure {}: faults on the lead vehicle's {}: detection and isolation", 5 + k, c.channel);
         let fig = fault_figure(c, &title, ["m", "m/s", "m/s²"][k % 3]);
         figs_case2.push(plot::write(&fig, &out.join(format!("figure{}", 5 + k))).map_err(CliError::Msg)?);
     }
-    let c3 = &study.case3;
-    write_csv(&out.join("acc_case3_without_monitor.csv"), &c3.without_monitor.run)?;
-    write_csv(&out.join("acc_case3_with_monitor.csv"), &c3.paper_rule.run)?;
-    write_csv(&out.join("acc_case3_horizon.csv"), &c3.horizon_rule.run)?;
-    let fig8 = plot::write(&braking_figure(&study), &out.join("figure8")).map_err(CliError::Msg)?;
-    let sections = report_sections(&study, figs_case1, figs_case2, fig8);
+    let mut figs_case3 = Vec::new();
+    for (k, c) in study.case3.controllers.iter().enumerate() {
+        let base = if k == 0 { "acc_case3".to_string() } else { format!("acc_case3_controller{}", k + 1) };
+        for (what, r) in [
+            ("without_monitor", &c.without_monitor),
+            ("with_monitor", &c.paper_rule),
+            ("horizon", &c.horizon_rule),
+            ("shield", &c.shield),
+        ] {
+            write_csv(&out.join(format!("{base}_{what}.csv")), &r.run)?;
+        }
+    }
+    let primary_runs =
+        study.case3.controllers.first().ok_or_else(|| CliError::Msg("Case 3 has no controller".into()))?;
+    figs_case3.push(plot::write(&braking_figure(primary_runs), &out.join("figure8")).map_err(CliError::Msg)?);
+    for (k, c) in study.case3.controllers.iter().enumerate() {
+        let fig = shield_figure(c, &format!("Figure {}: runtime assurance with {}", 9 + k, c.controller));
+        figs_case3.push(plot::write(&fig, &out.join(format!("figure{}", 9 + k))).map_err(CliError::Msg)?);
+    }
+    let sections = report_sections(&study, figs_case1, figs_case2, figs_case3);
     Ok(AccOutcome { study, sections })
 }
 
-/// Figure 8: the gap and the ego's command with and without the alert.
-fn braking_figure(study: &AccStudy) -> Figure {
-    let (without, with) = (&study.case3.without_monitor.run, &study.case3.paper_rule.run);
+/// Figure 8 (the paper's): the gap and the ego's command with and without the alert.
+fn braking_figure(c: &ControllerRuns) -> Figure {
+    let (without, with) = (&c.without_monitor.run, &c.paper_rule.run);
     let len = with.time.len();
+    let collision: Vec<f64> = without.collision_time.into_iter().collect();
     Figure {
         title: "Figure 8: relative position and ego acceleration with and without the safety alert".into(),
         panels: vec![
@@ -188,6 +269,7 @@ fn braking_figure(study: &AccStudy) -> Figure {
                         width: 1,
                     },
                     Series::Events { name: "alert raised".into(), times: with.alert_times.clone(), color: plot::ALERT },
+                    Series::Events { name: "collision without monitor".into(), times: collision, color: plot::TRUTH },
                 ],
                 y_range: Some((-5.0, 60.0)),
             },
@@ -215,7 +297,86 @@ fn braking_figure(study: &AccStudy) -> Figure {
     }
 }
 
-fn report_sections(study: &AccStudy, figs_case1: Vec<String>, figs_case2: Vec<String>, fig8: String) -> Vec<Section> {
+/// Figures 9–: one controller under the shield, against the paper's rule and no monitor:
+/// the gap, the commands, and the shield's interventions shaded.
+fn shield_figure(c: &ControllerRuns, title: &str) -> Figure {
+    let shield = &c.shield.run;
+    let interventions = plot::spans(&shield.time, shield.interventions.iter().copied(), 0.05);
+    let gap_line = |name: &str, r: &BrakingRun, color, width| Series::Line {
+        name: name.into(),
+        values: true_gap(&r.run),
+        color,
+        width,
+    };
+    let mut collisions: Vec<f64> =
+        [&c.without_monitor, &c.paper_rule].iter().filter_map(|r| r.collision_time_s).collect();
+    collisions.sort_by(f64::total_cmp);
+    Figure {
+        title: title.into(),
+        panels: vec![
+            Panel {
+                title: "gap h = p_l − p_e (runs that collide end there); shaded: the shield applies the backup".into(),
+                y_label: "h (m)".into(),
+                time: shield.time.clone(),
+                series: vec![
+                    Series::Spans {
+                        name: "shield intervenes".into(),
+                        spans: interventions.clone(),
+                        color: plot::ALERT,
+                    },
+                    gap_line("h, with the shield", &c.shield, plot::OBSERVER, 2),
+                    gap_line("h, paper's rule", &c.paper_rule, plot::OTHER, 1),
+                    gap_line("h, without monitor", &c.without_monitor, plot::COMPARISON, 1),
+                    Series::Line {
+                        name: "h_safe = 5 m".into(),
+                        values: vec![H_SAFE; shield.time.len()],
+                        color: plot::ALERT,
+                        width: 1,
+                    },
+                    Series::Events { name: "collision".into(), times: collisions, color: plot::TRUTH },
+                ],
+                y_range: Some((-5.0, 60.0)),
+            },
+            Panel {
+                title: "ego acceleration: the controller's command and the command applied under the shield".into(),
+                y_label: "a_e command (m/s²)".into(),
+                time: shield.time.clone(),
+                series: vec![
+                    Series::Spans { name: "shield intervenes".into(), spans: interventions, color: plot::ALERT },
+                    Series::Line {
+                        name: "applied".into(),
+                        values: shield.ego_command.clone(),
+                        color: plot::OBSERVER,
+                        width: 2,
+                    },
+                    Series::Line {
+                        name: "controller's command".into(),
+                        values: shield.candidate_command.clone(),
+                        color: plot::COMPARISON,
+                        width: 1,
+                    },
+                ],
+                y_range: Some((-3.5, 2.5)),
+            },
+        ],
+    }
+}
+
+/// The unit of a channel's values.
+fn unit(channel: usize) -> &'static str {
+    ["m", "m/s", "m/s²"][channel % 3]
+}
+
+fn time_or_dash(t: Option<f64>) -> String {
+    t.map(|t| format!("{t:.2}")).unwrap_or_else(|| "—".into())
+}
+
+fn report_sections(
+    study: &AccStudy,
+    figs_case1: Vec<String>,
+    figs_case2: Vec<String>,
+    figs_case3: Vec<String>,
+) -> Vec<Section> {
     let gain = &study.gain;
     let checks = &study.checks;
     let diag =
@@ -233,7 +394,7 @@ fn report_sections(study: &AccStudy, figs_case1: Vec<String>, figs_case2: Vec<St
         esc("Six states, zero-order hold at 0.05 s, y = x + v with |v| ≤ 0.001. The lead's command (unknown to the observer, bounded in [−3, 2] m/s²) is 0.6 sin(2πt/40) + 0.3 sin(2πt/13) m/s²; the ego follows its network controller, clipped to [−3, 2] m/s²."),
         table(&["design quantity", "boundwatch", "paper"], &design_rows),
         esc(&format!(
-            "Soundness checks over every run where the assumptions hold (Cases 1 and 3 whole, Case 2 before its first fault): {} containment violations in {} sample × state checks, {} false alarms in {} sample × channel checks. Case 1 alone: {} violations, {} false alarms in {} samples. Mean interval widths (after the first second): {}.",
+            "Soundness checks of the paper's observer over every run where its assumptions hold (Cases 1 and 3 whole, for every controller, and Case 2 before its first fault): {} containment violations in {} sample × state checks, {} false alarms in {} sample × channel checks. Case 1 alone: {} violations, {} false alarms in {} samples. Mean interval widths (after the first second): {}.",
             checks.violations,
             checks.containment_checks,
             checks.false_alarms,
@@ -244,89 +405,137 @@ fn report_sections(study: &AccStudy, figs_case1: Vec<String>, figs_case2: Vec<St
             widths.join(", ")
         ))
     );
-    let faults: Vec<&boundwatch::scenario::acc::FaultOutcome> = study.case2.iter().flat_map(|c| &c.faults).collect();
-    let smallest: Vec<(String, f64)> = study.case2.iter().map(|c| (c.channel.clone(), c.smallest_detectable)).collect();
-    let under_faults: Vec<String> = study
+    let fault_rows: Vec<Vec<String>> = study
         .case2
         .iter()
-        .map(|c| {
-            format!(
-                "{}: {} containment violations, other channels flagged in {} samples",
-                c.channel, c.nominal_violations_under_faults, c.other_channels_flagged
-            )
-        })
-        .collect();
-    let fault_rows: Vec<Vec<String>> = faults
-        .iter()
-        .map(|f| {
+        .flat_map(|c| c.faults.iter().map(move |f| (c.index, f)))
+        .map(|(channel, f)| {
             vec![
                 f.channel.clone(),
-                format!("{}", f.magnitude),
+                format!("{} {}", f.magnitude, unit(channel)),
                 format!("{}", f.onset_s),
-                if f.detected { "yes".into() } else { "no".into() },
-                f.detected_at_s.map(|t| format!("{t:.2}")).unwrap_or_else(|| "—".into()),
+                f.detected_at_s.map(|t| format!("yes, {t:.2}")).unwrap_or_else(|| "no".into()),
                 if f.paper_detected { "yes".into() } else { "no".into() },
+                time_or_dash(f.bank_detected_at_s),
+                time_or_dash(f.isolated_at_s),
+                if f.channels_named.is_empty() { "—".into() } else { f.channels_named.join(", ") },
+                if f.channels_suspected.is_empty() { "—".into() } else { f.channels_suspected.join(", ") },
+                time_or_dash(f.readmitted_at_s),
             ]
         })
         .collect();
-    let sweep_rows: Vec<Vec<String>> = smallest.iter().map(|(c, m)| vec![c.clone(), format!("{m:.4}")]).collect();
+    let sweep_rows: Vec<Vec<String>> = study
+        .case2
+        .iter()
+        .map(|c| vec![c.channel.clone(), format!("{:.4} {}", c.smallest_detectable, unit(c.index))])
+        .collect();
+    let containment_rows: Vec<Vec<String>> = study
+        .case2
+        .iter()
+        .map(|c| {
+            let samples = c.run.time.len();
+            vec![
+                c.channel.clone(),
+                format!("{} in {}", c.tolerant_violations, 6 * samples),
+                c.wrongly_named.to_string(),
+                c.bank_nominal_violations.to_string(),
+                c.nominal_violations_under_faults.to_string(),
+                c.other_channels_flagged.to_string(),
+            ]
+        })
+        .collect();
     let case2_html = format!(
-        "<p>{}</p>{}<p>{}</p>{}",
+        "<p>{}</p>{}<p>{}</p>{}<p>{}</p>{}<p>{}</p>",
         esc(&format!(
-            "Constant offsets on one channel of the lead's V2V data, each on for {FAULT_DURATION_S} s from {:?} s. A fault is certain when the measurement leaves its predicted output interval (eq. 19).",
+            "Constant offsets on one channel of the lead's V2V data, each on for {FAULT_DURATION_S} s from {:?} s. The paper's observer flags a fault when the measurement leaves its predicted output interval (eq. 19). Beside it runs a bank of observers (METHOD §8.1): one per hypothesis \"at most this channel is faulty\" (7 for the six channels), each never using its channel. A hypothesis is refuted when a channel it trusts leaves its predicted output interval; a channel is proven faulty when every hypothesis leaving it healthy is refuted, and is then excluded until it has been consistent for the configured number of samples.",
             FAULT_ONSETS_S
         )),
-        table(&["channel", "magnitude", "onset (s)", "detected", "detected at (s)", "paper: detected"], &fault_rows),
-        esc("Smallest positive offset detected at onset (bisection to 0.1 %). The observer's predicted intervals are much narrower than the paper's (whose a_l interval stays [−3, 2] m/s²), so it detects faults the paper misses:"),
-        table(&["channel", "smallest detectable offset"], &sweep_rows),
-    ) + &format!(
-        "<p>{}</p>",
-        esc(&format!(
-            "From the first fault on, the nominal observer keeps using the faulty measurement, whose noise bound no longer holds; its intervals are then not guaranteed, and it may flag healthy channels. Measured over the rest of each run: {}.",
-            under_faults.join("; ")
-        ))
-    );
-    let yes_no = |r: &AccRun| {
-        if r.collided {
-            format!("yes, at {:.2} s", r.collision_time.unwrap_or(0.0))
-        } else {
-            "no".into()
-        }
-    };
-    let alerts = |r: &AccRun| {
-        let first: Vec<String> = r.alert_times.iter().take(6).map(|t| format!("{t:.2}")).collect();
-        let more =
-            if r.alert_times.len() > 6 { format!(" … ({} alerts)", r.alert_times.len()) } else { String::new() };
-        format!("{}{more}", first.join(", "))
-    };
-    let (without, with, with_horizon) =
-        (&study.case3.without_monitor.run, &study.case3.paper_rule.run, &study.case3.horizon_rule.run);
-    let horizon_s = study.case3.alert_horizon_steps as f64 * 0.05;
-    let case3_rows = vec![
-        vec!["collision".into(), yes_no(without), yes_no(with), yes_no(with_horizon), "without: yes; with: no".into()],
-        vec![
-            "minimum gap (m)".into(),
-            format!("{:.2}", without.min_gap),
-            format!("{:.2}", with.min_gap),
-            format!("{:.2}", with_horizon.min_gap),
-            "—".into(),
-        ],
-        vec!["alert times (s)".into(), "—".into(), alerts(with), alerts(with_horizon), "≈ 21, 66, 69".into()],
-    ];
-    let case3_html = format!(
-        "<p>{}</p>{}<p>{}</p>",
-        esc("Alert when the predicted lower bound of h[t+1] is ≤ 5 m; on alert the ego brakes at −3 m/s². The lead drives stop-and-go and brakes at −3 m/s², harder than the comfort-limited controller (−2 m/s²). The paper's lead profile is not published; alert times differ accordingly."),
         table(
             &[
-                "",
+                "channel",
+                "offset",
+                "onset (s)",
+                "paper's observer: detected, at (s)",
+                "paper: detected",
+                "bank: fault detected at (s)",
+                "isolated at (s)",
+                "channels proven faulty",
+                "suspects",
+                "re-admitted at (s)"
+            ],
+            &fault_rows
+        ),
+        esc("Containment over the whole of every Case 2 run, during the faults too. The fault-tolerant estimate (the hull of the hypotheses not refuted) is guaranteed under the assumption that at most one sensor channel is faulty at a time, which these runs satisfy; the bank's nominal estimate and the paper's observer trust the faulty channel until it is proven, so their counts are information, not checks:"),
+        table(
+            &[
+                "faulty channel",
+                "fault-tolerant estimate: violations (sample × state)",
+                "healthy channels proven faulty",
+                "bank's nominal estimate: violations",
+                "paper's observer from 200 s: violations",
+                "paper's observer from 200 s: samples with a healthy channel flagged"
+            ],
+            &containment_rows
+        ),
+        esc("Smallest positive offset the paper's observer detects at onset (bisection to 0.1 %). Its predicted intervals are much narrower than the paper's (whose a_l interval stays [−3, 2] m/s²), so it detects faults the paper misses:"),
+        table(&["channel", "smallest detectable offset"], &sweep_rows),
+        esc(&format!(
+            "Over all three runs: {} violations of the fault-tolerant estimate in {} sample × state checks, {} healthy channels proven faulty in {} sample × channel checks.",
+            checks.tolerant_violations, checks.tolerant_checks, checks.wrong_isolations, checks.isolation_checks
+        )),
+    );
+    let outcome = |r: &BrakingRun| {
+        if r.collided {
+            format!("collides at {:.2} s", r.collision_time_s.unwrap_or(0.0))
+        } else {
+            format!("min gap {:.2} m", r.min_gap_m)
+        }
+    };
+    let alerts =
+        |r: &BrakingRun| format!("{}; {} alerts, braking {:.2} s", outcome(r), r.alert_times_s.len(), r.intervention_s);
+    let horizon_s = study.case3.alert_horizon_steps as f64 * 0.05;
+    let case3_rows: Vec<Vec<String>> = study
+        .case3
+        .controllers
+        .iter()
+        .map(|c| {
+            vec![
+                c.controller.clone(),
+                outcome(&c.without_monitor),
+                alerts(&c.paper_rule),
+                alerts(&c.horizon_rule),
+                format!(
+                    "{}; {} interventions, {:.2} s in total",
+                    outcome(&c.shield),
+                    c.shield.interventions,
+                    c.shield.intervention_s
+                ),
+            ]
+        })
+        .collect();
+    let primary_alerts = study
+        .case3
+        .controllers
+        .first()
+        .map(|c| c.paper_rule.alert_times_s.iter().take(8).map(|t| format!("{t:.2}")).collect::<Vec<_>>().join(", "))
+        .unwrap_or_default();
+    let case3_html = format!(
+        "<p>{}</p>{}<p>{}</p>",
+        esc("The lead drives stop-and-go and brakes at −3 m/s², harder than the comfort-limited controller (−2 m/s²); it stops and stays stopped (it never reverses, the invariant the shield is told). The paper's rule alerts when the predicted lower bound of h[t+1] is ≤ 5 m and then brakes at −3 m/s² for one step. The shield (METHOD §8.2, the [shield] section of examples/acc.toml) applies the controller's command only when \"this command now, full braking afterwards\" provably keeps the gap ≥ 5 m until the ego has stopped, for every lead command in [−3, 2] m/s²; otherwise it brakes."),
+        table(
+            &[
+                "controller",
                 "without monitor",
-                "alert on h[t+1] (paper's rule)",
+                "paper's rule (alert on h[t+1])",
                 &format!("alert on h[t+1..t+{}] ({horizon_s} s)", study.case3.alert_horizon_steps),
-                "paper"
+                "shield"
             ],
             &case3_rows
         ),
-        esc(&format!("The {horizon_s} s column predicts {} steps ahead without measurements, for any ego command in [−3, 2] m/s² (sound, METHOD §7): earlier alerts, at the price of repeated alerts while the vehicles stand close together. The figure shows the paper's rule.", study.case3.alert_horizon_steps))
+        esc(&format!(
+            "Guarantee of the shield (stated with its assumptions in the documentation of boundwatch::shield): whenever the observer's intervals are sound (the model's bounds hold), the lead never reverses, and the start is recoverable, the true gap stays ≥ 5 m for any controller. Over the shielded runs of every controller: {} steps, {} with the gap below 5 m, uncertified or with a reversing lead. The paper's rule is not a guarantee: it reacts one step ahead. Alert times of the paper's rule with the first controller (s): {primary_alerts}. The {horizon_s} s column predicts {} steps ahead without measurements for any ego command in [−3, 2] m/s² (sound, METHOD §7): earlier alerts, at the price of repeated alerts while the vehicles stand close together. The paper's lead profile is not published; its alerts were at ≈ 21, 66, 69 s.",
+            checks.shield_steps, checks.shield_failures, study.case3.alert_horizon_steps
+        ))
     );
     vec![
         Section {
@@ -335,14 +544,14 @@ fn report_sections(study: &AccStudy, figs_case1: Vec<String>, figs_case2: Vec<St
             figures: figs_case1,
         },
         Section {
-            heading: "ACC, Case 2: sensor faults on the lead's data (paper Figs. 5–7)".into(),
+            heading: "ACC, Case 2: sensor faults on the lead's data, detected and isolated (paper Figs. 5–7)".into(),
             html: case2_html,
             figures: figs_case2,
         },
         Section {
-            heading: "ACC, Case 3: predictive alert and emergency braking (paper Fig. 8)".into(),
+            heading: "ACC, Case 3: predictive alert, emergency braking and the shield (paper Fig. 8)".into(),
             html: case3_html,
-            figures: vec![fig8],
+            figures: figs_case3,
         },
     ]
 }

@@ -5,8 +5,9 @@
 use crate::{CliError, CliResult};
 use boundwatch::design::design;
 use boundwatch::io::SystemFile;
+use boundwatch::scenario::acc::Assurance;
 use boundwatch::scenario::campaign::{
-    random_system, shard_runs, AccShieldRunner, Assurance, ContainmentRunner, ContainmentSummary, ShieldSummary,
+    random_system, shard_runs, AccShieldRunner, ContainmentRunner, ContainmentSummary, ShieldSummary,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;

@@ -4,14 +4,16 @@ use crate::report::{esc, page, table, Section};
 use crate::{acc, numerical};
 use crate::{make_dir, write_file, CliError, CliResult};
 use boundwatch::io::{load_network, parse_json_network, SystemFile};
+use boundwatch::scenario::acc::Controller;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 const NUMERICAL_TOML: &str = include_str!("../../../examples/numerical.toml");
 const NUMERICAL_NET: &str = include_str!("../../../examples/numerical_net.json");
 const ACC_TOML: &str = include_str!("../../../examples/acc.toml");
 const ACC_NET: &str = include_str!("../../../examples/acc_controller.json");
+const ACC_RELU_NET: &str = include_str!("../../../examples/acc_controller_relu.json");
 
 fn fmt_rows(m: &nalgebra::DMatrix<f64>) -> String {
     (0..m.nrows())
@@ -20,15 +22,32 @@ fn fmt_rows(m: &nalgebra::DMatrix<f64>) -> String {
         .join("; ")
 }
 
-pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
+pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliResult {
     // every input is checked before anything is written
     let acc_net = match controller {
         Some(path) => load_network(path)?,
         None => parse_json_network(ACC_NET, "examples/acc_controller.json")?,
     };
     let acc_spec = SystemFile::from_parts(ACC_TOML, "examples/acc.toml", acc_net)?;
+    let primary = match controller {
+        Some(path) => path.display().to_string(),
+        None => "project tanh 5-20-1 (examples/acc_controller.json)".to_string(),
+    };
+    let mut controllers = vec![Controller {
+        name: "project ReLU 5×20 (examples/acc_controller_relu.json)".into(),
+        network: parse_json_network(ACC_RELU_NET, "examples/acc_controller_relu.json")?,
+    }];
+    for path in compare {
+        let network = load_network(path)?;
+        // the same shape as the file's controller, checked before anything is written
+        acc_spec
+            .model
+            .with_network(network.clone())
+            .map_err(|e| CliError::Msg(format!("--compare {}: {e}", path.display())))?;
+        controllers.push(Controller { name: path.display().to_string(), network });
+    }
     make_dir(out)?;
-    let bar = ProgressBar::new(6);
+    let bar = ProgressBar::new(2 + 3 + 1 + controllers.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
@@ -74,7 +93,7 @@ pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
 
     // ACC
     bar.set_message("ACC case study");
-    let acc = acc::run_all(&acc_spec, out, &bar)?;
+    let acc = acc::run_all(&acc_spec, &primary, &controllers, out, &bar)?;
     sections.extend(acc.sections);
     bar.finish_and_clear();
 
@@ -106,7 +125,7 @@ pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
     println!("  design: rho = {:.5}, H∞ gain {:.5}", study.gain.rho.unwrap_or(f64::NAN), study.gain.hinf_gain);
     let checks = &study.checks;
     println!(
-        "  soundness (Cases 1, 3 and Case 2 before its faults): {} containment violations in {} checks, {} false alarms in {} checks",
+        "  soundness of the paper's observer (Cases 1, 3 and Case 2 before its faults): {} containment violations in {} checks, {} false alarms in {} checks",
         checks.violations, checks.containment_checks, checks.false_alarms, checks.alarm_checks
     );
     for f in study.case2.iter().flat_map(|c| &c.faults) {
@@ -119,24 +138,49 @@ pub fn run(out: &Path, controller: Option<&Path>) -> CliResult {
             if f.paper_detected { "detected" } else { "not detected" }
         );
     }
-    let c3 = &study.case3;
-    let collides =
-        |r: &boundwatch::scenario::acc::study::BrakingRun| if r.collided { "collides" } else { "no collision" };
     println!(
-        "  case 3: without monitor {}; with the alert on h[t+1] {} (min gap {:.2} m), alerts at {:?} s",
-        collides(&c3.without_monitor),
-        collides(&c3.paper_rule),
-        c3.paper_rule.min_gap_m,
-        c3.paper_rule.alert_times_s.iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>()
+        "  case 2, bank of observers (whole runs, faults included): {} violations of the fault-tolerant estimate in {} checks, {} healthy channels proven faulty in {} checks",
+        checks.tolerant_violations, checks.tolerant_checks, checks.wrong_isolations, checks.isolation_checks
     );
+    for f in study.case2.iter().flat_map(|c| &c.faults) {
+        println!(
+            "  case 2: {} offset {} at {} s: isolated at {}, proven faulty: [{}], suspects: [{}], re-admitted at {}",
+            f.channel,
+            f.magnitude,
+            f.onset_s,
+            f.isolated_at_s.map(|t| format!("{t:.2} s")).unwrap_or_else(|| "—".into()),
+            f.channels_named.join(", "),
+            f.channels_suspected.join(", "),
+            f.readmitted_at_s.map(|t| format!("{t:.2} s")).unwrap_or_else(|| "—".into()),
+        );
+    }
+    let outcome = |r: &boundwatch::scenario::acc::study::BrakingRun| {
+        if r.collided {
+            format!("collides at {:.2} s", r.collision_time_s.unwrap_or(0.0))
+        } else {
+            format!("min gap {:.2} m", r.min_gap_m)
+        }
+    };
+    for c in &study.case3.controllers {
+        println!("  case 3, {}:", c.controller);
+        println!(
+            "    without monitor: {}; paper's rule: {} ({} alerts); {}-step alert: {} ({} alerts); shield: {} ({} interventions, {:.2} s)",
+            outcome(&c.without_monitor),
+            outcome(&c.paper_rule),
+            c.paper_rule.alert_times_s.len(),
+            study.case3.alert_horizon_steps,
+            outcome(&c.horizon_rule),
+            c.horizon_rule.alert_times_s.len(),
+            outcome(&c.shield),
+            c.shield.interventions,
+            c.shield.intervention_s
+        );
+    }
     println!(
-        "  case 3, alert on a {}-step horizon: {} (min gap {:.2} m), {} alert(s)",
-        c3.alert_horizon_steps,
-        collides(&c3.horizon_rule),
-        c3.horizon_rule.min_gap_m,
-        c3.horizon_rule.alert_times_s.len()
+        "  shield: {} steps over all controllers, {} with the gap below 5 m, uncertified or a reversing lead",
+        checks.shield_steps, checks.shield_failures
     );
-    println!("wrote {}/report.html, summary.json, figure1..8 (.svg, .png) and the CSV data", out.display());
+    println!("wrote {}/report.html, summary.json, figures (.svg, .png) and the CSV data", out.display());
     let sound = num.sim.violations == 0 && num.sim.open_violations == 0 && study.checks.passed();
     if sound {
         Ok(ExitCode::SUCCESS)

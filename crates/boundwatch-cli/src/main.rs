@@ -100,7 +100,11 @@ enum Command {
     },
     /// Run every paper experiment and write the report.
     #[command(
-        after_help = "--controller takes .json, .onnx or .nnet.\n\nExample:\n  boundwatch demo --out boundwatch-demo --controller ../shared/models/acc_tanh20_xiang.onnx"
+        after_help = "--controller and --compare take .json, .onnx or .nnet. Case 3 (runtime assurance) always \
+compares the file's controller with the project's ReLU controller (examples/acc_controller_relu.json).\n\n\
+Examples:\n  boundwatch demo --out boundwatch-demo\n  \
+boundwatch demo --compare ../shared/models/acc_tanh20_xiang.onnx\n  \
+boundwatch demo --out boundwatch-demo --controller ../shared/models/acc_tanh20_xiang.onnx"
     )]
     Demo {
         /// Output folder.
@@ -110,6 +114,9 @@ enum Command {
         /// (for example the paper's, as .onnx, .nnet or .json).
         #[arg(long, alias = "network")]
         controller: Option<PathBuf>,
+        /// Also run Case 3 (alerts and the shield) with this controller; repeatable.
+        #[arg(long, value_name = "PATH")]
+        compare: Vec<PathBuf>,
     },
     /// Random closed-loop runs: containment of the observer, or with --shield the ACC's
     /// runtime assurance against randomised leads.
@@ -127,7 +134,7 @@ fn main() -> ExitCode {
             cmd_bounds(&network, &lower, &upper, spec.as_deref(), &method, json)
         }
         Command::Monitor { file, network, input, output } => cmd_monitor(&file, network.as_deref(), &input, &output),
-        Command::Demo { out, controller } => demo::run(&out, controller.as_deref()),
+        Command::Demo { out, controller, compare } => demo::run(&out, controller.as_deref(), &compare),
         Command::Campaign(args) => campaign::run(&args),
     };
     match result {

@@ -13,6 +13,30 @@ pub enum Series {
     Band { name: String, lower: Vec<f64>, upper: Vec<f64>, color: RGBColor, fill: f64 },
     /// Vertical markers at given times, e.g. alerts or fault onsets.
     Events { name: String, times: Vec<f64>, color: RGBColor },
+    /// Shaded time spans (start, end), e.g. an excluded sensor or the shield's interventions;
+    /// list it first so that it lies behind the curves.
+    Spans { name: String, spans: Vec<(f64, f64)>, color: RGBColor },
+}
+
+/// The spans where `flags` is true, as (first time, time after the last) with `dt` the
+/// sampling period.
+pub fn spans(time: &[f64], flags: impl IntoIterator<Item = bool>, dt: f64) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut open: Option<f64> = None;
+    for (t, f) in time.iter().zip(flags) {
+        match (f, open) {
+            (true, None) => open = Some(*t),
+            (false, Some(start)) => {
+                out.push((start, *t));
+                open = None;
+            }
+            _ => {}
+        }
+    }
+    if let (Some(start), Some(last)) = (open, time.last()) {
+        out.push((start, last + dt));
+    }
+    out
 }
 
 /// One panel: a shared time axis and a y-axis label with units.
@@ -69,7 +93,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
             let vals: Box<dyn Iterator<Item = &f64>> = match s {
                 Series::Line { values, .. } => Box::new(values.iter()),
                 Series::Band { lower, upper, .. } => Box::new(lower.iter().chain(upper.iter())),
-                Series::Events { .. } => Box::new(std::iter::empty()),
+                Series::Events { .. } | Series::Spans { .. } => Box::new(std::iter::empty()),
             };
             for v in vals.filter(|v| v.is_finite()) {
                 lo = lo.min(*v);
@@ -125,6 +149,25 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> Resul
                         .map_err(err)?
                         .label(name.as_str())
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+                }
+                Series::Spans { name, spans, color } => {
+                    let c = *color;
+                    let mut first = true;
+                    for (a, b) in spans {
+                        let (a, b) = (a.max(t0), b.min(t1));
+                        if a >= b {
+                            continue;
+                        }
+                        let ann = chart
+                            .draw_series(std::iter::once(Rectangle::new([(a, lo), (b, hi)], c.mix(0.18).filled())))
+                            .map_err(err)?;
+                        if first {
+                            ann.label(name.as_str()).legend(move |(x, y)| {
+                                Rectangle::new([(x, y - 5), (x + 20, y + 5)], c.mix(0.3).filled())
+                            });
+                            first = false;
+                        }
+                    }
                 }
                 Series::Events { name, times, color } => {
                     let c = *color;

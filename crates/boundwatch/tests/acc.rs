@@ -2,8 +2,9 @@
 //! paper's own controller from ../shared/models.
 
 use boundwatch::design::{design, Gain};
+use boundwatch::io::load_network;
 use boundwatch::io::SystemFile;
-use boundwatch::scenario::acc::{study, AccStudy, FAULT_DURATION_S};
+use boundwatch::scenario::acc::{study, AccStudy, Controller, FAULT_DURATION_S};
 use std::path::{Path, PathBuf};
 
 fn examples() -> PathBuf {
@@ -21,27 +22,39 @@ fn setup(network: Option<&Path>) -> (SystemFile, Gain) {
     (spec, gain)
 }
 
-/// The demo's own study: every soundness check passes, every offset at least as large as the
-/// smallest detectable one is detected at or after its onset, and the counts add up.
+/// The project's ReLU controller, compared in Case 3.
+fn relu_controller() -> Controller {
+    let network = load_network(&examples().join("acc_controller_relu.json")).expect("the ReLU controller loads");
+    Controller { name: "project ReLU".into(), network }
+}
+
+/// The demo's own study: every soundness check passes (the paper's observer where its
+/// assumptions hold, the fault-tolerant estimate over whole Case 2 runs, isolation, the shield
+/// for every controller), every offset at least as large as the smallest detectable one is
+/// detected at or after its onset, and the counts add up.
 fn case_study(network: Option<&Path>) -> AccStudy {
     let (s, _) = setup(network);
-    let study = study(&s, &|_| ()).expect("the ACC study runs");
+    let study = study(&s, "file's controller", &[relu_controller()], &|_| ()).expect("the ACC study runs");
     assert!(study.gain.spectral_radius < 1.0 && study.gain.min_ao >= 0.0);
     let checks = study.checks;
     assert!(checks.passed(), "{checks:?}");
     assert_eq!(study.case1.violations, 0);
     assert_eq!(study.case1.false_alarms, 0);
     assert!(!study.case1.run.collided);
-    // 250 s of Case 1, three Case 2 runs up to 200 s, and the three Case 3 runs
-    let case3: usize = [&study.case3.without_monitor, &study.case3.paper_rule, &study.case3.horizon_rule]
-        .iter()
-        .map(|r| r.run.time.len())
-        .sum();
+    // 250 s of Case 1, three Case 2 runs up to 200 s, and the four Case 3 runs per controller
+    assert_eq!(study.case3.controllers.len(), 2);
+    let case3: usize = study.case3.controllers.iter().flat_map(|c| c.runs()).map(|r| r.run.time.len()).sum();
     assert_eq!(checks.containment_checks, 6 * (5000 + 3 * 4000 + case3));
+    // the bank over the whole of every Case 2 run
+    assert_eq!(checks.tolerant_checks, 6 * 3 * 5000);
+    assert_eq!(checks.isolation_checks, 5 * 3 * 5000);
     assert_eq!(study.case2.len(), 3);
     for c in &study.case2 {
         assert_eq!(c.violations_before_faults, 0, "{}", c.channel);
         assert_eq!(c.false_alarms_before_faults, 0, "{}", c.channel);
+        assert_eq!(c.tolerant_violations, 0, "{}", c.channel);
+        assert_eq!(c.wrongly_named, 0, "{}", c.channel);
+        assert_eq!(c.assumption_refuted, 0, "{}", c.channel);
         assert!(c.smallest_detectable > 0.0 && c.smallest_detectable.is_finite());
         for row in &c.faults {
             if row.magnitude.abs() >= c.smallest_detectable * 1.01 && row.magnitude > 0.0 {
@@ -50,25 +63,52 @@ fn case_study(network: Option<&Path>) -> AccStudy {
             if let Some(at) = row.detected_at_s {
                 assert!(at >= row.onset_s && at < row.onset_s + FAULT_DURATION_S, "{row:?}");
             }
+            // only the faulty channel is ever proven faulty, and never before its onset
+            assert!(row.channels_named.iter().all(|n| *n == c.channel), "{row:?}");
+            if let Some(at) = row.isolated_at_s {
+                assert!(at >= row.onset_s, "{row:?}");
+                assert!(row.readmitted_at_s.is_some_and(|r| r > at), "{row:?}");
+            }
         }
     }
+    // the a_l offsets are large: each one is isolated at its onset and re-admitted after it ends
+    let a_l = study.case2.iter().find(|c| c.channel == "a_l").expect("a_l runs");
+    for row in &a_l.faults {
+        assert_eq!(row.isolated_at_s, Some(row.onset_s), "{row:?}");
+        let back = row.readmitted_at_s.expect("re-admitted");
+        assert!(back >= row.onset_s + FAULT_DURATION_S && back <= row.onset_s + FAULT_DURATION_S + 2.0, "{row:?}");
+    }
+    // the shield: no run below h_safe, every step certified, the lead never reverses
+    for c in &study.case3.controllers {
+        let sh = &c.shield;
+        assert!(!sh.collided && sh.min_gap_m >= 5.0, "{}: {:?}", c.controller, sh.min_gap_m);
+        assert_eq!((sh.gap_violations, sh.uncertified_steps, sh.invariant_violations), (0, 0, 0), "{}", c.controller);
+        assert!(sh.interventions > 0 && sh.intervention_s < 20.0, "{}: {}", c.controller, sh.interventions);
+        assert!(c.runs().iter().all(|r| r.invariant_violations == 0 && r.violations == 0), "{}", c.controller);
+    }
+    assert!(checks.shield_steps >= 2 * 2400 - 1);
     // the summary is the serialised study
     let json = serde_json::to_value(&study).unwrap();
     assert_eq!(json["checks"]["violations"], 0);
+    assert_eq!(json["checks"]["tolerant_violations"], 0);
     assert_eq!(json["case2"].as_array().map(|a| a.len()), Some(3));
+    assert_eq!(json["case3"]["controllers"].as_array().map(|a| a.len()), Some(2));
     study
 }
 
 #[test]
 fn acc_case_study_with_project_controller() {
     let study = case_study(None);
-    // Case 3 with the project controller: the unmonitored loop collides, the monitored does not
-    let c3 = &study.case3;
-    assert!(c3.without_monitor.collided);
-    assert!(!c3.paper_rule.collided && c3.paper_rule.min_gap_m > 0.0);
-    assert!(!c3.paper_rule.alert_times_s.is_empty());
-    assert_eq!(c3.alert_horizon_steps, 40);
-    assert!(!c3.horizon_rule.collided && c3.horizon_rule.min_gap_m > 0.0);
+    // Case 3 with the project controllers: without a monitor both collide; the paper's rule
+    // saves the tanh controller but not the ReLU one; the shield saves both
+    let tanh = &study.case3.controllers[0];
+    let relu = &study.case3.controllers[1];
+    assert!(tanh.without_monitor.collided && relu.without_monitor.collided);
+    assert!(!tanh.paper_rule.collided && tanh.paper_rule.min_gap_m > 0.0);
+    assert!(relu.paper_rule.collided);
+    assert!(!tanh.paper_rule.alert_times_s.is_empty());
+    assert_eq!(study.case3.alert_horizon_steps, 40);
+    assert!(!tanh.horizon_rule.collided && tanh.horizon_rule.min_gap_m > 0.0);
 }
 
 #[test]
@@ -76,9 +116,9 @@ fn acc_case_study_with_project_controller() {
 fn acc_case_study_with_paper_controller() {
     let path = shared_controller().expect("../shared/models/acc_tanh20_xiang.onnx is present");
     let study = case_study(Some(&path));
-    let c3 = &study.case3;
+    let c3 = &study.case3.controllers[0];
     assert!(c3.without_monitor.collided);
-    assert!(!c3.horizon_rule.collided && c3.horizon_rule.min_gap_m > 0.0, "{:?}", c3.horizon_rule.min_gap_m);
+    assert!(!c3.shield.collided);
 }
 
 /// The multi-step prediction contains the true state k steps later for k = 1..=40 when the
@@ -86,7 +126,7 @@ fn acc_case_study_with_paper_controller() {
 #[test]
 fn multi_step_prediction_contains_the_future() {
     use boundwatch::observer::Observer;
-    use boundwatch::scenario::acc::{LeadProfile, A_MAX, A_MIN};
+    use boundwatch::scenario::acc::{LeadGuard, LeadProfile, A_MAX, A_MIN};
     use boundwatch::scenario::{count_outside, next_state_with_effect, Rng};
     let (s, gain) = setup(None);
     let model = &s.model;
@@ -108,7 +148,7 @@ fn multi_step_prediction_contains_the_future() {
         let mut ahead = Vec::new();
         obs.predict_ahead(K, &[A_MIN], &[A_MAX], |_, x| ahead.push((x.lower().to_vec(), x.upper().to_vec()))).unwrap();
         predictions.push(ahead);
-        let lead = LeadProfile::stop_and_go().command(t, x[1]);
+        let lead = LeadGuard::new(model).command(LeadProfile::stop_and_go().wish(t), x[1], x[2]);
         let effect: Vec<f64> = (0..6).map(|i| model.coupling.output_matrix[(i, 0)] * command).collect();
         let w: Vec<f64> = (0..6).map(|i| rng.uniform(model.bounds.w.lower[i], model.bounds.w.upper[i])).collect();
         x = next_state_with_effect(model, &x, &effect, &[lead], &w);

@@ -25,12 +25,16 @@
 //! named. `suspects` are the units of the standing members once the nominal hypothesis is
 //! refuted. A proven unit is *excluded*: the nominal estimate is then the member that does not
 //! use it (re-initialised from the tolerant interval if it had been refuted). A unit is
-//! *consistent* at a sample when no standing member that does not use it finds its channels
-//! outside the predicted output; after `readmit_after` consistent samples an excluded unit is
-//! re-admitted, and every refuted member whose trusted units have all been consistent that long
-//! is re-initialised from the tolerant interval. Re-initialising only adds members to the hull
-//! (the true one still stands), so it never makes the tolerant interval unsound; it only makes
-//! fewer units proven.
+//! *consistent* at a sample when it is not proven and no standing member that does not use it
+//! finds its channels outside the predicted output; after `readmit_after` consecutive
+//! consistent samples an excluded unit is re-admitted. A refuted member is re-initialised from
+//! the tolerant interval when every unit it trusts has been consistent that long, and, as a
+//! probe, after `readmit_after` refuted samples: while the fault persists the probe is refuted
+//! again (and the unit proven again), once it has ended the probe stands and the unit's
+//! consistency count runs. (A member that ignores a unit may predict that unit's channel only
+//! loosely, so its consistency alone is weak evidence; the probes supply the rest.)
+//! Re-initialising only adds members to the hull (the true one still stands), so it never
+//! makes the tolerant interval unsound; it only makes fewer units proven.
 //!
 //! **The assumption**, precisely: at every step some hypothesis S (at most `max_faulty` units)
 //! is such that no channel outside S has been faulty since member S was last initialised. It

@@ -4,18 +4,23 @@
 //!
 //! State x = [p_l, v_l, a_l, p_e, v_e, a_e]; y = x + v (+ a sensor fault on one channel).
 //! The lead's command d ∈ [−3, 2] m/s² is exogenous; the ego's command is the controller's
-//! output clipped to [−3, 2], or −3 (emergency braking) while an alert is raised.
+//! output clipped to [−3, 2], unless an assurance overrides it: −3 (emergency braking) after
+//! an alert, or the [`Shield`]'s backup. Case 2 runs a fault [`Bank`] beside the paper's
+//! observer.
 
 pub mod study;
 
-pub use study::{study, AccStudy};
+pub use study::{study, AccStudy, Controller};
 
 use super::signal::Rng;
 use crate::design::Gain;
 use crate::error::{Error, Result};
+use crate::interval::Intervals;
 use crate::monitor::{Constraint, ConstraintKind, Verdict};
+use crate::observer::bank::Bank;
 use crate::observer::{Observer, ObserverOptions};
-use crate::system::Model;
+use crate::shield::Shield;
+use crate::system::{BoxBounds, Model};
 use serde::Serialize;
 
 /// Indices of the state.
@@ -63,7 +68,8 @@ pub fn imitation_input(rng: &mut Rng) -> [f64; 5] {
     ]
 }
 
-/// The lead vehicle's command profile (m/s², always within [−3, 2]).
+/// The lead vehicle's command profile: what the lead wants (m/s², within [−3, 2]); a
+/// [`LeadGuard`] turns the wish into a command under which the lead never reverses.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LeadProfile {
@@ -75,7 +81,7 @@ pub enum LeadProfile {
 
 impl LeadProfile {
     /// Stop-and-go traffic: the lead slows from 20 to 12.5 m/s, cruises, brakes at −3 m/s²
-    /// to a standstill, waits, speeds up to 12.5 m/s again and brakes to a standstill once
+    /// to a standstill, waits, speeds up to 15.75 m/s, cruises and brakes to a standstill once
     /// more. −3 m/s² is harder than the comfort-limited ACC law brakes (−2 m/s²).
     pub fn stop_and_go() -> Self {
         LeadProfile::Phases(vec![
@@ -83,14 +89,14 @@ impl LeadProfile {
             (40.0, 0.0),
             (45.5, -3.0),
             (55.0, 0.0),
-            (63.34, 1.5),
-            (85.0, 0.0),
-            (90.5, -3.0),
+            (65.5, 1.5),
+            (90.0, 0.0),
+            (100.0, -3.0),
         ])
     }
 
-    /// The lead's command at time t (s) given its current speed (no reversing).
-    pub fn command(&self, t: f64, v_lead: f64) -> f64 {
+    /// The lead's wish at time t (s), clamped to [a_min, a_max].
+    pub fn wish(&self, t: f64) -> f64 {
         let a = match self {
             LeadProfile::Cruise => {
                 0.6 * (2.0 * std::f64::consts::PI * t / 40.0).sin()
@@ -98,11 +104,75 @@ impl LeadProfile {
             }
             LeadProfile::Phases(phases) => phases.iter().find(|(end, _)| t < *end).map(|(_, a)| *a).unwrap_or(0.0),
         };
-        if v_lead <= 0.0 && a < 0.0 {
-            0.0
-        } else {
-            a.clamp(A_MIN, A_MAX)
+        a.clamp(A_MIN, A_MAX)
+    }
+}
+
+/// The speed a [`LeadGuard`] keeps in reserve (m/s) against the measurement-free
+/// continuous-time approximation of its reserve formula.
+const RESERVE: f64 = 0.02;
+
+/// Keeps the simulated lead from reversing (the declared invariant v_l ≥ 0 of the
+/// `[shield]` section): the lead takes the hardest command towards its wish for which full
+/// acceleration (d = a_max) afterwards could still keep v_l ≥ 0.02 m/s. A real lead stops
+/// and stays stopped; the linear model alone would let it drive backwards under d < 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeadGuard {
+    /// v⁺ = av·v + aa·a + bd·d and a⁺ = ea·a + ed·d: the model's lead rows.
+    av: f64,
+    aa: f64,
+    bd: f64,
+    ea: f64,
+    ed: f64,
+}
+
+impl LeadGuard {
+    /// The guard for the ACC `model` (state order of [`CHANNELS`], the lead's command through E).
+    pub fn new(model: &Model) -> Self {
+        LeadGuard {
+            av: model.a[(V_L, V_L)],
+            aa: model.a[(V_L, A_L)],
+            bd: model.e[(V_L, 0)],
+            ea: model.a[(A_L, A_L)],
+            ed: model.e[(A_L, 0)],
         }
+    }
+
+    /// Lowest speed reachable from (v, a) with full acceleration d = 2 (continuous time,
+    /// ȧ = −2a + 2d): v + a/2 + ln(1 − a/2) for a < 0.
+    fn reserve(v: f64, a: f64) -> f64 {
+        if a >= 0.0 {
+            v
+        } else {
+            v + 0.5 * a + (1.0 - 0.5 * a).ln()
+        }
+    }
+
+    fn admissible(&self, v: f64, a: f64, d: f64) -> bool {
+        let (v1, a1) = (self.av * v + self.aa * a + self.bd * d, self.ea * a + self.ed * d);
+        v1 >= RESERVE && Self::reserve(v1, a1) >= RESERVE
+    }
+
+    /// The command closest to `wish` (from above) that keeps the lead's speed v (acceleration
+    /// a) from falling below the reserve; a_max when none does.
+    pub fn command(&self, wish: f64, v: f64, a: f64) -> f64 {
+        if self.admissible(v, a, wish) {
+            return wish;
+        }
+        // the smallest admissible command above the wish (admissibility grows with d)
+        let (mut lo, mut hi) = (wish, A_MAX);
+        if !self.admissible(v, a, hi) {
+            return A_MAX;
+        }
+        for _ in 0..30 {
+            let mid = 0.5 * (lo + hi);
+            if self.admissible(v, a, mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        hi
     }
 }
 
@@ -115,26 +185,92 @@ pub struct Fault {
     pub duration_s: f64,
 }
 
+/// How the ego's command is protected in a closed-loop run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Assurance {
+    /// The controller's command, always.
+    None,
+    /// The paper's rule: brake at −3 m/s² for the step after an alert (the predicted lower
+    /// bound of the gap ≤ h_safe within the run's alert horizon).
+    PaperRule,
+    /// The [`Shield`] of the loop.
+    Shield,
+}
+
 /// One closed-loop configuration.
 #[derive(Debug, Clone)]
 pub struct AccConfig {
     pub duration_s: f64,
     pub lead: LeadProfile,
     pub faults: Vec<Fault>,
-    /// Brake at −3 m/s² while the predicted gap may be ≤ h_safe.
-    pub emergency_braking: bool,
+    pub assurance: Assurance,
     /// Prediction horizon of the alert in steps: 1 is the paper's rule (h[t+1]); k > 1 also
     /// checks h[t+2..=t+k] for any ego command in [a_min, a_max] (METHOD §7).
     pub horizon_steps: usize,
     pub seed: u64,
 }
 
-/// What a closed-loop run recorded.
+/// Checks that `model` is the ACC's: 6 states, C = I, one lead input, a one-output controller.
+pub fn check_model(model: &Model) -> Result<()> {
+    let identity = (0..6).all(|i| (0..6).all(|j| model.c.get((i, j)) == Some(&if i == j { 1.0 } else { 0.0 })));
+    if model.n() != 6 || model.p() != 6 || !identity || model.e.ncols() != 1 || model.coupling.network.outputs() != 1 {
+        return Err(Error::invalid("acc", "needs 6 states, C = I, one lead input and a one-output controller"));
+    }
+    Ok(())
+}
+
+/// The sound box of x[t] for C = I: the observer's prediction `prior` ∋ x[t] intersected
+/// with the measurement box [y − v̄, y − v̲] (rounded outward). Sound when the measurement is
+/// healthy (|v| within its bounds); an empty intersection (a fault) keeps `prior`.
+pub fn measured_state_box(prior: Intervals<'_>, y: &[f64], v: &BoxBounds, lower: &mut [f64], upper: &mut [f64]) {
+    let (lo, hi) = (prior.lower(), prior.upper());
+    for i in 0..lower.len() {
+        let (ml, mh) = ((y[i] - v.upper[i]).next_down(), (y[i] - v.lower[i]).next_up());
+        let (l, h) = (lo[i].max(ml), hi[i].min(mh));
+        (lower[i], upper[i]) = if l <= h { (l, h) } else { (lo[i], hi[i]) };
+    }
+}
+
+/// One controller's closed loop, designed once: the ACC model with that controller, its
+/// verified gain, the observer options, and optionally the fault bank ([`Bank`], Case 2) and
+/// the [`Shield`] (Case 3). Runs clone the stateful parts, so one loop serves many runs.
+#[derive(Debug, Clone)]
+pub struct AccLoop {
+    pub model: Model,
+    pub gain: Gain,
+    pub options: ObserverOptions,
+    bank: Option<Bank>,
+    shield: Option<Shield>,
+}
+
+impl AccLoop {
+    /// The loop without bank and shield; errors when `model` is not the ACC's ([`check_model`]).
+    pub fn new(model: &Model, gain: &Gain, options: ObserverOptions) -> Result<Self> {
+        check_model(model)?;
+        Ok(AccLoop { model: model.clone(), gain: gain.clone(), options, bank: None, shield: None })
+    }
+
+    /// Runs also record the fault bank's estimates (a bank for this loop's model).
+    pub fn with_bank(mut self, bank: Bank) -> Self {
+        self.bank = Some(bank);
+        self
+    }
+
+    /// [`Assurance::Shield`] runs use this shield (one for this loop's model).
+    pub fn with_shield(mut self, shield: Shield) -> Self {
+        self.shield = Some(shield);
+        self
+    }
+}
+
+/// What a closed-loop run recorded, one entry per sample.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct AccRun {
     pub time: Vec<f64>,
     pub truth: Vec<[f64; 6]>,
     pub measured: Vec<[f64; 6]>,
+    /// The observer's interval of x[t] (the paper's observer: every channel, always).
     pub lower: Vec<[f64; 6]>,
     pub upper: Vec<[f64; 6]>,
     /// The interval each measurement y[t] was predicted to lie in (the fault test).
@@ -142,8 +278,14 @@ pub struct AccRun {
     pub y_upper: Vec<[f64; 6]>,
     /// Predicted lower bound of h[t+1].
     pub gap_pred_lower: Vec<f64>,
+    /// The controller's command (before any assurance).
+    pub candidate_command: Vec<f64>,
+    /// The command applied.
     pub ego_command: Vec<f64>,
+    /// The applied command is not the controller's (the rule's braking or the shield's backup).
+    pub interventions: Vec<bool>,
     pub alerts: Vec<bool>,
+    /// Eq. 19 of the paper's observer, per channel.
     pub faults: Vec<[bool; 6]>,
     /// Times where an alert starts (rising edges).
     pub alert_times: Vec<f64>,
@@ -151,37 +293,93 @@ pub struct AccRun {
     pub min_gap: f64,
     pub collided: bool,
     pub collision_time: Option<f64>,
+    /// Steps the shield could not certify (0 from a recoverable start).
+    pub uncertified_steps: usize,
+    /// Steps where the simulated lead drove backwards (v_l < 0; 0 with the lead's guard).
+    pub invariant_violations: usize,
+    /// With the fault bank: its fault-tolerant estimate of x[t] (sound under the fault
+    /// assumption), its nominal estimate (the member using every channel not excluded), and
+    /// per channel whether the channel's unit is proven faulty, excluded, or a suspect.
+    pub tolerant_lower: Vec<[f64; 6]>,
+    pub tolerant_upper: Vec<[f64; 6]>,
+    pub bank_lower: Vec<[f64; 6]>,
+    pub bank_upper: Vec<[f64; 6]>,
+    pub proven: Vec<[bool; 6]>,
+    pub excluded: Vec<[bool; 6]>,
+    pub suspects: Vec<[bool; 6]>,
+    /// The hypothesis "every sensor is healthy" stood refuted at this sample.
+    pub nominal_refuted: Vec<bool>,
+    /// The fault assumption was refuted (more faulty units than it allows).
+    pub assumption_refuted: Vec<bool>,
 }
 
 impl AccRun {
-    /// Containment violations before time `t` (s).
+    /// Containment violations (sample × state) of the paper's observer before time `t` (s).
     pub fn violations_before(&self, t: f64) -> usize {
+        self.violations_between(&self.lower, &self.upper, f64::NEG_INFINITY, t)
+    }
+
+    /// Containment violations (sample × state) of the interval series `lower`/`upper` over
+    /// the samples with from ≤ t < until.
+    pub fn violations_between(&self, lower: &[[f64; 6]], upper: &[[f64; 6]], from: f64, until: f64) -> usize {
         self.time
             .iter()
-            .zip(self.truth.iter().zip(self.lower.iter().zip(&self.upper)))
-            .filter(|(time, _)| **time < t)
+            .zip(self.truth.iter().zip(lower.iter().zip(upper)))
+            .filter(|(time, _)| **time >= from && **time < until)
             .map(|(_, (x, (l, u)))| super::count_outside(x, l, u))
             .sum()
     }
 }
 
+/// The gap h = p_l − p_e as a row of the state.
+pub const GAP_ROW: [f64; 6] = [1.0, 0.0, 0.0, -1.0, 0.0, 0.0];
+
 /// The gap constraint h = p_l − p_e ≥ h_safe.
 pub fn gap_constraint(h_safe: f64) -> Constraint {
-    Constraint {
-        name: "gap".into(),
-        kind: ConstraintKind::Linear { c: vec![1.0, 0.0, 0.0, -1.0, 0.0, 0.0], d: h_safe },
-    }
+    Constraint { name: "gap".into(), kind: ConstraintKind::Linear { c: GAP_ROW.to_vec(), d: h_safe } }
 }
 
-/// Runs the closed loop. The model must have 6 states and 6 outputs, a network reading
-/// [v_set, t_gap, v_ego, d_rel, v_rel] through the measurement, and one exogenous input
-/// (the lead's command) through E.
-pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
-    if model.n() != 6 || model.p() != 6 || model.e.ncols() != 1 || model.coupling.network.outputs() != 1 {
-        return Err(Error::invalid("acc", "needs 6 states, 6 outputs, one lead input and a one-output controller"));
+fn arr6<T: Copy + Default>(s: &[T]) -> [T; 6] {
+    let mut out = [T::default(); 6];
+    out.copy_from_slice(&s[..6]);
+    out
+}
+
+/// Per channel, the flag of the channel's unit.
+fn per_channel(flags: &[bool], unit_of: &[usize]) -> [bool; 6] {
+    let mut out = [false; 6];
+    for (c, u) in unit_of.iter().enumerate() {
+        out[c] = flags[*u];
     }
-    let mut observer = Observer::new(model, gain, options)?;
+    out
+}
+
+/// Runs the closed loop of `setup` from the true state `x0`: the controller reads the
+/// measured y (with the configured sensor faults), the assurance may override its command,
+/// the paper's observer (and the bank, if the loop has one) steps with the applied command.
+pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
+    let model = &setup.model;
+    let mut observer = Observer::new(model, &setup.gain, setup.options)?;
+    let mut bank = setup.bank.clone();
+    let mut unit_of = vec![0; 6];
+    if let Some(b) = bank.as_mut() {
+        b.reset();
+        for (u, channels) in b.units().iter().enumerate() {
+            channels.iter().for_each(|&c| unit_of[c] = u);
+        }
+    }
+    let mut shield = match config.assurance {
+        Assurance::Shield => {
+            let mut s = setup.shield.clone().ok_or_else(|| {
+                Error::invalid("shield", "the run asks for the shield, but the system file has no [shield] section")
+            })?;
+            s.reset();
+            Some(s)
+        }
+        _ => None,
+    };
     let gap = gap_constraint(H_SAFE);
+    let guard = LeadGuard::new(model);
     let mut rng = Rng::new(config.seed);
     let b = &model.bounds;
     let (u_lo, u_hi) = (&b.u.lower, &b.u.upper);
@@ -189,6 +387,7 @@ pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], con
     let steps = (config.duration_s / model.ts).round() as usize;
     let mut x: Vec<f64> = x0.to_vec();
     let mut run = AccRun { min_gap: f64::INFINITY, ..Default::default() };
+    let (mut box_lo, mut box_hi) = ([0.0; 6], [0.0; 6]);
     let mut alert = false;
     for k in 0..steps {
         let t = k as f64 * model.ts;
@@ -199,31 +398,49 @@ pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], con
                 y[f.channel] += f.magnitude;
             }
         }
-        // the ego's command: the controller on the measured data, or emergency braking
-        let command = if config.emergency_braking && alert { A_MIN } else { model.network_output(&y, &u)[0] };
+        // the ego's command: the controller on the measured data, unless the assurance overrides it
+        let candidate = model.network_output(&y, &u)[0];
+        let (command, intervened) = match (config.assurance, shield.as_mut()) {
+            (Assurance::PaperRule, _) if alert => (A_MIN, true),
+            (Assurance::Shield, Some(s)) => {
+                measured_state_box(observer.state(), &y, &b.v, &mut box_lo, &mut box_hi);
+                let decision = s.decide(&box_lo, &box_hi, &[candidate])?;
+                run.uncertified_steps += usize::from(!decision.certified);
+                (decision.command[0], !decision.accept)
+            }
+            _ => (candidate, false),
+        };
         let step = observer.step_with_applied_output(&y, u_lo, u_hi, &[command])?;
         run.violations += super::count_outside(&x, step.x.lower(), step.x.upper());
-        let pred = gap.verdict(step.x_pred, step.y_pred);
-        let (h_pred_lo, _) = crate::monitor::linear_range(&[1.0, 0.0, 0.0, -1.0, 0.0, 0.0], step.x_pred);
-        let arr = |s: &[f64]| -> [f64; 6] { [s[0], s[1], s[2], s[3], s[4], s[5]] };
         run.time.push(t);
-        run.truth.push(arr(&x));
-        run.measured.push(arr(&y));
-        run.lower.push(arr(step.x.lower()));
-        run.upper.push(arr(step.x.upper()));
-        run.y_lower.push(arr(step.y.lower()));
-        run.y_upper.push(arr(step.y.upper()));
-        run.faults.push([
-            step.faults[0],
-            step.faults[1],
-            step.faults[2],
-            step.faults[3],
-            step.faults[4],
-            step.faults[5],
-        ]);
+        run.truth.push(arr6(&x));
+        run.measured.push(arr6(&y));
+        run.lower.push(arr6(step.x.lower()));
+        run.upper.push(arr6(step.x.upper()));
+        run.y_lower.push(arr6(step.y.lower()));
+        run.y_upper.push(arr6(step.y.upper()));
+        run.faults.push(arr6(step.faults));
+        let (h_pred_lo, _) = crate::monitor::linear_range(&GAP_ROW, step.x_pred);
         run.gap_pred_lower.push(h_pred_lo);
+        let mut new_alert = gap.verdict(step.x_pred, step.y_pred) != Verdict::Safe;
+        if let Some(bank) = bank.as_mut() {
+            let s = bank.step_with_applied_output(&y, u_lo, u_hi, &[command])?;
+            run.tolerant_lower.push(arr6(s.tolerant.x.lower()));
+            run.tolerant_upper.push(arr6(s.tolerant.x.upper()));
+            run.bank_lower.push(arr6(s.nominal.x.lower()));
+            run.bank_upper.push(arr6(s.nominal.x.upper()));
+            run.proven.push(per_channel(s.faults, &unit_of));
+            run.excluded.push(per_channel(s.excluded, &unit_of));
+            run.suspects.push(per_channel(s.suspects, &unit_of));
+            run.nominal_refuted.push(s.nominal_refuted);
+            run.assumption_refuted.push(s.assumption_refuted);
+            // verdicts on the estimate the bank says to trust
+            let e = s.for_verdicts();
+            new_alert = gap.verdict(e.x_pred, e.y_pred) != Verdict::Safe;
+        }
+        run.candidate_command.push(candidate);
         run.ego_command.push(command);
-        let mut new_alert = pred != Verdict::Safe;
+        run.interventions.push(intervened);
         if config.horizon_steps > 1 && !new_alert {
             observer.predict_ahead(config.horizon_steps, &[A_MIN], &[A_MAX], |_, x| {
                 // a linear constraint reads only the state interval
@@ -237,12 +454,13 @@ pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], con
         run.alerts.push(alert);
         let h = x[P_L] - x[P_E];
         run.min_gap = run.min_gap.min(h);
+        run.invariant_violations += usize::from(x[V_L] < 0.0);
         if h <= 0.0 {
             run.collided = true;
             run.collision_time = Some(t);
             break;
         }
-        let lead = config.lead.command(t, x[V_L]);
+        let lead = guard.command(config.lead.wish(t), x[V_L], x[A_L]);
         let effect: Vec<f64> = (0..6).map(|i| model.coupling.output_matrix[(i, 0)] * command).collect();
         let w: Vec<f64> = (0..6).map(|i| rng.uniform(b.w.lower[i], b.w.upper[i])).collect();
         x = super::next_state_with_effect(model, &x, &effect, &[lead], &w);
@@ -251,38 +469,33 @@ pub fn run(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64], con
 }
 
 /// Case 1: the fault-free closed loop over [`CASE_DURATION_S`] with the cruising lead.
-pub fn case1(model: &Model, gain: &Gain, options: ObserverOptions, x0: &[f64]) -> Result<AccRun> {
+pub fn case1(setup: &AccLoop, x0: &[f64]) -> Result<AccRun> {
     let config = AccConfig {
         duration_s: CASE_DURATION_S,
         lead: LeadProfile::Cruise,
         faults: vec![],
-        emergency_braking: false,
+        assurance: Assurance::None,
         horizon_steps: 1,
         seed: 3,
     };
-    run(model, gain, options, x0, &config)
+    run(setup, x0, &config)
 }
 
-/// Case 3: the stop-and-go lead for 120 s, without and with the alert and emergency braking,
-/// the alert looking `horizon_steps` ahead (1: the paper's rule).
-pub fn case3(
-    model: &Model,
-    gain: &Gain,
-    options: ObserverOptions,
-    x0: &[f64],
-    horizon_steps: usize,
-) -> Result<(AccRun, AccRun)> {
-    let mut config = AccConfig {
-        duration_s: 120.0,
+/// Length of the Case 3 runs.
+pub const CASE3_DURATION_S: f64 = 120.0;
+
+/// Case 3: the stop-and-go lead for [`CASE3_DURATION_S`] with the given assurance, the alert
+/// looking `horizon_steps` ahead (1: the paper's rule).
+pub fn case3(setup: &AccLoop, x0: &[f64], assurance: Assurance, horizon_steps: usize) -> Result<AccRun> {
+    let config = AccConfig {
+        duration_s: CASE3_DURATION_S,
         lead: LeadProfile::stop_and_go(),
         faults: vec![],
-        emergency_braking: false,
+        assurance,
         horizon_steps,
         seed: 5,
     };
-    let without = run(model, gain, options, x0, &config)?;
-    config.emergency_braking = true;
-    Ok((without, run(model, gain, options, x0, &config)?))
+    run(setup, x0, &config)
 }
 
 /// The paper's fault experiment (Case 2): offsets switched on at 200, 210 and 220 s.
@@ -301,55 +514,89 @@ pub fn paper_faults() -> [(usize, [f64; 3], [bool; 3]); 3] {
     ]
 }
 
-/// One row of the fault table.
+/// One row of the fault table: one injected offset, and what the paper's observer and the
+/// fault bank made of it over its window (from its onset to the next fault's, or the end).
 #[derive(Debug, Clone, Serialize)]
 pub struct FaultOutcome {
     pub channel: String,
     pub magnitude: f64,
     pub onset_s: f64,
+    /// Eq. 19 of the paper's observer flagged the channel while the offset was on.
     pub detected: bool,
     pub detected_at_s: Option<f64>,
     pub paper_detected: bool,
+    /// First sample at which the bank refuted "every sensor is healthy".
+    pub bank_detected_at_s: Option<f64>,
+    /// First sample at which the bank proved the channel faulty (every hypothesis leaving it
+    /// healthy refuted).
+    pub isolated_at_s: Option<f64>,
+    /// Every channel the bank proved faulty in the window (under the fault assumption only
+    /// the faulty one can be).
+    pub channels_named: Vec<String>,
+    /// Every channel the bank named as a possible culprit in the window (the hypotheses still
+    /// standing once "every sensor is healthy" is refuted).
+    pub channels_suspected: Vec<String>,
+    /// The last sample in the window at which the channel's exclusion ended.
+    pub readmitted_at_s: Option<f64>,
 }
 
 /// First time in [onset, onset + duration) where `channel` is flagged.
 pub fn detection_time(run: &AccRun, channel: usize, onset_s: f64, duration_s: f64) -> Option<f64> {
-    run.time
-        .iter()
-        .zip(&run.faults)
-        .find(|(t, f)| **t >= onset_s - 1e-9 && **t < onset_s + duration_s - 1e-9 && f[channel])
-        .map(|(t, _)| *t)
+    first_time(run, &run.faults, channel, onset_s, onset_s + duration_s)
 }
 
-/// Case 2 on one channel: the three offsets, the run, and the table rows.
+/// First time t ∈ [from, until) where `flags[k][channel]`.
+fn first_time(run: &AccRun, flags: &[[bool; 6]], channel: usize, from: f64, until: f64) -> Option<f64> {
+    run.time.iter().zip(flags).find(|(t, f)| **t >= from - 1e-9 && **t < until - 1e-9 && f[channel]).map(|(t, _)| *t)
+}
+
+/// The offsets of Case 2 on `channel`: one per magnitude, at [`FAULT_ONSETS_S`].
+fn offsets(channel: usize, magnitudes: &[f64; 3]) -> Vec<Fault> {
+    magnitudes
+        .iter()
+        .zip(FAULT_ONSETS_S)
+        .map(|(m, onset)| Fault { channel, magnitude: *m, onset_s: onset, duration_s: FAULT_DURATION_S })
+        .collect()
+}
+
+/// Case 2 on one channel: the three offsets, the run, and the table rows. With a bank in
+/// `setup` the rows carry its detection, isolation and re-admission.
 pub fn fault_case(
-    model: &Model,
-    gain: &Gain,
-    options: ObserverOptions,
+    setup: &AccLoop,
     x0: &[f64],
     channel: usize,
     magnitudes: &[f64; 3],
     paper: &[bool; 3],
 ) -> Result<(AccRun, Vec<FaultOutcome>)> {
-    let faults: Vec<Fault> = magnitudes
-        .iter()
-        .zip(FAULT_ONSETS_S)
-        .map(|(m, onset)| Fault { channel, magnitude: *m, onset_s: onset, duration_s: FAULT_DURATION_S })
-        .collect();
+    let faults = offsets(channel, magnitudes);
     let config = AccConfig {
         duration_s: CASE_DURATION_S,
         lead: LeadProfile::Cruise,
         faults: faults.clone(),
-        emergency_braking: false,
+        assurance: Assurance::None,
         horizon_steps: 1,
         seed: 11 + channel as u64,
     };
-    let run = run(model, gain, options, x0, &config)?;
+    let run = run(setup, x0, &config)?;
+    let refuted: Vec<[bool; 6]> = run.nominal_refuted.iter().map(|r| [*r; 6]).collect();
     let rows = faults
         .iter()
         .zip(paper)
-        .map(|(f, p)| {
+        .enumerate()
+        .map(|(j, (f, p))| {
             let at = detection_time(&run, channel, f.onset_s, f.duration_s);
+            let window_end = FAULT_ONSETS_S.get(j + 1).copied().unwrap_or(f64::INFINITY);
+            let in_window = |flags: &[[bool; 6]]| -> Vec<String> {
+                (0..6)
+                    .filter(|&c| first_time(&run, flags, c, f.onset_s, window_end).is_some())
+                    .map(|c| CHANNELS[c].to_string())
+                    .collect()
+            };
+            // the last end of an exclusion of the channel in the window
+            let readmitted = (1..run.time.len())
+                .filter(|&k| run.time[k] > f.onset_s && run.time[k] < window_end - 1e-9)
+                .rfind(|&k| run.excluded[k - 1][channel] && !run.excluded[k][channel])
+                .map(|k| run.time[k]);
             FaultOutcome {
                 channel: CHANNELS[channel].to_string(),
                 magnitude: f.magnitude,
@@ -357,30 +604,31 @@ pub fn fault_case(
                 detected: at.is_some(),
                 detected_at_s: at,
                 paper_detected: *p,
+                bank_detected_at_s: first_time(&run, &refuted, channel, f.onset_s, window_end),
+                isolated_at_s: first_time(&run, &run.proven, channel, f.onset_s, window_end),
+                channels_named: in_window(&run.proven),
+                channels_suspected: in_window(&run.suspects),
+                readmitted_at_s: readmitted,
             }
         })
         .collect();
     Ok((run, rows))
 }
 
-/// The smallest positive offset on `channel` detected at onset (200 s), by bisection to 0.1 %.
-pub fn smallest_detectable(
-    model: &Model,
-    gain: &Gain,
-    options: ObserverOptions,
-    x0: &[f64],
-    channel: usize,
-) -> Result<f64> {
+/// The smallest positive offset on `channel` that the paper's observer detects at onset
+/// (200 s), by bisection to 0.1 % (the bank, if any, is not run).
+pub fn smallest_detectable(setup: &AccLoop, x0: &[f64], channel: usize) -> Result<f64> {
+    let plain = AccLoop { bank: None, shield: None, ..setup.clone() };
     let detected = |m: f64| -> Result<bool> {
         let config = AccConfig {
             duration_s: FAULT_ONSETS_S[0] + 1.0,
             lead: LeadProfile::Cruise,
             faults: vec![Fault { channel, magnitude: m, onset_s: FAULT_ONSETS_S[0], duration_s: 1.0 }],
-            emergency_braking: false,
+            assurance: Assurance::None,
             horizon_steps: 1,
             seed: 11 + channel as u64,
         };
-        let r = run(model, gain, options, x0, &config)?;
+        let r = run(&plain, x0, &config)?;
         Ok(detection_time(&r, channel, FAULT_ONSETS_S[0], 1.0).is_some())
     };
     let (mut lo, mut hi) = (0.0, 1e-3);

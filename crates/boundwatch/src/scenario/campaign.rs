@@ -14,7 +14,7 @@
 //! disturbance, so "vertex" samples are taken 10⁻⁴ of the box width inside the box (the same
 //! device as the property tests), which covers it for states up to ~10⁶ in magnitude.
 
-use super::acc::{A_MAX, A_MIN, H_SAFE, P_E, P_L, V_L};
+use super::acc::{check_model, measured_state_box, Assurance, LeadGuard, A_MAX, A_MIN, GAP_ROW, H_SAFE, P_E, P_L, V_L};
 use super::signal::Rng;
 use crate::design::Gain;
 use crate::error::{Error, Result};
@@ -297,18 +297,6 @@ impl ContainmentRunner {
     }
 }
 
-/// How the ego's command is protected in an ACC run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Assurance {
-    /// The controller's command, always.
-    None,
-    /// The paper's rule: brake at −3 m/s² for the step after an alert on h[t+1] ≤ h_safe.
-    PaperRule,
-    /// The [`Shield`].
-    Shield,
-}
-
 /// The outcome of one or many ACC assurance runs (JSON keys of `boundwatch campaign --shield`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ShieldSummary {
@@ -385,54 +373,20 @@ enum LeadPhase {
 }
 
 /// A randomised lead vehicle of the ACC model whose speed never becomes negative (the
-/// declared invariant v_l ≥ 0): each step it takes the hardest command towards its wish for
-/// which full acceleration (d = 2) afterwards could still keep v_l ≥ `RESERVE`.
+/// declared invariant v_l ≥ 0): random phases of what the lead wants, turned into commands by
+/// a [`LeadGuard`].
 #[derive(Debug, Clone)]
 pub struct LeadDriver {
     phase: LeadPhase,
     phase_end: usize,
-    /// v⁺ = av·v + aa·a + bd·d and a⁺ = ea·a + ed·d: the model's lead rows (without μ-drift
-    /// of the position).
-    av: f64,
-    aa: f64,
-    bd: f64,
-    ea: f64,
-    ed: f64,
+    guard: LeadGuard,
     ts: f64,
 }
-
-/// The speed the lead's guard keeps in reserve (m/s) against noise and the continuous-time
-/// approximation of its reserve formula.
-const RESERVE: f64 = 0.02;
 
 impl LeadDriver {
     /// The driver for the ACC `model` (6 states, the lead's command through E).
     pub fn new(model: &Model) -> Self {
-        LeadDriver {
-            phase: LeadPhase::Command(0.0),
-            phase_end: 0,
-            av: model.a[(V_L, V_L)],
-            aa: model.a[(V_L, V_L + 1)],
-            bd: model.e[(V_L, 0)],
-            ea: model.a[(V_L + 1, V_L + 1)],
-            ed: model.e[(V_L + 1, 0)],
-            ts: model.ts,
-        }
-    }
-
-    /// Lowest speed reachable from (v, a) with full acceleration d = 2 (continuous time,
-    /// ȧ = −2a + 2d): v + a/2 + ln(1 − a/2) for a < 0.
-    fn reserve(v: f64, a: f64) -> f64 {
-        if a >= 0.0 {
-            v
-        } else {
-            v + 0.5 * a + (1.0 - 0.5 * a).ln()
-        }
-    }
-
-    fn admissible(&self, v: f64, a: f64, d: f64) -> bool {
-        let (v1, a1) = (self.av * v + self.aa * a + self.bd * d, self.ea * a + self.ed * d);
-        v1 >= RESERVE && Self::reserve(v1, a1) >= RESERVE
+        LeadDriver { phase: LeadPhase::Command(0.0), phase_end: 0, guard: LeadGuard::new(model), ts: model.ts }
     }
 
     /// The lead's command at step k given its speed v and acceleration a.
@@ -453,23 +407,7 @@ impl LeadDriver {
             LeadPhase::Command(d) => d,
             LeadPhase::Stop(d) => d,
         };
-        if self.admissible(v, a, wish) {
-            return wish;
-        }
-        // the smallest admissible command above the wish (admissibility grows with d)
-        let (mut lo, mut hi) = (wish, A_MAX);
-        if !self.admissible(v, a, hi) {
-            return A_MAX;
-        }
-        for _ in 0..30 {
-            let mid = 0.5 * (lo + hi);
-            if self.admissible(v, a, mid) {
-                hi = mid;
-            } else {
-                lo = mid;
-            }
-        }
-        hi
+        self.guard.command(wish, v, a)
     }
 }
 
@@ -503,15 +441,7 @@ impl AccShieldRunner {
         safety: &[Constraint],
         spec: &ShieldSpec,
     ) -> Result<Self> {
-        let identity = (0..6).all(|i| (0..6).all(|j| model.c.get((i, j)) == Some(&if i == j { 1.0 } else { 0.0 })));
-        if model.n() != 6
-            || model.p() != 6
-            || !identity
-            || model.e.ncols() != 1
-            || model.coupling.network.outputs() != 1
-        {
-            return Err(Error::invalid("acc", "needs 6 states, C = I, one lead input and a one-output controller"));
-        }
+        check_model(model)?;
         Ok(AccShieldRunner {
             observer: Observer::new(model, gain, options)?,
             shield: Shield::new(model, safety, spec)?,
@@ -536,18 +466,9 @@ impl AccShieldRunner {
         &self.shield
     }
 
-    /// The sound box of x[t]: the observer's interval intersected with the measurement
-    /// (C = I: x ∈ [y − v̄, y − v̲], rounded outward) into x_lo/x_hi.
+    /// The sound box of x[t] ([`measured_state_box`]) into x_lo/x_hi.
     fn state_box(&mut self) {
-        let state = self.observer.state();
-        let (lo, hi) = (state.lower(), state.upper());
-        let v = &self.model.bounds.v;
-        for i in 0..6 {
-            let (ml, mh) = ((self.y[i] - v.upper[i]).next_down(), (self.y[i] - v.lower[i]).next_up());
-            let (l, h) = (lo[i].max(ml), hi[i].min(mh));
-            // an empty intersection means a fault; keep the observer's interval
-            (self.x_lo[i], self.x_hi[i]) = if l <= h { (l, h) } else { (lo[i], hi[i]) };
-        }
+        measured_state_box(self.observer.state(), &self.y, &self.model.bounds.v, &mut self.x_lo, &mut self.x_hi);
     }
 
     /// A random initial state with a small gap that the backup can recover from: speeds in
@@ -585,7 +506,6 @@ impl AccShieldRunner {
         self.initial_state(&mut rng, sampling)?;
         let u = self.model.bounds.u.lower.clone();
         let (v_box, w_box) = (self.model.bounds.v.clone(), self.model.bounds.w.clone());
-        let gap_c = [1.0, 0.0, 0.0, -1.0, 0.0, 0.0];
         let mut out = ShieldSummary { runs: 1, ..Default::default() };
         let (mut intervening, mut alert) = (false, false);
         for k in 0..steps {
@@ -615,7 +535,7 @@ impl AccShieldRunner {
             intervening = intervene;
             let step = self.observer.step_with_applied_output(&self.y, &u, &u, &self.command)?;
             out.containment_violations += super::count_outside(&self.x, step.x.lower(), step.x.upper()) as u64;
-            let (h_pred, _) = linear_range(&gap_c, step.x_pred);
+            let (h_pred, _) = linear_range(&GAP_ROW, step.x_pred);
             alert = h_pred <= H_SAFE;
             // the truth against the enforced constraints and the declared invariants
             let margin = self

@@ -413,6 +413,29 @@ impl Model {
     }
 }
 
+impl Model {
+    /// The same plant with another network of the same shape (for example another
+    /// controller): errors name what does not match.
+    pub fn with_network(&self, network: Network) -> Result<Model> {
+        let old = &self.coupling.network;
+        if network.inputs() != old.inputs() || network.outputs() != old.outputs() {
+            return Err(Error::invalid(
+                "network",
+                format!(
+                    "has {} inputs and {} outputs, the model's network {} and {}",
+                    network.inputs(),
+                    network.outputs(),
+                    old.inputs(),
+                    old.outputs()
+                ),
+            ));
+        }
+        let mut model = self.clone();
+        model.coupling.network = network;
+        Ok(model)
+    }
+}
+
 /// Reduced models for fault hypotheses (the bank of observers, [`crate::observer::bank`]).
 impl Model {
     /// The model as seen by an observer that does not read the output channels `dropped`:

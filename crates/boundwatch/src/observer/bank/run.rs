@@ -109,6 +109,10 @@ pub struct BankStep<'a> {
     pub excluded: &'a [bool],
     /// Per hypothesis ([`Bank::hypotheses`]): not refuted (after this step's re-initialisations).
     pub standing: &'a [bool],
+    /// The hypothesis "every unit is healthy" stood refuted at this step, before any
+    /// re-initialisation: under the assumption, some unit has been faulty since its member's
+    /// last start.
+    pub nominal_refuted: bool,
     /// Every hypothesis was refuted at this step or since, and not every unit has been
     /// consistent for `readmit_after` samples since: more than `max_faulty` units are faulty
     /// (or another bound of the model failed). The tolerant estimate is then not guaranteed
@@ -160,8 +164,10 @@ pub struct Bank {
     yp_lo: Vec<f64>,
     yp_hi: Vec<f64>,
     flags: Vec<bool>,
-    /// Per unit: consecutive consistent samples.
+    /// Per unit: consecutive consistent samples in which it was not proven faulty.
     counters: Vec<u32>,
+    /// Per member: consecutive samples refuted.
+    refuted_for: Vec<u32>,
     proven: Vec<bool>,
     suspects: Vec<bool>,
     excluded: Vec<bool>,
@@ -247,6 +253,7 @@ impl Bank {
             yp_hi: vec![0.0; h_count * p],
             flags: vec![false; h_count * p],
             counters: vec![0; u],
+            refuted_for: vec![0; h_count],
             proven: vec![false; u],
             suspects: vec![false; u],
             excluded: vec![false; u],
@@ -278,6 +285,7 @@ impl Bank {
         self.members.iter_mut().for_each(Observer::reset);
         self.standing.fill(true);
         self.counters.fill(0);
+        self.refuted_for.fill(0);
         self.proven.fill(false);
         self.suspects.fill(false);
         self.excluded.fill(false);
@@ -360,6 +368,7 @@ impl Bank {
             }
         }
         let any_standing = self.standing.iter().any(|s| *s);
+        let nominal_refuted = !self.standing[0];
         // latched until every unit has been consistent for readmit_after samples
         self.assumption_refuted =
             !any_standing || (self.assumption_refuted && self.counters.iter().any(|c| *c < self.readmit_after));
@@ -406,16 +415,6 @@ impl Bank {
                 }
             }
         }
-        for u in 0..units {
-            self.counters[u] = if self.inconsistent[u] {
-                0
-            } else if measured.is_some() {
-                self.counters[u].saturating_add(1)
-            } else {
-                self.counters[u]
-            };
-        }
-
         // proofs, suspects, exclusion
         let nominal_standing = self.standing[0];
         for u in 0..units {
@@ -426,7 +425,18 @@ impl Bank {
             } else {
                 self.inconsistent[u]
             };
+            // consistent: not flagged by a member that ignores it, and not proven faulty
+            self.counters[u] = if self.inconsistent[u] || self.proven[u] {
+                0
+            } else if measured.is_some() {
+                self.counters[u].saturating_add(1)
+            } else {
+                self.counters[u]
+            };
             self.excluded[u] = self.proven[u] || (self.excluded[u] && self.counters[u] < self.readmit_after);
+        }
+        for i in 0..count {
+            self.refuted_for[i] = if self.standing[i] { 0 } else { self.refuted_for[i].saturating_add(1) };
         }
 
         // re-initialisation from the tolerant prediction (never makes the hull unsound)
@@ -437,7 +447,10 @@ impl Bank {
             if self.standing[i] {
                 continue;
             }
+            // every unit it trusts has been consistent long enough, or it is probed again after
+            // `readmit_after` refuted samples (a persisting fault refutes it again)
             let ready = !any_standing
+                || self.refuted_for[i] >= self.readmit_after
                 || (0..units).all(|u| self.ignores[i * units + u] || self.counters[u] >= self.readmit_after);
             if ready {
                 self.reinitialise(i);
@@ -479,6 +492,7 @@ impl Bank {
             suspects: &self.suspects,
             excluded: &self.excluded,
             standing: &self.standing,
+            nominal_refuted,
             assumption_refuted: self.assumption_refuted,
             degraded,
             use_tolerant: self.use_tolerant,
@@ -491,6 +505,7 @@ impl Bank {
         let t = &self.tolerant;
         if self.members[i].set_state(&t.pred_lo, &t.pred_hi).is_ok() {
             self.standing[i] = true;
+            self.refuted_for[i] = 0;
             self.reinitialised[i] = true;
         }
     }

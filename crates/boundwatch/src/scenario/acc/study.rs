@@ -2,25 +2,42 @@
 //! soundness checks, what counts as a false alarm, the interval widths, and the verdict.
 //!
 //! What is checked, and under which assumption (every count is over the whole of each run):
-//! - **containment** (sample × state): the true state lies in the observer's interval. This is
-//!   a soundness check wherever Assumption 1 holds: the fault-free runs of Cases 1 and 3, and
-//!   the part of each Case 2 run before its first fault. During and after a sensor fault the
-//!   nominal observer's assumption (y = Cx + v, |v| ≤ v̄) is broken, so its containment count
-//!   there is reported separately, as information, not as a check;
+//! - **containment of the paper's observer** (sample × state): the true state lies in its
+//!   interval. A soundness check wherever Assumption 1 holds: the fault-free runs of Cases 1
+//!   and 3, and each Case 2 run before its first fault. During and after a sensor fault its
+//!   assumption (y = Cx + v, |v| ≤ v̄) is broken, so its count there is information, not a
+//!   check;
+//! - **containment of the fault-tolerant estimate** (sample × state) of the bank of observers
+//!   over the whole of every Case 2 run, faults included: a soundness check under the fault
+//!   assumption (at most `max_faulty` faulty sensor units at a time, which Case 2 satisfies);
+//! - **isolation** (sample × healthy channel): the bank never proves a healthy channel faulty;
 //! - **false alarms** (sample × channel): a fault flag where no fault is injected, in the
 //!   fault-free runs and before the first fault of each Case 2 run;
+//! - **the shield** (Case 3, every controller): the true gap never falls below h_safe, every
+//!   step is certified, the simulated lead never reverses (the declared invariant);
 //! - **collisions**: the true gap h = p_l − p_e reached 0.
 
 use super::{
-    case1, case3, fault_case, paper_faults, smallest_detectable, AccRun, FaultOutcome, CHANNELS, FAULT_ONSETS_S, P_E,
-    P_L,
+    case1, case3, fault_case, paper_faults, smallest_detectable, AccLoop, AccRun, Assurance, FaultOutcome, CHANNELS,
+    FAULT_ONSETS_S, H_SAFE, P_E, P_L,
 };
 use crate::design::{design, Gain, GainReport};
 use crate::error::{Error, Result};
 use crate::io::SystemFile;
-use crate::scenario::count_outside;
+use crate::network::Network;
+use crate::observer::bank::Bank;
+use crate::shield::Shield;
 use rayon::prelude::*;
 use serde::Serialize;
+
+/// A controller for Case 3 besides the system file's own.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    /// Its name in the report.
+    pub name: String,
+    /// The network, with the same inputs and outputs as the file's.
+    pub network: Network,
+}
 
 /// The study's inputs that come from the system file's `[simulation]` section.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,6 +94,19 @@ pub struct FaultChannel {
     /// Samples from the first fault on where another channel than the faulty one is
     /// flagged (the nominal observer has absorbed the faulty measurement).
     pub other_channels_flagged: usize,
+    /// Containment violations of the bank's fault-tolerant estimate over the whole run; a
+    /// soundness check under the fault assumption (must be 0).
+    pub tolerant_violations: usize,
+    /// Containment violations of the bank's nominal estimate (the member using every channel
+    /// not excluded) over the whole run; information (it trusts a faulty channel until the
+    /// channel is proven).
+    pub bank_nominal_violations: usize,
+    /// Samples × channels where the bank proved a healthy channel faulty (must be 0).
+    pub wrongly_named: usize,
+    /// Samples where the fault assumption was refuted (0 expected: one faulty channel).
+    pub assumption_refuted: usize,
+    /// Mean width per state of the tolerant estimate over the whole run after the first second.
+    pub tolerant_mean_widths: Vec<(String, f64)>,
     #[serde(skip)]
     pub run: AccRun,
 }
@@ -90,36 +120,69 @@ pub struct BrakingRun {
     pub collision_time_s: Option<f64>,
     /// Smallest true gap over the run (m).
     pub min_gap_m: f64,
+    /// Samples where the true gap was below h_safe.
+    pub gap_violations: usize,
     /// Rising edges of the alert.
     pub alert_times_s: Vec<f64>,
+    /// Intervention episodes: the applied command is not the controller's.
+    pub interventions: usize,
+    /// Their total duration (s).
+    pub intervention_s: f64,
     /// Containment violations (sample × state); must be 0.
     pub violations: usize,
+    /// Steps the shield could not certify (must be 0 with the shield).
+    pub uncertified_steps: usize,
+    /// Steps where the simulated lead reversed (must be 0).
+    pub invariant_violations: usize,
     #[serde(skip)]
     pub run: AccRun,
 }
 
 impl BrakingRun {
-    fn new(run: AccRun) -> Self {
+    fn new(run: AccRun, ts: f64) -> Self {
+        let edges = run.interventions.iter().zip(std::iter::once(&false).chain(&run.interventions));
         BrakingRun {
             collided: run.collided,
             collision_time_s: run.collision_time,
             min_gap_m: run.min_gap,
+            gap_violations: true_gap(&run).iter().filter(|h| **h < H_SAFE).count(),
             alert_times_s: run.alert_times.clone(),
+            interventions: edges.filter(|(now, before)| **now && !**before).count(),
+            intervention_s: run.interventions.iter().filter(|i| **i).count() as f64 * ts,
             violations: run.violations,
+            uncertified_steps: run.uncertified_steps,
+            invariant_violations: run.invariant_violations,
             run,
         }
     }
 }
 
-/// Case 3: the stop-and-go lead without a monitor, with the paper's one-step alert, and with
-/// the multi-step alert.
+/// Case 3 for one controller: the stop-and-go lead without a monitor, with the paper's
+/// one-step alert, with the multi-step alert, and with the shield.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControllerRuns {
+    /// The controller's name.
+    pub controller: String,
+    pub without_monitor: BrakingRun,
+    pub paper_rule: BrakingRun,
+    pub horizon_rule: BrakingRun,
+    pub shield: BrakingRun,
+}
+
+impl ControllerRuns {
+    /// The four runs, in the order of the fields.
+    pub fn runs(&self) -> [&BrakingRun; 4] {
+        [&self.without_monitor, &self.paper_rule, &self.horizon_rule, &self.shield]
+    }
+}
+
+/// Case 3 for every controller.
 #[derive(Debug, Clone, Serialize)]
 pub struct Case3 {
     /// Steps of the multi-step alert.
     pub alert_horizon_steps: usize,
-    pub without_monitor: BrakingRun,
-    pub paper_rule: BrakingRun,
-    pub horizon_rule: BrakingRun,
+    /// The system file's controller first.
+    pub controllers: Vec<ControllerRuns>,
 }
 
 /// The soundness checks of the whole study, summed over every run.
@@ -133,12 +196,29 @@ pub struct Checks {
     pub alarm_checks: usize,
     /// Of those, how many were flagged; must be 0.
     pub false_alarms: usize,
+    /// Samples × states of the fault-tolerant estimate checked (whole Case 2 runs).
+    pub tolerant_checks: usize,
+    /// Of those, how many failed; must be 0.
+    pub tolerant_violations: usize,
+    /// Samples × healthy channels checked for a wrong isolation (whole Case 2 runs).
+    pub isolation_checks: usize,
+    /// Of those, how many were proven faulty; must be 0.
+    pub wrong_isolations: usize,
+    /// Steps of the shielded runs (every controller).
+    pub shield_steps: usize,
+    /// Shielded steps with the true gap below h_safe, uncertified, or with the lead
+    /// reversing; must be 0.
+    pub shield_failures: usize,
 }
 
 impl Checks {
     /// Every check passed.
     pub fn passed(&self) -> bool {
-        self.violations == 0 && self.false_alarms == 0
+        self.violations == 0
+            && self.false_alarms == 0
+            && self.tolerant_violations == 0
+            && self.wrong_isolations == 0
+            && self.shield_failures == 0
     }
 }
 
@@ -161,54 +241,84 @@ fn flags_before(run: &AccRun, until: f64) -> usize {
     run.time.iter().zip(&run.faults).filter(|(t, _)| **t < until).map(|(_, f)| f.iter().filter(|x| **x).count()).sum()
 }
 
-/// Mean width per state over the samples after the first `skip`.
-fn mean_widths(run: &AccRun, skip: usize) -> Vec<(String, f64)> {
-    let count = run.time.len().saturating_sub(skip).max(1) as f64;
+/// Mean width per state of the intervals [lower, upper] over the samples after the first `skip`.
+fn mean_widths(lower: &[[f64; 6]], upper: &[[f64; 6]], skip: usize) -> Vec<(String, f64)> {
+    let count = lower.len().saturating_sub(skip).max(1) as f64;
     (0..6)
         .map(|i| {
-            let sum: f64 = run.lower.iter().zip(&run.upper).skip(skip).map(|(l, u)| u[i] - l[i]).sum();
+            let sum: f64 = lower.iter().zip(upper).skip(skip).map(|(l, u)| u[i] - l[i]).sum();
             (CHANNELS[i].to_string(), sum / count)
         })
         .collect()
 }
 
-/// Runs Cases 1–3 for the system file (the ACC model with its controller) and does the
-/// accounting. `progress` is called with a short label after each part (for a progress bar).
-pub fn study(spec: &SystemFile, progress: &(dyn Fn(&str) + Sync)) -> Result<AccStudy> {
+/// Case 3 for one controller (`model` carries it): its gain, its shield, the four runs.
+fn controller_runs(
+    spec: &SystemFile,
+    name: &str,
+    setup: AccLoop,
+    x0: &[f64],
+    horizon: usize,
+) -> Result<ControllerRuns> {
+    let shield_spec = spec.shield.as_ref().ok_or_else(|| {
+        Error::invalid("shield", "the ACC study needs a [shield] section (runtime assurance, Case 3)")
+    })?;
+    let shield = Shield::new(&setup.model, &spec.safety, shield_spec)?;
+    let setup = setup.with_shield(shield);
+    let ts = setup.model.ts;
+    let one = |assurance, steps| case3(&setup, x0, assurance, steps).map(|r| BrakingRun::new(r, ts));
+    Ok(ControllerRuns {
+        controller: name.to_string(),
+        without_monitor: one(Assurance::None, 1)?,
+        paper_rule: one(Assurance::PaperRule, 1)?,
+        horizon_rule: one(Assurance::PaperRule, horizon)?,
+        shield: one(Assurance::Shield, 1)?,
+    })
+}
+
+/// Runs Cases 1–3 for the system file (the ACC model with its controller, named `primary`
+/// in the report; Case 3 also for every controller of `compare`) and does the accounting.
+/// `progress` is called with a short label after each part (for a progress bar): once for
+/// Case 1, once per Case 2 channel, once per Case 3 controller.
+pub fn study(
+    spec: &SystemFile,
+    primary: &str,
+    compare: &[Controller],
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<AccStudy> {
     let settings = StudySettings::from_spec(spec)?;
     let gain = design(&spec.model, &spec.design)?;
-    let (model, options, x0) = (&spec.model, spec.options, &settings.x0[..]);
+    let x0 = &settings.x0[..];
+    let setup = AccLoop::new(&spec.model, &gain, spec.options)?;
 
-    let run1 = case1(model, &gain, options, x0)?;
+    let run1 = case1(&setup, x0)?;
     progress("case 1");
     let samples = run1.time.len();
     let case1 = Case1 {
         samples,
         violations: run1.violations,
         false_alarms: flags_before(&run1, f64::INFINITY),
-        mean_widths: mean_widths(&run1, 20),
+        mean_widths: mean_widths(&run1.lower, &run1.upper, 20),
         run: run1,
     };
 
     let first_onset = FAULT_ONSETS_S[0];
+    let bank = Bank::design(&spec.model, &gain, &spec.design, spec.options, &spec.faults)?;
+    let faulty = setup.clone().with_bank(bank);
     let case2 = paper_faults()
         .into_par_iter()
         .map(|(channel, magnitudes, paper)| {
-            let (run, faults) = fault_case(model, &gain, options, x0, channel, &magnitudes, &paper)?;
-            let smallest = smallest_detectable(model, &gain, options, x0, channel)?;
-            let under_faults: usize = run
-                .time
-                .iter()
-                .zip(run.truth.iter().zip(run.lower.iter().zip(&run.upper)))
-                .filter(|(t, _)| **t >= first_onset)
-                .map(|(_, (x, (l, u)))| count_outside(x, l, u))
-                .sum();
+            let (run, faults) = fault_case(&faulty, x0, channel, &magnitudes, &paper)?;
+            let smallest = smallest_detectable(&setup, x0, channel)?;
             let other = run
                 .time
                 .iter()
                 .zip(&run.faults)
                 .filter(|(t, f)| **t >= first_onset && f.iter().enumerate().any(|(k, x)| *x && k != channel))
                 .count();
+            let all = (f64::NEG_INFINITY, f64::INFINITY);
+            let wrongly_named =
+                run.proven.iter().map(|p| p.iter().enumerate().filter(|(c, x)| **x && *c != channel).count()).sum();
             progress("case 2");
             Ok(FaultChannel {
                 channel: CHANNELS[channel].to_string(),
@@ -217,28 +327,45 @@ pub fn study(spec: &SystemFile, progress: &(dyn Fn(&str) + Sync)) -> Result<AccS
                 smallest_detectable: smallest,
                 violations_before_faults: run.violations_before(first_onset),
                 false_alarms_before_faults: flags_before(&run, first_onset),
-                nominal_violations_under_faults: under_faults,
+                nominal_violations_under_faults: run.violations_between(&run.lower, &run.upper, first_onset, all.1),
                 other_channels_flagged: other,
+                tolerant_violations: run.violations_between(&run.tolerant_lower, &run.tolerant_upper, all.0, all.1),
+                bank_nominal_violations: run.violations_between(&run.bank_lower, &run.bank_upper, all.0, all.1),
+                wrongly_named,
+                assumption_refuted: run.assumption_refuted.iter().filter(|r| **r).count(),
+                tolerant_mean_widths: mean_widths(&run.tolerant_lower, &run.tolerant_upper, 20),
                 run,
             })
         })
         .collect::<Result<Vec<FaultChannel>>>()?;
 
-    let (without, with) = case3(model, &gain, options, x0, 1)?;
-    let (_, with_horizon) = case3(model, &gain, options, x0, settings.alert_horizon_steps)?;
-    progress("case 3");
-    let case3 = Case3 {
-        alert_horizon_steps: settings.alert_horizon_steps,
-        without_monitor: BrakingRun::new(without),
-        paper_rule: BrakingRun::new(with),
-        horizon_rule: BrakingRun::new(with_horizon),
-    };
+    let mut loops = vec![(primary.to_string(), setup.clone())];
+    for c in compare {
+        let model = spec.model.with_network(c.network.clone()).map_err(|e| match e {
+            Error::Invalid { at, problem } => Error::invalid(format!("{at} ({})", c.name), problem),
+            other => other,
+        })?;
+        let g = design(&model, &spec.design)?;
+        loops.push((c.name.clone(), AccLoop::new(&model, &g, spec.options)?));
+    }
+    let horizon = settings.alert_horizon_steps;
+    let controllers = loops
+        .into_par_iter()
+        .map(|(name, l)| {
+            let runs = controller_runs(spec, &name, l, x0, horizon);
+            progress("case 3");
+            runs
+        })
+        .collect::<Result<Vec<ControllerRuns>>>()?;
+    let case3 = Case3 { alert_horizon_steps: horizon, controllers };
 
-    let case3_runs = [&case3.without_monitor.run, &case3.paper_rule.run, &case3.horizon_rule.run];
+    let case3_runs: Vec<&BrakingRun> = case3.controllers.iter().flat_map(|c| c.runs()).collect();
     let pre_fault = |c: &FaultChannel| c.run.time.iter().filter(|t| **t < first_onset).count();
     let fault_free_samples = case1.samples
-        + case3_runs.iter().map(|r| r.time.len()).sum::<usize>()
+        + case3_runs.iter().map(|r| r.run.time.len()).sum::<usize>()
         + case2.iter().map(pre_fault).sum::<usize>();
+    let case2_samples: usize = case2.iter().map(|c| c.run.time.len()).sum();
+    let shield_runs = case3.controllers.iter().map(|c| &c.shield);
     let checks = Checks {
         containment_checks: 6 * fault_free_samples,
         violations: case1.violations
@@ -247,7 +374,15 @@ pub fn study(spec: &SystemFile, progress: &(dyn Fn(&str) + Sync)) -> Result<AccS
         alarm_checks: 6 * fault_free_samples,
         false_alarms: case1.false_alarms
             + case2.iter().map(|c| c.false_alarms_before_faults).sum::<usize>()
-            + case3_runs.iter().map(|r| flags_before(r, f64::INFINITY)).sum::<usize>(),
+            + case3_runs.iter().map(|r| flags_before(&r.run, f64::INFINITY)).sum::<usize>(),
+        tolerant_checks: 6 * case2_samples,
+        tolerant_violations: case2.iter().map(|c| c.tolerant_violations).sum(),
+        isolation_checks: 5 * case2_samples,
+        wrong_isolations: case2.iter().map(|c| c.wrongly_named).sum(),
+        shield_steps: shield_runs.clone().map(|r| r.run.time.len()).sum(),
+        shield_failures: shield_runs
+            .map(|r| r.gap_violations + r.uncertified_steps + r.invariant_violations + usize::from(r.collided))
+            .sum(),
     };
     Ok(AccStudy { design: GainReport::from(&gain), case1, case2, case3, checks, gain })
 }
