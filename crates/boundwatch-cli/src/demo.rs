@@ -34,7 +34,7 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
         None => "project tanh 5-20-1 (examples/acc_controller.json)".to_string(),
     };
     let mut controllers = vec![Controller {
-        name: "project ReLU 5×20 (examples/acc_controller_relu.json)".into(),
+        name: "project ReLU 5-20-20-1 (examples/acc_controller_relu.json)".into(),
         network: parse_json_network(ACC_RELU_NET, "examples/acc_controller_relu.json")?,
     }];
     for path in compare {
