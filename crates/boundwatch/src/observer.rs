@@ -359,25 +359,55 @@ impl Observer {
                 apply(&mut self.applied_step_map, xy, Some(self.offset.view()), &mut self.last_state);
             }
             None => {
-                match self.source {
-                    NetworkInput::Measurement => {
-                        self.net_in.copy_point_at(0, y);
-                        self.net_in.copy_at(p, Intervals::from_parts(u_lower, u_upper));
-                    }
-                    NetworkInput::StateInterval => self.state_network_input(u_lower, u_upper),
-                }
-                // the network up to its final linear stage writes h into [x; y; h]
-                let k = self.net.inputs();
-                let (h_lo, h_hi) = self.xyh.parts_mut();
-                self.net.bound(
-                    &self.net_in.lower()[..k],
-                    &self.net_in.upper()[..k],
-                    &mut h_lo[n + p..],
-                    &mut h_hi[n + p..],
-                );
+                self.bound_network_stage(y, u_lower, u_upper);
                 apply(&mut self.step_map, self.xyh.view(), Some(self.drive.view()), &mut self.last_state);
             }
         }
+        self.finish_step()
+    }
+
+    /// Bounds the network up to its final linear stage and writes h into [x; y; h].
+    fn bound_network_stage(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) {
+        let (n, p) = (self.n, self.p);
+        match self.source {
+            NetworkInput::Measurement => {
+                self.net_in.copy_point_at(0, y);
+                self.net_in.copy_at(p, Intervals::from_parts(u_lower, u_upper));
+            }
+            NetworkInput::StateInterval => self.state_network_input(u_lower, u_upper),
+        }
+        let k = self.net.inputs();
+        let (h_lo, h_hi) = self.xyh.parts_mut();
+        self.net.bound(&self.net_in.lower()[..k], &self.net_in.upper()[..k], &mut h_lo[n + p..], &mut h_hi[n + p..]);
+    }
+
+    /// The bound of the network's stage h from the last [`Observer::step`], when it depends
+    /// only on the measurement and the input bounds (a network reading y, not the state):
+    /// then every observer of the same model computes the same h for the same (y, u).
+    pub(crate) fn measured_network_stage(&self) -> Option<Intervals<'_>> {
+        let start = self.n + self.p;
+        (self.source == NetworkInput::Measurement)
+            .then(|| Intervals::from_parts(&self.xyh.lower()[start..], &self.xyh.upper()[start..]))
+    }
+
+    /// [`Observer::step_prechecked`] with the network stage h given: `h` must be what
+    /// [`Observer::measured_network_stage`] of an observer of the same model (same network,
+    /// same bound method) reports after a step with the same y and u (the bank shares it).
+    pub(crate) fn step_with_network_stage(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64], h: Intervals<'_>) -> Step<'_> {
+        debug_assert!(self.source == NetworkInput::Measurement && h.len() == self.xyh.len() - self.n - self.p);
+        let (n, p) = (self.n, self.p);
+        let (y_lo, y_hi) = (self.expected_y.lower(), self.expected_y.upper());
+        for i in 0..p {
+            self.faults[i] = y[i] < y_lo[i] || y[i] > y_hi[i];
+        }
+        if self.refine {
+            // the members of a bank run without refinement; keep one code path
+            return self.step_unchecked(y, u_lower, u_upper, None);
+        }
+        self.xyh.copy_at(0, self.state.view());
+        self.xyh.copy_point_at(n, y);
+        self.xyh.copy_at(n + p, h);
+        apply(&mut self.step_map, self.xyh.view(), Some(self.drive.view()), &mut self.last_state);
         self.finish_step()
     }
 

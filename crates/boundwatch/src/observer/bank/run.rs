@@ -345,14 +345,19 @@ impl Bank {
         self.was_standing.copy_from_slice(&self.standing);
         self.reinitialised.fill(false);
         for i in 0..count {
-            let member = &mut self.members[i];
-            // the first member validates the input (errors leave every member unchanged)
-            let s = match sample {
-                Sample::Measured(y) if i > 0 => member.step_prechecked(y, u_lower, u_upper),
-                Sample::Missing if i > 0 => member.step_without_measurement_prechecked(u_lower, u_upper),
-                Sample::Measured(y) => member.step(y, u_lower, u_upper)?,
-                Sample::Applied(y, a) => member.step_with_applied_output(y, u_lower, u_upper, a)?,
-                Sample::Missing => member.step_without_measurement(u_lower, u_upper)?,
+            let (first, rest) = self.members.split_at_mut(1);
+            // the first member validates the input (errors leave every member unchanged); a
+            // network reading y is bounded once, by it, for every member (the same model)
+            let s = match (i, sample) {
+                (0, Sample::Measured(y)) => first[0].step(y, u_lower, u_upper)?,
+                (0, Sample::Applied(y, a)) => first[0].step_with_applied_output(y, u_lower, u_upper, a)?,
+                (0, Sample::Missing) => first[0].step_without_measurement(u_lower, u_upper)?,
+                (_, Sample::Measured(y)) => match first[0].measured_network_stage() {
+                    Some(h) => rest[i - 1].step_with_network_stage(y, u_lower, u_upper, h),
+                    None => rest[i - 1].step_prechecked(y, u_lower, u_upper),
+                },
+                (_, Sample::Applied(y, a)) => rest[i - 1].step_with_applied_output(y, u_lower, u_upper, a)?,
+                (_, Sample::Missing) => rest[i - 1].step_without_measurement_prechecked(u_lower, u_upper),
             };
             self.now_lo[i * n..(i + 1) * n].copy_from_slice(s.x.lower());
             self.now_hi[i * n..(i + 1) * n].copy_from_slice(s.x.upper());
