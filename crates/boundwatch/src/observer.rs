@@ -46,6 +46,20 @@ pub struct ObserverOptions {
     pub bound_method: BoundMethod,
 }
 
+/// How [`Observer::predict_ahead`] bounds the network's (clipped) output a at the predicted
+/// steps x[t+2], x[t+3], …
+#[derive(Debug, Clone, Copy)]
+pub enum Ahead<'a> {
+    /// a ∈ [lower, upper] whatever the network does: for a controller, its actuator range.
+    Outputs { lower: &'a [f64], upper: &'a [f64] },
+    /// The network itself, bounded (with the observer's bound method) over the predicted
+    /// state box: its input from y = C x + v with x in the box, v in its bounds and u in
+    /// [u_lower, u_upper]; the bound is hulled with `also` (outputs an override may apply
+    /// instead, for example emergency braking). Sound when the plant receives the network's
+    /// output or one in `also`.
+    Network { u_lower: &'a [f64], u_upper: &'a [f64], also: Option<(&'a [f64], &'a [f64])> },
+}
+
 /// A row of C that measures one state: y_row = coef · x_state + v_row.
 #[derive(Debug, Clone, Copy)]
 struct DirectRow {
@@ -393,7 +407,13 @@ impl Observer {
     /// [`Observer::step_prechecked`] with the network stage h given: `h` must be what
     /// [`Observer::measured_network_stage`] of an observer of the same model (same network,
     /// same bound method) reports after a step with the same y and u (the bank shares it).
-    pub(crate) fn step_with_network_stage(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64], h: Intervals<'_>) -> Step<'_> {
+    pub(crate) fn step_with_network_stage(
+        &mut self,
+        y: &[f64],
+        u_lower: &[f64],
+        u_upper: &[f64],
+        h: Intervals<'_>,
+    ) -> Step<'_> {
         debug_assert!(self.source == NetworkInput::Measurement && h.len() == self.xyh.len() - self.n - self.p);
         let (n, p) = (self.n, self.p);
         let (y_lo, y_hi) = (self.expected_y.lower(), self.expected_y.upper());
@@ -413,23 +433,51 @@ impl Observer {
 
     /// Multi-step prediction (METHOD §7): calls `visit(k, x)` with a sound interval x of
     /// x[t+k] for k = 1 ..= `steps`, where x[t+1] is the last step's prediction and each
-    /// further step assumes only that the network's (clipped) output lies in
-    /// [`out_lower`, `out_upper`] (for a controller: its actuator range, whatever it commands),
-    /// with no measurement: x ← A[x] + B[a] + [w]. The observer's own state is not changed;
-    /// nothing is allocated.
+    /// further step is x ← A[x] + B[a] + [w] with no measurement, the network's (clipped)
+    /// output a bounded as `ahead` says. Sound when that bound holds for what the plant
+    /// receives. The observer's own state is not changed; nothing is allocated.
     pub fn predict_ahead(
         &mut self,
         steps: usize,
-        out_lower: &[f64],
-        out_upper: &[f64],
+        ahead: Ahead<'_>,
         mut visit: impl FnMut(usize, Intervals<'_>),
     ) -> Result<()> {
-        crate::error::check_box("network output", out_lower, out_upper, self.applied_map.cols())?;
-        apply(&mut self.applied_map, Intervals::from_parts(out_lower, out_upper), None, &mut self.effect);
-        add_boxes(self.effect.view(), self.w.view(), &mut self.offset);
+        let outs = self.applied_map.cols();
+        match ahead {
+            Ahead::Outputs { lower, upper } => {
+                crate::error::check_box("network output", lower, upper, outs)?;
+                apply(&mut self.applied_map, Intervals::from_parts(lower, upper), None, &mut self.effect);
+                add_boxes(self.effect.view(), self.w.view(), &mut self.offset);
+            }
+            Ahead::Network { u_lower, u_upper, also } => {
+                crate::error::check_box("u", u_lower, u_upper, self.m)?;
+                if let Some((lo, hi)) = also {
+                    crate::error::check_box("also", lo, hi, outs)?;
+                }
+            }
+        }
         self.ahead.copy_at(0, self.state.view());
         for k in 1..=steps {
             if k > 1 {
+                if let Ahead::Network { u_lower, u_upper, also } = ahead {
+                    // the network over [x; v; u] from the predicted box, hulled with `also`
+                    let (n, p) = (self.n, self.p);
+                    self.net_in.copy_at(0, self.ahead.view());
+                    self.net_in.copy_at(n, self.v.view());
+                    self.net_in.copy_at(n + p, Intervals::from_parts(u_lower, u_upper));
+                    let j = self.net_state.inputs();
+                    let (f_lo, f_hi) = self.effect.parts_mut();
+                    self.net_state.bound(&self.net_in.lower()[..j], &self.net_in.upper()[..j], f_lo, f_hi);
+                    if let Some((lo, hi)) = also {
+                        apply(&mut self.applied_map, Intervals::from_parts(lo, hi), None, &mut self.offset);
+                        let (f_lo, f_hi) = self.effect.parts_mut();
+                        for i in 0..n {
+                            f_lo[i] = f_lo[i].min(self.offset.lower()[i]);
+                            f_hi[i] = f_hi[i].max(self.offset.upper()[i]);
+                        }
+                    }
+                    add_boxes(self.effect.view(), self.w.view(), &mut self.offset);
+                }
                 apply(&mut self.open_map, self.ahead.view(), Some(self.offset.view()), &mut self.ahead_next);
                 std::mem::swap(&mut self.ahead, &mut self.ahead_next);
             }

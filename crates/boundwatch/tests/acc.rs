@@ -121,11 +121,14 @@ fn acc_case_study_with_paper_controller() {
     assert!(!c3.shield.collided);
 }
 
-/// The multi-step prediction contains the true state k steps later for k = 1..=40 when the
-/// ego's command stays in [a_min, a_max] (it does: the controller's output is clipped).
+/// The multi-step prediction contains the true state k steps later for k = 1..=40, both when
+/// it assumes only that the ego's command stays in [a_min, a_max] (it does: the controller's
+/// output is clipped) and when it bounds the controller over the predicted states (the loop
+/// applies the controller's command); the second is never wider where both are finite and
+/// tighter on the ego's speed.
 #[test]
 fn multi_step_prediction_contains_the_future() {
-    use boundwatch::observer::Observer;
+    use boundwatch::observer::{Ahead, Observer};
     use boundwatch::scenario::acc::{LeadGuard, LeadProfile, A_MAX, A_MIN};
     use boundwatch::scenario::{count_outside, next_state_with_effect, Rng};
     let (s, gain) = setup(None);
@@ -138,6 +141,7 @@ fn multi_step_prediction_contains_the_future() {
     let x0 = s.simulation.as_ref().expect("acc.toml has [simulation]").x0.clone();
     let mut truth = vec![x0.clone()];
     let mut predictions: Vec<Vec<(Vec<f64>, Vec<f64>)>> = Vec::new();
+    let mut closed_loop: Vec<Vec<(Vec<f64>, Vec<f64>)>> = Vec::new();
     let mut x = x0;
     for k in 0..steps {
         let t = k as f64 * model.ts;
@@ -146,22 +150,33 @@ fn multi_step_prediction_contains_the_future() {
         let command = model.network_output(&y, &u)[0];
         obs.step_with_applied_output(&y, &u, &u, &[command]).unwrap();
         let mut ahead = Vec::new();
-        obs.predict_ahead(K, &[A_MIN], &[A_MAX], |_, x| ahead.push((x.lower().to_vec(), x.upper().to_vec()))).unwrap();
+        obs.predict_ahead(K, Ahead::Outputs { lower: &[A_MIN], upper: &[A_MAX] }, |_, x| {
+            ahead.push((x.lower().to_vec(), x.upper().to_vec()))
+        })
+        .unwrap();
         predictions.push(ahead);
+        let mut ahead = Vec::new();
+        let network = Ahead::Network { u_lower: &u, u_upper: &u, also: None };
+        obs.predict_ahead(K, network, |_, x| ahead.push((x.lower().to_vec(), x.upper().to_vec()))).unwrap();
+        closed_loop.push(ahead);
         let lead = LeadGuard::new(model).command(LeadProfile::stop_and_go().wish(t), x[1], x[2]);
         let effect: Vec<f64> = (0..6).map(|i| model.coupling.output_matrix[(i, 0)] * command).collect();
         let w: Vec<f64> = (0..6).map(|i| rng.uniform(model.bounds.w.lower[i], model.bounds.w.upper[i])).collect();
         x = next_state_with_effect(model, &x, &effect, &[lead], &w);
         truth.push(x.clone());
     }
-    let mut checked = 0;
-    for (k, ahead) in predictions.iter().enumerate() {
-        for (j, (lo, hi)) in ahead.iter().enumerate() {
+    let (mut checked, mut tighter) = (0, 0);
+    for (k, (ahead, closed)) in predictions.iter().zip(&closed_loop).enumerate() {
+        for (j, ((lo, hi), (cl, ch))) in ahead.iter().zip(closed).enumerate() {
             if let Some(future) = truth.get(k + j + 1) {
                 assert_eq!(count_outside(future, lo, hi), 0, "step {k}, {} ahead", j + 1);
+                assert_eq!(count_outside(future, cl, ch), 0, "closed loop: step {k}, {} ahead", j + 1);
                 checked += 1;
             }
+            tighter += usize::from(ch[4] - cl[4] < 0.5 * (hi[4] - lo[4]));
         }
     }
     assert!(checked > 50_000, "{checked}");
+    // 40 steps ahead the open command range dominates the ego's speed; the controller does not
+    assert!(tighter > 20_000, "{tighter}");
 }

@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::interval::Intervals;
 use crate::monitor::{Constraint, ConstraintKind, Verdict};
 use crate::observer::bank::Bank;
-use crate::observer::{Observer, ObserverOptions};
+use crate::observer::{Ahead, Observer, ObserverOptions};
 use crate::shield::Shield;
 use crate::system::{BoxBounds, Model};
 use serde::Serialize;
@@ -206,7 +206,8 @@ pub struct AccConfig {
     pub faults: Vec<Fault>,
     pub assurance: Assurance,
     /// Prediction horizon of the alert in steps: 1 is the paper's rule (h[t+1]); k > 1 also
-    /// checks h[t+2..=t+k] for any ego command in [a_min, a_max] (METHOD §7).
+    /// checks h[t+2..=t+k], the controller bounded over the predicted states (or braking at
+    /// a_min, the rule's override) (METHOD §7).
     pub horizon_steps: usize,
     pub seed: u64,
 }
@@ -442,7 +443,9 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
         run.ego_command.push(command);
         run.interventions.push(intervened);
         if config.horizon_steps > 1 && !new_alert {
-            observer.predict_ahead(config.horizon_steps, &[A_MIN], &[A_MAX], |_, x| {
+            // the controller over the predicted states, or the rule's braking
+            let ahead = Ahead::Network { u_lower: u_lo, u_upper: u_hi, also: Some((&[A_MIN], &[A_MIN])) };
+            observer.predict_ahead(config.horizon_steps, ahead, |_, x| {
                 // a linear constraint reads only the state interval
                 new_alert |= gap.verdict(x, Default::default()) != Verdict::Safe;
             })?;
