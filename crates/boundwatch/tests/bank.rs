@@ -502,9 +502,17 @@ fn acc_bank_reports_the_unmeasured_integrator() {
     }
 }
 
+/// examples/acc.toml without its `[faults]` table.
+fn acc_without_faults() -> String {
+    let text = include_str!("../../../examples/acc.toml");
+    let start = text.find("\n[faults]\n").expect("acc.toml has [faults]");
+    let end = start + 1 + text[start + 1..].find("\n\n").expect("a blank line after [faults]");
+    format!("{}{}", &text[..start], &text[end..])
+}
+
 #[test]
 fn system_file_faults_table() {
-    let text = include_str!("../../../examples/acc.toml").to_string()
+    let text = acc_without_faults()
         + "\n[faults]\nmax_faulty = 1\nreadmit_after = 40\ntolerant_verdicts = true\n\
            [[faults.groups]]\nname = \"v2v\"\nchannels = [0, 1, 2]\n";
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
@@ -512,11 +520,13 @@ fn system_file_faults_table() {
     assert_eq!(spec.faults.readmit_after, 40);
     assert!(spec.faults.tolerant_verdicts);
     assert_eq!(spec.faults.groups[0].channels, vec![0, 1, 2]);
-    let bad = include_str!("../../../examples/acc.toml").to_string() + "\n[faults]\nmax_faulty = 9\n";
+    let bad = acc_without_faults() + "\n[faults]\nmax_faulty = 9\n";
     let e = SystemFile::from_toml_str(&bad, &dir).unwrap_err().to_string();
     assert!(e.contains("faults.max_faulty"), "{e}");
-    let typo = include_str!("../../../examples/acc.toml").to_string() + "\n[faults]\nmax_fault = 1\n";
+    let typo = acc_without_faults() + "\n[faults]\nmax_fault = 1\n";
     assert!(SystemFile::from_toml_str(&typo, &dir).is_err());
-    // absent: the defaults
+    // absent: the defaults; examples/acc.toml states them
+    let absent = SystemFile::from_toml_str(&acc_without_faults(), &dir).unwrap();
+    assert_eq!(absent.faults, FaultModel::default());
     assert_eq!(acc().faults, FaultModel::default());
 }
