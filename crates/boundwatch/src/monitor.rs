@@ -132,14 +132,14 @@ pub enum Verdict {
     Unsafe,
 }
 
-/// Verdicts of all constraints for one step: now (on X[t]) and predicted (on X[t+1]).
+/// Verdicts of all constraints for one step: now (on X\[t\]) and predicted (on X\[t+1\]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
     pub now: Vec<Verdict>,
     pub predicted: Vec<Verdict>,
-    /// alerts[k]: the predicted verdict of constraint k is not `Safe` (eq. 16–17).
+    /// alerts\[k\]: the predicted verdict of constraint k is not `Safe` (eq. 16–17).
     pub alerts: Vec<bool>,
-    /// faults[i]: channel i is certainly faulty (eq. 19).
+    /// faults\[i\]: channel i is certainly faulty (eq. 19).
     pub faults: Vec<bool>,
 }
 

@@ -1,12 +1,12 @@
 //! The interval observer (METHOD §3, eq. 6 and 15).
 //!
-//! Invariant (soundness): if x[0] ∈ [x̲0, x̄0] and for every t the true w[t], v[t], d[t] and
-//! u[t] lie in their bounds, then after every call of [`Observer::step`] the returned
+//! Invariant (soundness): if x\[0\] ∈ \[x̲0, x̄0\] and for every t the true w\[t\], v\[t\], d\[t\] and
+//! u\[t\] lie in their bounds, then after every call of [`Observer::step`] the returned
 //! `x_lower ≤ x[t] ≤ x_upper`, `x_pred_lower ≤ x[t+1] ≤ x_pred_upper` and
 //! `y_pred_lower ≤ y[t+1] ≤ y_pred_upper` hold for the exact values, in spite of floating
 //! point: every operation goes through the outward-rounded kernel of [`crate::interval`].
 //!
-//! The update is x[t+1] ∈ Ao[x] + L y + [f] + ([w] − L[v]) (Ao = A − L C), evaluated in
+//! The update is x\[t+1\] ∈ Ao\[x\] + L y + \[f\] + (\[w\] − L\[v\]) (Ao = A − L C), evaluated in
 //! interval arithmetic, which is exactly eq. 6 when Ao ≥ 0; the last box is constant and
 //! computed once. A step allocates nothing.
 
@@ -20,19 +20,19 @@ use crate::system::{row_major, Model, NetworkInput};
 
 /// What one step of the observer reports; the intervals borrow the observer's buffers.
 ///
-/// Invariant (under the model's assumptions): `x` ∋ x[t], `x_pred` ∋ x[t+1], `y_pred` ∋ y[t+1]
-/// and `y` ∋ the fault-free y[t] for the exact values.
+/// Invariant (under the model's assumptions): `x` ∋ x\[t\], `x_pred` ∋ x\[t+1\], `y_pred` ∋ y\[t+1\]
+/// and `y` ∋ the fault-free y\[t\] for the exact values.
 #[derive(Debug, Clone, Copy)]
 pub struct Step<'a> {
-    /// Sound interval of x[t] (after the measurement refined it, if enabled).
+    /// Sound interval of x\[t\] (after the measurement refined it, if enabled).
     pub x: Intervals<'a>,
     /// Sound interval of x[t+1] (eq. 15a–b).
     pub x_pred: Intervals<'a>,
     /// Sound interval of y[t+1] (eq. 15c–d).
     pub y_pred: Intervals<'a>,
-    /// The interval y[t] was predicted to lie in; a measurement outside it is a certain fault.
+    /// The interval y\[t\] was predicted to lie in; a measurement outside it is a certain fault.
     pub y: Intervals<'a>,
-    /// faults[i]: measured y_i[t] lies outside `y` (eq. 19); never set without a measurement.
+    /// faults\[i\]: measured y_i\[t\] lies outside `y` (eq. 19); never set without a measurement.
     pub faults: &'a [bool],
 }
 
@@ -253,13 +253,13 @@ impl Observer {
         apply(&mut self.output_map, self.state.view(), Some(self.v.view()), &mut self.expected_y);
     }
 
-    /// The current state interval: x[t] before the measurement y[t] arrives (x[0]'s box, then
+    /// The current state interval: x\[t\] before the measurement y\[t\] arrives (x\[0\]'s box, then
     /// the last step's prediction).
     pub fn state(&self) -> Intervals<'_> {
         self.state.view()
     }
 
-    /// Replaces the current state interval x[t] (a restart from a box known to be sound, such
+    /// Replaces the current state interval x\[t\] (a restart from a box known to be sound, such
     /// as the bank's tolerant interval); the predicted output follows. Errors (wrong length,
     /// non-finite or inverted bounds) leave the observer unchanged.
     pub fn set_state(&mut self, lower: &[f64], upper: &[f64]) -> Result<()> {
@@ -289,7 +289,7 @@ impl Observer {
         crate::error::check_box("u", u_lower, u_upper, self.m)
     }
 
-    /// One step with measurement y[t] and input bounds u[t] ∈ [u_lower, u_upper].
+    /// One step with measurement y\[t\] and input bounds u\[t\] ∈ \[u_lower, u_upper\].
     ///
     /// Errors (wrong length, NaN/Inf, inverted input bounds) leave the observer unchanged.
     pub fn step(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Result<Step<'_>> {
@@ -433,7 +433,7 @@ impl Observer {
 
     /// Multi-step prediction (METHOD §7): calls `visit(k, x)` with a sound interval x of
     /// x[t+k] for k = 1 ..= `steps`, where x[t+1] is the last step's prediction and each
-    /// further step is x ← A[x] + B[a] + [w] with no measurement, the network's (clipped)
+    /// further step is x ← A\[x\] + B\[a\] + \[w\] with no measurement, the network's (clipped)
     /// output a bounded as `ahead` says. Sound when that bound holds for what the plant
     /// receives. The observer's own state is not changed; nothing is allocated.
     pub fn predict_ahead(
@@ -487,7 +487,7 @@ impl Observer {
     }
 
     /// One step without a measurement (a missing or rejected sample): the prediction uses
-    /// x[t+1] ∈ A[x] + [f] + [w] with the network bounded from the state interval. Sound,
+    /// x\[t+1\] ∈ A\[x\] + \[f\] + \[w\] with the network bounded from the state interval. Sound,
     /// wider than a step with a measurement; no fault can be flagged.
     pub fn step_without_measurement(&mut self, u_lower: &[f64], u_upper: &[f64]) -> Result<Step<'_>> {
         self.check_input(None, u_lower, u_upper)?;

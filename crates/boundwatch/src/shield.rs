@@ -4,8 +4,8 @@
 //!
 //! # The check
 //!
-//! Plant (the [`Model`]'s): x⁺ = A x + B a + ω with ω ∈ W = [w] + E[d] (the disturbance box),
-//! a the applied command (B = `coupling.output_matrix`). Given a sound box X_t ∋ x[t], a
+//! Plant (the [`Model`]'s): x⁺ = A x + B a + ω with ω ∈ W = \[w\] + E\[d\] (the disturbance box),
+//! a the applied command (B = `coupling.output_matrix`). Given a sound box X_t ∋ x\[t\], a
 //! candidate command a_c, a backup policy b (a constant command, or a clipped affine feedback
 //! b(x) = clip(K x + k)), the enforced safety constraints S, a terminal set T, declared
 //! invariants I of the true plant and a horizon H, the shield computes the tube
@@ -24,7 +24,7 @@
 //! # The run-time rule
 //!
 //! - accepted: apply a_c and store the tube R_1 … R_K with its command boxes U_1 … U_{K−1};
-//! - rejected: apply the backup. If a stored tube is being followed (x[t] ∈ R_j, j < K), the
+//! - rejected: apply the backup. If a stored tube is being followed (x\[t\] ∈ R_j, j < K), the
 //!   backup's command is computed at a point of X_t ∩ R_j and then clamped into U_j (so it
 //!   lies in U_j exactly), and the tube advances to R_{j+1}. Otherwise the shield tries a
 //!   fresh tube "backup now, backup afterwards" from X_t (R_1 with U_0 ⊇ b(X_t)); if it
@@ -33,18 +33,18 @@
 //!
 //! # The guarantee (by induction), and its assumptions
 //!
-//! Assumptions: (A1) every X_t given to [`Shield::decide`] contains the true x[t] (the
+//! Assumptions: (A1) every X_t given to [`Shield::decide`] contains the true x\[t\] (the
 //! observer's soundness: the model's bounds hold); (A2) the true plant follows the model
-//! with ω[t] ∈ W, the applied command being exactly the one the shield returned; (A3) the
+//! with ω\[t\] ∈ W, the applied command being exactly the one the shield returned; (A3) the
 //! true state satisfies the declared invariants I at every step; (A4) from any state in T,
 //! applying the backup forever (its command computed from any point of a sound state box)
-//! keeps the true state in S; (A5) the start is recoverable: x[0] ∈ S and the first call
+//! keeps the true state in S; (A5) the start is recoverable: x\[0\] ∈ S and the first call
 //! certifies (it accepts, or its fresh backup tube reaches T).
 //!
-//! Claim: x[t] ∈ S for every t. Induction hypothesis at step t: there is a certificate,
-//! either a stored tube with x[t] ∈ R_j ⊆ S (j ≤ K, R_K ⊆ T, R_{i+1} ⊇ the one-step image of
+//! Claim: x\[t\] ∈ S for every t. Induction hypothesis at step t: there is a certificate,
+//! either a stored tube with x\[t\] ∈ R_j ⊆ S (j ≤ K, R_K ⊆ T, R_{i+1} ⊇ the one-step image of
 //! R_i under any command in U_i) or "x[t'] ∈ T for some t' ≤ t and only backup commands
-//! since". Step: if a_c is accepted, x[t+1] ∈ R_1 by (A1)–(A3) (the image of X_t ∋ x[t] under
+//! since". Step: if a_c is accepted, x\[t+1\] ∈ R_1 by (A1)–(A3) (the image of X_t ∋ x\[t\] under
 //! a_c, intersected with I which the truth satisfies), and the new tube is a certificate
 //! with j = 1. If rejected and a tube is followed, the applied command lies in U_j, so
 //! x[t+1] ∈ R_{j+1} (the same argument), j + 1 ≤ K; at j = K, x ∈ R_K ⊆ T and (A4) carries
@@ -378,7 +378,7 @@ impl Shield {
         &self.enforced
     }
 
-    /// Decides the command for this step from a sound box `[x_lower, x_upper]` ∋ x[t] and the
+    /// Decides the command for this step from a sound box `[x_lower, x_upper]` ∋ x\[t\] and the
     /// `candidate` command. The returned command is what the plant must receive (assumption
     /// A2 of the module doc). Errors (wrong lengths, NaN/Inf, lower > upper) leave the shield
     /// unchanged. Allocation-free.

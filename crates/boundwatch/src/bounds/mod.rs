@@ -3,7 +3,7 @@
 //! Invariant: for every z with `lower ≤ z ≤ upper`, the exact f(z) (real arithmetic on the
 //! stored weights) lies in the returned box, and c·f(z) in the returned interval of every
 //! functional c. The bound method is a parameter; each method is one variant of
-//! [`BoundMethod`]: interval propagation ([`ibp`]) and linear relaxation ([`crown`], with one
+//! [`BoundMethod`]: interval propagation (`ibp.rs`) and linear relaxation (`crown.rs`, with one
 //! relaxation per activation in [`relaxation`]).
 
 mod crown;

@@ -362,7 +362,7 @@ impl Curve for SigmoidCurve {
 /// midpoint below; on a concave one the mirror image; across the inflection point the chord
 /// where it is valid (chord slope ≤ φ'(u) for the upper line, ≤ φ'(l) for the lower), else
 /// the tangent through the far end point (found by bisection). Offsets come from
-/// [`SShaped::max_gap`] / [`SShaped::min_gap`], rigorous for any slope.
+/// `SShaped::max_gap` / `SShaped::min_gap`, rigorous for any slope.
 pub struct SShaped<C: Curve>(pub C);
 
 /// Bisection steps for the tangent point through an end point (tightness only).

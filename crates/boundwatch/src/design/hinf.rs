@@ -92,7 +92,7 @@ impl Vars {
 ///
 /// The SDP is solved for the plant as given; if that gives no gain that verifies (a solver
 /// status without a solution, or a solution whose gain fails the checks even after
-/// polishing), it is solved again for the balanced plant ([`super::scaling`]). `AlmostSolved`
+/// polishing), it is solved again for the balanced plant (`scaling.rs`). `AlmostSolved`
 /// is accepted only when the gain verifies, and recorded in [`Gain::solve`]. `rho` is the
 /// solver's ρ when the plant as given was solved (`None` after balancing: ρ then refers to
 /// other coordinates; `hinf_gain` is the true H∞ gain of the returned L in both cases).

@@ -1,9 +1,9 @@
 //! Observer gain design and the checks every gain passes before it is used.
 //!
-//! Two design methods produce a candidate L: Theorem 4 as an SDP ([`hinf`]) and the
-//! positive-systems LP of METHOD §8.4 ([`lp`]); a user's fixed gain is the third source. Every
-//! candidate goes through [`Gain::verify`] ([`verify`]): A − L C ≥ 0 up to round-off and a
-//! rigorous upper bound < 1 on its spectral radius ([`spectral`]). Failures are typed
+//! Two design methods produce a candidate L: Theorem 4 as an SDP (`hinf.rs`) and the
+//! positive-systems LP of METHOD §8.4 (`lp.rs`); a user's fixed gain is the third source. Every
+//! candidate goes through [`Gain::verify`] (`verify.rs`): A − L C ≥ 0 up to round-off and a
+//! rigorous upper bound < 1 on its spectral radius (`spectral.rs`). Failures are typed
 //! ([`DesignError`]): a true infeasibility names its constraint, a solver breakdown its status.
 
 mod attempt;

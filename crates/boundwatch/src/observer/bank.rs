@@ -3,9 +3,9 @@
 //! The output channels are partitioned into *units*: the sensor groups the system file
 //! declares (channels that fail together, e.g. a radar giving gap and relative speed) and one
 //! unit per remaining channel. For `max_faulty = k` there is one hypothesis per set S of at
-//! most k units, "only the units in S may be faulty", and one [`Observer`] per hypothesis that
-//! never uses the channels of S (an [`crate::observer::Observer`]): its gain has zero columns there, designed and verified on the
-//! pair (A, C without those rows). Member S is sound under its hypothesis: if no channel
+//! most k units, "only the units in S may be faulty", and one [`crate::observer::Observer`]
+//! per hypothesis that never uses the channels of S: its gain has zero columns there, designed
+//! and verified on the pair (A, C without those rows). Member S is sound under its hypothesis: if no channel
 //! outside S has been faulty since the member was last initialised from a sound interval, its
 //! intervals contain the truth (the network reads the measured y as the plant's network did).
 //! The empty set is the nominal observer (all p channels, the caller's options).

@@ -13,7 +13,7 @@
 //! - a gap of more than [`MAX_GAP`] periods is refused (it would take long to predict through).
 //!
 //! Invariant (soundness, under the model's assumptions and a stream whose times are the true
-//! sampling times): every record's `x` contains x[t], `x_pred` x[t+ts] and `y_pred` y[t+ts];
+//! sampling times): every record's `x` contains x\[t\], `x_pred` x\[t+ts\] and `y_pred` y\[t+ts\];
 //! a fault is reported on an output only when its measurement is certainly inconsistent with
 //! the fault-free model. A rejected sample leaves the monitor as it was.
 
@@ -95,7 +95,7 @@ impl Record {
         self.index
     }
 
-    /// Sound interval of x[t].
+    /// Sound interval of x\[t\].
     pub fn x(&self) -> Intervals<'_> {
         self.x.view()
     }
@@ -110,12 +110,12 @@ impl Record {
         self.y_pred.view()
     }
 
-    /// The interval y[t] was predicted to lie in (a measurement outside it is a fault).
+    /// The interval y\[t\] was predicted to lie in (a measurement outside it is a fault).
     pub fn y(&self) -> Intervals<'_> {
         self.y.view()
     }
 
-    /// (constraint name, verdict on the current interval x[t]) for every constraint.
+    /// (constraint name, verdict on the current interval x\[t\]) for every constraint.
     pub fn verdicts(&self) -> impl Iterator<Item = (&str, Verdict)> + '_ {
         self.constraint_names.iter().map(String::as_str).zip(self.now.iter().copied())
     }
@@ -136,7 +136,7 @@ impl Record {
         self.missed > 0
     }
 
-    /// True when some side of the state interval x[t] or x[t + ts] has no finite bound (it
+    /// True when some side of the state interval x\[t\] or x\[t + ts\] has no finite bound (it
     /// overflowed, or a bound is ±MAX, whose safe-side text is infinite): the interval is still
     /// sound, it only claims nothing on that side. Written as `null` in the record's arrays.
     pub fn unbounded(&self) -> bool {

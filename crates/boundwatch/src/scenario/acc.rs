@@ -221,7 +221,7 @@ pub fn check_model(model: &Model) -> Result<()> {
     Ok(())
 }
 
-/// The sound box of x[t] for C = I: the observer's prediction `prior` ∋ x[t] intersected
+/// The sound box of x\[t\] for C = I: the observer's prediction `prior` ∋ x\[t\] intersected
 /// with the measurement box [y − v̄, y − v̲] (rounded outward). Sound when the measurement is
 /// healthy (|v| within its bounds); an empty intersection (a fault) keeps `prior`.
 pub fn measured_state_box(prior: Intervals<'_>, y: &[f64], v: &BoxBounds, lower: &mut [f64], upper: &mut [f64]) {
@@ -271,10 +271,10 @@ pub struct AccRun {
     pub time: Vec<f64>,
     pub truth: Vec<[f64; 6]>,
     pub measured: Vec<[f64; 6]>,
-    /// The observer's interval of x[t] (the paper's observer: every channel, always).
+    /// The observer's interval of x\[t\] (the paper's observer: every channel, always).
     pub lower: Vec<[f64; 6]>,
     pub upper: Vec<[f64; 6]>,
-    /// The interval each measurement y[t] was predicted to lie in (the fault test).
+    /// The interval each measurement y\[t\] was predicted to lie in (the fault test).
     pub y_lower: Vec<[f64; 6]>,
     pub y_upper: Vec<[f64; 6]>,
     /// Predicted lower bound of h[t+1].
@@ -298,7 +298,7 @@ pub struct AccRun {
     pub uncertified_steps: usize,
     /// Steps where the simulated lead drove backwards (v_l < 0; 0 with the lead's guard).
     pub invariant_violations: usize,
-    /// With the fault bank: its fault-tolerant estimate of x[t] (sound under the fault
+    /// With the fault bank: its fault-tolerant estimate of x\[t\] (sound under the fault
     /// assumption), its nominal estimate (the member using every channel not excluded), and
     /// per channel whether the channel's unit is proven faulty, excluded, or a suspect.
     pub tolerant_lower: Vec<[f64; 6]>,

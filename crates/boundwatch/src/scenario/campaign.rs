@@ -269,8 +269,8 @@ impl ContainmentRunner {
         })
     }
 
-    /// Run `index` of a campaign seeded `seed`: `steps` steps from a random x[0] in the x0
-    /// box, with the run's [`Sampling`] for x[0], w, v, d and u (the observer knows u).
+    /// Run `index` of a campaign seeded `seed`: `steps` steps from a random x\[0\] in the x0
+    /// box, with the run's [`Sampling`] for x\[0\], w, v, d and u (the observer knows u).
     pub fn run(&mut self, seed: u64, index: u64, steps: u64) -> Result<ContainmentSummary> {
         let sampling = Sampling::of_run(index);
         let mut rng = Rng::new(run_seed(seed, index));
@@ -565,7 +565,7 @@ impl AccShieldRunner {
 
 /// A random system for `--random n,p` campaigns (seeded, reproducible): A ≥ 0 with row sums
 /// ≤ 0.9 (so ρ(A) < 1), C the first p rows of a random non-negative matrix plus the identity,
-/// a random 1-hidden-layer tanh network reading y, and boxes for x[0], w and v. The gain is
+/// a random 1-hidden-layer tanh network reading y, and boxes for x\[0\], w and v. The gain is
 /// Theorem 4's when the design succeeds, else L = 0 (A ≥ 0 and ρ(A) < 1 make it valid); both
 /// are verified like every gain.
 pub fn random_system(n: usize, p: usize, seed: u64) -> Result<(Model, Gain)> {

@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 pub struct SimulationSpec {
     #[serde(default = "default_steps")]
     pub steps: usize,
-    /// The true x[0]; must lie in bounds.x0.
+    /// The true x\[0\]; must lie in bounds.x0.
     pub x0: Vec<f64>,
     #[serde(default)]
     pub seed: u64,

@@ -1,7 +1,7 @@
 //! Zero-order-hold discretisation with a rigorous error bound.
 //!
 //! For ẋ = A_c x + B_c u with u held constant over each sampling period Ts, the sampled plant
-//! is x[t+1] = A x[t] + B u[t] with A = e^{A_c Ts} and B = ∫₀^Ts e^{A_c s} ds B_c; both are
+//! is x\[t+1\] = A x\[t\] + B u\[t\] with A = e^{A_c Ts} and B = ∫₀^Ts e^{A_c s} ds B_c; both are
 //! blocks of the exponential of the augmented matrix
 //!
 //! ```text
@@ -227,7 +227,7 @@ fn midpoint_radius(x: Interval) -> (f64, f64) {
 
 /// Zero-order-hold discretisation of ẋ = A_c x + B_c u at sampling time `ts`, with a rigorous
 /// elementwise error bound (see the module docs). Errors name `plant.continuous.*` or
-/// `plant.ts`; the computation is bounded (at most [`MAX_SQUARINGS`] squarings).
+/// `plant.ts`; the computation is bounded (at most `MAX_SQUARINGS` = 64 squarings).
 pub fn zoh(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> Result<Zoh> {
     let n = ac.nrows();
     if ac.ncols() != n || n == 0 {

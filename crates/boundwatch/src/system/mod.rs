@@ -1,6 +1,6 @@
-//! The plant model (METHOD §1): x[t+1] = A x[t] + B f(z[t]) + E d[t] + w[t], y[t] = C x[t] + v[t].
+//! The plant model (METHOD §1): x\[t+1\] = A x\[t\] + B f(z\[t\]) + E d\[t\] + w\[t\], y\[t\] = C x\[t\] + v\[t\].
 //!
-//! z[t] = H_y y[t] + H_u u[t] + h₀ is what the network reads; an optional clip saturates the
+//! z\[t\] = H_y y\[t\] + H_u u\[t\] + h₀ is what the network reads; an optional clip saturates the
 //! network's output before the output matrix B. A [`Model`] is validated once and then
 //! immutable; everything downstream relies on its invariants (finite entries, matching sizes,
 //! lower ≤ upper for every bound, non-negative finite matrix error radii).
@@ -65,7 +65,7 @@ pub enum NetworkInput {
     /// From the state interval: y ∈ C⁺x̲ − C⁻x̄ + v̲ .. C⁺x̄ − C⁻x̲ + v̄ (the paper's construction).
     #[default]
     StateInterval,
-    /// From the measured y[t] itself (a controller reads it): only u is uncertain. Tighter.
+    /// From the measured y\[t\] itself (a controller reads it): only u is uncertain. Tighter.
     Measurement,
 }
 
@@ -86,14 +86,14 @@ pub struct Coupling {
     pub source: NetworkInput,
 }
 
-/// Assumption 1: known bounds on x[0], u, w, v and the exogenous disturbance d.
+/// Assumption 1: known bounds on x\[0\], u, w, v and the exogenous disturbance d.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bounds {
     pub x0: BoxBounds,
     pub u: BoxBounds,
     pub w: BoxBounds,
     pub v: BoxBounds,
-    /// d[t] ∈ [d̲, d̄], entering through E (empty when there is no such input).
+    /// d\[t\] ∈ \[d̲, d̄\], entering through E (empty when there is no such input).
     pub d: BoxBounds,
 }
 

@@ -309,7 +309,7 @@ impl Bank {
         &self.hypotheses
     }
 
-    /// One step with measurement y[t] and input bounds u[t] ∈ [u_lower, u_upper]. Errors
+    /// One step with measurement y\[t\] and input bounds u\[t\] ∈ \[u_lower, u_upper\]. Errors
     /// (wrong length, NaN/Inf, inverted bounds) are found before any member changes.
     pub fn step(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Result<BankStep<'_>> {
         self.advance(Sample::Measured(y), u_lower, u_upper)

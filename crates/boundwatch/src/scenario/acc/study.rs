@@ -42,7 +42,7 @@ pub struct Controller {
 /// The study's inputs that come from the system file's `[simulation]` section.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudySettings {
-    /// The true initial state x[0] (inside `bounds.x0`).
+    /// The true initial state x\[0\] (inside `bounds.x0`).
     pub x0: Vec<f64>,
     /// Steps of the multi-step alert (METHOD §7); 1 is the paper's rule only.
     pub alert_horizon_steps: usize,
