@@ -1,5 +1,6 @@
 //! The ACC case study of the demo: Cases 1–3, their figures (2–8), tables and data.
 
+use crate::demo::count;
 use crate::plot::{self, Figure, Panel, Series};
 use crate::report::{esc, table, Section};
 use crate::{write_file, CliError};
@@ -505,9 +506,9 @@ fn report_sections(
                 alerts(&c.paper_rule),
                 alerts(&c.horizon_rule),
                 format!(
-                    "{}; {} interventions, {:.2} s in total",
+                    "{}; {}, {:.2} s in total",
                     outcome(&c.shield),
-                    c.shield.interventions,
+                    count(c.shield.interventions, "intervention"),
                     c.shield.intervention_s
                 ),
             ]

@@ -15,6 +15,15 @@ const ACC_TOML: &str = include_str!("../../../examples/acc.toml");
 const ACC_NET: &str = include_str!("../../../examples/acc_controller.json");
 const ACC_RELU_NET: &str = include_str!("../../../examples/acc_controller_relu.json");
 
+/// "1 alert", "2 alerts".
+pub fn count(n: usize, what: &str) -> String {
+    if n == 1 {
+        format!("1 {what}")
+    } else {
+        format!("{n} {what}s")
+    }
+}
+
 fn fmt_rows(m: &nalgebra::DMatrix<f64>) -> String {
     (0..m.nrows())
         .map(|r| format!("[{}]", m.row(r).iter().map(|v| format!("{v:.5}")).collect::<Vec<_>>().join(", ")))
@@ -164,15 +173,15 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
     for c in &study.case3.controllers {
         println!("  case 3, {}:", c.controller);
         println!(
-            "    without monitor: {}; paper's rule: {} ({} alerts); {}-step alert: {} ({} alerts); shield: {} ({} interventions, {:.2} s)",
+            "    without monitor: {}; paper's rule: {} ({}); {}-step alert: {} ({}); shield: {} ({}, {:.2} s)",
             outcome(&c.without_monitor),
             outcome(&c.paper_rule),
-            c.paper_rule.alert_times_s.len(),
+            count(c.paper_rule.alert_times_s.len(), "alert"),
             study.case3.alert_horizon_steps,
             outcome(&c.horizon_rule),
-            c.horizon_rule.alert_times_s.len(),
+            count(c.horizon_rule.alert_times_s.len(), "alert"),
             outcome(&c.shield),
-            c.shield.interventions,
+            count(c.shield.interventions, "intervention"),
             c.shield.intervention_s
         );
     }

@@ -391,7 +391,8 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
     let (mut box_lo, mut box_hi) = ([0.0; 6], [0.0; 6]);
     let mut alert = false;
     for k in 0..steps {
-        let t = k as f64 * model.ts;
+        // k·ts to the nearest nanosecond: 98.05, not 98.05000000000001, in the records
+        let t = (k as f64 * model.ts * 1e9).round() / 1e9;
         let v: Vec<f64> = (0..6).map(|i| rng.uniform(b.v.lower[i], b.v.upper[i])).collect();
         let mut y = model.output(&x, &v);
         for f in &config.faults {
