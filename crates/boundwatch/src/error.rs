@@ -7,14 +7,26 @@ use thiserror::Error;
 pub enum Error {
     /// A value given by the user is invalid; `at` is the key path or argument name.
     #[error("{at}: {problem}")]
-    Invalid { at: String, problem: String },
+    Invalid {
+        /// The key path or argument.
+        at: String,
+        /// What is wrong with it.
+        problem: String,
+    },
     /// A file could not be parsed; `at` names the file (and line or key where known).
     #[error("{at}: {problem}")]
-    Parse { at: String, problem: String },
+    Parse {
+        /// The file (and line or key where known).
+        at: String,
+        /// The parser's message.
+        problem: String,
+    },
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: String,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },

@@ -15,17 +15,38 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "snake_case", tag = "kind")]
 pub enum ConstraintKind {
     /// lower ≤ x_state ≤ upper.
-    State { state: usize, lower: f64, upper: f64 },
+    State {
+        /// The state's index.
+        state: usize,
+        /// Lower limit (may be −∞).
+        lower: f64,
+        /// Upper limit (may be +∞).
+        upper: f64,
+    },
     /// lower ≤ y_output ≤ upper (the predicted output interval is used for alerts).
-    Output { output: usize, lower: f64, upper: f64 },
+    Output {
+        /// The output's index.
+        output: usize,
+        /// Lower limit (may be −∞).
+        lower: f64,
+        /// Upper limit (may be +∞).
+        upper: f64,
+    },
     /// cᵀ x ≥ d.
-    Linear { c: Vec<f64>, d: f64 },
+    Linear {
+        /// The row c (n entries).
+        c: Vec<f64>,
+        /// The threshold d.
+        d: f64,
+    },
 }
 
 /// A named safety constraint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Constraint {
+    /// Its name in records and reports.
     pub name: String,
+    /// What it constrains.
     #[serde(flatten)]
     pub kind: ConstraintKind,
 }
@@ -135,7 +156,9 @@ pub enum Verdict {
 /// Verdicts of all constraints for one step: now (on X\[t\]) and predicted (on X\[t+1\]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
+    /// now\[k\]: the verdict of constraint k on the current interval x\[t\].
     pub now: Vec<Verdict>,
+    /// predicted\[k\]: its verdict on the predicted interval x\[t+1\] (and y\[t+1\]).
     pub predicted: Vec<Verdict>,
     /// alerts\[k\]: the predicted verdict of constraint k is not `Safe` (eq. 16–17).
     pub alerts: Vec<bool>,

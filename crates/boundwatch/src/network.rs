@@ -25,9 +25,17 @@ pub enum Activation {
     /// φ(x) = 1 / (1 + e^{−x}).
     Sigmoid,
     /// φ(x) = x for x ≥ 0, `slope`·x otherwise; `slope` > 0 keeps it monotone.
-    LeakyRelu { slope: f64 },
+    LeakyRelu {
+        /// The slope for x < 0 (> 0).
+        slope: f64,
+    },
     /// φ(x) = min(max(x, lower), upper); hard-tanh is [−1, 1]; a bound may be infinite.
-    Clip { lower: f64, upper: f64 },
+    Clip {
+        /// Lower limit (may be −∞).
+        lower: f64,
+        /// Upper limit (may be +∞).
+        upper: f64,
+    },
 }
 
 impl Activation {
@@ -260,10 +268,15 @@ const MATH_ABS: f64 = 1e-300;
 /// One dense layer: z = φ(W z_in + b), W row-major (outputs × inputs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layer {
+    /// W, row-major (outputs × inputs).
     pub weights: Vec<f64>,
+    /// b (outputs).
     pub bias: Vec<f64>,
+    /// Input width.
     pub inputs: usize,
+    /// Output width.
     pub outputs: usize,
+    /// φ, applied elementwise to W z + b.
     pub activation: Activation,
 }
 
@@ -315,14 +328,17 @@ impl Network {
         Ok(Network { layers })
     }
 
+    /// The layers, input first.
     pub fn layers(&self) -> &[Layer] {
         &self.layers
     }
 
+    /// Input width of the first layer.
     pub fn inputs(&self) -> usize {
         self.layers[0].inputs
     }
 
+    /// Output width of the last layer.
     pub fn outputs(&self) -> usize {
         self.layers[self.layers.len() - 1].outputs
     }

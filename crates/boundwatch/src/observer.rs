@@ -51,13 +51,25 @@ pub struct ObserverOptions {
 #[derive(Debug, Clone, Copy)]
 pub enum Ahead<'a> {
     /// a ∈ [lower, upper] whatever the network does: for a controller, its actuator range.
-    Outputs { lower: &'a [f64], upper: &'a [f64] },
+    Outputs {
+        /// Lower bound of each output.
+        lower: &'a [f64],
+        /// Upper bound of each output.
+        upper: &'a [f64],
+    },
     /// The network itself, bounded (with the observer's bound method) over the predicted
     /// state box: its input from y = C x + v with x in the box, v in its bounds and u in
     /// [u_lower, u_upper]; the bound is hulled with `also` (outputs an override may apply
     /// instead, for example emergency braking). Sound when the plant receives the network's
     /// output or one in `also`.
-    Network { u_lower: &'a [f64], u_upper: &'a [f64], also: Option<(&'a [f64], &'a [f64])> },
+    Network {
+        /// Lower bound of the known input u over the horizon.
+        u_lower: &'a [f64],
+        /// Upper bound of u.
+        u_upper: &'a [f64],
+        /// A box of outputs applied instead of the network's at some steps (lower, upper).
+        also: Option<(&'a [f64], &'a [f64])>,
+    },
 }
 
 /// A row of C that measures one state: y_row = coef · x_state + v_row.

@@ -70,9 +70,21 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "snake_case", tag = "kind", deny_unknown_fields)]
 pub enum Backup {
     /// A constant command (for the ACC: full braking).
-    Constant { command: Vec<f64> },
+    Constant {
+        /// The command (one entry per network output).
+        command: Vec<f64>,
+    },
     /// clip(K x + k, lower, upper): `gain` K (commands × states, rows), `offset` k.
-    Affine { gain: Vec<Vec<f64>>, offset: Vec<f64>, lower: Vec<f64>, upper: Vec<f64> },
+    Affine {
+        /// K (commands × states), by rows.
+        gain: Vec<Vec<f64>>,
+        /// k (commands).
+        offset: Vec<f64>,
+        /// Lower actuator limit of each command.
+        lower: Vec<f64>,
+        /// Upper actuator limit of each command.
+        upper: Vec<f64>,
+    },
 }
 
 /// The `[shield]` section of a system file.
@@ -84,6 +96,7 @@ pub struct ShieldSpec {
     /// Names of the `[[safety]]` constraints the shield enforces (empty: all of them).
     #[serde(default)]
     pub enforce: Vec<String>,
+    /// The backup controller.
     pub backup: Backup,
     /// The terminal set T: a box in which the backup is known to keep the enforced
     /// constraints forever (assumption A4); every constraint must hold.

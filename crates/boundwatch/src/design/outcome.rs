@@ -115,9 +115,21 @@ impl fmt::Display for Constraint {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Check {
     /// Entry (row, col) of A − L C is negative beyond round-off.
-    Negative { row: usize, col: usize, value: f64 },
+    Negative {
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        col: usize,
+        /// Its value.
+        value: f64,
+    },
     /// The certified upper bound on ρ(|A − L C|) is ≥ 1 (`lower` is a proven lower bound).
-    Unstable { upper: f64, lower: f64 },
+    Unstable {
+        /// The certified upper bound on the spectral radius.
+        upper: f64,
+        /// A proven lower bound on it.
+        lower: f64,
+    },
 }
 
 impl fmt::Display for Check {
@@ -144,14 +156,28 @@ impl fmt::Display for Check {
 pub enum DesignError {
     /// No gain satisfies `constraint` (shown by an LP on the problem as given).
     #[error("{constraint} (solver status of the design: {status})")]
-    Infeasible { constraint: Constraint, status: SolveStatus },
+    Infeasible {
+        /// The constraint that no gain satisfies.
+        constraint: Constraint,
+        /// The design solver's status.
+        status: SolveStatus,
+    },
     /// The solver stopped without a gain that verifies, although the LP shows that gains exist
     /// (or the LP check itself did not conclude).
     #[error(
         "the solver stopped with status {status} after {iterations} iterations ({attempts} attempt(s)) \
          without a gain that verifies{}", rejected.as_ref().map(|c| format!("; last candidate: {c}")).unwrap_or_default()
     )]
-    Solver { status: SolveStatus, iterations: u32, attempts: u32, rejected: Option<Check> },
+    Solver {
+        /// The solver's last status.
+        status: SolveStatus,
+        /// Its iterations (last attempt).
+        iterations: u32,
+        /// How many formulations were tried.
+        attempts: u32,
+        /// Why the last candidate gain failed verification, if there was one.
+        rejected: Option<Check>,
+    },
     /// A gain (given, or the solver's) failed verification.
     #[error("{0}")]
     Rejected(Check),

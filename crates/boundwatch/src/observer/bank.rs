@@ -193,7 +193,10 @@ pub enum GainOrigin {
     /// No such gain exists (an undetectable mode, e.g. an unmeasured integrator): Theorem 4 on
     /// (A/α, C without the rows), L = α·L_α, so A − L C ≥ 0 with spectral radius < α. Sound;
     /// the widths of the undetectable part may grow.
-    Scaled { alpha: f64 },
+    Scaled {
+        /// The scale α > 1.
+        alpha: f64,
+    },
     /// No gain was found at all: L = 0 (open-loop propagation; needs A ≥ 0). Sound; the widths
     /// may grow.
     OpenLoop,

@@ -25,19 +25,28 @@ use serde::Serialize;
 
 /// Indices of the state.
 pub const P_L: usize = 0;
+/// Lead speed v_l (m/s).
 pub const V_L: usize = 1;
+/// Lead acceleration a_l (m/s²).
 pub const A_L: usize = 2;
+/// Ego position p_e (m).
 pub const P_E: usize = 3;
+/// Ego speed v_e (m/s).
 pub const V_E: usize = 4;
+/// Ego acceleration a_e (m/s²).
 pub const A_E: usize = 5;
 /// Channel names, in state order.
 pub const CHANNELS: [&str; 6] = ["p_l", "v_l", "a_l", "p_e", "v_e", "a_e"];
 
 /// Parameters of the paper (§5.2).
 pub const T_GAP: f64 = 1.4;
+/// Standstill distance of the ACC law (m).
 pub const D_STILL: f64 = 10.0;
+/// Set speed of the ACC law (m/s).
 pub const V_SET: f64 = 30.0;
+/// Lowest command of either vehicle (m/s²): full braking.
 pub const A_MIN: f64 = -3.0;
+/// Highest command of either vehicle (m/s²).
 pub const A_MAX: f64 = 2.0;
 /// The alert threshold on the predicted gap h[t+1].
 pub const H_SAFE: f64 = 5.0;
@@ -179,9 +188,13 @@ impl LeadGuard {
 /// A constant sensor offset on one channel for a time window.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Fault {
+    /// The faulty output channel.
     pub channel: usize,
+    /// The offset added to its measurement.
     pub magnitude: f64,
+    /// When it starts (s).
     pub onset_s: f64,
+    /// How long it lasts (s).
     pub duration_s: f64,
 }
 
@@ -201,14 +214,19 @@ pub enum Assurance {
 /// One closed-loop configuration.
 #[derive(Debug, Clone)]
 pub struct AccConfig {
+    /// Length of the run (s).
     pub duration_s: f64,
+    /// What the lead wants to do.
     pub lead: LeadProfile,
+    /// Sensor faults injected into the measurements.
     pub faults: Vec<Fault>,
+    /// What protects the ego's command.
     pub assurance: Assurance,
     /// Prediction horizon of the alert in steps: 1 is the paper's rule (h[t+1]); k > 1 also
     /// checks h[t+2..=t+k], the controller bounded over the predicted states (or braking at
     /// a_min, the rule's override) (METHOD §7).
     pub horizon_steps: usize,
+    /// Seed of the noise and disturbance draws.
     pub seed: u64,
 }
 
@@ -238,8 +256,11 @@ pub fn measured_state_box(prior: Intervals<'_>, y: &[f64], v: &BoxBounds, lower:
 /// the [`Shield`] (Case 3). Runs clone the stateful parts, so one loop serves many runs.
 #[derive(Debug, Clone)]
 pub struct AccLoop {
+    /// The ACC model with this loop's controller.
     pub model: Model,
+    /// Its verified gain.
     pub gain: Gain,
+    /// The observer options.
     pub options: ObserverOptions,
     bank: Option<Bank>,
     shield: Option<Shield>,
@@ -268,14 +289,19 @@ impl AccLoop {
 /// What a closed-loop run recorded, one entry per sample.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct AccRun {
+    /// Sample times (s).
     pub time: Vec<f64>,
+    /// The true state.
     pub truth: Vec<[f64; 6]>,
+    /// The measurement y (faults included).
     pub measured: Vec<[f64; 6]>,
     /// The observer's interval of x\[t\] (the paper's observer: every channel, always).
     pub lower: Vec<[f64; 6]>,
+    /// Upper bounds of the paper's observer's interval of x\[t\].
     pub upper: Vec<[f64; 6]>,
     /// The interval each measurement y\[t\] was predicted to lie in (the fault test).
     pub y_lower: Vec<[f64; 6]>,
+    /// Upper bounds of that interval.
     pub y_upper: Vec<[f64; 6]>,
     /// Predicted lower bound of h[t+1].
     pub gap_pred_lower: Vec<f64>,
@@ -285,14 +311,19 @@ pub struct AccRun {
     pub ego_command: Vec<f64>,
     /// The applied command is not the controller's (the rule's braking or the shield's backup).
     pub interventions: Vec<bool>,
+    /// The alert (the predicted gap may fall below h_safe) after each sample.
     pub alerts: Vec<bool>,
     /// Eq. 19 of the paper's observer, per channel.
     pub faults: Vec<[bool; 6]>,
     /// Times where an alert starts (rising edges).
     pub alert_times: Vec<f64>,
+    /// Containment violations (sample × state) of the paper's observer over the run.
     pub violations: usize,
+    /// Smallest true gap (m).
     pub min_gap: f64,
+    /// The true gap reached 0 (the run ends there).
     pub collided: bool,
+    /// When it did (s).
     pub collision_time: Option<f64>,
     /// Steps the shield could not certify (0 from a recoverable start).
     pub uncertified_steps: usize,
@@ -302,11 +333,17 @@ pub struct AccRun {
     /// assumption), its nominal estimate (the member using every channel not excluded), and
     /// per channel whether the channel's unit is proven faulty, excluded, or a suspect.
     pub tolerant_lower: Vec<[f64; 6]>,
+    /// Upper bounds of the fault-tolerant estimate.
     pub tolerant_upper: Vec<[f64; 6]>,
+    /// Lower bounds of the bank's nominal estimate.
     pub bank_lower: Vec<[f64; 6]>,
+    /// Upper bounds of the bank's nominal estimate.
     pub bank_upper: Vec<[f64; 6]>,
+    /// Per channel: its unit is proven faulty at this sample.
     pub proven: Vec<[bool; 6]>,
+    /// Per channel: its unit is excluded (proven, not yet re-admitted).
     pub excluded: Vec<[bool; 6]>,
+    /// Per channel: its unit is a suspect.
     pub suspects: Vec<[bool; 6]>,
     /// The hypothesis "every sensor is healthy" stood refuted at this sample.
     pub nominal_refuted: Vec<bool>,
@@ -522,12 +559,17 @@ pub fn paper_faults() -> [(usize, [f64; 3], [bool; 3]); 3] {
 /// fault bank made of it over its window (from its onset to the next fault's, or the end).
 #[derive(Debug, Clone, Serialize)]
 pub struct FaultOutcome {
+    /// The faulty channel's name.
     pub channel: String,
+    /// The offset.
     pub magnitude: f64,
+    /// When it starts (s).
     pub onset_s: f64,
     /// Eq. 19 of the paper's observer flagged the channel while the offset was on.
     pub detected: bool,
+    /// When eq. 19 first flagged it.
     pub detected_at_s: Option<f64>,
+    /// Whether the source paper reports it detected.
     pub paper_detected: bool,
     /// First sample at which the bank refuted "every sensor is healthy".
     pub bank_detected_at_s: Option<f64>,

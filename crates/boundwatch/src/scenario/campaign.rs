@@ -200,7 +200,9 @@ impl Plant {
 /// The outcome of one or many containment runs (JSON keys of `boundwatch campaign`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ContainmentSummary {
+    /// Runs summed.
     pub runs: u64,
+    /// Steps summed.
     pub steps: u64,
     /// Steps × states where the truth left the observer's interval (must be 0).
     pub violations: u64,
@@ -300,7 +302,9 @@ impl ContainmentRunner {
 /// The outcome of one or many ACC assurance runs (JSON keys of `boundwatch campaign --shield`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ShieldSummary {
+    /// Runs summed.
     pub runs: u64,
+    /// Steps summed.
     pub steps: u64,
     /// Steps where the true state violates an enforced constraint (the gap ≥ h_safe).
     pub safety_violations: u64,

@@ -18,18 +18,24 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSpec {
+    /// Steps to simulate (default 2000).
     #[serde(default = "default_steps")]
     pub steps: usize,
     /// The true x\[0\]; must lie in bounds.x0.
     pub x0: Vec<f64>,
+    /// Seed of the random signals.
     #[serde(default)]
     pub seed: u64,
+    /// The known input u.
     #[serde(default)]
     pub u: Signal,
+    /// The process disturbance w.
     #[serde(default)]
     pub w: Signal,
+    /// The measurement noise v.
     #[serde(default)]
     pub v: Signal,
+    /// The exogenous input d.
     #[serde(default)]
     pub d: Signal,
     /// Steps of a multi-step alert in closed-loop studies (METHOD §7): the ACC study's
@@ -85,15 +91,18 @@ pub struct Trace {
     pub measured: Vec<Vec<f64>>,
     /// Observer interval per step.
     pub lower: Vec<Vec<f64>>,
+    /// Upper bounds of the observer's interval, per step.
     pub upper: Vec<Vec<f64>>,
     /// Open-loop (L = 0, no measurement) interval per step.
     pub open_lower: Vec<Vec<f64>>,
+    /// Upper bounds of the open-loop interval, per step.
     pub open_upper: Vec<Vec<f64>>,
 }
 
 /// Outcome of [`simulate`].
 #[derive(Debug, Clone, Serialize)]
 pub struct Simulation {
+    /// The time series.
     pub trace: Trace,
     /// Steps × states where the truth left the observer interval (must be 0).
     pub violations: usize,

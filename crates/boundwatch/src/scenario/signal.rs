@@ -9,10 +9,12 @@ use serde::{Deserialize, Serialize};
 pub struct Rng(u64);
 
 impl Rng {
+    /// The generator for `seed`.
     pub fn new(seed: u64) -> Self {
         Rng(seed ^ 0x9E37_79B9_7F4A_7C15)
     }
 
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
@@ -42,13 +44,20 @@ pub enum Signal {
     /// A random vertex of the box each step (the extreme case).
     Vertices,
     /// A constant value.
-    Constant { value: Vec<f64> },
+    Constant {
+        /// The value (one entry per component).
+        value: Vec<f64>,
+    },
     /// offset + amplitude · sin(omega · t + phase), t the step index.
     Sine {
+        /// Amplitude per component.
         amplitude: Vec<f64>,
+        /// Angular frequency per step.
         omega: f64,
+        /// Phase (rad).
         #[serde(default)]
         phase: f64,
+        /// Offset per component (0 when absent).
         #[serde(default)]
         offset: Vec<f64>,
     },

@@ -28,7 +28,9 @@ use serde::{Deserialize, Serialize};
 /// A box [lower, upper] (elementwise, lower ≤ upper).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BoxBounds {
+    /// Lower bounds.
     pub lower: Vec<f64>,
+    /// Upper bounds.
     pub upper: Vec<f64>,
 }
 
@@ -44,10 +46,12 @@ impl BoxBounds {
         BoxBounds { lower: vec![-radius; len], upper: vec![radius; len] }
     }
 
+    /// Number of components.
     pub fn len(&self) -> usize {
         self.lower.len()
     }
 
+    /// True for a box of no components.
     pub fn is_empty(&self) -> bool {
         self.lower.is_empty()
     }
@@ -72,6 +76,7 @@ pub enum NetworkInput {
 /// How the network enters the plant.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Coupling {
+    /// The network f.
     pub network: Network,
     /// H_y (k × p): network input from the measurement.
     pub input_from_y: DMatrix<f64>,
@@ -83,15 +88,20 @@ pub struct Coupling {
     pub output_matrix: DMatrix<f64>,
     /// Saturation of the network output, [lower, upper] on every output.
     pub output_clip: Option<(f64, f64)>,
+    /// Where its input interval comes from at run time.
     pub source: NetworkInput,
 }
 
 /// Assumption 1: known bounds on x\[0\], u, w, v and the exogenous disturbance d.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bounds {
+    /// x\[0\] ∈ [x0].
     pub x0: BoxBounds,
+    /// The known input u\[t\] ∈ [u] (m).
     pub u: BoxBounds,
+    /// The process disturbance w\[t\] ∈ [w] (n).
     pub w: BoxBounds,
+    /// The measurement noise v\[t\] ∈ [v] (p).
     pub v: BoxBounds,
     /// d\[t\] ∈ \[d̲, d̄\], entering through E (empty when there is no such input).
     pub d: BoxBounds,
@@ -107,6 +117,7 @@ pub struct Model {
     pub a: DMatrix<f64>,
     /// ΔA ≥ 0 (n × n): elementwise error radius of `a` (zero for a discrete plant as given).
     pub a_error: DMatrix<f64>,
+    /// C (p × n): y = C x + v.
     pub c: DMatrix<f64>,
     /// E (n × q): exogenous disturbance input (q = 0 when absent).
     pub e: DMatrix<f64>,
@@ -116,7 +127,9 @@ pub struct Model {
     pub output_matrix_error: DMatrix<f64>,
     /// Sampling time in seconds (1 when the model was given in discrete time without one).
     pub ts: f64,
+    /// How the network enters the plant.
     pub coupling: Coupling,
+    /// The bounds the observer assumes.
     pub bounds: Bounds,
 }
 

@@ -69,6 +69,7 @@ pub struct Case1 {
     pub false_alarms: usize,
     /// Mean interval width per state after the first second (state name, width).
     pub mean_widths: Vec<(String, f64)>,
+    /// The run behind the numbers (not serialised).
     #[serde(skip)]
     pub run: AccRun,
 }
@@ -107,6 +108,7 @@ pub struct FaultChannel {
     pub assumption_refuted: usize,
     /// Mean width per state of the tolerant estimate over the whole run after the first second.
     pub tolerant_mean_widths: Vec<(String, f64)>,
+    /// The run behind the numbers (not serialised).
     #[serde(skip)]
     pub run: AccRun,
 }
@@ -134,6 +136,7 @@ pub struct BrakingRun {
     pub uncertified_steps: usize,
     /// Steps where the simulated lead reversed (must be 0).
     pub invariant_violations: usize,
+    /// The run behind the numbers (not serialised).
     #[serde(skip)]
     pub run: AccRun,
 }
@@ -163,9 +166,13 @@ impl BrakingRun {
 pub struct ControllerRuns {
     /// The controller's name.
     pub controller: String,
+    /// The controller alone.
     pub without_monitor: BrakingRun,
+    /// With the paper's one-step alert and braking.
     pub paper_rule: BrakingRun,
+    /// With the multi-step alert and braking.
     pub horizon_rule: BrakingRun,
+    /// With the shield.
     pub shield: BrakingRun,
 }
 
@@ -227,11 +234,15 @@ impl Checks {
 pub struct AccStudy {
     /// The verified gain.
     pub design: GainReport,
+    /// Case 1: the fault-free loop.
     pub case1: Case1,
+    /// Case 2: sensor faults, one run per faulty channel.
     pub case2: Vec<FaultChannel>,
+    /// Case 3: alerts, braking and the shield, per controller.
     pub case3: Case3,
     /// The soundness checks over all runs.
     pub checks: Checks,
+    /// The verified gain (not serialised).
     #[serde(skip)]
     pub gain: Gain,
 }
