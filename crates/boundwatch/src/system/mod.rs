@@ -95,13 +95,13 @@ pub struct Coupling {
 /// Assumption 1: known bounds on x\[0\], u, w, v and the exogenous disturbance d.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bounds {
-    /// x\[0\] ∈ [x0].
+    /// x\[0\] ∈ \[x0\].
     pub x0: BoxBounds,
-    /// The known input u\[t\] ∈ [u] (m).
+    /// The known input u\[t\] ∈ \[u\] (m).
     pub u: BoxBounds,
-    /// The process disturbance w\[t\] ∈ [w] (n).
+    /// The process disturbance w\[t\] ∈ \[w\] (n).
     pub w: BoxBounds,
-    /// The measurement noise v\[t\] ∈ [v] (p).
+    /// The measurement noise v\[t\] ∈ \[v\] (p).
     pub v: BoxBounds,
     /// d\[t\] ∈ \[d̲, d̄\], entering through E (empty when there is no such input).
     pub d: BoxBounds,
