@@ -5,7 +5,9 @@ use crate::plot::{self, Figure, Panel, Series};
 use crate::report::{esc, table, Section};
 use crate::{write_file, CliError};
 use boundwatch::io::SystemFile;
-use boundwatch::scenario::acc::study::{true_gap, AccStudy, BrakingRun, ControllerRuns, FaultChannel};
+use boundwatch::scenario::acc::study::{
+    true_gap, AccStudy, BrakingRun, ControllerRuns, FaultChannel, CAMPAIGN_RUNS, CAMPAIGN_STEPS,
+};
 use boundwatch::scenario::acc::{
     study, AccRun, Controller, CHANNELS, FAULT_DURATION_S, FAULT_ONSETS_S, H_SAFE, P_E, P_L,
 };
@@ -520,7 +522,46 @@ fn report_sections(
         .first()
         .map(|c| c.paper_rule.alert_times_s.iter().take(8).map(|t| format!("{t:.2}")).collect::<Vec<_>>().join(", "))
         .unwrap_or_default();
-    let case3_html = format!(
+    let campaign_rows: Vec<Vec<String>> = study
+        .campaign
+        .iter()
+        .map(|c| {
+            let s = &c.shield;
+            vec![
+                c.controller.clone(),
+                format!("{} / {}", s.collisions, s.safety_violations),
+                format!(
+                    "{} ({} steps, {:.1} %)",
+                    s.interventions,
+                    s.intervention_steps,
+                    100.0 * s.intervention_steps as f64 / s.steps.max(1) as f64
+                ),
+                format!("{:.3} m", s.min_margin),
+                format!("{} / {}", c.paper_rule.collisions, c.paper_rule.safety_violations),
+                format!("{} / {}", c.none.collisions, c.none.safety_violations),
+            ]
+        })
+        .collect();
+    let campaign_html = format!(
+        "<p>{}</p>{}",
+        esc(&format!(
+            "Campaign: {CAMPAIGN_RUNS} randomised leads of {} s per controller (stop-and-go, hard braking to a stop at random times, small recoverable initial gaps, noise at its bounds; the same runs for each assurance). `boundwatch campaign examples/acc.toml --shield [--network PATH] --runs N` runs more.",
+            CAMPAIGN_STEPS as f64 * 0.05
+        )),
+        table(
+            &[
+                "controller",
+                "shield: collisions / steps with gap < 5 m",
+                "shield: interventions",
+                "shield: min margin to the 5 m gap",
+                "paper's rule: collisions / steps with gap < 5 m",
+                "none: collisions / steps with gap < 5 m"
+            ],
+            &campaign_rows
+        )
+    );
+    let case3_html = campaign_html
+        + &format!(
         "<p>{}</p>{}<p>{}</p>",
         esc("The lead drives stop-and-go and brakes at −3 m/s², harder than the comfort-limited controller (−2 m/s²); it stops and stays stopped (it never reverses, the invariant the shield is told). The paper's rule alerts when the predicted lower bound of h[t+1] is ≤ 5 m and then brakes at −3 m/s² for one step. The shield (METHOD §8.2, the [shield] section of examples/acc.toml) applies the controller's command only when \"this command now, full braking afterwards\" provably keeps the gap ≥ 5 m until the ego has stopped, for every lead command in [−3, 2] m/s²; otherwise it brakes."),
         table(

@@ -56,7 +56,7 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
         controllers.push(Controller { name: path.display().to_string(), network });
     }
     make_dir(out)?;
-    let bar = ProgressBar::new(2 + 3 + 1 + controllers.len() as u64);
+    let bar = ProgressBar::new(2 + 3 + 2 * (1 + controllers.len() as u64));
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
@@ -183,6 +183,17 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
             outcome(&c.shield),
             count(c.shield.interventions, "intervention"),
             c.shield.intervention_s
+        );
+    }
+    for c in &study.campaign {
+        println!(
+            "  campaign, {}: shield {} collisions, {} unsafe steps, {} interventions; paper's rule {} collisions; none {} collisions",
+            c.controller,
+            c.shield.collisions,
+            c.shield.safety_violations,
+            c.shield.interventions,
+            c.paper_rule.collisions,
+            c.none.collisions
         );
     }
     println!(

@@ -26,6 +26,7 @@ use crate::error::{Error, Result};
 use crate::io::SystemFile;
 use crate::network::Network;
 use crate::observer::bank::Bank;
+use crate::scenario::campaign::{AccShieldRunner, ShieldSummary};
 use crate::shield::Shield;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -192,6 +193,29 @@ pub struct Case3 {
     pub controllers: Vec<ControllerRuns>,
 }
 
+/// Runs and steps of the study's randomised-lead campaign (per controller and assurance).
+pub const CAMPAIGN_RUNS: u64 = 200;
+/// Steps per campaign run (20 s).
+pub const CAMPAIGN_STEPS: u64 = 400;
+/// Seed of the campaign.
+pub const CAMPAIGN_SEED: u64 = 2024;
+
+/// One controller against [`CAMPAIGN_RUNS`] randomised leads (stop-and-go, hard braking to a
+/// stop at random times, small recoverable initial gaps, noise at its bounds): the same runs
+/// with the shield, the paper's rule and no assurance (`boundwatch campaign FILE --shield`
+/// runs more).
+#[derive(Debug, Clone, Serialize)]
+pub struct Campaign {
+    /// The controller's name.
+    pub controller: String,
+    /// With the shield.
+    pub shield: ShieldSummary,
+    /// With the paper's rule.
+    pub paper_rule: ShieldSummary,
+    /// Without assurance.
+    pub none: ShieldSummary,
+}
+
 /// The soundness checks of the whole study, summed over every run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct Checks {
@@ -211,10 +235,10 @@ pub struct Checks {
     pub isolation_checks: usize,
     /// Of those, how many were proven faulty; must be 0.
     pub wrong_isolations: usize,
-    /// Steps of the shielded runs (every controller).
+    /// Steps of the shielded runs (Case 3 and the campaign, every controller).
     pub shield_steps: usize,
-    /// Shielded steps with the true gap below h_safe, uncertified, or with the lead
-    /// reversing; must be 0.
+    /// Shielded steps with the true gap below h_safe, uncertified, with the lead reversing,
+    /// or with the truth outside the observer's interval; must be 0.
     pub shield_failures: usize,
 }
 
@@ -240,6 +264,8 @@ pub struct AccStudy {
     pub case2: Vec<FaultChannel>,
     /// Case 3: alerts, braking and the shield, per controller.
     pub case3: Case3,
+    /// The randomised-lead campaign, per controller.
+    pub campaign: Vec<Campaign>,
     /// The soundness checks over all runs.
     pub checks: Checks,
     /// The verified gain (not serialised).
@@ -287,10 +313,32 @@ fn controller_runs(
     })
 }
 
+/// The campaign of one controller: the same [`CAMPAIGN_RUNS`] runs for each assurance, in
+/// parallel.
+fn campaign(spec: &SystemFile, name: &str, setup: &AccLoop) -> Result<Campaign> {
+    let shield_spec = spec.shield.as_ref().ok_or_else(|| {
+        Error::invalid("shield", "the ACC study needs a [shield] section (runtime assurance, Case 3)")
+    })?;
+    let runner = AccShieldRunner::new(&setup.model, &setup.gain, setup.options, &spec.safety, shield_spec)?;
+    let one = |assurance| -> Result<ShieldSummary> {
+        let runs = (0..CAMPAIGN_RUNS)
+            .into_par_iter()
+            .map_init(|| runner.clone(), |r, index| r.run(CAMPAIGN_SEED, index, CAMPAIGN_STEPS, assurance))
+            .collect::<Result<Vec<ShieldSummary>>>()?;
+        Ok(runs.iter().fold(ShieldSummary::default(), |acc, s| acc.merge(s)))
+    };
+    Ok(Campaign {
+        controller: name.to_string(),
+        shield: one(Assurance::Shield)?,
+        paper_rule: one(Assurance::PaperRule)?,
+        none: one(Assurance::None)?,
+    })
+}
+
 /// Runs Cases 1–3 for the system file (the ACC model with its controller, named `primary`
 /// in the report; Case 3 also for every controller of `compare`) and does the accounting.
 /// `progress` is called with a short label after each part (for a progress bar): once for
-/// Case 1, once per Case 2 channel, once per Case 3 controller.
+/// Case 1, once per Case 2 channel, once per controller for the campaign and once for Case 3.
 pub fn study(
     spec: &SystemFile,
     primary: &str,
@@ -360,6 +408,14 @@ pub fn study(
         loops.push((c.name.clone(), AccLoop::new(&model, &g, spec.options)?));
     }
     let horizon = settings.alert_horizon_steps;
+    let campaign = loops
+        .iter()
+        .map(|(name, l)| {
+            let c = campaign(spec, name, l);
+            progress("campaign");
+            c
+        })
+        .collect::<Result<Vec<Campaign>>>()?;
     let controllers = loops
         .into_par_iter()
         .map(|(name, l)| {
@@ -390,12 +446,24 @@ pub fn study(
         tolerant_violations: case2.iter().map(|c| c.tolerant_violations).sum(),
         isolation_checks: 5 * case2_samples,
         wrong_isolations: case2.iter().map(|c| c.wrongly_named).sum(),
-        shield_steps: shield_runs.clone().map(|r| r.run.time.len()).sum(),
+        shield_steps: shield_runs.clone().map(|r| r.run.time.len()).sum::<usize>()
+            + campaign.iter().map(|c| c.shield.steps as usize).sum::<usize>(),
         shield_failures: shield_runs
             .map(|r| r.gap_violations + r.uncertified_steps + r.invariant_violations + usize::from(r.collided))
-            .sum(),
+            .sum::<usize>()
+            + campaign
+                .iter()
+                .map(|c| {
+                    let s = &c.shield;
+                    (s.safety_violations
+                        + s.collisions
+                        + s.uncertified_steps
+                        + s.invariant_violations
+                        + s.containment_violations) as usize
+                })
+                .sum::<usize>(),
     };
-    Ok(AccStudy { design: GainReport::from(&gain), case1, case2, case3, checks, gain })
+    Ok(AccStudy { design: GainReport::from(&gain), case1, case2, case3, campaign, checks, gain })
 }
 
 /// The true gap h = p_l − p_e of every sample of a run.
