@@ -137,32 +137,25 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
         "  soundness of the paper's observer (Cases 1, 3 and Case 2 before its faults): {} containment violations in {} checks, {} false alarms in {} checks",
         checks.violations, checks.containment_checks, checks.false_alarms, checks.alarm_checks
     );
+    let at = |t: Option<f64>| t.map(|t| format!("{t:.2} s")).unwrap_or_else(|| "—".into());
     for f in study.case2.iter().flat_map(|c| &c.faults) {
         println!(
-            "  case 2: {} offset {} at {} s: {} (paper: {})",
+            "  case 2: {} offset {} at {} s: detected at {} (paper: {}); bank: isolated at {}, proven faulty [{}], suspects [{}], re-admitted at {}",
             f.channel,
             f.magnitude,
             f.onset_s,
-            f.detected_at_s.map(|t| format!("detected at {t:.2} s")).unwrap_or_else(|| "not detected".into()),
-            if f.paper_detected { "detected" } else { "not detected" }
+            at(f.detected_at_s),
+            if f.paper_detected { "detected" } else { "not detected" },
+            at(f.isolated_at_s),
+            f.channels_named.join(", "),
+            f.channels_suspected.join(", "),
+            at(f.readmitted_at_s),
         );
     }
     println!(
         "  case 2, bank of observers (whole runs, faults included): {} violations of the fault-tolerant estimate in {} checks, {} healthy channels proven faulty in {} checks",
         checks.tolerant_violations, checks.tolerant_checks, checks.wrong_isolations, checks.isolation_checks
     );
-    for f in study.case2.iter().flat_map(|c| &c.faults) {
-        println!(
-            "  case 2: {} offset {} at {} s: isolated at {}, proven faulty: [{}], suspects: [{}], re-admitted at {}",
-            f.channel,
-            f.magnitude,
-            f.onset_s,
-            f.isolated_at_s.map(|t| format!("{t:.2} s")).unwrap_or_else(|| "—".into()),
-            f.channels_named.join(", "),
-            f.channels_suspected.join(", "),
-            f.readmitted_at_s.map(|t| format!("{t:.2} s")).unwrap_or_else(|| "—".into()),
-        );
-    }
     let outcome = |r: &boundwatch::scenario::acc::study::BrakingRun| {
         if r.collided {
             format!("collides at {:.2} s", r.collision_time_s.unwrap_or(0.0))
