@@ -166,6 +166,9 @@ impl Relaxation for LinearRelaxation {
 ///
 /// φ − α z is piecewise linear too, so its extremes over [l, u] are at l, u or a kink inside:
 /// the offsets are the directed-rounded extremes over those points, sound for any slope α.
+/// On an interval without a kink inside, φ is one of its pieces, φ(z) = s z + o exactly with
+/// the stored s and o (slopes 0 or 1 or the leaky slope through the origin, offsets 0 or a
+/// clip bound): both lines are that piece, with no rounding at all.
 /// Slopes: on an interval with one kink, the chord on the side where φ is curved away from it
 /// (the upper line of a convex kink, the lower of a concave one) and on the other side the
 /// piece whose gap to φ has the smaller area (CROWN's adaptive choice: slope 1 for relu iff
@@ -178,27 +181,59 @@ pub struct PiecewiseLinear {
     count: usize,
     /// The slopes of φ on the pieces: before the first kink, between, after the last.
     slopes: [f64; 3],
+    /// The offsets of the pieces: φ(z) = slopes[p] z + offsets[p] exactly on piece p.
+    offsets: [f64; 3],
 }
 
 impl PiecewiseLinear {
     fn relu() -> Self {
-        PiecewiseLinear { act: Activation::Relu, kinks: [0.0, 0.0], count: 1, slopes: [0.0, 1.0, 1.0] }
+        PiecewiseLinear {
+            act: Activation::Relu,
+            kinks: [0.0, 0.0],
+            count: 1,
+            slopes: [0.0, 1.0, 1.0],
+            offsets: [0.0; 3],
+        }
     }
 
     fn leaky_relu(slope: f64) -> Self {
-        PiecewiseLinear { act: Activation::LeakyRelu { slope }, kinks: [0.0, 0.0], count: 1, slopes: [slope, 1.0, 1.0] }
+        PiecewiseLinear {
+            act: Activation::LeakyRelu { slope },
+            kinks: [0.0, 0.0],
+            count: 1,
+            slopes: [slope, 1.0, 1.0],
+            offsets: [0.0; 3],
+        }
     }
 
     fn clip(lower: f64, upper: f64) -> Self {
         let act = Activation::Clip { lower, upper };
         match (lower.is_finite(), upper.is_finite()) {
-            (true, true) if lower < upper => {
-                PiecewiseLinear { act, kinks: [lower, upper], count: 2, slopes: [0.0, 1.0, 0.0] }
+            (true, true) if lower < upper => PiecewiseLinear {
+                act,
+                kinks: [lower, upper],
+                count: 2,
+                slopes: [0.0, 1.0, 0.0],
+                offsets: [lower, 0.0, upper],
+            },
+            (true, true) => {
+                PiecewiseLinear { act, kinks: [lower, lower], count: 1, slopes: [0.0; 3], offsets: [lower; 3] }
             }
-            (true, true) => PiecewiseLinear { act, kinks: [lower, lower], count: 1, slopes: [0.0, 0.0, 0.0] },
-            (true, false) => PiecewiseLinear { act, kinks: [lower, lower], count: 1, slopes: [0.0, 1.0, 1.0] },
-            (false, true) => PiecewiseLinear { act, kinks: [upper, upper], count: 1, slopes: [1.0, 0.0, 0.0] },
-            (false, false) => PiecewiseLinear { act, kinks: [0.0, 0.0], count: 0, slopes: [1.0, 1.0, 1.0] },
+            (true, false) => PiecewiseLinear {
+                act,
+                kinks: [lower, lower],
+                count: 1,
+                slopes: [0.0, 1.0, 1.0],
+                offsets: [lower, 0.0, 0.0],
+            },
+            (false, true) => PiecewiseLinear {
+                act,
+                kinks: [upper, upper],
+                count: 1,
+                slopes: [1.0, 0.0, 0.0],
+                offsets: [0.0, upper, upper],
+            },
+            (false, false) => PiecewiseLinear { act, kinks: [0.0, 0.0], count: 0, slopes: [1.0; 3], offsets: [0.0; 3] },
         }
     }
 
@@ -206,23 +241,19 @@ impl PiecewiseLinear {
         &self.kinks[..self.count]
     }
 
-    /// Rigorous min and max of φ(z) − α z over [l, u] (directed rounding; φ from its sound
-    /// evaluation bounds).
-    fn offsets(&self, alpha: f64, l: f64, u: f64) -> (f64, f64) {
-        let mut low = f64::INFINITY;
-        let mut high = f64::NEG_INFINITY;
-        let mut visit = |z: f64| {
-            low = low.min(sub_down(self.act.eval_down(z), mul_up(alpha, z)));
-            high = high.max(sub_up(self.act.eval_up(z), mul_down(alpha, z)));
-        };
-        visit(l);
-        visit(u);
-        for &k in self.kinks() {
-            if l < k && k < u {
-                visit(k);
-            }
-        }
-        (low, high)
+    /// A rigorous lower bound of min over [l, u] of φ(z) − α z (directed rounding; φ from its
+    /// sound evaluation bounds): the lower line's offset.
+    fn low_offset(&self, alpha: f64, l: f64, u: f64) -> f64 {
+        let gap = |z: f64| sub_down(self.act.eval_down(z), mul_up(alpha, z));
+        let inside = self.kinks().iter().filter(|&&k| l < k && k < u);
+        inside.fold(gap(l).min(gap(u)), |low, &k| low.min(gap(k)))
+    }
+
+    /// A rigorous upper bound of max over [l, u] of φ(z) − α z: the upper line's offset.
+    fn high_offset(&self, alpha: f64, l: f64, u: f64) -> f64 {
+        let gap = |z: f64| sub_up(self.act.eval_up(z), mul_down(alpha, z));
+        let inside = self.kinks().iter().filter(|&&k| l < k && k < u);
+        inside.fold(gap(l).max(gap(u)), |high, &k| high.max(gap(k)))
     }
 
     /// The chord slope (φ(u) − φ(l)) / (u − l) in floating point (any slope is sound).
@@ -237,41 +268,37 @@ impl Relaxation for PiecewiseLinear {
     }
 
     fn lines(&self, l: f64, u: f64) -> Lines {
-        let first = self.kinks().iter().position(|&k| l < k && k < u);
-        let (lower_slope, upper_slope) = match first {
-            // affine on [l, u]: the piece's slope, exact
-            None => {
-                let piece = self.kinks().iter().filter(|&&k| k <= l).count();
-                (self.slopes[piece], self.slopes[piece])
-            }
-            Some(i) => {
-                let last = self.kinks().iter().rposition(|&k| l < k && k < u).unwrap_or(i);
-                let (before, after) = (self.slopes[i], self.slopes[last + 1]);
-                if i == last {
-                    // one kink k: convex if the slope grows there
-                    let k = self.kinks[i];
-                    let chord = self.chord(l, u);
-                    // the piece with the smaller gap area: the one covering more of [l, u]
-                    let piece = if u - k > k - l { after } else { before };
-                    if after >= before {
-                        (piece, chord)
-                    } else {
-                        (chord, piece)
-                    }
-                } else {
-                    // two kinks (clip [a, b] inside (l, u)): flat ends, slope 1 between
-                    let (a, b) = (self.kinks[0], self.kinks[1]);
-                    let mid = l + 0.5 * (u - l);
-                    let through_a = (b - a) / (u - a);
-                    let through_b = (b - a) / (b - l);
-                    let lower = if a + through_a * (mid - a) > a { through_a } else { 0.0 };
-                    let upper = if b + through_b * (mid - b) < b { through_b } else { 0.0 };
-                    (lower, upper)
-                }
-            }
+        let Some(i) = self.kinks().iter().position(|&k| l < k && k < u) else {
+            // affine on [l, u]: φ is the piece there, exactly (by continuity also at a kink)
+            let piece = self.kinks().iter().filter(|&&k| k <= l).count();
+            let (slope, offset) = (self.slopes[piece], self.offsets[piece]);
+            return Lines { lower_slope: slope, lower_offset: offset, upper_slope: slope, upper_offset: offset };
         };
-        let (lower_offset, _) = self.offsets(lower_slope, l, u);
-        let (_, upper_offset) = self.offsets(upper_slope, l, u);
+        let last = self.kinks().iter().rposition(|&k| l < k && k < u).unwrap_or(i);
+        let (before, after) = (self.slopes[i], self.slopes[last + 1]);
+        let (lower_slope, upper_slope) = if i == last {
+            // one kink k: convex if the slope grows there
+            let k = self.kinks[i];
+            let chord = self.chord(l, u);
+            // the piece with the smaller gap area: the one covering more of [l, u]
+            let piece = if u - k > k - l { after } else { before };
+            if after >= before {
+                (piece, chord)
+            } else {
+                (chord, piece)
+            }
+        } else {
+            // two kinks (clip [a, b] inside (l, u)): flat ends, slope 1 between
+            let (a, b) = (self.kinks[0], self.kinks[1]);
+            let mid = l + 0.5 * (u - l);
+            let through_a = (b - a) / (u - a);
+            let through_b = (b - a) / (b - l);
+            let lower = if a + through_a * (mid - a) > a { through_a } else { 0.0 };
+            let upper = if b + through_b * (mid - b) < b { through_b } else { 0.0 };
+            (lower, upper)
+        };
+        let lower_offset = self.low_offset(lower_slope, l, u);
+        let upper_offset = self.high_offset(upper_slope, l, u);
         Lines { lower_slope, lower_offset, upper_slope, upper_offset }
     }
 }
@@ -565,6 +592,22 @@ mod tests {
         let r = lines(Activation::Relu, 0.5, 1.0);
         assert_eq!(r, Lines { lower_slope: 1.0, lower_offset: 0.0, upper_slope: 1.0, upper_offset: 0.0 });
         assert!(is_affine_on(Activation::Relu, -2.0, 0.0) && !is_affine_on(Activation::Relu, -2.0, 0.1));
+    }
+
+    /// Without a kink inside the interval both lines are the piece itself, with no rounding.
+    #[test]
+    fn lines_of_a_piece_are_the_piece_exactly() {
+        let piece = |s: f64, o: f64| Lines { lower_slope: s, lower_offset: o, upper_slope: s, upper_offset: o };
+        assert_eq!(lines(Activation::Relu, -3.0, -0.5), piece(0.0, 0.0));
+        assert_eq!(lines(Activation::Relu, 0.0, 0.0), piece(1.0, 0.0));
+        assert_eq!(lines(Activation::LeakyRelu { slope: 0.1 }, -3.0, -0.7), piece(0.1, 0.0));
+        let clip = Activation::Clip { lower: -0.3, upper: 0.7 };
+        assert_eq!(lines(clip, -2.0, -0.3), piece(0.0, -0.3));
+        assert_eq!(lines(clip, -0.3, 0.7), piece(1.0, 0.0));
+        assert_eq!(lines(clip, 0.7, 9.0), piece(0.0, 0.7));
+        assert_eq!(lines(Activation::Clip { lower: 0.2, upper: f64::INFINITY }, -1.0, 0.1), piece(0.0, 0.2));
+        assert_eq!(lines(Activation::Clip { lower: f64::NEG_INFINITY, upper: 0.2 }, 0.3, 1.0), piece(0.0, 0.2));
+        assert_eq!(lines(Activation::Clip { lower: 0.5, upper: 0.5 }, -1.0, 1.0), piece(0.0, 0.5));
     }
 
     #[test]
