@@ -56,6 +56,19 @@ struct Layer {
     /// Allowance vectors: of the affine step alone, and of activation step then affine step.
     t_affine: Vec<f64>,
     t_full: Vec<f64>,
+    /// Per call, the live neurons in increasing order: all of them for a linear layer, else
+    /// those whose lines are not 0 ≤ φ ≤ 0. A dead neuron's activation is exactly 0 on its
+    /// bounds, so every term it would contribute to a back-substitution is exactly 0.
+    live: Vec<usize>,
+    /// Per call, per live neuron (indexed like `live`): its lines, b̂_j, and the allowance of
+    /// the step through it (t_full, or t_affine for a linear layer).
+    live_lines: Vec<Lines>,
+    live_b: Vec<f64>,
+    live_t: Vec<f64>,
+    /// Per call, Ŵ restricted to the live neurons of this layer (columns) and the live neurons
+    /// of the layer below, or every input for the first layer (rows):
+    /// `packed[s * live.len() + p] = Ŵ[live[p]][source s]`.
+    packed: Vec<f64>,
 }
 
 /// What is bounded at the output.
@@ -68,14 +81,19 @@ pub(super) enum Functionals<'a> {
 }
 
 /// CROWN's workspace, allocated once per compiled network.
+///
+/// The rows of one back-substitution are stored entry-major: entry s of row q at
+/// `lam[s * rows + q]`, so that every step (the choice of line, the constants, the product by
+/// the packed weights, the final maximum over the box) runs over all rows at once in
+/// contiguous memory, and each row still sums its terms in the same order as a row-by-row
+/// computation would (the results do not depend on how many rows are processed together).
 #[derive(Debug, Clone)]
 pub(super) struct Crown {
     layers: Vec<Layer>,
     inputs: usize,
-    /// Row stride of the back-substitution matrices.
-    width: usize,
     rows_capacity: usize,
-    /// Back-substitution rows (rows_capacity × width), and the next level's.
+    /// Back-substitution rows (entry-major, up to rows_capacity × the widest layer), and the
+    /// next level's.
     lam: Vec<f64>,
     next: Vec<f64>,
     /// Per row: the constant, the magnitude of its terms, the rounding slack.
@@ -119,6 +137,11 @@ impl Crown {
                     lines: vec![Lines { lower_slope: 0.0, lower_offset: 0.0, upper_slope: 0.0, upper_offset: 0.0 }; r],
                     t_affine: vec![0.0; r],
                     t_full: vec![0.0; r],
+                    live: Vec::with_capacity(r),
+                    live_lines: Vec::with_capacity(r),
+                    live_b: Vec::with_capacity(r),
+                    live_t: Vec::with_capacity(r),
+                    packed: vec![0.0; r * raw.cols],
                 }
             })
             .collect();
@@ -128,7 +151,6 @@ impl Crown {
         let terms = 2 * layers.iter().map(|l| 2 * l.rows).sum::<usize>() + inputs + 2;
         Crown {
             inputs,
-            width,
             rows_capacity,
             lam: vec![0.0; rows_capacity * width],
             next: vec![0.0; rows_capacity * width],
@@ -182,7 +204,8 @@ impl Crown {
             if k > 0 && layer.activation != Activation::Linear {
                 self.refine(k, lower, upper);
             }
-            match self.layers[k].prepare() {
+            let (done, rest) = self.layers.split_at_mut(k);
+            match rest[0].prepare(done.last().map(|prev| &prev.live[..])) {
                 Some(size) => self.scale = self.scale.max(size),
                 None => return false,
             }
@@ -196,30 +219,27 @@ impl Crown {
         if 2 * q > self.rows_capacity {
             return false;
         }
-        let w = self.width;
+        let n = 2 * q;
         let outs = out.rows;
         let from = match functionals {
             Functionals::Outputs if out.activation == Activation::Linear => {
                 // c = e_i on the last (linear) stage: its weight rows, exactly
                 for i in 0..outs {
-                    self.start_row(last, i, i, 1.0);
-                    self.start_row(last, i, q + i, -1.0);
+                    self.start_row(last, i, i, n, 1.0);
+                    self.start_row(last, i, q + i, n, -1.0);
                 }
                 last
             }
             _ => {
-                for r in 0..2 * q {
+                // c on the live outputs (a dead output is exactly 0)
+                for r in 0..n {
                     let sign = if r < q { 1.0 } else { -1.0 };
-                    let row = &mut self.lam[r * w..r * w + outs];
-                    match functionals {
-                        Functionals::Outputs => {
-                            row.iter_mut().for_each(|v| *v = 0.0);
-                            row[r % q] = sign;
-                        }
-                        Functionals::Rows(c, _) => {
-                            let src = &c[(r % q) * outs..(r % q + 1) * outs];
-                            row.iter_mut().zip(src).for_each(|(v, s)| *v = sign * s);
-                        }
+                    for (s, &j) in out.live.iter().enumerate() {
+                        self.lam[s * n + r] = match functionals {
+                            Functionals::Outputs if j == r % q => sign,
+                            Functionals::Outputs => 0.0,
+                            Functionals::Rows(c, _) => sign * c[(r % q) * outs + j],
+                        };
                     }
                     self.konst[r] = 0.0;
                     self.mag[r] = 0.0;
@@ -228,7 +248,7 @@ impl Crown {
                 last + 1
             }
         };
-        self.back_substitute(from, 2 * q, lower, upper);
+        self.back_substitute(from, n, lower, upper);
         let out = &self.layers[last];
         for i in 0..q {
             out_lower[i] = -self.upper[q + i];
@@ -256,12 +276,13 @@ impl Crown {
         if count == 0 {
             return;
         }
+        let n = 2 * count;
         for s in 0..count {
             let j = self.select[s];
-            self.start_row(k, j, s, 1.0);
-            self.start_row(k, j, count + s, -1.0);
+            self.start_row(k, j, s, n, 1.0);
+            self.start_row(k, j, count + s, n, -1.0);
         }
-        self.back_substitute(k, 2 * count, lower, upper);
+        self.back_substitute(k, n, lower, upper);
         let layer = &mut self.layers[k];
         for s in 0..count {
             let j = self.select[s];
@@ -271,87 +292,130 @@ impl Crown {
         }
     }
 
-    /// Row `r` ← sign·e_j on z of layer k, written as the row of Ŵ_k on layer k − 1's output
-    /// (exact: the product by ±1 is), with the constant ±b_j and the allowance t_affine_j.
-    fn start_row(&mut self, k: usize, j: usize, r: usize, sign: f64) {
-        let layer = &self.layers[k];
+    /// Row `r` of `n` ← sign·e_j on z of layer k, written as the row of Ŵ_k on the live
+    /// neurons of layer k − 1's output (or the inputs) — exact: the product by ±1 is, and a
+    /// dead neuron's term is exactly 0 — with the constant ±b_j and the allowance t_affine_j.
+    fn start_row(&mut self, k: usize, j: usize, r: usize, n: usize, sign: f64) {
+        let (below, rest) = self.layers.split_at(k);
+        let layer = &rest[0];
         let c = layer.cols;
-        let w = self.width;
-        let row = &mut self.lam[r * w..r * w + c];
-        row.iter_mut().zip(&layer.w[j * c..(j + 1) * c]).for_each(|(v, x)| *v = sign * x);
+        let row = &layer.w[j * c..(j + 1) * c];
+        match below.last() {
+            None => row.iter().enumerate().for_each(|(s, x)| self.lam[s * n + r] = sign * x),
+            Some(prev) => prev.live.iter().enumerate().for_each(|(s, &i)| self.lam[s * n + r] = sign * row[i]),
+        }
         self.konst[r] = sign * layer.b[j];
         self.mag[r] = layer.b[j].abs();
         self.slack[r] = layer.t_affine[j];
     }
 
-    /// Back-substitutes `rows` rows of `lam`, which live on the output of layer `from − 1`,
-    /// down to the input, and writes their rigorous upper bounds over the box to `upper`.
-    fn back_substitute(&mut self, from: usize, rows: usize, lower: &[f64], upper: &[f64]) {
-        let w = self.width;
+    /// Back-substitutes the `n` rows of `lam`, which live on the (live neurons of the) output
+    /// of layer `from − 1`, down to the input, and writes their rigorous upper bounds over the
+    /// box to `upper`.
+    fn back_substitute(&mut self, from: usize, n: usize, lower: &[f64], upper: &[f64]) {
+        let (konst, mag, slack) = (&mut self.konst[..n], &mut self.mag[..n], &mut self.slack[..n]);
         for k in (0..from).rev() {
             let layer = &self.layers[k];
-            let (r, c) = (layer.rows, layer.cols);
-            let act = layer.activation != Activation::Linear;
-            let t = if act { &layer.t_full } else { &layer.t_affine };
-            for q in 0..rows {
-                let lam = &mut self.lam[q * w..q * w + r];
-                let (mut konst, mut mag, mut slack) = (self.konst[q], self.mag[q], self.slack[q]);
-                for j in 0..r {
-                    let mut m = lam[j];
-                    if act {
-                        let line = &layer.lines[j];
+            let live = layer.live.len();
+            let lam = &mut self.lam[..live * n];
+            if layer.activation != Activation::Linear {
+                for (p, lam_p) in lam.chunks_exact_mut(n).enumerate() {
+                    let line = layer.live_lines[p];
+                    let (b, t) = (layer.live_b[p], layer.live_t[p]);
+                    for q in 0..n {
+                        let m = lam_p[q];
                         let (alpha, beta) = if m >= 0.0 {
                             (line.upper_slope, line.upper_offset)
                         } else {
                             (line.lower_slope, line.lower_offset)
                         };
                         let cb = m * beta;
-                        konst += cb;
-                        mag += cb.abs();
-                        m *= alpha;
-                        lam[j] = m;
+                        let mu = m * alpha;
+                        let mb = mu * b;
+                        konst[q] = konst[q] + cb + mb;
+                        mag[q] = mag[q] + cb.abs() + mb.abs();
+                        slack[q] += mu.abs() * t;
+                        lam_p[q] = mu;
                     }
-                    let mb = m * layer.b[j];
-                    konst += mb;
-                    mag += mb.abs();
-                    slack += m.abs() * t[j];
                 }
-                self.konst[q] = konst;
-                self.mag[q] = mag;
-                self.slack[q] = slack;
-                let next = &mut self.next[q * w..q * w + c];
-                next.iter_mut().for_each(|v| *v = 0.0);
-                for j in 0..r {
-                    let m = lam[j];
-                    if m != 0.0 {
-                        let wj = &layer.w[j * c..(j + 1) * c];
-                        for i in 0..c {
-                            next[i] += m * wj[i];
-                        }
+            } else {
+                for (p, lam_p) in lam.chunks_exact(n).enumerate() {
+                    let (b, t) = (layer.live_b[p], layer.live_t[p]);
+                    for q in 0..n {
+                        let m = lam_p[q];
+                        let mb = m * b;
+                        konst[q] += mb;
+                        mag[q] += mb.abs();
+                        slack[q] += m.abs() * t;
                     }
                 }
             }
+            let sources = if k == 0 { self.inputs } else { self.layers[k - 1].live.len() };
+            product(&layer.packed[..sources * live], lam, &mut self.next[..sources * n], live, n);
             std::mem::swap(&mut self.lam, &mut self.next);
         }
         // max over the box of Λ x, then the allowances
+        let n_in = self.inputs;
+        for (i, lam_i) in self.lam[..n_in * n].chunks_exact(n).enumerate() {
+            let (lo, up) = (lower[i], upper[i]);
+            for q in 0..n {
+                let v = lam_i[q];
+                let term = if v >= 0.0 { v * up } else { v * lo };
+                konst[q] += term;
+                mag[q] += term.abs();
+            }
+        }
         let g = self.allow;
         let tiny = 1e-290 * (1.0 + self.scale);
-        let n_in = self.inputs;
-        for q in 0..rows {
-            let lam = &self.lam[q * w..q * w + n_in];
-            let (mut konst, mut mag) = (self.konst[q], self.mag[q]);
-            for i in 0..n_in {
-                let v = lam[i];
-                let term = if v >= 0.0 { v * upper[i] } else { v * lower[i] };
-                konst += term;
-                mag += term.abs();
-            }
-            let slack = (self.slack[q] * (1.0 + g)).next_up();
-            let sum = (konst + slack).next_up();
-            let allowance = (g * mag).next_up();
+        for q in 0..n {
+            let slack = (slack[q] * (1.0 + g)).next_up();
+            let sum = (konst[q] + slack).next_up();
+            let allowance = (g * mag[q]).next_up();
             self.upper[q] = ((sum + allowance).next_up() + tiny).next_up();
         }
     }
+}
+
+/// `next[s * n + q] = Σ_p packed[s * live + p] · lam[p * n + q]` for every source s and row q,
+/// each sum in increasing p (the order a row-by-row product would use), in blocks of rows
+/// held in registers.
+#[inline]
+fn product(packed: &[f64], lam: &[f64], next: &mut [f64], live: usize, n: usize) {
+    if live == 0 {
+        next.iter_mut().for_each(|v| *v = 0.0);
+        return;
+    }
+    for (weights, out) in packed.chunks_exact(live).zip(next.chunks_exact_mut(n)) {
+        let mut q = 0;
+        while q + 8 <= n {
+            block::<8>(weights, lam, n, q, out);
+            q += 8;
+        }
+        if q + 4 <= n {
+            block::<4>(weights, lam, n, q, out);
+            q += 4;
+        }
+        if q + 2 <= n {
+            block::<2>(weights, lam, n, q, out);
+            q += 2;
+        }
+        if q < n {
+            block::<1>(weights, lam, n, q, out);
+        }
+    }
+}
+
+/// Rows q..q + B of one source's entry of [`product`].
+#[inline(always)]
+fn block<const B: usize>(weights: &[f64], lam: &[f64], n: usize, q: usize, out: &mut [f64]) {
+    let mut acc = [0.0f64; B];
+    for (p, &w) in weights.iter().enumerate() {
+        let m: &[f64; B] = lam[p * n + q..p * n + q + B].try_into().expect("B entries");
+        for t in 0..B {
+            acc[t] += w * m[t];
+        }
+    }
+    out[q..q + B].copy_from_slice(&acc);
 }
 
 impl Layer {
@@ -377,13 +441,20 @@ impl Layer {
         }
     }
 
-    /// Lines, activation bounds and the full allowance from the (final) z bounds. Returns the
-    /// largest magnitude of a bound, or None when a bound is not finite.
-    fn prepare(&mut self) -> Option<f64> {
+    /// Lines, activation bounds and the full allowance from the (final) z bounds, then the
+    /// live neurons and the packed weights (`below`: the live neurons of the layer below, None
+    /// for the first layer). Returns the largest magnitude of a bound, or None when a bound is
+    /// not finite.
+    fn prepare(&mut self, below: Option<&[usize]>) -> Option<f64> {
         let act = self.activation;
         act.bounds_slice(&self.z_lo, &self.z_hi, &mut self.a_lo, &mut self.a_hi);
         let mut finite = true;
         let mut size = 0.0f64;
+        let dead = Lines { lower_slope: 0.0, lower_offset: 0.0, upper_slope: 0.0, upper_offset: 0.0 };
+        self.live.clear();
+        self.live_lines.clear();
+        self.live_b.clear();
+        self.live_t.clear();
         for j in 0..self.rows {
             let (l, u) = (self.z_lo[j], self.z_hi[j]);
             finite &= l.is_finite() && u.is_finite() && l <= u;
@@ -393,9 +464,26 @@ impl Layer {
                 self.lines[j] = relaxation::lines(act, l, u);
                 let z_mag = l.abs().max(u.abs());
                 self.t_full[j] = ((2.0 * UNIT * z_mag).next_up() + self.t_affine[j]).next_up();
+                if self.lines[j] == dead {
+                    continue;
+                }
             } else {
                 self.t_full[j] = self.t_affine[j];
             }
+            self.live.push(j);
+            self.live_lines.push(self.lines[j]);
+            self.live_b.push(self.b[j]);
+            self.live_t.push(self.t_full[j]);
+        }
+        let (c, live) = (self.cols, self.live.len());
+        let mut pack = |s: usize, i: usize| {
+            for (p, &j) in self.live.iter().enumerate() {
+                self.packed[s * live + p] = self.w[j * c + i];
+            }
+        };
+        match below {
+            None => (0..c).for_each(|i| pack(i, i)),
+            Some(sources) => sources.iter().enumerate().for_each(|(s, &i)| pack(s, i)),
         }
         (finite && size.is_finite()).then_some(size)
     }
