@@ -38,30 +38,32 @@ struct Layer {
     rows: usize,
     cols: usize,
     activation: Activation,
-    /// Ŵ row-major (rows × cols) and |Ŵ|; the elementwise error bound (empty: exact).
-    w: Vec<f64>,
-    abs_w: Vec<f64>,
-    w_err: Vec<f64>,
+    /// Ŵ, |Ŵ| and the elementwise error bound E (empty: exact), all transposed (cols × rows:
+    /// entry (j, i) at `i * rows + j`), so that the entries of one input are contiguous.
+    wt: Vec<f64>,
+    abs_wt: Vec<f64>,
+    err_t: Vec<f64>,
     b: Vec<f64>,
     /// Bound on |b − b̂| per row (zeros when exact).
     b_err: Vec<f64>,
-    /// Pre-activation bounds z, activation bounds a = φ(z), lines of φ on [z_lo, z_hi].
+    /// Pre-activation bounds z and activation bounds a = φ(z).
     z_lo: Vec<f64>,
     z_hi: Vec<f64>,
     a_lo: Vec<f64>,
     a_hi: Vec<f64>,
     /// max(|a_lo|, |a_hi|).
     a_mag: Vec<f64>,
-    lines: Vec<Lines>,
-    /// Allowance vectors: of the affine step alone, and of activation step then affine step.
+    /// The allowance vector of the affine step alone (see the module notes).
     t_affine: Vec<f64>,
-    t_full: Vec<f64>,
+    /// Scratch of [`Layer::affine_allowance`].
+    scratch: Vec<f64>,
     /// Per call, the live neurons in increasing order: all of them for a linear layer, else
     /// those whose lines are not 0 ≤ φ ≤ 0. A dead neuron's activation is exactly 0 on its
     /// bounds, so every term it would contribute to a back-substitution is exactly 0.
     live: Vec<usize>,
-    /// Per call, per live neuron (indexed like `live`): its lines, b̂_j, and the allowance of
-    /// the step through it (t_full, or t_affine for a linear layer).
+    /// Per call, per live neuron (indexed like `live`): its lines (of φ on [z_lo, z_hi]), b̂_j,
+    /// and the allowance of the activation step then the affine step through it,
+    /// t_j = 2u ẑ_j + t_affine_j (t_affine_j alone for a linear layer).
     live_lines: Vec<Lines>,
     live_b: Vec<f64>,
     live_t: Vec<f64>,
@@ -104,6 +106,12 @@ pub(super) struct Crown {
     upper: Vec<f64>,
     /// Neurons refined by back-substitution in the current layer.
     select: Vec<usize>,
+    /// The plain interval propagation once it differs from the refined one: the current
+    /// layer's pre-activation bounds and the last activation bounds.
+    ibp_z_lo: Vec<f64>,
+    ibp_z_hi: Vec<f64>,
+    ibp_lo: Vec<f64>,
+    ibp_hi: Vec<f64>,
     in_mag: Vec<f64>,
     /// The largest magnitude of any input, pre-activation or activation bound so far (for
     /// the underflow allowance).
@@ -119,14 +127,16 @@ impl Crown {
             .iter()
             .map(|s| {
                 let raw = &s.raw;
-                let r = raw.rows;
+                let (r, c) = (raw.rows, raw.cols);
+                let transpose = |m: &[f64]| (0..r * c).map(|k| m[(k % r) * c + k / r]).collect::<Vec<f64>>();
+                let wt = transpose(&raw.w);
                 Layer {
                     rows: r,
-                    cols: raw.cols,
+                    cols: c,
                     activation: s.activation,
-                    w: raw.w.clone(),
-                    abs_w: raw.w.iter().map(|v| v.abs()).collect(),
-                    w_err: raw.w_err.clone(),
+                    abs_wt: wt.iter().map(|v| v.abs()).collect(),
+                    wt,
+                    err_t: if raw.w_err.is_empty() { Vec::new() } else { transpose(&raw.w_err) },
                     b: raw.b.clone(),
                     b_err: if raw.b_err.is_empty() { vec![0.0; r] } else { raw.b_err.clone() },
                     z_lo: vec![0.0; r],
@@ -134,14 +144,13 @@ impl Crown {
                     a_lo: vec![0.0; r],
                     a_hi: vec![0.0; r],
                     a_mag: vec![0.0; r],
-                    lines: vec![Lines { lower_slope: 0.0, lower_offset: 0.0, upper_slope: 0.0, upper_offset: 0.0 }; r],
                     t_affine: vec![0.0; r],
-                    t_full: vec![0.0; r],
+                    scratch: vec![0.0; r],
                     live: Vec::with_capacity(r),
                     live_lines: Vec::with_capacity(r),
                     live_b: Vec::with_capacity(r),
                     live_t: Vec::with_capacity(r),
-                    packed: vec![0.0; r * raw.cols],
+                    packed: vec![0.0; r * c],
                 }
             })
             .collect();
@@ -159,6 +168,10 @@ impl Crown {
             slack: vec![0.0; rows_capacity],
             upper: vec![0.0; rows_capacity],
             select: Vec::with_capacity(width),
+            ibp_z_lo: vec![0.0; width],
+            ibp_z_hi: vec![0.0; width],
+            ibp_lo: vec![0.0; width],
+            ibp_hi: vec![0.0; width],
             in_mag: vec![0.0; inputs],
             scale: 0.0,
             allow: dot_allowance(terms),
@@ -172,9 +185,14 @@ impl Crown {
     }
 
     /// Sound bounds of the functionals over [lower, upper] into `out_lower`/`out_upper`
-    /// (length: outputs, or q for rows), each intersected with interval propagation.
-    /// Allocation-free. Returns false, writing nothing, when a bound is not finite (the caller
-    /// then falls back to plain interval propagation).
+    /// (length: outputs, or q for rows), each intersected with interval propagation, and the
+    /// plain interval propagation of the outputs (what [`super::NetworkBounds::ibp`] computes,
+    /// bit for bit) into `ibp`. Allocation-free. Returns false, with the outputs incomplete,
+    /// when a bound is not finite (the caller then falls back to plain interval propagation).
+    ///
+    /// The plain propagation shares the layers up to the first one that back-substitution
+    /// tightens: until then both start from the same box, so they compute the same numbers.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn bound(
         &mut self,
         stages: &mut [Stage],
@@ -183,6 +201,7 @@ impl Crown {
         functionals: Functionals<'_>,
         out_lower: &mut [f64],
         out_upper: &mut [f64],
+        ibp: (&mut [f64], &mut [f64]),
     ) -> bool {
         let n_in = self.inputs;
         let (lower, upper) = (&lower[..n_in], &upper[..n_in]);
@@ -192,6 +211,8 @@ impl Crown {
             self.scale = self.scale.max(self.in_mag[i]);
         }
         let last = self.layers.len() - 1;
+        // whether the plain interval chain (in ibp_lo, ibp_hi) has left the refined one
+        let mut apart = false;
         for k in 0..=last {
             let (done, rest) = self.layers.split_at_mut(k);
             let layer = &mut rest[0];
@@ -199,10 +220,21 @@ impl Crown {
                 None => (lower, upper, &self.in_mag[..]),
                 Some(prev) => (&prev.a_lo[..], &prev.a_hi[..], &prev.a_mag[..]),
             };
+            let (r, c) = (layer.rows, layer.cols);
             stages[k].affine.apply(src_lo, src_hi, &mut layer.z_lo, &mut layer.z_hi);
-            layer.affine_allowance(src_mag);
-            if k > 0 && layer.activation != Activation::Linear {
-                self.refine(k, lower, upper);
+            let (z_lo, z_hi) = (&mut self.ibp_z_lo[..r], &mut self.ibp_z_hi[..r]);
+            if apart {
+                stages[k].affine.apply(&self.ibp_lo[..c], &self.ibp_hi[..c], z_lo, z_hi);
+                layer.activation.bounds_slice(z_lo, z_hi, &mut self.ibp_lo[..r], &mut self.ibp_hi[..r]);
+            } else {
+                z_lo.copy_from_slice(&layer.z_lo);
+                z_hi.copy_from_slice(&layer.z_hi);
+            }
+            layer.affine_allowance(src_mag, done.last().map(|prev| &prev.live[..]));
+            if k > 0 && layer.activation != Activation::Linear && self.refine(k, lower, upper) && !apart {
+                apart = true;
+                let (z_lo, z_hi) = (&self.ibp_z_lo[..r], &self.ibp_z_hi[..r]);
+                self.layers[k].activation.bounds_slice(z_lo, z_hi, &mut self.ibp_lo[..r], &mut self.ibp_hi[..r]);
             }
             let (done, rest) = self.layers.split_at_mut(k);
             match rest[0].prepare(done.last().map(|prev| &prev.live[..])) {
@@ -210,8 +242,11 @@ impl Crown {
                 None => return false,
             }
         }
-        // output rows: +c then −c
         let out = &self.layers[last];
+        let (ibp_lo, ibp_hi) = if apart { (&self.ibp_lo, &self.ibp_hi) } else { (&out.a_lo, &out.a_hi) };
+        ibp.0[..out.rows].copy_from_slice(&ibp_lo[..out.rows]);
+        ibp.1[..out.rows].copy_from_slice(&ibp_hi[..out.rows]);
+        // output rows: +c then −c
         let q = match functionals {
             Functionals::Outputs => out.rows,
             Functionals::Rows(_, q) => q,
@@ -224,10 +259,10 @@ impl Crown {
         let from = match functionals {
             Functionals::Outputs if out.activation == Activation::Linear => {
                 // c = e_i on the last (linear) stage: its weight rows, exactly
-                for i in 0..outs {
-                    self.start_row(last, i, i, n, 1.0);
-                    self.start_row(last, i, q + i, n, -1.0);
-                }
+                self.select.clear();
+                self.select.extend(0..outs);
+                self.start_rows(last, 0, n, 1.0);
+                self.start_rows(last, q, n, -1.0);
                 last
             }
             _ => {
@@ -263,8 +298,12 @@ impl Crown {
     }
 
     /// Pre-activation bounds of layer k's non-affine neurons by back-substitution, intersected
-    /// with the interval bounds already in z_lo, z_hi.
-    fn refine(&mut self, k: usize, lower: &[f64], upper: &[f64]) {
+    /// with the interval bounds already in z_lo, z_hi (returns whether any became tighter): first the upper bounds, then the lower
+    /// bounds of the neurons whose activation is not constant below their new upper bound. For
+    /// the others (relu with u ≤ 0, for instance) φ is constant on [l, u] whatever l, so a
+    /// tighter l would change neither the activation bounds nor the (exact) lines; z_lo keeps
+    /// its interval value, which is sound.
+    fn refine(&mut self, k: usize, lower: &[f64], upper: &[f64]) -> bool {
         self.select.clear();
         let layer = &self.layers[k];
         for j in 0..layer.rows {
@@ -272,41 +311,60 @@ impl Crown {
                 self.select.push(j);
             }
         }
-        let count = self.select.len();
-        if count == 0 {
-            return;
+        if self.select.is_empty() {
+            return false;
         }
-        let n = 2 * count;
-        for s in 0..count {
-            let j = self.select[s];
-            self.start_row(k, j, s, n, 1.0);
-            self.start_row(k, j, count + s, n, -1.0);
-        }
+        let mut tighter = false;
+        let n = self.select.len();
+        self.start_rows(k, 0, n, 1.0);
         self.back_substitute(k, n, lower, upper);
         let layer = &mut self.layers[k];
-        for s in 0..count {
-            let j = self.select[s];
-            // (f64::max/min keep the interval bound if a back-substituted one is NaN)
+        for (s, &j) in self.select.iter().enumerate() {
+            tighter |= self.upper[s] < layer.z_hi[j];
+            // (f64::min keeps the interval bound if a back-substituted one is NaN)
             layer.z_hi[j] = layer.z_hi[j].min(self.upper[s]);
-            layer.z_lo[j] = layer.z_lo[j].max(-self.upper[count + s]);
         }
+        let act = layer.activation;
+        self.select.retain(|&j| !relaxation::is_constant_below(act, layer.z_hi[j]));
+        if self.select.is_empty() {
+            return tighter;
+        }
+        let n = self.select.len();
+        self.start_rows(k, 0, n, -1.0);
+        self.back_substitute(k, n, lower, upper);
+        let layer = &mut self.layers[k];
+        for (s, &j) in self.select.iter().enumerate() {
+            tighter |= -self.upper[s] > layer.z_lo[j];
+            layer.z_lo[j] = layer.z_lo[j].max(-self.upper[s]);
+        }
+        tighter
     }
 
-    /// Row `r` of `n` ← sign·e_j on z of layer k, written as the row of Ŵ_k on the live
-    /// neurons of layer k − 1's output (or the inputs) — exact: the product by ±1 is, and a
-    /// dead neuron's term is exactly 0 — with the constant ±b_j and the allowance t_affine_j.
-    fn start_row(&mut self, k: usize, j: usize, r: usize, n: usize, sign: f64) {
+    /// Rows `first..first + select.len()` of `n` ← sign·e_j on z of layer k for the neurons j
+    /// in `select`, written as the rows of Ŵ_k on the live neurons of layer k − 1's output (or
+    /// the inputs) — exact: the product by ±1 is, and a dead neuron's term is exactly 0 — with
+    /// the constants ±b_j and the allowances t_affine_j.
+    fn start_rows(&mut self, k: usize, first: usize, n: usize, sign: f64) {
         let (below, rest) = self.layers.split_at(k);
         let layer = &rest[0];
-        let c = layer.cols;
-        let row = &layer.w[j * c..(j + 1) * c];
+        let (rows, select) = (layer.rows, &self.select[..]);
+        let count = select.len();
+        let mut put = |s: usize, i: usize| {
+            let col = &layer.wt[i * rows..(i + 1) * rows];
+            let out = &mut self.lam[s * n + first..s * n + first + count];
+            for (o, &j) in out.iter_mut().zip(select) {
+                *o = sign * col[j];
+            }
+        };
         match below.last() {
-            None => row.iter().enumerate().for_each(|(s, x)| self.lam[s * n + r] = sign * x),
-            Some(prev) => prev.live.iter().enumerate().for_each(|(s, &i)| self.lam[s * n + r] = sign * row[i]),
+            None => (0..layer.cols).for_each(|i| put(i, i)),
+            Some(prev) => prev.live.iter().enumerate().for_each(|(s, &i)| put(s, i)),
         }
-        self.konst[r] = sign * layer.b[j];
-        self.mag[r] = layer.b[j].abs();
-        self.slack[r] = layer.t_affine[j];
+        for (r, &j) in select.iter().enumerate() {
+            self.konst[first + r] = sign * layer.b[j];
+            self.mag[first + r] = layer.b[j].abs();
+            self.slack[first + r] = layer.t_affine[j];
+        }
     }
 
     /// Back-substitutes the `n` rows of `lam`, which live on the (live neurons of the) output
@@ -322,6 +380,22 @@ impl Crown {
                 for (p, lam_p) in lam.chunks_exact_mut(n).enumerate() {
                     let line = layer.live_lines[p];
                     let (b, t) = (layer.live_b[p], layer.live_t[p]);
+                    let (alpha, beta) = (line.upper_slope, line.upper_offset);
+                    if (alpha, beta) == (line.lower_slope, line.lower_offset) {
+                        // one line, φ affine on the bounds: μ = Λ α, constant += Λ β; for α = 1,
+                        // β = 0 (an active relu) μ = Λ and Λ β = 0 exactly
+                        let identity = alpha == 1.0 && beta == 0.0;
+                        for q in 0..n {
+                            let m = lam_p[q];
+                            let (mu, cb) = if identity { (m, 0.0) } else { (m * alpha, m * beta) };
+                            let mb = mu * b;
+                            konst[q] = konst[q] + cb + mb;
+                            mag[q] = mag[q] + cb.abs() + mb.abs();
+                            slack[q] += mu.abs() * t;
+                            lam_p[q] = mu;
+                        }
+                        continue;
+                    }
                     for q in 0..n {
                         let m = lam_p[q];
                         let (alpha, beta) = if m >= 0.0 {
@@ -419,25 +493,36 @@ fn block<const B: usize>(weights: &[f64], lam: &[f64], n: usize, q: usize, out: 
 }
 
 impl Layer {
-    /// t_affine_j ≥ γ_r (|Ŵ| â)_j + (E â)_j + b_err_j for the input magnitudes â.
-    fn affine_allowance(&mut self, src_mag: &[f64]) {
+    /// t_affine_j ≥ γ_r (|Ŵ| â)_j + (E â)_j + b_err_j for the input magnitudes â, the sums
+    /// over the live inputs `sources` (None: all inputs): a dead input is exactly 0, so no
+    /// rounding of its coefficient and no error of its weights reaches the bound.
+    fn affine_allowance(&mut self, src_mag: &[f64], sources: Option<&[usize]>) {
         let (r, c) = (self.rows, self.cols);
         let g = dot_allowance(r);
         let sum_up = 1.0 + dot_allowance(c);
-        for j in 0..r {
-            let abs_row = &self.abs_w[j * c..(j + 1) * c];
-            let mut s = 0.0;
-            for i in 0..c {
-                s += abs_row[i] * src_mag[i];
+        // Σ_i over the inputs in increasing order, all rows at once
+        let (s, e) = (&mut self.t_affine[..r], &mut self.scratch[..r]);
+        s.iter_mut().for_each(|v| *v = 0.0);
+        e.iter_mut().for_each(|v| *v = 0.0);
+        let mut add = |i: usize| {
+            let m = src_mag[i];
+            let abs_col = &self.abs_wt[i * r..(i + 1) * r];
+            for j in 0..r {
+                s[j] += abs_col[j] * m;
             }
-            let mut e = 0.0;
-            if !self.w_err.is_empty() {
-                let err_row = &self.w_err[j * c..(j + 1) * c];
-                for i in 0..c {
-                    e += err_row[i] * src_mag[i];
+            if !self.err_t.is_empty() {
+                let err_col = &self.err_t[i * r..(i + 1) * r];
+                for j in 0..r {
+                    e[j] += err_col[j] * m;
                 }
             }
-            self.t_affine[j] = ((g * s + e) * sum_up + self.b_err[j]).next_up() * (1.0 + 4.0 * UNIT);
+        };
+        match sources {
+            None => (0..c).for_each(&mut add),
+            Some(live) => live.iter().for_each(|&i| add(i)),
+        }
+        for j in 0..r {
+            s[j] = ((g * s[j] + e[j]) * sum_up + self.b_err[j]).next_up() * (1.0 + 4.0 * UNIT);
         }
     }
 
@@ -451,6 +536,7 @@ impl Layer {
         let mut finite = true;
         let mut size = 0.0f64;
         let dead = Lines { lower_slope: 0.0, lower_offset: 0.0, upper_slope: 0.0, upper_offset: 0.0 };
+        let identity = Lines { lower_slope: 1.0, lower_offset: 0.0, upper_slope: 1.0, upper_offset: 0.0 };
         self.live.clear();
         self.live_lines.clear();
         self.live_b.clear();
@@ -460,29 +546,30 @@ impl Layer {
             finite &= l.is_finite() && u.is_finite() && l <= u;
             self.a_mag[j] = self.a_lo[j].abs().max(self.a_hi[j].abs());
             size = size.max(self.a_mag[j]).max(l.abs()).max(u.abs());
-            if act != Activation::Linear {
-                self.lines[j] = relaxation::lines(act, l, u);
-                let z_mag = l.abs().max(u.abs());
-                self.t_full[j] = ((2.0 * UNIT * z_mag).next_up() + self.t_affine[j]).next_up();
-                if self.lines[j] == dead {
+            let (lines, t) = if act != Activation::Linear {
+                let lines = relaxation::lines(act, l, u);
+                if lines == dead {
                     continue;
                 }
+                let z_mag = l.abs().max(u.abs());
+                (lines, ((2.0 * UNIT * z_mag).next_up() + self.t_affine[j]).next_up())
             } else {
-                self.t_full[j] = self.t_affine[j];
-            }
+                (identity, self.t_affine[j])
+            };
             self.live.push(j);
-            self.live_lines.push(self.lines[j]);
+            self.live_lines.push(lines);
             self.live_b.push(self.b[j]);
-            self.live_t.push(self.t_full[j]);
+            self.live_t.push(t);
         }
-        let (c, live) = (self.cols, self.live.len());
+        let (r, live) = (self.rows, self.live.len());
         let mut pack = |s: usize, i: usize| {
+            let (col, out) = (&self.wt[i * r..(i + 1) * r], &mut self.packed[s * live..(s + 1) * live]);
             for (p, &j) in self.live.iter().enumerate() {
-                self.packed[s * live + p] = self.w[j * c + i];
+                out[p] = col[j];
             }
         };
         match below {
-            None => (0..c).for_each(|i| pack(i, i)),
+            None => (0..self.cols).for_each(|i| pack(i, i)),
             Some(sources) => sources.iter().enumerate().for_each(|(s, &i)| pack(s, i)),
         }
         (finite && size.is_finite()).then_some(size)

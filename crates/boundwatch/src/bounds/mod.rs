@@ -213,18 +213,20 @@ impl NetworkBounds {
         if lower[..n_in] == upper[..n_in] && self.point(&lower[..n_in], out_lower, out_upper) {
             return;
         }
-        self.ibp(lower, upper, out_lower, out_upper);
         if let Some(crown) = self.crown.as_mut() {
             let outs = self.outputs;
             let (lo, hi) = (&mut self.lo2[..outs], &mut self.hi2[..outs]);
-            if crown.bound(&mut self.stages, lower, upper, Functionals::Outputs, lo, hi) {
+            let ibp = (&mut out_lower[..outs], &mut out_upper[..outs]);
+            if crown.bound(&mut self.stages, lower, upper, Functionals::Outputs, lo, hi, ibp) {
                 // (f64::max/min keep the interval bound if a back-substituted one is NaN)
                 for i in 0..outs {
                     out_lower[i] = out_lower[i].max(lo[i]);
                     out_upper[i] = out_upper[i].min(hi[i]);
                 }
+                return;
             }
         }
+        self.ibp(lower, upper, out_lower, out_upper);
     }
 
     /// Sound bounds of the functionals C·f over [lower, upper]: `c` is q × `outputs()`,
@@ -256,20 +258,26 @@ impl NetworkBounds {
         }
         let mut map = SoundAffine::new(q, outs, c, &vec![0.0; q]);
         let (mut f_lo, mut f_hi) = (vec![0.0; outs], vec![0.0; outs]);
-        self.ibp(lower, upper, &mut f_lo, &mut f_hi);
-        map.apply(&f_lo, &f_hi, out_lower, out_upper);
+        let (mut lo, mut hi) = (vec![0.0; q], vec![0.0; q]);
+        let mut crown_done = false;
         if self.method == BoundMethod::Crown {
             if self.crown.as_ref().is_none_or(|w| w.functional_capacity() < q) {
                 self.crown = Some(Box::new(Crown::new(&self.stages, self.inputs, q)));
             }
-            let (mut lo, mut hi) = (vec![0.0; q], vec![0.0; q]);
             if let Some(crown) = self.crown.as_mut() {
-                if crown.bound(&mut self.stages, lower, upper, Functionals::Rows(c, q), &mut lo, &mut hi) {
-                    for i in 0..q {
-                        out_lower[i] = out_lower[i].max(lo[i]);
-                        out_upper[i] = out_upper[i].min(hi[i]);
-                    }
-                }
+                let rows = Functionals::Rows(c, q);
+                crown_done =
+                    crown.bound(&mut self.stages, lower, upper, rows, &mut lo, &mut hi, (&mut f_lo, &mut f_hi));
+            }
+        }
+        if !crown_done {
+            self.ibp(lower, upper, &mut f_lo, &mut f_hi);
+        }
+        map.apply(&f_lo, &f_hi, out_lower, out_upper);
+        if crown_done {
+            for i in 0..q {
+                out_lower[i] = out_lower[i].max(lo[i]);
+                out_upper[i] = out_upper[i].min(hi[i]);
             }
         }
         Ok(())

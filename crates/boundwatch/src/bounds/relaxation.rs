@@ -149,6 +149,16 @@ pub fn is_affine_on(act: Activation, l: f64, u: f64) -> bool {
     }
 }
 
+/// Whether `act` is constant on (−∞, u] (relu for u ≤ 0, clip for u at or below its lower
+/// bound): then φ([l, u]) is the single value φ(u) for every l ≤ u.
+pub fn is_constant_below(act: Activation, u: f64) -> bool {
+    match act {
+        Activation::Relu => u <= 0.0,
+        Activation::Clip { lower, .. } => u <= lower,
+        _ => false,
+    }
+}
+
 /// The identity: exact lines.
 pub struct LinearRelaxation;
 
