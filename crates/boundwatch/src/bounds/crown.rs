@@ -67,6 +67,8 @@ struct Layer {
     live_lines: Vec<Lines>,
     live_b: Vec<f64>,
     live_t: Vec<f64>,
+    /// Per call: whether a live neuron has two different lines (the choice depends on a sign).
+    two_lines: bool,
     /// Per call, Ŵ restricted to the live neurons of this layer (columns) and the live neurons
     /// of the layer below, or every input for the first layer (rows):
     /// `packed[s * live.len() + p] = Ŵ[live[p]][source s]`.
@@ -94,8 +96,8 @@ pub(super) struct Crown {
     layers: Vec<Layer>,
     inputs: usize,
     rows_capacity: usize,
-    /// Back-substitution rows (entry-major, up to rows_capacity × the widest layer), and the
-    /// next level's.
+    /// Back-substitution rows (entry-major, up to rows_capacity of them on the widest layer),
+    /// and the next level's.
     lam: Vec<f64>,
     next: Vec<f64>,
     /// Per row: the constant, the magnitude of its terms, the rounding slack.
@@ -106,6 +108,16 @@ pub(super) struct Crown {
     upper: Vec<f64>,
     /// Neurons refined by back-substitution in the current layer.
     select: Vec<usize>,
+    /// The rows saved by the last back-substitution with a snapshot (entry-major, snap_rows
+    /// of them), on the output of layer snap_level − 1 (the inputs for 0); the rows of it
+    /// that [`Crown::mirror`] negates.
+    snap_lam: Vec<f64>,
+    snap_konst: Vec<f64>,
+    snap_mag: Vec<f64>,
+    snap_slack: Vec<f64>,
+    snap_level: usize,
+    snap_rows: usize,
+    picks: Vec<usize>,
     /// The plain interval propagation once it differs from the refined one: the current
     /// layer's pre-activation bounds and the last activation bounds.
     ibp_z_lo: Vec<f64>,
@@ -150,6 +162,7 @@ impl Crown {
                     live_lines: Vec::with_capacity(r),
                     live_b: Vec::with_capacity(r),
                     live_t: Vec::with_capacity(r),
+                    two_lines: false,
                     packed: vec![0.0; r * c],
                 }
             })
@@ -168,6 +181,13 @@ impl Crown {
             slack: vec![0.0; rows_capacity],
             upper: vec![0.0; rows_capacity],
             select: Vec::with_capacity(width),
+            snap_lam: vec![0.0; rows_capacity * width],
+            snap_konst: vec![0.0; rows_capacity],
+            snap_mag: vec![0.0; rows_capacity],
+            snap_slack: vec![0.0; rows_capacity],
+            snap_level: 0,
+            snap_rows: 0,
+            picks: Vec::with_capacity(rows_capacity),
             ibp_z_lo: vec![0.0; width],
             ibp_z_hi: vec![0.0; width],
             ibp_lo: vec![0.0; width],
@@ -246,7 +266,8 @@ impl Crown {
         let (ibp_lo, ibp_hi) = if apart { (&self.ibp_lo, &self.ibp_hi) } else { (&out.a_lo, &out.a_hi) };
         ibp.0[..out.rows].copy_from_slice(&ibp_lo[..out.rows]);
         ibp.1[..out.rows].copy_from_slice(&ibp_hi[..out.rows]);
-        // output rows: +c then −c
+        // output rows: +c then −c, in one pass (a pass costs about as much for one row as for
+        // two, so mirroring −c from a snapshot would not pay off here)
         let q = match functionals {
             Functionals::Outputs => out.rows,
             Functionals::Rows(_, q) => q,
@@ -258,11 +279,10 @@ impl Crown {
         let outs = out.rows;
         let from = match functionals {
             Functionals::Outputs if out.activation == Activation::Linear => {
-                // c = e_i on the last (linear) stage: its weight rows, exactly
+                // c = e_i on the last (linear) stage: ±its weight rows, exactly
                 self.select.clear();
                 self.select.extend(0..outs);
-                self.start_rows(last, 0, n, 1.0);
-                self.start_rows(last, q, n, -1.0);
+                self.start_rows(last, n);
                 last
             }
             _ => {
@@ -283,7 +303,7 @@ impl Crown {
                 last + 1
             }
         };
-        self.back_substitute(from, n, lower, upper);
+        self.back_substitute(from, n, lower, upper, false);
         let out = &self.layers[last];
         for i in 0..q {
             out_lower[i] = -self.upper[q + i];
@@ -316,22 +336,28 @@ impl Crown {
         }
         let mut tighter = false;
         let n = self.select.len();
-        self.start_rows(k, 0, n, 1.0);
-        self.back_substitute(k, n, lower, upper);
+        self.start_rows(k, n);
+        self.back_substitute(k, n, lower, upper, true);
         let layer = &mut self.layers[k];
-        for (s, &j) in self.select.iter().enumerate() {
+        let act = layer.activation;
+        let mut kept = 0;
+        self.picks.clear();
+        for s in 0..n {
+            let j = self.select[s];
             tighter |= self.upper[s] < layer.z_hi[j];
             // (f64::min keeps the interval bound if a back-substituted one is NaN)
             layer.z_hi[j] = layer.z_hi[j].min(self.upper[s]);
+            if !relaxation::is_constant_below(act, layer.z_hi[j]) {
+                self.select[kept] = j;
+                self.picks.push(s);
+                kept += 1;
+            }
         }
-        let act = layer.activation;
-        self.select.retain(|&j| !relaxation::is_constant_below(act, layer.z_hi[j]));
-        if self.select.is_empty() {
+        self.select.truncate(kept);
+        if kept == 0 {
             return tighter;
         }
-        let n = self.select.len();
-        self.start_rows(k, 0, n, -1.0);
-        self.back_substitute(k, n, lower, upper);
+        self.mirror(lower, upper);
         let layer = &mut self.layers[k];
         for (s, &j) in self.select.iter().enumerate() {
             tighter |= -self.upper[s] > layer.z_lo[j];
@@ -340,39 +366,87 @@ impl Crown {
         tighter
     }
 
-    /// Rows `first..first + select.len()` of `n` ← sign·e_j on z of layer k for the neurons j
-    /// in `select`, written as the rows of Ŵ_k on the live neurons of layer k − 1's output (or
-    /// the inputs) — exact: the product by ±1 is, and a dead neuron's term is exactly 0 — with
-    /// the constants ±b_j and the allowances t_affine_j.
-    fn start_rows(&mut self, k: usize, first: usize, n: usize, sign: f64) {
+    /// The `n` rows ← e_j on z of layer k for the neurons j in `select`, then (when n is twice
+    /// their number) −e_j for the same neurons, written as the rows of ±Ŵ_k on the live
+    /// neurons of layer k − 1's output (or the inputs) — exact: the product by ±1 is, and a
+    /// dead neuron's term is exactly 0 — with the constants ±b_j and the allowances t_affine_j.
+    fn start_rows(&mut self, k: usize, n: usize) {
         let (below, rest) = self.layers.split_at(k);
         let layer = &rest[0];
         let (rows, select) = (layer.rows, &self.select[..]);
         let count = select.len();
         let mut put = |s: usize, i: usize| {
             let col = &layer.wt[i * rows..(i + 1) * rows];
-            let out = &mut self.lam[s * n + first..s * n + first + count];
-            for (o, &j) in out.iter_mut().zip(select) {
-                *o = sign * col[j];
+            let out = &mut self.lam[s * n..(s + 1) * n];
+            for (r, &j) in select.iter().enumerate() {
+                out[r] = col[j];
+            }
+            for (r, &j) in select.iter().enumerate().take(n - count) {
+                out[count + r] = -col[j];
             }
         };
         match below.last() {
             None => (0..layer.cols).for_each(|i| put(i, i)),
             Some(prev) => prev.live.iter().enumerate().for_each(|(s, &i)| put(s, i)),
         }
-        for (r, &j) in select.iter().enumerate() {
-            self.konst[first + r] = sign * layer.b[j];
-            self.mag[first + r] = layer.b[j].abs();
-            self.slack[first + r] = layer.t_affine[j];
+        for r in 0..n {
+            let (j, sign) = if r < count { (select[r], 1.0) } else { (select[r - count], -1.0) };
+            self.konst[r] = sign * layer.b[j];
+            self.mag[r] = layer.b[j].abs();
+            self.slack[r] = layer.t_affine[j];
         }
+    }
+
+    /// Back-substitutes the negations of the snapshot's rows `picks` (in that order): the rows
+    /// −c for the rows c of the last back-substitution with a snapshot, which on every level
+    /// above the snapshot are exactly the negations of the rows of c (below).
+    fn mirror(&mut self, lower: &[f64], upper: &[f64]) {
+        let (level, old) = (self.snap_level, self.snap_rows);
+        let n = self.picks.len();
+        let entries = if level == 0 { self.inputs } else { self.layers[level - 1].live.len() };
+        for e in 0..entries {
+            let (from, to) = (&self.snap_lam[e * old..(e + 1) * old], &mut self.lam[e * n..(e + 1) * n]);
+            for (v, &s) in to.iter_mut().zip(&self.picks) {
+                *v = -from[s];
+            }
+        }
+        for (r, &s) in self.picks.iter().enumerate() {
+            self.konst[r] = -self.snap_konst[s];
+            self.mag[r] = self.snap_mag[s];
+            self.slack[r] = self.snap_slack[s];
+        }
+        self.back_substitute(level, n, lower, upper, false);
     }
 
     /// Back-substitutes the `n` rows of `lam`, which live on the (live neurons of the) output
     /// of layer `from − 1`, down to the input, and writes their rigorous upper bounds over the
-    /// box to `upper`.
-    fn back_substitute(&mut self, from: usize, n: usize, lower: &[f64], upper: &[f64]) {
+    /// box to `upper`. With `snapshot`, the rows are also saved on the first level where the
+    /// sign of an entry matters (a layer with a neuron of two lines, or the input box): above
+    /// it every step is odd in the row (a fixed line per neuron, products, sums; round to
+    /// nearest is symmetric), so the rows −c there are exactly the negated rows of c, with
+    /// the same magnitudes and slack ([`Crown::mirror`]).
+    fn back_substitute(&mut self, from: usize, n: usize, lower: &[f64], upper: &[f64], snapshot: bool) {
+        if snapshot {
+            let level = (0..from).rev().find(|&k| self.layers[k].two_lines).map_or(0, |k| k + 1);
+            self.descend(from, level, n);
+            let entries = if level == 0 { self.inputs } else { self.layers[level - 1].live.len() };
+            self.snap_lam[..entries * n].copy_from_slice(&self.lam[..entries * n]);
+            self.snap_konst[..n].copy_from_slice(&self.konst[..n]);
+            self.snap_mag[..n].copy_from_slice(&self.mag[..n]);
+            self.snap_slack[..n].copy_from_slice(&self.slack[..n]);
+            (self.snap_level, self.snap_rows) = (level, n);
+            self.descend(level, 0, n);
+        } else {
+            self.descend(from, 0, n);
+        }
+        self.concretise(n, lower, upper);
+    }
+
+    /// The `n` rows of `lam`, on the output of layer `from − 1`, back through the layers
+    /// from − 1, …, to: onto the output of layer to − 1 (the inputs for 0).
+    fn descend(&mut self, from: usize, to: usize, n: usize) {
         let (konst, mag, slack) = (&mut self.konst[..n], &mut self.mag[..n], &mut self.slack[..n]);
-        for k in (0..from).rev() {
+        for k in (to..from).rev() {
             let layer = &self.layers[k];
             let live = layer.live.len();
             let lam = &mut self.lam[..live * n];
@@ -428,7 +502,12 @@ impl Crown {
             product(&layer.packed[..sources * live], lam, &mut self.next[..sources * n], live, n);
             std::mem::swap(&mut self.lam, &mut self.next);
         }
-        // max over the box of Λ x, then the allowances
+    }
+
+    /// The upper bounds over the box of the `n` rows of `lam`, on the inputs, into `upper`:
+    /// max of Λ x, then the allowances.
+    fn concretise(&mut self, n: usize, lower: &[f64], upper: &[f64]) {
+        let (konst, mag, slack) = (&mut self.konst[..n], &mut self.mag[..n], &mut self.slack[..n]);
         let n_in = self.inputs;
         for (i, lam_i) in self.lam[..n_in * n].chunks_exact(n).enumerate() {
             let (lo, up) = (lower[i], upper[i]);
@@ -537,6 +616,7 @@ impl Layer {
         let mut size = 0.0f64;
         let dead = Lines { lower_slope: 0.0, lower_offset: 0.0, upper_slope: 0.0, upper_offset: 0.0 };
         let identity = Lines { lower_slope: 1.0, lower_offset: 0.0, upper_slope: 1.0, upper_offset: 0.0 };
+        self.two_lines = false;
         self.live.clear();
         self.live_lines.clear();
         self.live_b.clear();
@@ -556,6 +636,7 @@ impl Layer {
             } else {
                 (identity, self.t_affine[j])
             };
+            self.two_lines |= (lines.lower_slope, lines.lower_offset) != (lines.upper_slope, lines.upper_offset);
             self.live.push(j);
             self.live_lines.push(lines);
             self.live_b.push(self.b[j]);
