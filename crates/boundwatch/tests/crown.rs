@@ -359,6 +359,26 @@ fn compiled_crown_agrees_with_compute_bounds() {
     assert!(lo[0] <= f && f <= hi[0] && hi[0] - lo[0] < 1e-9);
 }
 
+/// One compiled network bounding a sequence of boxes (radii that change which neurons are
+/// live, so the workspace both keeps and rebuilds what it caches between calls) gives the
+/// bounds of a fresh computation, bit for bit.
+#[test]
+fn compiled_crown_is_a_function_of_the_box_alone() {
+    let net = relu_5x20::relu_5x20(7);
+    let mut compiled = NetworkBounds::new(&net, BoundMethod::Crown);
+    let mut rng = Rng::new(5);
+    let (mut lo, mut hi) = ([0.0], [0.0]);
+    for step in 0..60 {
+        let radius = [0.001, 0.1, 1.0, 3.0][(step / 3) % 4];
+        let centre: Vec<f64> = relu_5x20::OPERATING_POINT.iter().map(|c| c + rng.uniform(-0.5, 0.5)).collect();
+        let lower: Vec<f64> = centre.iter().map(|c| c - radius).collect();
+        let upper: Vec<f64> = centre.iter().map(|c| c + radius).collect();
+        compiled.bound(&lower, &upper, &mut lo, &mut hi);
+        let (a, b) = compute_bounds(&net, &lower, &upper, BoundMethod::Crown).unwrap();
+        assert_eq!((lo[0].to_bits(), hi[0].to_bits()), (a[0].to_bits(), b[0].to_bits()), "step {step}");
+    }
+}
+
 #[test]
 fn functional_rows_must_fit_the_outputs() {
     let layer = Layer::new(vec![1.0; 10], vec![0.0; 2], 5, Activation::Relu, "l").unwrap();

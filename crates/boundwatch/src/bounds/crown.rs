@@ -71,8 +71,12 @@ struct Layer {
     two_lines: bool,
     /// Per call, Ŵ restricted to the live neurons of this layer (columns) and the live neurons
     /// of the layer below, or every input for the first layer (rows):
-    /// `packed[s * live.len() + p] = Ŵ[live[p]][source s]`.
+    /// `packed[s * live.len() + p] = Ŵ[live[p]][source s]`. Kept from the previous call when
+    /// both sets are the same: it is a function of them alone (`packed_live`, `packed_below`
+    /// are the sets it was packed for).
     packed: Vec<f64>,
+    packed_live: Vec<usize>,
+    packed_below: Vec<usize>,
 }
 
 /// What is bounded at the output.
@@ -164,6 +168,9 @@ impl Crown {
                     live_t: Vec::with_capacity(r),
                     two_lines: false,
                     packed: vec![0.0; r * c],
+                    // (a set no call produces: the first call packs)
+                    packed_live: vec![usize::MAX],
+                    packed_below: Vec::with_capacity(c),
                 }
             })
             .collect();
@@ -245,7 +252,7 @@ impl Crown {
             let (z_lo, z_hi) = (&mut self.ibp_z_lo[..r], &mut self.ibp_z_hi[..r]);
             if apart {
                 stages[k].affine.apply(&self.ibp_lo[..c], &self.ibp_hi[..c], z_lo, z_hi);
-                layer.activation.bounds_slice(z_lo, z_hi, &mut self.ibp_lo[..r], &mut self.ibp_hi[..r]);
+                activation_bounds(layer.activation, z_lo, z_hi, &mut self.ibp_lo[..r], &mut self.ibp_hi[..r]);
             } else {
                 z_lo.copy_from_slice(&layer.z_lo);
                 z_hi.copy_from_slice(&layer.z_hi);
@@ -254,7 +261,7 @@ impl Crown {
             if k > 0 && layer.activation != Activation::Linear && self.refine(k, lower, upper) && !apart {
                 apart = true;
                 let (z_lo, z_hi) = (&self.ibp_z_lo[..r], &self.ibp_z_hi[..r]);
-                self.layers[k].activation.bounds_slice(z_lo, z_hi, &mut self.ibp_lo[..r], &mut self.ibp_hi[..r]);
+                activation_bounds(self.layers[k].activation, z_lo, z_hi, &mut self.ibp_lo[..r], &mut self.ibp_hi[..r]);
             }
             let (done, rest) = self.layers.split_at_mut(k);
             match rest[0].prepare(done.last().map(|prev| &prev.live[..])) {
@@ -529,6 +536,22 @@ impl Crown {
     }
 }
 
+/// [`Activation::bounds_slice`]: the enclosure of φ over each [lo, hi]; for relu its
+/// (max(lo, 0), max(hi, 0)) written out, the same numbers without a call per neuron.
+#[inline]
+fn activation_bounds(act: Activation, lo: &[f64], hi: &[f64], out_lo: &mut [f64], out_hi: &mut [f64]) {
+    if act == Activation::Relu {
+        for (o, z) in out_lo.iter_mut().zip(lo) {
+            *o = z.max(0.0);
+        }
+        for (o, z) in out_hi.iter_mut().zip(hi) {
+            *o = z.max(0.0);
+        }
+    } else {
+        act.bounds_slice(lo, hi, out_lo, out_hi);
+    }
+}
+
 /// `next[s * n + q] = Σ_p packed[s * live + p] · lam[p * n + q]` for every source s and row q,
 /// each sum in increasing p (the order a row-by-row product would use), in blocks of rows
 /// held in registers.
@@ -562,8 +585,8 @@ fn product(packed: &[f64], lam: &[f64], next: &mut [f64], live: usize, n: usize)
 #[inline(always)]
 fn block<const B: usize>(weights: &[f64], lam: &[f64], n: usize, q: usize, out: &mut [f64]) {
     let mut acc = [0.0f64; B];
-    for (p, &w) in weights.iter().enumerate() {
-        let m: &[f64; B] = lam[p * n + q..p * n + q + B].try_into().expect("B entries");
+    for (&w, lam_p) in weights.iter().zip(lam.chunks_exact(n)) {
+        let m: &[f64; B] = lam_p[q..q + B].try_into().expect("B entries");
         for t in 0..B {
             acc[t] += w * m[t];
         }
@@ -611,7 +634,7 @@ impl Layer {
     /// not finite.
     fn prepare(&mut self, below: Option<&[usize]>) -> Option<f64> {
         let act = self.activation;
-        act.bounds_slice(&self.z_lo, &self.z_hi, &mut self.a_lo, &mut self.a_hi);
+        activation_bounds(act, &self.z_lo, &self.z_hi, &mut self.a_lo, &mut self.a_hi);
         let mut finite = true;
         let mut size = 0.0f64;
         let dead = Lines { lower_slope: 0.0, lower_offset: 0.0, upper_slope: 0.0, upper_offset: 0.0 };
@@ -642,6 +665,14 @@ impl Layer {
             self.live_b.push(self.b[j]);
             self.live_t.push(t);
         }
+        let below_same = below.is_none_or(|b| b == &self.packed_below[..]);
+        if below_same && self.live == self.packed_live {
+            return (finite && size.is_finite()).then_some(size);
+        }
+        self.packed_live.clear();
+        self.packed_live.extend_from_slice(&self.live);
+        self.packed_below.clear();
+        self.packed_below.extend_from_slice(below.unwrap_or(&[]));
         let (r, live) = (self.rows, self.live.len());
         let mut pack = |s: usize, i: usize| {
             let (col, out) = (&self.wt[i * r..(i + 1) * r], &mut self.packed[s * live..(s + 1) * live]);

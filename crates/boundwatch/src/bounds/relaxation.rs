@@ -123,6 +123,14 @@ pub fn lines(act: Activation, l: f64, u: f64) -> Lines {
     if !(l.is_finite() && u.is_finite() && l <= u) {
         return Lines::constant(act, l, u);
     }
+    // the common stable relu first (the lines PiecewiseLinear gives: the piece at l)
+    match act {
+        Activation::Relu if l >= 0.0 => return LinearRelaxation.lines(l, u),
+        Activation::Relu if u <= 0.0 => {
+            return Lines { lower_slope: 0.0, lower_offset: 0.0, upper_slope: 0.0, upper_offset: 0.0 }
+        }
+        _ => {}
+    }
     let lines = match act {
         Activation::Linear => LinearRelaxation.lines(l, u),
         Activation::Relu => PiecewiseLinear::relu().lines(l, u),
