@@ -66,7 +66,10 @@ fn theorem4(c: &mut Criterion) {
 }
 
 /// The monitor end to end: a 10⁶-line CSV of the ACC closed loop, parsed, observed, judged and
-/// written as JSON lines (to a sink).
+/// written as JSON lines (to a sink). `acc_1e6_lines` is wall-clock time (the number of the
+/// README's table, on an idle machine); `acc_1e6_lines_cpu` the same run timed by the thread's
+/// own CPU time (Linux: `/proc/thread-self/schedstat`, elsewhere wall-clock), which other jobs
+/// on a shared machine disturb far less.
 fn monitor_stream(c: &mut Criterion) {
     let (acc, gain) = load("acc.toml");
     let model = &acc.model;
@@ -85,18 +88,37 @@ fn monitor_stream(c: &mut Criterion) {
         let f = model.network_effect(&x, &u);
         x = boundwatch::scenario::next_state_with_effect(model, &x, &f, &[lead], &[0.0; 6]);
     }
+    let run = || {
+        let config = boundwatch::runtime::RuntimeConfig::from_system_file(&acc, &gain);
+        let input = std::io::BufReader::with_capacity(1 << 16, csv.as_bytes());
+        let stats = boundwatch::runtime::run_stream(config, input, std::io::sink()).unwrap();
+        assert_eq!(stats.records, lines as u64);
+    };
     let mut group = c.benchmark_group("monitor_stream");
     group.sample_size(10);
     group.throughput(criterion::Throughput::Elements(lines as u64));
-    group.bench_function("acc_1e6_lines", |b| {
-        b.iter(|| {
-            let config = boundwatch::runtime::RuntimeConfig::from_system_file(&acc, &gain);
-            let input = std::io::BufReader::with_capacity(1 << 16, csv.as_bytes());
-            let stats = boundwatch::runtime::run_stream(config, input, std::io::sink()).unwrap();
-            assert_eq!(stats.records, lines as u64);
+    group.bench_function("acc_1e6_lines", |b| b.iter(run));
+    group.bench_function("acc_1e6_lines_cpu", |b| {
+        b.iter_custom(|iters| {
+            let start = thread_cpu_time();
+            for _ in 0..iters {
+                run();
+            }
+            thread_cpu_time().saturating_sub(start)
         })
     });
     group.finish();
+}
+
+/// The calling thread's CPU time: the first field of `/proc/thread-self/schedstat`
+/// (nanoseconds on a CPU); where that cannot be read, the time since the first call.
+fn thread_cpu_time() -> std::time::Duration {
+    static EPOCH: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse().ok())
+        .map(std::time::Duration::from_nanos)
+        .unwrap_or_else(|| EPOCH.get_or_init(std::time::Instant::now).elapsed())
 }
 
 criterion_group!(benches, observer_step, theorem4, monitor_stream);

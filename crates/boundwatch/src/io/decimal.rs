@@ -30,7 +30,7 @@ pub enum Direction {
 /// The text written for a side without a bound (an infinite value, or ±MAX rounded outward).
 pub const UNBOUNDED: &[u8] = b"null";
 
-/// The longest text [`write_bound`] writes ("-2.2250738585072014e-308" has 24 bytes).
+/// The longest text [`push_bound`] writes ("-2.2250738585072014e-308" has 24 bytes).
 pub const MAX_LEN: usize = 32;
 
 /// Integers below this magnitude are written exactly by `itoa` (every one is an f64).
@@ -47,49 +47,62 @@ pub fn is_bounded(v: f64, direction: Direction) -> bool {
     }
 }
 
-/// Appends v rounded in `direction` to `out` (a JSON number or `null`).
-pub fn push_bound(out: &mut Vec<u8>, v: f64, direction: Direction) {
-    push_bounds(out, &[v], direction);
+/// Appends v rounded in `direction` to `out` (a JSON number or `null`); returns
+/// [`is_bounded`]`(v, direction)`.
+#[inline]
+pub fn push_bound(out: &mut Vec<u8>, v: f64, direction: Direction) -> bool {
+    if is_exact_integer(v) {
+        // exact: the integer and ".0" (−0.0 is written as 0.0)
+        out.extend_from_slice(itoa::Buffer::new().format(v as i64).as_bytes());
+        out.extend_from_slice(b".0");
+        return true;
+    }
+    match safe_neighbour(v, direction) {
+        Some(neighbour) => {
+            out.extend_from_slice(zmij::Buffer::new().format_finite(neighbour).as_bytes());
+            true
+        }
+        None => {
+            out.extend_from_slice(UNBOUNDED);
+            false
+        }
+    }
 }
 
-/// Appends `values`, each rounded in `direction`, separated by commas.
-pub fn push_bounds(out: &mut Vec<u8>, values: &[f64], direction: Direction) {
-    let mut text = [0u8; MAX_LEN];
+/// Appends `values`, each rounded in `direction`, separated by commas; returns true when
+/// every one was written as a number (none as [`UNBOUNDED`]).
+///
+/// The text goes straight from the formatter into `out` (one copy per number); this is the
+/// monitor's hot path.
+pub fn push_bounds(out: &mut Vec<u8>, values: &[f64], direction: Direction) -> bool {
+    out.reserve(values.len() * (MAX_LEN + 1));
+    let mut bounded = true;
     for (i, &v) in values.iter().enumerate() {
         if i > 0 {
             out.push(b',');
         }
-        let len = write_bound(&mut text, v, direction);
-        out.extend_from_slice(&text[..len]);
+        bounded &= push_bound(out, v, direction);
     }
+    bounded
 }
 
-/// Writes v rounded in `direction` to the start of `text`; returns the length written.
+/// True for an integer of magnitude below 2⁵³ (written exactly). The conversion to i64
+/// truncates toward zero, so it round-trips exactly for integers only; it is one instruction,
+/// where `f64::trunc` is a library call on the baseline x86-64 target.
 #[inline]
-pub fn write_bound(text: &mut [u8; MAX_LEN], v: f64, direction: Direction) -> usize {
-    if v.abs() < EXACT_INTEGER && v == v.trunc() {
-        // exact: the integer and ".0" (−0.0 is written as 0.0)
-        let mut digits = itoa::Buffer::new();
-        let digits = digits.format(v as i64).as_bytes();
-        let len = digits.len();
-        text[..len].copy_from_slice(digits);
-        text[len..len + 2].copy_from_slice(b".0");
-        return len + 2;
+fn is_exact_integer(v: f64) -> bool {
+    v.abs() < EXACT_INTEGER && (v as i64) as f64 == v
+}
+
+/// The float whose shortest text is v's text on the safe side: next_down(v) for a lower bound,
+/// next_up(v) for an upper one; None for a side without a bound (NaN fails both tests).
+#[inline]
+fn safe_neighbour(v: f64, direction: Direction) -> Option<f64> {
+    match direction {
+        _ if !is_bounded(v, direction) => None,
+        Direction::Down => Some(v.next_down()),
+        Direction::Up => Some(v.next_up()),
     }
-    // (NaN fails both tests below and is written as unbounded)
-    let neighbour = match direction {
-        _ if !is_bounded(v, direction) => {
-            text[..UNBOUNDED.len()].copy_from_slice(UNBOUNDED);
-            return UNBOUNDED.len();
-        }
-        Direction::Down => v.next_down(),
-        Direction::Up => v.next_up(),
-    };
-    let mut shortest = zmij::Buffer::new();
-    let shortest = shortest.format_finite(neighbour).as_bytes();
-    let len = shortest.len().min(MAX_LEN);
-    text[..len].copy_from_slice(&shortest[..len]);
-    len
 }
 
 #[cfg(test)]
@@ -148,6 +161,7 @@ mod tests {
         for direction in [Direction::Down, Direction::Up] {
             let s = text(v, direction);
             assert!(s.len() <= MAX_LEN, "{s}");
+            assert_eq!(push_bound(&mut Vec::new(), v, direction), is_bounded(v, direction), "{v:e} {direction:?}");
             assert!(serde_json::from_str::<serde_json::Value>(&s).is_ok(), "'{s}' is not JSON");
             let Some(order) = compare_exact(&s, v) else {
                 assert!(!is_bounded(v, direction), "{v:e} {direction:?} written as null");

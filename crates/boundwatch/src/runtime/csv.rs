@@ -29,13 +29,18 @@ pub struct StreamStats {
 /// The longest input line accepted.
 const MAX_LINE: usize = 1 << 20;
 
+/// Output is handed to the writer once this much has gathered (and whenever the input
+/// buffer is used up).
+const OUTPUT_CHUNK: usize = 1 << 16;
+
 /// Runs the monitor built from `config` over `input`, writing JSON lines to `output`.
 ///
-/// Lines are handled where they lie in the input buffer (no copy); the output is flushed each
-/// time the buffer is used up, before a read that may wait, so an interactive stream gets each
+/// Lines are handled where they lie in the input buffer (no copy); their output gathers in
+/// one buffer that is handed to `output` in chunks of about 64 KiB and whenever the input
+/// buffer is used up, then flushed before a read that may wait: an interactive stream gets each
 /// record as soon as its row arrives, while a file is processed in large writes. Errors of the
-/// input or output stream (and a line longer than 1 MiB) are returned; problems of rows
-/// become error records.
+/// input or output stream (and a line longer than 1 MiB) are returned, after the lines before
+/// them were written; problems of rows become error records.
 pub fn run_stream<R: Read, W: Write>(
     config: RuntimeConfig<'_>,
     mut input: BufReader<R>,
@@ -49,8 +54,8 @@ pub fn run_stream<R: Read, W: Write>(
         if buf.is_empty() {
             if !partial.is_empty() {
                 session.line(&partial);
-                output.write_all(&session.out).map_err(io_err)?;
             }
+            output.write_all(&session.out).map_err(io_err)?;
             break;
         }
         let mut start = 0;
@@ -63,11 +68,17 @@ pub fn run_stream<R: Read, W: Write>(
                 session.line(&partial);
                 partial.clear();
             }
-            output.write_all(&session.out).map_err(io_err)?;
+            if session.out.len() >= OUTPUT_CHUNK {
+                output.write_all(&session.out).map_err(io_err)?;
+                session.out.clear();
+            }
             start = end + 1;
         }
+        output.write_all(&session.out).map_err(io_err)?;
+        session.out.clear();
         partial.extend_from_slice(&buf[start..]);
         if partial.len() > MAX_LINE {
+            output.flush().map_err(io_err)?;
             return Err(Error::parse(
                 format!("input line {}", session.number + 1),
                 format!("is longer than {MAX_LINE} bytes"),
@@ -92,7 +103,7 @@ struct Session {
     /// No content line has been seen yet (a header may come).
     first: bool,
     stats: StreamStats,
-    /// What the last line produced (possibly nothing).
+    /// What the lines produced since the output was last handed on.
     out: Vec<u8>,
 }
 
@@ -112,15 +123,14 @@ impl Session {
             number: 0,
             first: true,
             stats: StreamStats::default(),
-            out: Vec::with_capacity(1024),
+            out: Vec::with_capacity(OUTPUT_CHUNK + 4096),
         }
     }
 
-    /// Handles one input line (without its newline); the output line, if any, is left in
-    /// `out`.
+    /// Handles one input line (without its newline); the output line, if any, is appended
+    /// to `out`.
     fn line(&mut self, bytes: &[u8]) {
         self.number += 1;
-        self.out.clear();
         let bytes = if self.number == 1 { bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes) } else { bytes };
         let text = bytes.trim_ascii();
         if text.is_empty() || text[0] == b'#' {
@@ -171,11 +181,24 @@ impl Session {
     /// Parses `t, y…[, u…]` into t, its text and `values` (y then u); says whether u is given.
     fn row<'t>(&mut self, text: &'t str) -> std::result::Result<(f64, &'t str, bool), Rejected> {
         let (p, m) = self.runtime.dimensions();
-        let mut fields = text.split(',');
-        let t_text = fields.next().unwrap_or("").trim();
+        let mut fields = Fields::new(text);
+        let t_text = trim(fields.next().unwrap_or(""));
         let t = parse_field(t_text, 1).map_err(|problem| Rejected { problem, t: None })?;
+        // one pass: parse while the fields fit, count them all; a wrong count is reported
+        // before a bad value
+        self.values.clear();
+        let mut count = 1;
+        let mut bad_value = None;
+        for field in fields {
+            count += 1;
+            if bad_value.is_none() && self.values.len() < p + m {
+                match parse_field(trim(field), count) {
+                    Ok(v) => self.values.push(v),
+                    Err(problem) => bad_value = Some(problem),
+                }
+            }
+        }
         let reject = |problem: String| Rejected { problem, t: Some(t) };
-        let count = 1 + memchr::memchr_iter(b',', text.as_bytes()).count();
         if count != 1 + p && count != 1 + p + m {
             let expected = if m > 0 {
                 format!("{} (t, {p} outputs) or {} (with {m} inputs)", 1 + p, 1 + p + m)
@@ -184,9 +207,8 @@ impl Session {
             };
             return Err(reject(format!("{count} fields, expected {expected}")));
         }
-        self.values.clear();
-        for (i, field) in fields.enumerate() {
-            self.values.push(parse_field(field.trim(), i + 2).map_err(reject)?);
+        if let Some(problem) = bad_value {
+            return Err(reject(problem));
         }
         Ok((t, t_text, count == 1 + p + m))
     }
@@ -197,6 +219,52 @@ impl Session {
         }
         write_error(&mut self.out, self.number, &rejected.problem);
         self.stats.errors += 1;
+    }
+}
+
+/// The comma-separated fields of a line: a byte search (`memchr`) for the ASCII comma, each
+/// field the slice of the line between two commas, so valid UTF-8 when the line is
+/// (`str::split` with a `char` pattern costs a comparison call per match).
+struct Fields<'t> {
+    rest: Option<&'t str>,
+}
+
+impl<'t> Fields<'t> {
+    fn new(text: &'t str) -> Self {
+        Fields { rest: Some(text) }
+    }
+}
+
+impl<'t> Iterator for Fields<'t> {
+    type Item = &'t str;
+
+    #[inline]
+    fn next(&mut self) -> Option<&'t str> {
+        let rest = self.rest?;
+        match memchr::memchr(b',', rest.as_bytes()) {
+            Some(i) => {
+                self.rest = Some(&rest[i + 1..]);
+                Some(&rest[..i])
+            }
+            None => {
+                self.rest = None;
+                Some(rest)
+            }
+        }
+    }
+}
+
+/// The field without surrounding whitespace (`str::trim`, called only when an end is not an
+/// ASCII character other than white space: Unicode white space starts and ends with bytes
+/// ≥ 0x80).
+#[inline]
+fn trim(field: &str) -> &str {
+    let plain = |b: Option<&u8>| b.is_some_and(|b| b.is_ascii() && !b.is_ascii_whitespace());
+    let bytes = field.as_bytes();
+    if plain(bytes.first()) && plain(bytes.last()) {
+        field
+    } else {
+        field.trim()
     }
 }
 

@@ -7,7 +7,6 @@
 //! whether it is read back as f64 or as an exact decimal.
 
 use super::{Record, Runtime};
-use crate::interval::Intervals;
 use crate::io::decimal::{push_bounds, Direction};
 use crate::monitor::Verdict;
 
@@ -16,12 +15,16 @@ use crate::monitor::Verdict;
 struct BoundsText {
     values: Vec<f64>,
     text: Vec<u8>,
+    /// Every value was written as a number (none as `null`).
+    bounded: bool,
 }
 
 /// Writes records of one [`Runtime`] as JSON lines; keeps the quoted names and the text of
 /// the last prediction (the next record's current interval is usually the same values).
 #[derive(Debug, Clone)]
 pub struct JsonLines {
+    /// `"name":` of each constraint, the verdict's key.
+    verdict_keys: Vec<Vec<u8>>,
     constraint_names: Vec<String>,
     output_names: Vec<String>,
     /// The text of the last record's predicted state (lower, upper).
@@ -32,8 +35,10 @@ impl JsonLines {
     /// A writer for the records of `runtime`.
     pub fn new(runtime: &Runtime) -> Self {
         let r = runtime.record();
+        let constraint_names: Vec<String> = r.constraint_names.iter().map(|n| json_string(n)).collect();
         JsonLines {
-            constraint_names: r.constraint_names.iter().map(|n| json_string(n)).collect(),
+            verdict_keys: constraint_names.iter().map(|n| [n.as_bytes(), b":"].concat()).collect(),
+            constraint_names,
             output_names: r.output_names.iter().map(|n| json_string(n)).collect(),
             pred_text: Default::default(),
         }
@@ -51,22 +56,22 @@ impl JsonLines {
         }
         let x = record.x();
         // the current interval x[t] is the last prediction unless the measurement tightened
-        // it: its text is then reused (same f64 values, same text)
-        push_array(out, "x_lower", x.lower(), Direction::Down, Some(pred_lower), None);
-        push_array(out, "x_upper", x.upper(), Direction::Up, Some(pred_upper), None);
+        // it: its text is then reused (same f64 values, same text); `bounded` follows the
+        // text, so the "unbounded" flag costs no second pass over the values
+        let mut bounded = push_array(out, b",\"x_lower\":[", x.lower(), Direction::Down, Some(pred_lower), None);
+        bounded &= push_array(out, b",\"x_upper\":[", x.upper(), Direction::Up, Some(pred_upper), None);
         let xp = record.x_pred();
-        push_array(out, "x_pred_lower", xp.lower(), Direction::Down, None, Some(pred_lower));
-        push_array(out, "x_pred_upper", xp.upper(), Direction::Up, None, Some(pred_upper));
-        let yp: Intervals<'_> = record.y_pred();
-        push_array(out, "y_pred_lower", yp.lower(), Direction::Down, None, None);
-        push_array(out, "y_pred_upper", yp.upper(), Direction::Up, None, None);
+        bounded &= push_array(out, b",\"x_pred_lower\":[", xp.lower(), Direction::Down, None, Some(pred_lower));
+        bounded &= push_array(out, b",\"x_pred_upper\":[", xp.upper(), Direction::Up, None, Some(pred_upper));
+        let yp = record.y_pred();
+        push_array(out, b",\"y_pred_lower\":[", yp.lower(), Direction::Down, None, None);
+        push_array(out, b",\"y_pred_upper\":[", yp.upper(), Direction::Up, None, None);
         out.extend_from_slice(b",\"verdicts\":{");
-        for (i, (name, v)) in self.constraint_names.iter().zip(&record.now).enumerate() {
+        for (i, (key, v)) in self.verdict_keys.iter().zip(&record.now).enumerate() {
             if i > 0 {
                 out.push(b',');
             }
-            out.extend_from_slice(name.as_bytes());
-            out.push(b':');
+            out.extend_from_slice(key);
             out.extend_from_slice(match v {
                 Verdict::Safe => b"\"SAFE\"",
                 Verdict::Unknown => b"\"UNKNOWN\"",
@@ -77,11 +82,9 @@ impl JsonLines {
         push_flagged(out, &self.constraint_names, &record.alerts);
         out.extend_from_slice(b"],\"faults\":[");
         push_flagged(out, &self.output_names, &record.faults);
-        out.extend_from_slice(b"],\"degraded\":");
-        out.extend_from_slice(if record.degraded() { b"true" } else { b"false" });
-        out.extend_from_slice(b",\"unbounded\":");
-        out.extend_from_slice(if record.unbounded() { b"true" } else { b"false" });
-        out.extend_from_slice(b"}\n");
+        out.extend_from_slice(if record.degraded() { b"],\"degraded\":true" } else { b"],\"degraded\":false" });
+        debug_assert_eq!(bounded, !record.unbounded());
+        out.extend_from_slice(if bounded { b",\"unbounded\":false}\n" } else { b",\"unbounded\":true}\n" });
     }
 }
 
@@ -149,32 +152,35 @@ fn push_flagged(out: &mut Vec<u8>, names: &[String], flags: &[bool]) {
     }
 }
 
-/// A JSON array of bounds, each written on its safe side; when `known` holds exactly these
-/// values, its text is copied instead. When `keep` is given, the values and their text are
-/// stored in it.
+/// A JSON array of bounds, each written on its safe side, after `key` (`,"name":[`); when
+/// `known` holds exactly these values, its text is copied instead. When `keep` is given, the
+/// values and their text are stored in it. Returns true when no value was written as `null`.
 fn push_array(
     out: &mut Vec<u8>,
-    key: &str,
+    key: &[u8],
     values: &[f64],
     direction: Direction,
     known: Option<&BoundsText>,
     keep: Option<&mut BoundsText>,
-) {
-    out.extend_from_slice(b",\"");
-    out.extend_from_slice(key.as_bytes());
-    out.extend_from_slice(b"\":[");
+) -> bool {
+    out.extend_from_slice(key);
     let start = out.len();
-    match known {
-        Some(k) if k.values == values => out.extend_from_slice(&k.text),
+    let bounded = match known {
+        Some(k) if k.values == values => {
+            out.extend_from_slice(&k.text);
+            k.bounded
+        }
         _ => push_bounds(out, values, direction),
-    }
+    };
     if let Some(keep) = keep {
         keep.values.clear();
         keep.values.extend_from_slice(values);
         keep.text.clear();
         keep.text.extend_from_slice(&out[start..]);
+        keep.bounded = bounded;
     }
     out.push(b']');
+    bounded
 }
 
 #[cfg(test)]
