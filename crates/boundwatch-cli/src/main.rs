@@ -84,7 +84,7 @@ enum Command {
     },
     /// Monitor a measurement stream: CSV rows t,y1..yp[,u1..um] in, one JSON line per row out.
     #[command(
-        after_help = "Input: CSV t,y1..yp[,u1..um] with an optional header and # comments (docs/system-file.md).\nOutput: one JSON record per row, or {\"line\": N, \"error\": ...} for a rejected row.\n\nExample:\n  boundwatch simulate examples/acc.toml --out sim && boundwatch monitor examples/acc.toml --input sim/measurements.csv"
+        after_help = "Input: CSV t,y1..yp[,u1..um] with an optional header and # comments (docs/system-file.md).\nWith [faults] in the file the bank of observers runs (x_tolerant, suspects, excluded); with [shield],\nheader columns candidate[0].. carry the candidate commands and each record the shield's decision.\nOutput: one JSON record per row, or {\"line\": N, \"error\": ...} for a rejected row.\n\nExample:\n  boundwatch simulate examples/acc.toml --out sim && boundwatch monitor examples/acc.toml --input sim/measurements.csv"
     )]
     Monitor {
         /// System file (TOML).
@@ -240,7 +240,10 @@ fn cmd_bounds(
 fn cmd_monitor(file: &Path, network: Option<&Path>, input: &str, output: &str) -> CliResult {
     let spec = SystemFile::load(file, network)?;
     let gain = design(&spec.model, &spec.design)?;
-    let config = boundwatch::runtime::RuntimeConfig::from_system_file(&spec, &gain);
+    // the bank of observers runs when the file declares [faults]
+    let text = std::fs::read_to_string(file).map_err(|e| CliError::Msg(format!("{}: {e}", file.display())))?;
+    let bank = boundwatch::runtime::declares_faults(&text);
+    let runtime = boundwatch::runtime::Runtime::from_system_file(&spec, &gain, bank)?;
     let reader: Box<dyn std::io::Read> = if input == "-" {
         Box::new(std::io::stdin().lock())
     } else {
@@ -253,7 +256,11 @@ fn cmd_monitor(file: &Path, network: Option<&Path>, input: &str, output: &str) -
     };
     let reader = std::io::BufReader::with_capacity(1 << 16, reader);
     let writer = std::io::BufWriter::with_capacity(1 << 16, writer);
-    let stats = boundwatch::runtime::run_stream(config, reader, writer)?;
+    let stats = boundwatch::runtime::run_stream_with(runtime, reader, writer).map_err(|e| match e {
+        // a header the monitor cannot follow, a line too long: name the input
+        boundwatch::Error::Parse { at, problem } => CliError::Msg(format!("{input}, {at}: {problem}")),
+        other => CliError::Lib(other),
+    })?;
     eprintln!("{} records, {} rows rejected", stats.records, stats.errors);
     Ok(ExitCode::SUCCESS)
 }

@@ -1,5 +1,5 @@
-//! The CSV adapter: rows `t,y1,…,yp[,u1,…,um]` in, one JSON line per row out (see
-//! [`super::jsonl`]), through a [`Runtime`].
+//! The CSV adapter: rows `t,y1,…,yp[,u1,…,um][,candidate[0],…]` in, one JSON line per row
+//! out (see [`super::jsonl`]), through a [`Runtime`].
 //!
 //! A UTF-8 byte-order mark at the start is skipped; blank lines and lines whose first
 //! non-blank character is `#` (comments) are skipped. The first other line may be a header
@@ -11,6 +11,15 @@
 //! counts as a sample: it fixes the time origin when it comes first, and the next accepted
 //! row predicts through it (`"degraded": true`). Memory is constant: one line is held at a
 //! time; every input line gives at most one output line.
+//!
+//! **Candidate commands** for the shield: a header whose last columns are `candidate[0]`,
+//! `candidate[1]`, … (one per network output, 0-based, in order) declares them; every row then
+//! has exactly the header's fields, and each record carries the shield's decision
+//! ([`Runtime::update_shielded`]). Such a header is refused, with an error naming its line and
+//! column that stops the stream, when the runtime has no shield (the system file has no
+//! `[shield]`), when the columns are not exactly `candidate[0]` … `candidate[c − 1]` for the
+//! shield's c commands at the end, or when the columns before them are not 1 + p or 1 + p + m.
+//! Without candidate columns a shield decides nothing and the records have no `shield` key.
 
 use super::jsonl::{write_error, JsonLines};
 use super::{Runtime, RuntimeConfig};
@@ -33,27 +42,41 @@ const MAX_LINE: usize = 1 << 20;
 /// buffer is used up).
 const OUTPUT_CHUNK: usize = 1 << 16;
 
-/// Runs the monitor built from `config` over `input`, writing JSON lines to `output`.
+/// Runs the monitor built from `config` over `input`, writing JSON lines to `output` (the
+/// nominal monitor; [`run_stream_with`] runs any [`Runtime`], with a bank or a shield).
+pub fn run_stream<R: Read, W: Write>(config: RuntimeConfig<'_>, input: BufReader<R>, output: W) -> Result<StreamStats> {
+    run_stream_with(Runtime::new(config)?, input, output)
+}
+
+/// Runs `runtime` (fresh, as built) over `input`, writing JSON lines to `output`.
 ///
 /// Lines are handled where they lie in the input buffer (no copy); their output gathers in
 /// one buffer that is handed to `output` in chunks of about 64 KiB and whenever the input
 /// buffer is used up, then flushed before a read that may wait: an interactive stream gets each
 /// record as soon as its row arrives, while a file is processed in large writes. Errors of the
-/// input or output stream (and a line longer than 1 MiB) are returned, after the lines before
+/// input or output stream, a line longer than 1 MiB and a header the runtime cannot follow
+/// (candidate columns, see the module documentation) are returned, after the lines before
 /// them were written; problems of rows become error records.
-pub fn run_stream<R: Read, W: Write>(
-    config: RuntimeConfig<'_>,
+pub fn run_stream_with<R: Read, W: Write>(
+    runtime: Runtime,
     mut input: BufReader<R>,
     mut output: W,
 ) -> Result<StreamStats> {
-    let mut session = Session::new(Runtime::new(config)?);
+    let mut session = Session::new(runtime);
     let io_err = |e: std::io::Error| Error::io("output", e);
+    // a stream-level error: what came before it is written first
+    let stop = |session: &Session, output: &mut W, e: Error| -> Result<StreamStats> {
+        output.write_all(&session.out).and_then(|()| output.flush()).map_err(io_err)?;
+        Err(e)
+    };
     let mut partial: Vec<u8> = Vec::new();
     loop {
         let buf = input.fill_buf().map_err(|e| Error::io("input", e))?;
         if buf.is_empty() {
             if !partial.is_empty() {
-                session.line(&partial);
+                if let Err(e) = session.line(&partial) {
+                    return stop(&session, &mut output, e);
+                }
             }
             output.write_all(&session.out).map_err(io_err)?;
             break;
@@ -61,12 +84,16 @@ pub fn run_stream<R: Read, W: Write>(
         let mut start = 0;
         while let Some(pos) = memchr::memchr(b'\n', &buf[start..]) {
             let end = start + pos;
-            if partial.is_empty() {
-                session.line(&buf[start..end]);
+            let handled = if partial.is_empty() {
+                session.line(&buf[start..end])
             } else {
                 partial.extend_from_slice(&buf[start..end]);
-                session.line(&partial);
+                let handled = session.line(&partial);
                 partial.clear();
+                handled
+            };
+            if let Err(e) = handled {
+                return stop(&session, &mut output, e);
             }
             if session.out.len() >= OUTPUT_CHUNK {
                 output.write_all(&session.out).map_err(io_err)?;
@@ -78,11 +105,9 @@ pub fn run_stream<R: Read, W: Write>(
         session.out.clear();
         partial.extend_from_slice(&buf[start..]);
         if partial.len() > MAX_LINE {
-            output.flush().map_err(io_err)?;
-            return Err(Error::parse(
-                format!("input line {}", session.number + 1),
-                format!("is longer than {MAX_LINE} bytes"),
-            ));
+            let e =
+                Error::parse(format!("input line {}", session.number + 1), format!("is longer than {MAX_LINE} bytes"));
+            return stop(&session, &mut output, e);
         }
         let used = buf.len();
         input.consume(used);
@@ -96,15 +121,26 @@ pub fn run_stream<R: Read, W: Write>(
 struct Session {
     runtime: Runtime,
     writer: JsonLines,
-    /// y and u of the current row.
+    /// y, u and the candidate of the current row.
     values: Vec<f64>,
     /// The number of the last line read (1-based).
     number: u64,
     /// No content line has been seen yet (a header may come).
     first: bool,
+    layout: Layout,
     stats: StreamStats,
     /// What the lines produced since the output was last handed on.
     out: Vec<u8>,
+}
+
+/// What the rows carry beyond t and y.
+#[derive(Debug, Clone, Copy, Default)]
+struct Layout {
+    /// Candidate command columns at the end of each row (declared by the header).
+    candidates: usize,
+    /// With candidates: the rows carry u (the header says so). Without, each row says it by
+    /// its number of fields.
+    with_u: bool,
 }
 
 /// Why a row is not a data row: the problem, and the row's time if it could be read.
@@ -113,45 +149,64 @@ struct Rejected {
     t: Option<f64>,
 }
 
+/// Why a first line is not a header the stream can follow.
+enum HeaderProblem {
+    /// Neither a header nor a data row: an error record, the stream goes on.
+    Record(String),
+    /// A header that declares what the runtime cannot do: the stream stops.
+    Stop(Error),
+}
+
 impl Session {
     fn new(runtime: Runtime) -> Self {
         let (p, m) = runtime.dimensions();
+        let commands = runtime.shield().map_or(0, |s| s.commands());
         Session {
             writer: JsonLines::new(&runtime),
             runtime,
-            values: Vec::with_capacity(p + m),
+            values: Vec::with_capacity(p + m + commands),
             number: 0,
             first: true,
+            layout: Layout::default(),
             stats: StreamStats::default(),
             out: Vec::with_capacity(OUTPUT_CHUNK + 4096),
         }
     }
 
     /// Handles one input line (without its newline); the output line, if any, is appended
-    /// to `out`.
-    fn line(&mut self, bytes: &[u8]) {
+    /// to `out`. Errors: a header the runtime cannot follow.
+    fn line(&mut self, bytes: &[u8]) -> Result<()> {
         self.number += 1;
         let bytes = if self.number == 1 { bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes) } else { bytes };
         let text = bytes.trim_ascii();
         if text.is_empty() || text[0] == b'#' {
-            return;
+            return Ok(());
         }
         let first = std::mem::replace(&mut self.first, false);
         let Ok(text) = std::str::from_utf8(text) else {
             self.reject(Rejected { problem: "the line is not UTF-8 text".into(), t: None });
-            return;
+            return Ok(());
         };
         if first && text.split(',').next().is_some_and(|f| f.trim().parse::<f64>().is_err()) {
-            if let Err(problem) = self.header(text) {
-                self.reject(Rejected { problem, t: None });
+            match self.header(text) {
+                Ok(layout) => self.layout = layout,
+                Err(HeaderProblem::Record(problem)) => self.reject(Rejected { problem, t: None }),
+                Err(HeaderProblem::Stop(e)) => return Err(e),
             }
-            return;
+            return Ok(());
         }
         match self.row(text) {
             Ok((t, t_text, with_u)) => {
-                let (p, _) = self.runtime.dimensions();
-                let (y, u) = self.values.split_at(p);
-                match self.runtime.update(t, y, with_u.then_some(u)) {
+                let (p, m) = self.runtime.dimensions();
+                let (y, rest) = self.values.split_at(p);
+                let (u, candidate) = rest.split_at(if with_u { m } else { 0 });
+                let u = with_u.then_some(u);
+                let result = if self.layout.candidates > 0 {
+                    self.runtime.update_shielded(t, y, u, candidate)
+                } else {
+                    self.runtime.update(t, y, u)
+                };
+                match result {
                     Ok(record) => {
                         self.writer.write_record(&mut self.out, record, Some(t_text));
                         self.stats.records += 1;
@@ -161,26 +216,72 @@ impl Session {
             }
             Err(rejected) => self.reject(rejected),
         }
+        Ok(())
     }
 
-    /// Accepts a header line (1 + p or 1 + p + m fields, none a number).
-    fn header(&self, text: &str) -> std::result::Result<(), String> {
+    /// Reads a header line: 1 + p or 1 + p + m names, none a number, optionally followed by
+    /// the candidate columns.
+    fn header(&self, text: &str) -> std::result::Result<Layout, HeaderProblem> {
         let (p, m) = self.runtime.dimensions();
-        let fields = text.split(',').count();
-        let numbers = text.split(',').any(|f| f.trim().parse::<f64>().is_ok());
-        if !numbers && (fields == 1 + p || fields == 1 + p + m) {
-            return Ok(());
+        let fields: Vec<&str> = Fields::new(text).map(str::trim).collect();
+        let numbers = fields.iter().any(|f| f.parse::<f64>().is_ok());
+        let Some(first) = fields.iter().position(|f| f.starts_with("candidate[")) else {
+            if !numbers && (fields.len() == 1 + p || fields.len() == 1 + p + m) {
+                return Ok(Layout::default());
+            }
+            let inputs = if m > 0 { format!(" (and optionally {m} input names)") } else { String::new() };
+            return Err(HeaderProblem::Record(format!(
+                "the first line is neither a header (t and {p} output names{inputs}, none a number) nor a data \
+                 row (its first field is not a number)"
+            )));
+        };
+        let stop = |column: usize, problem: String| {
+            HeaderProblem::Stop(Error::parse(
+                format!("input line {}, column {} ('{}')", self.number, column + 1, fields[column]),
+                problem,
+            ))
+        };
+        let Some(commands) = self.runtime.shield().map(|s| s.commands()) else {
+            return Err(stop(
+                first,
+                "is a candidate command, but the system file has no [shield] section to decide it".into(),
+            ));
+        };
+        for (i, name) in fields[first..].iter().enumerate() {
+            if *name != format!("candidate[{i}]") {
+                return Err(stop(
+                    first + i,
+                    format!("the candidate columns are candidate[0] … candidate[{}], last", commands - 1),
+                ));
+            }
         }
-        let inputs = if m > 0 { format!(" (and optionally {m} input names)") } else { String::new() };
-        Err(format!(
-            "the first line is neither a header (t and {p} output names{inputs}, none a number) nor a data row \
-             (its first field is not a number)"
-        ))
+        let given = fields.len() - first;
+        if given != commands {
+            return Err(stop(
+                first,
+                format!("the header has {given} candidate columns, the shield decides {commands} commands"),
+            ));
+        }
+        if let Some(i) = fields[..first].iter().position(|f| f.parse::<f64>().is_ok()) {
+            return Err(stop(i, "a header names its columns; this one is a number".into()));
+        }
+        let with_u = m > 0 && first == 1 + p + m;
+        if first != 1 + p && !with_u {
+            let inputs = if m > 0 { format!(" or {} (with the {m} inputs)", 1 + p + m) } else { String::new() };
+            return Err(stop(
+                first,
+                format!("{first} columns come before it, expected {} (t and {p} outputs){inputs}", 1 + p),
+            ));
+        }
+        Ok(Layout { candidates: commands, with_u })
     }
 
-    /// Parses `t, y…[, u…]` into t, its text and `values` (y then u); says whether u is given.
+    /// Parses `t, y…[, u…][, candidate…]` into t, its text and `values` (y, u, candidate);
+    /// says whether u is given.
     fn row<'t>(&mut self, text: &'t str) -> std::result::Result<(f64, &'t str, bool), Rejected> {
         let (p, m) = self.runtime.dimensions();
+        let Layout { candidates, with_u } = self.layout;
+        let capacity = p + m + candidates;
         let mut fields = Fields::new(text);
         let t_text = trim(fields.next().unwrap_or(""));
         let t = parse_field(t_text, 1).map_err(|problem| Rejected { problem, t: None })?;
@@ -191,7 +292,7 @@ impl Session {
         let mut bad_value = None;
         for field in fields {
             count += 1;
-            if bad_value.is_none() && self.values.len() < p + m {
+            if bad_value.is_none() && self.values.len() < capacity {
                 match parse_field(trim(field), count) {
                     Ok(v) => self.values.push(v),
                     Err(problem) => bad_value = Some(problem),
@@ -199,18 +300,30 @@ impl Session {
             }
         }
         let reject = |problem: String| Rejected { problem, t: Some(t) };
-        if count != 1 + p && count != 1 + p + m {
-            let expected = if m > 0 {
-                format!("{} (t, {p} outputs) or {} (with {m} inputs)", 1 + p, 1 + p + m)
-            } else {
-                format!("{} (t, {p} outputs)", 1 + p)
-            };
-            return Err(reject(format!("{count} fields, expected {expected}")));
-        }
+        let with_u = if candidates > 0 {
+            let expected = 1 + p + if with_u { m } else { 0 } + candidates;
+            if count != expected {
+                let inputs = if with_u { format!(", {m} inputs") } else { String::new() };
+                return Err(reject(format!(
+                    "{count} fields, expected {expected} (t, {p} outputs{inputs}, {candidates} candidate commands)"
+                )));
+            }
+            with_u
+        } else {
+            if count != 1 + p && count != 1 + p + m {
+                let expected = if m > 0 {
+                    format!("{} (t, {p} outputs) or {} (with {m} inputs)", 1 + p, 1 + p + m)
+                } else {
+                    format!("{} (t, {p} outputs)", 1 + p)
+                };
+                return Err(reject(format!("{count} fields, expected {expected}")));
+            }
+            count == 1 + p + m
+        };
         if let Some(problem) = bad_value {
             return Err(reject(problem));
         }
-        Ok((t, t_text, count == 1 + p + m))
+        Ok((t, t_text, with_u))
     }
 
     fn reject(&mut self, rejected: Rejected) {

@@ -2,9 +2,15 @@
 //! row.
 //!
 //! A record is `{"t", "x_lower", "x_upper", "x_pred_lower", "x_pred_upper", "y_pred_lower",
-//! "y_pred_upper", "verdicts", "alerts", "faults", "degraded", "unbounded"}`. Bounds are written as decimal
-//! text rounded to their safe side (see [`crate::io::decimal`]), so the text itself is sound
-//! whether it is read back as f64 or as an exact decimal.
+//! "y_pred_upper", "verdicts", "alerts", "faults", "degraded", "unbounded"}`. With the bank of
+//! observers, `"x_tolerant_lower", "x_tolerant_upper"` follow the predicted output and
+//! `"suspects", "excluded", "assumption_refuted"` follow `faults` (whose names are then the
+//! bank's units); a record whose sample came with a candidate command has
+//! `"shield": {"accept", "command", "certified", "steps_to_terminal"}` before `degraded`. Keys
+//! of a part that is not there are left out, so the nominal records are as they always were.
+//! Bounds are written as decimal text rounded to their safe side (see [`crate::io::decimal`]),
+//! so the text itself is sound whether it is read back as f64 or as an exact decimal; times and
+//! commands as the shortest text that reads back to the same f64.
 
 use super::{Record, Runtime};
 use crate::io::decimal::{push_bounds, Direction};
@@ -26,7 +32,8 @@ pub struct JsonLines {
     /// `"name":` of each constraint, the verdict's key.
     verdict_keys: Vec<Vec<u8>>,
     constraint_names: Vec<String>,
-    output_names: Vec<String>,
+    /// The outputs, or the bank's units when it runs.
+    fault_names: Vec<String>,
     /// The text of the last record's predicted state (lower, upper).
     pred_text: [BoundsText; 2],
 }
@@ -39,7 +46,7 @@ impl JsonLines {
         JsonLines {
             verdict_keys: constraint_names.iter().map(|n| [n.as_bytes(), b":"].concat()).collect(),
             constraint_names,
-            output_names: r.output_names.iter().map(|n| json_string(n)).collect(),
+            fault_names: r.fault_names.iter().map(|n| json_string(n)).collect(),
             pred_text: Default::default(),
         }
     }
@@ -66,6 +73,10 @@ impl JsonLines {
         let yp = record.y_pred();
         push_array(out, b",\"y_pred_lower\":[", yp.lower(), Direction::Down, None, None);
         push_array(out, b",\"y_pred_upper\":[", yp.upper(), Direction::Up, None, None);
+        if let Some(xt) = record.x_tolerant() {
+            bounded &= push_array(out, b",\"x_tolerant_lower\":[", xt.lower(), Direction::Down, None, None);
+            bounded &= push_array(out, b",\"x_tolerant_upper\":[", xt.upper(), Direction::Up, None, None);
+        }
         out.extend_from_slice(b",\"verdicts\":{");
         for (i, (key, v)) in self.verdict_keys.iter().zip(&record.now).enumerate() {
             if i > 0 {
@@ -81,8 +92,41 @@ impl JsonLines {
         out.extend_from_slice(b"},\"alerts\":[");
         push_flagged(out, &self.constraint_names, &record.alerts);
         out.extend_from_slice(b"],\"faults\":[");
-        push_flagged(out, &self.output_names, &record.faults);
-        out.extend_from_slice(if record.degraded() { b"],\"degraded\":true" } else { b"],\"degraded\":false" });
+        push_flagged(out, &self.fault_names, &record.faults);
+        if let Some(bank) = &record.bank {
+            out.extend_from_slice(b"],\"suspects\":[");
+            push_flagged(out, &self.fault_names, &bank.suspects);
+            out.extend_from_slice(b"],\"excluded\":[");
+            push_flagged(out, &self.fault_names, &bank.excluded);
+            out.extend_from_slice(if bank.assumption_refuted {
+                b"],\"assumption_refuted\":true"
+            } else {
+                b"],\"assumption_refuted\":false"
+            });
+        } else {
+            out.push(b']');
+        }
+        if let Some(decision) = record.shield() {
+            out.extend_from_slice(if decision.accept {
+                b",\"shield\":{\"accept\":true,\"command\":["
+            } else {
+                b",\"shield\":{\"accept\":false,\"command\":["
+            });
+            for (i, c) in decision.command.iter().enumerate() {
+                if i > 0 {
+                    out.push(b',');
+                }
+                push_f64(out, *c);
+            }
+            out.extend_from_slice(if decision.certified {
+                b"],\"certified\":true,\"steps_to_terminal\":"
+            } else {
+                b"],\"certified\":false,\"steps_to_terminal\":"
+            });
+            out.extend_from_slice(itoa::Buffer::new().format(decision.steps_to_terminal).as_bytes());
+            out.push(b'}');
+        }
+        out.extend_from_slice(if record.degraded() { b",\"degraded\":true" } else { b",\"degraded\":false" });
         debug_assert_eq!(bounded, !record.unbounded());
         out.extend_from_slice(if bounded { b",\"unbounded\":false}\n" } else { b",\"unbounded\":true}\n" });
     }
@@ -132,7 +176,8 @@ fn json_string(s: &str) -> String {
     serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
 }
 
-/// The shortest text that reads back to the finite `v`.
+/// The shortest text that reads back to the finite `v` (exact: a time or a command, not a
+/// bound).
 fn push_f64(out: &mut Vec<u8>, v: f64) {
     let mut buf = zmij::Buffer::new();
     out.extend_from_slice(buf.format_finite(v).as_bytes());

@@ -16,18 +16,46 @@
 //! sampling times): every record's `x` contains x[t], `x_pred` x[t+ts] and `y_pred` y[t+ts];
 //! a fault is reported on an output only when its measurement is certainly inconsistent with
 //! the fault-free model. A rejected sample leaves the monitor as it was.
+//!
+//! Two optional parts, added when the monitor is built ([`Runtime::with_bank`],
+//! [`Runtime::with_shield`], or [`Runtime::from_system_file`] for a system file's `[faults]`
+//! and `[shield]`):
+//!
+//! - **The bank of observers** ([`Bank`], METHOD §8.1) replaces the single observer. Each
+//!   record then also carries the fault-tolerant interval `x_tolerant` (sound whenever at most
+//!   `max_faulty` sensor units are faulty, unless the record says `assumption_refuted`), the
+//!   `suspects` and `excluded` units, and its `faults` are the units the bank *proves* faulty
+//!   (group names, or output names for channels in no group). `x`, `x_pred`, `y_pred`, the
+//!   verdicts and the alerts are those of [`BankStep::for_verdicts`]: the nominal estimate, or the
+//!   tolerant one once a hypothesis is refuted, while a unit is excluded, or always with
+//!   `tolerant_verdicts`. `degraded` is also true while a unit is excluded (or the assumption is
+//!   refuted). Missing samples go through [`Bank::step_without_measurement`].
+//! - **The shield** ([`Shield`], METHOD §8.2) decides, for a sample that comes with a candidate
+//!   command ([`Runtime::update_shielded`]), whether the candidate or the backup's command is
+//!   applied, from the sound interval of x[t] the monitor holds before y[t] arrives: the last
+//!   prediction (the tolerant one when the bank runs); without measurement refinement that is
+//!   exactly the record's `x` (of the single observer). The decision's command is then what the
+//!   plant is assumed to receive (the shield's assumption A2), so the observer predicts x[t+ts]
+//!   with exactly that command ([`Observer::step_with_applied_output`]) instead of bounding the
+//!   network. Samples missing before a shielded sample are predicted with any command in the
+//!   actuator range `network.clip` (nobody decided them; with the bank, and without a clip,
+//!   the network's bound is used: sound only if the plant received the network's command), and
+//!   the shield's certificate is dropped after a gap (it restarts from a fresh check). A
+//!   candidate outside `network.clip` is rejected like an input outside its bounds.
 
 pub mod csv;
 pub mod jsonl;
 
-pub use csv::{run_stream, StreamStats};
+pub use csv::{run_stream, run_stream_with, StreamStats};
 
 use crate::design::Gain;
-use crate::error::{Error, Result};
+use crate::error::{check_finite, Error, Result};
 use crate::interval::{IntervalVec, Intervals};
 use crate::io::SystemFile;
 use crate::monitor::{Constraint, Monitor, Verdict};
+use crate::observer::bank::{Bank, BankStep};
 use crate::observer::{Observer, ObserverOptions};
+use crate::shield::{Decision, Shield};
 use crate::system::Model;
 
 /// The longest gap (in sampling periods) the monitor predicts through.
@@ -52,7 +80,8 @@ pub struct RuntimeConfig<'a> {
 }
 
 impl<'a> RuntimeConfig<'a> {
-    /// The configuration a system file gives, with its gain.
+    /// The configuration a system file gives, with its gain (the nominal monitor; see
+    /// [`Runtime::from_system_file`] for the bank and the shield).
     pub fn from_system_file(spec: &'a SystemFile, gain: &'a Gain) -> Self {
         RuntimeConfig {
             model: &spec.model,
@@ -62,6 +91,35 @@ impl<'a> RuntimeConfig<'a> {
             output_names: &spec.output_names,
         }
     }
+}
+
+/// Whether the text of a system file has a `[faults]` table. [`SystemFile::faults`] holds the
+/// defaults whether the table is there or not, so the monitor asks the text itself (text that
+/// is not TOML has none).
+pub fn declares_faults(system_file: &str) -> bool {
+    toml::from_str::<toml::Table>(system_file).is_ok_and(|t| t.contains_key("faults"))
+}
+
+/// The bank's part of a record (per unit: the bank's sensor groups, then the channels in no
+/// group).
+#[derive(Debug, Clone)]
+struct BankRecord {
+    x_tolerant: IntervalVec,
+    suspects: Vec<bool>,
+    excluded: Vec<bool>,
+    assumption_refuted: bool,
+    degraded: bool,
+}
+
+/// The shield's part of a record.
+#[derive(Debug, Clone)]
+struct ShieldRecord {
+    /// This record's sample came with a candidate (the other fields are its decision).
+    decided: bool,
+    accept: bool,
+    certified: bool,
+    steps_to_terminal: usize,
+    command: Vec<f64>,
 }
 
 /// What the monitor says about one accepted sample.
@@ -78,10 +136,14 @@ pub struct Record {
     y: IntervalVec,
     pub(crate) now: Vec<Verdict>,
     pub(crate) alerts: Vec<bool>,
+    /// Per entry of `fault_names`.
     pub(crate) faults: Vec<bool>,
     missed: u64,
     constraint_names: Vec<String>,
-    output_names: Vec<String>,
+    /// The outputs, or the bank's units when it runs.
+    fault_names: Vec<String>,
+    bank: Option<BankRecord>,
+    shield: Option<ShieldRecord>,
 }
 
 impl Record {
@@ -125,26 +187,68 @@ impl Record {
         flagged(&self.constraint_names, &self.alerts)
     }
 
-    /// The names of the outputs whose measurement is certainly inconsistent (eq. 19).
+    /// The names of the outputs whose measurement is certainly inconsistent (eq. 19); with the
+    /// bank, the units it proves faulty (every hypothesis that leaves them healthy is refuted).
     pub fn faults(&self) -> impl Iterator<Item = &str> + '_ {
-        flagged(&self.output_names, &self.faults)
+        flagged(&self.fault_names, &self.faults)
+    }
+
+    /// With the bank: the fault-tolerant interval of x[t], the hull of the hypotheses still
+    /// standing, sound whenever at most `max_faulty` units are faulty (unless
+    /// [`Record::assumption_refuted`]). None without the bank.
+    pub fn x_tolerant(&self) -> Option<Intervals<'_>> {
+        self.bank.as_ref().map(|b| b.x_tolerant.view())
+    }
+
+    /// With the bank: the units in a standing hypothesis once the nominal one is refuted (the
+    /// possible culprits). Empty without the bank.
+    pub fn suspects(&self) -> impl Iterator<Item = &str> + '_ {
+        flagged(&self.fault_names, self.bank.as_ref().map_or(&[][..], |b| &b.suspects))
+    }
+
+    /// With the bank: the units proven faulty and not yet re-admitted; the nominal estimate
+    /// does not use them. Empty without the bank.
+    pub fn excluded(&self) -> impl Iterator<Item = &str> + '_ {
+        flagged(&self.fault_names, self.bank.as_ref().map_or(&[][..], |b| &b.excluded))
+    }
+
+    /// With the bank: every hypothesis has been refuted (more than `max_faulty` units are
+    /// faulty, or another bound failed); `x_tolerant` is then not guaranteed and no unit is
+    /// named as proven. False without the bank.
+    pub fn assumption_refuted(&self) -> bool {
+        self.bank.as_ref().is_some_and(|b| b.assumption_refuted)
+    }
+
+    /// The shield's decision for this sample, when it came with a candidate command
+    /// ([`Runtime::update_shielded`]): accepted or not, the command the plant must receive,
+    /// whether a certificate covers the step.
+    pub fn shield(&self) -> Option<Decision<'_>> {
+        self.shield.as_ref().filter(|s| s.decided).map(|s| Decision {
+            accept: s.accept,
+            command: &s.command,
+            certified: s.certified,
+            steps_to_terminal: s.steps_to_terminal,
+        })
     }
 
     /// True when samples before this one were missing or rejected and were predicted
-    /// through without a measurement.
+    /// through without a measurement, and, with the bank, while a unit is excluded or the
+    /// fault assumption is refuted.
     pub fn degraded(&self) -> bool {
-        self.missed > 0
+        self.missed > 0 || self.bank.as_ref().is_some_and(|b| b.degraded)
     }
 
-    /// True when some side of the state interval x[t] or x[t + ts] has no finite bound (it
-    /// overflowed, or a bound is ±MAX, whose safe-side text is infinite): the interval is still
-    /// sound, it only claims nothing on that side. Written as `null` in the record's arrays.
+    /// True when some side of the state interval x[t] or x[t + ts] (or, with the bank, of
+    /// `x_tolerant`) has no finite bound (it overflowed, or a bound is ±MAX, whose safe-side
+    /// text is infinite): the interval is still sound, it only claims nothing on that side.
+    /// Written as `null` in the record's arrays.
     pub fn unbounded(&self) -> bool {
         use crate::io::decimal::{is_bounded, Direction};
-        [self.x.view(), self.x_pred.view()].iter().any(|b| {
+        let unbounded = |b: Intervals<'_>| {
             b.lower().iter().any(|v| !is_bounded(*v, Direction::Down))
                 || b.upper().iter().any(|v| !is_bounded(*v, Direction::Up))
-        })
+        };
+        unbounded(self.x.view()) || unbounded(self.x_pred.view()) || self.x_tolerant().is_some_and(unbounded)
     }
 
     /// How many samples before this one were predicted through without a measurement.
@@ -157,13 +261,43 @@ fn flagged<'a>(names: &'a [String], flags: &'a [bool]) -> impl Iterator<Item = &
     names.iter().zip(flags).filter(|(_, f)| **f).map(|(n, _)| n.as_str())
 }
 
+/// The bank of observers as the runtime runs it.
+#[derive(Debug, Clone)]
+struct BankRun {
+    bank: Bank,
+    /// The tolerant interval of the next sample's x before its measurement: x[0]'s box, then
+    /// the last step's tolerant prediction.
+    tolerant_next: IntervalVec,
+}
+
+/// The shield as the runtime runs it.
+#[derive(Debug, Clone)]
+struct ShieldRun {
+    shield: Shield,
+    /// The state box given to [`Shield::decide`].
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    /// The index of the last sample the shield decided (its certificate follows consecutive
+    /// decisions only).
+    last_decided: Option<u64>,
+    /// A one-step prediction with any command in the actuator range (a missing sample).
+    ahead: IntervalVec,
+}
+
 /// The per-sample run-time monitor; see the module documentation for its rules.
 #[derive(Debug, Clone)]
 pub struct Runtime {
     observer: Observer,
+    bank: Option<Box<BankRun>>,
+    shield: Option<Box<ShieldRun>>,
     monitor: Monitor,
     ts: f64,
     u: IntervalVec,
+    x0: IntervalVec,
+    /// The actuator range of each network output, `network.clip` (None: no clip).
+    command_range: Option<(Vec<f64>, Vec<f64>)>,
+    /// The number of network outputs (commands).
+    commands: usize,
     /// The time of the first sample (k = 0).
     origin: Option<f64>,
     /// The index of the sample the observer's state refers to (the next one to measure).
@@ -199,18 +333,108 @@ impl Runtime {
             faults: vec![false; p],
             missed: 0,
             constraint_names: config.safety.iter().map(|c| c.name.clone()).collect(),
-            output_names: config.output_names.to_vec(),
+            fault_names: config.output_names.to_vec(),
+            bank: None,
+            shield: None,
         };
+        let commands = model.coupling.network.outputs();
         Ok(Runtime {
             observer,
+            bank: None,
+            shield: None,
             monitor,
             ts: model.ts,
             u: IntervalVec::new("bounds.u", model.bounds.u.lower.clone(), model.bounds.u.upper.clone())?,
+            x0: IntervalVec::new("bounds.x0", model.bounds.x0.lower.clone(), model.bounds.x0.upper.clone())?,
+            command_range: model.coupling.output_clip.map(|(lo, hi)| (vec![lo; commands], vec![hi; commands])),
+            commands,
             origin: None,
             next: 0,
             last_t: None,
             record,
         })
+    }
+
+    /// The monitor of a system file with its gain: nominal, with the bank of observers when
+    /// `bank` (pass [`declares_faults`] of the file's text: the file has `[faults]`), and with
+    /// the shield when the file has `[shield]` (used for samples that come with a candidate).
+    pub fn from_system_file(spec: &SystemFile, gain: &Gain, bank: bool) -> Result<Runtime> {
+        let mut runtime = Runtime::new(RuntimeConfig::from_system_file(spec, gain))?;
+        if bank {
+            runtime = runtime.with_bank(Bank::design(&spec.model, gain, &spec.design, spec.options, &spec.faults)?)?;
+        }
+        if let Some(shield) = &spec.shield {
+            runtime = runtime.with_shield(Shield::new(&spec.model, &spec.safety, shield)?)?;
+        }
+        Ok(runtime)
+    }
+
+    /// Runs `bank` (designed for the same model, e.g. by [`Bank::design`]) instead of the single
+    /// observer; see the module documentation for what the records then carry. Before the
+    /// first sample only; the bank is reset.
+    pub fn with_bank(mut self, mut bank: Bank) -> Result<Runtime> {
+        self.fresh("the bank")?;
+        let (n, p) = (self.x0.len(), self.observer.outputs());
+        let l = &bank.hypotheses()[0].gain.l;
+        if l.nrows() != n || l.ncols() != p || bank.units().iter().flatten().any(|&c| c >= p) {
+            return Err(Error::invalid("bank", format!("is not a bank for this model ({n} states, {p} outputs)")));
+        }
+        bank.reset();
+        let units = bank.units().len();
+        let outputs = &self.record.fault_names;
+        let names = (0..units)
+            .map(|u| bank.unit_name(u).map_or_else(|| outputs[bank.units()[u][0]].clone(), str::to_string))
+            .collect();
+        self.record.fault_names = names;
+        self.record.faults = vec![false; units];
+        self.record.bank = Some(BankRecord {
+            x_tolerant: IntervalVec::zeros(n),
+            suspects: vec![false; units],
+            excluded: vec![false; units],
+            assumption_refuted: false,
+            degraded: false,
+        });
+        self.bank = Some(Box::new(BankRun { bank, tolerant_next: self.x0.clone() }));
+        Ok(self)
+    }
+
+    /// Adds `shield` (built for the same model, e.g. by [`Shield::new`]): samples given with a
+    /// candidate command ([`Runtime::update_shielded`]) get its decision. Before the first
+    /// sample only; the shield is reset.
+    pub fn with_shield(mut self, mut shield: Shield) -> Result<Runtime> {
+        self.fresh("the shield")?;
+        let n = self.x0.len();
+        if shield.commands() != self.commands {
+            return Err(Error::invalid(
+                "shield",
+                format!("decides {} commands, the network has {} outputs", shield.commands(), self.commands),
+            ));
+        }
+        // (a wrong number of states is found here, once)
+        shield.backup_command(self.x0.lower(), self.x0.upper())?;
+        shield.reset();
+        self.record.shield = Some(ShieldRecord {
+            decided: false,
+            accept: false,
+            certified: false,
+            steps_to_terminal: 0,
+            command: vec![0.0; self.commands],
+        });
+        self.shield = Some(Box::new(ShieldRun {
+            shield,
+            lower: vec![0.0; n],
+            upper: vec![0.0; n],
+            last_decided: None,
+            ahead: IntervalVec::zeros(n),
+        }));
+        Ok(self)
+    }
+
+    fn fresh(&self, what: &str) -> Result<()> {
+        if self.origin.is_some() {
+            return Err(Error::invalid(what, "must be added before the first sample"));
+        }
+        Ok(())
     }
 
     /// The constraints, in the order of [`Record::verdicts`].
@@ -223,11 +447,20 @@ impl Runtime {
         (self.observer.outputs(), self.observer.inputs())
     }
 
+    /// The bank of observers, when it runs.
+    pub fn bank(&self) -> Option<&Bank> {
+        self.bank.as_ref().map(|b| &b.bank)
+    }
+
+    /// The shield, when there is one.
+    pub fn shield(&self) -> Option<&Shield> {
+        self.shield.as_ref().map(|s| &s.shield)
+    }
+
     /// The last record (the one the last successful [`Runtime::update`] returned).
     pub fn record(&self) -> &Record {
         &self.record
     }
-
     /// The sample index of time t, checked against the rules (finite, whole periods after the
     /// origin, after the last accepted sample, gap at most [`MAX_GAP`]); does not change
     /// anything.
@@ -281,50 +514,95 @@ impl Runtime {
     }
 
     /// One sample: time t, measurement y (p entries), and the exogenous input u (m entries)
-    /// when it is known; without it, u is anywhere in its bounds.
+    /// when it is known; without it, u is anywhere in its bounds. The plant is assumed to have
+    /// received the network's (clipped) output.
     ///
     /// Errors (a time against the rules, y of the wrong length or not finite, u outside its
     /// bounds) leave the monitor unchanged, except that the first sample's time still fixes
     /// the time origin when it is finite. Allocation-free.
     pub fn update(&mut self, t: f64, y: &[f64], u: Option<&[f64]>) -> Result<&Record> {
+        self.sample(t, y, u, None)
+    }
+
+    /// [`Runtime::update`] with the candidate command of this sample (one entry per network
+    /// output, inside `network.clip`): the shield decides between it and the backup, the
+    /// record carries the decision ([`Record::shield`]), and the observer predicts x[t + ts]
+    /// with the decided command, which the plant is assumed to receive. Errors as for
+    /// `update`, and when there is no shield or the candidate is not finite, of the wrong
+    /// length or outside the actuator range. Allocation-free.
+    pub fn update_shielded(&mut self, t: f64, y: &[f64], u: Option<&[f64]>, candidate: &[f64]) -> Result<&Record> {
+        self.sample(t, y, u, Some(candidate))
+    }
+
+    fn sample(&mut self, t: f64, y: &[f64], u: Option<&[f64]>, candidate: Option<&[f64]>) -> Result<&Record> {
         self.skip(t);
         let k = self.index_of(t)?;
         let (p, m) = self.dimensions();
         if y.len() != p {
             return Err(Error::invalid("y", format!("has {} entries, expected {p}", y.len())));
         }
-        crate::error::check_finite("y", y)?;
-        let (u_lo, u_hi) = match u {
-            Some(u) => {
-                if u.len() != m {
-                    return Err(Error::invalid("u", format!("has {} entries, expected {m}", u.len())));
-                }
-                let (lo, hi) = (self.u.lower(), self.u.upper());
-                if let Some(i) = (0..m).find(|&i| !(u[i] >= lo[i] && u[i] <= hi[i])) {
-                    return Err(Error::invalid(
-                        format!("u[{i}]"),
-                        format!("= {} lies outside its bounds [{}, {}]", u[i], lo[i], hi[i]),
-                    ));
-                }
-                (u, u)
+        check_finite("y", y)?;
+        if let Some(u) = u {
+            if u.len() != m {
+                return Err(Error::invalid("u", format!("has {} entries, expected {m}", u.len())));
             }
-            None => (self.u.lower(), self.u.upper()),
-        };
+            let (lo, hi) = (self.u.lower(), self.u.upper());
+            if let Some(i) = (0..m).find(|&i| !(u[i] >= lo[i] && u[i] <= hi[i])) {
+                return Err(Error::invalid(
+                    format!("u[{i}]"),
+                    format!("= {} lies outside its bounds [{}, {}]", u[i], lo[i], hi[i]),
+                ));
+            }
+        }
+        if let Some(candidate) = candidate {
+            self.check_candidate(candidate)?;
+        }
         // predict through the samples that are missing
         let missed = k - self.next;
         for _ in 0..missed {
-            self.observer.step_without_measurement_prechecked(self.u.lower(), self.u.upper());
+            self.predict_through(candidate.is_some())?;
         }
-        let step = self.observer.step_prechecked(y, u_lo, u_hi);
-        let report = self.monitor.evaluate(&step);
+        if let Some(candidate) = candidate {
+            self.decide(k, candidate)?;
+        }
+        if let Some(s) = &mut self.record.shield {
+            s.decided = candidate.is_some();
+        }
+        let (u_lo, u_hi) = match u {
+            Some(u) => (u, u),
+            None => (self.u.lower(), self.u.upper()),
+        };
+        // the command the plant receives, when the shield decided it
+        let applied = match (&self.record.shield, candidate) {
+            (Some(s), Some(_)) => Some(&s.command[..]),
+            _ => None,
+        };
+        match &mut self.bank {
+            None => {
+                let step = match applied {
+                    None => self.observer.step_prechecked(y, u_lo, u_hi),
+                    Some(a) => self.observer.step_with_applied_output(y, u_lo, u_hi, a)?,
+                };
+                let report = self.monitor.evaluate(&step);
+                let r = &mut self.record;
+                r.x.copy_at(0, step.x);
+                r.x_pred.copy_at(0, step.x_pred);
+                r.y_pred.copy_at(0, step.y_pred);
+                r.y.copy_at(0, step.y);
+                r.now.copy_from_slice(&report.now);
+                r.alerts.copy_from_slice(&report.alerts);
+                r.faults.copy_from_slice(&report.faults);
+            }
+            Some(run) => {
+                let step = match applied {
+                    None => run.bank.step(y, u_lo, u_hi)?,
+                    Some(a) => run.bank.step_with_applied_output(y, u_lo, u_hi, a)?,
+                };
+                copy_bank_step(&step, &mut self.monitor, &mut self.record);
+                run.tolerant_next.copy_at(0, step.tolerant.x_pred);
+            }
+        }
         let r = &mut self.record;
-        r.x.copy_at(0, step.x);
-        r.x_pred.copy_at(0, step.x_pred);
-        r.y_pred.copy_at(0, step.y_pred);
-        r.y.copy_at(0, step.y);
-        r.now.copy_from_slice(&report.now);
-        r.alerts.copy_from_slice(&report.alerts);
-        r.faults.copy_from_slice(&report.faults);
         r.t = t;
         r.index = k;
         r.missed = missed;
@@ -332,4 +610,107 @@ impl Runtime {
         self.last_t = Some(t);
         Ok(&self.record)
     }
+
+    /// A candidate's checks: a shield, one finite entry per command, inside `network.clip`.
+    fn check_candidate(&self, candidate: &[f64]) -> Result<()> {
+        if self.shield.is_none() {
+            return Err(Error::invalid(
+                "candidate",
+                "there is no shield to decide it (the system file has no [shield])",
+            ));
+        }
+        if candidate.len() != self.commands {
+            return Err(Error::invalid(
+                "candidate",
+                format!("has {} entries, expected {} (the network's outputs)", candidate.len(), self.commands),
+            ));
+        }
+        check_finite("candidate", candidate)?;
+        if let Some((lo, hi)) = &self.command_range {
+            if let Some(i) = (0..self.commands).find(|&i| !(candidate[i] >= lo[i] && candidate[i] <= hi[i])) {
+                return Err(Error::invalid(
+                    format!("candidate[{i}]"),
+                    format!("= {} lies outside the actuator range network.clip = [{}, {}]", candidate[i], lo[i], hi[i]),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// One missing sample, predicted without a measurement. In a shielded stream the command
+    /// the plant received is unknown: the single observer then predicts with any command in
+    /// the actuator range (x ∈ A[x] + B[clip] + [w]); the bank, or a network without a clip,
+    /// bounds the network from the state interval.
+    fn predict_through(&mut self, shielded: bool) -> Result<()> {
+        let (u_lo, u_hi) = (self.u.lower(), self.u.upper());
+        if let Some(run) = &mut self.bank {
+            let step = run.bank.step_without_measurement(u_lo, u_hi)?;
+            run.tolerant_next.copy_at(0, step.tolerant.x_pred);
+            return Ok(());
+        }
+        if let (true, Some(shield), Some((lo, hi))) = (shielded, &mut self.shield, &self.command_range) {
+            // predict_ahead's step 2 is one open-loop step from the current state
+            let ahead = &mut shield.ahead;
+            self.observer.predict_ahead(2, lo, hi, |k, x| {
+                if k == 2 {
+                    ahead.copy_at(0, x);
+                }
+            })?;
+            // (a state without a finite bound cannot be set: it stays as wide as it is)
+            if self.observer.set_state(ahead.lower(), ahead.upper()).is_ok() {
+                return Ok(());
+            }
+        }
+        self.observer.step_without_measurement_prechecked(u_lo, u_hi);
+        Ok(())
+    }
+
+    /// The shield's decision for sample k from the sound interval of x[k] before its
+    /// measurement, into the record.
+    fn decide(&mut self, k: u64, candidate: &[f64]) -> Result<()> {
+        let run = self.shield.as_mut().expect("checked by check_candidate");
+        if !matches!(run.last_decided, Some(last) if last + 1 == k) {
+            // not the step after the last decision: that certificate no longer follows the plant
+            run.shield.reset();
+        }
+        let state = match &self.bank {
+            Some(b) => b.tolerant_next.view(),
+            None => self.observer.state(),
+        };
+        // a side without a finite bound goes in as ±MAX (sound for a true state in the f64
+        // range); a tube that depends on it overflows, and an overflowing tube fails
+        for i in 0..state.len() {
+            let (lo, hi) = state.get(i);
+            run.lower[i] = if lo >= f64::MIN { lo.min(f64::MAX) } else { f64::MIN };
+            run.upper[i] = if hi <= f64::MAX { hi.max(f64::MIN) } else { f64::MAX };
+        }
+        let decision = run.shield.decide(&run.lower, &run.upper, candidate)?;
+        let r = self.record.shield.as_mut().expect("a shield has its record");
+        r.accept = decision.accept;
+        r.certified = decision.certified;
+        r.steps_to_terminal = decision.steps_to_terminal;
+        r.command.copy_from_slice(decision.command);
+        run.last_decided = Some(k);
+        Ok(())
+    }
+}
+
+/// A bank step into the record: the estimate for verdicts, its verdicts, and the bank's own
+/// fields.
+fn copy_bank_step(step: &BankStep<'_>, monitor: &mut Monitor, r: &mut Record) {
+    let v = step.for_verdicts();
+    let report = monitor.evaluate(v);
+    r.x.copy_at(0, v.x);
+    r.x_pred.copy_at(0, v.x_pred);
+    r.y_pred.copy_at(0, v.y_pred);
+    r.y.copy_at(0, v.y);
+    r.now.copy_from_slice(&report.now);
+    r.alerts.copy_from_slice(&report.alerts);
+    r.faults.copy_from_slice(step.faults);
+    let b = r.bank.as_mut().expect("a bank has its record");
+    b.x_tolerant.copy_at(0, step.tolerant.x);
+    b.suspects.copy_from_slice(step.suspects);
+    b.excluded.copy_from_slice(step.excluded);
+    b.assumption_refuted = step.assumption_refuted;
+    b.degraded = step.degraded;
 }
