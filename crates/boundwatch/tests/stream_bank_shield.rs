@@ -153,32 +153,56 @@ fn bank_keys_appear_only_with_the_bank() {
     assert!(!declares_faults("not toml [") && !declares_faults("[plant]\nfaults_note = 1\n"));
 }
 
+/// The ACC closed loop whose plant receives the shield's decisions on a reckless candidate
+/// (full throttle, 0.3 m/s² now and then) behind a braking lead; returns the rows
+/// `t,y…,candidate` and the decided commands.
+fn shielded_run(steps: usize, seed: u64) -> (Vec<String>, Vec<f64>) {
+    let model = &acc().spec.model;
+    let mut monitor = runtime(false, true);
+    let mut rng = Rng::new(seed);
+    let b = &model.coupling.output_matrix;
+    let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+    let (mut rows, mut commands) = (Vec::new(), Vec::new());
+    for k in 0..steps {
+        let v: Vec<f64> = (0..6).map(|_| rng.uniform(-9e-4, 9e-4)).collect();
+        let y = model.output(&x, &v);
+        let candidate = if k % 50 > 40 { 0.3 } else { 2.0 };
+        let t = k as f64 * model.ts;
+        let command = monitor.update_shielded(t, &y, None, &[candidate]).unwrap().shield().unwrap().command[0];
+        let text: Vec<String> = y.iter().map(|v| v.to_string()).collect();
+        rows.push(format!("{t},{},{candidate}", text.join(",")));
+        commands.push(command);
+        let lead = if k < 100 { 0.0 } else { -2.0 };
+        let f: Vec<f64> = (0..6).map(|i| b[(i, 0)] * command).collect();
+        x = boundwatch::scenario::next_state_with_effect(model, &x, &f, &[lead], &[0.0; 6]);
+    }
+    (rows, commands)
+}
+
 /// A CSV with candidate columns: every record carries the shield's decision with one command
-/// per network output; an accepted candidate is the command, a rejected one is replaced by
-/// the backup's (-3).
+/// per network output, the same as the library's in the loop; an accepted candidate is the
+/// command, a rejected one is replaced by the backup's (-3). With the bank too.
 #[test]
 fn shield_records_carry_the_decision() {
-    let (_, rows) = faulty_run(200, 0, 0.0, 0, 2);
-    let mut input = format!("{HEADER},candidate[0]\n");
-    for (k, row) in rows.iter().enumerate() {
-        // a reckless controller now and then: full throttle
-        let candidate = if k % 50 > 40 { 2.0 } else { 0.3 };
-        input.push_str(&format!("{row},{candidate}\n"));
-    }
+    let (rows, commands) = shielded_run(300, 2);
+    let input = format!("{HEADER},candidate[0]\n{}\n", rows.join("\n"));
     for bank in [false, true] {
         let (text, stats) = raw(runtime(bank, true), &input);
-        assert_eq!((stats.records, stats.errors), (200, 0));
+        assert_eq!((stats.records, stats.errors), (300, 0));
         let records = json(&text);
         let accepted = records.iter().filter(|r| r["shield"]["accept"] == true).count();
-        assert!(accepted > 0 && accepted < 200, "bank {bank}: {accepted} of 200 accepted");
+        assert!(accepted > 0 && accepted < 300, "bank {bank}: {accepted} of 300 accepted");
         for (k, r) in records.iter().enumerate() {
             let s = &r["shield"];
             let command = s["command"].as_array().unwrap();
             assert_eq!(command.len(), 1, "{r}");
-            let candidate = if k % 50 > 40 { 2.0 } else { 0.3 };
+            let candidate = if k % 50 > 40 { 0.3 } else { 2.0 };
             match s["accept"].as_bool().unwrap() {
                 true => assert_eq!(command[0].as_f64(), Some(candidate), "{s}"),
                 false => assert_eq!(command[0].as_f64(), Some(-3.0), "{s}"),
+            }
+            if !bank {
+                assert_eq!(command[0].as_f64(), Some(commands[k]), "k {k}: the stream decides as the loop did");
             }
             assert!(s["certified"].is_boolean() && s["steps_to_terminal"].is_u64(), "{s}");
             assert_eq!(r.get("x_tolerant_lower").is_some(), bank);
