@@ -299,6 +299,18 @@ gain = [[0.0]]
     assert!(e40.hi < exact(4.248354255291609e-18));
 }
 
+/// A lower bound lies at or below the exact value `x` (−∞, the bound of an overflow, always does).
+fn below(bound: f64, x: &BigInt) -> bool {
+    assert!(!bound.is_nan(), "a NaN bound");
+    bound == f64::NEG_INFINITY || (bound.is_finite() && exact(bound) <= *x)
+}
+
+/// An upper bound lies at or above the exact value `x` (+∞ always does).
+fn above(bound: f64, x: &BigInt) -> bool {
+    assert!(!bound.is_nan(), "a NaN bound");
+    bound == f64::INFINITY || (bound.is_finite() && exact(bound) >= *x)
+}
+
 /// A random stable Metzler A_c (non-negative off-diagonal, diagonally dominant negative
 /// diagonal), so that e^{A_c ts} ≥ 0 is Schur and L = 0 is a valid gain. `kind` picks a
 /// stiff spread of rates, a repeated/defective eigenvalue (λI + nilpotent) or bad scaling.
@@ -405,6 +417,8 @@ d = {{ lower = [-0.5], upper = [0.5] }}
         let v_bound = exact(v_radius);
         for t in 0..25 {
             let y: Vec<f64> = x.iter().map(|xi| approx(&xi.lo)).collect();
+            // a draw whose true state leaves the f64 range is not a test of the observer
+            prop_assume!(y.iter().all(|v| v.is_finite()));
             for i in 0..n {
                 let (dl, dh) = (exact(y[i]) - &x[i].lo, exact(y[i]) - &x[i].hi);
                 prop_assume!(dl.magnitude() <= v_bound.magnitude() && dh.magnitude() <= v_bound.magnitude());
@@ -412,7 +426,7 @@ d = {{ lower = [-0.5], upper = [0.5] }}
             let step = observer.step(&y, &[], &[]).unwrap();
             for i in 0..n {
                 prop_assert!(!step.faults[i], "false fault alarm on y{i} at t = {t}");
-                prop_assert!(x[i].lo >= exact(step.x.lower()[i]) && x[i].hi <= exact(step.x.upper()[i]),
+                prop_assert!(below(step.x.lower()[i], &x[i].lo) && above(step.x.upper()[i], &x[i].hi),
                     "x{i}[{t}] outside [{:e}, {:e}]", step.x.lower()[i], step.x.upper()[i]);
             }
             // the exact network output at the measured y, clipped
@@ -429,7 +443,7 @@ d = {{ lower = [-0.5], upper = [0.5] }}
                 ax.add(&r[i][n].mul(&f)).add(&r[i][n + 1].mul(&d))
             }).collect();
             for i in 0..n {
-                prop_assert!(next[i].lo >= exact(step.x_pred.lower()[i]) && next[i].hi <= exact(step.x_pred.upper()[i]),
+                prop_assert!(below(step.x_pred.lower()[i], &next[i].lo) && above(step.x_pred.upper()[i], &next[i].hi),
                     "x{i}[{}] outside the prediction [{:e}, {:e}]", t + 1, step.x_pred.lower()[i], step.x_pred.upper()[i]);
             }
             x = next;

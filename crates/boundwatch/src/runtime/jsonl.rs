@@ -2,12 +2,17 @@
 //! row.
 //!
 //! A record is `{"t", "x_lower", "x_upper", "x_pred_lower", "x_pred_upper", "y_pred_lower",
-//! "y_pred_upper", "verdicts", "alerts", "faults", "degraded", "unbounded"}`. Bounds are written as decimal
-//! text rounded to their safe side (see [`crate::io::decimal`]), so the text itself is sound
-//! whether it is read back as f64 or as an exact decimal.
+//! "y_pred_upper", "verdicts", "alerts", "faults", "degraded", "unbounded"}`. With the bank of
+//! observers, `"x_tolerant_lower", "x_tolerant_upper"` follow the predicted output and
+//! `"suspects", "excluded", "assumption_refuted"` follow `faults` (whose names are then the
+//! bank's units); a record whose sample came with a candidate command has
+//! `"shield": {"accept", "command", "certified", "steps_to_terminal"}` before `degraded`. Keys
+//! of a part that is not there are left out, so the nominal records are as they always were.
+//! Bounds are written as decimal text rounded to their safe side (see [`crate::io::decimal`]),
+//! so the text itself is sound whether it is read back as f64 or as an exact decimal; times and
+//! commands as the shortest text that reads back to the same f64.
 
 use super::{Record, Runtime};
-use crate::interval::Intervals;
 use crate::io::decimal::{push_bounds, Direction};
 use crate::monitor::Verdict;
 
@@ -16,14 +21,19 @@ use crate::monitor::Verdict;
 struct BoundsText {
     values: Vec<f64>,
     text: Vec<u8>,
+    /// Every value was written as a number (none as `null`).
+    bounded: bool,
 }
 
 /// Writes records of one [`Runtime`] as JSON lines; keeps the quoted names and the text of
 /// the last prediction (the next record's current interval is usually the same values).
 #[derive(Debug, Clone)]
 pub struct JsonLines {
+    /// `"name":` of each constraint, the verdict's key.
+    verdict_keys: Vec<Vec<u8>>,
     constraint_names: Vec<String>,
-    output_names: Vec<String>,
+    /// The outputs, or the bank's units when it runs.
+    fault_names: Vec<String>,
     /// The text of the last record's predicted state (lower, upper).
     pred_text: [BoundsText; 2],
 }
@@ -32,9 +42,11 @@ impl JsonLines {
     /// A writer for the records of `runtime`.
     pub fn new(runtime: &Runtime) -> Self {
         let r = runtime.record();
+        let constraint_names: Vec<String> = r.constraint_names.iter().map(|n| json_string(n)).collect();
         JsonLines {
-            constraint_names: r.constraint_names.iter().map(|n| json_string(n)).collect(),
-            output_names: r.output_names.iter().map(|n| json_string(n)).collect(),
+            verdict_keys: constraint_names.iter().map(|n| [n.as_bytes(), b":"].concat()).collect(),
+            constraint_names,
+            fault_names: r.fault_names.iter().map(|n| json_string(n)).collect(),
             pred_text: Default::default(),
         }
     }
@@ -51,22 +63,26 @@ impl JsonLines {
         }
         let x = record.x();
         // the current interval x[t] is the last prediction unless the measurement tightened
-        // it: its text is then reused (same f64 values, same text)
-        push_array(out, "x_lower", x.lower(), Direction::Down, Some(pred_lower), None);
-        push_array(out, "x_upper", x.upper(), Direction::Up, Some(pred_upper), None);
+        // it: its text is then reused (same f64 values, same text); `bounded` follows the
+        // text, so the "unbounded" flag costs no second pass over the values
+        let mut bounded = push_array(out, b",\"x_lower\":[", x.lower(), Direction::Down, Some(pred_lower), None);
+        bounded &= push_array(out, b",\"x_upper\":[", x.upper(), Direction::Up, Some(pred_upper), None);
         let xp = record.x_pred();
-        push_array(out, "x_pred_lower", xp.lower(), Direction::Down, None, Some(pred_lower));
-        push_array(out, "x_pred_upper", xp.upper(), Direction::Up, None, Some(pred_upper));
-        let yp: Intervals<'_> = record.y_pred();
-        push_array(out, "y_pred_lower", yp.lower(), Direction::Down, None, None);
-        push_array(out, "y_pred_upper", yp.upper(), Direction::Up, None, None);
+        bounded &= push_array(out, b",\"x_pred_lower\":[", xp.lower(), Direction::Down, None, Some(pred_lower));
+        bounded &= push_array(out, b",\"x_pred_upper\":[", xp.upper(), Direction::Up, None, Some(pred_upper));
+        let yp = record.y_pred();
+        push_array(out, b",\"y_pred_lower\":[", yp.lower(), Direction::Down, None, None);
+        push_array(out, b",\"y_pred_upper\":[", yp.upper(), Direction::Up, None, None);
+        if let Some(xt) = record.x_tolerant() {
+            bounded &= push_array(out, b",\"x_tolerant_lower\":[", xt.lower(), Direction::Down, None, None);
+            bounded &= push_array(out, b",\"x_tolerant_upper\":[", xt.upper(), Direction::Up, None, None);
+        }
         out.extend_from_slice(b",\"verdicts\":{");
-        for (i, (name, v)) in self.constraint_names.iter().zip(&record.now).enumerate() {
+        for (i, (key, v)) in self.verdict_keys.iter().zip(&record.now).enumerate() {
             if i > 0 {
                 out.push(b',');
             }
-            out.extend_from_slice(name.as_bytes());
-            out.push(b':');
+            out.extend_from_slice(key);
             out.extend_from_slice(match v {
                 Verdict::Safe => b"\"SAFE\"",
                 Verdict::Unknown => b"\"UNKNOWN\"",
@@ -76,12 +92,43 @@ impl JsonLines {
         out.extend_from_slice(b"},\"alerts\":[");
         push_flagged(out, &self.constraint_names, &record.alerts);
         out.extend_from_slice(b"],\"faults\":[");
-        push_flagged(out, &self.output_names, &record.faults);
-        out.extend_from_slice(b"],\"degraded\":");
-        out.extend_from_slice(if record.degraded() { b"true" } else { b"false" });
-        out.extend_from_slice(b",\"unbounded\":");
-        out.extend_from_slice(if record.unbounded() { b"true" } else { b"false" });
-        out.extend_from_slice(b"}\n");
+        push_flagged(out, &self.fault_names, &record.faults);
+        if let Some(bank) = &record.bank {
+            out.extend_from_slice(b"],\"suspects\":[");
+            push_flagged(out, &self.fault_names, &bank.suspects);
+            out.extend_from_slice(b"],\"excluded\":[");
+            push_flagged(out, &self.fault_names, &bank.excluded);
+            out.extend_from_slice(if bank.assumption_refuted {
+                b"],\"assumption_refuted\":true"
+            } else {
+                b"],\"assumption_refuted\":false"
+            });
+        } else {
+            out.push(b']');
+        }
+        if let Some(decision) = record.shield() {
+            out.extend_from_slice(if decision.accept {
+                b",\"shield\":{\"accept\":true,\"command\":["
+            } else {
+                b",\"shield\":{\"accept\":false,\"command\":["
+            });
+            for (i, c) in decision.command.iter().enumerate() {
+                if i > 0 {
+                    out.push(b',');
+                }
+                push_f64(out, *c);
+            }
+            out.extend_from_slice(if decision.certified {
+                b"],\"certified\":true,\"steps_to_terminal\":"
+            } else {
+                b"],\"certified\":false,\"steps_to_terminal\":"
+            });
+            out.extend_from_slice(itoa::Buffer::new().format(decision.steps_to_terminal).as_bytes());
+            out.push(b'}');
+        }
+        out.extend_from_slice(if record.degraded() { b",\"degraded\":true" } else { b",\"degraded\":false" });
+        debug_assert_eq!(bounded, !record.unbounded());
+        out.extend_from_slice(if bounded { b",\"unbounded\":false}\n" } else { b",\"unbounded\":true}\n" });
     }
 }
 
@@ -129,7 +176,8 @@ fn json_string(s: &str) -> String {
     serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
 }
 
-/// The shortest text that reads back to the finite `v`.
+/// The shortest text that reads back to the finite `v` (exact: a time or a command, not a
+/// bound).
 fn push_f64(out: &mut Vec<u8>, v: f64) {
     let mut buf = zmij::Buffer::new();
     out.extend_from_slice(buf.format_finite(v).as_bytes());
@@ -149,32 +197,35 @@ fn push_flagged(out: &mut Vec<u8>, names: &[String], flags: &[bool]) {
     }
 }
 
-/// A JSON array of bounds, each written on its safe side; when `known` holds exactly these
-/// values, its text is copied instead. When `keep` is given, the values and their text are
-/// stored in it.
+/// A JSON array of bounds, each written on its safe side, after `key` (`,"name":[`); when
+/// `known` holds exactly these values, its text is copied instead. When `keep` is given, the
+/// values and their text are stored in it. Returns true when no value was written as `null`.
 fn push_array(
     out: &mut Vec<u8>,
-    key: &str,
+    key: &[u8],
     values: &[f64],
     direction: Direction,
     known: Option<&BoundsText>,
     keep: Option<&mut BoundsText>,
-) {
-    out.extend_from_slice(b",\"");
-    out.extend_from_slice(key.as_bytes());
-    out.extend_from_slice(b"\":[");
+) -> bool {
+    out.extend_from_slice(key);
     let start = out.len();
-    match known {
-        Some(k) if k.values == values => out.extend_from_slice(&k.text),
+    let bounded = match known {
+        Some(k) if k.values == values => {
+            out.extend_from_slice(&k.text);
+            k.bounded
+        }
         _ => push_bounds(out, values, direction),
-    }
+    };
     if let Some(keep) = keep {
         keep.values.clear();
         keep.values.extend_from_slice(values);
         keep.text.clear();
         keep.text.extend_from_slice(&out[start..]);
+        keep.bounded = bounded;
     }
     out.push(b']');
+    bounded
 }
 
 #[cfg(test)]
