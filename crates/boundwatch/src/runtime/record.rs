@@ -1,0 +1,166 @@
+//! [`Record`]: what the run-time monitor says about one accepted sample.
+
+use crate::interval::{IntervalVec, Intervals};
+use crate::monitor::Verdict;
+use crate::shield::Decision;
+
+/// The bank's part of a record (per unit: the bank's sensor groups, then the channels in no
+/// group).
+#[derive(Debug, Clone)]
+pub(super) struct BankRecord {
+    pub(super) x_tolerant: IntervalVec,
+    pub(super) suspects: Vec<bool>,
+    pub(super) excluded: Vec<bool>,
+    pub(super) assumption_refuted: bool,
+    pub(super) degraded: bool,
+}
+
+/// The shield's part of a record.
+#[derive(Debug, Clone)]
+pub(super) struct ShieldRecord {
+    /// This record's sample came with a candidate (the other fields are its decision).
+    pub(super) decided: bool,
+    pub(super) accept: bool,
+    pub(super) certified: bool,
+    pub(super) steps_to_terminal: usize,
+    pub(super) command: Vec<f64>,
+}
+
+/// What the monitor says about one accepted sample.
+///
+/// The intervals are sound under the model's assumptions (see the module documentation);
+/// verdicts, alerts and faults come by name.
+#[derive(Debug, Clone)]
+pub struct Record {
+    pub(super) t: f64,
+    pub(super) index: u64,
+    pub(super) x: IntervalVec,
+    pub(super) x_pred: IntervalVec,
+    pub(super) y_pred: IntervalVec,
+    pub(super) y: IntervalVec,
+    pub(super) now: Vec<Verdict>,
+    pub(super) alerts: Vec<bool>,
+    /// Per entry of `fault_names`.
+    pub(super) faults: Vec<bool>,
+    pub(super) missed: u64,
+    pub(super) constraint_names: Vec<String>,
+    /// The outputs, or the bank's units when it runs.
+    pub(super) fault_names: Vec<String>,
+    pub(super) bank: Option<BankRecord>,
+    pub(super) shield: Option<ShieldRecord>,
+}
+
+impl Record {
+    /// The sample's time, as given.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// The sample's index k: t = t0 + k · ts.
+    pub fn index(&self) -> u64 {
+        self.index
+    }
+
+    /// Sound interval of x[t].
+    pub fn x(&self) -> Intervals<'_> {
+        self.x.view()
+    }
+
+    /// Sound interval of x[t + ts].
+    pub fn x_pred(&self) -> Intervals<'_> {
+        self.x_pred.view()
+    }
+
+    /// Sound interval of y[t + ts].
+    pub fn y_pred(&self) -> Intervals<'_> {
+        self.y_pred.view()
+    }
+
+    /// The interval y[t] was predicted to lie in (a measurement outside it is a fault).
+    pub fn y(&self) -> Intervals<'_> {
+        self.y.view()
+    }
+
+    /// (constraint name, verdict on the current interval x[t]) for every constraint.
+    pub fn verdicts(&self) -> impl Iterator<Item = (&str, Verdict)> + '_ {
+        self.constraint_names.iter().map(String::as_str).zip(self.now.iter().copied())
+    }
+
+    /// The names of the constraints whose verdict on x[t + ts] is not SAFE (eq. 16–17).
+    pub fn alerts(&self) -> impl Iterator<Item = &str> + '_ {
+        flagged(&self.constraint_names, &self.alerts)
+    }
+
+    /// The names of the outputs whose measurement is certainly inconsistent (eq. 19); with the
+    /// bank, the units it proves faulty (every hypothesis that leaves them healthy is refuted).
+    pub fn faults(&self) -> impl Iterator<Item = &str> + '_ {
+        flagged(&self.fault_names, &self.faults)
+    }
+
+    /// With the bank: the fault-tolerant interval of x[t], the hull of the hypotheses still
+    /// standing, sound whenever at most `max_faulty` units are faulty (unless
+    /// [`Record::assumption_refuted`]). None without the bank.
+    pub fn x_tolerant(&self) -> Option<Intervals<'_>> {
+        self.bank.as_ref().map(|b| b.x_tolerant.view())
+    }
+
+    /// With the bank: the units in a standing hypothesis once the nominal one is refuted (the
+    /// possible culprits). Empty without the bank.
+    pub fn suspects(&self) -> impl Iterator<Item = &str> + '_ {
+        flagged(&self.fault_names, self.bank.as_ref().map_or(&[][..], |b| &b.suspects))
+    }
+
+    /// With the bank: the units proven faulty and not yet re-admitted; the nominal estimate
+    /// does not use them. Empty without the bank.
+    pub fn excluded(&self) -> impl Iterator<Item = &str> + '_ {
+        flagged(&self.fault_names, self.bank.as_ref().map_or(&[][..], |b| &b.excluded))
+    }
+
+    /// With the bank: every hypothesis has been refuted (more than `max_faulty` units are
+    /// faulty, or another bound failed); `x_tolerant` is then not guaranteed and no unit is
+    /// named as proven. False without the bank.
+    pub fn assumption_refuted(&self) -> bool {
+        self.bank.as_ref().is_some_and(|b| b.assumption_refuted)
+    }
+
+    /// The shield's decision for this sample, when it came with a candidate command
+    /// ([`Runtime::update_shielded`]): accepted or not, the command the plant must receive,
+    /// whether a certificate covers the step.
+    pub fn shield(&self) -> Option<Decision<'_>> {
+        self.shield.as_ref().filter(|s| s.decided).map(|s| Decision {
+            accept: s.accept,
+            command: &s.command,
+            certified: s.certified,
+            steps_to_terminal: s.steps_to_terminal,
+        })
+    }
+
+    /// True when samples before this one were missing or rejected and were predicted
+    /// through without a measurement, and, with the bank, while a unit is excluded or the
+    /// fault assumption is refuted.
+    pub fn degraded(&self) -> bool {
+        self.missed > 0 || self.bank.as_ref().is_some_and(|b| b.degraded)
+    }
+
+    /// True when some side of the state interval x[t] or x[t + ts] (or, with the bank, of
+    /// `x_tolerant`) has no finite bound (it overflowed, or a bound is ±MAX, whose safe-side
+    /// text is infinite): the interval is still sound, it only claims nothing on that side.
+    /// Written as `null` in the record's arrays.
+    pub fn unbounded(&self) -> bool {
+        use crate::io::decimal::{is_bounded, Direction};
+        let unbounded = |b: Intervals<'_>| {
+            b.lower().iter().any(|v| !is_bounded(*v, Direction::Down))
+                || b.upper().iter().any(|v| !is_bounded(*v, Direction::Up))
+        };
+        unbounded(self.x.view()) || unbounded(self.x_pred.view()) || self.x_tolerant().is_some_and(unbounded)
+    }
+
+    /// How many samples before this one were predicted through without a measurement.
+    pub fn missed(&self) -> u64 {
+        self.missed
+    }
+}
+
+fn flagged<'a>(names: &'a [String], flags: &'a [bool]) -> impl Iterator<Item = &'a str> + 'a {
+    names.iter().zip(flags).filter(|(_, f)| **f).map(|(n, _)| n.as_str())
+}
