@@ -19,6 +19,7 @@
 //! ```
 
 // numerical kernels index several arrays in step: indices read clearer than zipped iterators
+#![warn(missing_docs)]
 #![allow(clippy::needless_range_loop)]
 
 pub mod bounds;

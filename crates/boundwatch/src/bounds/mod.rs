@@ -61,11 +61,17 @@ struct Stage {
 /// (empty when exact): a folded linear stage, also the accumulator while folding.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearMap {
+    /// Rows (outputs).
     pub rows: usize,
+    /// Columns (inputs).
     pub cols: usize,
+    /// W, row-major.
     pub w: Vec<f64>,
+    /// Elementwise error radius of W (empty: exact).
     pub w_err: Vec<f64>,
+    /// b (rows).
     pub b: Vec<f64>,
+    /// Error radius of b (empty: exact).
     pub b_err: Vec<f64>,
 }
 
@@ -190,14 +196,17 @@ impl NetworkBounds {
         }
     }
 
+    /// The bound method.
     pub fn method(&self) -> BoundMethod {
         self.method
     }
 
+    /// Input width.
     pub fn inputs(&self) -> usize {
         self.inputs
     }
 
+    /// Output width.
     pub fn outputs(&self) -> usize {
         self.outputs
     }

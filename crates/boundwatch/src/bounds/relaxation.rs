@@ -87,9 +87,13 @@ fn product_error(a: f64, b: f64, p: f64) -> Option<f64> {
 /// A lower and an upper line of φ on an interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lines {
+    /// Slope of the lower line.
     pub lower_slope: f64,
+    /// Offset of the lower line.
     pub lower_offset: f64,
+    /// Slope of the upper line.
     pub upper_slope: f64,
+    /// Offset of the upper line.
     pub upper_offset: f64,
 }
 

@@ -32,7 +32,7 @@
 //!   refuted). Missing samples go through [`Bank::step_without_measurement`].
 //! - **The shield** ([`Shield`], METHOD §8.2) decides, for a sample that comes with a candidate
 //!   command ([`Runtime::update_shielded`]), whether the candidate or the backup's command is
-//!   applied, from the sound interval of x[t] the monitor holds before y[t] arrives: the last
+//!   applied, from the sound interval of x\[t\] the monitor holds before y\[t\] arrives: the last
 //!   prediction (the tolerant one when the bank runs); without measurement refinement that is
 //!   exactly the record's `x` (of the single observer). The decision's command is then what the
 //!   plant is assumed to receive (the shield's assumption A2), so the observer predicts x[t+ts]

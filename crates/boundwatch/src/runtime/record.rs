@@ -61,7 +61,7 @@ impl Record {
         self.index
     }
 
-    /// Sound interval of x[t].
+    /// Sound interval of x\[t\].
     pub fn x(&self) -> Intervals<'_> {
         self.x.view()
     }
@@ -76,12 +76,12 @@ impl Record {
         self.y_pred.view()
     }
 
-    /// The interval y[t] was predicted to lie in (a measurement outside it is a fault).
+    /// The interval y\[t\] was predicted to lie in (a measurement outside it is a fault).
     pub fn y(&self) -> Intervals<'_> {
         self.y.view()
     }
 
-    /// (constraint name, verdict on the current interval x[t]) for every constraint.
+    /// (constraint name, verdict on the current interval x\[t\]) for every constraint.
     pub fn verdicts(&self) -> impl Iterator<Item = (&str, Verdict)> + '_ {
         self.constraint_names.iter().map(String::as_str).zip(self.now.iter().copied())
     }
@@ -97,7 +97,7 @@ impl Record {
         flagged(&self.fault_names, &self.faults)
     }
 
-    /// With the bank: the fault-tolerant interval of x[t], the hull of the hypotheses still
+    /// With the bank: the fault-tolerant interval of x\[t\], the hull of the hypotheses still
     /// standing, sound whenever at most `max_faulty` units are faulty (unless
     /// [`Record::assumption_refuted`]). None without the bank.
     pub fn x_tolerant(&self) -> Option<Intervals<'_>> {
@@ -124,7 +124,7 @@ impl Record {
     }
 
     /// The shield's decision for this sample, when it came with a candidate command
-    /// ([`Runtime::update_shielded`]): accepted or not, the command the plant must receive,
+    /// ([`super::Runtime::update_shielded`]): accepted or not, the command the plant must receive,
     /// whether a certificate covers the step.
     pub fn shield(&self) -> Option<Decision<'_>> {
         self.shield.as_ref().filter(|s| s.decided).map(|s| Decision {
@@ -142,7 +142,7 @@ impl Record {
         self.missed > 0 || self.bank.as_ref().is_some_and(|b| b.degraded)
     }
 
-    /// True when some side of the state interval x[t] or x[t + ts] (or, with the bank, of
+    /// True when some side of the state interval x\[t\] or x\[t + ts\] (or, with the bank, of
     /// `x_tolerant`) has no finite bound (it overflowed, or a bound is ±MAX, whose safe-side
     /// text is infinite): the interval is still sound, it only claims nothing on that side.
     /// Written as `null` in the record's arrays.
