@@ -58,7 +58,7 @@ use crate::interval::IntervalVec;
 use crate::io::SystemFile;
 use crate::monitor::{Constraint, Monitor, Verdict};
 use crate::observer::bank::{Bank, BankStep};
-use crate::observer::{Ahead, Observer, ObserverOptions};
+use crate::observer::{Ahead, Observer, ObserverOptions, Step};
 use crate::shield::Shield;
 use crate::system::Model;
 
@@ -426,15 +426,8 @@ impl Runtime {
                     None => self.observer.step_prechecked(y, u_lo, u_hi),
                     Some(a) => self.observer.step_with_applied_output(y, u_lo, u_hi, a)?,
                 };
-                let report = self.monitor.evaluate(&step);
-                let r = &mut self.record;
-                r.x.copy_at(0, step.x);
-                r.x_pred.copy_at(0, step.x_pred);
-                r.y_pred.copy_at(0, step.y_pred);
-                r.y.copy_at(0, step.y);
-                r.now.copy_from_slice(&report.now);
-                r.alerts.copy_from_slice(&report.alerts);
-                r.faults.copy_from_slice(&report.faults);
+                copy_step(&step, &mut self.monitor, &mut self.record);
+                self.record.faults.copy_from_slice(step.faults);
             }
             Some(run) => {
                 let step = match applied {
@@ -538,17 +531,22 @@ impl Runtime {
     }
 }
 
+/// An observer step's intervals and its verdicts into the record (the caller sets `faults`:
+/// per output, or per unit with the bank).
+fn copy_step(step: &Step<'_>, monitor: &mut Monitor, r: &mut Record) {
+    let report = monitor.evaluate(step);
+    r.x.copy_at(0, step.x);
+    r.x_pred.copy_at(0, step.x_pred);
+    r.y_pred.copy_at(0, step.y_pred);
+    r.y.copy_at(0, step.y);
+    r.now.copy_from_slice(&report.now);
+    r.alerts.copy_from_slice(&report.alerts);
+}
+
 /// A bank step into the record: the estimate for verdicts, its verdicts, and the bank's own
 /// fields.
 fn copy_bank_step(step: &BankStep<'_>, monitor: &mut Monitor, r: &mut Record) {
-    let v = step.for_verdicts();
-    let report = monitor.evaluate(v);
-    r.x.copy_at(0, v.x);
-    r.x_pred.copy_at(0, v.x_pred);
-    r.y_pred.copy_at(0, v.y_pred);
-    r.y.copy_at(0, v.y);
-    r.now.copy_from_slice(&report.now);
-    r.alerts.copy_from_slice(&report.alerts);
+    copy_step(step.for_verdicts(), monitor, r);
     r.faults.copy_from_slice(step.faults);
     let b = r.bank.as_mut().expect("a bank has its record");
     b.x_tolerant.copy_at(0, step.tolerant.x);
