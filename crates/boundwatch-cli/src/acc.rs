@@ -208,7 +208,7 @@ pub fn run_all(
     for (k, c) in study.case2.iter().enumerate() {
         write_csv(&out.join(format!("acc_case2_{}.csv", c.channel)), &c.run)?;
         let title = format!("Figure {}: faults on the lead vehicle's {}: detection and isolation", 5 + k, c.channel);
-        let fig = fault_figure(c, &title, ["m", "m/s", "m/s²"][k % 3]);
+        let fig = fault_figure(c, &title, unit(c.index));
         figs_case2.push(plot::write(&fig, &out.join(format!("figure{}", 5 + k))).map_err(CliError::Msg)?);
     }
     let mut figs_case3 = Vec::new();

@@ -72,6 +72,17 @@ pub enum Ahead<'a> {
     },
 }
 
+/// What drives a measured step's prediction.
+#[derive(Clone, Copy)]
+enum Drive<'a> {
+    /// The network, bounded here.
+    Network,
+    /// The network stage h, bounded by another observer of the same model (a network reading y).
+    SharedStage(Intervals<'a>),
+    /// The network's (clipped) output that reached the plant.
+    Applied(&'a [f64]),
+}
+
 /// A row of C that measures one state: y_row = coef · x_state + v_row.
 #[derive(Debug, Clone, Copy)]
 struct DirectRow {
@@ -306,14 +317,14 @@ impl Observer {
     /// Errors (wrong length, NaN/Inf, inverted input bounds) leave the observer unchanged.
     pub fn step(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Result<Step<'_>> {
         self.check_input(Some(y), u_lower, u_upper)?;
-        Ok(self.step_unchecked(y, u_lower, u_upper, None))
+        Ok(self.step_unchecked(y, u_lower, u_upper, Drive::Network))
     }
 
     /// [`Observer::step`] for a caller that has checked y (p finite entries) and u (m entries,
     /// lower ≤ upper, finite) itself, as the run-time monitor does.
     pub(crate) fn step_prechecked(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Step<'_> {
         debug_assert!(self.check_input(Some(y), u_lower, u_upper).is_ok());
-        self.step_unchecked(y, u_lower, u_upper, None)
+        self.step_unchecked(y, u_lower, u_upper, Drive::Network)
     }
 
     /// One step where the network's (clipped) output that reached the plant is known, for
@@ -334,7 +345,7 @@ impl Observer {
             ));
         }
         crate::error::check_finite("applied", applied)?;
-        Ok(self.step_unchecked(y, u_lower, u_upper, Some(applied)))
+        Ok(self.step_unchecked(y, u_lower, u_upper, Drive::Applied(applied)))
     }
 
     /// Fills `net_in` with the network's input box [x; v; u] from the state interval.
@@ -346,7 +357,7 @@ impl Observer {
     }
 
     /// The step on checked inputs: faults, refinement, prediction.
-    fn step_unchecked(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64], applied: Option<&[f64]>) -> Step<'_> {
+    fn step_unchecked(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64], drive: Drive<'_>) -> Step<'_> {
         let (n, p) = (self.n, self.p);
         let (y_lo, y_hi) = (self.expected_y.lower(), self.expected_y.upper());
         for i in 0..p {
@@ -376,16 +387,21 @@ impl Observer {
         }
         self.xyh.copy_at(0, self.state.view());
         self.xyh.copy_point_at(n, y);
-        match applied {
-            Some(a) => {
+        match drive {
+            Drive::Applied(a) => {
                 // [f] = B · applied, then [Ao | L] [x; y] + [f] + drive
                 apply(&mut self.applied_map, Intervals::from_parts(a, a), None, &mut self.effect);
                 add_boxes(self.effect.view(), self.drive.view(), &mut self.offset);
                 let xy = Intervals::from_parts(&self.xyh.lower()[..n + p], &self.xyh.upper()[..n + p]);
                 apply(&mut self.applied_step_map, xy, Some(self.offset.view()), &mut self.last_state);
             }
-            None => {
-                self.bound_network_stage(y, u_lower, u_upper);
+            Drive::Network | Drive::SharedStage(_) => {
+                // the network up to its final linear stage writes h into [x; y; h]
+                if let Drive::SharedStage(h) = drive {
+                    self.xyh.copy_at(n + p, h);
+                } else {
+                    self.bound_network_stage(y, u_lower, u_upper);
+                }
                 apply(&mut self.step_map, self.xyh.view(), Some(self.drive.view()), &mut self.last_state);
             }
         }
@@ -427,20 +443,7 @@ impl Observer {
         h: Intervals<'_>,
     ) -> Step<'_> {
         debug_assert!(self.source == NetworkInput::Measurement && h.len() == self.xyh.len() - self.n - self.p);
-        let (n, p) = (self.n, self.p);
-        let (y_lo, y_hi) = (self.expected_y.lower(), self.expected_y.upper());
-        for i in 0..p {
-            self.faults[i] = y[i] < y_lo[i] || y[i] > y_hi[i];
-        }
-        if self.refine {
-            // the members of a bank run without refinement; keep one code path
-            return self.step_unchecked(y, u_lower, u_upper, None);
-        }
-        self.xyh.copy_at(0, self.state.view());
-        self.xyh.copy_point_at(n, y);
-        self.xyh.copy_at(n + p, h);
-        apply(&mut self.step_map, self.xyh.view(), Some(self.drive.view()), &mut self.last_state);
-        self.finish_step()
+        self.step_unchecked(y, u_lower, u_upper, Drive::SharedStage(h))
     }
 
     /// Multi-step prediction (METHOD §7): calls `visit(k, x)` with a sound interval x of

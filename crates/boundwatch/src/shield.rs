@@ -292,6 +292,25 @@ pub struct Shield {
     point: Vec<f64>,
 }
 
+/// U ⊇ { clip(K x + k) : x ∈ [x_lower, x_upper] } into u_lower/u_upper, with `map` = K x + k
+/// and the clip [lower, upper]: the clip is monotone, so clipping the bounds bounds the
+/// clipped values.
+fn affine_backup(
+    map: &mut SoundAffine,
+    lower: &[f64],
+    upper: &[f64],
+    x_lower: &[f64],
+    x_upper: &[f64],
+    u_lower: &mut [f64],
+    u_upper: &mut [f64],
+) {
+    map.apply(x_lower, x_upper, u_lower, u_upper);
+    for j in 0..u_lower.len() {
+        u_lower[j] = u_lower[j].clamp(lower[j], upper[j]);
+        u_upper[j] = u_upper[j].clamp(lower[j], upper[j]);
+    }
+}
+
 /// Why a tube failed, or how long it is.
 enum TubeOutcome {
     /// R_len ⊆ T after `len` steps, all inside S.
@@ -506,12 +525,7 @@ impl Shield {
                 self.u_upper.copy_from_slice(command);
             }
             Policy::Affine { map, lower: cl, upper: cu } => {
-                map.apply(lower, upper, &mut self.u_lower, &mut self.u_upper);
-                // the clip is monotone: clipping the bounds bounds the clipped values
-                for j in 0..self.m {
-                    self.u_lower[j] = self.u_lower[j].clamp(cl[j], cu[j]);
-                    self.u_upper[j] = self.u_upper[j].clamp(cl[j], cu[j]);
-                }
+                affine_backup(map, cl, cu, lower, upper, &mut self.u_lower, &mut self.u_upper)
             }
         }
     }
@@ -540,11 +554,7 @@ impl Shield {
                             &mut self.scratch.u_lower[(k - 1) * m..k * m],
                             &mut self.scratch.u_upper[(k - 1) * m..k * m],
                         );
-                        map.apply(prev_lo, prev_hi, ul, uh);
-                        for j in 0..m {
-                            ul[j] = ul[j].clamp(lower[j], upper[j]);
-                            uh[j] = uh[j].clamp(lower[j], upper[j]);
-                        }
+                        affine_backup(map, lower, upper, prev_lo, prev_hi, ul, uh);
                         self.b_map.apply_with_offset(
                             ul,
                             uh,

@@ -27,7 +27,7 @@ use crate::io::SystemFile;
 use crate::network::Network;
 use crate::observer::bank::Bank;
 use crate::scenario::campaign::{AccShieldRunner, ShieldSummary};
-use crate::shield::Shield;
+use crate::shield::{Shield, ShieldSpec};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -289,21 +289,10 @@ fn mean_widths(lower: &[[f64; 6]], upper: &[[f64; 6]], skip: usize) -> Vec<(Stri
         .collect()
 }
 
-/// Case 3 for one controller (`model` carries it): its gain, its shield, the four runs.
-fn controller_runs(
-    spec: &SystemFile,
-    name: &str,
-    setup: AccLoop,
-    x0: &[f64],
-    horizon: usize,
-) -> Result<ControllerRuns> {
-    let shield_spec = spec.shield.as_ref().ok_or_else(|| {
-        Error::invalid("shield", "the ACC study needs a [shield] section (runtime assurance, Case 3)")
-    })?;
-    let shield = Shield::new(&setup.model, &spec.safety, shield_spec)?;
-    let setup = setup.with_shield(shield);
+/// Case 3 for one controller (`setup` carries it, its gain and its shield): the four runs.
+fn controller_runs(name: &str, setup: &AccLoop, x0: &[f64], horizon: usize) -> Result<ControllerRuns> {
     let ts = setup.model.ts;
-    let one = |assurance, steps| case3(&setup, x0, assurance, steps).map(|r| BrakingRun::new(r, ts));
+    let one = |assurance, steps| case3(setup, x0, assurance, steps).map(|r| BrakingRun::new(r, ts));
     Ok(ControllerRuns {
         controller: name.to_string(),
         without_monitor: one(Assurance::None, 1)?,
@@ -315,10 +304,7 @@ fn controller_runs(
 
 /// The campaign of one controller: the same [`CAMPAIGN_RUNS`] runs for each assurance, in
 /// parallel.
-fn campaign(spec: &SystemFile, name: &str, setup: &AccLoop) -> Result<Campaign> {
-    let shield_spec = spec.shield.as_ref().ok_or_else(|| {
-        Error::invalid("shield", "the ACC study needs a [shield] section (runtime assurance, Case 3)")
-    })?;
+fn campaign(spec: &SystemFile, shield_spec: &ShieldSpec, name: &str, setup: &AccLoop) -> Result<Campaign> {
     let runner = AccShieldRunner::new(&setup.model, &setup.gain, setup.options, &spec.safety, shield_spec)?;
     let one = |assurance| -> Result<ShieldSummary> {
         let runs = (0..CAMPAIGN_RUNS)
@@ -346,6 +332,9 @@ pub fn study(
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<AccStudy> {
     let settings = StudySettings::from_spec(spec)?;
+    let shield_spec = spec.shield.as_ref().ok_or_else(|| {
+        Error::invalid("shield", "the ACC study needs a [shield] section (runtime assurance, Case 3)")
+    })?;
     let gain = design(&spec.model, &spec.design)?;
     let x0 = &settings.x0[..];
     let setup = AccLoop::new(&spec.model, &gain, spec.options)?;
@@ -398,20 +387,24 @@ pub fn study(
         })
         .collect::<Result<Vec<FaultChannel>>>()?;
 
-    let mut loops = vec![(primary.to_string(), setup.clone())];
+    let shielded = |l: AccLoop| -> Result<AccLoop> {
+        let shield = Shield::new(&l.model, &spec.safety, shield_spec)?;
+        Ok(l.with_shield(shield))
+    };
+    let mut loops = vec![(primary.to_string(), shielded(setup.clone())?)];
     for c in compare {
         let model = spec.model.with_network(c.network.clone()).map_err(|e| match e {
             Error::Invalid { at, problem } => Error::invalid(format!("{at} ({})", c.name), problem),
             other => other,
         })?;
         let g = design(&model, &spec.design)?;
-        loops.push((c.name.clone(), AccLoop::new(&model, &g, spec.options)?));
+        loops.push((c.name.clone(), shielded(AccLoop::new(&model, &g, spec.options)?)?));
     }
     let horizon = settings.alert_horizon_steps;
     let campaign = loops
         .iter()
         .map(|(name, l)| {
-            let c = campaign(spec, name, l);
+            let c = campaign(spec, shield_spec, name, l);
             progress("campaign");
             c
         })
@@ -419,7 +412,7 @@ pub fn study(
     let controllers = loops
         .into_par_iter()
         .map(|(name, l)| {
-            let runs = controller_runs(spec, &name, l, x0, horizon);
+            let runs = controller_runs(&name, &l, x0, horizon);
             progress("case 3");
             runs
         })
