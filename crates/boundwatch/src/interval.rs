@@ -486,7 +486,9 @@ impl SoundAffine {
         }
         let size = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let g = self.allow;
-        let bound = g * self.abs_row_max * size + self.const_max + self.abs_row_max * e + self.err_sum_max * (size + e);
+        // g · (Σ|Ŵ| · max|x|), not (g · Σ|Ŵ|) · max|x|: with subnormal weights the latter
+        // underflows to 0 before the large input scales it back up
+        let bound = g * (self.abs_row_max * size) + self.const_max + self.abs_row_max * e + self.err_sum_max * (size + e);
         let bound = bound * (1.0 + g) * (1.0 + g) + TINY;
         // an overflow (or an infinite or NaN input) leaves no bound
         let finite = out.iter().fold(size + bound, |s, v| s + v.abs());
@@ -727,6 +729,19 @@ mod tests {
                     prop_assert!(d <= exact(bound) && -d <= exact(bound), "row {}: point value {:e} ± {:e}", i, out[i], bound);
                 }
             }
+        }
+
+        /// A subnormal weight times an input near −MAX/2: the point bound covers the product's
+        /// rounding (a regression: g · Σ|Ŵ| underflowed before it was scaled by max|x|).
+        #[test]
+        fn point_bound_survives_subnormal_weights(scale in 0.5f64..1.0) {
+            let (w, b, x) = (2.4e-322, 5e-324, -f64::MAX * scale);
+            let map = SoundAffine::new(1, 1, &[w], &[b]);
+            let mut out = [0.0];
+            let bound = map.apply_point(&[x], 0.0, &mut out);
+            let d = exact(out[0]) - (exact(b) + product(w, x));
+            prop_assert!(bound < f64::INFINITY);
+            prop_assert!(d <= exact(bound) && -d <= exact(bound), "{:e} ± {:e}", out[0], bound);
         }
 
         /// Products of factors near ±MAX: finite entries, error bounds that are never NaN and
