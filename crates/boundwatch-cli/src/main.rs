@@ -248,9 +248,7 @@ fn cmd_monitor(file: &Path, network: Option<&Path>, input: &str, output: &str) -
     let spec = SystemFile::load(file, network)?;
     let gain = design(&spec.model, &spec.design)?;
     // the bank of observers runs when the file declares [faults]
-    let text = std::fs::read_to_string(file).map_err(|e| CliError::Msg(format!("{}: {e}", file.display())))?;
-    let bank = boundwatch::runtime::declares_faults(&text);
-    let runtime = boundwatch::runtime::Runtime::from_system_file(&spec, &gain, bank)?;
+    let runtime = boundwatch::runtime::Runtime::from_system_file(&spec, &gain)?;
     let reader: Box<dyn std::io::Read> = if input == "-" {
         Box::new(std::io::stdin().lock())
     } else {

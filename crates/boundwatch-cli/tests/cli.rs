@@ -157,7 +157,7 @@ fn monitor_streams_records_and_error_records() {
     let spec = boundwatch::io::SystemFile::load(&root().join("examples/acc.toml"), None).unwrap();
     let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
     // examples/acc.toml declares [faults]: the monitor runs the bank of observers
-    let mut monitor = boundwatch::runtime::Runtime::from_system_file(&spec, &gain, true).unwrap();
+    let mut monitor = boundwatch::runtime::Runtime::from_system_file(&spec, &gain).unwrap();
     for (line, (t, y)) in
         [(0, (0.0, [50.0, 20.0, 0.0, 10.0, 20.0, 0.0])), (2, (0.05, [51.0, 20.0, 0.0, 11.0, 20.0, 0.0]))]
     {

@@ -58,7 +58,8 @@ impl Monitor {
                 format!("has {} outputs, the monitor's system {}", step.data.faults.len(), self.outputs.len()),
             ));
         }
-        let report = self.inner.evaluate(&as_library_step(&step.data, step.n, step.p).py()?);
+        self.inner.evaluate(&as_library_step(&step.data, step.n, step.p).py()?);
+        let report = self.inner.report();
         let dict = PyDict::new(py);
         let verdicts = PyDict::new(py);
         let predicted = PyDict::new(py);

@@ -488,7 +488,8 @@ impl SoundAffine {
         let g = self.allow;
         // g · (Σ|Ŵ| · max|x|), not (g · Σ|Ŵ|) · max|x|: with subnormal weights the latter
         // underflows to 0 before the large input scales it back up
-        let bound = g * (self.abs_row_max * size) + self.const_max + self.abs_row_max * e + self.err_sum_max * (size + e);
+        let bound =
+            g * (self.abs_row_max * size) + self.const_max + self.abs_row_max * e + self.err_sum_max * (size + e);
         let bound = bound * (1.0 + g) * (1.0 + g) + TINY;
         // an overflow (or an infinite or NaN input) leaves no bound
         let finite = out.iter().fold(size + bound, |s, v| s + v.abs());

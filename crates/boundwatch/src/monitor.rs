@@ -196,8 +196,10 @@ impl Monitor {
         &self.constraints
     }
 
-    /// Verdicts for one observer step. Allocation-free after construction.
-    pub fn evaluate(&mut self, step: &Step<'_>) -> &Report {
+    /// Verdicts for one observer step, kept until the next call: read them with
+    /// [`Monitor::report`] or, by name, [`Monitor::verdicts`] and [`Monitor::alerts`] (shared
+    /// borrows, so [`Monitor::constraints`] stays callable). Allocation-free after construction.
+    pub fn evaluate(&mut self, step: &Step<'_>) {
         for (k, c) in self.constraints.iter().enumerate() {
             // the current output interval is the one y[t] was predicted to lie in
             self.report.now[k] = c.verdict(step.x, step.y);
@@ -206,8 +208,38 @@ impl Monitor {
             self.report.alerts[k] = pred != Verdict::Safe;
         }
         self.report.faults.copy_from_slice(step.faults);
+    }
+
+    /// The verdicts of the last [`Monitor::evaluate`] (all `Unknown` before the first), by
+    /// position in [`Monitor::constraints`].
+    pub fn report(&self) -> &Report {
         &self.report
     }
+
+    /// The last verdicts by constraint name, in file order.
+    pub fn verdicts(&self) -> impl Iterator<Item = NamedVerdict<'_>> {
+        self.constraints.iter().enumerate().map(|(k, c)| NamedVerdict {
+            name: &c.name,
+            now: self.report.now[k],
+            predicted: self.report.predicted[k],
+        })
+    }
+
+    /// The names of the constraints the last step alerts on (predicted verdict not `Safe`).
+    pub fn alerts(&self) -> impl Iterator<Item = &str> {
+        self.constraints.iter().zip(&self.report.alerts).filter(|(_, a)| **a).map(|(c, _)| c.name.as_str())
+    }
+}
+
+/// One constraint's verdicts, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NamedVerdict<'a> {
+    /// The constraint's name (`safety[k].name`).
+    pub name: &'a str,
+    /// Its verdict on the current interval x\[t\].
+    pub now: Verdict,
+    /// Its verdict on the predicted interval x\[t+1\]; not `Safe` is an alert.
+    pub predicted: Verdict,
 }
 
 #[cfg(test)]
@@ -228,6 +260,31 @@ mod tests {
         assert_eq!(speed.verdict(b(&[0.0, 1.0], &[0.0, 2.0]), b(&[], &[])), Verdict::Safe);
         assert_eq!(speed.verdict(b(&[0.0, 29.0], &[0.0, 31.0]), b(&[], &[])), Verdict::Unknown);
         assert_eq!(speed.verdict(b(&[0.0, 31.0], &[0.0, 32.0]), b(&[], &[])), Verdict::Unsafe);
+    }
+
+    #[test]
+    fn verdicts_by_name_with_the_constraints_borrowed_beside_them() {
+        let gap = Constraint { name: "gap".into(), kind: ConstraintKind::Linear { c: vec![1.0, -1.0], d: 5.0 } };
+        let speed = Constraint { name: "v".into(), kind: ConstraintKind::State { state: 1, lower: 0.0, upper: 30.0 } };
+        let mut monitor = Monitor::new(vec![gap, speed], 2, 1).unwrap();
+        assert!(monitor.verdicts().all(|v| v.now == Verdict::Unknown && v.predicted == Verdict::Unknown));
+        // now: x₀ − x₁ ∈ [18, 20] (safe), v ∈ [1, 2]; next: x₀ − x₁ ∈ [3, 7], v ∈ [29, 31]
+        let step = Step {
+            x: b(&[20.0, 1.0], &[21.0, 2.0]),
+            x_pred: b(&[34.0, 29.0], &[36.0, 31.0]),
+            y: b(&[0.0], &[1.0]),
+            y_pred: b(&[0.0], &[1.0]),
+            faults: &[true],
+        };
+        monitor.evaluate(&step);
+        let report = monitor.report();
+        // both borrows at once: the report and the constraints it is indexed by
+        assert_eq!(monitor.constraints().len(), report.now.len());
+        let named: Vec<_> = monitor.verdicts().collect();
+        assert_eq!(named[0], NamedVerdict { name: "gap", now: Verdict::Safe, predicted: Verdict::Unknown });
+        assert_eq!(named[1], NamedVerdict { name: "v", now: Verdict::Safe, predicted: Verdict::Unknown });
+        assert_eq!(monitor.alerts().collect::<Vec<_>>(), ["gap", "v"]);
+        assert_eq!(report.faults, [true]);
     }
 
     #[test]

@@ -522,9 +522,10 @@ fn system_file_faults_table() {
            [[faults.groups]]\nname = \"v2v\"\nchannels = [0, 1, 2]\n";
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let spec = SystemFile::from_toml_str(&text, &dir).unwrap();
-    assert_eq!(spec.faults.readmit_after, 40);
-    assert!(spec.faults.tolerant_verdicts);
-    assert_eq!(spec.faults.groups[0].channels, vec![0, 1, 2]);
+    let faults = spec.faults.as_ref().unwrap();
+    assert_eq!(faults.readmit_after, 40);
+    assert!(faults.tolerant_verdicts);
+    assert_eq!(faults.groups[0].channels, vec![0, 1, 2]);
     let bad = acc_without_faults() + "\n[faults]\nmax_faulty = 9\n";
     let e = SystemFile::from_toml_str(&bad, &dir).unwrap_err().to_string();
     assert!(e.contains("faults.max_faulty"), "{e}");
@@ -532,6 +533,6 @@ fn system_file_faults_table() {
     assert!(SystemFile::from_toml_str(&typo, &dir).is_err());
     // absent: the defaults; examples/acc.toml states them
     let absent = SystemFile::from_toml_str(&acc_without_faults(), &dir).unwrap();
-    assert_eq!(absent.faults, FaultModel::default());
-    assert_eq!(acc().faults, FaultModel::default());
+    assert_eq!(absent.faults, None);
+    assert_eq!(acc().faults.map(|f| f.max_faulty), Some(1));
 }

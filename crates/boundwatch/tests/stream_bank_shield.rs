@@ -6,7 +6,7 @@
 use boundwatch::design::{design, Gain};
 use boundwatch::io::SystemFile;
 use boundwatch::observer::bank::Bank;
-use boundwatch::runtime::{declares_faults, run_stream_with, Runtime, RuntimeConfig, StreamStats};
+use boundwatch::runtime::{run_stream_with, Runtime, RuntimeConfig, StreamStats};
 use boundwatch::scenario::Rng;
 use boundwatch::shield::Shield;
 use proptest::prelude::*;
@@ -30,10 +30,9 @@ fn acc() -> &'static Acc {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
         // examples/acc.toml declares its [faults] table; the tests re-admit after 40 samples
         let text = std::fs::read_to_string(dir.join("acc.toml")).unwrap().replace("readmit_after = 20", FAULTS_READMIT);
-        assert!(declares_faults(&text));
         let spec = SystemFile::from_toml_str(&text, &dir).unwrap();
         let gain = design(&spec.model, &spec.design).unwrap();
-        let bank = Bank::design(&spec.model, &gain, &spec.design, spec.options, &spec.faults).unwrap();
+        let bank = Bank::design(&spec.model, &gain, &spec.design, spec.options, spec.faults.as_ref().unwrap()).unwrap();
         let shield = Shield::new(&spec.model, &spec.safety, spec.shield.as_ref().unwrap()).unwrap();
         Acc { spec, gain, bank, shield }
     })
@@ -148,10 +147,15 @@ fn bank_keys_appear_only_with_the_bank() {
             assert!(r.get("shield").is_none(), "no candidate columns: no decision");
         }
     }
-    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/acc.toml");
-    assert!(declares_faults(&std::fs::read_to_string(base).unwrap()), "examples/acc.toml declares [faults]");
-    assert!(declares_faults("[faults]\n") && declares_faults("faults = { max_faulty = 1 }\n"));
-    assert!(!declares_faults("not toml [") && !declares_faults("[plant]\nfaults_note = 1\n"));
+    // the monitor of a system file runs the bank exactly when the file has [faults]
+    let gain = &acc().gain;
+    assert!(
+        Runtime::from_system_file(&acc().spec, gain).unwrap().bank().is_some(),
+        "examples/acc.toml declares [faults]"
+    );
+    let mut without = acc().spec.clone();
+    without.faults = None;
+    assert!(Runtime::from_system_file(&without, gain).unwrap().bank().is_none());
 }
 
 /// The ACC closed loop whose plant receives the shield's decisions on a reckless candidate

@@ -11,8 +11,8 @@ use crate::monitor::Constraint;
 use crate::network::{Activation, Layer, Network};
 use crate::observer::bank::FaultModel;
 use crate::observer::ObserverOptions;
-use crate::scenario::SimulationSpec;
 use crate::shield::ShieldSpec;
+use crate::system::signal::SimulationSpec;
 use crate::system::{matrix_from_rows, zoh, Bounds, BoxBounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
 use serde::Deserialize;
@@ -136,8 +136,9 @@ pub struct SystemFile {
     pub safety: Vec<Constraint>,
     /// The `[simulation]` section, validated against the bounds.
     pub simulation: Option<SimulationSpec>,
-    /// The `[faults]` table (defaults when absent): what the bank of observers assumes.
-    pub faults: FaultModel,
+    /// The `[faults]` table, when the file has one: what the bank of observers assumes. The
+    /// run-time monitor runs the bank exactly when it is present.
+    pub faults: Option<FaultModel>,
     /// The `[shield]` section (runtime assurance), validated against the model and `safety`.
     pub shield: Option<ShieldSpec>,
     /// One name per state (`plant.state_names`, or x1, x2, …).
@@ -218,8 +219,9 @@ impl SystemFile {
         if let Some(sim) = &raw.simulation {
             sim.validate(&model, &ctx.at("simulation"))?;
         }
-        let faults = raw.faults.unwrap_or_default();
-        faults.validate(p).map_err(|e| ctx.wrap(e))?;
+        if let Some(faults) = &raw.faults {
+            faults.validate(p).map_err(|e| ctx.wrap(e))?;
+        }
         if let Some(shield) = &raw.shield {
             shield.validate(&model, &raw.safety, &ctx.at("shield"))?;
         }
@@ -232,7 +234,7 @@ impl SystemFile {
             options,
             safety: raw.safety,
             simulation: raw.simulation,
-            faults,
+            faults: raw.faults,
             shield: raw.shield,
         })
     }

@@ -97,13 +97,6 @@ impl<'a> RuntimeConfig<'a> {
     }
 }
 
-/// Whether the text of a system file has a `[faults]` table. [`SystemFile::faults`] holds the
-/// defaults whether the table is there or not, so the monitor asks the text itself (text that
-/// is not TOML has none).
-pub fn declares_faults(system_file: &str) -> bool {
-    toml::from_str::<toml::Table>(system_file).is_ok_and(|t| t.contains_key("faults"))
-}
-
 /// The bank of observers as the runtime runs it.
 #[derive(Debug, Clone)]
 struct BankRun {
@@ -199,12 +192,12 @@ impl Runtime {
     }
 
     /// The monitor of a system file with its gain: nominal, with the bank of observers when
-    /// `bank` (pass [`declares_faults`] of the file's text: the file has `[faults]`), and with
+    /// the file has `[faults]` ([`SystemFile::faults`]), and with
     /// the shield when the file has `[shield]` (used for samples that come with a candidate).
-    pub fn from_system_file(spec: &SystemFile, gain: &Gain, bank: bool) -> Result<Runtime> {
+    pub fn from_system_file(spec: &SystemFile, gain: &Gain) -> Result<Runtime> {
         let mut runtime = Runtime::new(RuntimeConfig::from_system_file(spec, gain))?;
-        if bank {
-            runtime = runtime.with_bank(Bank::design(&spec.model, gain, &spec.design, spec.options, &spec.faults)?)?;
+        if let Some(faults) = &spec.faults {
+            runtime = runtime.with_bank(Bank::design(&spec.model, gain, &spec.design, spec.options, faults)?)?;
         }
         if let Some(shield) = &spec.shield {
             runtime = runtime.with_shield(Shield::new(&spec.model, &spec.safety, shield)?)?;
@@ -534,7 +527,8 @@ impl Runtime {
 /// An observer step's intervals and its verdicts into the record (the caller sets `faults`:
 /// per output, or per unit with the bank).
 fn copy_step(step: &Step<'_>, monitor: &mut Monitor, r: &mut Record) {
-    let report = monitor.evaluate(step);
+    monitor.evaluate(step);
+    let report = monitor.report();
     r.x.copy_at(0, step.x);
     r.x_pred.copy_at(0, step.x_pred);
     r.y_pred.copy_at(0, step.y_pred);

@@ -12,7 +12,7 @@ pub mod study;
 
 pub use study::{study, AccStudy, Controller};
 
-use super::signal::Rng;
+use super::Rng;
 use crate::design::Gain;
 use crate::error::{Error, Result};
 use crate::interval::Intervals;

@@ -15,7 +15,7 @@
 //! device as the property tests), which covers it for states up to ~10⁶ in magnitude.
 
 use super::acc::{check_model, measured_state_box, Assurance, LeadGuard, A_MAX, A_MIN, GAP_ROW, H_SAFE, P_E, P_L, V_L};
-use super::signal::Rng;
+use super::Rng;
 use crate::design::Gain;
 use crate::error::{Error, Result};
 use crate::interval::Intervals;

@@ -15,6 +15,7 @@
 //! does not depend on it, and a design decides detectability by succeeding or failing.
 
 pub mod discretise;
+pub mod signal;
 
 pub use discretise::{zoh, Zoh};
 

@@ -351,7 +351,9 @@ pub fn study(
     };
 
     let first_onset = FAULT_ONSETS_S[0];
-    let bank = Bank::design(&spec.model, &gain, &spec.design, spec.options, &spec.faults)?;
+    // without a [faults] table the study assumes the defaults (one faulty channel)
+    let faults = spec.faults.clone().unwrap_or_default();
+    let bank = Bank::design(&spec.model, &gain, &spec.design, spec.options, &faults)?;
     let faulty = setup.clone().with_bank(bank);
     let case2 = paper_faults()
         .into_par_iter()

@@ -1,7 +1,8 @@
-//! Exogenous signals for simulations, each kept inside its bound box.
+//! Exogenous signals for simulations, each kept inside its bound box, and the `[simulation]`
+//! section of a system file that chooses them.
 
 use crate::error::{check_finite, Error, Result};
-use crate::system::BoxBounds;
+use crate::system::{BoxBounds, Model};
 use serde::{Deserialize, Serialize};
 
 /// A small deterministic generator (SplitMix64): the same seed gives the same run everywhere.
@@ -126,5 +127,71 @@ impl Signal {
                 })
                 .collect(),
         }
+    }
+}
+
+/// The `[simulation]` section of a system file: the true initial state and the signals.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Steps to simulate (default 2000).
+    #[serde(default = "default_steps")]
+    pub steps: usize,
+    /// The true x\[0\]; must lie in bounds.x0.
+    pub x0: Vec<f64>,
+    /// Seed of the random signals.
+    #[serde(default)]
+    pub seed: u64,
+    /// The known input u.
+    #[serde(default)]
+    pub u: Signal,
+    /// The process disturbance w.
+    #[serde(default)]
+    pub w: Signal,
+    /// The measurement noise v.
+    #[serde(default)]
+    pub v: Signal,
+    /// The exogenous input d.
+    #[serde(default)]
+    pub d: Signal,
+    /// Steps of a multi-step alert in closed-loop studies (METHOD §7): the ACC study's
+    /// Case 3 also alerts when the gap may fall below h_safe within this many steps. 1 (the
+    /// default) is the paper's one-step rule.
+    #[serde(default = "default_horizon")]
+    pub alert_horizon_steps: usize,
+}
+
+fn default_steps() -> usize {
+    2000
+}
+
+fn default_horizon() -> usize {
+    1
+}
+
+impl SimulationSpec {
+    /// Checks that the true initial state and every signal respect the model's bounds.
+    pub fn validate(&self, model: &Model, at: &str) -> Result<()> {
+        let b = &model.bounds;
+        if self.x0.len() != model.n() {
+            return Err(Error::invalid(
+                format!("{at}.x0"),
+                format!("has {} entries, expected {}", self.x0.len(), model.n()),
+            ));
+        }
+        check_finite(&format!("{at}.x0"), &self.x0)?;
+        if self.alert_horizon_steps == 0 {
+            return Err(Error::invalid(format!("{at}.alert_horizon_steps"), "must be at least 1"));
+        }
+        if !b.x0.contains(&self.x0) {
+            return Err(Error::invalid(
+                format!("{at}.x0"),
+                "lies outside bounds.x0: the observer's assumption would not hold",
+            ));
+        }
+        self.u.validate(&b.u, &format!("{at}.u"))?;
+        self.w.validate(&b.w, &format!("{at}.w"))?;
+        self.v.validate(&b.v, &format!("{at}.v"))?;
+        self.d.validate(&b.d, &format!("{at}.d"))
     }
 }
