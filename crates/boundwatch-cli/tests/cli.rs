@@ -117,7 +117,7 @@ fn file_level_problems_exit_with_status_2() {
         (vec!["design", "examples/missing.toml"], "examples/missing.toml"),
         (vec!["design", "examples/acc.toml", "--network", "nowhere.onnx"], "nowhere.onnx"),
         (vec!["design", "examples/acc.toml", "--network", "README.md"], "unknown network format"),
-        (vec!["design", "examples/acc.toml", "--network", "examples/numerical_net.json"], "network.input.from_y"),
+        (vec!["design", "examples/acc.toml", "--network", "examples/numerical_net.json"], "network.from_y"),
     ] {
         let out = run(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");

@@ -125,7 +125,7 @@ impl System {
     /// The matrix B through which the network's (clipped) output enters the state.
     #[getter(B)]
     fn b(&self, py: Python<'_>) -> PyResult<Py<PyArray2<f64>>> {
-        matrix_to_numpy(py, &self.spec.model.coupling.output_matrix)
+        matrix_to_numpy(py, &self.spec.model.coupling.b)
     }
     /// The bounds of Assumption 1 as `{"x0" | "u" | "w" | "v" | "d": (lower, upper)}`.
     #[getter]

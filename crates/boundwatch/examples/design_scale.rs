@@ -32,7 +32,7 @@ fn plant(n: usize) -> Model {
         input_from_y: DMatrix::identity(p, p),
         input_from_u: DMatrix::zeros(p, 0),
         input_offset: vec![0.0; p],
-        output_matrix: DMatrix::zeros(n, 1),
+        b: DMatrix::zeros(n, 1),
         output_clip: None,
         source: NetworkInput::Measurement,
     };

@@ -221,14 +221,8 @@ impl Observer {
         let output_map = SoundAffine::new(p, n, &row_major(&model.c), &vec![0.0; p]);
         let net_state = NetworkBounds::new(&model.plant_network(NetworkInput::StateInterval)?, options.bound_method);
         let outs = model.coupling.network.outputs();
-        let applied_map = SoundAffine::with_error(
-            n,
-            outs,
-            &row_major(&model.coupling.output_matrix),
-            &zeros,
-            &row_major(&model.output_matrix_error),
-            &[],
-        );
+        let applied_map =
+            SoundAffine::with_error(n, outs, &row_major(&model.coupling.b), &zeros, &row_major(&model.b_error), &[]);
         let direct_rows = (0..p)
             .filter_map(|i| {
                 let nz: Vec<usize> = (0..n).filter(|&j| model.c[(i, j)] != 0.0).collect();

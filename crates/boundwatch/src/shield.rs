@@ -5,7 +5,7 @@
 //! # The check
 //!
 //! Plant (the [`Model`]'s): x⁺ = A x + B a + ω with ω ∈ W = \[w\] + E\[d\] (the disturbance box),
-//! a the applied command (B = `coupling.output_matrix`). Given a sound box X_t ∋ x\[t\], a
+//! a the applied command (B = `coupling.b`). Given a sound box X_t ∋ x\[t\], a
 //! candidate command a_c, a backup policy b (a constant command, or a clipped affine feedback
 //! b(x) = clip(K x + k)), the enforced safety constraints S, a terminal set T, declared
 //! invariants I of the true plant and a horizon H, the shield computes the tube
@@ -329,14 +329,8 @@ impl Shield {
         let zeros = vec![0.0; n];
         // Â and B̂ with their error radii: the exact matrices are within them (a discretised plant)
         let a_map = SoundAffine::with_error(n, n, &row_major(&model.a), &zeros, &row_major(&model.a_error), &[]);
-        let mut b_map = SoundAffine::with_error(
-            n,
-            m,
-            &row_major(&model.coupling.output_matrix),
-            &zeros,
-            &row_major(&model.output_matrix_error),
-            &[],
-        );
+        let mut b_map =
+            SoundAffine::with_error(n, m, &row_major(&model.coupling.b), &zeros, &row_major(&model.b_error), &[]);
         let policy = match &spec.backup {
             Backup::Constant { command } => {
                 let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);

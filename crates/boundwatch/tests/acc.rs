@@ -160,7 +160,7 @@ fn multi_step_prediction_contains_the_future() {
         obs.predict_ahead(K, network, |_, x| ahead.push((x.lower().to_vec(), x.upper().to_vec()))).unwrap();
         closed_loop.push(ahead);
         let lead = LeadGuard::new(model).command(LeadProfile::stop_and_go().wish(t), x[1], x[2]);
-        let effect: Vec<f64> = (0..6).map(|i| model.coupling.output_matrix[(i, 0)] * command).collect();
+        let effect: Vec<f64> = (0..6).map(|i| model.coupling.b[(i, 0)] * command).collect();
         let w: Vec<f64> = (0..6).map(|i| rng.uniform(model.bounds.w.lower[i], model.bounds.w.upper[i])).collect();
         x = next_state_with_effect(model, &x, &effect, &[lead], &w);
         truth.push(x.clone());

@@ -106,7 +106,7 @@ fn random_case(rng: &mut Rng) -> Option<Case> {
         input_from_y: DMatrix::from_fn(k, p, |i, j| if i == j { 1.0 } else { 0.0 }),
         input_from_u: DMatrix::from_fn(k, m, |i, j| if i == p + j { 1.0 } else { 0.0 }),
         input_offset: (0..k).map(|_| rng.uniform(-0.2, 0.2)).collect(),
-        output_matrix: DMatrix::from_fn(n, outs, |_, _| rng.uniform(-0.1, 0.1)),
+        b: DMatrix::from_fn(n, outs, |_, _| rng.uniform(-0.1, 0.1)),
         output_clip: rng.next_u64().is_multiple_of(3).then(|| (-0.5, 0.5)),
         source,
     };
@@ -371,7 +371,7 @@ fn redundant_model(source: NetworkInput) -> (Model, Gain) {
         input_from_y: DMatrix::identity(3, 3),
         input_from_u: DMatrix::zeros(3, 0),
         input_offset: vec![0.0; 3],
-        output_matrix: DMatrix::from_row_slice(2, 1, &[0.0, 1.0]),
+        b: DMatrix::from_row_slice(2, 1, &[0.0, 1.0]),
         output_clip: None,
         source,
     };

@@ -18,7 +18,7 @@ fn model(a: DMatrix<f64>, c: DMatrix<f64>) -> Model {
         input_from_y: DMatrix::identity(p, p),
         input_from_u: DMatrix::zeros(p, 0),
         input_offset: vec![0.0; p],
-        output_matrix: DMatrix::from_element(n, 1, 0.05),
+        b: DMatrix::from_element(n, 1, 0.05),
         output_clip: None,
         source: NetworkInput::Measurement,
     };

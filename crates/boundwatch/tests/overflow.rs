@@ -24,7 +24,7 @@ fn scalar(a: f64, x0: f64, v: f64, network: Network, b: f64, source: NetworkInpu
         input_from_y: DMatrix::from_element(1, 1, 1.0),
         input_from_u: DMatrix::zeros(1, 0),
         input_offset: vec![0.0],
-        output_matrix: DMatrix::from_element(1, 1, b),
+        b: DMatrix::from_element(1, 1, b),
         output_clip: None,
         source,
     };

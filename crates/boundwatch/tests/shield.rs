@@ -56,7 +56,7 @@ fn random_plant(rng: &mut Rng, affine: bool) -> RandomPlant {
         input_from_y: DMatrix::identity(n, n),
         input_from_u: DMatrix::zeros(n, 0),
         input_offset: vec![0.0; n],
-        output_matrix: DMatrix::from_row_slice(n, m, &b),
+        b: DMatrix::from_row_slice(n, m, &b),
         output_clip: None,
         source: NetworkInput::Measurement,
     };

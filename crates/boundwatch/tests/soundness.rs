@@ -160,7 +160,7 @@ fn random_case(seed: u64) -> Option<Case> {
         input_from_y: DMatrix::from_fn(k, p, |i, j| if i == j { 1.0 } else { 0.0 }),
         input_from_u: DMatrix::from_fn(k, m, |i, j| if i == p + j { 1.0 } else { 0.0 }),
         input_offset: (0..k).map(|_| rng.uniform(-0.2, 0.2)).collect(),
-        output_matrix: DMatrix::from_fn(n, outs, |_, _| rng.uniform(-0.2, 0.2)),
+        b: DMatrix::from_fn(n, outs, |_, _| rng.uniform(-0.2, 0.2)),
         output_clip: clip,
         source,
     };

@@ -165,7 +165,7 @@ fn shielded_run(steps: usize, seed: u64) -> (Vec<String>, Vec<f64>) {
     let model = &acc().spec.model;
     let mut monitor = runtime(false, true);
     let mut rng = Rng::new(seed);
-    let b = &model.coupling.output_matrix;
+    let b = &model.coupling.b;
     let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
     let (mut rows, mut commands) = (Vec::new(), Vec::new());
     for k in 0..steps {
@@ -319,7 +319,7 @@ proptest! {
         let mut rng = Rng::new(seed);
         let mut monitor = runtime(bank, true);
         let u = model.bounds.u.lower.clone();
-        let b = &model.coupling.output_matrix;
+        let b = &model.coupling.b;
         let fault = if bank { fault } else { None };
         let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
         let mut predicted: Option<(Vec<f64>, Vec<f64>)> = None;

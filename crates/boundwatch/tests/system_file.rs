@@ -12,11 +12,11 @@ const BASE: &str = r#"
 a = [[0.9, 0.05], [0.15, 0.75]]
 c = [[1.0, 0.0], [0.0, 1.0]]
 ts = 0.05
+b = [[0.05, 0.0], [0.0, 0.05]]
 
 [network]
 from_y = [[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]
 from_u = [[0.0], [0.0], [1.0]]
-output_matrix = [[0.05, 0.0], [0.0, 0.05]]
 
 [bounds]
 x0 = { lower = [-0.6, -0.6], upper = [0.6, 0.6] }
@@ -58,10 +58,24 @@ fn dimension_errors_are_named() {
     assert!(e.contains("plant.c") && e.contains("p×2"), "{e}");
     let e = err(&BASE.replace("a = [[0.9, 0.05], [0.15, 0.75]]", "a = [[0.9, 0.05], [0.15]]"));
     assert!(e.contains("sys.toml: plant.a[1]"), "{e}");
-    let e = err(&BASE.replace("output_matrix = [[0.05, 0.0], [0.0, 0.05]]", "output_matrix = [[0.05, 0.0]]"));
-    assert!(e.contains("network.output_matrix") && e.contains("must be 2×2"), "{e}");
+    let e = err(&BASE.replace("b = [[0.05, 0.0], [0.0, 0.05]]", "b = [[0.05, 0.0]]"));
+    assert!(e.contains("sys.toml: plant.b") && e.contains("must be 2×2"), "{e}");
+    // B's former key says where it went
+    let e =
+        err(&BASE.replace("from_u = [[0.0], [0.0], [1.0]]", "from_u = [[0.0], [0.0], [1.0]]\noutput_matrix = [[1.0]]"));
+    assert!(e.contains("network.output_matrix") && e.contains("plant.b"), "{e}");
+    // absent, with a network of fewer outputs than states
+    let one = parse_json_network(
+        r#"{"layers": [{"weights": [[0.1, 0.2, 0.3]], "bias": [0.0], "activation": "tanh"}]}"#,
+        "one.json",
+    )
+    .unwrap();
+    let e = SystemFile::from_parts(&BASE.replace("b = [[0.05, 0.0], [0.0, 0.05]]\n", ""), "sys.toml", one)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("plant.b") && e.contains("missing: the network has 1 outputs"), "{e}");
     let e = err(&BASE.replace("from_u = [[0.0], [0.0], [1.0]]", "from_u = [[0.0], [1.0]]"));
-    assert!(e.contains("network.input.from_u") && e.contains("3 rows"), "{e}");
+    assert!(e.contains("network.from_u") && e.contains("3 rows"), "{e}");
     let e = err(&BASE.replace("x0 = { lower = [-0.6, -0.6]", "x0 = { lower = [-0.6]"));
     assert!(e.contains("bounds.x0.lower") && e.contains("expected 2"), "{e}");
 }
@@ -94,10 +108,16 @@ fn unobservable_pair_is_accepted_for_a_fixed_gain() {
 
 #[test]
 fn plant_given_twice_or_not_at_all() {
-    let e = err(&BASE.replace("ts = 0.05", "ts = 0.05\n[plant.continuous]\na = [[0.0]]\nb = [[1.0]]"));
+    let e = err(&BASE.replace("b = [[0.05, 0.0], [0.0, 0.05]]", "[plant.continuous]\na = [[0.0]]\nb = [[1.0]]"));
     assert!(e.contains("plant") && e.contains("not both"), "{e}");
     let e = err(&BASE.replace("a = [[0.9, 0.05], [0.15, 0.75]]\n", ""));
     assert!(e.contains("plant") && e.contains("missing"), "{e}");
+    // a continuous plant takes B as plant.continuous.b
+    let e = err(&BASE.replace("a = [[0.9, 0.05], [0.15, 0.75]]\n", "").replace(
+        "b = [[0.05, 0.0], [0.0, 0.05]]",
+        "b = [[0.05, 0.0], [0.0, 0.05]]\n[plant.continuous]\na = [[0.0, 0.0], [0.0, 0.0]]\nb = [[1.0, 0.0], [0.0, 1.0]]",
+    ));
+    assert!(e.contains("sys.toml: plant.b") && e.contains("plant.continuous.b"), "{e}");
 }
 
 #[test]

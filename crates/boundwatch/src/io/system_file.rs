@@ -45,6 +45,8 @@ struct RawFile {
 #[serde(deny_unknown_fields)]
 struct RawPlant {
     a: Option<Vec<Vec<f64>>>,
+    /// B: the input matrix of the network's (clipped) output, discrete form
+    b: Option<Vec<Vec<f64>>>,
     c: Vec<Vec<f64>>,
     e: Option<Vec<Vec<f64>>>,
     ts: Option<f64>,
@@ -74,7 +76,8 @@ struct RawNetwork {
     from_y: Option<Vec<Vec<f64>>>,
     from_u: Option<Vec<Vec<f64>>>,
     offset: Option<Vec<f64>>,
-    output_matrix: Option<Vec<Vec<f64>>>,
+    /// the former place of B, now `plant.b`: read only to say so
+    output_matrix: Option<toml::Value>,
     clip: Option<[f64; 2]>,
     #[serde(default)]
     bound_method: BoundMethod,
@@ -277,7 +280,7 @@ impl Context<'_> {
         }
     }
 
-    /// `[plant]`: a discrete `a` (with `e`, `ts`), or `[plant.continuous]` discretised by ZOH.
+    /// `[plant]`: a discrete `a` (with `b`, `e`, `ts`), or `[plant.continuous]` discretised by ZOH.
     fn plant(&self, raw: &RawPlant) -> Result<Plant> {
         let c = self.rows("plant.c", &raw.c)?;
         match (&raw.a, &raw.continuous) {
@@ -291,11 +294,18 @@ impl Context<'_> {
                     Some(e) => self.rows("plant.e", e)?,
                     None => DMatrix::zeros(a.nrows(), 0),
                 };
-                Ok(Plant { a, b: None, c, e, ts: raw.ts.unwrap_or(1.0), errors: None })
+                let b = raw.b.as_ref().map(|b| self.rows("plant.b", b)).transpose()?;
+                Ok(Plant { a, b, c, e, ts: raw.ts.unwrap_or(1.0), errors: None })
             }
             (None, Some(cont)) => {
                 let ts =
                     raw.ts.ok_or_else(|| Error::invalid(self.at("plant.ts"), "is required with [plant.continuous]"))?;
+                if raw.b.is_some() {
+                    return Err(Error::invalid(
+                        self.at("plant.b"),
+                        "give B as plant.continuous.b with [plant.continuous]",
+                    ));
+                }
                 if raw.e.is_some() {
                     return Err(Error::invalid(
                         self.at("plant.e"),
@@ -333,8 +343,8 @@ impl Context<'_> {
         }
     }
 
-    /// `[network]`: how the network reads y and u and how its output enters the state (the
-    /// input matrix B: `network.output_matrix`, or `plant.continuous.b`, not both).
+    /// `[network]`: how the network reads y and u; its output enters the state through the
+    /// plant's B (`plant.b` or `plant.continuous.b`; I when absent and the network has n outputs).
     fn coupling(
         &self,
         rn: &RawNetwork,
@@ -362,19 +372,18 @@ impl Context<'_> {
             None if k == p + u_len => DMatrix::from_fn(k, u_len, |i, j| if i == p + j { 1.0 } else { 0.0 }),
             None => DMatrix::zeros(k, u_len),
         };
-        let output_matrix = match (&rn.output_matrix, b_from_plant) {
-            (Some(_), Some(_)) => {
+        if rn.output_matrix.is_some() {
+            return Err(Error::invalid(
+                self.at("network.output_matrix"),
+                "B is part of the plant now: give it as plant.b (or plant.continuous.b)",
+            ));
+        }
+        let b = match b_from_plant {
+            Some(b) => b,
+            None if outs == n => DMatrix::identity(n, n),
+            None => {
                 return Err(Error::invalid(
-                    self.at("network.output_matrix"),
-                    "is given by plant.continuous.b already; remove one",
-                ))
-            }
-            (Some(r), None) => self.rows("network.output_matrix", r)?,
-            (None, Some(b)) => b,
-            (None, None) if outs == n => DMatrix::identity(n, n),
-            (None, None) => {
-                return Err(Error::invalid(
-                    self.at("network.output_matrix"),
+                    self.at("plant.b"),
                     format!("missing: the network has {outs} outputs and the plant {n} states"),
                 ))
             }
@@ -384,7 +393,7 @@ impl Context<'_> {
             input_from_y: from_y,
             input_from_u: from_u,
             input_offset: rn.offset.clone().unwrap_or_else(|| vec![0.0; k]),
-            output_matrix,
+            b,
             output_clip: rn.clip.map(|[l, u]| (l, u)),
             source: rn.source,
         })

@@ -502,7 +502,7 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
             break;
         }
         let lead = guard.command(config.lead.wish(t), x[V_L], x[A_L]);
-        let effect: Vec<f64> = (0..6).map(|i| model.coupling.output_matrix[(i, 0)] * command).collect();
+        let effect: Vec<f64> = (0..6).map(|i| model.coupling.b[(i, 0)] * command).collect();
         let w: Vec<f64> = (0..6).map(|i| rng.uniform(b.w.lower[i], b.w.upper[i])).collect();
         x = super::next_state_with_effect(model, &x, &effect, &[lead], &w);
     }

@@ -144,7 +144,7 @@ impl Plant {
             n: model.n(),
             p: model.p(),
             a: row_major(&model.a),
-            b: row_major(&cp.output_matrix),
+            b: row_major(&cp.b),
             c: row_major(&model.c),
             e: row_major(&model.e),
             h_y: row_major(&cp.input_from_y),
@@ -600,7 +600,7 @@ pub fn random_system(n: usize, p: usize, seed: u64) -> Result<(Model, Gain)> {
         input_from_y: DMatrix::identity(p, p),
         input_from_u: DMatrix::zeros(p, 0),
         input_offset: vec![0.0; p],
-        output_matrix: DMatrix::from_fn(n, 1, |_, _| rng.uniform(-0.1, 0.1)),
+        b: DMatrix::from_fn(n, 1, |_, _| rng.uniform(-0.1, 0.1)),
         output_clip: None,
         source: NetworkInput::Measurement,
     };

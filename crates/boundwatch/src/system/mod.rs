@@ -86,7 +86,7 @@ pub struct Coupling {
     /// h₀ (k): constant network input offset.
     pub input_offset: Vec<f64>,
     /// B (n × outputs): how the (clipped) network output drives the state.
-    pub output_matrix: DMatrix<f64>,
+    pub b: DMatrix<f64>,
     /// Saturation of the network output, [lower, upper] on every output.
     pub output_clip: Option<(f64, f64)>,
     /// Where its input interval comes from at run time.
@@ -111,7 +111,7 @@ pub struct Bounds {
 /// A validated discrete-time plant with its network and bounds.
 ///
 /// Invariant: the true plant's matrices lie within the stored error radii of `a`,
-/// `coupling.output_matrix` and `e` (zero radii: given exactly).
+/// `coupling.b` and `e` (zero radii: given exactly).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
     /// Â (n × n); the exact A satisfies |A − Â| ≤ `a_error`.
@@ -124,8 +124,8 @@ pub struct Model {
     pub e: DMatrix<f64>,
     /// ΔE ≥ 0 (n × q): elementwise error radius of `e`.
     pub e_error: DMatrix<f64>,
-    /// ΔB ≥ 0 (n × network outputs): elementwise error radius of `coupling.output_matrix`.
-    pub output_matrix_error: DMatrix<f64>,
+    /// ΔB ≥ 0 (n × network outputs): elementwise error radius of `coupling.b`.
+    pub b_error: DMatrix<f64>,
     /// Sampling time in seconds (1 when the model was given in discrete time without one).
     pub ts: f64,
     /// How the network enters the plant.
@@ -172,7 +172,7 @@ impl Model {
         let m = cp.input_from_u.ncols();
         if cp.input_from_y.nrows() != k || cp.input_from_y.ncols() != p {
             return Err(Error::invalid(
-                "network.input.from_y",
+                "network.from_y",
                 format!(
                     "must be {k}×{p} (network inputs × outputs y), got {}×{}",
                     cp.input_from_y.nrows(),
@@ -182,31 +182,27 @@ impl Model {
         }
         if cp.input_from_u.nrows() != k {
             return Err(Error::invalid(
-                "network.input.from_u",
+                "network.from_u",
                 format!("must have {k} rows (network inputs), got {}", cp.input_from_u.nrows()),
             ));
         }
         if cp.input_offset.len() != k {
             return Err(Error::invalid(
-                "network.input.offset",
+                "network.offset",
                 format!("has {} entries, expected {k}", cp.input_offset.len()),
             ));
         }
         let outs = cp.network.outputs();
-        if cp.output_matrix.nrows() != n || cp.output_matrix.ncols() != outs {
+        if cp.b.nrows() != n || cp.b.ncols() != outs {
             return Err(Error::invalid(
-                "network.output_matrix",
-                format!(
-                    "must be {n}×{outs} (states × network outputs), got {}×{}",
-                    cp.output_matrix.nrows(),
-                    cp.output_matrix.ncols()
-                ),
+                "plant.b",
+                format!("must be {n}×{outs} (states × network outputs), got {}×{}", cp.b.nrows(), cp.b.ncols()),
             ));
         }
-        check_matrix("network.input.from_y", &cp.input_from_y)?;
-        check_matrix("network.input.from_u", &cp.input_from_u)?;
-        check_matrix("network.output_matrix", &cp.output_matrix)?;
-        check_finite("network.input.offset", &cp.input_offset)?;
+        check_matrix("network.from_y", &cp.input_from_y)?;
+        check_matrix("network.from_u", &cp.input_from_u)?;
+        check_matrix("plant.b", &cp.b)?;
+        check_finite("network.offset", &cp.input_offset)?;
         if let Some((lo, hi)) = cp.output_clip {
             if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
                 return Err(Error::invalid("network.clip", format!("needs finite lower ≤ upper, got [{lo}, {hi}]")));
@@ -222,7 +218,7 @@ impl Model {
         Ok(Model {
             a_error: DMatrix::zeros(n, n),
             e_error: DMatrix::zeros(n, q),
-            output_matrix_error: DMatrix::zeros(n, outs),
+            b_error: DMatrix::zeros(n, outs),
             a,
             c,
             e,
@@ -233,7 +229,7 @@ impl Model {
     }
 
     /// The model with its matrices known only to within elementwise radii (for example from
-    /// [`zoh`]): the exact A, B (`coupling.output_matrix`) and E satisfy |A − Â| ≤ `a_error`,
+    /// [`zoh`]): the exact A, B (`coupling.b`) and E satisfy |A − Â| ≤ `a_error`,
     /// |B − B̂| ≤ `b_error`, |E − Ê| ≤ `e_error`.
     ///
     /// Errors: a radius of the wrong shape, negative or not finite; ΔB ≠ 0 while the network's
@@ -247,7 +243,7 @@ impl Model {
     ) -> Result<Self> {
         for (at, radius, shape) in [
             ("plant.a", &a_error, self.a.shape()),
-            ("network.output_matrix", &b_error, self.coupling.output_matrix.shape()),
+            ("plant.b", &b_error, self.coupling.b.shape()),
             ("plant.e", &e_error, self.e.shape()),
         ] {
             if radius.shape() != shape {
@@ -261,11 +257,11 @@ impl Model {
             }
         }
         self.a_error = a_error;
-        self.output_matrix_error = b_error;
+        self.b_error = b_error;
         self.e_error = e_error;
-        if self.output_matrix_error.iter().any(|v| *v != 0.0) && self.network_output_bound().is_none() {
+        if self.b_error.iter().any(|v| *v != 0.0) && self.network_output_bound().is_none() {
             return Err(Error::invalid(
-                "network.output_matrix",
+                "plant.b",
                 "is known only to within a rounding radius (the sampled plant.continuous.b), which needs an a-priori bound \
                  on the network's output (for example actuator limits): give network.clip",
             ));
@@ -331,7 +327,7 @@ impl Model {
             }
             if let Some(g) = &f_size {
                 for (j, size) in g.iter().enumerate() {
-                    slack = widen_up(slack + widen_up(self.output_matrix_error[(i, j)] * size, 0.0), 0.0);
+                    slack = widen_up(slack + widen_up(self.b_error[(i, j)] * size, 0.0), 0.0);
                 }
             }
             if slack > 0.0 {
@@ -382,7 +378,7 @@ impl Model {
     /// B·clip(f(z)): the network's effect on the next state (the simulated truth).
     pub fn network_effect(&self, y: &[f64], u: &[f64]) -> Vec<f64> {
         let out = self.network_output(y, u);
-        let b = &self.coupling.output_matrix;
+        let b = &self.coupling.b;
         (0..self.n()).map(|i| (0..out.len()).map(|j| b[(i, j)] * out[j]).sum()).collect()
     }
 
@@ -423,7 +419,7 @@ impl Model {
         if let Some((lo, hi)) = cp.output_clip {
             net = net.with_output_clip(lo, hi)?;
         }
-        net.with_output_matrix(&row_major(&cp.output_matrix), n)
+        net.with_output_matrix(&row_major(&cp.b), n)
     }
 }
 
