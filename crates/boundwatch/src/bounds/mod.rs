@@ -196,11 +196,6 @@ impl NetworkBounds {
         }
     }
 
-    /// The bound method.
-    pub fn method(&self) -> BoundMethod {
-        self.method
-    }
-
     /// Input width.
     pub fn inputs(&self) -> usize {
         self.inputs

@@ -268,6 +268,42 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
     for t in &graph.initializer {
         constants.insert(t.name.clone(), tensor_values(t, source)?);
     }
+    let (mut current, width) = graph_input(&graph, &constants, source)?;
+    let mut b = Builder::new(width);
+    for (k, node) in graph.node.iter().enumerate() {
+        let at = format!("{source}: node {k} ('{}', {})", node.name, node.op_type);
+        let out = node.output.first().cloned().unwrap_or_default();
+        if node.op_type == "Constant" {
+            let t = attr(node, "value")
+                .and_then(|a| a.t.as_ref())
+                .ok_or_else(|| Error::parse(&at, "Constant without a tensor 'value'"))?;
+            constants.insert(out, tensor_values(t, &at)?);
+            continue;
+        }
+        let Some(first_use) = node.input.iter().position(|i| *i == current) else {
+            return Err(Error::parse(
+                &at,
+                format!("does not read the network's running value '{current}': only chains are supported"),
+            ));
+        };
+        let node = Node { node, at, constants: &constants, first_use };
+        node.apply(&mut b)?;
+        current = out;
+    }
+    if let Some(o) = graph.output.first() {
+        if o.name != current {
+            return Err(Error::parse(
+                source,
+                format!("the graph output '{}' is not the end of the chain ('{current}')", o.name),
+            ));
+        }
+    }
+    b.finish(source)
+}
+
+/// The graph's one input that is not an initializer: its name and its width (a vector of any
+/// shape with at most one non-unit dimension).
+fn graph_input(graph: &GraphProto, constants: &HashMap<String, Constant>, source: &str) -> Result<(String, usize)> {
     let real: Vec<&ValueInfoProto> = graph.input.iter().filter(|i| !constants.contains_key(&i.name)).collect();
     let input = match real.as_slice() {
         [one] => *one,
@@ -298,173 +334,171 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
             format!("input '{}' has shape {dims:?}; a vector ([1, n], [n], [1, 1, 1, n], …) is supported", input.name),
         ));
     }
-    let mut b = Builder::new(n as usize);
-    let mut current = input.name.clone();
-    for (k, node) in graph.node.iter().enumerate() {
-        let at = format!("{source}: node {k} ('{}', {})", node.name, node.op_type);
-        let out = node.output.first().cloned().unwrap_or_default();
-        if node.op_type == "Constant" {
-            let t = attr(node, "value")
-                .and_then(|a| a.t.as_ref())
-                .ok_or_else(|| Error::parse(&at, "Constant without a tensor 'value'"))?;
-            constants.insert(out, tensor_values(t, &at)?);
-            continue;
+    Ok((input.name.clone(), n as usize))
+}
+
+/// One operator of the chain: where it is (for errors), the constants it may read, and the
+/// input position where the running value enters.
+struct Node<'a> {
+    node: &'a NodeProto,
+    at: String,
+    constants: &'a HashMap<String, Constant>,
+    first_use: usize,
+}
+
+impl Node<'_> {
+    /// Input i, which must be a constant.
+    fn konst(&self, i: usize) -> Result<&Constant> {
+        let node = self.node;
+        node.input.get(i).and_then(|name| self.constants.get(name)).ok_or_else(|| {
+            Error::parse(
+                &self.at,
+                format!("input {i} ('{}') must be a constant", node.input.get(i).cloned().unwrap_or_default()),
+            )
+        })
+    }
+
+    /// The optional constant input i (absent or named "").
+    fn optional(&self, i: usize) -> Result<Option<&Constant>> {
+        match self.node.input.get(i) {
+            Some(name) if !name.is_empty() => self.konst(i).map(Some),
+            _ => Ok(None),
         }
-        let uses: Vec<usize> = (0..node.input.len()).filter(|&i| node.input[i] == current).collect();
-        if uses.is_empty() {
-            return Err(Error::parse(
-                &at,
-                format!("does not read the network's running value '{current}': only chains are supported"),
-            ));
-        }
-        let konst = |i: usize| -> Result<&Constant> {
-            node.input.get(i).and_then(|name| constants.get(name)).ok_or_else(|| {
-                Error::parse(
-                    &at,
-                    format!("input {i} ('{}') must be a constant", node.input.get(i).cloned().unwrap_or_default()),
-                )
-            })
-        };
-        let width = b.width;
+    }
+
+    fn error(&self, problem: impl Into<String>) -> Error {
+        Error::parse(&self.at, problem)
+    }
+
+    /// Appends the operator's effect on the running value to `b`.
+    fn apply(&self, b: &mut Builder) -> Result<()> {
+        let (node, at) = (self.node, self.at.as_str());
         match node.op_type.as_str() {
-            "Gemm" | "MatMul" => {
-                let gemm = node.op_type == "Gemm";
-                let int = |name: &str| attr(node, name).map(|a| a.i).unwrap_or(0);
-                let float = |name: &str| attr(node, name).map(|a| a.f as f64).unwrap_or(1.0);
-                let (ta, tb) = if gemm { (int("transA") != 0, int("transB") != 0) } else { (false, false) };
-                let (alpha, beta) = if gemm { (float("alpha"), float("beta")) } else { (1.0, 1.0) };
-                // x·op(W) (running value first, a row) or op(W)·x (running value second, a column)
-                let (w, value_first) = if uses[0] == 0 { (konst(1)?, true) } else { (konst(0)?, false) };
-                if w.dims.len() != 2 {
-                    return Err(Error::parse(&at, format!("weight has shape {:?}; a matrix is needed", w.dims)));
-                }
-                let (r, c) = (w.dims[0], w.dims[1]);
-                // M (out × width) with current ← M current
-                let (transposed, m_rows) =
-                    if value_first { (!tb, if tb { r } else { c }) } else { (ta, if ta { c } else { r }) };
-                let m_cols = if value_first {
-                    if tb {
-                        c
-                    } else {
-                        r
-                    }
-                } else if ta {
-                    r
-                } else {
-                    c
-                };
-                if (value_first && ta != b.column) || (!value_first && gemm && tb == b.column) {
-                    return Err(Error::parse(&at, "transA/transB do not match the orientation of the running vector"));
-                }
-                if m_cols != width {
-                    return Err(Error::parse(
-                        &at,
-                        format!("weight has shape {:?} but the running value has {width} entries", w.dims),
-                    ));
-                }
-                let m: Vec<f64> = (0..m_rows)
-                    .flat_map(|i| (0..m_cols).map(move |j| (i, j)))
-                    .map(|(i, j)| alpha * if transposed { w.values[j * c + i] } else { w.values[i * c + j] })
-                    .collect();
-                let bias = if gemm && node.input.len() > 2 && !node.input[2].is_empty() {
-                    let cst = konst(2)?;
-                    if cst.values.len() != 1 && cst.values.len() != m_rows {
-                        return Err(Error::parse(
-                            &at,
-                            format!("bias has {} values, expected {m_rows}", cst.values.len()),
-                        ));
-                    }
-                    (0..m_rows).map(|i| beta * cst.values[if cst.values.len() == 1 { 0 } else { i }]).collect()
-                } else {
-                    vec![0.0; m_rows]
-                };
-                b.affine(&m, &bias, m_rows);
-                b.column = !value_first;
-            }
-            "Conv" => {
-                let w = konst(1)?;
-                if w.dims.len() < 3 || w.dims[1..].iter().product::<usize>() != width {
-                    return Err(Error::parse(
-                        &at,
-                        format!("kernel {:?} does not cover the whole input of {width} values: only Conv as a dense layer is supported", w.dims),
-                    ));
-                }
-                if attr(node, "pads").map(|a| a.ints.iter().any(|p| *p != 0)).unwrap_or(false)
-                    || attr(node, "group").map(|a| a.i > 1).unwrap_or(false)
-                {
-                    return Err(Error::parse(&at, "padding or groups are not supported for Conv as a dense layer"));
-                }
-                let rows = w.dims[0];
-                let bias = if node.input.len() > 2 && !node.input[2].is_empty() {
-                    konst(2)?.values.clone()
-                } else {
-                    vec![0.0; rows]
-                };
-                if bias.len() != rows {
-                    return Err(Error::parse(&at, format!("bias has {} values, expected {rows}", bias.len())));
-                }
-                b.affine(&w.values, &bias, rows);
-            }
-            "Add" | "Sub" | "Mul" | "Div" => {
-                let other = konst(if uses[0] == 0 { 1 } else { 0 })?;
-                let v = &other.values;
-                if v.len() != 1 && v.len() != width {
-                    return Err(Error::parse(&at, format!("constant has {} values; 1 or {width} are needed", v.len())));
-                }
-                let ones = vec![1.0];
-                let zeros = vec![0.0];
-                match (node.op_type.as_str(), uses[0] == 0) {
-                    ("Add", _) => b.scale_shift(&ones, v),
-                    ("Sub", true) => b.scale_shift(&ones, &v.iter().map(|x| -x).collect::<Vec<_>>()),
-                    ("Sub", false) => b.scale_shift(&[-1.0], v),
-                    ("Mul", _) => b.scale_shift(v, &zeros),
-                    ("Div", true) => {
-                        if v.contains(&0.0) {
-                            return Err(Error::parse(&at, "division by zero"));
-                        }
-                        b.scale_shift(&v.iter().map(|x| 1.0 / x).collect::<Vec<_>>(), &zeros)
-                    }
-                    _ => return Err(Error::parse(&at, "dividing a constant by the running value is not affine")),
-                }
-            }
-            "Relu" => b.activation(Activation::Relu, &at)?,
-            "Tanh" => b.activation(Activation::Tanh, &at)?,
-            "Sigmoid" => b.activation(Activation::Sigmoid, &at)?,
+            "Gemm" | "MatMul" => self.gemm(b),
+            "Conv" => self.conv(b),
+            "Add" | "Sub" | "Mul" | "Div" => self.elementwise(b),
+            "Relu" => b.activation(Activation::Relu, at),
+            "Tanh" => b.activation(Activation::Tanh, at),
+            "Sigmoid" => b.activation(Activation::Sigmoid, at),
             "LeakyRelu" => {
                 let slope = attr(node, "alpha").map(|a| a.f as f64).unwrap_or(0.01);
-                b.activation(Activation::LeakyRelu { slope }, &at)?
+                b.activation(Activation::LeakyRelu { slope }, at)
             }
             "Clip" => {
-                let from_input = |i: usize| -> Result<Option<f64>> {
-                    match node.input.get(i) {
-                        Some(name) if !name.is_empty() => {
-                            Ok(Some(*konst(i)?.values.first().ok_or_else(|| Error::parse(&at, "empty clip bound"))?))
-                        }
-                        _ => Ok(None),
+                // the bounds as inputs (opset ≥ 11) or attributes (older)
+                let bound = |i: usize, name: &str| -> Result<Option<f64>> {
+                    match self.optional(i)? {
+                        Some(c) => Ok(Some(*c.values.first().ok_or_else(|| self.error("empty clip bound"))?)),
+                        None => Ok(attr(node, name).map(|a| a.f as f64)),
                     }
                 };
-                let lower = from_input(1)?.or(attr(node, "min").map(|a| a.f as f64)).unwrap_or(f64::NEG_INFINITY);
-                let upper = from_input(2)?.or(attr(node, "max").map(|a| a.f as f64)).unwrap_or(f64::INFINITY);
-                b.activation(Activation::Clip { lower, upper }, &at)?
+                let lower = bound(1, "min")?.unwrap_or(f64::NEG_INFINITY);
+                let upper = bound(2, "max")?.unwrap_or(f64::INFINITY);
+                b.activation(Activation::Clip { lower, upper }, at)
             }
-            "Identity" | "Flatten" | "Squeeze" | "Unsqueeze" | "Dropout" => {}
+            "Identity" | "Flatten" | "Squeeze" | "Unsqueeze" | "Dropout" => Ok(()),
             "Reshape" => {
-                let shape = konst(1)?;
-                b.column = shape.values.len() == 2 && shape.values[1] == 1.0 && width > 1;
+                let shape = self.konst(1)?;
+                b.column = shape.values.len() == 2 && shape.values[1] == 1.0 && b.width > 1;
+                Ok(())
             }
-            other => return Err(Error::parse(&at, format!("unsupported operator '{other}'"))),
-        }
-        current = out;
-    }
-    if let Some(o) = graph.output.first() {
-        if o.name != current {
-            return Err(Error::parse(
-                source,
-                format!("the graph output '{}' is not the end of the chain ('{current}')", o.name),
-            ));
+            other => Err(self.error(format!("unsupported operator '{other}'"))),
         }
     }
-    b.finish(source)
+
+    /// Gemm (alpha, beta, transA, transB) or MatMul with a constant weight, on either side of
+    /// the running value.
+    fn gemm(&self, b: &mut Builder) -> Result<()> {
+        let node = self.node;
+        let width = b.width;
+        let gemm = node.op_type == "Gemm";
+        let int = |name: &str| attr(node, name).map(|a| a.i).unwrap_or(0);
+        let float = |name: &str| attr(node, name).map(|a| a.f as f64).unwrap_or(1.0);
+        let (ta, tb) = if gemm { (int("transA") != 0, int("transB") != 0) } else { (false, false) };
+        let (alpha, beta) = if gemm { (float("alpha"), float("beta")) } else { (1.0, 1.0) };
+        // x·op(W) (running value first, a row) or op(W)·x (running value second, a column)
+        let value_first = self.first_use == 0;
+        let w = self.konst(if value_first { 1 } else { 0 })?;
+        if w.dims.len() != 2 {
+            return Err(self.error(format!("weight has shape {:?}; a matrix is needed", w.dims)));
+        }
+        let (r, c) = (w.dims[0], w.dims[1]);
+        // M (out × width) with current ← M current; op(W) is W transposed when its flag is set
+        let (transposed, (m_rows, m_cols)) =
+            if value_first { (!tb, if tb { (r, c) } else { (c, r) }) } else { (ta, if ta { (c, r) } else { (r, c) }) };
+        if (value_first && ta != b.column) || (!value_first && gemm && tb == b.column) {
+            return Err(self.error("transA/transB do not match the orientation of the running vector"));
+        }
+        if m_cols != width {
+            return Err(self.error(format!("weight has shape {:?} but the running value has {width} entries", w.dims)));
+        }
+        let m: Vec<f64> = (0..m_rows)
+            .flat_map(|i| (0..m_cols).map(move |j| (i, j)))
+            .map(|(i, j)| alpha * if transposed { w.values[j * c + i] } else { w.values[i * c + j] })
+            .collect();
+        let bias = match self.optional(2)?.filter(|_| gemm) {
+            Some(cst) => {
+                if cst.values.len() != 1 && cst.values.len() != m_rows {
+                    return Err(self.error(format!("bias has {} values, expected {m_rows}", cst.values.len())));
+                }
+                (0..m_rows).map(|i| beta * cst.values[if cst.values.len() == 1 { 0 } else { i }]).collect()
+            }
+            None => vec![0.0; m_rows],
+        };
+        b.affine(&m, &bias, m_rows);
+        b.column = !value_first;
+        Ok(())
+    }
+
+    /// Conv whose kernel covers the whole input: a dense layer.
+    fn conv(&self, b: &mut Builder) -> Result<()> {
+        let node = self.node;
+        let width = b.width;
+        let w = self.konst(1)?;
+        if w.dims.len() < 3 || w.dims[1..].iter().product::<usize>() != width {
+            return Err(self.error(format!(
+                "kernel {:?} does not cover the whole input of {width} values: only Conv as a dense layer is supported",
+                w.dims
+            )));
+        }
+        if attr(node, "pads").map(|a| a.ints.iter().any(|p| *p != 0)).unwrap_or(false)
+            || attr(node, "group").map(|a| a.i > 1).unwrap_or(false)
+        {
+            return Err(self.error("padding or groups are not supported for Conv as a dense layer"));
+        }
+        let rows = w.dims[0];
+        let bias = self.optional(2)?.map(|c| c.values.clone()).unwrap_or_else(|| vec![0.0; rows]);
+        if bias.len() != rows {
+            return Err(self.error(format!("bias has {} values, expected {rows}", bias.len())));
+        }
+        b.affine(&w.values, &bias, rows);
+        Ok(())
+    }
+
+    /// Add, Sub, Mul or Div of the running value and a constant (scalar or one per entry).
+    fn elementwise(&self, b: &mut Builder) -> Result<()> {
+        let width = b.width;
+        let value_first = self.first_use == 0;
+        let other = self.konst(if value_first { 1 } else { 0 })?;
+        let v = &other.values;
+        if v.len() != 1 && v.len() != width {
+            return Err(self.error(format!("constant has {} values; 1 or {width} are needed", v.len())));
+        }
+        match (self.node.op_type.as_str(), value_first) {
+            ("Add", _) => b.scale_shift(&[1.0], v),
+            ("Sub", true) => b.scale_shift(&[1.0], &v.iter().map(|x| -x).collect::<Vec<_>>()),
+            ("Sub", false) => b.scale_shift(&[-1.0], v),
+            ("Mul", _) => b.scale_shift(v, &[0.0]),
+            ("Div", true) => {
+                if v.contains(&0.0) {
+                    return Err(self.error("division by zero"));
+                }
+                b.scale_shift(&v.iter().map(|x| 1.0 / x).collect::<Vec<_>>(), &[0.0])
+            }
+            _ => return Err(self.error("dividing a constant by the running value is not affine")),
+        }
+        Ok(())
+    }
 }
 
 /// A value of the graph's signature (input or output) with the given shape.
