@@ -265,45 +265,97 @@ impl SoundAffine {
         let cols = self.cols;
         let (lower, upper) = (&lower[..cols], &upper[..cols]);
         if let Layout::Select { index } = &self.layout {
-            // x_j + b_i (+ o_i), each sum rounded outward by one step: exact bounds of a sum
-            // lie within the neighbours of its rounded value. An overflow to +∞ of a lower
-            // bound's sum steps down to MAX, below the exact sum; an infinite input stays
-            // infinite on its side; with NaN-free inputs no sum is NaN.
-            let rows = self.rows;
-            let (out_lower, out_upper) = (&mut out_lower[..rows], &mut out_upper[..rows]);
-            for (i, &j) in index.iter().enumerate() {
-                let (mut lo, mut hi) = (lower[j], upper[j]);
-                let b = self.bias[i];
-                if b != 0.0 {
-                    (lo, hi) = ((lo + b).next_down(), (hi + b).next_up());
-                }
-                if let Some((ol, ou)) = offset {
-                    (lo, hi) = ((lo + ol[i]).next_down(), (hi + ou[i]).next_up());
-                }
-                out_lower[i] = lo;
-                out_upper[i] = hi;
-            }
-            return;
+            return self.apply_selection(index, lower, upper, offset, out_lower, out_upper);
         }
+        let spread = self.input_midpoints(lower, upper);
+        self.accumulate();
+        let rows = self.rows;
         let g = self.allow;
         let inflate = 1.0 + g;
+        let (centre, radius) = (&mut self.centre[..rows], &mut self.radius[..rows]);
+        if let Some((ol, ou)) = offset {
+            let (ol, ou) = (&ol[..rows], &ou[..rows]);
+            for i in 0..rows {
+                let m = ol[i] + 0.5 * (ou[i] - ol[i]);
+                centre[i] += m;
+                radius[i] += ((ou[i] - m).max(m - ol[i]) + g * m.abs()) * inflate;
+            }
+        }
+        let (row_const, err_row) = (&self.row_const[..rows], &self.err_row[..rows]);
+        let (out_lower, out_upper) = (&mut out_lower[..rows], &mut out_upper[..rows]);
+        // an overflow anywhere in a row's computation reaches its bounds as ±∞ or NaN (no
+        // operation above drops an infinity or a NaN), so a row whose width is finite is sound
+        let mut finite = true;
+        for i in 0..rows {
+            let r = (radius[i] * inflate + g * centre[i].abs() + err_row[i] * spread) * inflate + row_const[i];
+            let (lo, hi) = (centre[i] - r, centre[i] + r);
+            out_lower[i] = lo;
+            out_upper[i] = hi;
+            finite &= hi - lo < f64::INFINITY;
+        }
+        if !finite {
+            self.endpoint_rows(lower, upper, offset, out_lower, out_upper);
+        }
+    }
+
+    /// [`SoundAffine::apply_with_offset`] for a selection: x_j + b_i (+ o_i), each sum rounded
+    /// outward by one step (exact bounds of a sum lie within the neighbours of its rounded
+    /// value). An overflow to +∞ of a lower bound's sum steps down to MAX, below the exact sum;
+    /// an infinite input stays infinite on its side; with NaN-free inputs no sum is NaN.
+    fn apply_selection(
+        &self,
+        index: &[usize],
+        lower: &[f64],
+        upper: &[f64],
+        offset: Option<(&[f64], &[f64])>,
+        out_lower: &mut [f64],
+        out_upper: &mut [f64],
+    ) {
+        let rows = self.rows;
+        let (out_lower, out_upper) = (&mut out_lower[..rows], &mut out_upper[..rows]);
+        for (i, &j) in index.iter().enumerate() {
+            let (mut lo, mut hi) = (lower[j], upper[j]);
+            let b = self.bias[i];
+            if b != 0.0 {
+                (lo, hi) = ((lo + b).next_down(), (hi + b).next_up());
+            }
+            if let Some((ol, ou)) = offset {
+                (lo, hi) = ((lo + ol[i]).next_down(), (hi + ou[i]).next_up());
+            }
+            out_lower[i] = lo;
+            out_upper[i] = hi;
+        }
+    }
+
+    /// The input box in midpoint-radius form: m_j and τ_j with [l_j, u_j] ⊆ [m_j − τ_j,
+    /// m_j + τ_j] exactly (ρ ≥ max(u − m, m − l), and g|m| covers the centre's rounding).
+    /// Returns Σ_j (|m_j| + τ_j) ≥ Σ_j max(|l_j|, |u_j|), the factor of the weights' own error
+    /// (0 without one).
+    fn input_midpoints(&mut self, lower: &[f64], upper: &[f64]) -> f64 {
+        let g = self.allow;
+        let inflate = 1.0 + g;
+        let cols = self.cols;
         let (mid, tau) = (&mut self.mid[..cols], &mut self.tau[..cols]);
         for j in 0..cols {
             let (l, u) = (lower[j], upper[j]);
             let m = l + 0.5 * (u - l);
-            // ρ ≥ max(u − m, m − l) exactly; τ = ρ + g|m| covers the centre's rounding
             let rho = (u - m).max(m - l) * inflate;
             mid[j] = m;
             tau[j] = (rho + g * m.abs()) * inflate + TINY;
         }
-        // Σ_j (|m_j| + τ_j) ≥ Σ_j max(|l_j|, |u_j|): the factor of the weights' own error
-        let spread = if self.has_error {
-            let s: f64 = self.mid.iter().zip(&self.tau).map(|(m, t)| m.abs() + t).sum();
+        if self.has_error {
+            let s: f64 = mid.iter().zip(tau.iter()).map(|(m, t)| m.abs() + t).sum();
             s * inflate
         } else {
             0.0
-        };
-        let rows = self.rows;
+        }
+    }
+
+    /// centre = Ŵ m + b̂ and radius = |Ŵ| τ, computed (their rounding is covered by the caller's
+    /// allowance), in the dense or sparse layout; a selection is evaluated by
+    /// [`SoundAffine::apply_selection`] instead and never reaches here.
+    fn accumulate(&mut self) {
+        let (rows, cols) = (self.rows, self.cols);
         let (mid, tau) = (&self.mid[..cols], &self.tau[..cols]);
         let (w, a) = (&self.w[..], &self.abs[..]);
         let centre = &mut self.centre[..rows];
@@ -344,36 +396,7 @@ impl SoundAffine {
                     }
                 }
             }
-            // (evaluated without this form above; this is the same map in it)
-            Layout::Select { index } => {
-                for (i, &j) in index.iter().enumerate() {
-                    centre[i] += mid[j];
-                    radius[i] += tau[j];
-                }
-            }
-        }
-        if let Some((ol, ou)) = offset {
-            let (ol, ou) = (&ol[..rows], &ou[..rows]);
-            for i in 0..rows {
-                let m = ol[i] + 0.5 * (ou[i] - ol[i]);
-                centre[i] += m;
-                radius[i] += ((ou[i] - m).max(m - ol[i]) + g * m.abs()) * inflate;
-            }
-        }
-        let (row_const, err_row) = (&self.row_const[..rows], &self.err_row[..rows]);
-        let (out_lower, out_upper) = (&mut out_lower[..rows], &mut out_upper[..rows]);
-        // an overflow anywhere in a row's computation reaches its bounds as ±∞ or NaN (no
-        // operation above drops an infinity or a NaN), so a row whose width is finite is sound
-        let mut finite = true;
-        for i in 0..rows {
-            let r = (radius[i] * inflate + g * centre[i].abs() + err_row[i] * spread) * inflate + row_const[i];
-            let (lo, hi) = (centre[i] - r, centre[i] + r);
-            out_lower[i] = lo;
-            out_upper[i] = hi;
-            finite &= hi - lo < f64::INFINITY;
-        }
-        if !finite {
-            self.endpoint_rows(lower, upper, offset, out_lower, out_upper);
+            Layout::Select { .. } => unreachable!("a selection is evaluated by apply_selection"),
         }
     }
 
