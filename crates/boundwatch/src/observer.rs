@@ -83,6 +83,40 @@ enum Drive<'a> {
     Applied(&'a [f64]),
 }
 
+/// The measured step's maps: [Ao | L | W] over [x; y; h] (h the network up to its final
+/// linear stage W, b), and [Ao | L] over [x; y] for a step whose network output is known.
+/// Ao's error radius and W's weight and bias errors are carried into the kernels.
+fn step_maps(gain: &Gain, last: &LinearMap) -> (SoundAffine, SoundAffine) {
+    let (n, p) = (gain.l.nrows(), gain.l.ncols());
+    let cols = n + p + last.cols;
+    let mut wts = vec![0.0; n * cols];
+    let mut err = vec![0.0; n * cols];
+    for i in 0..n {
+        for j in 0..n {
+            wts[i * cols + j] = gain.ao[(i, j)];
+            err[i * cols + j] = gain.ao_error[(i, j)];
+        }
+        for k in 0..p {
+            wts[i * cols + n + k] = gain.l[(i, k)];
+        }
+        for k in 0..last.cols {
+            wts[i * cols + n + p + k] = last.w[i * last.cols + k];
+            err[i * cols + n + p + k] = last.w_err.get(i * last.cols + k).copied().unwrap_or(0.0);
+        }
+    }
+    let step_map = SoundAffine::with_error(n, cols, &wts, &last.b, &err, &last.b_err);
+    let keep: Vec<usize> = (0..n * cols).filter(|k| k % cols < n + p).collect();
+    let applied_step_map = SoundAffine::with_error(
+        n,
+        n + p,
+        &keep.iter().map(|&k| wts[k]).collect::<Vec<_>>(),
+        &vec![0.0; n],
+        &keep.iter().map(|&k| err[k]).collect::<Vec<_>>(),
+        &[],
+    );
+    (step_map, applied_step_map)
+}
+
 /// A row of C that measures one state: y_row = coef · x_state + v_row.
 #[derive(Debug, Clone, Copy)]
 struct DirectRow {
@@ -179,41 +213,16 @@ impl Observer {
         if gain.l.nrows() != n || gain.l.ncols() != p {
             return Err(Error::invalid("gain", format!("must be {n}×{p}, got {}×{}", gain.l.nrows(), gain.l.ncols())));
         }
-        let w = model.disturbance_box();
         let zeros = vec![0.0; n];
         let source = model.coupling.source;
         let mut net = NetworkBounds::new(&model.plant_network(source)?, options.bound_method);
         let last = net.take_final_linear().unwrap_or_else(|| identity_map(n));
-        // [Ao | L | W] over [x; y; h], and [Ao | L] over [x; y]
         let cols = n + p + last.cols;
-        let mut wts = vec![0.0; n * cols];
-        let mut err = vec![0.0; n * cols];
-        for i in 0..n {
-            for j in 0..n {
-                wts[i * cols + j] = gain.ao[(i, j)];
-                err[i * cols + j] = gain.ao_error[(i, j)];
-            }
-            for k in 0..p {
-                wts[i * cols + n + k] = gain.l[(i, k)];
-            }
-            for k in 0..last.cols {
-                wts[i * cols + n + p + k] = last.w[i * last.cols + k];
-                err[i * cols + n + p + k] = last.w_err.get(i * last.cols + k).copied().unwrap_or(0.0);
-            }
-        }
-        let step_map = SoundAffine::with_error(n, cols, &wts, &last.b, &err, &last.b_err);
-        let keep: Vec<usize> = (0..n * cols).filter(|k| k % cols < n + p).collect();
-        let applied_step_map = SoundAffine::with_error(
-            n,
-            n + p,
-            &keep.iter().map(|&k| wts[k]).collect::<Vec<_>>(),
-            &zeros,
-            &keep.iter().map(|&k| err[k]).collect::<Vec<_>>(),
-            &[],
-        );
+        let (step_map, applied_step_map) = step_maps(gain, &last);
         // drive = [w] − L[v], once
         let neg_l: Vec<f64> = row_major(&gain.l).iter().map(|v| -v).collect();
         let v = IntervalVec::new("bounds.v", model.bounds.v.lower.clone(), model.bounds.v.upper.clone())?;
+        let w = model.disturbance_box();
         let w = IntervalVec::new("bounds.w", w.lower, w.upper)?;
         let mut drive = IntervalVec::zeros(n);
         apply(&mut SoundAffine::new(n, p, &neg_l, &zeros), v.view(), Some(w.view()), &mut drive);
