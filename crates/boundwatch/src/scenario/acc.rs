@@ -223,11 +223,24 @@ pub struct AccConfig {
     /// What protects the ego's command.
     pub assurance: Assurance,
     /// Prediction horizon of the alert in steps: 1 is the paper's rule (h[t+1]); k > 1 also
-    /// checks h[t+2..=t+k], the controller bounded over the predicted states (or braking at
-    /// a_min, the rule's override) (METHOD §7).
+    /// checks h[t+2..=t+k] (METHOD §7), with the command bounded as `horizon_input` says.
     pub horizon_steps: usize,
+    /// How the multi-step alert bounds the ego's command beyond the next step.
+    pub horizon_input: HorizonInput,
     /// Seed of the noise and disturbance draws.
     pub seed: u64,
+}
+
+/// How the multi-step alert bounds the ego's command at t+2, t+3, …
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HorizonInput {
+    /// The controller bounded over the predicted states, hulled with braking at a_min (the
+    /// rule's override): sound for the closed loop as it runs.
+    Controller,
+    /// Any command in the actuator range [a_min, a_max], whatever the controller does: sound
+    /// for every controller, and wider.
+    ActuatorRange,
 }
 
 /// Checks that `model` is the ACC's: 6 states, C = I, one lead input, a one-output controller.
@@ -481,8 +494,13 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
         run.ego_command.push(command);
         run.interventions.push(intervened);
         if config.horizon_steps > 1 && !new_alert {
-            // the controller over the predicted states, or the rule's braking
-            let ahead = Ahead::Network { u_lower: u_lo, u_upper: u_hi, also: Some((&[A_MIN], &[A_MIN])) };
+            let ahead = match config.horizon_input {
+                // the controller over the predicted states, or the rule's braking
+                HorizonInput::Controller => {
+                    Ahead::Network { u_lower: u_lo, u_upper: u_hi, also: Some((&[A_MIN], &[A_MIN])) }
+                }
+                HorizonInput::ActuatorRange => Ahead::Outputs { lower: &[A_MIN], upper: &[A_MAX] },
+            };
             observer.predict_ahead(config.horizon_steps, ahead, |_, x| {
                 // a linear constraint reads only the state interval
                 new_alert |= gap.verdict(x, Default::default()) != Verdict::Safe;
@@ -517,6 +535,7 @@ pub fn case1(setup: &AccLoop, x0: &[f64]) -> Result<AccRun> {
         faults: vec![],
         assurance: Assurance::None,
         horizon_steps: 1,
+        horizon_input: HorizonInput::Controller,
         seed: 3,
     };
     run(setup, x0, &config)
@@ -527,13 +546,20 @@ pub const CASE3_DURATION_S: f64 = 120.0;
 
 /// Case 3: the stop-and-go lead for [`CASE3_DURATION_S`] with the given assurance, the alert
 /// looking `horizon_steps` ahead (1: the paper's rule).
-pub fn case3(setup: &AccLoop, x0: &[f64], assurance: Assurance, horizon_steps: usize) -> Result<AccRun> {
+pub fn case3(
+    setup: &AccLoop,
+    x0: &[f64],
+    assurance: Assurance,
+    horizon_steps: usize,
+    horizon_input: HorizonInput,
+) -> Result<AccRun> {
     let config = AccConfig {
         duration_s: CASE3_DURATION_S,
         lead: LeadProfile::stop_and_go(),
         faults: vec![],
         assurance,
         horizon_steps,
+        horizon_input,
         seed: 5,
     };
     run(setup, x0, &config)
@@ -621,6 +647,7 @@ pub fn fault_case(
         faults: faults.clone(),
         assurance: Assurance::None,
         horizon_steps: 1,
+        horizon_input: HorizonInput::Controller,
         seed: 11 + channel as u64,
     };
     let run = run(setup, x0, &config)?;
@@ -672,6 +699,7 @@ pub fn smallest_detectable(setup: &AccLoop, x0: &[f64], channel: usize) -> Resul
             faults: vec![Fault { channel, magnitude: m, onset_s: FAULT_ONSETS_S[0], duration_s: 1.0 }],
             assurance: Assurance::None,
             horizon_steps: 1,
+            horizon_input: HorizonInput::Controller,
             seed: 11 + channel as u64,
         };
         let r = run(&plain, x0, &config)?;

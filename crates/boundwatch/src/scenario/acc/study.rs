@@ -18,8 +18,8 @@
 //! - **collisions**: the true gap h = p_l − p_e reached 0.
 
 use super::{
-    case1, case3, fault_case, paper_faults, smallest_detectable, AccLoop, AccRun, Assurance, FaultOutcome, CHANNELS,
-    FAULT_ONSETS_S, H_SAFE, P_E, P_L,
+    case1, case3, fault_case, paper_faults, smallest_detectable, AccLoop, AccRun, Assurance, FaultOutcome,
+    HorizonInput, CHANNELS, FAULT_ONSETS_S, H_SAFE, P_E, P_L,
 };
 use crate::design::{design, Gain, GainReport};
 use crate::error::{Error, Result};
@@ -171,16 +171,19 @@ pub struct ControllerRuns {
     pub without_monitor: BrakingRun,
     /// With the paper's one-step alert and braking.
     pub paper_rule: BrakingRun,
-    /// With the multi-step alert and braking.
+    /// With the multi-step alert (the controller bounded over the predicted states) and
+    /// braking.
     pub horizon_rule: BrakingRun,
+    /// With the multi-step alert assuming any command in the actuator range, and braking.
+    pub horizon_actuator_range: BrakingRun,
     /// With the shield.
     pub shield: BrakingRun,
 }
 
 impl ControllerRuns {
-    /// The four runs, in the order of the fields.
-    pub fn runs(&self) -> [&BrakingRun; 4] {
-        [&self.without_monitor, &self.paper_rule, &self.horizon_rule, &self.shield]
+    /// The five runs, in the order of the fields.
+    pub fn runs(&self) -> [&BrakingRun; 5] {
+        [&self.without_monitor, &self.paper_rule, &self.horizon_rule, &self.horizon_actuator_range, &self.shield]
     }
 }
 
@@ -292,13 +295,14 @@ fn mean_widths(lower: &[[f64; 6]], upper: &[[f64; 6]], skip: usize) -> Vec<(Stri
 /// Case 3 for one controller (`setup` carries it, its gain and its shield): the four runs.
 fn controller_runs(name: &str, setup: &AccLoop, x0: &[f64], horizon: usize) -> Result<ControllerRuns> {
     let ts = setup.model.ts;
-    let one = |assurance, steps| case3(setup, x0, assurance, steps).map(|r| BrakingRun::new(r, ts));
+    let one = |assurance, steps, input| case3(setup, x0, assurance, steps, input).map(|r| BrakingRun::new(r, ts));
     Ok(ControllerRuns {
         controller: name.to_string(),
-        without_monitor: one(Assurance::None, 1)?,
-        paper_rule: one(Assurance::PaperRule, 1)?,
-        horizon_rule: one(Assurance::PaperRule, horizon)?,
-        shield: one(Assurance::Shield, 1)?,
+        without_monitor: one(Assurance::None, 1, HorizonInput::Controller)?,
+        paper_rule: one(Assurance::PaperRule, 1, HorizonInput::Controller)?,
+        horizon_rule: one(Assurance::PaperRule, horizon, HorizonInput::Controller)?,
+        horizon_actuator_range: one(Assurance::PaperRule, horizon, HorizonInput::ActuatorRange)?,
+        shield: one(Assurance::Shield, 1, HorizonInput::Controller)?,
     })
 }
 
