@@ -65,6 +65,7 @@ impl Triplets {
 }
 
 /// Variable layout.
+#[derive(Clone, Copy)]
 struct Vars {
     n: usize,
     p: usize,
@@ -119,90 +120,101 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     Ok(gain)
 }
 
-/// The rows of the nonnegative cone: G± ≥ 0 (−g + s = 0, s ≥ 0) and (9b), X_ij ≥ margin
-/// where a gain can move X_ij (else ≥ 0). Returns the row count.
-fn nonnegativity_rows(
-    v: &Vars,
-    c: &DMatrix<f64>,
-    settings: &HinfSettings,
-    add_x: &impl Fn(&mut Triplets, usize, usize, usize, f64),
-    t: &mut Triplets,
-    b: &mut Vec<f64>,
-) -> usize {
-    let (n, p) = (v.n, v.p);
-    let mut row = 0;
-    for i in 0..n {
-        for k in 0..p {
-            t.push(row, v.gpos(i, k), -1.0);
-            b.push(0.0);
-            row += 1;
-            t.push(row, v.gneg(i, k), -1.0);
-            b.push(0.0);
-            row += 1;
-        }
-    }
-    for i in 0..n {
-        for j in 0..n {
-            add_x(t, row, i, j, -1.0);
-            let adjustable = (0..p).any(|k| c[(k, j)] != 0.0);
-            b.push(if adjustable { -settings.nonnegativity_margin } else { 0.0 });
-            row += 1;
-        }
-    }
-    row
+/// The SDP's constraint rows under construction: A x + s = b in Clarabel's form, with the
+/// variables laid out by `v`.
+struct Sdp<'a> {
+    v: Vars,
+    a: &'a DMatrix<f64>,
+    c: &'a DMatrix<f64>,
+    t: Triplets,
+    b: Vec<f64>,
 }
 
-/// The rows of (9c), reduced: the columns of D̂ for δf and δw are equal (both P), so an
-/// orthogonal change of the ξ coordinates, (ξ_f, ξ_w) → ((ξ_f + ξ_w)/√2, (ξ_f − ξ_w)/√2), turns
-/// D̂ into [√2 P, G⁺ + G⁻, 0] and splits off a block ρ I_n that only asks ρ ≥ ε (implied by the
-/// remaining ρ I). The LMI is therefore exactly
-///   [[P − I, 0, Xᵀ], [0, ρ I_{n+p}, D̂ᵀ], [X, D̂, P]] ⪰ ε I,  D̂ = [√2 P, G⁺ + G⁻],
-/// of dimension 3n + p instead of 4n + p, with the same feasible set and optimum. Clarabel
-/// form, after the rows already in `b`: −svec(M(x) − M0) + s = svec(M0 − εI). Returns the
-/// dimension.
-fn lmi_rows(
-    v: &Vars,
-    settings: &HinfSettings,
-    add_x: &impl Fn(&mut Triplets, usize, usize, usize, f64),
-    t: &mut Triplets,
-    b: &mut Vec<f64>,
-) -> usize {
-    let (n, p) = (v.n, v.p);
-    let dim = 3 * n + p;
-    let b2 = n; // ξ block start
-    let b3 = 2 * n + p; // P block start
-    let base = b.len();
-    let tri = dim * (dim + 1) / 2;
-    b.resize(base + tri, 0.0);
-    let sqrt2 = std::f64::consts::SQRT_2;
-    // diagonal: P − I, ρ I, P; constant part −I on the first block, then −ε on every diagonal
-    for i in 0..n {
-        t.push(base + svec_index(i, i), v.p(i), -1.0);
-        b[base + svec_index(i, i)] = -1.0;
-        t.push(base + svec_index(b3 + i, b3 + i), v.p(i), -1.0);
-    }
-    for k in 0..(n + p) {
-        t.push(base + svec_index(b2 + k, b2 + k), v.rho(), -1.0);
-    }
-    for d in 0..dim {
-        b[base + svec_index(d, d)] -= settings.margin;
-    }
-    // X in the (block1, block3) corner: entry (j, b3 + i) = X_ij, scaled by √2 (svec)
-    for i in 0..n {
-        for j in 0..n {
-            add_x(t, base + svec_index(j, b3 + i), i, j, -sqrt2);
+impl Sdp<'_> {
+    /// sign · X_ij into `row`, X_ij = p_i A_ij − Σ_k (G⁺_ik − G⁻_ik) C_kj.
+    fn add_x(&mut self, row: usize, i: usize, j: usize, sign: f64) {
+        let (v, a, c) = (self.v, self.a, self.c);
+        self.t.push(row, v.p(i), sign * a[(i, j)]);
+        for k in 0..v.p {
+            self.t.push(row, v.gpos(i, k), -sign * c[(k, j)]);
+            self.t.push(row, v.gneg(i, k), sign * c[(k, j)]);
         }
     }
-    // D̂ in the (block2, block3) corner: entry (b2 + k, b3 + i) = D̂_ik, scaled by √2 (svec)
-    for i in 0..n {
-        t.push(base + svec_index(b2 + i, b3 + i), v.p(i), -2.0);
-        for k in 0..p {
-            let r = base + svec_index(b2 + n + k, b3 + i);
-            t.push(r, v.gpos(i, k), -sqrt2);
-            t.push(r, v.gneg(i, k), -sqrt2);
+
+    /// The rows of the nonnegative cone: G± ≥ 0 (−g + s = 0, s ≥ 0) and (9b), X_ij ≥ margin
+    /// where a gain can move X_ij (else ≥ 0). Returns the row count.
+    fn nonnegativity_rows(&mut self, settings: &HinfSettings) -> usize {
+        let (v, c) = (self.v, self.c);
+        let (n, p) = (v.n, v.p);
+        let mut row = 0;
+        for i in 0..n {
+            for k in 0..p {
+                self.t.push(row, v.gpos(i, k), -1.0);
+                self.b.push(0.0);
+                row += 1;
+                self.t.push(row, v.gneg(i, k), -1.0);
+                self.b.push(0.0);
+                row += 1;
+            }
         }
+        for i in 0..n {
+            for j in 0..n {
+                self.add_x(row, i, j, -1.0);
+                let adjustable = (0..p).any(|k| c[(k, j)] != 0.0);
+                self.b.push(if adjustable { -settings.nonnegativity_margin } else { 0.0 });
+                row += 1;
+            }
+        }
+        row
     }
-    dim
+
+    /// The rows of (9c), reduced: the columns of D̂ for δf and δw are equal (both P), so an
+    /// orthogonal change of the ξ coordinates, (ξ_f, ξ_w) → ((ξ_f + ξ_w)/√2, (ξ_f − ξ_w)/√2), turns
+    /// D̂ into [√2 P, G⁺ + G⁻, 0] and splits off a block ρ I_n that only asks ρ ≥ ε (implied by the
+    /// remaining ρ I). The LMI is therefore exactly
+    ///   [[P − I, 0, Xᵀ], [0, ρ I_{n+p}, D̂ᵀ], [X, D̂, P]] ⪰ ε I,  D̂ = [√2 P, G⁺ + G⁻],
+    /// of dimension 3n + p instead of 4n + p, with the same feasible set and optimum. Clarabel
+    /// form, after the rows already in `b`: −svec(M(x) − M0) + s = svec(M0 − εI). Returns the
+    /// dimension.
+    fn lmi_rows(&mut self, settings: &HinfSettings) -> usize {
+        let v = self.v;
+        let (n, p) = (v.n, v.p);
+        let dim = 3 * n + p;
+        let b2 = n; // ξ block start
+        let b3 = 2 * n + p; // P block start
+        let base = self.b.len();
+        let tri = dim * (dim + 1) / 2;
+        self.b.resize(base + tri, 0.0);
+        let sqrt2 = std::f64::consts::SQRT_2;
+        // diagonal: P − I, ρ I, P; constant part −I on the first block, then −ε on every diagonal
+        for i in 0..n {
+            self.t.push(base + svec_index(i, i), v.p(i), -1.0);
+            self.b[base + svec_index(i, i)] = -1.0;
+            self.t.push(base + svec_index(b3 + i, b3 + i), v.p(i), -1.0);
+        }
+        for k in 0..(n + p) {
+            self.t.push(base + svec_index(b2 + k, b2 + k), v.rho(), -1.0);
+        }
+        for d in 0..dim {
+            self.b[base + svec_index(d, d)] -= settings.margin;
+        }
+        // X in the (block1, block3) corner: entry (j, b3 + i) = X_ij, scaled by √2 (svec)
+        for i in 0..n {
+            for j in 0..n {
+                self.add_x(base + svec_index(j, b3 + i), i, j, -sqrt2);
+            }
+        }
+        // D̂ in the (block2, block3) corner: entry (b2 + k, b3 + i) = D̂_ik, scaled by √2 (svec)
+        for i in 0..n {
+            self.t.push(base + svec_index(b2 + i, b3 + i), v.p(i), -2.0);
+            for k in 0..p {
+                let r = base + svec_index(b2 + n + k, b3 + i);
+                self.t.push(r, v.gpos(i, k), -sqrt2);
+                self.t.push(r, v.gneg(i, k), -sqrt2);
+            }
+        }
+        dim
+    }
 }
 
 /// Builds and solves the SDP for (a, c).
@@ -210,21 +222,11 @@ fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<
     let (n, p) = (a.nrows(), c.nrows());
     let v = Vars { n, p };
     let nvar = v.count();
-    let mut t = Triplets::default();
-    let mut b = Vec::new();
-    let add_x = |t: &mut Triplets, row: usize, i: usize, j: usize, sign: f64| {
-        // sign · X_ij, X_ij = p_i A_ij − Σ_k (G⁺_ik − G⁻_ik) C_kj
-        t.push(row, v.p(i), sign * a[(i, j)]);
-        for k in 0..p {
-            t.push(row, v.gpos(i, k), -sign * c[(k, j)]);
-            t.push(row, v.gneg(i, k), sign * c[(k, j)]);
-        }
-    };
-    let nonneg = nonnegativity_rows(&v, c, settings, &add_x, &mut t, &mut b);
-    let dim = lmi_rows(&v, settings, &add_x, &mut t, &mut b);
-    let (base, tri) = (nonneg, dim * (dim + 1) / 2);
-    let m = base + tri;
-    let amat = CscMatrix::new_from_triplets(m, nvar, t.rows, t.cols, t.vals);
+    let mut sdp = Sdp { v, a, c, t: Triplets::default(), b: Vec::new() };
+    let nonneg = sdp.nonnegativity_rows(settings);
+    let dim = sdp.lmi_rows(settings);
+    let Sdp { t, b, .. } = sdp;
+    let amat = CscMatrix::new_from_triplets(b.len(), nvar, t.rows, t.cols, t.vals);
     let pmat = CscMatrix::zeros((nvar, nvar));
     let mut q = vec![0.0; nvar];
     q[v.rho()] = 1.0;
