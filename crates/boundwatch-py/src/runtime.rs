@@ -4,13 +4,14 @@
 //! Time decides the steps (the library's rules): a sample k sampling periods after the last
 //! accepted one is predicted through the k − 1 missing ones without a measurement (sound,
 //! wider), and its record says `degraded`. A rejected sample raises and leaves the monitor
-//! unchanged.
+//! unchanged. As in the `monitor` command, a system file with `[faults]` runs the bank of
+//! observers, and one with `[shield]` decides the samples that come with a candidate command.
 
 use crate::array::{to_numpy, vector};
 use crate::error::IntoPyResult;
 use crate::monitor::verdict_name;
 use crate::system::{Gain, System};
-use boundwatch::runtime::{self, RuntimeConfig};
+use boundwatch::runtime;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -24,34 +25,49 @@ pub struct Runtime {
 
 #[pymethods]
 impl Runtime {
-    /// The monitor of `system` (its safety constraints, output names, sampling period) with
-    /// `gain`; `refine` as for `Observer`.
+    /// The monitor of `system` (its safety constraints, output names, sampling period, and its
+    /// `[faults]` and `[shield]` sections when it has them) with `gain`; `refine` as for
+    /// `Observer`.
     #[new]
     #[pyo3(signature = (system, gain, refine = None))]
     fn new(system: &System, gain: &Gain, refine: Option<bool>) -> PyResult<Runtime> {
-        let mut config = RuntimeConfig::from_system_file(&system.spec, &gain.gain);
+        let mut spec = (*system.spec).clone();
         if let Some(r) = refine {
-            config.options.refine_with_measurement = r;
+            spec.options.refine_with_measurement = r;
         }
-        let (p, m) = (system.spec.model.p(), system.spec.model.m());
-        Ok(Runtime { inner: runtime::Runtime::new(config).py()?, p, m })
+        let (p, m) = (spec.model.p(), spec.model.m());
+        Ok(Runtime { inner: runtime::Runtime::from_system_file(&spec, &gain.gain).py()?, p, m })
     }
 
     /// One sample: time `t` (s), measurement `y` (p), the input `u` (m) when it is known
-    /// (otherwise anywhere in its bounds). Returns `{"t", "index", "x_lower", "x_upper",
-    /// "x_pred_lower", "x_pred_upper", "y_pred_lower", "y_pred_upper", "verdicts": {name:
-    /// verdict}, "alerts": [names], "faults": [output names], "degraded": bool, "missed": int}`.
-    #[pyo3(signature = (t, y, u = None))]
+    /// (otherwise anywhere in its bounds), and with a `[shield]` the controller's `candidate`
+    /// command. Returns `{"t", "index", "x_lower", "x_upper", "x_pred_lower", "x_pred_upper",
+    /// "y_pred_lower", "y_pred_upper", "verdicts": {name: verdict}, "alerts": [names],
+    /// "faults": [output names], "degraded": bool, "missed": int}`; with `[faults]` also
+    /// `"x_tolerant_lower"`, `"x_tolerant_upper"`, `"suspects"`, `"excluded"` (unit names) and
+    /// `"assumption_refuted"`; with a candidate `"shield": {"accept", "command", "certified",
+    /// "steps_to_terminal"}` (apply `command`).
+    #[pyo3(signature = (t, y, u = None, candidate = None))]
     fn update<'py>(
         &mut self,
         py: Python<'py>,
         t: f64,
         y: &Bound<'py, PyAny>,
         u: Option<&Bound<'py, PyAny>>,
+        candidate: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let y = vector(y, "y", self.p)?;
         let u = u.map(|u| vector(u, "u", self.m)).transpose()?;
-        let record = self.inner.update(t, &y, u.as_deref()).py()?;
+        let record = match candidate {
+            Some(c) => {
+                let outs = self.inner.shield().map(|s| s.commands()).ok_or_else(|| {
+                    crate::error::invalid("candidate", "the system file has no [shield] section to decide it")
+                })?;
+                let c = vector(c, "candidate", outs)?;
+                self.inner.update_shielded(t, &y, u.as_deref(), &c).py()?
+            }
+            None => self.inner.update(t, &y, u.as_deref()).py()?,
+        };
         let dict = PyDict::new(py);
         dict.set_item("t", record.t())?;
         dict.set_item("index", record.index())?;
@@ -68,6 +84,21 @@ impl Runtime {
         dict.set_item("faults", record.faults().collect::<Vec<_>>())?;
         dict.set_item("degraded", record.degraded())?;
         dict.set_item("missed", record.missed())?;
+        if let Some(tol) = record.x_tolerant() {
+            dict.set_item("x_tolerant_lower", to_numpy(py, tol.lower()))?;
+            dict.set_item("x_tolerant_upper", to_numpy(py, tol.upper()))?;
+            dict.set_item("suspects", record.suspects().collect::<Vec<_>>())?;
+            dict.set_item("excluded", record.excluded().collect::<Vec<_>>())?;
+            dict.set_item("assumption_refuted", record.assumption_refuted())?;
+        }
+        if let Some(d) = record.shield() {
+            let shield = PyDict::new(py);
+            shield.set_item("accept", d.accept)?;
+            shield.set_item("command", to_numpy(py, d.command))?;
+            shield.set_item("certified", d.certified)?;
+            shield.set_item("steps_to_terminal", d.steps_to_terminal)?;
+            dict.set_item("shield", shield)?;
+        }
         Ok(dict)
     }
 }

@@ -152,3 +152,42 @@ def test_runtime_update_matches_run_and_the_cli_monitor(cli, acc, tmp_path):
         runtime.update(0.0, measured[0])  # time does not advance
     with pytest.raises(bw.InputError, match=r"y: expected shape \(6,\)"):
         runtime.update(200.0, measured[0][:3])
+
+
+def test_runtime_runs_the_bank_and_the_shield_like_the_cli_monitor(cli, acc, tmp_path):
+    # examples/acc.toml declares [faults] and [shield]: the records carry the tolerant
+    # interval, and a sample with a candidate command gets the shield's decision
+    system, gain = acc
+    _, measured = acc_log(system, 60, seed=3)
+    candidates = [2.0 if k % 7 else -1.0 for k in range(len(measured))]
+    log = tmp_path / "log.csv"
+    with open(log, "w") as f:
+        f.write("t," + ",".join(system.output_names) + ",candidate[0]\n")
+        for k, (y, c) in enumerate(zip(measured, candidates)):
+            f.write(repr(k * system.ts) + "," + ",".join(repr(float(v)) for v in y) + "," + repr(c) + "\n")
+    out = subprocess.run(
+        [cli, "monitor", EXAMPLES / "acc.toml", "--input", log], check=True, capture_output=True, text=True
+    ).stdout
+    records = [json.loads(line) for line in out.splitlines()]
+    runtime = bw.Runtime(system, gain)
+    for k, (y, c) in enumerate(zip(measured, candidates)):
+        record = runtime.update(k * system.ts, y, candidate=[c])
+        written = records[k]
+        for key in ("suspects", "excluded", "assumption_refuted", "alerts", "faults"):
+            assert record[key] == written[key], key
+        # the text is rounded outward from the same bounds
+        assert np.all(np.array(written["x_tolerant_lower"]) <= record["x_tolerant_lower"])
+        assert np.all(np.array(written["x_tolerant_upper"]) >= record["x_tolerant_upper"])
+        assert np.all(record["x_tolerant_lower"] <= record["x_tolerant_upper"])
+        shield = record["shield"]
+        assert shield["accept"] == written["shield"]["accept"]
+        assert shield["certified"] == written["shield"]["certified"]
+        assert shield["command"].tolist() == written["shield"]["command"]
+        assert -3.0 <= shield["command"][0] <= 2.0
+    # without a candidate, no decision; a candidate without [shield] is an error
+    assert "shield" not in runtime.update(len(measured) * system.ts, measured[-1])
+    numerical = bw.System.load(EXAMPLES / "numerical.toml")
+    plain = bw.Runtime(numerical, numerical.design())
+    assert "x_tolerant_lower" not in plain.update(0.0, [0.0, 0.0])
+    with pytest.raises(bw.InputError, match=r"candidate.*\[shield\]"):
+        plain.update(numerical.ts, [0.0, 0.0], candidate=[0.0])
