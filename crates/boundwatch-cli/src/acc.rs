@@ -156,7 +156,7 @@ fn fault_figure(case: &FaultChannel, title: &str, unit: &str) -> Figure {
                         fill: 0.35,
                     },
                     Series::Line { name: "measured output".into(), values: residual, color: plot::TRUTH, width: 1 },
-                    Series::Events { name: "fault detected (eq. 19)".into(), times: detections, color: plot::ALERT },
+                    Series::Marks { name: "fault detected (eq. 19)".into(), times: detections, color: plot::DETECTION },
                 ],
                 y_range: Some((-residual_extent, residual_extent)),
             },
@@ -237,7 +237,6 @@ pub fn run_all(
 /// Figure 8 (the paper's): the gap and the ego's command with and without the alert.
 fn braking_figure(c: &ControllerRuns) -> Figure {
     let (without, with) = (&c.without_monitor.run, &c.paper_rule.run);
-    let len = with.time.len();
     let collision: Vec<f64> = without.collision_time.into_iter().collect();
     Figure {
         title: "Figure 8: relative position and ego acceleration with and without the safety alert".into(),
@@ -265,12 +264,7 @@ fn braking_figure(c: &ControllerRuns) -> Figure {
                         color: plot::OTHER,
                         width: 1,
                     },
-                    Series::Line {
-                        name: "h_safe = 5 m".into(),
-                        values: vec![H_SAFE; len],
-                        color: plot::ALERT,
-                        width: 1,
-                    },
+                    Series::Threshold { name: "h_safe = 5 m".into(), value: H_SAFE, color: plot::ALERT },
                     Series::Events { name: "alert raised".into(), times: with.alert_times.clone(), color: plot::ALERT },
                     Series::Events { name: "collision without monitor".into(), times: collision, color: plot::TRUTH },
                 ],
@@ -330,12 +324,7 @@ fn shield_figure(c: &ControllerRuns, title: &str) -> Figure {
                     gap_line("h, with the shield", &c.shield, plot::OBSERVER, 2),
                     gap_line("h, paper's rule", &c.paper_rule, plot::OTHER, 1),
                     gap_line("h, without monitor", &c.without_monitor, plot::COMPARISON, 1),
-                    Series::Line {
-                        name: "h_safe = 5 m".into(),
-                        values: vec![H_SAFE; shield.time.len()],
-                        color: plot::ALERT,
-                        width: 1,
-                    },
+                    Series::Threshold { name: "h_safe = 5 m".into(), value: H_SAFE, color: plot::ALERT },
                     Series::Events { name: "collision".into(), times: collisions, color: plot::TRUTH },
                 ],
                 y_range: Some((-5.0, 60.0)),
