@@ -131,10 +131,11 @@ fn fault_figure(case: &FaultChannel, title: &str, unit: &str) -> Figure {
     // the scale of the paper's observer; a wider tolerant band is clipped at the edges
     let extent = max_abs(&paper_lo, &paper_hi) * 2.5;
     let tol_extent = max_abs(&tol_lo, &tol_hi);
-    let tolerant_name = if tol_extent > extent {
-        format!("fault-tolerant estimate (bank; clipped, up to ±{tol_extent:.3} {unit})")
+    // clipped, the band covers the whole panel: lighter, so that the exclusion stays legible
+    let (tolerant_name, tolerant_fill) = if tol_extent > extent {
+        (format!("fault-tolerant estimate (bank; clipped, up to ±{tol_extent:.3} {unit})"), 0.12)
     } else {
-        "fault-tolerant estimate (bank of observers)".to_string()
+        ("fault-tolerant estimate (bank of observers)".to_string(), 0.3)
     };
     let residual_extent = residual.iter().chain(&half).fold(0.0f64, |m, v| m.max(v.abs())).max(1e-9) * 1.15;
     Figure {
@@ -166,7 +167,7 @@ fn fault_figure(case: &FaultChannel, title: &str, unit: &str) -> Figure {
                 time: time.clone(),
                 series: vec![
                     Series::Spans { name: "channel excluded by the bank".into(), spans: excluded, color: plot::ALERT },
-                    Series::Band { name: tolerant_name, lower: tol_lo, upper: tol_hi, color: plot::OBSERVER, fill: 0.3 },
+                    Series::Band { name: tolerant_name, lower: tol_lo, upper: tol_hi, color: plot::OBSERVER, fill: tolerant_fill },
                     Series::Band {
                         name: "paper's observer (uses the faulty sensor)".into(),
                         lower: paper_lo,
@@ -246,12 +247,8 @@ fn braking_figure(c: &ControllerRuns) -> Figure {
                 y_label: "h (m)".into(),
                 time: with.time.clone(),
                 series: vec![
-                    Series::Line {
-                        name: "h, with alert and braking".into(),
-                        values: true_gap(with),
-                        color: plot::OBSERVER,
-                        width: 2,
-                    },
+                    // the comparison first and the run with the alert over it, so that where
+                    // they coincide one clean curve shows
                     Series::Line {
                         name: "h, without monitor".into(),
                         values: true_gap(without),
@@ -259,10 +256,15 @@ fn braking_figure(c: &ControllerRuns) -> Figure {
                         width: 2,
                     },
                     Series::Line {
+                        name: "h, with alert and braking".into(),
+                        values: true_gap(with),
+                        color: plot::OBSERVER,
+                        width: 2,
+                    },
+                    Series::Dashed {
                         name: "predicted lower bound of h[t+1]".into(),
                         values: with.gap_pred_lower.clone(),
                         color: plot::OTHER,
-                        width: 1,
                     },
                     Series::Threshold { name: "h_safe = 5 m".into(), value: H_SAFE, color: plot::ALERT },
                     Series::Events { name: "alert raised".into(), times: with.alert_times.clone(), color: plot::ALERT },
@@ -276,16 +278,16 @@ fn braking_figure(c: &ControllerRuns) -> Figure {
                 time: with.time.clone(),
                 series: vec![
                     Series::Line {
+                        name: "without monitor".into(),
+                        values: without.ego_command.clone(),
+                        color: plot::COMPARISON,
+                        width: 2,
+                    },
+                    Series::Line {
                         name: "with alert and braking".into(),
                         values: with.ego_command.clone(),
                         color: plot::OBSERVER,
                         width: 2,
-                    },
-                    Series::Line {
-                        name: "without monitor".into(),
-                        values: without.ego_command.clone(),
-                        color: plot::COMPARISON,
-                        width: 1,
                     },
                 ],
                 y_range: Some((-3.5, 2.5)),
@@ -321,9 +323,10 @@ fn shield_figure(c: &ControllerRuns, title: &str) -> Figure {
                         spans: interventions.clone(),
                         color: plot::ALERT,
                     },
+                    // the shielded run last, over the others: where they coincide it shows
+                    gap_line("h, without monitor", &c.without_monitor, plot::COMPARISON, 2),
+                    gap_line("h, paper's rule", &c.paper_rule, plot::OTHER, 2),
                     gap_line("h, with the shield", &c.shield, plot::OBSERVER, 2),
-                    gap_line("h, paper's rule", &c.paper_rule, plot::OTHER, 1),
-                    gap_line("h, without monitor", &c.without_monitor, plot::COMPARISON, 1),
                     Series::Threshold { name: "h_safe = 5 m".into(), value: H_SAFE, color: plot::ALERT },
                     Series::Events { name: "collision".into(), times: collisions, color: plot::TRUTH },
                 ],
@@ -336,16 +339,16 @@ fn shield_figure(c: &ControllerRuns, title: &str) -> Figure {
                 series: vec![
                     Series::Spans { name: "shield intervenes".into(), spans: interventions, color: plot::ALERT },
                     Series::Line {
+                        name: "controller's command".into(),
+                        values: shield.candidate_command.clone(),
+                        color: plot::COMPARISON,
+                        width: 2,
+                    },
+                    Series::Line {
                         name: "applied".into(),
                         values: shield.ego_command.clone(),
                         color: plot::OBSERVER,
                         width: 2,
-                    },
-                    Series::Line {
-                        name: "controller's command".into(),
-                        values: shield.candidate_command.clone(),
-                        color: plot::COMPARISON,
-                        width: 1,
                     },
                 ],
                 y_range: Some((-3.5, 2.5)),
@@ -354,9 +357,16 @@ fn shield_figure(c: &ControllerRuns, title: &str) -> Figure {
     }
 }
 
-/// The unit of a channel's values.
-fn unit(channel: usize) -> &'static str {
+/// The unit of a channel's values (p, v, a of the lead, then of the ego).
+pub fn unit(channel: usize) -> &'static str {
     ["m", "m/s", "m/s²"][channel % 3]
+}
+
+/// A value with its unit, negative with a true minus sign: "−3 m/s²".
+pub fn with_unit(value: f64, channel: usize) -> String {
+    let text = format!("{value}");
+    let text = text.strip_prefix('-').map(|rest| format!("−{rest}")).unwrap_or(text);
+    format!("{text} {}", unit(channel))
 }
 
 fn time_or_dash(t: Option<f64>) -> String {
@@ -380,7 +390,13 @@ fn report_sections(
         vec!["spectral radius of A − LC".into(), format!("{:.2e}", gain.spectral_radius), "< 1".into()],
         vec!["min entry of A − LC".into(), format!("{:.2e}", gain.min_ao), "≥ 0".into()],
     ];
-    let widths: Vec<String> = study.case1.mean_widths.iter().map(|(name, w)| format!("{name}: {w:.4}")).collect();
+    let widths: Vec<String> = study
+        .case1
+        .mean_widths
+        .iter()
+        .enumerate()
+        .map(|(i, (name, w))| format!("{name}: {w:.4} {}", unit(i)))
+        .collect();
     let case1_html = format!(
         "<p>{}</p>{}<p>{}</p>",
         esc("Six states, zero-order hold at 0.05 s, y = x + v with |v| ≤ 0.001. The lead's command (unknown to the observer, bounded in [−3, 2] m/s²) is 0.6 sin(2πt/40) + 0.3 sin(2πt/13) m/s²; the ego follows its network controller, clipped to [−3, 2] m/s²."),
@@ -404,7 +420,7 @@ fn report_sections(
         .map(|(channel, f)| {
             vec![
                 f.channel.clone(),
-                format!("{} {}", f.magnitude, unit(channel)),
+                with_unit(f.magnitude, channel),
                 format!("{}", f.onset_s),
                 f.detected_at_s.map(|t| format!("yes, {t:.2}")).unwrap_or_else(|| "no".into()),
                 if f.paper_detected { "yes".into() } else { "no".into() },
@@ -445,7 +461,7 @@ fn report_sections(
         table(
             &[
                 "channel",
-                "offset",
+                "offset (constant, added to the channel)",
                 "onset (s)",
                 "paper's observer: detected, at (s)",
                 "paper: detected",

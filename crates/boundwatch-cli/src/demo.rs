@@ -138,11 +138,11 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
         checks.violations, checks.containment_checks, checks.false_alarms, checks.alarm_checks
     );
     let at = |t: Option<f64>| t.map(|t| format!("{t:.2} s")).unwrap_or_else(|| "—".into());
-    for f in study.case2.iter().flat_map(|c| &c.faults) {
+    for (channel, f) in study.case2.iter().flat_map(|c| c.faults.iter().map(move |f| (c.index, f))) {
         println!(
             "  case 2: {} offset {} at {} s: detected at {} (paper: {}); bank: isolated at {}, proven faulty [{}], suspects [{}], re-admitted at {}",
             f.channel,
-            f.magnitude,
+            acc::with_unit(f.magnitude, channel),
             f.onset_s,
             at(f.detected_at_s),
             if f.paper_detected { "detected" } else { "not detected" },

@@ -28,6 +28,8 @@ pub enum Series {
     Spans { name: String, spans: Vec<(f64, f64)>, color: Rgb },
     /// A dashed horizontal line at a constant value, e.g. a safety threshold.
     Threshold { name: String, value: f64, color: Rgb },
+    /// A thin dashed curve, e.g. a computed bound drawn over the curves it bounds.
+    Dashed { name: String, values: Vec<f64>, color: Rgb },
 }
 
 /// The spans where `flags` is true, as (first time, time after the last) with `dt` the
@@ -88,6 +90,7 @@ const LEGEND_SIZE: f32 = 13.0;
 const PLOT_HEIGHT: f32 = 210.0;
 const LEGEND_ROW: f32 = 20.0;
 const SPAN_ALPHA: f64 = 0.18;
+const DASH: (f32, f32) = (6.0, 3.0);
 const GRID: Rgb = Rgb(228, 228, 228);
 const FRAME: Rgb = Rgb(110, 110, 110);
 const INK: Rgb = Rgb(34, 34, 34);
@@ -127,7 +130,7 @@ enum Swatch {
     Span(Rgb),
     Event(Rgb),
     Mark(Rgb),
-    Threshold(Rgb),
+    Dashed(Rgb),
 }
 
 fn time_range(panel: &Panel) -> (f64, f64) {
@@ -143,7 +146,7 @@ fn value_range(panel: &Panel) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for s in &panel.series {
         let vals: Box<dyn Iterator<Item = &f64>> = match s {
-            Series::Line { values, .. } => Box::new(values.iter()),
+            Series::Line { values, .. } | Series::Dashed { values, .. } => Box::new(values.iter()),
             Series::Band { lower, upper, .. } => Box::new(lower.iter().chain(upper.iter())),
             Series::Threshold { value, .. } => Box::new(std::iter::once(value)),
             Series::Events { .. } | Series::Marks { .. } | Series::Spans { .. } => Box::new(std::iter::empty()),
@@ -172,7 +175,9 @@ fn legend(panel: &Panel) -> Vec<(String, Swatch)> {
             Series::Spans { name, spans, color } => (!spans.is_empty()).then(|| (name.clone(), Swatch::Span(*color))),
             Series::Events { name, times, color } => (!times.is_empty()).then(|| (name.clone(), Swatch::Event(*color))),
             Series::Marks { name, times, color } => (!times.is_empty()).then(|| (name.clone(), Swatch::Mark(*color))),
-            Series::Threshold { name, color, .. } => Some((name.clone(), Swatch::Threshold(*color))),
+            Series::Threshold { name, color, .. } | Series::Dashed { name, color, .. } => {
+                Some((name.clone(), Swatch::Dashed(*color)))
+            }
         })
         .collect()
 }
@@ -325,7 +330,7 @@ fn draw_swatch(shapes: &mut Vec<Shape>, swatch: Swatch, x: f32, cy: f32) {
                 shapes.push(line(vec![(x + dx, cy - 6.0), (x + dx, cy + 4.0)], c, 1.5, None));
             }
         }
-        Swatch::Threshold(c) => shapes.push(line(vec![(x, cy), (x + 24.0, cy)], c, 1.5, Some((6.0, 3.0)))),
+        Swatch::Dashed(c) => shapes.push(line(vec![(x, cy), (x + 24.0, cy)], c, 1.5, Some(DASH))),
     }
 }
 
@@ -355,13 +360,16 @@ fn draw_series(shapes: &mut Vec<Shape>, panel: &Panel, fr: &Frame) {
             Series::Line { values, color, width, .. } => {
                 shapes.push(Shape::Line { points: points(values), color: *color, width: *width as f32, dash: None });
             }
+            Series::Dashed { values, color, .. } => {
+                shapes.push(Shape::Line { points: points(values), color: *color, width: 1.5, dash: Some(DASH) });
+            }
             Series::Threshold { value, color, .. } => {
                 let y = fr.y(*value);
                 shapes.push(Shape::Line {
                     points: vec![(fr.left, y), (fr.right, y)],
                     color: *color,
                     width: 1.5,
-                    dash: Some((6.0, 3.0)),
+                    dash: Some(DASH),
                 });
             }
             Series::Spans { spans, color, .. } => {
@@ -481,8 +489,7 @@ mod tests {
         assert!(all.iter().any(|t| t.2 == "0"), "{all:?}");
         assert!(all.iter().any(|t| t.2 == "230"));
         for (x, _, s) in &all {
-            assert!(!s.starts_with("-0") && !s.starts_with("−0") || s.len() > 3 && s != "−0.0", "{s}");
-            assert!(*s != "−0" && *s != "-0" && *s != "-0.0" && *s != "−0.0");
+            assert!(!matches!(s.as_str(), "−0" | "-0" | "-0.0" | "−0.0" | "0.0"), "{s}");
             // every label inside the canvas horizontally (centred labels: half each side)
             let w = f.width(s, TICK_SIZE);
             assert!(*x - w / 2.0 >= 0.0 || s.starts_with("p_l"), "{s} at {x}");

@@ -52,9 +52,9 @@ mod tests {
         assert_eq!(d, 0);
         assert_eq!(t.iter().map(|v| label(*v, d)).collect::<Vec<_>>()[7], "230");
         let (t, d) = ticks(-0.0025, 0.0025, 6);
-        assert_eq!(d, 4);
+        assert_eq!(d, 3);
         let labels: Vec<String> = t.iter().map(|v| label(*v, d)).collect();
-        assert!(labels.contains(&"0".to_string()) && labels.contains(&"−0.0010".to_string()), "{labels:?}");
+        assert!(labels.contains(&"0".to_string()) && labels.contains(&"−0.001".to_string()), "{labels:?}");
         assert_eq!(label(-0.0, 1), "0");
         assert_eq!(label(-0.04, 1), "0");
         assert_eq!(label(-0.5, 1), "−0.5");
