@@ -461,7 +461,7 @@ fn report_sections(
         table(
             &[
                 "channel",
-                "offset (constant, added to the channel)",
+                "offset",
                 "onset (s)",
                 "paper's observer: detected, at (s)",
                 "paper: detected",

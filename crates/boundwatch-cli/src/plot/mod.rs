@@ -82,13 +82,13 @@ pub const OTHER: Rgb = Rgb(44, 160, 44);
 pub const DETECTION: Rgb = Rgb(118, 42, 131);
 
 const WIDTH: f32 = 1000.0;
-const TITLE_SIZE: f32 = 20.0;
-const CAPTION_SIZE: f32 = 15.0;
-const TICK_SIZE: f32 = 13.0;
-const AXIS_SIZE: f32 = 14.0;
-const LEGEND_SIZE: f32 = 13.0;
+const TITLE_SIZE: f32 = 21.0;
+const CAPTION_SIZE: f32 = 16.0;
+const TICK_SIZE: f32 = 14.0;
+const AXIS_SIZE: f32 = 15.0;
+const LEGEND_SIZE: f32 = 14.0;
 const PLOT_HEIGHT: f32 = 210.0;
-const LEGEND_ROW: f32 = 20.0;
+const LEGEND_ROW: f32 = 21.0;
 const SPAN_ALPHA: f64 = 0.18;
 const DASH: (f32, f32) = (6.0, 3.0);
 const GRID: Rgb = Rgb(228, 228, 228);
@@ -246,8 +246,8 @@ fn layout(fig: &Figure) -> Result<(Canvas, Vec<[f32; 4]>), String> {
     for (panel, (lo, hi, y_values, y_labels)) in fig.panels.iter().zip(y_ticks) {
         let (t0, t1) = time_range(panel);
         let caption_size = fitting(f, &panel.title, CAPTION_SIZE, WIDTH - 20.0);
-        shapes.push(text((left + right) / 2.0, y + 16.0, caption_size, &panel.title, Anchor::Middle));
-        let top = y + 26.0;
+        shapes.push(text((left + right) / 2.0, y + 17.0, caption_size, &panel.title, Anchor::Middle));
+        let top = y + 27.0;
         let fr = Frame { left, right, top, bottom: top + PLOT_HEIGHT, t0, t1, lo, hi };
         rects.push([fr.left, fr.top, fr.right, fr.bottom]);
         // grid and ticks
@@ -278,14 +278,14 @@ fn layout(fig: &Figure) -> Result<(Canvas, Vec<[f32; 4]>), String> {
         for t in &x_values {
             let x = crisp(fr.x(*t));
             shapes.push(Shape::Line { points: vec![(x, b), (x, b + 5.0)], color: FRAME, width: 1.0, dash: None });
-            shapes.push(text(x, b + 19.0, TICK_SIZE, &ticks::label(*t, x_digits), Anchor::Middle));
+            shapes.push(text(x, b + 20.0, TICK_SIZE, &ticks::label(*t, x_digits), Anchor::Middle));
         }
         for (v, label) in y_values.iter().zip(&y_labels) {
             let yy = crisp(fr.y(*v));
             shapes.push(Shape::Line { points: vec![(l - 5.0, yy), (l, yy)], color: FRAME, width: 1.0, dash: None });
             shapes.push(text(l - 8.0, yy + TICK_SIZE * 0.35, TICK_SIZE, label, Anchor::End));
         }
-        shapes.push(text((fr.left + fr.right) / 2.0, b + 38.0, AXIS_SIZE, "time (s)", Anchor::Middle));
+        shapes.push(text((fr.left + fr.right) / 2.0, b + 40.0, AXIS_SIZE, "time (s)", Anchor::Middle));
         let y_label_size = fitting(f, &panel.y_label, AXIS_SIZE, PLOT_HEIGHT);
         shapes.push(Shape::Text {
             x: 20.0,
@@ -302,11 +302,11 @@ fn layout(fig: &Figure) -> Result<(Canvas, Vec<[f32; 4]>), String> {
         let rows = places.iter().map(|(row, _)| row + 1).max().unwrap_or(0);
         for ((name, swatch), (row, dx)) in entries.iter().zip(&places) {
             let x = fr.left + dx;
-            let cy = b + 58.0 + *row as f32 * LEGEND_ROW;
+            let cy = b + 60.0 + *row as f32 * LEGEND_ROW;
             draw_swatch(&mut shapes, *swatch, x, cy);
             shapes.push(text(x + 30.0, cy + LEGEND_SIZE * 0.35, LEGEND_SIZE, name, Anchor::Start));
         }
-        y = b + 44.0 + rows as f32 * LEGEND_ROW + 18.0;
+        y = b + 46.0 + rows as f32 * LEGEND_ROW + 18.0;
     }
     let canvas = Canvas { width: WIDTH as u32, height: y.ceil() as u32, title: fig.title.clone(), shapes };
     Ok((canvas, rects))
