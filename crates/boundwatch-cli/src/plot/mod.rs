@@ -512,6 +512,17 @@ mod tests {
     }
 
     #[test]
+    fn write_makes_both_files_from_one_layout() {
+        let dir = std::env::temp_dir().join(format!("boundwatch-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let svg = write(&sample(), &dir.join("figure")).expect("write");
+        let png = std::fs::read(dir.join("figure.png")).expect("png written");
+        assert_eq!(std::fs::read_to_string(dir.join("figure.svg")).expect("svg written"), svg);
+        assert!(png.len() > 10_000 && svg.len() > 10_000);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn spans_of_flags() {
         let t = [0.0, 1.0, 2.0, 3.0];
         assert_eq!(spans(&t, [false, true, true, false], 1.0), vec![(1.0, 3.0)]);
