@@ -46,8 +46,9 @@ pub fn page(title: &str, intro: &str, sections: &[Section]) -> String {
          body{{font-family:system-ui,sans-serif;max-width:1060px;margin:2em auto;padding:0 1em;color:#222}}\
          table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #bbb;padding:4px 10px;text-align:left}}\
          th{{background:#eee}}figure{{margin:1em 0}}figure svg{{max-width:100%;height:auto}}\
-         .ok{{color:#176d2c;font-weight:600}}.bad{{color:#b00;font-weight:600}}</style></head>\
+         .ok{{color:#176d2c;font-weight:600}}.bad{{color:#b00;font-weight:600}}{fonts}</style></head>\
          <body><h1>{t}</h1>{intro}{body}</body></html>\n",
-        t = esc(title)
+        t = esc(title),
+        fonts = crate::plot::font_css()
     )
 }

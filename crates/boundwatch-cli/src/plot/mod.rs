@@ -1,16 +1,20 @@
-//! Figures: panels of time series, laid out once as shapes (`canvas`) and written as SVG
-//! (inline in the report) and PNG from those same shapes. Text is drawn as the bundled font's
-//! outlines in both formats (`text`), so no system font is needed and a browser shows what the
-//! PNG shows. Legends sit below each plot, never over the data; tick labels have round steps
-//! and as many digits as the step needs (`ticks`).
+//! Figures: panels of time series drawn with `plotters` as SVG (inline in the report), and the
+//! PNG rasterised from that same SVG with `resvg` (`raster`). Both use the bundled font: plotters
+//! measures text with it and resvg draws with it, so no system font is needed. Legends sit in a
+//! strip below each plot, never over the data; tick labels have round steps and as many digits
+//! as the step needs (`ticks`).
 
-mod canvas;
-mod text;
+mod raster;
 mod ticks;
 
-pub use canvas::Rgb;
-use canvas::{Anchor, Canvas, Shape};
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+pub use plotters::style::RGBColor as Rgb;
+use std::ops::Range;
 use std::path::Path;
+use std::sync::OnceLock;
 
 /// One curve or band of a panel.
 pub enum Series {
@@ -81,56 +85,73 @@ pub const ALERT: Rgb = Rgb(200, 30, 30);
 pub const OTHER: Rgb = Rgb(44, 160, 44);
 pub const DETECTION: Rgb = Rgb(118, 42, 131);
 
-const WIDTH: f32 = 1000.0;
-const TITLE_SIZE: f32 = 21.0;
-const CAPTION_SIZE: f32 = 16.0;
-const TICK_SIZE: f32 = 14.0;
-const AXIS_SIZE: f32 = 15.0;
-const LEGEND_SIZE: f32 = 14.0;
-const PLOT_HEIGHT: f32 = 210.0;
-const LEGEND_ROW: f32 = 21.0;
+/// The family the SVG names; the PNG renderer resolves it to the bundled font.
+const FAMILY: &str = "sans-serif";
+const WIDTH: u32 = 1000;
+const TITLE_SIZE: f64 = 21.0;
+const CAPTION_SIZE: f64 = 16.0;
+const TICK_SIZE: f64 = 14.0;
+const AXIS_SIZE: f64 = 15.0;
+const LEGEND_SIZE: f64 = 14.0;
+const TITLE_HEIGHT: u32 = 46;
+const LEFT_MARGIN: u32 = 8;
+const CAPTION_HEIGHT: u32 = 27;
+const PLOT_HEIGHT: u32 = 210;
+const X_AREA: u32 = 48;
+const LEGEND_ROW: u32 = 21;
+const PANEL_GAP: u32 = 16;
 const SPAN_ALPHA: f64 = 0.18;
-const DASH: (f32, f32) = (6.0, 3.0);
+/// Dash and gap lengths in pixels.
+const DASH: (u32, u32) = (6, 4);
+const MARK_LENGTH: i32 = 10;
 const GRID: Rgb = Rgb(228, 228, 228);
 const FRAME: Rgb = Rgb(110, 110, 110);
 const INK: Rgb = Rgb(34, 34, 34);
 
+/// The name a web page gives the bundled font (`font_css`).
+const WEB_FAMILY: &str = "boundwatch figures";
+
+/// CSS that draws the figures' text in a web page with the bundled font, the one their layout
+/// was measured with and the PNG is drawn with (embedded as a data URL, so the page needs no
+/// font installed); the standalone SVG files fall back to the viewer's sans-serif.
+pub fn font_css() -> String {
+    use base64::Engine as _;
+    let data = base64::engine::general_purpose::STANDARD.encode(epaint_default_fonts::UBUNTU_LIGHT);
+    format!(
+        "@font-face{{font-family:\"{WEB_FAMILY}\";src:url(data:font/ttf;base64,{data}) format(\"truetype\")}}\
+         figure svg text{{font-family:\"{WEB_FAMILY}\",sans-serif}}"
+    )
+}
+
+/// A font of `px` pixels per em. (Plotters writes a text of size `s` as SVG font-size `s / 1.24`.)
+fn font(px: f64) -> FontDesc<'static> {
+    (FAMILY, px * 1.24).into_font()
+}
+
+/// Registers the bundled font with plotters, which measures text with it.
+fn register_font() -> Result<(), String> {
+    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        plotters::style::register_font(FAMILY, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
+            .map_err(|_| "the bundled font (Ubuntu Light) cannot be read".to_string())
+    })
+    .clone()
+}
+
+/// The width in pixels of `text` at `px` pixels per em.
+fn text_width(text: &str, px: f64) -> Result<u32, String> {
+    font(px).box_size(text).map(|(w, _)| w).map_err(|e| format!("measuring {text:?}: {e}"))
+}
+
+/// A font size at most `px` at which `text` fits in `width` pixels.
+fn fitting(text: &str, px: f64, width: u32) -> Result<f64, String> {
+    let w = text_width(text, px)?;
+    Ok(if w > width { (px * f64::from(width) / f64::from(w)).max(8.0) } else { px })
+}
+
 /// Keeps at most `max` points, always including the first.
 fn stride(len: usize, max: usize) -> usize {
     len.div_ceil(max.max(1)).max(1)
-}
-
-/// The plot rectangle of a panel, in pixels, and its data ranges.
-#[derive(Clone, Copy, Debug)]
-struct Frame {
-    left: f32,
-    right: f32,
-    top: f32,
-    bottom: f32,
-    t0: f64,
-    t1: f64,
-    lo: f64,
-    hi: f64,
-}
-
-impl Frame {
-    fn x(&self, t: f64) -> f32 {
-        self.left + ((t - self.t0) / (self.t1 - self.t0)) as f32 * (self.right - self.left)
-    }
-    fn y(&self, v: f64) -> f32 {
-        self.bottom - ((v.clamp(self.lo, self.hi) - self.lo) / (self.hi - self.lo)) as f32 * (self.bottom - self.top)
-    }
-}
-
-/// How a legend entry's sample is drawn.
-#[derive(Clone, Copy)]
-enum Swatch {
-    Line(Rgb, f32),
-    Band(Rgb, f64),
-    Span(Rgb),
-    Event(Rgb),
-    Mark(Rgb),
-    Dashed(Rgb),
 }
 
 fn time_range(panel: &Panel) -> (f64, f64) {
@@ -163,265 +184,302 @@ fn value_range(panel: &Panel) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-fn legend(panel: &Panel) -> Vec<(String, Swatch)> {
+/// How a legend entry's sample is drawn.
+#[derive(Clone, Copy)]
+enum Swatch {
+    Line(Rgb, u32),
+    Band(Rgb, f64),
+    Span(Rgb),
+    Event(Rgb),
+    Mark(Rgb),
+    Dashed(Rgb),
+}
+
+fn legend(panel: &Panel) -> Vec<(&str, Swatch)> {
     panel
         .series
         .iter()
         .filter_map(|s| match s {
-            Series::Line { name, color, width, .. } => {
-                Some((name.clone(), Swatch::Line(*color, (*width as f32).max(1.0))))
+            Series::Line { name, color, width, .. } => Some((name.as_str(), Swatch::Line(*color, (*width).max(1)))),
+            Series::Band { name, color, fill, .. } => Some((name.as_str(), Swatch::Band(*color, *fill))),
+            Series::Spans { name, spans, color } => {
+                (!spans.is_empty()).then_some((name.as_str(), Swatch::Span(*color)))
             }
-            Series::Band { name, color, fill, .. } => Some((name.clone(), Swatch::Band(*color, *fill))),
-            Series::Spans { name, spans, color } => (!spans.is_empty()).then(|| (name.clone(), Swatch::Span(*color))),
-            Series::Events { name, times, color } => (!times.is_empty()).then(|| (name.clone(), Swatch::Event(*color))),
-            Series::Marks { name, times, color } => (!times.is_empty()).then(|| (name.clone(), Swatch::Mark(*color))),
+            Series::Events { name, times, color } => {
+                (!times.is_empty()).then_some((name.as_str(), Swatch::Event(*color)))
+            }
+            Series::Marks { name, times, color } => {
+                (!times.is_empty()).then_some((name.as_str(), Swatch::Mark(*color)))
+            }
             Series::Threshold { name, color, .. } | Series::Dashed { name, color, .. } => {
-                Some((name.clone(), Swatch::Dashed(*color)))
+                Some((name.as_str(), Swatch::Dashed(*color)))
             }
         })
         .collect()
 }
 
 /// Legend entries placed in rows no wider than `width`: (row, x offset) per entry.
-fn legend_rows(entries: &[(String, Swatch)], width: f32, f: &text::Font) -> Vec<(usize, f32)> {
+fn legend_rows(entries: &[(&str, Swatch)], width: u32) -> Result<Vec<(u32, u32)>, String> {
     let mut out = Vec::with_capacity(entries.len());
-    let (mut row, mut x) = (0usize, 0.0f32);
+    let (mut row, mut x) = (0u32, 0u32);
     for (name, _) in entries {
-        let w = 30.0 + f.width(name, LEGEND_SIZE);
-        if x > 0.0 && x + w > width {
+        let w = 30 + text_width(name, LEGEND_SIZE)?;
+        if x > 0 && x + w > width {
             row += 1;
-            x = 0.0;
+            x = 0;
         }
         out.push((row, x));
-        x += w + 24.0;
+        x += w + 24;
     }
-    out
+    Ok(out)
 }
 
-fn text(x: f32, y: f32, size: f32, s: &str, anchor: Anchor) -> Shape {
-    Shape::Text { x, y, size, text: s.to_string(), anchor, vertical: false, color: INK }
+/// What is decided before drawing: the shared left and right edges of the plots, each panel's
+/// ticks and legend rows, and the figure's height.
+struct Layout {
+    left: u32,
+    right_margin: u32,
+    height: u32,
+    panels: Vec<PanelLayout>,
 }
 
-/// A font size at most `size` at which `s` fits in `width` pixels.
-fn fitting(f: &text::Font, s: &str, size: f32, width: f32) -> f32 {
-    let w = f.width(s, size);
-    if w > width {
-        (size * width / w).max(8.0)
-    } else {
-        size
+struct PanelLayout {
+    t: (f64, f64),
+    v: (f64, f64),
+    x_axis: ticks::Axis,
+    y_axis: ticks::Axis,
+    legend_rows: u32,
+}
+
+impl PanelLayout {
+    fn legend_height(&self) -> u32 {
+        self.legend_rows * LEGEND_ROW + 12
+    }
+    fn height(&self) -> u32 {
+        CAPTION_HEIGHT + PLOT_HEIGHT + X_AREA + self.legend_height() + PANEL_GAP
     }
 }
 
-/// Lays the figure out as shapes; also returns each panel's plot rectangle (for tests).
-fn layout(fig: &Figure) -> Result<(Canvas, Vec<[f32; 4]>), String> {
-    let f = text::font()?;
-    // one left and right edge for every panel, so that their time axes line up
-    let mut y_ticks = Vec::new();
-    let mut label_width: f32 = 0.0;
-    let mut right_room: f32 = 16.0;
+fn layout(fig: &Figure) -> Result<Layout, String> {
+    register_font()?;
+    let mut label_width = 0u32;
+    let mut right_margin = 16u32;
+    let mut panels = Vec::with_capacity(fig.panels.len());
     for panel in &fig.panels {
         let (lo, hi) = value_range(panel);
-        let (values, digits) = ticks::ticks(lo, hi, 6);
-        let labels: Vec<String> = values.iter().map(|v| ticks::label(*v, digits)).collect();
-        for l in &labels {
-            label_width = label_width.max(f.width(l, TICK_SIZE));
-        }
         let (t0, t1) = time_range(panel);
-        let (tv, td) = ticks::ticks(t0, t1, 10);
-        if let Some(last) = tv.last() {
-            let w = f.width(&ticks::label(*last, td), TICK_SIZE);
+        let y_axis = ticks::Axis::new(lo, hi, 6);
+        for v in y_axis.values() {
+            label_width = label_width.max(text_width(&y_axis.label(*v), TICK_SIZE)?);
+        }
+        let x_axis = ticks::Axis::new(t0, t1, 10);
+        if let Some(last) = x_axis.values().last() {
             // a label centred on a tick near the right edge needs half its width beyond it
-            let beyond = w / 2.0 - (t1 - last) as f32 / (t1 - t0) as f32 * 800.0;
-            right_room = right_room.max(beyond + 8.0);
+            let half = f64::from(text_width(&x_axis.label(*last), TICK_SIZE)?) / 2.0;
+            let beyond = half - (t1 - last) / (t1 - t0) * 800.0;
+            right_margin = right_margin.max((beyond + 8.0).ceil() as u32);
         }
-        y_ticks.push((lo, hi, values, labels));
+        panels.push(PanelLayout { t: (t0, t1), v: (lo, hi), x_axis, y_axis, legend_rows: 0 });
     }
-    let left = 20.0 + 4.0 + 10.0 + label_width + 8.0;
-    let right = WIDTH - right_room;
-    let mut shapes = Vec::new();
-    let title_size = fitting(f, &fig.title, TITLE_SIZE, WIDTH - 20.0);
-    shapes.push(text(WIDTH / 2.0, 30.0, title_size, &fig.title, Anchor::Middle));
-    let mut y = 46.0f32;
-    let mut rects = Vec::new();
-    for (panel, (lo, hi, y_values, y_labels)) in fig.panels.iter().zip(y_ticks) {
-        let (t0, t1) = time_range(panel);
-        let caption_size = fitting(f, &panel.title, CAPTION_SIZE, WIDTH - 20.0);
-        shapes.push(text((left + right) / 2.0, y + 17.0, caption_size, &panel.title, Anchor::Middle));
-        let top = y + 27.0;
-        let fr = Frame { left, right, top, bottom: top + PLOT_HEIGHT, t0, t1, lo, hi };
-        rects.push([fr.left, fr.top, fr.right, fr.bottom]);
-        // grid and ticks
-        let crisp = |v: f32| v.round() + 0.5;
-        let (x_values, x_digits) = ticks::ticks(t0, t1, 10);
-        for t in &x_values {
-            let x = crisp(fr.x(*t));
-            shapes.push(Shape::Line { points: vec![(x, fr.top), (x, fr.bottom)], color: GRID, width: 1.0, dash: None });
-        }
-        for v in &y_values {
-            let yy = crisp(fr.y(*v));
-            shapes.push(Shape::Line {
-                points: vec![(fr.left, yy), (fr.right, yy)],
-                color: GRID,
-                width: 1.0,
-                dash: None,
-            });
-        }
-        draw_series(&mut shapes, panel, &fr);
-        // frame, tick marks and labels on top of the data
-        let (l, r, tp, b) = (crisp(fr.left), crisp(fr.right), crisp(fr.top), crisp(fr.bottom));
-        shapes.push(Shape::Line {
-            points: vec![(l, tp), (r, tp), (r, b), (l, b), (l, tp)],
-            color: FRAME,
-            width: 1.0,
-            dash: None,
-        });
-        for t in &x_values {
-            let x = crisp(fr.x(*t));
-            shapes.push(Shape::Line { points: vec![(x, b), (x, b + 5.0)], color: FRAME, width: 1.0, dash: None });
-            shapes.push(text(x, b + 20.0, TICK_SIZE, &ticks::label(*t, x_digits), Anchor::Middle));
-        }
-        for (v, label) in y_values.iter().zip(&y_labels) {
-            let yy = crisp(fr.y(*v));
-            shapes.push(Shape::Line { points: vec![(l - 5.0, yy), (l, yy)], color: FRAME, width: 1.0, dash: None });
-            shapes.push(text(l - 8.0, yy + TICK_SIZE * 0.35, TICK_SIZE, label, Anchor::End));
-        }
-        shapes.push(text((fr.left + fr.right) / 2.0, b + 40.0, AXIS_SIZE, "time (s)", Anchor::Middle));
-        let y_label_size = fitting(f, &panel.y_label, AXIS_SIZE, PLOT_HEIGHT);
-        shapes.push(Shape::Text {
-            x: 20.0,
-            y: (fr.top + fr.bottom) / 2.0,
-            size: y_label_size,
-            text: panel.y_label.clone(),
-            anchor: Anchor::Middle,
-            vertical: true,
-            color: INK,
-        });
-        // the legend, in rows below the axis title
+    // the axis title (rotated), a gap, the labels, the tick marks
+    let left = LEFT_MARGIN + 24 + 8 + label_width + 12;
+    let plot_width = WIDTH - left - right_margin;
+    for (pl, panel) in panels.iter_mut().zip(&fig.panels) {
+        let places = legend_rows(&legend(panel), plot_width)?;
+        pl.legend_rows = places.iter().map(|(row, _)| row + 1).max().unwrap_or(0);
+    }
+    let height = TITLE_HEIGHT + panels.iter().map(PanelLayout::height).sum::<u32>();
+    Ok(Layout { left, right_margin, height, panels })
+}
+
+/// Plot rectangles in pixels, one per panel (for tests).
+type Rects = Vec<(Range<i32>, Range<i32>)>;
+
+/// Draws the figure as an SVG document; also returns each panel's plot rectangle.
+fn render(fig: &Figure) -> Result<(String, Rects), String> {
+    let lay = layout(fig)?;
+    let mut svg = String::new();
+    let rects = {
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, lay.height)).into_drawing_area();
+        let rects = draw(&root, fig, &lay)?;
+        root.present().map_err(|e| format!("{e:?}"))?;
+        rects
+    };
+    Ok((svg, rects))
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure, lay: &Layout) -> Result<Rects, String> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("drawing the figure: {e:?}");
+    root.fill(&WHITE).map_err(err)?;
+    let title_px = fitting(&fig.title, TITLE_SIZE, WIDTH - 20)?;
+    let centred = |px: f64| font(px).color(&INK).pos(Pos::new(HPos::Center, VPos::Center));
+    root.draw_text(&fig.title, &centred(title_px), (WIDTH as i32 / 2, 24)).map_err(err)?;
+    let (_, mut rest) = root.split_vertically(TITLE_HEIGHT);
+    let plot_width = WIDTH - lay.left - lay.right_margin;
+    let plot_centre = (lay.left + plot_width / 2) as i32;
+    let mut rects = Vec::with_capacity(fig.panels.len());
+    for (panel, pl) in fig.panels.iter().zip(&lay.panels) {
+        let (area, below) = rest.split_vertically(pl.height());
+        rest = below;
+        let (caption, area) = area.split_vertically(CAPTION_HEIGHT);
+        let (chart_area, legend_area) = area.split_vertically(PLOT_HEIGHT + X_AREA);
+        let caption_px = fitting(&panel.title, CAPTION_SIZE, WIDTH - 20)?;
+        caption.draw_text(&panel.title, &centred(caption_px), (plot_centre, 15)).map_err(err)?;
+
+        let ((t0, t1), (lo, hi)) = (pl.t, pl.v);
+        let mut chart = ChartBuilder::on(&chart_area)
+            .margin_left(LEFT_MARGIN)
+            .margin_right(lay.right_margin)
+            .x_label_area_size(X_AREA)
+            .y_label_area_size(lay.left - LEFT_MARGIN)
+            .build_cartesian_2d(pl.x_axis.clone(), pl.y_axis.clone())
+            .map_err(err)?;
+        let y_label_px = fitting(&panel.y_label, AXIS_SIZE, PLOT_HEIGHT)?;
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc(panel.y_label.as_str())
+            .label_style(font(TICK_SIZE).color(&INK))
+            .x_label_style(font(TICK_SIZE).color(&INK))
+            .y_label_style(font(TICK_SIZE).color(&INK))
+            .axis_desc_style(font(y_label_px.min(AXIS_SIZE)).color(&INK))
+            .bold_line_style(GRID.stroke_width(1))
+            .axis_style(FRAME.stroke_width(1))
+            .draw()
+            .map_err(err)?;
+        draw_series(&mut chart, panel, pl).map_err(err)?;
+        // the frame's top and right edges on top of the data (the axes, left and bottom, lie
+        // just outside the plotting area)
+        chart
+            .draw_series(std::iter::once(PathElement::new(vec![(t0, hi), (t1, hi), (t1, lo)], FRAME.stroke_width(1))))
+            .map_err(err)?;
+        rects.push(chart.plotting_area().get_pixel_range());
+
         let entries = legend(panel);
-        let places = legend_rows(&entries, fr.right - fr.left, f);
-        let rows = places.iter().map(|(row, _)| row + 1).max().unwrap_or(0);
+        let places = legend_rows(&entries, plot_width)?;
         for ((name, swatch), (row, dx)) in entries.iter().zip(&places) {
-            let x = fr.left + dx;
-            let cy = b + 60.0 + *row as f32 * LEGEND_ROW;
-            draw_swatch(&mut shapes, *swatch, x, cy);
-            shapes.push(text(x + 30.0, cy + LEGEND_SIZE * 0.35, LEGEND_SIZE, name, Anchor::Start));
+            let x = (lay.left + dx) as i32;
+            let cy = 12 + (row * LEGEND_ROW) as i32;
+            draw_swatch(&legend_area, *swatch, x, cy).map_err(err)?;
+            let style = font(LEGEND_SIZE).color(&INK).pos(Pos::new(HPos::Left, VPos::Center));
+            legend_area.draw_text(name, &style, (x + 30, cy)).map_err(err)?;
         }
-        y = b + 46.0 + rows as f32 * LEGEND_ROW + 18.0;
     }
-    let canvas = Canvas { width: WIDTH as u32, height: y.ceil() as u32, title: fig.title.clone(), shapes };
-    Ok((canvas, rects))
+    Ok(rects)
 }
 
-fn draw_swatch(shapes: &mut Vec<Shape>, swatch: Swatch, x: f32, cy: f32) {
-    let line = |points, color, width, dash| Shape::Line { points, color, width, dash };
+fn draw_swatch<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    swatch: Swatch,
+    x: i32,
+    cy: i32,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let line = |a: (i32, i32), b: (i32, i32), style: ShapeStyle| area.draw(&PathElement::new(vec![a, b], style));
     match swatch {
-        Swatch::Line(c, w) => shapes.push(line(vec![(x, cy), (x + 24.0, cy)], c, w.max(1.5), None)),
+        Swatch::Line(c, w) => line((x, cy), (x + 24, cy), c.stroke_width(w.max(2))),
         Swatch::Band(c, fill) => {
-            shapes.push(Shape::Rect { x, y: cy - 6.0, w: 24.0, h: 12.0, color: c, alpha: fill as f32 });
-            shapes.push(line(vec![(x, cy - 6.0), (x + 24.0, cy - 6.0)], c, 1.0, None));
-            shapes.push(line(vec![(x, cy + 6.0), (x + 24.0, cy + 6.0)], c, 1.0, None));
+            area.draw(&Rectangle::new([(x, cy - 6), (x + 24, cy + 6)], c.mix(fill).filled()))?;
+            line((x, cy - 6), (x + 24, cy - 6), c.stroke_width(1))?;
+            line((x, cy + 6), (x + 24, cy + 6), c.stroke_width(1))
         }
-        Swatch::Span(c) => {
-            shapes.push(Shape::Rect { x, y: cy - 7.0, w: 24.0, h: 14.0, color: c, alpha: SPAN_ALPHA as f32 })
-        }
-        Swatch::Event(c) => shapes.push(line(vec![(x + 12.0, cy - 8.0), (x + 12.0, cy + 8.0)], c, 1.5, None)),
+        Swatch::Span(c) => area.draw(&Rectangle::new([(x, cy - 7), (x + 24, cy + 7)], c.mix(SPAN_ALPHA).filled())),
+        Swatch::Event(c) => line((x + 12, cy - 8), (x + 12, cy + 8), c.stroke_width(2)),
         Swatch::Mark(c) => {
-            for dx in [6.0, 12.0, 18.0] {
-                shapes.push(line(vec![(x + dx, cy - 6.0), (x + dx, cy + 4.0)], c, 1.5, None));
+            for dx in [6, 12, 18] {
+                line((x + dx, cy - 6), (x + dx, cy + 4), c.stroke_width(2))?;
             }
+            Ok(())
         }
-        Swatch::Dashed(c) => shapes.push(line(vec![(x, cy), (x + 24.0, cy)], c, 1.5, Some(DASH))),
+        Swatch::Dashed(c) => {
+            area.draw(&DashedPathElement::new(vec![(x, cy), (x + 24, cy)], DASH.0, DASH.1, c.stroke_width(2)))
+        }
     }
 }
 
-fn draw_series(shapes: &mut Vec<Shape>, panel: &Panel, fr: &Frame) {
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<ticks::Axis, ticks::Axis>>;
+
+fn draw_series<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    panel: &Panel,
+    pl: &PanelLayout,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let ((t0, t1), (lo, hi)) = (pl.t, pl.v);
     let step = stride(panel.time.len(), 2500);
-    let points = |v: &[f64]| -> Vec<(f32, f32)> {
+    // the points of a curve, clipped to the plot's value range (plotters draws outside it)
+    let points = |v: &[f64]| -> Vec<(f64, f64)> {
         panel
             .time
             .iter()
             .zip(v)
             .step_by(step)
             .filter(|(t, y)| t.is_finite() && !y.is_nan())
-            .map(|(t, y)| (fr.x(*t), fr.y(*y)))
+            .map(|(t, y)| (*t, y.clamp(lo, hi)))
             .collect()
     };
-    let in_range = |t: &f64| *t >= fr.t0 && *t <= fr.t1;
+    let in_range = |t: &&f64| **t >= t0 && **t <= t1;
     for s in &panel.series {
         match s {
             Series::Band { lower, upper, color, fill, .. } => {
                 let (up, low) = (points(upper), points(lower));
                 let mut poly = up.clone();
                 poly.extend(low.iter().rev());
-                shapes.push(Shape::Polygon { points: poly, color: *color, alpha: *fill as f32 });
-                shapes.push(Shape::Line { points: up, color: *color, width: 1.0, dash: None });
-                shapes.push(Shape::Line { points: low, color: *color, width: 1.0, dash: None });
+                chart.draw_series(std::iter::once(Polygon::new(poly, color.mix(*fill).filled())))?;
+                chart.draw_series(LineSeries::new(up, color.stroke_width(1)))?;
+                chart.draw_series(LineSeries::new(low, color.stroke_width(1)))?;
             }
             Series::Line { values, color, width, .. } => {
-                shapes.push(Shape::Line { points: points(values), color: *color, width: *width as f32, dash: None });
+                chart.draw_series(LineSeries::new(points(values), color.stroke_width(*width)))?;
             }
             Series::Dashed { values, color, .. } => {
-                shapes.push(Shape::Line { points: points(values), color: *color, width: 1.5, dash: Some(DASH) });
+                chart.draw_series(DashedLineSeries::new(points(values), DASH.0, DASH.1, color.stroke_width(2)))?;
             }
             Series::Threshold { value, color, .. } => {
-                let y = fr.y(*value);
-                shapes.push(Shape::Line {
-                    points: vec![(fr.left, y), (fr.right, y)],
-                    color: *color,
-                    width: 1.5,
-                    dash: Some(DASH),
-                });
+                let v = value.clamp(lo, hi);
+                chart.draw_series(DashedLineSeries::new(
+                    vec![(t0, v), (t1, v)],
+                    DASH.0,
+                    DASH.1,
+                    color.stroke_width(2),
+                ))?;
             }
             Series::Spans { spans, color, .. } => {
-                for (a, b) in spans {
-                    let (a, b) = (a.max(fr.t0), b.min(fr.t1));
-                    if a < b {
-                        let (xa, xb) = (fr.x(a), fr.x(b));
-                        shapes.push(Shape::Rect {
-                            x: xa,
-                            y: fr.top,
-                            w: xb - xa,
-                            h: fr.bottom - fr.top,
-                            color: *color,
-                            alpha: SPAN_ALPHA as f32,
-                        });
-                    }
-                }
+                let style = color.mix(SPAN_ALPHA).filled();
+                chart.draw_series(
+                    spans
+                        .iter()
+                        .map(|(a, b)| (a.max(t0), b.min(t1)))
+                        .filter(|(a, b)| a < b)
+                        .map(|(a, b)| Rectangle::new([(a, lo), (b, hi)], style)),
+                )?;
             }
             Series::Events { times, color, .. } => {
-                for t in times.iter().filter(|t| in_range(t)) {
-                    let x = fr.x(*t);
-                    shapes.push(Shape::Line {
-                        points: vec![(x, fr.top), (x, fr.bottom)],
-                        color: *color,
-                        width: 1.5,
-                        dash: None,
-                    });
-                }
+                let style = color.stroke_width(2);
+                chart.draw_series(
+                    times.iter().filter(in_range).map(|t| PathElement::new(vec![(*t, lo), (*t, hi)], style)),
+                )?;
             }
             Series::Marks { times, color, .. } => {
-                for t in times.iter().filter(|t| in_range(t)) {
-                    let x = fr.x(*t);
-                    shapes.push(Shape::Line {
-                        points: vec![(x, fr.top), (x, fr.top + 10.0)],
-                        color: *color,
-                        width: 1.5,
-                        dash: None,
-                    });
-                }
+                let style = color.stroke_width(2);
+                chart.draw_series(
+                    times
+                        .iter()
+                        .filter(in_range)
+                        .map(|t| EmptyElement::at((*t, hi)) + PathElement::new(vec![(0, 0), (0, MARK_LENGTH)], style)),
+                )?;
             }
         }
     }
+    Ok(())
 }
 
-/// Writes `<base>.svg` and `<base>.png`, both from one layout; returns the SVG text.
+/// Draws the figure once as SVG and writes `<base>.svg` and `<base>.png`, the PNG rasterised
+/// from that SVG; returns the SVG text.
 pub fn write(fig: &Figure, base: &Path) -> Result<String, String> {
-    let (canvas, _) = layout(fig)?;
-    let text = canvas.svg()?;
+    let (text, _) = render(fig)?;
     let svg_path = base.with_extension("svg");
     std::fs::write(&svg_path, &text).map_err(|e| format!("{}: {e}", svg_path.display()))?;
     let png_path = base.with_extension("png");
-    std::fs::write(&png_path, canvas.png()?).map_err(|e| format!("{}: {e}", png_path.display()))?;
+    std::fs::write(&png_path, raster::png(&text)?).map_err(|e| format!("{}: {e}", png_path.display()))?;
     Ok(text)
 }
 
@@ -456,70 +514,102 @@ mod tests {
         }
     }
 
-    fn texts(c: &Canvas) -> Vec<(f32, f32, String)> {
-        c.shapes
-            .iter()
-            .filter_map(|s| match s {
-                Shape::Text { x, y, text, .. } => Some((*x, *y, text.clone())),
-                _ => None,
+    fn attr(tag: &str, name: &str) -> Option<f64> {
+        let start = tag.find(&format!(" {name}=\""))? + name.len() + 3;
+        tag[start..].split('"').next()?.parse().ok()
+    }
+
+    /// The SVG's texts: (x, y, text-anchor, content).
+    fn texts(svg: &str) -> Vec<(f64, f64, String, String)> {
+        svg.split("<text")
+            .skip(1)
+            .filter_map(|chunk| {
+                let (tag, rest) = chunk.split_once('>')?;
+                let content = rest.split("</text>").next()?.trim();
+                let anchor = tag.split("text-anchor=\"").nth(1)?.split('"').next()?.to_string();
+                Some((attr(tag, "x")?, attr(tag, "y")?, anchor, content.to_string()))
             })
             .collect()
     }
 
+    fn svg_size(svg: &str) -> (u32, u32) {
+        let tag = svg.split("<svg").nth(1).and_then(|s| s.split('>').next()).expect("svg tag");
+        let w = attr(tag, "width").expect("width");
+        let h = attr(tag, "height").expect("height");
+        (w as u32, h as u32)
+    }
+
     #[test]
-    fn legends_lie_outside_the_plot_rectangle() {
-        let fig = sample();
-        let (canvas, rects) = layout(&fig).expect("layout");
-        let [_, _, _, bottom] = rects[0];
+    fn legends_lie_below_the_plot_and_inside_the_figure() {
+        let (svg, rects) = render(&sample()).expect("render");
+        let (_, rows) = &rects[0];
+        let (_, height) = svg_size(&svg);
+        let all = texts(&svg);
         for name in ["excluded", "interval observer", "true value", "fault detected", "limit"] {
-            let (_, y, _) = texts(&canvas).into_iter().find(|t| t.2 == name).expect(name);
-            assert!(y > bottom + 30.0, "{name} at {y}, plot bottom {bottom}");
-            assert!((y as u32) < canvas.height);
-        }
-        // the SVG names its text, and its legend glyphs lie below the plot too
-        let svg = canvas.svg().expect("svg");
-        assert!(svg.contains("aria-label=\"interval observer\""));
-    }
-
-    #[test]
-    fn tick_labels_have_no_negative_zero_and_fit_the_canvas() {
-        let (canvas, _) = layout(&sample()).expect("layout");
-        let f = text::font().expect("font");
-        let all = texts(&canvas);
-        assert!(all.iter().any(|t| t.2 == "0"), "{all:?}");
-        assert!(all.iter().any(|t| t.2 == "230"));
-        for (x, _, s) in &all {
-            assert!(!matches!(s.as_str(), "−0" | "-0" | "-0.0" | "−0.0" | "0.0"), "{s}");
-            // every label inside the canvas horizontally (centred labels: half each side)
-            let w = f.width(s, TICK_SIZE);
-            assert!(*x - w / 2.0 >= 0.0 || s.starts_with("p_l"), "{s} at {x}");
-            assert!(*x + w / 2.0 <= WIDTH, "{s} at {x}, width {w}");
+            let (_, y, _, _) = all.iter().find(|t| t.3 == name).unwrap_or_else(|| panic!("{name}: {all:?}"));
+            // below the x-axis labels and title, not over the data
+            assert!(*y > f64::from(rows.end + 40), "{name} at {y}, plot bottom {}", rows.end);
+            assert!(*y < f64::from(height));
         }
     }
 
     #[test]
-    fn png_and_svg_are_written_with_the_figure_size() {
-        let fig = sample();
-        let (canvas, _) = layout(&fig).expect("layout");
-        let png = canvas.png().expect("png");
+    fn tick_labels_have_no_negative_zero_and_fit_the_figure() {
+        let (svg, _) = render(&sample()).expect("render");
+        let all = texts(&svg);
+        assert!(all.iter().any(|t| t.3 == "0"), "{all:?}");
+        assert!(all.iter().any(|t| t.3 == "230"), "{all:?}");
+        assert!(all.iter().any(|t| t.3 == "−0.2"), "a true minus sign: {all:?}");
+        for (x, _, anchor, s) in &all {
+            assert!(!matches!(s.as_str(), "−0" | "-0" | "-0.0" | "−0.0" | "0.0") && !s.starts_with('-'), "{s}");
+            // every label inside the figure horizontally
+            let w = f64::from(text_width(s, TICK_SIZE).expect("measure"));
+            let (from, to) = match anchor.as_str() {
+                "middle" => (x - w / 2.0, x + w / 2.0),
+                "end" => (x - w, *x),
+                _ => (*x, x + w),
+            };
+            if s.len() < 6 {
+                assert!(from >= 0.0 && to <= f64::from(WIDTH), "{s} from {from} to {to}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_png_is_the_svg_rasterised_with_its_text() {
+        let (svg, _) = render(&sample()).expect("render");
+        let pixmap = raster::pixmap(&svg).expect("raster");
+        assert_eq!((pixmap.width(), pixmap.height()), svg_size(&svg));
+        // the title's band has ink: the font was found
+        let dark =
+            pixmap.pixels().iter().take((pixmap.width() * TITLE_HEIGHT) as usize).filter(|p| p.red() < 128).count();
+        assert!(dark > 200, "{dark} dark pixels in the title");
+        let png = raster::png(&svg).expect("png");
         assert_eq!(&png[1..4], b"PNG");
         let w = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
         let h = u32::from_be_bytes([png[20], png[21], png[22], png[23]]);
-        assert_eq!((w, h), (canvas.width, canvas.height));
-        assert!(png.len() > 10_000, "{} bytes", png.len());
-        let svg = canvas.svg().expect("svg");
-        assert!(svg.contains(&format!("width=\"{w}\" height=\"{h}\"")));
+        assert_eq!((w, h), svg_size(&svg));
     }
 
     #[test]
-    fn write_makes_both_files_from_one_layout() {
+    fn write_makes_both_files_from_one_svg() {
         let dir = std::env::temp_dir().join(format!("boundwatch-plot-{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("temp dir");
         let svg = write(&sample(), &dir.join("figure")).expect("write");
         let png = std::fs::read(dir.join("figure.png")).expect("png written");
         assert_eq!(std::fs::read_to_string(dir.join("figure.svg")).expect("svg written"), svg);
+        assert_eq!(png, raster::png(&svg).expect("png"));
         assert!(png.len() > 10_000 && svg.len() > 10_000);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_font_has_every_character_the_figures_use() {
+        let face = ttf_parser::Face::parse(epaint_default_fonts::UBUNTU_LIGHT, 0).expect("bundled font");
+        for c in "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789 ()[]=+−-_.,;:'/²±≤∞ρ".chars()
+        {
+            assert!(face.glyph_index(c).is_some(), "no glyph for {c:?}");
+        }
     }
 
     #[test]

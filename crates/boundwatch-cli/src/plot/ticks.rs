@@ -1,5 +1,62 @@
 //! Axis ticks: round steps (1, 2 or 5 × 10^k) and labels with as many digits as the step
-//! needs, negative zero printed as 0.
+//! needs, negative zero printed as 0; `Axis` gives them to plotters as a linear axis.
+
+use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, Ranged, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
+use std::ops::Range;
+
+/// A linear axis over `range` whose grid lines and labels are `ticks` (no minor lines).
+#[derive(Clone, Debug)]
+pub struct Axis {
+    range: Range<f64>,
+    ticks: Vec<f64>,
+    decimals: usize,
+}
+
+impl Axis {
+    /// The axis over `[lo, hi]` with about `target` ticks.
+    pub fn new(lo: f64, hi: f64, target: usize) -> Self {
+        let (ticks, decimals) = ticks(lo, hi, target);
+        Axis { range: lo..hi, ticks, decimals }
+    }
+
+    /// The tick values.
+    pub fn values(&self) -> &[f64] {
+        &self.ticks
+    }
+
+    /// The label of the tick at `value`.
+    pub fn label(&self, value: f64) -> String {
+        label(value, self.decimals)
+    }
+}
+
+impl Ranged for Axis {
+    type FormatOption = NoDefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        RangedCoordf64::from(self.range.clone()).map(value, limit)
+    }
+
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            Vec::new()
+        } else {
+            self.ticks.clone()
+        }
+    }
+
+    fn range(&self) -> Range<f64> {
+        self.range.clone()
+    }
+}
+
+impl ValueFormatter<f64> for Axis {
+    fn format_ext(&self, value: &f64) -> String {
+        self.label(*value)
+    }
+}
 
 /// Ticks in `[lo, hi]` about `target` apart, and the number of decimals their labels need.
 pub fn ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, usize) {
