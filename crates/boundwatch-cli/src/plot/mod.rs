@@ -326,7 +326,6 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure, lay: &L
         let caption_px = fitting(&panel.title, CAPTION_SIZE, WIDTH - 20)?;
         caption.draw_text(&panel.title, &centred(caption_px), (plot_centre, 15)).map_err(err)?;
 
-        let ((t0, t1), (lo, hi)) = (pl.t, pl.v);
         let mut chart = ChartBuilder::on(&chart_area)
             .margin_left(LEFT_MARGIN)
             .margin_right(lay.right_margin)
@@ -348,11 +347,11 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure, lay: &L
             .draw()
             .map_err(err)?;
         draw_series(&mut chart, panel, pl).map_err(err)?;
-        // the frame's top and right edges on top of the data (the axes, left and bottom, lie
-        // just outside the plotting area)
-        chart
-            .draw_series(std::iter::once(PathElement::new(vec![(t0, hi), (t1, hi), (t1, lo)], FRAME.stroke_width(1))))
-            .map_err(err)?;
+        // the frame on top of the data, its left and bottom edges on the axes (which lie one
+        // pixel outside the plotting area)
+        let plot = chart.plotting_area().strip_coord_spec();
+        let (w, h) = plot.dim_in_pixel();
+        plot.draw(&Rectangle::new([(-1, 0), (w as i32 - 1, h as i32)], FRAME.stroke_width(1))).map_err(err)?;
         rects.push(chart.plotting_area().get_pixel_range());
 
         let entries = legend(panel);

@@ -28,11 +28,8 @@ fn fonts() -> Result<&'static (Arc<usvg::fontdb::Database>, String), String> {
 /// The SVG drawn on a white pixmap of its size.
 pub fn pixmap(svg: &str) -> Result<tiny_skia::Pixmap, String> {
     let (db, family) = fonts()?;
-    let db = Arc::clone(db);
-    let resolver = usvg::FontdbResolver::new(move || db);
-    let options = usvg::Options { font_family: family.clone(), ..usvg::Options::default() };
-    let resolvers = usvg::Resolvers { font: &resolver, ..usvg::Resolvers::default() };
-    let tree = usvg::Tree::from_str(svg, &options, &resolvers).map_err(|e| format!("the figure's SVG: {e}"))?;
+    let options = usvg::Options { font_family: family.clone(), fontdb: Arc::clone(db), ..usvg::Options::default() };
+    let tree = usvg::Tree::from_str(svg, &options).map_err(|e| format!("the figure's SVG: {e}"))?;
     let size = tree.size().to_int_size();
     let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
         .ok_or_else(|| format!("a {}×{} image cannot be made", size.width(), size.height()))?;
