@@ -219,6 +219,7 @@ pub fn run_all(
             ("without_monitor", &c.without_monitor),
             ("with_monitor", &c.paper_rule),
             ("horizon", &c.horizon_rule),
+            ("horizon_actuator_range", &c.horizon_actuator_range),
             ("shield", &c.shield),
         ] {
             write_csv(&out.join(format!("{base}_{what}.csv")), &r.run)?;
@@ -499,8 +500,9 @@ fn report_sections(
             format!("min gap {:.2} m", r.min_gap_m)
         }
     };
-    let alerts =
-        |r: &BrakingRun| format!("{}; {} alerts, braking {:.2} s", outcome(r), r.alert_times_s.len(), r.intervention_s);
+    let alerts = |r: &BrakingRun| {
+        format!("{}; {}, braking {:.2} s", outcome(r), count(r.alert_times_s.len(), "alert"), r.intervention_s)
+    };
     let horizon_s = study.case3.alert_horizon_steps as f64 * 0.05;
     let case3_rows: Vec<Vec<String>> = study
         .case3
@@ -512,6 +514,7 @@ fn report_sections(
                 outcome(&c.without_monitor),
                 alerts(&c.paper_rule),
                 alerts(&c.horizon_rule),
+                alerts(&c.horizon_actuator_range),
                 format!(
                     "{}; {}, {:.2} s in total",
                     outcome(&c.shield),
@@ -574,13 +577,14 @@ fn report_sections(
                 "controller",
                 "without monitor",
                 "paper's rule (alert on h[t+1])",
-                &format!("alert on h[t+1..t+{}] ({horizon_s} s)", study.case3.alert_horizon_steps),
+                &format!("alert on h[t+1..t+{}] ({horizon_s} s), controller bounded", study.case3.alert_horizon_steps),
+                "the same, any command in the actuator range",
                 "shield"
             ],
             &case3_rows
         ),
         esc(&format!(
-            "Guarantee of the shield (stated with its assumptions in the documentation of boundwatch::shield): whenever the observer's intervals are sound (the model's bounds hold), the lead never reverses, and the start is recoverable, the true gap stays ≥ 5 m for any controller. Over the shielded runs of every controller: {} steps, {} with the gap below 5 m, uncertified or with a reversing lead. The paper's rule is not a guarantee: it reacts one step ahead. Alert times of the paper's rule with the first controller (s): {primary_alerts}. The {horizon_s} s column predicts {} steps ahead without measurements (sound, METHOD §7), the controller bounded over the predicted states (its input from the predicted measurement box), or braking at −3 m/s² where the rule overrides it: earlier alerts than the one-step rule. The paper's lead profile is not published; its alerts were at ≈ 21, 66, 69 s.",
+            "Guarantee of the shield (stated with its assumptions in the documentation of boundwatch::shield): whenever the observer's intervals are sound (the model's bounds hold), the lead never reverses, and the start is recoverable, the true gap stays ≥ 5 m for any controller. Over the shielded runs of every controller: {} steps, {} with the gap below 5 m, uncertified or with a reversing lead. The paper's rule is not a guarantee: it reacts one step ahead. Alert times of the paper's rule with the first controller (s): {primary_alerts}. The {horizon_s} s column predicts {} steps ahead without measurements (sound, METHOD §7), the controller bounded over the predicted states (its input from the predicted measurement box), or braking at −3 m/s² where the rule overrides it: earlier alerts than the one-step rule. The next column assumes any command in the actuator range [−3, 2] m/s² instead (sound for every controller, wider, more alerts). The paper's lead profile is not published; its alerts were at ≈ 21, 66, 69 s.",
             checks.shield_steps, checks.shield_failures, study.case3.alert_horizon_steps
         ))
     );

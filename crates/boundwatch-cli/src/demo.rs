@@ -166,13 +166,15 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
     for c in &study.case3.controllers {
         println!("  case 3, {}:", c.controller);
         println!(
-            "    without monitor: {}; paper's rule: {} ({}); {}-step alert: {} ({}); shield: {} ({}, {:.2} s)",
+            "    without monitor: {}; paper's rule: {} ({}); {}-step alert: {} ({}; any command in the actuator range: {}, {}); shield: {} ({}, {:.2} s)",
             outcome(&c.without_monitor),
             outcome(&c.paper_rule),
             count(c.paper_rule.alert_times_s.len(), "alert"),
             study.case3.alert_horizon_steps,
             outcome(&c.horizon_rule),
             count(c.horizon_rule.alert_times_s.len(), "alert"),
+            outcome(&c.horizon_actuator_range),
+            count(c.horizon_actuator_range.alert_times_s.len(), "alert"),
             outcome(&c.shield),
             count(c.shield.interventions, "intervention"),
             c.shield.intervention_s

@@ -43,7 +43,8 @@ impl Runtime {
     /// (otherwise anywhere in its bounds), and with a `[shield]` the controller's `candidate`
     /// command. Returns `{"t", "index", "x_lower", "x_upper", "x_pred_lower", "x_pred_upper",
     /// "y_pred_lower", "y_pred_upper", "verdicts": {name: verdict}, "alerts": [names],
-    /// "faults": [output names], "degraded": bool, "missed": int}`; with `[faults]` also
+    /// "faults": [output names, or with `[faults]` the names of the units proven faulty],
+    /// "degraded": bool, "missed": int}`; with `[faults]` also
     /// `"x_tolerant_lower"`, `"x_tolerant_upper"`, `"suspects"`, `"excluded"` (unit names) and
     /// `"assumption_refuted"`; with a candidate `"shield": {"accept", "command", "certified",
     /// "steps_to_terminal"}` (apply `command`).

@@ -188,7 +188,7 @@ impl Activation {
                     out[i] = self.eval(x[i]);
                     size = size.max(x[i].abs());
                 }
-                slope.max(1.0) * e + f64::EPSILON * slope * size
+                slope.max(1.0) * e + f64::EPSILON * (slope * size)
             }
             // exact operations, 1-Lipschitz
             _ => {
@@ -498,6 +498,16 @@ mod tests {
         let negatives: Vec<f64> = xs.iter().map(|x| -x).collect();
         xs.extend(negatives);
         xs
+    }
+
+    /// A subnormal leaky slope times a huge input: the point bound covers the product's
+    /// rounding (half an ulp of the result at least), not just the underflowed ε · slope.
+    #[test]
+    fn leaky_point_bound_survives_a_subnormal_slope() {
+        let act = Activation::LeakyRelu { slope: 1e-310 };
+        let mut out = [0.0];
+        let bound = act.point_slice(&[-1e300], 0.0, &mut out);
+        assert!(out[0] < 0.0 && bound >= 0.5 * f64::EPSILON * out[0].abs(), "{} ± {bound}", out[0]);
     }
 
     #[test]

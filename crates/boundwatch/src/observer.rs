@@ -175,6 +175,9 @@ pub struct Observer {
     /// The network's input box.
     net_in: IntervalVec,
     faults: Vec<bool>,
+    /// The h part of `xyh` is the network stage of the last step's (y, u): that step was
+    /// measured and its prediction went through the network.
+    stage_fresh: bool,
 }
 
 /// `map` applied to the box `x` plus the box `offset` into `out`: the sound enclosure of
@@ -268,6 +271,7 @@ impl Observer {
             ahead_next: IntervalVec::zeros(n),
             net_in: IntervalVec::zeros(net_inputs),
             faults: vec![false; p],
+            stage_fresh: false,
         };
         obs.reset();
         Ok(obs)
@@ -275,6 +279,7 @@ impl Observer {
 
     /// Back to t = 0: the state interval is [x̲0, x̄0].
     pub fn reset(&mut self) {
+        self.stage_fresh = false;
         self.state.copy_at(0, self.x0.view());
         apply(&mut self.output_map, self.state.view(), Some(self.v.view()), &mut self.expected_y);
     }
@@ -390,6 +395,7 @@ impl Observer {
         }
         self.xyh.copy_at(0, self.state.view());
         self.xyh.copy_point_at(n, y);
+        self.stage_fresh = !matches!(drive, Drive::Applied(_));
         match drive {
             Drive::Applied(a) => {
                 // [f] = B · applied, then [Ao | L] [x; y] + [f] + drive
@@ -428,10 +434,12 @@ impl Observer {
 
     /// The bound of the network's stage h from the last [`Observer::step`], when it depends
     /// only on the measurement and the input bounds (a network reading y, not the state):
-    /// then every observer of the same model computes the same h for the same (y, u).
+    /// then every observer of the same model computes the same h for the same (y, u). None
+    /// when the last step did not bound the network from a measurement (an applied output, a
+    /// missing sample, or no step since the reset).
     pub(crate) fn measured_network_stage(&self) -> Option<Intervals<'_>> {
         let start = self.n + self.p;
-        (self.source == NetworkInput::Measurement)
+        (self.source == NetworkInput::Measurement && self.stage_fresh)
             .then(|| Intervals::from_parts(&self.xyh.lower()[start..], &self.xyh.upper()[start..]))
     }
 
@@ -516,6 +524,7 @@ impl Observer {
     pub(crate) fn step_without_measurement_prechecked(&mut self, u_lower: &[f64], u_upper: &[f64]) -> Step<'_> {
         debug_assert!(self.check_input(None, u_lower, u_upper).is_ok());
         self.faults.iter_mut().for_each(|f| *f = false);
+        self.stage_fresh = false;
         self.state_network_input(u_lower, u_upper);
         let k = self.net_state.inputs();
         let (f_lo, f_hi) = self.effect.parts_mut();

@@ -243,6 +243,21 @@ gain = [[0.4], [0.0]]
         assert!(step.x.contains(&[0.0, 0.0]));
         assert!(step.x_pred.upper()[1] - step.x_pred.lower()[1] < 1.0);
     }
+    // a B without a network to carry is refused, not silently multiplied by f = 0
+    let with_b = text.replace("c = [[1.0, 0.0]]", "b = [[1.0], [0.0]]\nc = [[1.0, 0.0]]");
+    let e = SystemFile::from_toml_str(&with_b, std::path::Path::new(".")).unwrap_err().to_string();
+    assert!(e.contains("plant.b") && e.contains("without [network]"), "{e}");
+    let continuous = text.replace(
+        "a = [[0.5, 0.1], [0.0, 0.4]]\nc = [[1.0, 0.0]]",
+        "c = [[1.0, 0.0]]\nts = 0.1\n[plant.continuous]\na = [[-1.0, 0.0], [0.0, -2.0]]\nb = [[B]]",
+    );
+    let e = SystemFile::from_toml_str(&continuous.replace("[[B]]", "[[1.0], [0.0]]"), std::path::Path::new("."))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("plant.continuous.b") && e.contains("give zeros"), "{e}");
+    let zero_b =
+        continuous.replace("[[B]]", "[[0.0], [0.0]]").replace("gain = [[0.4], [0.0]]", "gain = [[0.1], [0.0]]");
+    SystemFile::from_toml_str(&zero_b, std::path::Path::new(".")).expect("a continuous linear plant with B = 0 loads");
 }
 
 /// A network file that cannot be read is named together with the system file and key.

@@ -192,6 +192,23 @@ impl SystemFile {
             (None, Some(_)) => return Err(Error::invalid(ctx.at("network.file"), "missing (or pass --network PATH)")),
             // a linear plant: a network of zero weights (its bounds are exactly 0)
             (None, None) => {
+                // B multiplies the network's output: without one it has nothing to carry, and a
+                // B meant for another input would silently be ignored
+                const NO_INPUT: &str =
+                    "a plant without [network] has no input through B (B carries the network's output; \
+                     a known input enters only through the network, a disturbance through e): ";
+                if raw.plant.b.is_some() {
+                    return Err(Error::invalid(
+                        ctx.at("plant.b"),
+                        format!("{NO_INPUT}remove it, or add the [network]"),
+                    ));
+                }
+                if raw.plant.continuous.as_ref().is_some_and(|c| c.b.iter().flatten().any(|v| *v != 0.0)) {
+                    return Err(Error::invalid(
+                        ctx.at("plant.continuous.b"),
+                        format!("{NO_INPUT}give zeros, or add the [network]"),
+                    ));
+                }
                 let outs = plant.b.as_ref().map(|b| b.ncols()).unwrap_or(n);
                 Layer::new(
                     vec![0.0; outs * (p + u_len)],

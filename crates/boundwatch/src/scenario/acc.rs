@@ -224,6 +224,8 @@ pub struct AccConfig {
     pub assurance: Assurance,
     /// Prediction horizon of the alert in steps: 1 is the paper's rule (h[t+1]); k > 1 also
     /// checks h[t+2..=t+k] (METHOD §7), with the command bounded as `horizon_input` says.
+    /// Only without assurance or with the paper's rule (the commands the prediction assumes:
+    /// the clipped controller output, or braking at a_min); ignored under the shield.
     pub horizon_steps: usize,
     /// How the multi-step alert bounds the ego's command beyond the next step.
     pub horizon_input: HorizonInput,
@@ -238,8 +240,8 @@ pub enum HorizonInput {
     /// The controller bounded over the predicted states, hulled with braking at a_min (the
     /// rule's override): sound for the closed loop as it runs.
     Controller,
-    /// Any command in the actuator range [a_min, a_max], whatever the controller does: sound
-    /// for every controller, and wider.
+    /// Any command the plant can receive, whatever the controller does: the network's output
+    /// clip hulled with a_min (unbounded without a clip). Sound for every controller, and wider.
     ActuatorRange,
 }
 
@@ -434,6 +436,9 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
     let mut rng = Rng::new(config.seed);
     let b = &model.bounds;
     let (u_lo, u_hi) = (&b.u.lower, &b.u.upper);
+    // the commands the plant can receive: the clipped controller output, or braking at a_min
+    let (clip_lo, clip_hi) = model.coupling.output_clip.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+    let range = [clip_lo.min(A_MIN), clip_hi.max(A_MIN)];
     let u = b.u.lower.clone();
     let steps = (config.duration_s / model.ts).round() as usize;
     let mut x: Vec<f64> = x0.to_vec();
@@ -493,13 +498,13 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
         run.candidate_command.push(candidate);
         run.ego_command.push(command);
         run.interventions.push(intervened);
-        if config.horizon_steps > 1 && !new_alert {
+        if config.horizon_steps > 1 && !new_alert && config.assurance != Assurance::Shield {
             let ahead = match config.horizon_input {
                 // the controller over the predicted states, or the rule's braking
                 HorizonInput::Controller => {
                     Ahead::Network { u_lower: u_lo, u_upper: u_hi, also: Some((&[A_MIN], &[A_MIN])) }
                 }
-                HorizonInput::ActuatorRange => Ahead::Outputs { lower: &[A_MIN], upper: &[A_MAX] },
+                HorizonInput::ActuatorRange => Ahead::Outputs { lower: &range[..1], upper: &range[1..] },
             };
             observer.predict_ahead(config.horizon_steps, ahead, |_, x| {
                 // a linear constraint reads only the state interval
