@@ -21,8 +21,8 @@ use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::scenario::Rng;
 use boundwatch::system::zoh;
+use dashu_int::IBig;
 use nalgebra::DMatrix;
-use num_bigint::BigInt;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 
@@ -30,50 +30,52 @@ use proptest::test_runner::TestCaseError;
 const SCALE: u32 = 1200;
 
 /// The exact value of an f64 at the fixed-point scale.
-fn exact(v: f64) -> BigInt {
+fn exact(v: f64) -> IBig {
     assert!(v.is_finite());
     if v == 0.0 {
-        return BigInt::from(0);
+        return IBig::from(0);
     }
     let bits = v.to_bits();
     let sign = if bits >> 63 == 1 { -1 } else { 1 };
     let exp = ((bits >> 52) & 0x7ff) as i64;
     let frac = bits & ((1u64 << 52) - 1);
     let (mant, e) = if exp == 0 { (frac, -1074) } else { (frac | (1u64 << 52), exp - 1075) };
-    BigInt::from(sign) * (BigInt::from(mant) << (e + SCALE as i64) as usize)
+    IBig::from(sign) * (IBig::from(mant) << (e + SCALE as i64) as usize)
 }
 
 /// An f64 near a fixed-point value (not rounded in any direction; only for making data).
-fn approx(v: &BigInt) -> f64 {
-    let shifted: BigInt = v >> (SCALE as usize - 1000);
-    let (sign, digits) = shifted.to_u64_digits();
-    let mag = digits.iter().rev().fold(0.0f64, |acc, d| acc * 18446744073709551616.0 + *d as f64);
-    let val = mag * 2f64.powi(-1000);
-    if sign == num_bigint::Sign::Minus {
-        -val
+fn approx(v: &IBig) -> f64 {
+    let shifted: IBig = v >> (SCALE as usize - 1000);
+    shifted.to_f64().value() * 2f64.powi(-1000)
+}
+
+/// |x|.
+fn abs(x: &IBig) -> IBig {
+    if *x < IBig::ZERO {
+        -x
     } else {
-        val
+        x.clone()
     }
 }
 
-/// ⌊x / 2^SCALE⌋ and ⌈x / 2^SCALE⌉ (BigInt's shift is a floor).
-fn floor_scale(x: &BigInt) -> BigInt {
+/// ⌊x / 2^SCALE⌋ and ⌈x / 2^SCALE⌉ (IBig's shift is a floor).
+fn floor_scale(x: &IBig) -> IBig {
     x >> SCALE as usize
 }
 
-fn ceil_scale(x: &BigInt) -> BigInt {
+fn ceil_scale(x: &IBig) -> IBig {
     -((-x) >> SCALE as usize)
 }
 
 /// A closed interval of fixed-point values.
 #[derive(Clone, Debug)]
 struct Ref {
-    lo: BigInt,
-    hi: BigInt,
+    lo: IBig,
+    hi: IBig,
 }
 
 impl Ref {
-    fn point(v: BigInt) -> Ref {
+    fn point(v: IBig) -> Ref {
         Ref { lo: v.clone(), hi: v }
     }
 
@@ -90,8 +92,8 @@ impl Ref {
 
     /// Division by a positive integer, rounded outward.
     fn div(&self, k: u64) -> Ref {
-        let k = BigInt::from(k);
-        let floor = |x: &BigInt| {
+        let k = IBig::from(k);
+        let floor = |x: &IBig| {
             let q = x / &k;
             if &q * &k > *x {
                 q - 1
@@ -99,13 +101,12 @@ impl Ref {
                 q
             }
         };
-        let ceil = |x: &BigInt| -floor(&-x);
+        let ceil = |x: &IBig| -floor(&-x);
         Ref { lo: floor(&self.lo), hi: ceil(&self.hi) }
     }
 
-    fn magnitude(&self) -> BigInt {
-        let (a, b) = (self.lo.magnitude(), self.hi.magnitude());
-        BigInt::from(a.max(b).clone())
+    fn magnitude(&self) -> IBig {
+        abs(&self.lo).max(abs(&self.hi))
     }
 
     /// True when [mid − rad, mid + rad] (exact f64 values) contains this interval.
@@ -120,9 +121,7 @@ type RefMatrix = Vec<Vec<Ref>>;
 fn ref_product(a: &RefMatrix, b: &RefMatrix) -> RefMatrix {
     let (r, m, c) = (a.len(), b.len(), b[0].len());
     (0..r)
-        .map(|i| {
-            (0..c).map(|j| (0..m).fold(Ref::point(BigInt::from(0)), |s, k| s.add(&a[i][k].mul(&b[k][j])))).collect()
-        })
+        .map(|i| (0..c).map(|j| (0..m).fold(Ref::point(IBig::from(0)), |s, k| s.add(&a[i][k].mul(&b[k][j])))).collect())
         .collect()
 }
 
@@ -131,7 +130,7 @@ fn reference_exp(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> RefMatrix {
     let (n, m) = (ac.nrows(), bc.ncols());
     let size = n + m;
     let t = Ref::point(exact(ts));
-    let zero = Ref::point(BigInt::from(0));
+    let zero = Ref::point(IBig::from(0));
     let mut big_m: RefMatrix = vec![vec![zero.clone(); size]; size];
     for i in 0..n {
         for j in 0..n {
@@ -143,10 +142,10 @@ fn reference_exp(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> RefMatrix {
     }
     // scaling and squaring: e^M = (e^{M / 2^s})^{2^s} with ‖M‖∞ / 2^s ≤ ½, so the series
     // converges fast even for stiff or badly scaled plants; squarings are outward rounded
-    let norm_of = |m: &RefMatrix| -> BigInt {
-        m.iter().map(|row| row.iter().map(|x| x.magnitude()).sum::<BigInt>()).max().unwrap_or_default()
+    let norm_of = |m: &RefMatrix| -> IBig {
+        m.iter().map(|row| row.iter().map(|x| x.magnitude()).sum::<IBig>()).max().unwrap_or_default()
     };
-    let one = BigInt::from(1) << SCALE as usize;
+    let one = IBig::from(1) << SCALE as usize;
     let mut squarings = 0u32;
     while norm_of(&big_m) * 2 > one && squarings < 62 {
         big_m = big_m.iter().map(|row| row.iter().map(|x| x.div(2)).collect()).collect();
@@ -162,30 +161,29 @@ fn reference_exp(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> RefMatrix {
 /// e^M by its Taylor series with a rigorous tail bound (M small: ‖M‖∞ ≤ ½ after scaling).
 fn series_exp(big_m: &RefMatrix) -> RefMatrix {
     let size = big_m.len();
-    let zero = Ref::point(BigInt::from(0));
+    let zero = Ref::point(IBig::from(0));
     // ‖M‖∞, rounded up (at scale)
-    let norm: BigInt =
-        big_m.iter().map(|row| row.iter().map(|x| x.magnitude()).sum::<BigInt>()).max().unwrap_or_default();
-    let one = BigInt::from(1) << SCALE as usize;
+    let norm: IBig = big_m.iter().map(|row| row.iter().map(|x| x.magnitude()).sum::<IBig>()).max().unwrap_or_default();
+    let one = IBig::from(1) << SCALE as usize;
     let mut sum: RefMatrix = (0..size)
         .map(|i| (0..size).map(|j| if i == j { Ref::point(one.clone()) } else { zero.clone() }).collect())
         .collect();
     let mut term = sum.clone();
     // t_k ≥ ‖M‖^k / k!, at scale
     let mut t_k = one.clone();
-    let tiny = BigInt::from(1) << (SCALE as usize / 4);
+    let tiny = IBig::from(1) << (SCALE as usize / 4);
     let mut k: u64 = 0;
     loop {
         k += 1;
         term = ref_product(&term, big_m).iter().map(|row| row.iter().map(|x| x.div(k)).collect()).collect();
         sum = sum.iter().zip(&term).map(|(a, b)| a.iter().zip(b).map(|(x, y)| x.add(y)).collect()).collect();
-        t_k = ceil_scale(&(&t_k * &norm)) / BigInt::from(k) + 1;
+        t_k = ceil_scale(&(&t_k * &norm)) / IBig::from(k) + 1;
         // tail Σ_{j > k} ‖M‖^j / j! ≤ 2 t_k ‖M‖ / (k + 1) once ‖M‖ / (k + 2) ≤ ½
-        let tail = ceil_scale(&(&t_k * &norm)) * 2 / BigInt::from(k + 1) + 1;
-        if BigInt::from(2 * (k + 2)) * &one >= &norm * 4 && tail < tiny {
+        let tail = ceil_scale(&(&t_k * &norm)) * 2 / IBig::from(k + 1) + 1;
+        if IBig::from(2 * (k + 2)) * &one >= &norm * 4 && tail < tiny {
             // the tail Σ_{j > k} M^j / j! vanishes where no path of M's graph leads from i to j
             let mut reach: Vec<Vec<bool>> = (0..size)
-                .map(|i| (0..size).map(|j| i == j || big_m[i][j].magnitude() != BigInt::from(0)).collect())
+                .map(|i| (0..size).map(|j| i == j || big_m[i][j].magnitude() != IBig::from(0)).collect())
                 .collect();
             for _ in 0..size {
                 reach = (0..size)
@@ -269,14 +267,11 @@ gain = [[0.0]]
     let mut observer = Observer::new(&spec.model, &gain, ObserverOptions::default()).unwrap();
     let e40 = &reference_exp(&DMatrix::from_element(1, 1, -20.0), &DMatrix::zeros(1, 0), 2.0)[0][0];
     // x[t] = e^{−40 t}: the reference power, y the nearest-ish f64, |y − x| ≤ 1e−30 exactly
-    let mut x = Ref::point(BigInt::from(1) << SCALE as usize);
+    let mut x = Ref::point(IBig::from(1) << SCALE as usize);
     let v_bound = exact(1e-30);
     for t in 0..4 {
         let y = approx(&x.lo);
-        assert!(
-            (exact(y) - &x.lo).magnitude() <= v_bound.magnitude()
-                && (exact(y) - &x.hi).magnitude() <= v_bound.magnitude()
-        );
+        assert!(abs(&(exact(y) - &x.lo)) <= abs(&v_bound) && abs(&(exact(y) - &x.hi)) <= abs(&v_bound));
         let step = observer.step(&[y], &[], &[]).unwrap();
         assert!(!step.faults[0], "false fault alarm at t = {t}");
         assert!(
@@ -300,13 +295,13 @@ gain = [[0.0]]
 }
 
 /// A lower bound lies at or below the exact value `x` (−∞, the bound of an overflow, always does).
-fn below(bound: f64, x: &BigInt) -> bool {
+fn below(bound: f64, x: &IBig) -> bool {
     assert!(!bound.is_nan(), "a NaN bound");
     bound == f64::NEG_INFINITY || (bound.is_finite() && exact(bound) <= *x)
 }
 
 /// An upper bound lies at or above the exact value `x` (+∞ always does).
-fn above(bound: f64, x: &BigInt) -> bool {
+fn above(bound: f64, x: &IBig) -> bool {
     assert!(!bound.is_nan(), "a NaN bound");
     bound == f64::INFINITY || (bound.is_finite() && exact(bound) >= *x)
 }
@@ -421,7 +416,7 @@ d = {{ lower = [-0.5], upper = [0.5] }}
             prop_assume!(y.iter().all(|v| v.is_finite()));
             for i in 0..n {
                 let (dl, dh) = (exact(y[i]) - &x[i].lo, exact(y[i]) - &x[i].hi);
-                prop_assume!(dl.magnitude() <= v_bound.magnitude() && dh.magnitude() <= v_bound.magnitude());
+                prop_assume!(abs(&dl) <= abs(&v_bound) && abs(&dh) <= abs(&v_bound));
             }
             let step = observer.step(&y, &[], &[]).unwrap();
             for i in 0..n {
@@ -434,12 +429,12 @@ d = {{ lower = [-0.5], upper = [0.5] }}
                 s.add(&Ref::point(exact(*wi)).mul(&Ref::point(exact(*yi))))
             });
             let (lo1, hi1) = (exact(-1.0), exact(1.0));
-            let clip = |v: &BigInt| v.clone().max(lo1.clone()).min(hi1.clone());
+            let clip = |v: &IBig| v.clone().max(lo1.clone()).min(hi1.clone());
             let f = Ref { lo: clip(&z.lo), hi: clip(&z.hi) };
             // d at a vertex
             let d = Ref::point(exact(if rng.next_u64().is_multiple_of(2) { -0.5 } else { 0.5 }));
             let next: Vec<Ref> = (0..n).map(|i| {
-                let ax = (0..n).fold(Ref::point(BigInt::from(0)), |s, j| s.add(&r[i][j].mul(&x[j])));
+                let ax = (0..n).fold(Ref::point(IBig::from(0)), |s, j| s.add(&r[i][j].mul(&x[j])));
                 ax.add(&r[i][n].mul(&f)).add(&r[i][n + 1].mul(&d))
             }).collect();
             for i in 0..n {
