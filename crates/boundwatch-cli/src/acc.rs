@@ -269,10 +269,15 @@ fn braking_figure(c: &ControllerRuns) -> Figure {
                     },
                     Series::Threshold { name: "h_safe = 5 m".into(), value: H_SAFE, color: plot::ALERT },
                     Series::Events { name: "alert raised".into(), times: with.alert_times.clone(), color: plot::ALERT },
-                    Series::Events { name: "collision without monitor".into(), times: collision, color: plot::TRUTH },
+                    Series::Events {
+                        name: "collision without monitor".into(),
+                        times: collision.clone(),
+                        color: plot::TRUTH,
+                    },
                 ],
                 y_range: Some((-5.0, 60.0)),
             },
+            zoom_panel(without, with, &collision),
             Panel {
                 title: "ego acceleration command".into(),
                 y_label: "a_e command (m/s²)".into(),
@@ -294,6 +299,48 @@ fn braking_figure(c: &ControllerRuns) -> Figure {
                 y_range: Some((-3.5, 2.5)),
             },
         ],
+    }
+}
+
+/// Figure 8's zoom on the closest approach of the run with the alert: 6 s before it to 4 s
+/// after, the minimum gap and the collision without monitor marked.
+fn zoom_panel(without: &AccRun, with: &AccRun, collision: &[f64]) -> Panel {
+    let gap = true_gap(with);
+    let k = (0..gap.len()).min_by(|&i, &j| gap[i].total_cmp(&gap[j])).unwrap_or(0);
+    let steps = |s: f64| (s / 0.05).round() as usize;
+    let (i0, i1) = (k.saturating_sub(steps(6.0)), (k + steps(4.0)).min(gap.len()));
+    let cut = |v: &[f64]| v[i0.min(v.len())..i1.min(v.len())].to_vec();
+    let t_min = with.time.get(k).copied().unwrap_or(0.0);
+    Panel {
+        title: format!(
+            "closest approach with the alert: h = {:.2} m at {t_min:.2} s",
+            gap.get(k).copied().unwrap_or(0.0)
+        ),
+        y_label: "h (m)".into(),
+        time: cut(&with.time),
+        series: vec![
+            Series::Line {
+                name: "h, without monitor".into(),
+                values: cut(&true_gap(without)),
+                color: plot::COMPARISON,
+                width: 2,
+            },
+            Series::Line {
+                name: "h, with alert and braking".into(),
+                values: cut(&gap),
+                color: plot::OBSERVER,
+                width: 2,
+            },
+            Series::Dashed {
+                name: "predicted lower bound of h[t+1]".into(),
+                values: cut(&with.gap_pred_lower),
+                color: plot::OTHER,
+            },
+            Series::Threshold { name: "h_safe = 5 m".into(), value: H_SAFE, color: plot::ALERT },
+            Series::Events { name: "minimum gap with the alert".into(), times: vec![t_min], color: plot::DETECTION },
+            Series::Events { name: "collision without monitor".into(), times: collision.to_vec(), color: plot::TRUTH },
+        ],
+        y_range: None,
     }
 }
 
