@@ -33,79 +33,23 @@ fn fmt_rows(m: &nalgebra::DMatrix<f64>) -> String {
 
 pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliResult {
     // every input is checked before anything is written
-    let acc_net = match controller {
-        Some(path) => load_network(path)?,
-        None => parse_json_network(ACC_NET, "examples/acc_controller.json")?,
-    };
-    let acc_spec = SystemFile::from_parts(ACC_TOML, "examples/acc.toml", acc_net)?;
-    let primary = match controller {
-        Some(path) => path.display().to_string(),
-        None => "project tanh 5-20-1 (examples/acc_controller.json)".to_string(),
-    };
-    let mut controllers = vec![Controller {
-        name: "project ReLU 5-20-20-1 (examples/acc_controller_relu.json)".into(),
-        network: parse_json_network(ACC_RELU_NET, "examples/acc_controller_relu.json")?,
-    }];
-    for path in compare {
-        let network = load_network(path)?;
-        // the same shape as the file's controller, checked before anything is written
-        acc_spec
-            .model
-            .with_network(network.clone())
-            .map_err(|e| CliError::Msg(format!("--compare {}: {e}", path.display())))?;
-        controllers.push(Controller { name: path.display().to_string(), network });
-    }
+    let (acc_spec, primary, controllers) = acc_inputs(controller, compare)?;
     make_dir(out)?;
     let bar = ProgressBar::new(2 + 3 + 2 * (1 + controllers.len() as u64));
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_message("numerical example");
-
-    // numerical example
     let net = parse_json_network(NUMERICAL_NET, "examples/numerical_net.json")?;
     let spec = SystemFile::from_parts(NUMERICAL_TOML, "examples/numerical.toml", net)?;
     let num = numerical::run(spec, None, out, "figure1", "Figure 1: numerical example, states and their intervals")?;
     bar.inc(1);
-    let g = &num.gain;
-    let rows = vec![
-        vec!["ρ (Theorem 4)".into(), g.rho.map(|r| format!("{r:.5}")).unwrap_or_default(), "2.905".into()],
-        vec!["H∞ gain of the width dynamics".into(), format!("{:.5}", g.hinf_gain), "≤ √ρ".into()],
-        vec!["L⁺".into(), fmt_rows(&g.l_pos), "[0.45, 0.025; 0.0275, 0.375]".into()],
-        vec!["L = L⁺ − L⁻".into(), fmt_rows(&g.l), "2·L⁺ = [0.9, 0.05; 0.055, 0.75] (its printed L⁻ is −L⁺)".into()],
-        vec!["A − LC (min entry)".into(), format!("{:.2e}", g.min_ao), "≥ 0".into()],
-        vec!["spectral radius of A − LC".into(), format!("{:.2e}", g.spectral_radius), "< 1".into()],
-        vec![
-            "spectral radius with the network coupling (METHOD §3)".into(),
-            format!("{:.4}", g.coupled_spectral_radius),
-            "not reported".into(),
-        ],
-        vec!["containment violations (2000 steps)".into(), num.sim.violations.to_string(), "0 (sound)".into()],
-        vec![
-            "mean width, observer / open loop".into(),
-            format!("{:.4} / {:.4} = {:.4}", num.sim.mean_width, num.sim.open_mean_width, num.sim.mean_width_ratio),
-            "tighter than the existing method".into(),
-        ],
-    ];
-    let mut sections = vec![Section {
-        heading: "Numerical example (paper §5.1, Fig. 1)".into(),
-        html: format!(
-            "<p>{}</p>{}",
-            esc("A = [0.9, 0.05; 0.15, 0.75], C = I, f = 0.05·Φ(y, u) with a 3-5-2 tanh network made by the project \
-                 (the paper's weights are not published), u = 10 sin(0.25 t), w = 0.1 cos(0.1π t), |v| ≤ 0.01. \
-                 The comparison is open-loop interval propagation (L = 0). The paper's L⁺ comes from its own network and \
-                 sign convention; the structure (L ≈ A, A − LC ≈ 0) is the same."),
-            table(&["quantity", "boundwatch", "paper"], &rows)
-        ),
-        figures: vec![num.svg.clone()],
-    }];
-
-    // ACC
+    let mut sections = vec![numerical_section(&num)];
     bar.set_message("ACC case study");
     let acc = acc::run_all(&acc_spec, &primary, &controllers, out, &bar)?;
     sections.extend(acc.sections);
     bar.finish_and_clear();
-
+    let g = &num.gain;
     let study = &acc.study;
     let summary = serde_json::json!({
         "numerical": {
@@ -130,6 +74,86 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
 
     println!("Numerical example (paper §5.1)");
     numerical::print_summary(&num);
+    print_acc(study);
+    println!("wrote {}/report.html, summary.json, figures (.svg, .png) and the CSV data", out.display());
+    let sound = num.sim.violations == 0 && num.sim.open_violations == 0 && study.checks.passed();
+    if sound {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        Err(CliError::Msg("a soundness check failed (see the summary above)".into()))
+    }
+}
+
+/// The ACC system file with the chosen controller, its name, and the controllers Case 3
+/// compares it with (the project's ReLU controller and every `--compare`), all checked.
+fn acc_inputs(
+    controller: Option<&Path>,
+    compare: &[PathBuf],
+) -> Result<(SystemFile, String, Vec<Controller>), CliError> {
+    let acc_net = match controller {
+        Some(path) => load_network(path)?,
+        None => parse_json_network(ACC_NET, "examples/acc_controller.json")?,
+    };
+    let acc_spec = SystemFile::from_parts(ACC_TOML, "examples/acc.toml", acc_net)?;
+    let primary = match controller {
+        Some(path) => path.display().to_string(),
+        None => "project tanh 5-20-1 (examples/acc_controller.json)".to_string(),
+    };
+    let mut controllers = vec![Controller {
+        name: "project ReLU 5-20-20-1 (examples/acc_controller_relu.json)".into(),
+        network: parse_json_network(ACC_RELU_NET, "examples/acc_controller_relu.json")?,
+    }];
+    for path in compare {
+        let network = load_network(path)?;
+        // the same shape as the file's controller, checked before anything is written
+        acc_spec
+            .model
+            .with_network(network.clone())
+            .map_err(|e| CliError::Msg(format!("--compare {}: {e}", path.display())))?;
+        controllers.push(Controller { name: path.display().to_string(), network });
+    }
+    Ok((acc_spec, primary, controllers))
+}
+
+/// The report's section of the numerical example: Theorem 4's numbers beside the paper's.
+fn numerical_section(num: &numerical::Outcome) -> Section {
+    let g = &num.gain;
+    let rows = vec![
+        vec!["ρ (Theorem 4)".into(), g.rho.map(|r| format!("{r:.5}")).unwrap_or_default(), "2.905".into()],
+        vec!["H∞ gain of the width dynamics".into(), format!("{:.5}", g.hinf_gain), "≤ √ρ".into()],
+        vec!["L⁺".into(), fmt_rows(&g.l_pos), "[0.45, 0.025; 0.0275, 0.375]".into()],
+        vec!["L = L⁺ − L⁻".into(), fmt_rows(&g.l), "2·L⁺ = [0.9, 0.05; 0.055, 0.75] (its printed L⁻ is −L⁺)".into()],
+        vec!["A − LC (min entry)".into(), format!("{:.2e}", g.min_ao), "≥ 0".into()],
+        vec!["spectral radius of A − LC".into(), format!("{:.2e}", g.spectral_radius), "< 1".into()],
+        vec![
+            "spectral radius with the network coupling (METHOD §3)".into(),
+            format!("{:.4}", g.coupled_spectral_radius),
+            "not reported".into(),
+        ],
+        vec!["containment violations (2000 steps)".into(), num.sim.violations.to_string(), "0 (sound)".into()],
+        vec![
+            "mean width, observer / open loop".into(),
+            format!("{:.4} / {:.4} = {:.4}", num.sim.mean_width, num.sim.open_mean_width, num.sim.mean_width_ratio),
+            "tighter than the existing method".into(),
+        ],
+    ];
+    Section {
+        heading: "Numerical example (paper §5.1, Fig. 1)".into(),
+        html: format!(
+            "<p>{}</p>{}",
+            esc("A = [0.9, 0.05; 0.15, 0.75], C = I, f = 0.05·Φ(y, u) with a 3-5-2 tanh network made by the project \
+                 (the paper's weights are not published), u = 10 sin(0.25 t), w = 0.1 cos(0.1π t), |v| ≤ 0.01. \
+                 The comparison is open-loop interval propagation (L = 0). The paper's L⁺ comes from its own network and \
+                 sign convention; the structure (L ≈ A, A − LC ≈ 0) is the same."),
+            table(&["quantity", "boundwatch", "paper"], &rows)
+        ),
+        figures: vec![num.svg.clone()],
+    }
+}
+
+/// The ACC study's summary on the console: the design, the soundness counts, every fault,
+/// Case 3 per controller and the campaigns.
+fn print_acc(study: &boundwatch::scenario::acc::study::AccStudy) {
     println!("ACC (paper §5.2)");
     println!("  design: rho = {:.5}, H∞ gain {:.5}", study.gain.rho.unwrap_or(f64::NAN), study.gain.hinf_gain);
     let checks = &study.checks;
@@ -195,11 +219,4 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
         "  shield: {} steps over all controllers, {} with the gap below 5 m, uncertified or a reversing lead",
         checks.shield_steps, checks.shield_failures
     );
-    println!("wrote {}/report.html, summary.json, figures (.svg, .png) and the CSV data", out.display());
-    let sound = num.sim.violations == 0 && num.sim.open_violations == 0 && study.checks.passed();
-    if sound {
-        Ok(ExitCode::SUCCESS)
-    } else {
-        Err(CliError::Msg("a soundness check failed (see the summary above)".into()))
-    }
 }
