@@ -97,7 +97,7 @@ impl Activation {
         }
     }
 
-    /// A number ≤ φ(x) for the exact φ: the computed tanh is within 6e-15 of the exact value,
+    /// A number ≤ φ(x) for the exact φ: the computed tanh is within 1e-14 of the exact value,
     /// the computed sigmoid within 16 ε·φ + 1e-300.
     #[inline]
     pub fn eval_down(&self, x: f64) -> f64 {
@@ -153,6 +153,14 @@ impl Activation {
             Activation::Linear => {
                 out_lo[..n].copy_from_slice(&lo[..n]);
                 out_hi[..n].copy_from_slice(&hi[..n]);
+            }
+            Activation::Tanh => {
+                // both ends, branch-free, so the loop vectorises: never wider than `bounds`,
+                // whose narrow-interval shortcut only saves an evaluation
+                for i in 0..n {
+                    out_lo[i] = (fast_tanh(lo[i]) - TANH_ABS).max(-1.0);
+                    out_hi[i] = (fast_tanh(hi[i]) + TANH_ABS).min(1.0);
+                }
             }
             act => {
                 for i in 0..n {
@@ -240,25 +248,71 @@ fn sigmoid(x: f64) -> f64 {
     1.0 / (1.0 + libm::exp(-x))
 }
 
-/// tanh x = sign(x) (1 − 2 / (e^{2|x|} + 1)): one `libm::exp` instead of the slower `tanh`.
+/// tanh x = sign(x) (1 − 2 / (e^{2|x|} + 1)), with e^{2|x|} from [`exp_small`]: branch-free
+/// arithmetic, so a loop over a layer vectorises.
 ///
-/// Error analysis: with e = e^{2|x|}(1 + δ), |δ| ≤ 2.3e-16 (libm's exp is within 1 ulp), the
-/// exact 1 − 2/(e + 1) moves by at most |δ|/2; the rounding of e + 1, of 2/d (d ≥ 2, so q ≤ 1)
-/// and of 1 − q add at most 3 units of roundoff of 1: |fast_tanh(x) − tanh x| < 6e-16. For
-/// |x| > 20 the result is ±1, within 1e-17 of tanh x.
+/// Error analysis: with e = e^{2|x|}(1 + δ), |δ| ≤ 5.8e-15 ([`exp_small`]), the exact
+/// 1 − 2/(e + 1) moves by at most |δ|/2 (its derivative in e is 2/(e + 1)², times e δ); the
+/// rounding of e + 1, of 2/d (d ≥ 2, so q ≤ 1) and of 1 − q add at most 3 units of roundoff of 1:
+/// |fast_tanh(x) − tanh x| < 3.3e-15. For |x| > 20 the result is ±1, within 1e-17 of tanh x.
+/// NaN stays NaN.
 #[inline]
 pub fn fast_tanh(x: f64) -> f64 {
     let a = x.abs();
-    let r = if a > 20.0 { 1.0 } else { 1.0 - 2.0 / (libm::exp(2.0 * a) + 1.0) };
-    if x.is_sign_negative() {
-        -r
-    } else {
-        r
-    }
+    let r = 1.0 - 2.0 / (exp_small(2.0 * a) + 1.0);
+    let r = if a > 20.0 { 1.0 } else { r };
+    r.copysign(x)
 }
 
-/// Absolute error allowance of [`fast_tanh`]: ten times its error bound.
-const TANH_ABS: f64 = 6e-15;
+/// e^t for 0 ≤ t ≤ 40 with relative error below 5.8e-15 (outside that range the value is
+/// meaningless but finite or NaN, never a trap; callers select it away).
+///
+/// t = k ln 2 + r with k = round(t / ln 2) (the 1.5·2⁵² shift, whose low mantissa bits then
+/// hold k) and r = (t − k·LN2_HI) − k·LN2_LO: k·LN2_HI is exact (LN2_HI has 32 significant
+/// bits, |k| ≤ 58) and so is t − k·LN2_HI (Sterbenz: both lie within a factor 2 for k ≥ 1);
+/// the second step rounds once, |δr| ≤ 2⁻⁵³|r| + 2⁻¹⁰⁰, and LN2_HI + LN2_LO is ln 2 to 2⁻⁸⁵,
+/// times k ≤ 58. |r| ≤ ln 2 / 2 + 2⁻⁴⁰. e^r is its Taylor polynomial of degree 13 (remainder
+/// ≤ |r|¹⁴/14! · e^|r| < 6e-18 relative) in Horner form (13 multiply-adds), whose rounding is
+/// at most γ₂₆ · Σ |r|^i / i! ≤ 2.89e-15 · e^|r|, that is 2.89e-15 · e^{2|r|} ≤ 5.78e-15
+/// relative to e^r (e^{2|r|} ≤ 2). The scaling by 2^k is exact (no overflow or underflow for t
+/// in range). fast_tanh's resulting bound is checked against a 256-bit reference in the tests.
+#[inline(always)]
+fn exp_small(t: f64) -> f64 {
+    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2⁵²: adding it rounds to an integer
+    const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEE0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3DEA_39EF_3579_3C76);
+    let shifted = t * std::f64::consts::LOG2_E + SHIFT;
+    let k = shifted - SHIFT;
+    let r = (t - k * LN2_HI) - k * LN2_LO;
+    // 1/i! for i = 13 … 1, Horner from the top
+    const C: [f64; 13] = [
+        1.0 / 6_227_020_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+    ];
+    let mut p = C[0];
+    for c in &C[1..] {
+        p = p * r + c;
+    }
+    let p = p * r + 1.0;
+    // 2^k: k sits in the low bits of `shifted`'s mantissa (two's complement around 1.5·2⁵²)
+    let k_bits = shifted.to_bits().wrapping_sub(SHIFT.to_bits());
+    let scale = f64::from_bits(k_bits.wrapping_add(1023) << 52);
+    p * scale
+}
+
+/// Absolute error allowance of [`fast_tanh`]: three times its error bound 3.3e-15.
+const TANH_ABS: f64 = 1e-14;
 
 /// Relative error allowed for the sigmoid formula (16 ulps, generous).
 const MATH_REL: f64 = 16.0 * f64::EPSILON;
@@ -459,7 +513,7 @@ mod tests {
     }
 
     /// eval_down ≤ φ(x) ≤ eval_up, the point evaluation within its returned bound, and
-    /// fast_tanh within the 6e-16 of its error analysis, all against the reference.
+    /// fast_tanh within the 3.3e-15 of its error analysis, all against the reference.
     fn check_point(x: f64) {
         for act in [Activation::Tanh, Activation::Sigmoid] {
             let (lo, hi) = reference(act, x);
@@ -472,7 +526,7 @@ mod tests {
         if x.abs() <= LIMIT {
             let (lo, hi) = reference(Activation::Tanh, x);
             let t = big(fast_tanh(x));
-            let e = big(6e-16);
+            let e = big(3.3e-15);
             assert!(t.clone() - lo <= e && hi - t <= e, "fast_tanh({x:e}) = {:e}", fast_tanh(x));
         }
     }
