@@ -248,10 +248,10 @@ fn sigmoid(x: f64) -> f64 {
     1.0 / (1.0 + libm::exp(-x))
 }
 
-/// tanh x = sign(x) (1 − 2 / (e^{2|x|} + 1)), with e^{2|x|} from [`exp_small`]: branch-free
+/// tanh x = sign(x) (1 − 2 / (e^{2|x|} + 1)), with e^{2|x|} from `exp_small`: branch-free
 /// arithmetic, so a loop over a layer vectorises.
 ///
-/// Error analysis: with e = e^{2|x|}(1 + δ), |δ| ≤ 5.8e-15 ([`exp_small`]), the exact
+/// Error analysis: with e = e^{2|x|}(1 + δ), |δ| ≤ 5.8e-15 (`exp_small`), the exact
 /// 1 − 2/(e + 1) moves by at most |δ|/2 (its derivative in e is 2/(e + 1)², times e δ); the
 /// rounding of e + 1, of 2/d (d ≥ 2, so q ≤ 1) and of 1 − q add at most 3 units of roundoff of 1:
 /// |fast_tanh(x) − tanh x| < 3.3e-15. For |x| > 20 the result is ±1, within 1e-17 of tanh x.
