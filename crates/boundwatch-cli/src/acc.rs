@@ -137,13 +137,15 @@ fn fault_figure(case: &FaultChannel, title: &str, unit: &str) -> Figure {
     } else {
         ("fault-tolerant estimate (bank of observers)".to_string(), 0.3)
     };
-    let residual_extent = residual.iter().chain(&half).fold(0.0f64, |m, v| m.max(v.abs())).max(1e-9) * 1.15;
+    // the axis at the band's scale (the band fills the middle half): a fault's jump leaves the
+    // panel, which is what detection means
+    let residual_extent = half.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-9) * 2.0;
     Figure {
         title: title.into(),
         panels: vec![
             Panel {
                 title: format!(
-                    "{name}: measurement against the paper's observer's predicted interval (faults on at 200, 210, 220 s)"
+                    "{name}: measurement against the paper's observer's predicted interval (faults on at 200, 210, 220 s; a jump out of the band leaves the panel)"
                 ),
                 y_label: format!("{name} − interval midpoint ({unit})"),
                 time: time.clone(),
