@@ -242,6 +242,7 @@ pub fn run_all(
 fn braking_figure(c: &ControllerRuns) -> Figure {
     let (without, with) = (&c.without_monitor.run, &c.paper_rule.run);
     let collision: Vec<f64> = without.collision_time.into_iter().collect();
+    let (gap_without, gap_with) = (true_gap(without), true_gap(with));
     Figure {
         title: "Figure 8: relative position and ego acceleration with and without the safety alert".into(),
         panels: vec![
@@ -254,13 +255,13 @@ fn braking_figure(c: &ControllerRuns) -> Figure {
                     // they coincide one clean curve shows
                     Series::Line {
                         name: "h, without monitor".into(),
-                        values: true_gap(without),
+                        values: gap_without.clone(),
                         color: plot::COMPARISON,
                         width: 2,
                     },
                     Series::Line {
                         name: "h, with alert and braking".into(),
-                        values: true_gap(with),
+                        values: gap_with.clone(),
                         color: plot::OBSERVER,
                         width: 2,
                     },
@@ -279,7 +280,7 @@ fn braking_figure(c: &ControllerRuns) -> Figure {
                 ],
                 y_range: Some((-5.0, 60.0)),
             },
-            zoom_panel(without, with, &collision),
+            zoom_panel(with, &gap_without, &gap_with, &collision),
             Panel {
                 title: "ego acceleration command".into(),
                 y_label: "a_e command (m/s²)".into(),
@@ -306,8 +307,7 @@ fn braking_figure(c: &ControllerRuns) -> Figure {
 
 /// Figure 8's zoom on the closest approach of the run with the alert: 6 s before it to 4 s
 /// after, the minimum gap and the collision without monitor marked.
-fn zoom_panel(without: &AccRun, with: &AccRun, collision: &[f64]) -> Panel {
-    let gap = true_gap(with);
+fn zoom_panel(with: &AccRun, gap_without: &[f64], gap: &[f64], collision: &[f64]) -> Panel {
     let k = (0..gap.len()).min_by(|&i, &j| gap[i].total_cmp(&gap[j])).unwrap_or(0);
     let steps = |s: f64| (s / 0.05).round() as usize;
     let (i0, i1) = (k.saturating_sub(steps(6.0)), (k + steps(4.0)).min(gap.len()));
@@ -323,13 +323,13 @@ fn zoom_panel(without: &AccRun, with: &AccRun, collision: &[f64]) -> Panel {
         series: vec![
             Series::Line {
                 name: "h, without monitor".into(),
-                values: cut(&true_gap(without)),
+                values: cut(gap_without),
                 color: plot::COMPARISON,
                 width: 2,
             },
             Series::Line {
                 name: "h, with alert and braking".into(),
-                values: cut(&gap),
+                values: cut(gap),
                 color: plot::OBSERVER,
                 width: 2,
             },

@@ -102,7 +102,7 @@ impl Activation {
     #[inline]
     pub fn eval_down(&self, x: f64) -> f64 {
         match *self {
-            Activation::Tanh => (fast_tanh(x) - TANH_ABS).max(-1.0),
+            Activation::Tanh => tanh_down(x),
             Activation::Sigmoid => (self.eval(x) * (1.0 - MATH_REL) - MATH_ABS).max(0.0),
             Activation::LeakyRelu { slope } if x < 0.0 => (slope * x).next_down(),
             _ => self.eval(x),
@@ -113,7 +113,7 @@ impl Activation {
     #[inline]
     pub fn eval_up(&self, x: f64) -> f64 {
         match *self {
-            Activation::Tanh => (fast_tanh(x) + TANH_ABS).min(1.0),
+            Activation::Tanh => tanh_up(x),
             Activation::Sigmoid => (self.eval(x) * (1.0 + MATH_REL) + MATH_ABS).min(1.0),
             Activation::LeakyRelu { slope } if x < 0.0 => (slope * x).next_up(),
             _ => self.eval(x),
@@ -158,8 +158,8 @@ impl Activation {
                 // both ends, branch-free, so the loop vectorises: never wider than `bounds`,
                 // whose narrow-interval shortcut only saves an evaluation
                 for i in 0..n {
-                    out_lo[i] = (fast_tanh(lo[i]) - TANH_ABS).max(-1.0);
-                    out_hi[i] = (fast_tanh(hi[i]) + TANH_ABS).min(1.0);
+                    out_lo[i] = tanh_down(lo[i]);
+                    out_hi[i] = tanh_up(hi[i]);
                 }
             }
             act => {
@@ -309,6 +309,18 @@ fn exp_small(t: f64) -> f64 {
     let k_bits = shifted.to_bits().wrapping_sub(SHIFT.to_bits());
     let scale = f64::from_bits(k_bits.wrapping_add(1023) << 52);
     p * scale
+}
+
+/// A number ≤ tanh x for the exact tanh: [`fast_tanh`] less its allowance.
+#[inline(always)]
+fn tanh_down(x: f64) -> f64 {
+    (fast_tanh(x) - TANH_ABS).max(-1.0)
+}
+
+/// A number ≥ tanh x for the exact tanh.
+#[inline(always)]
+fn tanh_up(x: f64) -> f64 {
+    (fast_tanh(x) + TANH_ABS).min(1.0)
 }
 
 /// Absolute error allowance of [`fast_tanh`]: three times its error bound 3.3e-15.

@@ -404,13 +404,14 @@ impl Observer {
                 let xy = Intervals::from_parts(&self.xyh.lower()[..n + p], &self.xyh.upper()[..n + p]);
                 apply(&mut self.applied_step_map, xy, Some(self.offset.view()), &mut self.last_state);
             }
-            Drive::Network | Drive::SharedStage(_) => {
-                // the network up to its final linear stage writes h into [x; y; h]
-                if let Drive::SharedStage(h) = drive {
-                    self.xyh.copy_at(n + p, h);
-                } else {
-                    self.bound_network_stage(y, u_lower, u_upper);
-                }
+            // the network up to its final linear stage writes h into [x; y; h], bounded here
+            // or by another member of the bank
+            Drive::Network => {
+                self.bound_network_stage(y, u_lower, u_upper);
+                apply(&mut self.step_map, self.xyh.view(), Some(self.drive.view()), &mut self.last_state);
+            }
+            Drive::SharedStage(h) => {
+                self.xyh.copy_at(n + p, h);
                 apply(&mut self.step_map, self.xyh.view(), Some(self.drive.view()), &mut self.last_state);
             }
         }

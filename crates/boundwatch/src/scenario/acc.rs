@@ -438,7 +438,7 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
     let (u_lo, u_hi) = (&b.u.lower, &b.u.upper);
     // the commands the plant can receive: the clipped controller output, or braking at a_min
     let (clip_lo, clip_hi) = model.coupling.output_clip.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
-    let range = [clip_lo.min(A_MIN), clip_hi.max(A_MIN)];
+    let (command_lo, command_hi) = ([clip_lo.min(A_MIN)], [clip_hi.max(A_MIN)]);
     let u = b.u.lower.clone();
     let steps = (config.duration_s / model.ts).round() as usize;
     let mut x: Vec<f64> = x0.to_vec();
@@ -504,7 +504,7 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
                 HorizonInput::Controller => {
                     Ahead::Network { u_lower: u_lo, u_upper: u_hi, also: Some((&[A_MIN], &[A_MIN])) }
                 }
-                HorizonInput::ActuatorRange => Ahead::Outputs { lower: &range[..1], upper: &range[1..] },
+                HorizonInput::ActuatorRange => Ahead::Outputs { lower: &command_lo, upper: &command_hi },
             };
             observer.predict_ahead(config.horizon_steps, ahead, |_, x| {
                 // a linear constraint reads only the state interval

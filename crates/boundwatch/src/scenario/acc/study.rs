@@ -292,7 +292,7 @@ fn mean_widths(lower: &[[f64; 6]], upper: &[[f64; 6]], skip: usize) -> Vec<(Stri
         .collect()
 }
 
-/// Case 3 for one controller (`setup` carries it, its gain and its shield): the four runs.
+/// Case 3 for one controller (`setup` carries it, its gain and its shield): the five runs.
 fn controller_runs(name: &str, setup: &AccLoop, x0: &[f64], horizon: usize) -> Result<ControllerRuns> {
     let ts = setup.model.ts;
     let one = |assurance, steps, input| case3(setup, x0, assurance, steps, input).map(|r| BrakingRun::new(r, ts));
