@@ -1,7 +1,7 @@
-//! The design scale table: Theorem 4 (SDP) and the LP design on generated plants.
+//! The design scale table: Theorem 4 (SOCP and LMI forms) and the LP design on generated plants.
 //!
 //! ```sh
-//! cargo run --release -p boundwatch --example design_scale -- [N,N,...] [--methods hinf,lp] [--hinf-max N]
+//! cargo run --release -p boundwatch --example design_scale -- [N,N,...] [--methods hinf,hinf-lmi,lp] [--lmi-max N]
 //! ```
 //!
 //! Plants: n states, C = I, A random non-negative (entries uniform in [0, 1], 40 % zeros,
@@ -10,7 +10,7 @@
 //! the whole design (solve + verification), solver iterations, ρ (hinf) or γ (lp), the
 //! certified spectral radius of A − L C and the mean steady-state width.
 
-use boundwatch::design::{design, spectral_radius, DesignMethod, Gain, HinfSettings, LpSettings};
+use boundwatch::design::{design, spectral_radius, DesignMethod, Formulation, Gain, HinfSettings, LpSettings};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;
 use boundwatch::system::{Bounds, BoxBounds, Coupling, Model, NetworkInput};
@@ -61,13 +61,13 @@ fn steady_width(model: &Model, gain: &Gain) -> f64 {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut sizes = vec![6, 8, 16, 32, 64, 100, 200];
-    let mut methods = vec!["hinf".to_string(), "lp".to_string()];
-    let mut hinf_max = 32;
+    let mut methods = vec!["hinf".to_string(), "hinf-lmi".to_string(), "lp".to_string()];
+    let mut lmi_max = 16;
     let mut it = args.iter();
     while let Some(arg) = it.next() {
         match arg.as_str() {
             "--methods" => methods = it.next().map(|m| m.split(',').map(String::from).collect()).unwrap_or_default(),
-            "--hinf-max" => hinf_max = it.next().and_then(|v| v.parse().ok()).unwrap_or(hinf_max),
+            "--lmi-max" => lmi_max = it.next().and_then(|v| v.parse().ok()).unwrap_or(lmi_max),
             list => sizes = list.split(',').filter_map(|v| v.parse().ok()).collect(),
         }
     }
@@ -77,7 +77,10 @@ fn main() {
         let model = plant(n);
         for method in &methods {
             let chosen = match method.as_str() {
-                "hinf" if n <= hinf_max => DesignMethod::Hinf(HinfSettings::default()),
+                "hinf" => DesignMethod::Hinf(HinfSettings::default()),
+                "hinf-lmi" if n <= lmi_max => {
+                    DesignMethod::Hinf(HinfSettings { formulation: Formulation::Lmi, ..HinfSettings::default() })
+                }
                 "lp" => DesignMethod::Lp(LpSettings::default()),
                 _ => continue,
             };

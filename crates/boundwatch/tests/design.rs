@@ -2,7 +2,8 @@
 //! one names the condition; user gains are verified the same way.
 
 use boundwatch::design::{
-    design, spectral_radius, Check, Constraint, DesignError, DesignMethod, Gain, HinfSettings, LpSettings, SolveStatus,
+    design, spectral_radius, Check, Constraint, DesignError, DesignMethod, Formulation, Gain, HinfSettings, LpSettings,
+    SolveStatus,
 };
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;
@@ -239,4 +240,70 @@ proptest::proptest! {
             }
         }
     }
+}
+
+/// A random plant for the formulation comparison: n ≤ 7 states, p ≤ n outputs, A of both signs
+/// with structural zeros, C of both signs (full rank by a unit diagonal).
+fn random_plant(seed: u64) -> Model {
+    let mut rng = Rng::new(seed);
+    let n = 2 + (rng.next_u64() % 6) as usize;
+    let p = 1 + (rng.next_u64() % n as u64) as usize;
+    let mut a = DMatrix::from_fn(n, n, |_, _| if rng.uniform(0.0, 1.0) < 0.3 { 0.0 } else { rng.uniform(-1.0, 1.0) });
+    a *= rng.uniform(0.3, 1.3) / spectral_radius(&a).max(1e-9);
+    let c = DMatrix::from_fn(p, n, |i, j| {
+        if i == j {
+            1.0
+        } else if rng.uniform(0.0, 1.0) < 0.3 {
+            rng.uniform(-1.0, 1.0)
+        } else {
+            0.0
+        }
+    });
+    model(a, c)
+}
+
+/// The second-order-cone form of (9c) and the LMI have the same feasible set, over 400 random
+/// plants: where both find a gain their ρ agree to 1e-4 relative and each gain's true H∞ gain is
+/// within its bound (hinf_gain² ≤ ρ); a certified infeasibility is the same for both (the LP
+/// that certifies it does not depend on the formulation); where only one returns a gain, the
+/// other stopped at the edge of feasibility without a gain that verifies (a solver status),
+/// and the SOCP does so no more often than the LMI.
+#[test]
+fn both_formulations_of_theorem_4_agree() {
+    let lmi_settings = HinfSettings { formulation: Formulation::Lmi, ..HinfSettings::default() };
+    let (mut both, mut only_socp, mut only_lmi, mut infeasible) = (0, 0, 0, 0);
+    for seed in 0..400 {
+        let m = random_plant(seed);
+        let socp = design(&m, &DesignMethod::Hinf(HinfSettings::default()));
+        let lmi = design(&m, &DesignMethod::Hinf(lmi_settings.clone()));
+        let context = || format!("seed {seed}\nA = {}C = {}", m.a, m.c);
+        for g in [&socp, &lmi].into_iter().flatten() {
+            assert!(g.spectral_radius < 1.0, "{}", context());
+            if let Some(rho) = g.rho {
+                assert!(g.hinf_gain * g.hinf_gain <= rho * (1.0 + 1e-6), "{} > √{rho}: {}", g.hinf_gain, context());
+            }
+        }
+        match (&socp, &lmi) {
+            (Ok(s), Ok(l)) => {
+                both += 1;
+                if let (Some(rs), Some(rl)) = (s.rho, l.rho) {
+                    assert!((rs - rl).abs() <= 1e-4 * rl, "ρ: socp {rs}, lmi {rl}: {}", context());
+                }
+            }
+            (
+                Err(Error::Design(DesignError::Infeasible { constraint: cs, .. })),
+                Err(Error::Design(DesignError::Infeasible { constraint: cl, .. })),
+            ) => {
+                assert_eq!(cs, cl, "{}", context());
+                infeasible += 1;
+            }
+            (Ok(_), Err(Error::Design(DesignError::Solver { .. }))) => only_socp += 1,
+            (Err(Error::Design(DesignError::Solver { .. })), Ok(_)) => only_lmi += 1,
+            (Err(Error::Design(DesignError::Solver { .. })), Err(Error::Design(DesignError::Solver { .. }))) => {}
+            _ => panic!("socp {socp:?}\nlmi {lmi:?}\n{}", context()),
+        }
+    }
+    println!("both {both}, only socp {only_socp}, only lmi {only_lmi}, infeasible {infeasible}");
+    assert!(both >= 150 && infeasible >= 100, "{both} of 400 plants designed by both, {infeasible} infeasible");
+    assert!(only_socp >= only_lmi, "socp alone {only_socp}, lmi alone {only_lmi}");
 }

@@ -13,7 +13,7 @@ use nalgebra::DMatrix;
 /// Which solver produced a candidate (recorded in the gain's [`SolveRecord`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum Method {
-    /// Theorem 4 (SDP).
+    /// Theorem 4 (SOCP or LMI).
     Hinf,
     /// METHOD §8.4 (LP).
     Lp,

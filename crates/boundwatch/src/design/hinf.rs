@@ -1,14 +1,27 @@
-//! Theorem 4 (METHOD §4) as a semidefinite program solved by Clarabel.
+//! Theorem 4 (METHOD §4) as a conic program solved by Clarabel.
 //!
 //! Variables x = [ρ, p (n), G⁺ (n×p), G⁻ (n×p)], all G entries ≥ 0, and
 //!   P A − (G⁺ − G⁻) C ≥ 0 elementwise                                   (9b)
 //!   [[P − I, 0, Xᵀ], [0, ρI, D̂ᵀ], [X, D̂, P]] ⪰ ε I,  X = P A − (G⁺−G⁻) C,
 //!   D̂ = [P, G⁺ + G⁻, P]                                                  (9c)
-//! minimising ρ. The strict inequality of (9c) is imposed with the margin ε, and (9c) is
-//! solved in its exactly equivalent reduced form of dimension 3n + p (see [`solve`]).
-//! Clarabel's chordal decomposition splits the PSD cone into cliques; profiling n = 16 puts
-//! ≈ 80 % of the time in its sparse LDL factorisation of the KKT system and ≈ 3 % in the
-//! LAPACK shim's kernels.
+//! minimising ρ. The strict inequality of (9c) is imposed with the margin ε. (9c) is first
+//! reduced, exactly, to dimension 3n + p ([`Sdp::lmi_rows`]); the reduced matrix is
+//! M = [[Q, Rᵀ], [R, P]] with Q = diag(P − I, ρ I) and P diagonal, R = [X, √2 P, G⁺ + G⁻].
+//!
+//! **The default formulation is a second-order cone program with the same feasible set.**
+//! On the feasible set of (9b), R ≥ 0 elementwise, so S (M − εI) S with S = diag(I, −I) is a
+//! symmetric Z-matrix with the eigenvalues of M − εI. A symmetric Z-matrix is positive
+//! semidefinite exactly when it is a (possibly singular) M-matrix, and then some d > 0 makes
+//! D (M − εI) D diagonally dominant: the matrix is a sum of positive semidefinite 2×2 blocks,
+//! one per non-zero off-diagonal entry, plus a non-negative diagonal ("factor width two";
+//! Boman, Chen, Parekh & Toledo, 2005). (9c) is therefore exactly: for every structurally
+//! non-zero entry r_e of R between vertex a of Q and vertex b of P, variables s_e t_e ≥ r_e²
+//! (a 3-dimensional second-order cone), with Σ_{e ∋ a} s_e ≤ Q_aa − ε and
+//! Σ_{e ∋ b} t_e ≤ P_bb − ε. The converse direction (cones ⟹ (9c)) needs no sign condition,
+//! so every point the cones accept satisfies (9c). The SOCP has at most n² + n + np small cones
+//! in place of one PSD cone of dimension d = 3n + p, whose dense d(d+1)/2 × d(d+1)/2 scaling
+//! block dominates each interior-point iteration of the LMI form. [`Formulation::Lmi`] keeps
+//! the PSD cone for cross-checking: the optima agree to the solver's tolerance.
 
 use super::attempt::{self, Candidate, Method};
 use super::outcome::{DesignError, SolveStatus};
@@ -17,7 +30,8 @@ use crate::error::{Error, Result};
 use crate::system::Model;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT::NonnegativeConeT, SupportedConeT::PSDTriangleConeT,
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT::NonnegativeConeT,
+    SupportedConeT::PSDTriangleConeT, SupportedConeT::SecondOrderConeT,
 };
 use nalgebra::DMatrix;
 
@@ -32,12 +46,26 @@ pub struct HinfSettings {
     pub nonnegativity_margin: f64,
     /// Interior-point iteration limit. Default 200.
     pub max_iter: u32,
+    /// How (9c) is given to the solver. Default [`Formulation::Socp`].
+    pub formulation: Formulation,
 }
 
 impl Default for HinfSettings {
     fn default() -> Self {
-        HinfSettings { margin: 1e-7, nonnegativity_margin: 1e-7, max_iter: 200 }
+        HinfSettings { margin: 1e-7, nonnegativity_margin: 1e-7, max_iter: 200, formulation: Formulation::Socp }
     }
+}
+
+/// How the LMI (9c) is given to the solver. Both have the same feasible set in (ρ, P, G±) and
+/// so the same optimum ρ (module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Formulation {
+    /// One 3-dimensional second-order cone per structurally non-zero off-diagonal entry of
+    /// (9c): time and memory grow with the number of entries, ≈ 2n² for C = I.
+    Socp,
+    /// One positive semidefinite cone of dimension 3n + p: the cone's dense scaling makes each
+    /// iteration cost grow like n⁶.
+    Lmi,
 }
 
 /// Index of the upper-triangular entry (r ≤ c) in Clarabel's column-major svec.
@@ -64,7 +92,7 @@ impl Triplets {
     }
 }
 
-/// Variable layout.
+/// Variable layout: ρ, p, G⁺, G⁻, then (SOCP only) s_e and t_e for each entry e of R.
 #[derive(Clone, Copy)]
 struct Vars {
     n: usize,
@@ -84,44 +112,44 @@ impl Vars {
     fn gneg(&self, i: usize, k: usize) -> usize {
         1 + self.n + self.n * self.p + i * self.p + k
     }
-    fn count(&self) -> usize {
+    /// The number of variables of the LMI form (ρ, p, G⁺, G⁻).
+    fn core(&self) -> usize {
         1 + self.n + 2 * self.n * self.p
     }
+    fn s(&self, e: usize) -> usize {
+        self.core() + 2 * e
+    }
+    fn t(&self, e: usize) -> usize {
+        self.core() + 2 * e + 1
+    }
 }
 
-/// Solves Theorem 4 for `model` and verifies the resulting gain.
-///
-/// The SDP is solved for the plant as given; if that gives no gain that verifies (a solver
-/// status without a solution, or a solution whose gain fails the checks even after
-/// polishing), it is solved again for the balanced plant (`scaling.rs`). `AlmostSolved`
-/// is accepted only when the gain verifies, and recorded in [`Gain::solve`]. `rho` is the
-/// solver's ρ when the plant as given was solved (`None` after balancing: ρ then refers to
-/// other coordinates; `hinf_gain` is the true H∞ gain of the returned L in both cases).
-///
-/// Errors: `Error::Invalid` for bad settings; `DesignError::Infeasible { constraint }` when an
-/// LP certifies that no gain exists; `DesignError::Solver { status, .. }` otherwise.
-pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
-    if !(settings.margin.is_finite() && settings.margin >= 0.0) {
-        return Err(Error::invalid("design.margin", format!("must be finite and ≥ 0, got {}", settings.margin)));
-    }
-    if !(settings.nonnegativity_margin.is_finite() && settings.nonnegativity_margin >= 0.0) {
-        return Err(Error::invalid(
-            "design.nonnegativity_margin",
-            format!("must be finite and ≥ 0, got {}", settings.nonnegativity_margin),
-        ));
-    }
-    // keep the pure-Rust LAPACK routines in the link
-    std::hint::black_box(boundwatch_lapack::link());
-    let (gain, rho, balanced) = attempt::run(model, Method::Hinf, |a, c| solve(a, c, settings))?;
-    let mut gain = gain;
-    if !balanced {
-        gain.rho = Some(rho);
-    }
-    Ok(gain)
+/// A structurally non-zero entry of R = [X, √2 P, G⁺ + G⁻] in the reduced (9c). Its row i is
+/// vertex 2n + p + i of the matrix (the P block); its column is a vertex of Q.
+#[derive(Clone, Copy)]
+enum Entry {
+    /// X_ij, column j (the P − I block).
+    X { i: usize, j: usize },
+    /// √2 p_i, column n + i (the merged δf, δw coordinates).
+    P { i: usize },
+    /// G⁺_ik + G⁻_ik, column 2n + k (δv).
+    G { i: usize, k: usize },
 }
 
-/// The SDP's constraint rows under construction: A x + s = b in Clarabel's form, with the
-/// variables laid out by `v`.
+impl Entry {
+    /// The entry's vertex in the P block and its vertex in Q, as indices of the matrix.
+    fn vertices(self, v: Vars) -> (usize, usize) {
+        let b3 = 2 * v.n + v.p;
+        match self {
+            Entry::X { i, j } => (b3 + i, j),
+            Entry::P { i } => (b3 + i, v.n + i),
+            Entry::G { i, k } => (b3 + i, 2 * v.n + k),
+        }
+    }
+}
+
+/// Clarabel's constraint rows under construction: A x + s = b, with the variables laid out by
+/// `v`.
 struct Sdp<'a> {
     v: Vars,
     a: &'a DMatrix<f64>,
@@ -139,6 +167,53 @@ impl Sdp<'_> {
             self.t.push(row, v.gpos(i, k), -sign * c[(k, j)]);
             self.t.push(row, v.gneg(i, k), sign * c[(k, j)]);
         }
+    }
+
+    /// sign · (the entry's value) into `row`.
+    fn add_entry(&mut self, row: usize, entry: Entry, sign: f64) {
+        let v = self.v;
+        match entry {
+            Entry::X { i, j } => self.add_x(row, i, j, sign),
+            Entry::P { i } => self.t.push(row, v.p(i), sign * std::f64::consts::SQRT_2),
+            Entry::G { i, k } => {
+                self.t.push(row, v.gpos(i, k), sign);
+                self.t.push(row, v.gneg(i, k), sign);
+            }
+        }
+    }
+
+    /// sign · (the linear part of diagonal entry d of the reduced (9c)) into `row`; returns
+    /// the constant part (−1 on the P − I block, else 0).
+    fn add_diagonal(&mut self, row: usize, d: usize, sign: f64) -> f64 {
+        let v = self.v;
+        let (n, p) = (v.n, v.p);
+        if d < n {
+            self.t.push(row, v.p(d), sign);
+            -1.0
+        } else if d < 2 * n + p {
+            self.t.push(row, v.rho(), sign);
+            0.0
+        } else {
+            self.t.push(row, v.p(d - 2 * n - p), sign);
+            0.0
+        }
+    }
+
+    /// The structurally non-zero entries of R: every X_ij except where A_ij = 0 and column j
+    /// of C is zero, every √2 p_i and every G⁺_ik + G⁻_ik.
+    fn entries(&self) -> Vec<Entry> {
+        let (n, p) = (self.v.n, self.v.p);
+        let mut entries = Vec::with_capacity(n * n + n + n * p);
+        for i in 0..n {
+            for j in 0..n {
+                if self.a[(i, j)] != 0.0 || (0..p).any(|k| self.c[(k, j)] != 0.0) {
+                    entries.push(Entry::X { i, j });
+                }
+            }
+            entries.push(Entry::P { i });
+            entries.extend((0..p).map(|k| Entry::G { i, k }));
+        }
+        entries
     }
 
     /// The rows of the nonnegative cone: G± ≥ 0 (−g + s = 0, s ≥ 0) and (9b), X_ij ≥ margin
@@ -176,61 +251,108 @@ impl Sdp<'_> {
     /// of dimension 3n + p instead of 4n + p, with the same feasible set and optimum. Clarabel
     /// form, after the rows already in `b`: −svec(M(x) − M0) + s = svec(M0 − εI). Returns the
     /// dimension.
-    fn lmi_rows(&mut self, settings: &HinfSettings) -> usize {
+    fn lmi_rows(&mut self, settings: &HinfSettings, entries: &[Entry]) -> usize {
         let v = self.v;
-        let (n, p) = (v.n, v.p);
-        let dim = 3 * n + p;
-        let b2 = n; // ξ block start
-        let b3 = 2 * n + p; // P block start
+        let dim = 3 * v.n + v.p;
         let base = self.b.len();
-        let tri = dim * (dim + 1) / 2;
-        self.b.resize(base + tri, 0.0);
-        let sqrt2 = std::f64::consts::SQRT_2;
-        // diagonal: P − I, ρ I, P; constant part −I on the first block, then −ε on every diagonal
-        for i in 0..n {
-            self.t.push(base + svec_index(i, i), v.p(i), -1.0);
-            self.b[base + svec_index(i, i)] = -1.0;
-            self.t.push(base + svec_index(b3 + i, b3 + i), v.p(i), -1.0);
-        }
-        for k in 0..(n + p) {
-            self.t.push(base + svec_index(b2 + k, b2 + k), v.rho(), -1.0);
-        }
+        self.b.resize(base + dim * (dim + 1) / 2, 0.0);
         for d in 0..dim {
-            self.b[base + svec_index(d, d)] -= settings.margin;
+            let row = base + svec_index(d, d);
+            self.b[row] = self.add_diagonal(row, d, -1.0) - settings.margin;
         }
-        // X in the (block1, block3) corner: entry (j, b3 + i) = X_ij, scaled by √2 (svec)
-        for i in 0..n {
-            for j in 0..n {
-                self.add_x(base + svec_index(j, b3 + i), i, j, -sqrt2);
-            }
+        // off-diagonal entries are scaled by √2 in the svec
+        for &entry in entries {
+            let (row, col) = entry.vertices(v);
+            self.add_entry(base + svec_index(col, row), entry, -std::f64::consts::SQRT_2);
         }
-        // D̂ in the (block2, block3) corner: entry (b2 + k, b3 + i) = D̂_ik, scaled by √2 (svec)
-        for i in 0..n {
-            self.t.push(base + svec_index(b2 + i, b3 + i), v.p(i), -2.0);
-            for k in 0..p {
-                let r = base + svec_index(b2 + n + k, b3 + i);
-                self.t.push(r, v.gpos(i, k), -sqrt2);
-                self.t.push(r, v.gneg(i, k), -sqrt2);
-            }
+        dim
+    }
+
+    /// (9c) as second-order cones (module documentation). Adds one nonnegative row per vertex d
+    /// of the reduced matrix, M_dd − ε − Σ_{e ∋ d} (s_e or t_e) ≥ 0, and returns its count; then,
+    /// for each entry e, the rows of (s_e + t_e, s_e − t_e, 2 r_e) ∈ SOC(3), i.e. s_e t_e ≥ r_e²
+    /// with s_e, t_e ≥ 0.
+    fn factor_width_rows(&mut self, settings: &HinfSettings, entries: &[Entry]) -> usize {
+        let v = self.v;
+        let dim = 3 * v.n + v.p;
+        let base = self.b.len();
+        for d in 0..dim {
+            let constant = self.add_diagonal(base + d, d, -1.0);
+            self.b.push(constant - settings.margin);
+        }
+        for (e, &entry) in entries.iter().enumerate() {
+            let (row, col) = entry.vertices(v);
+            self.t.push(base + col, v.s(e), 1.0);
+            self.t.push(base + row, v.t(e), 1.0);
+        }
+        for (e, &entry) in entries.iter().enumerate() {
+            let row = self.b.len();
+            self.t.push(row, v.s(e), -1.0);
+            self.t.push(row, v.t(e), -1.0);
+            self.t.push(row + 1, v.s(e), -1.0);
+            self.t.push(row + 1, v.t(e), 1.0);
+            self.add_entry(row + 2, entry, -2.0);
+            self.b.extend([0.0; 3]);
         }
         dim
     }
 }
 
-/// Builds and solves the SDP for (a, c).
+/// Solves Theorem 4 for `model` and verifies the resulting gain.
+///
+/// The SDP is solved for the plant as given; if that gives no gain that verifies (a solver
+/// status without a solution, or a solution whose gain fails the checks even after
+/// polishing), it is solved again for the balanced plant (`scaling.rs`). `AlmostSolved`
+/// is accepted only when the gain verifies, and recorded in [`Gain::solve`]. `rho` is the
+/// solver's ρ when the plant as given was solved (`None` after balancing: ρ then refers to
+/// other coordinates; `hinf_gain` is the true H∞ gain of the returned L in both cases).
+///
+/// Errors: `Error::Invalid` for bad settings; `DesignError::Infeasible { constraint }` when an
+/// LP certifies that no gain exists; `DesignError::Solver { status, .. }` otherwise.
+pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
+    if !(settings.margin.is_finite() && settings.margin >= 0.0) {
+        return Err(Error::invalid("design.margin", format!("must be finite and ≥ 0, got {}", settings.margin)));
+    }
+    if !(settings.nonnegativity_margin.is_finite() && settings.nonnegativity_margin >= 0.0) {
+        return Err(Error::invalid(
+            "design.nonnegativity_margin",
+            format!("must be finite and ≥ 0, got {}", settings.nonnegativity_margin),
+        ));
+    }
+    // keep the pure-Rust LAPACK routines in the link
+    std::hint::black_box(boundwatch_lapack::link());
+    let (gain, rho, balanced) = attempt::run(model, Method::Hinf, |a, c| solve(a, c, settings))?;
+    let mut gain = gain;
+    if !balanced {
+        gain.rho = Some(rho);
+    }
+    Ok(gain)
+}
+
+/// Builds and solves the conic program for (a, c).
 fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<Candidate> {
     let (n, p) = (a.nrows(), c.nrows());
     let v = Vars { n, p };
-    let nvar = v.count();
     let mut sdp = Sdp { v, a, c, t: Triplets::default(), b: Vec::new() };
+    let entries = sdp.entries();
     let nonneg = sdp.nonnegativity_rows(settings);
-    let dim = sdp.lmi_rows(settings);
+    let (nvar, cones) = match settings.formulation {
+        Formulation::Lmi => {
+            let dim = sdp.lmi_rows(settings, &entries);
+            (v.core(), vec![NonnegativeConeT(nonneg), PSDTriangleConeT(dim)])
+        }
+        Formulation::Socp => {
+            let vertices = sdp.factor_width_rows(settings, &entries);
+            let mut cones = vec![NonnegativeConeT(nonneg + vertices)];
+            cones.extend(std::iter::repeat_n(SecondOrderConeT(3), entries.len()));
+            (v.s(entries.len()), cones)
+        }
+    };
     let Sdp { t, b, .. } = sdp;
     let amat = CscMatrix::new_from_triplets(b.len(), nvar, t.rows, t.cols, t.vals);
     let pmat = CscMatrix::zeros((nvar, nvar));
     let mut q = vec![0.0; nvar];
     q[v.rho()] = 1.0;
-    let cones = [NonnegativeConeT(nonneg), PSDTriangleConeT(dim)];
     let solver_settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(settings.max_iter)

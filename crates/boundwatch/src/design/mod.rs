@@ -1,6 +1,6 @@
 //! Observer gain design and the checks every gain passes before it is used.
 //!
-//! Two design methods produce a candidate L: Theorem 4 as an SDP (`hinf.rs`) and the
+//! Two design methods produce a candidate L: Theorem 4 as a conic program (`hinf.rs`) and the
 //! positive-systems LP of METHOD §8.4 (`lp.rs`); a user's fixed gain is the third source. Every
 //! candidate goes through [`Gain::verify`] (`verify.rs`): A − L C ≥ 0 up to round-off and a
 //! rigorous upper bound < 1 on its spectral radius (`spectral.rs`). Failures are typed
@@ -14,7 +14,7 @@ mod scaling;
 mod spectral;
 mod verify;
 
-pub use hinf::{design_hinf, HinfSettings};
+pub use hinf::{design_hinf, Formulation, HinfSettings};
 pub use lp::{design_lp, LpSettings};
 pub use outcome::{Check, Constraint, DesignError, SolveRecord, SolveStatus};
 pub use spectral::{positive_hinf_gain, spectral_radius, spectral_radius_bound, SpectralBound, MAX_POWER_ITERATIONS};
@@ -27,7 +27,8 @@ use nalgebra::DMatrix;
 /// How the gain is obtained.
 #[derive(Debug, Clone, PartialEq)]
 pub enum DesignMethod {
-    /// Theorem 4: minimise the H∞ bound ρ over diagonal P and G± ≥ 0 (an SDP).
+    /// Theorem 4: minimise the H∞ bound ρ over diagonal P and G± ≥ 0 (an SOCP with
+    /// the LMI's feasible set, or the LMI itself).
     Hinf(HinfSettings),
     /// METHOD §8.4: minimise the ℓ1-gain bound γ of the positive width dynamics (an LP).
     Lp(LpSettings),

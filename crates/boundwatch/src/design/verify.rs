@@ -1,6 +1,6 @@
 //! The checks every gain passes before it is used, and the gain's report.
 //!
-//! A [`Gain`] is only ever built by [`Gain::verify`]: whatever produced L (an SDP or LP solver,
+//! A [`Gain`] is only ever built by [`Gain::verify`]: whatever produced L (a conic or LP solver,
 //! a file), the observer runs on L as stored, with Ao = A − L C recomputed with a rigorous
 //! rounding-error bound, L⁺/L⁻ the exact positive and negative parts of L, Ao checked to be
 //! non-negative (tiny negative round-off tolerated and handled by interval arithmetic) and

@@ -5,7 +5,7 @@
 
 use super::load_network;
 use crate::bounds::BoundMethod;
-use crate::design::{DesignMethod, HinfSettings, LpSettings};
+use crate::design::{DesignMethod, Formulation, HinfSettings, LpSettings};
 use crate::error::{Error, Result};
 use crate::monitor::Constraint;
 use crate::network::{Activation, Layer, Network};
@@ -108,10 +108,18 @@ enum RawMethod {
     Fixed,
 }
 
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "snake_case")]
+enum RawFormulation {
+    Socp,
+    Lmi,
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawDesign {
     method: RawMethod,
+    formulation: Option<RawFormulation>,
     margin: Option<f64>,
     nonnegativity_margin: Option<f64>,
     gain: Option<Vec<Vec<f64>>>,
@@ -419,11 +427,14 @@ impl Context<'_> {
     /// `[design]`: Theorem 4 (`hinf`, the default), the positive-systems LP (`lp`) or a `fixed` gain.
     fn design(&self, raw: Option<&RawDesign>) -> Result<DesignMethod> {
         let Some(d) = raw else { return Ok(DesignMethod::default()) };
+        if d.gain.is_some() && !matches!(d.method, RawMethod::Fixed) {
+            return Err(Error::invalid(self.at("design.gain"), "is only used with method = \"fixed\""));
+        }
+        if d.formulation.is_some() && !matches!(d.method, RawMethod::Hinf) {
+            return Err(Error::invalid(self.at("design.formulation"), "is only used with method = \"hinf\""));
+        }
         match d.method {
             RawMethod::Hinf => {
-                if d.gain.is_some() {
-                    return Err(Error::invalid(self.at("design.gain"), "is only used with method = \"fixed\""));
-                }
                 let mut s = HinfSettings::default();
                 if let Some(m) = d.margin {
                     s.margin = m;
@@ -431,12 +442,15 @@ impl Context<'_> {
                 if let Some(m) = d.nonnegativity_margin {
                     s.nonnegativity_margin = m;
                 }
+                if let Some(f) = d.formulation {
+                    s.formulation = match f {
+                        RawFormulation::Socp => Formulation::Socp,
+                        RawFormulation::Lmi => Formulation::Lmi,
+                    };
+                }
                 Ok(DesignMethod::Hinf(s))
             }
             RawMethod::Lp => {
-                if d.gain.is_some() {
-                    return Err(Error::invalid(self.at("design.gain"), "is only used with method = \"fixed\""));
-                }
                 let mut s = LpSettings::default();
                 if let Some(m) = d.margin {
                     s.margin = m;
