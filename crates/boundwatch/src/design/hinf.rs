@@ -9,7 +9,8 @@
 //! M = [[Q, Rᵀ], [R, P]] with Q = diag(P − I, ρ I) and P diagonal, R = [X, √2 P, G⁺ + G⁻].
 //!
 //! **The default formulation is a second-order cone program with the same feasible set.**
-//! On the feasible set of (9b), R ≥ 0 elementwise, so S (M − εI) S with S = diag(I, −I) is a
+//! On the feasible set of (9b), R ≥ 0 elementwise (this needs (9b) on every X_ij, also the
+//! entries no gain can change, as [`Sdp::nonnegativity_rows`] imposes it), so S (M − εI) S with S = diag(I, −I) is a
 //! symmetric Z-matrix with the eigenvalues of M − εI. A symmetric Z-matrix is positive
 //! semidefinite exactly when it is a (possibly singular) M-matrix, and then some d > 0 makes
 //! D (M − εI) D diagonally dominant: the matrix is a sum of positive semidefinite 2×2 blocks,
@@ -260,10 +261,14 @@ impl Sdp<'_> {
             let row = base + svec_index(d, d);
             self.b[row] = self.add_diagonal(row, d, -1.0) - settings.margin;
         }
-        // off-diagonal entries are scaled by √2 in the svec
+        // off-diagonal entries are scaled by √2 in the svec (√2 · √2 p_i written as 2 p_i)
         for &entry in entries {
             let (row, col) = entry.vertices(v);
-            self.add_entry(base + svec_index(col, row), entry, -std::f64::consts::SQRT_2);
+            let at = base + svec_index(col, row);
+            match entry {
+                Entry::P { i } => self.t.push(at, v.p(i), -2.0),
+                _ => self.add_entry(at, entry, -std::f64::consts::SQRT_2),
+            }
         }
         dim
     }
