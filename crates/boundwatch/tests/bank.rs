@@ -5,6 +5,9 @@
 // the checks index several vectors by state and channel
 #![allow(clippy::needless_range_loop)]
 
+#[path = "support/sampling.rs"]
+mod sampling;
+
 use boundwatch::design::{design, spectral_radius, DesignMethod, Gain};
 use boundwatch::io::SystemFile;
 use boundwatch::network::{Activation, Layer, Network};
@@ -15,6 +18,7 @@ use boundwatch::system::{observability_rank, Bounds, BoxBounds, Coupling, Model,
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
+use sampling::{random_box, sample_in};
 use std::path::Path;
 
 /// A random network, weights in [−scale, scale], tanh or ReLU hidden layers.
@@ -30,36 +34,6 @@ fn random_network(rng: &mut Rng, inputs: usize, outputs: usize, scale: f64) -> N
         Layer::new(w2, b2, hidden, Activation::Linear, "out").unwrap(),
     ])
     .unwrap()
-}
-
-fn random_box(rng: &mut Rng, len: usize, centre: f64, radius: f64, min_radius: f64) -> BoxBounds {
-    let (mut lower, mut upper) = (Vec::new(), Vec::new());
-    for _ in 0..len {
-        let c = rng.uniform(-centre, centre);
-        let r = rng.uniform(min_radius, radius);
-        lower.push(c - r);
-        upper.push(c + r);
-    }
-    BoxBounds { lower, upper }
-}
-
-/// A point of the box: uniform, or at a vertex (10⁻⁷ of the width inside, so that the
-/// simulator's own rounding does not leave the box).
-fn sample_in(rng: &mut Rng, b: &BoxBounds, vertices: bool) -> Vec<f64> {
-    (0..b.len())
-        .map(|i| {
-            if vertices {
-                let inset = 1e-7 * (b.upper[i] - b.lower[i]);
-                if rng.next_u64() & 1 == 0 {
-                    b.lower[i] + inset
-                } else {
-                    b.upper[i] - inset
-                }
-            } else {
-                rng.uniform(b.lower[i], b.upper[i])
-            }
-        })
-        .collect()
 }
 
 /// A random plant with non-negative A (so every hypothesis has at least the gain L = 0),

@@ -6,11 +6,15 @@
 
 #[path = "support/relu_5x20.rs"]
 mod relu_5x20;
+#[path = "support/sampling.rs"]
+mod sampling;
 
 use boundwatch::bounds::{compute_bounds, compute_functional_bounds, BoundMethod, NetworkBounds};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;
+use boundwatch::system::BoxBounds;
 use proptest::prelude::*;
+use sampling::{random_box, sample};
 
 fn activation(rng: &mut Rng) -> Activation {
     match rng.next_u64() % 6 {
@@ -53,18 +57,6 @@ fn random_network(
     Network::new(layers).unwrap()
 }
 
-/// A random box around centres in [−3, 3]; some entries degenerate.
-fn random_box(rng: &mut Rng, len: usize, radius: f64) -> (Vec<f64>, Vec<f64>) {
-    let (mut lower, mut upper) = (Vec::new(), Vec::new());
-    for _ in 0..len {
-        let c = rng.uniform(-3.0, 3.0);
-        let r = if rng.next_u64().is_multiple_of(5) { 0.0 } else { rng.uniform(0.0, radius) };
-        lower.push(c - r);
-        upper.push(c + r);
-    }
-    (lower, upper)
-}
-
 /// f(z) in floating point with a bound on its distance from the exact f(z): every layer's
 /// rounding (4 units per term of Σ|w||x| + |b|, plus the activation's) and the propagation of
 /// the previous error by the weights and the activation's Lipschitz constant, doubled.
@@ -95,23 +87,6 @@ fn eval_with_error(net: &Network, z: &[f64]) -> (Vec<f64>, Vec<f64>) {
     (x, e)
 }
 
-/// A sample of the box: a vertex or a uniform point.
-fn sample(rng: &mut Rng, lower: &[f64], upper: &[f64], vertex: bool) -> Vec<f64> {
-    (0..lower.len())
-        .map(|i| {
-            if vertex {
-                if rng.next_u64() & 1 == 0 {
-                    lower[i]
-                } else {
-                    upper[i]
-                }
-            } else {
-                rng.uniform(lower[i], upper[i])
-            }
-        })
-        .collect()
-}
-
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(400))]
 
@@ -124,14 +99,14 @@ proptest! {
         let scale = [0.5, 2.0, 8.0, 50.0][(rng.next_u64() % 4) as usize];
         let net = random_network(&mut rng, inputs, outputs, 7, scale, None);
         let radius = [1e-6, 0.05, 1.0, 4.0][(rng.next_u64() % 4) as usize];
-        let (lower, upper) = random_box(&mut rng, inputs, radius);
+        let BoxBounds { lower, upper } = random_box(&mut rng, inputs, 3.0, radius, 0.0);
         let (lo, hi) = compute_bounds(&net, &lower, &upper, BoundMethod::Crown).unwrap();
         let (ibp_lo, ibp_hi) = compute_bounds(&net, &lower, &upper, BoundMethod::Ibp).unwrap();
         for i in 0..outputs {
             prop_assert!(ibp_lo[i] <= lo[i] && hi[i] <= ibp_hi[i], "output {i}: CROWN [{}, {}] IBP [{}, {}]", lo[i], hi[i], ibp_lo[i], ibp_hi[i]);
         }
         for s in 0..200 {
-            let z = sample(&mut rng, &lower, &upper, s % 2 == 0);
+            let z = sample(&mut rng, &lower, &upper, s % 2 == 0, 0.0);
             let (f, e) = eval_with_error(&net, &z);
             for i in 0..outputs {
                 prop_assert!(lo[i] <= f[i] + e[i] && f[i] - e[i] <= hi[i],
@@ -150,14 +125,14 @@ proptest! {
         let scale = [1.0, 5.0][(rng.next_u64() % 2) as usize];
         let net = random_network(&mut rng, inputs, outputs, 5, scale, None);
         let c: Vec<f64> = (0..q * outputs).map(|_| if rng.next_u64().is_multiple_of(3) { 0.0 } else { rng.uniform(-2.0, 2.0) }).collect();
-        let (lower, upper) = random_box(&mut rng, inputs, 1.0);
+        let BoxBounds { lower, upper } = random_box(&mut rng, inputs, 3.0, 1.0, 0.0);
         let (lo, hi) = compute_functional_bounds(&net, &lower, &upper, &c, BoundMethod::Crown).unwrap();
         let (ibp_lo, ibp_hi) = compute_functional_bounds(&net, &lower, &upper, &c, BoundMethod::Ibp).unwrap();
         for i in 0..q {
             prop_assert!(ibp_lo[i] <= lo[i] && hi[i] <= ibp_hi[i]);
         }
         for s in 0..200 {
-            let z = sample(&mut rng, &lower, &upper, s % 2 == 0);
+            let z = sample(&mut rng, &lower, &upper, s % 2 == 0, 0.0);
             let (f, e) = eval_with_error(&net, &z);
             for i in 0..q {
                 let row = &c[i * outputs..(i + 1) * outputs];
@@ -176,7 +151,7 @@ proptest! {
         let inputs = 1 + (rng.next_u64() % 5) as usize;
         let outputs = 1 + (rng.next_u64() % 3) as usize;
         let net = random_network(&mut rng, inputs, outputs, 6, 1.0, Some(Activation::Relu));
-        let (lower, upper) = random_box(&mut rng, inputs, 1.0);
+        let BoxBounds { lower, upper } = random_box(&mut rng, inputs, 3.0, 1.0, 0.0);
         let (lo, hi) = compute_bounds(&net, &lower, &upper, BoundMethod::Crown).unwrap();
         let (ref_lo, ref_hi) = reference_crown(&net, &lower, &upper);
         for i in 0..outputs {

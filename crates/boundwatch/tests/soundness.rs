@@ -2,15 +2,19 @@
 //! observer on random systems, random networks and random disturbances (uniform and at the
 //! vertices of their boxes), over more than 10⁵ steps in total.
 
+#[path = "support/sampling.rs"]
+mod sampling;
+
 use boundwatch::bounds::{compute_bounds, BoundMethod};
 use boundwatch::design::{spectral_radius, Gain};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::scenario::{next_state, Rng};
-use boundwatch::system::{observability_rank, Bounds, BoxBounds, Coupling, Model, NetworkInput};
+use boundwatch::system::{observability_rank, Bounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
+use sampling::{random_box, sample_in};
 
 fn activation(rng: &mut Rng) -> Activation {
     match rng.next_u64() % 7 {
@@ -39,40 +43,6 @@ fn random_network(rng: &mut Rng, inputs: usize, outputs: usize, scale: f64) -> N
         width_in = width;
     }
     Network::new(layers).unwrap()
-}
-
-/// A random box; a fifth of its entries are degenerate (radius `min_radius`).
-fn random_box(rng: &mut Rng, len: usize, centre: f64, radius: f64, min_radius: f64) -> BoxBounds {
-    let mut lower = Vec::with_capacity(len);
-    let mut upper = Vec::with_capacity(len);
-    for _ in 0..len {
-        let c = rng.uniform(-centre, centre);
-        // sometimes degenerate (a known value)
-        let r = if rng.next_u64().is_multiple_of(5) { min_radius } else { rng.uniform(min_radius, radius) };
-        lower.push(c - r);
-        upper.push(c + r);
-    }
-    BoxBounds { lower, upper }
-}
-
-/// A point of the box: uniform, or at a vertex. The simulated truth is computed in floating
-/// point, whose rounding acts like extra disturbance; vertices are taken 10⁻⁷ of the width
-/// inside the box so that this rounding (≈ 10⁻¹⁶) does not push the effective disturbance out.
-fn sample_in(rng: &mut Rng, b: &BoxBounds, vertices: bool) -> Vec<f64> {
-    (0..b.len())
-        .map(|i| {
-            if vertices {
-                let inset = 1e-7 * (b.upper[i] - b.lower[i]);
-                if rng.next_u64() & 1 == 0 {
-                    b.lower[i] + inset
-                } else {
-                    b.upper[i] - inset
-                }
-            } else {
-                rng.uniform(b.lower[i], b.upper[i])
-            }
-        })
-        .collect()
 }
 
 proptest! {
