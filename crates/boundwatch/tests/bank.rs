@@ -5,8 +5,8 @@
 // the checks index several vectors by state and channel
 #![allow(clippy::needless_range_loop)]
 
-#[path = "support/sampling.rs"]
-mod sampling;
+#[path = "support/random.rs"]
+mod random;
 
 use boundwatch::design::{design, spectral_radius, DesignMethod, Gain};
 use boundwatch::io::SystemFile;
@@ -18,7 +18,7 @@ use boundwatch::system::{observability_rank, Bounds, BoxBounds, Coupling, Model,
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
-use sampling::{random_box, sample_in};
+use random::{random_box, sample_in};
 use std::path::Path;
 
 /// A random network, weights in [−scale, scale], tanh or ReLU hidden layers.

@@ -4,58 +4,17 @@
 //! independently; much tighter than IBP on deep networks; and the widths on a 5×20 ReLU
 //! network over boxes of radius 0.001, 0.1 and 1 (the table).
 
+#[path = "support/random.rs"]
+mod random;
 #[path = "support/relu_5x20.rs"]
 mod relu_5x20;
-#[path = "support/sampling.rs"]
-mod sampling;
 
 use boundwatch::bounds::{compute_bounds, compute_functional_bounds, BoundMethod, NetworkBounds};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;
 use boundwatch::system::BoxBounds;
 use proptest::prelude::*;
-use sampling::{random_box, sample};
-
-fn activation(rng: &mut Rng) -> Activation {
-    match rng.next_u64() % 6 {
-        0 => Activation::Relu,
-        1 => Activation::Tanh,
-        2 => Activation::Sigmoid,
-        3 => Activation::LeakyRelu { slope: rng.uniform(0.01, 2.0) },
-        4 => Activation::Clip { lower: -rng.uniform(0.0, 2.0), upper: rng.uniform(0.0, 2.0) },
-        _ => Activation::Linear,
-    }
-}
-
-/// A random network: depth 1..=`max_depth`, widths 1..=8, weights in [−scale, scale], mixed
-/// activations (or only `only` when given) and a linear or non-linear last layer.
-fn random_network(
-    rng: &mut Rng,
-    inputs: usize,
-    outputs: usize,
-    max_depth: usize,
-    scale: f64,
-    only: Option<Activation>,
-) -> Network {
-    let depth = 1 + (rng.next_u64() % max_depth as u64) as usize;
-    let mut layers = Vec::new();
-    let mut width_in = inputs;
-    for k in 0..depth {
-        let last = k + 1 == depth;
-        let width = if last { outputs } else { 1 + (rng.next_u64() % 8) as usize };
-        let w = (0..width * width_in).map(|_| rng.uniform(-scale, scale)).collect();
-        let b = (0..width).map(|_| rng.uniform(-scale, scale)).collect();
-        let act = match only {
-            Some(a) if !last => a,
-            Some(_) => Activation::Linear,
-            None if last && rng.next_u64().is_multiple_of(2) => Activation::Linear,
-            None => activation(rng),
-        };
-        layers.push(Layer::new(w, b, width_in, act, "layer").unwrap());
-        width_in = width;
-    }
-    Network::new(layers).unwrap()
-}
+use random::{random_box, random_network, sample};
 
 /// f(z) in floating point with a bound on its distance from the exact f(z): every layer's
 /// rounding (4 units per term of Σ|w||x| + |b|, plus the activation's) and the propagation of

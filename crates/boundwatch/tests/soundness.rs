@@ -2,48 +2,18 @@
 //! observer on random systems, random networks and random disturbances (uniform and at the
 //! vertices of their boxes), over more than 10⁵ steps in total.
 
-#[path = "support/sampling.rs"]
-mod sampling;
+#[path = "support/random.rs"]
+mod random;
 
 use boundwatch::bounds::{compute_bounds, BoundMethod};
 use boundwatch::design::{spectral_radius, Gain};
-use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::scenario::{next_state, Rng};
 use boundwatch::system::{observability_rank, Bounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
-use sampling::{random_box, sample_in};
-
-fn activation(rng: &mut Rng) -> Activation {
-    match rng.next_u64() % 7 {
-        0 => Activation::Relu,
-        1 => Activation::Tanh,
-        2 => Activation::Sigmoid,
-        3 => Activation::LeakyRelu { slope: rng.uniform(0.01, 0.5) },
-        4 => Activation::Clip { lower: -rng.uniform(0.0, 2.0), upper: rng.uniform(0.0, 2.0) },
-        5 => Activation::Linear,
-        _ => Activation::Tanh,
-    }
-}
-
-/// A random network with `inputs` inputs and `outputs` outputs, weights in [−scale, scale].
-fn random_network(rng: &mut Rng, inputs: usize, outputs: usize, scale: f64) -> Network {
-    let depth = 1 + (rng.next_u64() % 3) as usize;
-    let mut layers = Vec::new();
-    let mut width_in = inputs;
-    for k in 0..depth {
-        let last = k + 1 == depth;
-        let width = if last { outputs } else { 1 + (rng.next_u64() % 8) as usize };
-        let w = (0..width * width_in).map(|_| rng.uniform(-scale, scale)).collect();
-        let b = (0..width).map(|_| rng.uniform(-scale, scale)).collect();
-        let act = if last && rng.next_u64().is_multiple_of(2) { Activation::Linear } else { activation(rng) };
-        layers.push(Layer::new(w, b, width_in, act, "layer").unwrap());
-        width_in = width;
-    }
-    Network::new(layers).unwrap()
-}
+use random::{random_box, random_network, sample_in};
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
@@ -54,7 +24,7 @@ proptest! {
         let mut rng = Rng::new(seed);
         let inputs = 1 + (rng.next_u64() % 5) as usize;
         let outputs = 1 + (rng.next_u64() % 3) as usize;
-        let net = random_network(&mut rng, inputs, outputs, 2.0);
+        let net = random_network(&mut rng, inputs, outputs, 3, 2.0, None);
         let b = random_box(&mut rng, inputs, 3.0, 2.0, 0.0);
         let (lo, hi) = compute_bounds(&net, &b.lower, &b.upper, BoundMethod::Ibp).unwrap();
         for s in 0..400 {
@@ -80,7 +50,7 @@ proptest! {
         let outputs = 1 + (rng.next_u64() % 3) as usize;
         let scale = [0.5, 2.0, 50.0][(rng.next_u64() % 3) as usize];
         let size = [1.0, 1e3, 1e6][(rng.next_u64() % 3) as usize];
-        let net = random_network(&mut rng, inputs, outputs, scale);
+        let net = random_network(&mut rng, inputs, outputs, 3, scale, None);
         let z: Vec<f64> = (0..inputs).map(|_| rng.uniform(-size, size)).collect();
         let (lo, hi) = compute_bounds(&net, &z, &z, BoundMethod::Ibp).unwrap();
         let f = net.eval(&z);
@@ -122,7 +92,7 @@ fn random_case(seed: u64) -> Option<Case> {
     }
     let outs = 1 + (rng.next_u64() % 3) as usize;
     let k = p + m;
-    let network = random_network(&mut rng, k, outs, 0.6);
+    let network = random_network(&mut rng, k, outs, 3, 0.6, None);
     let source = if rng.next_u64().is_multiple_of(2) { NetworkInput::Measurement } else { NetworkInput::StateInterval };
     let clip = rng.next_u64().is_multiple_of(3).then(|| (-rng.uniform(0.1, 1.0), rng.uniform(0.1, 1.0)));
     let coupling = Coupling {

@@ -1,8 +1,52 @@
-//! Random boxes and points in them, for the property tests (soundness.rs, bank.rs, crown.rs).
+//! Random networks, boxes and points in them, for the property tests (soundness.rs, bank.rs,
+//! crown.rs).
 #![allow(dead_code)] // each test file uses part of it
 
+use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;
 use boundwatch::system::BoxBounds;
+
+/// A random activation: every kind, leaky slopes in [0.01, 2].
+pub fn activation(rng: &mut Rng) -> Activation {
+    match rng.next_u64() % 6 {
+        0 => Activation::Relu,
+        1 => Activation::Tanh,
+        2 => Activation::Sigmoid,
+        3 => Activation::LeakyRelu { slope: rng.uniform(0.01, 2.0) },
+        4 => Activation::Clip { lower: -rng.uniform(0.0, 2.0), upper: rng.uniform(0.0, 2.0) },
+        _ => Activation::Linear,
+    }
+}
+
+/// A random network: depth 1..=`max_depth`, widths 1..=8, weights in [−scale, scale], mixed
+/// activations (or only `only` when given) and a linear or non-linear last layer.
+pub fn random_network(
+    rng: &mut Rng,
+    inputs: usize,
+    outputs: usize,
+    max_depth: usize,
+    scale: f64,
+    only: Option<Activation>,
+) -> Network {
+    let depth = 1 + (rng.next_u64() % max_depth as u64) as usize;
+    let mut layers = Vec::new();
+    let mut width_in = inputs;
+    for k in 0..depth {
+        let last = k + 1 == depth;
+        let width = if last { outputs } else { 1 + (rng.next_u64() % 8) as usize };
+        let w = (0..width * width_in).map(|_| rng.uniform(-scale, scale)).collect();
+        let b = (0..width).map(|_| rng.uniform(-scale, scale)).collect();
+        let act = match only {
+            Some(a) if !last => a,
+            Some(_) => Activation::Linear,
+            None if last && rng.next_u64().is_multiple_of(2) => Activation::Linear,
+            None => activation(rng),
+        };
+        layers.push(Layer::new(w, b, width_in, act, "layer").unwrap());
+        width_in = width;
+    }
+    Network::new(layers).unwrap()
+}
 
 /// A random box: centres in [−centre, centre], radii in [min_radius, radius], and a fifth of
 /// the entries degenerate (radius `min_radius`: a value known up to that).
