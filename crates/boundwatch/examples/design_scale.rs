@@ -13,7 +13,7 @@
 use boundwatch::design::{design, spectral_radius, DesignMethod, Formulation, Gain, HinfSettings, LpSettings};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;
-use boundwatch::system::{Bounds, BoxBounds, Coupling, Model, NetworkInput};
+use boundwatch::system::{Bounds, BoxBounds, Coupling, Model};
 use nalgebra::{DMatrix, DVector};
 use std::time::Instant;
 
@@ -27,15 +27,7 @@ fn plant(n: usize) -> Model {
     let p = n;
     let net = Network::new(vec![Layer::new(vec![0.0; p], vec![0.0], p, Activation::Tanh, "l").expect("layer")])
         .expect("network");
-    let coupling = Coupling {
-        network: net,
-        input_from_y: DMatrix::identity(p, p),
-        input_from_u: DMatrix::zeros(p, 0),
-        input_offset: vec![0.0; p],
-        b: DMatrix::zeros(n, 1),
-        output_clip: None,
-        source: NetworkInput::Measurement,
-    };
+    let coupling = Coupling::reading_measurement(net, DMatrix::zeros(n, 1));
     let bounds = Bounds {
         x0: BoxBounds::symmetric(1.0, n),
         u: BoxBounds::symmetric(0.0, 0),

@@ -7,22 +7,14 @@ use boundwatch::design::{
 };
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;
-use boundwatch::system::{Bounds, BoxBounds, Coupling, Model, NetworkInput};
+use boundwatch::system::{Bounds, BoxBounds, Coupling, Model};
 use boundwatch::Error;
 use nalgebra::DMatrix;
 
 fn model(a: DMatrix<f64>, c: DMatrix<f64>) -> Model {
     let (n, p) = (a.nrows(), c.nrows());
     let net = Network::new(vec![Layer::new(vec![0.1; p], vec![0.0], p, Activation::Tanh, "l").unwrap()]).unwrap();
-    let coupling = Coupling {
-        network: net,
-        input_from_y: DMatrix::identity(p, p),
-        input_from_u: DMatrix::zeros(p, 0),
-        input_offset: vec![0.0; p],
-        b: DMatrix::from_element(n, 1, 0.05),
-        output_clip: None,
-        source: NetworkInput::Measurement,
-    };
+    let coupling = Coupling::reading_measurement(net, DMatrix::from_element(n, 1, 0.05));
     let bounds = Bounds {
         x0: BoxBounds::symmetric(1.0, n),
         u: BoxBounds::symmetric(0.0, 0),

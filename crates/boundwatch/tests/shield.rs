@@ -13,7 +13,7 @@ use boundwatch::scenario::acc::Assurance;
 use boundwatch::scenario::campaign::AccShieldRunner;
 use boundwatch::scenario::Rng;
 use boundwatch::shield::{Backup, Shield, ShieldSpec};
-use boundwatch::system::{Bounds, BoxBounds, Coupling, Model, NetworkInput};
+use boundwatch::system::{Bounds, BoxBounds, Coupling, Model};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 
@@ -51,15 +51,7 @@ fn random_plant(rng: &mut Rng, affine: bool) -> RandomPlant {
     let s = rng.uniform(1.2, 3.0);
     let net =
         Network::new(vec![Layer::new(vec![0.0; m * n], vec![0.0; m], n, Activation::Linear, "net").unwrap()]).unwrap();
-    let coupling = Coupling {
-        network: net,
-        input_from_y: DMatrix::identity(n, n),
-        input_from_u: DMatrix::zeros(n, 0),
-        input_offset: vec![0.0; n],
-        b: DMatrix::from_row_slice(n, m, &b),
-        output_clip: None,
-        source: NetworkInput::Measurement,
-    };
+    let coupling = Coupling::reading_measurement(net, DMatrix::from_row_slice(n, m, &b));
     let bounds = Bounds {
         x0: BoxBounds::symmetric(1.0, n),
         u: BoxBounds::symmetric(0.0, 0),

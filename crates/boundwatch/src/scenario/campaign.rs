@@ -574,7 +574,7 @@ impl AccShieldRunner {
 /// are verified like every gain.
 pub fn random_system(n: usize, p: usize, seed: u64) -> Result<(Model, Gain)> {
     use crate::network::{Activation, Layer};
-    use crate::system::{Bounds, Coupling, NetworkInput};
+    use crate::system::{Bounds, Coupling};
     use nalgebra::DMatrix;
     if n == 0 || p == 0 || p > n || n > 200 {
         return Err(Error::invalid("--random", format!("needs 1 ≤ p ≤ n ≤ 200, got n = {n}, p = {p}")));
@@ -595,15 +595,7 @@ pub fn random_system(n: usize, p: usize, seed: u64) -> Result<(Model, Gain)> {
         Layer::new(w1, b1, p, Activation::Tanh, "random.hidden")?,
         Layer::new(w2, vec![0.0], hidden, Activation::Linear, "random.output")?,
     ])?;
-    let coupling = Coupling {
-        network: net,
-        input_from_y: DMatrix::identity(p, p),
-        input_from_u: DMatrix::zeros(p, 0),
-        input_offset: vec![0.0; p],
-        b: DMatrix::from_fn(n, 1, |_, _| rng.uniform(-0.1, 0.1)),
-        output_clip: None,
-        source: NetworkInput::Measurement,
-    };
+    let coupling = Coupling::reading_measurement(net, DMatrix::from_fn(n, 1, |_, _| rng.uniform(-0.1, 0.1)));
     let bounds = Bounds {
         x0: BoxBounds::symmetric(1.0, n),
         u: BoxBounds::symmetric(0.0, 0),

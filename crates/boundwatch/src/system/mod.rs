@@ -93,6 +93,24 @@ pub struct Coupling {
     pub source: NetworkInput,
 }
 
+impl Coupling {
+    /// A network that reads the measurement y as its whole input (H_y = I, no known input u,
+    /// no offset, no clip) and drives the state through `b`: the coupling of a controller on
+    /// y. Bounded from the measured y at run time ([`NetworkInput::Measurement`]).
+    pub fn reading_measurement(network: Network, b: DMatrix<f64>) -> Coupling {
+        let k = network.inputs();
+        Coupling {
+            network,
+            input_from_y: DMatrix::identity(k, k),
+            input_from_u: DMatrix::zeros(k, 0),
+            input_offset: vec![0.0; k],
+            b,
+            output_clip: None,
+            source: NetworkInput::Measurement,
+        }
+    }
+}
+
 /// Assumption 1: known bounds on x\[0\], u, w, v and the exogenous disturbance d.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bounds {
