@@ -339,11 +339,47 @@ impl Bank {
         self.advance(Sample::Missing, u_lower, u_upper)
     }
 
+    /// One step of the bank: the members, then the tolerant estimate, the units' evidence,
+    /// re-admissions and the nominal estimate, in that order.
     fn advance(&mut self, sample: Sample<'_>, u_lower: &[f64], u_upper: &[f64]) -> Result<BankStep<'_>> {
-        let (n, p, units) = (self.n, self.p, self.units.len());
-        let count = self.members.len();
         self.was_standing.copy_from_slice(&self.standing);
         self.reinitialised.fill(false);
+        self.step_members(sample, u_lower, u_upper)?;
+        let any_standing = self.standing.iter().any(|s| *s);
+        let nominal_refuted = !self.standing[0];
+        // latched until every unit has been consistent for readmit_after samples
+        self.assumption_refuted =
+            !any_standing || (self.assumption_refuted && self.counters.iter().any(|c| *c < self.readmit_after));
+        let refuted_now = self.standing.iter().any(|s| !*s);
+        let measured = match sample {
+            Sample::Measured(y) | Sample::Applied(y, _) => Some(y),
+            Sample::Missing => None,
+        };
+        self.hull_tolerant(any_standing, measured);
+        self.weigh_units(any_standing, measured.is_some());
+        self.readmit(any_standing);
+        self.copy_nominal();
+        let degraded = self.assumption_refuted || self.excluded.iter().any(|e| *e);
+        self.use_tolerant = self.tolerant_verdicts || refuted_now || degraded;
+        Ok(BankStep {
+            nominal: self.nominal.as_step(),
+            tolerant: self.tolerant.as_step(),
+            faults: &self.proven,
+            suspects: &self.suspects,
+            excluded: &self.excluded,
+            standing: &self.standing,
+            nominal_refuted,
+            assumption_refuted: self.assumption_refuted,
+            degraded,
+            use_tolerant: self.use_tolerant,
+        })
+    }
+
+    /// Steps every member and records its intervals and fault flags; a member stops standing
+    /// when a channel it trusts is outside its predicted output interval (a sound refutation).
+    fn step_members(&mut self, sample: Sample<'_>, u_lower: &[f64], u_upper: &[f64]) -> Result<()> {
+        let (n, p) = (self.n, self.p);
+        let count = self.members.len();
         for i in 0..count {
             let (first, rest) = self.members.split_at_mut(1);
             // the first member validates the input (errors leave every member unchanged); a
@@ -372,13 +408,14 @@ impl Bank {
                 self.standing[i] = false;
             }
         }
-        let any_standing = self.standing.iter().any(|s| *s);
-        let nominal_refuted = !self.standing[0];
-        // latched until every unit has been consistent for readmit_after samples
-        self.assumption_refuted =
-            !any_standing || (self.assumption_refuted && self.counters.iter().any(|c| *c < self.readmit_after));
-        let refuted_now = self.standing.iter().any(|s| !*s);
+        Ok(())
+    }
 
+    /// The tolerant estimate: the hull of the standing members (of all, if none stands), and
+    /// its fault flags for the measurement.
+    fn hull_tolerant(&mut self, any_standing: bool, measured: Option<&[f64]>) {
+        let (n, p) = (self.n, self.p);
+        let count = self.members.len();
         // the tolerant estimate: hull of the standing members (of all, if none stands)
         let t = &mut self.tolerant;
         t.clear();
@@ -399,14 +436,16 @@ impl Bank {
                 &self.yp_hi[i * p..(i + 1) * p],
             );
         }
-        let measured = match sample {
-            Sample::Measured(y) | Sample::Applied(y, _) => Some(y),
-            Sample::Missing => None,
-        };
         for c in 0..p {
             t.faults[c] = measured.is_some_and(|y| y[c] < t.y_lo[c] || y[c] > t.y_hi[c]);
         }
+    }
 
+    /// Each unit's evidence: consistency, proofs of a fault, suspects, the consistency counts
+    /// (advanced only by a measured sample) and exclusion.
+    fn weigh_units(&mut self, any_standing: bool, measured: bool) {
+        let (p, units) = (self.p, self.units.len());
+        let count = self.members.len();
         // consistency of each unit: no standing member that ignores it finds it outside its prediction
         self.inconsistent.fill(false);
         for i in 0..count {
@@ -433,7 +472,7 @@ impl Bank {
             // consistent: not flagged by a member that ignores it, and not proven faulty
             self.counters[u] = if self.inconsistent[u] || self.proven[u] {
                 0
-            } else if measured.is_some() {
+            } else if measured {
                 self.counters[u].saturating_add(1)
             } else {
                 self.counters[u]
@@ -443,8 +482,14 @@ impl Bank {
         for i in 0..count {
             self.refuted_for[i] = if self.standing[i] { 0 } else { self.refuted_for[i].saturating_add(1) };
         }
+    }
 
-        // re-initialisation from the tolerant prediction (never makes the hull unsound)
+    /// Re-initialises the refuted members that may stand again, and the member of the
+    /// hypothesis that matches the exclusions when it changes.
+    fn readmit(&mut self, any_standing: bool) {
+        let units = self.units.len();
+        let count = self.members.len();
+        // from the tolerant prediction (never makes the hull unsound)
         if !any_standing {
             self.counters.fill(0);
         }
@@ -470,8 +515,12 @@ impl Bank {
             }
             self.nominal_member = nominal_member;
         }
+    }
 
-        // the nominal estimate: a copy of its member (the tolerant one if there is none)
+    /// The nominal estimate: a copy of its member (the tolerant one if there is none, or if
+    /// the member was just re-initialised).
+    fn copy_nominal(&mut self) {
+        let (n, p) = (self.n, self.p);
         match self.nominal_member {
             Some(i) if !self.reinitialised[i] => {
                 let e = &mut self.nominal;
@@ -488,20 +537,6 @@ impl Bank {
             }
             _ => self.nominal.copy_from(&self.tolerant),
         }
-        let degraded = self.assumption_refuted || self.excluded.iter().any(|e| *e);
-        self.use_tolerant = self.tolerant_verdicts || refuted_now || degraded;
-        Ok(BankStep {
-            nominal: self.nominal.as_step(),
-            tolerant: self.tolerant.as_step(),
-            faults: &self.proven,
-            suspects: &self.suspects,
-            excluded: &self.excluded,
-            standing: &self.standing,
-            nominal_refuted,
-            assumption_refuted: self.assumption_refuted,
-            degraded,
-            use_tolerant: self.use_tolerant,
-        })
     }
 
     /// Member i restarts from the tolerant prediction and stands again (skipped when that
