@@ -429,6 +429,27 @@ fn report_sections(
     figs_case2: Vec<String>,
     figs_case3: Vec<String>,
 ) -> Vec<Section> {
+    vec![
+        Section {
+            heading: "ACC, Case 1: sound intervals (paper Figs. 2–4)".into(),
+            html: case1_html(study),
+            figures: figs_case1,
+        },
+        Section {
+            heading: "ACC, Case 2: sensor faults on the lead's data, detected and isolated (paper Figs. 5–7)".into(),
+            html: case2_html(study),
+            figures: figs_case2,
+        },
+        Section {
+            heading: "ACC, Case 3: predictive alert, emergency braking and the shield (paper Fig. 8)".into(),
+            html: case3_html(study),
+            figures: figs_case3,
+        },
+    ]
+}
+
+/// Case 1: the design against the paper's, and the soundness checks.
+fn case1_html(study: &AccStudy) -> String {
     let gain = &study.gain;
     let checks = &study.checks;
     let diag =
@@ -447,7 +468,7 @@ fn report_sections(
         .enumerate()
         .map(|(i, (name, w))| format!("{name}: {w:.4} {}", unit(i)))
         .collect();
-    let case1_html = format!(
+    format!(
         "<p>{}</p>{}<p>{}</p>",
         esc("Six states, zero-order hold at 0.05 s, y = x + v with |v| ≤ 0.001. The lead's command (unknown to the observer, bounded in [−3, 2] m/s²) is 0.6 sin(2πt/40) + 0.3 sin(2πt/13) m/s²; the ego follows its network controller, clipped to [−3, 2] m/s²."),
         table(&["design quantity", "boundwatch", "paper"], &design_rows),
@@ -462,7 +483,12 @@ fn report_sections(
             study.case1.samples,
             widths.join(", ")
         ))
-    );
+    )
+}
+
+/// Case 2: the faults, the bank's isolation and the containment under faults.
+fn case2_html(study: &AccStudy) -> String {
+    let checks = &study.checks;
     let fault_rows: Vec<Vec<String>> = study
         .case2
         .iter()
@@ -502,7 +528,7 @@ fn report_sections(
             ]
         })
         .collect();
-    let case2_html = format!(
+    format!(
         "<p>{}</p>{}<p>{}</p>{}<p>{}</p>{}<p>{}</p>",
         esc(&format!(
             "Constant offsets on one channel of the lead's V2V data, each on for {FAULT_DURATION_S} s from {:?} s. The paper's observer flags a fault when the measurement leaves its predicted output interval (eq. 19). Beside it runs a bank of observers (METHOD §8.1): one per hypothesis \"at most this channel is faulty\" (7 for the six channels), each never using its channel. A hypothesis is refuted when a channel it trusts leaves its predicted output interval; a channel is proven faulty when every hypothesis leaving it healthy is refuted, and is then excluded until it has been consistent for the configured number of samples.",
@@ -541,7 +567,12 @@ fn report_sections(
             "Over all three runs: {} violations of the fault-tolerant estimate in {} sample × state checks, {} healthy channels proven faulty in {} sample × channel checks.",
             checks.tolerant_violations, checks.tolerant_checks, checks.wrong_isolations, checks.isolation_checks
         )),
-    );
+    )
+}
+
+/// Case 3: the alert rules and the shield, and the campaign.
+fn case3_html(study: &AccStudy) -> String {
+    let checks = &study.checks;
     let outcome = |r: &BrakingRun| {
         if r.collided {
             format!("collides at {:.2} s", r.collision_time_s.unwrap_or(0.0))
@@ -617,7 +648,7 @@ fn report_sections(
             &campaign_rows
         )
     );
-    let case3_html = campaign_html
+    campaign_html
         + &format!(
         "<p>{}</p>{}<p>{}</p>",
         esc("The lead drives stop-and-go and brakes at −3 m/s², harder than the comfort-limited controller (−2 m/s²); it stops and stays stopped (it never reverses, the invariant the shield is told). The paper's rule alerts when the predicted lower bound of h[t+1] is ≤ 5 m and then brakes at −3 m/s² for one step. The shield (METHOD §8.2, the [shield] section of examples/acc.toml) applies the controller's command only when \"this command now, full braking afterwards\" provably keeps the gap ≥ 5 m until the ego has stopped, for every lead command in [−3, 2] m/s²; otherwise it brakes."),
@@ -636,22 +667,5 @@ fn report_sections(
             "Guarantee of the shield (stated with its assumptions in the documentation of boundwatch::shield): whenever the observer's intervals are sound (the model's bounds hold), the lead never reverses, and the start is recoverable, the true gap stays ≥ 5 m for any controller. Over the shielded runs of every controller: {} steps, {} with the gap below 5 m, uncertified or with a reversing lead. The paper's rule is not a guarantee: it reacts one step ahead. Alert times of the paper's rule with the first controller (s): {primary_alerts}. The {horizon_s} s column predicts {} steps ahead without measurements (sound, METHOD §7), the controller bounded over the predicted states (its input from the predicted measurement box), or braking at −3 m/s² where the rule overrides it: earlier alerts than the one-step rule. The next column assumes any command in the actuator range [−3, 2] m/s² instead (sound for every controller, wider, more alerts). The paper's lead profile is not published; its alerts were at ≈ 21, 66, 69 s.",
             checks.shield_steps, checks.shield_failures, study.case3.alert_horizon_steps
         ))
-    );
-    vec![
-        Section {
-            heading: "ACC, Case 1: sound intervals (paper Figs. 2–4)".into(),
-            html: case1_html,
-            figures: figs_case1,
-        },
-        Section {
-            heading: "ACC, Case 2: sensor faults on the lead's data, detected and isolated (paper Figs. 5–7)".into(),
-            html: case2_html,
-            figures: figs_case2,
-        },
-        Section {
-            heading: "ACC, Case 3: predictive alert, emergency braking and the shield (paper Fig. 8)".into(),
-            html: case3_html,
-            figures: figs_case3,
-        },
-    ]
+    )
 }
