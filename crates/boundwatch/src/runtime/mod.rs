@@ -497,7 +497,9 @@ impl Runtime {
     /// The shield's decision for sample k from the sound interval of x[k] before its
     /// measurement, into the record.
     fn decide(&mut self, k: u64, candidate: &[f64]) -> Result<()> {
-        let run = self.shield.as_mut().expect("checked by check_candidate");
+        let Some(run) = self.shield.as_mut() else {
+            return Err(Error::invalid("candidate", "is only used with a shield"));
+        };
         if !matches!(run.last_decided, Some(last) if last + 1 == k) {
             // not the step after the last decision: that certificate no longer follows the plant
             run.shield.reset();
@@ -514,11 +516,13 @@ impl Runtime {
             run.upper[i] = if hi <= f64::MAX { hi.max(f64::MIN) } else { f64::MAX };
         }
         let decision = run.shield.decide(&run.lower, &run.upper, candidate)?;
-        let r = self.record.shield.as_mut().expect("a shield has its record");
-        r.accept = decision.accept;
-        r.certified = decision.certified;
-        r.steps_to_terminal = decision.steps_to_terminal;
-        r.command.copy_from_slice(decision.command);
+        // (with_shield gives the record its shield entry)
+        if let Some(r) = self.record.shield.as_mut() {
+            r.accept = decision.accept;
+            r.certified = decision.certified;
+            r.steps_to_terminal = decision.steps_to_terminal;
+            r.command.copy_from_slice(decision.command);
+        }
         run.last_decided = Some(k);
         Ok(())
     }
@@ -542,10 +546,12 @@ fn copy_step(step: &Step<'_>, monitor: &mut Monitor, r: &mut Record) {
 fn copy_bank_step(step: &BankStep<'_>, monitor: &mut Monitor, r: &mut Record) {
     copy_step(step.for_verdicts(), monitor, r);
     r.faults.copy_from_slice(step.faults);
-    let b = r.bank.as_mut().expect("a bank has its record");
-    b.x_tolerant.copy_at(0, step.tolerant.x);
-    b.suspects.copy_from_slice(step.suspects);
-    b.excluded.copy_from_slice(step.excluded);
-    b.assumption_refuted = step.assumption_refuted;
-    b.degraded = step.degraded;
+    // (with_bank gives the record its bank entry)
+    if let Some(b) = r.bank.as_mut() {
+        b.x_tolerant.copy_at(0, step.tolerant.x);
+        b.suspects.copy_from_slice(step.suspects);
+        b.excluded.copy_from_slice(step.excluded);
+        b.assumption_refuted = step.assumption_refuted;
+        b.degraded = step.degraded;
+    }
 }
