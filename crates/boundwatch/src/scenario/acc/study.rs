@@ -246,6 +246,48 @@ pub struct Checks {
 }
 
 impl Checks {
+    /// The soundness accounting over every run whose assumptions hold.
+    fn count(case1: &Case1, case2: &[FaultChannel], case3: &Case3, campaign: &[Campaign]) -> Checks {
+        let first_onset = FAULT_ONSETS_S[0];
+        let case3_runs: Vec<&BrakingRun> = case3.controllers.iter().flat_map(|c| c.runs()).collect();
+        let pre_fault = |c: &FaultChannel| c.run.time.iter().filter(|t| **t < first_onset).count();
+        let fault_free_samples = case1.samples
+            + case3_runs.iter().map(|r| r.run.time.len()).sum::<usize>()
+            + case2.iter().map(pre_fault).sum::<usize>();
+        let case2_samples: usize = case2.iter().map(|c| c.run.time.len()).sum();
+        let shield_runs = case3.controllers.iter().map(|c| &c.shield);
+        Checks {
+            containment_checks: 6 * fault_free_samples,
+            violations: case1.violations
+                + case2.iter().map(|c| c.violations_before_faults).sum::<usize>()
+                + case3_runs.iter().map(|r| r.violations).sum::<usize>(),
+            alarm_checks: 6 * fault_free_samples,
+            false_alarms: case1.false_alarms
+                + case2.iter().map(|c| c.false_alarms_before_faults).sum::<usize>()
+                + case3_runs.iter().map(|r| flags_before(&r.run, f64::INFINITY)).sum::<usize>(),
+            tolerant_checks: 6 * case2_samples,
+            tolerant_violations: case2.iter().map(|c| c.tolerant_violations).sum(),
+            isolation_checks: 5 * case2_samples,
+            wrong_isolations: case2.iter().map(|c| c.wrongly_named).sum(),
+            shield_steps: shield_runs.clone().map(|r| r.run.time.len()).sum::<usize>()
+                + campaign.iter().map(|c| c.shield.steps as usize).sum::<usize>(),
+            shield_failures: shield_runs
+                .map(|r| r.gap_violations + r.uncertified_steps + r.invariant_violations + usize::from(r.collided))
+                .sum::<usize>()
+                + campaign
+                    .iter()
+                    .map(|c| {
+                        let s = &c.shield;
+                        (s.safety_violations
+                            + s.collisions
+                            + s.uncertified_steps
+                            + s.invariant_violations
+                            + s.containment_violations) as usize
+                    })
+                    .sum::<usize>(),
+        }
+    }
+
     /// Every check passed.
     pub fn passed(&self) -> bool {
         self.violations == 0
@@ -343,27 +385,63 @@ pub fn study(
     let x0 = &settings.x0[..];
     let setup = AccLoop::new(&spec.model, &gain, spec.options)?;
 
-    let run1 = case1(&setup, x0)?;
+    let case1 = case1_summary(&setup, x0)?;
     progress("case 1");
+    let case2 = case2_channels(spec, &gain, &setup, x0, progress)?;
+    let loops = shielded_loops(spec, shield_spec, primary, compare, &setup)?;
+    let horizon = settings.alert_horizon_steps;
+    let campaign = loops
+        .iter()
+        .map(|(name, l)| {
+            let c = campaign(spec, shield_spec, name, l);
+            progress("campaign");
+            c
+        })
+        .collect::<Result<Vec<Campaign>>>()?;
+    let controllers = loops
+        .into_par_iter()
+        .map(|(name, l)| {
+            let runs = controller_runs(&name, &l, x0, horizon);
+            progress("case 3");
+            runs
+        })
+        .collect::<Result<Vec<ControllerRuns>>>()?;
+    let case3 = Case3 { alert_horizon_steps: horizon, controllers };
+    let checks = Checks::count(&case1, &case2, &case3, &campaign);
+    Ok(AccStudy { design: GainReport::from(&gain), case1, case2, case3, campaign, checks, gain })
+}
+
+/// Case 1: the run and its counts.
+fn case1_summary(setup: &AccLoop, x0: &[f64]) -> Result<Case1> {
+    let run1 = case1(setup, x0)?;
     let samples = run1.time.len();
-    let case1 = Case1 {
+    Ok(Case1 {
         samples,
         violations: run1.violations,
         false_alarms: flags_before(&run1, f64::INFINITY),
         mean_widths: mean_widths(&run1.lower, &run1.upper, 20),
         run: run1,
-    };
+    })
+}
 
+/// Case 2: the paper's faults on each lead channel in parallel, with the bank (designed for
+/// the file's `[faults]`, or one faulty channel without it) and the smallest detectable offset.
+fn case2_channels(
+    spec: &SystemFile,
+    gain: &Gain,
+    setup: &AccLoop,
+    x0: &[f64],
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<Vec<FaultChannel>> {
     let first_onset = FAULT_ONSETS_S[0];
-    // without a [faults] table the study assumes the defaults (one faulty channel)
     let faults = spec.faults.clone().unwrap_or_default();
-    let bank = Bank::design(&spec.model, &gain, &spec.design, spec.options, &faults)?;
+    let bank = Bank::design(&spec.model, gain, &spec.design, spec.options, &faults)?;
     let faulty = setup.clone().with_bank(bank);
-    let case2 = paper_faults()
+    paper_faults()
         .into_par_iter()
         .map(|(channel, magnitudes, paper)| {
             let (run, faults) = fault_case(&faulty, x0, channel, &magnitudes, &paper)?;
-            let smallest = smallest_detectable(&setup, x0, channel)?;
+            let smallest = smallest_detectable(setup, x0, channel)?;
             let other = run
                 .time
                 .iter()
@@ -391,8 +469,18 @@ pub fn study(
                 run,
             })
         })
-        .collect::<Result<Vec<FaultChannel>>>()?;
+        .collect::<Result<Vec<FaultChannel>>>()
+}
 
+/// The shielded loops of Case 3 and the campaign: the file's controller (`primary`), then
+/// each of `compare` with its own verified gain.
+fn shielded_loops(
+    spec: &SystemFile,
+    shield_spec: &ShieldSpec,
+    primary: &str,
+    compare: &[Controller],
+    setup: &AccLoop,
+) -> Result<Vec<(String, AccLoop)>> {
     let shielded = |l: AccLoop| -> Result<AccLoop> {
         let shield = Shield::new(&l.model, &spec.safety, shield_spec)?;
         Ok(l.with_shield(shield))
@@ -406,63 +494,7 @@ pub fn study(
         let g = design(&model, &spec.design)?;
         loops.push((c.name.clone(), shielded(AccLoop::new(&model, &g, spec.options)?)?));
     }
-    let horizon = settings.alert_horizon_steps;
-    let campaign = loops
-        .iter()
-        .map(|(name, l)| {
-            let c = campaign(spec, shield_spec, name, l);
-            progress("campaign");
-            c
-        })
-        .collect::<Result<Vec<Campaign>>>()?;
-    let controllers = loops
-        .into_par_iter()
-        .map(|(name, l)| {
-            let runs = controller_runs(&name, &l, x0, horizon);
-            progress("case 3");
-            runs
-        })
-        .collect::<Result<Vec<ControllerRuns>>>()?;
-    let case3 = Case3 { alert_horizon_steps: horizon, controllers };
-
-    let case3_runs: Vec<&BrakingRun> = case3.controllers.iter().flat_map(|c| c.runs()).collect();
-    let pre_fault = |c: &FaultChannel| c.run.time.iter().filter(|t| **t < first_onset).count();
-    let fault_free_samples = case1.samples
-        + case3_runs.iter().map(|r| r.run.time.len()).sum::<usize>()
-        + case2.iter().map(pre_fault).sum::<usize>();
-    let case2_samples: usize = case2.iter().map(|c| c.run.time.len()).sum();
-    let shield_runs = case3.controllers.iter().map(|c| &c.shield);
-    let checks = Checks {
-        containment_checks: 6 * fault_free_samples,
-        violations: case1.violations
-            + case2.iter().map(|c| c.violations_before_faults).sum::<usize>()
-            + case3_runs.iter().map(|r| r.violations).sum::<usize>(),
-        alarm_checks: 6 * fault_free_samples,
-        false_alarms: case1.false_alarms
-            + case2.iter().map(|c| c.false_alarms_before_faults).sum::<usize>()
-            + case3_runs.iter().map(|r| flags_before(&r.run, f64::INFINITY)).sum::<usize>(),
-        tolerant_checks: 6 * case2_samples,
-        tolerant_violations: case2.iter().map(|c| c.tolerant_violations).sum(),
-        isolation_checks: 5 * case2_samples,
-        wrong_isolations: case2.iter().map(|c| c.wrongly_named).sum(),
-        shield_steps: shield_runs.clone().map(|r| r.run.time.len()).sum::<usize>()
-            + campaign.iter().map(|c| c.shield.steps as usize).sum::<usize>(),
-        shield_failures: shield_runs
-            .map(|r| r.gap_violations + r.uncertified_steps + r.invariant_violations + usize::from(r.collided))
-            .sum::<usize>()
-            + campaign
-                .iter()
-                .map(|c| {
-                    let s = &c.shield;
-                    (s.safety_violations
-                        + s.collisions
-                        + s.uncertified_steps
-                        + s.invariant_violations
-                        + s.containment_violations) as usize
-                })
-                .sum::<usize>(),
-    };
-    Ok(AccStudy { design: GainReport::from(&gain), case1, case2, case3, campaign, checks, gain })
+    Ok(loops)
 }
 
 /// The true gap h = p_l − p_e of every sample of a run.
