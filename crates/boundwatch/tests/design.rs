@@ -234,11 +234,12 @@ proptest::proptest! {
     }
 }
 
-/// A random plant for the formulation comparison: n ≤ 7 states, p ≤ n outputs, A of both signs
-/// with structural zeros, C of both signs (full rank by a unit diagonal).
-fn random_plant(seed: u64) -> Model {
+/// A random plant for the formulation comparison: n in [smallest, largest] states, p ≤ n
+/// outputs, A of both signs with structural zeros, C of both signs (full rank by a unit
+/// diagonal).
+fn random_plant(seed: u64, smallest: usize, largest: usize) -> Model {
     let mut rng = Rng::new(seed);
-    let n = 2 + (rng.next_u64() % 6) as usize;
+    let n = smallest + (rng.next_u64() % (largest - smallest + 1) as u64) as usize;
     let p = 1 + (rng.next_u64() % n as u64) as usize;
     let mut a = DMatrix::from_fn(n, n, |_, _| if rng.uniform(0.0, 1.0) < 0.3 { 0.0 } else { rng.uniform(-1.0, 1.0) });
     a *= rng.uniform(0.3, 1.3) / spectral_radius(&a).max(1e-9);
@@ -265,7 +266,7 @@ fn both_formulations_of_theorem_4_agree() {
     let lmi_settings = HinfSettings { formulation: Formulation::Lmi, ..HinfSettings::default() };
     let (mut both, mut only_socp, mut only_lmi, mut infeasible) = (0, 0, 0, 0);
     for seed in 0..400 {
-        let m = random_plant(seed);
+        let m = random_plant(seed, 2, 7);
         let socp = design(&m, &DesignMethod::Hinf(HinfSettings::default()));
         let lmi = design(&m, &DesignMethod::Hinf(lmi_settings.clone()));
         let context = || format!("seed {seed}\nA = {}C = {}", m.a, m.c);
@@ -298,4 +299,28 @@ fn both_formulations_of_theorem_4_agree() {
     println!("both {both}, only socp {only_socp}, only lmi {only_lmi}, infeasible {infeasible}");
     assert!(both >= 150 && infeasible >= 100, "{both} of 400 plants designed by both, {infeasible} infeasible");
     assert!(only_socp >= only_lmi, "socp alone {only_socp}, lmi alone {only_lmi}");
+}
+
+/// The same agreement on 12 larger plants (8 to 14 states, C = I so that a gain exists), where
+/// the LMI's cone has dimension up to 56.
+#[test]
+fn both_formulations_agree_on_larger_plants() {
+    let lmi_settings = HinfSettings { formulation: Formulation::Lmi, ..HinfSettings::default() };
+    let mut compared = 0;
+    for seed in 0..12 {
+        let mut rng = Rng::new(7000 + seed);
+        let n = 8 + (rng.next_u64() % 7) as usize;
+        let mut a =
+            DMatrix::from_fn(n, n, |_, _| if rng.uniform(0.0, 1.0) < 0.4 { 0.0 } else { rng.uniform(-1.0, 1.0) });
+        a *= rng.uniform(0.5, 1.2) / spectral_radius(&a).max(1e-9);
+        let m = model(a, DMatrix::identity(n, n));
+        let socp = design(&m, &DesignMethod::Hinf(HinfSettings::default())).expect("SOCP design");
+        let lmi = design(&m, &DesignMethod::Hinf(lmi_settings.clone())).expect("LMI design");
+        if let (Some(rs), Some(rl)) = (socp.rho, lmi.rho) {
+            assert!((rs - rl).abs() <= 1e-4 * rl, "n = {n}: ρ socp {rs}, lmi {rl}");
+            assert!(socp.hinf_gain * socp.hinf_gain <= rs * (1.0 + 1e-6));
+            compared += 1;
+        }
+    }
+    assert!(compared >= 8, "only {compared} of 12 plants solved as given by both");
 }
