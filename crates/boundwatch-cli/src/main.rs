@@ -200,8 +200,9 @@ fn cmd_design(file: &Path, network: Option<&Path>, json: bool) -> CliResult {
         }
         if let Some(s) = &report.solve {
             println!(
-                "solver: {} {} after {} iterations ({} attempt(s){}, {:.3} s)",
+                "solver: {}{} {} after {} iterations ({} attempt(s){}, {:.3} s)",
                 s.method,
+                s.formulation.as_ref().map(|f| format!(" ({f})")).unwrap_or_default(),
                 s.status,
                 s.iterations,
                 s.attempts,

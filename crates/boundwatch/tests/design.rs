@@ -181,6 +181,7 @@ fn lp_designs_verify_and_record_their_solve() {
         assert!(g.spectral_radius < 1.0 && g.min_ao >= -1e-9);
         let solve = g.solve.as_ref().unwrap();
         assert_eq!(solve.method, "lp");
+        assert_eq!(solve.formulation, None);
         assert!(solve.status.has_solution() && solve.iterations > 0);
         // γ bounds the ℓ1 gain: γ > max λ ≥ 1, and the DC gain column sums of (I − |Ao|)⁻¹[I, |L|, I]
         let gamma = g.gamma.unwrap();
@@ -316,6 +317,8 @@ fn both_formulations_agree_on_larger_plants() {
         let m = model(a, DMatrix::identity(n, n));
         let socp = design(&m, &DesignMethod::Hinf(HinfSettings::default())).expect("SOCP design");
         let lmi = design(&m, &DesignMethod::Hinf(lmi_settings.clone())).expect("LMI design");
+        let recorded = |g: &Gain| g.solve.as_ref().and_then(|s| s.formulation.clone());
+        assert_eq!((recorded(&socp).as_deref(), recorded(&lmi).as_deref()), (Some("socp"), Some("lmi")));
         if let (Some(rs), Some(rl)) = (socp.rho, lmi.rho) {
             assert!((rs - rl).abs() <= 1e-4 * rl, "n = {n}: ρ socp {rs}, lmi {rl}");
             assert!(socp.hinf_gain * socp.hinf_gain <= rs * (1.0 + 1e-6));

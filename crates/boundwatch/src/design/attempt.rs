@@ -1,6 +1,7 @@
 //! One design pipeline for every solver: solve, polish, verify; retry on the balanced plant;
 //! only then diagnose, with an LP certificate, whether the failure is a true infeasibility.
 
+use super::hinf::Formulation;
 use super::lp::diagnose;
 use super::outcome::{Check, DesignError, SolveRecord, SolveStatus};
 use super::scaling::Scaling;
@@ -13,16 +14,25 @@ use nalgebra::DMatrix;
 /// Which solver produced a candidate (recorded in the gain's [`SolveRecord`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum Method {
-    /// Theorem 4 (SOCP or LMI).
-    Hinf,
+    /// Theorem 4, in the given formulation.
+    Hinf(Formulation),
     /// METHOD §8.4 (LP).
     Lp,
 }
 
 impl Method {
+    /// The formulation of (9c), for Theorem 4.
+    fn formulation(self) -> Option<&'static str> {
+        match self {
+            Method::Hinf(Formulation::Socp) => Some("socp"),
+            Method::Hinf(Formulation::Lmi) => Some("lmi"),
+            Method::Lp => None,
+        }
+    }
+
     fn name(self) -> &'static str {
         match self {
-            Method::Hinf => "hinf",
+            Method::Hinf(_) => "hinf",
             Method::Lp => "lp",
         }
     }
@@ -70,6 +80,7 @@ pub(super) fn run(
             Ok((mut gain, polished_entries)) => {
                 gain.solve = Some(SolveRecord {
                     method: method.name().to_string(),
+                    formulation: method.formulation().map(String::from),
                     status: candidate.status,
                     iterations: candidate.iterations,
                     attempts: (index + 1) as u32,

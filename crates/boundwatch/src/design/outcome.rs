@@ -73,6 +73,8 @@ impl fmt::Display for SolveStatus {
 pub struct SolveRecord {
     /// The method: "hinf" or "lp".
     pub method: String,
+    /// For "hinf", how (9c) was given to the solver: "socp" or "lmi" (None for "lp").
+    pub formulation: Option<String>,
     /// The solver's status for the accepted solution (`AlmostSolved` only if the gain verified).
     pub status: SolveStatus,
     /// Interior-point iterations of the accepted solve.
