@@ -24,8 +24,7 @@ impl Method {
     /// The formulation of (9c), for Theorem 4.
     fn formulation(self) -> Option<&'static str> {
         match self {
-            Method::Hinf(Formulation::Socp) => Some("socp"),
-            Method::Hinf(Formulation::Lmi) => Some("lmi"),
+            Method::Hinf(f) => Some(f.name()),
             Method::Lp => None,
         }
     }

@@ -69,6 +69,16 @@ pub enum Formulation {
     Lmi,
 }
 
+impl Formulation {
+    /// The name used in files and in the gain's solve record: "socp" or "lmi".
+    pub fn name(self) -> &'static str {
+        match self {
+            Formulation::Socp => "socp",
+            Formulation::Lmi => "lmi",
+        }
+    }
+}
+
 /// Index of the upper-triangular entry (r ≤ c) in Clarabel's column-major svec.
 fn svec_index(r: usize, c: usize) -> usize {
     debug_assert!(r <= c);
@@ -113,6 +123,14 @@ impl Vars {
     fn gneg(&self, i: usize, k: usize) -> usize {
         1 + self.n + self.n * self.p + i * self.p + k
     }
+    /// The dimension of the reduced (9c): blocks P − I (n), ρ I (n + p) and P (n).
+    fn dim(&self) -> usize {
+        3 * self.n + self.p
+    }
+    /// The index of the P block's first vertex in the reduced (9c).
+    fn p_block(&self) -> usize {
+        2 * self.n + self.p
+    }
     /// The number of variables of the LMI form (ρ, p, G⁺, G⁻).
     fn core(&self) -> usize {
         1 + self.n + 2 * self.n * self.p
@@ -140,7 +158,7 @@ enum Entry {
 impl Entry {
     /// The entry's vertex in the P block and its vertex in Q, as indices of the matrix.
     fn vertices(self, v: Vars) -> (usize, usize) {
-        let b3 = 2 * v.n + v.p;
+        let b3 = v.p_block();
         match self {
             Entry::X { i, j } => (b3 + i, j),
             Entry::P { i } => (b3 + i, v.n + i),
@@ -155,6 +173,8 @@ struct Sdp<'a> {
     v: Vars,
     a: &'a DMatrix<f64>,
     c: &'a DMatrix<f64>,
+    /// Per column j: whether C has a non-zero in it, so that a gain can change X_ij.
+    adjustable: Vec<bool>,
     t: Triplets,
     b: Vec<f64>,
 }
@@ -187,15 +207,14 @@ impl Sdp<'_> {
     /// the constant part (−1 on the P − I block, else 0).
     fn add_diagonal(&mut self, row: usize, d: usize, sign: f64) -> f64 {
         let v = self.v;
-        let (n, p) = (v.n, v.p);
-        if d < n {
+        if d < v.n {
             self.t.push(row, v.p(d), sign);
             -1.0
-        } else if d < 2 * n + p {
+        } else if d < v.p_block() {
             self.t.push(row, v.rho(), sign);
             0.0
         } else {
-            self.t.push(row, v.p(d - 2 * n - p), sign);
+            self.t.push(row, v.p(d - v.p_block()), sign);
             0.0
         }
     }
@@ -207,7 +226,7 @@ impl Sdp<'_> {
         let mut entries = Vec::with_capacity(n * n + n + n * p);
         for i in 0..n {
             for j in 0..n {
-                if self.a[(i, j)] != 0.0 || (0..p).any(|k| self.c[(k, j)] != 0.0) {
+                if self.a[(i, j)] != 0.0 || self.adjustable[j] {
                     entries.push(Entry::X { i, j });
                 }
             }
@@ -220,7 +239,7 @@ impl Sdp<'_> {
     /// The rows of the nonnegative cone: G± ≥ 0 (−g + s = 0, s ≥ 0) and (9b), X_ij ≥ margin
     /// where a gain can move X_ij (else ≥ 0). Returns the row count.
     fn nonnegativity_rows(&mut self, settings: &HinfSettings) -> usize {
-        let (v, c) = (self.v, self.c);
+        let v = self.v;
         let (n, p) = (v.n, v.p);
         let mut row = 0;
         for i in 0..n {
@@ -236,8 +255,7 @@ impl Sdp<'_> {
         for i in 0..n {
             for j in 0..n {
                 self.add_x(row, i, j, -1.0);
-                let adjustable = (0..p).any(|k| c[(k, j)] != 0.0);
-                self.b.push(if adjustable { -settings.nonnegativity_margin } else { 0.0 });
+                self.b.push(if self.adjustable[j] { -settings.nonnegativity_margin } else { 0.0 });
                 row += 1;
             }
         }
@@ -254,7 +272,7 @@ impl Sdp<'_> {
     /// dimension.
     fn lmi_rows(&mut self, settings: &HinfSettings, entries: &[Entry]) -> usize {
         let v = self.v;
-        let dim = 3 * v.n + v.p;
+        let dim = v.dim();
         let base = self.b.len();
         self.b.resize(base + dim * (dim + 1) / 2, 0.0);
         for d in 0..dim {
@@ -279,7 +297,7 @@ impl Sdp<'_> {
     /// with s_e, t_e ≥ 0.
     fn factor_width_rows(&mut self, settings: &HinfSettings, entries: &[Entry]) -> usize {
         let v = self.v;
-        let dim = 3 * v.n + v.p;
+        let dim = v.dim();
         let base = self.b.len();
         for d in 0..dim {
             let constant = self.add_diagonal(base + d, d, -1.0);
@@ -305,7 +323,7 @@ impl Sdp<'_> {
 
 /// Solves Theorem 4 for `model` and verifies the resulting gain.
 ///
-/// The SDP is solved for the plant as given; if that gives no gain that verifies (a solver
+/// The conic program is solved for the plant as given; if that gives no gain that verifies (a solver
 /// status without a solution, or a solution whose gain fails the checks even after
 /// polishing), it is solved again for the balanced plant (`scaling.rs`). `AlmostSolved`
 /// is accepted only when the gain verifies, and recorded in [`Gain::solve`]. `rho` is the
@@ -338,7 +356,8 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
 fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<Candidate> {
     let (n, p) = (a.nrows(), c.nrows());
     let v = Vars { n, p };
-    let mut sdp = Sdp { v, a, c, t: Triplets::default(), b: Vec::new() };
+    let adjustable = (0..n).map(|j| c.column(j).iter().any(|v| *v != 0.0)).collect();
+    let mut sdp = Sdp { v, a, c, adjustable, t: Triplets::default(), b: Vec::new() };
     let entries = sdp.entries();
     let nonneg = sdp.nonnegativity_rows(settings);
     let (nvar, cones) = match settings.formulation {
@@ -364,7 +383,7 @@ fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<
         .build()
         .map_err(|e| DesignError::Setup(format!("SDP settings rejected: {e:?}")))?;
     let mut solver = DefaultSolver::new(&pmat, &q, &amat, &b, &cones, solver_settings)
-        .map_err(|e| DesignError::Setup(format!("the SDP: {e}")))?;
+        .map_err(|e| DesignError::Setup(format!("Theorem 4's conic program: {e}")))?;
     solver.solve();
     let sol = &solver.solution;
     let status = SolveStatus::from(sol.status);
