@@ -25,6 +25,42 @@ pub fn dot_allowance(terms: usize) -> f64 {
     2.0 * (terms as f64 + 4.0) * UNIT
 }
 
+/// Whether the running CPU has 256-bit vectors (AVX2), detected once.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn wide_vectors() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
+/// Defines methods that run their `#[inline(always)]` kernel method compiled for 256-bit
+/// vectors (AVX2) when the CPU has them ([`wide_vectors`]), else for the baseline instruction
+/// set. Rust never fuses or reorders floating-point operations, so both compilations perform
+/// the same IEEE operations in the same order on every value and give bit-identical results
+/// (the tests compare them); only the number of lanes per instruction differs. Everything the
+/// kernel calls must be `#[inline(always)]` to be compiled with it.
+macro_rules! vectorised {
+    ($($(#[$attr:meta])* $vis:vis fn $name:ident(self: $self_ty:ty $(, $arg:ident: $arg_ty:ty)*) $(-> $ret:ty)? => $kernel:ident;)*) => {
+        $(
+            $(#[$attr])*
+            $vis fn $name(self: $self_ty $(, $arg: $arg_ty)*) $(-> $ret)? {
+                #[cfg(target_arch = "x86_64")]
+                {
+                    #[target_feature(enable = "avx2")]
+                    fn wide(this: $self_ty $(, $arg: $arg_ty)*) $(-> $ret)? {
+                        this.$kernel($($arg),*)
+                    }
+                    if $crate::interval::wide_vectors() {
+                        // SAFETY: the running CPU supports AVX2, checked just above.
+                        return unsafe { wide(self $(, $arg)*) };
+                    }
+                }
+                self.$kernel($($arg),*)
+            }
+        )*
+    };
+}
+pub(crate) use vectorised;
+
 /// A lower bound of every real within `allow` (≥ 0) of the computed `value`, rounded down
 /// beyond the underflow term. Never NaN: an infinite or NaN value or allowance carries no
 /// information and gives −∞ (as does an overflow of the subtraction).
@@ -51,6 +87,87 @@ pub fn widen_up(value: f64, allow: f64) -> f64 {
     }
 }
 
+/// A number ≤ the exact a + b, for NaN-free a, b with a + b not NaN: the rounded sum s moved
+/// down by |s|·2⁻⁵² + tiny, branch-free (a loop over it vectorises).
+///
+/// For a normal s, the exact sum lies within half a unit in the last place of s and
+/// |s|·2⁻⁵² ≥ ulp(s), so s − ulp(s) (representable) is below it, and the subtraction, exact
+/// value at most s − ulp(s), rounds to at most that; for a subnormal s the tiny term exceeds
+/// every rounding error. An overflow to +∞ (an exact sum above MAX) gives ∞ − ∞, which the
+/// final `min` turns into MAX, below the exact sum; −∞ stays −∞.
+#[inline(always)]
+pub fn sum_down(a: f64, b: f64) -> f64 {
+    let s = a + b;
+    (s - (s.abs() * f64::EPSILON + TINY)).min(f64::MAX)
+}
+
+/// A number ≥ the exact a + b (see [`sum_down`]; an overflow to −∞ gives MIN, +∞ stays).
+#[inline(always)]
+pub fn sum_up(a: f64, b: f64) -> f64 {
+    let s = a + b;
+    (s + (s.abs() * f64::EPSILON + TINY)).max(f64::MIN)
+}
+
+/// max_i |x_i| (0 for an empty slice), in four independent lanes so that the reduction
+/// vectorises instead of waiting on one chain. A NaN entry may be passed over: callers that
+/// need to know test [`all_finite`] on what depends on it.
+#[inline(always)]
+pub fn max_abs(x: &[f64]) -> f64 {
+    let larger = |a: f64, b: f64| if a > b { a } else { b };
+    let mut lanes = [0.0f64; 4];
+    let chunks = x.chunks_exact(4);
+    for (lane, v) in lanes.iter_mut().zip(chunks.remainder()) {
+        *lane = v.abs();
+    }
+    for chunk in chunks {
+        for (lane, v) in lanes.iter_mut().zip(chunk) {
+            *lane = larger(v.abs(), *lane);
+        }
+    }
+    larger(larger(lanes[0], lanes[1]), larger(lanes[2], lanes[3]))
+}
+
+/// The products a_k b_k summed in L independent lanes (lane l takes k ≡ l mod L), so that the
+/// chain of dependent additions is len / L long instead of len and the loop vectorises. The
+/// caller adds the lanes; a dot product's rounding allowance ([`dot_allowance`]) holds for
+/// any order of summation.
+#[inline(always)]
+fn lane_products<const L: usize>(a: &[f64], b: &[f64]) -> [f64; L] {
+    let mut lanes = [0.0; L];
+    let (a_chunks, b_chunks) = (a.chunks_exact(L), b.chunks_exact(L));
+    for ((lane, x), y) in lanes.iter_mut().zip(a_chunks.remainder()).zip(b_chunks.remainder()) {
+        *lane = x * y;
+    }
+    for (x, y) in a_chunks.zip(b_chunks) {
+        for l in 0..L {
+            lanes[l] += x[l] * y[l];
+        }
+    }
+    lanes
+}
+
+/// Σ |x_i| in four lanes (see [`lane_products`]).
+#[inline(always)]
+fn sum_abs(x: &[f64]) -> f64 {
+    let mut lanes = [0.0; 4];
+    let chunks = x.chunks_exact(4);
+    for (lane, v) in lanes.iter_mut().zip(chunks.remainder()) {
+        *lane = v.abs();
+    }
+    for chunk in chunks {
+        for l in 0..4 {
+            lanes[l] += chunk[l].abs();
+        }
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
+}
+
+/// Whether every entry is finite (neither ±∞ nor NaN); branch-free.
+#[inline(always)]
+pub fn all_finite(x: &[f64]) -> bool {
+    x.iter().fold(true, |ok, v| ok & (v.abs() < f64::INFINITY))
+}
+
 /// A computed value and a bound on its error, made finite-valued: when either is not finite
 /// (an overflow), the value is clamped to [−MAX, MAX] (NaN to 0) and the error bound becomes
 /// +∞, which every exact value satisfies. Otherwise both are returned unchanged.
@@ -68,11 +185,14 @@ pub fn finite_with_error(value: f64, err: f64) -> (f64, f64) {
 /// How the weights of a [`SoundAffine`] are stored; chosen by shape, invisible to callers.
 #[derive(Debug, Clone, PartialEq)]
 enum Layout {
-    /// Row-major: one dot product per row (few rows).
+    /// Row-major pairs (Ŵ_ij, |Ŵ_ij|) in `pairs`: one dot product per row with the input
+    /// pairs (m_j, τ_j), summed in lanes (few rows).
     Rows,
-    /// Column-major: one axpy over all rows per column, which vectorises (many rows).
-    Columns,
-    /// At most half full: row i's non-zeros are `w[starts[i]..starts[i + 1]]` in columns
+    /// Panels of [`PANEL`] rows in `panels` (the last one padded with zero weights, whose rows
+    /// are computed and ignored): panel b holds, column by column, the weights of rows
+    /// PANEL·b … PANEL·b + PANEL − 1, so each panel's sums stay in registers over all columns.
+    Panels,
+    /// At most half full: row i's non-zeros are `pairs[starts[i]..starts[i + 1]]` in columns
     /// `index[..]`. Zeros contribute nothing exactly.
     Sparse { starts: Vec<usize>, index: Vec<usize> },
     /// Exact weights and bias, and row i is input `index[i]` with weight 1 (an output map
@@ -80,23 +200,35 @@ enum Layout {
     Select { index: Vec<usize> },
 }
 
-/// Row count from which the column-major layout is faster.
-const COLUMN_LAYOUT_ROWS: usize = 8;
+/// Rows of a panel of [`Layout::Panels`].
+const PANEL: usize = 4;
+
+/// Row count from which the panel layout is used for a dense map.
+const PANEL_LAYOUT_ROWS: usize = PANEL;
+
+/// One column of a panel: the PANEL rows' weights Ŵ and |Ŵ| (one cache line).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PanelColumn {
+    w: [f64; PANEL],
+    abs: [f64; PANEL],
+}
 
 /// An affine map x ↦ W x + b (given row-major, stored in one of four layouts) prepared for
 /// sound interval evaluation.
 ///
 /// Evaluation is in midpoint-radius form: with [l, u] ⊆ [m − ρ, m + ρ], W x + b lies in
 /// [W m + b − |W| ρ, W m + b + |W| ρ], which in exact arithmetic is the same box as
-/// W⁺u − W⁻l etc. Two multiply-adds per weight, no branches.
+/// W⁺u − W⁻l etc. Two multiply-adds per weight, no branches. The panel and sparse layouts sum
+/// a row's terms in the order j = 0, 1, … after the bias; the row-major one in lanes (its
+/// rows are long and few); the rounding allowance holds for any order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SoundAffine {
     rows: usize,
     cols: usize,
-    /// Ŵ stored as `layout` says.
-    w: Vec<f64>,
-    /// |Ŵ|, in the same layout.
-    abs: Vec<f64>,
+    /// (Ŵ, |Ŵ|) for the row-major and sparse layouts.
+    pairs: Vec<[f64; 2]>,
+    /// The panels of [`Layout::Panels`], panel by panel, column by column.
+    panels: Vec<PanelColumn>,
     layout: Layout,
     /// Ŵ row-major, for [`SoundAffine::abs_weights`].
     dense: Vec<f64>,
@@ -111,6 +243,8 @@ pub struct SoundAffine {
     allow: f64,
     /// Whether any weight or bias error bound is non-zero.
     has_error: bool,
+    /// Whether any bias is non-zero.
+    has_bias: bool,
     /// Per row, the part of the radius that does not depend on the input:
     /// (g |b| + bias error)(1 + g) + tiny.
     row_const: Vec<f64>,
@@ -119,9 +253,9 @@ pub struct SoundAffine {
     abs_row_max: f64,
     const_max: f64,
     err_sum_max: f64,
-    /// Scratch: midpoints and inflated radii of the input box; centres and radii of the rows.
-    mid: Vec<f64>,
-    tau: Vec<f64>,
+    /// Scratch: the input box as pairs (midpoint m_j, inflated radius τ_j); centres and radii
+    /// of the rows (padded to whole panels).
+    mid_tau: Vec<[f64; 2]>,
     centre: Vec<f64>,
     radius: Vec<f64>,
 }
@@ -162,44 +296,51 @@ impl SoundAffine {
             })
             .flatten();
         let nonzeros = w.iter().filter(|v| **v != 0.0).count();
-        let (values, layout) = if let Some(index) = select {
-            (vec![1.0; rows], Layout::Select { index })
+        let pair = |v: f64| [v, v.abs()];
+        let (mut pairs, mut panels) = (Vec::new(), Vec::new());
+        let layout = if let Some(index) = select {
+            Layout::Select { index }
         } else if 2 * nonzeros <= w.len() {
             let mut starts = vec![0];
             let mut index = Vec::with_capacity(nonzeros);
-            let mut values = Vec::with_capacity(nonzeros);
             for i in 0..rows {
                 for j in 0..cols {
                     if w[i * cols + j] != 0.0 {
                         index.push(j);
-                        values.push(w[i * cols + j]);
+                        pairs.push(pair(w[i * cols + j]));
                     }
                 }
-                starts.push(values.len());
+                starts.push(pairs.len());
             }
-            (values, Layout::Sparse { starts, index })
-        } else if rows >= COLUMN_LAYOUT_ROWS {
-            let mut column_major = vec![0.0; rows * cols];
-            for i in 0..rows {
+            Layout::Sparse { starts, index }
+        } else if rows >= PANEL_LAYOUT_ROWS {
+            for b in 0..rows.div_ceil(PANEL) {
                 for j in 0..cols {
-                    column_major[j * rows + i] = w[i * cols + j];
+                    let mut column = PanelColumn { w: [0.0; PANEL], abs: [0.0; PANEL] };
+                    for l in 0..PANEL.min(rows - b * PANEL) {
+                        column.w[l] = w[(b * PANEL + l) * cols + j];
+                        column.abs[l] = column.w[l].abs();
+                    }
+                    panels.push(column);
                 }
             }
-            (column_major, Layout::Columns)
+            Layout::Panels
         } else {
-            (w.to_vec(), Layout::Rows)
+            pairs = w.iter().map(|&v| pair(v)).collect();
+            Layout::Rows
         };
+        let padded = rows.div_ceil(PANEL) * PANEL;
         let g = dot_allowance(cols + 2);
         SoundAffine {
             rows,
             cols,
-            abs: values.iter().map(|v| v.abs()).collect(),
-            w: values,
+            pairs,
+            panels,
             layout,
             dense: w.to_vec(),
             err_row,
             err: err.to_vec(),
-            bias: bias.to_vec(),
+            bias: bias.iter().copied().chain(std::iter::repeat(0.0)).take(padded).collect(),
             bias_err: bias_err.to_vec(),
             allow: g,
             abs_row_max: (0..rows)
@@ -217,13 +358,13 @@ impl SoundAffine {
                     * (1.0 + dot_allowance(cols))
             },
             has_error,
+            has_bias: bias.iter().any(|b| *b != 0.0),
             row_const: (0..rows)
                 .map(|i| (g * bias[i].abs() + bias_err.get(i).copied().unwrap_or(0.0)) * (1.0 + g) + TINY)
                 .collect(),
-            mid: vec![0.0; cols],
-            tau: vec![0.0; cols],
-            centre: vec![0.0; rows],
-            radius: vec![0.0; rows],
+            mid_tau: vec![[0.0; 2]; cols],
+            centre: vec![0.0; padded],
+            radius: vec![0.0; padded],
         }
     }
 
@@ -245,16 +386,28 @@ impl SoundAffine {
         self.apply_with_offset(lower, upper, None, out_lower, out_upper)
     }
 
-    /// Sound enclosure of { W x + b + o : x ∈ [lower, upper], o ∈ [offset.0, offset.1] }:
-    /// [`SoundAffine::apply`] with an interval added to every output, without spending an
-    /// identity block of weights on it. Allocation-free, branch-free in the inner loops.
-    ///
-    /// Rounding: with g = [`dot_allowance`]`(cols + 2)` (at least 12 units of roundoff),
-    /// every non-negative quantity rounded a few times is inflated by (1 + g), which covers
-    /// those roundings; the centre's error, at most g(|b| + |o| + Σ|w||m|), is carried in the
-    /// radius through τ = ρ + g|m|; the final c ∓ R is covered by adding g|c| to R.
-    #[inline]
-    pub fn apply_with_offset(
+    vectorised! {
+        /// Sound enclosure of { W x + b + o : x ∈ [lower, upper], o ∈ [offset.0, offset.1] }:
+        /// [`SoundAffine::apply`] with an interval added to every output, without spending an
+        /// identity block of weights on it. Allocation-free, branch-free in the inner loops.
+        ///
+        /// Rounding: with g = [`dot_allowance`]`(cols + 2)` (at least 12 units of roundoff),
+        /// every non-negative quantity rounded a few times is inflated by (1 + g), which covers
+        /// those roundings; the centre's error, at most g(|b| + |o| + Σ|w||m|), is carried in the
+        /// radius through τ = ρ + g|m|; the final c ∓ R is covered by adding g|c| to R.
+        pub fn apply_with_offset(
+            self: &mut SoundAffine,
+            lower: &[f64],
+            upper: &[f64],
+            offset: Option<(&[f64], &[f64])>,
+            out_lower: &mut [f64],
+            out_upper: &mut [f64]
+        ) => apply_with_offset_kernel;
+    }
+
+    /// [`SoundAffine::apply_with_offset`], compiled twice by [`vectorised`].
+    #[inline(always)]
+    fn apply_with_offset_kernel(
         &mut self,
         lower: &[f64],
         upper: &[f64],
@@ -299,9 +452,9 @@ impl SoundAffine {
     }
 
     /// [`SoundAffine::apply_with_offset`] for a selection: x_j + b_i (+ o_i), each sum rounded
-    /// outward by one step (exact bounds of a sum lie within the neighbours of its rounded
-    /// value). An overflow to +∞ of a lower bound's sum steps down to MAX, below the exact sum;
-    /// an infinite input stays infinite on its side; with NaN-free inputs no sum is NaN.
+    /// outward ([`sum_down`], [`sum_up`]; a zero bias adds nothing and is not rounded). An
+    /// infinite input stays infinite on its side; with NaN-free inputs no sum is NaN.
+    #[inline(always)]
     fn apply_selection(
         &self,
         index: &[usize],
@@ -313,87 +466,93 @@ impl SoundAffine {
     ) {
         let rows = self.rows;
         let (out_lower, out_upper) = (&mut out_lower[..rows], &mut out_upper[..rows]);
-        for (i, &j) in index.iter().enumerate() {
-            let (mut lo, mut hi) = (lower[j], upper[j]);
-            let b = self.bias[i];
-            if b != 0.0 {
-                (lo, hi) = ((lo + b).next_down(), (hi + b).next_up());
+        for ((lo, hi), &j) in out_lower.iter_mut().zip(out_upper.iter_mut()).zip(index) {
+            (*lo, *hi) = (lower[j], upper[j]);
+        }
+        if self.has_bias {
+            for ((lo, hi), &b) in out_lower.iter_mut().zip(out_upper.iter_mut()).zip(&self.bias) {
+                let (down, up) = (sum_down(*lo, b), sum_up(*hi, b));
+                (*lo, *hi) = if b != 0.0 { (down, up) } else { (*lo, *hi) };
             }
-            if let Some((ol, ou)) = offset {
-                (lo, hi) = ((lo + ol[i]).next_down(), (hi + ou[i]).next_up());
+        }
+        if let Some((ol, ou)) = offset {
+            for ((lo, hi), (a, b)) in out_lower.iter_mut().zip(out_upper.iter_mut()).zip(ol.iter().zip(ou)) {
+                (*lo, *hi) = (sum_down(*lo, *a), sum_up(*hi, *b));
             }
-            out_lower[i] = lo;
-            out_upper[i] = hi;
         }
     }
 
-    /// The input box in midpoint-radius form: m_j and τ_j with [l_j, u_j] ⊆ [m_j − τ_j,
+    /// The input box in midpoint-radius form: pairs (m_j, τ_j) with [l_j, u_j] ⊆ [m_j − τ_j,
     /// m_j + τ_j] exactly (ρ ≥ max(u − m, m − l), and g|m| covers the centre's rounding).
     /// Returns Σ_j (|m_j| + τ_j) ≥ Σ_j max(|l_j|, |u_j|), the factor of the weights' own error
     /// (0 without one).
+    #[inline(always)]
     fn input_midpoints(&mut self, lower: &[f64], upper: &[f64]) -> f64 {
         let g = self.allow;
         let inflate = 1.0 + g;
         let cols = self.cols;
-        let (mid, tau) = (&mut self.mid[..cols], &mut self.tau[..cols]);
-        for j in 0..cols {
-            let (l, u) = (lower[j], upper[j]);
+        let mid_tau = &mut self.mid_tau[..cols];
+        for ((mt, &l), &u) in mid_tau.iter_mut().zip(lower).zip(upper) {
             let m = l + 0.5 * (u - l);
             let rho = (u - m).max(m - l) * inflate;
-            mid[j] = m;
-            tau[j] = (rho + g * m.abs()) * inflate + TINY;
+            *mt = [m, (rho + g * m.abs()) * inflate + TINY];
         }
         if self.has_error {
-            let s: f64 = mid.iter().zip(tau.iter()).map(|(m, t)| m.abs() + t).sum();
-            s * inflate
+            // τ ≥ 0, so Σ (|m| + τ) is the sum of the pairs' magnitudes
+            sum_abs(mid_tau.as_flattened()) * inflate
         } else {
             0.0
         }
     }
 
     /// centre = Ŵ m + b̂ and radius = |Ŵ| τ, computed (their rounding is covered by the caller's
-    /// allowance), in the dense or sparse layout; a selection is evaluated by
+    /// allowance), in the dense, panel or sparse layout; a selection is evaluated by
     /// [`SoundAffine::apply_selection`] instead and never reaches here.
+    #[inline(always)]
     fn accumulate(&mut self) {
         let (rows, cols) = (self.rows, self.cols);
-        let (mid, tau) = (&self.mid[..cols], &self.tau[..cols]);
-        let (w, a) = (&self.w[..], &self.abs[..]);
-        let centre = &mut self.centre[..rows];
-        let radius = &mut self.radius[..rows];
-        centre.copy_from_slice(&self.bias[..rows]);
-        radius.iter_mut().for_each(|r| *r = 0.0);
+        let mid_tau = &self.mid_tau[..cols];
+        let (centre, radius) = (&mut self.centre[..], &mut self.radius[..]);
         match &self.layout {
             Layout::Rows => {
-                for i in 0..rows {
-                    let (wi, ai) = (&w[i * cols..(i + 1) * cols], &a[i * cols..(i + 1) * cols]);
-                    let (mut c, mut r) = (centre[i], 0.0);
-                    for j in 0..cols {
-                        c += wi[j] * mid[j];
-                        r += ai[j] * tau[j];
-                    }
-                    centre[i] = c;
-                    radius[i] = r;
+                // the flattened pairs (Ŵ_ij, |Ŵ_ij|) times (m_j, τ_j) in eight lanes: the even
+                // lanes hold centre terms, the odd ones radius terms
+                let mid_tau = mid_tau.as_flattened();
+                for (i, row) in self.pairs.chunks_exact(cols).take(rows).enumerate() {
+                    let l = lane_products::<8>(row.as_flattened(), mid_tau);
+                    centre[i] = self.bias[i] + ((l[0] + l[2]) + (l[4] + l[6]));
+                    radius[i] = (l[1] + l[3]) + (l[5] + l[7]);
                 }
             }
-            Layout::Columns => {
-                // column by column: independent rows, so the loop vectorises; each row still
-                // sums its terms in the order j = 0, 1, …
-                for j in 0..cols {
-                    let (wj, aj) = (&w[j * rows..(j + 1) * rows], &a[j * rows..(j + 1) * rows]);
-                    let (m, t) = (mid[j], tau[j]);
-                    for i in 0..rows {
-                        centre[i] += wj[i] * m;
-                        radius[i] += aj[i] * t;
+            Layout::Panels => {
+                let blocks = self.panels.chunks_exact(cols);
+                let outs = centre.chunks_exact_mut(PANEL).zip(radius.chunks_exact_mut(PANEL));
+                let bias = self.bias.chunks_exact(PANEL);
+                for ((panel, (c_out, r_out)), b) in blocks.zip(outs).zip(bias) {
+                    let mut c = [0.0; PANEL];
+                    c.copy_from_slice(b);
+                    let mut r = [0.0; PANEL];
+                    for (column, [m, t]) in panel.iter().zip(mid_tau) {
+                        for l in 0..PANEL {
+                            c[l] += column.w[l] * m;
+                            r[l] += column.abs[l] * t;
+                        }
                     }
+                    c_out.copy_from_slice(&c);
+                    r_out.copy_from_slice(&r);
                 }
             }
             Layout::Sparse { starts, index } => {
                 for i in 0..rows {
-                    for k in starts[i]..starts[i + 1] {
-                        let j = index[k];
-                        centre[i] += w[k] * mid[j];
-                        radius[i] += a[k] * tau[j];
+                    let (s, e) = (starts[i], starts[i + 1]);
+                    let (mut c, mut r) = (self.bias[i], 0.0);
+                    for ([w, a], &j) in self.pairs[s..e].iter().zip(&index[s..e]) {
+                        let [m, t] = mid_tau[j];
+                        c += w * m;
+                        r += a * t;
                     }
+                    centre[i] = c;
+                    radius[i] = r;
                 }
             }
             Layout::Select { .. } => unreachable!("a selection is evaluated by apply_selection"),
@@ -461,62 +620,70 @@ impl SoundAffine {
         }
     }
 
-    /// W x + b at a point: `x` is within `e` (in every entry) of an exact input z. Writes the
-    /// computed W x + b to `out` and returns a bound on |W z + b − out_i| for every row, W and
-    /// b the exact weights. One dot product per row; allocation-free. The bound is +∞ (never
-    /// NaN) when anything overflows or an input or `e` is not finite.
-    ///
-    /// Rounding: the computed dot product is within g (Σ|Ŵ_ij||x_j| + |b_i|) of its exact value
-    /// and Σ|Ŵ_ij||x_j| ≤ (Σ_j |Ŵ_ij|) max|x|; the input error adds Σ|Ŵ_ij| e, the weights' error
-    /// Σ E_ij (max|x| + e). Each row's sums are bounded by the shared maxima, and the bound's own
-    /// computation is covered by two factors (1 + g) and the underflow term.
-    pub fn apply_point(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
+    vectorised! {
+        /// W x + b at a point: `x` is within `e` (in every entry) of an exact input z. Writes the
+        /// computed W x + b to `out` and returns a bound on |W z + b − out_i| for every row, W and
+        /// b the exact weights. One dot product per row; allocation-free. The bound is +∞ (never
+        /// NaN) when anything overflows or an input or `e` is not finite.
+        ///
+        /// Rounding: the computed dot product is within g (Σ|Ŵ_ij||x_j| + |b_i|) of its exact value
+        /// and Σ|Ŵ_ij||x_j| ≤ (Σ_j |Ŵ_ij|) max|x|; the input error adds Σ|Ŵ_ij| e, the weights' error
+        /// Σ E_ij (max|x| + e). Each row's sums are bounded by the shared maxima, and the bound's own
+        /// computation is covered by two factors (1 + g) and the underflow term.
+        pub fn apply_point(self: &SoundAffine, x: &[f64], e: f64, out: &mut [f64]) -> f64 => apply_point_kernel;
+    }
+
+    /// [`SoundAffine::apply_point`], compiled twice by [`vectorised`].
+    #[inline(always)]
+    fn apply_point_kernel(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
         let (rows, cols) = (self.rows, self.cols);
         let (x, out) = (&x[..cols], &mut out[..rows]);
-        let w = &self.w[..];
-        out.copy_from_slice(&self.bias[..rows]);
         match &self.layout {
             Layout::Rows => {
-                for (i, o) in out.iter_mut().enumerate() {
-                    let wi = &w[i * cols..(i + 1) * cols];
-                    let mut c = *o;
-                    for j in 0..cols {
-                        c += wi[j] * x[j];
-                    }
-                    *o = c;
+                for (i, (o, row)) in out.iter_mut().zip(self.dense.chunks_exact(cols)).enumerate() {
+                    let l = lane_products::<4>(row, x);
+                    *o = self.bias[i] + ((l[0] + l[1]) + (l[2] + l[3]));
                 }
             }
-            Layout::Columns => {
-                for (j, &xj) in x.iter().enumerate() {
-                    let wj = &w[j * rows..(j + 1) * rows];
-                    for i in 0..rows {
-                        out[i] += wj[i] * xj;
+            Layout::Panels => {
+                let blocks = self.panels.chunks_exact(cols);
+                for ((panel, b), o) in blocks.zip(self.bias.chunks_exact(PANEL)).zip(out.chunks_mut(PANEL)) {
+                    let mut c = [0.0; PANEL];
+                    c.copy_from_slice(b);
+                    for (column, xj) in panel.iter().zip(x) {
+                        for l in 0..PANEL {
+                            c[l] += column.w[l] * xj;
+                        }
                     }
+                    o.copy_from_slice(&c[..o.len()]);
                 }
             }
             Layout::Sparse { starts, index } => {
                 for (i, o) in out.iter_mut().enumerate() {
-                    for k in starts[i]..starts[i + 1] {
-                        *o += w[k] * x[index[k]];
+                    let (s, e) = (starts[i], starts[i + 1]);
+                    let mut c = self.bias[i];
+                    for ([w, _], &j) in self.pairs[s..e].iter().zip(&index[s..e]) {
+                        c += w * x[j];
                     }
+                    *o = c;
                 }
             }
             Layout::Select { index } => {
-                for (o, &j) in out.iter_mut().zip(index) {
-                    *o += x[j];
+                for ((o, &j), b) in out.iter_mut().zip(index).zip(&self.bias) {
+                    *o = b + x[j];
                 }
             }
         }
-        let size = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let size = max_abs(x);
         let g = self.allow;
         // g · (Σ|Ŵ| · max|x|), not (g · Σ|Ŵ|) · max|x|: with subnormal weights the latter
         // underflows to 0 before the large input scales it back up
         let bound =
             g * (self.abs_row_max * size) + self.const_max + self.abs_row_max * e + self.err_sum_max * (size + e);
         let bound = bound * (1.0 + g) * (1.0 + g) + TINY;
-        // an overflow (or an infinite or NaN input) leaves no bound
-        let finite = out.iter().fold(size + bound, |s, v| s + v.abs());
-        if finite < f64::INFINITY {
+        // an overflow (or an infinite or NaN input, which reaches `out` or the bound) leaves
+        // no bound
+        if all_finite(out) && size + bound < f64::INFINITY {
             bound
         } else {
             f64::INFINITY
@@ -648,6 +815,11 @@ mod tests {
         upper == f64::INFINITY || (upper.is_finite() && exact(upper) >= *value)
     }
 
+    /// The same floating-point values, bit for bit.
+    fn same_bits(a: &[f64], b: &[f64]) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
     /// A value of one of the classes that break naive interval arithmetic: ordinary, near
     /// ±MAX, subnormal, zero.
     fn edge_value() -> impl Strategy<Value = f64> {
@@ -681,9 +853,10 @@ mod tests {
         })
     }
 
-    /// Weights of one of the kernel's layouts: dense, sparse, many rows, a selection.
+    /// Weights of one of the kernel's layouts: dense (row-major or panels), sparse, a
+    /// selection; up to 12 columns, so that the lanes and the panels see whole chunks too.
     fn weights() -> impl Strategy<Value = (usize, usize, Vec<f64>, Vec<f64>)> {
-        (1usize..10, 1usize..5, 0u8..4).prop_flat_map(|(rows, cols, kind)| {
+        (1usize..10, 1usize..13, 0u8..4).prop_flat_map(|(rows, cols, kind)| {
             let w = proptest::collection::vec(
                 prop_oneof![3 => -2.0f64..2.0, 1 => Just(0.0), 1 => edge_value(), 1 => Just(1.0)],
                 rows * cols,
@@ -711,7 +884,7 @@ mod tests {
         #[test]
         fn bounds_are_sound_and_never_nan_at_the_edges(
             (rows, cols, w, b) in weights(),
-            inputs in proptest::collection::vec(edge_interval(), 10),
+            inputs in proptest::collection::vec(edge_interval(), 12),
             offsets in proptest::collection::vec(edge_interval(), 10),
             with_offset in any::<bool>(),
             weight_error in prop_oneof![Just(0.0), 0.0f64..1e-3, Just(f64::INFINITY)],
@@ -725,7 +898,12 @@ mod tests {
             let (lower, upper): (Vec<f64>, Vec<f64>) = inputs[..cols].iter().map(|i| (i.0, i.1)).unzip();
             let (ol, ou): (Vec<f64>, Vec<f64>) = offsets[..rows].iter().map(|i| (i.0, i.1)).unzip();
             let (mut lo, mut hi) = (vec![0.0; rows], vec![0.0; rows]);
-            map.apply_with_offset(&lower, &upper, with_offset.then_some((&ol[..], &ou[..])), &mut lo, &mut hi);
+            let offset = with_offset.then_some((&ol[..], &ou[..]));
+            map.apply_with_offset(&lower, &upper, offset, &mut lo, &mut hi);
+            // the baseline compilation of the kernel gives the same bits as the dispatched one
+            let (mut base_lo, mut base_hi) = (vec![0.0; rows], vec![0.0; rows]);
+            map.clone().apply_with_offset_kernel(&lower, &upper, offset, &mut base_lo, &mut base_hi);
+            prop_assert!(same_bits(&lo, &base_lo) && same_bits(&hi, &base_hi), "{:?} vs {:?}", (&lo, &hi), (&base_lo, &base_hi));
             for i in 0..rows {
                 prop_assert!(!lo[i].is_nan() && !hi[i].is_nan(), "row {}: [{}, {}]", i, lo[i], hi[i]);
                 prop_assert!(lo[i] < f64::INFINITY && hi[i] > f64::NEG_INFINITY, "row {}: [{}, {}]", i, lo[i], hi[i]);
@@ -743,6 +921,9 @@ mod tests {
             let mut out = vec![0.0; rows];
             let bound = map.apply_point(&x, 0.0, &mut out);
             prop_assert!(!bound.is_nan());
+            let mut base_out = vec![0.0; rows];
+            let base_bound = map.apply_point_kernel(&x, 0.0, &mut base_out);
+            prop_assert!(same_bits(&out, &base_out) && bound.to_bits() == base_bound.to_bits());
             if bound < f64::INFINITY {
                 for i in 0..rows {
                     let mut value = exact(b[i]);
@@ -753,6 +934,36 @@ mod tests {
                     prop_assert!(d <= exact(bound) && -d <= exact(bound), "row {}: point value {:e} ± {:e}", i, out[i], bound);
                 }
             }
+        }
+
+        /// The outward-rounded sums hold exactly, overflowing or not, and are never NaN; the
+        /// reductions over a slice agree with their plain definitions.
+        #[test]
+        fn directed_sums_and_reductions_hold_exactly(
+            a in edge_value(),
+            b in edge_value(),
+            unbounded in 0u8..4,
+            xs in proptest::collection::vec(edge_value(), 0..11),
+        ) {
+            let (down, up) = (sum_down(a, b), sum_up(a, b));
+            let value = exact(a) + exact(b);
+            prop_assert!(!down.is_nan() && !up.is_nan() && below(down, &value) && above(up, &value), "{a:e} + {b:e}: [{down:e}, {up:e}]");
+            prop_assert!(down < f64::INFINITY && up > f64::NEG_INFINITY);
+            // an unbounded end stays unbounded on its side
+            if unbounded == 1 {
+                prop_assert!(sum_down(f64::NEG_INFINITY, b) == f64::NEG_INFINITY);
+            } else if unbounded == 2 {
+                prop_assert!(sum_up(a, f64::INFINITY) == f64::INFINITY);
+            }
+            let plain = xs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            prop_assert_eq!(max_abs(&xs), plain);
+            prop_assert!(all_finite(&xs));
+            let mut with_inf = xs.clone();
+            with_inf.push(if unbounded % 2 == 0 { f64::INFINITY } else { f64::NAN });
+            prop_assert!(!all_finite(&with_inf));
+            let sum: f64 = xs.iter().map(|v| v.abs()).sum();
+            let lanes = sum_abs(&xs);
+            prop_assert!(lanes == sum || (lanes - sum).abs() <= dot_allowance(xs.len()) * sum, "{lanes:e} vs {sum:e}");
         }
 
         /// A subnormal weight times an input near −MAX/2: the point bound covers the product's

@@ -10,6 +10,7 @@
 //! (φ(±∞)), never NaN.
 
 use crate::error::{check_finite, Error, Result};
+use crate::interval::vectorised;
 use serde::{Deserialize, Serialize};
 
 /// A monotone non-decreasing activation.
@@ -145,9 +146,14 @@ impl Activation {
         }
     }
 
-    /// [`Activation::bounds`] over slices, with the choice of φ made once for all entries.
-    #[inline]
-    pub fn bounds_slice(&self, lo: &[f64], hi: &[f64], out_lo: &mut [f64], out_hi: &mut [f64]) {
+    vectorised! {
+        /// [`Activation::bounds`] over slices, with the choice of φ made once for all entries.
+        pub fn bounds_slice(self: &Activation, lo: &[f64], hi: &[f64], out_lo: &mut [f64], out_hi: &mut [f64]) => bounds_slice_kernel;
+    }
+
+    /// [`Activation::bounds_slice`], compiled twice by [`vectorised`].
+    #[inline(always)]
+    fn bounds_slice_kernel(&self, lo: &[f64], hi: &[f64], out_lo: &mut [f64], out_hi: &mut [f64]) {
         let n = lo.len().min(hi.len()).min(out_lo.len()).min(out_hi.len());
         match *self {
             Activation::Linear => {
@@ -170,11 +176,16 @@ impl Activation {
         }
     }
 
-    /// φ over a slice of points `x`, each within `e` of an exact value z: writes the computed
-    /// φ(x_i) to `out` and returns a bound on |φ(z_i) − out_i| for the exact φ (the Lipschitz
-    /// constant times e, plus the evaluation error of φ).
-    #[inline]
-    pub fn point_slice(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
+    vectorised! {
+        /// φ over a slice of points `x`, each within `e` of an exact value z: writes the computed
+        /// φ(x_i) to `out` and returns a bound on |φ(z_i) − out_i| for the exact φ (the Lipschitz
+        /// constant times e, plus the evaluation error of φ).
+        pub fn point_slice(self: &Activation, x: &[f64], e: f64, out: &mut [f64]) -> f64 => point_slice_kernel;
+    }
+
+    /// [`Activation::point_slice`], compiled twice by [`vectorised`].
+    #[inline(always)]
+    fn point_slice_kernel(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
         let n = x.len().min(out.len());
         let (x, out) = (&x[..n], &mut out[..n]);
         let bound = match *self {
@@ -251,12 +262,12 @@ fn sigmoid(x: f64) -> f64 {
 /// tanh x = sign(x) (1 − 2 / (e^{2|x|} + 1)), with e^{2|x|} from `exp_small`: branch-free
 /// arithmetic, so a loop over a layer vectorises.
 ///
-/// Error analysis: with e = e^{2|x|}(1 + δ), |δ| ≤ 5.8e-15 (`exp_small`), the exact
+/// Error analysis: with e = e^{2|x|}(1 + δ), |δ| ≤ 3.9e-15 (`exp_small`), the exact
 /// 1 − 2/(e + 1) moves by at most |δ|/2 (its derivative in e is 2/(e + 1)², times e δ); the
 /// rounding of e + 1, of 2/d (d ≥ 2, so q ≤ 1) and of 1 − q add at most 3 units of roundoff of 1:
 /// |fast_tanh(x) − tanh x| < 3.3e-15. For |x| > 20 the result is ±1, within 1e-17 of tanh x.
 /// NaN stays NaN.
-#[inline]
+#[inline(always)]
 pub fn fast_tanh(x: f64) -> f64 {
     let a = x.abs();
     let r = 1.0 - 2.0 / (exp_small(2.0 * a) + 1.0);
@@ -264,18 +275,23 @@ pub fn fast_tanh(x: f64) -> f64 {
     r.copysign(x)
 }
 
-/// e^t for 0 ≤ t ≤ 40 with relative error below 5.8e-15 (outside that range the value is
+/// e^t for 0 ≤ t ≤ 40 with relative error below 3.9e-15 (outside that range the value is
 /// meaningless but finite or NaN, never a trap; callers select it away).
 ///
 /// t = k ln 2 + r with k = round(t / ln 2) (the 1.5·2⁵² shift, whose low mantissa bits then
 /// hold k) and r = (t − k·LN2_HI) − k·LN2_LO: k·LN2_HI is exact (LN2_HI has 32 significant
 /// bits, |k| ≤ 58) and so is t − k·LN2_HI (Sterbenz: both lie within a factor 2 for k ≥ 1);
 /// the second step rounds once, |δr| ≤ 2⁻⁵³|r| + 2⁻¹⁰⁰, and LN2_HI + LN2_LO is ln 2 to 2⁻⁸⁵,
-/// times k ≤ 58. |r| ≤ ln 2 / 2 + 2⁻⁴⁰. e^r is its Taylor polynomial of degree 13 (remainder
-/// ≤ |r|¹⁴/14! · e^|r| < 6e-18 relative) in Horner form (13 multiply-adds), whose rounding is
-/// at most γ₂₆ · Σ |r|^i / i! ≤ 2.89e-15 · e^|r|, that is 2.89e-15 · e^{2|r|} ≤ 5.78e-15
-/// relative to e^r (e^{2|r|} ≤ 2). The scaling by 2^k is exact (no overflow or underflow for t
-/// in range). fast_tanh's resulting bound is checked against a 256-bit reference in the tests.
+/// times k ≤ 58: e^r moves by less than 4e-17 relative. |r| ≤ ln 2 / 2 + 2⁻⁴⁰. e^r is its
+/// Taylor polynomial of degree 13 (remainder ≤ |r|¹⁴/14! · e^|r| < 6e-18 relative) in Estrin's
+/// form: pairs c₂ᵢ + c₂ᵢ₊₁ r, combined with r², r⁴ and r⁸, so the longest chain of dependent
+/// operations is 7 deep instead of Horner's 26 (the loop over a layer then overlaps its
+/// iterations). Each term c_i r^i passes through at most 17 roundings (its coefficient's, 2 of
+/// the pair, 4 for r⁴ and its product, 8 for r⁸ and its product, 2 of the sums), so the
+/// computed sum is within γ₁₇ Σ c_i |r|^i ≤ 1.9e-15 · e^|r| of the polynomial, that is
+/// 1.9e-15 · e^{2|r|} ≤ 3.8e-15 relative to e^r (e^{2|r|} ≤ 2). The scaling by 2^k is exact (no
+/// overflow or underflow for t in range). The bound is checked against a 256-bit reference
+/// in the tests, and so is fast_tanh's.
 #[inline(always)]
 fn exp_small(t: f64) -> f64 {
     const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2⁵²: adding it rounds to an integer
@@ -284,27 +300,30 @@ fn exp_small(t: f64) -> f64 {
     let shifted = t * std::f64::consts::LOG2_E + SHIFT;
     let k = shifted - SHIFT;
     let r = (t - k * LN2_HI) - k * LN2_LO;
-    // 1/i! for i = 13 … 1, Horner from the top
-    const C: [f64; 13] = [
-        1.0 / 6_227_020_800.0,
-        1.0 / 479_001_600.0,
-        1.0 / 39_916_800.0,
-        1.0 / 3_628_800.0,
-        1.0 / 362_880.0,
-        1.0 / 40_320.0,
-        1.0 / 5_040.0,
-        1.0 / 720.0,
-        1.0 / 120.0,
-        1.0 / 24.0,
-        1.0 / 6.0,
-        0.5,
+    // c_i = 1/i!, i = 0 … 13
+    const C: [f64; 14] = [
         1.0,
+        1.0,
+        0.5,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5_040.0,
+        1.0 / 40_320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
     ];
-    let mut p = C[0];
-    for c in &C[1..] {
-        p = p * r + c;
-    }
-    let p = p * r + 1.0;
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let q = |i: usize| C[i] + C[i + 1] * r;
+    let low = (q(0) + q(2) * r2) + (q(4) + q(6) * r2) * r4;
+    let high = (q(8) + q(10) * r2) + q(12) * r4;
+    let p = low + high * r8;
     // 2^k: k sits in the low bits of `shifted`'s mantissa (two's complement around 1.5·2⁵²)
     let k_bits = shifted.to_bits().wrapping_sub(SHIFT.to_bits());
     let scale = f64::from_bits(k_bits.wrapping_add(1023) << 52);
@@ -543,6 +562,35 @@ mod tests {
         }
     }
 
+    /// exp_small within the 3.9e-15 relative of its error analysis on [0, 40]: a fine grid,
+    /// and both sides of every switch of the reduction (t = (k + ½) ln 2).
+    #[test]
+    fn exp_small_is_within_its_error_bound() {
+        let check = |t: f64| {
+            let exact = big(t).exp();
+            let got = big(exp_small(t));
+            let err = if got > exact { got - exact.clone() } else { exact.clone() - got };
+            assert!(err <= exact * big(3.9e-15), "exp_small({t:e}) = {:e}", exp_small(t));
+        };
+        let mut t = 0.0;
+        while t <= 40.0 {
+            check(t);
+            t += 0.000_917;
+        }
+        for k in 0..58 {
+            let edge = (k as f64 + 0.5) * std::f64::consts::LN_2;
+            let (mut below, mut above) = (edge, edge);
+            for _ in 0..64 {
+                check(below);
+                check(above);
+                (below, above) = (below.next_down(), above.next_up());
+            }
+        }
+        for t in [0.0, f64::from_bits(1), f64::MIN_POSITIVE, 1e-300, 1e-20, 1e-8, 40.0] {
+            check(t);
+        }
+    }
+
     /// bounds(lo, hi) encloses φ(lo) and φ(hi) (so φ of the interval, φ being monotone).
     fn check_interval(a: f64, b: f64) {
         for act in [Activation::Tanh, Activation::Sigmoid] {
@@ -564,6 +612,40 @@ mod tests {
         let negatives: Vec<f64> = xs.iter().map(|x| -x).collect();
         xs.extend(negatives);
         xs
+    }
+
+    /// The dispatched (possibly wide-vector) slice kernels give the same bits as their
+    /// baseline compilation, on the edge inputs and in the curved range, for every length
+    /// (whole vectors and remainders).
+    #[test]
+    fn slice_kernels_agree_bit_for_bit_with_their_baseline() {
+        let mut xs = edge_inputs();
+        xs.extend((-400..400).map(|k| k as f64 * 0.0731));
+        let acts = [
+            Activation::Tanh,
+            Activation::Sigmoid,
+            Activation::Relu,
+            Activation::LeakyRelu { slope: 0.1 },
+            Activation::Clip { lower: -1.0, upper: 2.0 },
+            Activation::Linear,
+        ];
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        for act in acts {
+            for len in [1, 3, 4, 7, 20, xs.len()] {
+                for start in [0, 5, 333].into_iter().filter(|s| s + len <= xs.len()) {
+                    let lo = &xs[start..start + len];
+                    let hi: Vec<f64> = lo.iter().map(|v| v + v.abs() * 1e-3 + 1e-9).collect();
+                    let (mut a_lo, mut a_hi, mut b_lo, mut b_hi) =
+                        (vec![0.0; len], vec![0.0; len], vec![0.0; len], vec![0.0; len]);
+                    act.bounds_slice(lo, &hi, &mut a_lo, &mut a_hi);
+                    act.bounds_slice_kernel(lo, &hi, &mut b_lo, &mut b_hi);
+                    assert!(same(&a_lo, &b_lo) && same(&a_hi, &b_hi), "{act:?}: bounds over {len} from {start}");
+                    let (mut a, mut b) = (vec![0.0; len], vec![0.0; len]);
+                    let (ea, eb) = (act.point_slice(lo, 1e-12, &mut a), act.point_slice_kernel(lo, 1e-12, &mut b));
+                    assert!(same(&a, &b) && ea.to_bits() == eb.to_bits(), "{act:?}: points over {len} from {start}");
+                }
+            }
+        }
     }
 
     /// A subnormal leaky slope times a huge input: the point bound covers the product's

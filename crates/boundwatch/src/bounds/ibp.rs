@@ -6,7 +6,7 @@
 //! with rigorous rounding allowances).
 
 use super::NetworkBounds;
-use crate::interval::{product_with_error, widen_down, widen_up};
+use crate::interval::{all_finite, max_abs, product_with_error, widen_down, widen_up};
 
 impl NetworkBounds {
     /// Interval propagation of [lower, upper] through every stage; allocation-free.
@@ -41,10 +41,9 @@ impl NetworkBounds {
             range = stage.activation.range();
         }
         let out = &self.lo[..self.outputs];
-        let size = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let size = max_abs(out);
         // an overflow (an infinite or NaN value or bound) fails the test too
-        let finite = out.iter().fold(size, |s, v| s + v.abs()) < f64::INFINITY;
-        if !(finite && e <= 1e-6 * (1.0 + size)) {
+        if !(all_finite(out) && e <= 1e-6 * (1.0 + size)) {
             return false;
         }
         for (i, &v) in out.iter().enumerate() {
