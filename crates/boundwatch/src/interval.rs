@@ -168,6 +168,18 @@ pub fn all_finite(x: &[f64]) -> bool {
     x.iter().fold(true, |ok, v| ok & (v.abs() < f64::INFINITY))
 }
 
+/// A midpoint m and a radius r of the interval (lower, upper), with [lower, upper] ⊆
+/// [m − r, m + r] exactly (r rounded up; infinite for an unbounded interval).
+pub fn midpoint_radius((lower, upper): (f64, f64)) -> (f64, f64) {
+    let m = lower + 0.5 * (upper - lower);
+    let r = (upper - m).max(m - lower);
+    if m.is_finite() && r.is_finite() {
+        (m, widen_up(r, 0.0))
+    } else {
+        (0.0, f64::INFINITY)
+    }
+}
+
 /// A computed value and a bound on its error, made finite-valued: when either is not finite
 /// (an overflow), the value is clamped to [−MAX, MAX] (NaN to 0) and the error bound becomes
 /// +∞, which every exact value satisfies. Otherwise both are returned unchanged.
@@ -192,7 +204,7 @@ enum Layout {
     /// are computed and ignored): panel b holds, column by column, the weights of rows
     /// PANEL·b … PANEL·b + PANEL − 1, so each panel's sums stay in registers over all columns.
     Panels,
-    /// At most half full: row i's non-zeros are `pairs[starts[i]..starts[i + 1]]` in columns
+    /// At most a quarter full: row i's non-zeros are `pairs[starts[i]..starts[i + 1]]` in columns
     /// `index[..]`. Zeros contribute nothing exactly.
     Sparse { starts: Vec<usize>, index: Vec<usize> },
     /// Exact weights and bias, and row i is input `index[i]` with weight 1 (an output map
@@ -300,7 +312,7 @@ impl SoundAffine {
         let (mut pairs, mut panels) = (Vec::new(), Vec::new());
         let layout = if let Some(index) = select {
             Layout::Select { index }
-        } else if 2 * nonzeros <= w.len() {
+        } else if 4 * nonzeros <= w.len() {
             let mut starts = vec![0];
             let mut index = Vec::with_capacity(nonzeros);
             for i in 0..rows {
@@ -748,15 +760,24 @@ mod tests {
 
     #[test]
     fn sparse_and_dense_layouts_agree() {
-        let w = [0.0, 2.0, 0.0, 0.0, -1.5, 0.0, 0.0, 0.0, 3.0];
-        let mut sparse = SoundAffine::new(3, 3, &w, &[1.0, 0.0, -1.0]);
+        // a quarter full: the sparse layout; the same map with one more non-zero: dense
+        let w = [0.0, 2.0, 0.0, 0.0, -1.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.5, 0.0];
+        let mut dense_w = w;
+        dense_w[2] = 1e-300;
+        let bias = [1.0, 0.0, -1.0, 0.25];
+        let mut sparse = SoundAffine::new(4, 4, &w, &bias);
+        let mut dense = SoundAffine::new(4, 4, &dense_w, &bias);
         assert!(matches!(sparse.layout, Layout::Sparse { .. }));
-        let (lo, hi) = ([-1.0, 0.5, 2.0], [1.0, 0.75, 2.5]);
-        let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
-        sparse.apply(&lo, &hi, &mut a, &mut b);
-        let exact = [(2.0, 2.5), (-1.125, -0.75), (5.0, 6.5)];
-        for i in 0..3 {
-            assert!(a[i] <= exact[i].0 && b[i] >= exact[i].1 && b[i] - a[i] < exact[i].1 - exact[i].0 + 1e-13);
+        assert!(matches!(dense.layout, Layout::Panels));
+        let (lo, hi) = ([-1.0, 0.5, 2.0, 1.0], [1.0, 0.75, 2.5, 1.5]);
+        let exact = [(2.0, 2.5), (-1.5, 1.5), (2.0, 3.5), (1.25, 1.5)];
+        for map in [&mut sparse, &mut dense] {
+            let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+            map.apply(&lo, &hi, &mut a, &mut b);
+            for i in 0..4 {
+                assert!(a[i] <= exact[i].0 && b[i] >= exact[i].1, "row {i}: [{}, {}]", a[i], b[i]);
+                assert!(b[i] - a[i] < exact[i].1 - exact[i].0 + 1e-13, "row {i}: [{}, {}]", a[i], b[i]);
+            }
         }
     }
 

@@ -15,7 +15,7 @@ pub mod bank;
 use crate::bounds::{BoundMethod, LinearMap, NetworkBounds};
 use crate::design::Gain;
 use crate::error::{Error, Result};
-use crate::interval::{IntervalVec, Intervals, SoundAffine};
+use crate::interval::{midpoint_radius, widen_up, IntervalVec, Intervals, SoundAffine};
 use crate::system::{row_major, Model, NetworkInput};
 
 /// What one step of the observer reports; the intervals borrow the observer's buffers.
@@ -84,9 +84,11 @@ enum Drive<'a> {
 }
 
 /// The measured step's maps: [Ao | L | W] over [x; y; h] (h the network up to its final
-/// linear stage W, b), and [Ao | L] over [x; y] for a step whose network output is known.
-/// Ao's error radius and W's weight and bias errors are carried into the kernels.
-fn step_maps(gain: &Gain, last: &LinearMap) -> (SoundAffine, SoundAffine) {
+/// linear stage W, b) with the constant drive [w] − L[v] as part of its bias, and [Ao | L] over
+/// [x; y] for a step whose network output is known. Ao's error radius and W's weight and bias
+/// errors are carried into the kernels; the drive box [d̲, d̄] becomes the bias b + m with the
+/// error radius r + (rounding of b + m), where [d̲, d̄] ⊆ [m − r, m + r].
+fn step_maps(gain: &Gain, last: &LinearMap, drive: Intervals<'_>) -> (SoundAffine, SoundAffine) {
     let (n, p) = (gain.l.nrows(), gain.l.ncols());
     let cols = n + p + last.cols;
     let mut wts = vec![0.0; n * cols];
@@ -104,7 +106,14 @@ fn step_maps(gain: &Gain, last: &LinearMap) -> (SoundAffine, SoundAffine) {
             err[i * cols + n + p + k] = last.w_err.get(i * last.cols + k).copied().unwrap_or(0.0);
         }
     }
-    let step_map = SoundAffine::with_error(n, cols, &wts, &last.b, &err, &last.b_err);
+    let (mut bias, mut bias_err) = (last.b.clone(), vec![0.0; n]);
+    for i in 0..n {
+        let (m, r) = midpoint_radius(drive.get(i));
+        bias[i] += m;
+        let e = last.b_err.get(i).copied().unwrap_or(0.0) + r + bias[i].abs() * f64::EPSILON;
+        bias_err[i] = widen_up(e * (1.0 + 4.0 * f64::EPSILON), 0.0);
+    }
+    let step_map = SoundAffine::with_error(n, cols, &wts, &bias, &err, &bias_err);
     let keep: Vec<usize> = (0..n * cols).filter(|k| k % cols < n + p).collect();
     let applied_step_map = SoundAffine::with_error(
         n,
@@ -132,7 +141,7 @@ pub struct Observer {
     p: usize,
     m: usize,
     source: NetworkInput,
-    /// [Ao | L | W] over [x; y; h], offset the drive: h is the input of the network chain's
+    /// [Ao | L | W] over [x; y; h] plus the drive (in its bias): h is the input of the network chain's
     /// final linear stage W (merged here, which saves a pass).
     step_map: SoundAffine,
     /// [Ao | L] over [x; y], offset [f] + drive: for a known applied output.
@@ -143,6 +152,9 @@ pub struct Observer {
     output_map: SoundAffine,
     net: NetworkBounds,
     net_state: NetworkBounds,
+    /// The noise box [v] is folded into the networks reading the state interval: they take
+    /// [x; u] instead of [x; v; u].
+    noise_fixed: bool,
     /// B over the network's (clipped) output: for a known applied command.
     applied_map: SoundAffine,
     direct_rows: Vec<DirectRow>,
@@ -197,6 +209,18 @@ fn identity_map(n: usize) -> LinearMap {
     LinearMap { rows: n, cols: n, w, w_err: Vec::new(), b: vec![0.0; n], b_err: Vec::new() }
 }
 
+/// The state network's input box [x; v; u] into `net_in`, or [x; u] when the noise box [v] is
+/// folded into the network (`v` None, see [`NetworkBounds::fix_inputs`]).
+fn state_network_input(net_in: &mut IntervalVec, x: Intervals<'_>, v: Option<Intervals<'_>>, u: Intervals<'_>) {
+    net_in.copy_at(0, x);
+    let mut at = x.len();
+    if let Some(v) = v {
+        net_in.copy_at(at, v);
+        at += v.len();
+    }
+    net_in.copy_at(at, u);
+}
+
 /// Sound sum of two boxes into `out` (outward rounding by four units of roundoff).
 fn add_boxes(a: Intervals<'_>, b: Intervals<'_>, out: &mut IntervalVec) {
     let (out_lo, out_hi) = out.parts_mut();
@@ -218,10 +242,6 @@ impl Observer {
         }
         let zeros = vec![0.0; n];
         let source = model.coupling.source;
-        let mut net = NetworkBounds::new(&model.plant_network(source)?, options.bound_method);
-        let last = net.take_final_linear().unwrap_or_else(|| identity_map(n));
-        let cols = n + p + last.cols;
-        let (step_map, applied_step_map) = step_maps(gain, &last);
         // drive = [w] − L[v], once
         let neg_l: Vec<f64> = row_major(&gain.l).iter().map(|v| -v).collect();
         let v = IntervalVec::new("bounds.v", model.bounds.v.lower.clone(), model.bounds.v.upper.clone())?;
@@ -229,9 +249,21 @@ impl Observer {
         let w = IntervalVec::new("bounds.w", w.lower, w.upper)?;
         let mut drive = IntervalVec::zeros(n);
         apply(&mut SoundAffine::new(n, p, &neg_l, &zeros), v.view(), Some(w.view()), &mut drive);
+        // the network reading the state interval takes [x; v; u]: its constant [v] is folded in
+        // (with interval propagation; CROWN keeps it as an input)
+        let (v_lo, v_hi) = (v.lower(), v.upper());
+        let mut net_state =
+            NetworkBounds::new(&model.plant_network(NetworkInput::StateInterval)?, options.bound_method);
+        let noise_fixed = net_state.fix_inputs(n, v_lo, v_hi);
+        let mut net = NetworkBounds::new(&model.plant_network(source)?, options.bound_method);
+        if source == NetworkInput::StateInterval {
+            net.fix_inputs(n, v_lo, v_hi);
+        }
+        let last = net.take_final_linear().unwrap_or_else(|| identity_map(n));
+        let cols = n + p + last.cols;
+        let (step_map, applied_step_map) = step_maps(gain, &last, drive.view());
         let open_map = SoundAffine::with_error(n, n, &row_major(&model.a), &zeros, &row_major(&model.a_error), &[]);
         let output_map = SoundAffine::new(p, n, &row_major(&model.c), &vec![0.0; p]);
-        let net_state = NetworkBounds::new(&model.plant_network(NetworkInput::StateInterval)?, options.bound_method);
         let outs = model.coupling.network.outputs();
         let applied_map =
             SoundAffine::with_error(n, outs, &row_major(&model.coupling.b), &zeros, &row_major(&model.b_error), &[]);
@@ -253,6 +285,7 @@ impl Observer {
             output_map,
             net,
             net_state,
+            noise_fixed,
             applied_map,
             direct_rows,
             refine: options.refine_with_measurement,
@@ -356,12 +389,11 @@ impl Observer {
         Ok(self.step_unchecked(y, u_lower, u_upper, Drive::Applied(applied)))
     }
 
-    /// Fills `net_in` with the network's input box [x; v; u] from the state interval.
+    /// Fills `net_in` with the network's input box from the state interval (see
+    /// [`state_network_input`]).
     fn state_network_input(&mut self, u_lower: &[f64], u_upper: &[f64]) {
-        let (n, p) = (self.n, self.p);
-        self.net_in.copy_at(0, self.state.view());
-        self.net_in.copy_at(n, self.v.view());
-        self.net_in.copy_at(n + p, Intervals::from_parts(u_lower, u_upper));
+        let v = (!self.noise_fixed).then(|| self.v.view());
+        state_network_input(&mut self.net_in, self.state.view(), v, Intervals::from_parts(u_lower, u_upper));
     }
 
     /// The step on checked inputs: faults, refinement, prediction.
@@ -408,11 +440,11 @@ impl Observer {
             // or by another member of the bank
             Drive::Network => {
                 self.bound_network_stage(y, u_lower, u_upper);
-                apply(&mut self.step_map, self.xyh.view(), Some(self.drive.view()), &mut self.last_state);
+                apply(&mut self.step_map, self.xyh.view(), None, &mut self.last_state);
             }
             Drive::SharedStage(h) => {
                 self.xyh.copy_at(n + p, h);
-                apply(&mut self.step_map, self.xyh.view(), Some(self.drive.view()), &mut self.last_state);
+                apply(&mut self.step_map, self.xyh.view(), None, &mut self.last_state);
             }
         }
         self.finish_step()
@@ -488,10 +520,10 @@ impl Observer {
             if k > 1 {
                 if let Ahead::Network { u_lower, u_upper, also } = ahead {
                     // the network over [x; v; u] from the predicted box, hulled with `also`
-                    let (n, p) = (self.n, self.p);
-                    self.net_in.copy_at(0, self.ahead.view());
-                    self.net_in.copy_at(n, self.v.view());
-                    self.net_in.copy_at(n + p, Intervals::from_parts(u_lower, u_upper));
+                    let n = self.n;
+                    let v = (!self.noise_fixed).then(|| self.v.view());
+                    let u = Intervals::from_parts(u_lower, u_upper);
+                    state_network_input(&mut self.net_in, self.ahead.view(), v, u);
                     let j = self.net_state.inputs();
                     let (f_lo, f_hi) = self.effect.parts_mut();
                     self.net_state.bound(&self.net_in.lower()[..j], &self.net_in.upper()[..j], f_lo, f_hi);

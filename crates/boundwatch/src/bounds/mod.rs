@@ -11,7 +11,7 @@ mod ibp;
 pub mod relaxation;
 
 use crate::error::{check_box, check_finite, Error, Result};
-use crate::interval::{finite_with_error, product_with_error, widen_up, SoundAffine};
+use crate::interval::{dot_allowance, finite_with_error, midpoint_radius, product_with_error, widen_up, SoundAffine};
 use crate::network::{Activation, Network};
 use crown::{Crown, Functionals};
 use serde::{Deserialize, Serialize};
@@ -194,6 +194,50 @@ impl NetworkBounds {
             }
             _ => None,
         }
+    }
+
+    /// Folds the inputs `start..start + lower.len()`, which always lie in the constant box
+    /// [lower, upper] (finite, validated by the caller), into the first stage: W z + b becomes
+    /// W' z' + b' over the other inputs z', with b' = b + W_F m and the error radius of b'
+    /// grown by |W_F| r + E_F (|m| + r) and the rounding of both, where [lower, upper] ⊆
+    /// [m − r, m + r]. That is the midpoint-radius enclosure the interval evaluation computes
+    /// for those columns anyway (so IBP is exactly as tight), paid once instead of per call.
+    /// The network then takes the remaining inputs, in order. Only for [`BoundMethod::Ibp`]
+    /// (CROWN relaxes over the whole input box): returns false and changes nothing otherwise.
+    pub fn fix_inputs(&mut self, start: usize, lower: &[f64], upper: &[f64]) -> bool {
+        let k = lower.len();
+        if self.method != BoundMethod::Ibp || self.stages.is_empty() || start + k > self.inputs {
+            return false;
+        }
+        let raw = &self.stages[0].raw;
+        let (rows, cols) = (raw.rows, raw.cols);
+        let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
+        let mid_rad: Vec<(f64, f64)> = lower.iter().zip(upper).map(|(&l, &u)| midpoint_radius((l, u))).collect();
+        let keep: Vec<usize> = (0..cols).filter(|j| !(start..start + k).contains(j)).collect();
+        let (mut w, mut w_err) = (Vec::with_capacity(rows * keep.len()), Vec::with_capacity(rows * keep.len()));
+        let (mut b, mut b_err) = (vec![0.0; rows], vec![0.0; rows]);
+        let g = dot_allowance(k + 1);
+        for i in 0..rows {
+            for &j in &keep {
+                w.push(raw.w[i * cols + j]);
+                w_err.push(at(&raw.w_err, i * cols + j));
+            }
+            // centre b + Σ W m (rounding ≤ g (|b| + Σ |W m|)) and radius Σ |W| r + E (|m| + r)
+            let (mut centre, mut size, mut radius) = (raw.b[i], raw.b[i].abs(), at(&raw.b_err, i));
+            for (f, &(m, r)) in mid_rad.iter().enumerate() {
+                let (wij, eij) = (raw.w[i * cols + start + f], at(&raw.w_err, i * cols + start + f));
+                centre += wij * m;
+                size += (wij * m).abs();
+                radius += wij.abs() * r + eij * (m.abs() + r);
+            }
+            let allow = (radius + g * size) * (1.0 + g) * (1.0 + g);
+            (b[i], b_err[i]) = finite_with_error(centre, widen_up(allow, 0.0));
+        }
+        let folded = LinearMap { rows, cols: keep.len(), w, w_err, b, b_err };
+        let activation = self.stages[0].activation;
+        self.stages[0] = folded.into_stage(activation);
+        self.inputs -= k;
+        true
     }
 
     /// Input width.
