@@ -658,16 +658,13 @@ impl SoundAffine {
                 }
             }
             Layout::Panels => {
-                let blocks = self.panels.chunks_exact(cols);
-                for ((panel, b), o) in blocks.zip(self.bias.chunks_exact(PANEL)).zip(out.chunks_mut(PANEL)) {
-                    let mut c = [0.0; PANEL];
-                    c.copy_from_slice(b);
-                    for (column, xj) in panel.iter().zip(x) {
-                        for l in 0..PANEL {
-                            c[l] += column.w[l] * xj;
-                        }
-                    }
-                    o.copy_from_slice(&c[..o.len()]);
+                // whole panels as one store each, then the last one's real rows
+                let (whole, last) = out.split_at_mut(rows / PANEL * PANEL);
+                for (b, o) in whole.chunks_exact_mut(PANEL).enumerate() {
+                    o.copy_from_slice(&self.panel_at_point(b, x));
+                }
+                if !last.is_empty() {
+                    last.copy_from_slice(&self.panel_at_point(rows / PANEL, x)[..last.len()]);
                 }
             }
             Layout::Sparse { starts, index } => {
@@ -700,6 +697,20 @@ impl SoundAffine {
         } else {
             f64::INFINITY
         }
+    }
+
+    /// Panel b's rows of Ŵ x + b̂ (the padding rows included), summed in the order j = 0, 1, ….
+    #[inline(always)]
+    fn panel_at_point(&self, b: usize, x: &[f64]) -> [f64; PANEL] {
+        let cols = self.cols;
+        let mut c = [0.0; PANEL];
+        c.copy_from_slice(&self.bias[b * PANEL..(b + 1) * PANEL]);
+        for (column, xj) in self.panels[b * cols..(b + 1) * cols].iter().zip(x) {
+            for l in 0..PANEL {
+                c[l] += column.w[l] * xj;
+            }
+        }
+        c
     }
 
     /// |Ŵ| + E, row-major: the width gain of this map (width out ≤ |W| · width in + rounding).

@@ -186,6 +186,8 @@ pub struct Observer {
     ahead_next: IntervalVec,
     /// The network's input box.
     net_in: IntervalVec,
+    /// The network's input [y; u] when it is a point.
+    net_point: Vec<f64>,
     faults: Vec<bool>,
     /// The h part of `xyh` is the network stage of the last step's (y, u): that step was
     /// measured and its prediction went through the network.
@@ -303,6 +305,7 @@ impl Observer {
             ahead: IntervalVec::zeros(n),
             ahead_next: IntervalVec::zeros(n),
             net_in: IntervalVec::zeros(net_inputs),
+            net_point: vec![0.0; net_inputs],
             faults: vec![false; p],
             stage_fresh: false,
         };
@@ -453,6 +456,16 @@ impl Observer {
     /// Bounds the network up to its final linear stage and writes h into [x; y; h].
     fn bound_network_stage(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) {
         let (n, p) = (self.n, self.p);
+        let k = self.net.inputs();
+        if self.source == NetworkInput::Measurement && u_lower == u_upper {
+            // a known u: the network at the point [y; u]
+            let z = &mut self.net_point[..k];
+            z[..p].copy_from_slice(y);
+            z[p..].copy_from_slice(u_lower);
+            let (h_lo, h_hi) = self.xyh.parts_mut();
+            self.net.bound_point(z, &mut h_lo[n + p..], &mut h_hi[n + p..]);
+            return;
+        }
         match self.source {
             NetworkInput::Measurement => {
                 self.net_in.copy_point_at(0, y);
@@ -460,7 +473,6 @@ impl Observer {
             }
             NetworkInput::StateInterval => self.state_network_input(u_lower, u_upper),
         }
-        let k = self.net.inputs();
         let (h_lo, h_hi) = self.xyh.parts_mut();
         self.net.bound(&self.net_in.lower()[..k], &self.net_in.upper()[..k], &mut h_lo[n + p..], &mut h_hi[n + p..]);
     }

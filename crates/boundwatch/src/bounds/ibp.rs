@@ -11,17 +11,18 @@ use crate::interval::{all_finite, max_abs, product_with_error, widen_down, widen
 impl NetworkBounds {
     /// Interval propagation of [lower, upper] through every stage; allocation-free.
     pub(super) fn ibp(&mut self, lower: &[f64], upper: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) {
-        let n_in = self.inputs;
-        self.lo[..n_in].copy_from_slice(&lower[..n_in]);
-        self.hi[..n_in].copy_from_slice(&upper[..n_in]);
-        for stage in &mut self.stages {
+        let last = self.stages.len().saturating_sub(1);
+        for (k, stage) in self.stages.iter_mut().enumerate() {
             let (r, c) = (stage.affine.rows(), stage.affine.cols());
-            stage.affine.apply(&self.lo[..c], &self.hi[..c], &mut self.lo2[..r], &mut self.hi2[..r]);
-            let act = stage.activation;
-            act.bounds_slice(&self.lo2[..r], &self.hi2[..r], &mut self.lo[..r], &mut self.hi[..r]);
+            let (src_lo, src_hi) = if k == 0 { (&lower[..c], &upper[..c]) } else { (&self.lo[..c], &self.hi[..c]) };
+            stage.affine.apply(src_lo, src_hi, &mut self.lo2[..r], &mut self.hi2[..r]);
+            let (lo, hi) = if k == last {
+                (&mut out_lower[..r], &mut out_upper[..r])
+            } else {
+                (&mut self.lo[..r], &mut self.hi[..r])
+            };
+            stage.activation.bounds_slice(&self.lo2[..r], &self.hi2[..r], lo, hi);
         }
-        out_lower[..self.outputs].copy_from_slice(&self.lo[..self.outputs]);
-        out_upper[..self.outputs].copy_from_slice(&self.hi[..self.outputs]);
     }
 
     /// Bounds at a point input (a measured y and a known u): one floating-point pass that
@@ -31,12 +32,12 @@ impl NetworkBounds {
     /// interval propagation, when that bound exceeds 10⁻⁶ (1 + |f|) (large weights or
     /// inputs), as the entrywise propagation is then tighter.
     pub(super) fn point(&mut self, z: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) -> bool {
-        self.lo[..z.len()].copy_from_slice(z);
         let mut e = 0.0;
         let mut range = (f64::NEG_INFINITY, f64::INFINITY);
-        for stage in &self.stages {
+        for (k, stage) in self.stages.iter().enumerate() {
             let (r, c) = (stage.affine.rows(), stage.affine.cols());
-            e = stage.affine.apply_point(&self.lo[..c], e, &mut self.lo2[..r]);
+            let src = if k == 0 { &z[..c] } else { &self.lo[..c] };
+            e = stage.affine.apply_point(src, e, &mut self.lo2[..r]);
             e = stage.activation.point_slice(&self.lo2[..r], e, &mut self.lo[..r]);
             range = stage.activation.range();
         }

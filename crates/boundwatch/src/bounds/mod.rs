@@ -261,6 +261,19 @@ impl NetworkBounds {
         if lower[..n_in] == upper[..n_in] && self.point(&lower[..n_in], out_lower, out_upper) {
             return;
         }
+        self.bound_box(lower, upper, out_lower, out_upper);
+    }
+
+    /// [`NetworkBounds::bound`] at the point z (lower = upper = z), for a caller that knows
+    /// its input is a point: the same bounds.
+    pub fn bound_point(&mut self, z: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) {
+        if !self.point(&z[..self.inputs], out_lower, out_upper) {
+            self.bound_box(z, z, out_lower, out_upper);
+        }
+    }
+
+    /// [`NetworkBounds::bound`] without the point shortcut.
+    fn bound_box(&mut self, lower: &[f64], upper: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) {
         if let Some(crown) = self.crown.as_mut() {
             let outs = self.outputs;
             let (lo, hi) = (&mut self.lo2[..outs], &mut self.hi2[..outs]);
