@@ -54,7 +54,17 @@ impl Error {
 pub type Result<T> = std::result::Result<T, Error>;
 
 /// Checks that every entry of `values` is finite; `at` names the field.
+#[inline]
 pub fn check_finite(at: &str, values: &[f64]) -> Result<()> {
+    // the valid case branch-free (it runs on every observer step), the error named after
+    if crate::interval::all_finite(values) {
+        return Ok(());
+    }
+    not_finite(at, values)
+}
+
+#[cold]
+fn not_finite(at: &str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) => Err(Error::invalid(format!("{at}[{i}]"), format!("must be finite, got {}", values[i]))),
@@ -62,14 +72,29 @@ pub fn check_finite(at: &str, values: &[f64]) -> Result<()> {
 }
 
 /// Checks `lower ≤ upper` elementwise, both finite and of length `len`.
+#[inline]
 pub fn check_box(at: &str, lower: &[f64], upper: &[f64], len: usize) -> Result<()> {
+    let ordered = |lower: &[f64], upper: &[f64]| lower.iter().zip(upper).fold(true, |ok, (l, u)| ok & (l <= u));
+    if lower.len() == len
+        && upper.len() == len
+        && crate::interval::all_finite(lower)
+        && crate::interval::all_finite(upper)
+        && ordered(lower, upper)
+    {
+        return Ok(());
+    }
+    box_error(at, lower, upper, len)
+}
+
+/// The first problem of a box that [`check_box`] rejects, named.
+#[cold]
+fn box_error(at: &str, lower: &[f64], upper: &[f64], len: usize) -> Result<()> {
     if lower.len() != len {
         return Err(Error::invalid(format!("{at}.lower"), format!("has {} entries, expected {len}", lower.len())));
     }
     if upper.len() != len {
         return Err(Error::invalid(format!("{at}.upper"), format!("has {} entries, expected {len}", upper.len())));
     }
-    // keys are only formatted on error: this runs on every observer step
     if let Some(i) = lower.iter().position(|v| !v.is_finite()) {
         return Err(Error::invalid(format!("{at}.lower[{i}]"), format!("must be finite, got {}", lower[i])));
     }

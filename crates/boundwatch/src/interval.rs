@@ -213,10 +213,10 @@ enum Layout {
 }
 
 /// Rows of a panel of [`Layout::Panels`].
-const PANEL: usize = 4;
+const PANEL: usize = 8;
 
 /// Row count from which the panel layout is used for a dense map.
-const PANEL_LAYOUT_ROWS: usize = PANEL;
+const PANEL_LAYOUT_ROWS: usize = 4;
 
 /// One column of a panel: the PANEL rows' weights Ŵ and |Ŵ| (one cache line).
 #[derive(Debug, Clone, Copy, PartialEq)]
