@@ -614,6 +614,16 @@ mod tests {
         xs
     }
 
+    /// One activation of every kind.
+    const EVERY_ACTIVATION: [Activation; 6] = [
+        Activation::Tanh,
+        Activation::Sigmoid,
+        Activation::Relu,
+        Activation::LeakyRelu { slope: 0.1 },
+        Activation::Clip { lower: -1.0, upper: 2.0 },
+        Activation::Linear,
+    ];
+
     /// The dispatched (possibly wide-vector) slice kernels give the same bits as their
     /// baseline compilation, on the edge inputs and in the curved range, for every length
     /// (whole vectors and remainders).
@@ -621,16 +631,8 @@ mod tests {
     fn slice_kernels_agree_bit_for_bit_with_their_baseline() {
         let mut xs = edge_inputs();
         xs.extend((-400..400).map(|k| k as f64 * 0.0731));
-        let acts = [
-            Activation::Tanh,
-            Activation::Sigmoid,
-            Activation::Relu,
-            Activation::LeakyRelu { slope: 0.1 },
-            Activation::Clip { lower: -1.0, upper: 2.0 },
-            Activation::Linear,
-        ];
         let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
-        for act in acts {
+        for act in EVERY_ACTIVATION {
             for len in [1, 3, 4, 7, 20, xs.len()] {
                 for start in [0, 5, 333].into_iter().filter(|s| s + len <= xs.len()) {
                     let lo = &xs[start..start + len];
@@ -707,16 +709,8 @@ mod tests {
 
     #[test]
     fn infinite_ends_give_the_limits_and_never_nan() {
-        let acts = [
-            Activation::Tanh,
-            Activation::Sigmoid,
-            Activation::Relu,
-            Activation::LeakyRelu { slope: 0.1 },
-            Activation::Clip { lower: -1.0, upper: 2.0 },
-            Activation::Linear,
-        ];
         let (inf, max) = (f64::INFINITY, f64::MAX);
-        for a in acts {
+        for a in EVERY_ACTIVATION {
             let range = a.range();
             for (lo, hi) in [(-inf, inf), (-inf, 0.0), (0.0, inf), (-max, max), (-inf, -max), (max, inf)] {
                 let (l, h) = a.bounds(lo, hi);
