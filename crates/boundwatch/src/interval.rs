@@ -225,6 +225,62 @@ struct PanelColumn {
     abs: [f64; PANEL],
 }
 
+impl Layout {
+    /// The layout for row-major weights `w` (rows × cols) and the weights in it: a selection
+    /// (exact, one weight 1 per row), sparse (at most a quarter full), panels (dense, from
+    /// [`PANEL_LAYOUT_ROWS`] rows) or row-major pairs.
+    fn build(rows: usize, cols: usize, w: &[f64], has_error: bool) -> (Layout, Vec<[f64; 2]>, Vec<PanelColumn>) {
+        let select = (!has_error)
+            .then(|| {
+                (0..rows)
+                    .map(|i| {
+                        let mut picked = w[i * cols..(i + 1) * cols].iter().enumerate().filter(|(_, v)| **v != 0.0);
+                        match (picked.next(), picked.next()) {
+                            (Some((j, v)), None) if *v == 1.0 => Some(j),
+                            _ => None,
+                        }
+                    })
+                    .collect::<Option<Vec<usize>>>()
+            })
+            .flatten();
+        let nonzeros = w.iter().filter(|v| **v != 0.0).count();
+        let pair = |v: f64| [v, v.abs()];
+        let (mut pairs, mut panels) = (Vec::new(), Vec::new());
+        let layout = if let Some(index) = select {
+            Layout::Select { index }
+        } else if 4 * nonzeros <= w.len() {
+            let mut starts = vec![0];
+            let mut index = Vec::with_capacity(nonzeros);
+            for i in 0..rows {
+                for j in 0..cols {
+                    if w[i * cols + j] != 0.0 {
+                        index.push(j);
+                        pairs.push(pair(w[i * cols + j]));
+                    }
+                }
+                starts.push(pairs.len());
+            }
+            Layout::Sparse { starts, index }
+        } else if rows >= PANEL_LAYOUT_ROWS {
+            for b in 0..rows.div_ceil(PANEL) {
+                for j in 0..cols {
+                    let mut column = PanelColumn { w: [0.0; PANEL], abs: [0.0; PANEL] };
+                    for l in 0..PANEL.min(rows - b * PANEL) {
+                        column.w[l] = w[(b * PANEL + l) * cols + j];
+                        column.abs[l] = column.w[l].abs();
+                    }
+                    panels.push(column);
+                }
+            }
+            Layout::Panels
+        } else {
+            pairs = w.iter().map(|&v| pair(v)).collect();
+            Layout::Rows
+        };
+        (layout, pairs, panels)
+    }
+}
+
 /// An affine map x ↦ W x + b (given row-major, stored in one of four layouts) prepared for
 /// sound interval evaluation.
 ///
@@ -294,53 +350,7 @@ impl SoundAffine {
                 })
                 .collect();
         let has_error = err.iter().chain(bias_err).any(|e| *e != 0.0);
-        let select = (!has_error)
-            .then(|| {
-                (0..rows)
-                    .map(|i| {
-                        let mut picked = w[i * cols..(i + 1) * cols].iter().enumerate().filter(|(_, v)| **v != 0.0);
-                        match (picked.next(), picked.next()) {
-                            (Some((j, v)), None) if *v == 1.0 => Some(j),
-                            _ => None,
-                        }
-                    })
-                    .collect::<Option<Vec<usize>>>()
-            })
-            .flatten();
-        let nonzeros = w.iter().filter(|v| **v != 0.0).count();
-        let pair = |v: f64| [v, v.abs()];
-        let (mut pairs, mut panels) = (Vec::new(), Vec::new());
-        let layout = if let Some(index) = select {
-            Layout::Select { index }
-        } else if 4 * nonzeros <= w.len() {
-            let mut starts = vec![0];
-            let mut index = Vec::with_capacity(nonzeros);
-            for i in 0..rows {
-                for j in 0..cols {
-                    if w[i * cols + j] != 0.0 {
-                        index.push(j);
-                        pairs.push(pair(w[i * cols + j]));
-                    }
-                }
-                starts.push(pairs.len());
-            }
-            Layout::Sparse { starts, index }
-        } else if rows >= PANEL_LAYOUT_ROWS {
-            for b in 0..rows.div_ceil(PANEL) {
-                for j in 0..cols {
-                    let mut column = PanelColumn { w: [0.0; PANEL], abs: [0.0; PANEL] };
-                    for l in 0..PANEL.min(rows - b * PANEL) {
-                        column.w[l] = w[(b * PANEL + l) * cols + j];
-                        column.abs[l] = column.w[l].abs();
-                    }
-                    panels.push(column);
-                }
-            }
-            Layout::Panels
-        } else {
-            pairs = w.iter().map(|&v| pair(v)).collect();
-            Layout::Rows
-        };
+        let (layout, pairs, panels) = Layout::build(rows, cols, w, has_error);
         let padded = rows.div_ceil(PANEL) * PANEL;
         let g = dot_allowance(cols + 2);
         SoundAffine {
