@@ -108,11 +108,11 @@ pub fn sum_up(a: f64, b: f64) -> f64 {
     (s + (s.abs() * f64::EPSILON + TINY)).max(f64::MIN)
 }
 
-/// max_i |x_i| (0 for an empty slice), in four independent lanes so that the reduction
-/// vectorises instead of waiting on one chain. A NaN entry may be passed over: callers that
-/// need to know test [`all_finite`] on what depends on it.
+/// max_i |x_i| (0 for an empty slice) for finite entries, in four independent lanes of
+/// compare-and-select, so that the reduction vectorises instead of waiting on one chain. With
+/// a NaN entry the result means nothing: callers test [`all_finite`] on the same slice.
 #[inline(always)]
-pub fn max_abs(x: &[f64]) -> f64 {
+pub(crate) fn max_abs(x: &[f64]) -> f64 {
     let larger = |a: f64, b: f64| if a > b { a } else { b };
     let mut lanes = [0.0f64; 4];
     let chunks = x.chunks_exact(4);
@@ -642,20 +642,32 @@ impl SoundAffine {
         }
     }
 
-    vectorised! {
-        /// W x + b at a point: `x` is within `e` (in every entry) of an exact input z. Writes the
-        /// computed W x + b to `out` and returns a bound on |W z + b − out_i| for every row, W and
-        /// b the exact weights. One dot product per row; allocation-free. The bound is +∞ (never
-        /// NaN) when anything overflows or an input or `e` is not finite.
-        ///
-        /// Rounding: the computed dot product is within g (Σ|Ŵ_ij||x_j| + |b_i|) of its exact value
-        /// and Σ|Ŵ_ij||x_j| ≤ (Σ_j |Ŵ_ij|) max|x|; the input error adds Σ|Ŵ_ij| e, the weights' error
-        /// Σ E_ij (max|x| + e). Each row's sums are bounded by the shared maxima, and the bound's own
-        /// computation is covered by two factors (1 + g) and the underflow term.
-        pub fn apply_point(self: &SoundAffine, x: &[f64], e: f64, out: &mut [f64]) -> f64 => apply_point_kernel;
+    /// W x + b at a point: `x` is within `e` (in every entry) of an exact input z. Writes the
+    /// computed W x + b to `out` and returns a bound on |W z + b − out_i| for every row, W and
+    /// b the exact weights. One dot product per row; allocation-free. The bound is +∞ (never
+    /// NaN) when anything overflows or an input or `e` is not finite.
+    ///
+    /// Rounding: the computed dot product is within g (Σ|Ŵ_ij||x_j| + |b_i|) of its exact value
+    /// and Σ|Ŵ_ij||x_j| ≤ (Σ_j |Ŵ_ij|) max|x|; the input error adds Σ|Ŵ_ij| e, the weights' error
+    /// Σ E_ij (max|x| + e). Each row's sums are bounded by the shared maxima, and the bound's own
+    /// computation is covered by two factors (1 + g) and the underflow term.
+    pub fn apply_point(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
+        let bound = self.apply_point_finite(x, e, out);
+        if all_finite(&x[..self.cols]) {
+            bound
+        } else {
+            f64::INFINITY
+        }
     }
 
-    /// [`SoundAffine::apply_point`], compiled twice by [`vectorised`].
+    vectorised! {
+        /// [`SoundAffine::apply_point`] for an `x` that is finite or an `e` that is +∞ (as
+        /// every stage of a network evaluated at a finite point has): then the same bound,
+        /// without testing x.
+        pub(crate) fn apply_point_finite(self: &SoundAffine, x: &[f64], e: f64, out: &mut [f64]) -> f64 => apply_point_kernel;
+    }
+
+    /// [`SoundAffine::apply_point_finite`], compiled twice by [`vectorised`].
     #[inline(always)]
     fn apply_point_kernel(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
         let (rows, cols) = (self.rows, self.cols);
@@ -693,6 +705,7 @@ impl SoundAffine {
                 }
             }
         }
+        // (size means something only for a finite x: the caller's condition)
         let size = max_abs(x);
         let g = self.allow;
         // g · (Σ|Ŵ| · max|x|), not (g · Σ|Ŵ|) · max|x|: with subnormal weights the latter
@@ -700,8 +713,7 @@ impl SoundAffine {
         let bound =
             g * (self.abs_row_max * size) + self.const_max + self.abs_row_max * e + self.err_sum_max * (size + e);
         let bound = bound * (1.0 + g) * (1.0 + g) + TINY;
-        // an overflow (or an infinite or NaN input, which reaches `out` or the bound) leaves
-        // no bound
+        // an overflow, or an input or e that is not finite, leaves no bound
         if all_finite(out) && size + bound < f64::INFINITY {
             bound
         } else {
@@ -799,6 +811,18 @@ mod tests {
                 assert!(a[i] <= exact[i].0 && b[i] >= exact[i].1, "row {i}: [{}, {}]", a[i], b[i]);
                 assert!(b[i] - a[i] < exact[i].1 - exact[i].0 + 1e-13, "row {i}: [{}, {}]", a[i], b[i]);
             }
+        }
+    }
+
+    /// A point input that is not finite leaves no bound, even in a column no row reads.
+    #[test]
+    fn a_point_input_that_is_not_finite_gives_no_bound() {
+        let map = SoundAffine::new(2, 3, &[1.5, 0.0, 0.0, 0.0, 0.0, 0.0], &[0.3, 0.0]);
+        assert!(matches!(map.layout, Layout::Sparse { .. }));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut out = [0.0; 2];
+            let bound = map.apply_point(&[2f64.powi(53), bad, 0.5], 0.0, &mut out);
+            assert_eq!(bound, f64::INFINITY, "input {bad}: {out:?} ± {bound:e}");
         }
     }
 

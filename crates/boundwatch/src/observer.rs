@@ -259,7 +259,9 @@ impl Observer {
         let noise_fixed = net_state.fix_inputs(n, v_lo, v_hi);
         let mut net = NetworkBounds::new(&model.plant_network(source)?, options.bound_method);
         if source == NetworkInput::StateInterval {
-            net.fix_inputs(n, v_lo, v_hi);
+            // the same network and method as `net_state`: folded alike
+            let folded = net.fix_inputs(n, v_lo, v_hi);
+            debug_assert_eq!(folded, noise_fixed);
         }
         let last = net.take_final_linear().unwrap_or_else(|| identity_map(n));
         let cols = n + p + last.cols;

@@ -103,12 +103,34 @@ proptest! {
     }
 }
 
-/// A random plant with a valid gain: Ao ≥ 0 with ρ(Ao) < 1, A = Ao + L C.
+/// A folded box wider than MAX reaches only the rows that use it, and a box whose ends differ
+/// in length is refused.
+#[test]
+fn fixed_inputs_reach_only_their_rows() {
+    use boundwatch::network::{Activation, Layer, Network};
+    // row 0 reads input 0 only, row 1 reads input 1 only
+    let layer = Layer::new(vec![0.5, 0.0, 0.0, 2.0], vec![0.1, -0.1], 2, Activation::Tanh, "layer").unwrap();
+    let net = Network::new(vec![layer]).unwrap();
+    let mut folded = NetworkBounds::new(&net, BoundMethod::Ibp);
+    assert!(!folded.fix_inputs(1, &[-1e308], &[]));
+    assert!(folded.fix_inputs(1, &[-1e308], &[1e308]));
+    let (mut lo, mut hi) = ([0.0; 2], [0.0; 2]);
+    folded.bound(&[0.5], &[0.6], &mut lo, &mut hi);
+    let (full_lo, full_hi) = compute_bounds(&net, &[0.5, -1e308], &[0.6, 1e308], BoundMethod::Ibp).unwrap();
+    assert!(lo[0] >= full_lo[0] - 1e-12 && hi[0] <= full_hi[0] + 1e-12, "row 0: [{}, {}]", lo[0], hi[0]);
+    assert!(hi[0] - lo[0] < 0.1, "row 0 lost its bound: [{}, {}]", lo[0], hi[0]);
+    assert!(lo[1] <= -1.0 + 1e-12 && hi[1] >= 1.0 - 1e-12, "row 1: [{}, {}]", lo[1], hi[1]);
+}
+
+/// A random plant with a valid gain: Ao ≥ 0 with ρ(Ao) < 1, A = Ao + L C. With m = 0 or a
+/// degenerate u box the network reading y is bounded at a point.
 struct Case {
     model: Model,
     gain: Gain,
     vertices: bool,
     refine: bool,
+    /// The network bound method (a quarter CROWN).
+    method: BoundMethod,
 }
 
 fn random_case(seed: u64) -> Option<Case> {
@@ -158,14 +180,16 @@ fn random_case(seed: u64) -> Option<Case> {
     if source == NetworkInput::StateInterval && gain.coupled_spectral_radius >= 1.0 {
         return None;
     }
-    Some(Case { model, gain, vertices: rng.next_u64().is_multiple_of(2), refine: rng.next_u64().is_multiple_of(2) })
+    let (vertices, refine) = (rng.next_u64().is_multiple_of(2), rng.next_u64().is_multiple_of(2));
+    let method = if rng.next_u64().is_multiple_of(4) { BoundMethod::Crown } else { BoundMethod::Ibp };
+    Some(Case { model, gain, vertices, refine, method })
 }
 
 const STEPS: usize = 250;
 
 fn run_case(case: &Case, seed: u64) -> Result<usize, TestCaseError> {
-    let Case { model, gain, vertices, refine } = case;
-    let options = ObserverOptions { refine_with_measurement: *refine, ..Default::default() };
+    let Case { model, gain, vertices, refine, method } = case;
+    let options = ObserverOptions { refine_with_measurement: *refine, bound_method: *method };
     let mut obs = Observer::new(model, gain, options).unwrap();
     let mut rng = Rng::new(seed ^ 0xABCD);
     let b = &model.bounds;

@@ -37,7 +37,8 @@ impl NetworkBounds {
         for (k, stage) in self.stages.iter().enumerate() {
             let (r, c) = (stage.affine.rows(), stage.affine.cols());
             let src = if k == 0 { &z[..c] } else { &self.lo[..c] };
-            e = stage.affine.apply_point(src, e, &mut self.lo2[..r]);
+            // z is finite (the caller validates); a later stage's input is finite unless e = +∞
+            e = stage.affine.apply_point_finite(src, e, &mut self.lo2[..r]);
             e = stage.activation.point_slice(&self.lo2[..r], e, &mut self.lo[..r]);
             range = stage.activation.range();
         }

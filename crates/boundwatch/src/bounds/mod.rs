@@ -203,10 +203,11 @@ impl NetworkBounds {
     /// [m − r, m + r]. That is the midpoint-radius enclosure the interval evaluation computes
     /// for those columns anyway (so IBP is exactly as tight), paid once instead of per call.
     /// The network then takes the remaining inputs, in order. Only for [`BoundMethod::Ibp`]
-    /// (CROWN relaxes over the whole input box): returns false and changes nothing otherwise.
+    /// (CROWN relaxes over the whole input box): returns false and changes nothing otherwise,
+    /// or when the box's ends differ in length or do not fit the inputs.
     pub fn fix_inputs(&mut self, start: usize, lower: &[f64], upper: &[f64]) -> bool {
         let k = lower.len();
-        if self.method != BoundMethod::Ibp || self.stages.is_empty() || start + k > self.inputs {
+        if self.method != BoundMethod::Ibp || self.stages.is_empty() || upper.len() != k || start + k > self.inputs {
             return false;
         }
         let raw = &self.stages[0].raw;
@@ -226,9 +227,15 @@ impl NetworkBounds {
             let (mut centre, mut size, mut radius) = (raw.b[i], raw.b[i].abs(), at(&raw.b_err, i));
             for (f, &(m, r)) in mid_rad.iter().enumerate() {
                 let (wij, eij) = (raw.w[i * cols + start + f], at(&raw.w_err, i * cols + start + f));
-                centre += wij * m;
-                size += (wij * m).abs();
-                radius += wij.abs() * r + eij * (m.abs() + r);
+                // zero weights and errors add nothing (exactly), also for an unbounded input
+                if wij != 0.0 {
+                    centre += wij * m;
+                    size += (wij * m).abs();
+                    radius += wij.abs() * r;
+                }
+                if eij != 0.0 {
+                    radius += eij * (m.abs() + r);
+                }
             }
             let allow = (radius + g * size) * (1.0 + g) * (1.0 + g);
             (b[i], b_err[i]) = finite_with_error(centre, widen_up(allow, 0.0));
