@@ -253,16 +253,14 @@ impl Observer {
         apply(&mut SoundAffine::new(n, p, &neg_l, &zeros), v.view(), Some(w.view()), &mut drive);
         // the network reading the state interval takes [x; v; u]: its constant [v] is folded in
         // (with interval propagation; CROWN keeps it as an input)
-        let (v_lo, v_hi) = (v.lower(), v.upper());
         let mut net_state =
             NetworkBounds::new(&model.plant_network(NetworkInput::StateInterval)?, options.bound_method);
-        let noise_fixed = net_state.fix_inputs(n, v_lo, v_hi);
-        let mut net = NetworkBounds::new(&model.plant_network(source)?, options.bound_method);
-        if source == NetworkInput::StateInterval {
-            // the same network and method as `net_state`: folded alike
-            let folded = net.fix_inputs(n, v_lo, v_hi);
-            debug_assert_eq!(folded, noise_fixed);
-        }
+        let noise_fixed = net_state.fix_inputs(n, v.lower(), v.upper());
+        // the network of a measured step: that same one when it reads the state interval
+        let mut net = match source {
+            NetworkInput::StateInterval => net_state.clone(),
+            NetworkInput::Measurement => NetworkBounds::new(&model.plant_network(source)?, options.bound_method),
+        };
         let last = net.take_final_linear().unwrap_or_else(|| identity_map(n));
         let cols = n + p + last.cols;
         let (step_map, applied_step_map) = step_maps(gain, &last, drive.view());
