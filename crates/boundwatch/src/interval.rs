@@ -42,10 +42,12 @@ macro_rules! vectorised {
     ($($(#[$attr:meta])* $vis:vis fn $name:ident(self: $self_ty:ty $(, $arg:ident: $arg_ty:ty)*) $(-> $ret:ty)? => $kernel:ident;)*) => {
         $(
             $(#[$attr])*
+            #[inline]
             $vis fn $name(self: $self_ty $(, $arg: $arg_ty)*) $(-> $ret)? {
                 #[cfg(target_arch = "x86_64")]
                 {
                     #[target_feature(enable = "avx2")]
+                    #[inline(never)]
                     fn wide(this: $self_ty $(, $arg: $arg_ty)*) $(-> $ret)? {
                         this.$kernel($($arg),*)
                     }
@@ -54,7 +56,11 @@ macro_rules! vectorised {
                         return unsafe { wide(self $(, $arg)*) };
                     }
                 }
-                self.$kernel($($arg),*)
+                #[inline(never)]
+                fn narrow(this: $self_ty $(, $arg: $arg_ty)*) $(-> $ret)? {
+                    this.$kernel($($arg),*)
+                }
+                narrow(self $(, $arg)*)
             }
         )*
     };
@@ -162,10 +168,12 @@ fn sum_abs(x: &[f64]) -> f64 {
     (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
 }
 
-/// Whether every entry is finite (neither ±∞ nor NaN); branch-free.
+/// Whether every entry is finite (neither ±∞ nor NaN): no entry has the all-ones exponent.
+/// Branch-free; an integer reduction, so the compiler may vectorise and reorder it.
 #[inline(always)]
 pub fn all_finite(x: &[f64]) -> bool {
-    x.iter().fold(true, |ok, v| ok & (v.abs() < f64::INFINITY))
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    x.iter().fold(0u64, |any, v| any | ((v.to_bits() & EXPONENT == EXPONENT) as u64)) == 0
 }
 
 /// A midpoint m and a radius r of the interval (lower, upper), with [lower, upper] ⊆
@@ -209,7 +217,8 @@ enum Layout {
     Sparse { starts: Vec<usize>, index: Vec<usize> },
     /// Exact weights and bias, and row i is input `index[i]` with weight 1 (an output map
     /// C = I, a selection): evaluated as sums rounded outward, without the midpoint-radius form.
-    Select { index: Vec<usize> },
+    /// `in_order`: row i is input i.
+    Select { index: Vec<usize>, in_order: bool },
 }
 
 /// Rows of a panel of [`Layout::Panels`].
@@ -247,7 +256,8 @@ impl Layout {
         let pair = |v: f64| [v, v.abs()];
         let (mut pairs, mut panels) = (Vec::new(), Vec::new());
         let layout = if let Some(index) = select {
-            Layout::Select { index }
+            let in_order = index.iter().enumerate().all(|(i, &j)| i == j);
+            Layout::Select { index, in_order }
         } else if 4 * nonzeros <= w.len() {
             let mut starts = vec![0];
             let mut index = Vec::with_capacity(nonzeros);
@@ -439,8 +449,8 @@ impl SoundAffine {
     ) {
         let cols = self.cols;
         let (lower, upper) = (&lower[..cols], &upper[..cols]);
-        if let Layout::Select { index } = &self.layout {
-            return self.apply_selection(index, lower, upper, offset, out_lower, out_upper);
+        if let Layout::Select { index, in_order } = &self.layout {
+            return self.apply_selection(index, *in_order, lower, upper, offset, out_lower, out_upper);
         }
         let spread = self.input_midpoints(lower, upper);
         self.accumulate();
@@ -477,9 +487,11 @@ impl SoundAffine {
     /// outward ([`sum_down`], [`sum_up`]; a zero bias adds nothing and is not rounded). An
     /// infinite input stays infinite on its side; with NaN-free inputs no sum is NaN.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn apply_selection(
         &self,
         index: &[usize],
+        in_order: bool,
         lower: &[f64],
         upper: &[f64],
         offset: Option<(&[f64], &[f64])>,
@@ -488,6 +500,14 @@ impl SoundAffine {
     ) {
         let rows = self.rows;
         let (out_lower, out_upper) = (&mut out_lower[..rows], &mut out_upper[..rows]);
+        if let (true, false, Some((ol, ou))) = (in_order, self.has_bias, offset) {
+            // x + o (an output map y = x + v): the same sums in one pass
+            let outs = out_lower.iter_mut().zip(out_upper.iter_mut());
+            for ((lo, hi), ((l, u), (a, b))) in outs.zip(lower.iter().zip(upper).zip(ol.iter().zip(ou))) {
+                (*lo, *hi) = (sum_down(*l, *a), sum_up(*u, *b));
+            }
+            return;
+        }
         for ((lo, hi), &j) in out_lower.iter_mut().zip(out_upper.iter_mut()).zip(index) {
             (*lo, *hi) = (lower[j], upper[j]);
         }
@@ -699,7 +719,7 @@ impl SoundAffine {
                     *o = c;
                 }
             }
-            Layout::Select { index } => {
+            Layout::Select { index, .. } => {
                 for ((o, &j), b) in out.iter_mut().zip(index).zip(&self.bias) {
                     *o = b + x[j];
                 }

@@ -166,17 +166,18 @@ pub struct Observer {
     /// [w] − L[v]: the constant part of the update.
     drive: IntervalVec,
     x0: IntervalVec,
-    /// The interval of x at the next measurement (x[0]'s box, then the last prediction).
+    /// [x; y; h]: x is the interval of the state at the next measurement (x[0]'s box, then the
+    /// last prediction); a measured step writes y and the network stage h behind it, and the
+    /// whole is the input of `step_map`.
     state: IntervalVec,
     /// The interval the next measurement y is predicted to lie in (C [state] + [v]).
     expected_y: IntervalVec,
-    /// The last step's x[t]; the next prediction is written here, then swapped with `state`.
+    /// [x; y; h] of the last step (x[t]); the next prediction is written into its x, then it is
+    /// swapped with `state`.
     last_state: IntervalVec,
     /// The interval the last step's y[t] was predicted in; swapped with `expected_y` likewise.
     last_expected_y: IntervalVec,
     // work buffers
-    /// [x; y; h], the input of `step_map`.
-    xyh: IntervalVec,
     /// The network's effect B [a] on the state.
     effect: IntervalVec,
     /// The offset of a step: effect + drive or effect + [w].
@@ -189,8 +190,8 @@ pub struct Observer {
     /// The network's input [y; u] when it is a point.
     net_point: Vec<f64>,
     faults: Vec<bool>,
-    /// The h part of `xyh` is the network stage of the last step's (y, u): that step was
-    /// measured and its prediction went through the network.
+    /// The h part of `last_state` is the network stage of the last step's (y, u): that step
+    /// was measured and bounded the network itself.
     stage_fresh: bool,
 }
 
@@ -200,6 +201,12 @@ pub struct Observer {
 fn apply(map: &mut SoundAffine, x: Intervals<'_>, offset: Option<Intervals<'_>>, out: &mut IntervalVec) {
     let (lo, hi) = out.parts_mut();
     map.apply_with_offset(x.lower(), x.upper(), offset.map(|o| (o.lower(), o.upper())), lo, hi);
+}
+
+/// The first `n` intervals of `v`.
+#[inline]
+fn head(v: &IntervalVec, n: usize) -> Intervals<'_> {
+    Intervals::from_parts(&v.lower()[..n], &v.upper()[..n])
 }
 
 /// The identity as a linear map (n × n), for a network chain without a final linear stage.
@@ -295,11 +302,10 @@ impl Observer {
             w,
             drive,
             x0: IntervalVec::new("bounds.x0", model.bounds.x0.lower.clone(), model.bounds.x0.upper.clone())?,
-            state: IntervalVec::zeros(n),
+            state: IntervalVec::zeros(cols),
             expected_y: IntervalVec::zeros(p),
-            last_state: IntervalVec::zeros(n),
+            last_state: IntervalVec::zeros(cols),
             last_expected_y: IntervalVec::zeros(p),
-            xyh: IntervalVec::zeros(cols),
             effect: IntervalVec::zeros(n),
             offset: IntervalVec::zeros(n),
             ahead: IntervalVec::zeros(n),
@@ -317,13 +323,13 @@ impl Observer {
     pub fn reset(&mut self) {
         self.stage_fresh = false;
         self.state.copy_at(0, self.x0.view());
-        apply(&mut self.output_map, self.state.view(), Some(self.v.view()), &mut self.expected_y);
+        apply(&mut self.output_map, head(&self.state, self.n), Some(self.v.view()), &mut self.expected_y);
     }
 
     /// The current state interval: x\[t\] before the measurement y\[t\] arrives (x\[0\]'s box, then
     /// the last step's prediction).
     pub fn state(&self) -> Intervals<'_> {
-        self.state.view()
+        head(&self.state, self.n)
     }
 
     /// Replaces the current state interval x\[t\] (a restart from a box known to be sound, such
@@ -332,7 +338,7 @@ impl Observer {
     pub fn set_state(&mut self, lower: &[f64], upper: &[f64]) -> Result<()> {
         crate::error::check_box("state", lower, upper, self.n)?;
         self.state.copy_at(0, Intervals::from_parts(lower, upper));
-        apply(&mut self.output_map, self.state.view(), Some(self.v.view()), &mut self.expected_y);
+        apply(&mut self.output_map, head(&self.state, self.n), Some(self.v.view()), &mut self.expected_y);
         Ok(())
     }
 
@@ -396,15 +402,15 @@ impl Observer {
     /// [`state_network_input`]).
     fn state_network_input(&mut self, u_lower: &[f64], u_upper: &[f64]) {
         let v = (!self.noise_fixed).then(|| self.v.view());
-        state_network_input(&mut self.net_in, self.state.view(), v, Intervals::from_parts(u_lower, u_upper));
+        state_network_input(&mut self.net_in, head(&self.state, self.n), v, Intervals::from_parts(u_lower, u_upper));
     }
 
     /// The step on checked inputs: faults, refinement, prediction.
     fn step_unchecked(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64], drive: Drive<'_>) -> Step<'_> {
         let (n, p) = (self.n, self.p);
         let (y_lo, y_hi) = (self.expected_y.lower(), self.expected_y.upper());
-        for i in 0..p {
-            self.faults[i] = y[i] < y_lo[i] || y[i] > y_hi[i];
+        for (((fault, &y), &lo), &hi) in self.faults.iter_mut().zip(y).zip(y_lo).zip(y_hi) {
+            *fault = (y < lo) | (y > hi);
         }
         if self.refine {
             let (x_lo, x_hi) = self.state.parts_mut();
@@ -428,26 +434,25 @@ impl Observer {
                 }
             }
         }
-        self.xyh.copy_at(0, self.state.view());
-        self.xyh.copy_point_at(n, y);
+        self.state.copy_point_at(n, y);
         self.stage_fresh = !matches!(drive, Drive::Applied(_));
         match drive {
             Drive::Applied(a) => {
                 // [f] = B · applied, then [Ao | L] [x; y] + [f] + drive
                 apply(&mut self.applied_map, Intervals::from_parts(a, a), None, &mut self.effect);
                 add_boxes(self.effect.view(), self.drive.view(), &mut self.offset);
-                let xy = Intervals::from_parts(&self.xyh.lower()[..n + p], &self.xyh.upper()[..n + p]);
+                let xy = Intervals::from_parts(&self.state.lower()[..n + p], &self.state.upper()[..n + p]);
                 apply(&mut self.applied_step_map, xy, Some(self.offset.view()), &mut self.last_state);
             }
             // the network up to its final linear stage writes h into [x; y; h], bounded here
             // or by another member of the bank
             Drive::Network => {
                 self.bound_network_stage(y, u_lower, u_upper);
-                apply(&mut self.step_map, self.xyh.view(), None, &mut self.last_state);
+                apply(&mut self.step_map, self.state.view(), None, &mut self.last_state);
             }
             Drive::SharedStage(h) => {
-                self.xyh.copy_at(n + p, h);
-                apply(&mut self.step_map, self.xyh.view(), None, &mut self.last_state);
+                self.state.copy_at(n + p, h);
+                apply(&mut self.step_map, self.state.view(), None, &mut self.last_state);
             }
         }
         self.finish_step()
@@ -462,7 +467,7 @@ impl Observer {
             let z = &mut self.net_point[..k];
             z[..p].copy_from_slice(y);
             z[p..].copy_from_slice(u_lower);
-            let (h_lo, h_hi) = self.xyh.parts_mut();
+            let (h_lo, h_hi) = self.state.parts_mut();
             self.net.bound_point(z, &mut h_lo[n + p..], &mut h_hi[n + p..]);
             return;
         }
@@ -473,7 +478,7 @@ impl Observer {
             }
             NetworkInput::StateInterval => self.state_network_input(u_lower, u_upper),
         }
-        let (h_lo, h_hi) = self.xyh.parts_mut();
+        let (h_lo, h_hi) = self.state.parts_mut();
         self.net.bound(&self.net_in.lower()[..k], &self.net_in.upper()[..k], &mut h_lo[n + p..], &mut h_hi[n + p..]);
     }
 
@@ -485,7 +490,7 @@ impl Observer {
     pub(crate) fn measured_network_stage(&self) -> Option<Intervals<'_>> {
         let start = self.n + self.p;
         (self.source == NetworkInput::Measurement && self.stage_fresh)
-            .then(|| Intervals::from_parts(&self.xyh.lower()[start..], &self.xyh.upper()[start..]))
+            .then(|| Intervals::from_parts(&self.last_state.lower()[start..], &self.last_state.upper()[start..]))
     }
 
     /// [`Observer::step_prechecked`] with the network stage h given: `h` must be what
@@ -498,7 +503,7 @@ impl Observer {
         u_upper: &[f64],
         h: Intervals<'_>,
     ) -> Step<'_> {
-        debug_assert!(self.source == NetworkInput::Measurement && h.len() == self.xyh.len() - self.n - self.p);
+        debug_assert!(self.source == NetworkInput::Measurement && h.len() == self.state.len() - self.n - self.p);
         self.step_unchecked(y, u_lower, u_upper, Drive::SharedStage(h))
     }
 
@@ -527,7 +532,7 @@ impl Observer {
                 }
             }
         }
-        self.ahead.copy_at(0, self.state.view());
+        self.ahead.copy_at(0, head(&self.state, self.n));
         for k in 1..=steps {
             if k > 1 {
                 if let Ahead::Network { u_lower, u_upper, also } = ahead {
@@ -575,19 +580,19 @@ impl Observer {
         let (f_lo, f_hi) = self.effect.parts_mut();
         self.net_state.bound(&self.net_in.lower()[..k], &self.net_in.upper()[..k], f_lo, f_hi);
         add_boxes(self.effect.view(), self.w.view(), &mut self.offset);
-        apply(&mut self.open_map, self.state.view(), Some(self.offset.view()), &mut self.last_state);
+        apply(&mut self.open_map, head(&self.state, self.n), Some(self.offset.view()), &mut self.last_state);
         self.finish_step()
     }
 
     /// Predicted output, then the swap: `state` becomes the prediction x[t+1] and
     /// `last_state` this step's x[t].
     fn finish_step(&mut self) -> Step<'_> {
-        apply(&mut self.output_map, self.last_state.view(), Some(self.v.view()), &mut self.last_expected_y);
+        apply(&mut self.output_map, head(&self.last_state, self.n), Some(self.v.view()), &mut self.last_expected_y);
         std::mem::swap(&mut self.state, &mut self.last_state);
         std::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
         Step {
-            x: self.last_state.view(),
-            x_pred: self.state.view(),
+            x: head(&self.last_state, self.n),
+            x_pred: head(&self.state, self.n),
             y_pred: self.expected_y.view(),
             y: self.last_expected_y.view(),
             faults: &self.faults,
