@@ -37,7 +37,9 @@ pub(crate) fn wide_vectors() -> bool {
 /// set. Rust never fuses or reorders floating-point operations, so both compilations perform
 /// the same IEEE operations in the same order on every value and give bit-identical results
 /// (the tests compare them); only the number of lanes per instruction differs. Everything the
-/// kernel calls must be `#[inline(always)]` to be compiled with it.
+/// kernel calls must be `#[inline(always)]` to be compiled with it. The two compilations are
+/// functions of their own and the test that picks one is inlined into the caller: one call per
+/// use.
 macro_rules! vectorised {
     ($($(#[$attr:meta])* $vis:vis fn $name:ident(self: $self_ty:ty $(, $arg:ident: $arg_ty:ty)*) $(-> $ret:ty)? => $kernel:ident;)*) => {
         $(
@@ -859,6 +861,18 @@ mod tests {
         let mut out = [0.0; 2];
         let e = select.apply_point(&[0.2, 0.5], 0.0, &mut out);
         assert!(out == [0.2 + 0.1, 0.5] && e > 0.0 && e < 1e-14, "{out:?} ± {e:e}");
+        // row i is input i without a bias (y = x + v): its one-pass form gives the bits of the
+        // general form, here of the swapped selection over the swapped input
+        let mut in_order = SoundAffine::new(2, 2, &[1.0, 0.0, 0.0, 1.0], &[0.0, 0.0]);
+        let mut swapped = SoundAffine::new(2, 2, &[0.0, 1.0, 1.0, 0.0], &[0.0, 0.0]);
+        assert!(matches!(in_order.layout, Layout::Select { in_order: true, .. }));
+        assert!(matches!(swapped.layout, Layout::Select { in_order: false, .. }));
+        let offset = ([-0.001, -3e-17], [0.001, 1e300]);
+        let (mut c, mut d) = ([0.0; 2], [0.0; 2]);
+        in_order.apply_with_offset(&lo, &hi, Some((&offset.0, &offset.1)), &mut a, &mut b);
+        swapped.apply_with_offset(&[lo[1], lo[0]], &[hi[1], hi[0]], Some((&offset.0, &offset.1)), &mut c, &mut d);
+        assert!(same_bits(&a, &c) && same_bits(&b, &d), "{a:?} {b:?} against {c:?} {d:?}");
+        assert!(a[0] < 0.2 - 0.001 && b[0] > 0.3 + 0.001 && a[1] < -1.0 && b[1] >= 1e300);
         // an inexact weight, or a weight other than 1, is not a selection
         assert!(!matches!(SoundAffine::new(1, 2, &[2.0, 0.0], &[0.0]).layout, Layout::Select { .. }));
         let inexact = SoundAffine::with_error(1, 2, &[1.0, 0.0], &[0.0], &[1e-17, 0.0], &[]);
