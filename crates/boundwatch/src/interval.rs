@@ -501,6 +501,7 @@ impl SoundAffine {
         out_upper: &mut [f64],
     ) {
         let rows = self.rows;
+        debug_assert!(offset.is_none_or(|(ol, ou)| ol.len() >= rows && ou.len() >= rows));
         let (out_lower, out_upper) = (&mut out_lower[..rows], &mut out_upper[..rows]);
         if let (true, false, Some((ol, ou))) = (in_order, self.has_bias, offset) {
             // x + o (an output map y = x + v): the same sums in one pass

@@ -167,13 +167,14 @@ pub struct Observer {
     drive: IntervalVec,
     x0: IntervalVec,
     /// [x; y; h]: x is the interval of the state at the next measurement (x[0]'s box, then the
-    /// last prediction); a measured step writes y and the network stage h behind it, and the
-    /// whole is the input of `step_map`.
+    /// last prediction); a measured step writes y behind it, and h when its prediction goes
+    /// through the network, before reading them (the whole is the input of `step_map`).
     state: IntervalVec,
     /// The interval the next measurement y is predicted to lie in (C [state] + [v]).
     expected_y: IntervalVec,
     /// [x; y; h] of the last step (x[t]); the next prediction is written into its x, then it is
-    /// swapped with `state`.
+    /// swapped with `state`. Its y and h are those of the last step only where `stage_fresh`
+    /// says so (otherwise left from an earlier one).
     last_state: IntervalVec,
     /// The interval the last step's y[t] was predicted in; swapped with `expected_y` likewise.
     last_expected_y: IntervalVec,
@@ -191,7 +192,8 @@ pub struct Observer {
     net_point: Vec<f64>,
     faults: Vec<bool>,
     /// The h part of `last_state` is the network stage of the last step's (y, u): that step
-    /// was measured and bounded the network itself.
+    /// was measured and its prediction went through the network (bounded here or given by
+    /// another member of the bank).
     stage_fresh: bool,
 }
 
