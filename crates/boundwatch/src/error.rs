@@ -63,6 +63,7 @@ pub fn check_finite(at: &str, values: &[f64]) -> Result<()> {
     not_finite(at, values)
 }
 
+/// The first entry of `values` that is not finite, named `at[i]` (none: Ok).
 #[cold]
 fn not_finite(at: &str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
@@ -95,12 +96,8 @@ fn box_error(at: &str, lower: &[f64], upper: &[f64], len: usize) -> Result<()> {
     if upper.len() != len {
         return Err(Error::invalid(format!("{at}.upper"), format!("has {} entries, expected {len}", upper.len())));
     }
-    if let Some(i) = lower.iter().position(|v| !v.is_finite()) {
-        return Err(Error::invalid(format!("{at}.lower[{i}]"), format!("must be finite, got {}", lower[i])));
-    }
-    if let Some(i) = upper.iter().position(|v| !v.is_finite()) {
-        return Err(Error::invalid(format!("{at}.upper[{i}]"), format!("must be finite, got {}", upper[i])));
-    }
+    not_finite(&format!("{at}.lower"), lower)?;
+    not_finite(&format!("{at}.upper"), upper)?;
     match lower.iter().zip(upper).position(|(l, u)| l > u) {
         None => Ok(()),
         Some(i) => Err(Error::invalid(
