@@ -7,9 +7,10 @@ mod random;
 
 use boundwatch::bounds::{compute_bounds, BoundMethod, NetworkBounds};
 use boundwatch::design::{spectral_radius, Gain};
+use boundwatch::network::Network;
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::scenario::{next_state, Rng};
-use boundwatch::system::{observability_rank, Bounds, Coupling, Model, NetworkInput};
+use boundwatch::system::{observability_rank, Bounds, BoxBounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
@@ -27,13 +28,37 @@ proptest! {
         let net = random_network(&mut rng, inputs, outputs, 3, 2.0, None);
         let b = random_box(&mut rng, inputs, 3.0, 2.0, 0.0);
         let (lo, hi) = compute_bounds(&net, &b.lower, &b.upper, BoundMethod::Ibp).unwrap();
-        for s in 0..400 {
-            let z = sample_in(&mut rng, &b, s % 2 == 0);
-            let f = net.eval(&z);
-            for i in 0..outputs {
-                prop_assert!(lo[i] <= f[i] && f[i] <= hi[i], "output {i}: {} not in [{}, {}]", f[i], lo[i], hi[i]);
-            }
+        contains_samples(&mut rng, &net, &b, &lo, &hi, 400)?;
+    }
+
+    /// Inputs folded into the first stage as a constant box ([`NetworkBounds::fix_inputs`],
+    /// as the observer does with the noise box): the bounds over the other inputs contain f
+    /// for every sample of the whole box, and are as tight as propagating the full box (up to
+    /// rounding).
+    #[test]
+    fn fixed_inputs_keep_ibp_sound_and_as_tight(seed in any::<u64>()) {
+        let mut rng = Rng::new(seed);
+        let inputs = 2 + (rng.next_u64() % 6) as usize;
+        let fixed = 1 + (rng.next_u64() % (inputs as u64 - 1)) as usize;
+        let start = (rng.next_u64() % (inputs - fixed + 1) as u64) as usize;
+        let outputs = 1 + (rng.next_u64() % 3) as usize;
+        let net = random_network(&mut rng, inputs, outputs, 3, 2.0, None);
+        let b = random_box(&mut rng, inputs, 3.0, 2.0, 0.0);
+        let mut folded = NetworkBounds::new(&net, BoundMethod::Ibp);
+        prop_assert!(folded.fix_inputs(start, &b.lower[start..start + fixed], &b.upper[start..start + fixed]));
+        prop_assert_eq!(folded.inputs(), inputs - fixed);
+        let rest = |v: &[f64]| -> Vec<f64> { v[..start].iter().chain(&v[start + fixed..]).copied().collect() };
+        let (lo_in, hi_in) = (rest(&b.lower), rest(&b.upper));
+        let (mut lo, mut hi) = (vec![0.0; outputs], vec![0.0; outputs]);
+        folded.bound(&lo_in, &hi_in, &mut lo, &mut hi);
+        let (full_lo, full_hi) = compute_bounds(&net, &b.lower, &b.upper, BoundMethod::Ibp).unwrap();
+        for i in 0..outputs {
+            let slack = 1e-9 * (1.0 + full_hi[i].abs().max(full_lo[i].abs()));
+            prop_assert!(lo[i] >= full_lo[i] - slack && hi[i] <= full_hi[i] + slack, "output {i}: [{}, {}] vs [{}, {}]", lo[i], hi[i], full_lo[i], full_hi[i]);
         }
+        contains_samples(&mut rng, &net, &b, &lo, &hi, 300)?;
+        // CROWN keeps its whole input box
+        prop_assert!(!NetworkBounds::new(&net, BoundMethod::Crown).fix_inputs(start, &b.lower[..fixed], &b.upper[..fixed]));
     }
 }
 
@@ -63,51 +88,30 @@ proptest! {
     }
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
-
-    /// Inputs folded into the first stage as a constant box ([`NetworkBounds::fix_inputs`],
-    /// as the observer does with the noise box): the bounds over the other inputs contain f
-    /// for every sample of the whole box, and are as tight as propagating the full box (up to
-    /// rounding).
-    #[test]
-    fn fixed_inputs_keep_ibp_sound_and_as_tight(seed in any::<u64>()) {
-        let mut rng = Rng::new(seed);
-        let inputs = 2 + (rng.next_u64() % 6) as usize;
-        let fixed = 1 + (rng.next_u64() % (inputs as u64 - 1)) as usize;
-        let start = (rng.next_u64() % (inputs - fixed + 1) as u64) as usize;
-        let outputs = 1 + (rng.next_u64() % 3) as usize;
-        let net = random_network(&mut rng, inputs, outputs, 3, 2.0, None);
-        let b = random_box(&mut rng, inputs, 3.0, 2.0, 0.0);
-        let mut folded = NetworkBounds::new(&net, BoundMethod::Ibp);
-        prop_assert!(folded.fix_inputs(start, &b.lower[start..start + fixed], &b.upper[start..start + fixed]));
-        prop_assert_eq!(folded.inputs(), inputs - fixed);
-        let rest = |v: &[f64]| -> Vec<f64> { v[..start].iter().chain(&v[start + fixed..]).copied().collect() };
-        let (lo_in, hi_in) = (rest(&b.lower), rest(&b.upper));
-        let (mut lo, mut hi) = (vec![0.0; outputs], vec![0.0; outputs]);
-        folded.bound(&lo_in, &hi_in, &mut lo, &mut hi);
-        let (full_lo, full_hi) = compute_bounds(&net, &b.lower, &b.upper, BoundMethod::Ibp).unwrap();
-        for i in 0..outputs {
-            let slack = 1e-9 * (1.0 + full_hi[i].abs().max(full_lo[i].abs()));
-            prop_assert!(lo[i] >= full_lo[i] - slack && hi[i] <= full_hi[i] + slack, "output {i}: [{}, {}] vs [{}, {}]", lo[i], hi[i], full_lo[i], full_hi[i]);
+/// f(z) lies in [lo, hi] for `count` samples z of the box `b`, every second one a vertex.
+fn contains_samples(
+    rng: &mut Rng,
+    net: &Network,
+    b: &BoxBounds,
+    lo: &[f64],
+    hi: &[f64],
+    count: usize,
+) -> Result<(), TestCaseError> {
+    for s in 0..count {
+        let z = sample_in(rng, b, s % 2 == 0);
+        let f = net.eval(&z);
+        for i in 0..f.len() {
+            prop_assert!(lo[i] <= f[i] && f[i] <= hi[i], "output {i}: {} not in [{}, {}]", f[i], lo[i], hi[i]);
         }
-        for s in 0..300 {
-            let z = sample_in(&mut rng, &b, s % 2 == 0);
-            let f = net.eval(&z);
-            for i in 0..outputs {
-                prop_assert!(lo[i] <= f[i] && f[i] <= hi[i], "output {i}: {} not in [{}, {}]", f[i], lo[i], hi[i]);
-            }
-        }
-        // CROWN keeps its whole input box
-        prop_assert!(!NetworkBounds::new(&net, BoundMethod::Crown).fix_inputs(start, &b.lower[..fixed], &b.upper[..fixed]));
     }
+    Ok(())
 }
 
 /// A folded box wider than MAX reaches only the rows that use it, and a box whose ends differ
 /// in length is refused.
 #[test]
 fn fixed_inputs_reach_only_their_rows() {
-    use boundwatch::network::{Activation, Layer, Network};
+    use boundwatch::network::{Activation, Layer};
     // row 0 reads input 0 only, row 1 reads input 1 only
     let layer = Layer::new(vec![0.5, 0.0, 0.0, 2.0], vec![0.1, -0.1], 2, Activation::Tanh, "layer").unwrap();
     let net = Network::new(vec![layer]).unwrap();
