@@ -284,9 +284,9 @@ pub fn fast_tanh(x: f64) -> f64 {
 /// the second step rounds twice (k·LN2_LO, below 2⁻²⁶ in size, and the subtraction), |δr| ≤
 /// 2⁻⁵³|r| + 2⁻⁷⁹, and LN2_HI + LN2_LO is ln 2 to 2⁻⁸⁵, times k ≤ 58: e^r moves by less than
 /// 4e-17 relative. |r| ≤ ln 2 / 2 + 2⁻⁴⁰. e^r is its Taylor polynomial of degree 13
-/// (remainder ≤ |r|¹⁴/14! · e^|r| < 6e-18 relative) in Estrin's form: pairs c₂ᵢ + c₂ᵢ₊₁ r, combined with r², r⁴ and r⁸, so the longest chain of dependent
-/// operations is 7 deep instead of Horner's 26 (the loop over a layer then overlaps its
-/// iterations). Each term c_i r^i passes through at most 17 roundings (its coefficient's, 2 of
+/// (remainder ≤ |r|¹⁴/14! · e^|r| < 6e-18 relative) in Estrin's form: pairs c₂ᵢ + c₂ᵢ₊₁ r,
+/// combined with r², r⁴ and r⁸, so the longest chain of dependent operations is 7 deep instead
+/// of Horner's 26 (the loop over a layer then overlaps its iterations). Each term c_i r^i passes through at most 17 roundings (its coefficient's, 2 of
 /// the pair, 4 for r⁴ and its product, 8 for r⁸ and its product, 2 of the sums), so the
 /// computed sum is within γ₁₇ Σ c_i |r|^i ≤ 1.9e-15 · e^|r| of the polynomial, that is
 /// 1.9e-15 · e^{2|r|} ≤ 3.8e-15 relative to e^r (e^{2|r|} ≤ 2). The scaling by 2^k is exact (no
