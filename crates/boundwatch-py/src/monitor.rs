@@ -52,13 +52,8 @@ impl Monitor {
     /// verdict on x[t+1]}, "alerts": [names whose predicted verdict is not SAFE], "faults":
     /// [output names certainly faulty]}`.
     fn evaluate<'py>(&mut self, py: Python<'py>, step: &Step) -> PyResult<Bound<'py, PyDict>> {
-        if step.data.faults.len() != self.outputs.len() {
-            return Err(crate::error::invalid(
-                "step",
-                format!("has {} outputs, the monitor's system {}", step.data.faults.len(), self.outputs.len()),
-            ));
-        }
-        self.inner.evaluate(&as_library_step(&step.data, step.n, step.p).py()?);
+        // the library checks the step's states and outputs against the constraints' (ValueError)
+        self.inner.evaluate(&as_library_step(&step.data, step.n, step.p).py()?).py()?;
         let report = self.inner.report();
         let dict = PyDict::new(py);
         let verdicts = PyDict::new(py);

@@ -38,32 +38,32 @@ pub struct StepData {
 /// Appends the step's float fields (in [`FIELDS`] order) to `out[0..8]` and its faults.
 pub fn push_step(step: &observer::Step<'_>, out: &mut [Vec<f64>; 8], faults: &mut Vec<bool>) {
     let parts: [&[f64]; 8] = [
-        step.x.lower(),
-        step.x.upper(),
-        step.x_pred.lower(),
-        step.x_pred.upper(),
-        step.y_pred.lower(),
-        step.y_pred.upper(),
-        step.y.lower(),
-        step.y.upper(),
+        step.x().lower(),
+        step.x().upper(),
+        step.x_pred().lower(),
+        step.x_pred().upper(),
+        step.y_pred().lower(),
+        step.y_pred().upper(),
+        step.y().lower(),
+        step.y().upper(),
     ];
     for (buffer, part) in out.iter_mut().zip(parts) {
         buffer.extend_from_slice(part);
     }
-    faults.extend_from_slice(step.faults);
+    faults.extend_from_slice(step.faults());
 }
 
 /// Rebuilds a library step borrowing `data` (for the monitor's verdicts).
 pub fn as_library_step(data: &StepData, n: usize, p: usize) -> boundwatch::Result<observer::Step<'_>> {
     let v = &data.values;
     let y = 4 * n;
-    Ok(observer::Step {
-        x: Intervals::new("step.x", &v[0..n], &v[n..2 * n])?,
-        x_pred: Intervals::new("step.x_pred", &v[2 * n..3 * n], &v[3 * n..y])?,
-        y_pred: Intervals::new("step.y_pred", &v[y..y + p], &v[y + p..y + 2 * p])?,
-        y: Intervals::new("step.y", &v[y + 2 * p..y + 3 * p], &v[y + 3 * p..y + 4 * p])?,
-        faults: &data.faults,
-    })
+    observer::Step::new(
+        Intervals::new("step.x", &v[0..n], &v[n..2 * n])?,
+        Intervals::new("step.x_pred", &v[2 * n..3 * n], &v[3 * n..y])?,
+        Intervals::new("step.y_pred", &v[y..y + p], &v[y + p..y + 2 * p])?,
+        Intervals::new("step.y", &v[y + 2 * p..y + 3 * p], &v[y + 3 * p..y + 4 * p])?,
+        &data.faults,
+    )
 }
 
 fn step_data(step: &observer::Step<'_>) -> StepData {

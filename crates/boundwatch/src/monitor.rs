@@ -83,16 +83,23 @@ impl Constraint {
         }
     }
 
-    /// The verdict on a state interval `x` and the matching output interval `y` (of the
-    /// dimensions the constraint was validated for; an output constraint reads only `y`, the
-    /// others only `x`).
+    /// The verdict on a state interval `x` and the matching output interval `y` (an output
+    /// constraint reads only `y`, the others only `x`). Intervals of other dimensions than the
+    /// constraint's (an index past their end, a row c of another length) give `Unknown`, which
+    /// claims nothing; [`Monitor::evaluate`] reports such a step as an error instead.
     pub fn verdict(&self, x: Intervals<'_>, y: Intervals<'_>) -> Verdict {
         match &self.kind {
             ConstraintKind::State { state, lower, upper } => {
+                if *state >= x.len() {
+                    return Verdict::Unknown;
+                }
                 let (lo, hi) = x.get(*state);
                 box_verdict(lo, hi, *lower, *upper)
             }
             ConstraintKind::Output { output, lower, upper } => {
+                if *output >= y.len() {
+                    return Verdict::Unknown;
+                }
                 let (lo, hi) = y.get(*output);
                 box_verdict(lo, hi, *lower, *upper)
             }
@@ -118,8 +125,12 @@ fn check_interval(at: &str, lower: f64, upper: f64) -> Result<()> {
 }
 
 /// Sound range of cᵀx over the box x: [c⁺ᵀx̲ − c⁻ᵀx̄, c⁺ᵀx̄ − c⁻ᵀx̲], rounded outward (the
-/// exact range lies inside whenever x ∋ the true state).
+/// exact range lies inside whenever x ∋ the true state). A row c of another length than x
+/// gives (−∞, +∞): no sum over part of the state.
 pub fn linear_range(c: &[f64], x: Intervals<'_>) -> (f64, f64) {
+    if c.len() != x.len() {
+        return (f64::NEG_INFINITY, f64::INFINITY);
+    }
     let (mut lo, mut hi, mut mag) = (0.0, 0.0, 0.0);
     for (ci, (l, u)) in c.iter().zip(x.iter()) {
         let (a, b) = if *ci >= 0.0 { (ci * l, ci * u) } else { (ci * u, ci * l) };
@@ -170,6 +181,10 @@ pub struct Report {
 #[derive(Debug, Clone)]
 pub struct Monitor {
     constraints: Vec<Constraint>,
+    /// The state dimension n the constraints were validated for.
+    states: usize,
+    /// The output dimension p the constraints were validated for.
+    outputs: usize,
     report: Report,
 }
 
@@ -182,6 +197,8 @@ impl Monitor {
         let k = constraints.len();
         Ok(Monitor {
             constraints,
+            states: n,
+            outputs: p,
             report: Report {
                 now: vec![Verdict::Unknown; k],
                 predicted: vec![Verdict::Unknown; k],
@@ -199,15 +216,37 @@ impl Monitor {
     /// Verdicts for one observer step, kept until the next call: read them with
     /// [`Monitor::report`] or, by name, [`Monitor::verdicts`] and [`Monitor::alerts`] (shared
     /// borrows, so [`Monitor::constraints`] stays callable). Allocation-free after construction.
-    pub fn evaluate(&mut self, step: &Step<'_>) {
+    ///
+    /// Errors: a step of other dimensions than the n states and p outputs the constraints were
+    /// validated for (a step of another system); the last report is then unchanged.
+    pub fn evaluate(&mut self, step: &Step<'_>) -> Result<()> {
+        // a Step's x and x_pred share one length, its y, y_pred and faults another
+        if step.states() != self.states || step.outputs() != self.outputs {
+            return Err(Error::invalid(
+                "step",
+                format!(
+                    "has {} states and {} outputs, the monitor's constraints are for {} states and {} outputs",
+                    step.states(),
+                    step.outputs(),
+                    self.states,
+                    self.outputs
+                ),
+            ));
+        }
         for (k, c) in self.constraints.iter().enumerate() {
             // the current output interval is the one y[t] was predicted to lie in
-            self.report.now[k] = c.verdict(step.x, step.y);
-            let pred = c.verdict(step.x_pred, step.y_pred);
+            self.report.now[k] = c.verdict(step.x(), step.y());
+            let pred = c.verdict(step.x_pred(), step.y_pred());
             self.report.predicted[k] = pred;
             self.report.alerts[k] = pred != Verdict::Safe;
         }
-        self.report.faults.copy_from_slice(step.faults);
+        self.report.faults.copy_from_slice(step.faults());
+        Ok(())
+    }
+
+    /// The state dimension n and output dimension p of the steps it evaluates.
+    pub fn dimensions(&self) -> (usize, usize) {
+        (self.states, self.outputs)
     }
 
     /// The verdicts of the last [`Monitor::evaluate`] (all `Unknown` before the first), by
@@ -269,14 +308,15 @@ mod tests {
         let mut monitor = Monitor::new(vec![gap, speed], 2, 1).unwrap();
         assert!(monitor.verdicts().all(|v| v.now == Verdict::Unknown && v.predicted == Verdict::Unknown));
         // now: x₀ − x₁ ∈ [18, 20] (safe), v ∈ [1, 2]; next: x₀ − x₁ ∈ [3, 7], v ∈ [29, 31]
-        let step = Step {
-            x: b(&[20.0, 1.0], &[21.0, 2.0]),
-            x_pred: b(&[34.0, 29.0], &[36.0, 31.0]),
-            y: b(&[0.0], &[1.0]),
-            y_pred: b(&[0.0], &[1.0]),
-            faults: &[true],
-        };
-        monitor.evaluate(&step);
+        let step = Step::new(
+            b(&[20.0, 1.0], &[21.0, 2.0]),
+            b(&[34.0, 29.0], &[36.0, 31.0]),
+            b(&[0.0], &[1.0]),
+            b(&[0.0], &[1.0]),
+            &[true],
+        )
+        .unwrap();
+        monitor.evaluate(&step).unwrap();
         let report = monitor.report();
         // both borrows at once: the report and the constraints it is indexed by
         assert_eq!(monitor.constraints().len(), report.now.len());
@@ -285,6 +325,47 @@ mod tests {
         assert_eq!(named[1], NamedVerdict { name: "v", now: Verdict::Safe, predicted: Verdict::Unknown });
         assert_eq!(monitor.alerts().collect::<Vec<_>>(), ["gap", "v"]);
         assert_eq!(report.faults, [true]);
+    }
+
+    #[test]
+    fn a_step_of_another_system_is_an_error_not_a_panic_or_a_partial_sum() {
+        // gap = x₀ − x₁ ≥ 5 over 2 states, an output constraint over 1 output
+        let gap = Constraint { name: "gap".into(), kind: ConstraintKind::Linear { c: vec![1.0, -1.0], d: 5.0 } };
+        let out = Constraint { name: "y".into(), kind: ConstraintKind::Output { output: 0, lower: 0.0, upper: 1.0 } };
+        let mut monitor = Monitor::new(vec![gap.clone(), out], 2, 1).unwrap();
+        assert_eq!(monitor.dimensions(), (2, 1));
+        // one state: a zip would sum x₀ alone (≥ 20, SAFE) although x₁ is unknown
+        let (lo1, hi1) = ([20.0], [21.0]);
+        let (ylo, yhi) = ([0.5], [0.5]);
+        let short = Step::new(b(&lo1, &hi1), b(&lo1, &hi1), b(&ylo, &yhi), b(&ylo, &yhi), &[false]).unwrap();
+        let e = monitor.evaluate(&short).unwrap_err().to_string();
+        assert!(e.contains("step") && e.contains("1 states") && e.contains("2 states"), "{e}");
+        assert!(monitor.report().now.iter().all(|v| *v == Verdict::Unknown), "the last report is unchanged");
+        // two outputs and three states: neither panics (copy_from_slice) nor is read in part
+        let (lo3, hi3) = ([20.0, 1.0, 0.0], [21.0, 2.0, 0.0]);
+        let (y2lo, y2hi) = ([0.5, 0.5], [0.5, 0.5]);
+        let long = Step::new(b(&lo3, &hi3), b(&lo3, &hi3), b(&y2lo, &y2hi), b(&y2lo, &y2hi), &[false, true]).unwrap();
+        assert!(monitor.evaluate(&long).is_err());
+        // the pure functions claim nothing on mismatched dimensions
+        assert_eq!(linear_range(&[1.0, -1.0], b(&lo1, &hi1)), (f64::NEG_INFINITY, f64::INFINITY));
+        assert_eq!(gap.verdict(b(&lo1, &hi1), b(&ylo, &yhi)), Verdict::Unknown);
+        let far = Constraint { name: "s".into(), kind: ConstraintKind::State { state: 4, lower: 0.0, upper: 1.0 } };
+        assert_eq!(far.verdict(b(&lo3, &hi3), b(&ylo, &yhi)), Verdict::Unknown);
+        let far = Constraint { name: "o".into(), kind: ConstraintKind::Output { output: 1, lower: 0.0, upper: 1.0 } };
+        assert_eq!(far.verdict(b(&lo3, &hi3), b(&ylo, &yhi)), Verdict::Unknown);
+    }
+
+    #[test]
+    fn a_step_is_built_only_with_consistent_dimensions() {
+        let (x, y) = (b(&[0.0, 0.0], &[1.0, 1.0]), b(&[0.0], &[1.0]));
+        let e = Step::new(x, b(&[0.0], &[1.0]), y, y, &[false]).unwrap_err().to_string();
+        assert!(e.contains("step.x_pred"), "{e}");
+        let e = Step::new(x, x, x, y, &[false]).unwrap_err().to_string();
+        assert!(e.contains("step.y_pred"), "{e}");
+        let e = Step::new(x, x, y, y, &[false, true]).unwrap_err().to_string();
+        assert!(e.contains("step.faults"), "{e}");
+        let step = Step::new(x, x, y, y, &[true]).unwrap();
+        assert_eq!((step.states(), step.outputs(), step.faults()), (2, 1, &[true][..]));
     }
 
     #[test]

@@ -21,19 +21,96 @@ use crate::system::{row_major, Model, NetworkInput};
 /// What one step of the observer reports; the intervals borrow the observer's buffers.
 ///
 /// Invariant (under the model's assumptions): `x` ∋ x\[t\], `x_pred` ∋ x\[t+1\], `y_pred` ∋ y\[t+1\]
-/// and `y` ∋ the fault-free y\[t\] for the exact values.
+/// and `y` ∋ the fault-free y\[t\] for the exact values. Invariant (dimensions, whatever built
+/// it): `x` and `x_pred` have the same length n, `y_pred`, `y` and `faults` the same length p
+/// ([`Step::new`] checks it; the observer's steps have it by construction).
 #[derive(Debug, Clone, Copy)]
 pub struct Step<'a> {
+    x: Intervals<'a>,
+    x_pred: Intervals<'a>,
+    y_pred: Intervals<'a>,
+    y: Intervals<'a>,
+    faults: &'a [bool],
+}
+
+impl<'a> Step<'a> {
+    /// A step from its parts (for example one copied out and back, or one to test a monitor
+    /// on). Errors: `x_pred` not as long as `x`, or `y_pred`, `y`, `faults` not all of one
+    /// length (each named).
+    pub fn new(
+        x: Intervals<'a>,
+        x_pred: Intervals<'a>,
+        y_pred: Intervals<'a>,
+        y: Intervals<'a>,
+        faults: &'a [bool],
+    ) -> Result<Step<'a>> {
+        let (n, p) = (x.len(), y.len());
+        if x_pred.len() != n {
+            return Err(Error::invalid("step.x_pred", format!("has {} states, step.x {n}", x_pred.len())));
+        }
+        if y_pred.len() != p {
+            return Err(Error::invalid("step.y_pred", format!("has {} outputs, step.y {p}", y_pred.len())));
+        }
+        if faults.len() != p {
+            return Err(Error::invalid("step.faults", format!("has {} outputs, step.y {p}", faults.len())));
+        }
+        Ok(Step { x, x_pred, y_pred, y, faults })
+    }
+
+    /// A step whose dimensions the caller guarantees (checked in debug builds).
+    #[inline]
+    pub(crate) fn from_parts(
+        x: Intervals<'a>,
+        x_pred: Intervals<'a>,
+        y_pred: Intervals<'a>,
+        y: Intervals<'a>,
+        faults: &'a [bool],
+    ) -> Step<'a> {
+        debug_assert!(x_pred.len() == x.len() && y_pred.len() == y.len() && faults.len() == y.len());
+        Step { x, x_pred, y_pred, y, faults }
+    }
+
     /// Sound interval of x\[t\] (after the measurement refined it, if enabled).
-    pub x: Intervals<'a>,
-    /// Sound interval of x[t+1] (eq. 15a–b).
-    pub x_pred: Intervals<'a>,
-    /// Sound interval of y[t+1] (eq. 15c–d).
-    pub y_pred: Intervals<'a>,
+    #[inline]
+    pub fn x(&self) -> Intervals<'a> {
+        self.x
+    }
+
+    /// Sound interval of x\[t+1\] (eq. 15a–b).
+    #[inline]
+    pub fn x_pred(&self) -> Intervals<'a> {
+        self.x_pred
+    }
+
+    /// Sound interval of y\[t+1\] (eq. 15c–d).
+    #[inline]
+    pub fn y_pred(&self) -> Intervals<'a> {
+        self.y_pred
+    }
+
     /// The interval y\[t\] was predicted to lie in; a measurement outside it is a certain fault.
-    pub y: Intervals<'a>,
+    #[inline]
+    pub fn y(&self) -> Intervals<'a> {
+        self.y
+    }
+
     /// faults\[i\]: measured y_i\[t\] lies outside `y` (eq. 19); never set without a measurement.
-    pub faults: &'a [bool],
+    #[inline]
+    pub fn faults(&self) -> &'a [bool] {
+        self.faults
+    }
+
+    /// The number of states n (entries of `x` and `x_pred`).
+    #[inline]
+    pub fn states(&self) -> usize {
+        self.x.len()
+    }
+
+    /// The number of outputs p (entries of `y`, `y_pred` and `faults`).
+    #[inline]
+    pub fn outputs(&self) -> usize {
+        self.y.len()
+    }
 }
 
 /// Options of the observer beyond the model and gain.
@@ -592,12 +669,12 @@ impl Observer {
         apply(&mut self.output_map, head(&self.last_state, self.n), Some(self.v.view()), &mut self.last_expected_y);
         std::mem::swap(&mut self.state, &mut self.last_state);
         std::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
-        Step {
-            x: head(&self.last_state, self.n),
-            x_pred: head(&self.state, self.n),
-            y_pred: self.expected_y.view(),
-            y: self.last_expected_y.view(),
-            faults: &self.faults,
-        }
+        Step::from_parts(
+            head(&self.last_state, self.n),
+            head(&self.state, self.n),
+            self.expected_y.view(),
+            self.last_expected_y.view(),
+            &self.faults,
+        )
     }
 }

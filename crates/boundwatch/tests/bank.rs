@@ -208,18 +208,18 @@ fn run_bank(
             prop_assert!(!step.assumption_refuted, "t={t}: assumption reported refuted");
             for i in 0..n {
                 prop_assert!(
-                    tol.x.lower()[i] <= x[i] && x[i] <= tol.x.upper()[i],
+                    tol.x().lower()[i] <= x[i] && x[i] <= tol.x().upper()[i],
                     "t={t} state {i}: {} not in tolerant [{}, {}]",
                     x[i],
-                    tol.x.lower()[i],
-                    tol.x.upper()[i]
+                    tol.x().lower()[i],
+                    tol.x().upper()[i]
                 );
                 prop_assert!(
-                    tol.x_pred.lower()[i] <= x_next[i] && x_next[i] <= tol.x_pred.upper()[i],
+                    tol.x_pred().lower()[i] <= x_next[i] && x_next[i] <= tol.x_pred().upper()[i],
                     "t={t} prediction {i}: {} not in [{}, {}]",
                     x_next[i],
-                    tol.x_pred.lower()[i],
-                    tol.x_pred.upper()[i]
+                    tol.x_pred().lower()[i],
+                    tol.x_pred().upper()[i]
                 );
             }
             for (g, unit) in units.iter().enumerate() {
@@ -228,18 +228,18 @@ fn run_bank(
                 prop_assert!(!step.excluded[g] || was_faulty, "t={t}: healthy unit {g} excluded");
             }
             for c in 0..p {
-                prop_assert!(!tol.faults[c] || ever_faulty[c], "t={t}: healthy channel {c} flagged");
+                prop_assert!(!tol.faults()[c] || ever_faulty[c], "t={t}: healthy channel {c} flagged");
             }
             if !ever_faulty.iter().any(|f| *f) {
                 // before any fault the nominal estimate is sound too, and nothing is suspected
                 prop_assert!(!step.suspects.iter().any(|s| *s), "t={t}: suspects without a fault");
                 for i in 0..n {
                     let nom = &step.nominal;
-                    prop_assert!(nom.x.lower()[i] <= x[i] && x[i] <= nom.x.upper()[i], "t={t}: nominal state {i}");
+                    prop_assert!(nom.x().lower()[i] <= x[i] && x[i] <= nom.x().upper()[i], "t={t}: nominal state {i}");
                 }
             }
         }
-        prop_assert!(tol.x.lower().iter().chain(tol.x.upper()).all(|v| !v.is_nan()), "t={t}: NaN bound");
+        prop_assert!(tol.x().lower().iter().chain(tol.x().upper()).all(|v| !v.is_nan()), "t={t}: NaN bound");
         outcome.proven += step.faults.iter().any(|f| *f) as usize;
         outcome.refuted += step.assumption_refuted as usize;
         outcome.steps += 1;
@@ -378,7 +378,7 @@ fn redundant_run(fault: Fault, readmit_after: u32, steps: usize) -> Vec<(bool, b
         let x_next = next_state(&model, &x, &y, &[], &[], &w);
         let s = bank.step(&y, &[], &[]).unwrap();
         let inside =
-            |st: &boundwatch::observer::Step<'_>| (0..2).all(|i| st.x.lower()[i] <= x[i] && x[i] <= st.x.upper()[i]);
+            |st: &boundwatch::observer::Step<'_>| (0..2).all(|i| st.x().lower()[i] <= x[i] && x[i] <= st.x().upper()[i]);
         out.push((s.excluded[0], s.faults[0], inside(&s.tolerant), inside(&s.nominal)));
         assert!(!s.faults[1] && !s.faults[2] && !s.excluded[1] && !s.excluded[2], "t={t}: healthy channel named");
         x = x_next;

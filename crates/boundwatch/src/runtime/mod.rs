@@ -419,16 +419,16 @@ impl Runtime {
                     None => self.observer.step_prechecked(y, u_lo, u_hi),
                     Some(a) => self.observer.step_with_applied_output(y, u_lo, u_hi, a)?,
                 };
-                copy_step(&step, &mut self.monitor, &mut self.record);
-                self.record.faults.copy_from_slice(step.faults);
+                copy_step(&step, &mut self.monitor, &mut self.record)?;
+                self.record.faults.copy_from_slice(step.faults());
             }
             Some(run) => {
                 let step = match applied {
                     None => run.bank.step(y, u_lo, u_hi)?,
                     Some(a) => run.bank.step_with_applied_output(y, u_lo, u_hi, a)?,
                 };
-                copy_bank_step(&step, &mut self.monitor, &mut self.record);
-                run.tolerant_next.copy_at(0, step.tolerant.x_pred);
+                copy_bank_step(&step, &mut self.monitor, &mut self.record)?;
+                run.tolerant_next.copy_at(0, step.tolerant.x_pred());
             }
         }
         let r = &mut self.record;
@@ -474,7 +474,7 @@ impl Runtime {
         let (u_lo, u_hi) = (self.u.lower(), self.u.upper());
         if let Some(run) = &mut self.bank {
             let step = run.bank.step_without_measurement(u_lo, u_hi)?;
-            run.tolerant_next.copy_at(0, step.tolerant.x_pred);
+            run.tolerant_next.copy_at(0, step.tolerant.x_pred());
             return Ok(());
         }
         if let (true, Some(shield), Some((lo, hi))) = (shielded, &mut self.shield, &self.command_range) {
@@ -530,28 +530,32 @@ impl Runtime {
 
 /// An observer step's intervals and its verdicts into the record (the caller sets `faults`:
 /// per output, or per unit with the bank).
-fn copy_step(step: &Step<'_>, monitor: &mut Monitor, r: &mut Record) {
-    monitor.evaluate(step);
+/// The monitor and the observer are built for one model, so the evaluation's dimension check
+/// holds.
+fn copy_step(step: &Step<'_>, monitor: &mut Monitor, r: &mut Record) -> Result<()> {
+    monitor.evaluate(step)?;
     let report = monitor.report();
-    r.x.copy_at(0, step.x);
-    r.x_pred.copy_at(0, step.x_pred);
-    r.y_pred.copy_at(0, step.y_pred);
-    r.y.copy_at(0, step.y);
+    r.x.copy_at(0, step.x());
+    r.x_pred.copy_at(0, step.x_pred());
+    r.y_pred.copy_at(0, step.y_pred());
+    r.y.copy_at(0, step.y());
     r.now.copy_from_slice(&report.now);
     r.alerts.copy_from_slice(&report.alerts);
+    Ok(())
 }
 
 /// A bank step into the record: the estimate for verdicts, its verdicts, and the bank's own
 /// fields.
-fn copy_bank_step(step: &BankStep<'_>, monitor: &mut Monitor, r: &mut Record) {
-    copy_step(step.for_verdicts(), monitor, r);
+fn copy_bank_step(step: &BankStep<'_>, monitor: &mut Monitor, r: &mut Record) -> Result<()> {
+    copy_step(step.for_verdicts(), monitor, r)?;
     r.faults.copy_from_slice(step.faults);
     // (with_bank gives the record its bank entry)
     if let Some(b) = r.bank.as_mut() {
-        b.x_tolerant.copy_at(0, step.tolerant.x);
+        b.x_tolerant.copy_at(0, step.tolerant.x());
         b.suspects.copy_from_slice(step.suspects);
         b.excluded.copy_from_slice(step.excluded);
         b.assumption_refuted = step.assumption_refuted;
         b.degraded = step.degraded;
     }
+    Ok(())
 }

@@ -468,24 +468,24 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
             _ => (candidate, false),
         };
         let step = observer.step_with_applied_output(&y, u_lo, u_hi, &[command])?;
-        run.violations += super::count_outside(&x, step.x.lower(), step.x.upper());
+        run.violations += super::count_outside(&x, step.x().lower(), step.x().upper());
         run.time.push(t);
         run.truth.push(arr6(&x));
         run.measured.push(arr6(&y));
-        run.lower.push(arr6(step.x.lower()));
-        run.upper.push(arr6(step.x.upper()));
-        run.y_lower.push(arr6(step.y.lower()));
-        run.y_upper.push(arr6(step.y.upper()));
-        run.faults.push(arr6(step.faults));
-        let (h_pred_lo, _) = crate::monitor::linear_range(&GAP_ROW, step.x_pred);
+        run.lower.push(arr6(step.x().lower()));
+        run.upper.push(arr6(step.x().upper()));
+        run.y_lower.push(arr6(step.y().lower()));
+        run.y_upper.push(arr6(step.y().upper()));
+        run.faults.push(arr6(step.faults()));
+        let (h_pred_lo, _) = crate::monitor::linear_range(&GAP_ROW, step.x_pred());
         run.gap_pred_lower.push(h_pred_lo);
-        let mut new_alert = gap.verdict(step.x_pred, step.y_pred) != Verdict::Safe;
+        let mut new_alert = gap.verdict(step.x_pred(), step.y_pred()) != Verdict::Safe;
         if let Some(bank) = bank.as_mut() {
             let s = bank.step_with_applied_output(&y, u_lo, u_hi, &[command])?;
-            run.tolerant_lower.push(arr6(s.tolerant.x.lower()));
-            run.tolerant_upper.push(arr6(s.tolerant.x.upper()));
-            run.bank_lower.push(arr6(s.nominal.x.lower()));
-            run.bank_upper.push(arr6(s.nominal.x.upper()));
+            run.tolerant_lower.push(arr6(s.tolerant.x().lower()));
+            run.tolerant_upper.push(arr6(s.tolerant.x().upper()));
+            run.bank_lower.push(arr6(s.nominal.x().lower()));
+            run.bank_upper.push(arr6(s.nominal.x().upper()));
             run.proven.push(per_channel(s.faults, &unit_of));
             run.excluded.push(per_channel(s.excluded, &unit_of));
             run.suspects.push(per_channel(s.suspects, &unit_of));
@@ -493,7 +493,7 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
             run.assumption_refuted.push(s.assumption_refuted);
             // verdicts on the estimate the bank says to trust
             let e = s.for_verdicts();
-            new_alert = gap.verdict(e.x_pred, e.y_pred) != Verdict::Safe;
+            new_alert = gap.verdict(e.x_pred(), e.y_pred()) != Verdict::Safe;
         }
         run.candidate_command.push(candidate);
         run.ego_command.push(command);

@@ -287,11 +287,11 @@ impl ContainmentRunner {
             self.plant.output(&self.x, &self.vk, &mut self.y);
             let step = self.observer.step(&self.y, &self.uk, &self.uk)?;
             for i in 0..self.x.len() {
-                let margin = (self.x[i] - step.x.lower()[i]).min(step.x.upper()[i] - self.x[i]);
+                let margin = (self.x[i] - step.x().lower()[i]).min(step.x().upper()[i] - self.x[i]);
                 out.worst_margin = out.worst_margin.min(margin);
                 out.violations += u64::from(margin < 0.0 || margin.is_nan());
             }
-            out.false_alarms += step.faults.iter().filter(|f| **f).count() as u64;
+            out.false_alarms += step.faults().iter().filter(|f| **f).count() as u64;
             self.plant.command(&self.y, &self.uk, &mut self.command);
             self.plant.advance(&mut self.x, &self.command, &self.dk, &self.wk);
         }
@@ -538,8 +538,8 @@ impl AccShieldRunner {
             out.intervention_steps += u64::from(intervene);
             intervening = intervene;
             let step = self.observer.step_with_applied_output(&self.y, &u, &u, &self.command)?;
-            out.containment_violations += super::count_outside(&self.x, step.x.lower(), step.x.upper()) as u64;
-            let (h_pred, _) = linear_range(&GAP_ROW, step.x_pred);
+            out.containment_violations += super::count_outside(&self.x, step.x().lower(), step.x().upper()) as u64;
+            let (h_pred, _) = linear_range(&GAP_ROW, step.x_pred());
             alert = h_pred <= H_SAFE;
             // the truth against the enforced constraints and the declared invariants
             let margin = self

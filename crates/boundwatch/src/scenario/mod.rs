@@ -79,17 +79,17 @@ pub fn simulate(
         let y = model.output(&x, &v);
         let step = observer.step(&y, &b.u.lower, &b.u.upper)?;
         let open_step = open.step_without_measurement(&b.u.lower, &b.u.upper)?;
-        violations += count_outside(&x, step.x.lower(), step.x.upper());
-        open_violations += count_outside(&x, open_step.x.lower(), open_step.x.upper());
-        width += step.x.iter().map(|(l, u)| u - l).sum::<f64>();
-        open_width += open_step.x.iter().map(|(l, u)| u - l).sum::<f64>();
+        violations += count_outside(&x, step.x().lower(), step.x().upper());
+        open_violations += count_outside(&x, open_step.x().lower(), open_step.x().upper());
+        width += step.x().iter().map(|(l, u)| u - l).sum::<f64>();
+        open_width += open_step.x().iter().map(|(l, u)| u - l).sum::<f64>();
         trace.time.push(t as f64 * model.ts);
         trace.truth.push(x.clone());
         trace.measured.push(y.clone());
-        trace.lower.push(step.x.lower().to_vec());
-        trace.upper.push(step.x.upper().to_vec());
-        trace.open_lower.push(open_step.x.lower().to_vec());
-        trace.open_upper.push(open_step.x.upper().to_vec());
+        trace.lower.push(step.x().lower().to_vec());
+        trace.upper.push(step.x().upper().to_vec());
+        trace.open_lower.push(open_step.x().lower().to_vec());
+        trace.open_upper.push(open_step.x().upper().to_vec());
         x = next_state(model, &x, &y, &u, &d, &w);
     }
     let count = (steps * n).max(1) as f64;

@@ -59,13 +59,13 @@ impl Estimate {
     }
 
     fn as_step(&self) -> Step<'_> {
-        Step {
-            x: Intervals::from_parts(&self.x_lo, &self.x_hi),
-            x_pred: Intervals::from_parts(&self.pred_lo, &self.pred_hi),
-            y_pred: Intervals::from_parts(&self.ypred_lo, &self.ypred_hi),
-            y: Intervals::from_parts(&self.y_lo, &self.y_hi),
-            faults: &self.faults,
-        }
+        Step::from_parts(
+            Intervals::from_parts(&self.x_lo, &self.x_hi),
+            Intervals::from_parts(&self.pred_lo, &self.pred_hi),
+            Intervals::from_parts(&self.ypred_lo, &self.ypred_hi),
+            Intervals::from_parts(&self.y_lo, &self.y_hi),
+            &self.faults,
+        )
     }
 }
 
