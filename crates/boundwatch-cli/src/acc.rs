@@ -3,7 +3,7 @@
 use crate::demo::count;
 use crate::plot::{self, Figure, Panel, Series};
 use crate::report::{esc, table, Section};
-use crate::{write_file, CliError};
+use crate::{csv_text, write_file, CliError};
 use boundwatch::io::SystemFile;
 use boundwatch::scenario::acc::study::{
     true_gap, AccStudy, BrakingRun, ControllerRuns, FaultChannel, CAMPAIGN_RUNS, CAMPAIGN_STEPS,
@@ -12,7 +12,6 @@ use boundwatch::scenario::acc::{
     study, AccRun, Controller, CHANNELS, FAULT_DURATION_S, FAULT_ONSETS_S, H_SAFE, P_E, P_L,
 };
 use indicatif::ProgressBar;
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// The ACC study and the report sections made from it.
@@ -23,41 +22,40 @@ pub struct AccOutcome {
 
 fn write_csv(path: &Path, r: &AccRun) -> Result<(), CliError> {
     let bank = !r.tolerant_lower.is_empty();
-    let mut s = String::from("t");
+    let mut header = vec!["t".to_string()];
     for c in CHANNELS {
-        let _ = write!(s, ",{c},{c}_measured,{c}_lower,{c}_upper,{c}_fault");
-        if bank {
-            let _ = write!(s, ",{c}_tolerant_lower,{c}_tolerant_upper,{c}_proven,{c}_excluded");
+        for suffix in ["", "_measured", "_lower", "_upper", "_fault"] {
+            header.push(format!("{c}{suffix}"));
         }
-    }
-    s.push_str(",gap_pred_lower,candidate_command,ego_command,intervention,alert");
-    s.push_str(if bank { ",nominal_refuted\n" } else { "\n" });
-    for k in 0..r.time.len() {
-        let _ = write!(s, "{}", r.time[k]);
-        for i in 0..6 {
-            let _ = write!(
-                s,
-                ",{},{},{},{},{}",
-                r.truth[k][i], r.measured[k][i], r.lower[k][i], r.upper[k][i], r.faults[k][i] as u8
-            );
-            if bank {
-                let _ = write!(
-                    s,
-                    ",{},{},{},{}",
-                    r.tolerant_lower[k][i], r.tolerant_upper[k][i], r.proven[k][i] as u8, r.excluded[k][i] as u8
-                );
+        if bank {
+            for suffix in ["_tolerant_lower", "_tolerant_upper", "_proven", "_excluded"] {
+                header.push(format!("{c}{suffix}"));
             }
         }
-        let _ = write!(
-            s,
-            ",{},{},{},{},{}",
-            r.gap_pred_lower[k], r.candidate_command[k], r.ego_command[k], r.interventions[k] as u8, r.alerts[k] as u8
-        );
-        if bank {
-            let _ = write!(s, ",{}", r.nominal_refuted[k] as u8);
-        }
-        s.push('\n');
     }
+    header.extend(["gap_pred_lower", "candidate_command", "ego_command", "intervention", "alert"].map(String::from));
+    if bank {
+        header.push("nominal_refuted".into());
+    }
+    let flag = |b: bool| u8::from(b).to_string();
+    let rows = (0..r.time.len()).map(|k| {
+        let mut row = vec![r.time[k].to_string()];
+        for i in 0..6 {
+            row.extend([r.truth[k][i], r.measured[k][i], r.lower[k][i], r.upper[k][i]].map(|v| v.to_string()));
+            row.push(flag(r.faults[k][i]));
+            if bank {
+                row.extend([r.tolerant_lower[k][i], r.tolerant_upper[k][i]].map(|v| v.to_string()));
+                row.extend([flag(r.proven[k][i]), flag(r.excluded[k][i])]);
+            }
+        }
+        row.extend([r.gap_pred_lower[k], r.candidate_command[k], r.ego_command[k]].map(|v| v.to_string()));
+        row.extend([flag(r.interventions[k]), flag(r.alerts[k])]);
+        if bank {
+            row.push(flag(r.nominal_refuted[k]));
+        }
+        row
+    });
+    let s = csv_text(std::iter::once(header).chain(rows))?;
     write_file(path, &s)
 }
 
@@ -455,11 +453,11 @@ fn case1_html(study: &AccStudy) -> String {
     let diag =
         |m: &nalgebra::DMatrix<f64>| (0..m.nrows()).map(|i| format!("{:.4}", m[(i, i)])).collect::<Vec<_>>().join(", ");
     let design_rows = vec![
-        vec!["ρ (Theorem 4)".into(), gain.rho.map(|r| format!("{r:.5}")).unwrap_or_default(), "not reported".into()],
-        vec!["H∞ gain of the width dynamics".into(), format!("{:.5}", gain.hinf_gain), "≤ √ρ".into()],
-        vec!["diag(L⁺)".into(), diag(&gain.l_pos), "0.5, 0.5, 0.45, 0.5, 0.5, 0.45".into()],
-        vec!["spectral radius of A − LC".into(), format!("{:.2e}", gain.spectral_radius), "< 1".into()],
-        vec!["min entry of A − LC".into(), format!("{:.2e}", gain.min_ao), "≥ 0".into()],
+        vec!["ρ (Theorem 4)".into(), gain.rho().map(|r| format!("{r:.5}")).unwrap_or_default(), "not reported".into()],
+        vec!["H∞ gain of the width dynamics".into(), format!("{:.5}", gain.hinf_gain()), "≤ √ρ".into()],
+        vec!["diag(L⁺)".into(), diag(gain.l_pos()), "0.5, 0.5, 0.45, 0.5, 0.5, 0.45".into()],
+        vec!["spectral radius of A − LC".into(), format!("{:.2e}", gain.spectral_radius()), "< 1".into()],
+        vec!["min entry of A − LC".into(), format!("{:.2e}", gain.min_ao()), "≥ 0".into()],
     ];
     let widths: Vec<String> = study
         .case1

@@ -56,8 +56,8 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
             "violations": num.sim.violations,
             "open_loop_violations": num.sim.open_violations,
             "mean_width_ratio_vs_open_loop": num.sim.mean_width_ratio,
-            "rho": g.rho,
-            "spectral_radius": g.spectral_radius,
+            "rho": g.rho(),
+            "spectral_radius": g.spectral_radius(),
         },
         "acc": {
             "controller": controller.map(|p| p.display().to_string()).unwrap_or_else(|| "examples/acc_controller.json".into()),
@@ -119,15 +119,15 @@ fn acc_inputs(
 fn numerical_section(num: &numerical::Outcome) -> Section {
     let g = &num.gain;
     let rows = vec![
-        vec!["ρ (Theorem 4)".into(), g.rho.map(|r| format!("{r:.5}")).unwrap_or_default(), "2.905".into()],
-        vec!["H∞ gain of the width dynamics".into(), format!("{:.5}", g.hinf_gain), "≤ √ρ".into()],
-        vec!["L⁺".into(), fmt_rows(&g.l_pos), "[0.45, 0.025; 0.0275, 0.375]".into()],
-        vec!["L = L⁺ − L⁻".into(), fmt_rows(&g.l), "2·L⁺ = [0.9, 0.05; 0.055, 0.75] (its printed L⁻ is −L⁺)".into()],
-        vec!["A − LC (min entry)".into(), format!("{:.2e}", g.min_ao), "≥ 0".into()],
-        vec!["spectral radius of A − LC".into(), format!("{:.2e}", g.spectral_radius), "< 1".into()],
+        vec!["ρ (Theorem 4)".into(), g.rho().map(|r| format!("{r:.5}")).unwrap_or_default(), "2.905".into()],
+        vec!["H∞ gain of the width dynamics".into(), format!("{:.5}", g.hinf_gain()), "≤ √ρ".into()],
+        vec!["L⁺".into(), fmt_rows(g.l_pos()), "[0.45, 0.025; 0.0275, 0.375]".into()],
+        vec!["L = L⁺ − L⁻".into(), fmt_rows(g.l()), "2·L⁺ = [0.9, 0.05; 0.055, 0.75] (its printed L⁻ is −L⁺)".into()],
+        vec!["A − LC (min entry)".into(), format!("{:.2e}", g.min_ao()), "≥ 0".into()],
+        vec!["spectral radius of A − LC".into(), format!("{:.2e}", g.spectral_radius()), "< 1".into()],
         vec![
             "spectral radius with the network coupling (METHOD §3)".into(),
-            format!("{:.4}", g.coupled_spectral_radius),
+            format!("{:.4}", g.coupled_spectral_radius()),
             "not reported".into(),
         ],
         vec!["containment violations (2000 steps)".into(), num.sim.violations.to_string(), "0 (sound)".into()],
@@ -155,7 +155,7 @@ fn numerical_section(num: &numerical::Outcome) -> Section {
 /// Case 3 per controller and the campaigns.
 fn print_acc(study: &boundwatch::scenario::acc::study::AccStudy) {
     println!("ACC (paper §5.2)");
-    println!("  design: rho = {:.5}, H∞ gain {:.5}", study.gain.rho.unwrap_or(f64::NAN), study.gain.hinf_gain);
+    println!("  design: rho = {:.5}, H∞ gain {:.5}", study.gain.rho().unwrap_or(f64::NAN), study.gain.hinf_gain());
     let checks = &study.checks;
     println!(
         "  soundness of the paper's observer (Cases 1, 3 and Case 2 before its faults): {} containment violations in {} checks, {} false alarms in {} checks",

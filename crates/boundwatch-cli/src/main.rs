@@ -168,6 +168,22 @@ pub fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
     std::fs::write(path, text).map_err(|e| CliError::Msg(format!("{}: {e}", path.display())))
 }
 
+/// CSV text of `rows` (the header first): RFC 4180, a field with a comma, a quote or a line
+/// break quoted (a state named `x,1` stays one column).
+pub fn csv_text<I, R>(rows: I) -> Result<String, CliError>
+where
+    I: IntoIterator<Item = R>,
+    R: IntoIterator,
+    R::Item: AsRef<[u8]>,
+{
+    let mut writer = csv::WriterBuilder::new().flexible(false).from_writer(Vec::new());
+    for row in rows {
+        writer.write_record(row).map_err(|e| CliError::Msg(format!("CSV: {e}")))?;
+    }
+    let bytes = writer.into_inner().map_err(|e| CliError::Msg(format!("CSV: {e}")))?;
+    String::from_utf8(bytes).map_err(|e| CliError::Msg(format!("CSV: {e}")))
+}
+
 /// Creates the output folder.
 pub fn make_dir(path: &Path) -> Result<(), CliError> {
     std::fs::create_dir_all(path).map_err(|e| CliError::Msg(format!("{}: {e}", path.display())))

@@ -1,11 +1,10 @@
 //! `simulate` and the numerical example of the demo: CSV, Figure 1, summary.
 
 use crate::plot::{self, Figure, Panel, Series};
-use crate::{make_dir, write_file, CliError, CliResult};
+use crate::{csv_text, make_dir, write_file, CliError, CliResult};
 use boundwatch::design::{design, Gain};
 use boundwatch::io::SystemFile;
 use boundwatch::scenario::{simulate, Simulation};
-use std::fmt::Write as _;
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -28,47 +27,43 @@ pub fn run(spec: SystemFile, steps: Option<usize>, out: &Path, prefix: &str, tit
     let gain = design(&spec.model, &spec.design)?;
     let sim = simulate(&spec.model, &gain, spec.options, &sim_spec, steps)?;
     make_dir(out)?;
-    write_file(&out.join(format!("{prefix}.csv")), &csv(&spec, &sim))?;
-    write_file(&out.join("measurements.csv"), &measurements(&spec, &sim))?;
+    write_file(&out.join(format!("{prefix}.csv")), &csv(&spec, &sim)?)?;
+    write_file(&out.join("measurements.csv"), &measurements(&spec, &sim)?)?;
     let fig = figure(&spec, &sim, title);
     let svg = plot::write(&fig, &out.join(prefix)).map_err(CliError::Msg)?;
     Ok(Outcome { gain, sim, svg })
 }
 
 /// The measured outputs as the `monitor` command reads them: `t,y1,…,yp` (u is left to its
-/// bounds, as the simulation's observer does).
-fn measurements(spec: &SystemFile, sim: &Simulation) -> String {
-    let mut s = format!("t,{}\n", spec.output_names.join(","));
+/// bounds, as the simulation's observer does); names are quoted where CSV needs it.
+fn measurements(spec: &SystemFile, sim: &Simulation) -> Result<String, CliError> {
+    let header = std::iter::once("t".to_string()).chain(spec.output_names.iter().cloned()).collect::<Vec<_>>();
     let tr = &sim.trace;
-    for (t, y) in tr.time.iter().zip(&tr.measured) {
-        let _ = write!(s, "{t:?}");
-        for v in y {
-            let _ = write!(s, ",{v:?}");
-        }
-        s.push('\n');
-    }
-    s
+    let rows =
+        tr.time.iter().zip(&tr.measured).map(|(t, y)| {
+            std::iter::once(format!("{t:?}")).chain(y.iter().map(|v| format!("{v:?}"))).collect::<Vec<_>>()
+        });
+    csv_text(std::iter::once(header).chain(rows))
 }
 
-fn csv(spec: &SystemFile, sim: &Simulation) -> String {
-    let mut s = String::from("t");
+fn csv(spec: &SystemFile, sim: &Simulation) -> Result<String, CliError> {
+    let mut header = vec!["t".to_string()];
     for name in &spec.state_names {
-        let _ = write!(s, ",{name},{name}_lower,{name}_upper,{name}_open_lower,{name}_open_upper");
-    }
-    s.push('\n');
-    let tr = &sim.trace;
-    for k in 0..tr.time.len() {
-        let _ = write!(s, "{}", tr.time[k]);
-        for i in 0..spec.state_names.len() {
-            let _ = write!(
-                s,
-                ",{},{},{},{},{}",
-                tr.truth[k][i], tr.lower[k][i], tr.upper[k][i], tr.open_lower[k][i], tr.open_upper[k][i]
-            );
+        for suffix in ["", "_lower", "_upper", "_open_lower", "_open_upper"] {
+            header.push(format!("{name}{suffix}"));
         }
-        s.push('\n');
     }
-    s
+    let tr = &sim.trace;
+    let rows = (0..tr.time.len()).map(|k| {
+        let mut row = vec![tr.time[k].to_string()];
+        for i in 0..spec.state_names.len() {
+            for v in [tr.truth[k][i], tr.lower[k][i], tr.upper[k][i], tr.open_lower[k][i], tr.open_upper[k][i]] {
+                row.push(v.to_string());
+            }
+        }
+        row
+    });
+    csv_text(std::iter::once(header).chain(rows))
 }
 
 fn figure(spec: &SystemFile, sim: &Simulation, title: &str) -> Figure {
@@ -111,10 +106,11 @@ fn figure(spec: &SystemFile, sim: &Simulation, title: &str) -> Figure {
 
 /// Prints the design and simulation numbers.
 pub fn print_summary(o: &Outcome) {
-    if let Some(rho) = o.gain.rho {
+    if let Some(rho) = o.gain.rho() {
         println!(
             "  design: rho = {rho:.5}, spectral radius |A − LC| = {:.3e}, with network coupling = {:.4}",
-            o.gain.spectral_radius, o.gain.coupled_spectral_radius
+            o.gain.spectral_radius(),
+            o.gain.coupled_spectral_radius()
         );
     }
     println!(
@@ -138,8 +134,8 @@ pub fn cmd_simulate(file: &Path, network: Option<&Path>, steps: Option<usize>, o
         "mean_width": o.sim.mean_width,
         "open_loop_mean_width": o.sim.open_mean_width,
         "mean_width_ratio_vs_open_loop": o.sim.mean_width_ratio,
-        "rho": o.gain.rho,
-        "spectral_radius": o.gain.spectral_radius,
+        "rho": o.gain.rho(),
+        "spectral_radius": o.gain.spectral_radius(),
     });
     write_file(&out.join("summary.json"), &format!("{summary:#}\n"))?;
     println!("{title}");

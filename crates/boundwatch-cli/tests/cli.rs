@@ -134,22 +134,12 @@ fn monitor_streams_records_and_error_records() {
     let lines: Vec<serde_json::Value> =
         String::from_utf8_lossy(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     assert_eq!(lines.len(), 3);
-    for key in [
-        "t",
-        "x_lower",
-        "x_upper",
-        "x_pred_lower",
-        "x_pred_upper",
-        "y_pred_lower",
-        "y_pred_upper",
-        "verdicts",
-        "alerts",
-        "faults",
-        "degraded",
-        "unbounded",
-    ] {
-        assert!(lines[0].get(key).is_some(), "missing {key}");
-    }
+    // examples/acc.toml has [faults]: the record schema with the bank's fields, nothing else
+    let mut keys: Vec<&str> = lines[0].as_object().unwrap().keys().map(String::as_str).collect();
+    let mut schema: Vec<&str> = boundwatch::runtime::record_field_names(true, false).collect();
+    keys.sort_unstable();
+    schema.sort_unstable();
+    assert_eq!(keys, schema);
     assert_eq!(lines[0]["unbounded"], false);
     assert_eq!(lines[1]["line"], 3);
     assert!(lines[1]["error"].as_str().unwrap().contains("'bad'"));
@@ -203,4 +193,40 @@ fn demo_checks_its_controller_before_writing() {
     assert_eq!(status.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&status.stderr).contains("nope.onnx"));
     assert!(!out.exists(), "the demo wrote {} before checking its inputs", out.display());
+}
+
+#[test]
+fn csv_outputs_quote_names_and_the_monitor_reads_them_back() {
+    // state and output names with a comma and a quote stay one column each
+    let dir = std::env::temp_dir().join(format!("boundwatch-cli-csv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(root().join("examples/numerical.toml")).unwrap().replace(
+        "state_names = [\"x1\", \"x2\"]",
+        "state_names = [\"x,1\", \"x\\\"2\"]\noutput_names = [\"y,1\", \"y2\"]",
+    );
+    assert!(text.contains("output_names"), "the example's state_names line changed");
+    std::fs::write(dir.join("sys.toml"), text).unwrap();
+    std::fs::copy(root().join("examples/numerical_net.json"), dir.join("numerical_net.json")).unwrap();
+    let (file, out) = (dir.join("sys.toml"), dir.join("out"));
+    let out_text = out.to_str().unwrap();
+    let sim = run(&["simulate", file.to_str().unwrap(), "--steps", "20", "--out", out_text]);
+    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    let read = |name: &str| -> Vec<csv::StringRecord> {
+        let mut reader = csv::ReaderBuilder::new().has_headers(false).from_path(out.join(name)).unwrap();
+        reader.records().map(|r| r.unwrap()).collect()
+    };
+    let simulation = read("simulation.csv");
+    assert_eq!(&simulation[0][1], "x,1");
+    assert_eq!(&simulation[0][6], "x\"2");
+    assert!(simulation.iter().all(|r| r.len() == 11) && simulation.len() == 21);
+    let measurements = read("measurements.csv");
+    assert_eq!(measurements[0].iter().collect::<Vec<_>>(), ["t", "y,1", "y2"]);
+    // the monitor takes the quoted header: one record per row, no error record
+    let monitor = run(&["monitor", file.to_str().unwrap(), "--input", out.join("measurements.csv").to_str().unwrap()]);
+    assert!(monitor.status.success(), "{}", String::from_utf8_lossy(&monitor.stderr));
+    let records: Vec<serde_json::Value> =
+        String::from_utf8_lossy(&monitor.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(records.len(), 20);
+    assert!(records.iter().all(|r| r.get("error").is_none()), "{:?}", records[0]);
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -35,5 +35,6 @@ fn _boundwatch(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InputError", py.get_type::<error::InputError>())?;
     m.add("DesignError", py.get_type::<error::DesignError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("RECORD_FIELDS", runtime::record_fields())?;
     Ok(())
 }

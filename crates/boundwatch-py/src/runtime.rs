@@ -13,7 +13,7 @@ use crate::monitor::verdict_name;
 use crate::system::{Gain, System};
 use boundwatch::runtime;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBool, PyDict, PyList};
 
 /// The run-time monitor of a system with a verified gain.
 #[pyclass(module = "boundwatch")]
@@ -41,13 +41,15 @@ impl Runtime {
 
     /// One sample: time `t` (s), measurement `y` (p), the input `u` (m) when it is known
     /// (otherwise anywhere in its bounds), and with a `[shield]` the controller's `candidate`
-    /// command. Returns `{"t", "index", "x_lower", "x_upper", "x_pred_lower", "x_pred_upper",
-    /// "y_pred_lower", "y_pred_upper", "verdicts": {name: verdict}, "alerts": [names],
-    /// "faults": [output names, or with `[faults]` the names of the units proven faulty],
-    /// "degraded": bool, "missed": int}`; with `[faults]` also
-    /// `"x_tolerant_lower"`, `"x_tolerant_upper"`, `"suspects"`, `"excluded"` (unit names) and
-    /// `"assumption_refuted"`; with a candidate `"shield": {"accept", "command", "certified",
-    /// "steps_to_terminal"}` (apply `command`).
+    /// command. Returns the record as a dict with the keys of `boundwatch.RECORD_FIELDS` (the
+    /// monitor's JSON lines have the same, in the same order): `{"t", "index", "x_lower",
+    /// "x_upper", "x_pred_lower", "x_pred_upper", "y_pred_lower", "y_pred_upper", "verdicts":
+    /// {name: verdict}, "alerts": [names], "faults": [output names, or with `[faults]` the names
+    /// of the units proven faulty], "degraded": bool, "missed": int, "unbounded": bool}`; with
+    /// `[faults]` also `"x_tolerant_lower"`, `"x_tolerant_upper"`, `"suspects"`, `"excluded"`
+    /// (unit names) and `"assumption_refuted"`; with a candidate `"shield": {"accept",
+    /// "command", "certified", "steps_to_terminal"}` (apply `command`). Bounds are the f64
+    /// values themselves (infinite where the JSON lines write `null`).
     #[pyo3(signature = (t, y, u = None, candidate = None))]
     fn update<'py>(
         &mut self,
@@ -70,36 +72,74 @@ impl Runtime {
             None => self.inner.update(t, &y, u.as_deref()).py()?,
         };
         let dict = PyDict::new(py);
-        dict.set_item("t", record.t())?;
-        dict.set_item("index", record.index())?;
-        for (key, iv) in [("x", record.x()), ("x_pred", record.x_pred()), ("y_pred", record.y_pred())] {
-            dict.set_item(format!("{key}_lower"), to_numpy(py, iv.lower()))?;
-            dict.set_item(format!("{key}_upper"), to_numpy(py, iv.upper()))?;
-        }
-        let verdicts = PyDict::new(py);
-        for (name, verdict) in record.verdicts() {
-            verdicts.set_item(name, verdict_name(verdict))?;
-        }
-        dict.set_item("verdicts", verdicts)?;
-        dict.set_item("alerts", record.alerts().collect::<Vec<_>>())?;
-        dict.set_item("faults", record.faults().collect::<Vec<_>>())?;
-        dict.set_item("degraded", record.degraded())?;
-        dict.set_item("missed", record.missed())?;
-        if let Some(tol) = record.x_tolerant() {
-            dict.set_item("x_tolerant_lower", to_numpy(py, tol.lower()))?;
-            dict.set_item("x_tolerant_upper", to_numpy(py, tol.upper()))?;
-            dict.set_item("suspects", record.suspects().collect::<Vec<_>>())?;
-            dict.set_item("excluded", record.excluded().collect::<Vec<_>>())?;
-            dict.set_item("assumption_refuted", record.assumption_refuted())?;
-        }
-        if let Some(d) = record.shield() {
-            let shield = PyDict::new(py);
-            shield.set_item("accept", d.accept)?;
-            shield.set_item("command", to_numpy(py, d.command))?;
-            shield.set_item("certified", d.certified)?;
-            shield.set_item("steps_to_terminal", d.steps_to_terminal)?;
-            dict.set_item("shield", shield)?;
+        let bank = record.x_tolerant().is_some();
+        let decision = record.shield();
+        // one key per field of the schema, in its order (a new field fails here until it is given)
+        for name in runtime::record_field_names(bank, decision.is_some()) {
+            let value: Bound<'py, PyAny> = match name {
+                "t" => record.t().into_pyobject(py)?.into_any(),
+                "index" => record.index().into_pyobject(py)?.into_any(),
+                "x_lower" => to_numpy(py, record.x().lower()).into_any(),
+                "x_upper" => to_numpy(py, record.x().upper()).into_any(),
+                "x_pred_lower" => to_numpy(py, record.x_pred().lower()).into_any(),
+                "x_pred_upper" => to_numpy(py, record.x_pred().upper()).into_any(),
+                "y_pred_lower" => to_numpy(py, record.y_pred().lower()).into_any(),
+                "y_pred_upper" => to_numpy(py, record.y_pred().upper()).into_any(),
+                "x_tolerant_lower" => match record.x_tolerant() {
+                    Some(tol) => to_numpy(py, tol.lower()).into_any(),
+                    None => continue,
+                },
+                "x_tolerant_upper" => match record.x_tolerant() {
+                    Some(tol) => to_numpy(py, tol.upper()).into_any(),
+                    None => continue,
+                },
+                "verdicts" => {
+                    let verdicts = PyDict::new(py);
+                    for (constraint, verdict) in record.verdicts() {
+                        verdicts.set_item(constraint, verdict_name(verdict))?;
+                    }
+                    verdicts.into_any()
+                }
+                "alerts" => PyList::new(py, record.alerts())?.into_any(),
+                "faults" => PyList::new(py, record.faults())?.into_any(),
+                "suspects" => PyList::new(py, record.suspects())?.into_any(),
+                "excluded" => PyList::new(py, record.excluded())?.into_any(),
+                "assumption_refuted" => PyBool::new(py, record.assumption_refuted()).to_owned().into_any(),
+                "shield" => {
+                    let Some(d) = &decision else { continue };
+                    let shield = PyDict::new(py);
+                    shield.set_item("accept", d.accept)?;
+                    shield.set_item("command", to_numpy(py, d.command))?;
+                    shield.set_item("certified", d.certified)?;
+                    shield.set_item("steps_to_terminal", d.steps_to_terminal)?;
+                    shield.into_any()
+                }
+                "degraded" => PyBool::new(py, record.degraded()).to_owned().into_any(),
+                "missed" => record.missed().into_pyobject(py)?.into_any(),
+                "unbounded" => PyBool::new(py, record.unbounded()).to_owned().into_any(),
+                other => {
+                    return Err(crate::error::invalid("record", format!("field {other:?} has no Python value")));
+                }
+            };
+            dict.set_item(name, value)?;
         }
         Ok(dict)
     }
+}
+
+/// The record's fields as `(name, when, doc)` tuples, `when` one of "always", "bank" (with
+/// `[faults]`) or "shield" (a sample with a candidate): the keys of `Runtime.update`'s dict and
+/// of the monitor's JSON lines, in their order.
+pub fn record_fields() -> Vec<(&'static str, &'static str, &'static str)> {
+    runtime::RECORD_FIELDS
+        .iter()
+        .map(|f| {
+            let when = match f.presence {
+                runtime::Presence::Always => "always",
+                runtime::Presence::Bank => "bank",
+                runtime::Presence::Shield => "shield",
+            };
+            (f.name, when, f.doc)
+        })
+        .collect()
 }

@@ -228,8 +228,11 @@ pub fn _system_from_parts(text: String, shown: String, network_json: String) -> 
     Ok(System::from_spec(spec, text, shown))
 }
 
-/// A verified observer gain L with its certificate. Built only by `System.design()` or
-/// `Gain.verify(system, L)`, so the observer never runs on an unchecked gain.
+/// A verified observer gain L with its certificate, bound to the system it was verified for.
+/// Built only by `System.design()`, `Gain.verify(system, L)` or
+/// `Gain.from_certificate(system, certificate)`, and refused (`ValueError`) by `Observer`,
+/// `Runtime` and `System.simulate` for another system (other A, C or network coupling), so the
+/// observer never runs on an unchecked gain.
 #[pyclass(frozen, module = "boundwatch")]
 pub struct Gain {
     pub(crate) gain: Arc<design::Gain>,
@@ -246,25 +249,39 @@ impl Gain {
         Ok(Gain { gain: Arc::new(design::Gain::verify(model, l).py()?) })
     }
 
+    /// The gain of a `certificate` (the dict or its JSON text, as `Gain.certificate` and
+    /// `boundwatch design --json` give it) for `system`: refused (`ValueError`) when the
+    /// certificate's `model` fingerprint is another system's; L is verified anew.
+    #[staticmethod]
+    fn from_certificate(py: Python<'_>, system: &System, certificate: &Bound<'_, PyAny>) -> PyResult<Gain> {
+        let text: String = match certificate.extract::<String>() {
+            Ok(text) => text,
+            Err(_) => py.import("json")?.call_method1("dumps", (certificate,))?.extract()?,
+        };
+        let report: GainReport = serde_json::from_str(&text)
+            .map_err(|e| invalid("certificate", format!("is not a gain certificate: {e}")))?;
+        Ok(Gain { gain: Arc::new(design::Gain::from_report(&system.spec.model, &report).py()?) })
+    }
+
     /// The gain L (n × p).
     #[getter]
     fn matrix(&self, py: Python<'_>) -> PyResult<Py<PyArray2<f64>>> {
-        matrix_to_numpy(py, &self.gain.l)
+        matrix_to_numpy(py, self.gain.l())
     }
     /// Ao = A − L C as computed (n × n).
     #[getter]
     fn ao(&self, py: Python<'_>) -> PyResult<Py<PyArray2<f64>>> {
-        matrix_to_numpy(py, &self.gain.ao)
+        matrix_to_numpy(py, self.gain.ao())
     }
     /// ρ of Theorem 4 (H∞ gain ≤ √ρ), or None for a gain that did not come from it.
     #[getter]
     fn rho(&self) -> Option<f64> {
-        self.gain.rho
+        self.gain.rho()
     }
     /// Spectral radius of |Ao| (< 1: the interval widths stay bounded).
     #[getter]
     fn spectral_radius(&self) -> f64 {
-        self.gain.spectral_radius
+        self.gain.spectral_radius()
     }
     /// What the design and verification established, as the dict `boundwatch design --json`
     /// prints (`gain`, `ao`, `rho`, `hinf_gain`, `spectral_radius`, `coupled_spectral_radius`,
@@ -278,12 +295,12 @@ impl Gain {
     }
 
     fn __repr__(&self) -> String {
-        let rho = self.gain.rho.map(|r| format!("{r:.6}")).unwrap_or_else(|| "None".into());
+        let rho = self.gain.rho().map(|r| format!("{r:.6}")).unwrap_or_else(|| "None".into());
         format!(
             "Gain({}×{}, rho={rho}, spectral_radius={:.6})",
-            self.gain.l.nrows(),
-            self.gain.l.ncols(),
-            self.gain.spectral_radius
+            self.gain.l().nrows(),
+            self.gain.l().ncols(),
+            self.gain.spectral_radius()
         )
     }
 }

@@ -17,11 +17,15 @@ EXAMPLES = ROOT / "examples"
 
 @pytest.fixture(scope="session")
 def cli():
-    """The `boundwatch` command of this checkout (BOUNDWATCH_CLI, or built with cargo)."""
+    """The `boundwatch` command of this checkout (BOUNDWATCH_CLI, or built with cargo into
+    its target directory, CARGO_TARGET_DIR when set)."""
     given = os.environ.get("BOUNDWATCH_CLI")
     if given:
         return given
-    binary = ROOT / "target" / "release" / "boundwatch"
+    # cargo puts its artifacts under CARGO_TARGET_DIR when set (relative to cargo's working
+    # directory, ROOT here), else under ROOT/target
+    target = ROOT / os.environ.get("CARGO_TARGET_DIR", "target")
+    binary = target / "release" / "boundwatch"
     cargo = shutil.which("cargo")
     if cargo is None and not binary.exists():
         pytest.fail("the CLI comparison needs cargo or BOUNDWATCH_CLI")

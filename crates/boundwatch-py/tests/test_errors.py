@@ -2,6 +2,7 @@
 the key, failed designs → DesignError; never a panic across the boundary."""
 
 import errno
+import json
 import pickle
 
 import numpy as np
@@ -89,3 +90,28 @@ def test_pickle_round_trip(acc, numerical):
     net2 = pickle.loads(pickle.dumps(net))
     z = np.array([30.0, 1.4, 20.0, 40.0, 0.5])
     assert np.array_equal(net.eval(z), net2.eval(z))
+
+
+def test_a_gain_or_step_of_another_system_is_refused(numerical):
+    system, gain = numerical
+    # the same n, p and network, another A: the gain's A − LC is not this system's
+    other = bw.System.from_toml(NUMERICAL.replace("a = [[0.9, 0.05], [0.15, 0.75]]", "a = [[0.9, 0.04], [0.15, 0.75]]"), EXAMPLES)
+    assert (other.n, other.p, other.m) == (system.n, system.p, system.m)
+    for build in (lambda: bw.Observer(other, gain), lambda: bw.Runtime(other, gain), lambda: other.simulate(10, gain)):
+        with pytest.raises(ValueError, match="another model"):
+            build()
+    bw.Observer(other, other.design())
+    # a certificate comes back as a gain for its own system only, verified anew
+    again = bw.Gain.from_certificate(system, gain.certificate)
+    assert np.array_equal(again.matrix, gain.matrix) and again.rho == gain.rho
+    assert np.array_equal(bw.Gain.from_certificate(system, json.dumps(gain.certificate)).ao, gain.ao)
+    with pytest.raises(ValueError, match=r"gain\.model: .*A, ΔA or C differ"):
+        bw.Gain.from_certificate(other, gain.certificate)
+    edited = dict(gain.certificate, ao=[[0.5, 0.0], [0.0, 0.5]])
+    with pytest.raises(ValueError, match=r"gain\.ao: does not match"):
+        bw.Gain.from_certificate(system, edited)
+    # a step of a 6-state system is an error for the numerical system's monitor, not a panic
+    acc = bw.System.load(EXAMPLES / "acc.toml")
+    step = bw.Observer(acc, acc.design()).step(np.zeros(acc.p))
+    with pytest.raises(ValueError, match="step: has 6 states and 6 outputs"):
+        bw.Monitor(system).evaluate(step)

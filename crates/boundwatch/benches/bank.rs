@@ -20,7 +20,7 @@ fn bank_step(c: &mut Criterion) {
     group.bench_function("acc_7_observers_measured_input", |b| {
         b.iter(|| {
             let s = bank.step(black_box(&y), &u_lo, &u_hi).unwrap();
-            black_box(s.tolerant.x_pred.upper()[0]);
+            black_box(s.tolerant.x_pred().upper()[0]);
         })
     });
     group.finish();

@@ -67,7 +67,7 @@ fn observer_step(c: &mut Criterion) {
             group.bench_function(format!("{controller}_{}", method.name()), |b| {
                 b.iter(|| {
                     let s = obs.step(black_box(&y), &u_lo, &u_hi).expect("step");
-                    black_box(s.x_pred.upper()[0]);
+                    black_box(s.x_pred().upper()[0]);
                 })
             });
         }

@@ -26,7 +26,7 @@ fn observer_step(c: &mut Criterion) {
     group.bench_function("numerical_2_states_3_5_2_tanh", |b| {
         b.iter(|| {
             let s = obs.step(black_box(&y), &u_lo, &u_hi).unwrap();
-            black_box(s.x_pred.upper()[0]);
+            black_box(s.x_pred().upper()[0]);
         })
     });
     let (acc, acc_gain) = load("acc.toml");
@@ -43,7 +43,7 @@ fn observer_step(c: &mut Criterion) {
         group.bench_function(name, |b| {
             b.iter(|| {
                 let s = obs.step(black_box(&y), &u_lo, &u_hi).unwrap();
-                black_box(s.x_pred.upper()[0]);
+                black_box(s.x_pred().upper()[0]);
             })
         });
     }

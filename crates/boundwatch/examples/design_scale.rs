@@ -43,8 +43,8 @@ fn steady_width(model: &Model, gain: &Gain) -> f64 {
     let n = model.n();
     let dv = DVector::from_element(model.p(), 0.02);
     let dw = DVector::from_element(n, 0.02);
-    let rhs = gain.l.abs() * dv + dw;
-    match (DMatrix::identity(n, n) - gain.ao.abs()).lu().solve(&rhs) {
+    let rhs = gain.l().abs() * dv + dw;
+    match (DMatrix::identity(n, n) - gain.ao().abs()).lu().solve(&rhs) {
         Some(x) => x.mean(),
         None => f64::INFINITY,
     }
@@ -81,11 +81,11 @@ fn main() {
             let seconds = started.elapsed().as_secs_f64();
             match result {
                 Ok(g) => {
-                    let objective = g.rho.or(g.gamma).map(|v| format!("{v:.6}")).unwrap_or_else(|| "—".into());
-                    let iterations = g.solve.as_ref().map(|s| s.iterations).unwrap_or(0);
+                    let objective = g.rho().or(g.gamma()).map(|v| format!("{v:.6}")).unwrap_or_else(|| "—".into());
+                    let iterations = g.solve().map(|s| s.iterations).unwrap_or(0);
                     println!(
                         "| {n} | {method} | {seconds:.3} s | {iterations} | {objective} | {:.4} | {:.5} |",
-                        g.spectral_radius,
+                        g.spectral_radius(),
                         steady_width(&model, &g)
                     );
                 }

@@ -166,17 +166,17 @@ enum Drive<'a> {
 /// errors are carried into the kernels; the drive box [d̲, d̄] becomes the bias b + m with the
 /// error radius r + (rounding of b + m), where [d̲, d̄] ⊆ [m − r, m + r].
 fn step_maps(gain: &Gain, last: &LinearMap, drive: Intervals<'_>) -> (SoundAffine, SoundAffine) {
-    let (n, p) = (gain.l.nrows(), gain.l.ncols());
+    let (n, p) = (gain.l().nrows(), gain.l().ncols());
     let cols = n + p + last.cols;
     let mut wts = vec![0.0; n * cols];
     let mut err = vec![0.0; n * cols];
     for i in 0..n {
         for j in 0..n {
-            wts[i * cols + j] = gain.ao[(i, j)];
-            err[i * cols + j] = gain.ao_error[(i, j)];
+            wts[i * cols + j] = gain.ao()[(i, j)];
+            err[i * cols + j] = gain.ao_error()[(i, j)];
         }
         for k in 0..p {
-            wts[i * cols + n + k] = gain.l[(i, k)];
+            wts[i * cols + n + k] = gain.l()[(i, k)];
         }
         for k in 0..last.cols {
             wts[i * cols + n + p + k] = last.w[i * last.cols + k];
@@ -322,16 +322,23 @@ fn add_boxes(a: Intervals<'_>, b: Intervals<'_>, out: &mut IntervalVec) {
 }
 
 impl Observer {
-    /// Builds the observer for `model` with a verified `gain`.
+    /// Builds the observer for `model` with a `gain` verified for it.
+    ///
+    /// Errors: a gain verified for another model ([`Gain::check_model`]: its A, ΔA, C or
+    /// network coupling differ, whatever the dimensions), invalid bounds.
     pub fn new(model: &Model, gain: &Gain, options: ObserverOptions) -> Result<Observer> {
         let (n, p, m) = (model.n(), model.p(), model.m());
-        if gain.l.nrows() != n || gain.l.ncols() != p {
-            return Err(Error::invalid("gain", format!("must be {n}×{p}, got {}×{}", gain.l.nrows(), gain.l.ncols())));
+        gain.check_model(model)?;
+        if gain.l().nrows() != n || gain.l().ncols() != p {
+            return Err(Error::invalid(
+                "gain",
+                format!("must be {n}×{p}, got {}×{}", gain.l().nrows(), gain.l().ncols()),
+            ));
         }
         let zeros = vec![0.0; n];
         let source = model.coupling.source;
         // drive = [w] − L[v], once
-        let neg_l: Vec<f64> = row_major(&gain.l).iter().map(|v| -v).collect();
+        let neg_l: Vec<f64> = row_major(gain.l()).iter().map(|v| -v).collect();
         let v = IntervalVec::new("bounds.v", model.bounds.v.lower.clone(), model.bounds.v.upper.clone())?;
         let w = model.disturbance_box();
         let w = IntervalVec::new("bounds.w", w.lower, w.upper)?;

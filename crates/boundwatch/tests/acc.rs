@@ -35,7 +35,7 @@ fn relu_controller() -> Controller {
 fn case_study(network: Option<&Path>) -> AccStudy {
     let (s, _) = setup(network);
     let study = study(&s, "file's controller", &[relu_controller()], &|_| ()).expect("the ACC study runs");
-    assert!(study.gain.spectral_radius < 1.0 && study.gain.min_ao >= 0.0);
+    assert!(study.gain.spectral_radius() < 1.0 && study.gain.min_ao() >= 0.0);
     let checks = study.checks;
     assert!(checks.passed(), "{checks:?}");
     assert_eq!(study.case1.violations, 0);

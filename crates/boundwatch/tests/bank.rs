@@ -93,7 +93,7 @@ fn random_case(rng: &mut Rng) -> Option<Case> {
     };
     let model = Model::new(a, c, DMatrix::zeros(n, 0), 0.1, coupling, bounds).ok()?;
     let gain = design(&model, &DesignMethod::default()).ok()?;
-    if source == NetworkInput::StateInterval && gain.coupled_spectral_radius >= 1.0 {
+    if source == NetworkInput::StateInterval && gain.coupled_spectral_radius() >= 1.0 {
         return None;
     }
     Some(Case { model, gain, vertices: rng.next_u64().is_multiple_of(2) })
@@ -248,15 +248,42 @@ fn run_bank(
     Ok(outcome)
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+/// Random cases of each bank property.
+const CASES: u32 = 64;
 
-    /// At most one faulty channel (steps, pulses, drifts of any size, or none): the tolerant
-    /// interval always contains the truth, nothing healthy is ever proven or excluded.
-    #[test]
-    fn tolerant_interval_survives_single_faults(seed in any::<u64>()) {
+/// Fewest of the [`CASES`] seeds that must give a checked case (a system with a valid design):
+/// 55–57 of 64 do.
+const MIN_CHECKED: usize = 40;
+
+/// Runs `property` on [`CASES`] random seeds; `property` says whether its seed gave a case it
+/// checked (a seed whose system has no valid design is skipped). Fails on the first failing
+/// case, and when fewer than `min_checked` cases were checked: a property whose generator
+/// rejects (nearly) everything cannot pass silently.
+fn check_property(name: &str, min_checked: usize, property: impl Fn(u64) -> Result<bool, TestCaseError>) {
+    let checked = std::cell::Cell::new(0usize);
+    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(CASES));
+    if let Err(e) = runner.run(&any::<u64>(), |seed| {
+        if property(seed)? {
+            checked.set(checked.get() + 1);
+        }
+        Ok(())
+    }) {
+        panic!("{name}: {e}");
+    }
+    let checked = checked.get();
+    println!("{name}: {checked} of {CASES} cases checked");
+    assert!(checked >= min_checked, "{name}: only {checked} of {CASES} random cases were checked (< {min_checked})");
+}
+
+/// At most one faulty channel (steps, pulses, drifts of any size, or none): the tolerant
+/// interval always contains the truth, nothing healthy is ever proven or excluded.
+#[test]
+fn tolerant_interval_survives_single_faults() {
+    check_property("tolerant_interval_survives_single_faults", MIN_CHECKED, |seed| {
         let mut rng = Rng::new(seed);
-        let Some(case) = random_case(&mut rng) else { return Ok(()); };
+        let Some(case) = random_case(&mut rng) else {
+            return Ok(false);
+        };
         let p = case.model.p();
         let faults = if rng.next_u64().is_multiple_of(5) {
             vec![]
@@ -267,28 +294,38 @@ proptest! {
         let readmit_after = 1 + (rng.next_u64() % 30) as u32;
         let fault_model = FaultModel { readmit_after, ..FaultModel::default() };
         run_bank(&case, &fault_model, &faults, seed, true)?;
-    }
+        Ok(true)
+    });
+}
 
-    /// Two faulty channels with max_faulty = 2: still sound.
-    #[test]
-    fn tolerant_interval_survives_double_faults_when_assumed(seed in any::<u64>()) {
+/// Two faulty channels with max_faulty = 2: still sound.
+#[test]
+fn tolerant_interval_survives_double_faults_when_assumed() {
+    check_property("tolerant_interval_survives_double_faults_when_assumed", MIN_CHECKED, |seed| {
         let mut rng = Rng::new(seed);
-        let Some(case) = random_case(&mut rng) else { return Ok(()); };
+        let Some(case) = random_case(&mut rng) else {
+            return Ok(false);
+        };
         let p = case.model.p();
         let first = (rng.next_u64() % p as u64) as usize;
         let second = (first + 1 + (rng.next_u64() % (p as u64 - 1)) as usize) % p;
         let faults = vec![Fault::random(&mut rng, first, STEPS), Fault::random(&mut rng, second, STEPS)];
         let fault_model = FaultModel { max_faulty: 2, ..FaultModel::default() };
         run_bank(&case, &fault_model, &faults, seed, true)?;
-    }
+        Ok(true)
+    });
+}
 
-    /// Two simultaneous faults when max_faulty = 1 (the assumption is false): no panic, no NaN,
-    /// and when both are large steps at the same onset the evidence refutes every hypothesis
-    /// and the bank says so instead of naming a channel.
-    #[test]
-    fn two_faults_beyond_the_assumption_claim_no_proof(seed in any::<u64>()) {
+/// Two simultaneous faults when max_faulty = 1 (the assumption is false): no panic, no NaN,
+/// and when both are large steps at the same onset the evidence refutes every hypothesis
+/// and the bank says so instead of naming a channel.
+#[test]
+fn two_faults_beyond_the_assumption_claim_no_proof() {
+    check_property("two_faults_beyond_the_assumption_claim_no_proof", MIN_CHECKED, |seed| {
         let mut rng = Rng::new(seed);
-        let Some(case) = random_case(&mut rng) else { return Ok(()); };
+        let Some(case) = random_case(&mut rng) else {
+            return Ok(false);
+        };
         let p = case.model.p();
         let first = (rng.next_u64() % p as u64) as usize;
         let second = (first + 1 + (rng.next_u64() % (p as u64 - 1)) as usize) % p;
@@ -299,7 +336,9 @@ proptest! {
         let outcome = run_bank(&case, &fault_model, &faults, seed, false)?;
         prop_assert_eq!(outcome.steps, STEPS);
         // the onset step itself: rerun up to it and look
-        let mut bank = Bank::design(&case.model, &case.gain, &DesignMethod::default(), ObserverOptions::default(), &fault_model).unwrap();
+        let mut bank =
+            Bank::design(&case.model, &case.gain, &DesignMethod::default(), ObserverOptions::default(), &fault_model)
+                .unwrap();
         let mut rng = Rng::new(seed ^ 0x5EED);
         let model = &case.model;
         let b = &model.bounds;
@@ -312,7 +351,7 @@ proptest! {
             if t == onset && y.iter().any(|v| v.abs() > 1e2) {
                 // a plant whose network feedback diverges: faults of 10³ are not large against
                 // outputs of this size (their rounding alone is wider), nothing to claim
-                return Ok(());
+                return Ok(true);
             }
             for f in &faults {
                 y[f.channel] += f.value(t);
@@ -327,7 +366,8 @@ proptest! {
             let seen = if model.coupling.source == NetworkInput::Measurement { y } else { model.output(&x, &v) };
             x = next_state(model, &x, &seen, &u, &[], &w);
         }
-    }
+        Ok(true)
+    });
 }
 
 /// Two states measured three times (y₀ = y₁ = x₀, y₂ = x₁), a = 0.9 I: a channel of x₀ can be
@@ -377,8 +417,9 @@ fn redundant_run(fault: Fault, readmit_after: u32, steps: usize) -> Vec<(bool, b
         y[fault.channel] += fault.value(t);
         let x_next = next_state(&model, &x, &y, &[], &[], &w);
         let s = bank.step(&y, &[], &[]).unwrap();
-        let inside =
-            |st: &boundwatch::observer::Step<'_>| (0..2).all(|i| st.x().lower()[i] <= x[i] && x[i] <= st.x().upper()[i]);
+        let inside = |st: &boundwatch::observer::Step<'_>| {
+            (0..2).all(|i| st.x().lower()[i] <= x[i] && x[i] <= st.x().upper()[i])
+        };
         out.push((s.excluded[0], s.faults[0], inside(&s.tolerant), inside(&s.nominal)));
         assert!(!s.faults[1] && !s.faults[2] && !s.excluded[1] && !s.excluded[2], "t={t}: healthy channel named");
         x = x_next;
@@ -429,7 +470,7 @@ fn a_group_is_one_hypothesis() {
     // units: the group, then channel 1; hypotheses: none, {group}, {channel 1}
     assert_eq!(hyps.len(), 3);
     assert_eq!(hyps[1].channels, vec![0, 2]);
-    assert!((0..2).all(|i| hyps[1].gain.l[(i, 0)] == 0.0 && hyps[1].gain.l[(i, 2)] == 0.0));
+    assert!((0..2).all(|i| hyps[1].gain.l()[(i, 0)] == 0.0 && hyps[1].gain.l()[(i, 2)] == 0.0));
     let bank = Bank::new(&model, hyps, ObserverOptions::default(), &fm).unwrap();
     assert_eq!(bank.units(), &[vec![0, 2], vec![1]]);
     assert_eq!(bank.unit_name(0), Some("front"));
@@ -468,16 +509,16 @@ fn acc_bank_reports_the_unmeasured_integrator() {
         let c = h.channels[0];
         // without the lead (0) or ego (3) position sensor, that position is an integrator
         // nobody measures: a fallback gain, A − L C ≥ 0 but not Schur
-        println!("without channel {c}: {:?}, spectral radius {:.7}", h.origin, h.gain.spectral_radius);
+        println!("without channel {c}: {:?}, spectral radius {:.7}", h.origin, h.gain.spectral_radius());
         if c == 0 || c == 3 {
             assert!(matches!(h.origin, GainOrigin::Scaled { .. }), "channel {c}: {:?}", h.origin);
             assert!(!h.stable());
         } else if c == 2 || c == 5 {
             assert_eq!(h.origin, GainOrigin::Designed, "channel {c}");
-            assert!(h.stable(), "channel {c}: ρ = {}", h.gain.spectral_radius);
+            assert!(h.stable(), "channel {c}: ρ = {}", h.gain.spectral_radius());
         }
-        assert!(h.gain.min_ao >= -1e-9);
-        assert!((0..6).all(|i| h.gain.l[(i, c)] == 0.0));
+        assert!(h.gain.min_ao() >= -1e-9);
+        assert!((0..6).all(|i| h.gain.l()[(i, c)] == 0.0));
     }
 }
 

@@ -52,15 +52,15 @@ fn random_designs_are_verified_or_explained() {
         match design(&m, &DesignMethod::Hinf(HinfSettings::default())) {
             Ok(g) => {
                 solved += 1;
-                assert!(g.min_ao >= -1e-9 * m.a.amax().max(1.0));
-                assert!(g.spectral_radius < 1.0);
-                let solve = g.solve.as_ref().expect("a designed gain records its solve");
+                assert!(g.min_ao() >= -1e-9 * m.a.amax().max(1.0));
+                assert!(g.spectral_radius() < 1.0);
+                let solve = g.solve().expect("a designed gain records its solve");
                 assert!(solve.status == SolveStatus::Solved || solve.status == SolveStatus::AlmostSolved);
                 assert!(solve.iterations > 0 && solve.iterations <= 200);
-                assert!(g.rho.is_some() != solve.balanced && g.rho.is_none_or(|r| r > 0.0));
+                assert!(g.rho().is_some() != solve.balanced && g.rho().is_none_or(|r| r > 0.0));
                 // L⁺ − L⁻ = L and both non-negative
-                assert_eq!(&g.l_pos - &g.l_neg, g.l);
-                assert!(g.l_pos.min() >= 0.0 && g.l_neg.min() >= 0.0);
+                assert_eq!(&(g.l_pos() - g.l_neg()), g.l());
+                assert!(g.l_pos().min() >= 0.0 && g.l_neg().min() >= 0.0);
             }
             Err(Error::Design(DesignError::Infeasible { constraint, .. })) => {
                 // only a certified infeasibility is acceptable: a solver breakdown fails the test
@@ -80,7 +80,7 @@ fn six_state_design_solves() {
     let mut a = DMatrix::from_fn(6, 6, |_, _| rng.uniform(0.0, 1.0));
     a *= 0.95 / spectral_radius(&a);
     let g = design(&model(a, DMatrix::identity(6, 6)), &DesignMethod::default()).unwrap();
-    assert!(g.rho.unwrap() > 2.0);
+    assert!(g.rho().unwrap() > 2.0);
 }
 
 #[test]
@@ -135,7 +135,7 @@ fn user_gains_are_checked() {
     assert!(Gain::verify(&m, nan).unwrap_err().to_string().contains("gain[1][0]"));
     // an exact deadbeat gain is accepted with Ao = 0
     let g = Gain::verify(&m, a).unwrap();
-    assert_eq!(g.ao.amax(), 0.0);
+    assert_eq!(g.ao().amax(), 0.0);
 }
 
 /// Issue 12 item 4: gains whose A − L C has repeated eigenvalues (0.25 I) made the eigenvalue
@@ -161,10 +161,10 @@ fn repeated_eigenvalues_verify_quickly() {
         let m = model(a.clone(), DMatrix::identity(n, n));
         let l = &a - DMatrix::from_diagonal_element(n, n, 0.25);
         let g = Gain::verify(&m, l).unwrap();
-        assert!(g.spectral_radius >= 0.25 && g.spectral_radius < 0.25 * (1.0 + 1e-9), "{}", g.spectral_radius);
-        assert_eq!(g.min_ao, 0.0);
+        assert!(g.spectral_radius() >= 0.25 && g.spectral_radius() < 0.25 * (1.0 + 1e-9), "{}", g.spectral_radius());
+        assert_eq!(g.min_ao(), 0.0);
         // the general estimate terminates on the same matrices
-        assert!((spectral_radius(&g.ao) - 0.25).abs() < 1e-9);
+        assert!((spectral_radius(g.ao()) - 0.25).abs() < 1e-9);
         assert!(spectral_radius(&a).is_finite());
     }
     assert!(started.elapsed().as_secs_f64() < 2.0, "{:?}", started.elapsed());
@@ -178,18 +178,18 @@ fn lp_designs_verify_and_record_their_solve() {
         a *= 0.95 / spectral_radius(&a);
         let m = model(a, DMatrix::identity(n, n));
         let g = design(&m, &DesignMethod::Lp(LpSettings::default())).unwrap();
-        assert!(g.spectral_radius < 1.0 && g.min_ao >= -1e-9);
-        let solve = g.solve.as_ref().unwrap();
+        assert!(g.spectral_radius() < 1.0 && g.min_ao() >= -1e-9);
+        let solve = g.solve().unwrap();
         assert_eq!(solve.method, "lp");
         assert_eq!(solve.formulation, None);
         assert!(solve.status.has_solution() && solve.iterations > 0);
         // γ bounds the ℓ1 gain: γ > max λ ≥ 1, and the DC gain column sums of (I − |Ao|)⁻¹[I, |L|, I]
-        let gamma = g.gamma.unwrap();
-        let abs_ao = g.ao.abs();
+        let gamma = g.gamma().unwrap();
+        let abs_ao = g.ao().abs();
         let inv = (DMatrix::identity(n, n) - &abs_ao).try_inverse().unwrap();
         let mut big = DMatrix::zeros(n, 3 * n);
         big.view_mut((0, 0), (n, n)).fill_with_identity();
-        big.view_mut((0, n), (n, n)).copy_from(&g.l.abs());
+        big.view_mut((0, n), (n, n)).copy_from(&g.l().abs());
         big.view_mut((0, 2 * n), (n, n)).fill_with_identity();
         let dc = inv * big;
         let l1 = (0..3 * n).map(|j| dc.column(j).sum()).fold(0.0, f64::max);
@@ -226,8 +226,8 @@ proptest::proptest! {
         for method in [DesignMethod::default(), DesignMethod::Lp(LpSettings::default())] {
             match design(&m, &method) {
                 Ok(g) => {
-                    proptest::prop_assert!(g.spectral_radius < 1.0);
-                    proptest::prop_assert!(g.min_ao >= -1e-9 * m.a.amax().max(1.0));
+                    proptest::prop_assert!(g.spectral_radius() < 1.0);
+                    proptest::prop_assert!(g.min_ao() >= -1e-9 * m.a.amax().max(1.0));
                 }
                 Err(e) => proptest::prop_assert!(false, "{method:?} failed on a plant with a known gain: {e}\nA = {}", m.a),
             }
@@ -272,15 +272,20 @@ fn both_formulations_of_theorem_4_agree() {
         let lmi = design(&m, &DesignMethod::Hinf(lmi_settings.clone()));
         let context = || format!("seed {seed}\nA = {}C = {}", m.a, m.c);
         for g in [&socp, &lmi].into_iter().flatten() {
-            assert!(g.spectral_radius < 1.0, "{}", context());
-            if let Some(rho) = g.rho {
-                assert!(g.hinf_gain * g.hinf_gain <= rho * (1.0 + 1e-6), "{} > √{rho}: {}", g.hinf_gain, context());
+            assert!(g.spectral_radius() < 1.0, "{}", context());
+            if let Some(rho) = g.rho() {
+                assert!(
+                    g.hinf_gain() * g.hinf_gain() <= rho * (1.0 + 1e-6),
+                    "{} > √{rho}: {}",
+                    g.hinf_gain(),
+                    context()
+                );
             }
         }
         match (&socp, &lmi) {
             (Ok(s), Ok(l)) => {
                 both += 1;
-                if let (Some(rs), Some(rl)) = (s.rho, l.rho) {
+                if let (Some(rs), Some(rl)) = (s.rho(), l.rho()) {
                     assert!((rs - rl).abs() <= 1e-4 * rl, "ρ: socp {rs}, lmi {rl}: {}", context());
                 }
             }
@@ -317,11 +322,11 @@ fn both_formulations_agree_on_larger_plants() {
         let m = model(a, DMatrix::identity(n, n));
         let socp = design(&m, &DesignMethod::Hinf(HinfSettings::default())).expect("SOCP design");
         let lmi = design(&m, &DesignMethod::Hinf(lmi_settings.clone())).expect("LMI design");
-        let recorded = |g: &Gain| g.solve.as_ref().and_then(|s| s.formulation.clone());
+        let recorded = |g: &Gain| g.solve().and_then(|s| s.formulation.clone());
         assert_eq!((recorded(&socp).as_deref(), recorded(&lmi).as_deref()), (Some("socp"), Some("lmi")));
-        if let (Some(rs), Some(rl)) = (socp.rho, lmi.rho) {
+        if let (Some(rs), Some(rl)) = (socp.rho(), lmi.rho()) {
             assert!((rs - rl).abs() <= 1e-4 * rl, "n = {n}: ρ socp {rs}, lmi {rl}");
-            assert!(socp.hinf_gain * socp.hinf_gain <= rs * (1.0 + 1e-6));
+            assert!(socp.hinf_gain() * socp.hinf_gain() <= rs * (1.0 + 1e-6));
             compared += 1;
         }
     }

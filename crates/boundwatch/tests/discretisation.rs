@@ -273,20 +273,20 @@ gain = [[0.0]]
         let y = approx(&x.lo);
         assert!(abs(&(exact(y) - &x.lo)) <= abs(&v_bound) && abs(&(exact(y) - &x.hi)) <= abs(&v_bound));
         let step = observer.step(&[y], &[], &[]).unwrap();
-        assert!(!step.faults[0], "false fault alarm at t = {t}");
+        assert!(!step.faults()[0], "false fault alarm at t = {t}");
         assert!(
-            x.lo >= exact(step.x.lower()[0]) && x.hi <= exact(step.x.upper()[0]),
+            x.lo >= exact(step.x().lower()[0]) && x.hi <= exact(step.x().upper()[0]),
             "x[{t}] outside [{:e}, {:e}]",
-            step.x.lower()[0],
-            step.x.upper()[0]
+            step.x().lower()[0],
+            step.x().upper()[0]
         );
         let next = x.mul(e40);
         assert!(
-            next.lo >= exact(step.x_pred.lower()[0]) && next.hi <= exact(step.x_pred.upper()[0]),
+            next.lo >= exact(step.x_pred().lower()[0]) && next.hi <= exact(step.x_pred().upper()[0]),
             "x[{}] outside the prediction [{:e}, {:e}]",
             t + 1,
-            step.x_pred.lower()[0],
-            step.x_pred.upper()[0]
+            step.x_pred().lower()[0],
+            step.x_pred().upper()[0]
         );
         x = next;
     }
@@ -420,9 +420,9 @@ d = {{ lower = [-0.5], upper = [0.5] }}
             }
             let step = observer.step(&y, &[], &[]).unwrap();
             for i in 0..n {
-                prop_assert!(!step.faults[i], "false fault alarm on y{i} at t = {t}");
-                prop_assert!(below(step.x.lower()[i], &x[i].lo) && above(step.x.upper()[i], &x[i].hi),
-                    "x{i}[{t}] outside [{:e}, {:e}]", step.x.lower()[i], step.x.upper()[i]);
+                prop_assert!(!step.faults()[i], "false fault alarm on y{i} at t = {t}");
+                prop_assert!(below(step.x().lower()[i], &x[i].lo) && above(step.x().upper()[i], &x[i].hi),
+                    "x{i}[{t}] outside [{:e}, {:e}]", step.x().lower()[i], step.x().upper()[i]);
             }
             // the exact network output at the measured y, clipped
             let z = w.iter().zip(&y).fold(Ref::point(exact(b0)), |s, (wi, yi)| {
@@ -438,8 +438,8 @@ d = {{ lower = [-0.5], upper = [0.5] }}
                 ax.add(&r[i][n].mul(&f)).add(&r[i][n + 1].mul(&d))
             }).collect();
             for i in 0..n {
-                prop_assert!(below(step.x_pred.lower()[i], &next[i].lo) && above(step.x_pred.upper()[i], &next[i].hi),
-                    "x{i}[{}] outside the prediction [{:e}, {:e}]", t + 1, step.x_pred.lower()[i], step.x_pred.upper()[i]);
+                prop_assert!(below(step.x_pred().lower()[i], &next[i].lo) && above(step.x_pred().upper()[i], &next[i].hi),
+                    "x{i}[{}] outside the prediction [{:e}, {:e}]", t + 1, step.x_pred().lower()[i], step.x_pred().upper()[i]);
             }
             x = next;
         }

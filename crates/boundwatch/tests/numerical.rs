@@ -14,14 +14,14 @@ fn example() -> SystemFile {
 fn theorem4_gain_matches_paper_structure() {
     let spec = example();
     let gain = design(&spec.model, &spec.design).expect("design succeeds");
-    let rho = gain.rho.expect("rho reported");
-    println!("rho = {rho:.5}, L = {}, Ao = {}", gain.l, gain.ao);
+    let rho = gain.rho().expect("rho reported");
+    println!("rho = {rho:.5}, L = {}, Ao = {}", gain.l(), gain.ao());
     // ρ = 2 + σ_max(A)² at Ao = 0 is 2.9054; the paper reports 2.905.
     assert!((rho - 2.905).abs() < 2e-3, "rho = {rho}");
-    assert!(gain.min_ao >= -1e-9);
-    assert!(gain.spectral_radius < 1.0);
+    assert!(gain.min_ao() >= -1e-9);
+    assert!(gain.spectral_radius() < 1.0);
     // L close to A (Ao ≈ 0, deadbeat-like)
-    assert!((&gain.l - &spec.model.a).amax() < 0.05, "L = {}", gain.l);
+    assert!((gain.l() - &spec.model.a).amax() < 0.05, "L = {}", gain.l());
 }
 
 #[test]

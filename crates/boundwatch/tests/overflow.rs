@@ -61,9 +61,9 @@ fn overflowing_network() -> Network {
 /// exactly for the unbounded sides.
 fn check(step: &Step<'_>, x: f64, next: f64, at: &str) {
     let pairs = [
-        (step.x.lower(), step.x.upper(), x),
-        (step.x_pred.lower(), step.x_pred.upper(), next),
-        (step.y_pred.lower(), step.y_pred.upper(), next),
+        (step.x().lower(), step.x().upper(), x),
+        (step.x_pred().lower(), step.x_pred().upper(), next),
+        (step.y_pred().lower(), step.y_pred().upper(), next),
     ];
     for (lower, upper, truth) in pairs {
         for (&lo, &hi) in lower.iter().zip(upper) {
@@ -93,8 +93,8 @@ fn a_huge_initial_box_stays_finite_and_sound() {
         for t in 0..200 {
             let step = observer.step(&[0.0], &[], &[]).expect("step");
             check(&step, 0.0, 0.0, &format!("L = {l}, t = {t}"));
-            assert!(step.x.lower()[0].is_finite() && step.x.upper()[0].is_finite(), "t = {t}");
-            assert!(!step.faults[0], "t = {t}: a false fault");
+            assert!(step.x().lower()[0].is_finite() && step.x().upper()[0].is_finite(), "t = {t}");
+            assert!(!step.faults()[0], "t = {t}: a false fault");
         }
         let state = observer.state();
         let (lo, hi) = (state.lower(), state.upper());
@@ -118,7 +118,7 @@ fn a_trajectory_near_max_is_enclosed() {
             observer.step(&[x], &[], &[]).expect("step")
         };
         check(&step, x, x * 0.5, &format!("t = {t}"));
-        assert!(!step.faults[0], "t = {t}: a false fault");
+        assert!(!step.faults()[0], "t = {t}: a false fault");
         x *= 0.5;
     }
 }
@@ -138,7 +138,7 @@ fn an_overflowing_network_gives_unbounded_sides_not_nan() {
                 observer.step(&[0.0], &[], &[]).expect("step")
             };
             check(&step, 0.0, 0.0, &format!("{source:?}, t = {t}"));
-            assert!(!step.faults[0], "{source:?}, t = {t}: a false fault");
+            assert!(!step.faults()[0], "{source:?}, t = {t}: a false fault");
         }
     }
     // the network alone, over the box and at a point where 1e200 · y overflows

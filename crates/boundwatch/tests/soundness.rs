@@ -181,7 +181,7 @@ fn random_case(seed: u64) -> Option<Case> {
     let e = DMatrix::from_fn(n, q, |_, _| rng.uniform(-0.3, 0.3));
     let model = Model::new(a, c, e, 0.1, coupling, bounds).ok()?;
     let gain = Gain::verify(&model, l).ok()?;
-    if source == NetworkInput::StateInterval && gain.coupled_spectral_radius >= 1.0 {
+    if source == NetworkInput::StateInterval && gain.coupled_spectral_radius() >= 1.0 {
         return None;
     }
     let (vertices, refine) = (rng.next_u64().is_multiple_of(2), rng.next_u64().is_multiple_of(2));
@@ -215,13 +215,13 @@ fn run_case(case: &Case, seed: u64) -> Result<usize, TestCaseError> {
         }
         .unwrap();
         for i in 0..model.n() {
-            let (lo, hi) = step.x.get(i);
+            let (lo, hi) = step.x().get(i);
             prop_assert!(lo.is_finite() && hi.is_finite());
             prop_assert!(lo <= x[i] && x[i] <= hi, "t={t} state {i}: {} not in [{lo}, {hi}]", x[i]);
-            let (lo, hi) = step.x_pred.get(i);
+            let (lo, hi) = step.x_pred().get(i);
             prop_assert!(lo <= x_next[i] && x_next[i] <= hi, "t={t} prediction {i}");
         }
-        prop_assert!(!step.faults.iter().any(|f| *f), "false alarm at t={t}");
+        prop_assert!(!step.faults().iter().any(|f| *f), "false alarm at t={t}");
         steps += 1;
         x = x_next;
     }

@@ -147,12 +147,12 @@ fn records_are_the_observers_bounds() {
             let y: Vec<f64> = rows[k].split(',').skip(1).map(|v| v.parse().unwrap()).collect();
             let step = obs.step(&y, u_lo, u_hi).unwrap();
             for (key, values, direction) in [
-                ("x_lower", step.x.lower(), Direction::Down),
-                ("x_upper", step.x.upper(), Direction::Up),
-                ("x_pred_lower", step.x_pred.lower(), Direction::Down),
-                ("x_pred_upper", step.x_pred.upper(), Direction::Up),
-                ("y_pred_lower", step.y_pred.lower(), Direction::Down),
-                ("y_pred_upper", step.y_pred.upper(), Direction::Up),
+                ("x_lower", step.x().lower(), Direction::Down),
+                ("x_upper", step.x().upper(), Direction::Up),
+                ("x_pred_lower", step.x_pred().lower(), Direction::Down),
+                ("x_pred_upper", step.x_pred().upper(), Direction::Up),
+                ("y_pred_lower", step.y_pred().lower(), Direction::Down),
+                ("y_pred_upper", step.y_pred().upper(), Direction::Up),
             ] {
                 let mut expected = Vec::new();
                 push_bounds(&mut expected, values, direction);
@@ -226,18 +226,6 @@ proptest! {
     }
 
     #[test]
-    fn onnx_parser_survives_corrupted_real_files(flips in proptest::collection::vec((0usize..822, any::<u8>()), 1..8)) {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/acc_tanh20_xiang.onnx");
-        if let Ok(mut bytes) = std::fs::read(path) {
-            for (i, b) in flips {
-                let i = i % bytes.len();
-                bytes[i] = b;
-            }
-            let _ = parse_onnx(&bytes, "fuzz.onnx");
-        }
-    }
-
-    #[test]
     fn nnet_and_json_parsers_never_panic(text in "[-0-9.,/ \\n\\[\\]{}\":a-z]{0,300}") {
         let _ = parse_nnet(&text, "fuzz.nnet");
         let _ = parse_json_network(&text, "fuzz.json");
@@ -247,6 +235,23 @@ proptest! {
     fn system_file_parser_never_panics(text in "[-0-9.,=\\[\\]{}\"a-z_ \\n]{0,400}") {
         let net = parse_json_network(r#"{"layers": [{"weights": [[1.0]], "bias": [0.0], "activation": "tanh"}]}"#, "n").unwrap();
         let _ = SystemFile::from_parts(&text, "fuzz.toml", net);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    /// A real exported ONNX file with a few bytes overwritten: no panic.
+    #[test]
+    #[ignore = "needs ../shared/models (the paper's controller); CI runs it with --ignored where present"]
+    fn onnx_parser_survives_corrupted_real_files(flips in proptest::collection::vec((0usize..822, any::<u8>()), 1..8)) {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/acc_tanh20_xiang.onnx");
+        let mut bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        for (i, b) in flips {
+            let i = i % bytes.len();
+            bytes[i] = b;
+        }
+        let _ = parse_onnx(&bytes, "fuzz.onnx");
     }
 }
 

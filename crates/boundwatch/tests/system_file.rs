@@ -103,7 +103,7 @@ fn unobservable_pair_is_accepted_for_a_fixed_gain() {
         .replace("v = { lower = [-0.01, -0.01], upper = [0.01, 0.01] }", "v = { lower = [-0.01], upper = [0.01] }");
     let spec = parse(&format!("{text}\n[design]\nmethod = \"fixed\"\ngain = [[0.0], [0.0]]\n")).unwrap();
     let gain = design(&spec.model, &spec.design).unwrap();
-    assert!((gain.spectral_radius - 0.9).abs() < 1e-9, "{}", gain.spectral_radius);
+    assert!((gain.spectral_radius() - 0.9).abs() < 1e-9, "{}", gain.spectral_radius());
 }
 
 #[test]
@@ -128,14 +128,14 @@ fn design_section_is_checked() {
     assert!(e.contains("unknown variant `lqr`"), "{e}");
     let fixed = parse(&format!("{BASE}\n[design]\nmethod = \"fixed\"\ngain = [[0.9, 0.05], [0.15, 0.75]]\n")).unwrap();
     let g = design(&fixed.model, &fixed.design).unwrap();
-    assert_eq!(g.ao.amax(), 0.0);
+    assert_eq!(g.ao().amax(), 0.0);
     let bad = parse(&format!("{BASE}\n[design]\nmethod = \"fixed\"\ngain = [[1.0, 0.5], [0.5, 1.0]]\n")).unwrap();
     let e = design(&bad.model, &bad.design).unwrap_err().to_string();
     assert!(e.contains("non-negative") && e.contains("entry (0, 0)"), "{e}");
     // Theorem 4's two formulations give the same ρ; the key belongs to hinf only
     let rho = |f: &str| {
         let spec = parse(&format!("{BASE}\n[design]\nmethod = \"hinf\"\nformulation = \"{f}\"\n")).unwrap();
-        design(&spec.model, &spec.design).unwrap().rho.unwrap()
+        design(&spec.model, &spec.design).unwrap().rho().unwrap()
     };
     let (socp, lmi) = (rho("socp"), rho("lmi"));
     assert!((socp - lmi).abs() <= 1e-6 * lmi, "{socp} vs {lmi}");
@@ -202,25 +202,21 @@ fn network_errors_are_named() {
 }
 
 #[test]
+#[ignore = "needs ../shared/models (the paper's controller); CI runs it with --ignored where present"]
 fn the_shared_acc_controller_matches_its_reference_value() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models/acc_tanh20_xiang.json");
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        eprintln!("skipped: {} not present", path.display());
-        return;
-    };
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let net = parse_json_network(&text, "acc_tanh20_xiang.json").unwrap();
     let out = net.eval(&[30.0, 1.4, 30.1, 89.5, 2.0]);
     assert!((out[0] - 0.00194007).abs() < 1e-8, "{}", out[0]);
 }
 
 #[test]
+#[ignore = "needs ../shared/models (the paper's controller); CI runs it with --ignored where present"]
 fn the_shared_onnx_controller_loads_and_matches() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models");
     let onnx = dir.join("acc_tanh20_xiang.onnx");
-    if !onnx.exists() {
-        eprintln!("skipped: {} not present", onnx.display());
-        return;
-    }
+    assert!(onnx.exists(), "{} is not present", onnx.display());
     let net = boundwatch::io::load_network(&onnx).unwrap();
     assert_eq!((net.inputs(), net.outputs(), net.layers().len()), (5, 1, 2));
     let out = net.eval(&[30.0, 1.4, 30.1, 89.5, 2.0])[0];
@@ -251,8 +247,8 @@ gain = [[0.4], [0.0]]
     // x[t+1] = A x[t] + w from x = 0 with w = 0: the truth stays 0
     for _ in 0..50 {
         let step = observer.step(&[0.0], &[], &[]).expect("step");
-        assert!(step.x.contains(&[0.0, 0.0]));
-        assert!(step.x_pred.upper()[1] - step.x_pred.lower()[1] < 1.0);
+        assert!(step.x().contains(&[0.0, 0.0]));
+        assert!(step.x_pred().upper()[1] - step.x_pred().lower()[1] < 1.0);
     }
     // a B without a network to carry is refused, not silently multiplied by f = 0
     let with_b = text.replace("c = [[1.0, 0.0]]", "b = [[1.0], [0.0]]\nc = [[1.0, 0.0]]");
@@ -304,8 +300,8 @@ v = { lower = [-0.01, -0.01, -0.01], upper = [0.01, 0.01, 0.01] }
         format!("{plant}[design]\nmethod = \"fixed\"\ngain = [[0.25, 1e7, 0.0], [0.0, 0.25, 1e7], [0.0, 0.0, 0.25]]\n");
     let spec = SystemFile::from_toml_str(&fixed, std::path::Path::new(".")).expect("a full-rank pair loads");
     let gain = design(&spec.model, &spec.design).expect("A − LC = 0.25 I verifies");
-    assert!(gain.spectral_radius >= 0.25 && gain.spectral_radius < 0.2501, "{}", gain.spectral_radius);
+    assert!(gain.spectral_radius() >= 0.25 && gain.spectral_radius() < 0.2501, "{}", gain.spectral_radius());
     let spec = SystemFile::from_toml_str(plant, std::path::Path::new(".")).expect("loads for a design");
     let gain = design(&spec.model, &spec.design).expect("Theorem 4 designs the badly scaled plant");
-    assert!(gain.spectral_radius < 1.0 && gain.min_ao >= 0.0);
+    assert!(gain.spectral_radius() < 1.0 && gain.min_ao() >= 0.0);
 }

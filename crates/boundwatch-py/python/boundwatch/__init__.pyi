@@ -7,6 +7,8 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+# (name, when, doc) of every field of a Runtime record; when: "always", "bank" or "shield"
+RECORD_FIELDS: List[Tuple[str, str, str]]
 
 ArrayLike = Union[npt.NDArray[np.float64], Sequence[float], Sequence[Sequence[float]]]
 PathLike = Union[str, "os.PathLike[str]"]
@@ -49,6 +51,8 @@ class Gain:
 
     @staticmethod
     def verify(system: "System", matrix: ArrayLike) -> "Gain": ...
+    @staticmethod
+    def from_certificate(system: "System", certificate: Union[str, Dict[str, Any]]) -> "Gain": ...
     @property
     def matrix(self) -> F64: ...
     @property

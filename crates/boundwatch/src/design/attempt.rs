@@ -76,8 +76,8 @@ pub(super) fn run(
         };
         let l = plan.map(|s| s.unscale_gain(l_scaled)).unwrap_or_else(|| l_scaled.clone());
         match polish_and_verify(model, l) {
-            Ok((mut gain, polished_entries)) => {
-                gain.solve = Some(SolveRecord {
+            Ok((gain, polished_entries)) => {
+                let gain = gain.with_solve(Some(SolveRecord {
                     method: method.name().to_string(),
                     formulation: method.formulation().map(String::from),
                     status: candidate.status,
@@ -86,7 +86,7 @@ pub(super) fn run(
                     balanced: plan.is_some(),
                     polished_entries,
                     solve_seconds: candidate.seconds,
-                });
+                }));
                 return Ok((gain, candidate.objective, plan.is_some()));
             }
             Err(check) => last = (candidate.status, candidate.iterations, Some(check)),

@@ -345,11 +345,7 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     // keep the pure-Rust LAPACK routines in the link
     std::hint::black_box(boundwatch_lapack::link());
     let (gain, rho, balanced) = attempt::run(model, Method::Hinf(settings.formulation), |a, c| solve(a, c, settings))?;
-    let mut gain = gain;
-    if !balanced {
-        gain.rho = Some(rho);
-    }
-    Ok(gain)
+    Ok(if balanced { gain } else { gain.with_rho(Some(rho)) })
 }
 
 /// Builds and solves the conic program for (a, c).

@@ -232,9 +232,5 @@ pub fn design_lp(model: &Model, settings: &LpSettings) -> Result<Gain> {
             objective: sol.x.get(Vars { n, p }.gamma()).copied().unwrap_or(f64::NAN),
         })
     })?;
-    let mut gain = gain;
-    if !balanced {
-        gain.gamma = Some(objective);
-    }
-    Ok(gain)
+    Ok(if balanced { gain } else { gain.with_gamma(Some(objective)) })
 }

@@ -6,13 +6,19 @@
 //! non-negative (tiny negative round-off tolerated and handled by interval arithmetic) and
 //! |Ao| + (its error bound) certified Schur stable by a rigorous upper bound on its spectral
 //! radius ([`spectral_radius_bound`], which always terminates).
+//!
+//! A gain is bound to the model it was verified for: it records that model's
+//! [`ModelFingerprint`] (A, ΔA, C and the network coupling), its fields are private, and
+//! [`Gain::check_model`] — called by every observer built on it — refuses another model. A
+//! serialised gain ([`GainReport`]) becomes a `Gain` again only through [`Gain::from_report`],
+//! which checks the fingerprint and verifies L anew on the model.
 
 use super::outcome::{Check, DesignError, SolveRecord};
 use super::spectral::{positive_hinf_gain, spectral_radius_bound};
 use crate::bounds::{BoundMethod, NetworkBounds};
 use crate::error::{Error, Result};
 use crate::interval::product_with_error;
-use crate::system::{check_matrix, row_major, Model, NetworkInput};
+use crate::system::{check_matrix, row_major, Model, ModelFingerprint, NetworkInput};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -20,45 +26,128 @@ use serde::{Deserialize, Serialize};
 /// (the observer's interval arithmetic carries them soundly).
 pub const NEGATIVE_TOLERANCE: f64 = 1e-9;
 
-/// A verified observer gain.
+/// A verified observer gain, bound to the model it was verified for.
 ///
 /// Invariant: `spectral_radius < 1` is a rigorous upper bound on ρ(|Ao_exact|) for the exact
 /// A − L C of the stored L (so the width dynamics (7) are stable), and `min_ao ≥ −1e-9 ·
-/// max(1, max|A|)`.
+/// max(1, max|A|)`, for the model whose fingerprint is [`Gain::model`]. The fields are
+/// private: a `Gain` is built only by [`Gain::verify`] (and [`Gain::verify_nonnegative`],
+/// [`Gain::from_report`], the designs), and read through its accessors.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gain {
+    l: DMatrix<f64>,
+    l_pos: DMatrix<f64>,
+    l_neg: DMatrix<f64>,
+    ao: DMatrix<f64>,
+    ao_error: DMatrix<f64>,
+    min_ao: f64,
+    spectral_radius: f64,
+    coupled_spectral_radius: f64,
+    rho: Option<f64>,
+    gamma: Option<f64>,
+    hinf_gain: f64,
+    repaired_entries: usize,
+    solve: Option<SolveRecord>,
+    model: ModelFingerprint,
+}
+
+/// Read access (the verified values cannot be changed).
+impl Gain {
     /// L (n × p).
-    pub l: DMatrix<f64>,
+    pub fn l(&self) -> &DMatrix<f64> {
+        &self.l
+    }
     /// L⁺ = max(L, 0).
-    pub l_pos: DMatrix<f64>,
+    pub fn l_pos(&self) -> &DMatrix<f64> {
+        &self.l_pos
+    }
     /// L⁻ = max(−L, 0).
-    pub l_neg: DMatrix<f64>,
+    pub fn l_neg(&self) -> &DMatrix<f64> {
+        &self.l_neg
+    }
     /// Ao = A − L C as computed in f64.
-    pub ao: DMatrix<f64>,
+    pub fn ao(&self) -> &DMatrix<f64> {
+        &self.ao
+    }
     /// Elementwise bound on |Ao − (A − L C)_exact| for every A within the model's radius
     /// `a_error` (the rounding of A − L C plus that radius).
-    pub ao_error: DMatrix<f64>,
+    pub fn ao_error(&self) -> &DMatrix<f64> {
+        &self.ao_error
+    }
     /// Smallest entry of Ao.
-    pub min_ao: f64,
+    pub fn min_ao(&self) -> f64 {
+        self.min_ao
+    }
     /// Rigorous upper bound on the spectral radius of |Ao| (< 1: the width dynamics (7) are
     /// stable).
-    pub spectral_radius: f64,
+    pub fn spectral_radius(&self) -> f64 {
+        self.spectral_radius
+    }
     /// Rigorous upper bound on the spectral radius of |Ao| + Γ_x, Γ_x the network's interval
     /// gain from the state interval (METHOD §3 caveat); < 1 certifies bounded widths with the
     /// coupling included.
-    pub coupled_spectral_radius: f64,
+    pub fn coupled_spectral_radius(&self) -> f64 {
+        self.coupled_spectral_radius
+    }
     /// ρ of Theorem 4 (H∞ gain ≤ √ρ for the solver's P, G±), when the gain came from it.
-    pub rho: Option<f64>,
+    pub fn rho(&self) -> Option<f64> {
+        self.rho
+    }
     /// γ of the LP design (ℓ1 gain bound of the width dynamics), when the gain came from it.
-    pub gamma: Option<f64>,
+    pub fn gamma(&self) -> Option<f64> {
+        self.gamma
+    }
     /// The H∞ gain of the width dynamics (7) with this L: δx⁺ = |Ao| δx + [I, |L|, I] ξ is a
     /// positive system, so its H∞ norm is reached at zero frequency:
-    /// ‖(I − |Ao|)⁻¹ [I, |L|, I]‖₂ (the spectral norm).
-    pub hinf_gain: f64,
+    /// ‖(I − |Ao|)⁻¹ [I, |L|, I]‖₂ (the spectral norm); infinite when `spectral_radius ≥ 1`.
+    pub fn hinf_gain(&self) -> f64 {
+        self.hinf_gain
+    }
     /// Entries of Ao in [−tolerance, 0) that were accepted as round-off.
-    pub repaired_entries: usize,
+    pub fn repaired_entries(&self) -> usize {
+        self.repaired_entries
+    }
     /// How the solver obtained L (status, iterations, scaling); `None` for a fixed gain.
-    pub solve: Option<SolveRecord>,
+    pub fn solve(&self) -> Option<&SolveRecord> {
+        self.solve.as_ref()
+    }
+    /// The fingerprint of the model the gain was verified for.
+    pub fn model(&self) -> ModelFingerprint {
+        self.model
+    }
+
+    /// Ok when the gain was verified for `model` (the same A, ΔA, C and network coupling, bit
+    /// for bit; the bounds may differ). Errors: `Error::Invalid` at "gain", naming what differs.
+    pub fn check_model(&self, model: &Model) -> Result<()> {
+        let theirs = ModelFingerprint::of(model);
+        match self.model.difference(&theirs) {
+            None => Ok(()),
+            Some(what) => Err(Error::invalid(
+                "gain",
+                format!(
+                    "was verified for another model: {what} differ (gain verified for {}, this model is {}); \
+                     design or verify the gain on this model",
+                    self.model, theirs
+                ),
+            )),
+        }
+    }
+
+    /// The gain with ρ of Theorem 4 recorded (the designs).
+    pub(crate) fn with_rho(mut self, rho: Option<f64>) -> Gain {
+        self.rho = rho;
+        self
+    }
+    /// The gain with γ of the LP design recorded.
+    pub(crate) fn with_gamma(mut self, gamma: Option<f64>) -> Gain {
+        self.gamma = gamma;
+        self
+    }
+    /// The gain with its solver record.
+    pub(crate) fn with_solve(mut self, solve: Option<SolveRecord>) -> Gain {
+        self.solve = solve;
+        self
+    }
 }
 
 impl Gain {
@@ -145,7 +234,47 @@ impl Gain {
             gamma: None,
             repaired_entries: repaired,
             solve: None,
+            model: ModelFingerprint::of(model),
         })
+    }
+
+    /// The gain of a report (for example `design --json` read back with serde) for `model`:
+    /// the report's fingerprint must be `model`'s, and its L is verified anew on `model` (with
+    /// the stability requirement when the report certified ρ(|Ao|) < 1), so nothing but L and
+    /// the design's record (ρ, γ, solve) is taken from the report. The report's A − L C,
+    /// L⁺ and L⁻ must be the ones recomputed, bit for bit.
+    ///
+    /// Errors: `Error::Invalid` at "gain.model" for another model (or a report without a
+    /// fingerprint), at "gain.gain" for a ragged L, at "gain.ao" / "gain.gain_pos" /
+    /// "gain.gain_neg" for values that do not match; those of [`Gain::verify`].
+    pub fn from_report(model: &Model, report: &GainReport) -> Result<Gain> {
+        let Some(fingerprint) = report.model else {
+            return Err(Error::invalid("gain.model", "is missing: the report does not say which model it is for"));
+        };
+        let theirs = ModelFingerprint::of(model);
+        if let Some(what) = fingerprint.difference(&theirs) {
+            return Err(Error::invalid(
+                "gain.model",
+                format!("is {fingerprint}, this model is {theirs}: {what} differ"),
+            ));
+        }
+        let l = crate::system::matrix_from_rows("gain.gain", &report.gain)?;
+        let gain = Gain::verify_with(model, l, report.spectral_radius < 1.0)?;
+        let matches = |at: &str, rows: &[Vec<f64>], m: &DMatrix<f64>| -> Result<()> {
+            let same = rows.len() == m.nrows()
+                && rows.iter().enumerate().all(|(r, row)| {
+                    row.len() == m.ncols() && row.iter().enumerate().all(|(c, v)| v.to_bits() == m[(r, c)].to_bits())
+                });
+            if same {
+                Ok(())
+            } else {
+                Err(Error::invalid(at, "does not match the value recomputed from the gain on this model"))
+            }
+        };
+        matches("gain.ao", &report.ao, &gain.ao)?;
+        matches("gain.gain_pos", &report.gain_pos, &gain.l_pos)?;
+        matches("gain.gain_neg", &report.gain_neg, &gain.l_neg)?;
+        Ok(gain.with_rho(report.rho).with_gamma(report.gamma).with_solve(report.solve.clone()))
     }
 }
 
@@ -178,6 +307,10 @@ pub struct GainReport {
     pub repaired_entries: usize,
     /// Solver status, iterations and scaling of the design (absent for a fixed gain).
     pub solve: Option<SolveRecord>,
+    /// The fingerprint of the model the gain was verified for ([`Gain::from_report`] refuses
+    /// another model); absent in a report written without one.
+    #[serde(default)]
+    pub model: Option<ModelFingerprint>,
 }
 
 impl From<&Gain> for GainReport {
@@ -197,6 +330,7 @@ impl From<&Gain> for GainReport {
             min_ao: g.min_ao,
             repaired_entries: g.repaired_entries,
             solve: g.solve.clone(),
+            model: Some(g.model),
         }
     }
 }

@@ -218,7 +218,7 @@ pub struct Hypothesis {
 impl Hypothesis {
     /// True when A − L C is Schur stable (bounded widths); false for a fallback gain.
     pub fn stable(&self) -> bool {
-        self.gain.spectral_radius < 1.0
+        self.gain.spectral_radius() < 1.0
     }
 }
 
@@ -253,8 +253,8 @@ fn design_member(model: &Model, channels: &[usize], method: &DesignMethod) -> Re
     }
     let reduced = model.without_outputs(channels)?;
     if let Ok(g) = design(&reduced, method) {
-        if let Ok(gain) = Gain::verify(model, embed(&g.l, 1.0)) {
-            return Ok((Gain { rho: g.rho, ..gain }, GainOrigin::Designed));
+        if let Ok(gain) = Gain::verify(model, embed(g.l(), 1.0)) {
+            return Ok((gain.with_rho(g.rho()), GainOrigin::Designed));
         }
     }
     for alpha in FALLBACK_SCALES {
@@ -262,7 +262,7 @@ fn design_member(model: &Model, channels: &[usize], method: &DesignMethod) -> Re
         scaled.a = &reduced.a / alpha;
         scaled.a_error = &reduced.a_error / alpha;
         if let Ok(g) = design(&scaled, method) {
-            if let Ok(gain) = Gain::verify_nonnegative(model, embed(&g.l, alpha)) {
+            if let Ok(gain) = Gain::verify_nonnegative(model, embed(g.l(), alpha)) {
                 return Ok((gain, GainOrigin::Scaled { alpha }));
             }
         }
@@ -277,8 +277,8 @@ fn design_member(model: &Model, channels: &[usize], method: &DesignMethod) -> Re
 }
 
 /// Designs and verifies one gain per hypothesis of `faults` (validated here); the nominal
-/// hypothesis (first) gets `nominal`. `method` is the nominal design method, reused for the
-/// members (Theorem 4 when it is `fixed`). Errors: an invalid fault model, a nominal gain of the wrong size, a
+/// hypothesis (first) gets `nominal` (verified for `model`). `method` is the nominal design method, reused for the
+/// members (Theorem 4 when it is `fixed`). Errors: an invalid fault model, a nominal gain verified for another model, a
 /// hypothesis for which no gain keeps A − L C ≥ 0.
 pub fn design_hypotheses(
     model: &Model,
@@ -288,6 +288,7 @@ pub fn design_hypotheses(
 ) -> Result<Vec<Hypothesis>> {
     let p = model.p();
     faults.validate(p)?;
+    nominal.check_model(model)?;
     let units = faults.units(p);
     let member = member_method(method);
     subsets(units.len(), faults.max_faulty)

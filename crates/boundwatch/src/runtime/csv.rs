@@ -4,8 +4,9 @@
 //! A UTF-8 byte-order mark at the start is skipped; blank lines and lines whose first
 //! non-blank character is `#` (comments) are skipped. The first other line may be a header
 //! (t and the output names, and optionally the input names: 1 + p or 1 + p + m fields, none
-//! of them a number); a first line that is neither a header nor a data row is an error
-//! record. Each data row gives a record, or `{"line": N, "error": "..."}` when it cannot be
+//! of them a number; a name holding a comma or a quote is quoted as RFC 4180 says, as the
+//! `simulate` command writes it); a first line that is neither a header nor a data row is an
+//! error record. Each data row gives a record, or `{"line": N, "error": "..."}` when it cannot be
 //! used (NaN/Inf, a missing or extra field, text, a time against the rules of
 //! [`super::Runtime`], u outside its bounds). A rejected row whose time can be read still
 //! counts as a sample: it fixes the time origin when it comes first, and the next accepted
@@ -149,6 +150,16 @@ struct Rejected {
     t: Option<f64>,
 }
 
+/// The fields of a header line as RFC 4180 reads them (a quoted name may hold commas, as the
+/// `simulate` command writes a name with one), trimmed.
+fn header_fields(text: &str) -> Vec<String> {
+    let mut reader = ::csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(text.as_bytes());
+    match reader.records().next() {
+        Some(Ok(record)) => record.iter().map(|f| f.trim().to_string()).collect(),
+        _ => Fields::new(text).map(|f| f.trim().to_string()).collect(),
+    }
+}
+
 /// Why a first line is not a header the stream can follow.
 enum HeaderProblem {
     /// Neither a header nor a data row: an error record, the stream goes on.
@@ -223,7 +234,7 @@ impl Session {
     /// the candidate columns.
     fn header(&self, text: &str) -> std::result::Result<Layout, HeaderProblem> {
         let (p, m) = self.runtime.dimensions();
-        let fields: Vec<&str> = Fields::new(text).map(str::trim).collect();
+        let fields = header_fields(text);
         let numbers = fields.iter().any(|f| f.parse::<f64>().is_ok());
         let Some(first) = fields.iter().position(|f| f.starts_with("candidate[")) else {
             if !numbers && (fields.len() == 1 + p || fields.len() == 1 + p + m) {

@@ -1,13 +1,14 @@
 //! The JSON-lines writer: one line per [`Record`], `{"line": N, "error": "..."}` per rejected
 //! row.
 //!
-//! A record is `{"t", "x_lower", "x_upper", "x_pred_lower", "x_pred_upper", "y_pred_lower",
-//! "y_pred_upper", "verdicts", "alerts", "faults", "degraded", "unbounded"}`. With the bank of
-//! observers, `"x_tolerant_lower", "x_tolerant_upper"` follow the predicted output and
-//! `"suspects", "excluded", "assumption_refuted"` follow `faults` (whose names are then the
-//! bank's units); a record whose sample came with a candidate command has
-//! `"shield": {"accept", "command", "certified", "steps_to_terminal"}` before `degraded`. Keys
-//! of a part that is not there are left out, so the nominal records are as they always were.
+//! A record has the keys of [`super::RECORD_FIELDS`], in that order: `{"t", "index", "x_lower",
+//! "x_upper", "x_pred_lower", "x_pred_upper", "y_pred_lower", "y_pred_upper", "verdicts",
+//! "alerts", "faults", "degraded", "missed", "unbounded"}`. With the bank of observers,
+//! `"x_tolerant_lower", "x_tolerant_upper"` follow the predicted output and `"suspects",
+//! "excluded", "assumption_refuted"` follow `faults` (whose names are then the bank's units); a
+//! record whose sample came with a candidate command has `"shield": {"accept", "command",
+//! "certified", "steps_to_terminal"}` before `degraded`. Keys of a part that is not there are
+//! left out.
 //! Bounds are written as decimal text rounded to their safe side (see [`crate::io::decimal`]),
 //! so the text itself is sound whether it is read back as f64 or as an exact decimal; times and
 //! commands as the shortest text that reads back to the same f64.
@@ -61,6 +62,8 @@ impl JsonLines {
             Some(text) => out.extend_from_slice(text.as_bytes()),
             None => push_f64(out, record.t()),
         }
+        out.extend_from_slice(b",\"index\":");
+        out.extend_from_slice(itoa::Buffer::new().format(record.index()).as_bytes());
         let x = record.x();
         // the current interval x[t] is the last prediction unless the measurement tightened
         // it: its text is then reused (same f64 values, same text); `bounded` follows the
@@ -127,6 +130,8 @@ impl JsonLines {
             out.push(b'}');
         }
         out.extend_from_slice(if record.degraded() { b",\"degraded\":true" } else { b",\"degraded\":false" });
+        out.extend_from_slice(b",\"missed\":");
+        out.extend_from_slice(itoa::Buffer::new().format(record.missed()).as_bytes());
         debug_assert_eq!(bounded, !record.unbounded());
         out.extend_from_slice(if bounded { b",\"unbounded\":false}\n" } else { b",\"unbounded\":true}\n" });
     }

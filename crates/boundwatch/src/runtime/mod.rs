@@ -48,7 +48,7 @@ pub mod jsonl;
 mod record;
 
 pub use csv::{run_stream, run_stream_with, StreamStats};
-pub use record::Record;
+pub use record::{record_field_names, Presence, Record, RecordField, RECORD_FIELDS, SHIELD_FIELDS};
 
 use record::{BankRecord, ShieldRecord};
 
@@ -60,7 +60,7 @@ use crate::monitor::{Constraint, Monitor, Verdict};
 use crate::observer::bank::{Bank, BankStep};
 use crate::observer::{Ahead, Observer, ObserverOptions, Step};
 use crate::shield::Shield;
-use crate::system::Model;
+use crate::system::{Model, ModelFingerprint};
 
 /// The longest gap (in sampling periods) the monitor predicts through.
 pub const MAX_GAP: u64 = 100_000;
@@ -124,6 +124,8 @@ struct ShieldRun {
 #[derive(Debug, Clone)]
 pub struct Runtime {
     observer: Observer,
+    /// The model the observer's gain was verified for (a bank must be for it too).
+    model: ModelFingerprint,
     bank: Option<Box<BankRun>>,
     shield: Option<Box<ShieldRun>>,
     monitor: Monitor,
@@ -176,6 +178,7 @@ impl Runtime {
         let commands = model.coupling.network.outputs();
         Ok(Runtime {
             observer,
+            model: config.gain.model(),
             bank: None,
             shield: None,
             monitor,
@@ -211,9 +214,16 @@ impl Runtime {
     pub fn with_bank(mut self, mut bank: Bank) -> Result<Runtime> {
         self.fresh("the bank")?;
         let (n, p) = (self.x0.len(), self.observer.outputs());
-        let l = &bank.hypotheses()[0].gain.l;
+        let l = bank.hypotheses()[0].gain.l();
         if l.nrows() != n || l.ncols() != p || bank.units().iter().flatten().any(|&c| c >= p) {
             return Err(Error::invalid("bank", format!("is not a bank for this model ({n} states, {p} outputs)")));
+        }
+        if let Some(other) = bank.hypotheses().iter().find(|h| h.gain.model() != self.model) {
+            let what = other.gain.model().difference(&self.model).unwrap_or_default();
+            return Err(Error::invalid(
+                "bank",
+                format!("was designed for another model than the runtime's: {what} differ"),
+            ));
         }
         bank.reset();
         let units = bank.units().len();

@@ -4,6 +4,78 @@ use crate::interval::{IntervalVec, Intervals};
 use crate::monitor::Verdict;
 use crate::shield::Decision;
 
+/// When a record has a field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Presence {
+    /// Every record.
+    Always,
+    /// With the bank of observers (`[faults]`).
+    Bank,
+    /// When the sample came with a candidate command (and `[shield]`).
+    Shield,
+}
+
+/// One field of a record, as every output of the run-time monitor names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecordField {
+    /// The key (JSON lines, the Python record dict).
+    pub name: &'static str,
+    /// When the record has it.
+    pub presence: Presence,
+    /// What it holds.
+    pub doc: &'static str,
+}
+
+const fn field(name: &'static str, presence: Presence, doc: &'static str) -> RecordField {
+    RecordField { name, presence, doc }
+}
+
+/// The record's fields in the order the JSON-lines writer ([`super::jsonl`]) writes them; the
+/// Python binding's record dict has the same keys, and docs/system-file.md's table lists
+/// exactly these (each checked by a test). A field whose presence is not `Always` is left out
+/// of a record without that part.
+pub const RECORD_FIELDS: &[RecordField] = &[
+    field("t", Presence::Always, "the sample's time, as given"),
+    field("index", Presence::Always, "the sample's index k: t = t0 + k · ts"),
+    field("x_lower", Presence::Always, "sound lower bounds of x[t] (n)"),
+    field("x_upper", Presence::Always, "sound upper bounds of x[t] (n)"),
+    field("x_pred_lower", Presence::Always, "sound lower bounds of x[t + ts] (n)"),
+    field("x_pred_upper", Presence::Always, "sound upper bounds of x[t + ts] (n)"),
+    field("y_pred_lower", Presence::Always, "sound lower bounds of y[t + ts] (p)"),
+    field("y_pred_upper", Presence::Always, "sound upper bounds of y[t + ts] (p)"),
+    field("x_tolerant_lower", Presence::Bank, "lower bounds of the fault-tolerant interval of x[t] (n)"),
+    field("x_tolerant_upper", Presence::Bank, "upper bounds of the fault-tolerant interval of x[t] (n)"),
+    field("verdicts", Presence::Always, "constraint name → SAFE / UNKNOWN / UNSAFE on x[t]"),
+    field("alerts", Presence::Always, "names of the constraints whose verdict on x[t + ts] is not SAFE"),
+    field("faults", Presence::Always, "names of the outputs (with the bank: units) certainly faulty"),
+    field("suspects", Presence::Bank, "units in a standing hypothesis once the nominal one is refuted"),
+    field("excluded", Presence::Bank, "units proven faulty and not yet re-admitted"),
+    field("assumption_refuted", Presence::Bank, "every hypothesis is refuted (x_tolerant not guaranteed)"),
+    field("shield", Presence::Shield, "the shield's decision: accept, command, certified, steps_to_terminal"),
+    field("degraded", Presence::Always, "samples before were missing or rejected, or a unit is excluded"),
+    field("missed", Presence::Always, "how many samples before this one were predicted through without a measurement"),
+    field(
+        "unbounded",
+        Presence::Always,
+        "a side of x[t], x[t + ts] (or x_tolerant) has no finite bound (written null)",
+    ),
+];
+
+/// The keys of the `shield` object of a record, in the writer's order.
+pub const SHIELD_FIELDS: &[&str] = &["accept", "command", "certified", "steps_to_terminal"];
+
+/// The names of the fields a record has with or without the bank and the shield's part, in order.
+pub fn record_field_names(bank: bool, shield: bool) -> impl Iterator<Item = &'static str> {
+    RECORD_FIELDS
+        .iter()
+        .filter(move |f| match f.presence {
+            Presence::Always => true,
+            Presence::Bank => bank,
+            Presence::Shield => shield,
+        })
+        .map(|f| f.name)
+}
+
 /// The bank's part of a record (per unit: the bank's sensor groups, then the channels in no
 /// group).
 #[derive(Debug, Clone)]

@@ -15,9 +15,11 @@
 //! does not depend on it, and a design decides detectability by succeeding or failing.
 
 pub mod discretise;
+mod fingerprint;
 pub mod signal;
 
 pub use discretise::{zoh, Zoh};
+pub use fingerprint::ModelFingerprint;
 
 use crate::bounds::{compute_bounds, BoundMethod};
 use crate::error::{check_box, check_finite, Error, Result};

@@ -209,7 +209,7 @@ impl Bank {
             } else {
                 ObserverOptions { refine_with_measurement: false, ..options }
             };
-            if let Some(c) = h.channels.iter().find(|&&c| (0..model.n()).any(|r| h.gain.l[(r, c)] != 0.0)) {
+            if let Some(c) = h.channels.iter().find(|&&c| (0..model.n()).any(|r| h.gain.l()[(r, c)] != 0.0)) {
                 return Err(Error::invalid(
                     format!("hypotheses[{i}].gain"),
                     format!("uses channel {c}, which the hypothesis may not trust"),

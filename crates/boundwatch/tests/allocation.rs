@@ -1,0 +1,174 @@
+//! The run-time steps allocate nothing: a counting global allocator (this test binary's own)
+//! counts the allocations of the calling thread while the observer, the bank, the shield and
+//! the runtime step, after their construction and a first step.
+
+use boundwatch::design::design;
+use boundwatch::io::SystemFile;
+use boundwatch::observer::bank::Bank;
+use boundwatch::observer::{Ahead, Observer};
+use boundwatch::runtime::Runtime;
+use boundwatch::shield::Shield;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::path::Path;
+
+/// The system allocator, counting each thread's allocations and reallocations.
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: a thread being torn down has no counter any more
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// The allocations `f` makes on this thread.
+fn allocations(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+fn example(name: &str) -> SystemFile {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name);
+    SystemFile::load(&path, None).expect("the example loads")
+}
+
+/// The ACC's measurements along a short trajectory (sound for the bounds of acc.toml).
+fn acc_measurements() -> Vec<[f64; 6]> {
+    (0..40).map(|k| [50.0 + 0.9 * k as f64, 20.0, 0.0, 10.0 + k as f64, 20.0, 0.0]).collect()
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    // the test can fail: a Vec of one element is one allocation
+    assert_eq!(allocations(|| drop(std::hint::black_box(vec![1.0f64]))), 1);
+}
+
+#[test]
+fn observer_steps_allocate_nothing() {
+    for name in ["numerical.toml", "acc.toml"] {
+        let spec = example(name);
+        let gain = design(&spec.model, &spec.design).unwrap();
+        let model = &spec.model;
+        let (p, outs) = (model.p(), model.coupling.network.outputs());
+        let (u_lo, u_hi) = (model.bounds.u.lower.clone(), model.bounds.u.upper.clone());
+        let (a_lo, a_hi) = (vec![-1.0; outs], vec![1.0; outs]);
+        let applied = vec![0.0; outs];
+        let y: Vec<f64> = model.output(&model.bounds.x0.lower, &vec![0.0; p]);
+        let mut observer = Observer::new(model, &gain, spec.options).unwrap();
+        observer.step(&y, &u_lo, &u_hi).unwrap();
+        let n = allocations(|| {
+            for _ in 0..50 {
+                observer.step(&y, &u_lo, &u_hi).unwrap();
+                observer.step(&y, &u_lo, &u_lo).unwrap();
+                observer.step_without_measurement(&u_lo, &u_hi).unwrap();
+                observer.step_with_applied_output(&y, &u_lo, &u_hi, &applied).unwrap();
+                observer.predict_ahead(5, Ahead::Outputs { lower: &a_lo, upper: &a_hi }, |_, _| {}).unwrap();
+                let ahead = Ahead::Network { u_lower: &u_lo, u_upper: &u_hi, also: None };
+                observer.predict_ahead(5, ahead, |_, _| {}).unwrap();
+                observer.reset();
+            }
+        });
+        assert_eq!(n, 0, "{name}: the observer's steps allocated {n} times");
+    }
+}
+
+#[test]
+fn bank_steps_allocate_nothing() {
+    let spec = example("acc.toml");
+    let gain = design(&spec.model, &spec.design).unwrap();
+    let model = &spec.model;
+    let faults = spec.faults.clone().expect("acc.toml has [faults]");
+    let mut bank = Bank::design(model, &gain, &spec.design, spec.options, &faults).unwrap();
+    let (u_lo, u_hi) = (model.bounds.u.lower.clone(), model.bounds.u.upper.clone());
+    let ys = acc_measurements();
+    bank.step(&ys[0], &u_lo, &u_hi).unwrap();
+    let n = allocations(|| {
+        for (k, y) in ys.iter().enumerate() {
+            let mut faulty = *y;
+            // a sensor fault from the middle on: refuted hypotheses, exclusion, re-admission
+            if k > 20 {
+                faulty[3] += 50.0;
+            }
+            bank.step(&faulty, &u_lo, &u_hi).unwrap();
+            if k % 7 == 3 {
+                bank.step_without_measurement(&u_lo, &u_hi).unwrap();
+            }
+            if k % 5 == 1 {
+                bank.step_with_applied_output(&faulty, &u_lo, &u_hi, &[0.0]).unwrap();
+            }
+        }
+    });
+    assert_eq!(n, 0, "the bank's steps allocated {n} times");
+}
+
+#[test]
+fn shield_decisions_allocate_nothing() {
+    let spec = example("acc.toml");
+    let shield_spec = spec.shield.clone().expect("acc.toml has [shield]");
+    let mut shield = Shield::new(&spec.model, &spec.safety, &shield_spec).unwrap();
+    let (lower, upper) = ([49.9, 19.9, -0.1, 9.9, 19.9, -0.1], [50.1, 20.1, 0.1, 10.1, 20.1, 0.1]);
+    shield.decide(&lower, &upper, &[0.0]).unwrap();
+    let n = allocations(|| {
+        for k in 0..50 {
+            let candidate = [-2.0 + 0.08 * k as f64];
+            shield.decide(&lower, &upper, &candidate).unwrap();
+        }
+    });
+    assert_eq!(n, 0, "the shield's decisions allocated {n} times");
+}
+
+#[test]
+fn runtime_updates_allocate_nothing() {
+    let spec = example("acc.toml");
+    let gain = design(&spec.model, &spec.design).unwrap();
+    let ts = spec.model.ts;
+    let ys = acc_measurements();
+    // with the bank and the shield (the file's), and the nominal monitor without them
+    let mut nominal_spec = spec.clone();
+    nominal_spec.faults = None;
+    nominal_spec.shield = None;
+    for (what, spec) in [("bank and shield", &spec), ("nominal", &nominal_spec)] {
+        let mut runtime = Runtime::from_system_file(spec, &gain).unwrap();
+        runtime.update(0.0, &ys[0], None).unwrap();
+        let shielded = spec.shield.is_some();
+        let n = allocations(|| {
+            let mut k = 1;
+            for (i, y) in ys.iter().enumerate().skip(1) {
+                // every ninth sample is missing: the runtime predicts through it
+                k += if i % 9 == 0 { 2 } else { 1 };
+                let t = k as f64 * ts;
+                if shielded && i % 2 == 0 {
+                    runtime.update_shielded(t, y, None, &[0.0]).unwrap();
+                } else {
+                    runtime.update(t, y, None).unwrap();
+                }
+            }
+        });
+        assert_eq!(n, 0, "{what}: the runtime's updates allocated {n} times");
+    }
+}
