@@ -37,19 +37,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for t in 0..rows {
             let s = observer.step(&y[t * p..(t + 1) * p], lo, hi)?;
             let parts = [
-                s.x.lower(),
-                s.x.upper(),
-                s.x_pred.lower(),
-                s.x_pred.upper(),
-                s.y_pred.lower(),
-                s.y_pred.upper(),
-                s.y.lower(),
-                s.y.upper(),
+                s.x().lower(),
+                s.x().upper(),
+                s.x_pred().lower(),
+                s.x_pred().upper(),
+                s.y_pred().lower(),
+                s.y_pred().upper(),
+                s.y().lower(),
+                s.y().upper(),
             ];
             for (field, part) in fields.iter_mut().zip(parts) {
                 field.extend_from_slice(part);
             }
-            faults.extend_from_slice(s.faults);
+            faults.extend_from_slice(s.faults());
         }
         keeping = keeping.min(cpu_seconds() - start);
         std::hint::black_box((&fields, &faults));
@@ -58,7 +58,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let start = cpu_seconds();
         let mut sum = 0.0;
         for t in 0..rows {
-            sum += observer.step(&y[t * p..(t + 1) * p], lo, hi)?.x.lower()[0];
+            sum += observer.step(&y[t * p..(t + 1) * p], lo, hi)?.x().lower()[0];
         }
         stepping = stepping.min(cpu_seconds() - start);
         std::hint::black_box(sum);

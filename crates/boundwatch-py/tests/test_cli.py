@@ -125,6 +125,11 @@ def test_bounds_match_cli(cli):
     assert np.array_equal(float_bits(ours[1]), float_bits(np.array(report["upper"])))
 
 
+def fields(*parts):
+    """The record's keys for the given parts of the schema, in order."""
+    return [name for name, when, _ in bw.RECORD_FIELDS if when in parts]
+
+
 def test_runtime_update_matches_run_and_the_cli_monitor(cli, acc, tmp_path):
     system, gain = acc
     _, measured = acc_log(system, 120, seed=8)
@@ -140,6 +145,8 @@ def test_runtime_update_matches_run_and_the_cli_monitor(cli, acc, tmp_path):
     runtime = bw.Runtime(system, gain)
     for k, y in enumerate(measured):
         record = runtime.update(k * system.ts, y)
+        # one schema: the same keys in the same order as the JSON line, those of RECORD_FIELDS
+        assert list(record) == list(records[k]) == fields("always", "bank")
         assert record["index"] == k and not record["degraded"]
         assert np.array_equal(float_bits(record["x_lower"]), float_bits(run.x_lower[k]))
         assert np.array_equal(float_bits(record["x_pred_upper"]), float_bits(run.x_pred_upper[k]))
@@ -173,6 +180,7 @@ def test_runtime_runs_the_bank_and_the_shield_like_the_cli_monitor(cli, acc, tmp
     for k, (y, c) in enumerate(zip(measured, candidates)):
         record = runtime.update(k * system.ts, y, candidate=[c])
         written = records[k]
+        assert list(record) == list(written) == fields("always", "bank", "shield")
         for key in ("suspects", "excluded", "assumption_refuted", "alerts", "faults"):
             assert record[key] == written[key], key
         # the text is rounded outward from the same bounds
@@ -188,6 +196,6 @@ def test_runtime_runs_the_bank_and_the_shield_like_the_cli_monitor(cli, acc, tmp
     assert "shield" not in runtime.update(len(measured) * system.ts, measured[-1])
     numerical = bw.System.load(EXAMPLES / "numerical.toml")
     plain = bw.Runtime(numerical, numerical.design())
-    assert "x_tolerant_lower" not in plain.update(0.0, [0.0, 0.0])
+    assert list(plain.update(0.0, [0.0, 0.0])) == fields("always")
     with pytest.raises(bw.InputError, match=r"candidate.*\[shield\]"):
         plain.update(numerical.ts, [0.0, 0.0], candidate=[0.0])

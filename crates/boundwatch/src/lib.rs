@@ -14,7 +14,7 @@
 //! let gain = design::design(&spec.model, &spec.design)?;
 //! let mut observer = Observer::new(&spec.model, &gain, ObserverOptions::default())?;
 //! let step = observer.step(&[0.5, 0.5], &[-10.0], &[10.0])?;
-//! assert!(step.x.lower()[0] <= step.x.upper()[0]);
+//! assert!(step.x().lower()[0] <= step.x().upper()[0]);
 //! # Ok::<(), boundwatch::Error>(())
 //! ```
 
