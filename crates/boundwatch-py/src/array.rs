@@ -133,3 +133,29 @@ pub fn flags_to_numpy(py: Python<'_>, values: Vec<bool>, rows: usize, cols: usiz
 pub fn matrix_to_numpy(py: Python<'_>, m: &nalgebra::DMatrix<f64>) -> PyResult<Py<PyArray2<f64>>> {
     rows_to_numpy(py, boundwatch::system::row_major(m), m.nrows(), m.ncols())
 }
+
+/// A float64 `rows × cols` array taken as it is (`cols` free when None), for rebuilding a
+/// pickled result; returns it and its number of columns.
+pub fn checked_rows(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    rows: usize,
+    cols: Option<usize>,
+) -> PyResult<(Py<PyArray2<f64>>, usize)> {
+    let array = obj.cast::<PyArray2<f64>>().map_err(|_| invalid(name, "expected a 2-D float64 array"))?;
+    let shape = array.shape();
+    if shape[0] != rows || cols.is_some_and(|c| c != shape[1]) {
+        let want = cols.map(|c| c.to_string()).unwrap_or_else(|| "k".into());
+        return Err(invalid(name, format!("expected shape ({rows}, {want}), got {}", shape_text(shape))));
+    }
+    Ok((array.clone().unbind(), shape[1]))
+}
+
+/// A bool `rows × cols` array taken as it is, for rebuilding a pickled result.
+pub fn checked_flags(obj: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize) -> PyResult<Py<PyArray2<bool>>> {
+    let array = obj.cast::<PyArray2<bool>>().map_err(|_| invalid(name, "expected a 2-D bool array"))?;
+    if array.shape() != [rows, cols] {
+        return Err(invalid(name, format!("expected shape ({rows}, {cols}), got {}", shape_text(array.shape()))));
+    }
+    Ok(array.clone().unbind())
+}

@@ -10,7 +10,7 @@ use crate::observer::{as_library_step, Step};
 use crate::system::System;
 use boundwatch::monitor::{self, Verdict};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 /// The verdict's name, as in the monitor's JSON records.
 pub fn verdict_name(v: Verdict) -> &'static str {
@@ -21,25 +21,38 @@ pub fn verdict_name(v: Verdict) -> &'static str {
     }
 }
 
-/// The safety constraints of a system, compiled once.
+/// The safety constraints of a system, compiled once. Pickles as its system.
 #[pyclass(module = "boundwatch")]
 pub struct Monitor {
     inner: monitor::Monitor,
     names: Vec<String>,
     outputs: Vec<String>,
+    system: Py<System>,
 }
 
 #[pymethods]
 impl Monitor {
     /// The monitor of `system`'s `[[safety]]` constraints.
     #[new]
-    fn new(system: &System) -> PyResult<Monitor> {
-        let spec = &system.spec;
+    fn new(system: &Bound<'_, System>) -> PyResult<Monitor> {
+        let spec = &system.get().spec;
         Ok(Monitor {
             inner: monitor::Monitor::new(spec.safety.clone(), spec.model.n(), spec.model.p()).py()?,
             names: spec.safety.iter().map(|c| c.name.clone()).collect(),
             outputs: spec.output_names.clone(),
+            system: system.clone().unbind(),
         })
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Monitor({:?}, constraints={:?}, outputs={:?})", self.system.get().label(), self.names, self.outputs)
+    }
+
+    /// Pickle support: `Monitor(system)` (its verdicts depend on the step evaluated only).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let system = slf.borrow().system.clone_ref(py);
+        Ok((slf.get_type().into_any(), (system,).into_pyobject(py)?))
     }
 
     /// Constraint names, in file order.

@@ -60,17 +60,23 @@ impl Network {
         to_json(&self.network)
     }
     fn __repr__(&self) -> String {
-        let widths: Vec<String> = std::iter::once(self.network.inputs())
-            .chain(self.network.layers().iter().map(|l| l.outputs))
-            .map(|w| w.to_string())
-            .collect();
-        format!("Network({})", widths.join("-"))
+        let activations: Vec<&str> = self.network.layers().iter().map(|l| l.activation.name()).collect();
+        format!("Network({}, activations={activations:?})", shape_text(&self.network))
     }
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
         let rebuild = py.import("boundwatch")?.getattr("_network_from_json")?;
         Ok((rebuild, PyTuple::new(py, [to_json(&slf.get().network)])?))
     }
+}
+
+/// The layer widths of a network, input first ("5-20-1").
+pub fn shape_text(network: &boundwatch::network::Network) -> String {
+    let widths: Vec<String> = std::iter::once(network.inputs())
+        .chain(network.layers().iter().map(|l| l.outputs))
+        .map(|w| w.to_string())
+        .collect();
+    widths.join("-")
 }
 
 /// Rebuilds a pickled [`Network`].
@@ -143,15 +149,20 @@ pub fn load_network(py: Python<'_>, source: &Bound<'_, PyAny>, format: Option<&s
             source.get_type().name()?
         )));
     };
-    let text = || std::str::from_utf8(&bytes).map_err(|_| invalid("source", "is not UTF-8 text"));
-    let network = match format.map(str::to_ascii_lowercase).as_deref() {
-        None | Some("onnx") => parse_onnx(&bytes, "network bytes"),
-        Some("json") => parse_json_network(text()?, "network bytes"),
-        Some("nnet") => parse_nnet(text()?, "network bytes"),
-        Some(other) => {
-            return Err(invalid("format", format!("unknown network format '{other}' (known: onnx, json, nnet)")))
+    let format = format.map(str::to_ascii_lowercase);
+    let network = py.detach(|| {
+        let text =
+            || std::str::from_utf8(&bytes).map_err(|_| boundwatch::Error::invalid("source", "is not UTF-8 text"));
+        match format.as_deref() {
+            None | Some("onnx") => parse_onnx(&bytes, "network bytes"),
+            Some("json") => parse_json_network(text()?, "network bytes"),
+            Some("nnet") => parse_nnet(text()?, "network bytes"),
+            Some(other) => Err(boundwatch::Error::invalid(
+                "format",
+                format!("unknown network format '{other}' (known: onnx, json, nnet)"),
+            )),
         }
-    };
+    });
     Ok(Network::new(network.py()?))
 }
 
@@ -177,25 +188,29 @@ pub fn bounds<'py>(
         || lower.extract::<Vec<Vec<f64>>>().is_ok();
     if !batched {
         let (lo, hi) = (vector(lower, "lower", k)?, vector(upper, "upper", k)?);
-        let (out_lo, out_hi) = compute_bounds(net, &lo, &hi, method).py()?;
+        let (out_lo, out_hi) = py.detach(|| compute_bounds(net, &lo, &hi, method)).py()?;
         return Ok((to_numpy(py, &out_lo).into_any(), to_numpy(py, &out_hi).into_any()));
     }
+    // the boxes are copied out of numpy before the GIL is released
     let lo = matrix(lower, "lower", None, k, false)?;
     let hi = matrix(upper, "upper", Some(lo.rows), k, false)?;
     let outs = net.outputs();
-    let (mut all_lo, mut all_hi) = (Vec::with_capacity(lo.rows * outs), Vec::with_capacity(lo.rows * outs));
-    for b in 0..lo.rows {
-        let (l, h) = compute_bounds(net, lo.row(b), hi.row(b), method)
-            .map_err(|e| match e {
-                boundwatch::Error::Invalid { at, problem } => {
-                    boundwatch::Error::invalid(format!("row {b}: {at}"), problem)
-                }
-                other => other,
-            })
-            .py()?;
-        all_lo.extend_from_slice(&l);
-        all_hi.extend_from_slice(&h);
-    }
+    let (all_lo, all_hi) = py
+        .detach(|| {
+            let (mut all_lo, mut all_hi) = (Vec::with_capacity(lo.rows * outs), Vec::with_capacity(lo.rows * outs));
+            for b in 0..lo.rows {
+                let (l, h) = compute_bounds(net, lo.row(b), hi.row(b), method).map_err(|e| match e {
+                    boundwatch::Error::Invalid { at, problem } => {
+                        boundwatch::Error::invalid(format!("row {b}: {at}"), problem)
+                    }
+                    other => other,
+                })?;
+                all_lo.extend_from_slice(&l);
+                all_hi.extend_from_slice(&h);
+            }
+            Ok::<_, boundwatch::Error>((all_lo, all_hi))
+        })
+        .py()?;
     Ok((
         rows_to_numpy(py, all_lo, lo.rows, outs)?.into_bound(py).into_any(),
         rows_to_numpy(py, all_hi, lo.rows, outs)?.into_bound(py).into_any(),

@@ -4,12 +4,12 @@
 //! Soundness is the library's: if x[0] ∈ bounds.x0 and every w, v, d, u lies in its bounds,
 //! each returned `x_lower ≤ x[t] ≤ x_upper` (and the predictions likewise) holds exactly.
 
-use crate::array::{flags_to_numpy, matrix, rows_to_numpy, to_numpy, vector, Rows};
+use crate::array::{checked_flags, checked_rows, flags_to_numpy, matrix, rows_to_numpy, to_numpy, vector, Rows};
 use crate::error::IntoPyResult;
 use crate::system::{Gain, System};
 use boundwatch::interval::Intervals;
 use boundwatch::observer::{self, ObserverOptions};
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -75,9 +75,15 @@ fn step_data(step: &observer::Step<'_>) -> StepData {
 
 /// The interval observer of a system with a verified gain. Owns its buffers; each `step`
 /// advances the time by one sampling period.
+///
+/// Pickles as its system, gain, `refine` and current state interval: the copy continues
+/// exactly where the original stands (its gain verified again on unpickling).
 #[pyclass(module = "boundwatch")]
 pub struct Observer {
     inner: observer::Observer,
+    system: Py<System>,
+    gain: Py<Gain>,
+    refine: Option<bool>,
     n: usize,
     p: usize,
     m: usize,
@@ -135,15 +141,19 @@ impl Observer {
     /// None keeps the system file's `[observer] refine_with_measurement` (off by default).
     #[new]
     #[pyo3(signature = (system, gain, refine = None))]
-    fn new(system: &System, gain: &Gain, refine: Option<bool>) -> PyResult<Observer> {
-        let spec = &system.spec;
+    fn new(system: &Bound<'_, System>, gain: &Bound<'_, Gain>, refine: Option<bool>) -> PyResult<Observer> {
+        let spec = &system.get().spec;
         let mut options: ObserverOptions = spec.options;
         if let Some(r) = refine {
             options.refine_with_measurement = r;
         }
         let model = &spec.model;
+        let verified = &gain.get().gain;
         Ok(Observer {
-            inner: observer::Observer::new(model, &gain.gain, options).py()?,
+            inner: system.py().detach(|| observer::Observer::new(model, verified, options)).py()?,
+            system: system.clone().unbind(),
+            gain: gain.clone().unbind(),
+            refine,
             n: model.n(),
             p: model.p(),
             m: model.m(),
@@ -243,8 +253,57 @@ impl Observer {
     }
 
     fn __repr__(&self) -> String {
-        format!("Observer(n={}, p={}, m={}, steps={})", self.n, self.p, self.m, self.steps)
+        let system = self.system.get();
+        let name = system.label();
+        let rho = self.gain.get().gain.rho.map(|r| format!("{r:.6}")).unwrap_or_else(|| "None".into());
+        let refine = system.spec.options.refine_with_measurement;
+        let refine = self.refine.unwrap_or(refine);
+        format!(
+            "Observer({name:?}, n={}, p={}, m={}, rho={rho}, refine={}, steps={})",
+            self.n,
+            self.p,
+            self.m,
+            if refine { "True" } else { "False" },
+            self.steps
+        )
     }
+
+    /// Pickle support: the system, the gain, `refine`, the state interval and the step count.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let me = slf.borrow();
+        let state = me.inner.state();
+        let rebuild = py.import("boundwatch")?.getattr("_observer_from_state")?;
+        let args = (
+            me.system.clone_ref(py),
+            me.gain.clone_ref(py),
+            me.refine,
+            to_numpy(py, state.lower()),
+            to_numpy(py, state.upper()),
+            me.steps,
+        )
+            .into_pyobject(py)?;
+        Ok((rebuild, args))
+    }
+}
+
+/// Rebuilds a pickled [`Observer`]: a new observer of the system with the gain, moved to the
+/// pickled state interval (`InputError` for a wrong length, non-finite or inverted bounds).
+#[pyfunction]
+pub fn _observer_from_state(
+    system: &Bound<'_, System>,
+    gain: &Bound<'_, Gain>,
+    refine: Option<bool>,
+    lower: &Bound<'_, PyAny>,
+    upper: &Bound<'_, PyAny>,
+    steps: u64,
+) -> PyResult<Observer> {
+    let mut observer = Observer::new(system, gain, refine)?;
+    let lower = vector(lower, "state lower", observer.n)?;
+    let upper = vector(upper, "state upper", observer.n)?;
+    observer.inner.set_state(&lower, &upper).py()?;
+    observer.steps = steps;
+    Ok(observer)
 }
 
 /// What one observer step reports (arrays of n states or p outputs): `x_lower`, `x_upper`
@@ -318,6 +377,27 @@ impl Step {
     fn __repr__(&self) -> String {
         format!("Step(x_lower={:?}, x_upper={:?}, faults={:?})", self.field(0), self.field(1), self.data.faults)
     }
+    /// Pickle support: n, p, the float fields back to back and the faults.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let me = slf.get();
+        let rebuild = py.import("boundwatch")?.getattr("_step_from_fields")?;
+        let args = (me.n, me.p, to_numpy(py, &me.data.values), PyArray1::from_slice(py, &me.data.faults));
+        Ok((rebuild, args.into_pyobject(py)?))
+    }
+}
+
+/// Rebuilds a pickled [`Step`], checking the lengths against n and p.
+#[pyfunction]
+pub fn _step_from_fields(n: usize, p: usize, values: &Bound<'_, PyAny>, faults: Vec<bool>) -> PyResult<Step> {
+    let values = vector(values, "values", 4 * n + 4 * p)?;
+    if faults.len() != p {
+        return Err(crate::error::invalid("faults", format!("has {} entries, expected {p}", faults.len())));
+    }
+    let data = StepData { values, faults };
+    // the same checks as a step the monitor evaluates (finite, ordered bounds)
+    as_library_step(&data, n, p).py()?;
+    Ok(Step { data, n, p })
 }
 
 fn fields_dict<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
@@ -385,6 +465,72 @@ impl Run {
         fields_dict(slf.as_any())
     }
     fn __repr__(&self, py: Python<'_>) -> String {
-        format!("Run(steps={})", self.__len__(py))
+        use numpy::PyUntypedArrayMethods;
+        let n = self.x_lower.bind(py).shape()[1];
+        let faults = self.faults.bind(py);
+        let p = faults.shape()[1];
+        let flagged = faults.readonly().as_array().iter().filter(|f| **f).count();
+        format!("Run(steps={}, n={n}, p={p}, faults={flagged})", self.__len__(py))
     }
+    /// Pickle support: the nine arrays as they are.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let r = slf.get();
+        let rebuild = py.import("boundwatch")?.getattr("_run_from_fields")?;
+        let mut items: Vec<Bound<'py, PyAny>> = [
+            &r.x_lower,
+            &r.x_upper,
+            &r.x_pred_lower,
+            &r.x_pred_upper,
+            &r.y_pred_lower,
+            &r.y_pred_upper,
+            &r.y_lower,
+            &r.y_upper,
+        ]
+        .iter()
+        .map(|a| a.bind(py).clone().into_any())
+        .collect();
+        items.push(r.faults.bind(py).clone().into_any());
+        Ok((rebuild, PyTuple::new(py, items)?))
+    }
+}
+
+/// Rebuilds a pickled [`Run`], checking every array's dtype and shape (T × n states, T × p
+/// outputs).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub fn _run_from_fields(
+    x_lower: &Bound<'_, PyAny>,
+    x_upper: &Bound<'_, PyAny>,
+    x_pred_lower: &Bound<'_, PyAny>,
+    x_pred_upper: &Bound<'_, PyAny>,
+    y_pred_lower: &Bound<'_, PyAny>,
+    y_pred_upper: &Bound<'_, PyAny>,
+    y_lower: &Bound<'_, PyAny>,
+    y_upper: &Bound<'_, PyAny>,
+    faults: &Bound<'_, PyAny>,
+) -> PyResult<Run> {
+    use numpy::PyUntypedArrayMethods;
+    let rows = x_lower
+        .cast::<numpy::PyUntypedArray>()
+        .map_err(|_| crate::error::invalid("x_lower", "expected a 2-D float64 array"))?
+        .shape()
+        .first()
+        .copied()
+        .unwrap_or(0);
+    let (x_lower, n) = checked_rows(x_lower, "x_lower", rows, None)?;
+    let (y_pred_lower, p) = checked_rows(y_pred_lower, "y_pred_lower", rows, None)?;
+    let state = |a: &Bound<'_, PyAny>, name: &str| checked_rows(a, name, rows, Some(n)).map(|r| r.0);
+    let output = |a: &Bound<'_, PyAny>, name: &str| checked_rows(a, name, rows, Some(p)).map(|r| r.0);
+    Ok(Run {
+        x_lower,
+        x_upper: state(x_upper, "x_upper")?,
+        x_pred_lower: state(x_pred_lower, "x_pred_lower")?,
+        x_pred_upper: state(x_pred_upper, "x_pred_upper")?,
+        y_pred_lower,
+        y_pred_upper: output(y_pred_upper, "y_pred_upper")?,
+        y_lower: output(y_lower, "y_lower")?,
+        y_upper: output(y_upper, "y_upper")?,
+        faults: checked_flags(faults, "faults", rows, p)?,
+    })
 }

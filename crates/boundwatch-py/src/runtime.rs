@@ -15,12 +15,17 @@ use boundwatch::runtime;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// The run-time monitor of a system with a verified gain.
+/// The run-time monitor of a system with a verified gain. It holds the stream's state (the
+/// last sample, the bank's hypotheses, the shield's plan), which has no pickled form: a
+/// worker process builds its own from the pickled `System` and `Gain`.
 #[pyclass(module = "boundwatch")]
 pub struct Runtime {
     inner: runtime::Runtime,
+    n: usize,
     p: usize,
     m: usize,
+    name: String,
+    samples: u64,
 }
 
 #[pymethods]
@@ -30,13 +35,41 @@ impl Runtime {
     /// `Observer`.
     #[new]
     #[pyo3(signature = (system, gain, refine = None))]
-    fn new(system: &System, gain: &Gain, refine: Option<bool>) -> PyResult<Runtime> {
+    fn new(py: Python<'_>, system: &System, gain: &Gain, refine: Option<bool>) -> PyResult<Runtime> {
         let mut spec = (*system.spec).clone();
         if let Some(r) = refine {
             spec.options.refine_with_measurement = r;
         }
-        let (p, m) = (spec.model.p(), spec.model.m());
-        Ok(Runtime { inner: runtime::Runtime::from_system_file(&spec, &gain.gain).py()?, p, m })
+        let (n, p, m) = (spec.model.n(), spec.model.p(), spec.model.m());
+        // the bank of a [faults] section designs its gains here: without the GIL
+        let verified = &gain.gain;
+        let inner = py.detach(|| runtime::Runtime::from_system_file(&spec, verified)).py()?;
+        Ok(Runtime { inner, n, p, m, name: system.label().to_string(), samples: 0 })
+    }
+
+    fn __repr__(&self) -> String {
+        let bank = match self.inner.bank() {
+            Some(b) => format!("'{} units, {} hypotheses'", b.units().len(), b.hypotheses().len()),
+            None => "None".into(),
+        };
+        let names: Vec<&str> = self.inner.constraints().iter().map(|c| c.name.as_str()).collect();
+        format!(
+            "Runtime({:?}, n={}, p={}, m={}, constraints={names:?}, bank={bank}, shield={}, samples={})",
+            self.name,
+            self.n,
+            self.p,
+            self.m,
+            if self.inner.shield().is_some() { "True" } else { "False" },
+            self.samples
+        )
+    }
+
+    /// A `Runtime` does not pickle (see the class doc): raises `TypeError` saying what to send.
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(pyo3::exceptions::PyTypeError::new_err(
+            "cannot pickle a Runtime (it holds the stream's state): send the System and the Gain, \
+             and build the Runtime in the worker",
+        ))
     }
 
     /// One sample: time `t` (s), measurement `y` (p), the input `u` (m) when it is known
@@ -69,6 +102,7 @@ impl Runtime {
             }
             None => self.inner.update(t, &y, u.as_deref()).py()?,
         };
+        self.samples += 1;
         let dict = PyDict::new(py);
         dict.set_item("t", record.t())?;
         dict.set_item("index", record.index())?;

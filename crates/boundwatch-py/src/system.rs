@@ -1,11 +1,11 @@
 //! `System` (a validated system file), `Gain` (a verified observer gain) and `Simulation`.
 
-use crate::array::{matrix_to_numpy, rows_to_numpy, to_numpy, vector};
+use crate::array::{checked_rows, matrix_to_numpy, rows_to_numpy, to_numpy, vector};
 use crate::error::{invalid, IntoPyResult};
 use crate::network::{network_from, Network, NetworkArg};
 use boundwatch::design::{self, GainReport};
 use boundwatch::io::{parse_json_network, to_json, SystemFile};
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use std::path::PathBuf;
@@ -27,6 +27,15 @@ pub struct System {
 impl System {
     fn from_spec(spec: SystemFile, text: String, shown: String) -> System {
         System { spec: Arc::new(spec), text, shown }
+    }
+
+    /// The file's `name`, or where it came from when it has none.
+    pub(crate) fn label(&self) -> &str {
+        if self.spec.name.is_empty() {
+            &self.shown
+        } else {
+            &self.spec.name
+        }
     }
 }
 
@@ -50,20 +59,29 @@ impl System {
         Ok(System::from_spec(spec, text, shown))
     }
 
-    /// Parses system-file text; a relative `network.file` resolves against `base_dir`, and
-    /// `network` (a path or a `Network`) replaces it.
+    /// Parses system-file text; a relative `network.file` resolves against `base_dir` (None: the
+    /// current directory), and `network` (a path or a `Network`) replaces it.
     #[staticmethod]
-    #[pyo3(signature = (text, base_dir = PathBuf::from("."), network = None))]
-    fn from_toml(text: String, base_dir: PathBuf, network: Option<&Bound<'_, PyAny>>) -> PyResult<System> {
+    #[pyo3(signature = (text, base_dir = None, network = None))]
+    fn from_toml(
+        py: Python<'_>,
+        text: String,
+        base_dir: Option<PathBuf>,
+        network: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<System> {
+        let base_dir = base_dir.unwrap_or_else(|| PathBuf::from("."));
         let shown = "system file".to_string();
-        let spec = match network.map(network_from).transpose()? {
-            None => SystemFile::from_toml_str(&text, &base_dir).py()?,
-            Some(NetworkArg::Path(p)) => {
-                let net = boundwatch::io::load_network(&base_dir.join(p)).py()?;
-                SystemFile::from_parts(&text, &shown, net).py()?
-            }
-            Some(NetworkArg::Loaded(n)) => SystemFile::from_parts(&text, &shown, n).py()?,
-        };
+        let network = network.map(network_from).transpose()?;
+        let spec = py
+            .detach(|| match network {
+                None => SystemFile::from_toml_str(&text, &base_dir),
+                Some(NetworkArg::Path(p)) => {
+                    let net = boundwatch::io::load_network(&base_dir.join(p))?;
+                    SystemFile::from_parts(&text, &shown, net)
+                }
+                Some(NetworkArg::Loaded(n)) => SystemFile::from_parts(&text, &shown, n),
+            })
+            .py()?;
         Ok(System::from_spec(spec, text, shown))
     }
 
@@ -145,10 +163,10 @@ impl System {
 
     /// Designs the observer gain with the file's `[design]` method (Theorem 4 by default) and
     /// verifies it (Ao = A − LC ≥ 0, ρ(|Ao|) < 1). Raises `DesignError` when it cannot.
-    fn design(&self, py: Python<'_>) -> PyResult<Gain> {
-        let spec = self.spec.clone();
-        let gain = py.detach(|| design::design(&spec.model, &spec.design)).py()?;
-        Ok(Gain { gain: Arc::new(gain) })
+    fn design(slf: &Bound<'_, Self>) -> PyResult<Gain> {
+        let spec = slf.get().spec.clone();
+        let gain = slf.py().detach(|| design::design(&spec.model, &spec.design)).py()?;
+        Ok(Gain { gain: Arc::new(gain), system: slf.clone().unbind() })
     }
 
     /// The true next state x⁺ = A x + B clip(f(z)) + E d + w, z from the measured y and the
@@ -193,21 +211,36 @@ impl System {
         };
         let steps = steps.unwrap_or(sim_spec.steps);
         let given = gain.map(|g| g.gain.clone());
-        let sim = py
+        let (n, p) = (spec.model.n(), spec.model.p());
+        let flat = py
             .detach(|| {
                 let gain = match given {
                     Some(g) => g,
                     None => Arc::new(design::design(&spec.model, &spec.design)?),
                 };
-                boundwatch::scenario::simulate(&spec.model, &gain, spec.options, &sim_spec, steps)
+                let sim = boundwatch::scenario::simulate(&spec.model, &gain, spec.options, &sim_spec, steps)?;
+                Ok::<_, boundwatch::Error>(FlatSimulation::from(sim))
             })
             .py()?;
-        Simulation::new(py, sim, spec.model.n(), spec.model.p())
+        Simulation::new(py, flat, n, p)
     }
 
     fn __repr__(&self) -> String {
-        let name = if self.spec.name.is_empty() { &self.shown } else { &self.spec.name };
-        format!("System({name:?}, n={}, p={}, m={})", self.n(), self.p(), self.m())
+        let method = match &self.spec.design {
+            design::DesignMethod::Hinf(_) => "hinf",
+            design::DesignMethod::Lp(_) => "lp",
+            design::DesignMethod::Fixed(_) => "fixed",
+        };
+        format!(
+            "System({:?}, n={}, p={}, m={}, ts={}, network={}, design={method:?}, constraints={})",
+            self.label(),
+            self.n(),
+            self.p(),
+            self.m(),
+            self.ts(),
+            crate::network::shape_text(&self.spec.model.coupling.network),
+            self.spec.safety.len()
+        )
     }
 
     /// Pickle support: the TOML text, its name and the network as JSON (exact round trip).
@@ -220,30 +253,47 @@ impl System {
     }
 }
 
-/// Rebuilds a pickled [`System`].
+/// Rebuilds a pickled [`System`] (the file text is validated again, like `System.from_toml`).
 #[pyfunction]
-pub fn _system_from_parts(text: String, shown: String, network_json: String) -> PyResult<System> {
-    let network = parse_json_network(&network_json, &format!("{shown} (pickled network)")).py()?;
-    let spec = SystemFile::from_parts(&text, &shown, network).py()?;
+pub fn _system_from_parts(py: Python<'_>, text: String, shown: String, network_json: String) -> PyResult<System> {
+    let spec = py
+        .detach(|| {
+            let network = parse_json_network(&network_json, &format!("{shown} (pickled network)"))?;
+            SystemFile::from_parts(&text, &shown, network)
+        })
+        .py()?;
     Ok(System::from_spec(spec, text, shown))
 }
 
-/// A verified observer gain L with its certificate. Built only by `System.design()` or
-/// `Gain.verify(system, L)`, so the observer never runs on an unchecked gain.
+/// A verified observer gain L with its certificate. Built only by `System.design()`,
+/// `Gain.verify(system, L)` or unpickling (which verifies L again), so the observer never
+/// runs on an unchecked gain.
 #[pyclass(frozen, module = "boundwatch")]
 pub struct Gain {
     pub(crate) gain: Arc<design::Gain>,
+    /// The system the gain was verified for (the pickled form carries it).
+    system: Py<System>,
 }
+
+/// Where a pickled gain's certificate is named in errors.
+const PICKLED_GAIN: &str = "pickled gain";
 
 #[pymethods]
 impl Gain {
     /// Verifies a given gain matrix L (n × p) for `system`, like a designed one.
     #[staticmethod]
-    fn verify(system: &System, matrix: &Bound<'_, PyAny>) -> PyResult<Gain> {
-        let model = &system.spec.model;
+    fn verify(system: &Bound<'_, System>, matrix: &Bound<'_, PyAny>) -> PyResult<Gain> {
+        let model = &system.get().spec.model;
         let rows = crate::array::matrix(matrix, "matrix", Some(model.n()), model.p(), false)?;
         let l = nalgebra::DMatrix::from_row_slice(rows.rows, rows.cols, &rows.values);
-        Ok(Gain { gain: Arc::new(design::Gain::verify(model, l).py()?) })
+        let gain = system.py().detach(|| design::Gain::verify(model, l)).py()?;
+        Ok(Gain { gain: Arc::new(gain), system: system.clone().unbind() })
+    }
+
+    /// The system the gain was designed or verified for.
+    #[getter]
+    fn system(&self, py: Python<'_>) -> Py<System> {
+        self.system.clone_ref(py)
     }
 
     /// The gain L (n × p).
@@ -278,14 +328,59 @@ impl Gain {
     }
 
     fn __repr__(&self) -> String {
-        let rho = self.gain.rho.map(|r| format!("{r:.6}")).unwrap_or_else(|| "None".into());
+        let g = &self.gain;
+        let rho = g.rho.map(|r| format!("{r:.6}")).unwrap_or_else(|| "None".into());
+        let method = g.solve.as_ref().map(|s| s.method.as_str()).unwrap_or("fixed");
         format!(
-            "Gain({}×{}, rho={rho}, spectral_radius={:.6})",
-            self.gain.l.nrows(),
-            self.gain.l.ncols(),
-            self.gain.spectral_radius
+            "Gain({}×{}, method={method:?}, rho={rho}, spectral_radius={:.4e}, hinf_gain={:.6})",
+            g.l.nrows(),
+            g.l.ncols(),
+            g.spectral_radius,
+            g.hinf_gain
         )
     }
+
+    /// Pickle support: the system and the certificate (the JSON of `boundwatch design
+    /// --json`). Unpickling verifies the certificate's L again for that system, so an
+    /// unpickled gain is checked exactly like a designed one; ρ, γ and the solver's record
+    /// are carried over as they were.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let me = slf.get();
+        let report =
+            serde_json::to_string(&GainReport::from(&*me.gain)).map_err(|e| invalid(PICKLED_GAIN, e.to_string()))?;
+        let rebuild = py.import("boundwatch")?.getattr("_gain_from_parts")?;
+        let args = PyTuple::new(
+            py,
+            [me.system.clone_ref(py).into_any().into_bound(py), report.into_pyobject(py)?.into_any()],
+        )?;
+        Ok((rebuild, args))
+    }
+}
+
+/// Rebuilds a pickled [`Gain`]: L from the certificate, verified again for `system`
+/// (`DesignError` when it does not verify), with the design's ρ, γ and solver record.
+#[pyfunction]
+pub fn _gain_from_parts(system: &Bound<'_, System>, certificate: &str) -> PyResult<Gain> {
+    let report: GainReport = serde_json::from_str(certificate)
+        .map_err(|e| invalid(PICKLED_GAIN, format!("is not a gain certificate ({e})")))?;
+    let model = &system.get().spec.model;
+    let (n, p) = (model.n(), model.p());
+    if report.gain.len() != n || report.gain.iter().any(|row| row.len() != p) {
+        return Err(invalid(PICKLED_GAIN, format!("must be {n}×{p} (states × outputs) for its system")));
+    }
+    let l = nalgebra::DMatrix::from_fn(n, p, |i, j| report.gain[i][j]);
+    let mut gain = system.py().detach(|| design::Gain::verify(model, l)).py()?;
+    restore_provenance(&mut gain, report);
+    Ok(Gain { gain: Arc::new(gain), system: system.clone().unbind() })
+}
+
+/// Copies how a gain was obtained (the solver's ρ, γ and record) onto its re-verified copy:
+/// reported facts of the design, not checked properties of L.
+fn restore_provenance(gain: &mut design::Gain, report: GainReport) {
+    gain.rho = report.rho;
+    gain.gamma = report.gamma;
+    gain.solve = report.solve;
 }
 
 /// The outcome of `System.simulate`: time series (T rows) and the containment counts.
@@ -324,23 +419,109 @@ pub struct Simulation {
     mean_width_ratio: f64,
 }
 
-impl Simulation {
-    fn new(py: Python<'_>, sim: boundwatch::scenario::Simulation, n: usize, p: usize) -> PyResult<Simulation> {
+/// A simulation's series flattened row-major (built without the GIL, handed to numpy
+/// without a copy).
+struct FlatSimulation {
+    time: Vec<f64>,
+    series: [Vec<f64>; 6],
+    violations: usize,
+    open_violations: usize,
+    mean_width: f64,
+    mean_width_ratio: f64,
+}
+
+impl From<boundwatch::scenario::Simulation> for FlatSimulation {
+    fn from(sim: boundwatch::scenario::Simulation) -> Self {
         let tr = sim.trace;
-        let t = tr.time.len();
-        let flat = |rows: Vec<Vec<f64>>, cols: usize| rows_to_numpy(py, rows.concat(), t, cols);
+        FlatSimulation {
+            time: tr.time,
+            series: [tr.truth, tr.measured, tr.lower, tr.upper, tr.open_lower, tr.open_upper].map(|rows| rows.concat()),
+            violations: sim.violations,
+            open_violations: sim.open_violations,
+            mean_width: sim.mean_width,
+            mean_width_ratio: sim.mean_width_ratio,
+        }
+    }
+}
+
+impl Simulation {
+    fn new(py: Python<'_>, sim: FlatSimulation, n: usize, p: usize) -> PyResult<Simulation> {
+        let t = sim.time.len();
+        let [truth, measured, lower, upper, open_lower, open_upper] = sim.series;
         Ok(Simulation {
-            time: PyArray1::from_vec(py, tr.time).unbind(),
-            truth: flat(tr.truth, n)?,
-            measured: flat(tr.measured, p)?,
-            lower: flat(tr.lower, n)?,
-            upper: flat(tr.upper, n)?,
-            open_lower: flat(tr.open_lower, n)?,
-            open_upper: flat(tr.open_upper, n)?,
+            time: PyArray1::from_vec(py, sim.time).unbind(),
+            truth: rows_to_numpy(py, truth, t, n)?,
+            measured: rows_to_numpy(py, measured, t, p)?,
+            lower: rows_to_numpy(py, lower, t, n)?,
+            upper: rows_to_numpy(py, upper, t, n)?,
+            open_lower: rows_to_numpy(py, open_lower, t, n)?,
+            open_upper: rows_to_numpy(py, open_upper, t, n)?,
             violations: sim.violations,
             open_violations: sim.open_violations,
             mean_width: sim.mean_width,
             mean_width_ratio: sim.mean_width_ratio,
         })
     }
+}
+
+#[pymethods]
+impl Simulation {
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let shape = self.truth.bind(py).shape();
+        format!(
+            "Simulation(steps={}, n={}, violations={}, open_violations={}, mean_width={:.6}, mean_width_ratio={:.6})",
+            shape[0], shape[1], self.violations, self.open_violations, self.mean_width, self.mean_width_ratio
+        )
+    }
+
+    /// Pickle support: the arrays and counts as they are.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let s = slf.get();
+        let rebuild = py.import("boundwatch")?.getattr("_simulation_from_fields")?;
+        let mut items: Vec<Bound<'py, PyAny>> = vec![s.time.bind(py).clone().into_any()];
+        for array in [&s.truth, &s.measured, &s.lower, &s.upper, &s.open_lower, &s.open_upper] {
+            items.push(array.bind(py).clone().into_any());
+        }
+        items.push(s.violations.into_pyobject(py)?.into_any());
+        items.push(s.open_violations.into_pyobject(py)?.into_any());
+        items.push(s.mean_width.into_pyobject(py)?.into_any());
+        items.push(s.mean_width_ratio.into_pyobject(py)?.into_any());
+        Ok((rebuild, PyTuple::new(py, items)?))
+    }
+}
+
+/// Rebuilds a pickled [`Simulation`], checking every array's dtype and shape.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub fn _simulation_from_fields(
+    time: &Bound<'_, PyAny>,
+    truth: &Bound<'_, PyAny>,
+    measured: &Bound<'_, PyAny>,
+    lower: &Bound<'_, PyAny>,
+    upper: &Bound<'_, PyAny>,
+    open_lower: &Bound<'_, PyAny>,
+    open_upper: &Bound<'_, PyAny>,
+    violations: usize,
+    open_violations: usize,
+    mean_width: f64,
+    mean_width_ratio: f64,
+) -> PyResult<Simulation> {
+    let time = time.cast::<PyArray1<f64>>().map_err(|_| invalid("time", "expected a float64 vector"))?;
+    let t = time.len();
+    let (truth, n) = checked_rows(truth, "truth", t, None)?;
+    let (measured, _) = checked_rows(measured, "measured", t, None)?;
+    Ok(Simulation {
+        time: time.clone().unbind(),
+        truth,
+        measured,
+        lower: checked_rows(lower, "lower", t, Some(n))?.0,
+        upper: checked_rows(upper, "upper", t, Some(n))?.0,
+        open_lower: checked_rows(open_lower, "open_lower", t, Some(n))?.0,
+        open_upper: checked_rows(open_upper, "open_upper", t, Some(n))?.0,
+        violations,
+        open_violations,
+        mean_width,
+        mean_width_ratio,
+    })
 }

@@ -29,9 +29,15 @@ from ._boundwatch import (
     Step,
     System,
     __version__,
+    _gain_from_parts,
     _network_from_json,
+    _observer_from_state,
+    _run_from_fields,
+    _simulation_from_fields,
+    _step_from_fields,
     _system_from_parts,
     bounds,
+    campaign,
     load_network,
 )
 
@@ -49,5 +55,6 @@ __all__ = [
     "System",
     "__version__",
     "bounds",
+    "campaign",
     "load_network",
 ]
