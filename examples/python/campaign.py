@@ -1,9 +1,9 @@
 """A validation campaign sharded across processes with the standard library.
 
 `validate_scenario` is a plain function of one scenario (picklable in, picklable out), so any
-executor maps it: `concurrent.futures.ProcessPoolExecutor` here, and unchanged on an existing
-cluster engine (`ray.remote(validate_scenario)`, `dask.bag.from_sequence(...).map(...)`,
-`multiprocessing.Pool.map`). boundwatch adds no distribution layer of its own: a `System`
+executor maps it: `concurrent.futures.ProcessPoolExecutor` here, `multiprocessing.Pool.map`, or
+a cluster engine (campaign_dask.py runs the CLI's containment campaign on dask.distributed).
+boundwatch adds no distribution layer of its own: a `System`
 pickles as its TOML text with the network embedded, so workers need no shared files, and each
 scenario builds its own observer (observers hold state; they are not shared).
 

@@ -192,7 +192,8 @@ def observe_in_worker(system, gain, measured):
     """Runs in a fresh process: everything arrives pickled and goes back pickled."""
     observer = bw.Observer(system, gain)
     first = observer.run(measured[:150])
-    return system, gain, observer, first, bw.Monitor(system), system.simulate(steps=20)
+    step = bw.Observer(system, gain).step(measured[0])
+    return system, gain, observer, first, step, bw.Monitor(system), system.simulate(steps=20), system.network
 
 
 def test_objects_travel_to_a_spawned_process_and_back(acc, log):
@@ -200,11 +201,16 @@ def test_objects_travel_to_a_spawned_process_and_back(acc, log):
     _, measured = log
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=1, mp_context=context) as pool:
-        s2, g2, observer, first, monitor, sim = pool.submit(observe_in_worker, system, gain, measured).result()
+        back = pool.submit(observe_in_worker, system, gain, measured).result()
+    s2, g2, observer, first, step, monitor, sim, network = back
     assert g2.certificate == gain.certificate and repr(s2) == repr(system)
     local = bw.Observer(system, gain)
     assert run_fields_equal(first, local.run(measured[:150]))
     # the observer came back mid-stream and continues exactly like the local one
     assert run_fields_equal(observer.run(measured[150:]), local.run(measured[150:]))
+    local_step = bw.Observer(system, gain).step(measured[0])
+    assert all(same_bits(getattr(step, f), getattr(local_step, f)) for f in bw.Step._fields if f != "faults")
     assert monitor.constraint_names == system.constraint_names
+    assert monitor.evaluate(step) == bw.Monitor(system).evaluate(local_step)
     assert sim.violations == 0 and sim.truth.shape == (20, system.n)
+    assert network.to_json() == system.network.to_json()
