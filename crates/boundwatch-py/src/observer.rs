@@ -469,7 +469,11 @@ impl Run {
         let n = self.x_lower.bind(py).shape()[1];
         let faults = self.faults.bind(py);
         let p = faults.shape()[1];
-        let flagged = faults.readonly().as_array().iter().filter(|f| **f).count();
+        // the flags are counted unless Rust code holds the array mutably (never, in this package)
+        let flagged = match faults.try_readonly() {
+            Ok(view) => view.as_array().iter().filter(|f| **f).count().to_string(),
+            Err(_) => "?".into(),
+        };
         format!("Run(steps={}, n={n}, p={p}, faults={flagged})", self.__len__(py))
     }
     /// Pickle support: the nine arrays as they are.
