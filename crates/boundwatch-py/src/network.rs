@@ -43,7 +43,8 @@ impl Network {
     fn eval<'py>(&self, py: Python<'py>, z: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let z = vector(z, "z", self.network.inputs())?;
         boundwatch::error::check_finite("z", &z).py()?;
-        Ok(to_numpy(py, &self.network.eval(&z)))
+        let network = &self.network;
+        Ok(to_numpy(py, &py.detach(|| network.eval(&z))))
     }
     /// Sound output bounds over the box [lower, upper]; see `boundwatch.bounds`.
     #[pyo3(signature = (lower, upper, method = "ibp"))]
