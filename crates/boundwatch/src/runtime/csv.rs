@@ -105,8 +105,10 @@ pub fn run_stream_with<R: Read, W: Write>(
         session.out.clear();
         partial.extend_from_slice(&buf[start..]);
         if partial.len() > MAX_LINE {
-            let e =
-                Error::parse(format!("input line {}", session.number + 1), format!("is longer than {MAX_LINE} bytes"));
+            let e = Error::parse(
+                format!("input line {}", session.rows.number() + 1),
+                format!("is longer than {MAX_LINE} bytes"),
+            );
             return stop(&session, &mut output, e);
         }
         let used = buf.len();
@@ -120,7 +122,76 @@ pub fn run_stream_with<R: Read, W: Write>(
 /// The state of a stream between lines.
 struct Session {
     runtime: Runtime,
+    rows: Rows,
     writer: JsonLines,
+    stats: StreamStats,
+    /// What the lines produced since the output was last handed on.
+    out: Vec<u8>,
+}
+
+impl Session {
+    fn new(runtime: Runtime) -> Self {
+        Session {
+            rows: Rows::new(&runtime),
+            writer: JsonLines::new(&runtime),
+            runtime,
+            stats: StreamStats::default(),
+            out: Vec::with_capacity(OUTPUT_CHUNK + 4096),
+        }
+    }
+
+    /// Handles one input line (without its newline); the output line, if any, is appended
+    /// to `out`. Errors: a header the runtime cannot follow.
+    fn line(&mut self, bytes: &[u8]) -> Result<()> {
+        match self.rows.line(bytes)? {
+            Line::Skipped | Line::Header => {}
+            Line::Data(row) => {
+                let result = match row.candidate {
+                    Some(candidate) => self.runtime.update_shielded(row.t, row.y, row.u, candidate),
+                    None => self.runtime.update(row.t, row.y, row.u),
+                };
+                match result {
+                    Ok(record) => {
+                        self.writer.write_record(&mut self.out, record, Some(row.t_text));
+                        self.stats.records += 1;
+                    }
+                    Err(e) => {
+                        let t = row.t;
+                        self.reject(&row_problem(e), Some(t));
+                    }
+                }
+            }
+            Line::Rejected { problem, t } => self.reject(&problem, t),
+        }
+        Ok(())
+    }
+
+    fn reject(&mut self, problem: &str, t: Option<f64>) {
+        if let Some(t) = t {
+            self.runtime.skip(t);
+        }
+        write_error(&mut self.out, self.rows.number(), problem);
+        self.stats.errors += 1;
+    }
+}
+
+/// The rows of one runtime's CSV stream, read one line at a time by the module's rules (byte-order
+/// mark, blank lines and comments, the header and its candidate columns, field counts, finite
+/// numbers); the runtime's own checks (times, bounds) come when the row is given to it.
+///
+/// This is what [`run_stream_with`] does per line, for a caller that runs the loop itself: give
+/// each [`Line::Data`] to [`Runtime::update`] (or [`Runtime::update_shielded`] when it has a
+/// candidate) and write the record with [`JsonLines::write_record`] and the row's `t_text`, or,
+/// when the runtime refuses it, [`Runtime::skip`] its time and write
+/// [`write_error`]`(out, rows.number(), &row_problem(e))`; for a [`Line::Rejected`], skip its time
+/// when it has one and write its problem the same way. A data row allocates nothing.
+#[derive(Debug, Clone)]
+pub struct Rows {
+    /// The outputs p and the inputs m of a sample.
+    p: usize,
+    m: usize,
+    /// The shield's commands, when the runtime has a shield.
+    commands: Option<usize>,
     /// y, u and the candidate of the current row.
     values: Vec<f64>,
     /// The number of the last line read (1-based).
@@ -128,9 +199,40 @@ struct Session {
     /// No content line has been seen yet (a header may come).
     first: bool,
     layout: Layout,
-    stats: StreamStats,
-    /// What the lines produced since the output was last handed on.
-    out: Vec<u8>,
+}
+
+/// What one input line is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Line<'a> {
+    /// A blank line or a comment: no output.
+    Skipped,
+    /// The header (it fixes whether the rows carry u and candidate commands): no output.
+    Header,
+    /// A data row for the runtime.
+    Data(Row<'a>),
+    /// A line that cannot be used: the problem its error record states, and the row's time when
+    /// it could be read (the sample still counts, see [`Runtime::skip`]).
+    Rejected {
+        /// The error record's text.
+        problem: String,
+        /// The row's time, when its first field is a finite number.
+        t: Option<f64>,
+    },
+}
+
+/// A data row: finite numbers, as many as the layout asks for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row<'a> {
+    /// The sample's time.
+    pub t: f64,
+    /// The time as the line gives it (trimmed), echoed by the JSON writer.
+    pub t_text: &'a str,
+    /// The measurement (p entries).
+    pub y: &'a [f64],
+    /// The exogenous input (m entries), when the row gives it.
+    pub u: Option<&'a [f64]>,
+    /// The candidate command (one entry per network output), when the header declares them.
+    pub candidate: Option<&'a [f64]>,
 }
 
 /// What the rows carry beyond t and y.
@@ -157,72 +259,72 @@ enum HeaderProblem {
     Stop(Error),
 }
 
-impl Session {
-    fn new(runtime: Runtime) -> Self {
+impl Rows {
+    /// The rows of a stream for `runtime` (its dimensions and whether it has a shield).
+    pub fn new(runtime: &Runtime) -> Self {
         let (p, m) = runtime.dimensions();
-        let commands = runtime.shield().map_or(0, |s| s.commands());
-        Session {
-            writer: JsonLines::new(&runtime),
-            runtime,
-            values: Vec::with_capacity(p + m + commands),
+        let commands = runtime.shield().map(|s| s.commands());
+        Rows {
+            p,
+            m,
+            commands,
+            values: Vec::with_capacity(p + m + commands.unwrap_or(0)),
             number: 0,
             first: true,
             layout: Layout::default(),
-            stats: StreamStats::default(),
-            out: Vec::with_capacity(OUTPUT_CHUNK + 4096),
         }
     }
 
-    /// Handles one input line (without its newline); the output line, if any, is appended
-    /// to `out`. Errors: a header the runtime cannot follow.
-    fn line(&mut self, bytes: &[u8]) -> Result<()> {
+    /// The number of the last line read (1-based; 0 before the first).
+    pub fn number(&self) -> u64 {
+        self.number
+    }
+
+    /// Reads one input line (without its newline; a trailing `\r` is white space).
+    ///
+    /// Errors: a header the runtime cannot follow (candidate columns without a shield, or not
+    /// the shield's); the stream stops there.
+    pub fn line<'a>(&'a mut self, bytes: &'a [u8]) -> Result<Line<'a>> {
         self.number += 1;
         let bytes = if self.number == 1 { bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes) } else { bytes };
         let text = bytes.trim_ascii();
         if text.is_empty() || text[0] == b'#' {
-            return Ok(());
+            return Ok(Line::Skipped);
         }
         let first = std::mem::replace(&mut self.first, false);
         let Ok(text) = std::str::from_utf8(text) else {
-            self.reject(Rejected { problem: "the line is not UTF-8 text".into(), t: None });
-            return Ok(());
+            return Ok(Line::Rejected { problem: "the line is not UTF-8 text".into(), t: None });
         };
         if first && text.split(',').next().is_some_and(|f| f.trim().parse::<f64>().is_err()) {
-            match self.header(text) {
-                Ok(layout) => self.layout = layout,
-                Err(HeaderProblem::Record(problem)) => self.reject(Rejected { problem, t: None }),
-                Err(HeaderProblem::Stop(e)) => return Err(e),
-            }
-            return Ok(());
+            return match self.header(text) {
+                Ok(layout) => {
+                    self.layout = layout;
+                    Ok(Line::Header)
+                }
+                Err(HeaderProblem::Record(problem)) => Ok(Line::Rejected { problem, t: None }),
+                Err(HeaderProblem::Stop(e)) => Err(e),
+            };
         }
         match self.row(text) {
             Ok((t, t_text, with_u)) => {
-                let (p, m) = self.runtime.dimensions();
-                let (y, rest) = self.values.split_at(p);
-                let (u, candidate) = rest.split_at(if with_u { m } else { 0 });
-                let u = with_u.then_some(u);
-                let result = if self.layout.candidates > 0 {
-                    self.runtime.update_shielded(t, y, u, candidate)
-                } else {
-                    self.runtime.update(t, y, u)
-                };
-                match result {
-                    Ok(record) => {
-                        self.writer.write_record(&mut self.out, record, Some(t_text));
-                        self.stats.records += 1;
-                    }
-                    Err(e) => self.reject(Rejected { problem: problem_of(e), t: Some(t) }),
-                }
+                let (y, rest) = self.values.split_at(self.p);
+                let (u, candidate) = rest.split_at(if with_u { self.m } else { 0 });
+                Ok(Line::Data(Row {
+                    t,
+                    t_text,
+                    y,
+                    u: with_u.then_some(u),
+                    candidate: (self.layout.candidates > 0).then_some(candidate),
+                }))
             }
-            Err(rejected) => self.reject(rejected),
+            Err(Rejected { problem, t }) => Ok(Line::Rejected { problem, t }),
         }
-        Ok(())
     }
 
     /// Reads a header line: 1 + p or 1 + p + m names, none a number, optionally followed by
     /// the candidate columns.
     fn header(&self, text: &str) -> std::result::Result<Layout, HeaderProblem> {
-        let (p, m) = self.runtime.dimensions();
+        let (p, m) = (self.p, self.m);
         let fields: Vec<&str> = Fields::new(text).map(str::trim).collect();
         let numbers = fields.iter().any(|f| f.parse::<f64>().is_ok());
         let Some(first) = fields.iter().position(|f| f.starts_with("candidate[")) else {
@@ -241,7 +343,7 @@ impl Session {
                 problem,
             ))
         };
-        let Some(commands) = self.runtime.shield().map(|s| s.commands()) else {
+        let Some(commands) = self.commands else {
             return Err(stop(
                 first,
                 "is a candidate command, but the system file has no [shield] section to decide it".into(),
@@ -279,7 +381,7 @@ impl Session {
     /// Parses `t, y…[, u…][, candidate…]` into t, its text and `values` (y, u, candidate);
     /// says whether u is given.
     fn row<'t>(&mut self, text: &'t str) -> std::result::Result<(f64, &'t str, bool), Rejected> {
-        let (p, m) = self.runtime.dimensions();
+        let (p, m) = (self.p, self.m);
         let Layout { candidates, with_u } = self.layout;
         let capacity = p + m + candidates;
         let mut fields = Fields::new(text);
@@ -324,14 +426,6 @@ impl Session {
             return Err(reject(problem));
         }
         Ok((t, t_text, with_u))
-    }
-
-    fn reject(&mut self, rejected: Rejected) {
-        if let Some(t) = rejected.t {
-            self.runtime.skip(t);
-        }
-        write_error(&mut self.out, self.number, &rejected.problem);
-        self.stats.errors += 1;
     }
 }
 
@@ -390,8 +484,9 @@ fn parse_field(field: &str, index: usize) -> std::result::Result<f64, String> {
     }
 }
 
-/// The problem of a runtime error, with the key it names.
-fn problem_of(e: Error) -> String {
+/// The text of the error record of a row the runtime refused ([`Runtime::update`]'s error): a
+/// time against the rules without its key, any other problem with the key it names.
+pub fn row_problem(e: Error) -> String {
     match e {
         Error::Invalid { at, problem } if at == "t" => problem,
         other => other.to_string(),

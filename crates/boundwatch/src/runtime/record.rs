@@ -159,6 +159,42 @@ impl Record {
     pub fn missed(&self) -> u64 {
         self.missed
     }
+
+    /// The verdict on x\[t\] of every constraint, in the order of [`Record::constraint_names`].
+    pub fn verdict_values(&self) -> &[Verdict] {
+        &self.now
+    }
+
+    /// One flag per constraint: its verdict on x[t + ts] is not SAFE ([`Record::alerts`] by
+    /// position).
+    pub fn alert_flags(&self) -> &[bool] {
+        &self.alerts
+    }
+
+    /// One flag per entry of [`Record::fault_names`] ([`Record::faults`] by position).
+    pub fn fault_flags(&self) -> &[bool] {
+        &self.faults
+    }
+
+    /// With the bank: one flag per unit ([`Record::suspects`] by position); empty without it.
+    pub fn suspect_flags(&self) -> &[bool] {
+        self.bank.as_ref().map_or(&[][..], |b| &b.suspects)
+    }
+
+    /// With the bank: one flag per unit ([`Record::excluded`] by position); empty without it.
+    pub fn excluded_flags(&self) -> &[bool] {
+        self.bank.as_ref().map_or(&[][..], |b| &b.excluded)
+    }
+
+    /// The constraints' names, in the order of the verdicts and alerts.
+    pub fn constraint_names(&self) -> &[String] {
+        &self.constraint_names
+    }
+
+    /// The names faults are reported by: the outputs, or the bank's units when it runs.
+    pub fn fault_names(&self) -> &[String] {
+        &self.fault_names
+    }
 }
 
 fn flagged<'a>(names: &'a [String], flags: &'a [bool]) -> impl Iterator<Item = &'a str> + 'a {
