@@ -5,8 +5,9 @@
 #   make -C examples/c CARGO=     uses the library already built in target/release
 #   make -C examples/c boundwatch.pc   writes a pkg-config file for this build tree
 #
-# Other C projects: `pkg-config --cflags --libs --static boundwatch` with PKG_CONFIG_PATH set to
-# this folder (after `make boundwatch.pc`), or the flags below.
+# Other C projects: `pkg-config --cflags --libs boundwatch` with PKG_CONFIG_PATH set to this
+# folder (after `make boundwatch.pc`): the static library and what it needs, or the flags below.
+# (The shared library is target/release/libboundwatch_ffi.so.)
 
 ROOT := $(abspath ../..)
 LIBDIR := $(ROOT)/target/release
@@ -43,7 +44,7 @@ monitor_cpp: monitor.cpp $(INCLUDE)/boundwatch.h $(INCLUDE)/boundwatch.hpp $(LIB
 	$(CXX) $(CXXFLAGS) -I$(INCLUDE) -o $@ monitor.cpp $(LIB) $(LDFLAGS) $(NATIVE_LIBS)
 
 boundwatch.pc:
-	printf 'libdir=%s\nincludedir=%s\n\nName: boundwatch\nDescription: %s\nVersion: %s\nCflags: -I$${includedir}\nLibs: -L$${libdir} -lboundwatch_ffi\nLibs.private: %s\n' \
+	printf 'libdir=%s\nincludedir=%s\n\nName: boundwatch\nDescription: %s\nVersion: %s\nCflags: -I$${includedir}\nLibs: $${libdir}/libboundwatch_ffi.a %s\n' \
 		'$(LIBDIR)' '$(INCLUDE)' 'Sound interval observers and run-time monitors (C interface)' \
 		"$$(sed -n 's/^version = "\(.*\)"/\1/p' $(ROOT)/Cargo.toml | head -1)" '$(LDFLAGS) $(NATIVE_LIBS)' > $@
 
