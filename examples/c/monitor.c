@@ -23,6 +23,17 @@ static int fail(const char *what, const char *message) {
     return 2;
 }
 
+/* makes *buf hold at least `need` bytes */
+static int grow(char **buf, size_t *capacity, size_t need) {
+    char *grown = realloc(*buf, need);
+    if (!grown) {
+        return 0;
+    }
+    *buf = grown;
+    *capacity = need;
+    return 1;
+}
+
 int main(int argc, char **argv) {
     const char *system_path = NULL, *csv_path = NULL, *network_path = NULL;
     for (int i = 1; i < argc; i++) {
@@ -103,6 +114,10 @@ int main(int argc, char **argv) {
             if (bw_runtime_update(runtime, row.t, row.y, row.u, row.candidate, &record) == BW_OK) {
                 size_t n = 0;
                 bw_status s = bw_runtime_record_json(runtime, row.t_text, row.t_len, out, out_capacity, &n);
+                if (s == BW_ERR_BUFFER && grow(&out, &out_capacity, n + 1)) {
+                    /* a time written with very many digits: the line is echoed as given */
+                    s = bw_runtime_record_json(runtime, row.t_text, row.t_len, out, out_capacity, &n);
+                }
                 if (s != BW_OK) {
                     status = fail(NULL, bw_runtime_error(runtime));
                     break;
@@ -124,14 +139,11 @@ int main(int argc, char **argv) {
         }
         size_t n = 0;
         if (bw_error_json(row.line, problem, out, out_capacity, &n) == BW_ERR_BUFFER) {
-            /* a long problem (it quotes a field): grow the buffer once */
-            char *grown = realloc(out, n + 1);
-            if (!grown) {
+            /* a long problem (it quotes a field or a time) */
+            if (!grow(&out, &out_capacity, n + 1)) {
                 status = fail(NULL, "out of memory");
                 break;
             }
-            out = grown;
-            out_capacity = n + 1;
             bw_error_json(row.line, problem, out, out_capacity, &n);
         }
         fwrite(out, 1, n, stdout);

@@ -301,8 +301,9 @@ const char *bw_runtime_error(const struct bw_runtime *runtime);
 // Fills `*out` with the sizes of the runtime's samples and records.
 enum bw_status bw_runtime_dims(const struct bw_runtime *runtime, struct bw_dims *out);
 
-// An upper bound on the length of one record's JSON line, newline included (a buffer of this
-// size plus one byte for the NUL always takes `bw_runtime_record_json`'s line).
+// An upper bound on the length of one record's JSON line, newline included, besides the time
+// text it echoes: a buffer of this size plus `t_len` plus one byte for the NUL always takes
+// `bw_runtime_record_json`'s line.
 enum bw_status bw_runtime_json_capacity(const struct bw_runtime *runtime, size_t *bytes);
 
 // One sample: time `t`, the measurement `y` (`bw_dims.outputs` values), the exogenous input
@@ -331,8 +332,7 @@ enum bw_status bw_runtime_skip(struct bw_runtime *runtime, double t);
 // the line's length without the NUL. `t_text` (`t_len` bytes, or NULL) is the time as the input
 // gave it: echoed when it is a JSON number, otherwise the time is written as the shortest text
 // that reads back to it. A buffer shorter than `*len + 1` gives `BW_ERR_BUFFER` with `*len`
-// set. Allocation-free (once the runtime's line buffer is large enough; see
-// `bw_runtime_json_capacity`).
+// set. Allocation-free.
 enum bw_status bw_runtime_record_json(struct bw_runtime *runtime,
                                       const char *t_text,
                                       size_t t_len,

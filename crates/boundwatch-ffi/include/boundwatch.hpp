@@ -133,9 +133,14 @@ class Runtime {
     std::string_view json(std::string_view t_text = {}) {
         size_t n = 0;
         bw_runtime *h = handle_.get();
-        detail::check(bw_runtime_record_json(h, t_text.empty() ? nullptr : t_text.data(), t_text.size(), json_.data(),
-                                             json_.size(), &n),
-                      bw_runtime_error(h));
+        const char *text = t_text.empty() ? nullptr : t_text.data();
+        bw_status status = bw_runtime_record_json(h, text, t_text.size(), json_.data(), json_.size(), &n);
+        if (status == BW_ERR_BUFFER) {
+            // a time written with very many digits (it is echoed as given)
+            json_.resize(n + 1);
+            status = bw_runtime_record_json(h, text, t_text.size(), json_.data(), json_.size(), &n);
+        }
+        detail::check(status, bw_runtime_error(h));
         return std::string_view(json_.data(), n);
     }
     bw_runtime *get() noexcept { return handle_.get(); }

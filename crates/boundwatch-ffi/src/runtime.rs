@@ -3,6 +3,7 @@
 use crate::guard::{bw_status, call, call_on, give, slice_arg, Failure, Handle, Outcome};
 use crate::record::{bw_dims, bw_record, check_record, dims_of, fill};
 use crate::system::{bw_gain, bw_system, free_handle, gain_arg, out_arg, system_arg};
+use boundwatch::io::decimal::MAX_LEN;
 use boundwatch::runtime::jsonl::JsonLines;
 use boundwatch::runtime::{row_problem, Runtime};
 use std::ffi::{c_char, CString};
@@ -15,6 +16,8 @@ pub struct bw_runtime {
     writer: JsonLines,
     /// The last JSON line written (its capacity kept: no allocation per record).
     json: Vec<u8>,
+    /// The bound `bw_runtime_json_capacity` reports.
+    json_capacity: usize,
     /// A record has been accepted since the runtime was built.
     has_record: bool,
     error: CString,
@@ -39,8 +42,8 @@ pub(crate) fn runtime_ref<'a>(runtime: *const bw_runtime) -> Outcome<&'a bw_runt
     Ok(rt)
 }
 
-/// An upper bound on the length of one record's JSON line: the fixed keys, 32 bytes per number
-/// (at most 24 are written) and the quoted names.
+/// An upper bound on the length of one record's JSON line: the fixed keys, `MAX_LEN` and a comma
+/// per number, and the quoted names (a name's character escaped takes at most 6 bytes).
 fn json_capacity(runtime: &Runtime, dims: &bw_dims) -> usize {
     let record = runtime.record();
     let quoted = |name: &String| 6 * name.len() + 4;
@@ -48,7 +51,7 @@ fn json_capacity(runtime: &Runtime, dims: &bw_dims) -> usize {
     let numbers = dims.states * (4 + 2 * bank) + dims.outputs * 2 + dims.commands + 2;
     let constraints: usize = record.constraint_names().iter().map(|n| 2 * quoted(n) + 16).sum();
     let units: usize = record.fault_names().iter().map(|n| (1 + 2 * bank) * quoted(n)).sum();
-    512 + 32 * numbers + constraints + units
+    512 + (MAX_LEN + 1) * numbers + constraints + units
 }
 
 /// Builds the monitor of `system` with `gain` (verified for that system): nominal, the bank of
@@ -72,7 +75,8 @@ pub extern "C" fn bw_runtime_new(
         }
         let runtime = Runtime::from_system_file(spec, &gain.gain)?;
         let dims = dims_of(&runtime);
-        let json = Vec::with_capacity(json_capacity(&runtime, &dims));
+        let capacity = json_capacity(&runtime, &dims);
+        let json = Vec::with_capacity(capacity);
         give(
             out,
             bw_runtime {
@@ -80,6 +84,7 @@ pub extern "C" fn bw_runtime_new(
                 runtime,
                 dims,
                 json,
+                json_capacity: capacity,
                 has_record: false,
                 error: CString::default(),
                 poisoned: false,
@@ -119,15 +124,16 @@ pub extern "C" fn bw_runtime_dims(runtime: *const bw_runtime, out: *mut bw_dims)
     })
 }
 
-/// An upper bound on the length of one record's JSON line, newline included (a buffer of this
-/// size plus one byte for the NUL always takes `bw_runtime_record_json`'s line).
+/// An upper bound on the length of one record's JSON line, newline included, besides the time
+/// text it echoes: a buffer of this size plus `t_len` plus one byte for the NUL always takes
+/// `bw_runtime_record_json`'s line.
 #[no_mangle]
 pub extern "C" fn bw_runtime_json_capacity(runtime: *const bw_runtime, bytes: *mut usize) -> bw_status {
     call(|| {
         let rt = runtime_ref(runtime)?;
         // SAFETY: checked non-NULL, a writable size_t
         let bytes = unsafe { bytes.as_mut() }.ok_or_else(|| Failure::null("bytes"))?;
-        *bytes = rt.json.capacity();
+        *bytes = rt.json_capacity;
         Ok(())
     })
 }
@@ -191,8 +197,7 @@ pub extern "C" fn bw_runtime_skip(runtime: *mut bw_runtime, t: f64) -> bw_status
 /// the line's length without the NUL. `t_text` (`t_len` bytes, or NULL) is the time as the input
 /// gave it: echoed when it is a JSON number, otherwise the time is written as the shortest text
 /// that reads back to it. A buffer shorter than `*len + 1` gives `BW_ERR_BUFFER` with `*len`
-/// set. Allocation-free (once the runtime's line buffer is large enough; see
-/// `bw_runtime_json_capacity`).
+/// set. Allocation-free.
 #[no_mangle]
 pub extern "C" fn bw_runtime_record_json(
     runtime: *mut bw_runtime,

@@ -76,18 +76,16 @@ fn rows_updates_and_json_lines_allocate_nothing() {
         }
         assert_eq!(row.kind, bw_line::BW_LINE_DATA);
         assert_eq!(allocations, 0, "bw_rows_line allocated on line {}", i + 1);
-        let ((update, json), allocations) = counted(|| {
-            let update = bw_runtime_update(handles.runtime, row.t, row.y, row.u, row.candidate, &mut record.record);
-            let mut len = 0;
-            let json = bw_runtime_record_json(handles.runtime, row.t_text, row.t_len, buf.as_mut_ptr(), buf.len(), &mut len);
-            (update, json)
+        let (update, update_allocations) =
+            counted(|| bw_runtime_update(handles.runtime, row.t, row.y, row.u, row.candidate, &mut record.record));
+        let mut len = 0;
+        let (json, json_allocations) = counted(|| {
+            bw_runtime_record_json(handles.runtime, row.t_text, row.t_len, buf.as_mut_ptr(), buf.len(), &mut len)
         });
         assert_eq!((update, json), (bw_status::BW_OK, bw_status::BW_OK), "{}", last_error());
         assert!(record.record.shield_decided);
-        // the first record sizes the writer's cached text; from the second on nothing allocates
-        if i > 1 {
-            assert_eq!(allocations, 0, "update and JSON allocated on line {}", i + 1);
-        }
+        assert_eq!(update_allocations, 0, "bw_runtime_update allocated on line {}", i + 1);
+        assert_eq!(json_allocations, 0, "bw_runtime_record_json allocated on line {}", i + 1);
         records += 1;
     }
     assert_eq!(records, 300);
@@ -155,7 +153,7 @@ fn a_record_that_does_not_fit_is_refused_before_anything_changes() {
     assert_eq!(status, bw_status::BW_OK, "{}", last_error());
     assert_eq!((record.record.index, record.record.t), (0, 7.0));
     // a small buffer says the length it needs
-    let status = bw_runtime_record_json(handles.runtime, ptr::null(), 0, buf.as_mut_ptr(), buf.len(), &mut len);
+    let status = bw_runtime_record_json(handles.runtime, c"7".as_ptr(), 1, buf.as_mut_ptr(), buf.len(), &mut len);
     assert_eq!(status, bw_status::BW_ERR_BUFFER);
     let mut line = vec![0 as c_char; len + 1];
     let mut written = 0;
@@ -241,7 +239,14 @@ fn files_that_cannot_be_read_name_themselves() {
     assert!(last_error().starts_with("system file"), "{}", last_error());
     let text = std::fs::read(example("acc.toml")).unwrap();
     let net = std::fs::read(example("acc_controller.onnx")).unwrap();
-    let status = bw_system_from_memory(text.as_ptr().cast(), text.len(), net.as_ptr(), net.len(), c"tflite".as_ptr(), &mut system);
+    let status = bw_system_from_memory(
+        text.as_ptr().cast(),
+        text.len(),
+        net.as_ptr(),
+        net.len(),
+        c"tflite".as_ptr(),
+        &mut system,
+    );
     assert_eq!(status, bw_status::BW_ERR_INVALID);
     assert_eq!(last_error(), "network_format: 'tflite' is not a network format (onnx, json, nnet)");
     assert!(system.is_null());
@@ -255,7 +260,8 @@ fn a_system_from_memory_monitors_as_the_system_from_its_files() {
     let net = std::fs::read(example(file)).unwrap();
     let format = if file.ends_with(".onnx") { c"onnx" } else { c"json" };
     let mut system = ptr::null_mut();
-    let status = bw_system_from_memory(text.as_ptr().cast(), text.len(), net.as_ptr(), net.len(), format.as_ptr(), &mut system);
+    let status =
+        bw_system_from_memory(text.as_ptr().cast(), text.len(), net.as_ptr(), net.len(), format.as_ptr(), &mut system);
     assert_eq!(status, bw_status::BW_OK, "{}", last_error());
     let memory = Handles::with_system(system);
     let files = Handles::load("acc.toml");

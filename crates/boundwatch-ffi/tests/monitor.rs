@@ -101,7 +101,8 @@ fn a_header_the_runtime_cannot_follow_stops_both_alike() {
 /// Every field of a filled record against the runtime's record.
 fn assert_record_matches(rec: &bw_record, record: &boundwatch::runtime::Record, dims: &bw_dims) {
     let slice = |p: *mut f64, n: usize| unsafe { std::slice::from_raw_parts(p, n) }.to_vec();
-    let flags = |p: *mut u8, n: usize| unsafe { std::slice::from_raw_parts(p, n) }.iter().map(|&f| f == 1).collect::<Vec<_>>();
+    let flags =
+        |p: *mut u8, n: usize| unsafe { std::slice::from_raw_parts(p, n) }.iter().map(|&f| f == 1).collect::<Vec<_>>();
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     let (n, p) = (dims.states, dims.outputs);
     assert_eq!(bits(&slice(rec.x_lower, n)), bits(record.x().lower()));

@@ -108,7 +108,8 @@ pub fn ffi_monitor(runtime: *mut bw_runtime, input: &[u8]) -> (String, Option<St
             bw_line::BW_LINE_DATA => {
                 let status = bw_runtime_update(runtime, row.t, row.y, row.u, row.candidate, &mut record.record);
                 if status == bw_status::BW_OK {
-                    let s = bw_runtime_record_json(runtime, row.t_text, row.t_len, buf.as_mut_ptr(), buf.len(), &mut len);
+                    let s =
+                        bw_runtime_record_json(runtime, row.t_text, row.t_len, buf.as_mut_ptr(), buf.len(), &mut len);
                     assert_eq!(s, bw_status::BW_OK, "{}", last_error());
                 } else {
                     assert_eq!(status, bw_status::BW_ERR_INVALID);

@@ -13,7 +13,7 @@
 //! commands as the shortest text that reads back to the same f64.
 
 use super::{Record, Runtime};
-use crate::io::decimal::{push_bounds, Direction};
+use crate::io::decimal::{push_bounds, Direction, MAX_LEN};
 use crate::monitor::Verdict;
 
 /// Bounds and their text, as last written.
@@ -47,7 +47,13 @@ impl JsonLines {
             verdict_keys: constraint_names.iter().map(|n| [n.as_bytes(), b":"].concat()).collect(),
             constraint_names,
             fault_names: r.fault_names.iter().map(|n| json_string(n)).collect(),
-            pred_text: Default::default(),
+            // room for the longest text of n bounds (MAX_LEN bytes and a comma each): the writer
+            // allocates nothing per record
+            pred_text: std::array::from_fn(|_| BoundsText {
+                values: Vec::with_capacity(r.x.len()),
+                text: Vec::with_capacity((MAX_LEN + 1) * r.x.len()),
+                bounded: false,
+            }),
         }
     }
 
