@@ -19,6 +19,9 @@
 //! happened on refuses every later call (free it).
 
 #![allow(non_camel_case_types)]
+// the exported functions are called from C under the header's contract (valid or NULL pointers,
+// checked for NULL before use); marking them `unsafe` would change nothing for C callers
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
 #![warn(missing_docs)]
 
 mod guard;

@@ -282,7 +282,7 @@ pub extern "C" fn bw_record_bind(
         if bytes < need {
             return Err(Failure::buffer(format!("storage: {bytes} bytes, the record needs {need}")));
         }
-        if storage as usize % std::mem::align_of::<f64>() != 0 {
+        if !(storage as usize).is_multiple_of(std::mem::align_of::<f64>()) {
             return Err(Failure::invalid("storage: is not 8-byte aligned"));
         }
         let base = storage.cast::<u8>();

@@ -226,3 +226,14 @@ pub(crate) fn free_handle<T>(handle: *mut T) {
         Ok(())
     });
 }
+
+// the header promises that systems and gains may be shared between threads, and that runtimes and
+// rows may move between them
+const _: () = {
+    const fn shared<T: Send + Sync>() {}
+    const fn movable<T: Send>() {}
+    shared::<bw_system>();
+    shared::<bw_gain>();
+    movable::<crate::runtime::bw_runtime>();
+    movable::<crate::rows::bw_rows>();
+};

@@ -58,8 +58,8 @@ fn bad_rows_comments_and_a_bom_give_the_cli_error_records() {
             21 => lines.push("   # indented comment".into()),
             23 => lines.push(format!("{row},30,1.4")),
             25 => lines.push(format!("1e400{}", &row[row.find(',').unwrap()..])),
-            27 => {} // a missing sample: the next record is degraded
-            29 => lines.push(vec![0xff_u8, b',', b'1'].iter().map(|&b| b as char).collect()),
+            27 => {}                             // a missing sample: the next record is degraded
+            29 => lines.push("\u{ff},1".into()), // text that is not a number
             _ => lines.push(row.clone()),
         }
     }
