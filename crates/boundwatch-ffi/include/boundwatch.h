@@ -315,7 +315,8 @@ enum bw_status bw_runtime_json_capacity(const struct bw_runtime *runtime, size_t
 // does not increase, y not finite, u outside its bounds, a candidate outside `network.clip`)
 // returns `BW_ERR_INVALID` and leaves the monitor as it was, except that the first sample's
 // finite time still fixes the time origin; the record is then untouched. A record that cannot
-// take the runtime's arrays returns `BW_ERR_BUFFER` before anything changes.
+// take the runtime's arrays (a capacity too small: `BW_ERR_BUFFER`, an array NULL:
+// `BW_ERR_NULL`) is refused before anything changes.
 enum bw_status bw_runtime_update(struct bw_runtime *runtime,
                                  double t,
                                  const double *y,
