@@ -229,6 +229,15 @@ fn midpoint_radius(x: Interval) -> (f64, f64) {
 /// elementwise error bound (see the module docs). Errors name `plant.continuous.*` or
 /// `plant.ts`; the computation is bounded (at most `MAX_SQUARINGS` = 64 squarings).
 pub fn zoh(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> Result<Zoh> {
+    zoh_over(ac, bc, ts, ts)
+}
+
+/// [`zoh`] for every sampling interval τ ∈ [`shortest`, `longest`] at once: the returned
+/// midpoints and radii contain the exact e^{A_c τ} and ∫₀^τ e^{A_c s} ds B_c of every such τ
+/// (the augmented matrix is [A_c B_c; 0 0]·[shortest, longest] in interval arithmetic, and
+/// interval arithmetic contains each member's value). With `shortest = longest` it is [`zoh`].
+/// Errors as for [`zoh`], and `plant.ts` when the range is not 0 < shortest ≤ longest.
+pub fn zoh_over(ac: &DMatrix<f64>, bc: &DMatrix<f64>, shortest: f64, longest: f64) -> Result<Zoh> {
     let n = ac.nrows();
     if ac.ncols() != n || n == 0 {
         return Err(Error::invalid("plant.continuous.a", "must be square and non-empty"));
@@ -236,15 +245,23 @@ pub fn zoh(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> Result<Zoh> {
     if bc.nrows() != n && bc.ncols() > 0 {
         return Err(Error::invalid("plant.continuous.b", format!("must have {n} rows, got {}", bc.nrows())));
     }
-    if !(ts.is_finite() && ts > 0.0) {
-        return Err(Error::invalid("plant.ts", format!("must be finite and > 0, got {ts}")));
+    for ts in [shortest, longest] {
+        if !(ts.is_finite() && ts > 0.0) {
+            return Err(Error::invalid("plant.ts", format!("must be finite and > 0, got {ts}")));
+        }
+    }
+    if shortest > longest {
+        return Err(Error::invalid(
+            "plant.ts",
+            format!("the sampling intervals [{shortest}, {longest}] need shortest ≤ longest"),
+        ));
     }
     super::check_matrix("plant.continuous.a", ac)?;
     super::check_matrix("plant.continuous.b", bc)?;
     let m = bc.ncols();
     let size = n + m;
     let mut aug = IntervalMatrix { n: size, v: vec![Interval::ZERO; size * size] };
-    let t = Interval::point(ts);
+    let t = Interval { lo: shortest, hi: longest };
     for i in 0..n {
         for j in 0..n {
             aug.v[i * size + j] = Interval::point(ac[(i, j)]).mul(t);
@@ -324,6 +341,28 @@ mod tests {
         assert_eq!((z.b[(1, 0)], z.b_error[(1, 0)]), (0.0, 0.0));
         assert!(z.b.column(1).iter().chain(z.b_error.column(1).iter()).all(|v| *v == 0.0));
         assert!(z.b_error[(0, 0)] > 0.0 && z.b_error[(0, 0)] < 1e-12, "{:e}", z.b_error[(0, 0)]);
+    }
+
+    #[test]
+    fn a_range_of_intervals_contains_each_of_its_members() {
+        // a damped oscillator driven through B_c: every τ in the range, its ends included
+        let ac = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, -0.4]);
+        let bc = DMatrix::from_row_slice(2, 1, &[0.0, 2.0]);
+        let range = zoh_over(&ac, &bc, 0.04, 0.06).unwrap();
+        for k in 0..=20 {
+            let tau = 0.04 + 0.001 * k as f64;
+            let z = zoh(&ac, &bc, tau.min(0.06)).unwrap();
+            for (mid, rad, zm, zr) in [(&range.a, &range.a_error, &z.a, &z.a_error), (&range.b, &range.b_error, &z.b, &z.b_error)]
+            {
+                for i in 0..mid.len() {
+                    assert!((zm[i] - mid[i]).abs() + zr[i] <= rad[i], "τ = {tau}: entry {i}");
+                }
+            }
+        }
+        // about |A_c| · (longest − shortest) / 2 wide, not more than twice that
+        assert!(range.a_error[(0, 1)] > 0.009 && range.a_error[(0, 1)] < 0.02, "{}", range.a_error[(0, 1)]);
+        assert!(zoh_over(&ac, &bc, 0.06, 0.04).is_err());
+        assert_eq!(zoh_over(&ac, &bc, 0.05, 0.05).unwrap(), zoh(&ac, &bc, 0.05).unwrap());
     }
 
     #[test]

@@ -17,7 +17,7 @@
 pub mod discretise;
 pub mod signal;
 
-pub use discretise::{zoh, Zoh};
+pub use discretise::{zoh, zoh_over, Zoh};
 
 use crate::bounds::{compute_bounds, BoundMethod};
 use crate::error::{check_box, check_finite, Error, Result};
