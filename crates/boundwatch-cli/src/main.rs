@@ -45,7 +45,7 @@ enum Command {
     },
     /// Simulate the system file's [simulation] with the observer and the open-loop comparison.
     #[command(
-        after_help = "Writes <out>/simulation.csv, simulation.svg/.png and summary.json.\n\nExample:\n  boundwatch simulate examples/numerical.toml --steps 2000 --out sim"
+        after_help = "Writes <out>/simulation.csv, simulation.svg/.png, measurements.csv and summary.json.\n\nExamples:\n  boundwatch simulate examples/numerical.toml --steps 2000 --out sim\n  boundwatch simulate examples/acc_jitter.toml --jitter 0.002 --out sim"
     )]
     Simulate {
         file: PathBuf,
@@ -57,6 +57,12 @@ enum Command {
         /// Output folder for CSV, figures and summary.
         #[arg(long, default_value = "boundwatch-sim")]
         out: PathBuf,
+        /// Sample at k·ts + δ, δ uniform in ±SECONDS (the first sample at 0).
+        #[arg(long, value_parser = parse_number, conflicts_with = "intervals")]
+        jitter: Option<f64>,
+        /// Sample at intervals drawn uniformly in [SHORTEST, LONGEST] seconds.
+        #[arg(long, value_delimiter = ',', value_parser = parse_number, value_name = "SHORTEST,LONGEST")]
+        intervals: Option<Vec<f64>>,
     },
     /// Sound output bounds of a network over an input box (--lower/--upper, or --spec).
     #[command(
@@ -127,8 +133,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Design { file, network, json } => cmd_design(&file, network.as_deref(), json),
-        Command::Simulate { file, network, steps, out } => {
-            numerical::cmd_simulate(&file, network.as_deref(), steps, &out)
+        Command::Simulate { file, network, steps, out, jitter, intervals } => {
+            sample_times(jitter, intervals.as_deref())
+                .and_then(|times| numerical::cmd_simulate(&file, network.as_deref(), steps, &out, times))
         }
         Command::Bounds { network, lower, upper, spec, method, json } => {
             cmd_bounds(&network, &lower, &upper, spec.as_deref(), &method, json)
@@ -171,6 +178,23 @@ pub fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
 /// Creates the output folder.
 pub fn make_dir(path: &Path) -> Result<(), CliError> {
     std::fs::create_dir_all(path).map_err(|e| CliError::Msg(format!("{}: {e}", path.display())))
+}
+
+/// The sampling instants `simulate` uses: `--jitter` or `--intervals SHORTEST,LONGEST`.
+fn sample_times(
+    jitter: Option<f64>,
+    intervals: Option<&[f64]>,
+) -> Result<boundwatch::scenario::SampleTimes, CliError> {
+    use boundwatch::scenario::SampleTimes;
+    match (jitter, intervals) {
+        (Some(j), _) => Ok(SampleTimes::Jitter(j)),
+        (None, Some([lo, hi])) => Ok(SampleTimes::Intervals(*lo, *hi)),
+        (None, Some(other)) => Err(CliError::Msg(format!(
+            "--intervals needs two numbers SHORTEST,LONGEST (seconds), got {}",
+            other.len()
+        ))),
+        (None, None) => Ok(SampleTimes::Regular),
+    }
 }
 
 fn cmd_design(file: &Path, network: Option<&Path>, json: bool) -> CliResult {

@@ -4,7 +4,7 @@ use crate::plot::{self, Figure, Panel, Series};
 use crate::{make_dir, write_file, CliError, CliResult};
 use boundwatch::design::{design, Gain};
 use boundwatch::io::SystemFile;
-use boundwatch::scenario::{simulate, Simulation};
+use boundwatch::scenario::{simulate_at, SampleTimes, Simulation};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::ExitCode;
@@ -18,6 +18,19 @@ pub struct Outcome {
 
 /// Designs, simulates `steps` steps and writes `<prefix>.csv`, `<prefix>.svg/.png` into `out`.
 pub fn run(spec: SystemFile, steps: Option<usize>, out: &Path, prefix: &str, title: &str) -> Result<Outcome, CliError> {
+    run_at(spec, steps, out, prefix, title, SampleTimes::Regular)
+}
+
+/// [`run`] with the plant sampled at `times` (the truth of a continuous plant advances by the
+/// actual intervals).
+pub fn run_at(
+    spec: SystemFile,
+    steps: Option<usize>,
+    out: &Path,
+    prefix: &str,
+    title: &str,
+    times: SampleTimes,
+) -> Result<Outcome, CliError> {
     let sim_spec = spec.simulation.clone().ok_or_else(|| {
         CliError::Msg(format!("{title}: the system file has no [simulation] section (see docs/system-file.md)"))
     })?;
@@ -26,7 +39,8 @@ pub fn run(spec: SystemFile, steps: Option<usize>, out: &Path, prefix: &str, tit
         return Err(CliError::Msg("--steps must be at least 1".into()));
     }
     let gain = design(&spec.model, &spec.design)?;
-    let sim = simulate(&spec.model, &gain, spec.options, &sim_spec, steps)?;
+    let instants = times.instants(spec.model.ts, steps, sim_spec.seed)?;
+    let sim = simulate_at(&spec.model, &gain, spec.options, &sim_spec, steps, &instants, spec.continuous.as_ref())?;
     make_dir(out)?;
     write_file(&out.join(format!("{prefix}.csv")), &csv(&spec, &sim))?;
     write_file(&out.join("measurements.csv"), &measurements(&spec, &sim))?;
@@ -128,10 +142,16 @@ pub fn print_summary(o: &Outcome) {
     );
 }
 
-pub fn cmd_simulate(file: &Path, network: Option<&Path>, steps: Option<usize>, out: &Path) -> CliResult {
+pub fn cmd_simulate(
+    file: &Path,
+    network: Option<&Path>,
+    steps: Option<usize>,
+    out: &Path,
+    times: SampleTimes,
+) -> CliResult {
     let spec = SystemFile::load(file, network)?;
     let title = if spec.name.is_empty() { file.display().to_string() } else { spec.name.clone() };
-    let o = run(spec, steps, out, "simulation", &title)?;
+    let o = run_at(spec, steps, out, "simulation", &title, times)?;
     let summary = serde_json::json!({
         "violations": o.sim.violations,
         "open_loop_violations": o.sim.open_violations,

@@ -344,6 +344,19 @@ impl Observer {
         Ok(())
     }
 
+    /// The current state interval becomes its hull with [lower, upper] (n entries each; any
+    /// ends, infinite ones included): for a state that may be any of several sound
+    /// intervals. The predicted output follows. Never narrower, so still sound.
+    pub(crate) fn hull_state(&mut self, lower: &[f64], upper: &[f64]) {
+        debug_assert!(lower.len() == self.n && upper.len() == self.n);
+        let (x_lo, x_hi) = self.state.parts_mut();
+        for i in 0..self.n {
+            x_lo[i] = x_lo[i].min(lower[i]);
+            x_hi[i] = x_hi[i].max(upper[i]);
+        }
+        apply(&mut self.output_map, head(&self.state, self.n), Some(self.v.view()), &mut self.expected_y);
+    }
+
     /// The number of outputs p (entries of a measurement).
     pub fn outputs(&self) -> usize {
         self.p

@@ -13,7 +13,7 @@ pub mod vnnlib;
 pub use json::{parse_json_network, to_json};
 pub use nnet::parse_nnet;
 pub use onnx::{parse_onnx, to_onnx};
-pub use system_file::SystemFile;
+pub use system_file::{ContinuousPlant, SystemFile};
 
 use crate::error::{Error, Result};
 use crate::network::Network;

@@ -13,7 +13,7 @@ use crate::observer::bank::FaultModel;
 use crate::observer::ObserverOptions;
 use crate::shield::ShieldSpec;
 use crate::system::signal::SimulationSpec;
-use crate::system::{matrix_from_rows, zoh, Bounds, BoxBounds, Coupling, Model, NetworkInput};
+use crate::system::{matrix_from_rows, zoh, zoh_over, Bounds, BoxBounds, Coupling, Model, NetworkInput, Timing};
 use nalgebra::DMatrix;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -39,6 +39,17 @@ struct RawFile {
     #[serde(default)]
     faults: Option<FaultModel>,
     shield: Option<ShieldSpec>,
+    #[serde(default)]
+    stream: Option<RawStream>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStream {
+    jitter: Option<f64>,
+    interval: Option<[f64; 2]>,
+    rate: Option<Vec<f64>>,
+    max_gap: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -156,6 +167,38 @@ pub struct SystemFile {
     pub state_names: Vec<String>,
     /// One name per output (`plant.output_names`, or y1, y2, …).
     pub output_names: Vec<String>,
+    /// The stream's timing rules (`[stream]`; the default grid without it). The model is valid
+    /// for every sampling interval they admit: a continuous plant is discretised for the
+    /// range [`Timing::interval_range`], and a discrete plant's `bounds.v` is widened for
+    /// `stream.jitter` by `stream.rate`.
+    pub stream: Timing,
+    /// The plant as given in continuous time (`[plant.continuous]`), for simulating it at
+    /// irregular sampling instants.
+    pub continuous: Option<ContinuousPlant>,
+}
+
+/// ẋ = A_c x + B_c a + E_c d (a the network's clipped output, d the disturbance input).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContinuousPlant {
+    /// A_c (n × n).
+    pub a: DMatrix<f64>,
+    /// B_c (n × network outputs).
+    pub b: DMatrix<f64>,
+    /// E_c (n × q).
+    pub e: DMatrix<f64>,
+}
+
+impl ContinuousPlant {
+    /// The sampled matrices (midpoints of the rigorous enclosure) for one interval τ:
+    /// (A, B, E) with A = e^{A_c τ}, [B E] = ∫₀^τ e^{A_c s} ds [B_c E_c]; for simulating.
+    pub fn sampled(&self, tau: f64) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
+        let (n, outs, q) = (self.a.nrows(), self.b.ncols(), self.e.ncols());
+        let mut both = DMatrix::zeros(n, outs + q);
+        both.view_mut((0, 0), (n, outs)).copy_from(&self.b);
+        both.view_mut((0, outs), (n, q)).copy_from(&self.e);
+        let z = zoh(&self.a, &both, tau)?;
+        Ok((z.a, z.b.columns(0, outs).into_owned(), z.b.columns(outs, q).into_owned()))
+    }
 }
 
 impl SystemFile {
@@ -183,7 +226,8 @@ impl SystemFile {
         let raw: RawFile =
             toml::from_str(text).map_err(|e| Error::parse(shown, e.to_string().trim_end().to_string()))?;
         let ctx = Context { shown };
-        let plant = ctx.plant(&raw.plant)?;
+        let stream = ctx.stream(&raw)?;
+        let plant = ctx.plant(&raw.plant, &stream)?;
         let (n, p) = (plant.a.nrows(), plant.c.nrows());
         let u_len = raw.bounds.u.as_ref().map(|u| u.lower.len()).unwrap_or(0);
         let linear = RawNetwork::default();
@@ -231,7 +275,10 @@ impl SystemFile {
         };
         let raw_network = raw.network.as_ref().unwrap_or(&linear);
         let coupling = ctx.coupling(raw_network, network, n, p, u_len, plant.b)?;
-        let bounds = bounds(&raw.bounds, n, plant.e.ncols());
+        let mut bounds = bounds(&raw.bounds, n, plant.e.ncols());
+        if let Some(rate) = raw.stream.as_ref().and_then(|s| s.rate.as_ref()) {
+            widen_for_offset(&mut bounds.v, &plant.c, rate, stream.jitter).map_err(|e| ctx.wrap(e))?;
+        }
         let mut model = Model::new(plant.a, plant.c, plant.e, plant.ts, coupling, bounds).map_err(|e| ctx.wrap(e))?;
         if let Some((a_error, b_error, e_error)) = plant.errors {
             model = model.with_matrix_errors(a_error, b_error, e_error).map_err(|e| ctx.wrap(e))?;
@@ -264,6 +311,8 @@ impl SystemFile {
             simulation: raw.simulation,
             faults: raw.faults,
             shield: raw.shield,
+            stream,
+            continuous: plant.continuous,
         })
     }
 }
@@ -278,6 +327,8 @@ struct Plant {
     ts: f64,
     /// Elementwise error radii of (A, B, E) when they come from the rigorous discretisation.
     errors: Option<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)>,
+    /// The continuous-time plant it was sampled from.
+    continuous: Option<ContinuousPlant>,
 }
 
 /// The file being parsed, for error paths.
@@ -305,8 +356,57 @@ impl Context<'_> {
         }
     }
 
-    /// `[plant]`: a discrete `a` (with `b`, `e`, `ts`), or `[plant.continuous]` discretised by ZOH.
-    fn plant(&self, raw: &RawPlant) -> Result<Plant> {
+    /// `[stream]`: the timing rules, checked against the plant (see [`Timing`]).
+    fn stream(&self, raw: &RawFile) -> Result<Timing> {
+        let continuous = raw.plant.continuous.is_some();
+        let ts = raw.plant.ts.unwrap_or(1.0);
+        let mut timing = Timing::grid(ts);
+        let Some(s) = &raw.stream else { return Ok(timing) };
+        if let Some(j) = s.jitter {
+            timing.jitter = j;
+        }
+        if let Some([shortest, longest]) = s.interval {
+            if !continuous {
+                return Err(Error::invalid(
+                    self.at("stream.interval"),
+                    "needs [plant.continuous]: a discrete plant's matrices are for one sampling period \
+                     (give stream.jitter for times near the grid)",
+                ));
+            }
+            if s.jitter.is_some() {
+                return Err(Error::invalid(self.at("stream"), "give either jitter (the grid) or interval, not both"));
+            }
+            if !(shortest <= ts && ts <= longest) {
+                return Err(Error::invalid(
+                    self.at("stream.interval"),
+                    format!("[{shortest}, {longest}] must contain plant.ts = {ts}"),
+                ));
+            }
+            timing.intervals = Some((shortest, longest));
+        }
+        if let Some(gap) = s.max_gap {
+            timing.max_gap = gap;
+        }
+        timing.validate(ts).map_err(|e| self.wrap(e))?;
+        match (&s.rate, continuous, s.jitter.is_some()) {
+            (Some(_), true, _) => Err(Error::invalid(
+                self.at("stream.rate"),
+                "is for discrete plants: with [plant.continuous] the times are the sampling instants and the \
+                 model is discretised for the actual intervals",
+            )),
+            (Some(_), false, false) => Err(Error::invalid(self.at("stream.rate"), "is only used with stream.jitter")),
+            (None, false, true) => Err(Error::invalid(
+                self.at("stream.jitter"),
+                "needs stream.rate for a discrete plant: a bound on |dx_i/dt| (one per state) between a sample's \
+                 instant and its row's time, by which bounds.v is widened",
+            )),
+            _ => Ok(timing),
+        }
+    }
+
+    /// `[plant]`: a discrete `a` (with `b`, `e`, `ts`), or `[plant.continuous]` discretised by
+    /// ZOH for every sampling interval the stream's timing admits.
+    fn plant(&self, raw: &RawPlant, stream: &Timing) -> Result<Plant> {
         let c = self.rows("plant.c", &raw.c)?;
         match (&raw.a, &raw.continuous) {
             (Some(_), Some(_)) => {
@@ -320,7 +420,7 @@ impl Context<'_> {
                     None => DMatrix::zeros(a.nrows(), 0),
                 };
                 let b = raw.b.as_ref().map(|b| self.rows("plant.b", b)).transpose()?;
-                Ok(Plant { a, b, c, e, ts: raw.ts.unwrap_or(1.0), errors: None })
+                Ok(Plant { a, b, c, e, ts: raw.ts.unwrap_or(1.0), errors: None, continuous: None })
             }
             (None, Some(cont)) => {
                 let ts =
@@ -354,7 +454,13 @@ impl Context<'_> {
                     both.view_mut((0, 0), (bc.nrows(), bc.ncols())).copy_from(&bc);
                     both.view_mut((0, bc.ncols()), (ec.nrows(), ec.ncols())).copy_from(&ec);
                 }
-                let sampled = zoh(&ac, &both, ts).map_err(|e| self.wrap(e))?;
+                let sampled = if stream.intervals.is_none() && stream.jitter == Timing::grid(ts).jitter {
+                    zoh(&ac, &both, ts)
+                } else {
+                    let (shortest, longest) = stream.interval_range(ts);
+                    zoh_over(&ac, &both, shortest, longest)
+                }
+                .map_err(|e| self.wrap(e))?;
                 let (bd, bd_error) = (&sampled.b, &sampled.b_error);
                 let b = bd.columns(0, bc.ncols()).into_owned();
                 let e = bd.columns(bc.ncols(), ec.ncols()).into_owned();
@@ -363,7 +469,8 @@ impl Context<'_> {
                     bd_error.columns(0, bc.ncols()).into_owned(),
                     bd_error.columns(bc.ncols(), ec.ncols()).into_owned(),
                 );
-                Ok(Plant { a: sampled.a, b: Some(b), c, e, ts, errors: Some(errors) })
+                let continuous = Some(ContinuousPlant { a: ac, b: bc, e: ec });
+                Ok(Plant { a: sampled.a, b: Some(b), c, e, ts, errors: Some(errors), continuous })
             }
         }
     }
@@ -502,4 +609,28 @@ fn bounds(rb: &RawBounds, n: usize, q: usize) -> Bounds {
         v: BoxBounds { lower: rb.v.lower.clone(), upper: rb.v.upper.clone() },
         d: to_box(&rb.d, q),
     }
+}
+
+/// Widens the noise box v for a row read up to `jitter` seconds away from its sample's instant:
+/// y = C x(t_row) + v = C x(t_k) + C (x(t_row) − x(t_k)) + v, and |x_i(t_row) − x_i(t_k)| ≤
+/// rate_i · jitter, so v ± |C| rate · jitter (rounded outward) contains the offset's effect.
+fn widen_for_offset(v: &mut BoxBounds, c: &DMatrix<f64>, rate: &[f64], jitter: f64) -> Result<()> {
+    let n = c.ncols();
+    if rate.len() != n {
+        return Err(Error::invalid("stream.rate", format!("has {} entries, expected {n} (one per state)", rate.len())));
+    }
+    if let Some(i) = (0..n).find(|&i| !(rate[i].is_finite() && rate[i] >= 0.0)) {
+        return Err(Error::invalid(format!("stream.rate[{i}]"), format!("must be finite and ≥ 0, got {}", rate[i])));
+    }
+    for i in 0..c.nrows().min(v.len()) {
+        let mut drift = 0.0f64;
+        for j in 0..n {
+            drift = (drift + (c[(i, j)].abs() * rate[j]).next_up() * jitter).next_up().next_up();
+        }
+        if drift > 0.0 {
+            v.lower[i] = (v.lower[i] - drift).next_down();
+            v.upper[i] = (v.upper[i] + drift).next_up();
+        }
+    }
+    Ok(())
 }

@@ -60,13 +60,11 @@ use crate::monitor::{Constraint, Monitor, Verdict};
 use crate::observer::bank::{Bank, BankStep};
 use crate::observer::{Ahead, Observer, ObserverOptions, Step};
 use crate::shield::Shield;
-use crate::system::Model;
+use crate::system::{Model, Timing};
 
-/// The longest gap (in sampling periods) the monitor predicts through.
-pub const MAX_GAP: u64 = 100_000;
-
-/// Tolerance, in sampling periods, of the whole-period rule (beyond rounding).
-const PERIOD_TOLERANCE: f64 = 1e-3;
+/// The longest gap (in sampling periods) the monitor predicts through by default
+/// ([`Timing::max_gap`] states it in seconds).
+pub const MAX_GAP: u64 = crate::system::timing::MAX_GAP_PERIODS;
 
 /// What a [`Runtime`] is built from.
 #[derive(Debug, Clone, Copy)]
@@ -140,6 +138,12 @@ pub struct Runtime {
     next: u64,
     /// The time of the last accepted sample.
     last_t: Option<f64>,
+    /// The timing rules.
+    timing: Timing,
+    /// Hull of the states over the possible sample counts of a gap (interval rule): per
+    /// observer of the bank (or the single observer), then the bank's tolerant interval.
+    hull_lower: Vec<f64>,
+    hull_upper: Vec<f64>,
     record: Record,
 }
 
@@ -187,6 +191,9 @@ impl Runtime {
             origin: None,
             next: 0,
             last_t: None,
+            timing: Timing::grid(model.ts),
+            hull_lower: vec![0.0; 2 * n],
+            hull_upper: vec![0.0; 2 * n],
             record,
         })
     }
@@ -195,7 +202,7 @@ impl Runtime {
     /// the file has `[faults]` ([`SystemFile::faults`]), and with
     /// the shield when the file has `[shield]` (used for samples that come with a candidate).
     pub fn from_system_file(spec: &SystemFile, gain: &Gain) -> Result<Runtime> {
-        let mut runtime = Runtime::new(RuntimeConfig::from_system_file(spec, gain))?;
+        let mut runtime = Runtime::new(RuntimeConfig::from_system_file(spec, gain))?.with_timing(spec.stream)?;
         if let Some(faults) = &spec.faults {
             runtime = runtime.with_bank(Bank::design(&spec.model, gain, &spec.design, spec.options, faults)?)?;
         }
@@ -216,6 +223,9 @@ impl Runtime {
             return Err(Error::invalid("bank", format!("is not a bank for this model ({n} states, {p} outputs)")));
         }
         bank.reset();
+        let size = (bank.hypotheses().len() + 1) * n;
+        self.hull_lower = vec![0.0; size];
+        self.hull_upper = vec![0.0; size];
         let units = bank.units().len();
         let outputs = &self.record.fault_names;
         let names = (0..units)
@@ -266,6 +276,21 @@ impl Runtime {
         Ok(self)
     }
 
+    /// Uses `timing` instead of the default grid (jitter 10⁻³·ts, [`MAX_GAP`] periods). The
+    /// model must hold for every sampling interval it admits (as the model of a system file
+    /// with the same `[stream]` does, [`SystemFile::stream`]). Before the first sample only.
+    pub fn with_timing(mut self, timing: Timing) -> Result<Runtime> {
+        self.fresh("the timing")?;
+        timing.validate(self.ts)?;
+        self.timing = timing;
+        Ok(self)
+    }
+
+    /// The timing rules in use.
+    pub fn timing(&self) -> &Timing {
+        &self.timing
+    }
+
     fn fresh(&self, what: &str) -> Result<()> {
         if self.origin.is_some() {
             return Err(Error::invalid(what, "must be added before the first sample"));
@@ -297,39 +322,53 @@ impl Runtime {
     pub fn record(&self) -> &Record {
         &self.record
     }
-    /// The sample index of time t, checked against the rules (finite, whole periods after the
-    /// origin, after the last accepted sample, gap at most [`MAX_GAP`]); does not change
-    /// anything.
+    /// The sample index of time t, checked against the rules (finite, after the last accepted
+    /// sample, on the grid within the jitter or a whole number of intervals after the last
+    /// sample, gap at most `max_gap`); does not change anything. Under the interval rule a gap
+    /// may hold several counts of samples: this is the largest.
     pub fn index_of(&self, t: f64) -> Result<u64> {
+        self.indices_of(t).map(|(_, last)| last)
+    }
+
+    /// The range of possible sample indices of time t (one index on the grid); see
+    /// [`Runtime::index_of`].
+    fn indices_of(&self, t: f64) -> Result<(u64, u64)> {
         if !t.is_finite() {
             return Err(Error::invalid("t", format!("is {t}; times must be finite")));
         }
-        let Some(t0) = self.origin else { return Ok(0) };
+        let Some(t0) = self.origin else { return Ok((0, 0)) };
         if let Some(last) = self.last_t {
-            if t <= last {
-                return Err(Error::invalid("t", format!("time {t} does not increase (previous {last})")));
+            if t == last {
+                return Err(Error::invalid("t", format!("time {t} does not increase: it repeats the previous sample")));
+            }
+            if t < last {
+                return Err(Error::invalid("t", format!("time {t} does not increase: it goes back from {last}")));
             }
         }
-        let periods = (t - t0) / self.ts;
-        // the rounding of t − t0 and of the division, in periods
-        let rounding = 4.0 * f64::EPSILON * (t.abs() + t0.abs()) / self.ts + 4.0 * f64::EPSILON * periods.abs();
-        let k = periods.round();
-        // (a NaN k fails too)
-        if k.is_nan() || k < 0.0 || (periods - k).abs() > PERIOD_TOLERANCE + rounding {
+        let (first, last) = match self.timing.intervals {
+            None => {
+                let k = self.grid_index(t, t0)?;
+                (k, k)
+            }
+            Some((shortest, longest)) => self.interval_indices(t, t0, shortest, longest)?,
+        };
+        if first < self.next {
+            // a time between the last accepted sample and the next instant
+            return Err(Error::invalid("t", format!("time {t} is the sample before the next one expected")));
+        }
+        let since = self.last_t.unwrap_or(t0);
+        if t - since > self.timing.max_gap {
             return Err(Error::invalid(
                 "t",
                 format!(
-                    "time {t} is not a whole number of sampling periods ({} s) after the first sample at {t0}",
-                    self.ts
+                    "time {t} is {} s after the last sample at {since}: more than stream.max_gap = {} s to predict through",
+                    t - since,
+                    self.timing.max_gap
                 ),
             ));
         }
-        if k < self.next as f64 {
-            // a time between the last accepted sample and the next period
-            return Err(Error::invalid("t", format!("time {t} is the sample before the next one expected")));
-        }
-        let gap = k - self.next as f64;
-        if gap > MAX_GAP as f64 {
+        let gap = last - self.next;
+        if gap > MAX_GAP {
             return Err(Error::invalid(
                 "t",
                 format!(
@@ -337,7 +376,57 @@ impl Runtime {
                 ),
             ));
         }
+        Ok((first, last))
+    }
+
+    /// The grid rule: the k with |t − t0 − k·ts| ≤ jitter (plus the rounding of t − t0 and
+    /// of the division), in periods.
+    fn grid_index(&self, t: f64, t0: f64) -> Result<u64> {
+        let periods = (t - t0) / self.ts;
+        // the rounding of t − t0 and of the division, in periods
+        let rounding = 4.0 * f64::EPSILON * (t.abs() + t0.abs()) / self.ts + 4.0 * f64::EPSILON * periods.abs();
+        let k = periods.round();
+        // (a NaN k fails too)
+        if k.is_nan() || k < 0.0 || (periods - k).abs() > self.timing.jitter / self.ts + rounding {
+            return Err(Error::invalid(
+                "t",
+                format!(
+                    "time {t} is not within the jitter ({} s) of a whole number of sampling periods ({} s) after \
+                     the first sample at {t0}",
+                    self.timing.jitter, self.ts
+                ),
+            ));
+        }
         Ok(k as u64)
+    }
+
+    /// The interval rule: every index the last accepted sample (or the origin, index 0) plus
+    /// c intervals can reach, c·shortest ≤ t − t_last ≤ c·longest (up to the rounding of the
+    /// subtraction); c ≥ 1 after an accepted sample.
+    fn interval_indices(&self, t: f64, t0: f64, shortest: f64, longest: f64) -> Result<(u64, u64)> {
+        let (since, base) = match self.last_t {
+            Some(last) => (last, self.next - 1),
+            None => (t0, 0),
+        };
+        let dt = t - since;
+        let slack = 4.0 * f64::EPSILON * (t.abs() + since.abs());
+        if dt < -slack {
+            return Err(Error::invalid("t", format!("time {t} comes before the first sample at {t0}")));
+        }
+        let most = ((dt + slack) / shortest * (1.0 + 4.0 * f64::EPSILON)).floor();
+        let least = ((dt - slack).max(0.0) / longest * (1.0 - 4.0 * f64::EPSILON)).ceil();
+        let least = if self.last_t.is_some() { least.max(1.0) } else { least };
+        if !(least <= most) || most > (MAX_GAP + 1) as f64 {
+            let after = if self.last_t.is_some() { "the last sample" } else { "the first sample" };
+            return Err(Error::invalid(
+                "t",
+                format!(
+                    "time {t} is {dt} s after {after} at {since}: not a whole number of sampling intervals in \
+                     stream.interval = [{shortest}, {longest}]"
+                ),
+            ));
+        }
+        Ok((base + least as u64, base + most as u64))
     }
 
     /// A sample at time t arrived without usable values (a rejected row): fixes the time
@@ -372,7 +461,7 @@ impl Runtime {
 
     fn sample(&mut self, t: f64, y: &[f64], u: Option<&[f64]>, candidate: Option<&[f64]>) -> Result<&Record> {
         self.skip(t);
-        let k = self.index_of(t)?;
+        let (first, k) = self.indices_of(t)?;
         let (p, m) = self.dimensions();
         if y.len() != p {
             return Err(Error::invalid("y", format!("has {} entries, expected {p}", y.len())));
@@ -393,10 +482,19 @@ impl Runtime {
         if let Some(candidate) = candidate {
             self.check_candidate(candidate)?;
         }
-        // predict through the samples that are missing
+        // predict through the samples that are missing; under the interval rule, the hull over
+        // the possible counts
         let missed = k - self.next;
-        for _ in 0..missed {
+        for _ in self.next..first {
             self.predict_through(candidate.is_some())?;
+        }
+        if k > first {
+            self.hull(HullStep::Start);
+            for _ in first..k {
+                self.predict_through(candidate.is_some())?;
+                self.hull(HullStep::Add);
+            }
+            self.hull(HullStep::Set);
         }
         if let Some(candidate) = candidate {
             self.decide(k, candidate)?;
@@ -438,6 +536,50 @@ impl Runtime {
         self.next = k + 1;
         self.last_t = Some(t);
         Ok(&self.record)
+    }
+
+    /// The hull of the state intervals over several possible sample counts: `Start` saves the
+    /// current states, `Add` hulls the current ones into them, `Set` makes the hull current.
+    fn hull(&mut self, step: HullStep) {
+        let (lo, hi) = (&mut self.hull_lower, &mut self.hull_upper);
+        let n = self.x0.len();
+        let apply = |at: usize, state: crate::interval::Intervals<'_>, lo: &mut [f64], hi: &mut [f64]| match step {
+            HullStep::Start => {
+                lo[at..at + n].copy_from_slice(state.lower());
+                hi[at..at + n].copy_from_slice(state.upper());
+            }
+            HullStep::Add => {
+                for i in 0..n {
+                    lo[at + i] = lo[at + i].min(state.lower()[i]);
+                    hi[at + i] = hi[at + i].max(state.upper()[i]);
+                }
+            }
+            HullStep::Set => {}
+        };
+        match &mut self.bank {
+            None => {
+                apply(0, self.observer.state(), lo, hi);
+                if step == HullStep::Set {
+                    self.observer.hull_state(&lo[..n], &hi[..n]);
+                }
+            }
+            Some(run) => {
+                let members = run.bank.hypotheses().len();
+                apply(members * n, run.tolerant_next.view(), lo, hi);
+                match step {
+                    HullStep::Set => {
+                        run.bank.hull_states(&lo[..members * n], &hi[..members * n]);
+                        let t = &mut run.tolerant_next;
+                        let (t_lo, t_hi) = t.parts_mut();
+                        for i in 0..n {
+                            t_lo[i] = t_lo[i].min(lo[members * n + i]);
+                            t_hi[i] = t_hi[i].max(hi[members * n + i]);
+                        }
+                    }
+                    _ => run.bank.visit_states(|m, state| apply(m * n, state, lo, hi)),
+                }
+            }
+        }
     }
 
     /// A candidate's checks: a shield, one finite entry per command, inside `network.clip`.
@@ -526,6 +668,14 @@ impl Runtime {
         run.last_decided = Some(k);
         Ok(())
     }
+}
+
+/// A step of [`Runtime::hull`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum HullStep {
+    Start,
+    Add,
+    Set,
 }
 
 /// An observer step's intervals and its verdicts into the record (the caller sets `faults`:

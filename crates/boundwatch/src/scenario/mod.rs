@@ -8,15 +8,60 @@ pub mod campaign;
 pub use crate::system::signal::{Rng, Signal, SimulationSpec};
 
 use crate::design::Gain;
-use crate::error::Result;
+use crate::error::{Error, Result};
+use crate::io::ContinuousPlant;
 use crate::observer::{Observer, ObserverOptions};
 use crate::system::Model;
 use serde::Serialize;
 
+/// When a simulation samples the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum SampleTimes {
+    /// t_k = k·ts.
+    #[default]
+    Regular,
+    /// t_k = k·ts + δ_k, δ_k uniform in [−jitter, jitter] (δ_0 = 0: the first sample is the
+    /// grid's origin, as the monitor's grid rule takes it).
+    Jitter(f64),
+    /// t_{k+1} = t_k + τ_k, τ_k uniform in [shortest, longest] (t_0 = 0).
+    Intervals(f64, f64),
+}
+
+impl SampleTimes {
+    /// The first `steps` sampling instants, drawn with `seed` (independent of the signals).
+    /// Errors: a jitter not in [0, ts/2) or an interval range not 0 < shortest ≤ longest.
+    pub fn instants(&self, ts: f64, steps: usize, seed: u64) -> Result<Vec<f64>> {
+        let mut rng = Rng::new(seed ^ 0x5A3D_11E7_0000_0001);
+        match *self {
+            SampleTimes::Regular => Ok((0..steps).map(|k| k as f64 * ts).collect()),
+            SampleTimes::Jitter(j) => {
+                if !(j.is_finite() && j >= 0.0 && j < 0.5 * ts) {
+                    return Err(Error::invalid("jitter", format!("must be ≥ 0 and below ts/2 = {}, got {j}", 0.5 * ts)));
+                }
+                Ok((0..steps).map(|k| if k == 0 { 0.0 } else { k as f64 * ts + rng.uniform(-j, j) }).collect())
+            }
+            SampleTimes::Intervals(lo, hi) => {
+                if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
+                    return Err(Error::invalid("intervals", format!("need finite 0 < shortest ≤ longest, got [{lo}, {hi}]")));
+                }
+                let mut t = 0.0;
+                Ok((0..steps)
+                    .map(|k| {
+                        if k > 0 {
+                            t += rng.uniform(lo, hi);
+                        }
+                        t
+                    })
+                    .collect())
+            }
+        }
+    }
+}
+
 /// Time series of one simulated run.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct Trace {
-    /// Time in seconds (step · ts).
+    /// Time in seconds: the sampling instants (step · ts when sampled regularly).
     pub time: Vec<f64>,
     /// True state per step.
     pub truth: Vec<Vec<f64>>,
@@ -63,6 +108,28 @@ pub fn simulate(
     spec: &SimulationSpec,
     steps: usize,
 ) -> Result<Simulation> {
+    simulate_at(model, gain, options, spec, steps, &(0..steps).map(|k| k as f64 * model.ts).collect::<Vec<_>>(), None)
+}
+
+/// [`simulate`] at the sampling instants `times` (`steps` of them, increasing): with
+/// `continuous` (the plant the model was sampled from), the truth advances by the actual
+/// interval between instants, x⁺ = A(τ) x + B(τ) clip(f(z)) + E(τ) d + w, the command held
+/// over it; without, by the model's matrices (a discrete plant has no state between samples,
+/// so its measurements are taken at the samples whatever the times say). The observers
+/// run on `model`, which must hold for every interval in `times` (the model of a system file
+/// whose `[stream]` admits them).
+pub fn simulate_at(
+    model: &Model,
+    gain: &Gain,
+    options: ObserverOptions,
+    spec: &SimulationSpec,
+    steps: usize,
+    times: &[f64],
+    continuous: Option<&ContinuousPlant>,
+) -> Result<Simulation> {
+    if times.len() != steps || times.windows(2).any(|w| !(w[1] > w[0])) || times.iter().any(|t| !t.is_finite()) {
+        return Err(Error::invalid("times", format!("need {steps} finite increasing instants, got {}", times.len())));
+    }
     let mut observer = Observer::new(model, gain, options)?;
     let mut open = Observer::new(model, gain, options)?;
     let mut rng = Rng::new(spec.seed);
@@ -83,14 +150,28 @@ pub fn simulate(
         open_violations += count_outside(&x, open_step.x.lower(), open_step.x.upper());
         width += step.x.iter().map(|(l, u)| u - l).sum::<f64>();
         open_width += open_step.x.iter().map(|(l, u)| u - l).sum::<f64>();
-        trace.time.push(t as f64 * model.ts);
+        trace.time.push(times[t]);
         trace.truth.push(x.clone());
         trace.measured.push(y.clone());
         trace.lower.push(step.x.lower().to_vec());
         trace.upper.push(step.x.upper().to_vec());
         trace.open_lower.push(open_step.x.lower().to_vec());
         trace.open_upper.push(open_step.x.upper().to_vec());
-        x = next_state(model, &x, &y, &u, &d, &w);
+        x = match (continuous, times.get(t + 1)) {
+            (Some(plant), Some(next)) => {
+                let (a, b, e) = plant.sampled(next - times[t])?;
+                let out = model.network_output(&y, &u);
+                (0..n)
+                    .map(|i| {
+                        let ax: f64 = (0..n).map(|j| a[(i, j)] * x[j]).sum();
+                        let bf: f64 = (0..out.len()).map(|j| b[(i, j)] * out[j]).sum();
+                        let ed: f64 = (0..d.len()).map(|j| e[(i, j)] * d[j]).sum();
+                        ax + bf + ed + w[i]
+                    })
+                    .collect()
+            }
+            _ => next_state(model, &x, &y, &u, &d, &w),
+        };
     }
     let count = (steps * n).max(1) as f64;
     let (mean_width, open_mean_width) = (width / count, open_width / count);

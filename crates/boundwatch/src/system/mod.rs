@@ -16,8 +16,10 @@
 
 pub mod discretise;
 pub mod signal;
+pub mod timing;
 
 pub use discretise::{zoh, zoh_over, Zoh};
+pub use timing::Timing;
 
 use crate::bounds::{compute_bounds, BoundMethod};
 use crate::error::{check_box, check_finite, Error, Result};

@@ -294,6 +294,24 @@ impl Bank {
         self.use_tolerant = self.tolerant_verdicts;
     }
 
+    /// Calls `visit(i, x)` with member i's current state interval (x at the next measurement),
+    /// in the order of [`Bank::hypotheses`].
+    pub(crate) fn visit_states(&self, mut visit: impl FnMut(usize, Intervals<'_>)) {
+        for (i, member) in self.members.iter().enumerate() {
+            visit(i, member.state());
+        }
+    }
+
+    /// Every member's state interval becomes its hull with its block of [lower, upper]
+    /// (members × n, in the order of [`Bank::hypotheses`]): for states that may be any of
+    /// several sound intervals.
+    pub(crate) fn hull_states(&mut self, lower: &[f64], upper: &[f64]) {
+        let n = self.n;
+        for (i, member) in self.members.iter_mut().enumerate() {
+            member.hull_state(&lower[i * n..(i + 1) * n], &upper[i * n..(i + 1) * n]);
+        }
+    }
+
     /// The units: channels of each declared group, then one per channel in no group.
     pub fn units(&self) -> &[Vec<usize>] {
         &self.units
