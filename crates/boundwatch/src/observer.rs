@@ -88,7 +88,12 @@ enum Drive<'a> {
 /// [x; y] for a step whose network output is known. Ao's error radius and W's weight and bias
 /// errors are carried into the kernels; the drive box [d̲, d̄] becomes the bias b + m with the
 /// error radius r + (rounding of b + m), where [d̲, d̄] ⊆ [m − r, m + r].
-fn step_maps(gain: &Gain, last: &LinearMap, drive: Intervals<'_>) -> (SoundAffine, SoundAffine) {
+fn step_maps(
+    gain: &Gain,
+    ao_error: &nalgebra::DMatrix<f64>,
+    last: &LinearMap,
+    drive: Intervals<'_>,
+) -> (SoundAffine, SoundAffine) {
     let (n, p) = (gain.l.nrows(), gain.l.ncols());
     let cols = n + p + last.cols;
     let mut wts = vec![0.0; n * cols];
@@ -96,7 +101,7 @@ fn step_maps(gain: &Gain, last: &LinearMap, drive: Intervals<'_>) -> (SoundAffin
     for i in 0..n {
         for j in 0..n {
             wts[i * cols + j] = gain.ao[(i, j)];
-            err[i * cols + j] = gain.ao_error[(i, j)];
+            err[i * cols + j] = ao_error[(i, j)];
         }
         for k in 0..p {
             wts[i * cols + n + k] = gain.l[(i, k)];
@@ -124,6 +129,53 @@ fn step_maps(gain: &Gain, last: &LinearMap, drive: Intervals<'_>) -> (SoundAffin
         &[],
     );
     (step_map, applied_step_map)
+}
+
+/// A matrix error radius ΔA above this (in any entry) is carried by its own pass, ΔA·|x| per
+/// row ([`MatrixSpread`]), instead of the kernel's bound max_j ΔA_ij · Σ_j |input_j|, which is
+/// made for rounding-sized radii: a plant discretised for a range of sampling intervals.
+const SPREAD_THRESHOLD: f64 = 1e-12;
+
+/// The effect of A's error radius on a step, ±ΔA·|x| for a state box x: a sound bound on
+/// (A − Â) x for every A within the radius.
+#[derive(Debug, Clone)]
+struct MatrixSpread {
+    /// ΔA as exact weights.
+    map: SoundAffine,
+    /// |x| (n), the point input of `map`.
+    magnitude: Vec<f64>,
+    /// ±ΔA·|x|.
+    spread: IntervalVec,
+    /// Scratch: an offset plus the spread.
+    offset: IntervalVec,
+}
+
+impl MatrixSpread {
+    /// ±ΔA·|x| into `spread`, rounded upward (an infinite |x| gives an infinite spread).
+    fn update(&mut self, x: Intervals<'_>) {
+        for ((m, &lo), &hi) in self.magnitude.iter_mut().zip(x.lower()).zip(x.upper()) {
+            *m = lo.abs().max(hi.abs());
+        }
+        let point = Intervals::from_parts(&self.magnitude, &self.magnitude);
+        apply(&mut self.map, point, None, &mut self.spread);
+        let (lo, hi) = self.spread.parts_mut();
+        for (l, h) in lo.iter_mut().zip(hi.iter()) {
+            *l = -*h;
+        }
+    }
+
+    /// `offset` plus the spread of the box `x`, into `self.offset`.
+    fn add_to(&mut self, x: Intervals<'_>, offset: Intervals<'_>) {
+        self.update(x);
+        add_boxes(offset, self.spread.view(), &mut self.offset);
+    }
+}
+
+/// The part of Ao's error bound that the kernel carries when ΔA has its own pass: the
+/// rounding of A − L C, i.e. `ao_error` − ΔA, bounded above.
+fn rounding_part(ao_error: &nalgebra::DMatrix<f64>, a_error: &nalgebra::DMatrix<f64>) -> nalgebra::DMatrix<f64> {
+    // ao_error ≥ rounding + ΔA (each rounded up): its difference, less its own rounding
+    ao_error.zip_map(a_error, |e, a| widen_up((e - a).max(0.0) + 4.0 * f64::EPSILON * e, 0.0))
 }
 
 /// A row of C that measures one state: y_row = coef · x_state + v_row.
@@ -159,6 +211,9 @@ pub struct Observer {
     applied_map: SoundAffine,
     direct_rows: Vec<DirectRow>,
     refine: bool,
+    /// ΔA's own pass (when its radius is above [`SPREAD_THRESHOLD`]; otherwise the kernels
+    /// carry it as a weight error).
+    spread: Option<Box<MatrixSpread>>,
     /// [v], the measurement noise box.
     v: IntervalVec,
     /// [w] + E[d], the disturbance box.
@@ -272,8 +327,22 @@ impl Observer {
         };
         let last = net.take_final_linear().unwrap_or_else(|| identity_map(n));
         let cols = n + p + last.cols;
-        let (step_map, applied_step_map) = step_maps(gain, &last, drive.view());
-        let open_map = SoundAffine::with_error(n, n, &row_major(&model.a), &zeros, &row_major(&model.a_error), &[]);
+        let separate = model.a_error.iter().any(|e| *e > SPREAD_THRESHOLD);
+        let (ao_error, a_error) = if separate {
+            (rounding_part(&gain.ao_error, &model.a_error), nalgebra::DMatrix::zeros(n, n))
+        } else {
+            (gain.ao_error.clone(), model.a_error.clone())
+        };
+        let spread = separate.then(|| {
+            Box::new(MatrixSpread {
+                map: SoundAffine::new(n, n, &row_major(&model.a_error), &zeros),
+                magnitude: vec![0.0; n],
+                spread: IntervalVec::zeros(n),
+                offset: IntervalVec::zeros(n),
+            })
+        });
+        let (step_map, applied_step_map) = step_maps(gain, &ao_error, &last, drive.view());
+        let open_map = SoundAffine::with_error(n, n, &row_major(&model.a), &zeros, &row_major(&a_error), &[]);
         let output_map = SoundAffine::new(p, n, &row_major(&model.c), &vec![0.0; p]);
         let outs = model.coupling.network.outputs();
         let applied_map =
@@ -300,6 +369,7 @@ impl Observer {
             applied_map,
             direct_rows,
             refine: options.refine_with_measurement,
+            spread,
             v,
             w,
             drive,
@@ -451,11 +521,20 @@ impl Observer {
         }
         self.state.copy_point_at(n, y);
         self.stage_fresh = !matches!(drive, Drive::Applied(_));
+        // ±ΔA·|x| when ΔA has its own pass (x after the refinement)
+        if let Some(s) = &mut self.spread {
+            s.update(head(&self.state, n));
+        }
+        let spread = self.spread.as_deref().map(|s| s.spread.view());
         match drive {
             Drive::Applied(a) => {
-                // [f] = B · applied, then [Ao | L] [x; y] + [f] + drive
+                // [f] = B · applied, then [Ao | L] [x; y] + [f] + drive (+ the spread)
                 apply(&mut self.applied_map, Intervals::from_parts(a, a), None, &mut self.effect);
                 add_boxes(self.effect.view(), self.drive.view(), &mut self.offset);
+                if let Some(spread) = spread {
+                    add_boxes(self.offset.view(), spread, &mut self.effect);
+                    std::mem::swap(&mut self.offset, &mut self.effect);
+                }
                 let xy = Intervals::from_parts(&self.state.lower()[..n + p], &self.state.upper()[..n + p]);
                 apply(&mut self.applied_step_map, xy, Some(self.offset.view()), &mut self.last_state);
             }
@@ -463,11 +542,12 @@ impl Observer {
             // or by another member of the bank
             Drive::Network => {
                 self.bound_network_stage(y, u_lower, u_upper);
-                apply(&mut self.step_map, self.state.view(), None, &mut self.last_state);
+                let spread = self.spread.as_deref().map(|s| s.spread.view());
+                apply(&mut self.step_map, self.state.view(), spread, &mut self.last_state);
             }
             Drive::SharedStage(h) => {
                 self.state.copy_at(n + p, h);
-                apply(&mut self.step_map, self.state.view(), None, &mut self.last_state);
+                apply(&mut self.step_map, self.state.view(), spread, &mut self.last_state);
             }
         }
         self.finish_step()
@@ -569,7 +649,14 @@ impl Observer {
                     }
                     add_boxes(self.effect.view(), self.w.view(), &mut self.offset);
                 }
-                apply(&mut self.open_map, self.ahead.view(), Some(self.offset.view()), &mut self.ahead_next);
+                let offset = match &mut self.spread {
+                    Some(s) => {
+                        s.add_to(self.ahead.view(), self.offset.view());
+                        s.offset.view()
+                    }
+                    None => self.offset.view(),
+                };
+                apply(&mut self.open_map, self.ahead.view(), Some(offset), &mut self.ahead_next);
                 std::mem::swap(&mut self.ahead, &mut self.ahead_next);
             }
             visit(k, self.ahead.view());
@@ -595,7 +682,14 @@ impl Observer {
         let (f_lo, f_hi) = self.effect.parts_mut();
         self.net_state.bound(&self.net_in.lower()[..k], &self.net_in.upper()[..k], f_lo, f_hi);
         add_boxes(self.effect.view(), self.w.view(), &mut self.offset);
-        apply(&mut self.open_map, head(&self.state, self.n), Some(self.offset.view()), &mut self.last_state);
+        let offset = match &mut self.spread {
+            Some(s) => {
+                s.add_to(head(&self.state, self.n), self.offset.view());
+                s.offset.view()
+            }
+            None => self.offset.view(),
+        };
+        apply(&mut self.open_map, head(&self.state, self.n), Some(offset), &mut self.last_state);
         self.finish_step()
     }
 
