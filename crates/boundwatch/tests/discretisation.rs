@@ -10,7 +10,9 @@
 //! repeated and defective eigenvalues and for badly scaled A; and the observer, run on a true
 //! plant simulated in that exact arithmetic (disturbances at the vertices of their boxes, a
 //! clipped network driving the plant through the sampled B), reports intervals containing the
-//! true state and flags no fault.
+//! true state and flags no fault; the run-time monitor, fed rows at irregular times (intervals
+//! anywhere in a stated range, its ends included, and rows missing), contains the state the
+//! exact plant reaches over each actual interval.
 
 // reference computations index several matrices in step
 #![allow(clippy::needless_range_loop)]
@@ -19,6 +21,7 @@ use boundwatch::design::Gain;
 use boundwatch::io::SystemFile;
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::{Observer, ObserverOptions};
+use boundwatch::runtime::Runtime;
 use boundwatch::scenario::Rng;
 use boundwatch::system::zoh;
 use dashu_int::IBig;
@@ -444,4 +447,139 @@ d = {{ lower = [-0.5], upper = [0.5] }}
             x = next;
         }
     }
+}
+
+/// One case of [`irregular_sampling_keeps_the_exact_state_inside`]: Some(rows after a gap) when
+/// it ran to the end, None when the draw is not a test (|A| not Schur for L = 0).
+fn irregular_case(seed: u64, n: usize, kind: u64) -> Result<Option<usize>, TestCaseError> {
+    let mut rng = Rng::new(seed);
+    let ac = random_plant(&mut rng, n, kind);
+    let bc = DMatrix::from_fn(n, 1, |_, _| rng.uniform(-1.0, 1.0));
+    let ec = DMatrix::from_fn(n, 1, |_, _| rng.uniform(-1.0, 1.0));
+    let ts = 10f64.powf(rng.uniform(-1.5, -0.5));
+    // the stated range of intervals: from ts·[0.6, 1] to ts·[1, 1.5]
+    let (shortest, longest) = (ts * rng.uniform(0.6, 1.0), ts * rng.uniform(1.0, 1.5));
+    let mut both = DMatrix::zeros(n, 2);
+    both.set_column(0, &bc.column(0));
+    both.set_column(1, &ec.column(0));
+    let w: Vec<f64> = (0..n).map(|_| rng.uniform(-0.5, 0.5)).collect();
+    let b0 = rng.uniform(-0.5, 0.5);
+    let net = Network::new(vec![Layer::new(w.clone(), vec![b0], n, Activation::Linear, "l").unwrap()]).unwrap();
+    let x0: Vec<f64> = (0..n).map(|_| rng.uniform(-2.0, 2.0)).collect();
+    let v_radius = 1e-9;
+    let text = format!(
+        r#"
+[plant]
+c = {c}
+ts = {ts:?}
+[plant.continuous]
+a = {a}
+b = {b}
+e = {e}
+[network]
+source = "measurement"
+clip = [-1.0, 1.0]
+[bounds]
+x0 = {{ lower = {x0l}, upper = {x0u} }}
+v = {{ lower = {vl}, upper = {vu} }}
+d = {{ lower = [-0.5], upper = [0.5] }}
+[stream]
+interval = [{shortest:?}, {longest:?}]
+"#,
+        c = matrix_toml(&DMatrix::identity(n, n)),
+        a = matrix_toml(&ac),
+        b = matrix_toml(&bc),
+        e = matrix_toml(&ec),
+        x0l = vec_toml(&x0.iter().map(|v| v - 0.25).collect::<Vec<_>>()),
+        x0u = vec_toml(&x0.iter().map(|v| v + 0.25).collect::<Vec<_>>()),
+        vl = vec_toml(&vec![-v_radius; n]),
+        vu = vec_toml(&vec![v_radius; n]),
+    );
+    let spec = SystemFile::from_parts(&text, "irregular.toml", net).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    // L = 0 (the observer is sound without stability; the wider radii of a range of intervals
+    // may take |A| + ΔA past Schur)
+    let Ok(gain) = Gain::verify_nonnegative(&spec.model, DMatrix::zeros(n, n)) else { return Ok(None) };
+    let mut runtime = Runtime::from_system_file(&spec, &gain).unwrap();
+    let mut x: Vec<Ref> = x0.iter().enumerate()
+        .map(|(i, v)| Ref::point(exact(if (seed >> i) & 1 == 0 { v - 0.25 } else { v + 0.25 })))
+        .collect();
+    let v_bound = exact(v_radius);
+    let (mut t, mut gaps, mut missed) = (0.0f64, 0, false);
+    for k in 0..20 {
+        let y: Vec<f64> = x.iter().map(|xi| approx(&xi.lo)).collect();
+        prop_assume!(y.iter().all(|v| v.is_finite()));
+        for i in 0..n {
+            let (dl, dh) = (exact(y[i]) - &x[i].lo, exact(y[i]) - &x[i].hi);
+            prop_assume!(abs(&dl) <= abs(&v_bound) && abs(&dh) <= abs(&v_bound));
+        }
+        // one row in five is missing from the stream (never the first)
+        let logged = k == 0 || !rng.next_u64().is_multiple_of(5);
+        if logged {
+            let r = runtime.update(t, &y, None).map_err(|e| TestCaseError::fail(format!("t = {t}: {e}")))?;
+            if missed {
+                gaps += 1;
+                missed = false;
+            }
+            for i in 0..n {
+                prop_assert!(r.faults().next().is_none(), "false fault alarm at t = {t}");
+                prop_assert!(below(r.x().lower()[i], &x[i].lo) && above(r.x().upper()[i], &x[i].hi),
+                    "x{i}({t}) outside [{:e}, {:e}]", r.x().lower()[i], r.x().upper()[i]);
+            }
+        } else {
+            missed = true;
+        }
+        // the next interval: an end of the range or anywhere inside it; the exact plant over it
+        let tau = match rng.next_u64() % 4 {
+            0 => shortest,
+            1 => longest,
+            _ => rng.uniform(shortest, longest),
+        };
+        let next_t = t + tau;
+        // the interval the stream will see (the rounding of the sum) stays in the range
+        prop_assume!(next_t - t >= shortest && next_t - t <= longest);
+        let r = reference_exp(&ac, &both, next_t - t);
+        let z = w.iter().zip(&y).fold(Ref::point(exact(b0)), |s, (wi, yi)| {
+            s.add(&Ref::point(exact(*wi)).mul(&Ref::point(exact(*yi))))
+        });
+        let (lo1, hi1) = (exact(-1.0), exact(1.0));
+        let clip = |v: &IBig| v.clone().max(lo1.clone()).min(hi1.clone());
+        let f = Ref { lo: clip(&z.lo), hi: clip(&z.hi) };
+        let d = Ref::point(exact(if rng.next_u64().is_multiple_of(2) { -0.5 } else { 0.5 }));
+        let next: Vec<Ref> = (0..n).map(|i| {
+            let ax = (0..n).fold(Ref::point(IBig::from(0)), |s, j| s.add(&r[i][j].mul(&x[j])));
+            ax.add(&r[i][n].mul(&f)).add(&r[i][n + 1].mul(&d))
+        }).collect();
+        if logged {
+            // the prediction holds for any next interval in the range, so for this one
+            let r = runtime.record();
+            for i in 0..n {
+                prop_assert!(below(r.x_pred().lower()[i], &next[i].lo) && above(r.x_pred().upper()[i], &next[i].hi),
+                    "x{i}({next_t}) outside the prediction [{:e}, {:e}]", r.x_pred().lower()[i], r.x_pred().upper()[i]);
+            }
+        }
+        x = next;
+        t = next_t;
+    }
+    Ok(Some(gaps))
+}
+
+/// Random continuous plants, rows at irregular times (intervals at the ends of the stated range
+/// or anywhere inside it, one row in five missing), the truth in exact arithmetic over each
+/// actual interval with the disturbance at the vertices of its box: every record contains the
+/// true state, every prediction the next one, and no fault is flagged.
+#[test]
+fn irregular_sampling_keeps_the_exact_state_inside() {
+    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig { cases: 32, ..ProptestConfig::default() });
+    let (ran, gaps) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
+    runner
+        .run(&(any::<u64>(), 1usize..=3, 0u64..2), |(seed, n, kind)| {
+            if let Some(g) = irregular_case(seed, n, kind)? {
+                ran.set(ran.get() + 1);
+                gaps.set(gaps.get() + g);
+            }
+            Ok(())
+        })
+        .unwrap();
+    assert!(ran.get() >= 26, "only {} of 32 cases ran", ran.get());
+    assert!(gaps.get() >= 20, "only {} rows after a gap", gaps.get());
 }
