@@ -181,18 +181,14 @@ pub fn make_dir(path: &Path) -> Result<(), CliError> {
 }
 
 /// The sampling instants `simulate` uses: `--jitter` or `--intervals SHORTEST,LONGEST`.
-fn sample_times(
-    jitter: Option<f64>,
-    intervals: Option<&[f64]>,
-) -> Result<boundwatch::scenario::SampleTimes, CliError> {
+fn sample_times(jitter: Option<f64>, intervals: Option<&[f64]>) -> Result<boundwatch::scenario::SampleTimes, CliError> {
     use boundwatch::scenario::SampleTimes;
     match (jitter, intervals) {
         (Some(j), _) => Ok(SampleTimes::Jitter(j)),
         (None, Some([lo, hi])) => Ok(SampleTimes::Intervals(*lo, *hi)),
-        (None, Some(other)) => Err(CliError::Msg(format!(
-            "--intervals needs two numbers SHORTEST,LONGEST (seconds), got {}",
-            other.len()
-        ))),
+        (None, Some(other)) => {
+            Err(CliError::Msg(format!("--intervals needs two numbers SHORTEST,LONGEST (seconds), got {}", other.len())))
+        }
         (None, None) => Ok(SampleTimes::Regular),
     }
 }

@@ -94,10 +94,33 @@ fn monitor_stream(c: &mut Criterion) {
         let stats = boundwatch::runtime::run_stream(config, input, std::io::sink()).unwrap();
         assert_eq!(stats.records, lines as u64);
     };
+    // the same rows with ±2 ms of timestamp jitter, monitored by examples/acc_jitter.toml (the
+    // plant discretised for every interval in [46, 54] ms)
+    let (jittered, jittered_gain) = load("acc_jitter.toml");
+    let mut rng = boundwatch::scenario::Rng::new(7);
+    let mut jittered_csv = String::with_capacity(csv.len() + lines * 4);
+    for (k, line) in csv.lines().enumerate() {
+        match (k, line.split_once(',')) {
+            (0, _) | (1, _) | (_, None) => jittered_csv.push_str(line),
+            (_, Some((_, rest))) => {
+                let t = (k - 1) as f64 * model.ts + rng.uniform(-0.002, 0.002);
+                jittered_csv.push_str(&format!("{t},{rest}"));
+            }
+        }
+        jittered_csv.push('\n');
+    }
+    let run_jittered = || {
+        let config = boundwatch::runtime::RuntimeConfig::from_system_file(&jittered, &jittered_gain);
+        let runtime = boundwatch::runtime::Runtime::new(config).unwrap().with_timing(jittered.stream).unwrap();
+        let input = std::io::BufReader::with_capacity(1 << 16, jittered_csv.as_bytes());
+        let stats = boundwatch::runtime::run_stream_with(runtime, input, std::io::sink()).unwrap();
+        assert_eq!((stats.records, stats.errors), (lines as u64, 0));
+    };
     let mut group = c.benchmark_group("monitor_stream");
     group.sample_size(10);
     group.throughput(criterion::Throughput::Elements(lines as u64));
     group.bench_function("acc_1e6_lines", |b| b.iter(run));
+    group.bench_function("acc_1e6_lines_jitter_2ms", |b| b.iter(run_jittered));
     group.bench_function("acc_1e6_lines_cpu", |b| {
         b.iter_custom(|iters| {
             let start = thread_cpu_time();

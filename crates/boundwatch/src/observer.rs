@@ -8,7 +8,9 @@
 //!
 //! The update is x\[t+1\] ∈ Ao\[x\] + L y + \[f\] + (\[w\] − L\[v\]) (Ao = A − L C), evaluated in
 //! interval arithmetic, which is exactly eq. 6 when Ao ≥ 0; the last box is constant and
-//! computed once. A step allocates nothing.
+//! computed once. The model's error radius ΔA of A enters as a weight error of Ao (and of A
+//! in the open-loop prediction) or, above rounding size, as the box ±ΔA·|x| added to each
+//! step. A step allocates nothing.
 
 pub mod bank;
 

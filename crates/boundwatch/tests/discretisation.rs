@@ -500,7 +500,9 @@ interval = [{shortest:?}, {longest:?}]
     // may take |A| + ΔA past Schur)
     let Ok(gain) = Gain::verify_nonnegative(&spec.model, DMatrix::zeros(n, n)) else { return Ok(None) };
     let mut runtime = Runtime::from_system_file(&spec, &gain).unwrap();
-    let mut x: Vec<Ref> = x0.iter().enumerate()
+    let mut x: Vec<Ref> = x0
+        .iter()
+        .enumerate()
         .map(|(i, v)| Ref::point(exact(if (seed >> i) & 1 == 0 { v - 0.25 } else { v + 0.25 })))
         .collect();
     let v_bound = exact(v_radius);
@@ -522,8 +524,12 @@ interval = [{shortest:?}, {longest:?}]
             }
             for i in 0..n {
                 prop_assert!(r.faults().next().is_none(), "false fault alarm at t = {t}");
-                prop_assert!(below(r.x().lower()[i], &x[i].lo) && above(r.x().upper()[i], &x[i].hi),
-                    "x{i}({t}) outside [{:e}, {:e}]", r.x().lower()[i], r.x().upper()[i]);
+                prop_assert!(
+                    below(r.x().lower()[i], &x[i].lo) && above(r.x().upper()[i], &x[i].hi),
+                    "x{i}({t}) outside [{:e}, {:e}]",
+                    r.x().lower()[i],
+                    r.x().upper()[i]
+                );
             }
         } else {
             missed = true;
@@ -538,23 +544,30 @@ interval = [{shortest:?}, {longest:?}]
         // the interval the stream will see (the rounding of the sum) stays in the range
         prop_assume!(next_t - t >= shortest && next_t - t <= longest);
         let r = reference_exp(&ac, &both, next_t - t);
-        let z = w.iter().zip(&y).fold(Ref::point(exact(b0)), |s, (wi, yi)| {
-            s.add(&Ref::point(exact(*wi)).mul(&Ref::point(exact(*yi))))
-        });
+        let z = w
+            .iter()
+            .zip(&y)
+            .fold(Ref::point(exact(b0)), |s, (wi, yi)| s.add(&Ref::point(exact(*wi)).mul(&Ref::point(exact(*yi)))));
         let (lo1, hi1) = (exact(-1.0), exact(1.0));
         let clip = |v: &IBig| v.clone().max(lo1.clone()).min(hi1.clone());
         let f = Ref { lo: clip(&z.lo), hi: clip(&z.hi) };
         let d = Ref::point(exact(if rng.next_u64().is_multiple_of(2) { -0.5 } else { 0.5 }));
-        let next: Vec<Ref> = (0..n).map(|i| {
-            let ax = (0..n).fold(Ref::point(IBig::from(0)), |s, j| s.add(&r[i][j].mul(&x[j])));
-            ax.add(&r[i][n].mul(&f)).add(&r[i][n + 1].mul(&d))
-        }).collect();
+        let next: Vec<Ref> = (0..n)
+            .map(|i| {
+                let ax = (0..n).fold(Ref::point(IBig::from(0)), |s, j| s.add(&r[i][j].mul(&x[j])));
+                ax.add(&r[i][n].mul(&f)).add(&r[i][n + 1].mul(&d))
+            })
+            .collect();
         if logged {
             // the prediction holds for any next interval in the range, so for this one
             let r = runtime.record();
             for i in 0..n {
-                prop_assert!(below(r.x_pred().lower()[i], &next[i].lo) && above(r.x_pred().upper()[i], &next[i].hi),
-                    "x{i}({next_t}) outside the prediction [{:e}, {:e}]", r.x_pred().lower()[i], r.x_pred().upper()[i]);
+                prop_assert!(
+                    below(r.x_pred().lower()[i], &next[i].lo) && above(r.x_pred().upper()[i], &next[i].hi),
+                    "x{i}({next_t}) outside the prediction [{:e}, {:e}]",
+                    r.x_pred().lower()[i],
+                    r.x_pred().upper()[i]
+                );
             }
         }
         x = next;

@@ -39,8 +39,8 @@ fn monitored_with_truth_inside(file: &str, log: &str, times: SampleTimes) {
     let rows = rows(log);
     let sim_spec = spec.simulation.clone().unwrap();
     let instants = times.instants(spec.model.ts, rows.len(), sim_spec.seed).unwrap();
-    let sim =
-        simulate_at(&spec.model, &gain, spec.options, &sim_spec, rows.len(), &instants, spec.continuous.as_ref()).unwrap();
+    let sim = simulate_at(&spec.model, &gain, spec.options, &sim_spec, rows.len(), &instants, spec.continuous.as_ref())
+        .unwrap();
     assert_eq!(sim.violations, 0);
     let mut runtime = Runtime::from_system_file(&spec, &gain).unwrap();
     for (k, (t, y)) in rows.iter().enumerate() {
@@ -147,7 +147,9 @@ fn the_stream_section_is_checked() {
     assert!(err(format!("{acc}\n[stream]\ninterval = [0.06, 0.04]\n")).contains("stream.interval"));
     assert!(err(format!("{acc}\n[stream]\ninterval = [0.06, 0.08]\n")).contains("must contain plant.ts"));
     assert!(err(format!("{acc}\n[stream]\njitter = 0.001\ninterval = [0.04, 0.06]\n")).contains("not both"));
-    assert!(err(format!("{acc}\n[stream]\njitter = 0.001\nrate = [1, 1, 1, 1, 1, 1]\n")).contains("for discrete plants"));
+    assert!(
+        err(format!("{acc}\n[stream]\njitter = 0.001\nrate = [1, 1, 1, 1, 1, 1]\n")).contains("for discrete plants")
+    );
     assert!(err(format!("{acc}\n[stream]\nmax_gap = -1\n")).contains("stream.max_gap"));
     assert!(err(format!("{numerical}\n[stream]\ninterval = [0.04, 0.06]\n")).contains("needs [plant.continuous]"));
     assert!(err(format!("{numerical}\n[stream]\njitter = 0.002\n")).contains("needs stream.rate"));

@@ -1,19 +1,23 @@
 //! The run-time monitor: one sample at a time, `update(t, y, u) -> &Record` (RTAMT style).
 //!
 //! [`Runtime`] owns an [`Observer`] and a [`Monitor`] and adds the timing rules of a sampled
-//! stream:
+//! stream ([`Timing`]; docs/system-file.md states them for users):
 //! - the time origin is the time of the first sample that arrives, whatever happens to its
 //!   values (a rejected first sample still fixes it, see [`Runtime::skip`]);
-//! - every sample lies a whole number k of sampling periods after the origin: |(t − t0)/ts − k|
-//!   ≤ 10⁻³ plus the rounding of the subtraction, a tolerance that does not grow with k;
-//!   times must increase;
+//! - on the grid (the default), every sample lies within `jitter` of t0 + k·ts (default
+//!   10⁻³·ts, plus the rounding of the subtraction, a tolerance that does not grow with k);
+//!   under the interval rule, consecutive samples are τ ∈ [shortest, longest] apart and a gap
+//!   holds every whole count of intervals that fits it (the states of the possible counts are
+//!   hulled); times must increase;
 //! - samples that are missing (or were rejected) between two accepted ones are predicted
 //!   through without a measurement, and the record of the next accepted sample says
 //!   `degraded` (its interval is sound, only wider);
-//! - a gap of more than [`MAX_GAP`] periods is refused (it would take long to predict through).
+//! - a gap of more than `max_gap` seconds or [`MAX_GAP`] samples is refused (it would take
+//!   long to predict through).
 //!
-//! Invariant (soundness, under the model's assumptions and a stream whose times are the true
-//! sampling times): every record's `x` contains x\[t\], `x_pred` x\[t+ts\] and `y_pred` y\[t+ts\];
+//! Invariant (soundness, under the model's assumptions, the timing's assumptions and a model
+//! valid for every sampling interval the timing admits, as a system file's is): every
+//! record's `x` contains x\[t\], `x_pred` the state at the next sample and `y_pred` its output;
 //! a fault is reported on an output only when its measurement is certainly inconsistent with
 //! the fault-free model. A rejected sample leaves the monitor as it was.
 //!
@@ -416,7 +420,7 @@ impl Runtime {
         let most = ((dt + slack) / shortest * (1.0 + 4.0 * f64::EPSILON)).floor();
         let least = ((dt - slack).max(0.0) / longest * (1.0 - 4.0 * f64::EPSILON)).ceil();
         let least = if self.last_t.is_some() { least.max(1.0) } else { least };
-        if !(least <= most) || most > (MAX_GAP + 1) as f64 {
+        if least > most || most > (MAX_GAP + 1) as f64 {
             let after = if self.last_t.is_some() { "the last sample" } else { "the first sample" };
             return Err(Error::invalid(
                 "t",

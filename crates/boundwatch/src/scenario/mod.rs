@@ -36,13 +36,19 @@ impl SampleTimes {
             SampleTimes::Regular => Ok((0..steps).map(|k| k as f64 * ts).collect()),
             SampleTimes::Jitter(j) => {
                 if !(j.is_finite() && j >= 0.0 && j < 0.5 * ts) {
-                    return Err(Error::invalid("jitter", format!("must be ≥ 0 and below ts/2 = {}, got {j}", 0.5 * ts)));
+                    return Err(Error::invalid(
+                        "jitter",
+                        format!("must be ≥ 0 and below ts/2 = {}, got {j}", 0.5 * ts),
+                    ));
                 }
                 Ok((0..steps).map(|k| if k == 0 { 0.0 } else { k as f64 * ts + rng.uniform(-j, j) }).collect())
             }
             SampleTimes::Intervals(lo, hi) => {
                 if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
-                    return Err(Error::invalid("intervals", format!("need finite 0 < shortest ≤ longest, got [{lo}, {hi}]")));
+                    return Err(Error::invalid(
+                        "intervals",
+                        format!("need finite 0 < shortest ≤ longest, got [{lo}, {hi}]"),
+                    ));
                 }
                 let mut t = 0.0;
                 Ok((0..steps)
@@ -127,7 +133,7 @@ pub fn simulate_at(
     times: &[f64],
     continuous: Option<&ContinuousPlant>,
 ) -> Result<Simulation> {
-    if times.len() != steps || times.windows(2).any(|w| !(w[1] > w[0])) || times.iter().any(|t| !t.is_finite()) {
+    if times.len() != steps || times.iter().any(|t| !t.is_finite()) || times.windows(2).any(|w| w[1] <= w[0]) {
         return Err(Error::invalid("times", format!("need {steps} finite increasing instants, got {}", times.len())));
     }
     let mut observer = Observer::new(model, gain, options)?;

@@ -352,7 +352,8 @@ mod tests {
         for k in 0..=20 {
             let tau = 0.04 + 0.001 * k as f64;
             let z = zoh(&ac, &bc, tau.min(0.06)).unwrap();
-            for (mid, rad, zm, zr) in [(&range.a, &range.a_error, &z.a, &z.a_error), (&range.b, &range.b_error, &z.b, &z.b_error)]
+            for (mid, rad, zm, zr) in
+                [(&range.a, &range.a_error, &z.a, &z.a_error), (&range.b, &range.b_error, &z.b, &z.b_error)]
             {
                 for i in 0..mid.len() {
                     assert!((zm[i] - mid[i]).abs() + zr[i] <= rad[i], "τ = {tau}: entry {i}");

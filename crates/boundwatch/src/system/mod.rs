@@ -9,7 +9,9 @@
 //! time is sampled by [`zoh`], whose exponential carries a rigorous error bound): the exact A
 //! lies in [Â − ΔA, Â + ΔA] (`a`, `a_error`), and likewise B and E. Everything downstream is
 //! sound for every matrix in those boxes: ΔA is carried as a weight error of the interval
-//! kernel (in Ao = A − L C and in the open-loop prediction), and ΔB·|f|, ΔE·|d| are added to
+//! kernel (in Ao = A − L C and in the open-loop prediction), or, when it is larger than
+//! rounding (a plant discretised for a range of sampling intervals, [`zoh_over`]), as ΔA·|x|
+//! per row in a pass of its own, and ΔB·|f|, ΔE·|d| are added to
 //! the disturbance box w (f is bounded a priori by the network's output clip or by its last
 //! bounded activation; d by its box). (A, C) need not be observable: a fixed gain's soundness
 //! does not depend on it, and a design decides detectability by succeeding or failing.
