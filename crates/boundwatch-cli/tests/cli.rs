@@ -204,3 +204,29 @@ fn demo_checks_its_controller_before_writing() {
     assert!(String::from_utf8_lossy(&status.stderr).contains("nope.onnx"));
     assert!(!out.exists(), "the demo wrote {} before checking its inputs", out.display());
 }
+
+#[test]
+fn simulate_with_jitter_or_irregular_intervals_then_monitor_accepts_every_row() {
+    let dir = std::env::temp_dir().join(format!("boundwatch-cli-timing-{}", std::process::id()));
+    for (file, flag, value) in
+        [("examples/acc_jitter.toml", "--jitter", "0.002"), ("examples/acc_irregular.toml", "--intervals", "0.04,0.06")]
+    {
+        let out = dir.join(flag.trim_start_matches('-'));
+        let out_text = out.to_str().unwrap();
+        let sim = run(&["simulate", file, flag, value, "--steps", "120", "--out", out_text]);
+        assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+        let log = out.join("measurements.csv");
+        let monitor = run(&["monitor", file, "--input", log.to_str().unwrap()]);
+        assert!(monitor.status.success(), "{}", String::from_utf8_lossy(&monitor.stderr));
+        let records = String::from_utf8(monitor.stdout).unwrap();
+        assert_eq!(records.lines().count(), 120);
+        assert!(!records.contains("\"error\""), "{file}: {records}");
+        // the same log against the regular file: most rows are off its grid
+        let regular = run(&["monitor", "examples/acc.toml", "--input", log.to_str().unwrap()]);
+        assert!(String::from_utf8(regular.stdout).unwrap().matches("\"error\"").count() > 60);
+    }
+    let bad = run(&["simulate", "examples/acc.toml", "--intervals", "0.04", "--out", dir.to_str().unwrap()]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--intervals needs two numbers"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
