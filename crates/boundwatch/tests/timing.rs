@@ -108,7 +108,9 @@ fn what_stays_an_error_record() {
     assert!(err(&mut r, 0.0515).contains("repeats the previous sample"));
     assert!(err(&mut r, 0.03).contains("goes back from 0.0515"));
     // 2.5 ms off the grid instant 0.1
-    assert!(err(&mut r, 0.1025).contains("not within the jitter (0.002 s)"));
+    assert!(err(&mut r, 0.1025).contains(
+        "not a whole number of sampling periods (0.05 s) after the first sample at 0, within the jitter (0.002 s)"
+    ));
     // a sample between the last one and the next instant
     assert!(err(&mut r, 0.0518).contains("the sample before the next one expected"));
     // still as it was: the next instant is accepted, after a gap too (degraded)

@@ -227,7 +227,9 @@ impl SystemFile {
             toml::from_str(text).map_err(|e| Error::parse(shown, e.to_string().trim_end().to_string()))?;
         let ctx = Context { shown };
         let stream = ctx.stream(&raw)?;
-        let plant = ctx.plant(&raw.plant, &stream)?;
+        // a stated jitter or range of intervals: the plant is discretised for every interval
+        let stated = raw.stream.as_ref().is_some_and(|s| s.jitter.is_some() || s.interval.is_some());
+        let plant = ctx.plant(&raw.plant, stated.then(|| stream.interval_range(raw.plant.ts.unwrap_or(1.0))))?;
         let (n, p) = (plant.a.nrows(), plant.c.nrows());
         let u_len = raw.bounds.u.as_ref().map(|u| u.lower.len()).unwrap_or(0);
         let linear = RawNetwork::default();
@@ -405,8 +407,8 @@ impl Context<'_> {
     }
 
     /// `[plant]`: a discrete `a` (with `b`, `e`, `ts`), or `[plant.continuous]` discretised by
-    /// ZOH for every sampling interval the stream's timing admits.
-    fn plant(&self, raw: &RawPlant, stream: &Timing) -> Result<Plant> {
+    /// ZOH at `ts`, or for every sampling interval in `intervals` when the stream states them.
+    fn plant(&self, raw: &RawPlant, intervals: Option<(f64, f64)>) -> Result<Plant> {
         let c = self.rows("plant.c", &raw.c)?;
         match (&raw.a, &raw.continuous) {
             (Some(_), Some(_)) => {
@@ -454,11 +456,9 @@ impl Context<'_> {
                     both.view_mut((0, 0), (bc.nrows(), bc.ncols())).copy_from(&bc);
                     both.view_mut((0, bc.ncols()), (ec.nrows(), ec.ncols())).copy_from(&ec);
                 }
-                let sampled = if stream.intervals.is_none() && stream.jitter == Timing::grid(ts).jitter {
-                    zoh(&ac, &both, ts)
-                } else {
-                    let (shortest, longest) = stream.interval_range(ts);
-                    zoh_over(&ac, &both, shortest, longest)
+                let sampled = match intervals {
+                    None => zoh(&ac, &both, ts),
+                    Some((shortest, longest)) => zoh_over(&ac, &both, shortest, longest),
                 }
                 .map_err(|e| self.wrap(e))?;
                 let (bd, bd_error) = (&sampled.b, &sampled.b_error);

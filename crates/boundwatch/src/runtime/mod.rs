@@ -395,9 +395,9 @@ impl Runtime {
             return Err(Error::invalid(
                 "t",
                 format!(
-                    "time {t} is not within the jitter ({} s) of a whole number of sampling periods ({} s) after \
-                     the first sample at {t0}",
-                    self.timing.jitter, self.ts
+                    "time {t} is not a whole number of sampling periods ({} s) after the first sample at {t0}, \
+                     within the jitter ({} s)",
+                    self.ts, self.timing.jitter
                 ),
             ));
         }
