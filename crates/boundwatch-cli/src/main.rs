@@ -5,12 +5,13 @@
 mod acc;
 mod campaign;
 mod demo;
+mod limit;
 mod numerical;
 mod plot;
 mod report;
 
 use boundwatch::bounds::{compute_bounds, BoundMethod};
-use boundwatch::design::{design, GainReport};
+use boundwatch::design::{design, design_width, steady_width, GainReport, SteadyWidth, WidthSettings};
 use boundwatch::io::{load_network, SystemFile};
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -98,6 +99,29 @@ enum Command {
         #[arg(long, default_value = "-")]
         output: String,
     },
+    /// The exact limit: the interval hull of x[K] over every history consistent with the data
+    /// (a sparse LP), beside the monitor's widths and their ratios.
+    #[command(
+        after_help = "For plants whose network reads measured values (source = \"measurement\") or without a network.\n\
+The hull of x[K] uses the samples 0..K-1; the monitor's widths are those of its record at sample K (x, and with\n\
+[faults] x_tolerant against the hull over \"one unit ignored\").\n\nExample:\n  \
+boundwatch simulate examples/acc.toml --steps 2000 --out sim && boundwatch limit examples/acc.toml --input sim/measurements.csv --at 150,300"
+    )]
+    Limit {
+        /// System file (TOML).
+        file: PathBuf,
+        #[arg(long)]
+        network: Option<PathBuf>,
+        /// CSV input as the monitor reads it, or - for standard input.
+        #[arg(long)]
+        input: String,
+        /// Sample indices K (comma-separated).
+        #[arg(long, value_delimiter = ',', required = true)]
+        at: Vec<u64>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run every paper experiment and write the report.
     #[command(
         after_help = "--controller and --compare take .json, .onnx or .nnet. Case 3 (runtime assurance) always \
@@ -134,6 +158,7 @@ fn main() -> ExitCode {
             cmd_bounds(&network, &lower, &upper, spec.as_deref(), &method, json)
         }
         Command::Monitor { file, network, input, output } => cmd_monitor(&file, network.as_deref(), &input, &output),
+        Command::Limit { file, network, input, at, json } => limit::run(&file, network.as_deref(), &input, &at, json),
         Command::Demo { out, controller, compare } => demo::run(&out, controller.as_deref(), &compare),
         Command::Campaign(args) => campaign::run(&args),
     };
@@ -173,12 +198,52 @@ pub fn make_dir(path: &Path) -> Result<(), CliError> {
     std::fs::create_dir_all(path).map_err(|e| CliError::Msg(format!("{}: {e}", path.display())))
 }
 
+/// The steady widths of the Luenberger/zonotope error (METHOD §9.3) with the interval
+/// observer's gain and with a gain designed for width, as `design` reports them.
+struct WidthReport {
+    /// The certified steady width with the interval observer's gain L (or why none).
+    current: Result<SteadyWidth, String>,
+    /// The gain designed for width (rows) and its certified steady width (or why none).
+    designed: Result<(Vec<Vec<f64>>, SteadyWidth), String>,
+}
+
+impl WidthReport {
+    /// `{"current": {...} | {"error": ...}, "designed": {"gain": [...], ...} | {"error": ...}}`.
+    fn to_json(&self) -> serde_json::Value {
+        let current = match &self.current {
+            Ok(s) => serde_json::to_value(s).unwrap_or_default(),
+            Err(e) => serde_json::json!({ "error": e }),
+        };
+        let designed = match &self.designed {
+            Ok((l, s)) => {
+                let mut v = serde_json::to_value(s).unwrap_or_default();
+                v["gain"] = serde_json::json!(l);
+                v
+            }
+            Err(e) => serde_json::json!({ "error": e }),
+        };
+        serde_json::json!({ "current": current, "designed": designed })
+    }
+}
+
+fn width_report(model: &boundwatch::system::Model, l: &nalgebra::DMatrix<f64>) -> WidthReport {
+    let settings = WidthSettings { start: Some(l.clone()), ..WidthSettings::default() };
+    let rows = |m: &nalgebra::DMatrix<f64>| (0..m.nrows()).map(|r| m.row(r).iter().copied().collect()).collect();
+    WidthReport {
+        current: steady_width(model, l, settings.max_terms).map_err(|e| e.to_string()),
+        designed: design_width(model, &settings).map(|g| (rows(&g.l), g.steady)).map_err(|e| e.to_string()),
+    }
+}
+
 fn cmd_design(file: &Path, network: Option<&Path>, json: bool) -> CliResult {
     let spec = SystemFile::load(file, network)?;
     let gain = design(&spec.model, &spec.design)?;
     let report = GainReport::from(&gain);
+    let widths = width_report(&spec.model, &gain.l);
     if json {
-        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| CliError::Msg(e.to_string()))?);
+        let mut value = serde_json::to_value(&report).map_err(|e| CliError::Msg(e.to_string()))?;
+        value["steady_width"] = widths.to_json();
+        println!("{}", serde_json::to_string_pretty(&value).map_err(|e| CliError::Msg(e.to_string()))?);
     } else {
         println!("{}", if spec.name.is_empty() { file.display().to_string() } else { spec.name.clone() });
         println!("gain L (n×p):");
@@ -211,7 +276,42 @@ fn cmd_design(file: &Path, network: Option<&Path>, json: bool) -> CliResult {
             );
         }
     }
+    if !json {
+        print_widths(&spec.state_names, &widths);
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+fn print_widths(states: &[String], widths: &WidthReport) {
+    println!("steady-state interval width of the Luenberger/zonotope error e⁺ = (A − LC) e + w + E d − L v");
+    println!("(certified upper bounds, the tail after the summed powers included):");
+    match &widths.designed {
+        Ok((l, _)) => {
+            println!("gain designed for width (no sign condition on A − LC):");
+            for row in l {
+                println!("  {}", row.iter().map(|v| format!("{v:>10.5}")).collect::<Vec<_>>().join(" "));
+            }
+        }
+        Err(e) => println!("gain designed for width: none ({e})"),
+    }
+    println!("  {:<12} {:>14} {:>14}", "state", "this gain", "width gain");
+    let show = |w: &Result<SteadyWidth, String>, i: usize| match w {
+        Ok(s) => format!("{:>14.4e}", s.width[i]),
+        Err(_) => format!("{:>14}", "unbounded"),
+    };
+    let designed = widths.designed.as_ref().map(|(_, s)| s.clone()).map_err(|e| e.clone());
+    for (i, name) in states.iter().enumerate() {
+        println!("  {name:<12} {} {}", show(&widths.current, i), show(&designed, i));
+    }
+    for (label, w) in [("this gain", &widths.current), ("width gain", &designed)] {
+        match w {
+            Ok(s) => println!(
+                "  {label}: {} powers, ‖|M^T|‖∞ ≤ {:.3e}, spectral radius of A − LC ≤ {:.6}",
+                s.terms, s.tail_norm, s.spectral_radius
+            ),
+            Err(e) => println!("  {label}: {e}"),
+        }
+    }
 }
 
 fn cmd_bounds(

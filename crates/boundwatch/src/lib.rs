@@ -27,6 +27,7 @@ pub mod design;
 pub mod error;
 pub mod interval;
 pub mod io;
+pub mod limit;
 pub mod monitor;
 pub mod network;
 pub mod observer;

@@ -13,12 +13,14 @@ mod outcome;
 mod scaling;
 mod spectral;
 mod verify;
+mod width;
 
 pub use hinf::{design_hinf, Formulation, HinfSettings};
 pub use lp::{design_lp, LpSettings};
 pub use outcome::{Check, Constraint, DesignError, SolveRecord, SolveStatus};
 pub use spectral::{positive_hinf_gain, spectral_radius, spectral_radius_bound, SpectralBound, MAX_POWER_ITERATIONS};
 pub use verify::{Gain, GainReport, NEGATIVE_TOLERANCE};
+pub use width::{design_width, steady_width, SteadyWidth, WidthGain, WidthSettings};
 
 use crate::error::Result;
 use crate::system::Model;

@@ -57,15 +57,38 @@ pub fn run_stream<R: Read, W: Write>(config: RuntimeConfig<'_>, input: BufReader
 /// input or output stream, a line longer than 1 MiB and a header the runtime cannot follow
 /// (candidate columns, see the module documentation) are returned, after the lines before
 /// them were written; problems of rows become error records.
-pub fn run_stream_with<R: Read, W: Write>(
-    runtime: Runtime,
-    mut input: BufReader<R>,
-    mut output: W,
-) -> Result<StreamStats> {
+pub fn run_stream_with<R: Read, W: Write>(runtime: Runtime, input: BufReader<R>, output: W) -> Result<StreamStats> {
     let mut session = Session::new(runtime);
+    drive(&mut session, input, output)?;
+    Ok(session.stats)
+}
+
+/// One accepted row of a stream as [`collect_stream`] returns it: the sample (its index, y
+/// and u when the row gave it) and the monitor's record for it.
+#[derive(Debug, Clone)]
+pub struct Collected {
+    /// The sample.
+    pub sample: crate::limit::Sample,
+    /// The record the runtime gave for it.
+    pub record: super::Record,
+}
+
+/// Runs `runtime` over `input` like [`run_stream_with`] (the same rules for rows, headers and
+/// errors), keeping every accepted row with its record instead of writing JSON lines: the
+/// input of the exact limit ([`crate::limit`]) beside the monitor's intervals. Memory grows
+/// with the number of rows.
+pub fn collect_stream<R: Read>(runtime: Runtime, input: BufReader<R>) -> Result<(Vec<Collected>, StreamStats)> {
+    let mut session = Session::new(runtime);
+    session.collected = Some(Vec::new());
+    drive(&mut session, input, std::io::sink())?;
+    Ok((session.collected.take().unwrap_or_default(), session.stats))
+}
+
+/// Feeds `input` line by line through `session`, writing its output to `output`.
+fn drive<R: Read, W: Write>(session: &mut Session, mut input: BufReader<R>, mut output: W) -> Result<()> {
     let io_err = |e: std::io::Error| Error::io("output", e);
     // a stream-level error: what came before it is written first
-    let stop = |session: &Session, output: &mut W, e: Error| -> Result<StreamStats> {
+    let stop = |session: &Session, output: &mut W, e: Error| -> Result<()> {
         output.write_all(&session.out).and_then(|()| output.flush()).map_err(io_err)?;
         Err(e)
     };
@@ -75,7 +98,7 @@ pub fn run_stream_with<R: Read, W: Write>(
         if buf.is_empty() {
             if !partial.is_empty() {
                 if let Err(e) = session.line(&partial) {
-                    return stop(&session, &mut output, e);
+                    return stop(session, &mut output, e);
                 }
             }
             output.write_all(&session.out).map_err(io_err)?;
@@ -93,7 +116,7 @@ pub fn run_stream_with<R: Read, W: Write>(
                 handled
             };
             if let Err(e) = handled {
-                return stop(&session, &mut output, e);
+                return stop(session, &mut output, e);
             }
             if session.out.len() >= OUTPUT_CHUNK {
                 output.write_all(&session.out).map_err(io_err)?;
@@ -107,14 +130,13 @@ pub fn run_stream_with<R: Read, W: Write>(
         if partial.len() > MAX_LINE {
             let e =
                 Error::parse(format!("input line {}", session.number + 1), format!("is longer than {MAX_LINE} bytes"));
-            return stop(&session, &mut output, e);
+            return stop(session, &mut output, e);
         }
         let used = buf.len();
         input.consume(used);
         output.flush().map_err(io_err)?;
     }
-    output.flush().map_err(io_err)?;
-    Ok(session.stats)
+    output.flush().map_err(io_err)
 }
 
 /// The state of a stream between lines.
@@ -131,6 +153,8 @@ struct Session {
     stats: StreamStats,
     /// What the lines produced since the output was last handed on.
     out: Vec<u8>,
+    /// When collecting ([`collect_stream`]): the accepted rows with their records.
+    collected: Option<Vec<Collected>>,
 }
 
 /// What the rows carry beyond t and y.
@@ -170,6 +194,7 @@ impl Session {
             layout: Layout::default(),
             stats: StreamStats::default(),
             out: Vec::with_capacity(OUTPUT_CHUNK + 4096),
+            collected: None,
         }
     }
 
@@ -208,7 +233,17 @@ impl Session {
                 };
                 match result {
                     Ok(record) => {
-                        self.writer.write_record(&mut self.out, record, Some(t_text));
+                        match &mut self.collected {
+                            None => self.writer.write_record(&mut self.out, record, Some(t_text)),
+                            Some(rows) => rows.push(Collected {
+                                sample: crate::limit::Sample {
+                                    index: record.index(),
+                                    y: y.to_vec(),
+                                    u: u.map(<[f64]>::to_vec),
+                                },
+                                record: record.clone(),
+                            }),
+                        }
                         self.stats.records += 1;
                     }
                     Err(e) => self.reject(Rejected { problem: problem_of(e), t: Some(t) }),

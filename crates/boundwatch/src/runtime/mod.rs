@@ -47,7 +47,7 @@ pub mod csv;
 pub mod jsonl;
 mod record;
 
-pub use csv::{run_stream, run_stream_with, StreamStats};
+pub use csv::{collect_stream, run_stream, run_stream_with, Collected, StreamStats};
 pub use record::Record;
 
 use record::{BankRecord, ShieldRecord};
