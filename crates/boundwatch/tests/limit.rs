@@ -173,7 +173,8 @@ fn random_case(seed: u64) -> Option<Case> {
     let k = p + m;
     let linear = rng.next_u64().is_multiple_of(3);
     let network = if linear {
-        Network::new(vec![Layer::new(vec![0.0; outs * k], vec![0.0; outs], k, Activation::Linear, "zero").ok()?]).ok()?
+        Network::new(vec![Layer::new(vec![0.0; outs * k], vec![0.0; outs], k, Activation::Linear, "zero").ok()?])
+            .ok()?
     } else {
         random_network(&mut rng, k, outs, 2, 0.6, None)
     };
@@ -198,7 +199,13 @@ fn random_case(seed: u64) -> Option<Case> {
     let model = Model::new(a, c, e, 0.1, coupling, bounds).ok()?;
     let gain = design(&model, &DesignMethod::default()).ok()?;
     let gaps = rng.next_u64().is_multiple_of(3) && (linear || model.network_output_bound().is_some());
-    Some(Case { model, gain, vertices: rng.next_u64().is_multiple_of(2), known_u: rng.next_u64().is_multiple_of(2), gaps })
+    Some(Case {
+        model,
+        gain,
+        vertices: rng.next_u64().is_multiple_of(2),
+        known_u: rng.next_u64().is_multiple_of(2),
+        gaps,
+    })
 }
 
 const K: usize = 24;
@@ -244,10 +251,14 @@ fn run_case(case: &Case, seed: u64) -> Result<bool, TestCaseError> {
     prop_assert!(truth_inside(h, &x), "truth {x:?} outside {h:?}");
     let (lo, hi) = ends(&lim);
     let tol = 1e-8 + 1e3 * h.violation();
-    prop_assert!(contains(&pl, &pu, &lo, &hi, tol), "observer [{pl:?}, {pu:?}] does not contain the hull [{lo:?}, {hi:?}]");
+    prop_assert!(
+        contains(&pl, &pu, &lo, &hi, tol),
+        "observer [{pl:?}, {pu:?}] does not contain the hull [{lo:?}, {hi:?}]"
+    );
     for (_, other) in &lim.ignoring {
         let other = other.as_ref().expect("fewer constraints stay feasible");
-        let (ol, ou): (Vec<f64>, Vec<f64>) = (other.lower.iter().map(|b| b.value).collect(), other.upper.iter().map(|b| b.value).collect());
+        let (ol, ou): (Vec<f64>, Vec<f64>) =
+            (other.lower.iter().map(|b| b.value).collect(), other.upper.iter().map(|b| b.value).collect());
         prop_assert!(contains(&ol, &ou, &lo, &hi, tol + 1e3 * other.violation()));
     }
     Ok(true)

@@ -15,18 +15,22 @@
 //! matters.
 //!
 //! **Certificate.** [`steady_width`] bounds S rigorously for a given L: M is enclosed with the
-//! rounding of A − L C and the model's radius ΔA, every power M^i [N, I] is computed with an
-//! elementwise rounding-error bound ([`crate::interval::product_with_error`]), the partial sum
-//! S_T = Σ_{i < T} |M^i N| 1 is summed upward, and once q = ‖|M^T|‖∞ < 1 (which proves
-//! ρ(M) ≤ q^{1/T} < 1) the tail is bounded by Σ_{i ≥ T} |M^i N| 1 ≤ |M^T| 1 · ‖S‖∞ with
-//! ‖S‖∞ ≤ ‖S_T‖∞ / (1 − q), since |M^{T+j} N| ≤ |M^T| |M^j N|. The noise boxes include the
+//! rounding of A − L C and the model's radius ΔA; the powers Ĝ_i = fl(M̂ Ĝ_{i−1}) (Ĝ_0 = N)
+//! and P̂_i = fl(M̂ P̂_{i−1}) (P̂_0 = I) are computed in plain floating point with a bound
+//! δ_i on each product's error (its rounding and the enclosure radius of M), and the exact
+//! powers are bounded through the errors' propagation (a discrete Gronwall inequality,
+//! a_k = ‖P̂_k‖∞ + Σ_j a_{k−j} δ_j ≥ ‖M^k‖∞), which stays tight where an elementwise interval
+//! product would blow up (|M| may have a spectral radius above 1 while M's is below). Once
+//! q = a_T < 1 (which proves ρ(M) ≤ q^{1/T} < 1) the tail is bounded through
+//! Σ_{i ≥ T} |M^i N| 1 ≤ |M^T| S, S ≤ S_T + |M^T| S, started from ‖S‖∞ ≤ ‖S_T‖∞ / (1 − q);
+//! every sum of non-negative terms is rounded upward. The noise boxes include the
 //! model's ΔB·|f| and ΔE·|d| (as for the interval observer); the term (A − Â) x̂ of a plant
 //! known only to within ΔA depends on the trajectory and is the estimator's to carry.
 
 use super::outcome::{Check, DesignError};
 use super::spectral::spectral_radius;
 use crate::error::{Error, Result};
-use crate::interval::{product_with_error, widen_up};
+use crate::interval::{dot_allowance, product_with_error, widen_up};
 use crate::system::{check_matrix, row_major, Model};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -131,85 +135,86 @@ pub fn steady_width(model: &Model, l: &DMatrix<f64>, max_terms: usize) -> Result
             m_err[i * n + j] = widen_up(lc_err[i * n + j] + v.abs() * f64::EPSILON + model.a_error[(i, j)], 0.0);
         }
     }
-    // X_i = M^i [N, I] with its error bound; N's own entries carry the rounding of L R_v
     let nmat = drive(model, l);
-    let cols = nmat.ncols() + n;
-    let drive_cols = nmat.ncols();
-    let mut x = vec![0.0; n * cols];
-    let mut x_err = vec![0.0; n * cols];
-    for i in 0..n {
-        for j in 0..drive_cols {
-            x[i * cols + j] = nmat[(i, j)];
-            x_err[i * cols + j] = nmat[(i, j)].abs() * f64::EPSILON;
-        }
-        x[i * cols + drive_cols + i] = 1.0;
-    }
-    let mut sum = vec![0.0; n];
-    for terms in 0..=max_terms.max(1) {
-        if terms > 0 {
-            // tail test on |M^terms| (the identity block)
-            let mut q = 0.0f64;
-            for i in 0..n {
-                let mut row = 0.0;
-                for j in 0..n {
-                    let k = i * cols + drive_cols + j;
-                    row = widen_up(row + widen_up(x[k].abs() + x_err[k], 0.0), 0.0);
-                }
-                q = q.max(row);
-            }
-            // stop once the tail is at most 10⁻⁶ of the sum (or at the last power)
-            if q < 1.0 && (q / (1.0 - q) <= 1e-6 || terms == max_terms.max(1)) {
-                let tail: Vec<f64> = (0..n)
-                    .map(|i| {
-                        (0..n)
-                            .map(|j| i * cols + drive_cols + j)
-                            .fold(0.0, |row, k| widen_up(row + widen_up(x[k].abs() + x_err[k], 0.0), 0.0))
-                    })
-                    .collect();
-                // |M^T| bounded by its row sums' matrix: U = S_T + |M^T| U has the solution
-                // bound S ≤ U; start from S_T + |M^T| 1 ‖S_T‖∞ / (1 − q), then refine
-                // U ← S_T + |M^T| U (each step keeps S ≤ U)
-                let total = sum.iter().copied().fold(0.0, f64::max);
-                let scale = widen_up(total / (1.0 - q).next_down(), 0.0);
-                let mut upper: Vec<f64> =
-                    (0..n).map(|i| widen_up(sum[i] + widen_up(tail[i] * scale, 0.0), 0.0)).collect();
-                for _ in 0..20 {
-                    let next: Vec<f64> = (0..n)
-                        .map(|i| {
-                            let mut row = sum[i];
-                            for j in 0..n {
-                                let k = i * cols + drive_cols + j;
-                                row =
-                                    widen_up(row + widen_up(widen_up(x[k].abs() + x_err[k], 0.0) * upper[j], 0.0), 0.0);
-                            }
-                            row
-                        })
-                        .collect();
-                    upper = next.iter().zip(&upper).map(|(a, b)| a.min(*b)).collect();
-                }
-                let width = upper.iter().map(|u| widen_up(2.0 * u, 0.0)).collect();
-                // ρ(M)^T ≤ ‖M^T‖∞ ≤ q; powf is within a few ulps
-                let radius = widen_up(q.powf(1.0 / terms as f64) * (1.0 + 8.0 * f64::EPSILON), 0.0).min(1.0);
-                return Ok(SteadyWidth { width, terms, tail_norm: q, spectral_radius: radius });
-            }
-            if terms == max_terms.max(1) {
-                break;
-            }
-        }
-        // S += |M^terms N| 1
+    let cols = nmat.ncols();
+    let allow = dot_allowance(n);
+    let up = |v: f64| widen_up(v, 0.0);
+    // |Δ| ≤ (γ|M̂| + ΔM(1 + γ)) |X̂| for X̂⁺ = fl(M̂ X̂): the error of one product, including
+    // the enclosure radius of M itself; the bound as a row-major matrix
+    let step_err: Vec<f64> = (0..n * n).map(|k| up(up(allow * m[k].abs()) + up(m_err[k] * (1.0 + allow)))).collect();
+    // ‖|Δ| 1‖∞ for the product M̂ X̂ (X̂ row-major, `width` columns), rounded upward
+    let product_error = |x: &[f64], width: usize| -> f64 {
+        let row_abs: Vec<f64> =
+            (0..n).map(|j| (0..width).fold(0.0, |acc, c| up(acc + x[j * width + c].abs()))).collect();
+        (0..n).map(|i| (0..n).fold(0.0, |acc, j| up(acc + up(step_err[i * n + j] * row_abs[j])))).fold(0.0, f64::max)
+    };
+    let norm_inf = |x: &[f64], width: usize| -> f64 {
+        (0..n).map(|i| (0..width).fold(0.0, |acc, c| up(acc + x[i * width + c].abs()))).fold(0.0, f64::max)
+    };
+    let multiply = |x: &[f64], width: usize| -> Vec<f64> {
+        let mut out = vec![0.0; n * width];
         for i in 0..n {
-            let mut row = sum[i];
-            for j in 0..drive_cols {
-                let k = i * cols + j;
-                row = widen_up(row + widen_up(x[k].abs() + x_err[k], 0.0), 0.0);
+            for j in 0..n {
+                let mij = m[i * n + j];
+                if mij != 0.0 {
+                    for c in 0..width {
+                        out[i * width + c] += mij * x[j * width + c];
+                    }
+                }
             }
-            sum[i] = row;
         }
-        let (next, next_err) = product_with_error(&m, &m_err, &x, &x_err, n, n, cols);
-        x = next;
-        x_err = next_err;
-        if x_err.iter().any(|e| !e.is_finite()) {
+        out
+    };
+    // Ĝ_i = fl(M̂ Ĝ_{i−1}) from Ĝ_0 = N̂ (its own rounding: ε|N̂|), P̂_i = fl(M̂ P̂_{i−1}) from I
+    let mut g: Vec<f64> = (0..n * cols).map(|k| nmat[(k / cols, k % cols)]).collect();
+    let mut pw: Vec<f64> = (0..n * n).map(|k| if k / n == k % n { 1.0 } else { 0.0 }).collect();
+    let mut sum = vec![0.0; n];
+    let mut g_errors = up(norm_inf(&g, cols) * f64::EPSILON);
+    // a_k ≥ ‖M^k‖∞ for the exact M (discrete Gronwall: M^k = P̂_k − Σ_j M^{k−j} Δ'_j),
+    // δ_j ≥ ‖Δ'_j‖∞
+    let mut a = vec![1.0];
+    let mut delta = vec![0.0];
+    let terms_cap = max_terms.max(1);
+    for terms in 1..=terms_cap {
+        for i in 0..n {
+            sum[i] = (0..cols).fold(sum[i], |acc, c| up(acc + g[i * cols + c].abs()));
+        }
+        g_errors = up(g_errors + product_error(&g, cols));
+        delta.push(product_error(&pw, n));
+        g = multiply(&g, cols);
+        pw = multiply(&pw, n);
+        if g.iter().chain(&pw).any(|v| !v.is_finite()) {
             break;
+        }
+        let mut bound = norm_inf(&pw, n);
+        for j in 1..=terms {
+            bound = up(bound + up(a[terms - j] * delta[j]));
+        }
+        a.push(bound);
+        let q = bound;
+        // stop once the tail is at most 10⁻⁶ of the sum (or at the last power)
+        if q < 1.0 && (q / (1.0 - q) <= 1e-6 || terms == terms_cap) {
+            // Σ_{i<T} |G_i| 1 ≤ Σ |Ĝ_i| 1 + (Σ_j ‖|Δ_j| 1‖∞) Σ_{k<T} ‖M^k‖∞
+            let norms: f64 = a[..terms].iter().fold(0.0, |acc, v| up(acc + v));
+            let spread = up(g_errors * norms);
+            let partial: Vec<f64> = sum.iter().map(|s| up(s + spread)).collect();
+            // |M^T| ≤ |P̂_T| + e_T (every entry), e_T = Σ_j a_{T−j} δ_j
+            let e_t = (1..=terms).fold(0.0, |acc, j| up(acc + up(a[terms - j] * delta[j])));
+            // S ≤ U for U = S_T + |M^T| U's solution: from ‖S‖∞ ≤ ‖S_T‖∞ / (1 − q), refined by
+            // U ← S_T + |M^T| U (each step keeps S ≤ U)
+            let total = partial.iter().copied().fold(0.0, f64::max);
+            let scale = up(total / (1.0 - q).next_down());
+            let mut upper: Vec<f64> = partial.iter().map(|s| up(s + up(q * scale))).collect();
+            for _ in 0..20 {
+                let next: Vec<f64> = (0..n)
+                    .map(|i| (0..n).fold(partial[i], |acc, j| up(acc + up(up(pw[i * n + j].abs() + e_t) * upper[j]))))
+                    .collect();
+                upper = next.iter().zip(&upper).map(|(x, y)| x.min(*y)).collect();
+            }
+            let width = upper.iter().map(|u| up(2.0 * u)).collect();
+            // ρ(M)^T ≤ ‖M^T‖∞ ≤ q; powf is within a few ulps
+            let radius = up(q.powf(1.0 / terms as f64) * (1.0 + 8.0 * f64::EPSILON)).min(1.0);
+            return Ok(SteadyWidth { width, terms, tail_norm: q, spectral_radius: radius });
         }
     }
     let estimate = spectral_radius(&DMatrix::from_row_slice(n, n, &m));
