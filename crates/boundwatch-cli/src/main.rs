@@ -200,6 +200,9 @@ pub fn make_dir(path: &Path) -> Result<(), CliError> {
 
 /// The steady widths of the Luenberger/zonotope error (METHOD §9.3) with the interval
 /// observer's gain and with a gain designed for width, as `design` reports them.
+/// `design` reports steady widths for plants with n·p up to this.
+const WIDTH_REPORT_MAX: usize = 400;
+
 struct WidthReport {
     /// The certified steady width with the interval observer's gain L (or why none).
     current: Result<SteadyWidth, String>,
@@ -227,6 +230,13 @@ impl WidthReport {
 }
 
 fn width_report(model: &boundwatch::system::Model, l: &nalgebra::DMatrix<f64>) -> WidthReport {
+    if model.n() * model.p() > WIDTH_REPORT_MAX {
+        let skipped = format!(
+            "not computed for n·p = {} > {WIDTH_REPORT_MAX} (the compass search is for small plants)",
+            model.n() * model.p()
+        );
+        return WidthReport { current: Err(skipped.clone()), designed: Err(skipped) };
+    }
     let settings = WidthSettings { start: Some(l.clone()), ..WidthSettings::default() };
     let rows = |m: &nalgebra::DMatrix<f64>| (0..m.nrows()).map(|r| m.row(r).iter().copied().collect()).collect();
     WidthReport {
