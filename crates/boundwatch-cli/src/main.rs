@@ -316,7 +316,7 @@ fn print_widths(states: &[String], widths: &WidthReport) {
     for (label, w) in [("this gain", &widths.current), ("width gain", &designed)] {
         match w {
             Ok(s) => println!(
-                "  {label}: {} powers, ‖|M^T|‖∞ ≤ {:.3e}, spectral radius of A − LC ≤ {:.6}",
+                "  {label}: {} powers, ‖|M^T|‖∞ ≤ {:.3e}, spectral radius of A − LC ≤ {:.4e}",
                 s.terms, s.tail_norm, s.spectral_radius
             ),
             Err(e) => println!("  {label}: {e}"),

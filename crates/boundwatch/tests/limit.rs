@@ -2,6 +2,8 @@
 //! contains the LP hull of x\[K\], on the ACC and on random linear plants and measured-input
 //! networks, with disturbances anywhere in their boxes and at their vertices.
 
+#![allow(clippy::needless_range_loop)]
+
 #[path = "support/random.rs"]
 mod random;
 

@@ -3,6 +3,8 @@
 //! plainly summed series from above and tightly, and the design beats the interval observer's
 //! gain on the ACC.
 
+#![allow(clippy::needless_range_loop)]
+
 #[path = "support/random.rs"]
 mod random;
 
