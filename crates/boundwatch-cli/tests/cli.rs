@@ -204,3 +204,53 @@ fn demo_checks_its_controller_before_writing() {
     assert!(String::from_utf8_lossy(&status.stderr).contains("nope.onnx"));
     assert!(!out.exists(), "the demo wrote {} before checking its inputs", out.display());
 }
+
+#[test]
+fn design_reports_certified_steady_widths() {
+    let out = run(&["design", "examples/acc.toml", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let current = v["steady_width"]["current"]["width"].as_array().unwrap();
+    let designed = &v["steady_width"]["designed"];
+    assert_eq!(designed["gain"].as_array().unwrap().len(), 6);
+    let widths = designed["width"].as_array().unwrap();
+    for (c, d) in current.iter().zip(widths) {
+        assert!(d.as_f64().unwrap() <= c.as_f64().unwrap() * (1.0 + 1e-9));
+    }
+    assert!(widths[5].as_f64().unwrap() < 2.2e-5, "{widths:?}");
+}
+
+#[test]
+fn limit_prints_the_exact_hull_beside_the_monitor() {
+    let dir = std::env::temp_dir().join(format!("boundwatch-limit-{}", std::process::id()));
+    let out = run(&["simulate", "examples/acc.toml", "--steps", "41", "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = dir.join("measurements.csv");
+    let out = run(&["limit", "examples/acc.toml", "--input", csv.to_str().unwrap(), "--at", "20,40", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["units"].as_array().unwrap().len(), 6);
+    for at in v["at"].as_array().unwrap() {
+        for key in ["x", "x_tolerant"] {
+            for r in at[key]["ratio"].as_array().unwrap() {
+                assert!(r.as_f64().unwrap() >= 1.0 - 1e-6, "{key}: {r}");
+            }
+        }
+        assert_eq!(at["detail"]["nominal"]["lower"][0]["status"], "solved");
+    }
+    let text = run(&["limit", "examples/acc.toml", "--input", csv.to_str().unwrap(), "--at", "40"]);
+    assert!(String::from_utf8_lossy(&text.stdout).contains("x_tolerant"));
+    let missing = run(&["limit", "examples/acc.toml", "--input", csv.to_str().unwrap(), "--at", "400"]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("no accepted row at sample 400"));
+    // the numerical example's network reads the state interval: no LP limit
+    let state =
+        run_with_input(&["limit", "examples/numerical.toml", "--input", "-", "--at", "1"], "0,0.5,0.5\n0.05,0.5,0.5\n");
+    assert_eq!(state.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&state.stderr).contains("network.source"),
+        "{}",
+        String::from_utf8_lossy(&state.stderr)
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
