@@ -28,8 +28,9 @@
 //! bound; when it is narrower than 10⁻¹² relative, f_k is fixed to its midpoint, folded into
 //! the dynamics' bounds (the rounding of the evaluation is far below the solver's tolerance).
 //! Without u the enclosure is the network's bound over u's box, and for a missing sample the
-//! network's a-priori output range (its clip); the polytope is then an outer enclosure of the consistent set (the command
-//! is treated as any value in its box), so the hull is an upper bound on the limit there.
+//! network's a-priori output range (its clip); the polytope is then an outer enclosure of the
+//! consistent set (the command is treated as any value in its box), so the hull is an upper
+//! bound on the limit there.
 //!
 //! **Accuracy.** An interior-point LP value is approximate: each end is reported as a
 //! [`Bound`] with the value of the solver's primal point (a consistent history up to the
