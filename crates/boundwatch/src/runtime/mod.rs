@@ -51,7 +51,7 @@ pub mod csv;
 pub mod jsonl;
 mod record;
 
-pub use csv::{row_problem, run_stream, run_stream_with, Line, Row, Rows, StreamStats};
+pub use csv::{collect_stream, row_problem, run_stream, run_stream_with, Collected, Line, Row, Rows, StreamStats};
 pub use record::Record;
 
 use record::{BankRecord, ShieldRecord};
