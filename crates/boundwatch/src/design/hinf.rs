@@ -26,13 +26,14 @@
 
 use super::attempt::{self, Candidate, Method};
 use super::outcome::{DesignError, SolveStatus};
+use super::presolve::{presolve, Presolve};
 use super::Gain;
 use crate::error::{Error, Result};
 use crate::system::Model;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT::NonnegativeConeT,
-    SupportedConeT::PSDTriangleConeT, SupportedConeT::SecondOrderConeT,
+    SupportedConeT::PSDTriangleConeT, SupportedConeT::SecondOrderConeT, SupportedConeT::ZeroConeT,
 };
 use nalgebra::DMatrix;
 
@@ -175,6 +176,8 @@ struct Sdp<'a> {
     c: &'a DMatrix<f64>,
     /// Per column j: whether C has a non-zero in it, so that a gain can change X_ij.
     adjustable: Vec<bool>,
+    /// The implicit equalities of (9b) (`presolve.rs`).
+    pre: &'a Presolve,
     t: Triplets,
     b: Vec<f64>,
 }
@@ -220,13 +223,13 @@ impl Sdp<'_> {
     }
 
     /// The structurally non-zero entries of R: every X_ij except where A_ij = 0 and column j
-    /// of C is zero, every √2 p_i and every G⁺_ik + G⁻_ik.
+    /// of C is zero or where (9b) pins X_ij at zero, every √2 p_i and every G⁺_ik + G⁻_ik.
     fn entries(&self) -> Vec<Entry> {
         let (n, p) = (self.v.n, self.v.p);
         let mut entries = Vec::with_capacity(n * n + n + n * p);
         for i in 0..n {
             for j in 0..n {
-                if self.a[(i, j)] != 0.0 || self.adjustable[j] {
+                if (self.a[(i, j)] != 0.0 || self.adjustable[j]) && !self.pre.pinned(i, j) {
                     entries.push(Entry::X { i, j });
                 }
             }
@@ -236,12 +239,38 @@ impl Sdp<'_> {
         entries
     }
 
+    /// The rows of the zero cone: the affine hull of each row of (9b) with implicit
+    /// equalities, (G_i − p_i l₀) Q = 0 for the presolve's orthonormal basis Q of range(C_E)
+    /// (one independent, consistent row per column of Q). Returns the row count.
+    fn equality_rows(&mut self) -> usize {
+        let v = self.v;
+        let pre = self.pre;
+        let start = self.b.len();
+        for (i, row) in pre.rows.iter().enumerate() {
+            for col in 0..row.fixed.ncols() {
+                let r = self.b.len();
+                let mut offset = 0.0;
+                for k in 0..v.p {
+                    let qk = row.fixed[(k, col)];
+                    self.t.push(r, v.gpos(i, k), qk);
+                    self.t.push(r, v.gneg(i, k), -qk);
+                    offset += row.l0[k] * qk;
+                }
+                self.t.push(r, v.p(i), -offset);
+                self.b.push(0.0);
+            }
+        }
+        self.b.len() - start
+    }
+
     /// The rows of the nonnegative cone: G± ≥ 0 (−g + s = 0, s ≥ 0) and (9b), X_ij ≥ margin
-    /// where a gain can move X_ij (else ≥ 0). Returns the row count.
+    /// where a gain can move X_ij (else ≥ 0; the margin no larger than the presolve's slack),
+    /// none where (9b) pins X_ij at zero. Returns the row count.
     fn nonnegativity_rows(&mut self, settings: &HinfSettings) -> usize {
         let v = self.v;
         let (n, p) = (v.n, v.p);
-        let mut row = 0;
+        let start = self.b.len();
+        let mut row = start;
         for i in 0..n {
             for k in 0..p {
                 self.t.push(row, v.gpos(i, k), -1.0);
@@ -253,13 +282,17 @@ impl Sdp<'_> {
             }
         }
         for i in 0..n {
+            let margin = self.pre.rows[i].margin(settings.nonnegativity_margin);
             for j in 0..n {
+                if self.pre.pinned(i, j) {
+                    continue;
+                }
                 self.add_x(row, i, j, -1.0);
-                self.b.push(if self.adjustable[j] { -settings.nonnegativity_margin } else { 0.0 });
+                self.b.push(if self.adjustable[j] { -margin } else { 0.0 });
                 row += 1;
             }
         }
-        row
+        row - start
     }
 
     /// The rows of (9c), reduced: the columns of D̂ for δf and δw are equal (both P), so an
@@ -357,19 +390,26 @@ fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<
     let (n, p) = (a.nrows(), c.nrows());
     let v = Vars { n, p };
     let adjustable = (0..n).map(|j| c.column(j).iter().any(|v| *v != 0.0)).collect();
-    let mut sdp = Sdp { v, a, c, adjustable, t: Triplets::default(), b: Vec::new() };
+    let pre = presolve(a, c)?;
+    let mut sdp = Sdp { v, a, c, adjustable, pre: &pre, t: Triplets::default(), b: Vec::new() };
     let entries = sdp.entries();
+    let equalities = sdp.equality_rows();
     let nonneg = sdp.nonnegativity_rows(settings);
-    let (nvar, cones) = match settings.formulation {
+    let mut cones = Vec::new();
+    if equalities > 0 {
+        cones.push(ZeroConeT(equalities));
+    }
+    let nvar = match settings.formulation {
         Formulation::Lmi => {
             let dim = sdp.lmi_rows(settings, &entries);
-            (v.core(), vec![NonnegativeConeT(nonneg), PSDTriangleConeT(dim)])
+            cones.extend([NonnegativeConeT(nonneg), PSDTriangleConeT(dim)]);
+            v.core()
         }
         Formulation::Socp => {
             let vertices = sdp.factor_width_rows(settings, &entries);
-            let mut cones = vec![NonnegativeConeT(nonneg + vertices)];
+            cones.push(NonnegativeConeT(nonneg + vertices));
             cones.extend(std::iter::repeat_n(SecondOrderConeT(3), entries.len()));
-            (v.s(entries.len()), cones)
+            v.s(entries.len())
         }
     };
     let Sdp { t, b, .. } = sdp;
@@ -388,8 +428,10 @@ fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<
     let sol = &solver.solution;
     let status = SolveStatus::from(sol.status);
     let x = &sol.x;
-    let l = status
-        .has_solution()
-        .then(|| DMatrix::from_fn(n, p, |i, k| (x[v.gpos(i, k)].max(0.0) - x[v.gneg(i, k)].max(0.0)) / x[v.p(i)]));
+    let l = status.has_solution().then(|| {
+        let mut l = DMatrix::from_fn(n, p, |i, k| (x[v.gpos(i, k)].max(0.0) - x[v.gneg(i, k)].max(0.0)) / x[v.p(i)]);
+        pre.project(&mut l);
+        l
+    });
     Ok(Candidate { status, iterations: sol.iterations, seconds: sol.solve_time, l, objective: x[v.rho()] })
 }

@@ -10,6 +10,7 @@ mod attempt;
 mod hinf;
 mod lp;
 mod outcome;
+mod presolve;
 mod scaling;
 mod spectral;
 mod verify;
