@@ -209,6 +209,9 @@ fn cmd_design(file: &Path, network: Option<&Path>, json: bool) -> CliResult {
                 if s.balanced { ", balanced plant" } else { "" },
                 s.solve_seconds
             );
+            if !s.fallback_from.is_empty() {
+                println!("  (a fallback: {} gave no gain that verifies)", s.fallback_from.join(", "));
+            }
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -57,7 +57,12 @@ fn random_designs_are_verified_or_explained() {
                 let solve = g.solve.as_ref().expect("a designed gain records its solve");
                 assert!(solve.status == SolveStatus::Solved || solve.status == SolveStatus::AlmostSolved);
                 assert!(solve.iterations > 0 && solve.iterations <= 200);
-                assert!(g.rho.is_some() != solve.balanced && g.rho.is_none_or(|r| r > 0.0));
+                if solve.method == "hinf" {
+                    assert!(g.rho.is_some() != solve.balanced && g.rho.is_none_or(|r| r > 0.0));
+                } else {
+                    // the LP fallback after Theorem 4 gave no gain
+                    assert!(g.rho.is_none() && !solve.fallback_from.is_empty());
+                }
                 // L⁺ − L⁻ = L and both non-negative
                 assert_eq!(&g.l_pos - &g.l_neg, g.l);
                 assert!(g.l_pos.min() >= 0.0 && g.l_neg.min() >= 0.0);
@@ -264,11 +269,12 @@ fn random_plant(seed: u64, smallest: usize, largest: usize) -> Model {
 /// and the SOCP does so no more often than the LMI.
 #[test]
 fn both_formulations_of_theorem_4_agree() {
-    let lmi_settings = HinfSettings { formulation: Formulation::Lmi, ..HinfSettings::default() };
+    let socp_settings = HinfSettings { fallback_formulation: false, fallback_lp: false, ..HinfSettings::default() };
+    let lmi_settings = HinfSettings { formulation: Formulation::Lmi, ..socp_settings.clone() };
     let (mut both, mut only_socp, mut only_lmi, mut infeasible) = (0, 0, 0, 0);
     for seed in 0..400 {
         let m = random_plant(seed, 2, 7);
-        let socp = design(&m, &DesignMethod::Hinf(HinfSettings::default()));
+        let socp = design(&m, &DesignMethod::Hinf(socp_settings.clone()));
         let lmi = design(&m, &DesignMethod::Hinf(lmi_settings.clone()));
         let context = || format!("seed {seed}\nA = {}C = {}", m.a, m.c);
         for g in [&socp, &lmi].into_iter().flatten() {
@@ -306,7 +312,8 @@ fn both_formulations_of_theorem_4_agree() {
 /// the LMI's cone has dimension up to 56.
 #[test]
 fn both_formulations_agree_on_larger_plants() {
-    let lmi_settings = HinfSettings { formulation: Formulation::Lmi, ..HinfSettings::default() };
+    let socp_settings = HinfSettings { fallback_formulation: false, fallback_lp: false, ..HinfSettings::default() };
+    let lmi_settings = HinfSettings { formulation: Formulation::Lmi, ..socp_settings.clone() };
     let mut compared = 0;
     for seed in 0..12 {
         let mut rng = Rng::new(7000 + seed);
@@ -315,7 +322,7 @@ fn both_formulations_agree_on_larger_plants() {
             DMatrix::from_fn(n, n, |_, _| if rng.uniform(0.0, 1.0) < 0.4 { 0.0 } else { rng.uniform(-1.0, 1.0) });
         a *= rng.uniform(0.5, 1.2) / spectral_radius(&a).max(1e-9);
         let m = model(a, DMatrix::identity(n, n));
-        let socp = design(&m, &DesignMethod::Hinf(HinfSettings::default())).expect("SOCP design");
+        let socp = design(&m, &DesignMethod::Hinf(socp_settings.clone())).expect("SOCP design");
         let lmi = design(&m, &DesignMethod::Hinf(lmi_settings.clone())).expect("LMI design");
         let recorded = |g: &Gain| g.solve.as_ref().and_then(|s| s.formulation.clone());
         assert_eq!((recorded(&socp).as_deref(), recorded(&lmi).as_deref()), (Some("socp"), Some("lmi")));

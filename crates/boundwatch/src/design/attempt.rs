@@ -1,8 +1,9 @@
 //! One design pipeline for every solver: solve, polish, verify; retry on the balanced plant;
-//! only then diagnose, with an LP certificate, whether the failure is a true infeasibility.
+//! fall back to the other methods; only then diagnose, with a checked certificate, whether
+//! the failure is a true infeasibility.
 
 use super::hinf::Formulation;
-use super::lp::diagnose;
+use super::lp::{diagnose, Diagnosis};
 use super::outcome::{Check, DesignError, SolveRecord, SolveStatus};
 use super::scaling::Scaling;
 use super::verify::NEGATIVE_TOLERANCE;
@@ -35,6 +36,14 @@ impl Method {
             Method::Lp => "lp",
         }
     }
+
+    /// "hinf/socp", "hinf/lmi" or "lp".
+    pub fn label(self) -> String {
+        match self {
+            Method::Hinf(f) => format!("hinf/{}", f.name()),
+            Method::Lp => "lp".to_string(),
+        }
+    }
 }
 
 /// A solver's answer in the coordinates it was solved in.
@@ -51,27 +60,46 @@ pub(super) struct Candidate {
     pub objective: f64,
 }
 
+/// A method that gave no gain that verifies.
+#[derive(Debug, Clone)]
+pub(super) struct Stop {
+    /// The method.
+    pub method: Method,
+    /// The status of its last attempt.
+    pub status: SolveStatus,
+    /// Iterations of its last attempt.
+    pub iterations: u32,
+    /// Its solver calls.
+    pub attempts: u32,
+    /// Why its last candidate failed verification, if there was one.
+    pub rejected: Option<Check>,
+}
+
+/// A verified gain with the solver's objective and whether the balanced plant was used.
+pub(super) type Solved = (Gain, f64, bool);
+
 /// Runs `solve` on the plant as given, then (if that gave no gain that verifies and balancing
 /// changes the plant) on the balanced plant; returns the verified gain, the objective and
-/// whether the balanced plant was used.
+/// whether the balanced plant was used, or the method's [`Stop`].
 ///
-/// Errors: `DesignError::Infeasible { constraint }` only when an LP certifies it;
-/// `DesignError::Solver { status, iterations, .. }` for the last attempt otherwise.
+/// Errors: only a solver set-up error.
 pub(super) fn run(
     model: &Model,
     method: Method,
     solve: impl Fn(&DMatrix<f64>, &DMatrix<f64>) -> Result<Candidate>,
-) -> Result<(Gain, f64, bool)> {
+) -> Result<std::result::Result<Solved, Stop>> {
     let (a, c) = (&model.a, &model.c);
     let balance = Scaling::balance(a, c);
     let plans: Vec<Option<&Scaling>> = if balance.is_identity() { vec![None] } else { vec![None, Some(&balance)] };
-    let mut last = (SolveStatus::Unsolved, 0, None);
+    let mut stop = Stop { method, status: SolveStatus::Unsolved, iterations: 0, attempts: 0, rejected: None };
     for (index, plan) in plans.iter().enumerate() {
         let scaled = plan.map(|s| s.apply(a, c));
         let (sa, sc) = scaled.as_ref().map(|(x, y)| (x, y)).unwrap_or((a, c));
         let candidate = solve(sa, sc)?;
+        stop.attempts += 1;
+        (stop.status, stop.iterations) = (candidate.status, candidate.iterations);
         let Some(l_scaled) = candidate.l.as_ref() else {
-            last = (candidate.status, candidate.iterations, None);
+            stop.rejected = None;
             continue;
         };
         let l = plan.map(|s| s.unscale_gain(l_scaled)).unwrap_or_else(|| l_scaled.clone());
@@ -86,21 +114,47 @@ pub(super) fn run(
                     balanced: plan.is_some(),
                     polished_entries,
                     solve_seconds: candidate.seconds,
+                    fallback_from: Vec::new(),
                 });
-                return Ok((gain, candidate.objective, plan.is_some()));
+                return Ok(Ok((gain, candidate.objective, plan.is_some())));
             }
-            Err(check) => last = (candidate.status, candidate.iterations, Some(check)),
+            Err(check) => stop.rejected = Some(check),
         }
     }
-    // no attempt gave a gain: is that the truth, or the solver? (on the balanced plant: the
-    // same answer, better conditioned)
-    let (da, dc) = if balance.is_identity() { (a.clone(), c.clone()) } else { balance.apply(a, c) };
-    let (status, iterations, rejected) = last;
-    Err(match diagnose(&da, &dc) {
-        Ok(Some(constraint)) => DesignError::Infeasible { constraint, status },
-        _ => DesignError::Solver { status, iterations, attempts: plans.len() as u32, rejected },
+    Ok(Err(stop))
+}
+
+/// Records in `gain` the methods that were tried before the one that produced it.
+pub(super) fn record_fallbacks(gain: &mut Gain, stops: &[Stop]) {
+    if let Some(record) = gain.solve.as_mut() {
+        record.fallback_from = stops.iter().map(|s| s.method.label()).collect();
     }
-    .into())
+}
+
+/// The error after every method in `stops` (at least one; the first is the requested one)
+/// gave no gain: `DesignError::Infeasible` only with a checked certificate ([`diagnose`]),
+/// else `DesignError::Solver` with the requested method's status.
+pub(super) fn explain(model: &Model, stops: &[Stop]) -> Error {
+    let first = stops.first().cloned().unwrap_or(Stop {
+        method: Method::Lp,
+        status: SolveStatus::Unsolved,
+        iterations: 0,
+        attempts: 0,
+        rejected: None,
+    });
+    match diagnose(&model.a, &model.c) {
+        Diagnosis::Infeasible { constraint, radius } => {
+            DesignError::Infeasible { constraint, status: first.status, radius }.into()
+        }
+        Diagnosis::Feasible | Diagnosis::Unknown => DesignError::Solver {
+            status: first.status,
+            iterations: first.iterations,
+            attempts: stops.iter().map(|s| s.attempts).sum(),
+            rejected: stops.iter().rev().find_map(|s| s.rejected.clone()),
+            methods: stops.iter().map(|s| s.method.label()).collect(),
+        }
+        .into(),
+    }
 }
 
 /// Polishes a solver's gain and verifies it; returns the gain and the number of entries
@@ -109,13 +163,24 @@ pub(super) fn run(
 /// Polishing, each step kept only if the result verifies: (1) entries of A − L C that are
 /// negative beyond round-off and that a single entry of L controls alone (column j of C with
 /// one non-zero C_kj, row k of C with no other non-zero) are made zero by setting
-/// L_ik = A_ij / C_kj; (2) entries of L below 1e-6 · max|L| are set to zero (the margins
-/// leave ~1e-7 everywhere; zeroing restores the structure of the optimum and makes the
-/// run-time step sparse).
+/// L_ik = A_ij / C_kj; (2) entries of L whose whole contribution to A − L C,
+/// |L_ik| · max_j |C_kj|, is below 1e-9 · max|A| (1e-9 when A = 0) are set to zero (solver
+/// noise: zeroing restores the structure of the optimum and makes the run-time step sparse).
+/// The threshold is relative to what the entry changes, so that a small entry that matters
+/// (a badly scaled plant, or A and L of order 1e-3) is kept and ρ stays a bound on the
+/// returned gain's H∞ gain.
 fn polish_and_verify(model: &Model, l: DMatrix<f64>) -> std::result::Result<(Gain, usize), Check> {
     let repaired = repair_negative_entries(model, &l);
-    let scale = repaired.amax().max(1.0);
-    let zeroed = repaired.map(|v| if v.abs() < 1e-6 * scale { 0.0 } else { v });
+    let a_scale = if model.a.amax() > 0.0 { model.a.amax() } else { 1.0 };
+    let c_rows: Vec<f64> = (0..model.p()).map(|k| model.c.row(k).amax()).collect();
+    let zeroed = DMatrix::from_fn(repaired.nrows(), repaired.ncols(), |i, k| {
+        let v = repaired[(i, k)];
+        if v.abs() * c_rows[k] < 1e-9 * a_scale {
+            0.0
+        } else {
+            v
+        }
+    });
     let polished_entries = zeroed.iter().zip(repaired.iter()).filter(|(z, r)| z != r).count();
     let mut first_failure = None;
     for (candidate, count) in [(zeroed, polished_entries), (repaired, 0), (l, 0)] {

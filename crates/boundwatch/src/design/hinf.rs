@@ -24,7 +24,8 @@
 //! block dominates each interior-point iteration of the LMI form. [`Formulation::Lmi`] keeps
 //! the PSD cone for cross-checking: the optima agree to the solver's tolerance.
 
-use super::attempt::{self, Candidate, Method};
+use super::attempt::{self, Candidate, Method, Stop};
+use super::lp::{self, LpSettings};
 use super::outcome::{DesignError, SolveStatus};
 use super::presolve::{presolve, Presolve};
 use super::Gain;
@@ -50,11 +51,25 @@ pub struct HinfSettings {
     pub max_iter: u32,
     /// How (9c) is given to the solver. Default [`Formulation::Socp`].
     pub formulation: Formulation,
+    /// When `formulation` gives no gain that verifies, try the other formulations of
+    /// [`Formulation::available`] (same problem, same optimum). Default true.
+    pub fallback_formulation: bool,
+    /// When no formulation of Theorem 4 gives a gain that verifies, try the LP design of
+    /// METHOD §8.4 with the same margins and iteration limit (the gain then has γ, not ρ).
+    /// Default true.
+    pub fallback_lp: bool,
 }
 
 impl Default for HinfSettings {
     fn default() -> Self {
-        HinfSettings { margin: 1e-7, nonnegativity_margin: 1e-7, max_iter: 200, formulation: Formulation::Socp }
+        HinfSettings {
+            margin: 1e-7,
+            nonnegativity_margin: 1e-7,
+            max_iter: 200,
+            formulation: Formulation::Socp,
+            fallback_formulation: true,
+            fallback_lp: true,
+        }
     }
 }
 
@@ -71,6 +86,11 @@ pub enum Formulation {
 }
 
 impl Formulation {
+    /// The formulations this build can solve, in the order a fallback tries them.
+    pub fn available() -> Vec<Formulation> {
+        vec![Formulation::Socp, Formulation::Lmi]
+    }
+
     /// The name used in files and in the gain's solve record: "socp" or "lmi".
     pub fn name(self) -> &'static str {
         match self {
@@ -354,17 +374,32 @@ impl Sdp<'_> {
     }
 }
 
+/// The formulations to try for `settings`, the requested one first; the others only with
+/// `fallback_formulation` (a formulation missing from [`Formulation::available`] is skipped).
+fn formulations(settings: &HinfSettings) -> Vec<Formulation> {
+    let mut out = vec![settings.formulation];
+    if settings.fallback_formulation {
+        out.extend(Formulation::available().into_iter().filter(|f| *f != settings.formulation));
+    }
+    out
+}
+
 /// Solves Theorem 4 for `model` and verifies the resulting gain.
 ///
-/// The conic program is solved for the plant as given; if that gives no gain that verifies (a solver
-/// status without a solution, or a solution whose gain fails the checks even after
-/// polishing), it is solved again for the balanced plant (`scaling.rs`). `AlmostSolved`
-/// is accepted only when the gain verifies, and recorded in [`Gain::solve`]. `rho` is the
-/// solver's ρ when the plant as given was solved (`None` after balancing: ρ then refers to
-/// other coordinates; `hinf_gain` is the true H∞ gain of the returned L in both cases).
+/// Each formulation is solved for the plant as given and, if that gives no gain that verifies
+/// (a solver status without a solution, or a solution whose gain fails the checks even after
+/// polishing), again for the balanced plant (`scaling.rs`). Implicit equalities of (9b) are
+/// eliminated first (`presolve.rs`). Without a verified gain the other formulation is tried
+/// (`fallback_formulation`), then the LP design (`fallback_lp`); the gain's [`Gain::solve`]
+/// records the method and formulation that produced it and those tried before.
+/// `AlmostSolved` is accepted only when the gain verifies. `rho` is the solver's ρ when
+/// Theorem 4 on the plant as given produced the gain (`None` after balancing: ρ then refers to
+/// other coordinates, and after the LP fallback, which sets `gamma`; `hinf_gain` is the true
+/// H∞ gain of the returned L in every case).
 ///
-/// Errors: `Error::Invalid` for bad settings; `DesignError::Infeasible { constraint }` when an
-/// LP certifies that no gain exists; `DesignError::Solver { status, .. }` otherwise.
+/// Errors: `Error::Invalid` for bad settings; `DesignError::Infeasible { constraint, .. }` only
+/// with a checked certificate (`lp::diagnose`); `DesignError::Solver { status, .. }` (a
+/// numerical failure, with the requested formulation's status) otherwise.
 pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     if !(settings.margin.is_finite() && settings.margin >= 0.0) {
         return Err(Error::invalid("design.margin", format!("must be finite and ≥ 0, got {}", settings.margin)));
@@ -377,12 +412,38 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     }
     // keep the pure-Rust LAPACK routines in the link
     std::hint::black_box(boundwatch_lapack::link());
-    let (gain, rho, balanced) = attempt::run(model, Method::Hinf(settings.formulation), |a, c| solve(a, c, settings))?;
-    let mut gain = gain;
-    if !balanced {
-        gain.rho = Some(rho);
+    let mut stops: Vec<Stop> = Vec::new();
+    for formulation in formulations(settings) {
+        let s = HinfSettings { formulation, ..settings.clone() };
+        match attempt::run(model, Method::Hinf(formulation), |a, c| solve(a, c, &s))? {
+            Ok((mut gain, rho, balanced)) => {
+                if !balanced {
+                    gain.rho = Some(rho);
+                }
+                attempt::record_fallbacks(&mut gain, &stops);
+                return Ok(gain);
+            }
+            Err(stop) => stops.push(stop),
+        }
     }
-    Ok(gain)
+    if settings.fallback_lp {
+        let lp_settings = LpSettings {
+            margin: settings.margin,
+            nonnegativity_margin: settings.nonnegativity_margin,
+            max_iter: settings.max_iter,
+        };
+        match lp::attempt(model, &lp_settings)? {
+            Ok((mut gain, gamma, balanced)) => {
+                if !balanced {
+                    gain.gamma = Some(gamma);
+                }
+                attempt::record_fallbacks(&mut gain, &stops);
+                return Ok(gain);
+            }
+            Err(stop) => stops.push(stop),
+        }
+    }
+    Err(attempt::explain(model, &stops))
 }
 
 /// Builds and solves the conic program for (a, c).

@@ -87,9 +87,19 @@ pub struct SolveRecord {
     pub polished_entries: usize,
     /// Solver wall time of the accepted solve, seconds.
     pub solve_seconds: f64,
+    /// The methods tried before, in order, that gave no gain that verifies ("hinf/socp",
+    /// "hinf/lmi"); empty when the requested one gave the gain.
+    #[serde(default)]
+    pub fallback_from: Vec<String>,
 }
 
-/// The condition of the design problem that cannot be met.
+/// The condition of the design problem that cannot be met. A claim is made only with a
+/// certificate: for (9b), y ≥ 0 with C y = 0 (up to a rigorously bounded residual) and
+/// a·y < 0 for a row a of A, or a column of C that is zero where A has a negative entry; for
+/// stability, A restricted to the columns that C does not measure with a spectral radius
+/// proven ≥ 1 (A − L C dominates it elementwise whatever L is), or a Farkas certificate of the
+/// LP of METHOD §8.4 without its gain rows. Certificates are checked in outward-rounded
+/// arithmetic.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Constraint {
@@ -153,32 +163,50 @@ impl fmt::Display for Check {
     }
 }
 
+fn radius_note(radius: f64) -> String {
+    if radius.is_finite() {
+        format!(" (certified for every gain and Lyapunov vector with entries below {radius:.1e} in magnitude)")
+    } else {
+        String::new()
+    }
+}
+
 /// A design failure: a typed outcome, never a message to grep.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DesignError {
-    /// No gain satisfies `constraint` (shown by an LP on the problem as given).
-    #[error("{constraint} (solver status of the design: {status})")]
+    /// No gain satisfies `constraint`: a certificate checked in outward-rounded arithmetic
+    /// against the plant's data, or an exact argument (see `Constraint`).
+    #[error("{constraint}{} (solver status of the design: {status})", radius_note(*radius))]
     Infeasible {
         /// The constraint that no gain satisfies.
         constraint: Constraint,
         /// The design solver's status.
         status: SolveStatus,
+        /// What the certificate excludes: ∞ for every gain; else, for (9b), every gain whose
+        /// entries are all below `radius` in magnitude, and for stability every solution of
+        /// the LP of METHOD §8.4 (copositive Lyapunov vector λ ≥ 1 and diag(λ) L, in the
+        /// coordinates of the certificate) with entries below `radius`.
+        radius: f64,
     },
-    /// The solver stopped without a gain that verifies, although the LP shows that gains exist
-    /// (or the LP check itself did not conclude).
+    /// A numerical failure: no method gave a gain that verifies and no certificate shows
+    /// that none exists (gains may or may not exist).
     #[error(
-        "the solver stopped with status {status} after {iterations} iterations ({attempts} attempt(s)) \
-         without a gain that verifies{}", rejected.as_ref().map(|c| format!("; last candidate: {c}")).unwrap_or_default()
+        "numerical failure, not a proof of infeasibility: the solver stopped with status {status} after \
+         {iterations} iterations without a gain that verifies ({attempts} attempt(s); tried {}){}",
+        methods.join(", "),
+        rejected.as_ref().map(|c| format!("; last candidate: {c}")).unwrap_or_default()
     )]
     Solver {
-        /// The solver's last status.
+        /// The status of the requested method's last attempt.
         status: SolveStatus,
-        /// Its iterations (last attempt).
+        /// Its iterations.
         iterations: u32,
-        /// How many formulations were tried.
+        /// Solver calls made (every formulation and fallback, each as given and balanced).
         attempts: u32,
         /// Why the last candidate gain failed verification, if there was one.
         rejected: Option<Check>,
+        /// The methods tried, in order ("hinf/socp", "hinf/lmi", "lp").
+        methods: Vec<String>,
     },
     /// A gain (given, or the solver's) failed verification.
     #[error("{0}")]

@@ -18,7 +18,7 @@
 //!
 //!   minimise σ  subject to  z·gⱼ − σ s ≤ bⱼ  (j remaining),  σ ≥ −1,
 //!
-//! (l = l₀ + z Nᵀ, gⱼ = Nᵀ Cⱼ, bⱼ = aⱼ − l₀ Cⱼ, s = max(1, max|A|)) has an interior whatever
+//! (l = l₀ + z Nᵀ, gⱼ = Nᵀ Cⱼ, bⱼ = aⱼ − l₀ Cⱼ, s = max_j |a_j|, or 1 for a zero row) has an interior whatever
 //! the data. σ* < 0 shows a point of the hull with every remaining slack ≥ |σ*| s; σ* ≈ 0
 //! has a dual solution supported on implicit equalities (an interior-point solution lies in
 //! the relative interior of the dual optimal face, so its support is all of them), which are
@@ -32,10 +32,10 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT::NonnegativeConeT};
 use nalgebra::DMatrix;
 
-/// |σ*| ≤ PIN_TOLERANCE (in units of s = max(1, max|A|)): the interior is at most this thin
-/// and the active constraints are treated as implicit equalities. Well below the
-/// verification's tolerance for negative round-off (1e-9 · s), so that the hull's point
-/// violates no constraint by more than round-off.
+/// |σ*| ≤ PIN_TOLERANCE (in units of the row's scale s = max_j |A_ij|): the interior is at
+/// most this thin and the active constraints are treated as implicit equalities. Well below
+/// the verification's tolerance for negative round-off (1e-9 · max(1, max|A|)), so that the
+/// hull's point violates no constraint by more than round-off.
 const PIN_TOLERANCE: f64 = 1e-10;
 /// A dual value above this fraction of the largest marks an active constraint.
 const SUPPORT: f64 = 1e-6;
@@ -95,14 +95,9 @@ pub(super) struct Presolve {
 }
 
 impl Presolve {
-    /// Whether any row has an implicit equality.
-    pub fn has_pins(&self) -> bool {
-        self.rows.iter().any(RowPresolve::has_pins)
-    }
-
-    /// Number of implicit equality constraints (the equality rows the designs add).
-    pub fn equalities(&self) -> usize {
-        self.rows.iter().map(|r| r.fixed.ncols()).sum()
+    /// No implicit equality in any row: the problem as given.
+    pub fn none(n: usize, p: usize) -> Presolve {
+        Presolve { rows: vec![RowPresolve::free(n, p); n], empty: Vec::new() }
     }
 
     /// Whether entry (i, j) of A − L C is pinned at zero.
@@ -140,9 +135,12 @@ pub(super) fn presolve(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Result<Presolve> {
     if columns.is_empty() || pointed(c, &columns) {
         return Ok(out);
     }
-    let scale = a.amax().max(1.0);
     for i in 0..n {
         let row: Vec<f64> = a.row(i).iter().copied().collect();
+        // the row's own scale: a badly scaled plant has rows of very different sizes, and a
+        // thin interior is thin relative to its row
+        let scale = a.row(i).amax();
+        let scale = if scale > 0.0 { scale } else { 1.0 };
         match presolve_row(&row, c, &columns, scale)? {
             RowOutcome::Presolved(r) => out.rows[i] = r,
             RowOutcome::Empty(y) => out.empty.push((i, y)),
@@ -419,7 +417,7 @@ mod tests {
     fn identity_measurements_need_no_presolve() {
         let a = DMatrix::from_row_slice(2, 2, &[0.5, -0.3, 0.4, 0.2]);
         let pre = presolve(&a, &DMatrix::identity(2, 2)).unwrap();
-        assert!(!pre.has_pins() && pre.empty.is_empty());
+        assert!(pre.rows.iter().all(|r| !r.has_pins()) && pre.empty.is_empty());
     }
 
     #[test]

@@ -82,6 +82,15 @@ impl Scaling {
         (at, ct)
     }
 
+    /// Whether (Ã, C̃) = [`Scaling::apply`]`(a, c)` represents (a, c) exactly: undoing the
+    /// scaling reproduces every entry (powers of two are exact barring underflow).
+    pub fn unscale_exactly(&self, a: &DMatrix<f64>, c: &DMatrix<f64>, at: &DMatrix<f64>, ct: &DMatrix<f64>) -> bool {
+        let a_ok = (0..a.nrows()).all(|i| (0..a.ncols()).all(|j| at[(i, j)] * self.t[i] / self.t[j] == a[(i, j)]));
+        let c_ok =
+            (0..c.nrows()).all(|k| (0..c.ncols()).all(|j| ct[(k, j)] / self.s[k] / self.t[j] == c[(k, j)]));
+        a_ok && c_ok
+    }
+
     /// L = T L̃ S, the gain in the original coordinates.
     pub fn unscale_gain(&self, l: &DMatrix<f64>) -> DMatrix<f64> {
         DMatrix::from_fn(l.nrows(), l.ncols(), |i, k| l[(i, k)] * self.t[i] * self.s[k])

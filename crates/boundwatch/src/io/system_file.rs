@@ -122,6 +122,8 @@ struct RawDesign {
     formulation: Option<RawFormulation>,
     margin: Option<f64>,
     nonnegativity_margin: Option<f64>,
+    fallback_formulation: Option<bool>,
+    fallback_lp: Option<bool>,
     gain: Option<Vec<Vec<f64>>>,
 }
 
@@ -430,8 +432,14 @@ impl Context<'_> {
         if d.gain.is_some() && !matches!(d.method, RawMethod::Fixed) {
             return Err(Error::invalid(self.at("design.gain"), "is only used with method = \"fixed\""));
         }
-        if d.formulation.is_some() && !matches!(d.method, RawMethod::Hinf) {
-            return Err(Error::invalid(self.at("design.formulation"), "is only used with method = \"hinf\""));
+        for (key, given) in [
+            ("design.formulation", d.formulation.is_some()),
+            ("design.fallback_formulation", d.fallback_formulation.is_some()),
+            ("design.fallback_lp", d.fallback_lp.is_some()),
+        ] {
+            if given && !matches!(d.method, RawMethod::Hinf) {
+                return Err(Error::invalid(self.at(key), "is only used with method = \"hinf\""));
+            }
         }
         match d.method {
             RawMethod::Hinf => {
@@ -447,6 +455,12 @@ impl Context<'_> {
                         RawFormulation::Socp => Formulation::Socp,
                         RawFormulation::Lmi => Formulation::Lmi,
                     };
+                }
+                if let Some(f) = d.fallback_formulation {
+                    s.fallback_formulation = f;
+                }
+                if let Some(f) = d.fallback_lp {
+                    s.fallback_lp = f;
                 }
                 Ok(DesignMethod::Hinf(s))
             }
