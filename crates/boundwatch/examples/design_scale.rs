@@ -68,11 +68,11 @@ fn main() {
     for &n in &sizes {
         let model = plant(n);
         for method in &methods {
+            // each row measures its own method: no fallback to another
+            let alone = HinfSettings { fallback_formulation: false, fallback_lp: false, ..HinfSettings::default() };
             let chosen = match method.as_str() {
-                "hinf" => DesignMethod::Hinf(HinfSettings::default()),
-                "hinf-lmi" if n <= lmi_max => {
-                    DesignMethod::Hinf(HinfSettings { formulation: Formulation::Lmi, ..HinfSettings::default() })
-                }
+                "hinf" => DesignMethod::Hinf(alone),
+                "hinf-lmi" if n <= lmi_max => DesignMethod::Hinf(HinfSettings { formulation: Formulation::Lmi, ..alone }),
                 "lp" => DesignMethod::Lp(LpSettings::default()),
                 _ => continue,
             };

@@ -215,3 +215,35 @@ fn shared_design_cases_reach_the_independent_optimum() {
     }
 }
 
+/// The fallback chain: with an iteration limit too small for any solver, the design tries the
+/// requested formulation, the other one and the LP, and reports a numerical failure (never an
+/// infeasibility: a gain exists) naming all three; without fallbacks only the requested one.
+#[test]
+fn fallbacks_are_tried_in_order_and_named() {
+    let a = DMatrix::from_row_slice(2, 2, &[0.5, 0.2, 0.1, 0.4]);
+    let m = model(a, DMatrix::identity(2, 2));
+    let starved = HinfSettings { max_iter: 1, ..HinfSettings::default() };
+    match design(&m, &DesignMethod::Hinf(starved.clone())) {
+        Err(Error::Design(DesignError::Solver { methods, attempts, .. })) => {
+            assert_eq!(methods, ["hinf/socp", "hinf/lmi", "lp"]);
+            assert!(attempts >= 3, "{attempts}");
+        }
+        other => panic!("expected a numerical failure, got {other:?}"),
+    }
+    let requested_only =
+        HinfSettings { formulation: Formulation::Lmi, fallback_formulation: false, fallback_lp: false, ..starved };
+    match design(&m, &DesignMethod::Hinf(requested_only)) {
+        Err(Error::Design(e @ DesignError::Solver { .. })) => {
+            let DesignError::Solver { ref methods, .. } = e else { unreachable!() };
+            assert_eq!(methods, &["hinf/lmi"]);
+            let text = e.to_string();
+            assert!(text.contains("numerical failure") && text.contains("MaxIterations"), "{text}");
+        }
+        other => panic!("expected a numerical failure, got {other:?}"),
+    }
+    // with the limit back, the requested formulation designs and records no fallback
+    let g = design(&m, &DesignMethod::default()).unwrap();
+    let record = g.solve.unwrap();
+    assert_eq!((record.method.as_str(), record.formulation.as_deref()), ("hinf", Some("socp")));
+    assert!(record.fallback_from.is_empty());
+}

@@ -143,6 +143,20 @@ fn design_section_is_checked() {
     assert!(e.contains("design.formulation") && e.contains("hinf"), "{e}");
     let e = err(&format!("{BASE}\n[design]\nmethod = \"hinf\"\nformulation = \"sdp\"\n"));
     assert!(e.contains("unknown variant `sdp`"), "{e}");
+    // the fallbacks are on by default and belong to hinf only
+    let spec = parse(&format!("{BASE}\n[design]\nmethod = \"hinf\"\nfallback_lp = false\nfallback_formulation = false\n")).unwrap();
+    match &spec.design {
+        boundwatch::design::DesignMethod::Hinf(s) => assert!(!s.fallback_lp && !s.fallback_formulation),
+        other => panic!("{other:?}"),
+    }
+    match &parse(&format!("{BASE}\n[design]\nmethod = \"hinf\"\n")).unwrap().design {
+        boundwatch::design::DesignMethod::Hinf(s) => assert!(s.fallback_lp && s.fallback_formulation),
+        other => panic!("{other:?}"),
+    }
+    for key in ["fallback_lp", "fallback_formulation"] {
+        let e = err(&format!("{BASE}\n[design]\nmethod = \"lp\"\n{key} = true\n"));
+        assert!(e.contains(&format!("design.{key}")) && e.contains("hinf"), "{e}");
+    }
 }
 
 #[test]

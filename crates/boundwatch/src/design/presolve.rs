@@ -422,11 +422,13 @@ mod tests {
 
     #[test]
     fn an_empty_row_is_certified() {
-        // l ≥ 1 from column 1 (−1·l ≤ −1) and l ≤ 0 from column 2
-        let a = DMatrix::from_row_slice(1, 2, &[-1.0, 0.0]);
+        // row 0: l ≥ 1 from column 1 (−1·l ≤ −1) and l ≤ 0 from column 2
+        let a = DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.5, 0.5]);
         let c = DMatrix::from_row_slice(1, 2, &[-1.0, 1.0]);
         let pre = presolve(&a, &c).unwrap();
+        assert_eq!(pre.empty.len(), 1);
         let (i, y) = pre.empty.first().expect("row 0 is empty");
+        assert_eq!(*i, 0);
         let radius = certify_empty_row(&a, &c, *i, y).expect("the certificate checks");
         assert!(radius > 1e6, "{radius}");
         // a wrong certificate is refused
