@@ -72,7 +72,9 @@ fn main() {
             let alone = HinfSettings { fallback_formulation: false, fallback_lp: false, ..HinfSettings::default() };
             let chosen = match method.as_str() {
                 "hinf" => DesignMethod::Hinf(alone),
-                "hinf-lmi" if n <= lmi_max => DesignMethod::Hinf(HinfSettings { formulation: Formulation::Lmi, ..alone }),
+                "hinf-lmi" if n <= lmi_max => {
+                    DesignMethod::Hinf(HinfSettings { formulation: Formulation::Lmi, ..alone })
+                }
                 "lp" => DesignMethod::Lp(LpSettings::default()),
                 _ => continue,
             };

@@ -3,7 +3,9 @@
 //! formulations of Theorem 4 with the same ρ; infeasibility is claimed only with a certificate;
 //! the four shared regression plants design with the independently computed optimum.
 
-use boundwatch::design::{design, spectral_radius, DesignError, DesignMethod, Formulation, Gain, HinfSettings, LpSettings};
+use boundwatch::design::{
+    design, spectral_radius, DesignError, DesignMethod, Formulation, Gain, HinfSettings, LpSettings,
+};
 use boundwatch::io::SystemFile;
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;
@@ -53,7 +55,8 @@ fn plant_with_a_gain(seed: u64) -> (Model, DMatrix<f64>, usize) {
         c.set_row(p - 1, &if p == 2 { c.row(0).clone_owned() } else { combination });
     }
     let size = if kind == 1 { 1e-3 } else { 1.0 };
-    let mut l = DMatrix::from_fn(n, p, |_, _| if rng.uniform(0.0, 1.0) < 0.3 { 0.0 } else { size * rng.uniform(-1.0, 1.0) });
+    let mut l =
+        DMatrix::from_fn(n, p, |_, _| if rng.uniform(0.0, 1.0) < 0.3 { 0.0 } else { size * rng.uniform(-1.0, 1.0) });
     let mut d = DMatrix::from_fn(n, n, |_, _| if rng.uniform(0.0, 1.0) < 0.5 { 0.0 } else { rng.uniform(0.0, 1.0) });
     let radius = spectral_radius(&d);
     if radius > 0.0 {
@@ -86,7 +89,8 @@ fn plants_with_pinned_gains_design() {
     let compared = AtomicUsize::new(0);
     let socp_stops = AtomicUsize::new(0);
     let lmi_stops = AtomicUsize::new(0);
-    let config = proptest::test_runner::Config { failure_persistence: None, ..proptest::test_runner::Config::with_cases(150) };
+    let config =
+        proptest::test_runner::Config { failure_persistence: None, ..proptest::test_runner::Config::with_cases(150) };
     let rng = proptest::test_runner::TestRng::deterministic_rng(proptest::test_runner::RngAlgorithm::ChaCha);
     let mut runner = proptest::test_runner::TestRunner::new_with_rng(config, rng);
     let result = runner.run(&proptest::prelude::any::<u64>(), |seed| {
@@ -112,7 +116,10 @@ fn plants_with_pinned_gains_design() {
                     }
                 }
                 Err(Error::Design(DesignError::Infeasible { .. })) => {
-                    proptest::prop_assert!(false, "{formulation:?} claims infeasibility of a plant with a gain: {context}")
+                    proptest::prop_assert!(
+                        false,
+                        "{formulation:?} claims infeasibility of a plant with a gain: {context}"
+                    )
                 }
                 Err(Error::Design(DesignError::Solver { .. })) => {
                     stops.fetch_add(1, Ordering::Relaxed);
@@ -152,9 +159,11 @@ fn infeasibility_claims_agree_with_every_method() {
         let mut rng = Rng::new(9000 + seed);
         let n = 2 + (rng.next_u64() % 5) as usize;
         let p = 1 + (rng.next_u64() % n as u64) as usize;
-        let mut a = DMatrix::from_fn(n, n, |_, _| if rng.uniform(0.0, 1.0) < 0.4 { 0.0 } else { rng.uniform(-1.0, 1.0) });
+        let mut a =
+            DMatrix::from_fn(n, n, |_, _| if rng.uniform(0.0, 1.0) < 0.4 { 0.0 } else { rng.uniform(-1.0, 1.0) });
         a *= rng.uniform(0.0, 1.3) / spectral_radius(&a).max(1e-9);
-        let mut c = DMatrix::from_fn(p, n, |_, _| if rng.uniform(0.0, 1.0) < 0.4 { 0.0 } else { rng.uniform(-1.0, 1.0) });
+        let mut c =
+            DMatrix::from_fn(p, n, |_, _| if rng.uniform(0.0, 1.0) < 0.4 { 0.0 } else { rng.uniform(-1.0, 1.0) });
         if p >= 2 && rng.next_u64().is_multiple_of(4) {
             let r = c.row(0).clone_owned();
             c.set_row(1, &r);
@@ -198,7 +207,8 @@ fn shared_cases() -> Option<PathBuf> {
 #[ignore = "needs ../shared/cases/design; CI runs it with --ignored where present"]
 fn shared_design_cases_reach_the_independent_optimum() {
     let dir = shared_cases().expect("../shared/cases/design is present");
-    let cases = [("s20261285", 2.0000005), ("s20261286", 2.0049825), ("s20271229", 2.6253197), ("s20261595", 2.4381006)];
+    let cases =
+        [("s20261285", 2.0000005), ("s20261286", 2.0049825), ("s20271229", 2.6253197), ("s20261595", 2.4381006)];
     for (name, rho_star) in cases {
         let spec = SystemFile::load(&dir.join(name).join("sys.toml"), None).unwrap_or_else(|e| panic!("{name}: {e}"));
         for formulation in [Formulation::Socp, Formulation::Lmi] {
@@ -208,8 +218,13 @@ fn shared_design_cases_reach_the_independent_optimum() {
             // 1e-4: `hinf_gain` is a rigorous upper bound, loose by ~1e-5 where A − L C ≈ 0
             assert!(g.hinf_gain * g.hinf_gain <= rho * (1.0 + 1e-4) && g.spectral_radius < 1.0, "{name}");
         }
-        let lp = design(&spec.model, &DesignMethod::Lp(LpSettings::default())).unwrap_or_else(|e| panic!("{name} lp: {e}"));
-        assert!(lp.spectral_radius < 1.0 && lp.gamma.is_some_and(|g| g.is_finite() && g < 1e3), "{name}: γ {:?}", lp.gamma);
+        let lp =
+            design(&spec.model, &DesignMethod::Lp(LpSettings::default())).unwrap_or_else(|e| panic!("{name} lp: {e}"));
+        assert!(
+            lp.spectral_radius < 1.0 && lp.gamma.is_some_and(|g| g.is_finite() && g < 1e3),
+            "{name}: γ {:?}",
+            lp.gamma
+        );
         let own = design(&spec.model, &spec.design).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(own.solve.as_ref().is_some_and(|s| s.fallback_from.is_empty()), "{name}: {:?}", own.solve);
     }

@@ -144,7 +144,9 @@ fn design_section_is_checked() {
     let e = err(&format!("{BASE}\n[design]\nmethod = \"hinf\"\nformulation = \"sdp\"\n"));
     assert!(e.contains("unknown variant `sdp`"), "{e}");
     // the fallbacks are on by default and belong to hinf only
-    let spec = parse(&format!("{BASE}\n[design]\nmethod = \"hinf\"\nfallback_lp = false\nfallback_formulation = false\n")).unwrap();
+    let spec =
+        parse(&format!("{BASE}\n[design]\nmethod = \"hinf\"\nfallback_lp = false\nfallback_formulation = false\n"))
+            .unwrap();
     match &spec.design {
         boundwatch::design::DesignMethod::Hinf(s) => assert!(!s.fallback_lp && !s.fallback_formulation),
         other => panic!("{other:?}"),

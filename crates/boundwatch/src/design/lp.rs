@@ -241,7 +241,7 @@ fn certify_farkas(sol: &LpSolution) -> Option<f64> {
     let allow = dot_allowance(z.len());
     let (bz, mag) = sol.b.iter().zip(&z).fold((0.0, 0.0), |(s, m), (b, z)| (s + b * z, m + (b * z).abs()));
     let beta = widen_up(bz, allow * mag);
-    if !(beta < 0.0) {
+    if beta.is_nan() || beta >= 0.0 {
         return None;
     }
     let (mut r, mut rmag) = (vec![0.0; sol.nvar], vec![0.0; sol.nvar]);

@@ -355,7 +355,7 @@ pub(super) fn certify_empty_row(a: &DMatrix<f64>, c: &DMatrix<f64>, i: usize, y:
         mag += (a[(i, j)] * y[j]).abs();
     }
     let beta = widen_up(ay, allow * mag);
-    if !(beta < 0.0) {
+    if beta.is_nan() || beta >= 0.0 {
         return None;
     }
     let mut delta = 0.0;

@@ -86,8 +86,7 @@ impl Scaling {
     /// scaling reproduces every entry (powers of two are exact barring underflow).
     pub fn unscale_exactly(&self, a: &DMatrix<f64>, c: &DMatrix<f64>, at: &DMatrix<f64>, ct: &DMatrix<f64>) -> bool {
         let a_ok = (0..a.nrows()).all(|i| (0..a.ncols()).all(|j| at[(i, j)] * self.t[i] / self.t[j] == a[(i, j)]));
-        let c_ok =
-            (0..c.nrows()).all(|k| (0..c.ncols()).all(|j| ct[(k, j)] / self.s[k] / self.t[j] == c[(k, j)]));
+        let c_ok = (0..c.nrows()).all(|k| (0..c.ncols()).all(|j| ct[(k, j)] / self.s[k] / self.t[j] == c[(k, j)]));
         a_ok && c_ok
     }
 
