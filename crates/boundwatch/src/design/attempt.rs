@@ -3,7 +3,7 @@
 //! the failure is a true infeasibility.
 
 use super::hinf::Formulation;
-use super::lp::{diagnose, Diagnosis};
+pub(super) use super::lp::{diagnose, Diagnosis};
 use super::outcome::{Check, DesignError, SolveRecord, SolveStatus};
 use super::scaling::Scaling;
 use super::verify::NEGATIVE_TOLERANCE;
@@ -135,6 +135,11 @@ pub(super) fn record_fallbacks(gain: &mut Gain, stops: &[Stop]) {
 /// gave no gain: `DesignError::Infeasible` only with a checked certificate ([`diagnose`]),
 /// else `DesignError::Solver` with the requested method's status.
 pub(super) fn explain(model: &Model, stops: &[Stop]) -> Error {
+    explain_with(diagnose(&model.a, &model.c), stops)
+}
+
+/// [`explain`] with the diagnosis already made.
+pub(super) fn explain_with(diagnosis: Diagnosis, stops: &[Stop]) -> Error {
     let first = stops.first().cloned().unwrap_or(Stop {
         method: Method::Lp,
         status: SolveStatus::Unsolved,
@@ -142,7 +147,7 @@ pub(super) fn explain(model: &Model, stops: &[Stop]) -> Error {
         attempts: 0,
         rejected: None,
     });
-    match diagnose(&model.a, &model.c) {
+    match diagnosis {
         Diagnosis::Infeasible { constraint, radius } => {
             DesignError::Infeasible { constraint, status: first.status, radius }.into()
         }

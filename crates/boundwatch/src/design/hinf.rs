@@ -52,7 +52,8 @@ pub struct HinfSettings {
     /// How (9c) is given to the solver. Default [`Formulation::Socp`].
     pub formulation: Formulation,
     /// When `formulation` gives no gain that verifies, try the other formulations of
-    /// [`Formulation::available`] (same problem, same optimum). Default true.
+    /// [`Formulation::available`] (same problem, same optimum; the LMI only while its cone
+    /// dimension 3n + p is at most 64). Default true.
     pub fallback_formulation: bool,
     /// When no formulation of Theorem 4 gives a gain that verifies, try the LP design of
     /// METHOD §8.4 with the same margins and iteration limit (the gain then has γ, not ρ).
@@ -374,12 +375,18 @@ impl Sdp<'_> {
     }
 }
 
-/// The formulations to try for `settings`, the requested one first; the others only with
-/// `fallback_formulation` (a formulation missing from [`Formulation::available`] is skipped).
-fn formulations(settings: &HinfSettings) -> Vec<Formulation> {
+/// Largest dimension 3n + p of the LMI's cone for which the LMI is tried as a fallback (n = 16
+/// with C = I takes about a second; its cost grows like n⁶). Requested explicitly, it always runs.
+const LMI_FALLBACK_MAX_DIM: usize = 64;
+
+/// The formulations to try for `settings` on an n-state, p-output plant, the requested one
+/// first; the others only with `fallback_formulation` (a formulation missing from
+/// [`Formulation::available`] is skipped, and the LMI above [`LMI_FALLBACK_MAX_DIM`]).
+fn formulations(settings: &HinfSettings, n: usize, p: usize) -> Vec<Formulation> {
     let mut out = vec![settings.formulation];
     if settings.fallback_formulation {
-        out.extend(Formulation::available().into_iter().filter(|f| *f != settings.formulation));
+        let affordable = |f: &Formulation| *f != Formulation::Lmi || 3 * n + p <= LMI_FALLBACK_MAX_DIM;
+        out.extend(Formulation::available().into_iter().filter(|f| *f != settings.formulation).filter(affordable));
     }
     out
 }
@@ -389,8 +396,9 @@ fn formulations(settings: &HinfSettings) -> Vec<Formulation> {
 /// Each formulation is solved for the plant as given and, if that gives no gain that verifies
 /// (a solver status without a solution, or a solution whose gain fails the checks even after
 /// polishing), again for the balanced plant (`scaling.rs`). Implicit equalities of (9b) are
-/// eliminated first (`presolve.rs`). Without a verified gain the other formulation is tried
-/// (`fallback_formulation`), then the LP design (`fallback_lp`); the gain's [`Gain::solve`]
+/// eliminated first (`presolve.rs`). Without a verified gain, and unless a checked certificate
+/// shows that no gain exists, the other formulation is tried (`fallback_formulation`), then
+/// the LP design (`fallback_lp`); the gain's [`Gain::solve`]
 /// records the method and formulation that produced it and those tried before.
 /// `AlmostSolved` is accepted only when the gain verifies. `rho` is the solver's ρ when
 /// Theorem 4 on the plant as given produced the gain (`None` after balancing: ρ then refers to
@@ -413,7 +421,13 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     // keep the pure-Rust LAPACK routines in the link
     std::hint::black_box(boundwatch_lapack::link());
     let mut stops: Vec<Stop> = Vec::new();
-    for formulation in formulations(settings) {
+    // made once, after the requested formulation stops: a certified infeasibility ends the
+    // design there (no fallback can find a gain that does not exist)
+    let mut diagnosis = None;
+    for formulation in formulations(settings, model.n(), model.p()) {
+        if let Some(attempt::Diagnosis::Infeasible { .. }) = &diagnosis {
+            break;
+        }
         let s = HinfSettings { formulation, ..settings.clone() };
         match attempt::run(model, Method::Hinf(formulation), |a, c| solve(a, c, &s))? {
             Ok((mut gain, rho, balanced)) => {
@@ -425,6 +439,13 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
             }
             Err(stop) => stops.push(stop),
         }
+        if diagnosis.is_none() {
+            diagnosis = Some(attempt::diagnose(&model.a, &model.c));
+        }
+    }
+    let diagnosis = diagnosis.unwrap_or_else(|| attempt::diagnose(&model.a, &model.c));
+    if matches!(diagnosis, attempt::Diagnosis::Infeasible { .. }) {
+        return Err(attempt::explain_with(diagnosis, &stops));
     }
     if settings.fallback_lp {
         let lp_settings = LpSettings {
@@ -443,7 +464,7 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
             Err(stop) => stops.push(stop),
         }
     }
-    Err(attempt::explain(model, &stops))
+    Err(attempt::explain_with(diagnosis, &stops))
 }
 
 /// Builds and solves the conic program for (a, c).

@@ -223,10 +223,14 @@ impl Hypothesis {
 }
 
 /// The design method of the members: the nominal one, or Theorem 4 with its defaults when the
-/// nominal gain was given (`fixed`; its columns cannot simply be dropped).
+/// nominal gain was given (`fixed`; its columns cannot simply be dropped). Theorem 4 runs
+/// without the design's own fallbacks: the bank has its own for reduced pairs (the scaled
+/// gains below).
 fn member_method(method: &DesignMethod) -> DesignMethod {
+    let alone = |s: &HinfSettings| HinfSettings { fallback_formulation: false, fallback_lp: false, ..s.clone() };
     match method {
-        DesignMethod::Fixed(_) => DesignMethod::Hinf(HinfSettings::default()),
+        DesignMethod::Fixed(_) => DesignMethod::Hinf(alone(&HinfSettings::default())),
+        DesignMethod::Hinf(s) => DesignMethod::Hinf(alone(s)),
         other => other.clone(),
     }
 }
