@@ -398,7 +398,7 @@ pub(super) fn check_settings(settings: &LpSettings) -> Result<()> {
 /// plant when the first solve does not give a gain that verifies.
 ///
 /// Errors: `Error::Invalid` for bad settings; `DesignError::Infeasible { constraint }` with a
-/// checked certificate ([`diagnose`]); `DesignError::Solver { status, .. }` otherwise.
+/// checked certificate (`lp::diagnose`); `DesignError::Solver { status, .. }` otherwise.
 pub fn design_lp(model: &Model, settings: &LpSettings) -> Result<Gain> {
     check_settings(settings)?;
     match attempt(model, settings)? {
