@@ -24,15 +24,17 @@
 //! block dominates each interior-point iteration of the LMI form. [`Formulation::Lmi`] keeps
 //! the PSD cone for cross-checking: the optima agree to the solver's tolerance.
 
-use super::attempt::{self, Candidate, Method};
+use super::attempt::{self, Candidate, Method, Stop};
+use super::lp::{self, LpSettings};
 use super::outcome::{DesignError, SolveStatus};
+use super::presolve::{presolve, Presolve};
 use super::Gain;
 use crate::error::{Error, Result};
 use crate::system::Model;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT::NonnegativeConeT,
-    SupportedConeT::PSDTriangleConeT, SupportedConeT::SecondOrderConeT,
+    SupportedConeT::PSDTriangleConeT, SupportedConeT::SecondOrderConeT, SupportedConeT::ZeroConeT,
 };
 use nalgebra::DMatrix;
 
@@ -49,11 +51,26 @@ pub struct HinfSettings {
     pub max_iter: u32,
     /// How (9c) is given to the solver. Default [`Formulation::Socp`].
     pub formulation: Formulation,
+    /// When `formulation` gives no gain that verifies, try the other formulations of
+    /// [`Formulation::available`] (same problem, same optimum; the LMI only while its cone
+    /// dimension 3n + p is at most 64). Default true.
+    pub fallback_formulation: bool,
+    /// When no formulation of Theorem 4 gives a gain that verifies, try the LP design of
+    /// METHOD §8.4 with the same margins and iteration limit (the gain then has γ, not ρ).
+    /// Default true.
+    pub fallback_lp: bool,
 }
 
 impl Default for HinfSettings {
     fn default() -> Self {
-        HinfSettings { margin: 1e-7, nonnegativity_margin: 1e-7, max_iter: 200, formulation: Formulation::Socp }
+        HinfSettings {
+            margin: 1e-7,
+            nonnegativity_margin: 1e-7,
+            max_iter: 200,
+            formulation: Formulation::Socp,
+            fallback_formulation: true,
+            fallback_lp: true,
+        }
     }
 }
 
@@ -70,6 +87,11 @@ pub enum Formulation {
 }
 
 impl Formulation {
+    /// The formulations this build can solve, in the order a fallback tries them.
+    pub fn available() -> Vec<Formulation> {
+        vec![Formulation::Socp, Formulation::Lmi]
+    }
+
     /// The name used in files and in the gain's solve record: "socp" or "lmi".
     pub fn name(self) -> &'static str {
         match self {
@@ -175,6 +197,8 @@ struct Sdp<'a> {
     c: &'a DMatrix<f64>,
     /// Per column j: whether C has a non-zero in it, so that a gain can change X_ij.
     adjustable: Vec<bool>,
+    /// The implicit equalities of (9b) (`presolve.rs`).
+    pre: &'a Presolve,
     t: Triplets,
     b: Vec<f64>,
 }
@@ -220,13 +244,13 @@ impl Sdp<'_> {
     }
 
     /// The structurally non-zero entries of R: every X_ij except where A_ij = 0 and column j
-    /// of C is zero, every √2 p_i and every G⁺_ik + G⁻_ik.
+    /// of C is zero or where (9b) pins X_ij at zero, every √2 p_i and every G⁺_ik + G⁻_ik.
     fn entries(&self) -> Vec<Entry> {
         let (n, p) = (self.v.n, self.v.p);
         let mut entries = Vec::with_capacity(n * n + n + n * p);
         for i in 0..n {
             for j in 0..n {
-                if self.a[(i, j)] != 0.0 || self.adjustable[j] {
+                if (self.a[(i, j)] != 0.0 || self.adjustable[j]) && !self.pre.pinned(i, j) {
                     entries.push(Entry::X { i, j });
                 }
             }
@@ -236,12 +260,38 @@ impl Sdp<'_> {
         entries
     }
 
+    /// The rows of the zero cone: the affine hull of each row of (9b) with implicit
+    /// equalities, (G_i − p_i l₀) Q = 0 for the presolve's orthonormal basis Q of range(C_E)
+    /// (one independent, consistent row per column of Q). Returns the row count.
+    fn equality_rows(&mut self) -> usize {
+        let v = self.v;
+        let pre = self.pre;
+        let start = self.b.len();
+        for (i, row) in pre.rows.iter().enumerate() {
+            for col in 0..row.fixed.ncols() {
+                let r = self.b.len();
+                let mut offset = 0.0;
+                for k in 0..v.p {
+                    let qk = row.fixed[(k, col)];
+                    self.t.push(r, v.gpos(i, k), qk);
+                    self.t.push(r, v.gneg(i, k), -qk);
+                    offset += row.l0[k] * qk;
+                }
+                self.t.push(r, v.p(i), -offset);
+                self.b.push(0.0);
+            }
+        }
+        self.b.len() - start
+    }
+
     /// The rows of the nonnegative cone: G± ≥ 0 (−g + s = 0, s ≥ 0) and (9b), X_ij ≥ margin
-    /// where a gain can move X_ij (else ≥ 0). Returns the row count.
+    /// where a gain can move X_ij (else ≥ 0; the margin no larger than the presolve's slack),
+    /// none where (9b) pins X_ij at zero. Returns the row count.
     fn nonnegativity_rows(&mut self, settings: &HinfSettings) -> usize {
         let v = self.v;
         let (n, p) = (v.n, v.p);
-        let mut row = 0;
+        let start = self.b.len();
+        let mut row = start;
         for i in 0..n {
             for k in 0..p {
                 self.t.push(row, v.gpos(i, k), -1.0);
@@ -253,13 +303,17 @@ impl Sdp<'_> {
             }
         }
         for i in 0..n {
+            let margin = self.pre.rows[i].margin(settings.nonnegativity_margin);
             for j in 0..n {
+                if self.pre.pinned(i, j) {
+                    continue;
+                }
                 self.add_x(row, i, j, -1.0);
-                self.b.push(if self.adjustable[j] { -settings.nonnegativity_margin } else { 0.0 });
+                self.b.push(if self.adjustable[j] { -margin } else { 0.0 });
                 row += 1;
             }
         }
-        row
+        row - start
     }
 
     /// The rows of (9c), reduced: the columns of D̂ for δf and δw are equal (both P), so an
@@ -321,17 +375,39 @@ impl Sdp<'_> {
     }
 }
 
+/// Largest dimension 3n + p of the LMI's cone for which the LMI is tried as a fallback (n = 16
+/// with C = I takes about a second; its cost grows like n⁶). Requested explicitly, it always runs.
+const LMI_FALLBACK_MAX_DIM: usize = 64;
+
+/// The formulations to try for `settings` on an n-state, p-output plant, the requested one
+/// first; the others only with `fallback_formulation` (a formulation missing from
+/// [`Formulation::available`] is skipped, and the LMI above [`LMI_FALLBACK_MAX_DIM`]).
+fn formulations(settings: &HinfSettings, n: usize, p: usize) -> Vec<Formulation> {
+    let mut out = vec![settings.formulation];
+    if settings.fallback_formulation {
+        let affordable = |f: &Formulation| *f != Formulation::Lmi || 3 * n + p <= LMI_FALLBACK_MAX_DIM;
+        out.extend(Formulation::available().into_iter().filter(|f| *f != settings.formulation).filter(affordable));
+    }
+    out
+}
+
 /// Solves Theorem 4 for `model` and verifies the resulting gain.
 ///
-/// The conic program is solved for the plant as given; if that gives no gain that verifies (a solver
-/// status without a solution, or a solution whose gain fails the checks even after
-/// polishing), it is solved again for the balanced plant (`scaling.rs`). `AlmostSolved`
-/// is accepted only when the gain verifies, and recorded in [`Gain::solve`]. `rho` is the
-/// solver's ρ when the plant as given was solved (`None` after balancing: ρ then refers to
-/// other coordinates; `hinf_gain` is the true H∞ gain of the returned L in both cases).
+/// Each formulation is solved for the plant as given and, if that gives no gain that verifies
+/// (a solver status without a solution, or a solution whose gain fails the checks even after
+/// polishing), again for the balanced plant (`scaling.rs`). Implicit equalities of (9b) are
+/// eliminated first (`presolve.rs`). Without a verified gain, and unless a checked certificate
+/// shows that no gain exists, the other formulation is tried (`fallback_formulation`), then
+/// the LP design (`fallback_lp`); the gain's [`Gain::solve`]
+/// records the method and formulation that produced it and those tried before.
+/// `AlmostSolved` is accepted only when the gain verifies. `rho` is the solver's ρ when
+/// Theorem 4 on the plant as given produced the gain (`None` after balancing: ρ then refers to
+/// other coordinates, and after the LP fallback, which sets `gamma`; `hinf_gain` is the true
+/// H∞ gain of the returned L in every case).
 ///
-/// Errors: `Error::Invalid` for bad settings; `DesignError::Infeasible { constraint }` when an
-/// LP certifies that no gain exists; `DesignError::Solver { status, .. }` otherwise.
+/// Errors: `Error::Invalid` for bad settings; `DesignError::Infeasible { constraint, .. }` only
+/// with a checked certificate (`lp::diagnose`); `DesignError::Solver { status, .. }` (a
+/// numerical failure, with the requested formulation's status) otherwise.
 pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     if !(settings.margin.is_finite() && settings.margin >= 0.0) {
         return Err(Error::invalid("design.margin", format!("must be finite and ≥ 0, got {}", settings.margin)));
@@ -344,8 +420,45 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     }
     // keep the pure-Rust LAPACK routines in the link
     std::hint::black_box(boundwatch_lapack::link());
-    let (gain, rho, balanced) = attempt::run(model, Method::Hinf(settings.formulation), |a, c| solve(a, c, settings))?;
-    Ok(if balanced { gain } else { gain.with_rho(Some(rho)) })
+    let mut stops: Vec<Stop> = Vec::new();
+    // made once, after the requested formulation stops: a certified infeasibility ends the
+    // design there (no fallback can find a gain that does not exist)
+    let mut diagnosis = None;
+    for formulation in formulations(settings, model.n(), model.p()) {
+        if let Some(attempt::Diagnosis::Infeasible { .. }) = &diagnosis {
+            break;
+        }
+        let s = HinfSettings { formulation, ..settings.clone() };
+        match attempt::run(model, Method::Hinf(formulation), |a, c| solve(a, c, &s))? {
+            Ok((gain, rho, balanced)) => {
+                let gain = if balanced { gain } else { gain.with_rho(Some(rho)) };
+                return Ok(attempt::record_fallbacks(gain, &stops));
+            }
+            Err(stop) => stops.push(stop),
+        }
+        if diagnosis.is_none() {
+            diagnosis = Some(attempt::diagnose(&model.a, &model.c));
+        }
+    }
+    let diagnosis = diagnosis.unwrap_or_else(|| attempt::diagnose(&model.a, &model.c));
+    if matches!(diagnosis, attempt::Diagnosis::Infeasible { .. }) {
+        return Err(attempt::explain_with(diagnosis, &stops));
+    }
+    if settings.fallback_lp {
+        let lp_settings = LpSettings {
+            margin: settings.margin,
+            nonnegativity_margin: settings.nonnegativity_margin,
+            max_iter: settings.max_iter,
+        };
+        match lp::attempt(model, &lp_settings)? {
+            Ok((gain, gamma, balanced)) => {
+                let gain = if balanced { gain } else { gain.with_gamma(Some(gamma)) };
+                return Ok(attempt::record_fallbacks(gain, &stops));
+            }
+            Err(stop) => stops.push(stop),
+        }
+    }
+    Err(attempt::explain_with(diagnosis, &stops))
 }
 
 /// Builds and solves the conic program for (a, c).
@@ -353,19 +466,26 @@ fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<
     let (n, p) = (a.nrows(), c.nrows());
     let v = Vars { n, p };
     let adjustable = (0..n).map(|j| c.column(j).iter().any(|v| *v != 0.0)).collect();
-    let mut sdp = Sdp { v, a, c, adjustable, t: Triplets::default(), b: Vec::new() };
+    let pre = presolve(a, c)?;
+    let mut sdp = Sdp { v, a, c, adjustable, pre: &pre, t: Triplets::default(), b: Vec::new() };
     let entries = sdp.entries();
+    let equalities = sdp.equality_rows();
     let nonneg = sdp.nonnegativity_rows(settings);
-    let (nvar, cones) = match settings.formulation {
+    let mut cones = Vec::new();
+    if equalities > 0 {
+        cones.push(ZeroConeT(equalities));
+    }
+    let nvar = match settings.formulation {
         Formulation::Lmi => {
             let dim = sdp.lmi_rows(settings, &entries);
-            (v.core(), vec![NonnegativeConeT(nonneg), PSDTriangleConeT(dim)])
+            cones.extend([NonnegativeConeT(nonneg), PSDTriangleConeT(dim)]);
+            v.core()
         }
         Formulation::Socp => {
             let vertices = sdp.factor_width_rows(settings, &entries);
-            let mut cones = vec![NonnegativeConeT(nonneg + vertices)];
+            cones.push(NonnegativeConeT(nonneg + vertices));
             cones.extend(std::iter::repeat_n(SecondOrderConeT(3), entries.len()));
-            (v.s(entries.len()), cones)
+            v.s(entries.len())
         }
     };
     let Sdp { t, b, .. } = sdp;
@@ -384,8 +504,10 @@ fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<
     let sol = &solver.solution;
     let status = SolveStatus::from(sol.status);
     let x = &sol.x;
-    let l = status
-        .has_solution()
-        .then(|| DMatrix::from_fn(n, p, |i, k| (x[v.gpos(i, k)].max(0.0) - x[v.gneg(i, k)].max(0.0)) / x[v.p(i)]));
+    let l = status.has_solution().then(|| {
+        let mut l = DMatrix::from_fn(n, p, |i, k| (x[v.gpos(i, k)].max(0.0) - x[v.gneg(i, k)].max(0.0)) / x[v.p(i)]);
+        pre.project(&mut l);
+        l
+    });
     Ok(Candidate { status, iterations: sol.iterations, seconds: sol.solve_time, l, objective: x[v.rho()] })
 }

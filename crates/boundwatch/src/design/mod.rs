@@ -4,21 +4,27 @@
 //! positive-systems LP of METHOD §8.4 (`lp.rs`); a user's fixed gain is the third source. Every
 //! candidate goes through [`Gain::verify`] (`verify.rs`): A − L C ≥ 0 up to round-off and a
 //! rigorous upper bound < 1 on its spectral radius (`spectral.rs`). Failures are typed
-//! ([`DesignError`]): a true infeasibility names its constraint, a solver breakdown its status.
+//! ([`DesignError`]): a true infeasibility names its constraint and comes with a checked
+//! certificate, a solver breakdown (a numerical failure) its status. Implicit equalities of
+//! (9b) are eliminated before either solver runs (`presolve.rs`), and Theorem 4 falls back to
+//! its other formulation and to the LP before it fails.
 
 mod attempt;
 mod hinf;
 mod lp;
 mod outcome;
+mod presolve;
 mod scaling;
 mod spectral;
 mod verify;
+mod width;
 
 pub use hinf::{design_hinf, Formulation, HinfSettings};
 pub use lp::{design_lp, LpSettings};
 pub use outcome::{Check, Constraint, DesignError, SolveRecord, SolveStatus};
 pub use spectral::{positive_hinf_gain, spectral_radius, spectral_radius_bound, SpectralBound, MAX_POWER_ITERATIONS};
 pub use verify::{Gain, GainReport, NEGATIVE_TOLERANCE};
+pub use width::{design_width, steady_width, SteadyWidth, WidthGain, WidthSettings};
 
 use crate::error::Result;
 use crate::system::Model;
