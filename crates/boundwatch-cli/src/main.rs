@@ -12,6 +12,7 @@ mod report;
 use boundwatch::bounds::{compute_bounds, BoundMethod};
 use boundwatch::design::{design, GainReport};
 use boundwatch::io::{load_network, SystemFile};
+use boundwatch::network::Precision;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -60,7 +61,7 @@ enum Command {
     },
     /// Sound output bounds of a network over an input box (--lower/--upper, or --spec).
     #[command(
-        after_help = "Networks: .json (this project's format), .onnx (dense Gemm/MatMul/Add and activations), .nnet.\n\nExamples:\n  boundwatch bounds examples/acc_controller.json --lower 30,1.4,20,40,-1 --upper 30,1.4,21,41,1\n  boundwatch bounds net.onnx --spec prop.vnnlib --method crown --json"
+        after_help = "Networks: .json (this project's format), .onnx (dense Gemm/MatMul/Add and activations), .nnet.\n\nExamples:\n  boundwatch bounds examples/acc_controller.json --lower 30,1.4,20,40,-1 --upper 30,1.4,21,41,1\n  boundwatch bounds net.onnx --spec prop.vnnlib --method crown --json\n  boundwatch bounds net.onnx --lower 1,0 --upper 1.175,0.2 --method crown --precision f32"
     )]
     Bounds {
         /// Network file: .json, .onnx or .nnet (chosen by extension).
@@ -79,6 +80,10 @@ enum Command {
         /// Bound method: ibp or crown.
         #[arg(long, default_value = "ibp")]
         method: String,
+        /// What the bounds contain: f64, the real-valued network with the file's weights, or
+        /// f32, every float32 evaluation of it (any summation order, with or without FMA).
+        #[arg(long, default_value = "f64")]
+        precision: String,
         #[arg(long)]
         json: bool,
     },
@@ -130,8 +135,8 @@ fn main() -> ExitCode {
         Command::Simulate { file, network, steps, out } => {
             numerical::cmd_simulate(&file, network.as_deref(), steps, &out)
         }
-        Command::Bounds { network, lower, upper, spec, method, json } => {
-            cmd_bounds(&network, &lower, &upper, spec.as_deref(), &method, json)
+        Command::Bounds { network, lower, upper, spec, method, precision, json } => {
+            cmd_bounds(&network, &lower, &upper, spec.as_deref(), &method, &precision, json)
         }
         Command::Monitor { file, network, input, output } => cmd_monitor(&file, network.as_deref(), &input, &output),
         Command::Demo { out, controller, compare } => demo::run(&out, controller.as_deref(), &compare),
@@ -220,10 +225,12 @@ fn cmd_bounds(
     upper: &[f64],
     spec: Option<&Path>,
     method: &str,
+    precision: &str,
     json: bool,
 ) -> CliResult {
-    let net = load_network(network)?;
     let method = BoundMethod::from_name(method, "--method")?;
+    let precision = Precision::from_name(precision, "--precision")?;
+    let net = load_network(network)?.with_precision(precision);
     let (lower, upper, source) = match spec {
         Some(path) => {
             let b = boundwatch::io::vnnlib::load_vnnlib(path)?;

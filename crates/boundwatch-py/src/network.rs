@@ -4,6 +4,7 @@ use crate::array::{matrix, rows_to_numpy, to_numpy, vector};
 use crate::error::{invalid, IntoPyResult};
 use boundwatch::bounds::{compute_bounds, BoundMethod};
 use boundwatch::io::{parse_json_network, parse_nnet, parse_onnx, to_json};
+use boundwatch::network::Precision;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyByteArray, PyBytes, PyTuple};
@@ -46,14 +47,15 @@ impl Network {
         Ok(to_numpy(py, &self.network.eval(&z)))
     }
     /// Sound output bounds over the box [lower, upper]; see `boundwatch.bounds`.
-    #[pyo3(signature = (lower, upper, method = "ibp"))]
+    #[pyo3(signature = (lower, upper, method = "ibp", precision = "f64"))]
     fn bounds<'py>(
         slf: &Bound<'py, Self>,
         lower: &Bound<'py, PyAny>,
         upper: &Bound<'py, PyAny>,
         method: &str,
+        precision: &str,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        bounds(slf, lower, upper, method)
+        bounds(slf, lower, upper, method, precision)
     }
     /// The network in the project's JSON format.
     fn to_json(&self) -> String {
@@ -159,19 +161,24 @@ pub fn load_network(py: Python<'_>, source: &Bound<'_, PyAny>, format: Option<&s
 /// the method is a parameter, bounds come back as a pair of arrays).
 ///
 /// `lower`/`upper` are vectors (k) or batches (B × k) of boxes; the result has the matching
-/// shape (outputs, or B × outputs). Sound: for every z in the box, the exact f(z) lies in the
-/// returned box, rounding included. `method`: "ibp" (the names `BoundMethod` knows).
+/// shape (outputs, or B × outputs). Sound: for every z in the box, f(z) lies in the returned
+/// box, rounding included, where f is the real-valued network with the file's weights
+/// (`precision="f64"`) or every float32 evaluation of it (`precision="f32"`: any summation
+/// order, with or without FMA, float32 weights and inputs, tanh/sigmoid within 2⁻²⁰|φ| + 2⁻²¹).
+/// `method`: "ibp" or "crown" (the names `BoundMethod` knows).
 #[pyfunction]
-#[pyo3(signature = (network, lower, upper, method = "ibp"))]
+#[pyo3(signature = (network, lower, upper, method = "ibp", precision = "f64"))]
 pub fn bounds<'py>(
     network: &Bound<'py, Network>,
     lower: &Bound<'py, PyAny>,
     upper: &Bound<'py, PyAny>,
     method: &str,
+    precision: &str,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let py = network.py();
-    let net = &network.get().network;
     let method = BoundMethod::from_name(method, "method").py()?;
+    let precision = Precision::from_name(precision, "precision").py()?;
+    let net = &network.get().network.with_precision(precision);
     let k = net.inputs();
     let batched = lower.getattr("ndim").and_then(|d| d.extract::<usize>()).map(|d| d == 2).unwrap_or(false)
         || lower.extract::<Vec<Vec<f64>>>().is_ok();

@@ -98,6 +98,26 @@ impl Activation {
         }
     }
 
+    /// φ(x) in float32 arithmetic: `libm`'s tanhf, 1 / (1 + expf(−x)), the clip bounds and
+    /// the leaky slope rounded to f32 (a plain float32 implementation, for simulation).
+    #[inline]
+    pub fn eval_f32(&self, x: f32) -> f32 {
+        match *self {
+            Activation::Linear => x,
+            Activation::Relu => x.max(0.0),
+            Activation::Tanh => libm::tanhf(x),
+            Activation::Sigmoid => 1.0 / (1.0 + libm::expf(-x)),
+            Activation::LeakyRelu { slope } => {
+                if x >= 0.0 {
+                    x
+                } else {
+                    slope as f32 * x
+                }
+            }
+            Activation::Clip { lower, upper } => x.max(lower as f32).min(upper as f32),
+        }
+    }
+
     /// A number ≤ φ(x) for the exact φ: the computed tanh is within 1e-14 of the exact value,
     /// the computed sigmoid within 16 ε·φ + 1e-300.
     #[inline]
@@ -385,10 +405,48 @@ impl Layer {
     }
 }
 
-/// A feed-forward network: a chain of dense layers with matching sizes.
+/// How a runtime evaluates a layer: what the bounds of [`crate::bounds`] contain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// The real-valued layer with the file's weights (as read, converted to f64 exactly):
+    /// bounds contain its exact value. A float64 evaluation differs from it by its own
+    /// rounding (about 10⁻¹⁶ relative), which is not included.
+    #[default]
+    F64,
+    /// The layer as a float32 runtime computes it: weights and inputs rounded to float32, one
+    /// dot product plus bias per output in any summation order, with or without fused
+    /// multiply-add, gradual underflow or flush-to-zero, tanh and sigmoid within the allowance
+    /// of [`crate::bounds::float32`]. Bounds contain every such evaluation (and the exact one).
+    F32,
+}
+
+impl Precision {
+    /// Parses a precision name (`f64`, `f32`; also `float64`, `float32`, `double`, `single`).
+    pub fn from_name(name: &str, at: &str) -> Result<Self> {
+        match name.to_ascii_lowercase().as_str() {
+            "f64" | "float64" | "double" => Ok(Precision::F64),
+            "f32" | "float32" | "single" | "float" => Ok(Precision::F32),
+            other => Err(Error::invalid(at, format!("unknown precision '{other}' (known: f64, f32)"))),
+        }
+    }
+
+    /// The name [`Precision::from_name`] reads.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Precision::F64 => "f64",
+            Precision::F32 => "f32",
+        }
+    }
+}
+
+/// A feed-forward network: a chain of dense layers with matching sizes, each with the
+/// [`Precision`] it is executed in (f64, the real-valued network, unless set).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Network {
     layers: Vec<Layer>,
+    /// One per layer.
+    precision: Vec<Precision>,
 }
 
 impl Network {
@@ -410,7 +468,34 @@ impl Network {
                 ));
             }
         }
-        Ok(Network { layers })
+        let precision = vec![Precision::F64; layers.len()];
+        Ok(Network { layers, precision })
+    }
+
+    /// The same network with every layer executed in `precision`.
+    pub fn with_precision(&self, precision: Precision) -> Network {
+        Network { layers: self.layers.clone(), precision: vec![precision; self.layers.len()] }
+    }
+
+    /// The precision of each layer, input first.
+    pub fn layer_precisions(&self) -> &[Precision] {
+        &self.precision
+    }
+
+    /// [`Precision::F32`] when any layer runs in float32, else [`Precision::F64`].
+    pub fn precision(&self) -> Precision {
+        if self.precision.contains(&Precision::F32) {
+            Precision::F32
+        } else {
+            Precision::F64
+        }
+    }
+
+    /// The layers `from..` as a network, each with its precision.
+    pub fn suffix(&self, from: usize) -> Result<Network> {
+        let mut net = Network::new(self.layers.get(from..).unwrap_or(&[]).to_vec())?;
+        net.precision = self.precision[from..].to_vec();
+        Ok(net)
     }
 
     /// The layers, input first.
@@ -433,15 +518,26 @@ impl Network {
         self.layers.iter().map(|l| l.outputs.max(l.inputs)).max().unwrap_or(0)
     }
 
-    /// f(z) in plain floating point (the simulated truth, not a bound).
+    /// f(z) in plain floating point (the simulated truth, not a bound): float64 layers in
+    /// f64, float32 layers as a plain float32 loop (inputs and weights rounded to f32, sums in
+    /// order, `libm`'s tanhf and expf).
     pub fn eval(&self, z: &[f64]) -> Vec<f64> {
         let mut cur = z.to_vec();
-        for layer in &self.layers {
+        for (layer, precision) in self.layers.iter().zip(&self.precision) {
             let mut next = vec![0.0; layer.outputs];
             for (i, out) in next.iter_mut().enumerate() {
                 let row = &layer.weights[i * layer.inputs..(i + 1) * layer.inputs];
-                let s: f64 = row.iter().zip(&cur).map(|(w, x)| w * x).sum::<f64>() + layer.bias[i];
-                *out = layer.activation.eval(s);
+                *out = match precision {
+                    Precision::F64 => {
+                        let s: f64 = row.iter().zip(&cur).map(|(w, x)| w * x).sum::<f64>() + layer.bias[i];
+                        layer.activation.eval(s)
+                    }
+                    Precision::F32 => {
+                        let s = row.iter().zip(&cur).fold(0.0f32, |acc, (w, x)| acc + *w as f32 * *x as f32)
+                            + layer.bias[i] as f32;
+                        layer.activation.eval_f32(s) as f64
+                    }
+                };
             }
             cur = next;
         }
@@ -453,7 +549,9 @@ impl Network {
         let first = Layer::new(m.to_vec(), offset.to_vec(), rows_in, Activation::Linear, "input_map")?;
         let mut layers = vec![first];
         layers.extend(self.layers.iter().cloned());
-        Network::new(layers)
+        let mut net = Network::new(layers)?;
+        net.precision[1..].copy_from_slice(&self.precision);
+        Ok(net)
     }
 
     /// The network followed by an exact linear layer `b` (rows × outputs()), no bias.
@@ -461,12 +559,16 @@ impl Network {
         let last = Layer::new(b.to_vec(), vec![0.0; rows], self.outputs(), Activation::Linear, "output_matrix")?;
         let mut layers = self.layers.clone();
         layers.push(last);
-        Network::new(layers)
+        let mut net = Network::new(layers)?;
+        net.precision[..self.layers.len()].copy_from_slice(&self.precision);
+        Ok(net)
     }
 
     /// The same network with the last layer's activation replaced by a clip to [lower, upper].
     ///
-    /// Applied on top of a linear last layer this is actuator saturation.
+    /// Applied on top of a linear last layer this is actuator saturation. The clip runs in
+    /// that layer's precision (a float32 clip of the float32 output contains the exact clip
+    /// of it); after a nonlinear last layer it is a new exact (f64) layer.
     pub fn with_output_clip(&self, lower: f64, upper: f64) -> Result<Network> {
         let mut layers = self.layers.clone();
         let last = layers.len() - 1;
@@ -483,7 +585,9 @@ impl Network {
                 layers.push(Layer::new(eye, vec![0.0; n], n, clip, "clip")?);
             }
         }
-        Network::new(layers)
+        let mut net = Network::new(layers)?;
+        net.precision[..self.layers.len()].copy_from_slice(&self.precision);
+        Ok(net)
     }
 }
 

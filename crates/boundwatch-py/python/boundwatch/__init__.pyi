@@ -35,14 +35,22 @@ class Network:
     @property
     def layers(self) -> List[Tuple[int, int, str]]: ...
     def eval(self, z: ArrayLike) -> F64: ...
-    def bounds(self, lower: ArrayLike, upper: ArrayLike, method: str = "ibp") -> Tuple[F64, F64]: ...
+    def bounds(
+        self, lower: ArrayLike, upper: ArrayLike, method: str = "ibp", precision: str = "f64"
+    ) -> Tuple[F64, F64]: ...
     def to_json(self) -> str: ...
 
 def load_network(source: Union[PathLike, BytesLike], format: Optional[str] = None) -> Network:
     """A network from a path (.json, .onnx, .nnet) or from bytes / a BytesIO (ONNX by default)."""
 
-def bounds(network: Network, lower: ArrayLike, upper: ArrayLike, method: str = "ibp") -> Tuple[F64, F64]:
-    """Sound output bounds over the box [lower, upper] (k, or B x k for a batch of boxes)."""
+def bounds(
+    network: Network, lower: ArrayLike, upper: ArrayLike, method: str = "ibp", precision: str = "f64"
+) -> Tuple[F64, F64]:
+    """Sound output bounds over the box [lower, upper] (k, or B x k for a batch of boxes).
+
+    precision="f64": the real-valued network with its file's weights; "f32": every float32
+    evaluation of it (any summation order, with or without FMA, float32 tanh/sigmoid).
+    """
 
 class Gain:
     """A verified observer gain L with its certificate."""

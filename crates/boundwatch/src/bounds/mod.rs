@@ -1,19 +1,27 @@
 //! Sound output bounds of a network over an input box, and of linear functions of its output.
 //!
-//! Invariant: for every z with `lower ≤ z ≤ upper`, the exact f(z) (real arithmetic on the
-//! stored weights) lies in the returned box, and c·f(z) in the returned interval of every
-//! functional c. The bound method is a parameter; each method is one variant of
+//! Invariant: for every z with `lower ≤ z ≤ upper`, f(z) lies in the returned box, and c·f(z)
+//! in the returned interval of every functional c, where f is the network as its layers'
+//! [`Precision`] says it runs: for f64 (the default) the real-valued network with the file's
+//! weights (exact arithmetic on the stored weights, not a float64 evaluation), for f32 every
+//! float32 evaluation of it ([`float32`]: any summation order, with or without FMA, float32
+//! rounding of weights and inputs, tanh/sigmoid within a stated allowance), and the exact
+//! one too. A float32 evaluation that may overflow gives (−∞, +∞). The bound method is a parameter; each method is one variant of
 //! [`BoundMethod`]: interval propagation (`ibp.rs`) and linear relaxation (`crown.rs`, with one
 //! relaxation per activation in [`relaxation`]).
 
 mod crown;
+pub mod float32;
 mod ibp;
 pub mod relaxation;
 
 use crate::error::{check_box, check_finite, Error, Result};
-use crate::interval::{dot_allowance, finite_with_error, midpoint_radius, product_with_error, widen_up, SoundAffine};
-use crate::network::{Activation, Network};
+use crate::interval::{
+    dot_allowance, finite_with_error, max_abs, midpoint_radius, product_with_error, widen_up, SoundAffine,
+};
+use crate::network::{Activation, Network, Precision};
 use crown::{Crown, Functionals};
+use float32::{OverflowGuard, ReadError};
 use serde::{Deserialize, Serialize};
 
 /// How network bounds are computed.
@@ -92,11 +100,16 @@ pub struct NetworkBounds {
     hi2: Vec<f64>,
     /// CROWN's workspace (for [`BoundMethod::Crown`]).
     crown: Option<Box<Crown>>,
+    /// With a float32 layer: the inputs beyond which an evaluation may overflow.
+    guard: Option<OverflowGuard>,
+    /// The largest magnitude of the inputs folded in by [`NetworkBounds::fix_inputs`].
+    fixed_size: f64,
 }
 
 impl LinearMap {
-    /// self ← (W2, b2) ∘ self, with W2 exact.
-    fn then(self, w2: &[f64], b2: &[f64], rows: usize) -> LinearMap {
+    /// self ← (W2, b2) ∘ self, W2 and b2 within `w2_err`, `b2_err` of the exact ones (empty:
+    /// exact).
+    fn then(self, w2: &[f64], w2_err: &[f64], b2: &[f64], b2_err: &[f64], rows: usize) -> LinearMap {
         let m = self.rows;
         let c = self.cols + 1;
         // [W | b] as an m × (cols+1) matrix.
@@ -110,7 +123,7 @@ impl LinearMap {
             aug[i * c + self.cols] = self.b[i];
             aug_err[i * c + self.cols] = self.b_err.get(i).copied().unwrap_or(0.0);
         }
-        let (p, e) = product_with_error(w2, &[], &aug, &aug_err, rows, m, c);
+        let (p, e) = product_with_error(w2, w2_err, &aug, &aug_err, rows, m, c);
         let mut w = vec![0.0; rows * self.cols];
         let mut w_err = vec![0.0; rows * self.cols];
         let mut b = vec![0.0; rows];
@@ -121,7 +134,9 @@ impl LinearMap {
                 w_err[i * self.cols + j] = e[i * c + j];
             }
             let sum = p[i * c + self.cols] + b2[i];
-            (b[i], b_err[i]) = finite_with_error(sum, widen_up(e[i * c + self.cols] + sum.abs() * f64::EPSILON, 0.0));
+            let own = b2_err.get(i).copied().unwrap_or(0.0);
+            let err = widen_up(e[i * c + self.cols] + sum.abs() * f64::EPSILON, 0.0);
+            (b[i], b_err[i]) = finite_with_error(sum, widen_up(err + own, 0.0));
         }
         LinearMap { rows, cols: self.cols, w, w_err, b, b_err }
     }
@@ -137,25 +152,63 @@ impl LinearMap {
 
 impl NetworkBounds {
     /// Compiles `network` for bound method `method`.
+    ///
+    /// A float32 layer ([`Precision::F32`]) is compiled with the weight and bias error radii of
+    /// [`float32`], so that every bound below contains every float32 evaluation of it; the
+    /// allowance of a float32 activation is carried by the layer that reads it (by an exact
+    /// identity layer after the last one).
     pub fn new(network: &Network, method: BoundMethod) -> Self {
+        let precisions = network.layer_precisions();
+        let mut layers: Vec<(&[f64], &[f64], usize, Activation, Precision)> = network
+            .layers()
+            .iter()
+            .zip(precisions)
+            .map(|(l, &p)| {
+                let act = if p == Precision::F32 { float32::float32_activation(l.activation) } else { l.activation };
+                (&l.weights[..], &l.bias[..], l.inputs, act, p)
+            })
+            .collect();
+        let last = layers.len() - 1;
+        let identity: Vec<f64>;
+        let zeros: Vec<f64>;
+        let (_, _, _, last_act, last_precision) = layers[last];
+        if last_precision == Precision::F32 && float32::activation_allowance(last_act) != (0.0, 0.0) {
+            let n = network.outputs();
+            identity = (0..n * n).map(|k| if k % (n + 1) == 0 { 1.0 } else { 0.0 }).collect();
+            zeros = vec![0.0; n];
+            layers.push((&identity, &zeros, n, Activation::Linear, Precision::F64));
+        }
+        // how each layer reads its input
+        let reads: Vec<ReadError> = (0..layers.len())
+            .map(|k| {
+                let from = (k > 0).then(|| layers[k - 1]);
+                match (layers[k].4, from) {
+                    (Precision::F64, Some((_, _, _, act, Precision::F32))) => {
+                        let (rel, abs) = float32::activation_allowance(act);
+                        ReadError { rel, abs }
+                    }
+                    (Precision::F64, _) => ReadError::EXACT,
+                    (Precision::F32, Some((_, _, _, act, Precision::F32))) => {
+                        let (rel, abs) = float32::activation_allowance(act);
+                        ReadError { rel, abs: abs + float32::TINY }
+                    }
+                    (Precision::F32, _) => ReadError { rel: float32::UNIT, abs: float32::TINY },
+                }
+            })
+            .collect();
+        let guard = precisions.contains(&Precision::F32).then(|| OverflowGuard::new(&layers, &reads));
         let mut stages = Vec::new();
         let mut pending: Option<LinearMap> = None;
-        for layer in network.layers() {
+        for (&(weights, bias, inputs, activation, precision), &read) in layers.iter().zip(&reads) {
+            let (w, w_err, b, b_err) = float32::perturbed(weights, bias, inputs, precision, read);
             let step = match pending.take() {
-                None => LinearMap {
-                    rows: layer.outputs,
-                    cols: layer.inputs,
-                    w: layer.weights.clone(),
-                    w_err: Vec::new(),
-                    b: layer.bias.clone(),
-                    b_err: Vec::new(),
-                },
-                Some(p) => p.then(&layer.weights, &layer.bias, layer.outputs),
+                None => LinearMap { rows: bias.len(), cols: inputs, w, w_err, b, b_err },
+                Some(p) => p.then(&w, &w_err, &b, &b_err, bias.len()),
             };
-            if layer.activation == Activation::Linear {
+            if activation == Activation::Linear {
                 pending = Some(step);
             } else {
-                stages.push(step.into_stage(layer.activation));
+                stages.push(step.into_stage(activation));
             }
         }
         if let Some(p) = pending {
@@ -173,6 +226,30 @@ impl NetworkBounds {
             lo2: vec![0.0; width],
             hi2: vec![0.0; width],
             crown,
+            guard,
+            fixed_size: 0.0,
+        }
+    }
+
+    /// False when a float32 layer may overflow for inputs in the box (then every bound is
+    /// (−∞, +∞)); true without float32 layers.
+    fn admits(&self, lower: &[f64], upper: &[f64]) -> bool {
+        match &self.guard {
+            None => true,
+            Some(guard) => {
+                let n = self.inputs;
+                let size = max_abs(&lower[..n]).max(max_abs(&upper[..n])).max(self.fixed_size);
+                guard.admits(size)
+            }
+        }
+    }
+
+    /// The precision the network runs in: f32 when any of its layers does.
+    pub fn precision(&self) -> Precision {
+        if self.guard.is_some() {
+            Precision::F32
+        } else {
+            Precision::F64
         }
     }
 
@@ -241,6 +318,7 @@ impl NetworkBounds {
             (b[i], b_err[i]) = finite_with_error(centre, widen_up(allow, 0.0));
         }
         let folded = LinearMap { rows, cols: keep.len(), w, w_err, b, b_err };
+        self.fixed_size = self.fixed_size.max(max_abs(lower)).max(max_abs(upper));
         let activation = self.stages[0].activation;
         self.stages[0] = folded.into_stage(activation);
         self.inputs -= k;
@@ -265,6 +343,10 @@ impl NetworkBounds {
     /// floating-point pass with a rigorous error bound whatever the method.
     pub fn bound(&mut self, lower: &[f64], upper: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) {
         let n_in = self.inputs;
+        if !self.admits(lower, upper) {
+            unbounded(&mut out_lower[..self.outputs], &mut out_upper[..self.outputs]);
+            return;
+        }
         if lower[..n_in] == upper[..n_in] && self.point(&lower[..n_in], out_lower, out_upper) {
             return;
         }
@@ -274,6 +356,10 @@ impl NetworkBounds {
     /// [`NetworkBounds::bound`] at the point z (lower = upper = z), for a caller that knows
     /// its input is a point: the same bounds.
     pub fn bound_point(&mut self, z: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) {
+        if !self.admits(z, z) {
+            unbounded(&mut out_lower[..self.outputs], &mut out_upper[..self.outputs]);
+            return;
+        }
         if !self.point(&z[..self.inputs], out_lower, out_upper) {
             self.bound_box(z, z, out_lower, out_upper);
         }
@@ -324,6 +410,10 @@ impl NetworkBounds {
         if out_lower.len() < q || out_upper.len() < q {
             return Err(Error::invalid("functionals", format!("{q} rows need outputs of length {q}")));
         }
+        if !self.admits(lower, upper) {
+            unbounded(&mut out_lower[..q], &mut out_upper[..q]);
+            return Ok(());
+        }
         let mut map = SoundAffine::new(q, outs, c, &vec![0.0; q]);
         let (mut f_lo, mut f_hi) = (vec![0.0; outs], vec![0.0; outs]);
         let (mut lo, mut hi) = (vec![0.0; q], vec![0.0; q]);
@@ -350,6 +440,12 @@ impl NetworkBounds {
         }
         Ok(())
     }
+}
+
+/// (−∞, +∞) in every entry.
+fn unbounded(lower: &mut [f64], upper: &mut [f64]) {
+    lower.iter_mut().for_each(|v| *v = f64::NEG_INFINITY);
+    upper.iter_mut().for_each(|v| *v = f64::INFINITY);
 }
 
 /// Sound output bounds of `network` over the box [lower, upper] with `method`.

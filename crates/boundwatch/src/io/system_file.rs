@@ -8,7 +8,7 @@ use crate::bounds::BoundMethod;
 use crate::design::{DesignMethod, Formulation, HinfSettings, LpSettings};
 use crate::error::{Error, Result};
 use crate::monitor::Constraint;
-use crate::network::{Activation, Layer, Network};
+use crate::network::{Activation, Layer, Network, Precision};
 use crate::observer::bank::FaultModel;
 use crate::observer::ObserverOptions;
 use crate::shield::ShieldSpec;
@@ -81,6 +81,8 @@ struct RawNetwork {
     clip: Option<[f64; 2]>,
     #[serde(default)]
     bound_method: BoundMethod,
+    /// how the network is executed (absent: as the network given, f64 for a file)
+    precision: Option<Precision>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -230,6 +232,10 @@ impl SystemFile {
             }
         };
         let raw_network = raw.network.as_ref().unwrap_or(&linear);
+        let network = match raw_network.precision {
+            Some(precision) => network.with_precision(precision),
+            None => network,
+        };
         let coupling = ctx.coupling(raw_network, network, n, p, u_len, plant.b)?;
         let bounds = bounds(&raw.bounds, n, plant.e.ncols());
         let mut model = Model::new(plant.a, plant.c, plant.e, plant.ts, coupling, bounds).map_err(|e| ctx.wrap(e))?;

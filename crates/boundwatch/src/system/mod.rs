@@ -19,10 +19,10 @@ pub mod signal;
 
 pub use discretise::{zoh, Zoh};
 
-use crate::bounds::{compute_bounds, BoundMethod};
+use crate::bounds::{compute_bounds, float32, BoundMethod};
 use crate::error::{check_box, check_finite, Error, Result};
-use crate::interval::widen_up;
-use crate::network::Network;
+use crate::interval::{widen_down, widen_up};
+use crate::network::{Network, Precision};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -300,12 +300,18 @@ impl Model {
             let (lo, hi) = l.activation.range();
             lo.is_finite() && hi.is_finite()
         })?;
-        let (lo, hi) = layers[k].activation.range();
+        let (mut lo, mut hi) = layers[k].activation.range();
+        if self.coupling.network.layer_precisions()[k] == Precision::F32 {
+            // a float32 activation may leave its range by its allowance
+            let (rel, abs) = float32::activation_allowance(layers[k].activation);
+            lo = widen_down(lo, lo.abs() * rel + abs);
+            hi = widen_up(hi, hi.abs() * rel + abs);
+        }
         let width = layers[k].outputs;
         let (lower, upper) = if k + 1 == layers.len() {
             (vec![lo; width], vec![hi; width])
         } else {
-            let rest = Network::new(layers[k + 1..].to_vec()).ok()?;
+            let rest = self.coupling.network.suffix(k + 1).ok()?;
             compute_bounds(&rest, &vec![lo; width], &vec![hi; width], BoundMethod::Ibp).ok()?
         };
         let bound: Vec<f64> = lower.iter().zip(&upper).map(|(l, u)| l.abs().max(u.abs())).collect();
