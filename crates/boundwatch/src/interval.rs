@@ -18,6 +18,10 @@ const UNIT: f64 = f64::EPSILON / 2.0;
 /// Absolute allowance for underflow in a dot product (≫ K · 2⁻¹⁰⁷⁴ for any practical K).
 const TINY: f64 = 1e-300;
 
+/// A weight error bound above this (2⁻⁴⁰, far above an f64 fold's rounding, below a float32
+/// network's) makes [`SoundAffine`] bound the error term entrywise.
+const PRECISE_ERROR: f64 = 1.0 / 1_099_511_627_776.0;
+
 /// Relative rounding allowance of a K-term floating-point dot product, generously doubled so
 /// that the allowance's own computation is covered too.
 #[inline]
@@ -314,6 +318,10 @@ pub struct SoundAffine {
     dense: Vec<f64>,
     /// Per row, max_j E_ij: a bound on the weights' own error (0 when exact).
     err_row: Vec<f64>,
+    /// Whether the weights' error is large enough (above [`PRECISE_ERROR`], a float32
+    /// network's) to be bounded entrywise, Σ_j E_ij (|m_j| + τ_j) per row, instead of by
+    /// max_j E_ij · Σ_j (|m_j| + τ_j): one more product per call, much tighter when E varies.
+    err_precise: bool,
     /// Elementwise error bound, kept for [`SoundAffine::abs_weights`].
     err: Vec<f64>,
     bias: Vec<f64>,
@@ -362,6 +370,7 @@ impl SoundAffine {
                 })
                 .collect();
         let has_error = err.iter().chain(bias_err).any(|e| *e != 0.0);
+        let err_precise = err.iter().any(|e| *e > PRECISE_ERROR);
         let (layout, pairs, panels) = Layout::build(rows, cols, w, has_error);
         let padded = rows.div_ceil(PANEL) * PANEL;
         let g = dot_allowance(cols + 2);
@@ -373,6 +382,7 @@ impl SoundAffine {
             layout,
             dense: w.to_vec(),
             err_row,
+            err_precise,
             err: err.to_vec(),
             bias: bias.iter().copied().chain(std::iter::repeat(0.0)).take(padded).collect(),
             bias_err: bias_err.to_vec(),
@@ -468,6 +478,17 @@ impl SoundAffine {
                 radius[i] += ((ou[i] - m).max(m - ol[i]) + g * m.abs()) * inflate;
             }
         }
+        if self.err_precise {
+            // the entrywise error term into the radius (all terms ≥ 0: the computed sum is
+            // within γ_cols of the exact one, covered by the factor)
+            let up = 1.0 + dot_allowance(cols + 1);
+            let mid_tau = &self.mid_tau[..cols];
+            for (i, row) in self.err.chunks_exact(cols).take(rows).enumerate() {
+                let e: f64 = row.iter().zip(mid_tau).map(|(e, [m, t])| e * (m.abs() + t)).sum();
+                radius[i] += e * up;
+            }
+        }
+        let spread = if self.err_precise { 0.0 } else { spread };
         let (row_const, err_row) = (&self.row_const[..rows], &self.err_row[..rows]);
         let (out_lower, out_upper) = (&mut out_lower[..rows], &mut out_upper[..rows]);
         // an overflow anywhere in a row's computation reaches its bounds as ±∞ or NaN (no

@@ -422,3 +422,25 @@ fn observer_with_a_float32_controller_contains_the_truth() {
     }
     assert!(steps >= 1200);
 }
+
+/// `precision` in `[network]`: parsed, carried into the model's network, and a wrong value
+/// is an error naming the key.
+#[test]
+fn system_file_precision_key() {
+    let text = std::fs::read_to_string(examples().join("numerical.toml")).unwrap();
+    let net = load_network(&examples().join("numerical_net.json")).unwrap();
+    let spec = SystemFile::from_parts(&text, "numerical.toml", net.clone()).unwrap();
+    assert_eq!(spec.model.coupling.network.precision(), Precision::F64);
+    let f32_text = text.replace("[network]\n", "[network]\nprecision = \"f32\"\n");
+    let spec = SystemFile::from_parts(&f32_text, "numerical.toml", net.clone()).unwrap();
+    assert_eq!(spec.model.coupling.network.precision(), Precision::F32);
+    assert!(spec.model.coupling.network.layer_precisions().iter().all(|p| *p == Precision::F32));
+    // the chain the observer bounds: the input maps and B exact, the network's layers f32
+    let chain = spec.model.plant_network(boundwatch::system::NetworkInput::StateInterval).unwrap();
+    let p = chain.layer_precisions();
+    assert_eq!((p[0], p[1], p[p.len() - 1]), (Precision::F64, Precision::F64, Precision::F64));
+    assert!(p[2..p.len() - 1].iter().all(|p| *p == Precision::F32), "{p:?}");
+    let bad = text.replace("[network]\n", "[network]\nprecision = \"f16\"\n");
+    let e = SystemFile::from_parts(&bad, "numerical.toml", net).unwrap_err().to_string();
+    assert!(e.contains("numerical.toml") && e.contains("precision") && e.contains("f16"), "{e}");
+}

@@ -17,7 +17,8 @@
 //!
 //! where a is the exact (modelled) input, |r_j| ≤ ρ_in the relative error of the input
 //! (u for an f64 → f32 rounding, the activation allowance for a float32 activation), |d_j| ≤ u
-//! the rounding of the weight. That is ŝ = W' a + b' with
+//! the rounding of the weight (0 when w is a normal float32 number, as ONNX float32 weights
+//! are). That is ŝ = W' a + b' with
 //!
 //!   |W' − w| ≤ ((1 + u)(1 + γ_{m+2})(1 + ρ_in) − 1)|w| + 2⁻¹²⁶ (1 + γ)(1 + ρ_in)
 //!   |b' − b| ≤ ((1 + u)(1 + γ) − 1)|b| + (1 + γ)(2⁻¹²⁶ + Σ_j |ŵ_j| α_in + 2(m + 1) 2⁻¹²⁶),
@@ -72,6 +73,9 @@ fn gamma(n: usize) -> f64 {
 fn overflows_f32(x: f64) -> bool {
     (x as f32).is_infinite()
 }
+
+/// One layer as the error model sees it: (W row-major, b, input count, activation, precision).
+pub(crate) type LayerView<'a> = (&'a [f64], &'a [f64], usize, Activation, Precision);
 
 /// The error of a value as a layer reads it: |read − exact| ≤ rel·|exact| + abs.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -128,20 +132,25 @@ pub(crate) fn perturbed(
         Precision::F64 => (0.0, 0.0, 0.0),
     };
     let grow = |v: f64| widen_up(v, 0.0) * (1.0 + 1e-12);
-    let rel_w = grow((1.0 + u) * (1.0 + g) * (1.0 + read.rel) - 1.0);
+    // a value that is a normal float32 number converts exactly (no d_j, no underflow)
+    let exact = |v: f64| precision == Precision::F32 && (v as f32) as f64 == v && (v == 0.0 || v.abs() >= TINY);
+    let (rel_w, rel_w_exact) =
+        (grow((1.0 + u) * (1.0 + g) * (1.0 + read.rel) - 1.0), grow((1.0 + g) * (1.0 + read.rel) - 1.0));
     let abs_w = grow(tiny * (1.0 + g) * (1.0 + read.rel));
-    let rel_b = grow((1.0 + u) * (1.0 + g) - 1.0);
+    let (rel_b, rel_b_exact) = (grow((1.0 + u) * (1.0 + g) - 1.0), g);
     let mut err = vec![0.0; rows * cols];
     let mut b_err = vec![0.0; rows];
     for i in 0..rows {
         let mut from_reads = 0.0;
         for j in 0..cols {
             let wij = w[i * cols + j];
-            err[i * cols + j] = grow(rel_w * wij.abs() + abs_w);
+            let rel = if exact(wij) { rel_w_exact } else { rel_w };
+            err[i * cols + j] = grow(rel * wij.abs() + abs_w);
             from_reads += grow(wij.abs() * (1.0 + u) + tiny) * read.abs;
         }
         let underflow = tiny * (2.0 * cols as f64 + 3.0);
-        b_err[i] = grow(rel_b * b[i].abs() + (1.0 + g) * grow(from_reads + underflow));
+        let rel = if exact(b[i]) { rel_b_exact } else { rel_b };
+        b_err[i] = grow(rel * b[i].abs() + (1.0 + g) * grow(from_reads + underflow));
     }
     (w.to_vec(), err, b.to_vec(), b_err)
 }
@@ -157,13 +166,13 @@ pub(crate) struct OverflowGuard {
 impl OverflowGuard {
     /// The guard of the layers (w, b, cols, activation, precision), input first, each read
     /// with the errors `reads`. `input_limit` is +∞ when no layer runs in float32.
-    pub fn new(layers: &[(&[f64], &[f64], usize, Activation, Precision)], reads: &[ReadError]) -> OverflowGuard {
+    pub fn new(layers: &[LayerView<'_>], reads: &[ReadError]) -> OverflowGuard {
         // magnitude of the current value ≤ slope·S + offset
         let (mut slope, mut offset) = (1.0f64, 0.0f64);
         let mut limit = f64::INFINITY;
         // a constraint slope·S + offset ≤ LIMIT
         let mut require = |slope: f64, offset: f64| {
-            let bound = if !(offset < LIMIT) || slope.is_nan() {
+            let bound = if offset.is_nan() || offset >= LIMIT || slope.is_nan() {
                 f64::NEG_INFINITY
             } else if slope == 0.0 {
                 f64::INFINITY
@@ -255,8 +264,9 @@ mod tests {
     fn perturbed_weights_cover_the_rounding() {
         let (w, e, b, be) = perturbed(&[0.1, -3.0], &[0.5], 2, Precision::F32, ReadError { rel: UNIT, abs: TINY });
         assert_eq!((w, b), (vec![0.1, -3.0], vec![0.5]));
-        assert!(e[0] >= 0.1 * 6.0 * UNIT && e[1] >= 3.0 * 6.0 * UNIT);
-        assert!(be[0] >= 0.5 * 5.0 * UNIT);
+        // 0.1 is not a float32 number (rounded: 6 u), −3 and 0.5 are (5 u, 4 u)
+        assert!(e[0] >= 0.1 * 6.0 * UNIT && e[1] >= 3.0 * 5.0 * UNIT);
+        assert!(be[0] >= 0.5 * 4.0 * UNIT);
         let (_, e, _, be) = perturbed(&[0.1], &[0.5], 1, Precision::F64, ReadError::EXACT);
         assert!(e.is_empty() && be.is_empty());
     }

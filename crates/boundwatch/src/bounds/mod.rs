@@ -159,7 +159,7 @@ impl NetworkBounds {
     /// identity layer after the last one).
     pub fn new(network: &Network, method: BoundMethod) -> Self {
         let precisions = network.layer_precisions();
-        let mut layers: Vec<(&[f64], &[f64], usize, Activation, Precision)> = network
+        let mut layers: Vec<float32::LayerView<'_>> = network
             .layers()
             .iter()
             .zip(precisions)

@@ -20,7 +20,7 @@ use crate::design::Gain;
 use crate::error::{Error, Result};
 use crate::interval::Intervals;
 use crate::monitor::{linear_range, Constraint, ConstraintKind, Verdict};
-use crate::network::Network;
+use crate::network::{Network, Precision};
 use crate::observer::{Observer, ObserverOptions};
 use crate::shield::{Shield, ShieldSpec};
 use crate::system::{row_major, BoxBounds, Model};
@@ -101,17 +101,26 @@ impl NetworkEval {
         NetworkEval { net: net.clone(), a: vec![0.0; w], b: vec![0.0; w] }
     }
 
-    /// f(z) into `out` (the network's outputs). Allocation-free.
+    /// f(z) into `out` (the network's outputs), float32 layers in float32 (the command the
+    /// plant receives from a float32 controller). Allocation-free.
     fn eval(&mut self, z: &[f64], out: &mut [f64]) {
         self.a[..z.len()].copy_from_slice(z);
-        for layer in self.net.layers() {
+        for (layer, precision) in self.net.layers().iter().zip(self.net.layer_precisions()) {
             for i in 0..layer.outputs {
                 let row = &layer.weights[i * layer.inputs..(i + 1) * layer.inputs];
-                let mut s = layer.bias[i];
-                for (w, x) in row.iter().zip(&self.a[..layer.inputs]) {
-                    s += w * x;
-                }
-                self.b[i] = layer.activation.eval(s);
+                self.b[i] = if *precision == Precision::F32 {
+                    let mut s = layer.bias[i] as f32;
+                    for (w, x) in row.iter().zip(&self.a[..layer.inputs]) {
+                        s += *w as f32 * *x as f32;
+                    }
+                    layer.activation.eval_f32(s) as f64
+                } else {
+                    let mut s = layer.bias[i];
+                    for (w, x) in row.iter().zip(&self.a[..layer.inputs]) {
+                        s += w * x;
+                    }
+                    layer.activation.eval(s)
+                };
             }
             std::mem::swap(&mut self.a, &mut self.b);
         }
