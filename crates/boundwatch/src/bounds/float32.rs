@@ -90,7 +90,8 @@ impl ReadError {
 }
 
 /// The allowance of φ evaluated in float32 on a float32 argument: |φ̂(s) − φ(s)| ≤ rel·|φ(s)|
-/// + abs (φ with the clip bounds of [`float32_activation`]), denormals-are-zero included.
+/// + abs (φ with a clip bound beyond the float32 range taken as infinite), denormals-are-zero
+/// included.
 pub fn activation_allowance(act: Activation) -> (f64, f64) {
     match act {
         Activation::Linear => (0.0, 0.0),
