@@ -56,6 +56,41 @@ def test_bounds_contain_the_network_over_the_box(seed):
     assert np.array_equal(network.bounds(lower, upper, method="ibp")[0], out_lo)
 
 
+def float32_forward(layers, z):
+    """A plain numpy float32 evaluation (float32 weights, inputs, matmul and tanh)."""
+    z = np.asarray(z, dtype=np.float32)
+    for k, (w, b) in enumerate(layers):
+        z = w.astype(np.float32) @ z + b.astype(np.float32)
+        if k + 1 < len(layers):
+            z = np.tanh(z)
+    return z.astype(np.float64)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_f32_bounds_contain_float32_evaluations(seed):
+    rng = np.random.default_rng(200 + seed)
+    layers = random_layers(rng, [3, 16, 16, 2])
+    network = bw.load_network(io.BytesIO(onnx_model(layers)))
+    centre, radius = rng.normal(size=3), rng.uniform(0.0, 0.3, size=3)
+    lower, upper = centre - radius, centre + radius
+    vertices = np.array(list(itertools.product(*zip(lower, upper))))
+    points = np.vstack([vertices, rng.uniform(lower, upper, size=(500, 3))])
+    for method in ("ibp", "crown"):
+        lo64, hi64 = bw.bounds(network, lower, upper, method=method)
+        lo32, hi32 = bw.bounds(network, lower, upper, method=method, precision="f32")
+        assert (lo32 <= lo64).all() and (hi64 <= hi32).all()
+        for z in points:
+            value = float32_forward(layers, z)
+            assert (lo32 <= value).all() and (value <= hi32).all()
+        # at a point: the f32 bounds contain the float32 value, the f64 ones need not
+        z = points[0]
+        lo, hi = network.bounds(z, z, method=method, precision="f32")
+        value = float32_forward(layers, z)
+        assert (lo <= value).all() and (value <= hi).all()
+    with pytest.raises(ValueError, match="precision"):
+        bw.bounds(network, lower, upper, precision="f16")
+
+
 def test_system_with_a_network_from_bytes(numerical):
     system, gain = numerical
     json_net = bw.load_network(EXAMPLES / "numerical_net.json")
