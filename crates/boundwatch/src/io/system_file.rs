@@ -8,7 +8,7 @@ use crate::bounds::BoundMethod;
 use crate::design::{DesignMethod, Formulation, HinfSettings, LpSettings};
 use crate::error::{Error, Result};
 use crate::monitor::Constraint;
-use crate::network::{Activation, Layer, Network};
+use crate::network::{Activation, Layer, Network, Precision};
 use crate::observer::bank::FaultModel;
 use crate::observer::ObserverOptions;
 use crate::shield::ShieldSpec;
@@ -92,6 +92,8 @@ struct RawNetwork {
     clip: Option<[f64; 2]>,
     #[serde(default)]
     bound_method: BoundMethod,
+    /// how the network is executed (absent: as the network given, f64 for a file)
+    precision: Option<Precision>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -278,6 +280,10 @@ impl SystemFile {
             }
         };
         let raw_network = raw.network.as_ref().unwrap_or(&linear);
+        let network = match raw_network.precision {
+            Some(precision) => network.with_precision(precision),
+            None => network,
+        };
         let coupling = ctx.coupling(raw_network, network, n, p, u_len, plant.b)?;
         let mut bounds = bounds(&raw.bounds, n, plant.e.ncols());
         if let Some(rate) = raw.stream.as_ref().and_then(|s| s.rate.as_ref()) {
