@@ -34,5 +34,6 @@ pub mod runtime;
 pub mod scenario;
 pub mod shield;
 pub mod system;
+pub mod zonotope;
 
 pub use error::{Error, Result};

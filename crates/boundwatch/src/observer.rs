@@ -11,6 +11,7 @@
 //! computed once. A step allocates nothing.
 
 pub mod bank;
+pub mod setmember;
 
 use crate::bounds::{BoundMethod, LinearMap, NetworkBounds};
 use crate::design::Gain;

@@ -405,6 +405,12 @@ impl Model {
     ///
     /// All added layers are exact linear maps, folded into their neighbours when bounded.
     pub fn plant_network(&self, source: NetworkInput) -> Result<Network> {
+        self.command_network(source)?.with_output_matrix(&row_major(&self.coupling.b), self.n())
+    }
+
+    /// [`Model::plant_network`] without the output matrix B: input [y; u] (`Measurement`) or
+    /// [x; v; u] (`StateInterval`), output clip(f(z)) (the commands, one per network output).
+    pub fn command_network(&self, source: NetworkInput) -> Result<Network> {
         let (n, p, m) = (self.n(), self.p(), self.m());
         let cp = &self.coupling;
         let k = cp.network.inputs();
@@ -437,7 +443,7 @@ impl Model {
         if let Some((lo, hi)) = cp.output_clip {
             net = net.with_output_clip(lo, hi)?;
         }
-        net.with_output_matrix(&row_major(&cp.b), n)
+        Ok(net)
     }
 }
 

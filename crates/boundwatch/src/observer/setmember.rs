@@ -1,0 +1,557 @@
+//! The set-membership estimator with memory (METHOD §9.2–9.3): a zonotope of the states
+//! consistent with the model, its bounds and every measurement so far.
+//!
+//! Invariant (soundness): if x\[0\] ∈ \[x̲0, x̄0\] and for every t the true w\[t\], v\[t\], d\[t\] and
+//! u\[t\] lie in their bounds (and the plant's matrices within their radii), then after every
+//! [`SetMember::step`] the zonotope held contains x\[t+1\], and the returned `x` ∋ x\[t\],
+//! `x_pred` ∋ x\[t+1\], `y_pred` ∋ y\[t+1\], `y` ∋ the fault-free y\[t\], for the exact values, in
+//! spite of floating point (every operation of [`crate::zonotope`] carries its rounding bound).
+//!
+//! A step with y\[t\]: the channels whose measurement lies in its predicted interval
+//! (hᵀZ + \[v\], exact for a zonotope) are intersected with their strips
+//! {x : y_i − v̄_i ≤ C_i x ≤ y_i − v̲_i} (a channel outside is flagged as a fault and not used);
+//! `x` is the hull of the result. Then the time update
+//! Z ← (A − L C) Z ⊕ L (y − \[v\]) ⊕ B \[f\] ⊕ E \[d\] ⊕ \[w\] with any gain L (no sign condition;
+//! L = 0 is the pure set-membership estimator) and order reduction to the generator budget.
+//! B\[f\] and E\[d\] enter as generators B diag(rad f), E diag(rad d) (they keep the correlation
+//! between the states they drive); the radii ΔB|f|, ΔE|d| of a sampled plant go into the box
+//! [w], as in [`crate::system::Model::disturbance_box`]. The network's command f is bounded
+//! from the measured y (a point, with its rounding bound, when u is known) or, for a network
+//! reading the state, over the hull of the zonotope with the bound method (IBP or CROWN, both
+//! giving a box of f). A step allocates nothing.
+
+use crate::bounds::{BoundMethod, NetworkBounds};
+use crate::error::{check_box, Error, Result};
+use crate::interval::{
+    dot_allowance, finite_with_error, midpoint_radius, product_with_error, widen_up, IntervalVec, Intervals,
+};
+use nalgebra::DMatrix;
+use crate::observer::Step;
+use crate::system::{row_major, Model, NetworkInput};
+use crate::zonotope::{StripOutcome, Zonotope};
+
+/// The default generator budget per state: 8 n generators in all.
+pub const DEFAULT_GENERATORS_PER_STATE: usize = 8;
+
+/// Options of the set-membership estimator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SetMemberOptions {
+    /// Generators kept after each step (the error box counts as n); at least 2 n.
+    pub generators: usize,
+    /// The network bound method (for a network reading the state, and missing samples).
+    pub bound_method: BoundMethod,
+}
+
+/// The run-time set-membership estimator. Owns every buffer it uses.
+#[derive(Debug, Clone)]
+pub struct SetMember {
+    n: usize,
+    p: usize,
+    m: usize,
+    q: usize,
+    source: NetworkInput,
+    zonotope: Zonotope,
+    /// The time map (A, or A − L C), row-major, and its error radius.
+    map: Vec<f64>,
+    map_error: Vec<f64>,
+    /// A and its error radius (the map of a step without a measurement).
+    open_map: Vec<f64>,
+    open_map_error: Vec<f64>,
+    /// L (n × p, row-major) when a gain is used.
+    gain: Option<Vec<f64>>,
+    /// −L diag(rad v) columns (column j at j n), −L mid(v) with its error, L y scratch.
+    gain_noise: Vec<f64>,
+    gain_noise_error: Vec<f64>,
+    gain_shift: Vec<f64>,
+    gain_shift_error: Vec<f64>,
+    /// C (p × n, row-major).
+    c: Vec<f64>,
+    v_mid: Vec<f64>,
+    v_rad: Vec<f64>,
+    v: IntervalVec,
+    /// [w] widened by ΔB|f| + ΔE|d| (E [d] is not in it).
+    w: IntervalVec,
+    /// E diag(rad d) columns (column j at j n), their rounding, and E mid(d) with its error.
+    e_columns: Vec<f64>,
+    e_columns_error: Vec<f64>,
+    e_shift: Vec<f64>,
+    e_shift_error: Vec<f64>,
+    /// B (n × commands, row-major).
+    b: Vec<f64>,
+    commands: usize,
+    /// The network to its commands, from [y; u] or [x; v; u] (the step's source).
+    net: NetworkBounds,
+    /// From [x; v; u]: for a step without a measurement.
+    net_state: NetworkBounds,
+    x0: IntervalVec,
+    // per-step buffers
+    x: IntervalVec,
+    x_pred: IntervalVec,
+    expected_y: IntervalVec,
+    last_expected_y: IntervalVec,
+    faults: Vec<bool>,
+    net_in: IntervalVec,
+    cmd_lo: Vec<f64>,
+    cmd_hi: Vec<f64>,
+    column: Vec<f64>,
+    column_error: Vec<f64>,
+    shift: Vec<f64>,
+    shift_error: Vec<f64>,
+    // the intersection with another estimate (see SetMember::intersect_with)
+    both_x: IntervalVec,
+    both_x_pred: IntervalVec,
+    both_y_pred: IntervalVec,
+    both_y: IntervalVec,
+    both_faults: Vec<bool>,
+}
+
+/// What drives the time update's network term.
+#[derive(Clone, Copy)]
+enum Command<'a> {
+    /// Bounded here, from the measurement (or the state hull).
+    Network,
+    /// Any command in this box (a missing sample: bounded from the state hull when None).
+    Box(Option<(&'a [f64], &'a [f64])>),
+    /// Exactly this command reached the plant.
+    Applied(&'a [f64]),
+}
+
+/// Row-major M (rows × cols) times the vector x, with the a-priori rounding bound per row.
+fn product(m: &[f64], rows: usize, cols: usize, x: &[f64], out: &mut [f64], out_error: &mut [f64]) {
+    let gamma = dot_allowance(cols);
+    for i in 0..rows {
+        let (mut s, mut s_abs) = (0.0, 0.0);
+        for j in 0..cols {
+            let t = m[i * cols + j] * x[j];
+            s += t;
+            s_abs += t.abs();
+        }
+        out[i] = s;
+        out_error[i] = widen_up(gamma * s_abs, 0.0);
+    }
+}
+
+impl SetMember {
+    /// Builds the estimator for `model`; `gain` is any L (n × p, no sign condition, for
+    /// example a verified [`crate::design::Gain`]'s `l`), or None for the pure set-membership
+    /// estimator (L = 0).
+    ///
+    /// Errors: a gain of the wrong shape or with a non-finite entry, a generator budget below 2 n, a network that cannot
+    /// be compiled for the model.
+    pub fn new(model: &Model, gain: Option<&DMatrix<f64>>, options: SetMemberOptions) -> Result<SetMember> {
+        let (n, p, m, q) = (model.n(), model.p(), model.m(), model.e.ncols());
+        let commands = model.coupling.network.outputs();
+        let (map, map_error, l) = match gain {
+            Some(l) => {
+                if l.nrows() != n || l.ncols() != p {
+                    return Err(Error::invalid(
+                        "gain",
+                        format!("must be {n}×{p} (states × outputs), got {}×{}", l.nrows(), l.ncols()),
+                    ));
+                }
+                crate::system::check_matrix("gain", l)?;
+                // M = A − L C with the rounding of L C and of the subtraction, and ΔA
+                let (lc, lc_error) = product_with_error(&row_major(l), &[], &row_major(&model.c), &[], n, p, n);
+                let a = row_major(&model.a);
+                let a_error = row_major(&model.a_error);
+                let mut map = vec![0.0; n * n];
+                let mut map_error = vec![0.0; n * n];
+                for k in 0..n * n {
+                    let (value, error) = finite_with_error(
+                        a[k] - lc[k],
+                        widen_up(lc_error[k] + a_error[k] + (a[k] - lc[k]).abs() * f64::EPSILON, 0.0),
+                    );
+                    map[k] = value;
+                    map_error[k] = error;
+                }
+                (map, map_error, Some(row_major(l)))
+            }
+            None => (row_major(&model.a), row_major(&model.a_error), None),
+        };
+        let v = IntervalVec::new("bounds.v", model.bounds.v.lower.clone(), model.bounds.v.upper.clone())?;
+        let (v_mid, v_rad): (Vec<f64>, Vec<f64>) = v.view().iter().map(midpoint_radius).unzip();
+        // −L diag(rad v) and −L mid(v)
+        let (mut gain_noise, mut gain_noise_error) = (Vec::new(), vec![0.0; n]);
+        let (mut gain_shift, mut gain_shift_error) = (vec![0.0; n], vec![0.0; n]);
+        if let Some(l) = &l {
+            gain_noise = vec![0.0; n * p];
+            for j in 0..p {
+                for i in 0..n {
+                    let g = -l[i * p + j] * v_rad[j];
+                    gain_noise[j * n + i] = g;
+                    gain_noise_error[i] = widen_up(gain_noise_error[i] + g.abs() * f64::EPSILON, 0.0);
+                }
+            }
+            let neg_l: Vec<f64> = l.iter().map(|v| -v).collect();
+            product(&neg_l, n, p, &v_mid, &mut gain_shift, &mut gain_shift_error);
+        }
+        // [w] + ΔB|f| + ΔE|d|: the disturbance box of the model with d = 0, plus ΔE|d|
+        let mut without_d = model.clone();
+        without_d.bounds.d.lower.iter_mut().for_each(|v| *v = 0.0);
+        without_d.bounds.d.upper.iter_mut().for_each(|v| *v = 0.0);
+        let mut w = without_d.disturbance_box();
+        for i in 0..n {
+            let mut slack = 0.0;
+            for j in 0..q {
+                let size = model.bounds.d.lower[j].abs().max(model.bounds.d.upper[j].abs());
+                slack = widen_up(slack + widen_up(model.e_error[(i, j)] * size, 0.0), 0.0);
+            }
+            if slack > 0.0 {
+                w.lower[i] = (w.lower[i] - slack).next_down();
+                w.upper[i] = (w.upper[i] + slack).next_up();
+            }
+        }
+        let w = IntervalVec::new("bounds.w", w.lower, w.upper)?;
+        // E diag(rad d) and E mid(d)
+        let e = row_major(&model.e);
+        let (d_mid, d_rad): (Vec<f64>, Vec<f64>) =
+            model.bounds.d.lower.iter().zip(&model.bounds.d.upper).map(|(l, u)| midpoint_radius((*l, *u))).unzip();
+        let mut e_columns = vec![0.0; n * q];
+        let mut e_columns_error = vec![0.0; n];
+        for j in 0..q {
+            for i in 0..n {
+                let g = e[i * q + j] * d_rad[j];
+                e_columns[j * n + i] = g;
+                e_columns_error[i] = widen_up(e_columns_error[i] + g.abs() * f64::EPSILON, 0.0);
+            }
+        }
+        let (mut e_shift, mut e_shift_error) = (vec![0.0; n], vec![0.0; n]);
+        product(&e, n, q, &d_mid, &mut e_shift, &mut e_shift_error);
+        let net = NetworkBounds::new(&model.command_network(model.coupling.source)?, options.bound_method);
+        let net_state = NetworkBounds::new(&model.command_network(NetworkInput::StateInterval)?, options.bound_method);
+        let room = p + q + commands + if l.is_some() { p } else { 0 };
+        let zonotope = Zonotope::new(n, options.generators, room)?;
+        let net_inputs = net.inputs().max(net_state.inputs());
+        let mut estimator = SetMember {
+            n,
+            p,
+            m,
+            q,
+            source: model.coupling.source,
+            zonotope,
+            map,
+            map_error,
+            open_map: row_major(&model.a),
+            open_map_error: row_major(&model.a_error),
+            gain: l,
+            gain_noise,
+            gain_noise_error,
+            gain_shift,
+            gain_shift_error,
+            c: row_major(&model.c),
+            v_mid,
+            v_rad,
+            v,
+            w,
+            e_columns,
+            e_columns_error,
+            e_shift,
+            e_shift_error,
+            b: row_major(&model.coupling.b),
+            commands,
+            net,
+            net_state,
+            x0: IntervalVec::new("bounds.x0", model.bounds.x0.lower.clone(), model.bounds.x0.upper.clone())?,
+            x: IntervalVec::zeros(n),
+            x_pred: IntervalVec::zeros(n),
+            expected_y: IntervalVec::zeros(p),
+            last_expected_y: IntervalVec::zeros(p),
+            faults: vec![false; p],
+            net_in: IntervalVec::zeros(net_inputs),
+            cmd_lo: vec![0.0; commands],
+            cmd_hi: vec![0.0; commands],
+            column: vec![0.0; n],
+            column_error: vec![0.0; n],
+            shift: vec![0.0; n],
+            shift_error: vec![0.0; n],
+            both_x: IntervalVec::zeros(n),
+            both_x_pred: IntervalVec::zeros(n),
+            both_y_pred: IntervalVec::zeros(p),
+            both_y: IntervalVec::zeros(p),
+            both_faults: vec![false; p],
+        };
+        estimator.reset();
+        Ok(estimator)
+    }
+
+    /// Back to t = 0: the set is the box [x̲0, x̄0].
+    pub fn reset(&mut self) {
+        let x0 = std::mem::replace(&mut self.x0, IntervalVec::zeros(0));
+        self.restart(x0.view());
+        self.x0 = x0;
+    }
+
+    /// The set becomes the box `x` (sound for x\[t\] before its measurement) and the predicted
+    /// output follows.
+    fn restart(&mut self, x: Intervals<'_>) {
+        self.zonotope.set_box(x.lower(), x.upper());
+        self.x_pred.copy_at(0, x);
+        self.predict_outputs();
+    }
+
+    /// Replaces the set by the box [lower, upper] of x\[t\] before its measurement (a restart
+    /// from a box known to be sound). Errors (wrong length, non-finite or inverted bounds)
+    /// leave the estimator unchanged.
+    pub fn set_state(&mut self, lower: &[f64], upper: &[f64]) -> Result<()> {
+        check_box("state", lower, upper, self.n)?;
+        self.restart(Intervals::from_parts(lower, upper));
+        Ok(())
+    }
+
+    /// The hull of the current set: x\[t\] before the measurement y\[t\] arrives.
+    pub fn state(&self) -> Intervals<'_> {
+        self.x_pred.view()
+    }
+
+    /// The zonotope held (x\[t\] before its measurement).
+    pub fn zonotope(&self) -> &Zonotope {
+        &self.zonotope
+    }
+
+    /// The number of outputs p.
+    pub fn outputs(&self) -> usize {
+        self.p
+    }
+
+    /// The number of exogenous inputs m.
+    pub fn inputs(&self) -> usize {
+        self.m
+    }
+
+    fn check_input(&self, y: Option<&[f64]>, u_lower: &[f64], u_upper: &[f64]) -> Result<()> {
+        if let Some(y) = y {
+            if y.len() != self.p {
+                return Err(Error::invalid("y", format!("has {} entries, expected {}", y.len(), self.p)));
+            }
+            crate::error::check_finite("y", y)?;
+        }
+        check_box("u", u_lower, u_upper, self.m)
+    }
+
+    /// One step with measurement y\[t\] and input bounds u\[t\] ∈ \[u_lower, u_upper\].
+    /// Errors (wrong length, NaN/Inf, inverted input bounds) leave the estimator unchanged.
+    pub fn step(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Result<Step<'_>> {
+        self.check_input(Some(y), u_lower, u_upper)?;
+        Ok(self.step_prechecked(y, u_lower, u_upper))
+    }
+
+    /// [`SetMember::step`] for a caller that has checked y and u itself.
+    pub(crate) fn step_prechecked(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64]) -> Step<'_> {
+        self.measure(y);
+        self.time_update(Some(y), u_lower, u_upper, Command::Network);
+        self.result()
+    }
+
+    /// One step where the network's (clipped) output that reached the plant is known
+    /// (`applied`, one entry per network output). Sound when that is what the plant received.
+    pub fn step_with_applied_output(
+        &mut self,
+        y: &[f64],
+        u_lower: &[f64],
+        u_upper: &[f64],
+        applied: &[f64],
+    ) -> Result<Step<'_>> {
+        self.check_input(Some(y), u_lower, u_upper)?;
+        if applied.len() != self.commands {
+            return Err(Error::invalid(
+                "applied",
+                format!("has {} entries, expected {}", applied.len(), self.commands),
+            ));
+        }
+        crate::error::check_finite("applied", applied)?;
+        self.measure(y);
+        self.time_update(Some(y), u_lower, u_upper, Command::Applied(applied));
+        Ok(self.result())
+    }
+
+    /// One step without a measurement: the network bounded over the hull (or any command in
+    /// `commands`, lower and upper per network output, when given). No fault is flagged.
+    pub fn step_without_measurement(
+        &mut self,
+        u_lower: &[f64],
+        u_upper: &[f64],
+        commands: Option<(&[f64], &[f64])>,
+    ) -> Result<Step<'_>> {
+        self.check_input(None, u_lower, u_upper)?;
+        if let Some((lo, hi)) = commands {
+            check_box("commands", lo, hi, self.commands)?;
+        }
+        self.faults.iter_mut().for_each(|f| *f = false);
+        self.x.copy_at(0, self.x_pred.view());
+        self.time_update(None, u_lower, u_upper, Command::Box(commands));
+        Ok(self.result())
+    }
+
+    /// Fault test and strips of the measurement y\[t\]; `x` becomes the hull.
+    fn measure(&mut self, y: &[f64]) {
+        let (n, p) = (self.n, self.p);
+        let (lo, hi) = (self.expected_y.lower(), self.expected_y.upper());
+        for i in 0..p {
+            self.faults[i] = (y[i] < lo[i]) | (y[i] > hi[i]);
+        }
+        for i in 0..p {
+            if self.faults[i] {
+                continue;
+            }
+            // C_i x = y_i − v_i ∈ (y_i − mid v_i) ± rad v_i, the subtraction's rounding added
+            let centre = y[i] - self.v_mid[i];
+            let sigma = widen_up(self.v_rad[i] + centre.abs() * f64::EPSILON, 0.0);
+            let h = &self.c[i * n..(i + 1) * n];
+            if self.zonotope.intersect_strip(h, centre, sigma) == StripOutcome::Disjoint {
+                // inconsistent with the channels used before it: skipping the strip is sound
+                continue;
+            }
+        }
+        let (x_lo, x_hi) = self.x.parts_mut();
+        self.zonotope.hull(x_lo, x_hi);
+    }
+
+    /// Bounds the network's commands into (cmd_lo, cmd_hi).
+    fn bound_commands(&mut self, y: Option<&[f64]>, u_lower: &[f64], u_upper: &[f64]) {
+        let (n, p) = (self.n, self.p);
+        match (y, self.source) {
+            (Some(y), NetworkInput::Measurement) => {
+                let k = self.net.inputs();
+                self.net_in.copy_point_at(0, y);
+                self.net_in.copy_at(p, Intervals::from_parts(u_lower, u_upper));
+                let (lo, hi) = (&self.net_in.lower()[..k], &self.net_in.upper()[..k]);
+                self.net.bound(lo, hi, &mut self.cmd_lo, &mut self.cmd_hi);
+            }
+            _ => {
+                let net = if y.is_some() { &mut self.net } else { &mut self.net_state };
+                let k = net.inputs();
+                self.net_in.copy_at(0, self.x.view());
+                self.net_in.copy_at(n, self.v.view());
+                self.net_in.copy_at(n + p, Intervals::from_parts(u_lower, u_upper));
+                let (lo, hi) = (&self.net_in.lower()[..k], &self.net_in.upper()[..k]);
+                net.bound(lo, hi, &mut self.cmd_lo, &mut self.cmd_hi);
+            }
+        }
+    }
+
+    /// Z ← M Z ⊕ L (y − [v]) ⊕ B [f] ⊕ E [d] ⊕ [w], reduced; `x_pred` and the predicted
+    /// outputs follow.
+    fn time_update(&mut self, y: Option<&[f64]>, u_lower: &[f64], u_upper: &[f64], command: Command<'_>) {
+        let n = self.n;
+        let outs = self.commands;
+        match command {
+            Command::Network => self.bound_commands(y, u_lower, u_upper),
+            Command::Box(None) => self.bound_commands(None, u_lower, u_upper),
+            Command::Box(Some((lo, hi))) => {
+                self.cmd_lo.copy_from_slice(lo);
+                self.cmd_hi.copy_from_slice(hi);
+            }
+            Command::Applied(a) => {
+                self.cmd_lo.copy_from_slice(a);
+                self.cmd_hi.copy_from_slice(a);
+            }
+        }
+        // without a measurement the gain has nothing to correct with: the open-loop map A
+        if y.is_none() && self.gain.is_some() {
+            self.zonotope.linear_map(&self.open_map, &self.open_map_error);
+        } else {
+            self.zonotope.linear_map(&self.map, &self.map_error);
+        }
+        // L y − L mid(v) and −L diag(rad v)
+        if let (Some(l), Some(y)) = (&self.gain, y) {
+            product(l, n, self.p, y, &mut self.shift, &mut self.shift_error);
+            self.zonotope.shift(&self.shift, &self.shift_error);
+            self.zonotope.shift(&self.gain_shift, &self.gain_shift_error);
+            for j in 0..self.p {
+                self.zonotope.add_generator(&self.gain_noise[j * n..(j + 1) * n], &[]);
+            }
+            self.zonotope.add_box(&self.gain_noise_error, &self.gain_noise_error);
+        }
+        // B [f]: the centre B mid(f), a generator B_j rad(f_j) per command
+        let gamma = dot_allowance(outs);
+        for i in 0..n {
+            let (mut s, mut s_abs) = (0.0, 0.0);
+            for j in 0..outs {
+                let (mid, _) = midpoint_radius((self.cmd_lo[j], self.cmd_hi[j]));
+                let t = self.b[i * outs + j] * mid;
+                s += t;
+                s_abs += t.abs();
+            }
+            self.shift[i] = s;
+            self.shift_error[i] = widen_up(gamma * s_abs, 0.0);
+        }
+        self.zonotope.shift(&self.shift, &self.shift_error);
+        for j in 0..outs {
+            let (_, rad) = midpoint_radius((self.cmd_lo[j], self.cmd_hi[j]));
+            if rad == 0.0 {
+                continue;
+            }
+            for i in 0..n {
+                let g = self.b[i * outs + j] * rad;
+                self.column[i] = g;
+                self.column_error[i] = widen_up(g.abs() * f64::EPSILON, 0.0);
+            }
+            self.zonotope.add_generator(&self.column, &self.column_error);
+        }
+        // E [d]
+        self.zonotope.shift(&self.e_shift, &self.e_shift_error);
+        for j in 0..self.q {
+            self.zonotope.add_generator(&self.e_columns[j * n..(j + 1) * n], &[]);
+        }
+        self.zonotope.add_box(&self.e_columns_error, &self.e_columns_error);
+        // [w]
+        self.zonotope.add_box(self.w.lower(), self.w.upper());
+        self.zonotope.reduce();
+        let (lo, hi) = self.x_pred.parts_mut();
+        self.zonotope.hull(lo, hi);
+        std::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
+        self.predict_outputs();
+    }
+
+    /// expected_y ← hᵀZ + [v] per output row (the exact range of C_i over the zonotope).
+    fn predict_outputs(&mut self) {
+        let n = self.n;
+        for i in 0..self.p {
+            let (lo, hi) = self.zonotope.project(&self.c[i * n..(i + 1) * n]);
+            let (v_lo, v_hi) = self.v.view().get(i);
+            let (e_lo, e_hi) = self.expected_y.parts_mut();
+            e_lo[i] = crate::interval::sum_down(lo, v_lo);
+            e_hi[i] = crate::interval::sum_up(hi, v_hi);
+        }
+    }
+
+    fn result(&self) -> Step<'_> {
+        Step {
+            x: self.x.view(),
+            x_pred: self.x_pred.view(),
+            y_pred: self.expected_y.view(),
+            y: self.last_expected_y.view(),
+            faults: &self.faults,
+        }
+    }
+
+    /// The last step's result intersected with `other` (another sound estimate of the same
+    /// step, for example the interval observer's): both contain the truth, so does their
+    /// intersection; faults are those of either. Where the two are disjoint (possible only
+    /// when an assumption fails) this estimator's interval is kept.
+    pub fn intersect_with(&mut self, other: &Step<'_>) -> Step<'_> {
+        fn both(a: Intervals<'_>, b: Intervals<'_>, out: &mut IntervalVec) {
+            let (lo, hi) = out.parts_mut();
+            for i in 0..a.len() {
+                let (al, au) = a.get(i);
+                let (bl, bu) = b.get(i);
+                let (l, u) = (al.max(bl), au.min(bu));
+                (lo[i], hi[i]) = if l <= u { (l, u) } else { (al, au) };
+            }
+        }
+        both(self.x.view(), other.x, &mut self.both_x);
+        both(self.x_pred.view(), other.x_pred, &mut self.both_x_pred);
+        both(self.expected_y.view(), other.y_pred, &mut self.both_y_pred);
+        both(self.last_expected_y.view(), other.y, &mut self.both_y);
+        for i in 0..self.p {
+            self.both_faults[i] = self.faults[i] | other.faults[i];
+        }
+        Step {
+            x: self.both_x.view(),
+            x_pred: self.both_x_pred.view(),
+            y_pred: self.both_y_pred.view(),
+            y: self.both_y.view(),
+            faults: &self.both_faults,
+        }
+    }
+}

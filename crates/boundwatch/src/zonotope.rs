@@ -1,0 +1,590 @@
+//! Zonotopes ⟨c, G⟩ ⊕ box(r) with a fixed generator budget, sound in floating point
+//! (METHOD §9.2).
+//!
+//! The set is Z = {c + G ξ + diag(r) η : ‖ξ‖∞ ≤ 1, ‖η‖∞ ≤ 1}: a centre c (n), a generator
+//! matrix G (n × count, column-major, in a buffer allocated once) and a box part r ≥ 0 (the
+//! *error box*) that collects the a-priori rounding bounds of every operation, the boxes added
+//! to the set and the generators removed by the order reduction. The box part is turned into
+//! n diagonal generators before each linear map, so that the map sees it exactly.
+//!
+//! Invariant (soundness): every operation returns a set that contains the exact image (in real
+//! arithmetic) of the set it started from, for every matrix within the stated error radius:
+//! each computed product and sum carries Higham's a-priori bound γ_K (doubled, as in
+//! [`crate::interval`]), and those bounds are added to the error box. Nothing allocates after
+//! [`Zonotope::new`].
+//!
+//! Order reduction is Girard's (2005): the generators with the smallest ‖g‖₁ − ‖g‖∞ are
+//! replaced by the box of their absolute values. That score is what replacing g by its box
+//! adds to the set's extent beyond g itself: a generator along an axis is boxed for free, and
+//! the long oblique generators that carry the correlations between states (the ones memory
+//! and strips build) are kept. Combastel's ‖g‖₂ ordering would instead box short oblique
+//! generators and keep long axis-aligned ones, which are no better than the box.
+
+use crate::error::{Error, Result};
+use crate::interval::{dot_allowance, sum_down, sum_up, widen_up};
+
+/// A zonotope with an error box and a fixed generator budget; see the module documentation.
+#[derive(Debug, Clone)]
+pub struct Zonotope {
+    n: usize,
+    /// Generator columns kept by [`Zonotope::reduce`] plus the n of the error box.
+    budget: usize,
+    /// Columns the buffer holds (the budget plus the room added between reductions).
+    capacity: usize,
+    centre: Vec<f64>,
+    /// Column-major: generator k is `generators[k * n..(k + 1) * n]`; `count` are in use.
+    generators: Vec<f64>,
+    count: usize,
+    /// The error box radii r ≥ 0.
+    error_box: Vec<f64>,
+    // work buffers
+    work: Vec<f64>,
+    row_abs: Vec<f64>,
+    per_column: Vec<f64>,
+    order: Vec<usize>,
+    lambda: Vec<f64>,
+    abs_h: Vec<f64>,
+}
+
+/// How a strip intersection ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StripOutcome {
+    /// The zonotope now encloses its former self intersected with the strip.
+    Applied,
+    /// The strip misses the zonotope (beyond rounding): the set is unchanged.
+    Disjoint,
+    /// The strip carries no information on the generators (or is unbounded): unchanged.
+    Skipped,
+}
+
+/// Bound on the rounding of a sum of `terms` non-negative computed values: multiply by
+/// 1 + this.
+#[inline]
+fn sum_allowance(terms: usize) -> f64 {
+    dot_allowance(terms)
+}
+
+impl Zonotope {
+    /// The point zonotope {0} in n dimensions, keeping at most `budget` generators (the error
+    /// box counting as n of them) after each [`Zonotope::reduce`], with room for `room` more
+    /// columns added between two reductions. Errors: n = 0, a budget below 2 n.
+    pub fn new(n: usize, budget: usize, room: usize) -> Result<Zonotope> {
+        if n == 0 {
+            return Err(Error::invalid("zonotope", "needs at least one dimension"));
+        }
+        if budget < 2 * n {
+            return Err(Error::invalid(
+                "generators",
+                format!("budget {budget} is below 2 n = {} (n = {n} states: the error box alone takes n)", 2 * n),
+            ));
+        }
+        let capacity = budget + room + n;
+        Ok(Zonotope {
+            n,
+            budget,
+            capacity,
+            centre: vec![0.0; n],
+            generators: vec![0.0; n * capacity],
+            count: 0,
+            error_box: vec![0.0; n],
+            work: vec![0.0; n * capacity],
+            row_abs: vec![0.0; n],
+            per_column: vec![0.0; capacity],
+            order: (0..capacity).collect(),
+            lambda: vec![0.0; n],
+            abs_h: vec![0.0; n],
+        })
+    }
+
+    /// The dimension n.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// The generator budget (the error box counts as n).
+    pub fn budget(&self) -> usize {
+        self.budget
+    }
+
+    /// The number of generator columns in use (besides the error box).
+    pub fn generator_count(&self) -> usize {
+        self.count
+    }
+
+    /// The centre c.
+    pub fn centre(&self) -> &[f64] {
+        &self.centre
+    }
+
+    /// Generator k (k < [`Zonotope::generator_count`]).
+    pub fn generator(&self, k: usize) -> &[f64] {
+        &self.generators[k * self.n..(k + 1) * self.n]
+    }
+
+    /// The error box radii r.
+    pub fn error_box(&self) -> &[f64] {
+        &self.error_box
+    }
+
+    /// Whether the centre and the extent are finite (after an overflow they are not, and the
+    /// hull is the whole space).
+    pub fn is_bounded(&self) -> bool {
+        let n = self.n;
+        crate::interval::all_finite(&self.centre)
+            && crate::interval::all_finite(&self.error_box)
+            && crate::interval::all_finite(&self.generators[..n * self.count])
+    }
+
+    /// The set becomes the box [lower, upper] (finite, lower ≤ upper: the caller checks).
+    pub fn set_box(&mut self, lower: &[f64], upper: &[f64]) {
+        self.count = 0;
+        for i in 0..self.n {
+            let (m, r) = crate::interval::midpoint_radius((lower[i], upper[i]));
+            self.centre[i] = m;
+            self.error_box[i] = r;
+        }
+    }
+
+    /// Σ_k |G_ik| into `row_abs`.
+    fn compute_row_abs(&mut self) {
+        let n = self.n;
+        self.row_abs.iter_mut().for_each(|v| *v = 0.0);
+        for col in self.generators[..n * self.count].chunks_exact(n) {
+            for (acc, g) in self.row_abs.iter_mut().zip(col) {
+                *acc += g.abs();
+            }
+        }
+    }
+
+    /// Boxes the generators with the smallest Girard score until at most `target` remain.
+    fn reduce_to(&mut self, target: usize) {
+        let n = self.n;
+        if self.count <= target {
+            return;
+        }
+        let remove = self.count - target;
+        for (k, col) in self.generators[..n * self.count].chunks_exact(n).enumerate() {
+            let (mut l1, mut linf) = (0.0f64, 0.0f64);
+            for g in col {
+                l1 += g.abs();
+                linf = linf.max(g.abs());
+            }
+            self.per_column[k] = l1 - linf;
+        }
+        let order = &mut self.order[..self.count];
+        for (k, o) in order.iter_mut().enumerate() {
+            *o = k;
+        }
+        let scores = &self.per_column;
+        if remove < order.len() {
+            order.select_nth_unstable_by(remove, |a, b| scores[*a].total_cmp(&scores[*b]));
+        }
+        let removed = &mut order[..remove];
+        removed.sort_unstable();
+        // the removed columns into the error box (each |g_ik| added rounding up), then the
+        // kept columns moved down in their order
+        for &k in removed.iter() {
+            for i in 0..n {
+                self.error_box[i] = sum_up(self.error_box[i], self.generators[k * n + i].abs());
+            }
+        }
+        let mut next_removed = 0;
+        let mut write = 0;
+        for k in 0..self.count {
+            if next_removed < remove && removed[next_removed] == k {
+                next_removed += 1;
+                continue;
+            }
+            if write != k {
+                self.generators.copy_within(k * n..(k + 1) * n, write * n);
+            }
+            write += 1;
+        }
+        self.count = write;
+    }
+
+    /// Makes room for `columns` more generators (reducing into the error box if needed).
+    fn make_room(&mut self, columns: usize) {
+        if self.count + columns > self.capacity {
+            self.reduce_to(self.capacity.saturating_sub(columns));
+        }
+    }
+
+    /// Order reduction to the budget: at most budget − n generator columns remain, the rest
+    /// is in the error box (Girard's score, see the module documentation). Exact: the result
+    /// contains the set.
+    pub fn reduce(&mut self) {
+        self.reduce_to(self.budget - self.n);
+    }
+
+    /// The error box as diagonal generators (its non-zero entries), the box emptied: the same
+    /// set.
+    fn flush_error_box(&mut self) {
+        let n = self.n;
+        let nonzero = self.error_box.iter().filter(|r| **r != 0.0).count();
+        self.make_room(nonzero);
+        for i in 0..n {
+            let r = self.error_box[i];
+            if r != 0.0 {
+                let col = &mut self.generators[self.count * n..(self.count + 1) * n];
+                col.iter_mut().for_each(|v| *v = 0.0);
+                col[i] = r;
+                self.count += 1;
+                self.error_box[i] = 0.0;
+            }
+        }
+    }
+
+    /// Z ← A Z for every A with |A − Â| ≤ ΔA: `a` is Â (n × n, row-major), `a_error` ΔA
+    /// (row-major, empty: exact).
+    ///
+    /// The error box becomes generators first (A maps it exactly); the new error box bounds
+    /// the rounding of A c and A G (γ_n |Â|(|c| + |G| 1), row-wise) and ΔA (|c| + |G| 1).
+    pub fn linear_map(&mut self, a: &[f64], a_error: &[f64]) {
+        let n = self.n;
+        self.flush_error_box();
+        self.compute_row_abs();
+        let size_allow = 1.0 + sum_allowance(self.count + 1);
+        // v = |c| + |G| 1, rounded up
+        for i in 0..n {
+            self.lambda[i] = (self.centre[i].abs() + self.row_abs[i]) * size_allow;
+        }
+        let gamma = dot_allowance(n);
+        for i in 0..n {
+            let row = &a[i * n..(i + 1) * n];
+            let (mut abs_part, mut err_part) = (0.0, 0.0);
+            for j in 0..n {
+                abs_part += row[j].abs() * self.lambda[j];
+            }
+            if !a_error.is_empty() {
+                for j in 0..n {
+                    err_part += a_error[i * n + j] * self.lambda[j];
+                }
+            }
+            self.error_box[i] = widen_up((gamma * abs_part + err_part) * (1.0 + gamma), 0.0);
+        }
+        // c ← Â c (into abs_h as scratch), G ← Â G (into work, then swapped)
+        for i in 0..n {
+            let row = &a[i * n..(i + 1) * n];
+            let mut s = 0.0;
+            for j in 0..n {
+                s += row[j] * self.centre[j];
+            }
+            self.abs_h[i] = s;
+        }
+        self.centre.copy_from_slice(&self.abs_h);
+        for k in 0..self.count {
+            let src = &self.generators[k * n..(k + 1) * n];
+            let dst = &mut self.work[k * n..(k + 1) * n];
+            for i in 0..n {
+                let row = &a[i * n..(i + 1) * n];
+                let mut s = 0.0;
+                for j in 0..n {
+                    s += row[j] * src[j];
+                }
+                dst[i] = s;
+            }
+        }
+        std::mem::swap(&mut self.generators, &mut self.work);
+    }
+
+    /// Z ← Z ⊕ {b + e : |e| ≤ b_error}: the centre moves by b (`b_error` empty: exact), the
+    /// rounding of the sum and `b_error` go into the error box.
+    pub fn shift(&mut self, b: &[f64], b_error: &[f64]) {
+        for i in 0..self.n {
+            let s = self.centre[i] + b[i];
+            let e = b_error.get(i).copied().unwrap_or(0.0) + s.abs() * f64::EPSILON;
+            self.centre[i] = s;
+            self.error_box[i] = widen_up(self.error_box[i] + e, 0.0);
+        }
+    }
+
+    /// Z ← Z ⊕ [lower, upper] (a box, lower ≤ upper).
+    pub fn add_box(&mut self, lower: &[f64], upper: &[f64]) {
+        for i in 0..self.n {
+            let (m, r) = crate::interval::midpoint_radius((lower[i], upper[i]));
+            let s = self.centre[i] + m;
+            let e = r + s.abs() * f64::EPSILON;
+            self.centre[i] = s;
+            self.error_box[i] = widen_up(self.error_box[i] + e, 0.0);
+        }
+    }
+
+    /// Z ← Z ⊕ {g ξ + e : |ξ| ≤ 1, |e| ≤ g_error}: a new generator g (n), its error radius
+    /// `g_error` (empty: exact) into the error box. A zero generator is not stored.
+    pub fn add_generator(&mut self, g: &[f64], g_error: &[f64]) {
+        let n = self.n;
+        for (i, e) in g_error.iter().enumerate() {
+            self.error_box[i] = sum_up(self.error_box[i], *e);
+        }
+        if g.iter().all(|v| *v == 0.0) {
+            return;
+        }
+        self.make_room(1);
+        self.generators[self.count * n..(self.count + 1) * n].copy_from_slice(g);
+        self.count += 1;
+    }
+
+    /// The interval of hᵀz over the set, outward: hᵀc ± (Σ_k |hᵀg_k| + |h|ᵀ r) with the rounding
+    /// of both dot products. (−∞, ∞) when something is not finite.
+    pub fn project(&self, h: &[f64]) -> (f64, f64) {
+        let n = self.n;
+        let (mut t, mut t_abs) = (0.0, 0.0);
+        let mut radius = 0.0;
+        for j in 0..n {
+            t += h[j] * self.centre[j];
+            t_abs += (h[j] * self.centre[j]).abs();
+            radius += h[j].abs() * self.error_box[j];
+        }
+        let mut slack = t_abs;
+        for col in self.generators[..n * self.count].chunks_exact(n) {
+            let (mut s, mut s_abs) = (0.0, 0.0);
+            for j in 0..n {
+                s += h[j] * col[j];
+                s_abs += (h[j] * col[j]).abs();
+            }
+            radius += s.abs();
+            slack += s_abs;
+        }
+        let gamma = dot_allowance(n + self.count + 2);
+        let radius = widen_up(radius * (1.0 + gamma) + gamma * slack, 0.0);
+        if t.is_finite() && radius.is_finite() {
+            (sum_down(t, -radius), sum_up(t, radius))
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        }
+    }
+
+    /// The interval hull c ± (|G| 1 + r), rounded outward, into `lower`, `upper` (n each);
+    /// (−∞, ∞) on a row that is not finite.
+    pub fn hull(&self, lower: &mut [f64], upper: &mut [f64]) {
+        let n = self.n;
+        lower[..n].copy_from_slice(&self.error_box);
+        upper[..n].iter_mut().for_each(|v| *v = 0.0);
+        for col in self.generators[..n * self.count].chunks_exact(n) {
+            for (acc, g) in upper.iter_mut().zip(col) {
+                *acc += g.abs();
+            }
+        }
+        let allow = sum_allowance(self.count + 1);
+        for i in 0..n {
+            let radius = lower[i] + upper[i];
+            let radius = widen_up(radius, radius * allow);
+            let c = self.centre[i];
+            if c.is_finite() && radius.is_finite() {
+                lower[i] = sum_down(c, -radius);
+                upper[i] = sum_up(c, radius);
+            } else {
+                lower[i] = f64::NEG_INFINITY;
+                upper[i] = f64::INFINITY;
+            }
+        }
+    }
+
+    /// Z ← an enclosure of Z ∩ {x : |hᵀx − y| ≤ σ} (Alamo, Bravo, Camacho 2005):
+    /// ⟨c + λ (y − hᵀc), [(I − λ hᵀ) G, σ' λ]⟩ ⊕ box(r), σ' = σ + |h|ᵀ r, which contains the
+    /// intersection for every λ. λ_i = (G Gᵀh)_i / (‖Gᵀh‖² + σ'²) minimises the Frobenius norm
+    /// of the new generator matrix (the F-radius), row by row; a row whose hull radius that
+    /// choice would increase keeps λ_i = 0, so no row of the hull widens (beyond rounding). y
+    /// and σ are taken as exact: the caller rounds the strip outward. Rounding of every
+    /// product goes into the error box.
+    pub fn intersect_strip(&mut self, h: &[f64], y: f64, sigma: f64) -> StripOutcome {
+        let n = self.n;
+        if !(y.is_finite() && sigma.is_finite() && sigma >= 0.0) {
+            return StripOutcome::Skipped;
+        }
+        self.make_room(1);
+        let (lo, hi) = self.project(h);
+        let (lo_s, hi_s) = (sum_down(y, -sigma), sum_up(y, sigma));
+        if hi_s < lo || lo_s > hi {
+            return StripOutcome::Disjoint;
+        }
+        // σ' = σ + |h|ᵀ r, s = Gᵀh, and the magnitudes the rounding bound needs
+        let mut sigma_wide = sigma;
+        let (mut t, mut t_abs) = (0.0, 0.0);
+        for j in 0..n {
+            self.abs_h[j] = h[j].abs();
+            sigma_wide += self.abs_h[j] * self.error_box[j];
+            t += h[j] * self.centre[j];
+            t_abs += self.abs_h[j] * self.centre[j].abs();
+        }
+        let terms = n + self.count + 4;
+        let gamma = dot_allowance(terms);
+        let sigma_wide = widen_up(sigma_wide, sigma_wide * gamma);
+        let mut denom = sigma_wide * sigma_wide;
+        let mut s_slack = 0.0;
+        for (k, col) in self.generators[..n * self.count].chunks_exact(n).enumerate() {
+            let (mut s, mut s_abs) = (0.0, 0.0);
+            for j in 0..n {
+                s += h[j] * col[j];
+                s_abs += self.abs_h[j] * col[j].abs();
+            }
+            self.per_column[k] = s;
+            denom += s * s;
+            s_slack += s_abs + s.abs();
+        }
+        if !(denom.is_finite() && denom > 0.0 && t.is_finite()) || self.count == 0 {
+            return StripOutcome::Skipped;
+        }
+        // λ = G s / denom
+        self.lambda.iter_mut().for_each(|v| *v = 0.0);
+        for (k, col) in self.generators[..n * self.count].chunks_exact(n).enumerate() {
+            let s = self.per_column[k];
+            for (l, g) in self.lambda.iter_mut().zip(col) {
+                *l += g * s;
+            }
+        }
+        self.lambda.iter_mut().for_each(|l| *l /= denom);
+        // the hull radius of row i depends on λ_i alone: Σ_k |G_ik − λ_i s_k| + σ'|λ_i|; where
+        // the F-radius choice would widen row i, λ_i = 0 keeps it (and leaves it unchanged)
+        self.compute_row_abs();
+        self.abs_h.iter_mut().for_each(|v| *v = 0.0);
+        for (k, col) in self.generators[..n * self.count].chunks_exact(n).enumerate() {
+            let s = self.per_column[k];
+            for i in 0..n {
+                self.abs_h[i] += (col[i] - self.lambda[i] * s).abs();
+            }
+        }
+        for i in 0..n {
+            if self.abs_h[i] + sigma_wide * self.lambda[i].abs() >= self.row_abs[i] {
+                self.lambda[i] = 0.0;
+            }
+        }
+        let residual = y - t;
+        // T of the module's bound: |y| + |h|ᵀ|c| + |r̂| + Σ_k (|h|ᵀ|g_k| + |ŝ_k|)
+        let size = y.abs() + t_abs + residual.abs() + s_slack;
+        // the update, and Σ_k |G'_ik| into row_abs
+        self.row_abs.iter_mut().for_each(|v| *v = 0.0);
+        for (k, col) in self.generators[..n * self.count].chunks_exact_mut(n).enumerate() {
+            let s = self.per_column[k];
+            for i in 0..n {
+                col[i] -= self.lambda[i] * s;
+                self.row_abs[i] += col[i].abs();
+            }
+        }
+        let new = self.count * n;
+        for i in 0..n {
+            self.centre[i] += self.lambda[i] * residual;
+            let g = sigma_wide * self.lambda[i];
+            self.generators[new + i] = g;
+            let e = gamma * (self.lambda[i].abs() * size + self.centre[i].abs() + self.row_abs[i] + g.abs());
+            self.error_box[i] = widen_up(self.error_box[i] + e * (1.0 + gamma), 0.0);
+        }
+        self.count += 1;
+        StripOutcome::Applied
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic generator of numbers in [−1, 1].
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    /// A point of the set: c + G ξ + r η.
+    fn point(z: &Zonotope, xi: &[f64], eta: &[f64]) -> Vec<f64> {
+        (0..z.n)
+            .map(|i| {
+                z.centre[i]
+                    + (0..z.count).map(|k| z.generator(k)[i] * xi[k]).sum::<f64>()
+                    + z.error_box[i] * eta[i]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn budget_below_twice_the_dimension_is_refused_by_name() {
+        let e = Zonotope::new(3, 5, 0).unwrap_err().to_string();
+        assert!(e.starts_with("generators: budget 5 is below 2 n = 6"), "{e}");
+        assert!(Zonotope::new(0, 4, 0).is_err());
+    }
+
+    #[test]
+    fn reduction_keeps_the_budget_and_the_hull() {
+        let mut z = Zonotope::new(2, 4, 8).unwrap();
+        let mut rng = Lcg(7);
+        for _ in 0..8 {
+            let g = [rng.next(), rng.next()];
+            z.add_generator(&g, &[]);
+        }
+        let (mut lo, mut hi) = ([0.0; 2], [0.0; 2]);
+        z.hull(&mut lo, &mut hi);
+        z.reduce();
+        assert_eq!(z.generator_count(), 2);
+        let (mut lo2, mut hi2) = ([0.0; 2], [0.0; 2]);
+        z.hull(&mut lo2, &mut hi2);
+        for i in 0..2 {
+            // boxing does not change the hull (beyond the rounding allowances)
+            let slack = 1e-12 * (hi[i] - lo[i]);
+            assert!(lo2[i] <= lo[i] + slack && hi2[i] >= hi[i] - slack);
+            assert!(hi2[i] - lo2[i] <= (hi[i] - lo[i]) + slack);
+        }
+    }
+
+    #[test]
+    fn a_strip_through_a_square_keeps_every_point_inside_it_and_narrows_the_hull() {
+        // the square [−1, 1]² as two generators, then the strip |x1 + 0.2 x2 − 0.5| ≤ 0.1
+        let mut z = Zonotope::new(2, 8, 4).unwrap();
+        z.add_generator(&[1.0, 0.0], &[]);
+        z.add_generator(&[0.0, 1.0], &[]);
+        let h = [1.0, 0.2];
+        assert_eq!(z.intersect_strip(&h, 0.5, 0.1), StripOutcome::Applied);
+        let (mut lo, mut hi) = ([0.0; 2], [0.0; 2]);
+        z.hull(&mut lo, &mut hi);
+        // x1 ∈ [0.2, 0.8] exactly; the zonotope's x1 within 0.1 of it, x2 not widened
+        assert!(lo[0] >= 0.1 && hi[0] <= 0.9, "{lo:?} {hi:?}");
+        assert!(lo[1] >= -1.0 - 1e-12 && hi[1] <= 1.0 + 1e-12, "{lo:?} {hi:?}");
+        let mut rng = Lcg(11);
+        let mut inside = 0;
+        for _ in 0..20_000 {
+            let x = [rng.next(), rng.next()];
+            if (x[0] + 0.2 * x[1] - 0.5).abs() <= 0.1 {
+                inside += 1;
+                assert!(lo[0] <= x[0] && x[0] <= hi[0] && lo[1] <= x[1] && x[1] <= hi[1], "{x:?}");
+                let (p_lo, p_hi) = z.project(&h);
+                assert!(p_lo <= 0.4 + 1e-12 && p_hi >= 0.6 - 1e-12);
+            }
+        }
+        assert!(inside > 1000);
+        // a strip that misses the set: unchanged
+        assert_eq!(z.intersect_strip(&h, 10.0, 0.1), StripOutcome::Disjoint);
+    }
+
+    #[test]
+    fn linear_map_of_points_stays_in_the_hull() {
+        let mut rng = Lcg(3);
+        for _ in 0..50 {
+            let n = 3;
+            let mut z = Zonotope::new(n, 12, 6).unwrap();
+            for _ in 0..4 {
+                let g: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+                z.add_generator(&g, &[]);
+            }
+            z.add_box(&[-0.1, 0.0, 0.2], &[0.1, 0.3, 0.2]);
+            let a: Vec<f64> = (0..n * n).map(|_| rng.next() * 1.5).collect();
+            let pts: Vec<Vec<f64>> = (0..200)
+                .map(|_| {
+                    let xi: Vec<f64> = (0..z.count).map(|_| rng.next().signum()).collect();
+                    let eta: Vec<f64> = (0..n).map(|_| rng.next().signum()).collect();
+                    point(&z, &xi, &eta)
+                })
+                .collect();
+            z.linear_map(&a, &[]);
+            let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
+            z.hull(&mut lo, &mut hi);
+            for p in &pts {
+                for i in 0..n {
+                    let y: f64 = (0..n).map(|j| a[i * n + j] * p[j]).sum();
+                    assert!(lo[i] <= y && y <= hi[i]);
+                }
+            }
+        }
+    }
+}
