@@ -44,6 +44,8 @@ pub struct Zonotope {
     order: Vec<usize>,
     lambda: Vec<f64>,
     abs_h: Vec<f64>,
+    /// (breakpoint, weight) pairs of the strip's λ choice.
+    breakpoints: Vec<(f64, f64)>,
 }
 
 /// How a strip intersection ended.
@@ -93,6 +95,7 @@ impl Zonotope {
             order: (0..capacity).collect(),
             lambda: vec![0.0; n],
             abs_h: vec![0.0; n],
+            breakpoints: vec![(0.0, 0.0); capacity + 1],
         })
     }
 
@@ -218,8 +221,8 @@ impl Zonotope {
     }
 
     /// The error box as diagonal generators (its non-zero entries), the box emptied: the same
-    /// set.
-    fn flush_error_box(&mut self) {
+    /// set. Strips can then narrow what was in the box (they only widen by a box).
+    pub fn flush_error_box(&mut self) {
         let n = self.n;
         let nonzero = self.error_box.iter().filter(|r| **r != 0.0).count();
         self.make_room(nonzero);
@@ -383,11 +386,13 @@ impl Zonotope {
 
     /// Z ← an enclosure of Z ∩ {x : |hᵀx − y| ≤ σ} (Alamo, Bravo, Camacho 2005):
     /// ⟨c + λ (y − hᵀc), [(I − λ hᵀ) G, σ' λ]⟩ ⊕ box(r), σ' = σ + |h|ᵀ r, which contains the
-    /// intersection for every λ. λ_i = (G Gᵀh)_i / (‖Gᵀh‖² + σ'²) minimises the Frobenius norm
-    /// of the new generator matrix (the F-radius), row by row; a row whose hull radius that
-    /// choice would increase keeps λ_i = 0, so no row of the hull widens (beyond rounding). y
-    /// and σ are taken as exact: the caller rounds the strip outward. Rounding of every
-    /// product goes into the error box.
+    /// intersection for every λ. The strip is first narrowed to its overlap with the
+    /// projection hᵀZ (the same intersection). Each λ_i minimises the hull radius of row i,
+    /// Σ_k |G_ik − λ_i s_k| + σ'|λ_i| (s = Gᵀh): the weighted median of the breakpoints
+    /// G_ik / s_k (weights |s_k|) and 0 (weight σ'), so no row widens (λ_i = 0 is a
+    /// candidate) and each narrows as far as one strip can narrow it. y and σ are taken as
+    /// exact: the caller rounds the strip outward. Rounding of every product goes into the
+    /// error box.
     pub fn intersect_strip(&mut self, h: &[f64], y: f64, sigma: f64) -> StripOutcome {
         let n = self.n;
         if !(y.is_finite() && sigma.is_finite() && sigma >= 0.0) {
@@ -399,6 +404,9 @@ impl Zonotope {
         if hi_s < lo || lo_s > hi {
             return StripOutcome::Disjoint;
         }
+        // hᵀx lies in the strip and in the projection: the strip narrowed to their overlap
+        // (the same intersection, a smaller σ, a centre moved towards the set)
+        let (y, sigma) = crate::interval::midpoint_radius((lo_s.max(lo), hi_s.min(hi)));
         // σ' = σ + |h|ᵀ r, s = Gᵀh, and the magnitudes the rounding bound needs
         let mut sigma_wide = sigma;
         let (mut t, mut t_abs) = (0.0, 0.0);
@@ -426,28 +434,37 @@ impl Zonotope {
         if !(denom.is_finite() && denom > 0.0 && t.is_finite()) || self.count == 0 {
             return StripOutcome::Skipped;
         }
-        // λ = G s / denom
-        self.lambda.iter_mut().for_each(|v| *v = 0.0);
-        for (k, col) in self.generators[..n * self.count].chunks_exact(n).enumerate() {
-            let s = self.per_column[k];
-            for (l, g) in self.lambda.iter_mut().zip(col) {
-                *l += g * s;
-            }
-        }
-        self.lambda.iter_mut().for_each(|l| *l /= denom);
-        // the hull radius of row i depends on λ_i alone: Σ_k |G_ik − λ_i s_k| + σ'|λ_i|; where
-        // the F-radius choice would widen row i, λ_i = 0 keeps it (and leaves it unchanged)
-        self.compute_row_abs();
-        self.abs_h.iter_mut().for_each(|v| *v = 0.0);
-        for (k, col) in self.generators[..n * self.count].chunks_exact(n).enumerate() {
-            let s = self.per_column[k];
-            for i in 0..n {
-                self.abs_h[i] += (col[i] - self.lambda[i] * s).abs();
-            }
-        }
+        // the hull radius of row i depends on λ_i alone: f_i(λ) = Σ_k |G_ik − λ s_k| + σ'|λ|,
+        // convex and piecewise linear with breakpoints G_ik / s_k (slope weight |s_k|) and 0
+        // (weight σ'); its minimiser is their weighted median, which gives the narrowest hull
+        // row the strip can give
         for i in 0..n {
-            if self.abs_h[i] + sigma_wide * self.lambda[i].abs() >= self.row_abs[i] {
-                self.lambda[i] = 0.0;
+            let mut points = 0;
+            let mut total = sigma_wide;
+            self.breakpoints[0] = (0.0, sigma_wide);
+            points += 1;
+            for k in 0..self.count {
+                let s = self.per_column[k];
+                if s != 0.0 {
+                    let t = self.generators[k * n + i] / s;
+                    if t.is_finite() {
+                        self.breakpoints[points] = (t, s.abs());
+                        total += s.abs();
+                        points += 1;
+                    }
+                }
+            }
+            let points = &mut self.breakpoints[..points];
+            points.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+            let half = 0.5 * total;
+            let mut below = 0.0;
+            self.lambda[i] = 0.0;
+            for &(t, weight) in points.iter() {
+                below += weight;
+                if below >= half {
+                    self.lambda[i] = t;
+                    break;
+                }
             }
         }
         let residual = y - t;

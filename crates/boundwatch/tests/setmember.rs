@@ -8,6 +8,7 @@ mod random;
 use boundwatch::bounds::BoundMethod;
 use boundwatch::design::spectral_radius;
 use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
+use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::scenario::{next_state, Rng};
 use boundwatch::system::{Bounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
@@ -139,4 +140,55 @@ fn property_runs_cover_enough_steps() {
     }
     println!("{total} set-membership steps checked ({with_gain} cases with a gain)");
     assert!(total >= 50_000 && with_gain >= 20, "only {total} steps, {with_gain} with a gain");
+}
+
+/// The ACC closed loop (examples/acc.toml, its controller, or the network named by
+/// `BOUNDWATCH_ACC_NETWORK`), fault-free, noise uniform in its boxes, lead command
+/// 0.6 sin(2πt/40 s): the estimator contains the truth at every step and is narrower than the
+/// interval observer on every state at K = 150, 300 and 400 (the widths are printed).
+#[test]
+fn acc_widths_against_the_interval_observer() {
+    use boundwatch::io::SystemFile;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/acc.toml");
+    let network = std::env::var_os("BOUNDWATCH_ACC_NETWORK").map(std::path::PathBuf::from);
+    let spec = SystemFile::load(&path, network.as_deref()).unwrap();
+    let model = &spec.model;
+    let gain = boundwatch::design::design(model, &spec.design).unwrap();
+    let mut obs = Observer::new(model, &gain, ObserverOptions::default()).unwrap();
+    let generators: usize = std::env::var("BOUNDWATCH_GENERATORS").ok().and_then(|g| g.parse().ok()).unwrap_or(48);
+    let options = SetMemberOptions { generators, bound_method: BoundMethod::Ibp };
+    let mut est = SetMember::new(model, None, options).unwrap();
+    let mut rng = Rng::new(23);
+    let b = &model.bounds;
+    let u = b.u.lower.clone();
+    let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+    for k in 0..=400usize {
+        let v = sample_in(&mut rng, &b.v, false);
+        let w = sample_in(&mut rng, &b.w, false);
+        let d = [0.6 * (k as f64 * model.ts / 40.0 * std::f64::consts::TAU).sin()];
+        let y = model.output(&x, &v);
+        let x_next = next_state(model, &x, &y, &u, &d, &w);
+        let interval = obs.step(&y, &u, &u).unwrap();
+        let ix = interval.x.to_interval_vec();
+        let step = est.step(&y, &u, &u).unwrap();
+        for i in 0..6 {
+            let (lo, hi) = step.x.get(i);
+            assert!(lo <= x[i] && x[i] <= hi, "k={k} state {i}: {} not in [{lo}, {hi}]", x[i]);
+            let (lo, hi) = step.x_pred.get(i);
+            assert!(lo <= x_next[i] && x_next[i] <= hi, "k={k} prediction {i}");
+        }
+        assert!(!step.faults.iter().any(|f| *f), "false alarm at k={k}");
+        if [150, 300, 400].contains(&k) {
+            let zw: Vec<f64> = (0..6).map(|i| step.x.width(i)).collect();
+            let iw: Vec<f64> = (0..6).map(|i| ix.view().width(i)).collect();
+            let pw: Vec<f64> = (0..6).map(|i| step.x_pred.width(i)).collect();
+            println!("K = {k}: zonotope x widths {zw:?}");
+            println!("K = {k}: zonotope x_pred widths {pw:?}");
+            println!("K = {k}: interval x widths {iw:?}");
+            for i in 0..6 {
+                assert!(zw[i] <= iw[i], "K = {k} state {i}: zonotope {} wider than interval {}", zw[i], iw[i]);
+            }
+        }
+        x = x_next;
+    }
 }

@@ -30,8 +30,8 @@ use crate::observer::Step;
 use crate::system::{row_major, Model, NetworkInput};
 use crate::zonotope::{StripOutcome, Zonotope};
 
-/// The default generator budget per state: 8 n generators in all.
-pub const DEFAULT_GENERATORS_PER_STATE: usize = 8;
+/// The default generator budget per state: 4 n generators in all.
+pub const DEFAULT_GENERATORS_PER_STATE: usize = 4;
 
 /// Options of the set-membership estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -219,7 +219,9 @@ impl SetMember {
         product(&e, n, q, &d_mid, &mut e_shift, &mut e_shift_error);
         let net = NetworkBounds::new(&model.command_network(model.coupling.source)?, options.bound_method);
         let net_state = NetworkBounds::new(&model.command_network(NetworkInput::StateInterval)?, options.bound_method);
-        let room = p + q + commands + if l.is_some() { p } else { 0 };
+        // between two reductions: n from the error box before the strips, p strips, then the
+        // time update's columns (the Zonotope keeps n more for the error box of the map)
+        let room = n + p + q + commands + if l.is_some() { p } else { 0 };
         let zonotope = Zonotope::new(n, options.generators, room)?;
         let net_inputs = net.inputs().max(net_state.inputs());
         let mut estimator = SetMember {
@@ -389,6 +391,7 @@ impl SetMember {
         for i in 0..p {
             self.faults[i] = (y[i] < lo[i]) | (y[i] > hi[i]);
         }
+        self.zonotope.flush_error_box();
         for i in 0..p {
             if self.faults[i] {
                 continue;
@@ -397,7 +400,8 @@ impl SetMember {
             let centre = y[i] - self.v_mid[i];
             let sigma = widen_up(self.v_rad[i] + centre.abs() * f64::EPSILON, 0.0);
             let h = &self.c[i * n..(i + 1) * n];
-            if self.zonotope.intersect_strip(h, centre, sigma) == StripOutcome::Disjoint {
+            let outcome = self.zonotope.intersect_strip(h, centre, sigma);
+            if outcome == StripOutcome::Disjoint {
                 // inconsistent with the channels used before it: skipping the strip is sound
                 continue;
             }
