@@ -45,6 +45,22 @@ pub struct ObserverOptions {
     pub refine_with_measurement: bool,
     /// The network bound method.
     pub bound_method: BoundMethod,
+    /// The estimator the run-time monitor runs beside this observer (`[observer] kind`).
+    pub estimator: Estimator,
+}
+
+/// Which estimator the run-time monitor ([`crate::runtime::Runtime`]) runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Estimator {
+    /// The paper's interval observer alone.
+    #[default]
+    Interval,
+    /// The set-membership estimator with memory ([`setmember::SetMember`], L = 0) beside the
+    /// interval observer; records carry the intersection of the two.
+    Zonotope {
+        /// The generator budget (at least 2 n).
+        generators: usize,
+    },
 }
 
 /// How [`Observer::predict_ahead`] bounds the network's (clipped) output a at the predicted

@@ -192,3 +192,91 @@ fn acc_widths_against_the_interval_observer() {
         x = x_next;
     }
 }
+
+/// examples/acc.toml up to its `[faults]` section, with `observer` as its `[observer]` table.
+fn acc_text(observer: &str) -> String {
+    let text = include_str!("../../../examples/acc.toml");
+    let cut = text.find("# Fault isolation").unwrap();
+    format!("{}\n[observer]\n{observer}\n", &text[..cut])
+}
+
+fn acc_spec(observer: &str) -> boundwatch::Result<boundwatch::io::SystemFile> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    boundwatch::io::SystemFile::from_toml_str(&acc_text(observer), &dir)
+}
+
+#[test]
+fn system_file_selects_the_estimator_and_names_its_errors() {
+    use boundwatch::observer::Estimator;
+    let spec = acc_spec("kind = \"zonotope\"").unwrap();
+    assert_eq!(spec.options.estimator, Estimator::Zonotope { generators: 24 });
+    let spec = acc_spec("kind = \"zonotope\"\ngenerators = 40").unwrap();
+    assert_eq!(spec.options.estimator, Estimator::Zonotope { generators: 40 });
+    assert_eq!(acc_spec("").unwrap().options.estimator, Estimator::Interval);
+    let e = acc_spec("kind = \"zonotope\"\ngenerators = 11").unwrap_err().to_string();
+    assert!(e.ends_with("observer.generators: must be between 2 n = 12 and 100000, got 11"), "{e}");
+    let e = acc_spec("kind = \"polytope\"").unwrap_err().to_string();
+    assert!(e.ends_with("observer.kind: unknown estimator \"polytope\" (expected \"interval\" or \"zonotope\")"), "{e}");
+    let e = acc_spec("generators = 40").unwrap_err().to_string();
+    assert!(e.contains("observer.generators: is the zonotope's generator budget"), "{e}");
+    // with the bank of observers: refused by name
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let text = format!("{}\n[observer]\nkind = \"zonotope\"\n", include_str!("../../../examples/acc.toml"));
+    let spec = boundwatch::io::SystemFile::from_toml_str(&text, &dir).unwrap();
+    let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
+    let e = boundwatch::runtime::Runtime::from_system_file(&spec, &gain).unwrap_err().to_string();
+    assert!(e.starts_with("observer.kind: \"zonotope\" does not run with the bank"), "{e}");
+}
+
+/// The run-time monitor with `kind = "zonotope"` on the ACC closed loop, with missing samples:
+/// every record contains the truth, no false alarm, and the records are never wider than the
+/// interval observer's alone (narrower on average on every state).
+#[test]
+fn runtime_with_the_zonotope_contains_the_truth_and_is_narrower() {
+    use boundwatch::runtime::Runtime;
+    let zono = acc_spec("kind = \"zonotope\"").unwrap();
+    let plain = acc_spec("").unwrap();
+    let gain = boundwatch::design::design(&plain.model, &plain.design).unwrap();
+    let mut joint = Runtime::from_system_file(&zono, &gain).unwrap();
+    let mut alone = Runtime::from_system_file(&plain, &gain).unwrap();
+    let model = &plain.model;
+    let b = &model.bounds;
+    let u = b.u.lower.clone();
+    let mut rng = Rng::new(5);
+    let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+    let (mut sum_joint, mut sum_alone) = ([0.0; 6], [0.0; 6]);
+    let mut records = 0;
+    for k in 0..600usize {
+        let v = sample_in(&mut rng, &b.v, k % 2 == 0);
+        let w = sample_in(&mut rng, &b.w, k % 2 == 0);
+        let d = [0.6 * (k as f64 * model.ts / 40.0 * std::f64::consts::TAU).sin()];
+        let y = model.output(&x, &v);
+        let x_next = next_state(model, &x, &y, &u, &d, &w);
+        if k % 50 != 49 {
+            let t = k as f64 * model.ts;
+            let rj = joint.update(t, &y, Some(&u)).unwrap();
+            for i in 0..6 {
+                let (lo, hi) = rj.x().get(i);
+                assert!(lo <= x[i] && x[i] <= hi, "k={k} state {i}: {} not in [{lo}, {hi}]", x[i]);
+                let (lo, hi) = rj.x_pred().get(i);
+                assert!(lo <= x_next[i] && x_next[i] <= hi, "k={k} prediction {i}");
+                sum_joint[i] += rj.x().width(i);
+            }
+            assert!(rj.faults().next().is_none(), "false alarm at k={k}");
+            let joint_x = rj.x().to_interval_vec();
+            let ra = alone.update(t, &y, Some(&u)).unwrap();
+            for i in 0..6 {
+                // (inclusion-isotone up to the rounding of the observer's own step)
+                let slack = 1e-9 * ra.x().width(i);
+                assert!(joint_x.view().width(i) <= ra.x().width(i) + slack, "k={k} state {i} wider than alone");
+                sum_alone[i] += ra.x().width(i);
+            }
+            records += 1;
+        }
+        x = x_next;
+    }
+    for i in 0..6 {
+        println!("state {i}: mean width {:.3e} (interval observer alone {:.3e})", sum_joint[i] / records as f64, sum_alone[i] / records as f64);
+        assert!(sum_joint[i] < sum_alone[i], "state {i}");
+    }
+}

@@ -193,7 +193,7 @@ const STEPS: usize = 250;
 
 fn run_case(case: &Case, seed: u64) -> Result<usize, TestCaseError> {
     let Case { model, gain, vertices, refine, method } = case;
-    let options = ObserverOptions { refine_with_measurement: *refine, bound_method: *method };
+    let options = ObserverOptions { refine_with_measurement: *refine, bound_method: *method, ..Default::default() };
     let mut obs = Observer::new(model, gain, options).unwrap();
     let mut rng = Rng::new(seed ^ 0xABCD);
     let b = &model.bounds;

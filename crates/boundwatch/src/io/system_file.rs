@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::monitor::Constraint;
 use crate::network::{Activation, Layer, Network};
 use crate::observer::bank::FaultModel;
-use crate::observer::ObserverOptions;
+use crate::observer::{Estimator, ObserverOptions};
 use crate::shield::ShieldSpec;
 use crate::system::signal::SimulationSpec;
 use crate::system::{matrix_from_rows, zoh, Bounds, BoxBounds, Coupling, Model, NetworkInput};
@@ -125,11 +125,18 @@ struct RawDesign {
     gain: Option<Vec<Vec<f64>>>,
 }
 
+/// The largest zonotope generator budget a system file may ask for.
+const MAX_GENERATORS: usize = 100_000;
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawObserver {
     #[serde(default)]
     refine_with_measurement: bool,
+    /// "interval" (default) or "zonotope".
+    kind: Option<String>,
+    /// The zonotope's generator budget (default 4 n).
+    generators: Option<usize>,
 }
 
 /// A parsed and validated system file.
@@ -240,6 +247,7 @@ impl SystemFile {
         let options = ObserverOptions {
             refine_with_measurement: raw.observer.as_ref().map(|o| o.refine_with_measurement).unwrap_or(false),
             bound_method: raw_network.bound_method,
+            estimator: ctx.estimator(raw.observer.as_ref(), n)?,
         };
         for (i, s) in raw.safety.iter().enumerate() {
             s.validate(n, p, &ctx.at(&format!("safety[{i}]")))?;
@@ -289,6 +297,38 @@ impl Context<'_> {
     /// The key path `key` in this file.
     fn at(&self, key: &str) -> String {
         format!("{}: {key}", self.shown)
+    }
+
+    /// The `[observer]` estimator: `kind` and the zonotope's `generators` (n states).
+    fn estimator(&self, raw: Option<&RawObserver>, n: usize) -> Result<Estimator> {
+        let kind = raw.and_then(|o| o.kind.as_deref()).unwrap_or("interval");
+        let generators = raw.and_then(|o| o.generators);
+        match kind {
+            "interval" => {
+                if generators.is_some() {
+                    return Err(Error::invalid(
+                        self.at("observer.generators"),
+                        "is the zonotope's generator budget: give it with kind = \"zonotope\" only",
+                    ));
+                }
+                Ok(Estimator::Interval)
+            }
+            "zonotope" => {
+                let default = crate::observer::setmember::DEFAULT_GENERATORS_PER_STATE * n;
+                let generators = generators.unwrap_or(default);
+                if generators < 2 * n || generators > MAX_GENERATORS {
+                    return Err(Error::invalid(
+                        self.at("observer.generators"),
+                        format!("must be between 2 n = {} and {MAX_GENERATORS}, got {generators}", 2 * n),
+                    ));
+                }
+                Ok(Estimator::Zonotope { generators })
+            }
+            other => Err(Error::invalid(
+                self.at("observer.kind"),
+                format!("unknown estimator \"{other}\" (expected \"interval\" or \"zonotope\")"),
+            )),
+        }
     }
 
     fn rows(&self, key: &str, r: &[Vec<f64>]) -> Result<DMatrix<f64>> {

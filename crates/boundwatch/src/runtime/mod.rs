@@ -58,7 +58,8 @@ use crate::interval::IntervalVec;
 use crate::io::SystemFile;
 use crate::monitor::{Constraint, Monitor, Verdict};
 use crate::observer::bank::{Bank, BankStep};
-use crate::observer::{Ahead, Observer, ObserverOptions, Step};
+use crate::observer::setmember::{SetMember, SetMemberOptions};
+use crate::observer::{Ahead, Estimator, Observer, ObserverOptions, Step};
 use crate::shield::Shield;
 use crate::system::Model;
 
@@ -124,6 +125,10 @@ struct ShieldRun {
 #[derive(Debug, Clone)]
 pub struct Runtime {
     observer: Observer,
+    /// The set-membership estimator run beside the observer (`Estimator::Zonotope`).
+    set_member: Option<Box<SetMember>>,
+    /// The intersection of both predictions through a missing sample.
+    shared: IntervalVec,
     bank: Option<Box<BankRun>>,
     shield: Option<Box<ShieldRun>>,
     monitor: Monitor,
@@ -149,6 +154,13 @@ impl Runtime {
         let model = config.model;
         let (n, p) = (model.n(), model.p());
         let observer = Observer::new(model, config.gain, config.options)?;
+        let set_member = match config.options.estimator {
+            Estimator::Interval => None,
+            Estimator::Zonotope { generators } => {
+                let options = SetMemberOptions { generators, bound_method: config.options.bound_method };
+                Some(Box::new(SetMember::new(model, None, options)?))
+            }
+        };
         let monitor = Monitor::new(config.safety.to_vec(), n, p)?;
         if config.output_names.len() != p {
             return Err(Error::invalid(
@@ -176,6 +188,8 @@ impl Runtime {
         let commands = model.coupling.network.outputs();
         Ok(Runtime {
             observer,
+            set_member,
+            shared: IntervalVec::zeros(n),
             bank: None,
             shield: None,
             monitor,
@@ -210,6 +224,13 @@ impl Runtime {
     /// first sample only; the bank is reset.
     pub fn with_bank(mut self, mut bank: Bank) -> Result<Runtime> {
         self.fresh("the bank")?;
+        if self.set_member.is_some() {
+            return Err(Error::invalid(
+                "observer.kind",
+                "\"zonotope\" does not run with the bank of observers ([faults]) yet: \
+                 use kind = \"interval\", or remove [faults]",
+            ));
+        }
         let (n, p) = (self.x0.len(), self.observer.outputs());
         let l = &bank.hypotheses()[0].gain.l;
         if l.nrows() != n || l.ncols() != p || bank.units().iter().flatten().any(|&c| c >= p) {
@@ -419,8 +440,22 @@ impl Runtime {
                     None => self.observer.step_prechecked(y, u_lo, u_hi),
                     Some(a) => self.observer.step_with_applied_output(y, u_lo, u_hi, a)?,
                 };
-                copy_step(&step, &mut self.monitor, &mut self.record);
-                self.record.faults.copy_from_slice(step.faults);
+                match self.set_member.as_deref_mut() {
+                    None => {
+                        copy_step(&step, &mut self.monitor, &mut self.record);
+                        self.record.faults.copy_from_slice(step.faults);
+                    }
+                    Some(set_member) => {
+                        match applied {
+                            None => _ = set_member.step_prechecked(y, u_lo, u_hi),
+                            Some(a) => _ = set_member.step_with_applied_output(y, u_lo, u_hi, a)?,
+                        }
+                        let joint = set_member.intersect_with(&step);
+                        copy_step(&joint, &mut self.monitor, &mut self.record);
+                        self.record.faults.copy_from_slice(joint.faults);
+                        self.share_prediction();
+                    }
+                }
             }
             Some(run) => {
                 let step = match applied {
@@ -466,11 +501,52 @@ impl Runtime {
         Ok(())
     }
 
+    /// Both estimators continue from the intersection of their predictions (each is sound,
+    /// so is the intersection): the record's `x_pred` becomes the observer's state and the
+    /// set-membership estimator restarts from it when its zonotope has overflowed.
+    fn share_prediction(&mut self) {
+        let Some(set_member) = self.set_member.as_deref_mut() else { return };
+        let x_pred = self.record.x_pred.view();
+        // (a bound that is not finite cannot be set: that estimator keeps its own)
+        let _ = self.observer.set_state(x_pred.lower(), x_pred.upper());
+        if !set_member.zonotope().is_bounded() {
+            let _ = set_member.set_state(x_pred.lower(), x_pred.upper());
+        }
+    }
+
+    /// One missing sample, predicted without a measurement, by the observer and, when it
+    /// runs, the set-membership estimator (the same command bounds); the observer continues
+    /// from the intersection of both predictions, the estimator from its own zonotope.
+    fn predict_through(&mut self, shielded: bool) -> Result<()> {
+        self.predict_through_observer(shielded)?;
+        if self.bank.is_some() {
+            return Ok(());
+        }
+        let Some(set_member) = self.set_member.as_deref_mut() else { return Ok(()) };
+        let commands = match (shielded, &self.shield, &self.command_range) {
+            (true, Some(_), Some((lo, hi))) => Some((&lo[..], &hi[..])),
+            _ => None,
+        };
+        let (u_lo, u_hi) = (self.u.lower(), self.u.upper());
+        let own = set_member.step_without_measurement(u_lo, u_hi, commands)?.x_pred;
+        let other = self.observer.state();
+        let (lo, hi) = self.shared.parts_mut();
+        for i in 0..own.len() {
+            let ((a, b), (c, d)) = (own.get(i), other.get(i));
+            (lo[i], hi[i]) = if a.max(c) <= b.min(d) { (a.max(c), b.min(d)) } else { (a, b) };
+        }
+        let _ = self.observer.set_state(self.shared.lower(), self.shared.upper());
+        if !set_member.zonotope().is_bounded() {
+            let _ = set_member.set_state(self.shared.lower(), self.shared.upper());
+        }
+        Ok(())
+    }
+
     /// One missing sample, predicted without a measurement. In a shielded stream the command
     /// the plant received is unknown: the single observer then predicts with any command in
     /// the actuator range (x ∈ A[x] + B[clip] + [w]); the bank, or a network without a clip,
     /// bounds the network from the state interval.
-    fn predict_through(&mut self, shielded: bool) -> Result<()> {
+    fn predict_through_observer(&mut self, shielded: bool) -> Result<()> {
         let (u_lo, u_hi) = (self.u.lower(), self.u.upper());
         if let Some(run) = &mut self.bank {
             let step = run.bank.step_without_measurement(u_lo, u_hi)?;
