@@ -1,9 +1,10 @@
 //! Criterion benchmarks: one observer step (numerical example; 6 states with a 5-20-1 tanh
-//! network), the network bound alone, and the Theorem 4 design for n = p = 6.
+//! network; the set-membership estimator on the ACC), the network bound alone, and the Theorem 4 design for n = p = 6.
 
 use boundwatch::bounds::{BoundMethod, NetworkBounds};
 use boundwatch::design::{design, Gain};
 use boundwatch::io::SystemFile;
+use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::system::NetworkInput;
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -43,6 +44,36 @@ fn observer_step(c: &mut Criterion) {
         group.bench_function(name, |b| {
             b.iter(|| {
                 let s = obs.step(black_box(&y), &u_lo, &u_hi).unwrap();
+                black_box(s.x_pred.upper()[0]);
+            })
+        });
+    }
+    // the set-membership estimator (zonotope with strips, L = 0) on the same ACC step, at the
+    // default budget (4 n) and at 8 n
+    for generators in [24, 48] {
+        let options = SetMemberOptions { generators, bound_method: BoundMethod::Ibp };
+        let mut est = SetMember::new(&acc.model, None, options).unwrap();
+        // a stream of consistent samples: the step on a repeated y would empty the set
+        let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+        let u = acc.model.bounds.u.lower.clone();
+        let mut stream = Vec::new();
+        for k in 0..4096 {
+            let v: Vec<f64> = (0..6).map(|i| 0.0009 * (((k * 7 + i * 3) % 11) as f64 / 5.0 - 1.0)).collect();
+            let y = acc.model.output(&x, &v);
+            let f = acc.model.network_effect(&y, &u);
+            let d = [0.6 * (k as f64 * acc.model.ts / 40.0 * std::f64::consts::TAU).sin()];
+            x = boundwatch::scenario::next_state_with_effect(&acc.model, &x, &f, &d, &[0.0; 6]);
+            stream.push(y);
+        }
+        let mut k = 0;
+        group.bench_function(format!("acc_6_states_zonotope_{generators}_generators_measured_input"), |b| {
+            b.iter(|| {
+                if k == stream.len() {
+                    est.reset();
+                    k = 0;
+                }
+                let s = est.step(black_box(&stream[k]), &u_lo, &u_hi).unwrap();
+                k += 1;
                 black_box(s.x_pred.upper()[0]);
             })
         });

@@ -178,12 +178,15 @@ fn acc_widths_against_the_interval_observer() {
             assert!(lo <= x_next[i] && x_next[i] <= hi, "k={k} prediction {i}");
         }
         assert!(!step.faults.iter().any(|f| *f), "false alarm at k={k}");
+        if [149, 299, 399].contains(&k) {
+            // x[K] from y[0..K−1] (the exact hull's quantity): this step's prediction
+            let pw: Vec<f64> = (0..6).map(|i| step.x_pred.width(i)).collect();
+            println!("K = {}: zonotope x[K] from rows 0..K-1, widths {pw:?}", k + 1);
+        }
         if [150, 300, 400].contains(&k) {
             let zw: Vec<f64> = (0..6).map(|i| step.x.width(i)).collect();
             let iw: Vec<f64> = (0..6).map(|i| ix.view().width(i)).collect();
-            let pw: Vec<f64> = (0..6).map(|i| step.x_pred.width(i)).collect();
             println!("K = {k}: zonotope x widths {zw:?}");
-            println!("K = {k}: zonotope x_pred widths {pw:?}");
             println!("K = {k}: interval x widths {iw:?}");
             for i in 0..6 {
                 assert!(zw[i] <= iw[i], "K = {k} state {i}: zonotope {} wider than interval {}", zw[i], iw[i]);
@@ -279,4 +282,115 @@ fn runtime_with_the_zonotope_contains_the_truth_and_is_narrower() {
         println!("state {i}: mean width {:.3e} (interval observer alone {:.3e})", sum_joint[i] / records as f64, sum_alone[i] / records as f64);
         assert!(sum_joint[i] < sum_alone[i], "state {i}");
     }
+}
+
+/// Exact dyadic rationals m · 2^e (big integers), for the exact reference below.
+#[derive(Clone, Debug)]
+struct Dyadic {
+    m: dashu_int::IBig,
+    e: i64,
+}
+
+impl Dyadic {
+    /// The exact value of a finite f64.
+    fn of(x: f64) -> Dyadic {
+        if x == 0.0 {
+            return Dyadic { m: dashu_int::IBig::ZERO, e: 0 };
+        }
+        let bits = x.to_bits();
+        let exp = ((bits >> 52) & 0x7ff) as i64;
+        let frac = (bits & ((1u64 << 52) - 1)) as i64;
+        let (mant, e) = if exp == 0 { (frac, -1074) } else { (frac | (1i64 << 52), exp - 1075) };
+        let m = dashu_int::IBig::from(if x < 0.0 { -mant } else { mant });
+        Dyadic { m, e }
+    }
+    fn aligned(&self, other: &Dyadic) -> (dashu_int::IBig, dashu_int::IBig, i64) {
+        let e = self.e.min(other.e);
+        (self.m.clone() << (self.e - e) as usize, other.m.clone() << (other.e - e) as usize, e)
+    }
+    fn add(&self, other: &Dyadic) -> Dyadic {
+        let (a, b, e) = self.aligned(other);
+        Dyadic { m: a + b, e }
+    }
+    fn mul(&self, other: &Dyadic) -> Dyadic {
+        Dyadic { m: self.m.clone() * other.m.clone(), e: self.e + other.e }
+    }
+    fn le(&self, other: &Dyadic) -> bool {
+        let (a, b, _) = self.aligned(other);
+        a <= b
+    }
+    fn max(self, other: Dyadic) -> Dyadic {
+        if self.le(&other) {
+            other
+        } else {
+            self
+        }
+    }
+    fn min(self, other: Dyadic) -> Dyadic {
+        if self.le(&other) {
+            self
+        } else {
+            other
+        }
+    }
+}
+
+/// An exact reference on a scalar plant x⁺ = a x + e d + w, y = x + v (no network): the set of
+/// states consistent with the data is an interval, computed exactly in dyadic rationals
+/// (X ← (X ∩ [y − v̄, y − v̲]), then a X + e [d] + [w]). The estimator's hull contains it at every
+/// step and is as narrow up to rounding (in one dimension the narrowed strip is exact).
+#[test]
+fn scalar_plant_against_an_exact_reference() {
+    let text = "[plant]\na = [[0.75]]\nc = [[1.0]]\ne = [[0.5]]\n\
+                [bounds]\nx0 = { lower = [-1.0], upper = [1.5] }\n\
+                v = { lower = [-0.125], upper = [0.0625] }\nw = { lower = [-0.03125], upper = [0.046875] }\n\
+                d = { lower = [-0.25], upper = [0.5] }\n";
+    let spec = boundwatch::io::SystemFile::from_toml_str(text, std::path::Path::new(".")).unwrap();
+    let model = &spec.model;
+    let options = SetMemberOptions { generators: 4, bound_method: BoundMethod::Ibp };
+    let q = |x: f64| Dyadic::of(x);
+    let mut checked = 0;
+    for seed in 0..40u64 {
+        let mut est = SetMember::new(model, None, options).unwrap();
+        let mut rng = Rng::new(seed);
+        // the truth on a grid of 2⁻¹⁰ (exact in f64 for the 20 steps: a = 3/4 adds two bits a step)
+        let grid = |rng: &mut Rng, lo: f64, hi: f64, vertex: bool| -> f64 {
+            if vertex {
+                if rng.next_u64() & 1 == 0 {
+                    lo
+                } else {
+                    hi
+                }
+            } else {
+                (rng.uniform(lo, hi) * 1024.0).floor().max(lo * 1024.0) / 1024.0
+            }
+        };
+        let vertex = seed % 2 == 0;
+        let mut x = grid(&mut rng, -1.0, 1.5, vertex);
+        let (mut lo, mut hi) = (q(-1.0), q(1.5));
+        for k in 0..20 {
+            let v = grid(&mut rng, -0.125, 0.0625, vertex);
+            let y = x + v;
+            assert!(q(y).add(&q(-v)).le(&q(x)) && q(x).le(&q(y).add(&q(-v))), "y exact");
+            let step = est.step(&[y], &[], &[]).unwrap();
+            // exact: X ∩ [y − v̄, y − v̲]
+            lo = lo.max(q(y).add(&q(-0.0625)));
+            hi = hi.min(q(y).add(&q(0.125)));
+            let (z_lo, z_hi) = step.x.get(0);
+            assert!(q(z_lo).le(&lo) && hi.le(&q(z_hi)), "seed {seed} k={k}: [{z_lo}, {z_hi}] misses the exact set");
+            let exact_width = (hi.add(&lo.mul(&q(-1.0)))).clone();
+            let w = q(z_hi - z_lo - 1e-9);
+            assert!(w.le(&exact_width), "seed {seed} k={k}: width {} far above the exact one", z_hi - z_lo);
+            // exact time update: a X + e [d] + [w]
+            lo = q(0.75).mul(&lo).add(&q(0.5 * -0.25)).add(&q(-0.03125));
+            hi = q(0.75).mul(&hi).add(&q(0.5 * 0.5)).add(&q(0.046875));
+            let (p_lo, p_hi) = step.x_pred.get(0);
+            assert!(q(p_lo).le(&lo) && hi.le(&q(p_hi)), "seed {seed} k={k}: prediction misses the exact set");
+            let d = grid(&mut rng, -0.25, 0.5, vertex);
+            let w = grid(&mut rng, -0.03125, 0.046875, vertex);
+            x = 0.75 * x + 0.5 * d + w;
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 800);
 }
