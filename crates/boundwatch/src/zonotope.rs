@@ -439,20 +439,28 @@ impl Zonotope {
         // (weight σ'); its minimiser is their weighted median, which gives the narrowest hull
         // row the strip can give
         for i in 0..n {
-            let mut points = 0;
-            let mut total = sigma_wide;
-            self.breakpoints[0] = (0.0, sigma_wide);
-            points += 1;
+            // (a generator with G_ik = 0 puts its weight on the breakpoint 0, with σ')
+            let mut points = 1;
+            let (mut total, mut at_zero) = (0.0, sigma_wide);
             for k in 0..self.count {
                 let s = self.per_column[k];
-                if s != 0.0 {
-                    let t = self.generators[k * n + i] / s;
+                let g = self.generators[k * n + i];
+                if g != 0.0 && s != 0.0 {
+                    let t = g / s;
                     if t.is_finite() {
                         self.breakpoints[points] = (t, s.abs());
                         total += s.abs();
                         points += 1;
+                        continue;
                     }
                 }
+                at_zero += s.abs();
+            }
+            total += at_zero;
+            self.breakpoints[0] = (0.0, at_zero);
+            if points == 1 {
+                self.lambda[i] = 0.0;
+                continue;
             }
             let points = &mut self.breakpoints[..points];
             points.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
@@ -509,9 +517,7 @@ mod tests {
     fn point(z: &Zonotope, xi: &[f64], eta: &[f64]) -> Vec<f64> {
         (0..z.n)
             .map(|i| {
-                z.centre[i]
-                    + (0..z.count).map(|k| z.generator(k)[i] * xi[k]).sum::<f64>()
-                    + z.error_box[i] * eta[i]
+                z.centre[i] + (0..z.count).map(|k| z.generator(k)[i] * xi[k]).sum::<f64>() + z.error_box[i] * eta[i]
             })
             .collect()
     }

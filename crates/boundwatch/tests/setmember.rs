@@ -143,7 +143,7 @@ fn property_runs_cover_enough_steps() {
 }
 
 /// The ACC closed loop (examples/acc.toml, its controller, or the network named by
-/// `BOUNDWATCH_ACC_NETWORK`), fault-free, noise uniform in its boxes, lead command
+/// `BOUNDWATCH_ACC_NETWORK`; the budget `BOUNDWATCH_GENERATORS`, default 24), fault-free, noise uniform in its boxes, lead command
 /// 0.6 sin(2πt/40 s): the estimator contains the truth at every step and is narrower than the
 /// interval observer on every state at K = 150, 300 and 400 (the widths are printed).
 #[test]
@@ -155,7 +155,7 @@ fn acc_widths_against_the_interval_observer() {
     let model = &spec.model;
     let gain = boundwatch::design::design(model, &spec.design).unwrap();
     let mut obs = Observer::new(model, &gain, ObserverOptions::default()).unwrap();
-    let generators: usize = std::env::var("BOUNDWATCH_GENERATORS").ok().and_then(|g| g.parse().ok()).unwrap_or(48);
+    let generators: usize = std::env::var("BOUNDWATCH_GENERATORS").ok().and_then(|g| g.parse().ok()).unwrap_or(24);
     let options = SetMemberOptions { generators, bound_method: BoundMethod::Ibp };
     let mut est = SetMember::new(model, None, options).unwrap();
     let mut rng = Rng::new(23);
@@ -219,7 +219,10 @@ fn system_file_selects_the_estimator_and_names_its_errors() {
     let e = acc_spec("kind = \"zonotope\"\ngenerators = 11").unwrap_err().to_string();
     assert!(e.ends_with("observer.generators: must be between 2 n = 12 and 100000, got 11"), "{e}");
     let e = acc_spec("kind = \"polytope\"").unwrap_err().to_string();
-    assert!(e.ends_with("observer.kind: unknown estimator \"polytope\" (expected \"interval\" or \"zonotope\")"), "{e}");
+    assert!(
+        e.ends_with("observer.kind: unknown estimator \"polytope\" (expected \"interval\" or \"zonotope\")"),
+        "{e}"
+    );
     let e = acc_spec("generators = 40").unwrap_err().to_string();
     assert!(e.contains("observer.generators: is the zonotope's generator budget"), "{e}");
     // with the bank of observers: refused by name
@@ -279,7 +282,11 @@ fn runtime_with_the_zonotope_contains_the_truth_and_is_narrower() {
         x = x_next;
     }
     for i in 0..6 {
-        println!("state {i}: mean width {:.3e} (interval observer alone {:.3e})", sum_joint[i] / records as f64, sum_alone[i] / records as f64);
+        println!(
+            "state {i}: mean width {:.3e} (interval observer alone {:.3e})",
+            sum_joint[i] / records as f64,
+            sum_alone[i] / records as f64
+        );
         assert!(sum_joint[i] < sum_alone[i], "state {i}");
     }
 }

@@ -25,10 +25,10 @@ use crate::error::{check_box, Error, Result};
 use crate::interval::{
     dot_allowance, finite_with_error, midpoint_radius, product_with_error, widen_up, IntervalVec, Intervals,
 };
-use nalgebra::DMatrix;
 use crate::observer::Step;
 use crate::system::{row_major, Model, NetworkInput};
 use crate::zonotope::{StripOutcome, Zonotope};
+use nalgebra::DMatrix;
 
 /// The default generator budget per state: 4 n generators in all.
 pub const DEFAULT_GENERATORS_PER_STATE: usize = 4;

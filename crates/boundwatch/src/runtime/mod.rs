@@ -17,6 +17,12 @@
 //! a fault is reported on an output only when its measurement is certainly inconsistent with
 //! the fault-free model. A rejected sample leaves the monitor as it was.
 //!
+//! With [`Estimator::Zonotope`] (`[observer] kind = "zonotope"`) the set-membership estimator
+//! ([`SetMember`]) runs beside the observer on the same samples (and the same commands through
+//! missing ones): each record's `x`, `x_pred`, `y_pred` and `y` are the intersections of both
+//! (sound, as each is), `faults` those of either, and the observer continues from the
+//! intersected prediction. It does not run with the bank ([`Runtime::with_bank`] refuses it).
+//!
 //! Two optional parts, added when the monitor is built ([`Runtime::with_bank`],
 //! [`Runtime::with_shield`], or [`Runtime::from_system_file`] for a system file's `[faults]`
 //! and `[shield]`):
