@@ -2,6 +2,9 @@
 //! and disturbances (uniform and at the vertices of their boxes), any gain, missing samples;
 //! an exact reference on a scalar plant; tighter than the interval observer on the ACC.
 
+// the checks index several vectors by state: indices read clearer than zipped iterators
+#![allow(clippy::needless_range_loop)]
+
 #[path = "support/random.rs"]
 mod random;
 
