@@ -15,7 +15,7 @@
 //! L = 0 is the pure set-membership estimator) and order reduction to the generator budget.
 //! B\[f\] and E\[d\] enter as generators B diag(rad f), E diag(rad d) (they keep the correlation
 //! between the states they drive); the radii ΔB|f|, ΔE|d| of a sampled plant go into the box
-//! [w], as in [`crate::system::Model::disturbance_box`]. The network's command f is bounded
+//! \[w\], as in [`crate::system::Model::disturbance_box`]. The network's command f is bounded
 //! from the measured y (a point, with its rounding bound, when u is known) or, for a network
 //! reading the state, over the hull of the zonotope with the bound method (IBP or CROWN, both
 //! giving a box of f). A step allocates nothing.
@@ -69,7 +69,7 @@ pub struct SetMember {
     v_mid: Vec<f64>,
     v_rad: Vec<f64>,
     v: IntervalVec,
-    /// [w] widened by ΔB|f| + ΔE|d| (E [d] is not in it).
+    /// \[w\] widened by ΔB|f| + ΔE|d| (E \[d\] is not in it).
     w: IntervalVec,
     /// E diag(rad d) columns (column j at j n), their rounding, and E mid(d) with its error.
     e_columns: Vec<f64>,
@@ -433,7 +433,7 @@ impl SetMember {
         }
     }
 
-    /// Z ← M Z ⊕ L (y − [v]) ⊕ B [f] ⊕ E [d] ⊕ [w], reduced; `x_pred` and the predicted
+    /// Z ← M Z ⊕ L (y − \[v\]) ⊕ B \[f\] ⊕ E \[d\] ⊕ \[w\], reduced; `x_pred` and the predicted
     /// outputs follow.
     fn time_update(&mut self, y: Option<&[f64]>, u_lower: &[f64], u_upper: &[f64], command: Command<'_>) {
         let n = self.n;
@@ -507,7 +507,7 @@ impl SetMember {
         self.predict_outputs();
     }
 
-    /// expected_y ← hᵀZ + [v] per output row (the exact range of C_i over the zonotope).
+    /// expected_y ← hᵀZ + \[v\] per output row (the exact range of C_i over the zonotope).
     fn predict_outputs(&mut self) {
         let n = self.n;
         for i in 0..self.p {
