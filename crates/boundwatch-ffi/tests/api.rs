@@ -183,7 +183,7 @@ fn samples_against_the_rules_give_the_cli_error_text() {
     };
     assert_eq!(update(0.0, &y, ptr::null(), ptr::null(), &mut record.record), bw_status::BW_OK);
     assert_eq!(update(0.0, &y, ptr::null(), ptr::null(), &mut record.record), bw_status::BW_ERR_INVALID);
-    assert_eq!(runtime_message(handles.runtime), "time 0 does not increase (previous 0)");
+    assert_eq!(runtime_message(handles.runtime), "time 0 does not increase: it repeats the previous sample");
     let u = [30.0, 1.5];
     assert_eq!(update(0.1, &y, u.as_ptr(), ptr::null(), &mut record.record), bw_status::BW_ERR_INVALID);
     assert_eq!(runtime_message(handles.runtime), "u[1]: = 1.5 lies outside its bounds [1.4, 1.4]");
