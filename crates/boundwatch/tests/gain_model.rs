@@ -68,6 +68,10 @@ fn the_network_coupling_is_part_of_the_model_and_the_bounds_are_not() {
     let renetworked = spec.model.with_network(network).unwrap();
     let e = Observer::new(&renetworked, &gain, spec.options).unwrap_err().to_string();
     assert!(e.contains("network coupling") && !e.contains("A, ΔA or C"), "{e}");
+    // the same weights executed in float32: the network's interval gain differs
+    let f32_network = spec.model.coupling.network.with_precision(boundwatch::network::Precision::F32);
+    let in_f32 = spec.model.with_network(f32_network).unwrap();
+    assert_refused(Observer::new(&in_f32, &gain, spec.options), "precision");
     let mut reclipped = spec.model.clone();
     reclipped.coupling.output_clip = Some((-1.0, 1.0));
     assert_refused(Observer::new(&reclipped, &gain, spec.options), "clip");
@@ -108,7 +112,7 @@ v = { lower = [-0.01, -0.01], upper = [0.01, 0.01] }
     let spec = SystemFile::from_parts(text, "sys.toml", network).unwrap();
     let f = ModelFingerprint::of(&spec.model);
     assert_eq!(f, ModelFingerprint::of(&spec.model.clone()));
-    assert_eq!(f.to_string(), "3665c5d5995c9495-158b4ebdbc234a99");
+    assert_eq!(f.to_string(), "3665c5d5995c9495-39c8fbf558124319");
 }
 
 #[test]

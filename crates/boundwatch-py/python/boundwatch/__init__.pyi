@@ -57,15 +57,23 @@ class Network:
     @property
     def layers(self) -> List[Tuple[int, int, str]]: ...
     def eval(self, z: _ArrayLike) -> _F64: ...
-    def bounds(self, lower: _ArrayLike, upper: _ArrayLike, method: str = "ibp") -> Tuple[_F64, _F64]: ...
+    def bounds(
+        self, lower: _ArrayLike, upper: _ArrayLike, method: str = "ibp", precision: str = "f64"
+    ) -> Tuple[_F64, _F64]: ...
     def to_json(self) -> str: ...
     def __reduce__(self) -> Tuple[Any, Tuple[Any, ...]]: ...
 
 def load_network(source: Union[_PathLike, _BytesLike], format: Optional[str] = None) -> Network:
     """A network from a path (.json, .onnx, .nnet) or from bytes / a BytesIO (ONNX by default)."""
 
-def bounds(network: Network, lower: _ArrayLike, upper: _ArrayLike, method: str = "ibp") -> Tuple[_F64, _F64]:
-    """Sound output bounds over the box [lower, upper] (k, or B x k for a batch of boxes)."""
+def bounds(
+    network: Network, lower: _ArrayLike, upper: _ArrayLike, method: str = "ibp", precision: str = "f64"
+) -> Tuple[_F64, _F64]:
+    """Sound output bounds over the box [lower, upper] (k, or B x k for a batch of boxes).
+
+    precision="f64": the real-valued network with its file's weights; "f32": every float32
+    evaluation of it (any summation order, with or without FMA, float32 tanh/sigmoid).
+    """
 
 def campaign(
     system: "System",

@@ -2,7 +2,7 @@
 //!
 //! A gain's verified numbers (Ao = A − L C with its error bound, ρ(|Ao|), and ρ(|Ao| + Γ_x)
 //! with the network's interval gain Γ_x) are functions of A, ΔA, C and the network coupling
-//! (the network's layers, H_y, H_u, h₀, B, the output clip and where the network's input comes
+//! (the network's layers with their precision, H_y, H_u, h₀, B, the output clip and where the network's input comes
 //! from). The fingerprint hashes exactly those, bit for bit: any change of an entry, a shape or
 //! an activation changes it (up to 64-bit hash collisions, which only matter for deliberate
 //! forgery, not for a gain mixed up with another model). The bounds (x0, u, w, v, d), E, ΔE and
@@ -14,7 +14,7 @@
 //! compiler and can be stored with a serialised gain.
 
 use super::{Coupling, Model, NetworkInput};
-use crate::network::Activation;
+use crate::network::{Activation, Precision};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
@@ -26,7 +26,7 @@ pub struct ModelFingerprint {
     /// FNV-1a of A, ΔA and C (shapes and bits).
     #[serde(serialize_with = "hex_out", deserialize_with = "hex_in")]
     pub plant: u64,
-    /// FNV-1a of the network coupling (layers, H_y, H_u, h₀, B, clip, input source).
+    /// FNV-1a of the network coupling (layers and their precision, H_y, H_u, h₀, B, clip, input source).
     #[serde(serialize_with = "hex_out", deserialize_with = "hex_in")]
     pub coupling: u64,
 }
@@ -65,7 +65,11 @@ fn coupling_hash(cp: &Coupling) -> u64 {
     let mut h = Fnv::new(b"boundwatch coupling v1");
     let layers = cp.network.layers();
     h.usize(layers.len());
-    for layer in layers {
+    for (layer, precision) in layers.iter().zip(cp.network.layer_precisions()) {
+        h.usize(match precision {
+            Precision::F64 => 0,
+            Precision::F32 => 1,
+        });
         h.usize(layer.inputs);
         h.usize(layer.outputs);
         match layer.activation {

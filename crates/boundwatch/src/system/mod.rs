@@ -25,10 +25,10 @@ pub use discretise::{zoh, zoh_over, Zoh};
 pub use fingerprint::ModelFingerprint;
 pub use timing::Timing;
 
-use crate::bounds::{compute_bounds, BoundMethod};
+use crate::bounds::{compute_bounds, float32, BoundMethod};
 use crate::error::{check_box, check_finite, Error, Result};
-use crate::interval::widen_up;
-use crate::network::Network;
+use crate::interval::{widen_down, widen_up};
+use crate::network::{Network, Precision};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -306,12 +306,18 @@ impl Model {
             let (lo, hi) = l.activation.range();
             lo.is_finite() && hi.is_finite()
         })?;
-        let (lo, hi) = layers[k].activation.range();
+        let (mut lo, mut hi) = layers[k].activation.range();
+        if self.coupling.network.layer_precisions()[k] == Precision::F32 {
+            // a float32 activation may leave its range by its allowance
+            let (rel, abs) = float32::activation_allowance(layers[k].activation);
+            lo = widen_down(lo, lo.abs() * rel + abs);
+            hi = widen_up(hi, hi.abs() * rel + abs);
+        }
         let width = layers[k].outputs;
         let (lower, upper) = if k + 1 == layers.len() {
             (vec![lo; width], vec![hi; width])
         } else {
-            let rest = Network::new(layers[k + 1..].to_vec()).ok()?;
+            let rest = self.coupling.network.suffix(k + 1).ok()?;
             compute_bounds(&rest, &vec![lo; width], &vec![hi; width], BoundMethod::Ibp).ok()?
         };
         let bound: Vec<f64> = lower.iter().zip(&upper).map(|(l, u)| l.abs().max(u.abs())).collect();
@@ -411,6 +417,12 @@ impl Model {
     ///
     /// All added layers are exact linear maps, folded into their neighbours when bounded.
     pub fn plant_network(&self, source: NetworkInput) -> Result<Network> {
+        self.command_network(source)?.with_output_matrix(&row_major(&self.coupling.b), self.n())
+    }
+
+    /// [`Model::plant_network`] without the output matrix B: input [y; u] (`Measurement`) or
+    /// [x; v; u] (`StateInterval`), output clip(f(z)) (the commands, one per network output).
+    pub fn command_network(&self, source: NetworkInput) -> Result<Network> {
         let (n, p, m) = (self.n(), self.p(), self.m());
         let cp = &self.coupling;
         let k = cp.network.inputs();
@@ -443,7 +455,7 @@ impl Model {
         if let Some((lo, hi)) = cp.output_clip {
             net = net.with_output_clip(lo, hi)?;
         }
-        net.with_output_matrix(&row_major(&cp.b), n)
+        Ok(net)
     }
 }
 
