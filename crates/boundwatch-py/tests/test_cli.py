@@ -29,6 +29,9 @@ def test_design_matches_cli(cli, name):
     # every key and float bit (shortest round-trip text), except the solver's wall-clock time
     for timed in (ours, report):
         timed.get("solve", {}).pop("solve_seconds", None)
+    # the CLI adds its steady-width analysis beside the certificate
+    assert "steady_width" in report
+    report.pop("steady_width")
     assert ours == report
     assert np.array_equal(float_bits(gain.matrix), float_bits(np.array(report["gain"])))
     assert gain.rho == report["rho"] and gain.spectral_radius == report["spectral_radius"]

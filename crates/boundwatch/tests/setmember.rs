@@ -404,3 +404,24 @@ fn scalar_plant_against_an_exact_reference() {
     }
     assert_eq!(checked, 800);
 }
+
+#[test]
+fn intersecting_with_a_step_of_other_dimensions_is_an_error() {
+    use boundwatch::interval::IntervalVec;
+    use boundwatch::io::SystemFile;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/acc.toml");
+    let spec = SystemFile::load(&path, None).unwrap();
+    let model = &spec.model;
+    let options = SetMemberOptions { generators: 24, bound_method: BoundMethod::Ibp };
+    let mut est = SetMember::new(model, None, options).unwrap();
+    let y = model.output(&[50.0, 20.0, 0.0, 10.0, 20.0, 0.0], &[0.0; 6]);
+    let u = model.bounds.u.lower.clone();
+    est.step(&y, &u, &u).unwrap();
+    // a step of a 2-state, 1-output system
+    let x = IntervalVec::new("x", vec![0.0; 2], vec![1.0; 2]).unwrap();
+    let o = IntervalVec::new("y", vec![0.0], vec![1.0]).unwrap();
+    let faults = [false];
+    let other = boundwatch::observer::Step::new(x.view(), x.view(), o.view(), o.view(), &faults).unwrap();
+    let e = est.intersect_with(&other).unwrap_err().to_string();
+    assert!(e.starts_with("step: has 2 states and 1 outputs, the estimator 6 and 6"), "{e}");
+}
