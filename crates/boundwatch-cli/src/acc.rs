@@ -529,7 +529,7 @@ fn case2_html(study: &AccStudy) -> String {
     format!(
         "<p>{}</p>{}<p>{}</p>{}<p>{}</p>{}<p>{}</p>",
         esc(&format!(
-            "Constant offsets on one channel of the lead's V2V data, each on for {FAULT_DURATION_S} s from {:?} s. The paper's observer flags a fault when the measurement leaves its predicted output interval (eq. 19). Beside it runs a bank of observers (METHOD §8.1): one per hypothesis \"at most this channel is faulty\" (7 for the six channels), each never using its channel. A hypothesis is refuted when a channel it trusts leaves its predicted output interval; a channel is proven faulty when every hypothesis leaving it healthy is refuted, and is then excluded until it has been consistent for the configured number of samples.",
+            "Constant offsets on one channel of the lead's V2V data, each on for {FAULT_DURATION_S} s from {:?} s. The paper's observer flags a fault when the measurement leaves its predicted output interval (eq. 19). Beside it runs a bank of observers (docs/method.md §8.1): one per hypothesis \"at most this channel is faulty\" (7 for the six channels), each never using its channel. A hypothesis is refuted when a channel it trusts leaves its predicted output interval; a channel is proven faulty when every hypothesis leaving it healthy is refuted, and is then excluded until it has been consistent for the configured number of samples.",
             FAULT_ONSETS_S
         )),
         table(
@@ -649,7 +649,7 @@ fn case3_html(study: &AccStudy) -> String {
     campaign_html
         + &format!(
         "<p>{}</p>{}<p>{}</p>",
-        esc("The lead drives stop-and-go and brakes at −3 m/s², harder than the comfort-limited controller (−2 m/s²); it stops and stays stopped (it never reverses, the invariant the shield is told). The paper's rule alerts when the predicted lower bound of h[t+1] is ≤ 5 m and then brakes at −3 m/s² for one step. The shield (METHOD §8.2, the [shield] section of examples/acc.toml) applies the controller's command only when \"this command now, full braking afterwards\" provably keeps the gap ≥ 5 m until the ego has stopped, for every lead command in [−3, 2] m/s²; otherwise it brakes."),
+        esc("The lead drives stop-and-go and brakes at −3 m/s², harder than the comfort-limited controller (−2 m/s²); it stops and stays stopped (it never reverses, the invariant the shield is told). The paper's rule alerts when the predicted lower bound of h[t+1] is ≤ 5 m and then brakes at −3 m/s² for one step. The shield (docs/method.md §8.2, the [shield] section of examples/acc.toml) applies the controller's command only when \"this command now, full braking afterwards\" provably keeps the gap ≥ 5 m until the ego has stopped, for every lead command in [−3, 2] m/s²; otherwise it brakes."),
         table(
             &[
                 "controller",
@@ -662,7 +662,7 @@ fn case3_html(study: &AccStudy) -> String {
             &case3_rows
         ),
         esc(&format!(
-            "Guarantee of the shield (stated with its assumptions in the documentation of boundwatch::shield): whenever the observer's intervals are sound (the model's bounds hold), the lead never reverses, and the start is recoverable, the true gap stays ≥ 5 m for any controller. Over the shielded runs of every controller: {} steps, {} with the gap below 5 m, uncertified or with a reversing lead. The paper's rule is not a guarantee: it reacts one step ahead. Alert times of the paper's rule with the first controller (s): {primary_alerts}. The {horizon_s} s column predicts {} steps ahead without measurements (sound, METHOD §7), the controller bounded over the predicted states (its input from the predicted measurement box), or braking at −3 m/s² where the rule overrides it: earlier alerts than the one-step rule. The next column assumes any command in the actuator range [−3, 2] m/s² instead (sound for every controller, wider, more alerts). The paper's lead profile is not published; its alerts were at ≈ 21, 66, 69 s.",
+            "Guarantee of the shield (stated with its assumptions in the documentation of boundwatch::shield): whenever the observer's intervals are sound (the model's bounds hold), the lead never reverses, and the start is recoverable, the true gap stays ≥ 5 m for any controller. Over the shielded runs of every controller: {} steps, {} with the gap below 5 m, uncertified or with a reversing lead. The paper's rule is not a guarantee: it reacts one step ahead. Alert times of the paper's rule with the first controller (s): {primary_alerts}. The {horizon_s} s column predicts {} steps ahead without measurements (sound, docs/method.md §7), the controller bounded over the predicted states (its input from the predicted measurement box), or braking at −3 m/s² where the rule overrides it: earlier alerts than the one-step rule. The next column assumes any command in the actuator range [−3, 2] m/s² instead (sound for every controller, wider, more alerts). The paper's lead profile is not published; its alerts were at ≈ 21, 66, 69 s.",
             checks.shield_steps, checks.shield_failures, study.case3.alert_horizon_steps
         ))
     )

@@ -126,7 +126,7 @@ fn numerical_section(num: &numerical::Outcome) -> Section {
         vec!["A − LC (min entry)".into(), format!("{:.2e}", g.min_ao()), "≥ 0".into()],
         vec!["spectral radius of A − LC".into(), format!("{:.2e}", g.spectral_radius()), "< 1".into()],
         vec![
-            "spectral radius with the network coupling (METHOD §3)".into(),
+            "spectral radius with the network coupling (docs/method.md §3)".into(),
             format!("{:.4}", g.coupled_spectral_radius()),
             "not reported".into(),
         ],

@@ -1,4 +1,4 @@
-//! `boundwatch limit`: the exact hull of x[K] (METHOD §9.1) beside the monitor's widths.
+//! `boundwatch limit`: the exact hull of x[K] (docs/method.md §9.1) beside the monitor's widths.
 
 use crate::{CliError, CliResult};
 use boundwatch::design::design;

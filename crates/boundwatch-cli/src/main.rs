@@ -239,7 +239,7 @@ fn sample_times(jitter: Option<f64>, intervals: Option<&[f64]>) -> Result<boundw
     }
 }
 
-/// The steady widths of the Luenberger/zonotope error (METHOD §9.3) with the interval
+/// The steady widths of the Luenberger/zonotope error (docs/method.md §9.3) with the interval
 /// observer's gain and with a gain designed for width, as `design` reports them.
 /// `design` reports steady widths for plants with n·p up to this.
 const WIDTH_REPORT_MAX: usize = 400;

@@ -137,7 +137,7 @@ impl Observer {
 #[pymethods]
 impl Observer {
     /// Builds the observer of `system` with `gain`. `refine` intersects the state interval
-    /// with what each single-state measurement row implies (METHOD §7; sound, never wider);
+    /// with what each single-state measurement row implies (docs/method.md §7; sound, never wider);
     /// None keeps the system file's `[observer] refine_with_measurement` (off by default).
     #[new]
     #[pyo3(signature = (system, gain, refine = None))]

@@ -1,4 +1,4 @@
-//! The exact limit (METHOD §9.1): the interval hull of x\[K\] over every state history that is
+//! The exact limit (docs/method.md §9.1): the interval hull of x\[K\] over every state history that is
 //! consistent with the model, its boxes and the measurements of samples 0..K−1. No sound
 //! estimator can return a narrower interval; a monitor's width over the hull's is its tightness.
 //!

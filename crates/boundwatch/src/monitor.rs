@@ -1,4 +1,4 @@
-//! Run-time verdicts from sound intervals (METHOD §5): pure functions of intervals.
+//! Run-time verdicts from sound intervals (docs/method.md §5): pure functions of intervals.
 //!
 //! Invariant: when the interval is sound, `Safe` means the true value certainly satisfies
 //! the constraint and `Unsafe` means it certainly violates it; `Unknown` claims nothing.

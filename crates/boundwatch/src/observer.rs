@@ -1,4 +1,4 @@
-//! The interval observer (METHOD §3, eq. 6 and 15).
+//! The interval observer (docs/method.md §3, eq. 6 and 15).
 //!
 //! Invariant (soundness): if x\[0\] ∈ \[x̲0, x̄0\] and for every t the true w\[t\], v\[t\], d\[t\] and
 //! u\[t\] lie in their bounds, then after every call of [`Observer::step`] the returned
@@ -120,7 +120,7 @@ impl<'a> Step<'a> {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ObserverOptions {
     /// Intersect the state interval with {x : y − v̄ ≤ C x ≤ y − v̲} for every output row of C
-    /// with a single non-zero entry (METHOD §7); still sound, never wider. Off by default.
+    /// with a single non-zero entry (docs/method.md §7); still sound, never wider. Off by default.
     pub refine_with_measurement: bool,
     /// The network bound method.
     pub bound_method: BoundMethod,
@@ -705,7 +705,7 @@ impl Observer {
         self.step_unchecked(y, u_lower, u_upper, Drive::SharedStage(h))
     }
 
-    /// Multi-step prediction (METHOD §7): calls `visit(k, x)` with a sound interval x of
+    /// Multi-step prediction (docs/method.md §7): calls `visit(k, x)` with a sound interval x of
     /// x[t+k] for k = 1 ..= `steps`, where x[t+1] is the last step's prediction and each
     /// further step is x ← A\[x\] + B\[a\] + \[w\] with no measurement, the network's (clipped)
     /// output a bounded as `ahead` says. Sound when that bound holds for what the plant

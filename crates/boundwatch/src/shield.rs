@@ -1,4 +1,4 @@
-//! Runtime assurance (METHOD §8.2): a simplex-style shield that accepts a candidate command
+//! Runtime assurance (docs/method.md §8.2): a simplex-style shield that accepts a candidate command
 //! (for example a network controller's) only when it is provably recoverable by a backup
 //! controller, and otherwise applies the backup.
 //!

@@ -1,5 +1,5 @@
 //! Zonotopes ⟨c, G⟩ ⊕ box(r) with a fixed generator budget, sound in floating point
-//! (METHOD §9.2).
+//! (docs/method.md §9.2).
 //!
 //! The set is Z = {c + G ξ + diag(r) η : ‖ξ‖∞ ≤ 1, ‖η‖∞ ≤ 1}: a centre c (n), a generator
 //! matrix G (n × count, column-major, in a buffer allocated once) and a box part r ≥ 0 (the

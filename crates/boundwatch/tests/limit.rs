@@ -1,4 +1,4 @@
-//! The exact limit (METHOD §9.1) as the project's yardstick: every sound monitor's interval
+//! The exact limit (docs/method.md §9.1) as the project's yardstick: every sound monitor's interval
 //! contains the LP hull of x\[K\], on the ACC and on random linear plants and measured-input
 //! networks, with disturbances anywhere in their boxes and at their vertices.
 

@@ -1,4 +1,4 @@
-//! Gains for width (METHOD §9.3): the certified steady width of the Luenberger/zonotope error
+//! Gains for width (docs/method.md §9.3): the certified steady width of the Luenberger/zonotope error
 //! contains every error the recursion reaches (vertex disturbances, long runs), bounds the
 //! plainly summed series from above and tightly, and the design beats the interval observer's
 //! gain on the ACC.

@@ -1,4 +1,4 @@
-//! CROWN: backward linear bound propagation (METHOD §8.3), sound in floating point.
+//! CROWN: backward linear bound propagation (docs/method.md §8.3), sound in floating point.
 //!
 //! Invariant: for every input z in the box and the exact network (real arithmetic on the stored
 //! weights, within their stored error bounds), every row c of the functionals satisfies

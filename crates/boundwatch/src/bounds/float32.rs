@@ -1,4 +1,4 @@
-//! The error model of float32 execution (METHOD §9.4): every float32 evaluation of a layer is
+//! The error model of float32 execution (docs/method.md §9.4): every float32 evaluation of a layer is
 //! the exact evaluation of a nearby layer, so the bound methods cover it by carrying weight and
 //! bias error radii, with no change to their arithmetic.
 //!

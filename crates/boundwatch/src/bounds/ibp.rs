@@ -1,4 +1,4 @@
-//! Interval bound propagation (METHOD §2): z̲_k = φ(W⁺z̲ − W⁻z̄ + b), z̄_k likewise, through the
+//! Interval bound propagation (docs/method.md §2): z̲_k = φ(W⁺z̲ − W⁻z̄ + b), z̄_k likewise, through the
 //! outward-rounded kernel of [`crate::interval`].
 //!
 //! Invariant: for every input in the box the exact value of every layer lies in the computed

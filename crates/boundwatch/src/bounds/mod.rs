@@ -28,10 +28,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BoundMethod {
-    /// Interval bound propagation (METHOD §2): z̲_k = φ(W⁺z̲ − W⁻z̄ + b), z̄_k likewise.
+    /// Interval bound propagation (docs/method.md §2): z̲_k = φ(W⁺z̲ − W⁻z̄ + b), z̄_k likewise.
     #[default]
     Ibp,
-    /// Backward linear relaxation (METHOD §8.3, CROWN): every layer's bounds and the output's
+    /// Backward linear relaxation (docs/method.md §8.3, CROWN): every layer's bounds and the output's
     /// by back-substitution through linear lines of the activations, intersected with IBP,
     /// so never looser than it.
     Crown,

@@ -1,4 +1,4 @@
-//! Linear relaxations of the activations (METHOD §8.3): one type per activation.
+//! Linear relaxations of the activations (docs/method.md §8.3): one type per activation.
 //!
 //! Invariant: for pre-activation bounds l ≤ u (finite floats) the [`Lines`] of
 //! [`Relaxation::lines`] satisfy, in exact real arithmetic on the stored coefficients,

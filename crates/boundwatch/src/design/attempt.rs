@@ -17,7 +17,7 @@ use nalgebra::DMatrix;
 pub(super) enum Method {
     /// Theorem 4, in the given formulation.
     Hinf(Formulation),
-    /// METHOD §8.4 (LP).
+    /// docs/method.md §8.4 (LP).
     Lp,
 }
 

@@ -1,4 +1,4 @@
-//! Theorem 4 (METHOD §4) as a conic program solved by Clarabel.
+//! Theorem 4 (docs/method.md §4) as a conic program solved by Clarabel.
 //!
 //! Variables x = [ρ, p (n), G⁺ (n×p), G⁻ (n×p)], all G entries ≥ 0, and
 //!   P A − (G⁺ − G⁻) C ≥ 0 elementwise                                   (9b)
@@ -56,7 +56,7 @@ pub struct HinfSettings {
     /// dimension 3n + p is at most 64). Default true.
     pub fallback_formulation: bool,
     /// When no formulation of Theorem 4 gives a gain that verifies, try the LP design of
-    /// METHOD §8.4 with the same margins and iteration limit (the gain then has γ, not ρ).
+    /// docs/method.md §8.4 with the same margins and iteration limit (the gain then has γ, not ρ).
     /// Default true.
     pub fallback_lp: bool,
 }

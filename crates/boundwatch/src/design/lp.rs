@@ -1,4 +1,4 @@
-//! Design by linear programming for the positive width dynamics (METHOD §8.4), and the LP
+//! Design by linear programming for the positive width dynamics (docs/method.md §8.4), and the LP
 //! certificates that tell a true infeasibility from a solver's breakdown.
 //!
 //! The widths obey e⁺ = M e + N ω with M = A − L C ≥ 0 and N = [I, |L|, I] (ω = widths of

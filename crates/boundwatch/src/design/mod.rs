@@ -1,7 +1,7 @@
 //! Observer gain design and the checks every gain passes before it is used.
 //!
 //! Two design methods produce a candidate L: Theorem 4 as a conic program (`hinf.rs`) and the
-//! positive-systems LP of METHOD §8.4 (`lp.rs`); a user's fixed gain is the third source. Every
+//! positive-systems LP of docs/method.md §8.4 (`lp.rs`); a user's fixed gain is the third source. Every
 //! candidate goes through [`Gain::verify`] (`verify.rs`): A − L C ≥ 0 up to round-off and a
 //! rigorous upper bound < 1 on its spectral radius (`spectral.rs`). Failures are typed
 //! ([`DesignError`]): a true infeasibility names its constraint and comes with a checked
@@ -36,7 +36,7 @@ pub enum DesignMethod {
     /// Theorem 4: minimise the H∞ bound ρ over diagonal P and G± ≥ 0 (an SOCP with
     /// the LMI's feasible set, or the LMI itself).
     Hinf(HinfSettings),
-    /// METHOD §8.4: minimise the ℓ1-gain bound γ of the positive width dynamics (an LP).
+    /// docs/method.md §8.4: minimise the ℓ1-gain bound γ of the positive width dynamics (an LP).
     Lp(LpSettings),
     /// A gain given by the user (n × p), verified like a designed one.
     Fixed(DMatrix<f64>),

@@ -98,7 +98,7 @@ pub struct SolveRecord {
 /// a·y < 0 for a row a of A, or a column of C that is zero where A has a negative entry; for
 /// stability, A restricted to the columns that C does not measure with a spectral radius
 /// proven ≥ 1 (A − L C dominates it elementwise whatever L is), or a Farkas certificate of the
-/// LP of METHOD §8.4 without its gain rows. Certificates are checked in outward-rounded
+/// LP of docs/method.md §8.4 without its gain rows. Certificates are checked in outward-rounded
 /// arithmetic.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -184,7 +184,7 @@ pub enum DesignError {
         status: SolveStatus,
         /// What the certificate excludes: ∞ for every gain; else, for (9b), every gain whose
         /// entries are all below `radius` in magnitude, and for stability every solution of
-        /// the LP of METHOD §8.4 (copositive Lyapunov vector λ ≥ 1 and diag(λ) L, in the
+        /// the LP of docs/method.md §8.4 (copositive Lyapunov vector λ ≥ 1 and diag(λ) L, in the
         /// coordinates of the certificate) with entries below `radius`.
         radius: f64,
     },

@@ -84,7 +84,7 @@ impl Gain {
         self.spectral_radius
     }
     /// Rigorous upper bound on the spectral radius of |Ao| + Γ_x, Γ_x the network's interval
-    /// gain from the state interval (METHOD §3 caveat); < 1 certifies bounded widths with the
+    /// gain from the state interval (docs/method.md §3 caveat); < 1 certifies bounded widths with the
     /// coupling included.
     pub fn coupled_spectral_radius(&self) -> f64 {
         self.coupled_spectral_radius

@@ -1,4 +1,4 @@
-//! Gains chosen for width (METHOD §9.3): L without the sign condition A − L C ≥ 0, for an
+//! Gains chosen for width (docs/method.md §9.3): L without the sign condition A − L C ≥ 0, for an
 //! estimator with a Luenberger centre x̂⁺ = A x̂ + B u + L (y − C x̂) and a zonotopic error.
 //!
 //! The error obeys e⁺ = M e + w + E d − L v with M = A − L C (any sign), so with the centred

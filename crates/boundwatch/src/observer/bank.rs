@@ -1,4 +1,4 @@
-//! Fault isolation that stays sound: a bank of interval observers (METHOD §8.1).
+//! Fault isolation that stays sound: a bank of interval observers (docs/method.md §8.1).
 //!
 //! The output channels are partitioned into *units*: the sensor groups the system file
 //! declares (channels that fail together, e.g. a radar giving gap and relative speed) and one

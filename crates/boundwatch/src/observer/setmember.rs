@@ -1,4 +1,4 @@
-//! The set-membership estimator with memory (METHOD §9.2–9.3): a zonotope of the states
+//! The set-membership estimator with memory (docs/method.md §9.2–9.3): a zonotope of the states
 //! consistent with the model, its bounds and every measurement so far.
 //!
 //! Invariant (soundness): if x\[0\] ∈ \[x̲0, x̄0\] and for every t the true w\[t\], v\[t\], d\[t\] and

@@ -31,7 +31,7 @@
 //! [`Runtime::with_shield`], or [`Runtime::from_system_file`] for a system file's `[faults]`
 //! and `[shield]`):
 //!
-//! - **The bank of observers** ([`Bank`], METHOD §8.1) replaces the single observer. Each
+//! - **The bank of observers** ([`Bank`], docs/method.md §8.1) replaces the single observer. Each
 //!   record then also carries the fault-tolerant interval `x_tolerant` (sound whenever at most
 //!   `max_faulty` sensor units are faulty, unless the record says `assumption_refuted`), the
 //!   `suspects` and `excluded` units, and its `faults` are the units the bank *proves* faulty
@@ -40,7 +40,7 @@
 //!   tolerant one once a hypothesis is refuted, while a unit is excluded, or always with
 //!   `tolerant_verdicts`. `degraded` is also true while a unit is excluded (or the assumption is
 //!   refuted). Missing samples go through [`Bank::step_without_measurement`].
-//! - **The shield** ([`Shield`], METHOD §8.2) decides, for a sample that comes with a candidate
+//! - **The shield** ([`Shield`], docs/method.md §8.2) decides, for a sample that comes with a candidate
 //!   command ([`Runtime::update_shielded`]), whether the candidate or the backup's command is
 //!   applied, from the sound interval of x\[t\] the monitor holds before y\[t\] arrives: the last
 //!   prediction (the tolerant one when the bank runs); without measurement refinement that is

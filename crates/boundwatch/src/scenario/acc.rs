@@ -1,4 +1,4 @@
-//! The adaptive-cruise-control case study (METHOD §6.2): the reference ACC law the shipped
+//! The adaptive-cruise-control case study (docs/method.md §6.2): the reference ACC law the shipped
 //! controller imitates, the lead's command profiles, and the closed loop with the
 //! observer, the monitor, sensor faults and emergency braking.
 //!
@@ -223,7 +223,7 @@ pub struct AccConfig {
     /// What protects the ego's command.
     pub assurance: Assurance,
     /// Prediction horizon of the alert in steps: 1 is the paper's rule (h[t+1]); k > 1 also
-    /// checks h[t+2..=t+k] (METHOD §7), with the command bounded as `horizon_input` says.
+    /// checks h[t+2..=t+k] (docs/method.md §7), with the command bounded as `horizon_input` says.
     /// Only without assurance or with the paper's rule (the commands the prediction assumes:
     /// the clipped controller output, or braking at a_min); ignored under the shield.
     pub horizon_steps: usize,

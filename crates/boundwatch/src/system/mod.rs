@@ -1,4 +1,4 @@
-//! The plant model (METHOD §1): x\[t+1\] = A x\[t\] + B f(z\[t\]) + E d\[t\] + w\[t\], y\[t\] = C x\[t\] + v\[t\].
+//! The plant model (docs/method.md §1): x\[t+1\] = A x\[t\] + B f(z\[t\]) + E d\[t\] + w\[t\], y\[t\] = C x\[t\] + v\[t\].
 //!
 //! z\[t\] = H_y y\[t\] + H_u u\[t\] + h₀ is what the network reads; an optional clip saturates the
 //! network's output before the output matrix B. A [`Model`] is validated once and then

@@ -154,7 +154,7 @@ pub struct SimulationSpec {
     /// The exogenous input d.
     #[serde(default)]
     pub d: Signal,
-    /// Steps of a multi-step alert in closed-loop studies (METHOD §7): the ACC study's
+    /// Steps of a multi-step alert in closed-loop studies (docs/method.md §7): the ACC study's
     /// Case 3 also alerts when the gap may fall below h_safe within this many steps. 1 (the
     /// default) is the paper's one-step rule.
     #[serde(default = "default_horizon")]

@@ -1,4 +1,4 @@
-//! The whole ACC study (METHOD §6.2, Cases 1–3) and its accounting: which samples are
+//! The whole ACC study (docs/method.md §6.2, Cases 1–3) and its accounting: which samples are
 //! soundness checks, what counts as a false alarm, the interval widths, and the verdict.
 //!
 //! What is checked, and under which assumption (every count is over the whole of each run):
@@ -45,7 +45,7 @@ pub struct Controller {
 pub struct StudySettings {
     /// The true initial state x\[0\] (inside `bounds.x0`).
     pub x0: Vec<f64>,
-    /// Steps of the multi-step alert (METHOD §7); 1 is the paper's rule only.
+    /// Steps of the multi-step alert (docs/method.md §7); 1 is the paper's rule only.
     pub alert_horizon_steps: usize,
 }
 
