@@ -254,7 +254,7 @@ impl Problem {
                 by_index[s.index as usize] = Some(s);
             }
         }
-        let command_net = command_network(model)?;
+        let command_net = model.command_network(NetworkInput::Measurement)?;
         let mut bounds = NetworkBounds::new(&command_net, BoundMethod::Ibp);
         let prior = match cp.output_clip {
             Some((lo, hi)) => Some((vec![lo; commands], vec![hi; commands])),
@@ -468,25 +468,3 @@ impl Problem {
 /// A command enclosure narrower than this, relative to max(1, |midpoint|), is taken as its
 /// midpoint (folded into the dynamics' bounds).
 const POINT: f64 = 1e-12;
-
-/// The network as it produces the command: input [y; u], output clip(f(H_y y + H_u u + h₀))
-/// (before B).
-fn command_network(model: &Model) -> Result<crate::network::Network> {
-    let (p, m) = (model.p(), model.m());
-    let cp = &model.coupling;
-    let k = cp.network.inputs();
-    let mut h = vec![0.0; k * (p + m)];
-    for i in 0..k {
-        for j in 0..p {
-            h[i * (p + m) + j] = cp.input_from_y[(i, j)];
-        }
-        for j in 0..m {
-            h[i * (p + m) + p + j] = cp.input_from_u[(i, j)];
-        }
-    }
-    let mut net = cp.network.with_input_map(&h, p + m, &cp.input_offset)?;
-    if let Some((lo, hi)) = cp.output_clip {
-        net = net.with_output_clip(lo, hi)?;
-    }
-    Ok(net)
-}

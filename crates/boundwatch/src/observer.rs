@@ -541,13 +541,7 @@ impl Observer {
     }
 
     fn check_input(&self, y: Option<&[f64]>, u_lower: &[f64], u_upper: &[f64]) -> Result<()> {
-        if let Some(y) = y {
-            if y.len() != self.p {
-                return Err(Error::invalid("y", format!("has {} entries, expected {}", y.len(), self.p)));
-            }
-            crate::error::check_finite("y", y)?;
-        }
-        crate::error::check_box("u", u_lower, u_upper, self.m)
+        check_sample(self.p, self.m, y, u_lower, u_upper)
     }
 
     /// One step with measurement y\[t\] and input bounds u\[t\] ∈ \[u_lower, u_upper\].
@@ -810,4 +804,17 @@ impl Observer {
             &self.faults,
         )
     }
+}
+
+/// Checks one sample for an estimator with p outputs and m inputs: y (when given) has p finite
+/// entries, and [u_lower, u_upper] is a valid box of m entries.
+#[inline]
+pub(crate) fn check_sample(p: usize, m: usize, y: Option<&[f64]>, u_lower: &[f64], u_upper: &[f64]) -> Result<()> {
+    if let Some(y) = y {
+        if y.len() != p {
+            return Err(Error::invalid("y", format!("has {} entries, expected {p}", y.len())));
+        }
+        crate::error::check_finite("y", y)?;
+    }
+    crate::error::check_box("u", u_lower, u_upper, m)
 }

@@ -213,7 +213,8 @@ fn random_case(seed: u64) -> Option<Case> {
 const K: usize = 24;
 
 /// Runs the interval observer on a closed loop of the case and checks, at K, that the
-/// observer's prediction of x[K] (from samples 0..K−1) contains the hull's primal values and
+/// observer's prediction of x[K] (from samples 0..K−1) contains the hull's primal values (where
+/// the commands are points, so that the hull is the limit) and
 /// the truth lies within its dual values, both up to 10⁻⁸ relative plus 10³ × the LP's largest
 /// constraint violation; also the hull with one channel ignored contains the nominal hull.
 /// Returns whether the case was checked.
@@ -253,8 +254,12 @@ fn run_case(case: &Case, seed: u64) -> Result<bool, TestCaseError> {
     prop_assert!(truth_inside(h, &x), "truth {x:?} outside {h:?}");
     let (lo, hi) = ends(&lim);
     let tol = 1e-8 + 1e3 * h.violation();
+    // The hull is the limit only when every command is a point (u known at every sample, no
+    // missing sample); otherwise the LP takes each command in its own enclosure, an outer
+    // bound of the limit that the observer (which bounds B·f jointly) may be narrower than.
+    let commands_are_points = (*known_u || model.m() == 0) && !*gaps;
     prop_assert!(
-        contains(&pl, &pu, &lo, &hi, tol),
+        !commands_are_points || contains(&pl, &pu, &lo, &hi, tol),
         "observer [{pl:?}, {pu:?}] does not contain the hull [{lo:?}, {hi:?}]"
     );
     for (_, other) in &lim.ignoring {

@@ -13,11 +13,11 @@ use boundwatch::design::spectral_radius;
 use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::scenario::{next_state, Rng};
-use boundwatch::system::{Bounds, Coupling, Model, NetworkInput};
+use boundwatch::system::Model;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
-use random::{random_box, random_network, sample_in};
+use random::{random_model, sample_in};
 
 /// A random plant (ρ(A) ≤ 1, any C), network, bounds, and an estimator configuration.
 struct Case {
@@ -44,30 +44,7 @@ fn random_case(seed: u64) -> Option<Case> {
     } else {
         DMatrix::from_fn(p, n, |_, _| rng.uniform(-1.0, 1.0))
     };
-    let outs = 1 + (rng.next_u64() % 3) as usize;
-    let k = p + m;
-    let network = random_network(&mut rng, k, outs, 3, 0.6, None);
-    let source = if rng.next_u64().is_multiple_of(2) { NetworkInput::Measurement } else { NetworkInput::StateInterval };
-    let clip = rng.next_u64().is_multiple_of(3).then(|| (-rng.uniform(0.1, 1.0), rng.uniform(0.1, 1.0)));
-    let coupling = Coupling {
-        network,
-        input_from_y: DMatrix::from_fn(k, p, |i, j| if i == j { 1.0 } else { 0.0 }),
-        input_from_u: DMatrix::from_fn(k, m, |i, j| if i == p + j { 1.0 } else { 0.0 }),
-        input_offset: (0..k).map(|_| rng.uniform(-0.2, 0.2)).collect(),
-        b: DMatrix::from_fn(n, outs, |_, _| rng.uniform(-0.2, 0.2)),
-        output_clip: clip,
-        source,
-    };
-    let bounds = Bounds {
-        x0: random_box(&mut rng, n, 1.0, 0.5, 0.0),
-        u: random_box(&mut rng, m, 1.0, 0.5, 0.0),
-        // w and v absorb the simulator's own rounding: never exactly degenerate
-        w: random_box(&mut rng, n, 0.05, 0.05, 1e-6),
-        v: random_box(&mut rng, p, 0.02, 0.02, 1e-6),
-        d: random_box(&mut rng, q, 0.5, 0.5, 0.0),
-    };
-    let e = DMatrix::from_fn(n, q, |_, _| rng.uniform(-0.3, 0.3));
-    let model = Model::new(a, c, e, 0.1, coupling, bounds).ok()?;
+    let model = random_model(&mut rng, a, c, m, q)?;
     // a gain of any sign, kept only when A − L C stays stable enough to run 250 steps
     let gain = if rng.next_u64().is_multiple_of(3) {
         let l = DMatrix::from_fn(n, p, |_, _| rng.uniform(-0.5, 0.5));

@@ -321,13 +321,7 @@ impl SetMember {
     }
 
     fn check_input(&self, y: Option<&[f64]>, u_lower: &[f64], u_upper: &[f64]) -> Result<()> {
-        if let Some(y) = y {
-            if y.len() != self.p {
-                return Err(Error::invalid("y", format!("has {} entries, expected {}", y.len(), self.p)));
-            }
-            crate::error::check_finite("y", y)?;
-        }
-        check_box("u", u_lower, u_upper, self.m)
+        super::check_sample(self.p, self.m, y, u_lower, u_upper)
     }
 
     /// One step with measurement y\[t\] and input bounds u\[t\] ∈ \[u_lower, u_upper\].

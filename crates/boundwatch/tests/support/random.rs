@@ -87,3 +87,42 @@ pub fn sample(rng: &mut Rng, lower: &[f64], upper: &[f64], vertex: bool, inset: 
 pub fn sample_in(rng: &mut Rng, b: &BoxBounds, vertices: bool) -> Vec<f64> {
     sample(rng, &b.lower, &b.upper, vertices, 1e-7)
 }
+
+/// A model around the plant (A, C) with m inputs and q disturbances: a random network of [y; u] (1 to 3
+/// outputs, read from the measurement or the state interval, sometimes clipped), random boxes
+/// (w and v never exactly degenerate: they absorb the simulator's own rounding) and a random E;
+/// `None` when the model does not validate.
+pub fn random_model(
+    rng: &mut Rng,
+    a: nalgebra::DMatrix<f64>,
+    c: nalgebra::DMatrix<f64>,
+    m: usize,
+    q: usize,
+) -> Option<boundwatch::system::Model> {
+    use boundwatch::system::{Bounds, Coupling, Model, NetworkInput};
+    use nalgebra::DMatrix;
+    let (n, p) = (a.nrows(), c.nrows());
+    let outs = 1 + (rng.next_u64() % 3) as usize;
+    let k = p + m;
+    let network = random_network(rng, k, outs, 3, 0.6, None);
+    let source = if rng.next_u64().is_multiple_of(2) { NetworkInput::Measurement } else { NetworkInput::StateInterval };
+    let clip = rng.next_u64().is_multiple_of(3).then(|| (-rng.uniform(0.1, 1.0), rng.uniform(0.1, 1.0)));
+    let coupling = Coupling {
+        network,
+        input_from_y: DMatrix::from_fn(k, p, |i, j| if i == j { 1.0 } else { 0.0 }),
+        input_from_u: DMatrix::from_fn(k, m, |i, j| if i == p + j { 1.0 } else { 0.0 }),
+        input_offset: (0..k).map(|_| rng.uniform(-0.2, 0.2)).collect(),
+        b: DMatrix::from_fn(n, outs, |_, _| rng.uniform(-0.2, 0.2)),
+        output_clip: clip,
+        source,
+    };
+    let bounds = Bounds {
+        x0: random_box(rng, n, 1.0, 0.5, 0.0),
+        u: random_box(rng, m, 1.0, 0.5, 0.0),
+        w: random_box(rng, n, 0.05, 0.05, 1e-6),
+        v: random_box(rng, p, 0.02, 0.02, 1e-6),
+        d: random_box(rng, q, 0.5, 0.5, 0.0),
+    };
+    let e = DMatrix::from_fn(n, q, |_, _| rng.uniform(-0.3, 0.3));
+    Model::new(a, c, e, 0.1, coupling, bounds).ok()
+}
