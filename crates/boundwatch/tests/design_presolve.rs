@@ -7,27 +7,16 @@ use boundwatch::design::{
     design, spectral_radius, DesignError, DesignMethod, Formulation, Gain, HinfSettings, LpSettings,
 };
 use boundwatch::io::SystemFile;
-use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;
-use boundwatch::system::{Bounds, BoxBounds, Coupling, Model};
+use boundwatch::system::Model;
 use boundwatch::Error;
 use nalgebra::DMatrix;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-fn model(a: DMatrix<f64>, c: DMatrix<f64>) -> Model {
-    let (n, p) = (a.nrows(), c.nrows());
-    let net = Network::new(vec![Layer::new(vec![0.1; p], vec![0.0], p, Activation::Tanh, "l").unwrap()]).unwrap();
-    let coupling = Coupling::reading_measurement(net, DMatrix::from_element(n, 1, 0.05));
-    let bounds = Bounds {
-        x0: BoxBounds::symmetric(1.0, n),
-        u: BoxBounds::symmetric(0.0, 0),
-        w: BoxBounds::symmetric(0.01, n),
-        v: BoxBounds::symmetric(0.01, p),
-        d: BoxBounds::symmetric(0.0, 0),
-    };
-    Model::new(a, c, DMatrix::zeros(n, 0), 1.0, coupling, bounds).unwrap()
-}
+#[path = "support/plant.rs"]
+mod plant;
+use plant::model;
 
 fn alone(formulation: Formulation) -> DesignMethod {
     DesignMethod::Hinf(HinfSettings {
