@@ -1,16 +1,13 @@
 //! The ACC case study of the demo: Cases 1–3, their figures (2–8), tables and data.
 
-use crate::demo::count;
 use crate::plot::{self, Figure, Panel, Series};
-use crate::report::{esc, table, Section};
+use crate::report::{count, esc, table, Section};
 use crate::{csv_text, write_file, CliError};
 use boundwatch::io::SystemFile;
-use boundwatch::scenario::acc::study::{
+use boundwatch_study::acc::study::{
     true_gap, AccStudy, BrakingRun, ControllerRuns, FaultChannel, CAMPAIGN_RUNS, CAMPAIGN_STEPS,
 };
-use boundwatch::scenario::acc::{
-    study, AccRun, Controller, CHANNELS, FAULT_DURATION_S, FAULT_ONSETS_S, H_SAFE, P_E, P_L,
-};
+use boundwatch_study::acc::{study, AccRun, Controller, CHANNELS, FAULT_DURATION_S, FAULT_ONSETS_S, H_SAFE, P_E, P_L};
 use indicatif::ProgressBar;
 use std::path::Path;
 

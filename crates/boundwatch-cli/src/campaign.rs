@@ -1,14 +1,13 @@
 //! `boundwatch campaign`: random closed-loop runs across all cores (rayon) with a progress bar.
-//! The runs and their accounting live in `boundwatch::scenario::campaign`; this file parses
-//! the arguments, shards the run indices and prints the summary.
+//! The runs and their accounting live in `boundwatch::scenario::campaign` (containment) and
+//! `boundwatch_study::acc::campaign` (`--shield`, the ACC assurance campaign); this file
+//! parses the arguments, shards the run indices and prints the summary.
 
 use crate::{CliError, CliResult};
 use boundwatch::design::design;
 use boundwatch::io::SystemFile;
-use boundwatch::scenario::acc::Assurance;
-use boundwatch::scenario::campaign::{
-    random_system, shard_runs, AccShieldRunner, ContainmentRunner, ContainmentSummary, ShieldSummary,
-};
+use boundwatch::scenario::campaign::{random_system, shard_runs, ContainmentRunner, ContainmentSummary};
+use boundwatch_study::acc::{AccShieldRunner, Assurance, ShieldSummary};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};

@@ -1,34 +1,28 @@
 //! `boundwatch demo`: every paper experiment, the report, the figures, the data, the summary.
 
-use crate::report::{esc, page, table, Section};
+use crate::report::{count, esc, page, table, Section};
 use crate::{acc, numerical};
 use crate::{make_dir, write_file, CliError, CliResult};
-use boundwatch::io::{load_network, parse_json_network, SystemFile};
-use boundwatch::scenario::acc::Controller;
+use boundwatch::io::{load_network, SystemFile};
+use boundwatch_study as study;
+use boundwatch_study::acc::Controller;
+use boundwatch_study::numerical::{PAPER_L_POS, PAPER_RHO};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-
-const NUMERICAL_TOML: &str = include_str!("../../../examples/numerical.toml");
-const NUMERICAL_NET: &str = include_str!("../../../examples/numerical_net.json");
-const ACC_TOML: &str = include_str!("../../../examples/acc.toml");
-const ACC_NET: &str = include_str!("../../../examples/acc_controller.json");
-const ACC_RELU_NET: &str = include_str!("../../../examples/acc_controller_relu.json");
-
-/// "1 alert", "2 alerts".
-pub fn count(n: usize, what: &str) -> String {
-    if n == 1 {
-        format!("1 {what}")
-    } else {
-        format!("{n} {what}s")
-    }
-}
 
 fn fmt_rows(m: &nalgebra::DMatrix<f64>) -> String {
     (0..m.nrows())
         .map(|r| format!("[{}]", m.row(r).iter().map(|v| format!("{v:.5}")).collect::<Vec<_>>().join(", ")))
         .collect::<Vec<_>>()
         .join("; ")
+}
+
+/// A matrix the paper prints, scaled: "[a, b; c, d]".
+fn fmt_paper(m: &[[f64; 2]; 2], scale: f64) -> String {
+    let rows: Vec<String> =
+        m.iter().map(|r| r.iter().map(|v| (scale * v).to_string()).collect::<Vec<_>>().join(", ")).collect();
+    format!("[{}]", rows.join("; "))
 }
 
 pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliResult {
@@ -40,9 +34,17 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
         ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_message("numerical example");
-    let net = parse_json_network(NUMERICAL_NET, "examples/numerical_net.json")?;
-    let spec = SystemFile::from_parts(NUMERICAL_TOML, "examples/numerical.toml", net)?;
-    let num = numerical::run(spec, None, out, "figure1", "Figure 1: numerical example, states and their intervals")?;
+    let spec = study::numerical::system_file()?;
+    let example = study::numerical::run(&spec)?;
+    let svg = numerical::write(
+        &spec,
+        &example.sim,
+        out,
+        "figure1",
+        "Figure 1: numerical example, states and their intervals",
+    )?;
+    let numerical_passed = example.passed();
+    let num = numerical::Outcome { gain: example.gain, sim: example.sim, svg };
     bar.inc(1);
     let mut sections = vec![numerical_section(&num)];
     bar.set_message("ACC case study");
@@ -60,7 +62,7 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
             "spectral_radius": g.spectral_radius(),
         },
         "acc": {
-            "controller": controller.map(|p| p.display().to_string()).unwrap_or_else(|| "examples/acc_controller.json".into()),
+            "controller": controller.map(|p| p.display().to_string()).unwrap_or_else(|| study::acc::inputs::CONTROLLER_PATH.into()),
             "study": study,
         }
     });
@@ -76,7 +78,7 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
     numerical::print_summary(&num);
     print_acc(study);
     println!("wrote {}/report.html, summary.json, figures (.svg, .png) and the CSV data", out.display());
-    let sound = num.sim.violations == 0 && num.sim.open_violations == 0 && study.checks.passed();
+    let sound = numerical_passed && study.checks.passed();
     if sound {
         Ok(ExitCode::SUCCESS)
     } else {
@@ -90,19 +92,12 @@ fn acc_inputs(
     controller: Option<&Path>,
     compare: &[PathBuf],
 ) -> Result<(SystemFile, String, Vec<Controller>), CliError> {
-    let acc_net = match controller {
-        Some(path) => load_network(path)?,
-        None => parse_json_network(ACC_NET, "examples/acc_controller.json")?,
-    };
-    let acc_spec = SystemFile::from_parts(ACC_TOML, "examples/acc.toml", acc_net)?;
+    let acc_spec = study::acc::inputs::system_file(controller.map(load_network).transpose()?)?;
     let primary = match controller {
         Some(path) => path.display().to_string(),
-        None => "project tanh 5-20-1 (examples/acc_controller.json)".to_string(),
+        None => study::acc::inputs::CONTROLLER_NAME.to_string(),
     };
-    let mut controllers = vec![Controller {
-        name: "project ReLU 5-20-20-1 (examples/acc_controller_relu.json)".into(),
-        network: parse_json_network(ACC_RELU_NET, "examples/acc_controller_relu.json")?,
-    }];
+    let mut controllers = vec![study::acc::inputs::relu_controller()?];
     for path in compare {
         let network = load_network(path)?;
         // the same shape as the file's controller, checked before anything is written
@@ -119,10 +114,14 @@ fn acc_inputs(
 fn numerical_section(num: &numerical::Outcome) -> Section {
     let g = &num.gain;
     let rows = vec![
-        vec!["ρ (Theorem 4)".into(), g.rho().map(|r| format!("{r:.5}")).unwrap_or_default(), "2.905".into()],
+        vec!["ρ (Theorem 4)".into(), g.rho().map(|r| format!("{r:.5}")).unwrap_or_default(), PAPER_RHO.to_string()],
         vec!["H∞ gain of the width dynamics".into(), format!("{:.5}", g.hinf_gain()), "≤ √ρ".into()],
-        vec!["L⁺".into(), fmt_rows(g.l_pos()), "[0.45, 0.025; 0.0275, 0.375]".into()],
-        vec!["L = L⁺ − L⁻".into(), fmt_rows(g.l()), "2·L⁺ = [0.9, 0.05; 0.055, 0.75] (its printed L⁻ is −L⁺)".into()],
+        vec!["L⁺".into(), fmt_rows(g.l_pos()), fmt_paper(&PAPER_L_POS, 1.0)],
+        vec![
+            "L = L⁺ − L⁻".into(),
+            fmt_rows(g.l()),
+            format!("2·L⁺ = {} (its printed L⁻ is −L⁺)", fmt_paper(&PAPER_L_POS, 2.0)),
+        ],
         vec!["A − LC (min entry)".into(), format!("{:.2e}", g.min_ao()), "≥ 0".into()],
         vec!["spectral radius of A − LC".into(), format!("{:.2e}", g.spectral_radius()), "< 1".into()],
         vec![
@@ -130,7 +129,11 @@ fn numerical_section(num: &numerical::Outcome) -> Section {
             format!("{:.4}", g.coupled_spectral_radius()),
             "not reported".into(),
         ],
-        vec!["containment violations (2000 steps)".into(), num.sim.violations.to_string(), "0 (sound)".into()],
+        vec![
+            format!("containment violations ({} steps)", num.sim.trace.time.len()),
+            num.sim.violations.to_string(),
+            "0 (sound)".into(),
+        ],
         vec![
             "mean width, observer / open loop".into(),
             format!("{:.4} / {:.4} = {:.4}", num.sim.mean_width, num.sim.open_mean_width, num.sim.mean_width_ratio),
@@ -153,7 +156,7 @@ fn numerical_section(num: &numerical::Outcome) -> Section {
 
 /// The ACC study's summary on the console: the design, the soundness counts, every fault,
 /// Case 3 per controller and the campaigns.
-fn print_acc(study: &boundwatch::scenario::acc::study::AccStudy) {
+fn print_acc(study: &boundwatch_study::acc::study::AccStudy) {
     println!("ACC (paper §5.2)");
     println!("  design: rho = {:.5}, H∞ gain {:.5}", study.gain.rho().unwrap_or(f64::NAN), study.gain.hinf_gain());
     let checks = &study.checks;
@@ -180,7 +183,7 @@ fn print_acc(study: &boundwatch::scenario::acc::study::AccStudy) {
         "  case 2, bank of observers (whole runs, faults included): {} violations of the fault-tolerant estimate in {} checks, {} healthy channels proven faulty in {} checks",
         checks.tolerant_violations, checks.tolerant_checks, checks.wrong_isolations, checks.isolation_checks
     );
-    let outcome = |r: &boundwatch::scenario::acc::study::BrakingRun| {
+    let outcome = |r: &boundwatch_study::acc::study::BrakingRun| {
         if r.collided {
             format!("collides at {:.2} s", r.collision_time_s.unwrap_or(0.0))
         } else {

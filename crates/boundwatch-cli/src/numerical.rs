@@ -1,4 +1,5 @@
-//! `simulate` and the numerical example of the demo: CSV, Figure 1, summary.
+//! `simulate`, and the files, figure and summary of a simulation (the demo's numerical example,
+//! Figure 1, among them).
 
 use crate::plot::{self, Figure, Panel, Series};
 use crate::{csv_text, make_dir, write_file, CliError, CliResult};
@@ -15,13 +16,9 @@ pub struct Outcome {
     pub svg: String,
 }
 
-/// Designs, simulates `steps` steps and writes `<prefix>.csv`, `<prefix>.svg/.png` into `out`.
-pub fn run(spec: SystemFile, steps: Option<usize>, out: &Path, prefix: &str, title: &str) -> Result<Outcome, CliError> {
-    run_at(spec, steps, out, prefix, title, SampleTimes::Regular)
-}
-
-/// [`run`] with the plant sampled at `times` (the truth of a continuous plant advances by the
-/// actual intervals).
+/// Designs, simulates `steps` steps (the `[simulation]` section's count without) with the plant
+/// sampled at `times` (the truth of a continuous plant advances by the actual intervals) and
+/// [`write`]s the outputs into `out`.
 pub fn run_at(
     spec: SystemFile,
     steps: Option<usize>,
@@ -40,12 +37,18 @@ pub fn run_at(
     let gain = design(&spec.model, &spec.design)?;
     let instants = times.instants(spec.model.ts, steps, sim_spec.seed)?;
     let sim = simulate_at(&spec.model, &gain, spec.options, &sim_spec, steps, &instants, spec.continuous.as_ref())?;
-    make_dir(out)?;
-    write_file(&out.join(format!("{prefix}.csv")), &csv(&spec, &sim)?)?;
-    write_file(&out.join("measurements.csv"), &measurements(&spec, &sim)?)?;
-    let fig = figure(&spec, &sim, title);
-    let svg = plot::write(&fig, &out.join(prefix)).map_err(CliError::Msg)?;
+    let svg = write(&spec, &sim, out, prefix, title)?;
     Ok(Outcome { gain, sim, svg })
+}
+
+/// Writes a simulation of `spec` into `out`: `<prefix>.csv`, `measurements.csv` and the figure
+/// `<prefix>.svg/.png`; returns the figure's SVG.
+pub fn write(spec: &SystemFile, sim: &Simulation, out: &Path, prefix: &str, title: &str) -> Result<String, CliError> {
+    make_dir(out)?;
+    write_file(&out.join(format!("{prefix}.csv")), &csv(spec, sim)?)?;
+    write_file(&out.join("measurements.csv"), &measurements(spec, sim)?)?;
+    let fig = figure(spec, sim, title);
+    plot::write(&fig, &out.join(prefix)).map_err(CliError::Msg)
 }
 
 /// The measured outputs as the `monitor` command reads them: `t,y1,…,yp` (u is left to its

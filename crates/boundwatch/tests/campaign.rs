@@ -1,13 +1,11 @@
 //! The campaign runners: containment on the ACC and on random systems (0 violations, 0 false
-//! alarms), sharding that partitions the runs, samples that reach the vertices, and leads that
-//! keep the declared invariant v_l ≥ 0 even when they brake as hard as they can.
+//! alarms), sharding that partitions the runs, and samples that reach the vertices.
 
 #![allow(clippy::needless_range_loop)]
 
 use boundwatch::io::SystemFile;
-use boundwatch::scenario::acc::A_MIN;
 use boundwatch::scenario::campaign::{
-    random_system, run_seed, shard_runs, ContainmentRunner, ContainmentSummary, LeadDriver, Sampling,
+    random_system, run_seed, shard_runs, ContainmentRunner, ContainmentSummary, Sampling,
 };
 use boundwatch::scenario::Rng;
 
@@ -72,24 +70,4 @@ fn vertex_samples_sit_at_the_bounds() {
     }
     assert_eq!(Sampling::of_run(0), Sampling::Vertex);
     assert_eq!(Sampling::of_run(2), Sampling::Uniform);
-}
-
-/// The lead's guard: whatever phase it draws (hard braking to a stop included), its speed
-/// stays ≥ 0 at every step, with the model's own lead dynamics.
-#[test]
-fn leads_never_reverse() {
-    let spec = SystemFile::load("../../examples/acc.toml".as_ref(), None).unwrap();
-    let m = &spec.model;
-    for seed in 0..40 {
-        let mut rng = Rng::new(seed);
-        let mut driver = LeadDriver::new(m);
-        let (mut v, mut a) = (rng.uniform(1.0, 30.0), rng.uniform(-0.5, 0.5));
-        for k in 0..3000 {
-            let d = driver.command(&mut rng, k, v, a);
-            assert!((A_MIN..=2.0).contains(&d), "command {d}");
-            let (v1, a1) = (m.a[(1, 1)] * v + m.a[(1, 2)] * a + m.e[(1, 0)] * d, m.a[(2, 2)] * a + m.e[(2, 0)] * d);
-            (v, a) = (v1, a1);
-            assert!(v >= 0.0, "seed {seed}, step {k}: v_l = {v}");
-        }
-    }
 }

@@ -1,16 +1,12 @@
 //! The shield's guarantee as property tests: random linear plants with random, adversarial
 //! candidate controllers never leave the safe set under the shield, with disturbances at the
 //! vertices of their box; the backup's own command is accepted whenever the state is
-//! recoverable; degenerate inputs give errors, never panics. And the ACC: the shield keeps
-//! the gap with every lead the campaign draws, and those leads satisfy the declared invariant.
+//! recoverable; degenerate inputs give errors, never panics; the ACC file's `[shield]` section
+//! is read and a bad one named.
 
-use boundwatch::design::Gain;
 use boundwatch::io::SystemFile;
 use boundwatch::monitor::{Constraint, ConstraintKind};
 use boundwatch::network::{Activation, Layer, Network};
-use boundwatch::observer::ObserverOptions;
-use boundwatch::scenario::acc::Assurance;
-use boundwatch::scenario::campaign::AccShieldRunner;
 use boundwatch::scenario::Rng;
 use boundwatch::shield::{Backup, Shield, ShieldSpec};
 use boundwatch::system::{Bounds, BoxBounds, Coupling, Model};
@@ -265,15 +261,9 @@ fn bad_shield_sections_are_named() {
     assert!(Shield::new(&plant.model, &[], &plant.spec).unwrap_err().to_string().contains("no safety constraint"));
 }
 
-fn acc() -> (SystemFile, Gain) {
-    let spec = SystemFile::load("../../examples/acc.toml".as_ref(), None).unwrap();
-    let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
-    (spec, gain)
-}
-
 #[test]
 fn acc_file_declares_a_shield_and_rejects_a_bad_one() {
-    let (spec, _) = acc();
+    let spec = SystemFile::load("../../examples/acc.toml".as_ref(), None).unwrap();
     let shield = spec.shield.as_ref().expect("examples/acc.toml has a [shield] section");
     assert_eq!(shield.enforced(&spec.safety).len(), 1);
     let text = std::fs::read_to_string("../../examples/acc.toml").unwrap();
@@ -284,33 +274,4 @@ fn acc_file_declares_a_shield_and_rejects_a_bad_one() {
     let bad = text.replace("enforce = [\"gap\"]", "enforce = [\"gapp\"]");
     let e = SystemFile::from_parts(&bad, "acc.toml", net).unwrap_err().to_string();
     assert!(e.contains("shield.enforce[0]") && e.contains("gapp"), "{e}");
-}
-
-/// The ACC: with the shield no run violates the gap, the leads keep the declared invariant,
-/// and the observer stays sound; without assurance some of the same runs do collide or
-/// violate the gap (the adversarial leads are adversarial enough).
-#[test]
-fn acc_shield_keeps_the_gap_with_random_leads() {
-    let (spec, gain) = acc();
-    let shield = spec.shield.clone().unwrap();
-    let mut runner =
-        AccShieldRunner::new(&spec.model, &gain, ObserverOptions::default(), &spec.safety, &shield).unwrap();
-    let (mut shielded, mut bare) = (Vec::new(), Vec::new());
-    for index in 0..24 {
-        shielded.push(runner.run(42, index, 1200, Assurance::Shield).unwrap());
-        bare.push(runner.run(42, index, 1200, Assurance::None).unwrap());
-    }
-    for (i, s) in shielded.iter().enumerate() {
-        assert_eq!(s.safety_violations, 0, "run {i}: {s:?}");
-        assert_eq!(s.collisions, 0, "run {i}");
-        assert_eq!(s.invariant_violations, 0, "run {i}");
-        assert_eq!(s.containment_violations, 0, "run {i}");
-        assert_eq!(s.uncertified_steps, 0, "run {i}");
-        assert!(s.min_margin >= 0.0);
-    }
-    for (i, s) in bare.iter().enumerate() {
-        assert_eq!(s.invariant_violations, 0, "run {i}: the lead broke v_l ≥ 0");
-    }
-    assert!(bare.iter().any(|s| s.safety_violations > 0), "no unprotected run came within h_safe");
-    assert!(shielded.iter().any(|s| s.interventions > 0));
 }

@@ -2,7 +2,6 @@
 //! with an observer (and the open-loop comparison) running beside it and every step checked
 //! for containment.
 
-pub mod acc;
 pub mod campaign;
 
 pub use crate::system::signal::{Rng, Signal, SimulationSpec};

@@ -8,19 +8,22 @@
 //! an alert, or the [`Shield`]'s backup. Case 2 runs a fault [`Bank`] beside the paper's
 //! observer.
 
+pub mod campaign;
+pub mod inputs;
 pub mod study;
 
+pub use campaign::{AccShieldRunner, LeadDriver, ShieldSummary};
 pub use study::{study, AccStudy, Controller};
 
-use super::Rng;
-use crate::design::Gain;
-use crate::error::{Error, Result};
-use crate::interval::Intervals;
-use crate::monitor::{Constraint, ConstraintKind, Verdict};
-use crate::observer::bank::Bank;
-use crate::observer::{Ahead, Observer, ObserverOptions};
-use crate::shield::Shield;
-use crate::system::{BoxBounds, Model};
+use boundwatch::design::Gain;
+use boundwatch::interval::Intervals;
+use boundwatch::monitor::{linear_range, Constraint, ConstraintKind, Verdict};
+use boundwatch::observer::bank::Bank;
+use boundwatch::observer::{Ahead, Observer, ObserverOptions};
+use boundwatch::scenario::{count_outside, next_state_with_effect, Rng};
+use boundwatch::shield::Shield;
+use boundwatch::system::{BoxBounds, Model};
+use boundwatch::{Error, Result};
 use serde::Serialize;
 
 /// Indices of the state.
@@ -379,7 +382,7 @@ impl AccRun {
             .iter()
             .zip(self.truth.iter().zip(lower.iter().zip(upper)))
             .filter(|(time, _)| **time >= from && **time < until)
-            .map(|(_, (x, (l, u)))| super::count_outside(x, l, u))
+            .map(|(_, (x, (l, u)))| count_outside(x, l, u))
             .sum()
     }
 }
@@ -468,7 +471,7 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
             _ => (candidate, false),
         };
         let step = observer.step_with_applied_output(&y, u_lo, u_hi, &[command])?;
-        run.violations += super::count_outside(&x, step.x().lower(), step.x().upper());
+        run.violations += count_outside(&x, step.x().lower(), step.x().upper());
         run.time.push(t);
         run.truth.push(arr6(&x));
         run.measured.push(arr6(&y));
@@ -477,7 +480,7 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
         run.y_lower.push(arr6(step.y().lower()));
         run.y_upper.push(arr6(step.y().upper()));
         run.faults.push(arr6(step.faults()));
-        let (h_pred_lo, _) = crate::monitor::linear_range(&GAP_ROW, step.x_pred());
+        let (h_pred_lo, _) = linear_range(&GAP_ROW, step.x_pred());
         run.gap_pred_lower.push(h_pred_lo);
         let mut new_alert = gap.verdict(step.x_pred(), step.y_pred()) != Verdict::Safe;
         if let Some(bank) = bank.as_mut() {
@@ -527,7 +530,7 @@ pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
         let lead = guard.command(config.lead.wish(t), x[V_L], x[A_L]);
         let effect: Vec<f64> = (0..6).map(|i| model.coupling.b[(i, 0)] * command).collect();
         let w: Vec<f64> = (0..6).map(|i| rng.uniform(b.w.lower[i], b.w.upper[i])).collect();
-        x = super::next_state_with_effect(model, &x, &effect, &[lead], &w);
+        x = next_state_with_effect(model, &x, &effect, &[lead], &w);
     }
     Ok(run)
 }

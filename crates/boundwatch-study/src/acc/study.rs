@@ -17,17 +17,17 @@
 //!   step is certified, the simulated lead never reverses (the declared invariant);
 //! - **collisions**: the true gap h = p_l − p_e reached 0.
 
+use super::campaign::{AccShieldRunner, ShieldSummary};
 use super::{
     case1, case3, fault_case, paper_faults, smallest_detectable, AccLoop, AccRun, Assurance, FaultOutcome,
     HorizonInput, CHANNELS, FAULT_ONSETS_S, H_SAFE, P_E, P_L,
 };
-use crate::design::{design, Gain, GainReport};
-use crate::error::{Error, Result};
-use crate::io::SystemFile;
-use crate::network::Network;
-use crate::observer::bank::Bank;
-use crate::scenario::campaign::{AccShieldRunner, ShieldSummary};
-use crate::shield::{Shield, ShieldSpec};
+use boundwatch::design::{design, Gain, GainReport};
+use boundwatch::io::SystemFile;
+use boundwatch::network::Network;
+use boundwatch::observer::bank::Bank;
+use boundwatch::shield::{Shield, ShieldSpec};
+use boundwatch::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 

@@ -1,15 +1,15 @@
 //! Writes `acc_controller_relu.json`: a 5-20-20-1 ReLU ACC controller trained by imitation of
-//! the same comfort-limited ACC law as the tanh controller (`boundwatch::scenario::acc::acc_law`),
+//! the same comfort-limited ACC law as the tanh controller (`boundwatch_study::acc::acc_law`),
 //! deterministic (fixed seed, full-batch Adam), input normalisation folded into the first layer.
 //!
-//! `cargo run --release -p boundwatch --example make_relu_controller -- examples`
+//! `cargo run --release -p boundwatch-study --example make_relu_controller -- examples`
 
 #![allow(clippy::needless_range_loop)]
 
 use boundwatch::io::to_json;
 use boundwatch::network::{Activation, Layer, Network};
-use boundwatch::scenario::acc::{acc_law, imitation_input};
 use boundwatch::scenario::Rng;
+use boundwatch_study::acc::{acc_law, imitation_input};
 use std::path::PathBuf;
 
 const SIZES: [usize; 4] = [5, 20, 20, 1];

@@ -4,7 +4,7 @@
 use boundwatch::design::{design, Gain};
 use boundwatch::io::load_network;
 use boundwatch::io::SystemFile;
-use boundwatch::scenario::acc::{study, AccStudy, Controller, FAULT_DURATION_S};
+use boundwatch_study::acc::{study, AccStudy, Controller, FAULT_DURATION_S};
 use std::path::{Path, PathBuf};
 
 fn examples() -> PathBuf {
@@ -129,8 +129,8 @@ fn acc_case_study_with_paper_controller() {
 #[test]
 fn multi_step_prediction_contains_the_future() {
     use boundwatch::observer::{Ahead, Observer};
-    use boundwatch::scenario::acc::{LeadGuard, LeadProfile, A_MAX, A_MIN};
     use boundwatch::scenario::{count_outside, next_state_with_effect, Rng};
+    use boundwatch_study::acc::{LeadGuard, LeadProfile, A_MAX, A_MIN};
     let (s, gain) = setup(None);
     let model = &s.model;
     let mut obs = Observer::new(model, &gain, s.options).unwrap();

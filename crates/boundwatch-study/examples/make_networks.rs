@@ -1,6 +1,6 @@
 //! Writes the networks shipped in `examples/` (deterministic: same files on every machine).
 //!
-//! `cargo run --release -p boundwatch --example make_networks -- examples`
+//! `cargo run --release -p boundwatch-study --example make_networks -- examples`
 //!
 //! - `numerical_net.json`: the 3-5-2 tanh network Φ of the numerical example. The paper does
 //!   not publish its weights; these are drawn from a fixed-seed generator (hidden weights and
@@ -13,8 +13,8 @@
 
 use boundwatch::io::to_json;
 use boundwatch::network::{Activation, Layer, Network};
-use boundwatch::scenario::acc::{acc_law, imitation_input};
 use boundwatch::scenario::Rng;
+use boundwatch_study::acc::{acc_law, imitation_input};
 use std::path::PathBuf;
 
 fn numerical_network() -> Network {
