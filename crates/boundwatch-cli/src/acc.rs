@@ -4,10 +4,10 @@ use crate::plot::{self, Figure, Panel, Series};
 use crate::report::{count, esc, table, Section};
 use crate::{csv_text, write_file, CliError};
 use boundwatch::io::SystemFile;
-use boundwatch_study::acc::study::{
-    true_gap, AccStudy, BrakingRun, ControllerRuns, FaultChannel, CAMPAIGN_RUNS, CAMPAIGN_STEPS,
+use boundwatch_study::acc::study::{true_gap, AccStudy, BrakingRun, ControllerRuns, FaultChannel, CAMPAIGN_RUNS};
+use boundwatch_study::acc::{
+    study, AccRun, Controller, CHANNELS, FAULT_DURATION_S, FAULT_ONSETS_S, H_SAFE, P_E, P_L, UNITS,
 };
-use boundwatch_study::acc::{study, AccRun, Controller, CHANNELS, FAULT_DURATION_S, FAULT_ONSETS_S, H_SAFE, P_E, P_L};
 use indicatif::ProgressBar;
 use std::path::Path;
 
@@ -109,7 +109,7 @@ fn state_figure(r: &AccRun, title: &str, states: [usize; 2], unit: &str) -> Figu
 /// paper's observer predicted for it, as residual y − midpoint and half-width, detections
 /// marked; (bottom) the faulty channel's state interval of the paper's observer and of the
 /// bank's fault-tolerant estimate, relative to the truth, with the channel's exclusion shaded.
-fn fault_figure(case: &FaultChannel, title: &str, unit: &str) -> Figure {
+fn fault_figure(case: &FaultChannel, title: &str, unit: &str, ts: f64) -> Figure {
     let (r, channel) = (&case.run, case.index);
     let y_pred: Vec<(f64, f64)> = r.y_lower.iter().zip(&r.y_upper).map(|(l, u)| (l[channel], u[channel])).collect();
     let keep: Vec<usize> = (0..r.time.len()).filter(|&k| r.time[k] >= 195.0 && r.time[k] <= 230.0).collect();
@@ -117,7 +117,7 @@ fn fault_figure(case: &FaultChannel, title: &str, unit: &str) -> Figure {
     let residual: Vec<f64> = keep.iter().map(|&k| r.measured[k][channel] - 0.5 * (y_pred[k].0 + y_pred[k].1)).collect();
     let half: Vec<f64> = keep.iter().map(|&k| 0.5 * (y_pred[k].1 - y_pred[k].0)).collect();
     let detections: Vec<f64> = keep.iter().filter(|&&k| r.faults[k][channel]).map(|&k| r.time[k]).collect();
-    let excluded = plot::spans(&time, keep.iter().map(|&k| r.excluded[k][channel]), 0.05);
+    let excluded = plot::spans(&time, keep.iter().map(|&k| r.excluded[k][channel]), ts);
     let name = CHANNELS[channel];
     let rel = |v: &[[f64; 6]]| keep.iter().map(|&k| v[k][channel] - r.truth[k][channel]).collect::<Vec<f64>>();
     let (tol_lo, tol_hi) = (rel(&r.tolerant_lower), rel(&r.tolerant_upper));
@@ -206,7 +206,7 @@ pub fn run_all(
     for (k, c) in study.case2.iter().enumerate() {
         write_csv(&out.join(format!("acc_case2_{}.csv", c.channel)), &c.run)?;
         let title = format!("Figure {}: faults on the lead vehicle's {}: detection and isolation", 5 + k, c.channel);
-        let fig = fault_figure(c, &title, unit(c.index));
+        let fig = fault_figure(c, &title, unit(c.index), study.ts);
         figs_case2.push(plot::write(&fig, &out.join(format!("figure{}", 5 + k))).map_err(CliError::Msg)?);
     }
     let mut figs_case3 = Vec::new();
@@ -224,9 +224,9 @@ pub fn run_all(
     }
     let primary_runs =
         study.case3.controllers.first().ok_or_else(|| CliError::Msg("Case 3 has no controller".into()))?;
-    figs_case3.push(plot::write(&braking_figure(primary_runs), &out.join("figure8")).map_err(CliError::Msg)?);
+    figs_case3.push(plot::write(&braking_figure(primary_runs, study.ts), &out.join("figure8")).map_err(CliError::Msg)?);
     for (k, c) in study.case3.controllers.iter().enumerate() {
-        let fig = shield_figure(c, &format!("Figure {}: runtime assurance with {}", 9 + k, c.controller));
+        let fig = shield_figure(c, &format!("Figure {}: runtime assurance with {}", 9 + k, c.controller), study.ts);
         figs_case3.push(plot::write(&fig, &out.join(format!("figure{}", 9 + k))).map_err(CliError::Msg)?);
     }
     let sections = report_sections(&study, figs_case1, figs_case2, figs_case3);
@@ -234,7 +234,7 @@ pub fn run_all(
 }
 
 /// Figure 8 (the paper's): the gap and the ego's command with and without the alert.
-fn braking_figure(c: &ControllerRuns) -> Figure {
+fn braking_figure(c: &ControllerRuns, ts: f64) -> Figure {
     let (without, with) = (&c.without_monitor.run, &c.paper_rule.run);
     let collision: Vec<f64> = without.collision_time.into_iter().collect();
     let (gap_without, gap_with) = (true_gap(without), true_gap(with));
@@ -275,7 +275,7 @@ fn braking_figure(c: &ControllerRuns) -> Figure {
                 ],
                 y_range: Some((-5.0, 60.0)),
             },
-            zoom_panel(with, &gap_without, &gap_with, &collision),
+            zoom_panel(with, &gap_without, &gap_with, &collision, ts),
             Panel {
                 title: "ego acceleration command".into(),
                 y_label: "a_e command (m/s²)".into(),
@@ -302,9 +302,9 @@ fn braking_figure(c: &ControllerRuns) -> Figure {
 
 /// Figure 8's zoom on the closest approach of the run with the alert: 6 s before it to 4 s
 /// after, the minimum gap and the collision without monitor marked.
-fn zoom_panel(with: &AccRun, gap_without: &[f64], gap: &[f64], collision: &[f64]) -> Panel {
+fn zoom_panel(with: &AccRun, gap_without: &[f64], gap: &[f64], collision: &[f64], ts: f64) -> Panel {
     let k = (0..gap.len()).min_by(|&i, &j| gap[i].total_cmp(&gap[j])).unwrap_or(0);
-    let steps = |s: f64| (s / 0.05).round() as usize;
+    let steps = |s: f64| (s / ts).round() as usize;
     let (i0, i1) = (k.saturating_sub(steps(6.0)), (k + steps(4.0)).min(gap.len()));
     let cut = |v: &[f64]| v[i0.min(v.len())..i1.min(v.len())].to_vec();
     let t_min = with.time.get(k).copied().unwrap_or(0.0);
@@ -343,9 +343,9 @@ fn zoom_panel(with: &AccRun, gap_without: &[f64], gap: &[f64], collision: &[f64]
 
 /// Figures 9–: one controller under the shield, against the paper's rule and no monitor:
 /// the gap, the commands, and the shield's interventions shaded.
-fn shield_figure(c: &ControllerRuns, title: &str) -> Figure {
+fn shield_figure(c: &ControllerRuns, title: &str, ts: f64) -> Figure {
     let shield = &c.shield.run;
-    let interventions = plot::spans(&shield.time, shield.interventions.iter().copied(), 0.05);
+    let interventions = plot::spans(&shield.time, shield.interventions.iter().copied(), ts);
     let gap_line = |name: &str, r: &BrakingRun, color, width| Series::Line {
         name: name.into(),
         values: true_gap(&r.run),
@@ -404,7 +404,7 @@ fn shield_figure(c: &ControllerRuns, title: &str) -> Figure {
 
 /// The unit of a channel's values (p, v, a of the lead, then of the ego).
 pub fn unit(channel: usize) -> &'static str {
-    ["m", "m/s", "m/s²"][channel % 3]
+    UNITS.get(channel).copied().unwrap_or("")
 }
 
 /// A value with its unit, negative with a true minus sign: "−3 m/s²".
@@ -465,7 +465,7 @@ fn case1_html(study: &AccStudy) -> String {
         .collect();
     format!(
         "<p>{}</p>{}<p>{}</p>",
-        esc("Six states, zero-order hold at 0.05 s, y = x + v with |v| ≤ 0.001. The lead's command (unknown to the observer, bounded in [−3, 2] m/s²) is 0.6 sin(2πt/40) + 0.3 sin(2πt/13) m/s²; the ego follows its network controller, clipped to [−3, 2] m/s²."),
+        esc(&format!("Six states, zero-order hold at {} s, y = x + v with |v| ≤ 0.001. The lead's command (unknown to the observer, bounded in [−3, 2] m/s²) is 0.6 sin(2πt/40) + 0.3 sin(2πt/13) m/s²; the ego follows its network controller, clipped to [−3, 2] m/s².", study.ts)),
         table(&["design quantity", "boundwatch", "paper"], &design_rows),
         esc(&format!(
             "Soundness checks of the paper's observer over every run where its assumptions hold (Cases 1 and 3 whole, for every controller, and Case 2 before its first fault): {} containment violations in {} sample × state checks, {} false alarms in {} sample × channel checks. Case 1 alone: {} violations, {} false alarms in {} samples. Mean interval widths (after the first second): {}.",
@@ -512,10 +512,9 @@ fn case2_html(study: &AccStudy) -> String {
         .case2
         .iter()
         .map(|c| {
-            let samples = c.run.time.len();
             vec![
                 c.channel.clone(),
-                format!("{} in {}", c.tolerant_violations, 6 * samples),
+                format!("{} in {}", c.tolerant_violations, c.tolerant_checks()),
                 c.wrongly_named.to_string(),
                 c.bank_nominal_violations.to_string(),
                 c.nominal_violations_under_faults.to_string(),
@@ -578,7 +577,7 @@ fn case3_html(study: &AccStudy) -> String {
     let alerts = |r: &BrakingRun| {
         format!("{}; {}, braking {:.2} s", outcome(r), count(r.alert_times_s.len(), "alert"), r.intervention_s)
     };
-    let horizon_s = study.case3.alert_horizon_steps as f64 * 0.05;
+    let horizon_s = study.alert_horizon_s();
     let case3_rows: Vec<Vec<String>> = study
         .case3
         .controllers
@@ -613,12 +612,7 @@ fn case3_html(study: &AccStudy) -> String {
             vec![
                 c.controller.clone(),
                 format!("{} / {}", s.collisions, s.safety_violations),
-                format!(
-                    "{} ({} steps, {:.1} %)",
-                    s.interventions,
-                    s.intervention_steps,
-                    100.0 * s.intervention_steps as f64 / s.steps.max(1) as f64
-                ),
+                format!("{} ({} steps, {:.1} %)", s.interventions, s.intervention_steps, s.intervention_percent()),
                 format!("{:.3} m", s.min_margin),
                 format!("{} / {}", c.paper_rule.collisions, c.paper_rule.safety_violations),
                 format!("{} / {}", c.none.collisions, c.none.safety_violations),
@@ -629,7 +623,7 @@ fn case3_html(study: &AccStudy) -> String {
         "<p>{}</p>{}",
         esc(&format!(
             "Campaign: {CAMPAIGN_RUNS} randomised leads of {} s per controller (stop-and-go, hard braking to a stop at random times, small recoverable initial gaps, noise at its bounds; the same runs for each assurance). `boundwatch campaign examples/acc.toml --shield [--network PATH] --runs N` runs more.",
-            CAMPAIGN_STEPS as f64 * 0.05
+            study.campaign_run_s()
         )),
         table(
             &[

@@ -170,7 +170,7 @@ fn run_shield(args: &CampaignArgs, indices: &[u64]) -> CliResult {
         let (summary, seconds) = shield_campaign(file, args, indices, assurance)?;
         rows.push((name, summary, seconds));
     }
-    let ok = rows[0].1.safety_violations == 0 && rows[0].1.collisions == 0 && rows[0].1.invariant_violations == 0;
+    let ok = rows[0].1.kept_safe();
     if args.json {
         let mut value = serde_json::to_value(&rows[0].1).map_err(|e| CliError::Msg(e.to_string()))?;
         value["steps_per_second"] = serde_json::json!(rows[0].1.steps as f64 / rows[0].2.max(1e-9));

@@ -40,6 +40,8 @@ pub const V_E: usize = 4;
 pub const A_E: usize = 5;
 /// Channel names, in state order.
 pub const CHANNELS: [&str; 6] = ["p_l", "v_l", "a_l", "p_e", "v_e", "a_e"];
+/// The unit of each channel's values, in state order.
+pub const UNITS: [&str; 6] = ["m", "m/s", "m/s²", "m", "m/s", "m/s²"];
 
 /// Parameters of the paper (§5.2).
 pub const T_GAP: f64 = 1.4;
@@ -410,129 +412,239 @@ fn per_channel(flags: &[bool], unit_of: &[usize]) -> [bool; 6] {
     out
 }
 
-/// Runs the closed loop of `setup` from the true state `x0`: the controller reads the
-/// measured y (with the configured sensor faults), the assurance may override its command,
-/// the paper's observer (and the bank, if the loop has one) steps with the applied command.
+/// Runs the closed loop of `setup` from the true state `x0`: per sample, the measurement y
+/// (with the configured sensor faults), the controller's candidate on it, the assurance's
+/// decision, the paper's observer (and the bank, if the loop has one) stepping with the applied
+/// command, the alert, the true gap, and the plant's update. The run ends early at a collision.
 pub fn run(setup: &AccLoop, x0: &[f64], config: &AccConfig) -> Result<AccRun> {
-    let model = &setup.model;
-    let mut observer = Observer::new(model, &setup.gain, setup.options)?;
-    let mut bank = setup.bank.clone();
-    let mut unit_of = vec![0; 6];
-    if let Some(b) = bank.as_mut() {
-        b.reset();
-        for (u, channels) in b.units().iter().enumerate() {
-            channels.iter().for_each(|&c| unit_of[c] = u);
-        }
-    }
-    let mut shield = match config.assurance {
-        Assurance::Shield => {
-            let mut s = setup.shield.clone().ok_or_else(|| {
-                Error::invalid("shield", "the run asks for the shield, but the system file has no [shield] section")
-            })?;
-            s.reset();
-            Some(s)
-        }
-        _ => None,
-    };
-    let gap = gap_constraint(H_SAFE);
-    let guard = LeadGuard::new(model);
-    let mut rng = Rng::new(config.seed);
-    let b = &model.bounds;
-    let (u_lo, u_hi) = (&b.u.lower, &b.u.upper);
-    // the commands the plant can receive: the clipped controller output, or braking at a_min
-    let (clip_lo, clip_hi) = model.coupling.output_clip.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
-    let (command_lo, command_hi) = ([clip_lo.min(A_MIN)], [clip_hi.max(A_MIN)]);
-    let u = b.u.lower.clone();
-    let steps = (config.duration_s / model.ts).round() as usize;
-    let mut x: Vec<f64> = x0.to_vec();
-    let mut run = AccRun { min_gap: f64::INFINITY, ..Default::default() };
-    let (mut box_lo, mut box_hi) = ([0.0; 6], [0.0; 6]);
-    let mut alert = false;
+    let mut closed = ClosedLoop::new(setup, x0, config)?;
+    let ts = setup.model.ts;
+    let steps = (config.duration_s / ts).round() as usize;
     for k in 0..steps {
         // k·ts to the nearest nanosecond: 98.05, not 98.05000000000001, in the records
-        let t = (k as f64 * model.ts * 1e9).round() / 1e9;
-        let v: Vec<f64> = (0..6).map(|i| rng.uniform(b.v.lower[i], b.v.upper[i])).collect();
-        let mut y = model.output(&x, &v);
-        for f in &config.faults {
+        let t = (k as f64 * ts * 1e9).round() / 1e9;
+        let y = closed.measure(t);
+        let candidate = setup.model.network_output(&y, &closed.u)[0];
+        let (command, intervened) = closed.assure(&y, candidate)?;
+        let mut alert = closed.observe(&y, command)?;
+        if let Some(bank_alert) = closed.observe_bank(&y, command)? {
+            alert = bank_alert;
+        }
+        closed.run.candidate_command.push(candidate);
+        closed.run.ego_command.push(command);
+        closed.run.interventions.push(intervened);
+        if !alert && closed.looks_ahead() {
+            alert = closed.alert_ahead()?;
+        }
+        closed.record_alert(t, alert);
+        if closed.record_gap(t) {
+            break;
+        }
+        closed.advance(t, command);
+    }
+    Ok(closed.run)
+}
+
+/// One closed-loop run between samples: the true state, the estimators and the assurance
+/// with their state, the noise stream, and the record so far.
+struct ClosedLoop<'a> {
+    model: &'a Model,
+    config: &'a AccConfig,
+    observer: Observer,
+    bank: Option<Bank>,
+    /// Per channel, the bank's unit that holds it.
+    unit_of: Vec<usize>,
+    /// The shield, under [`Assurance::Shield`] only.
+    shield: Option<Shield>,
+    gap: Constraint,
+    guard: LeadGuard,
+    rng: Rng,
+    /// The known input u the controller reads (the lower end of its box).
+    u: Vec<f64>,
+    /// The true state x\[t\].
+    x: Vec<f64>,
+    /// The alert raised at the previous sample.
+    alert: bool,
+    box_lower: [f64; 6],
+    box_upper: [f64; 6],
+    run: AccRun,
+}
+
+impl<'a> ClosedLoop<'a> {
+    /// The loop at t = 0: fresh estimators (the bank and the shield reset), the noise stream
+    /// of the configuration's seed. Errors: the shield is asked for but `setup` has none.
+    fn new(setup: &'a AccLoop, x0: &[f64], config: &'a AccConfig) -> Result<Self> {
+        let model = &setup.model;
+        let mut bank = setup.bank.clone();
+        let mut unit_of = vec![0; 6];
+        if let Some(b) = bank.as_mut() {
+            b.reset();
+            for (u, channels) in b.units().iter().enumerate() {
+                channels.iter().for_each(|&c| unit_of[c] = u);
+            }
+        }
+        let shield = match config.assurance {
+            Assurance::Shield => {
+                let mut s = setup.shield.clone().ok_or_else(|| {
+                    Error::invalid("shield", "the run asks for the shield, but the system file has no [shield] section")
+                })?;
+                s.reset();
+                Some(s)
+            }
+            _ => None,
+        };
+        Ok(ClosedLoop {
+            model,
+            config,
+            observer: Observer::new(model, &setup.gain, setup.options)?,
+            bank,
+            unit_of,
+            shield,
+            gap: gap_constraint(H_SAFE),
+            guard: LeadGuard::new(model),
+            rng: Rng::new(config.seed),
+            u: model.bounds.u.lower.clone(),
+            x: x0.to_vec(),
+            alert: false,
+            box_lower: [0.0; 6],
+            box_upper: [0.0; 6],
+            run: AccRun { min_gap: f64::INFINITY, ..Default::default() },
+        })
+    }
+
+    /// The measurement y = C x + v at time t, v drawn within its bounds, plus every
+    /// configured fault active at t.
+    fn measure(&mut self, t: f64) -> Vec<f64> {
+        let v_box = &self.model.bounds.v;
+        let v: Vec<f64> = (0..6).map(|i| self.rng.uniform(v_box.lower[i], v_box.upper[i])).collect();
+        let mut y = self.model.output(&self.x, &v);
+        for f in &self.config.faults {
             if t >= f.onset_s - 1e-9 && t < f.onset_s + f.duration_s - 1e-9 {
                 y[f.channel] += f.magnitude;
             }
         }
-        // the ego's command: the controller on the measured data, unless the assurance overrides it
-        let candidate = model.network_output(&y, &u)[0];
-        let (command, intervened) = match (config.assurance, shield.as_mut()) {
-            (Assurance::PaperRule, _) if alert => (A_MIN, true),
+        y
+    }
+
+    /// The assurance's decision on the controller's `candidate`: the command applied and
+    /// whether it overrides the candidate (the rule's braking after an alert, or the shield's
+    /// backup). Counts the steps the shield cannot certify.
+    fn assure(&mut self, y: &[f64], candidate: f64) -> Result<(f64, bool)> {
+        Ok(match (self.config.assurance, self.shield.as_mut()) {
+            (Assurance::PaperRule, _) if self.alert => (A_MIN, true),
             (Assurance::Shield, Some(s)) => {
-                measured_state_box(observer.state(), &y, &b.v, &mut box_lo, &mut box_hi);
-                let decision = s.decide(&box_lo, &box_hi, &[candidate])?;
-                run.uncertified_steps += usize::from(!decision.certified);
+                let v_box = &self.model.bounds.v;
+                measured_state_box(self.observer.state(), y, v_box, &mut self.box_lower, &mut self.box_upper);
+                let decision = s.decide(&self.box_lower, &self.box_upper, &[candidate])?;
+                self.run.uncertified_steps += usize::from(!decision.certified);
                 (decision.command[0], !decision.accept)
             }
             _ => (candidate, false),
-        };
-        let step = observer.step_with_applied_output(&y, u_lo, u_hi, &[command])?;
-        run.violations += count_outside(&x, step.x().lower(), step.x().upper());
-        run.time.push(t);
-        run.truth.push(arr6(&x));
-        run.measured.push(arr6(&y));
+        })
+    }
+
+    /// Steps the paper's observer with the applied `command` and records the sample (truth,
+    /// measurement, intervals, fault flags, the predicted gap); returns its alert (the gap
+    /// constraint not proven at t+1).
+    fn observe(&mut self, y: &[f64], command: f64) -> Result<bool> {
+        let b = &self.model.bounds;
+        let step = self.observer.step_with_applied_output(y, &b.u.lower, &b.u.upper, &[command])?;
+        let run = &mut self.run;
+        run.violations += count_outside(&self.x, step.x().lower(), step.x().upper());
+        run.truth.push(arr6(&self.x));
+        run.measured.push(arr6(y));
         run.lower.push(arr6(step.x().lower()));
         run.upper.push(arr6(step.x().upper()));
         run.y_lower.push(arr6(step.y().lower()));
         run.y_upper.push(arr6(step.y().upper()));
         run.faults.push(arr6(step.faults()));
-        let (h_pred_lo, _) = linear_range(&GAP_ROW, step.x_pred());
-        run.gap_pred_lower.push(h_pred_lo);
-        let mut new_alert = gap.verdict(step.x_pred(), step.y_pred()) != Verdict::Safe;
-        if let Some(bank) = bank.as_mut() {
-            let s = bank.step_with_applied_output(&y, u_lo, u_hi, &[command])?;
-            run.tolerant_lower.push(arr6(s.tolerant.x().lower()));
-            run.tolerant_upper.push(arr6(s.tolerant.x().upper()));
-            run.bank_lower.push(arr6(s.nominal.x().lower()));
-            run.bank_upper.push(arr6(s.nominal.x().upper()));
-            run.proven.push(per_channel(s.faults, &unit_of));
-            run.excluded.push(per_channel(s.excluded, &unit_of));
-            run.suspects.push(per_channel(s.suspects, &unit_of));
-            run.nominal_refuted.push(s.nominal_refuted);
-            run.assumption_refuted.push(s.assumption_refuted);
-            // verdicts on the estimate the bank says to trust
-            let e = s.for_verdicts();
-            new_alert = gap.verdict(e.x_pred(), e.y_pred()) != Verdict::Safe;
-        }
-        run.candidate_command.push(candidate);
-        run.ego_command.push(command);
-        run.interventions.push(intervened);
-        if config.horizon_steps > 1 && !new_alert && config.assurance != Assurance::Shield {
-            let ahead = match config.horizon_input {
-                // the controller over the predicted states, or the rule's braking
-                HorizonInput::Controller => {
-                    Ahead::Network { u_lower: u_lo, u_upper: u_hi, also: Some((&[A_MIN], &[A_MIN])) }
-                }
-                HorizonInput::ActuatorRange => Ahead::Outputs { lower: &command_lo, upper: &command_hi },
-            };
-            observer.predict_ahead(config.horizon_steps, ahead, |_, x| {
-                // a linear constraint reads only the state interval
-                new_alert |= gap.verdict(x, Default::default()) != Verdict::Safe;
-            })?;
-        }
-        if new_alert && !alert {
-            run.alert_times.push(t);
-        }
-        alert = new_alert;
-        run.alerts.push(alert);
-        let h = x[P_L] - x[P_E];
-        run.min_gap = run.min_gap.min(h);
-        run.invariant_violations += usize::from(x[V_L] < 0.0);
-        if h <= 0.0 {
-            run.collided = true;
-            run.collision_time = Some(t);
-            break;
-        }
-        let lead = guard.command(config.lead.wish(t), x[V_L], x[A_L]);
-        let effect: Vec<f64> = (0..6).map(|i| model.coupling.b[(i, 0)] * command).collect();
-        let w: Vec<f64> = (0..6).map(|i| rng.uniform(b.w.lower[i], b.w.upper[i])).collect();
-        x = next_state_with_effect(model, &x, &effect, &[lead], &w);
+        run.gap_pred_lower.push(linear_range(&GAP_ROW, step.x_pred()).0);
+        Ok(self.gap.verdict(step.x_pred(), step.y_pred()) != Verdict::Safe)
     }
-    Ok(run)
+
+    /// With a bank: steps it with the applied `command`, records its estimates and flags, and
+    /// returns the alert on the estimate it says to trust (which replaces the observer's).
+    fn observe_bank(&mut self, y: &[f64], command: f64) -> Result<Option<bool>> {
+        let Some(bank) = self.bank.as_mut() else {
+            return Ok(None);
+        };
+        let b = &self.model.bounds;
+        let s = bank.step_with_applied_output(y, &b.u.lower, &b.u.upper, &[command])?;
+        let (run, unit_of) = (&mut self.run, &self.unit_of);
+        run.tolerant_lower.push(arr6(s.tolerant.x().lower()));
+        run.tolerant_upper.push(arr6(s.tolerant.x().upper()));
+        run.bank_lower.push(arr6(s.nominal.x().lower()));
+        run.bank_upper.push(arr6(s.nominal.x().upper()));
+        run.proven.push(per_channel(s.faults, unit_of));
+        run.excluded.push(per_channel(s.excluded, unit_of));
+        run.suspects.push(per_channel(s.suspects, unit_of));
+        run.nominal_refuted.push(s.nominal_refuted);
+        run.assumption_refuted.push(s.assumption_refuted);
+        let e = s.for_verdicts();
+        Ok(Some(self.gap.verdict(e.x_pred(), e.y_pred()) != Verdict::Safe))
+    }
+
+    /// The alert looks beyond t+1: a horizon above one step, and an assurance whose commands
+    /// the prediction can bound (not the shield's).
+    fn looks_ahead(&self) -> bool {
+        self.config.horizon_steps > 1 && self.config.assurance != Assurance::Shield
+    }
+
+    /// The multi-step alert: the gap constraint not proven at some t+2..=t+k of the
+    /// observer's prediction without measurements, the ego's command bounded as the
+    /// configuration's [`HorizonInput`] says.
+    fn alert_ahead(&mut self) -> Result<bool> {
+        let u = &self.model.bounds.u;
+        // the commands the plant can receive: the clipped controller output, or braking at a_min
+        let (clip_lo, clip_hi) = self.model.coupling.output_clip.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+        let (command_lo, command_hi) = ([clip_lo.min(A_MIN)], [clip_hi.max(A_MIN)]);
+        let ahead = match self.config.horizon_input {
+            // the controller over the predicted states, or the rule's braking
+            HorizonInput::Controller => {
+                Ahead::Network { u_lower: &u.lower, u_upper: &u.upper, also: Some((&[A_MIN], &[A_MIN])) }
+            }
+            HorizonInput::ActuatorRange => Ahead::Outputs { lower: &command_lo, upper: &command_hi },
+        };
+        let (gap, mut alert) = (&self.gap, false);
+        self.observer.predict_ahead(self.config.horizon_steps, ahead, |_, x| {
+            // a linear constraint reads only the state interval
+            alert |= gap.verdict(x, Default::default()) != Verdict::Safe;
+        })?;
+        Ok(alert)
+    }
+
+    /// Records the sample's time and alert, and the alert's rising edge.
+    fn record_alert(&mut self, t: f64, alert: bool) {
+        if alert && !self.alert {
+            self.run.alert_times.push(t);
+        }
+        self.alert = alert;
+        self.run.time.push(t);
+        self.run.alerts.push(alert);
+    }
+
+    /// Records the true gap and the lead's invariant at t; true at a collision (gap ≤ 0).
+    fn record_gap(&mut self, t: f64) -> bool {
+        let h = self.x[P_L] - self.x[P_E];
+        self.run.min_gap = self.run.min_gap.min(h);
+        self.run.invariant_violations += usize::from(self.x[V_L] < 0.0);
+        if h <= 0.0 {
+            self.run.collided = true;
+            self.run.collision_time = Some(t);
+        }
+        self.run.collided
+    }
+
+    /// The plant's update from t: the lead's guarded wish, the applied ego `command`, and a
+    /// disturbance w drawn within its bounds.
+    fn advance(&mut self, t: f64, command: f64) {
+        let model = self.model;
+        let lead = self.guard.command(self.config.lead.wish(t), self.x[V_L], self.x[A_L]);
+        let effect: Vec<f64> = (0..6).map(|i| model.coupling.b[(i, 0)] * command).collect();
+        let w_box = &model.bounds.w;
+        let w: Vec<f64> = (0..6).map(|i| self.rng.uniform(w_box.lower[i], w_box.upper[i])).collect();
+        self.x = next_state_with_effect(model, &self.x, &effect, &[lead], &w);
+    }
 }
 
 /// Case 1: the fault-free closed loop over [`CASE_DURATION_S`] with the cruising lead.

@@ -60,6 +60,17 @@ impl Default for ShieldSummary {
 }
 
 impl ShieldSummary {
+    /// The share of the steps with an intervention, in percent (0 without steps).
+    pub fn intervention_percent(&self) -> f64 {
+        100.0 * self.intervention_steps as f64 / self.steps.max(1) as f64
+    }
+
+    /// The runs kept safe: no step below an enforced constraint, no collision, and no lead
+    /// breaking its declared invariant (which the guarantee assumes).
+    pub fn kept_safe(&self) -> bool {
+        self.safety_violations == 0 && self.collisions == 0 && self.invariant_violations == 0
+    }
+
     /// The summary of two disjoint sets of runs.
     pub fn merge(mut self, other: &ShieldSummary) -> Self {
         self.runs += other.runs;

@@ -114,6 +114,13 @@ pub struct FaultChannel {
     pub run: AccRun,
 }
 
+impl FaultChannel {
+    /// Samples × states of the fault-tolerant estimate checked (the whole run).
+    pub fn tolerant_checks(&self) -> usize {
+        6 * self.run.time.len()
+    }
+}
+
 /// Outcome of one Case 3 run.
 #[derive(Debug, Clone, Serialize)]
 pub struct BrakingRun {
@@ -255,6 +262,7 @@ impl Checks {
             + case3_runs.iter().map(|r| r.run.time.len()).sum::<usize>()
             + case2.iter().map(pre_fault).sum::<usize>();
         let case2_samples: usize = case2.iter().map(|c| c.run.time.len()).sum();
+        let tolerant_checks = case2.iter().map(FaultChannel::tolerant_checks).sum();
         let shield_runs = case3.controllers.iter().map(|c| &c.shield);
         Checks {
             containment_checks: 6 * fault_free_samples,
@@ -265,7 +273,7 @@ impl Checks {
             false_alarms: case1.false_alarms
                 + case2.iter().map(|c| c.false_alarms_before_faults).sum::<usize>()
                 + case3_runs.iter().map(|r| flags_before(&r.run, f64::INFINITY)).sum::<usize>(),
-            tolerant_checks: 6 * case2_samples,
+            tolerant_checks,
             tolerant_violations: case2.iter().map(|c| c.tolerant_violations).sum(),
             isolation_checks: 5 * case2_samples,
             wrong_isolations: case2.iter().map(|c| c.wrongly_named).sum(),
@@ -316,6 +324,21 @@ pub struct AccStudy {
     /// The verified gain (not serialised).
     #[serde(skip)]
     pub gain: Gain,
+    /// The model's sampling period ts (s; not serialised).
+    #[serde(skip)]
+    pub ts: f64,
+}
+
+impl AccStudy {
+    /// How far the multi-step alert of Case 3 looks ahead (s).
+    pub fn alert_horizon_s(&self) -> f64 {
+        self.case3.alert_horizon_steps as f64 * self.ts
+    }
+
+    /// The length of one campaign run (s).
+    pub fn campaign_run_s(&self) -> f64 {
+        CAMPAIGN_STEPS as f64 * self.ts
+    }
 }
 
 /// Fault flags (sample × channel) in the samples before `until` (s).
@@ -408,7 +431,7 @@ pub fn study(
         .collect::<Result<Vec<ControllerRuns>>>()?;
     let case3 = Case3 { alert_horizon_steps: horizon, controllers };
     let checks = Checks::count(&case1, &case2, &case3, &campaign);
-    Ok(AccStudy { design: GainReport::from(&gain), case1, case2, case3, campaign, checks, gain })
+    Ok(AccStudy { design: GainReport::from(&gain), case1, case2, case3, campaign, checks, gain, ts: spec.model.ts })
 }
 
 /// Case 1: the run and its counts.
