@@ -306,3 +306,41 @@ fn limit_prints_the_exact_hull_beside_the_monitor() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `campaign --shield` prints what the study's runner computes (the same runs merged, for each
+/// assurance), and its shards add up to the whole campaign.
+#[test]
+fn shield_campaign_is_the_study_runner_and_shards_add_up() {
+    use boundwatch::io::SystemFile;
+    use boundwatch_study::acc::{AccShieldRunner, Assurance, ShieldSummary};
+    let args = ["campaign", "examples/acc.toml", "--shield", "--runs", "4", "--steps", "150", "--seed", "3", "--json"];
+    let out = run(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let whole: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let spec = SystemFile::load(&root().join("examples/acc.toml"), None).unwrap();
+    let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
+    let shield = spec.shield.clone().unwrap();
+    let mut runner = AccShieldRunner::new(&spec.model, &gain, spec.options, &spec.safety, &shield).unwrap();
+    for (assurance, json) in
+        [(Assurance::Shield, &whole), (Assurance::PaperRule, &whole["paper_rule"]), (Assurance::None, &whole["none"])]
+    {
+        let direct = (0..4)
+            .fold(ShieldSummary::default(), |acc, index| acc.merge(&runner.run(3, index, 150, assurance).unwrap()));
+        for key in ["runs", "steps", "safety_violations", "collisions", "interventions", "intervention_steps"] {
+            assert_eq!(json[key], serde_json::to_value(&direct).unwrap()[key], "{assurance:?}: {key}");
+        }
+        assert_eq!(json["min_margin"].as_f64(), Some(direct.min_margin), "{assurance:?}");
+    }
+    assert_eq!(whole["runs"], 4);
+    let mut steps = 0;
+    for shard in ["0/2", "1/2"] {
+        let mut sharded = args.to_vec();
+        sharded.extend(["--shard", shard]);
+        let out = run(&sharded);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["runs"], 2, "{shard}");
+        steps += v["steps"].as_u64().unwrap();
+    }
+    assert_eq!(Some(steps), whole["steps"].as_u64());
+}

@@ -34,6 +34,12 @@ fn relu_controller() -> Controller {
 /// detected at or after its onset, and the counts add up.
 fn case_study(network: Option<&Path>) -> AccStudy {
     let (s, _) = setup(network);
+    if network.is_none() {
+        // the embedded inputs the demo runs are the example files
+        let embedded = boundwatch_study::acc::inputs::system_file(None).expect("the embedded ACC file parses");
+        assert_eq!(embedded.model, s.model);
+        assert_eq!(relu_controller().network, boundwatch_study::acc::inputs::relu_controller().unwrap().network);
+    }
     let study = study(&s, "file's controller", &[relu_controller()], &|_| ()).expect("the ACC study runs");
     assert!(study.gain.spectral_radius() < 1.0 && study.gain.min_ao() >= 0.0);
     let checks = study.checks;
@@ -47,6 +53,8 @@ fn case_study(network: Option<&Path>) -> AccStudy {
     assert_eq!(checks.containment_checks, 6 * (5000 + 3 * 4000 + case3));
     // the bank over the whole of every Case 2 run
     assert_eq!(checks.tolerant_checks, 6 * 3 * 5000);
+    assert_eq!(checks.tolerant_checks, study.case2.iter().map(|c| c.tolerant_checks()).sum::<usize>());
+    assert_eq!(study.ts, s.model.ts);
     assert_eq!(checks.isolation_checks, 5 * 3 * 5000);
     assert_eq!(study.case2.len(), 3);
     for c in &study.case2 {
@@ -108,6 +116,7 @@ fn acc_case_study_with_project_controller() {
     assert!(relu.paper_rule.collided);
     assert!(!tanh.paper_rule.alert_times_s.is_empty());
     assert_eq!(study.case3.alert_horizon_steps, 40);
+    assert!((study.alert_horizon_s() - 40.0 * study.ts).abs() < 1e-12 && study.ts > 0.0);
     assert!(!tanh.horizon_rule.collided && tanh.horizon_rule.min_gap_m > 0.0);
 }
 

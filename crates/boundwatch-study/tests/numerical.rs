@@ -35,3 +35,17 @@ fn simulation_is_sound_and_tighter_than_open_loop() {
     assert_eq!(sim.open_violations, 0);
     assert!(sim.mean_width_ratio < 1.0);
 }
+
+/// The study's embedded copy is the example file with its network, and its run is the
+/// simulation of the file's `[simulation]` section: sound, and as long as the section says.
+#[test]
+fn the_study_runs_the_example_file() {
+    use boundwatch_study::numerical::{run, system_file};
+    let (embedded, file) = (system_file().expect("the embedded example parses"), example());
+    assert_eq!(embedded.model, file.model);
+    let outcome = run(&embedded).expect("the example runs");
+    assert!(outcome.passed(), "{} / {}", outcome.sim.violations, outcome.sim.open_violations);
+    assert_eq!(outcome.steps(), file.simulation.as_ref().map(|s| s.steps).unwrap());
+    let rho = outcome.gain.rho().expect("rho reported");
+    assert!((rho - boundwatch_study::numerical::PAPER_RHO).abs() < 2e-3, "rho = {rho}");
+}
