@@ -5,7 +5,7 @@ use crate::{acc, numerical};
 use crate::{make_dir, write_file, CliError, CliResult};
 use boundwatch::io::{load_network, SystemFile};
 use boundwatch_study as study;
-use boundwatch_study::acc::Controller;
+use boundwatch_study::acc::{Controller, H_SAFE};
 use boundwatch_study::numerical::{PAPER_L_POS, PAPER_RHO};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -219,7 +219,7 @@ fn print_acc(study: &boundwatch_study::acc::study::AccStudy) {
         );
     }
     println!(
-        "  shield: {} steps over all controllers, {} with the gap below 5 m, uncertified or a reversing lead",
+        "  shield: {} steps over all controllers, {} with the gap below {H_SAFE} m, uncertified or a reversing lead",
         checks.shield_steps, checks.shield_failures
     );
 }
