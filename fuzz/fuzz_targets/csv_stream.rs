@@ -3,7 +3,7 @@
 #![no_main]
 
 use boundwatch::design::{design, Gain};
-use boundwatch::io::SystemFile;
+use boundwatch::config::SystemFile;
 use boundwatch::runtime::{run_stream, RuntimeConfig};
 use libfuzzer_sys::fuzz_target;
 use std::sync::OnceLock;

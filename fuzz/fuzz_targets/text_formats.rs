@@ -2,7 +2,8 @@
 //! never a panic.
 #![no_main]
 
-use boundwatch::io::{parse_json_network, parse_nnet, SystemFile};
+use boundwatch::io::{parse_json_network, parse_nnet};
+use boundwatch::config::SystemFile;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -4,7 +4,7 @@ use crate::demo::count;
 use crate::plot::{self, Figure, Panel, Series};
 use crate::report::{esc, table, Section};
 use crate::{csv_text, write_file, CliError};
-use boundwatch::io::SystemFile;
+use boundwatch::config::SystemFile;
 use boundwatch::scenario::acc::study::{
     true_gap, AccStudy, BrakingRun, ControllerRuns, FaultChannel, CAMPAIGN_RUNS, CAMPAIGN_STEPS,
 };

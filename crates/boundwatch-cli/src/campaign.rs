@@ -3,8 +3,8 @@
 //! the arguments, shards the run indices and prints the summary.
 
 use crate::{CliError, CliResult};
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::SystemFile;
 use boundwatch::scenario::acc::Assurance;
 use boundwatch::scenario::campaign::{
     random_system, shard_runs, AccShieldRunner, ContainmentRunner, ContainmentSummary, ShieldSummary,

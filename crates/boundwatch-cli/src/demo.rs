@@ -3,7 +3,8 @@
 use crate::report::{esc, page, table, Section};
 use crate::{acc, numerical};
 use crate::{make_dir, write_file, CliError, CliResult};
-use boundwatch::io::{load_network, parse_json_network, SystemFile};
+use boundwatch::config::SystemFile;
+use boundwatch::io::{load_network, parse_json_network};
 use boundwatch::scenario::acc::Controller;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};

@@ -1,8 +1,8 @@
 //! `boundwatch limit`: the exact hull of x[K] (docs/method.md §9.1) beside the monitor's widths.
 
 use crate::{CliError, CliResult};
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::SystemFile;
 use boundwatch::limit::{limit, Limit, LimitSettings, Sample};
 use boundwatch::runtime::{collect_stream, Runtime};
 use serde::Serialize;

@@ -11,8 +11,9 @@ mod plot;
 mod report;
 
 use boundwatch::bounds::{compute_bounds, BoundMethod};
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, design_width, steady_width, GainReport, SteadyWidth, WidthSettings};
-use boundwatch::io::{load_network, SystemFile};
+use boundwatch::io::load_network;
 use boundwatch::network::Precision;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};

@@ -2,8 +2,8 @@
 
 use crate::plot::{self, Figure, Panel, Series};
 use crate::{csv_text, make_dir, write_file, CliError, CliResult};
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain};
-use boundwatch::io::SystemFile;
 use boundwatch::scenario::{simulate_at, SampleTimes, Simulation};
 use std::path::Path;
 use std::process::ExitCode;

@@ -144,7 +144,7 @@ fn monitor_streams_records_and_error_records() {
     assert_eq!(lines[1]["line"], 3);
     assert!(lines[1]["error"].as_str().unwrap().contains("'bad'"));
     // the bounds are the library's run-time monitor's, on the same samples
-    let spec = boundwatch::io::SystemFile::load(&root().join("examples/acc.toml"), None).unwrap();
+    let spec = boundwatch::config::SystemFile::load(&root().join("examples/acc.toml"), None).unwrap();
     let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
     // examples/acc.toml declares [faults]: the monitor runs the bank of observers
     let mut monitor = boundwatch::runtime::Runtime::from_system_file(&spec, &gain).unwrap();

@@ -3,8 +3,8 @@
 //! and shield (`acc`, candidate commands included) and nominal (`acc_nominal`: the file without
 //! `[faults]` and `[shield]`).
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::SystemFile;
 use boundwatch::runtime::Runtime;
 use boundwatch::scenario::{next_state_with_effect, Rng};
 use boundwatch_ffi::*;

@@ -1,8 +1,9 @@
 //! `bw_system` (a validated system file) and `bw_gain` (a verified gain for it).
 
 use crate::guard::{bw_status, call, give, slice_arg, text_arg, Failure, Outcome};
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain};
-use boundwatch::io::{parse_json_network, parse_nnet, parse_onnx, SystemFile};
+use boundwatch::io::{parse_json_network, parse_nnet, parse_onnx};
 use nalgebra::DMatrix;
 use std::ffi::c_char;
 use std::path::Path;

@@ -4,7 +4,7 @@
 
 mod common;
 
-use boundwatch::io::SystemFile;
+use boundwatch::config::SystemFile;
 use boundwatch::monitor::Verdict;
 use boundwatch::runtime::Runtime;
 use boundwatch_ffi::*;

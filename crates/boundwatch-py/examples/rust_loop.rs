@@ -7,7 +7,7 @@
 //! cargo run --release -p boundwatch-py --example rust_loop -- target/acc_y.f64
 //! ```
 
-use boundwatch::{design, io::SystemFile, observer::Observer};
+use boundwatch::{config::SystemFile, design, observer::Observer};
 use std::path::Path;
 
 /// CPU time of this process in seconds.

@@ -3,8 +3,9 @@
 use crate::array::{checked_rows, matrix_to_numpy, rows_to_numpy, to_numpy, vector};
 use crate::error::{invalid, IntoPyResult};
 use crate::network::{network_from, Network, NetworkArg};
+use boundwatch::config::SystemFile;
 use boundwatch::design::{self, GainReport};
-use boundwatch::io::{parse_json_network, to_json, SystemFile};
+use boundwatch::io::{parse_json_network, to_json};
 use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};

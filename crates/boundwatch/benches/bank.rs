@@ -1,8 +1,8 @@
 //! Criterion benchmark: one step of the ACC bank of observers (max_faulty = 1: the nominal
 //! observer and one per channel, p + 1 = 7 observer updates), healthy and during a proven fault.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::SystemFile;
 use boundwatch::observer::bank::{Bank, FaultModel};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;

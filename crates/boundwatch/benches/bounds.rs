@@ -8,8 +8,8 @@
 mod relu_5x20;
 
 use boundwatch::bounds::{BoundMethod, NetworkBounds};
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::SystemFile;
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::system::NetworkInput;
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -2,8 +2,8 @@
 //! network; the set-membership estimator on the ACC), the network bound alone, and the Theorem 4 design for n = p = 6.
 
 use boundwatch::bounds::{BoundMethod, NetworkBounds};
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain};
-use boundwatch::io::SystemFile;
 use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::system::NetworkInput;

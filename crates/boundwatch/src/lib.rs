@@ -8,8 +8,8 @@
 //! whenever the model's bounds (Assumption 1) hold, including floating-point rounding.
 //!
 //! ```
-//! use boundwatch::{design, io, observer::{Observer, ObserverOptions}};
-//! let spec = io::SystemFile::from_toml_str(include_str!("../../../examples/numerical.toml"),
+//! use boundwatch::{config, design, observer::{Observer, ObserverOptions}};
+//! let spec = config::SystemFile::from_toml_str(include_str!("../../../examples/numerical.toml"),
 //!     std::path::Path::new("../../examples"))?;
 //! let gain = design::design(&spec.model, &spec.design)?;
 //! let mut observer = Observer::new(&spec.model, &gain, ObserverOptions::default())?;
@@ -23,6 +23,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod bounds;
+pub mod config;
 pub mod design;
 pub mod error;
 pub mod interval;

@@ -1,9 +1,9 @@
 //! The ACC case study (paper §5.2) with the project's controller and, when present, the
 //! paper's own controller from ../shared/models.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain};
 use boundwatch::io::load_network;
-use boundwatch::io::SystemFile;
 use boundwatch::scenario::acc::{study, AccStudy, Controller, FAULT_DURATION_S};
 use std::path::{Path, PathBuf};
 

@@ -2,8 +2,8 @@
 //! counts the allocations of the calling thread while the observer, the bank, the shield and
 //! the runtime step, after their construction and a first step.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::SystemFile;
 use boundwatch::observer::bank::Bank;
 use boundwatch::observer::{Ahead, Observer};
 use boundwatch::runtime::Runtime;

@@ -8,8 +8,8 @@
 #[path = "support/random.rs"]
 mod random;
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, spectral_radius, DesignMethod, Gain};
-use boundwatch::io::SystemFile;
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::bank::{design_hypotheses, Bank, FaultModel, GainOrigin, SensorGroup};
 use boundwatch::observer::ObserverOptions;

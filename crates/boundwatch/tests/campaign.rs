@@ -4,7 +4,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use boundwatch::io::SystemFile;
+use boundwatch::config::SystemFile;
 use boundwatch::scenario::acc::A_MIN;
 use boundwatch::scenario::campaign::{
     random_system, run_seed, shard_runs, ContainmentRunner, ContainmentSummary, LeadDriver, Sampling,

@@ -331,7 +331,7 @@ fn functional_rows_must_fit_the_outputs() {
 /// intervals are no wider than with IBP.
 #[test]
 fn observer_with_crown_is_sound_and_no_wider() {
-    use boundwatch::io::SystemFile;
+    use boundwatch::config::SystemFile;
     use boundwatch::scenario::simulate;
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let text = std::fs::read_to_string(dir.join("numerical.toml")).unwrap();

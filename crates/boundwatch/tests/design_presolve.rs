@@ -3,10 +3,10 @@
 //! formulations of Theorem 4 with the same ρ; infeasibility is claimed only with a certificate;
 //! the four shared regression plants design with the independently computed optimum.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::{
     design, spectral_radius, DesignError, DesignMethod, Formulation, Gain, HinfSettings, LpSettings,
 };
-use boundwatch::io::SystemFile;
 use boundwatch::scenario::Rng;
 use boundwatch::system::Model;
 use boundwatch::Error;

@@ -17,8 +17,8 @@
 // reference computations index several matrices in step
 #![allow(clippy::needless_range_loop)]
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::Gain;
-use boundwatch::io::SystemFile;
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::runtime::Runtime;

@@ -13,8 +13,9 @@ mod random;
 
 use boundwatch::bounds::float32::{ACTIVATION_ABS, ACTIVATION_REL};
 use boundwatch::bounds::{compute_bounds, BoundMethod};
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::{load_network, SystemFile};
+use boundwatch::io::load_network;
 use boundwatch::network::{Activation, Layer, Network, Precision};
 use boundwatch::observer::Observer;
 use boundwatch::scenario::{next_state, Rng};

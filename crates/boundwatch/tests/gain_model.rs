@@ -2,8 +2,8 @@
 //! for another model of the same dimensions, and a serialised gain comes back only through a
 //! check against its model.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain, GainReport};
-use boundwatch::io::SystemFile;
 use boundwatch::observer::bank::{Bank, FaultModel};
 use boundwatch::observer::Observer;
 use boundwatch::runtime::{Runtime, RuntimeConfig};

@@ -7,8 +7,8 @@
 #[path = "support/random.rs"]
 mod random;
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, spectral_radius, DesignMethod, Gain};
-use boundwatch::io::SystemFile;
 use boundwatch::limit::{hull, limit, Hull, Limit, LimitSettings, Sample};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::{Observer, ObserverOptions};

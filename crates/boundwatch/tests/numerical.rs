@@ -1,7 +1,7 @@
 //! The paper's numerical example (§5.1) end to end: design numbers and a sound simulation.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::SystemFile;
 use boundwatch::scenario::simulate;
 use std::path::Path;
 

@@ -4,7 +4,7 @@
 #[test]
 fn readme_example_runs() -> Result<(), boundwatch::Error> {
     use boundwatch::runtime::{Runtime, RuntimeConfig};
-    use boundwatch::{design, io::SystemFile, monitor::Verdict};
+    use boundwatch::{config::SystemFile, design, monitor::Verdict};
     std::env::set_current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).unwrap();
 
     let spec = SystemFile::load("examples/acc.toml".as_ref(), None)?;

@@ -2,8 +2,8 @@
 //! `RECORD_FIELDS`, in its order (the Python binding's record is checked by its own tests
 //! against the same list).
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::SystemFile;
 use boundwatch::runtime::jsonl::JsonLines;
 use boundwatch::runtime::{record_field_names, Presence, Record, Runtime, RECORD_FIELDS, SHIELD_FIELDS};
 use std::path::Path;

@@ -128,7 +128,7 @@ fn property_runs_cover_enough_steps() {
 /// interval observer on every state at K = 150, 300 and 400 (the widths are printed).
 #[test]
 fn acc_widths_against_the_interval_observer() {
-    use boundwatch::io::SystemFile;
+    use boundwatch::config::SystemFile;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/acc.toml");
     let network = std::env::var_os("BOUNDWATCH_ACC_NETWORK").map(std::path::PathBuf::from);
     let spec = SystemFile::load(&path, network.as_deref()).unwrap();
@@ -183,9 +183,9 @@ fn acc_text(observer: &str) -> String {
     format!("{}\n[observer]\n{observer}\n", &text[..cut])
 }
 
-fn acc_spec(observer: &str) -> boundwatch::Result<boundwatch::io::SystemFile> {
+fn acc_spec(observer: &str) -> boundwatch::Result<boundwatch::config::SystemFile> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
-    boundwatch::io::SystemFile::from_toml_str(&acc_text(observer), &dir)
+    boundwatch::config::SystemFile::from_toml_str(&acc_text(observer), &dir)
 }
 
 #[test]
@@ -208,7 +208,7 @@ fn system_file_selects_the_estimator_and_names_its_errors() {
     // with the bank of observers: refused by name
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let text = format!("{}\n[observer]\nkind = \"zonotope\"\n", include_str!("../../../examples/acc.toml"));
-    let spec = boundwatch::io::SystemFile::from_toml_str(&text, &dir).unwrap();
+    let spec = boundwatch::config::SystemFile::from_toml_str(&text, &dir).unwrap();
     let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
     let e = boundwatch::runtime::Runtime::from_system_file(&spec, &gain).unwrap_err().to_string();
     assert!(e.starts_with("observer.kind: \"zonotope\" does not run with the bank"), "{e}");
@@ -332,7 +332,7 @@ fn scalar_plant_against_an_exact_reference() {
                 [bounds]\nx0 = { lower = [-1.0], upper = [1.5] }\n\
                 v = { lower = [-0.125], upper = [0.0625] }\nw = { lower = [-0.03125], upper = [0.046875] }\n\
                 d = { lower = [-0.25], upper = [0.5] }\n";
-    let spec = boundwatch::io::SystemFile::from_toml_str(text, std::path::Path::new(".")).unwrap();
+    let spec = boundwatch::config::SystemFile::from_toml_str(text, std::path::Path::new(".")).unwrap();
     let model = &spec.model;
     let options = SetMemberOptions { generators: 4, bound_method: BoundMethod::Ibp };
     let q = |x: f64| Dyadic::of(x);
@@ -384,8 +384,8 @@ fn scalar_plant_against_an_exact_reference() {
 
 #[test]
 fn intersecting_with_a_step_of_other_dimensions_is_an_error() {
+    use boundwatch::config::SystemFile;
     use boundwatch::interval::IntervalVec;
-    use boundwatch::io::SystemFile;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/acc.toml");
     let spec = SystemFile::load(&path, None).unwrap();
     let model = &spec.model;

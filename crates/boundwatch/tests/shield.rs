@@ -4,8 +4,8 @@
 //! recoverable; degenerate inputs give errors, never panics. And the ACC: the shield keeps
 //! the gap with every lead the campaign draws, and those leads satisfy the declared invariant.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::Gain;
-use boundwatch::io::SystemFile;
 use boundwatch::monitor::{Constraint, ConstraintKind};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::ObserverOptions;

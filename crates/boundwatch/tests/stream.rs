@@ -1,8 +1,9 @@
 //! The streaming monitor: records, error records, degraded prediction, and parsers that never
 //! panic on hostile input (property-based fuzzing of every user-facing parser).
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain};
-use boundwatch::io::{parse_json_network, parse_nnet, parse_onnx, SystemFile};
+use boundwatch::io::{parse_json_network, parse_nnet, parse_onnx};
 use boundwatch::runtime::{run_stream, RuntimeConfig, StreamStats};
 use proptest::prelude::*;
 use std::io::BufReader;

@@ -3,8 +3,8 @@
 //! `candidate[j]` columns: a decision per record), through the CSV adapter and through
 //! `Runtime::update_shielded` in a closed loop whose plant receives the decided commands.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain};
-use boundwatch::io::SystemFile;
 use boundwatch::observer::bank::Bank;
 use boundwatch::runtime::{run_stream_with, Runtime, RuntimeConfig, StreamStats};
 use boundwatch::scenario::Rng;

@@ -1,7 +1,8 @@
 //! Every validation error path of the system file names the key and the problem.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::{parse_json_network, SystemFile};
+use boundwatch::io::parse_json_network;
 use boundwatch::network::Network;
 
 const NET: &str = r#"{"layers": [{"weights": [[0.1, 0.2, 0.3]], "bias": [0.0], "activation": "tanh"},

@@ -2,8 +2,8 @@
 //! simulator) are monitored with every row accepted and the simulated truth inside every
 //! record; what stays an error record; the `[stream]` section's checks.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain};
-use boundwatch::io::SystemFile;
 use boundwatch::runtime::{run_stream_with, Runtime};
 use boundwatch::scenario::{simulate_at, SampleTimes};
 use std::io::BufReader;

@@ -8,8 +8,8 @@
 #[path = "support/random.rs"]
 mod random;
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, design_width, spectral_radius, steady_width, WidthSettings};
-use boundwatch::io::SystemFile;
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;
 use boundwatch::system::{Bounds, Coupling, Model};

@@ -141,7 +141,7 @@ pub fn ffi_monitor(runtime: *mut bw_runtime, input: &[u8]) -> (String, Option<St
 
 /// The `monitor` command's loop in the library (`run_stream_with`) on a fresh runtime of the
 /// same system file and gain.
-pub fn cli_monitor(handles: &Handles, spec: &boundwatch::io::SystemFile, input: &[u8]) -> (String, Option<String>) {
+pub fn cli_monitor(handles: &Handles, spec: &boundwatch::config::SystemFile, input: &[u8]) -> (String, Option<String>) {
     let _ = handles;
     let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
     let runtime = Runtime::from_system_file(spec, &gain).unwrap();
@@ -154,7 +154,7 @@ pub fn cli_monitor(handles: &Handles, spec: &boundwatch::io::SystemFile, input: 
 /// applied), `t,y…` or, with `candidates`, `t,y…,u…,candidate` (the network's clipped command,
 /// sometimes pushed to an end of the actuator range).
 pub fn acc_rows(steps: usize, seed: u64, candidates: bool) -> Vec<String> {
-    let spec = boundwatch::io::SystemFile::load(&example("acc.toml"), None).unwrap();
+    let spec = boundwatch::config::SystemFile::load(&example("acc.toml"), None).unwrap();
     let model = &spec.model;
     let mut rng = Rng::new(seed);
     let u = model.bounds.u.lower.clone();

@@ -1,4 +1,6 @@
-//! Reading user files: the system file (TOML) and networks (JSON; ONNX and NNet by extension).
+//! File formats: networks (JSON, ONNX, NNet; chosen by extension), VNN-LIB properties and the
+//! decimal text of bounds. Formats depend on the network only; the system file, which
+//! assembles the concepts, is read by the `config` module above them.
 //!
 //! Every error names the file and the key path of the offending value.
 
@@ -6,14 +8,11 @@ pub mod decimal;
 mod json;
 mod nnet;
 mod onnx;
-
-mod system_file;
 pub mod vnnlib;
 
 pub use json::{parse_json_network, to_json};
 pub use nnet::parse_nnet;
 pub use onnx::{parse_onnx, to_onnx};
-pub use system_file::{ContinuousPlant, SystemFile};
 
 use crate::error::{Error, Result};
 use crate::network::Network;

@@ -7,9 +7,9 @@ pub mod campaign;
 
 pub use crate::system::signal::{Rng, Signal, SimulationSpec};
 
+use crate::config::ContinuousPlant;
 use crate::design::Gain;
 use crate::error::{Error, Result};
-use crate::io::ContinuousPlant;
 use crate::observer::{Observer, ObserverOptions};
 use crate::system::Model;
 use serde::Serialize;

@@ -21,9 +21,9 @@ use super::{
     case1, case3, fault_case, paper_faults, smallest_detectable, AccLoop, AccRun, Assurance, FaultOutcome,
     HorizonInput, CHANNELS, FAULT_ONSETS_S, H_SAFE, P_E, P_L,
 };
+use crate::config::SystemFile;
 use crate::design::{design, Gain, GainReport};
 use crate::error::{Error, Result};
-use crate::io::SystemFile;
 use crate::network::Network;
 use crate::observer::bank::Bank;
 use crate::scenario::campaign::{AccShieldRunner, ShieldSummary};

@@ -1,12 +1,14 @@
 //! The system file (TOML): plant, network coupling, bounds, design, observer options, safety
-//! constraints and an optional simulation; one function per section.
+//! constraints and an optional simulation; one function per section. It sits above every
+//! concept it assembles (the network formats of [`crate::io`], the model, the design, the
+//! observer, the bank, the monitor and the shield) and below the runtime and the scenarios.
 //!
 //! Every error names the file and the key path of the offending value.
 
-use super::load_network;
 use crate::bounds::BoundMethod;
 use crate::design::{DesignMethod, Formulation, HinfSettings, LpSettings};
 use crate::error::{Error, Result};
+use crate::io::load_network;
 use crate::monitor::Constraint;
 use crate::network::{Activation, Layer, Network, Precision};
 use crate::observer::bank::FaultModel;
