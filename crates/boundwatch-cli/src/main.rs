@@ -199,6 +199,18 @@ pub enum CliError {
     Msg(String),
 }
 
+impl From<boundwatch::check::InputError> for CliError {
+    fn from(e: boundwatch::check::InputError) -> Self {
+        CliError::Lib(e.into())
+    }
+}
+
+impl From<boundwatch::design::Failure> for CliError {
+    fn from(e: boundwatch::design::Failure) -> Self {
+        CliError::Lib(e.into())
+    }
+}
+
 pub type CliResult = Result<ExitCode, CliError>;
 
 /// Writes `text` to `path`, naming the path on failure.
@@ -389,8 +401,8 @@ fn cmd_bounds(
         None => (lower.to_vec(), upper.to_vec(), "--lower/--upper".to_string()),
     };
     let (lo, hi) = compute_bounds(&net, &lower, &upper, method).map_err(|e| match e {
-        boundwatch::Error::Invalid { at, problem } => CliError::Msg(format!("{source} ({at}): {problem}")),
-        other => CliError::Lib(other),
+        boundwatch::check::InputError::Invalid { at, problem } => CliError::Msg(format!("{source} ({at}): {problem}")),
+        other => CliError::from(other),
     })?;
     if json {
         println!("{}", serde_json::json!({"lower": lo, "upper": hi}));

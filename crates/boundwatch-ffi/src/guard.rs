@@ -66,6 +66,18 @@ impl From<boundwatch::Error> for Failure {
     }
 }
 
+impl From<boundwatch::check::InputError> for Failure {
+    fn from(e: boundwatch::check::InputError) -> Self {
+        boundwatch::Error::from(e).into()
+    }
+}
+
+impl From<boundwatch::design::Failure> for Failure {
+    fn from(e: boundwatch::design::Failure) -> Self {
+        boundwatch::Error::from(e).into()
+    }
+}
+
 pub(crate) type Outcome<T = ()> = Result<T, Failure>;
 
 thread_local! {

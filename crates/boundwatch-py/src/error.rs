@@ -55,15 +55,16 @@ fn set_attrs(py: Python<'_>, err: &PyErr, attrs: &[(&str, String)]) {
     }
 }
 
-/// `Result<T, boundwatch::Error>` → `PyResult<T>`.
+/// `Result<T, E>` → `PyResult<T>` for the library's errors (`boundwatch::Error` and the lower
+/// layers' errors it wraps).
 pub trait IntoPyResult<T> {
     /// Converts the error with [`to_py`].
     fn py(self) -> PyResult<T>;
 }
 
-impl<T> IntoPyResult<T> for boundwatch::Result<T> {
+impl<T, E: Into<boundwatch::Error>> IntoPyResult<T> for Result<T, E> {
     fn py(self) -> PyResult<T> {
-        self.map_err(to_py)
+        self.map_err(|e| to_py(e.into()))
     }
 }
 

@@ -43,7 +43,7 @@ impl Network {
     /// The network's value at the point `z` (plain floating point, not a bound).
     fn eval<'py>(&self, py: Python<'py>, z: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let z = vector(z, "z", self.network.inputs())?;
-        boundwatch::error::check_finite("z", &z).py()?;
+        boundwatch::check::check_finite("z", &z).py()?;
         let network = &self.network;
         Ok(to_numpy(py, &py.detach(|| network.eval(&z))))
     }
@@ -154,13 +154,15 @@ pub fn load_network(py: Python<'_>, source: &Bound<'_, PyAny>, format: Option<&s
     };
     let format = format.map(str::to_ascii_lowercase);
     let network = py.detach(|| {
-        let text =
-            || std::str::from_utf8(&bytes).map_err(|_| boundwatch::Error::invalid("source", "is not UTF-8 text"));
+        let text = || {
+            std::str::from_utf8(&bytes)
+                .map_err(|_| boundwatch::check::InputError::invalid("source", "is not UTF-8 text"))
+        };
         match format.as_deref() {
             None | Some("onnx") => parse_onnx(&bytes, "network bytes"),
             Some("json") => parse_json_network(text()?, "network bytes"),
             Some("nnet") => parse_nnet(text()?, "network bytes"),
-            Some(other) => Err(boundwatch::Error::invalid(
+            Some(other) => Err(boundwatch::check::InputError::invalid(
                 "format",
                 format!("unknown network format '{other}' (known: onnx, json, nnet)"),
             )),
@@ -207,11 +209,13 @@ pub fn bounds<'py>(
         .detach(|| {
             let (mut all_lo, mut all_hi) = (Vec::with_capacity(lo.rows * outs), Vec::with_capacity(lo.rows * outs));
             for b in 0..lo.rows {
-                let (l, h) = compute_bounds(net, lo.row(b), hi.row(b), method).map_err(|e| match e {
-                    boundwatch::Error::Invalid { at, problem } => {
-                        boundwatch::Error::invalid(format!("row {b}: {at}"), problem)
+                let (l, h) = compute_bounds(net, lo.row(b), hi.row(b), method).map_err(|e| {
+                    match boundwatch::Error::from(e) {
+                        boundwatch::Error::Invalid { at, problem } => {
+                            boundwatch::Error::invalid(format!("row {b}: {at}"), problem)
+                        }
+                        other => other,
                     }
-                    other => other,
                 })?;
                 all_lo.extend_from_slice(&l);
                 all_hi.extend_from_slice(&h);

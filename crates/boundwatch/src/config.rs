@@ -249,7 +249,7 @@ impl SystemFile {
         let network = match (network_override, &raw.network) {
             (Some(net), _) => net,
             (None, Some(RawNetwork { file: Some(file), .. })) => {
-                load_network(&dir.join(file)).map_err(|e| match e {
+                load_network(&dir.join(file)).map_err(|e| match Error::from(e) {
                     Error::Io { path, source } => {
                         Error::Io { path: format!("{path} (network.file of {shown})"), source }
                     }
@@ -395,12 +395,12 @@ impl Context<'_> {
     }
 
     fn rows(&self, key: &str, r: &[Vec<f64>]) -> Result<DMatrix<f64>> {
-        matrix_from_rows(&self.at(key), r)
+        Ok(matrix_from_rows(&self.at(key), r)?)
     }
 
     /// Prefixes the file name to an error from model validation.
-    fn wrap(&self, e: Error) -> Error {
-        match e {
+    fn wrap(&self, e: impl Into<Error>) -> Error {
+        match e.into() {
             Error::Invalid { at: a, problem } if !a.starts_with(self.shown) => {
                 Error::invalid(format!("{}: {a}", self.shown), problem)
             }

@@ -1,8 +1,16 @@
-//! Errors: every variant names what was wrong and where.
+//! The crate's error: the errors of the layers below, wrapped. Every variant names what was
+//! wrong and where.
+//!
+//! The layers below the design return [`crate::check::InputError`]; the design returns
+//! [`crate::design::Failure`] (an input error or a [`DesignError`]); everything above them
+//! returns this [`Error`], which converts from both without losing a case or changing a message.
 
+use crate::check::InputError;
+use crate::design::{DesignError, Failure};
 use thiserror::Error;
 
-/// The one error type of the library.
+/// The one error type of the library's upper layers (observer, monitor, shield, runtime,
+/// configuration, scenarios) and of its users.
 #[derive(Debug, Error)]
 pub enum Error {
     /// A value given by the user is invalid; `at` is the key path or argument name.
@@ -32,7 +40,7 @@ pub enum Error {
     },
     /// The gain design (or the verification of a gain) failed; the typed outcome says why.
     #[error("design failed: {0}")]
-    Design(#[from] crate::design::DesignError),
+    Design(#[from] DesignError),
 }
 
 impl Error {
@@ -50,59 +58,68 @@ impl Error {
     }
 }
 
+impl From<InputError> for Error {
+    fn from(error: InputError) -> Self {
+        match error {
+            InputError::Invalid { at, problem } => Error::Invalid { at, problem },
+            InputError::Parse { at, problem } => Error::Parse { at, problem },
+            InputError::Io { path, source } => Error::Io { path, source },
+        }
+    }
+}
+
+impl From<Failure> for Error {
+    fn from(failure: Failure) -> Self {
+        match failure {
+            Failure::Input(error) => error.into(),
+            Failure::Design(outcome) => Error::Design(outcome),
+        }
+    }
+}
+
 /// The library's result type.
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// Checks that every entry of `values` is finite; `at` names the field.
-#[inline]
-pub fn check_finite(at: &str, values: &[f64]) -> Result<()> {
-    // the valid case branch-free (it runs on every observer step), the error named after
-    if crate::interval::all_finite(values) {
-        return Ok(());
-    }
-    not_finite(at, values)
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// The first entry of `values` that is not finite, named `at[i]` (none: Ok).
-#[cold]
-fn not_finite(at: &str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(i) => Err(Error::invalid(format!("{at}[{i}]"), format!("must be finite, got {}", values[i]))),
-    }
-}
-
-/// Checks `lower ≤ upper` elementwise, both finite and of length `len`.
-#[inline]
-pub fn check_box(at: &str, lower: &[f64], upper: &[f64], len: usize) -> Result<()> {
-    let ordered = |lower: &[f64], upper: &[f64]| lower.iter().zip(upper).fold(true, |ok, (l, u)| ok & (l <= u));
-    if lower.len() == len
-        && upper.len() == len
-        && crate::interval::all_finite(lower)
-        && crate::interval::all_finite(upper)
-        && ordered(lower, upper)
-    {
-        return Ok(());
-    }
-    box_error(at, lower, upper, len)
-}
-
-/// The first problem of a box that [`check_box`] rejects, named.
-#[cold]
-fn box_error(at: &str, lower: &[f64], upper: &[f64], len: usize) -> Result<()> {
-    if lower.len() != len {
-        return Err(Error::invalid(format!("{at}.lower"), format!("has {} entries, expected {len}", lower.len())));
-    }
-    if upper.len() != len {
-        return Err(Error::invalid(format!("{at}.upper"), format!("has {} entries, expected {len}", upper.len())));
-    }
-    not_finite(&format!("{at}.lower"), lower)?;
-    not_finite(&format!("{at}.upper"), upper)?;
-    match lower.iter().zip(upper).position(|(l, u)| l > u) {
-        None => Ok(()),
-        Some(i) => Err(Error::invalid(
-            format!("{at}[{i}]"),
-            format!("lower bound {} exceeds upper bound {}", lower[i], upper[i]),
-        )),
+    /// Wrapping keeps the case and the message of every lower error.
+    #[test]
+    fn wrapping_keeps_the_case_and_the_message() {
+        let lower = [
+            InputError::invalid("bounds.w", "must be finite"),
+            InputError::parse("net.json", "expected value at line 1"),
+            InputError::io("missing.onnx", std::io::Error::from(std::io::ErrorKind::NotFound)),
+        ];
+        for error in lower {
+            let message = error.to_string();
+            let kind = std::mem::discriminant(&error);
+            let wrapped = Error::from(error);
+            assert_eq!(wrapped.to_string(), message);
+            let same = match (&wrapped, kind) {
+                (Error::Invalid { .. }, k) => k == std::mem::discriminant(&InputError::invalid("", "")),
+                (Error::Parse { .. }, k) => k == std::mem::discriminant(&InputError::parse("", "")),
+                (Error::Io { .. }, k) => {
+                    k == std::mem::discriminant(&InputError::io("", std::io::Error::from(std::io::ErrorKind::Other)))
+                }
+                (Error::Design(_), _) => false,
+            };
+            assert!(same, "{wrapped:?}");
+        }
+        let outcome = DesignError::Setup("the LP: bad data".into());
+        let failure = Failure::from(outcome.clone());
+        let message = failure.to_string();
+        assert_eq!(message, "design failed: the solver could not be set up: the LP: bad data");
+        match Error::from(failure) {
+            e @ Error::Design(_) => assert_eq!(e.to_string(), message),
+            other => panic!("{other:?}"),
+        }
+        let input = Failure::invalid("design.margin", "must be finite and ≥ 0, got NaN");
+        let message = input.to_string();
+        match Error::from(input) {
+            e @ Error::Invalid { .. } => assert_eq!(e.to_string(), message),
+            other => panic!("{other:?}"),
+        }
     }
 }

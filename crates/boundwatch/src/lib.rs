@@ -23,6 +23,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod bounds;
+pub mod check;
 pub mod config;
 pub mod design;
 pub mod error;

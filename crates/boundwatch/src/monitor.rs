@@ -5,7 +5,8 @@
 //! A fault flag on channel i means the measurement is certainly inconsistent with the
 //! fault-free model (no false alarm under Assumption 1).
 
-use crate::error::{check_finite, Error, Result};
+use crate::check::check_finite;
+use crate::error::{Error, Result};
 use crate::interval::{dot_allowance, widen_down, widen_up, Intervals};
 use crate::observer::Step;
 use serde::{Deserialize, Serialize};
@@ -78,7 +79,7 @@ impl Constraint {
                     return Err(Error::invalid(format!("{at}.c"), format!("has {} entries, expected {n}", c.len())));
                 }
                 check_finite(&format!("{at}.c"), c)?;
-                check_finite(&format!("{at}.d"), &[*d])
+                Ok(check_finite(&format!("{at}.d"), &[*d])?)
             }
         }
     }

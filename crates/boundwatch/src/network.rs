@@ -9,7 +9,7 @@
 //! high-precision reference. Bounds of an interval with infinite ends are exact limits
 //! (φ(±∞)), never NaN.
 
-use crate::error::{check_finite, Error, Result};
+use crate::check::{check_finite, InputError, Result};
 use crate::interval::vectorised;
 use serde::{Deserialize, Serialize};
 
@@ -49,7 +49,7 @@ impl Activation {
             "sigmoid" | "logsig" => Activation::Sigmoid,
             "hardtanh" | "hard_tanh" | "satlins" => Activation::Clip { lower: -1.0, upper: 1.0 },
             other => {
-                return Err(Error::invalid(
+                return Err(InputError::invalid(
                     at,
                     format!(
                         "unknown activation '{other}' (known: linear, relu, tanh, sigmoid, hardtanh, \
@@ -64,7 +64,7 @@ impl Activation {
     pub fn validate(&self, at: &str) -> Result<()> {
         match *self {
             Activation::LeakyRelu { slope } if !(slope.is_finite() && slope > 0.0) => {
-                Err(Error::invalid(at, format!("leaky_relu slope must be finite and > 0, got {slope}")))
+                Err(InputError::invalid(at, format!("leaky_relu slope must be finite and > 0, got {slope}")))
             }
             Activation::Clip { lower, upper }
                 if lower.is_nan()
@@ -73,7 +73,7 @@ impl Activation {
                     || lower == f64::INFINITY
                     || upper == f64::NEG_INFINITY =>
             {
-                Err(Error::invalid(at, format!("clip needs lower ≤ upper, got [{lower}, {upper}]")))
+                Err(InputError::invalid(at, format!("clip needs lower ≤ upper, got [{lower}, {upper}]")))
             }
             _ => Ok(()),
         }
@@ -390,10 +390,10 @@ impl Layer {
     pub fn new(weights: Vec<f64>, bias: Vec<f64>, inputs: usize, activation: Activation, at: &str) -> Result<Self> {
         let outputs = bias.len();
         if outputs == 0 || inputs == 0 {
-            return Err(Error::invalid(at, "a layer needs at least one input and one output"));
+            return Err(InputError::invalid(at, "a layer needs at least one input and one output"));
         }
         if weights.len() != outputs * inputs {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 format!("{at}.weights"),
                 format!("has {} entries, expected {outputs}×{inputs}", weights.len()),
             ));
@@ -427,7 +427,7 @@ impl Precision {
         match name.to_ascii_lowercase().as_str() {
             "f64" | "float64" | "double" => Ok(Precision::F64),
             "f32" | "float32" | "single" | "float" => Ok(Precision::F32),
-            other => Err(Error::invalid(at, format!("unknown precision '{other}' (known: f64, f32)"))),
+            other => Err(InputError::invalid(at, format!("unknown precision '{other}' (known: f64, f32)"))),
         }
     }
 
@@ -453,11 +453,11 @@ impl Network {
     /// Validates that consecutive layers fit together.
     pub fn new(layers: Vec<Layer>) -> Result<Self> {
         if layers.is_empty() {
-            return Err(Error::invalid("network", "has no layers"));
+            return Err(InputError::invalid("network", "has no layers"));
         }
         for k in 1..layers.len() {
             if layers[k].inputs != layers[k - 1].outputs {
-                return Err(Error::invalid(
+                return Err(InputError::invalid(
                     format!("network.layers[{k}]"),
                     format!(
                         "takes {} inputs but layer {} gives {} outputs",

@@ -511,7 +511,7 @@ impl Observer {
     /// as the bank's tolerant interval); the predicted output follows. Errors (wrong length,
     /// non-finite or inverted bounds) leave the observer unchanged.
     pub fn set_state(&mut self, lower: &[f64], upper: &[f64]) -> Result<()> {
-        crate::error::check_box("state", lower, upper, self.n)?;
+        crate::check::check_box("state", lower, upper, self.n)?;
         self.state.copy_at(0, Intervals::from_parts(lower, upper));
         apply(&mut self.output_map, head(&self.state, self.n), Some(self.v.view()), &mut self.expected_y);
         Ok(())
@@ -576,7 +576,7 @@ impl Observer {
                 format!("has {} entries, expected {}", applied.len(), self.applied_map.cols()),
             ));
         }
-        crate::error::check_finite("applied", applied)?;
+        crate::check::check_finite("applied", applied)?;
         Ok(self.step_unchecked(y, u_lower, u_upper, Drive::Applied(applied)))
     }
 
@@ -713,14 +713,14 @@ impl Observer {
         let outs = self.applied_map.cols();
         match ahead {
             Ahead::Outputs { lower, upper } => {
-                crate::error::check_box("network output", lower, upper, outs)?;
+                crate::check::check_box("network output", lower, upper, outs)?;
                 apply(&mut self.applied_map, Intervals::from_parts(lower, upper), None, &mut self.effect);
                 add_boxes(self.effect.view(), self.w.view(), &mut self.offset);
             }
             Ahead::Network { u_lower, u_upper, also } => {
-                crate::error::check_box("u", u_lower, u_upper, self.m)?;
+                crate::check::check_box("u", u_lower, u_upper, self.m)?;
                 if let Some((lo, hi)) = also {
-                    crate::error::check_box("also", lo, hi, outs)?;
+                    crate::check::check_box("also", lo, hi, outs)?;
                 }
             }
         }
@@ -814,7 +814,7 @@ pub(crate) fn check_sample(p: usize, m: usize, y: Option<&[f64]>, u_lower: &[f64
         if y.len() != p {
             return Err(Error::invalid("y", format!("has {} entries, expected {p}", y.len())));
         }
-        crate::error::check_finite("y", y)?;
+        crate::check::check_finite("y", y)?;
     }
-    crate::error::check_box("u", u_lower, u_upper, m)
+    Ok(crate::check::check_box("u", u_lower, u_upper, m)?)
 }

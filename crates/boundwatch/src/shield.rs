@@ -59,7 +59,8 @@
 //!
 //! Per decision nothing is allocated: the tubes live in buffers sized at construction.
 
-use crate::error::{check_box, check_finite, Error, Result};
+use crate::check::{check_box, check_finite};
+use crate::error::{Error, Result};
 use crate::interval::{Intervals, SoundAffine};
 use crate::monitor::{Constraint, ConstraintKind, Verdict};
 use crate::system::{row_major, Model};

@@ -20,7 +20,7 @@
 //! and strips build) are kept. Combastel's ‖g‖₂ ordering would instead box short oblique
 //! generators and keep long axis-aligned ones, which are no better than the box.
 
-use crate::error::{Error, Result};
+use crate::check::{InputError, Result};
 use crate::interval::{dot_allowance, sum_down, sum_up, widen_up};
 
 /// A zonotope with an error box and a fixed generator budget; see the module documentation.
@@ -72,10 +72,10 @@ impl Zonotope {
     /// columns added between two reductions. Errors: n = 0, a budget below 2 n.
     pub fn new(n: usize, budget: usize, room: usize) -> Result<Zonotope> {
         if n == 0 {
-            return Err(Error::invalid("zonotope", "needs at least one dimension"));
+            return Err(InputError::invalid("zonotope", "needs at least one dimension"));
         }
         if budget < 2 * n {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 "generators",
                 format!("budget {budget} is below 2 n = {} (n = {n} states: the error box alone takes n)", 2 * n),
             ));
@@ -133,9 +133,9 @@ impl Zonotope {
     /// hull is the whole space).
     pub fn is_bounded(&self) -> bool {
         let n = self.n;
-        crate::interval::all_finite(&self.centre)
-            && crate::interval::all_finite(&self.error_box)
-            && crate::interval::all_finite(&self.generators[..n * self.count])
+        crate::check::all_finite(&self.centre)
+            && crate::check::all_finite(&self.error_box)
+            && crate::check::all_finite(&self.generators[..n * self.count])
     }
 
     /// The set becomes the box [lower, upper] (finite, lower ≤ upper: the caller checks).

@@ -1,13 +1,13 @@
 //! Theorem 4 on random systems: a solved design always passes verification, an infeasible
 //! one names the condition; user gains are verified the same way.
 
+use boundwatch::design::Failure;
 use boundwatch::design::{
     design, spectral_radius, Check, Constraint, DesignError, DesignMethod, Formulation, Gain, HinfSettings, LpSettings,
     SolveStatus,
 };
 use boundwatch::scenario::Rng;
 use boundwatch::system::Model;
-use boundwatch::Error;
 use nalgebra::DMatrix;
 
 #[path = "support/plant.rs"]
@@ -56,7 +56,7 @@ fn random_designs_are_verified_or_explained() {
                 assert_eq!(&(g.l_pos() - g.l_neg()), g.l());
                 assert!(g.l_pos().min() >= 0.0 && g.l_neg().min() >= 0.0);
             }
-            Err(Error::Design(DesignError::Infeasible { constraint, .. })) => {
+            Err(Failure::Design(DesignError::Infeasible { constraint, .. })) => {
                 // only a certified infeasibility is acceptable: a solver breakdown fails the test
                 failed += 1;
                 println!("infeasible: {constraint}");
@@ -84,7 +84,7 @@ fn infeasible_nonnegativity_is_named() {
     let c = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
     for method in [DesignMethod::default(), DesignMethod::Lp(LpSettings::default())] {
         match design(&model(a.clone(), c.clone()), &method) {
-            Err(Error::Design(DesignError::Infeasible { constraint: Constraint::Nonnegativity, .. })) => {}
+            Err(Failure::Design(DesignError::Infeasible { constraint: Constraint::Nonnegativity, .. })) => {}
             other => panic!("expected the (9b) infeasibility, got {other:?}"),
         }
     }
@@ -98,7 +98,7 @@ fn infeasible_stability_is_named() {
     let c = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
     for method in [DesignMethod::default(), DesignMethod::Lp(LpSettings::default())] {
         match design(&model(a.clone(), c.clone()), &method) {
-            Err(Error::Design(DesignError::Infeasible { constraint: Constraint::Stability, .. })) => {}
+            Err(Failure::Design(DesignError::Infeasible { constraint: Constraint::Stability, .. })) => {}
             other => panic!("expected the stability infeasibility, got {other:?}"),
         }
     }
@@ -109,7 +109,7 @@ fn user_gains_are_checked() {
     let a = DMatrix::from_row_slice(2, 2, &[0.9, 0.05, 0.15, 0.75]);
     let m = model(a.clone(), DMatrix::identity(2, 2));
     match Gain::verify(&m, DMatrix::from_element(2, 2, 0.5)) {
-        Err(Error::Design(DesignError::Rejected(Check::Negative { row: 0, col: 1, value }))) => {
+        Err(Failure::Design(DesignError::Rejected(Check::Negative { row: 0, col: 1, value }))) => {
             assert_eq!(value, 0.05 - 0.5)
         }
         other => panic!("expected entry (0, 1) to be rejected, got {other:?}"),
@@ -118,7 +118,7 @@ fn user_gains_are_checked() {
     assert!(err.contains("must be 2×2"), "{err}");
     let unstable = model(DMatrix::from_row_slice(2, 2, &[1.2, 0.0, 0.0, 0.5]), DMatrix::identity(2, 2));
     match Gain::verify(&unstable, DMatrix::zeros(2, 2)) {
-        Err(Error::Design(DesignError::Rejected(Check::Unstable { upper, lower }))) => {
+        Err(Failure::Design(DesignError::Rejected(Check::Unstable { upper, lower }))) => {
             // the certified matrix is |Ao| + its rounding-error bound, hence the 1e-12
             assert!((lower - 1.2).abs() <= 1e-12 && 1.2 <= upper && upper - lower <= 1e-9, "[{lower}, {upper}]")
         }
@@ -285,15 +285,15 @@ fn both_formulations_of_theorem_4_agree() {
                 }
             }
             (
-                Err(Error::Design(DesignError::Infeasible { constraint: cs, .. })),
-                Err(Error::Design(DesignError::Infeasible { constraint: cl, .. })),
+                Err(Failure::Design(DesignError::Infeasible { constraint: cs, .. })),
+                Err(Failure::Design(DesignError::Infeasible { constraint: cl, .. })),
             ) => {
                 assert_eq!(cs, cl, "{}", context());
                 infeasible += 1;
             }
-            (Ok(_), Err(Error::Design(DesignError::Solver { .. }))) => only_socp += 1,
-            (Err(Error::Design(DesignError::Solver { .. })), Ok(_)) => only_lmi += 1,
-            (Err(Error::Design(DesignError::Solver { .. })), Err(Error::Design(DesignError::Solver { .. }))) => {}
+            (Ok(_), Err(Failure::Design(DesignError::Solver { .. }))) => only_socp += 1,
+            (Err(Failure::Design(DesignError::Solver { .. })), Ok(_)) => only_lmi += 1,
+            (Err(Failure::Design(DesignError::Solver { .. })), Err(Failure::Design(DesignError::Solver { .. }))) => {}
             _ => panic!("socp {socp:?}\nlmi {lmi:?}\n{}", context()),
         }
     }

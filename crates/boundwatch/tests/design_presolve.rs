@@ -4,12 +4,12 @@
 //! the four shared regression plants design with the independently computed optimum.
 
 use boundwatch::config::SystemFile;
+use boundwatch::design::Failure;
 use boundwatch::design::{
     design, spectral_radius, DesignError, DesignMethod, Formulation, Gain, HinfSettings, LpSettings,
 };
 use boundwatch::scenario::Rng;
 use boundwatch::system::Model;
-use boundwatch::Error;
 use nalgebra::DMatrix;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -104,13 +104,13 @@ fn plants_with_pinned_gains_design() {
                         rhos.push(rho);
                     }
                 }
-                Err(Error::Design(DesignError::Infeasible { .. })) => {
+                Err(Failure::Design(DesignError::Infeasible { .. })) => {
                     proptest::prop_assert!(
                         false,
                         "{formulation:?} claims infeasibility of a plant with a gain: {context}"
                     )
                 }
-                Err(Error::Design(DesignError::Solver { .. })) => {
+                Err(Failure::Design(DesignError::Solver { .. })) => {
                     stops.fetch_add(1, Ordering::Relaxed);
                 }
                 Err(e) => proptest::prop_assert!(false, "{formulation:?}: {e}\n{context}"),
@@ -168,7 +168,7 @@ fn infeasibility_claims_agree_with_every_method() {
         .map(|method| design(&m, method))
         .collect();
         let gain = results.iter().any(|r| r.is_ok());
-        let claim = results.iter().any(|r| matches!(r, Err(Error::Design(DesignError::Infeasible { .. }))));
+        let claim = results.iter().any(|r| matches!(r, Err(Failure::Design(DesignError::Infeasible { .. }))));
         assert!(!(gain && claim), "seed {seed}: {results:?}\nA = {}C = {}", m.a, m.c);
         if gain {
             assert!(results[0].is_ok(), "seed {seed}: the default design failed where a method designs: {results:?}");
@@ -228,7 +228,7 @@ fn fallbacks_are_tried_in_order_and_named() {
     let m = model(a, DMatrix::identity(2, 2));
     let starved = HinfSettings { max_iter: 1, ..HinfSettings::default() };
     match design(&m, &DesignMethod::Hinf(starved.clone())) {
-        Err(Error::Design(DesignError::Solver { methods, attempts, .. })) => {
+        Err(Failure::Design(DesignError::Solver { methods, attempts, .. })) => {
             assert_eq!(methods, ["hinf/socp", "hinf/lmi", "lp"]);
             assert!(attempts >= 3, "{attempts}");
         }
@@ -237,7 +237,7 @@ fn fallbacks_are_tried_in_order_and_named() {
     let requested_only =
         HinfSettings { formulation: Formulation::Lmi, fallback_formulation: false, fallback_lp: false, ..starved };
     match design(&m, &DesignMethod::Hinf(requested_only)) {
-        Err(Error::Design(e @ DesignError::Solver { .. })) => {
+        Err(Failure::Design(e @ DesignError::Solver { .. })) => {
             let DesignError::Solver { ref methods, .. } = e else { unreachable!() };
             assert_eq!(methods, &["hinf/lmi"]);
             let text = e.to_string();

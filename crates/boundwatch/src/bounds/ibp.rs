@@ -6,7 +6,8 @@
 //! with rigorous rounding allowances).
 
 use super::NetworkBounds;
-use crate::interval::{all_finite, max_abs, product_with_error, widen_down, widen_up};
+use crate::check::all_finite;
+use crate::interval::{max_abs, product_with_error, widen_down, widen_up};
 
 impl NetworkBounds {
     /// Interval propagation of [lower, upper] through every stage; allocation-free.

@@ -15,7 +15,7 @@ pub mod float32;
 mod ibp;
 pub mod relaxation;
 
-use crate::error::{check_box, check_finite, Error, Result};
+use crate::check::{check_box, check_finite, InputError, Result};
 use crate::interval::{
     dot_allowance, finite_with_error, max_abs, midpoint_radius, product_with_error, widen_up, SoundAffine,
 };
@@ -43,7 +43,7 @@ impl BoundMethod {
         match name.to_ascii_lowercase().as_str() {
             "ibp" => Ok(BoundMethod::Ibp),
             "crown" => Ok(BoundMethod::Crown),
-            other => Err(Error::invalid(at, format!("unknown bound method '{other}' (known: ibp, crown)"))),
+            other => Err(InputError::invalid(at, format!("unknown bound method '{other}' (known: ibp, crown)"))),
         }
     }
 
@@ -400,7 +400,7 @@ impl NetworkBounds {
     ) -> Result<()> {
         let outs = self.outputs;
         if outs == 0 || !c.len().is_multiple_of(outs) {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 "functionals",
                 format!("has {} entries, not a multiple of {outs} outputs", c.len()),
             ));
@@ -408,7 +408,7 @@ impl NetworkBounds {
         check_finite("functionals", c)?;
         let q = c.len() / outs;
         if out_lower.len() < q || out_upper.len() < q {
-            return Err(Error::invalid("functionals", format!("{q} rows need outputs of length {q}")));
+            return Err(InputError::invalid("functionals", format!("{q} rows need outputs of length {q}")));
         }
         if !self.admits(lower, upper) {
             unbounded(&mut out_lower[..q], &mut out_upper[..q]);

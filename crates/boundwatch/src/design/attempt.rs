@@ -8,7 +8,7 @@ use super::outcome::{Check, DesignError, SolveRecord, SolveStatus};
 use super::scaling::Scaling;
 use super::verify::NEGATIVE_TOLERANCE;
 use super::Gain;
-use crate::error::{Error, Result};
+use super::{Failure, Result};
 use crate::system::Model;
 use nalgebra::DMatrix;
 
@@ -136,12 +136,12 @@ pub(super) fn record_fallbacks(gain: Gain, stops: &[Stop]) -> Gain {
 /// The error after every method in `stops` (at least one; the first is the requested one)
 /// gave no gain: `DesignError::Infeasible` only with a checked certificate ([`diagnose`]),
 /// else `DesignError::Solver` with the requested method's status.
-pub(super) fn explain(model: &Model, stops: &[Stop]) -> Error {
+pub(super) fn explain(model: &Model, stops: &[Stop]) -> Failure {
     explain_with(diagnose(&model.a, &model.c), stops)
 }
 
 /// [`explain`] with the diagnosis already made.
-pub(super) fn explain_with(diagnosis: Diagnosis, stops: &[Stop]) -> Error {
+pub(super) fn explain_with(diagnosis: Diagnosis, stops: &[Stop]) -> Failure {
     let first = stops.first().cloned().unwrap_or(Stop {
         method: Method::Lp,
         status: SolveStatus::Unsolved,
@@ -193,7 +193,7 @@ fn polish_and_verify(model: &Model, l: DMatrix<f64>) -> std::result::Result<(Gai
     for (candidate, count) in [(zeroed, polished_entries), (repaired, 0), (l, 0)] {
         match Gain::verify(model, candidate) {
             Ok(g) => return Ok((g, count)),
-            Err(Error::Design(DesignError::Rejected(check))) => {
+            Err(Failure::Design(DesignError::Rejected(check))) => {
                 first_failure.get_or_insert(check);
             }
             Err(_) => {}

@@ -29,7 +29,7 @@ use super::lp::{self, LpSettings};
 use super::outcome::{DesignError, SolveStatus};
 use super::presolve::{presolve, Presolve};
 use super::Gain;
-use crate::error::{Error, Result};
+use super::{Failure, Result};
 use crate::system::Model;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -410,10 +410,10 @@ fn formulations(settings: &HinfSettings, n: usize, p: usize) -> Vec<Formulation>
 /// numerical failure, with the requested formulation's status) otherwise.
 pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     if !(settings.margin.is_finite() && settings.margin >= 0.0) {
-        return Err(Error::invalid("design.margin", format!("must be finite and ≥ 0, got {}", settings.margin)));
+        return Err(Failure::invalid("design.margin", format!("must be finite and ≥ 0, got {}", settings.margin)));
     }
     if !(settings.nonnegativity_margin.is_finite() && settings.nonnegativity_margin >= 0.0) {
-        return Err(Error::invalid(
+        return Err(Failure::invalid(
             "design.nonnegativity_margin",
             format!("must be finite and ≥ 0, got {}", settings.nonnegativity_margin),
         ));

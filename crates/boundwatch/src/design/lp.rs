@@ -22,7 +22,7 @@ use super::presolve::{certify_empty_row, presolve, Presolve};
 use super::scaling::Scaling;
 use super::spectral::spectral_radius_bound;
 use super::Gain;
-use crate::error::{Error, Result};
+use super::{Failure, Result};
 use crate::interval::{dot_allowance, widen_up};
 use crate::system::Model;
 use clarabel::algebra::CscMatrix;
@@ -388,7 +388,7 @@ pub(super) fn check_settings(settings: &LpSettings) -> Result<()> {
         [("design.margin", settings.margin), ("design.nonnegativity_margin", settings.nonnegativity_margin)]
     {
         if !(value.is_finite() && value >= 0.0) {
-            return Err(Error::invalid(key, format!("must be finite and ≥ 0, got {value}")));
+            return Err(Failure::invalid(key, format!("must be finite and ≥ 0, got {value}")));
         }
     }
     Ok(())

@@ -4,7 +4,7 @@
 //! positive-systems LP of docs/method.md §8.4 (`lp.rs`); a user's fixed gain is the third source. Every
 //! candidate goes through [`Gain::verify`] (`verify.rs`): A − L C ≥ 0 up to round-off and a
 //! rigorous upper bound < 1 on its spectral radius (`spectral.rs`). Failures are typed
-//! ([`DesignError`]): a true infeasibility names its constraint and comes with a checked
+//! ([`DesignError`], inside a [`Failure`]): a true infeasibility names its constraint and comes with a checked
 //! certificate, a solver breakdown (a numerical failure) its status. Implicit equalities of
 //! (9b) are eliminated before either solver runs (`presolve.rs`), and Theorem 4 falls back to
 //! its other formulation and to the LP before it fails.
@@ -26,9 +26,33 @@ pub use spectral::{positive_hinf_gain, spectral_radius, spectral_radius_bound, S
 pub use verify::{Gain, GainReport, NEGATIVE_TOLERANCE};
 pub use width::{design_width, steady_width, SteadyWidth, WidthGain, WidthSettings};
 
-use crate::error::Result;
+use crate::check::InputError;
 use crate::system::Model;
 use nalgebra::DMatrix;
+
+/// Why a design, or the verification of a gain, failed: an input it was given is invalid, or
+/// the design's typed outcome. The crate's `Error` holds the same two cases (`Invalid`, `Parse`
+/// or `Io` for the first, `Design` for the second) and converts from this losslessly; the
+/// messages are the same.
+#[derive(Debug, thiserror::Error)]
+pub enum Failure {
+    /// A matrix, a setting or a report is invalid; the error names it.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The design failed, or a gain failed verification; the typed outcome says why.
+    #[error("design failed: {0}")]
+    Design(#[from] DesignError),
+}
+
+impl Failure {
+    /// A validation error at key path `at`.
+    pub fn invalid(at: impl Into<String>, problem: impl Into<String>) -> Self {
+        Failure::Input(InputError::invalid(at, problem))
+    }
+}
+
+/// The result of the design layer.
+pub type Result<T> = std::result::Result<T, Failure>;
 
 /// How the gain is obtained.
 #[derive(Debug, Clone, PartialEq)]

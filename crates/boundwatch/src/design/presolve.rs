@@ -26,7 +26,7 @@
 //! presolve only shapes the problem the solver sees.
 
 use super::outcome::{DesignError, SolveStatus};
-use crate::error::Result;
+use super::Result;
 use crate::interval::{dot_allowance, widen_up};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT::NonnegativeConeT};

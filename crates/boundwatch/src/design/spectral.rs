@@ -8,7 +8,7 @@
 //! [`spectral_radius`] (any square matrix, an estimate for tests and scaling) and
 //! [`positive_hinf_gain`] are built on bounded iterations as well.
 
-use crate::error::{Error, Result};
+use super::{Failure, Result};
 use crate::interval::{dot_allowance, widen_down, widen_up};
 use nalgebra::DMatrix;
 
@@ -49,11 +49,11 @@ pub struct SpectralBound {
 pub fn spectral_radius_bound(m: &DMatrix<f64>) -> Result<SpectralBound> {
     let n = m.nrows();
     if m.ncols() != n {
-        return Err(Error::invalid("matrix", format!("must be square, got {}×{}", n, m.ncols())));
+        return Err(Failure::invalid("matrix", format!("must be square, got {}×{}", n, m.ncols())));
     }
     if let Some(k) = m.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
         let (i, j) = (k % n.max(1), k / n.max(1));
-        return Err(Error::invalid(
+        return Err(Failure::invalid(
             format!("matrix[{i}][{j}]"),
             format!("must be finite and non-negative for a spectral radius bound, got {}", m[k]),
         ));

@@ -15,8 +15,8 @@
 
 use super::outcome::{Check, DesignError, SolveRecord};
 use super::spectral::{positive_hinf_gain, spectral_radius_bound};
+use super::{Failure, Result};
 use crate::bounds::{BoundMethod, NetworkBounds};
-use crate::error::{Error, Result};
 use crate::interval::product_with_error;
 use crate::system::{check_matrix, row_major, Model, ModelFingerprint, NetworkInput};
 use nalgebra::DMatrix;
@@ -122,7 +122,7 @@ impl Gain {
         let theirs = ModelFingerprint::of(model);
         match self.model.difference(&theirs) {
             None => Ok(()),
-            Some(what) => Err(Error::invalid(
+            Some(what) => Err(Failure::invalid(
                 "gain",
                 format!(
                     "was verified for another model: {what} differ (gain verified for {}, this model is {}); \
@@ -172,7 +172,7 @@ impl Gain {
     fn verify_with(model: &Model, l: DMatrix<f64>, require_stable: bool) -> Result<Gain> {
         let (n, p) = (model.n(), model.p());
         if l.nrows() != n || l.ncols() != p {
-            return Err(Error::invalid(
+            return Err(Failure::invalid(
                 "gain",
                 format!("must be {n}×{p} (states × outputs), got {}×{}", l.nrows(), l.ncols()),
             ));
@@ -249,11 +249,11 @@ impl Gain {
     /// "gain.gain_neg" for values that do not match; those of [`Gain::verify`].
     pub fn from_report(model: &Model, report: &GainReport) -> Result<Gain> {
         let Some(fingerprint) = report.model else {
-            return Err(Error::invalid("gain.model", "is missing: the report does not say which model it is for"));
+            return Err(Failure::invalid("gain.model", "is missing: the report does not say which model it is for"));
         };
         let theirs = ModelFingerprint::of(model);
         if let Some(what) = fingerprint.difference(&theirs) {
-            return Err(Error::invalid(
+            return Err(Failure::invalid(
                 "gain.model",
                 format!("is {fingerprint}, this model is {theirs}: {what} differ"),
             ));
@@ -268,7 +268,7 @@ impl Gain {
             if same {
                 Ok(())
             } else {
-                Err(Error::invalid(at, "does not match the value recomputed from the gain on this model"))
+                Err(Failure::invalid(at, "does not match the value recomputed from the gain on this model"))
             }
         };
         matches("gain.ao", &report.ao, &gain.ao)?;

@@ -29,7 +29,7 @@
 
 use super::outcome::{Check, DesignError};
 use super::spectral::spectral_radius;
-use crate::error::{Error, Result};
+use super::{Failure, Result};
 use crate::interval::{dot_allowance, product_with_error, widen_up};
 use crate::system::{check_matrix, row_major, Model};
 use nalgebra::DMatrix;
@@ -118,7 +118,7 @@ fn drive(model: &Model, l: &DMatrix<f64>) -> DMatrix<f64> {
 pub fn steady_width(model: &Model, l: &DMatrix<f64>, max_terms: usize) -> Result<SteadyWidth> {
     let (n, p) = (model.n(), model.p());
     if l.nrows() != n || l.ncols() != p {
-        return Err(Error::invalid(
+        return Err(Failure::invalid(
             "gain",
             format!("must be {n}×{p} (states × outputs), got {}×{}", l.nrows(), l.ncols()),
         ));
@@ -286,7 +286,7 @@ pub fn design_width(model: &Model, settings: &WidthSettings) -> Result<WidthGain
     let mut starts = Vec::new();
     if let Some(l) = &settings.start {
         if l.nrows() != n || l.ncols() != p {
-            return Err(Error::invalid("start gain", format!("must be {n}×{p}, got {}×{}", l.nrows(), l.ncols())));
+            return Err(Failure::invalid("start gain", format!("must be {n}×{p}, got {}×{}", l.nrows(), l.ncols())));
         }
         check_matrix("start gain", l)?;
         starts.push(l.clone());

@@ -13,6 +13,8 @@
 //! one test per row and evaluates only such rows again in a form that handles infinite
 //! inputs (see [`SoundAffine::apply_with_offset`]).
 
+use crate::check::all_finite;
+
 /// Unit roundoff of f64 (2⁻⁵³).
 const UNIT: f64 = f64::EPSILON / 2.0;
 /// Absolute allowance for underflow in a dot product (≫ K · 2⁻¹⁰⁷⁴ for any practical K).
@@ -122,7 +124,8 @@ pub fn sum_up(a: f64, b: f64) -> f64 {
 
 /// max_i |x_i| (0 for an empty slice) for finite entries, in four independent lanes of
 /// compare-and-select, so that the reduction vectorises instead of waiting on one chain. With
-/// a NaN entry the result means nothing: callers test [`all_finite`] on the same slice.
+/// a NaN entry the result means nothing: callers test [`all_finite`](crate::check::all_finite) on
+/// the same slice.
 #[inline(always)]
 pub(crate) fn max_abs(x: &[f64]) -> f64 {
     let larger = |a: f64, b: f64| if a > b { a } else { b };
@@ -172,14 +175,6 @@ fn sum_abs(x: &[f64]) -> f64 {
         }
     }
     (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
-}
-
-/// Whether every entry is finite (neither ±∞ nor NaN): no entry has the all-ones exponent.
-/// Branch-free; an integer reduction, so the compiler may vectorise and reorder it.
-#[inline(always)]
-pub fn all_finite(x: &[f64]) -> bool {
-    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-    x.iter().fold(0u64, |any, v| any | ((v.to_bits() & EXPONENT == EXPONENT) as u64)) == 0
 }
 
 /// A midpoint m and a radius r of the interval (lower, upper), with [lower, upper] ⊆

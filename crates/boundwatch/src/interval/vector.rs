@@ -2,7 +2,7 @@
 //!
 //! The types hold no arithmetic; every sound operation on them is in [`super::kernel`].
 
-use crate::error::{Error, Result};
+use crate::check::{InputError, Result};
 
 /// A borrowed vector of intervals [lower_i, upper_i] (a box), as the observer and the monitor
 /// hand them out.
@@ -22,11 +22,11 @@ impl<'a> Intervals<'a> {
     /// (infinite ends are allowed); `at` names the value in the error.
     pub fn new(at: &str, lower: &'a [f64], upper: &'a [f64]) -> Result<Self> {
         if lower.len() != upper.len() {
-            return Err(Error::invalid(at, format!("has {} lower and {} upper bounds", lower.len(), upper.len())));
+            return Err(InputError::invalid(at, format!("has {} lower and {} upper bounds", lower.len(), upper.len())));
         }
         for (i, (l, u)) in lower.iter().zip(upper).enumerate() {
             if l.is_nan() || u.is_nan() || l > u {
-                return Err(Error::invalid(format!("{at}[{i}]"), format!("needs lower ≤ upper, got [{l}, {u}]")));
+                return Err(InputError::invalid(format!("{at}[{i}]"), format!("needs lower ≤ upper, got [{l}, {u}]")));
             }
         }
         Ok(Intervals { lower, upper })

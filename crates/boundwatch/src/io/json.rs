@@ -4,7 +4,7 @@
 //! `"lower"` and `"upper"`. Optional metadata keys: `description`, `inputs` and `outputs`
 //! (names), `training_input_range`, `training_output_range`.
 
-use crate::error::{Error, Result};
+use crate::check::{InputError, Result};
 use crate::network::{Activation, Layer, Network};
 use serde::{Deserialize, Serialize};
 
@@ -41,29 +41,33 @@ struct JsonLayer {
 
 /// Parses a network from JSON text; `source` names it in errors.
 pub fn parse_json_network(text: &str, source: &str) -> Result<Network> {
-    let raw: JsonNetwork = serde_json::from_str(text).map_err(|e| Error::parse(source, e.to_string()))?;
+    let raw: JsonNetwork = serde_json::from_str(text).map_err(|e| InputError::parse(source, e.to_string()))?;
     let mut layers = Vec::with_capacity(raw.layers.len());
     for (k, l) in raw.layers.into_iter().enumerate() {
         let at = format!("{source}: layers[{k}]");
         let activation = match l.activation.to_ascii_lowercase().as_str() {
             "leaky_relu" | "leakyrelu" => Activation::LeakyRelu {
-                slope: l.slope.ok_or_else(|| Error::invalid(format!("{at}.slope"), "leaky_relu needs a slope"))?,
+                slope: l.slope.ok_or_else(|| InputError::invalid(format!("{at}.slope"), "leaky_relu needs a slope"))?,
             },
             "clip" => Activation::Clip {
-                lower: l.lower.ok_or_else(|| Error::invalid(format!("{at}.lower"), "clip needs lower and upper"))?,
-                upper: l.upper.ok_or_else(|| Error::invalid(format!("{at}.upper"), "clip needs lower and upper"))?,
+                lower: l
+                    .lower
+                    .ok_or_else(|| InputError::invalid(format!("{at}.lower"), "clip needs lower and upper"))?,
+                upper: l
+                    .upper
+                    .ok_or_else(|| InputError::invalid(format!("{at}.upper"), "clip needs lower and upper"))?,
             },
             name => Activation::from_name(name, &format!("{at}.activation"))?,
         };
         let inputs = l.weights.first().map(|r| r.len()).unwrap_or(0);
         if let Some(r) = l.weights.iter().position(|row| row.len() != inputs) {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 format!("{at}.weights[{r}]"),
                 format!("has {} entries, expected {inputs} like row 0", l.weights[r].len()),
             ));
         }
         if l.weights.len() != l.bias.len() {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 format!("{at}.bias"),
                 format!("has {} entries but weights has {} rows", l.bias.len(), l.weights.len()),
             ));
@@ -72,7 +76,7 @@ pub fn parse_json_network(text: &str, source: &str) -> Result<Network> {
         layers.push(Layer::new(flat, l.bias, inputs, activation, &at)?);
     }
     Network::new(layers).map_err(|e| match e {
-        Error::Invalid { at, problem } => Error::invalid(format!("{source}: {at}"), problem),
+        InputError::Invalid { at, problem } => InputError::invalid(format!("{source}: {at}"), problem),
         other => other,
     })
 }

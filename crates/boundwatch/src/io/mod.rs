@@ -14,7 +14,7 @@ pub use json::{parse_json_network, to_json};
 pub use nnet::parse_nnet;
 pub use onnx::{parse_onnx, to_onnx};
 
-use crate::error::{Error, Result};
+use crate::check::{InputError, Result};
 use crate::network::Network;
 use std::path::Path;
 
@@ -24,17 +24,19 @@ pub fn load_network(path: &Path) -> Result<Network> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     match ext.as_str() {
         "json" => {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io(&shown, e))?;
+            let text = std::fs::read_to_string(path).map_err(|e| InputError::io(&shown, e))?;
             parse_json_network(&text, &shown)
         }
         "onnx" => {
-            let bytes = std::fs::read(path).map_err(|e| Error::io(&shown, e))?;
+            let bytes = std::fs::read(path).map_err(|e| InputError::io(&shown, e))?;
             parse_onnx(&bytes, &shown)
         }
         "nnet" => {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io(&shown, e))?;
+            let text = std::fs::read_to_string(path).map_err(|e| InputError::io(&shown, e))?;
             parse_nnet(&text, &shown)
         }
-        other => Err(Error::invalid(shown, format!("unknown network format '.{other}' (known: .json, .onnx, .nnet)"))),
+        other => {
+            Err(InputError::invalid(shown, format!("unknown network format '.{other}' (known: .json, .onnx, .nnet)")))
+        }
     }
 }

@@ -8,7 +8,7 @@
 //! y · range + mean. The clamp is built as a [0, 1]-clip layer on (x − min)/(max − min), so the
 //! returned network is the whole documented map from raw inputs to raw outputs.
 
-use crate::error::{Error, Result};
+use crate::check::{InputError, Result};
 use crate::network::{Activation, Layer, Network};
 
 /// Parses NNet text; `source` names it in errors (with line numbers).
@@ -64,12 +64,12 @@ impl Reader<'_> {
     /// The next line's comma-separated values, all finite, and its line number.
     fn next(&mut self, what: &str) -> Result<(usize, Vec<f64>)> {
         let source = self.source;
-        let (no, line) = self.lines.next().ok_or_else(|| Error::parse(source, format!("ends before {what}")))?;
+        let (no, line) = self.lines.next().ok_or_else(|| InputError::parse(source, format!("ends before {what}")))?;
         let values: std::result::Result<Vec<f64>, _> =
             line.split(',').map(str::trim).filter(|s| !s.is_empty()).map(str::parse::<f64>).collect();
-        let values = values.map_err(|e| Error::parse(format!("{source}:{no}"), format!("{what}: {e}")))?;
+        let values = values.map_err(|e| InputError::parse(format!("{source}:{no}"), format!("{what}: {e}")))?;
         if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-            return Err(Error::parse(format!("{source}:{no}"), format!("{what}: value {} is not finite", i + 1)));
+            return Err(InputError::parse(format!("{source}:{no}"), format!("{what}: value {} is not finite", i + 1)));
         }
         Ok((no, values))
     }
@@ -78,7 +78,7 @@ impl Reader<'_> {
     fn exact(&mut self, what: &str, len: usize) -> Result<Vec<f64>> {
         let (no, v) = self.next(what)?;
         if v.len() < len {
-            return Err(Error::parse(
+            return Err(InputError::parse(
                 format!("{}:{no}", self.source),
                 format!("{what}: {} values, expected {len}", v.len()),
             ));
@@ -95,18 +95,21 @@ impl Reader<'_> {
             if (1.0..=1e6).contains(&v) && v.fract() == 0.0 {
                 Ok(v as usize)
             } else {
-                Err(Error::parse(format!("{source}:{no}"), format!("{what} must be a positive whole number, got {v}")))
+                Err(InputError::parse(
+                    format!("{source}:{no}"),
+                    format!("{what} must be a positive whole number, got {v}"),
+                ))
             }
         };
         if head.len() < 3 {
-            return Err(Error::parse(format!("{source}:{no}"), "the header needs layers, inputs, outputs"));
+            return Err(InputError::parse(format!("{source}:{no}"), "the header needs layers, inputs, outputs"));
         }
         let (layers, inputs, outputs) =
             (count(no, head[0], "layers")?, count(no, head[1], "inputs")?, count(no, head[2], "outputs")?);
         let (no, sizes) = self.next("the layer sizes")?;
         let sizes: Vec<usize> = sizes.iter().map(|v| count(no, *v, "a layer size")).collect::<Result<_>>()?;
         if sizes.len() != layers + 1 || sizes[0] != inputs || sizes[layers] != outputs {
-            return Err(Error::parse(
+            return Err(InputError::parse(
                 format!("{source}:{no}"),
                 format!("layer sizes {sizes:?} do not match {layers} layers, {inputs} inputs, {outputs} outputs"),
             ));
@@ -121,10 +124,13 @@ fn input_layers(mins: &[f64], maxs: &[f64], means: &[f64], ranges: &[f64], sourc
     let inputs = mins.len();
     let spans: Vec<f64> = (0..inputs).map(|i| maxs[i] - mins[i]).collect();
     if let Some(i) = spans.iter().position(|s| s.is_nan() || *s <= 0.0) {
-        return Err(Error::parse(source, format!("input {i}: maximum {} is not above minimum {}", maxs[i], mins[i])));
+        return Err(InputError::parse(
+            source,
+            format!("input {i}: maximum {} is not above minimum {}", maxs[i], mins[i]),
+        ));
     }
     if let Some(i) = ranges.iter().position(|r| *r == 0.0) {
-        return Err(Error::parse(source, format!("range {i} is zero")));
+        return Err(InputError::parse(source, format!("range {i} is zero")));
     }
     Ok(vec![
         Layer::new(

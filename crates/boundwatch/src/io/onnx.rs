@@ -9,7 +9,7 @@
 //! error naming the operator and the node. Weights are read as f32 or f64 (typed or raw
 //! fields) and converted to f64 exactly.
 
-use crate::error::{Error, Result};
+use crate::check::{InputError, Result};
 use crate::network::{Activation, Layer, Network};
 use prost::Message;
 use std::collections::HashMap;
@@ -131,13 +131,13 @@ fn tensor_values(t: &TensorProto, at: &str) -> Result<Constant> {
     let mut dims = Vec::with_capacity(t.dims.len());
     for d in &t.dims {
         if *d < 0 {
-            return Err(Error::parse(at, format!("tensor '{}' has a negative dimension {d}", t.name)));
+            return Err(InputError::parse(at, format!("tensor '{}' has a negative dimension {d}", t.name)));
         }
         dims.push(*d as usize);
     }
     let count = dims.iter().try_fold(1usize, |acc, d| acc.checked_mul(*d));
     let Some(count) = count.filter(|c| *c <= 1 << 24) else {
-        return Err(Error::parse(at, format!("tensor '{}' is too large", t.name)));
+        return Err(InputError::parse(at, format!("tensor '{}' is too large", t.name)));
     };
     let values: Vec<f64> = match t.data_type {
         1 if !t.raw_data.is_empty() => {
@@ -161,7 +161,7 @@ fn tensor_values(t: &TensorProto, at: &str) -> Result<Constant> {
         }
         6 => t.int32_data.iter().map(|v| *v as f64).collect(),
         other => {
-            return Err(Error::parse(
+            return Err(InputError::parse(
                 at,
                 format!(
                     "tensor '{}' has data type {other}; supported: float32 (1), float64 (11), int64 (7), int32 (6)",
@@ -171,13 +171,13 @@ fn tensor_values(t: &TensorProto, at: &str) -> Result<Constant> {
         }
     };
     if values.len() != count {
-        return Err(Error::parse(
+        return Err(InputError::parse(
             at,
             format!("tensor '{}' holds {} values but its shape {:?} needs {count}", t.name, values.len(), dims),
         ));
     }
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-        return Err(Error::parse(at, format!("tensor '{}' has a non-finite value at index {i}", t.name)));
+        return Err(InputError::parse(at, format!("tensor '{}' has a non-finite value at index {i}", t.name)));
     }
     Ok(Constant { dims, values })
 }
@@ -262,8 +262,9 @@ fn attr<'a>(node: &'a NodeProto, name: &str) -> Option<&'a AttributeProto> {
 
 /// Parses an ONNX model from bytes; `source` names it in errors.
 pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
-    let model = ModelProto::decode(bytes).map_err(|e| Error::parse(source, format!("not a valid ONNX file: {e}")))?;
-    let graph = model.graph.ok_or_else(|| Error::parse(source, "the model has no graph"))?;
+    let model =
+        ModelProto::decode(bytes).map_err(|e| InputError::parse(source, format!("not a valid ONNX file: {e}")))?;
+    let graph = model.graph.ok_or_else(|| InputError::parse(source, "the model has no graph"))?;
     let mut constants: HashMap<String, Constant> = HashMap::new();
     for t in &graph.initializer {
         constants.insert(t.name.clone(), tensor_values(t, source)?);
@@ -276,12 +277,12 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
         if node.op_type == "Constant" {
             let t = attr(node, "value")
                 .and_then(|a| a.t.as_ref())
-                .ok_or_else(|| Error::parse(&at, "Constant without a tensor 'value'"))?;
+                .ok_or_else(|| InputError::parse(&at, "Constant without a tensor 'value'"))?;
             constants.insert(out, tensor_values(t, &at)?);
             continue;
         }
         let Some(first_use) = node.input.iter().position(|i| *i == current) else {
-            return Err(Error::parse(
+            return Err(InputError::parse(
                 &at,
                 format!("does not read the network's running value '{current}': only chains are supported"),
             ));
@@ -292,7 +293,7 @@ pub fn parse_onnx(bytes: &[u8], source: &str) -> Result<Network> {
     }
     if let Some(o) = graph.output.first() {
         if o.name != current {
-            return Err(Error::parse(
+            return Err(InputError::parse(
                 source,
                 format!("the graph output '{}' is not the end of the chain ('{current}')", o.name),
             ));
@@ -307,9 +308,9 @@ fn graph_input(graph: &GraphProto, constants: &HashMap<String, Constant>, source
     let real: Vec<&ValueInfoProto> = graph.input.iter().filter(|i| !constants.contains_key(&i.name)).collect();
     let input = match real.as_slice() {
         [one] => *one,
-        [] => return Err(Error::parse(source, "the graph has no input that is not an initializer")),
+        [] => return Err(InputError::parse(source, "the graph has no input that is not an initializer")),
         many => {
-            return Err(Error::parse(
+            return Err(InputError::parse(
                 source,
                 format!(
                     "the graph has {} real inputs ({}); one is supported",
@@ -325,11 +326,11 @@ fn graph_input(graph: &GraphProto, constants: &HashMap<String, Constant>, source
         .and_then(|t| t.tensor_type.as_ref())
         .and_then(|t| t.shape.as_ref())
         .map(|s| s.dim.iter().map(|d| if d.dim_param.is_empty() { d.dim_value } else { 1 }).collect())
-        .ok_or_else(|| Error::parse(source, format!("input '{}' has no tensor shape", input.name)))?;
+        .ok_or_else(|| InputError::parse(source, format!("input '{}' has no tensor shape", input.name)))?;
     let n: i64 = dims.iter().map(|d| (*d).max(1)).product();
     let non_unit = dims.iter().filter(|d| **d > 1).count();
     if n < 1 || non_unit > 1 || n > 4096 {
-        return Err(Error::parse(
+        return Err(InputError::parse(
             source,
             format!("input '{}' has shape {dims:?}; a vector ([1, n], [n], [1, 1, 1, n], …) is supported", input.name),
         ));
@@ -351,7 +352,7 @@ impl Node<'_> {
     fn konst(&self, i: usize) -> Result<&Constant> {
         let node = self.node;
         node.input.get(i).and_then(|name| self.constants.get(name)).ok_or_else(|| {
-            Error::parse(
+            InputError::parse(
                 &self.at,
                 format!("input {i} ('{}') must be a constant", node.input.get(i).cloned().unwrap_or_default()),
             )
@@ -366,8 +367,8 @@ impl Node<'_> {
         }
     }
 
-    fn error(&self, problem: impl Into<String>) -> Error {
-        Error::parse(&self.at, problem)
+    fn error(&self, problem: impl Into<String>) -> InputError {
+        InputError::parse(&self.at, problem)
     }
 
     /// Appends the operator's effect on the running value to `b`.

@@ -9,7 +9,7 @@
 //! skipped; anything that cannot be one box (a disjunction of several input regions, a
 //! constraint between two inputs) is an error naming the line.
 
-use crate::error::{Error, Result};
+use crate::check::{InputError, Result};
 use crate::system::BoxBounds;
 use std::path::Path;
 
@@ -30,7 +30,7 @@ impl Expr {
 
 /// Reads the input box from a VNN-LIB file.
 pub fn load_vnnlib(path: &Path) -> Result<BoxBounds> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path.display().to_string(), e))?;
+    let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path.display().to_string(), e))?;
     parse_vnnlib(&text, &path.display().to_string())
 }
 
@@ -40,7 +40,7 @@ pub fn parse_vnnlib(text: &str, at: &str) -> Result<BoxBounds> {
     let mut inputs: Vec<Option<usize>> = Vec::new(); // declared X_i
     let mut lower: Vec<Option<f64>> = Vec::new();
     let mut upper: Vec<Option<f64>> = Vec::new();
-    let err = |line: usize, problem: String| Error::parse(format!("{at}:{line}"), problem);
+    let err = |line: usize, problem: String| InputError::parse(format!("{at}:{line}"), problem);
     for e in &exprs {
         let Expr::List(items, line) = e else {
             return Err(err(e.line(), "expected a parenthesised command".into()));
@@ -83,13 +83,16 @@ pub fn parse_vnnlib(text: &str, at: &str) -> Result<BoxBounds> {
         }
     }
     if inputs.is_empty() {
-        return Err(Error::parse(at, "declares no inputs (declare-const X_0 Real)"));
+        return Err(InputError::parse(at, "declares no inputs (declare-const X_0 Real)"));
     }
     let mut lo = Vec::with_capacity(inputs.len());
     let mut hi = Vec::with_capacity(inputs.len());
     for i in 0..inputs.len() {
         if inputs[i].is_none() {
-            return Err(Error::parse(at, format!("X_{i} is not declared (inputs are X_0 … X_{})", inputs.len() - 1)));
+            return Err(InputError::parse(
+                at,
+                format!("X_{i} is not declared (inputs are X_0 … X_{})", inputs.len() - 1),
+            ));
         }
         match (lower[i], upper[i]) {
             (Some(l), Some(u)) if l <= u => {
@@ -97,13 +100,13 @@ pub fn parse_vnnlib(text: &str, at: &str) -> Result<BoxBounds> {
                 hi.push(u);
             }
             (Some(l), Some(u)) => {
-                return Err(Error::parse(
+                return Err(InputError::parse(
                     at,
                     format!("X_{i}: the lower bound {l} exceeds the upper bound {u} (empty box)"),
                 ))
             }
-            (None, _) => return Err(Error::parse(at, format!("X_{i} has no lower bound (assert (>= X_{i} …))"))),
-            (_, None) => return Err(Error::parse(at, format!("X_{i} has no upper bound (assert (<= X_{i} …))"))),
+            (None, _) => return Err(InputError::parse(at, format!("X_{i} has no lower bound (assert (>= X_{i} …))"))),
+            (_, None) => return Err(InputError::parse(at, format!("X_{i} has no upper bound (assert (<= X_{i} …))"))),
         }
     }
     BoxBounds::new(lo, hi, inputs.len(), at)
@@ -115,18 +118,18 @@ fn input_index(name: &str, at: &str, line: usize) -> Result<Option<usize>> {
         return rest
             .parse::<usize>()
             .map(Some)
-            .map_err(|_| Error::parse(format!("{at}:{line}"), format!("'{name}': expected X_<index>")));
+            .map_err(|_| InputError::parse(format!("{at}:{line}"), format!("'{name}': expected X_<index>")));
     }
     if name.starts_with("Y_") {
         return Ok(None);
     }
-    Err(Error::parse(format!("{at}:{line}"), format!("'{name}': variables are X_<i> (inputs) or Y_<j> (outputs)")))
+    Err(InputError::parse(format!("{at}:{line}"), format!("'{name}': variables are X_<i> (inputs) or Y_<j> (outputs)")))
 }
 
 /// Bounds (input, lower, upper, line) implied by `formula` for one box; output constraints
 /// yield nothing.
 fn collect(formula: &Expr, at: &str, out: &mut Vec<(usize, Option<f64>, Option<f64>, usize)>) -> Result<()> {
-    let err = |line: usize, problem: String| Error::parse(format!("{at}:{line}"), problem);
+    let err = |line: usize, problem: String| InputError::parse(format!("{at}:{line}"), problem);
     let Expr::List(items, line) = formula else {
         return Err(err(formula.line(), "expected a formula in parentheses".into()));
     };
@@ -212,13 +215,13 @@ enum Term {
 
 fn term(e: &Expr, at: &str) -> Result<Term> {
     let Expr::Atom(text, line) = e else {
-        return Err(Error::parse(format!("{at}:{}", e.line()), "expected a variable or a number".to_string()));
+        return Err(InputError::parse(format!("{at}:{}", e.line()), "expected a variable or a number".to_string()));
     };
     if text.starts_with("X_") || text.starts_with("Y_") {
         return Ok(input_index(text, at, *line)?.map_or(Term::Output, Term::Input));
     }
     let (lo, hi) = parse_decimal(text).ok_or_else(|| {
-        Error::parse(format!("{at}:{line}"), format!("'{text}' is neither a variable nor a finite number"))
+        InputError::parse(format!("{at}:{line}"), format!("'{text}' is neither a variable nor a finite number"))
     })?;
     Ok(Term::Number(lo, hi))
 }
@@ -290,8 +293,9 @@ fn parse_exprs(text: &str, at: &str) -> Result<Vec<Expr>> {
             }
             '(' => stack.push((Vec::new(), line)),
             ')' => {
-                let (items, opened) =
-                    stack.pop().ok_or_else(|| Error::parse(format!("{at}:{line}"), "')' without a matching '('"))?;
+                let (items, opened) = stack
+                    .pop()
+                    .ok_or_else(|| InputError::parse(format!("{at}:{line}"), "')' without a matching '('"))?;
                 let e = Expr::List(items, opened);
                 match stack.last_mut() {
                     Some((parent, _)) => parent.push(e),
@@ -317,7 +321,7 @@ fn parse_exprs(text: &str, at: &str) -> Result<Vec<Expr>> {
         }
     }
     if let Some((_, opened)) = stack.last() {
-        return Err(Error::parse(format!("{at}:{opened}"), "'(' is never closed"));
+        return Err(InputError::parse(format!("{at}:{opened}"), "'(' is never closed"));
     }
     Ok(top)
 }

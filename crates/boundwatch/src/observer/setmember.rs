@@ -21,7 +21,8 @@
 //! giving a box of f). A step allocates nothing.
 
 use crate::bounds::{BoundMethod, NetworkBounds};
-use crate::error::{check_box, Error, Result};
+use crate::check::check_box;
+use crate::error::{Error, Result};
 use crate::interval::{
     dot_allowance, finite_with_error, midpoint_radius, product_with_error, widen_up, IntervalVec, Intervals,
 };
@@ -354,7 +355,7 @@ impl SetMember {
                 format!("has {} entries, expected {}", applied.len(), self.commands),
             ));
         }
-        crate::error::check_finite("applied", applied)?;
+        crate::check::check_finite("applied", applied)?;
         self.measure(y);
         self.time_update(Some(y), u_lower, u_upper, Command::Applied(applied));
         Ok(self.result())

@@ -62,9 +62,10 @@ pub use record::{record_field_names, Presence, Record, RecordField, RECORD_FIELD
 
 use record::{BankRecord, ShieldRecord};
 
+use crate::check::check_finite;
 use crate::config::SystemFile;
 use crate::design::Gain;
-use crate::error::{check_finite, Error, Result};
+use crate::error::{Error, Result};
 use crate::interval::IntervalVec;
 use crate::monitor::{Constraint, Monitor, Verdict};
 use crate::observer::bank::{Bank, BankStep};

@@ -18,7 +18,7 @@
 //! (`next_down` / `next_up` of the round-to-nearest result), which contains the exact
 //! value because round-to-nearest is within half a unit of it.
 
-use crate::error::{Error, Result};
+use crate::check::{InputError, Result};
 use nalgebra::DMatrix;
 
 /// Degree of the Taylor polynomial; with ‖X‖∞ ≤ ½ its remainder is below 2⁻⁷⁵.
@@ -240,18 +240,18 @@ pub fn zoh(ac: &DMatrix<f64>, bc: &DMatrix<f64>, ts: f64) -> Result<Zoh> {
 pub fn zoh_over(ac: &DMatrix<f64>, bc: &DMatrix<f64>, shortest: f64, longest: f64) -> Result<Zoh> {
     let n = ac.nrows();
     if ac.ncols() != n || n == 0 {
-        return Err(Error::invalid("plant.continuous.a", "must be square and non-empty"));
+        return Err(InputError::invalid("plant.continuous.a", "must be square and non-empty"));
     }
     if bc.nrows() != n && bc.ncols() > 0 {
-        return Err(Error::invalid("plant.continuous.b", format!("must have {n} rows, got {}", bc.nrows())));
+        return Err(InputError::invalid("plant.continuous.b", format!("must have {n} rows, got {}", bc.nrows())));
     }
     for ts in [shortest, longest] {
         if !(ts.is_finite() && ts > 0.0) {
-            return Err(Error::invalid("plant.ts", format!("must be finite and > 0, got {ts}")));
+            return Err(InputError::invalid("plant.ts", format!("must be finite and > 0, got {ts}")));
         }
     }
     if shortest > longest {
-        return Err(Error::invalid(
+        return Err(InputError::invalid(
             "plant.ts",
             format!("the sampling intervals [{shortest}, {longest}] need shortest ≤ longest"),
         ));
@@ -271,10 +271,13 @@ pub fn zoh_over(ac: &DMatrix<f64>, bc: &DMatrix<f64>, shortest: f64, longest: f6
         }
     }
     if !aug.is_finite() {
-        return Err(Error::invalid("plant.continuous", "A_c·ts or B_c·ts overflows f64; check the entries and ts"));
+        return Err(InputError::invalid(
+            "plant.continuous",
+            "A_c·ts or B_c·ts overflows f64; check the entries and ts",
+        ));
     }
     let ex = exp_enclosure(&aug).ok_or_else(|| {
-        Error::invalid(
+        InputError::invalid(
             "plant.continuous",
             "the matrix exponential of [A_c B_c; 0 0]·ts overflows f64; check A_c, B_c and ts",
         )

@@ -26,7 +26,7 @@ pub use fingerprint::ModelFingerprint;
 pub use timing::Timing;
 
 use crate::bounds::{compute_bounds, float32, BoundMethod};
-use crate::error::{check_box, check_finite, Error, Result};
+use crate::check::{check_box, check_finite, InputError, Result};
 use crate::interval::{widen_down, widen_up};
 use crate::network::{Network, Precision};
 use nalgebra::DMatrix;
@@ -170,22 +170,22 @@ impl Model {
     ) -> Result<Self> {
         let n = a.nrows();
         if n == 0 || a.ncols() != n {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 "plant.a",
                 format!("must be square and non-empty, got {}×{}", a.nrows(), a.ncols()),
             ));
         }
         if c.ncols() != n || c.nrows() == 0 {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 "plant.c",
                 format!("must be p×{n} with p ≥ 1, got {}×{}", c.nrows(), c.ncols()),
             ));
         }
         if e.nrows() != n && e.ncols() > 0 {
-            return Err(Error::invalid("plant.e", format!("must have {n} rows, got {}", e.nrows())));
+            return Err(InputError::invalid("plant.e", format!("must have {n} rows, got {}", e.nrows())));
         }
         if !(ts.is_finite() && ts > 0.0) {
-            return Err(Error::invalid("plant.ts", format!("must be finite and > 0, got {ts}")));
+            return Err(InputError::invalid("plant.ts", format!("must be finite and > 0, got {ts}")));
         }
         check_matrix("plant.a", &a)?;
         check_matrix("plant.c", &c)?;
@@ -195,7 +195,7 @@ impl Model {
         let k = cp.network.inputs();
         let m = cp.input_from_u.ncols();
         if cp.input_from_y.nrows() != k || cp.input_from_y.ncols() != p {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 "network.from_y",
                 format!(
                     "must be {k}×{p} (network inputs × outputs y), got {}×{}",
@@ -205,20 +205,20 @@ impl Model {
             ));
         }
         if cp.input_from_u.nrows() != k {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 "network.from_u",
                 format!("must have {k} rows (network inputs), got {}", cp.input_from_u.nrows()),
             ));
         }
         if cp.input_offset.len() != k {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 "network.offset",
                 format!("has {} entries, expected {k}", cp.input_offset.len()),
             ));
         }
         let outs = cp.network.outputs();
         if cp.b.nrows() != n || cp.b.ncols() != outs {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 "plant.b",
                 format!("must be {n}×{outs} (states × network outputs), got {}×{}", cp.b.nrows(), cp.b.ncols()),
             ));
@@ -229,7 +229,10 @@ impl Model {
         check_finite("network.offset", &cp.input_offset)?;
         if let Some((lo, hi)) = cp.output_clip {
             if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                return Err(Error::invalid("network.clip", format!("needs finite lower ≤ upper, got [{lo}, {hi}]")));
+                return Err(InputError::invalid(
+                    "network.clip",
+                    format!("needs finite lower ≤ upper, got [{lo}, {hi}]"),
+                ));
             }
         }
         let b = &bounds;
@@ -271,20 +274,20 @@ impl Model {
             ("plant.e", &e_error, self.e.shape()),
         ] {
             if radius.shape() != shape {
-                return Err(Error::invalid(
+                return Err(InputError::invalid(
                     at,
                     format!("error radius must be {}×{}, got {}×{}", shape.0, shape.1, radius.nrows(), radius.ncols()),
                 ));
             }
             if let Some(v) = radius.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
-                return Err(Error::invalid(at, format!("error radius must be finite and ≥ 0, got {v}")));
+                return Err(InputError::invalid(at, format!("error radius must be finite and ≥ 0, got {v}")));
             }
         }
         self.a_error = a_error;
         self.b_error = b_error;
         self.e_error = e_error;
         if self.b_error.iter().any(|v| *v != 0.0) && self.network_output_bound().is_none() {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 "plant.b",
                 "is known only to within a rounding radius (the sampled plant.continuous.b), which needs an a-priori bound \
                  on the network's output (for example actuator limits): give network.clip",
@@ -465,7 +468,7 @@ impl Model {
     pub fn with_network(&self, network: Network) -> Result<Model> {
         let old = &self.coupling.network;
         if network.inputs() != old.inputs() || network.outputs() != old.outputs() {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 "network",
                 format!(
                     "has {} inputs and {} outputs, the model's network {} and {}",
@@ -494,11 +497,14 @@ impl Model {
     pub fn without_outputs(&self, dropped: &[usize]) -> Result<Model> {
         let p = self.p();
         if let Some(&bad) = dropped.iter().find(|&&j| j >= p) {
-            return Err(Error::invalid("outputs", format!("channel {bad} does not exist (there are {p} outputs)")));
+            return Err(InputError::invalid(
+                "outputs",
+                format!("channel {bad} does not exist (there are {p} outputs)"),
+            ));
         }
         let kept: Vec<usize> = (0..p).filter(|j| !dropped.contains(j)).collect();
         if kept.is_empty() {
-            return Err(Error::invalid("outputs", "cannot drop every output channel"));
+            return Err(InputError::invalid("outputs", "cannot drop every output channel"));
         }
         let mut reduced = self.clone();
         reduced.c = self.c.select_rows(&kept);
@@ -565,7 +571,10 @@ pub fn check_matrix(at: &str, m: &DMatrix<f64>) -> Result<()> {
     for r in 0..m.nrows() {
         for c in 0..m.ncols() {
             if !m[(r, c)].is_finite() {
-                return Err(Error::invalid(format!("{at}[{r}][{c}]"), format!("must be finite, got {}", m[(r, c)])));
+                return Err(InputError::invalid(
+                    format!("{at}[{r}][{c}]"),
+                    format!("must be finite, got {}", m[(r, c)]),
+                ));
             }
         }
     }
@@ -587,7 +596,7 @@ pub fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
 pub fn matrix_from_rows(at: &str, rows: &[Vec<f64>]) -> Result<DMatrix<f64>> {
     let cols = rows.first().map(|r| r.len()).unwrap_or(0);
     if let Some(i) = rows.iter().position(|r| r.len() != cols) {
-        return Err(Error::invalid(
+        return Err(InputError::invalid(
             format!("{at}[{i}]"),
             format!("has {} entries, expected {cols} like row 0", rows[i].len()),
         ));

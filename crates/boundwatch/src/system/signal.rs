@@ -1,7 +1,7 @@
 //! Exogenous signals for simulations, each kept inside its bound box, and the `[simulation]`
 //! section of a system file that chooses them.
 
-use crate::error::{check_finite, Error, Result};
+use crate::check::{check_finite, InputError, Result};
 use crate::system::{BoxBounds, Model};
 use serde::{Deserialize, Serialize};
 
@@ -70,7 +70,7 @@ impl Signal {
         let len = bounds.len();
         let check_len = |key: &str, v: &[f64]| {
             if v.len() != len {
-                Err(Error::invalid(format!("{at}.{key}"), format!("has {} entries, expected {len}", v.len())))
+                Err(InputError::invalid(format!("{at}.{key}"), format!("has {} entries, expected {len}", v.len())))
             } else {
                 check_finite(&format!("{at}.{key}"), v)
             }
@@ -80,7 +80,7 @@ impl Signal {
             Signal::Constant { value } => {
                 check_len("value", value)?;
                 if !bounds.contains(value) {
-                    return Err(Error::invalid(format!("{at}.value"), "lies outside the bounds"));
+                    return Err(InputError::invalid(format!("{at}.value"), "lies outside the bounds"));
                 }
                 Ok(())
             }
@@ -94,7 +94,7 @@ impl Signal {
                     let o = offset.get(i).copied().unwrap_or(0.0);
                     let a = amplitude[i].abs();
                     if o - a < bounds.lower[i] || o + a > bounds.upper[i] {
-                        return Err(Error::invalid(
+                        return Err(InputError::invalid(
                             format!("{at}.amplitude[{i}]"),
                             format!(
                                 "the sine reaches [{}, {}], outside the bounds [{}, {}]",
@@ -174,17 +174,17 @@ impl SimulationSpec {
     pub fn validate(&self, model: &Model, at: &str) -> Result<()> {
         let b = &model.bounds;
         if self.x0.len() != model.n() {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 format!("{at}.x0"),
                 format!("has {} entries, expected {}", self.x0.len(), model.n()),
             ));
         }
         check_finite(&format!("{at}.x0"), &self.x0)?;
         if self.alert_horizon_steps == 0 {
-            return Err(Error::invalid(format!("{at}.alert_horizon_steps"), "must be at least 1"));
+            return Err(InputError::invalid(format!("{at}.alert_horizon_steps"), "must be at least 1"));
         }
         if !b.x0.contains(&self.x0) {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 format!("{at}.x0"),
                 "lies outside bounds.x0: the observer's assumption would not hold",
             ));

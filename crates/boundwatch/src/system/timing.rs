@@ -14,7 +14,7 @@
 //!
 //! A gap longer than `max_gap` seconds between accepted samples is refused in both.
 
-use crate::error::{Error, Result};
+use crate::check::{InputError, Result};
 
 /// The longest gap, in sampling periods, that the default timing predicts through.
 pub const MAX_GAP_PERIODS: u64 = 100_000;
@@ -47,21 +47,21 @@ impl Timing {
     /// Checks the invariant for sampling period `ts`; errors name the `[stream]` key.
     pub fn validate(&self, ts: f64) -> Result<()> {
         if !(self.jitter.is_finite() && self.jitter >= 0.0 && self.jitter < 0.5 * ts) {
-            return Err(Error::invalid(
+            return Err(InputError::invalid(
                 "stream.jitter",
                 format!("must be ≥ 0 and below half the sampling period ({ts} s), got {}", self.jitter),
             ));
         }
         if let Some((shortest, longest)) = self.intervals {
             if !(shortest.is_finite() && longest.is_finite() && shortest > 0.0 && shortest <= longest) {
-                return Err(Error::invalid(
+                return Err(InputError::invalid(
                     "stream.interval",
                     format!("needs finite 0 < shortest ≤ longest, got [{shortest}, {longest}]"),
                 ));
             }
         }
         if !(self.max_gap.is_finite() && self.max_gap > 0.0) {
-            return Err(Error::invalid("stream.max_gap", format!("must be finite and > 0, got {}", self.max_gap)));
+            return Err(InputError::invalid("stream.max_gap", format!("must be finite and > 0, got {}", self.max_gap)));
         }
         Ok(())
     }

@@ -487,7 +487,7 @@ fn shielded_loops(
     };
     let mut loops = vec![(primary.to_string(), shielded(setup.clone())?)];
     for c in compare {
-        let model = spec.model.with_network(c.network.clone()).map_err(|e| match e {
+        let model = spec.model.with_network(c.network.clone()).map_err(|e| match Error::from(e) {
             Error::Invalid { at, problem } => Error::invalid(format!("{at} ({})", c.name), problem),
             other => other,
         })?;
