@@ -3,7 +3,8 @@
 
 use boundwatch::bounds::{compute_bounds, BoundMethod};
 use boundwatch::design::Gain;
-use boundwatch::io::decimal::{is_bounded, push_bounds, Direction};
+use boundwatch::interval::{lower_is_bounded, upper_is_bounded};
+use boundwatch::io::decimal::{push_bounds, Direction};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::{Observer, ObserverOptions, Step};
 use boundwatch::system::{Bounds, BoxBounds, Coupling, Model, NetworkInput};
@@ -71,13 +72,15 @@ fn check(step: &Step<'_>, x: f64, next: f64, at: &str) {
             assert!(lo < f64::INFINITY && hi > f64::NEG_INFINITY, "{at}: [{lo}, {hi}]");
             assert!(lo <= truth && truth <= hi, "{at}: {truth} outside [{lo:e}, {hi:e}]");
         }
-        for (values, direction) in [(lower, Direction::Down), (upper, Direction::Up)] {
+        let sides: [(&[f64], Direction, fn(f64) -> bool); 2] =
+            [(lower, Direction::Down, lower_is_bounded), (upper, Direction::Up, upper_is_bounded)];
+        for (values, direction, is_bounded) in sides {
             let mut text = b"[".to_vec();
             push_bounds(&mut text, values, direction);
             text.push(b']');
             let parsed: Vec<Option<f64>> = serde_json::from_slice(&text).expect("a JSON array");
             for (&v, p) in values.iter().zip(&parsed) {
-                assert_eq!(p.is_none(), !is_bounded(v, direction), "{at}: {v} written as {p:?}");
+                assert_eq!(p.is_none(), !is_bounded(v), "{at}: {v} written as {p:?}");
             }
         }
     }

@@ -4,6 +4,21 @@
 
 use crate::check::{InputError, Result};
 
+/// Whether the lower bound `v` bounds anything: finite, and above −MAX. −MAX is the last float
+/// before −∞, so one outward rounding step (as a bound written as text rounded to its safe side
+/// takes) makes it −∞; it is treated as no bound, like −∞ itself. NaN bounds nothing.
+#[inline]
+pub fn lower_is_bounded(v: f64) -> bool {
+    v > f64::MIN && v < f64::INFINITY
+}
+
+/// Whether the upper bound `v` bounds anything: finite, and below +MAX (the mirror of
+/// [`lower_is_bounded`]).
+#[inline]
+pub fn upper_is_bounded(v: f64) -> bool {
+    v < f64::MAX && v > f64::NEG_INFINITY
+}
+
 /// A borrowed vector of intervals [lower_i, upper_i] (a box), as the observer and the monitor
 /// hand them out.
 ///
@@ -67,6 +82,13 @@ impl<'a> Intervals<'a> {
     #[inline]
     pub fn get(&self, i: usize) -> (f64, f64) {
         (self.lower[i], self.upper[i])
+    }
+
+    /// True when every end bounds its side ([`lower_is_bounded`], [`upper_is_bounded`]);
+    /// false when some side claims nothing (it overflowed, or it is ±MAX).
+    #[inline]
+    pub fn is_bounded(&self) -> bool {
+        self.lower.iter().all(|v| lower_is_bounded(*v)) && self.upper.iter().all(|v| upper_is_bounded(*v))
     }
 
     /// The intervals as (lower, upper) pairs.
@@ -230,5 +252,24 @@ mod interval_vec_tests {
         let p = IntervalVec::zeros(2);
         assert_eq!(p.view().width(0), 0.0);
         assert_eq!(a.iter().collect::<Vec<_>>(), vec![(0.0, 1.0), (-1.0, 1.0)]);
+    }
+
+    #[test]
+    fn bounded_means_finite_and_inside_max_on_the_outer_side() {
+        for v in [0.0, -0.0, 1.0, -1e300, 1e300, f64::MIN_POSITIVE, f64::MAX.next_down(), f64::MIN.next_up()] {
+            assert!(lower_is_bounded(v) && upper_is_bounded(v), "{v:e}");
+        }
+        assert!(!lower_is_bounded(f64::MIN) && upper_is_bounded(f64::MIN));
+        assert!(lower_is_bounded(f64::MAX) && !upper_is_bounded(f64::MAX));
+        for v in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            assert!(!lower_is_bounded(v) && !upper_is_bounded(v), "{v}");
+        }
+        let finite = IntervalVec::new("x", vec![-1.0, 0.0], vec![1.0, f64::MAX.next_down()]).unwrap();
+        assert!(finite.view().is_bounded());
+        let open_above = IntervalVec::new("x", vec![-1.0, 0.0], vec![1.0, f64::INFINITY]).unwrap();
+        assert!(!open_above.view().is_bounded());
+        let max_below = IntervalVec::new("x", vec![f64::MIN], vec![0.0]).unwrap();
+        assert!(!max_below.view().is_bounded());
+        assert!(IntervalVec::zeros(0).view().is_bounded(), "no side claims nothing");
     }
 }

@@ -18,6 +18,8 @@
 //!
 //! The text is at most [`MAX_LEN`] bytes long and always a JSON number or `null`.
 
+use crate::interval::{lower_is_bounded, upper_is_bounded};
+
 /// Which way to round.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Direction {
@@ -37,18 +39,18 @@ pub const MAX_LEN: usize = 32;
 const EXACT_INTEGER: f64 = 9_007_199_254_740_992.0; // 2^53
 
 /// Whether `v` is written as a number (false: it is written as [`UNBOUNDED`]) when rounded in
-/// `direction`: finite, and not ±MAX on its outer side. A record's "unbounded" flag is the
-/// negation of this over its bounds.
+/// `direction`: whether it bounds its side ([`lower_is_bounded`] for a lower bound,
+/// [`upper_is_bounded`] for an upper one), the notion a record's "unbounded" flag uses.
 #[inline]
-pub fn is_bounded(v: f64, direction: Direction) -> bool {
+fn is_bounded(v: f64, direction: Direction) -> bool {
     match direction {
-        Direction::Down => v > f64::MIN && v < f64::INFINITY,
-        Direction::Up => v < f64::MAX && v > f64::NEG_INFINITY,
+        Direction::Down => lower_is_bounded(v),
+        Direction::Up => upper_is_bounded(v),
     }
 }
 
-/// Appends v rounded in `direction` to `out` (a JSON number or `null`); returns
-/// [`is_bounded`]`(v, direction)`.
+/// Appends v rounded in `direction` to `out` (a JSON number or `null`); returns whether it
+/// was written as a number ([`lower_is_bounded`] or [`upper_is_bounded`], by `direction`).
 #[inline]
 pub fn push_bound(out: &mut Vec<u8>, v: f64, direction: Direction) -> bool {
     if is_exact_integer(v) {

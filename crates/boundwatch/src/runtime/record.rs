@@ -219,12 +219,9 @@ impl Record {
     /// text is infinite): the interval is still sound, it only claims nothing on that side.
     /// Written as `null` in the record's arrays.
     pub fn unbounded(&self) -> bool {
-        use crate::io::decimal::{is_bounded, Direction};
-        let unbounded = |b: Intervals<'_>| {
-            b.lower().iter().any(|v| !is_bounded(*v, Direction::Down))
-                || b.upper().iter().any(|v| !is_bounded(*v, Direction::Up))
-        };
-        unbounded(self.x.view()) || unbounded(self.x_pred.view()) || self.x_tolerant().is_some_and(unbounded)
+        !self.x.view().is_bounded()
+            || !self.x_pred.view().is_bounded()
+            || self.x_tolerant().is_some_and(|b| !b.is_bounded())
     }
 
     /// How many samples before this one were predicted through without a measurement.
