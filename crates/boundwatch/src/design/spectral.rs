@@ -161,6 +161,8 @@ pub fn positive_hinf_gain(m: &DMatrix<f64>, k: &DMatrix<f64>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::Rng;
+    use proptest::test_runner::{RngAlgorithm, TestRng};
 
     #[test]
     fn permutation_and_scaled_identity_are_exact() {
@@ -197,14 +199,12 @@ mod tests {
 
     #[test]
     fn bound_encloses_the_eigenvalues_of_random_positive_matrices() {
-        let mut rng = crate::scenario::Rng::new(3);
+        // a fixed sequence (proptest's deterministic generator): the same matrices every run
+        let mut rng = TestRng::deterministic_rng(RngAlgorithm::ChaCha);
+        let mut unit = || (rng.next_u64() >> 11) as f64 / ((1u64 << 53) - 1) as f64;
         for n in [1usize, 2, 3, 5, 8, 13] {
             for _ in 0..20 {
-                let m = DMatrix::from_fn(
-                    n,
-                    n,
-                    |_, _| if rng.uniform(0.0, 1.0) < 0.4 { 0.0 } else { rng.uniform(0.0, 1.0) },
-                );
+                let m = DMatrix::from_fn(n, n, |_, _| if unit() < 0.4 { 0.0 } else { unit() });
                 let b = spectral_radius_bound(&m).unwrap();
                 let exact = m.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
                 assert!(b.lower <= exact * (1.0 + 1e-12) + 1e-300, "{b:?} vs {exact}");
