@@ -396,7 +396,7 @@ fn cmd_bounds(
     let (lower, upper, source) = match spec {
         Some(path) => {
             let b = boundwatch::io::vnnlib::load_vnnlib(path)?;
-            (b.lower, b.upper, path.display().to_string())
+            (b.lower().to_vec(), b.upper().to_vec(), path.display().to_string())
         }
         None => (lower.to_vec(), upper.to_vec(), "--lower/--upper".to_string()),
     };

@@ -9,8 +9,8 @@
 //! skipped; anything that cannot be one box (a disjunction of several input regions, a
 //! constraint between two inputs) is an error naming the line.
 
-use crate::check::{InputError, Result};
-use crate::system::BoxBounds;
+use crate::check::{check_box, InputError, Result};
+use crate::interval::IntervalVec;
 use std::path::Path;
 
 /// One s-expression with the line where it starts.
@@ -29,13 +29,14 @@ impl Expr {
 }
 
 /// Reads the input box from a VNN-LIB file.
-pub fn load_vnnlib(path: &Path) -> Result<BoxBounds> {
+pub fn load_vnnlib(path: &Path) -> Result<IntervalVec> {
     let text = std::fs::read_to_string(path).map_err(|e| InputError::io(path.display().to_string(), e))?;
     parse_vnnlib(&text, &path.display().to_string())
 }
 
-/// Parses the input box of VNN-LIB `text`; `at` names the file in errors.
-pub fn parse_vnnlib(text: &str, at: &str) -> Result<BoxBounds> {
+/// Parses the input box of VNN-LIB `text` (finite, lower ≤ upper); `at` names the file in
+/// errors.
+pub fn parse_vnnlib(text: &str, at: &str) -> Result<IntervalVec> {
     let exprs = parse_exprs(text, at)?;
     let mut inputs: Vec<Option<usize>> = Vec::new(); // declared X_i
     let mut lower: Vec<Option<f64>> = Vec::new();
@@ -109,7 +110,8 @@ pub fn parse_vnnlib(text: &str, at: &str) -> Result<BoxBounds> {
             (_, None) => return Err(InputError::parse(at, format!("X_{i} has no upper bound (assert (<= X_{i} …))"))),
         }
     }
-    BoxBounds::new(lo, hi, inputs.len(), at)
+    check_box(at, &lo, &hi, inputs.len())?;
+    IntervalVec::new(at, lo, hi)
 }
 
 /// `X_i` → Some(i), `Y_j` → None, anything else is an error.
@@ -338,10 +340,10 @@ mod tests {
     fn reads_the_box() {
         let b = parse_vnnlib(SPEC, "p.vnnlib").unwrap();
         // X_1 ≥ 0.1 (not a float: widened down), X_1 ≤ 2 written with the constant first
-        assert_eq!(b.lower[0], -0.5);
-        assert_eq!(b.upper[0], 0.5);
-        assert!(b.lower[1] < 0.1 && b.lower[1] == 0.1f64.next_down());
-        assert_eq!(b.upper[1], 2.0);
+        assert_eq!(b.lower()[0], -0.5);
+        assert_eq!(b.upper()[0], 0.5);
+        assert!(b.lower()[1] < 0.1 && b.lower()[1] == 0.1f64.next_down());
+        assert_eq!(b.upper()[1], 2.0);
         // (<= 2 X_1) is a lower bound: X_1 then has none above
         let e = parse_vnnlib(&SPEC.replace("(>= 2 X_1)", "(<= 2 X_1)"), "p").unwrap_err();
         assert!(e.to_string().contains("X_1 has no upper bound"), "{e}");
@@ -351,7 +353,7 @@ mod tests {
     fn single_disjunct_is_a_box() {
         let text = "(declare-const X_0 Real)\n(assert (or (and (<= X_0 1) (>= X_0 0))))";
         let b = parse_vnnlib(text, "p").unwrap();
-        assert_eq!((b.lower[0], b.upper[0]), (0.0, 1.0));
+        assert_eq!((b.lower()[0], b.upper()[0]), (0.0, 1.0));
     }
 
     #[test]
