@@ -405,7 +405,7 @@ fn formulations(settings: &HinfSettings, n: usize, p: usize) -> Vec<Formulation>
 /// other coordinates, and after the LP fallback, which sets `gamma`; `hinf_gain` is the true
 /// H∞ gain of the returned L in every case).
 ///
-/// Errors: `Error::Invalid` for bad settings; `DesignError::Infeasible { constraint, .. }` only
+/// Errors: `Failure::Input` for bad settings; `DesignError::Infeasible { constraint, .. }` only
 /// with a checked certificate (`lp::diagnose`); `DesignError::Solver { status, .. }` (a
 /// numerical failure, with the requested formulation's status) otherwise.
 pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {

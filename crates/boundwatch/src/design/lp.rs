@@ -397,7 +397,7 @@ pub(super) fn check_settings(settings: &LpSettings) -> Result<()> {
 /// Designs L by the LP (minimum ℓ1-gain bound γ) and verifies it; retried on the balanced
 /// plant when the first solve does not give a gain that verifies.
 ///
-/// Errors: `Error::Invalid` for bad settings; `DesignError::Infeasible { constraint }` with a
+/// Errors: `Failure::Input` for bad settings; `DesignError::Infeasible { constraint }` with a
 /// checked certificate (`lp::diagnose`); `DesignError::Solver { status, .. }` otherwise.
 pub fn design_lp(model: &Model, settings: &LpSettings) -> Result<Gain> {
     check_settings(settings)?;

@@ -4,8 +4,8 @@
 //! positive-systems LP of docs/method.md §8.4 (`lp.rs`); a user's fixed gain is the third source. Every
 //! candidate goes through [`Gain::verify`] (`verify.rs`): A − L C ≥ 0 up to round-off and a
 //! rigorous upper bound < 1 on its spectral radius (`spectral.rs`). Failures are typed
-//! ([`DesignError`], inside a [`Failure`]): a true infeasibility names its constraint and comes with a checked
-//! certificate, a solver breakdown (a numerical failure) its status. Implicit equalities of
+//! ([`DesignError`], inside a [`Failure`]): a true infeasibility names its constraint and comes
+//! with a checked certificate, a solver breakdown (a numerical failure) its status. Implicit equalities of
 //! (9b) are eliminated before either solver runs (`presolve.rs`), and Theorem 4 falls back to
 //! its other formulation and to the LP before it fails.
 

@@ -42,7 +42,7 @@ pub struct SpectralBound {
 /// Encloses ρ(M) for a non-negative square matrix M, in a bounded number of steps.
 ///
 /// Invariant: `lower ≤ ρ(M) ≤ upper` for the exact real entries of `m`. Assumption: every
-/// entry is finite and ≥ 0 (checked; an `Error::Invalid` names the first offending entry).
+/// entry is finite and ≥ 0 (checked; a `Failure::Input` names the first offending entry).
 /// The iteration stops when the bounds agree to 1e-10 relative, when the upper bound stalls,
 /// or after at most [`MAX_POWER_ITERATIONS`] (fewer for large n: ≤ 4·10⁸ multiply–adds); the
 /// bound is valid at every stage, the cap only limits how tight it is.

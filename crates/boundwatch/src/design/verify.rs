@@ -117,7 +117,7 @@ impl Gain {
     }
 
     /// Ok when the gain was verified for `model` (the same A, ΔA, C and network coupling, bit
-    /// for bit; the bounds may differ). Errors: `Error::Invalid` at "gain", naming what differs.
+    /// for bit; the bounds may differ). Errors: `Failure::Input` at "gain", naming what differs.
     pub fn check_model(&self, model: &Model) -> Result<()> {
         let theirs = ModelFingerprint::of(model);
         match self.model.difference(&theirs) {
@@ -154,8 +154,8 @@ impl Gain {
     /// Verifies `l` for `model`: sizes, finiteness, Ao ≥ 0 up to round-off, ρ(|Ao|) < 1
     /// (certified by a rigorous upper bound).
     ///
-    /// Errors: `Error::Invalid` for a wrong size or a non-finite entry (naming the entry),
-    /// `Error::Design(DesignError::Rejected(check))` when a check fails.
+    /// Errors: `Failure::Input` for a wrong size or a non-finite entry (naming the entry),
+    /// `Failure::Design(DesignError::Rejected(check))` when a check fails.
     pub fn verify(model: &Model, l: DMatrix<f64>) -> Result<Gain> {
         Gain::verify_with(model, l, true)
     }
@@ -244,7 +244,7 @@ impl Gain {
     /// the design's record (ρ, γ, solve) is taken from the report. The report's A − L C,
     /// L⁺ and L⁻ must be the ones recomputed, bit for bit.
     ///
-    /// Errors: `Error::Invalid` at "gain.model" for another model (or a report without a
+    /// Errors: `Failure::Input` at "gain.model" for another model (or a report without a
     /// fingerprint), at "gain.gain" for a ragged L, at "gain.ao" / "gain.gain_pos" /
     /// "gain.gain_neg" for values that do not match; those of [`Gain::verify`].
     pub fn from_report(model: &Model, report: &GainReport) -> Result<Gain> {

@@ -112,7 +112,7 @@ fn drive(model: &Model, l: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// Certifies the steady width of gain `l` for `model` (see the module documentation).
 ///
-/// Errors: `Error::Invalid` for a wrong size or a non-finite entry; `DesignError::Rejected`
+/// Errors: `Failure::Input` for a wrong size or a non-finite entry; `DesignError::Rejected`
 /// (`Check::Unstable`) when ‖|M^T|‖∞ < 1 is not reached within `max_terms` powers (M is then
 /// not proven Schur stable; `lower` is an estimate of ρ(M)).
 pub fn steady_width(model: &Model, l: &DMatrix<f64>, max_terms: usize) -> Result<SteadyWidth> {
@@ -279,7 +279,7 @@ fn compass(model: &Model, mut l: DMatrix<f64>, mut value: f64, settings: &WidthS
 /// Designs L for the smallest steady width of the Luenberger/zonotope error (see the module
 /// documentation) and certifies it.
 ///
-/// Errors: `Error::Invalid` for a start gain of the wrong size; `DesignError::Rejected` when no
+/// Errors: `Failure::Input` for a start gain of the wrong size; `DesignError::Rejected` when no
 /// start gives a Schur-stable M (for example an undetectable pair: an unmeasured integrator).
 pub fn design_width(model: &Model, settings: &WidthSettings) -> Result<WidthGain> {
     let (n, p) = (model.n(), model.p());
