@@ -3,7 +3,8 @@
 //!
 //! The layers below the design return [`crate::check::InputError`]; the design returns
 //! [`crate::design::Failure`] (an input error or a [`DesignError`]); everything above them
-//! returns this [`Error`], which converts from both without losing a case or changing a message.
+//! returns this [`Error`](enum@Error), which converts from both without losing a case or
+//! changing a message.
 
 use crate::check::InputError;
 use crate::design::{DesignError, Failure};

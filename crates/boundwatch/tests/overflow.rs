@@ -72,9 +72,11 @@ fn check(step: &Step<'_>, x: f64, next: f64, at: &str) {
             assert!(lo < f64::INFINITY && hi > f64::NEG_INFINITY, "{at}: [{lo}, {hi}]");
             assert!(lo <= truth && truth <= hi, "{at}: {truth} outside [{lo:e}, {hi:e}]");
         }
-        let sides: [(&[f64], Direction, fn(f64) -> bool); 2] =
-            [(lower, Direction::Down, lower_is_bounded), (upper, Direction::Up, upper_is_bounded)];
-        for (values, direction, is_bounded) in sides {
+        for (values, direction) in [(lower, Direction::Down), (upper, Direction::Up)] {
+            let is_bounded = |v: f64| match direction {
+                Direction::Down => lower_is_bounded(v),
+                Direction::Up => upper_is_bounded(v),
+            };
             let mut text = b"[".to_vec();
             push_bounds(&mut text, values, direction);
             text.push(b']');
