@@ -3,7 +3,7 @@
 use crate::plot::{self, Figure, Panel, Series};
 use crate::report::{count, esc, table, Section};
 use crate::{csv_text, write_file, CliError};
-use boundwatch::io::SystemFile;
+use boundwatch::config::SystemFile;
 use boundwatch_study::acc::study::{true_gap, AccStudy, BrakingRun, ControllerRuns, FaultChannel, CAMPAIGN_RUNS};
 use boundwatch_study::acc::{
     study, AccRun, Controller, CHANNELS, FAULT_DURATION_S, FAULT_ONSETS_S, H_SAFE, P_E, P_L, UNITS,

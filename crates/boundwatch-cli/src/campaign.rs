@@ -4,8 +4,8 @@
 //! parses the arguments, shards the run indices and prints the summary.
 
 use crate::{CliError, CliResult};
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::SystemFile;
 use boundwatch::scenario::campaign::{random_system, shard_runs, ContainmentRunner, ContainmentSummary};
 use boundwatch_study::acc::{AccShieldRunner, Assurance, ShieldSummary};
 use indicatif::{ProgressBar, ProgressStyle};

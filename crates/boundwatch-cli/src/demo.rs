@@ -3,7 +3,8 @@
 use crate::report::{count, esc, page, table, Section};
 use crate::{acc, numerical};
 use crate::{make_dir, write_file, CliError, CliResult};
-use boundwatch::io::{load_network, SystemFile};
+use boundwatch::config::SystemFile;
+use boundwatch::io::load_network;
 use boundwatch_study as study;
 use boundwatch_study::acc::{Controller, H_SAFE};
 use boundwatch_study::numerical::{PAPER_L_POS, PAPER_RHO};

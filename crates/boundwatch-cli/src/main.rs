@@ -11,8 +11,9 @@ mod plot;
 mod report;
 
 use boundwatch::bounds::{compute_bounds, BoundMethod};
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, design_width, steady_width, GainReport, SteadyWidth, WidthSettings};
-use boundwatch::io::{load_network, SystemFile};
+use boundwatch::io::load_network;
 use boundwatch::network::Precision;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -196,6 +197,18 @@ pub enum CliError {
     Lib(#[from] boundwatch::Error),
     #[error("{0}")]
     Msg(String),
+}
+
+impl From<boundwatch::check::InputError> for CliError {
+    fn from(e: boundwatch::check::InputError) -> Self {
+        CliError::Lib(e.into())
+    }
+}
+
+impl From<boundwatch::design::Failure> for CliError {
+    fn from(e: boundwatch::design::Failure) -> Self {
+        CliError::Lib(e.into())
+    }
 }
 
 pub type CliResult = Result<ExitCode, CliError>;
@@ -383,13 +396,13 @@ fn cmd_bounds(
     let (lower, upper, source) = match spec {
         Some(path) => {
             let b = boundwatch::io::vnnlib::load_vnnlib(path)?;
-            (b.lower, b.upper, path.display().to_string())
+            (b.lower().to_vec(), b.upper().to_vec(), path.display().to_string())
         }
         None => (lower.to_vec(), upper.to_vec(), "--lower/--upper".to_string()),
     };
     let (lo, hi) = compute_bounds(&net, &lower, &upper, method).map_err(|e| match e {
-        boundwatch::Error::Invalid { at, problem } => CliError::Msg(format!("{source} ({at}): {problem}")),
-        other => CliError::Lib(other),
+        boundwatch::check::InputError::Invalid { at, problem } => CliError::Msg(format!("{source} ({at}): {problem}")),
+        other => CliError::from(other),
     })?;
     if json {
         println!("{}", serde_json::json!({"lower": lo, "upper": hi}));

@@ -144,7 +144,7 @@ fn monitor_streams_records_and_error_records() {
     assert_eq!(lines[1]["line"], 3);
     assert!(lines[1]["error"].as_str().unwrap().contains("'bad'"));
     // the bounds are the library's run-time monitor's, on the same samples
-    let spec = boundwatch::io::SystemFile::load(&root().join("examples/acc.toml"), None).unwrap();
+    let spec = boundwatch::config::SystemFile::load(&root().join("examples/acc.toml"), None).unwrap();
     let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
     // examples/acc.toml declares [faults]: the monitor runs the bank of observers
     let mut monitor = boundwatch::runtime::Runtime::from_system_file(&spec, &gain).unwrap();
@@ -311,7 +311,7 @@ fn limit_prints_the_exact_hull_beside_the_monitor() {
 /// assurance), and its shards add up to the whole campaign.
 #[test]
 fn shield_campaign_is_the_study_runner_and_shards_add_up() {
-    use boundwatch::io::SystemFile;
+    use boundwatch::config::SystemFile;
     use boundwatch_study::acc::{AccShieldRunner, Assurance, ShieldSummary};
     let args = ["campaign", "examples/acc.toml", "--shield", "--runs", "4", "--steps", "150", "--seed", "3", "--json"];
     let out = run(&args);

@@ -3,8 +3,9 @@
 //! reports, and the run: Theorem 4's gain and the simulation of the file's `[simulation]`
 //! section beside open-loop interval propagation.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain};
-use boundwatch::io::{parse_json_network, SystemFile};
+use boundwatch::io::parse_json_network;
 use boundwatch::scenario::{simulate_at, SampleTimes, Simulation};
 use boundwatch::{Error, Result};
 

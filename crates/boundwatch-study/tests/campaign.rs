@@ -1,8 +1,8 @@
 //! The ACC assurance campaign: its leads keep the declared invariant v_l ≥ 0 even when they
 //! brake as hard as they can, and with the shield no run violates the gap.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::Gain;
-use boundwatch::io::SystemFile;
 use boundwatch::observer::ObserverOptions;
 use boundwatch::scenario::Rng;
 use boundwatch_study::acc::{AccShieldRunner, Assurance, LeadDriver, A_MIN};

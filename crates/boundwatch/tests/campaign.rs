@@ -3,7 +3,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use boundwatch::io::SystemFile;
+use boundwatch::config::SystemFile;
 use boundwatch::scenario::campaign::{
     random_system, run_seed, shard_runs, ContainmentRunner, ContainmentSummary, Sampling,
 };

@@ -4,7 +4,7 @@
 //! recoverable; degenerate inputs give errors, never panics; the ACC file's `[shield]` section
 //! is read and a bad one named.
 
-use boundwatch::io::SystemFile;
+use boundwatch::config::SystemFile;
 use boundwatch::monitor::{Constraint, ConstraintKind};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::scenario::Rng;

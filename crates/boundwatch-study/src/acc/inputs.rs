@@ -2,7 +2,8 @@
 //! controller (the file's own) and its ReLU controller (compared in Case 3).
 
 use super::study::Controller;
-use boundwatch::io::{parse_json_network, SystemFile};
+use boundwatch::config::SystemFile;
+use boundwatch::io::parse_json_network;
 use boundwatch::network::Network;
 use boundwatch::Result;
 

@@ -22,8 +22,8 @@ use super::{
     case1, case3, fault_case, paper_faults, smallest_detectable, AccLoop, AccRun, Assurance, FaultOutcome,
     HorizonInput, CHANNELS, FAULT_ONSETS_S, H_SAFE, P_E, P_L,
 };
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain, GainReport};
-use boundwatch::io::SystemFile;
 use boundwatch::network::Network;
 use boundwatch::observer::bank::Bank;
 use boundwatch::shield::{Shield, ShieldSpec};
@@ -510,7 +510,7 @@ fn shielded_loops(
     };
     let mut loops = vec![(primary.to_string(), shielded(setup.clone())?)];
     for c in compare {
-        let model = spec.model.with_network(c.network.clone()).map_err(|e| match e {
+        let model = spec.model.with_network(c.network.clone()).map_err(|e| match Error::from(e) {
             Error::Invalid { at, problem } => Error::invalid(format!("{at} ({})", c.name), problem),
             other => other,
         })?;

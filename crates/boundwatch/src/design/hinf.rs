@@ -29,7 +29,7 @@ use super::lp::{self, LpSettings};
 use super::outcome::{DesignError, SolveStatus};
 use super::presolve::{presolve, Presolve};
 use super::Gain;
-use crate::error::{Error, Result};
+use super::{Failure, Result};
 use crate::system::Model;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -405,15 +405,15 @@ fn formulations(settings: &HinfSettings, n: usize, p: usize) -> Vec<Formulation>
 /// other coordinates, and after the LP fallback, which sets `gamma`; `hinf_gain` is the true
 /// H∞ gain of the returned L in every case).
 ///
-/// Errors: `Error::Invalid` for bad settings; `DesignError::Infeasible { constraint, .. }` only
+/// Errors: `Failure::Input` for bad settings; `DesignError::Infeasible { constraint, .. }` only
 /// with a checked certificate (`lp::diagnose`); `DesignError::Solver { status, .. }` (a
 /// numerical failure, with the requested formulation's status) otherwise.
 pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
     if !(settings.margin.is_finite() && settings.margin >= 0.0) {
-        return Err(Error::invalid("design.margin", format!("must be finite and ≥ 0, got {}", settings.margin)));
+        return Err(Failure::invalid("design.margin", format!("must be finite and ≥ 0, got {}", settings.margin)));
     }
     if !(settings.nonnegativity_margin.is_finite() && settings.nonnegativity_margin >= 0.0) {
-        return Err(Error::invalid(
+        return Err(Failure::invalid(
             "design.nonnegativity_margin",
             format!("must be finite and ≥ 0, got {}", settings.nonnegativity_margin),
         ));
