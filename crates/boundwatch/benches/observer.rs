@@ -97,8 +97,8 @@ fn theorem4(c: &mut Criterion) {
 }
 
 /// The monitor end to end: a 10⁶-line CSV of the ACC closed loop, parsed, observed, judged and
-/// written as JSON lines (to a sink). `acc_1e6_lines` is wall-clock time (the number of the
-/// README's table, on an idle machine); `acc_1e6_lines_cpu` the same run timed by the thread's
+/// written as JSON lines (to a sink). `acc_1e6_lines` is wall-clock time (the number in
+/// docs/performance.md, on an idle machine); `acc_1e6_lines_cpu` the same run timed by the thread's
 /// own CPU time (Linux: `/proc/thread-self/schedstat`, elsewhere wall-clock), which other jobs
 /// on a shared machine disturb far less.
 fn monitor_stream(c: &mut Criterion) {
