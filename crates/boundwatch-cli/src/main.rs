@@ -11,7 +11,9 @@ mod plot;
 mod report;
 
 use boundwatch::bounds::{compute_bounds, BoundMethod};
-use boundwatch::design::{design, design_width, steady_width, GainReport, SteadyWidth, WidthSettings};
+use boundwatch::design::{
+    design, design_width, steady_width, DesignMethod, Formulation, GainReport, SteadyWidth, WidthSettings,
+};
 use boundwatch::io::{load_network, SystemFile};
 use boundwatch::network::Precision;
 use clap::{Parser, Subcommand};
@@ -44,6 +46,10 @@ enum Command {
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
+        /// How Theorem 4's (9c) is given to the solver, replacing the file's [design]
+        /// formulation ("lmi" needs a build with the `lmi` feature).
+        #[arg(long, value_parser = ["socp", "lmi"])]
+        formulation: Option<String>,
     },
     /// Simulate the system file's [simulation] with the observer and the open-loop comparison.
     #[command(
@@ -161,7 +167,9 @@ boundwatch demo --out boundwatch-demo --controller ../shared/models/acc_tanh20_x
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Design { file, network, json } => cmd_design(&file, network.as_deref(), json),
+        Command::Design { file, network, json, formulation } => {
+            cmd_design(&file, network.as_deref(), json, formulation.as_deref())
+        }
         Command::Simulate { file, network, steps, out, jitter, intervals } => {
             sample_times(jitter, intervals.as_deref())
                 .and_then(|times| numerical::cmd_simulate(&file, network.as_deref(), steps, &out, times))
@@ -286,8 +294,25 @@ fn width_report(model: &boundwatch::system::Model, l: &nalgebra::DMatrix<f64>) -
     }
 }
 
-fn cmd_design(file: &Path, network: Option<&Path>, json: bool) -> CliResult {
-    let spec = SystemFile::load(file, network)?;
+fn cmd_design(file: &Path, network: Option<&Path>, json: bool, formulation: Option<&str>) -> CliResult {
+    let mut spec = SystemFile::load(file, network)?;
+    if let Some(name) = formulation {
+        let chosen = match name {
+            "socp" => Formulation::Socp,
+            "lmi" => Formulation::Lmi,
+            other => return Err(CliError::Msg(format!("--formulation: \"{other}\" is neither \"socp\" nor \"lmi\""))),
+        };
+        chosen.check_available("--formulation")?;
+        match &mut spec.design {
+            DesignMethod::Hinf(s) => s.formulation = chosen,
+            _ => {
+                return Err(CliError::Msg(format!(
+                    "--formulation: is only used with [design] method = \"hinf\" ({})",
+                    file.display()
+                )))
+            }
+        }
+    }
     let gain = design(&spec.model, &spec.design)?;
     let report = GainReport::from(&gain);
     let widths = width_report(&spec.model, gain.l());

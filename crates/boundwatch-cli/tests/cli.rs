@@ -35,6 +35,35 @@ fn design_json_has_the_documented_keys() {
     assert!(v["spectral_radius"].as_f64().unwrap() < 1.0);
 }
 
+/// `design --formulation` replaces the file's `[design] formulation`: "socp" designs and the
+/// solve record says so; "lmi" designs with the same ρ in a build with the `lmi` feature and
+/// otherwise exits with status 2 naming the option and the feature; an unknown name is refused.
+#[test]
+fn design_formulation_option() {
+    let design =
+        |formulation: &str| run(&["design", "examples/numerical.toml", "--json", "--formulation", formulation]);
+    let out = design("socp");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let socp: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(socp["solve"]["formulation"], "socp");
+    let out = design("lmi");
+    if cfg!(feature = "lmi") {
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let lmi: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(lmi["solve"]["formulation"], "lmi");
+        let (rs, rl) = (socp["rho"].as_f64().unwrap(), lmi["rho"].as_f64().unwrap());
+        assert!((rs - rl).abs() <= 1e-4 * rl, "ρ socp {rs}, lmi {rl}");
+    } else {
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--formulation") && err.contains("`lmi` feature"), "{err}");
+        assert!(out.stdout.is_empty());
+    }
+    let out = design("sdp");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--formulation"));
+}
+
 #[test]
 fn bounds_json_contains_the_evaluation() {
     let out = run(&[

@@ -4,6 +4,9 @@
 //! cargo run --release -p boundwatch --example design_scale -- [N,N,...] [--methods hinf,hinf-lmi,lp] [--lmi-max N]
 //! ```
 //!
+//! `hinf-lmi` runs only in a build with the `lmi` feature (`--features lmi`); without it the
+//! rows are left out and a note says so.
+//!
 //! Plants: n states, C = I, A random non-negative (entries uniform in [0, 1], 40 % zeros,
 //! fixed seed per n) scaled to spectral radius 0.9; w, v ∈ ±0.01 and no network, so the
 //! steady-state width is δx∞ = (I − |Ao|)⁻¹ (|L| δv + δw). Prints a Markdown table: wall time of
@@ -63,6 +66,9 @@ fn main() {
             list => sizes = list.split(',').filter_map(|v| v.parse().ok()).collect(),
         }
     }
+    if methods.iter().any(|m| m == "hinf-lmi") && !Formulation::Lmi.is_available() {
+        eprintln!("hinf-lmi left out: this build has no `lmi` feature (run with --features lmi)");
+    }
     println!("| n | method | time | iterations | ρ / γ | spectral radius | mean steady-state width |");
     println!("| --- | --- | --- | --- | --- | --- | --- |");
     for &n in &sizes {
@@ -72,7 +78,7 @@ fn main() {
             let alone = HinfSettings { fallback_formulation: false, fallback_lp: false, ..HinfSettings::default() };
             let chosen = match method.as_str() {
                 "hinf" => DesignMethod::Hinf(alone),
-                "hinf-lmi" if n <= lmi_max => {
+                "hinf-lmi" if n <= lmi_max && Formulation::Lmi.is_available() => {
                     DesignMethod::Hinf(HinfSettings { formulation: Formulation::Lmi, ..alone })
                 }
                 "lp" => DesignMethod::Lp(LpSettings::default()),

@@ -232,6 +232,7 @@ proptest::proptest! {
 /// A random plant for the formulation comparison: n in [smallest, largest] states, p ≤ n
 /// outputs, A of both signs with structural zeros, C of both signs (full rank by a unit
 /// diagonal).
+#[cfg(feature = "lmi")]
 fn random_plant(seed: u64, smallest: usize, largest: usize) -> Model {
     let mut rng = Rng::new(seed);
     let n = smallest + (rng.next_u64() % (largest - smallest + 1) as u64) as usize;
@@ -256,6 +257,7 @@ fn random_plant(seed: u64, smallest: usize, largest: usize) -> Model {
 /// that certifies it does not depend on the formulation); where only one returns a gain, the
 /// other stopped at the edge of feasibility without a gain that verifies (a solver status),
 /// and the SOCP does so no more often than the LMI.
+#[cfg(feature = "lmi")]
 #[test]
 fn both_formulations_of_theorem_4_agree() {
     let socp_settings = HinfSettings { fallback_formulation: false, fallback_lp: false, ..HinfSettings::default() };
@@ -304,6 +306,7 @@ fn both_formulations_of_theorem_4_agree() {
 
 /// The same agreement on 12 larger plants (8 to 14 states, C = I so that a gain exists), where
 /// the LMI's cone has dimension up to 56.
+#[cfg(feature = "lmi")]
 #[test]
 fn both_formulations_agree_on_larger_plants() {
     let socp_settings = HinfSettings { fallback_formulation: false, fallback_lp: false, ..HinfSettings::default() };
@@ -327,4 +330,45 @@ fn both_formulations_agree_on_larger_plants() {
         }
     }
     assert!(compared >= 8, "only {compared} of 12 plants solved as given by both");
+}
+
+/// With the `lmi` feature both formulations are available, the SOCP first, and each names
+/// itself in the gain's solve record.
+#[cfg(feature = "lmi")]
+#[test]
+fn the_lmi_build_offers_both_formulations() {
+    assert_eq!(Formulation::available(), [Formulation::Socp, Formulation::Lmi]);
+    assert!(Formulation::Lmi.is_available() && Formulation::Lmi.check_available("design.formulation").is_ok());
+    let m = model(DMatrix::from_row_slice(2, 2, &[0.5, 0.2, 0.1, 0.4]), DMatrix::identity(2, 2));
+    let settings = HinfSettings { formulation: Formulation::Lmi, ..HinfSettings::default() };
+    let g = design(&m, &DesignMethod::Hinf(settings)).unwrap();
+    assert_eq!(g.solve().and_then(|s| s.formulation.as_deref()), Some("lmi"));
+}
+
+/// Without the `lmi` feature the LMI form is not compiled: only the SOCP is available, and
+/// requesting the LMI (with or without fallbacks) is an error at `design.formulation` that
+/// names the feature, never a silent switch to the SOCP; the default design still designs.
+#[cfg(not(feature = "lmi"))]
+#[test]
+fn the_lmi_formulation_needs_the_lmi_feature() {
+    assert_eq!(Formulation::available(), [Formulation::Socp]);
+    assert!(!Formulation::Lmi.is_available() && Formulation::Socp.is_available());
+    let m = model(DMatrix::from_row_slice(2, 2, &[0.5, 0.2, 0.1, 0.4]), DMatrix::identity(2, 2));
+    for fallback in [true, false] {
+        let settings = HinfSettings {
+            formulation: Formulation::Lmi,
+            fallback_formulation: fallback,
+            fallback_lp: fallback,
+            ..HinfSettings::default()
+        };
+        match design(&m, &DesignMethod::Hinf(settings)) {
+            Err(Error::Invalid { at, problem }) => {
+                assert_eq!(at, "design.formulation");
+                assert!(problem.contains("\"lmi\"") && problem.contains("`lmi` feature"), "{problem}");
+            }
+            other => panic!("expected the missing feature to be named, got {other:?}"),
+        }
+    }
+    let g = design(&m, &DesignMethod::default()).unwrap();
+    assert_eq!(g.solve().and_then(|s| s.formulation.as_deref()), Some("socp"));
 }

@@ -1,7 +1,9 @@
 //! Designable plants must design (issue 27): plants where A − L C ≥ 0 pins entries of L
 //! (A = 0, nearly zero A, mixed-sign and rank-deficient C, bad scaling) are designed by both
 //! formulations of Theorem 4 with the same ρ; infeasibility is claimed only with a certificate;
-//! the four shared regression plants design with the independently computed optimum.
+//! the four shared regression plants design with the independently computed optimum. The LMI
+//! formulation takes part with the `lmi` feature (`--features lmi`); without it these tests
+//! run on the SOCP and the LP, and the fallback chain is checked to skip the LMI.
 
 use boundwatch::design::{
     design, spectral_radius, DesignError, DesignMethod, Formulation, Gain, HinfSettings, LpSettings,
@@ -71,7 +73,8 @@ fn plant_with_a_gain(seed: u64) -> (Model, DMatrix<f64>, usize) {
 /// a verified gain; neither formulation alone ever claims infeasibility; where both give ρ on
 /// the plant as given they agree to 1e-4 relative, and each ρ bounds the gain's true H∞ gain.
 /// A formulation alone may stop (a numerical failure, counted), but the SOCP must design at
-/// least 90 % of the plants alone. Fails if fewer than 140 of its 150 cases ran.
+/// least 90 % of the plants alone. Fails if fewer than 140 of its 150 cases ran. (The LMI and
+/// the comparison of ρ with the `lmi` feature only.)
 #[test]
 fn plants_with_pinned_gains_design() {
     let ran = AtomicUsize::new(0);
@@ -90,7 +93,8 @@ fn plants_with_pinned_gains_design() {
             .map_err(|e| proptest::test_runner::TestCaseError::fail(format!("default design: {e}\n{context}")))?;
         proptest::prop_assert!(g.spectral_radius() < 1.0 && g.min_ao() >= -1e-9 * m.a.amax().max(1.0));
         let mut rhos = Vec::new();
-        for (formulation, stops) in [(Formulation::Socp, &socp_stops), (Formulation::Lmi, &lmi_stops)] {
+        for formulation in Formulation::available() {
+            let stops = if formulation == Formulation::Socp { &socp_stops } else { &lmi_stops };
             match design(&m, &alone(formulation)) {
                 Ok(g) => {
                     proptest::prop_assert!(g.spectral_radius() < 1.0, "{context}");
@@ -133,7 +137,9 @@ fn plants_with_pinned_gains_design() {
     let (socp_stops, lmi_stops) = (socp_stops.into_inner(), lmi_stops.into_inner());
     println!("{ran} plants, ρ compared on {compared}, stops alone: socp {socp_stops}, lmi {lmi_stops}");
     assert!(ran >= 140, "only {ran} cases ran");
-    assert!(compared >= ran / 2, "ρ compared on only {compared} of {ran}");
+    if cfg!(feature = "lmi") {
+        assert!(compared >= ran / 2, "ρ compared on only {compared} of {ran}");
+    }
     assert!(socp_stops * 10 <= ran, "the SOCP alone stopped on {socp_stops} of {ran}");
 }
 
@@ -158,15 +164,11 @@ fn infeasibility_claims_agree_with_every_method() {
             c.set_row(1, &r);
         }
         let m = model(a, c);
-        let results: Vec<_> = [
-            DesignMethod::default(),
-            alone(Formulation::Socp),
-            alone(Formulation::Lmi),
-            DesignMethod::Lp(LpSettings::default()),
-        ]
-        .iter()
-        .map(|method| design(&m, method))
-        .collect();
+        let methods: Vec<DesignMethod> = std::iter::once(DesignMethod::default())
+            .chain(Formulation::available().into_iter().map(alone))
+            .chain([DesignMethod::Lp(LpSettings::default())])
+            .collect();
+        let results: Vec<_> = methods.iter().map(|method| design(&m, method)).collect();
         let gain = results.iter().any(|r| r.is_ok());
         let claim = results.iter().any(|r| matches!(r, Err(Error::Design(DesignError::Infeasible { .. }))));
         assert!(!(gain && claim), "seed {seed}: {results:?}\nA = {}C = {}", m.a, m.c);
@@ -189,9 +191,10 @@ fn shared_cases() -> Option<PathBuf> {
     dir.exists().then_some(dir)
 }
 
-/// The four plants of issue 27, which stopped or reported infeasibility: both formulations
-/// alone reach the optimum that cvxpy (Clarabel and SCS) computes for Theorem 4 on their A and
-/// C, to 1e-4; the LP designs them; the file's own design uses no fallback.
+/// The four plants of issue 27, which stopped or reported infeasibility: each formulation of
+/// this build (both with the `lmi` feature) alone reaches the optimum that cvxpy (Clarabel and
+/// SCS) computes for Theorem 4 on their A and C, to 1e-4; the LP designs them; the file's own
+/// design uses no fallback.
 #[test]
 #[ignore = "needs ../shared/cases/design; CI runs it with --ignored where present"]
 fn shared_design_cases_reach_the_independent_optimum() {
@@ -200,7 +203,7 @@ fn shared_design_cases_reach_the_independent_optimum() {
         [("s20261285", 2.0000005), ("s20261286", 2.0049825), ("s20271229", 2.6253197), ("s20261595", 2.4381006)];
     for (name, rho_star) in cases {
         let spec = SystemFile::load(&dir.join(name).join("sys.toml"), None).unwrap_or_else(|e| panic!("{name}: {e}"));
-        for formulation in [Formulation::Socp, Formulation::Lmi] {
+        for formulation in Formulation::available() {
             let g = design(&spec.model, &alone(formulation)).unwrap_or_else(|e| panic!("{name} {formulation:?}: {e}"));
             let rho = g.rho().unwrap_or_else(|| panic!("{name} {formulation:?}: solved as given"));
             assert!((rho - rho_star).abs() <= 1e-4, "{name} {formulation:?}: ρ = {rho}, independent {rho_star}");
@@ -220,8 +223,9 @@ fn shared_design_cases_reach_the_independent_optimum() {
 }
 
 /// The fallback chain: with an iteration limit too small for any solver, the design tries the
-/// requested formulation, the other one and the LP, and reports a numerical failure (never an
-/// infeasibility: a gain exists) naming all three; without fallbacks only the requested one.
+/// requested formulation, the other one (only in a build with the `lmi` feature) and the LP, and
+/// reports a numerical failure (never an infeasibility: a gain exists) naming each; without
+/// fallbacks only the requested one.
 #[test]
 fn fallbacks_are_tried_in_order_and_named() {
     let a = DMatrix::from_row_slice(2, 2, &[0.5, 0.2, 0.1, 0.4]);
@@ -229,17 +233,23 @@ fn fallbacks_are_tried_in_order_and_named() {
     let starved = HinfSettings { max_iter: 1, ..HinfSettings::default() };
     match design(&m, &DesignMethod::Hinf(starved.clone())) {
         Err(Error::Design(DesignError::Solver { methods, attempts, .. })) => {
-            assert_eq!(methods, ["hinf/socp", "hinf/lmi", "lp"]);
-            assert!(attempts >= 3, "{attempts}");
+            let expected: &[&str] =
+                if cfg!(feature = "lmi") { &["hinf/socp", "hinf/lmi", "lp"] } else { &["hinf/socp", "lp"] };
+            assert_eq!(methods, expected);
+            assert!(attempts as usize >= expected.len(), "{attempts}");
         }
         other => panic!("expected a numerical failure, got {other:?}"),
     }
+    #[cfg(feature = "lmi")]
     let requested_only =
         HinfSettings { formulation: Formulation::Lmi, fallback_formulation: false, fallback_lp: false, ..starved };
+    #[cfg(not(feature = "lmi"))]
+    let requested_only = HinfSettings { fallback_formulation: false, fallback_lp: false, ..starved };
+    let requested = if cfg!(feature = "lmi") { "hinf/lmi" } else { "hinf/socp" };
     match design(&m, &DesignMethod::Hinf(requested_only)) {
         Err(Error::Design(e @ DesignError::Solver { .. })) => {
             let DesignError::Solver { ref methods, .. } = e else { unreachable!() };
-            assert_eq!(methods, &["hinf/lmi"]);
+            assert_eq!(methods, &[requested]);
             let text = e.to_string();
             assert!(text.contains("numerical failure") && text.contains("MaxIterations"), "{text}");
         }

@@ -132,13 +132,20 @@ fn design_section_is_checked() {
     let bad = parse(&format!("{BASE}\n[design]\nmethod = \"fixed\"\ngain = [[1.0, 0.5], [0.5, 1.0]]\n")).unwrap();
     let e = design(&bad.model, &bad.design).unwrap_err().to_string();
     assert!(e.contains("non-negative") && e.contains("entry (0, 0)"), "{e}");
-    // Theorem 4's two formulations give the same ρ; the key belongs to hinf only
+    // Theorem 4's two formulations give the same ρ (the LMI with the `lmi` feature; without it
+    // the key names the feature); the key belongs to hinf only
     let rho = |f: &str| {
         let spec = parse(&format!("{BASE}\n[design]\nmethod = \"hinf\"\nformulation = \"{f}\"\n")).unwrap();
         design(&spec.model, &spec.design).unwrap().rho().unwrap()
     };
-    let (socp, lmi) = (rho("socp"), rho("lmi"));
-    assert!((socp - lmi).abs() <= 1e-6 * lmi, "{socp} vs {lmi}");
+    let socp = rho("socp");
+    if cfg!(feature = "lmi") {
+        let lmi = rho("lmi");
+        assert!((socp - lmi).abs() <= 1e-6 * lmi, "{socp} vs {lmi}");
+    } else {
+        let e = err(&format!("{BASE}\n[design]\nmethod = \"hinf\"\nformulation = \"lmi\"\n"));
+        assert!(e.contains("sys.toml: design.formulation") && e.contains("`lmi` feature"), "{e}");
+    }
     let e = err(&format!("{BASE}\n[design]\nmethod = \"lp\"\nformulation = \"lmi\"\n"));
     assert!(e.contains("design.formulation") && e.contains("hinf"), "{e}");
     let e = err(&format!("{BASE}\n[design]\nmethod = \"hinf\"\nformulation = \"sdp\"\n"));

@@ -22,7 +22,9 @@
 //! so every point the cones accept satisfies (9c). The SOCP has at most n² + n + np small cones
 //! in place of one PSD cone of dimension d = 3n + p, whose dense d(d+1)/2 × d(d+1)/2 scaling
 //! block dominates each interior-point iteration of the LMI form. [`Formulation::Lmi`] keeps
-//! the PSD cone for cross-checking: the optima agree to the solver's tolerance.
+//! the PSD cone for cross-checking: the optima agree to the solver's tolerance. It is compiled
+//! only with the crate's `lmi` feature (Clarabel's PSD cone and the BLAS/LAPACK routines of
+//! boundwatch-lapack); without it, requesting it is an error and the fallbacks skip it.
 
 use super::attempt::{self, Candidate, Method, Stop};
 use super::lp::{self, LpSettings};
@@ -32,9 +34,11 @@ use super::Gain;
 use crate::error::{Error, Result};
 use crate::system::Model;
 use clarabel::algebra::CscMatrix;
+#[cfg(feature = "lmi")]
+use clarabel::solver::SupportedConeT::PSDTriangleConeT;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT::NonnegativeConeT,
-    SupportedConeT::PSDTriangleConeT, SupportedConeT::SecondOrderConeT, SupportedConeT::ZeroConeT,
+    SupportedConeT::SecondOrderConeT, SupportedConeT::ZeroConeT,
 };
 use nalgebra::DMatrix;
 
@@ -82,14 +86,47 @@ pub enum Formulation {
     /// (9c): time and memory grow with the number of entries, ≈ 2n² for C = I.
     Socp,
     /// One positive semidefinite cone of dimension 3n + p: the cone's dense scaling makes each
-    /// iteration cost grow like n⁶.
+    /// iteration cost grow like n⁶. Solved only in a build with the `lmi` feature
+    /// ([`Formulation::available`]).
     Lmi,
 }
 
 impl Formulation {
-    /// The formulations this build can solve, in the order a fallback tries them.
+    /// The formulations this build can solve, in the order a fallback tries them:
+    /// [`Formulation::Socp`], and [`Formulation::Lmi`] with the `lmi` feature.
     pub fn available() -> Vec<Formulation> {
-        vec![Formulation::Socp, Formulation::Lmi]
+        let mut out = vec![Formulation::Socp];
+        if cfg!(feature = "lmi") {
+            out.push(Formulation::Lmi);
+        }
+        out
+    }
+
+    /// Whether this build can solve the formulation ([`Formulation::available`]).
+    pub fn is_available(self) -> bool {
+        Formulation::available().contains(&self)
+    }
+
+    /// `Ok` when this build can solve the formulation; otherwise `Error::Invalid` at `at` (the
+    /// key or argument that requested it), naming the feature that provides it.
+    pub fn check_available(self, at: impl Into<String>) -> Result<()> {
+        if self.is_available() {
+            return Ok(());
+        }
+        Err(self.not_built(at))
+    }
+
+    /// The error for a formulation this build leaves out.
+    fn not_built(self, at: impl Into<String>) -> Error {
+        Error::invalid(
+            at,
+            format!(
+                "\"{}\" is not in this build of boundwatch: it needs the `lmi` feature (Clarabel's PSD cone \
+                 and the pure-Rust BLAS/LAPACK of boundwatch-lapack), e.g. `cargo build --release --features lmi`; \
+                 \"socp\", the default, has the same optimum",
+                self.name()
+            ),
+        )
     }
 
     /// The name used in files and in the gain's solve record: "socp" or "lmi".
@@ -102,6 +139,7 @@ impl Formulation {
 }
 
 /// Index of the upper-triangular entry (r ≤ c) in Clarabel's column-major svec.
+#[cfg(feature = "lmi")]
 fn svec_index(r: usize, c: usize) -> usize {
     debug_assert!(r <= c);
     c * (c + 1) / 2 + r
@@ -324,6 +362,7 @@ impl Sdp<'_> {
     /// of dimension 3n + p instead of 4n + p, with the same feasible set and optimum. Clarabel
     /// form, after the rows already in `b`: −svec(M(x) − M0) + s = svec(M0 − εI). Returns the
     /// dimension.
+    #[cfg(feature = "lmi")]
     fn lmi_rows(&mut self, settings: &HinfSettings, entries: &[Entry]) -> usize {
         let v = self.v;
         let dim = v.dim();
@@ -418,7 +457,9 @@ pub fn design_hinf(model: &Model, settings: &HinfSettings) -> Result<Gain> {
             format!("must be finite and ≥ 0, got {}", settings.nonnegativity_margin),
         ));
     }
+    settings.formulation.check_available("design.formulation")?;
     // keep the pure-Rust LAPACK routines in the link
+    #[cfg(feature = "lmi")]
     std::hint::black_box(boundwatch_lapack::link());
     let mut stops: Vec<Stop> = Vec::new();
     // made once, after the requested formulation stops: a certified infeasibility ends the
@@ -476,11 +517,14 @@ fn solve(a: &DMatrix<f64>, c: &DMatrix<f64>, settings: &HinfSettings) -> Result<
         cones.push(ZeroConeT(equalities));
     }
     let nvar = match settings.formulation {
+        #[cfg(feature = "lmi")]
         Formulation::Lmi => {
             let dim = sdp.lmi_rows(settings, &entries);
             cones.extend([NonnegativeConeT(nonneg), PSDTriangleConeT(dim)]);
             v.core()
         }
+        #[cfg(not(feature = "lmi"))]
+        Formulation::Lmi => return Err(Formulation::Lmi.not_built("design.formulation")),
         Formulation::Socp => {
             let vertices = sdp.factor_width_rows(settings, &entries);
             cones.push(NonnegativeConeT(nonneg + vertices));

@@ -608,6 +608,7 @@ impl Context<'_> {
                         RawFormulation::Socp => Formulation::Socp,
                         RawFormulation::Lmi => Formulation::Lmi,
                     };
+                    s.formulation.check_available(self.at("design.formulation"))?;
                 }
                 if let Some(f) = d.fallback_formulation {
                     s.fallback_formulation = f;
