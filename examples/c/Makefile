@@ -20,8 +20,9 @@ CXX ?= c++
 CXXFLAGS ?= -O2 -Wall -Wextra -Werror -std=c++17
 # what the Rust standard library needs from the system (`cargo rustc --print native-static-libs`)
 NATIVE_LIBS := -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc
-# unused sections dropped, as rustc links: the solver's single-precision paths refer to LAPACK
-# routines the pure-Rust LAPACK shim does not define (only the double-precision ones are used)
+# unused sections dropped, as rustc links: in a build with the `lmi` feature the solver's
+# single-precision paths refer to LAPACK routines the pure-Rust LAPACK shim does not define
+# (only the double-precision ones are used)
 LDFLAGS ?= -Wl,--gc-sections
 
 .PHONY: all library clean
