@@ -49,6 +49,7 @@ pub fn run(out: &Path, controller: Option<&Path>, compare: &[PathBuf]) -> CliRes
     let acc = acc::run_all(&acc_spec, &primary, &controllers, out, &bar)?;
     sections.extend(acc.sections);
     bar.finish_and_clear();
+    sections.push(crate::tightness::run(&acc_spec, &num, &acc.study, out)?);
     let g = &num.gain;
     let study = &acc.study;
     let summary = serde_json::json!({

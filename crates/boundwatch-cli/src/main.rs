@@ -9,6 +9,7 @@ mod limit;
 mod numerical;
 mod plot;
 mod report;
+mod tightness;
 
 use boundwatch::bounds::{compute_bounds, BoundMethod};
 use boundwatch::design::{design, design_width, steady_width, GainReport, SteadyWidth, WidthSettings};
