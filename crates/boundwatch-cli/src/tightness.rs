@@ -17,7 +17,7 @@ use crate::report::{esc, table, Section};
 use crate::{csv_text, write_file, CliError};
 use boundwatch::design::Gain;
 use boundwatch::io::{parse_json_network, SystemFile};
-use boundwatch::limit::{limit, Limit, LimitSettings, Sample};
+use boundwatch::limit::{hull, Hull, LimitSettings, Sample};
 use boundwatch::observer::setmember::DEFAULT_GENERATORS_PER_STATE;
 use boundwatch::observer::Estimator;
 use boundwatch::runtime::{Runtime, RuntimeConfig};
@@ -225,23 +225,26 @@ fn estimate(name: &str, (lower, upper): (&[f64], &[f64]), hull: Option<&HullEnds
     }
 }
 
-/// The nominal hull of a limit, or the hull over its hypotheses.
-fn hull_ends(lim: &Limit, tolerant: bool) -> Option<HullEnds> {
-    let hulls: Vec<_> = lim.nominal.iter().chain(lim.ignoring.iter().filter_map(|(_, h)| h.as_ref())).collect();
-    let (lower, upper) = if tolerant {
-        lim.tolerant()?
-    } else {
-        let h = lim.nominal.as_ref()?;
-        (h.lower.iter().map(|b| b.value).collect(), h.upper.iter().map(|b| b.value).collect())
-    };
-    let used = if tolerant { &hulls[..] } else { &hulls[..1] };
-    let violation = used.iter().map(|h| h.violation()).fold(0.0, f64::max);
+/// The interval hull of the union of `hulls` (one per hypothesis; None: refuted) with the
+/// largest margin of theirs; None when every hypothesis is refuted.
+fn hull_ends(hulls: &[Option<Hull>]) -> Option<HullEnds> {
+    let standing: Vec<&Hull> = hulls.iter().flatten().collect();
+    let first = standing.first()?;
+    let mut lower: Vec<f64> = first.lower.iter().map(|b| b.value).collect();
+    let mut upper: Vec<f64> = first.upper.iter().map(|b| b.value).collect();
+    for h in &standing[1..] {
+        for i in 0..lower.len() {
+            lower[i] = lower[i].min(h.lower[i].value);
+            upper[i] = upper[i].max(h.upper[i].value);
+        }
+    }
+    let violation = standing.iter().map(|h| h.violation()).fold(0.0, f64::max);
     Some(HullEnds {
         widths: widths(&lower, &upper),
         lower,
         upper,
         tolerance: end_tolerance(violation),
-        solved: used.iter().all(|h| h.solved()),
+        solved: standing.iter().all(|h| h.solved()),
     })
 }
 
@@ -275,6 +278,7 @@ struct Isolated {
 #[derive(Serialize)]
 struct IsolationRun {
     channel: String,
+    index: usize,
     faults: Vec<Isolated>,
     /// Samples at which a healthy unit is proven faulty, over the whole run.
     healthy_named: usize,
@@ -311,18 +315,20 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
     let acc_units = units(acc_spec);
     let unit_channels: Vec<Vec<usize>> = acc_units.iter().map(|(_, c)| c.clone()).collect();
 
-    // the exact hulls (independent LPs: in parallel, beside the runtime passes)
-    let jobs: Vec<(&Stream<'_>, u64, &[Vec<usize>])> = KS
+    // the exact hulls, one LP set per hypothesis (independent: in parallel, beside the runtime
+    // passes): Case 1 nominal; Case 2 with each unit ignored (the nominal hypothesis lies inside
+    // each of those, so their union is the hull over all of them)
+    let jobs: Vec<(&Stream<'_>, u64, &[usize])> = KS
         .iter()
         .map(|&k| (&case1, k, &[][..]))
-        .chain(KS.iter().map(|&k| (first_case2, k, &unit_channels[..])))
+        .chain(KS.iter().flat_map(|&k| unit_channels.iter().map(move |u| (first_case2, k, &u[..]))))
         .collect();
     let settings = LimitSettings::default();
-    let (limits, passes) = rayon::join(
+    let (hulls, passes) = rayon::join(
         || {
             jobs.par_iter()
-                .map(|(s, k, u)| limit(&acc_spec.model, &s.samples(*k), *k, u, &settings))
-                .collect::<Result<Vec<Limit>, _>>()
+                .map(|(s, k, ignored)| hull(&acc_spec.model, &s.samples(*k), *k, ignored, &settings))
+                .collect::<Result<Vec<Option<Hull>>, _>>()
         },
         || -> Result<_, CliError> {
             let interval = |spec: &SystemFile| with_estimator(spec, Estimator::Interval);
@@ -341,10 +347,13 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
             // the bank as the system file configures it, with the estimator; where the bank
             // does not run it, the bank of the file's interval observers
             let (bank_runtime, bank) = match Runtime::from_system_file(&acc_z, gain) {
-                Ok(r) => (r, "the set-membership estimator (`[observer] kind = \"zonotope\"`) in every member".to_string()),
+                Ok(r) => (r, "set-membership estimators (`[observer] kind = \"zonotope\"`)".to_string()),
                 Err(e) => (
                     Runtime::from_system_file(&interval(acc_spec), gain)?,
-                    format!("interval observers (the paper's, one per hypothesis): with the estimator the runtime says \"{e}\""),
+                    format!(
+                        "interval observers, one per hypothesis (the runtime does not run the set-membership estimator with \
+                         [faults] so far: \"{e}\")"
+                    ),
                 ),
             };
             if bank_runtime.bank().is_none() {
@@ -359,7 +368,8 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
             Ok((num_paper, num_z, paper, z, bank_passes, bank))
         },
     );
-    let limits = limits?;
+    let hulls = hulls?;
+    let (case1_hulls, case2_hulls) = hulls.split_at(KS.len());
     let (num_paper, num_z, paper, z, bank_passes, bank) = passes?;
 
     let paper_name = "paper's interval observer";
@@ -376,7 +386,7 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
         .map(|&k| -> Result<AtK, CliError> {
             let hull = match &num_note {
                 Some(_) => None,
-                None => hull_ends(&limit(&num_spec.model, &num_stream.samples(k), k, &[], &settings)?, false),
+                None => hull_ends(&[hull(&num_spec.model, &num_stream.samples(k), k, &[], &settings)?]),
             };
             Ok(AtK {
                 k,
@@ -399,9 +409,9 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
     let no_hull = "the data contradict the model (no consistent history)";
     let case1_at = KS
         .iter()
-        .zip(&limits[..KS.len()])
-        .map(|(&k, lim)| -> Result<AtK, CliError> {
-            let hull = hull_ends(lim, false);
+        .zip(case1_hulls)
+        .map(|(&k, h)| -> Result<AtK, CliError> {
+            let hull = hull_ends(std::slice::from_ref(h));
             Ok(AtK {
                 k,
                 estimates: vec![
@@ -423,9 +433,9 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
     let first_bank = bank_passes.first().ok_or_else(|| CliError::Msg("tightness: no Case 2 run".into()))?;
     let case2_at = KS
         .iter()
-        .zip(&limits[KS.len()..])
-        .map(|(&k, lim)| -> Result<AtK, CliError> {
-            let hull = hull_ends(lim, true);
+        .zip(case2_hulls.chunks(unit_channels.len().max(1)))
+        .map(|(&k, hs)| -> Result<AtK, CliError> {
+            let hull = hull_ends(hs);
             let t =
                 first_bank.tolerant(k).ok_or_else(|| CliError::Msg(format!("tightness: Case 2 has no sample {k}")))?;
             Ok(AtK {
@@ -526,6 +536,7 @@ fn isolation(
         .collect();
     IsolationRun {
         channel: name.to_string(),
+        index: channel,
         faults: rows,
         healthy_named: p.faults.iter().filter(|f| f.iter().any(|u| *u != faulty)).count(),
         tolerant_checks: p.checks,
@@ -594,7 +605,7 @@ fn html(r: &Report) -> String {
         .map(|(run, f)| {
             vec![
                 run.channel.clone(),
-                format!("{}", f.magnitude),
+                crate::acc::with_unit(f.magnitude, run.index),
                 format!("{}", f.onset_s),
                 f.named_at_s.map(|t| format!("{t:.2}")).unwrap_or_else(|| "never".into()),
                 f.samples_to_name.map(|k| k.to_string()).unwrap_or_else(|| "—".into()),
@@ -625,7 +636,7 @@ fn html(r: &Report) -> String {
             &iso_rows
         )
     );
-    s + &format!("<p>{}</p>", esc(&format!("This section took {:.1} s.", r.seconds)))
+    s + &format!("<p>{}</p>", esc(&format!("This section took {:.1} s (wall clock).", r.seconds)))
 }
 
 /// The tables on the console.
@@ -652,8 +663,14 @@ fn print(r: &Report) {
             .faults
             .iter()
             .map(|f| match (f.named_at_s, f.samples_to_name) {
-                (Some(t), Some(k)) => format!("{} at {}: named at {t:.2} s ({k} samples)", f.magnitude, f.onset_s),
-                _ => format!("{} at {}: never named", f.magnitude, f.onset_s),
+                (Some(t), Some(k)) => {
+                    format!(
+                        "{} at {} s: named at {t:.2} s ({k} samples)",
+                        crate::acc::with_unit(f.magnitude, run.index),
+                        f.onset_s
+                    )
+                }
+                _ => format!("{} at {} s: never named", crate::acc::with_unit(f.magnitude, run.index), f.onset_s),
             })
             .collect();
         println!(
