@@ -424,7 +424,7 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
         })
         .collect::<Result<Vec<_>, _>>()?;
     tables.push(WidthTable {
-        case: "ACC Case 1 (fault-free, seed 3)".into(),
+        case: "ACC Case 1 (the fault-free run)".into(),
         hypothesis: "nominal".into(),
         states: acc_spec.state_names.clone(),
         units: vec![],
@@ -447,7 +447,10 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
         })
         .collect::<Result<Vec<_>, _>>()?;
     tables.push(WidthTable {
-        case: format!("ACC Case 2 (the {} run, seed 11, before its faults)", study.case2[0].channel),
+        case: format!(
+            "ACC Case 2 (the {} run, before its faults from {} s)",
+            study.case2[0].channel, FAULT_ONSETS_S[0]
+        ),
         hypothesis: "fault-tolerant".into(),
         states: acc_spec.state_names.clone(),
         units: acc_units.iter().map(|(n, _)| n.clone()).collect(),
