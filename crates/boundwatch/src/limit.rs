@@ -192,7 +192,26 @@ pub fn hull(
     if !(settings.tolerance.is_finite() && settings.tolerance > 0.0) {
         return Err(Error::invalid("tolerance", format!("must be finite and > 0, got {}", settings.tolerance)));
     }
-    let problem = Problem::build(model, samples, k, ignored)?;
+    let problem = Problem::build(model, samples, k, ignored, false)?;
+    problem.solve(settings)
+}
+
+/// The hull of x\[k\] given the samples with index ≤ k: as [`hull`], with sample k's measurement
+/// also used (its strips on x_k). The narrowest interval of x\[k\] an estimator can return once
+/// it has read sample k; without sample k it is [`hull`].
+///
+/// Errors as [`hull`].
+pub fn hull_through(
+    model: &Model,
+    samples: &[Sample],
+    k: u64,
+    ignored: &[usize],
+    settings: &LimitSettings,
+) -> Result<Option<Hull>> {
+    if !(settings.tolerance.is_finite() && settings.tolerance > 0.0) {
+        return Err(Error::invalid("tolerance", format!("must be finite and > 0, got {}", settings.tolerance)));
+    }
+    let problem = Problem::build(model, samples, k, ignored, true)?;
     problem.solve(settings)
 }
 
@@ -213,7 +232,8 @@ struct Problem {
 }
 
 impl Problem {
-    fn build(model: &Model, samples: &[Sample], k: u64, ignored: &[usize]) -> Result<Problem> {
+    /// The LP of x_k given the samples before k, and sample k's own with `through`.
+    fn build(model: &Model, samples: &[Sample], k: u64, ignored: &[usize], through: bool) -> Result<Problem> {
         let (n, p, m) = (model.n(), model.p(), model.m());
         let cp = &model.coupling;
         let commands = cp.network.outputs();
@@ -236,6 +256,7 @@ impl Problem {
         let steps = k as usize;
         // the samples used, by index
         let mut by_index: Vec<Option<&Sample>> = vec![None; steps];
+        let mut at_k: Option<&Sample> = None;
         let mut last: Option<u64> = None;
         for (i, s) in samples.iter().enumerate() {
             if last.is_some_and(|l| s.index <= l) {
@@ -252,6 +273,8 @@ impl Problem {
             }
             if s.index < k {
                 by_index[s.index as usize] = Some(s);
+            } else if s.index == k && through {
+                at_k = Some(s);
             }
         }
         let command_net = model.command_network(NetworkInput::Measurement)?;
@@ -275,6 +298,16 @@ impl Problem {
         let mut command_var: Vec<Option<usize>> = vec![None; commands];
         let mut fixed = vec![0.0; commands];
         let mut d_var = vec![0usize; q];
+        // y_k − v̄ ≤ C x_k ≤ y_k − v̲ for the channels not ignored
+        let strips = |rows: &mut Vec<Row>, step: usize, s: &Sample| {
+            for c in (0..p).filter(|c| !ignored.contains(c)) {
+                let terms: Vec<(usize, f64)> =
+                    (0..n).filter(|&j| model.c[(c, j)] != 0.0).map(|j| (x(step, j), model.c[(c, j)])).collect();
+                if !terms.is_empty() {
+                    rows.push(Row { terms, lo: s.y[c] - b.v.upper[c], hi: s.y[c] - b.v.lower[c] });
+                }
+            }
+        };
         for step in 0..steps {
             // the command's enclosure
             match by_index[step] {
@@ -350,17 +383,12 @@ impl Problem {
                 terms.extend((0..q).filter(|&j| model.e[(i, j)] != 0.0).map(|j| (d_var[j], -model.e[(i, j)])));
                 rows.push(Row { terms, lo: b.w.lower[i] + known, hi: b.w.upper[i] + known });
             }
-            // y_k − v̄ ≤ C x_k ≤ y_k − v̲
             if let Some(s) = by_index[step] {
-                for c in (0..p).filter(|c| !ignored.contains(c)) {
-                    let terms: Vec<(usize, f64)> =
-                        (0..n).filter(|&j| model.c[(c, j)] != 0.0).map(|j| (x(step, j), model.c[(c, j)])).collect();
-                    if terms.is_empty() {
-                        continue;
-                    }
-                    rows.push(Row { terms, lo: s.y[c] - b.v.upper[c], hi: s.y[c] - b.v.lower[c] });
-                }
+                strips(&mut rows, step, s);
             }
+        }
+        if let Some(s) = at_k {
+            strips(&mut rows, steps, s);
         }
         Ok(Problem { n, vars, x_last: steps * n, rows })
     }

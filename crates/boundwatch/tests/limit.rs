@@ -9,10 +9,10 @@ mod random;
 
 use boundwatch::design::{design, spectral_radius, DesignMethod, Gain};
 use boundwatch::io::SystemFile;
-use boundwatch::limit::{hull, limit, Hull, Limit, LimitSettings, Sample};
+use boundwatch::limit::{hull, hull_through, limit, Hull, Limit, LimitSettings, Sample};
 use boundwatch::network::{Activation, Layer, Network};
-use boundwatch::observer::{Observer, ObserverOptions};
-use boundwatch::runtime::Runtime;
+use boundwatch::observer::{Estimator, Observer, ObserverOptions};
+use boundwatch::runtime::{Runtime, RuntimeConfig};
 use boundwatch::scenario::{next_state, Rng};
 use boundwatch::system::{observability_rank, Bounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
@@ -123,6 +123,41 @@ fn acc_monitor_contains_the_exact_hull() {
     // a single hull is the same as the nominal part of the limit
     let single = hull(&spec.model, &run.samples, K as u64, &[], &LimitSettings::default()).unwrap().unwrap();
     assert_eq!(single.widths(), widths);
+}
+
+/// The hull through sample K (its measurement used) lies inside the hull before it and in the
+/// measurement's box, holds the truth, and the set-membership estimator's record x\[K\] (which
+/// has read sample K) contains it; without sample K it is the hull before it.
+#[test]
+fn hull_through_sample_k_is_inside_the_estimators_record() {
+    let (mut spec, gain) = acc(None);
+    spec.options.estimator = Estimator::Zonotope { generators: 24 };
+    let mut runtime = Runtime::new(RuntimeConfig::from_system_file(&spec, &gain)).unwrap();
+    let x0 = [50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+    const K: usize = 120;
+    let run = closed_loop(&mut runtime, &spec.model, &x0, K + 1, 13, true);
+    let settings = LimitSettings::default();
+    let before = hull(&spec.model, &run.samples, K as u64, &[], &settings).unwrap().unwrap();
+    let through = hull_through(&spec.model, &run.samples, K as u64, &[], &settings).unwrap().unwrap();
+    assert!(before.solved() && through.solved());
+    assert!(truth_inside(&through, &run.truth[K]));
+    let tol = 1e-9 + 10.0 * before.violation().max(through.violation());
+    let y = &run.samples[K].y;
+    let v = &spec.model.bounds.v;
+    for i in 0..6 {
+        let (lo, hi) = (through.lower[i].value, through.upper[i].value);
+        assert!(lo >= before.lower[i].value - tol && hi <= before.upper[i].value + tol, "state {i}");
+        // C = I: the strip of sample K bounds x_K directly
+        assert!(lo >= y[i] - v.upper[i] - tol && hi <= y[i] - v.lower[i] + tol, "state {i}");
+    }
+    // a_l: its sensor narrows it far below what the model gives before the sample
+    assert!(through.widths()[2] < 0.01 * before.widths()[2], "{:?} {:?}", through.widths(), before.widths());
+    let (lo, hi): (Vec<f64>, Vec<f64>) = (0..6).map(|i| (through.lower[i].value, through.upper[i].value)).unzip();
+    let (xl, xu) = &run.x[K];
+    assert!(contains(xl, xu, &lo, &hi, 1e-9), "record {xl:?} {xu:?} hull through K {lo:?} {hi:?}");
+    // without sample K the two are one LP
+    let without = hull_through(&spec.model, &run.samples[..K], K as u64, &[], &settings).unwrap().unwrap();
+    assert_eq!(without.widths(), before.widths());
 }
 
 #[test]
