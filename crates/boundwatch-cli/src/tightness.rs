@@ -7,9 +7,11 @@
 //!
 //! Each estimator's interval of x\[K\] is the one it holds before sample K arrives (the
 //! `x_pred` of sample K − 1's record), from the same samples 0..K−1 as the hull; the bank's
-//! fault-tolerant interval is the `x_tolerant` of sample K's record. By soundness each
-//! contains the hull: every ratio is ≥ 1 up to the solver's tolerance, and the demo fails
-//! (after writing this section's files) when one is not, or when an interval misses the truth.
+//! fault-tolerant interval is the `x_tolerant` of sample K's record, compared with the hull
+//! through sample K (`limit::hull_through`) when it is narrower than the hull before it (its
+//! members have then read sample K). By soundness each contains its hull: every ratio is ≥ 1 up
+//! to the solver's tolerance. The demo fails (after writing this section's files) when one is
+//! not, when an interval misses the truth, or when the bank names a healthy unit.
 
 use crate::numerical;
 use crate::plot::{self, Figure, Panel, Series};
@@ -513,9 +515,11 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
         .flat_map(|(t, a)| a.estimates.iter().filter(|e| e.contains_hull == Some(false)).map(move |e| (t, a, e)))
         .map(|(t, a, e)| format!("{}, K = {}: {}", t.case, a.k, e.name))
         .collect();
-    if misses > 0 || !below.is_empty() {
+    let wrongly_named: usize = report.isolation.iter().map(|r| r.healthy_named).sum();
+    if misses > 0 || !below.is_empty() || wrongly_named > 0 {
         return Err(CliError::Msg(format!(
-            "tightness: {misses} intervals miss the true state; narrower than the exact hull: [{}]",
+            "tightness: {misses} sample × state checks where an interval misses the true state; \
+             {wrongly_named} samples where the bank names a healthy unit; narrower than the exact hull: [{}]",
             below.join("; ")
         )));
     }
