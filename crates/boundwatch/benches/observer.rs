@@ -36,7 +36,10 @@ fn observer_step(c: &mut Criterion) {
     for source in [NetworkInput::Measurement, NetworkInput::StateInterval] {
         let mut model = acc.model.clone();
         model.coupling.source = source;
-        let mut obs = Observer::new(&model, &acc_gain, ObserverOptions::default()).unwrap();
+        // the gain is bound to its model (the input source is part of it)
+        let gain =
+            if source == acc.model.coupling.source { acc_gain.clone() } else { design(&model, &acc.design).unwrap() };
+        let mut obs = Observer::new(&model, &gain, ObserverOptions::default()).unwrap();
         let name = match source {
             NetworkInput::Measurement => "acc_6_states_5_20_1_tanh_measured_input",
             NetworkInput::StateInterval => "acc_6_states_5_20_1_tanh_state_interval_input",
@@ -49,8 +52,8 @@ fn observer_step(c: &mut Criterion) {
         });
     }
     // the set-membership estimator (zonotope with strips, L = 0) on the same ACC step, at the
-    // default budget (4 n) and at 8 n
-    for generators in [24, 48] {
+    // budgets 2 n and 4 n
+    for generators in [12, 24] {
         let options = SetMemberOptions { generators, bound_method: BoundMethod::Ibp };
         let mut est = SetMember::new(&acc.model, None, options).unwrap();
         // a stream of consistent samples: the step on a repeated y would empty the set

@@ -46,6 +46,49 @@ pub struct Zonotope {
     abs_h: Vec<f64>,
     /// (breakpoint, weight) pairs of the strip's λ choice.
     breakpoints: Vec<(f64, f64)>,
+    /// The columns a strip acts on (hᵀg ≠ 0) and the non-zero entries of its h.
+    active: Vec<usize>,
+    h_index: Vec<usize>,
+}
+
+/// A square matrix Â with an error radius ΔA, for [`Zonotope::linear_map`]: Â is stored by rows
+/// as its non-zero entries (a sampled plant's A is often sparse), ΔA densely (None when zero).
+#[derive(Debug, Clone)]
+pub struct LinearMap {
+    n: usize,
+    /// Row i's entries are `entries[row_start[i]..row_start[i + 1]]`, (row, column, value).
+    row_start: Vec<usize>,
+    entries: Vec<(usize, usize, f64)>,
+    error: Option<Vec<f64>>,
+}
+
+impl LinearMap {
+    /// Â (n × n, row-major) and ΔA (row-major, or empty: exact). The caller checks the
+    /// lengths (n², and n² or 0) and that the entries are finite.
+    pub fn new(n: usize, a: &[f64], a_error: &[f64]) -> LinearMap {
+        let mut row_start = Vec::with_capacity(n + 1);
+        let mut entries = Vec::new();
+        for i in 0..n {
+            row_start.push(entries.len());
+            for j in 0..n {
+                if a[i * n + j] != 0.0 {
+                    entries.push((i, j, a[i * n + j]));
+                }
+            }
+        }
+        row_start.push(entries.len());
+        let error = a_error.iter().any(|e| *e != 0.0).then(|| a_error.to_vec());
+        LinearMap { n, row_start, entries, error }
+    }
+
+    /// The dimension n.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    fn row(&self, i: usize) -> &[(usize, usize, f64)] {
+        &self.entries[self.row_start[i]..self.row_start[i + 1]]
+    }
 }
 
 /// How a strip intersection ended.
@@ -55,7 +98,8 @@ pub enum StripOutcome {
     Applied,
     /// The strip misses the zonotope (beyond rounding): the set is unchanged.
     Disjoint,
-    /// The strip carries no information on the generators (or is unbounded): unchanged.
+    /// The set lies in the strip, or the strip carries no information on the generators (or
+    /// is unbounded): unchanged.
     Skipped,
 }
 
@@ -96,6 +140,8 @@ impl Zonotope {
             lambda: vec![0.0; n],
             abs_h: vec![0.0; n],
             breakpoints: vec![(0.0, 0.0); capacity + 1],
+            active: vec![0; capacity],
+            h_index: vec![0; n],
         })
     }
 
@@ -145,17 +191,6 @@ impl Zonotope {
             let (m, r) = crate::interval::midpoint_radius((lower[i], upper[i]));
             self.centre[i] = m;
             self.error_box[i] = r;
-        }
-    }
-
-    /// Σ_k |G_ik| into `row_abs`.
-    fn compute_row_abs(&mut self) {
-        let n = self.n;
-        self.row_abs.iter_mut().for_each(|v| *v = 0.0);
-        for col in self.generators[..n * self.count].chunks_exact(n) {
-            for (acc, g) in self.row_abs.iter_mut().zip(col) {
-                *acc += g.abs();
-            }
         }
     }
 
@@ -238,56 +273,52 @@ impl Zonotope {
         }
     }
 
-    /// Z ← A Z for every A with |A − Â| ≤ ΔA: `a` is Â (n × n, row-major), `a_error` ΔA
-    /// (row-major, empty: exact).
+    /// Z ← A Z for every A with |A − Â| ≤ ΔA (`map`, of dimension n: the caller checks).
     ///
-    /// The error box becomes generators first (A maps it exactly); the new error box bounds
-    /// the rounding of A c and A G (γ_n |Â|(|c| + |G| 1), row-wise) and ΔA (|c| + |G| 1).
-    pub fn linear_map(&mut self, a: &[f64], a_error: &[f64]) {
+    /// The generators and the centre are mapped by Â; the new error box bounds the rest:
+    /// |Â| r + ΔA r (the old box, mapped as a box), γ |Â| v (the rounding of Â c and Â G) and
+    /// ΔA v, with v = |c| + |G| 1, row-wise.
+    pub fn linear_map(&mut self, map: &LinearMap) {
         let n = self.n;
-        self.flush_error_box();
-        self.compute_row_abs();
+        // c ← Â c (into abs_h as scratch), G ← Â G (into work, then swapped), Σ_k |G_jk| of the
+        // old G into row_abs on the way
+        self.row_abs.iter_mut().for_each(|v| *v = 0.0);
+        self.abs_h.iter_mut().for_each(|v| *v = 0.0);
+        for &(i, j, a) in &map.entries {
+            self.abs_h[i] += a * self.centre[j];
+        }
+        for k in 0..self.count {
+            let src = &self.generators[k * n..(k + 1) * n];
+            let dst = &mut self.work[k * n..(k + 1) * n];
+            dst.iter_mut().for_each(|v| *v = 0.0);
+            for &(i, j, a) in &map.entries {
+                dst[i] += a * src[j];
+            }
+            for (acc, g) in self.row_abs.iter_mut().zip(src) {
+                *acc += g.abs();
+            }
+        }
         let size_allow = 1.0 + sum_allowance(self.count + 1);
-        // v = |c| + |G| 1, rounded up
+        // v = |c| + |G| 1 of the old set, rounded up
         for i in 0..n {
             self.lambda[i] = (self.centre[i].abs() + self.row_abs[i]) * size_allow;
         }
         let gamma = dot_allowance(n);
         for i in 0..n {
-            let row = &a[i * n..(i + 1) * n];
-            let (mut abs_part, mut err_part) = (0.0, 0.0);
-            for j in 0..n {
-                abs_part += row[j].abs() * self.lambda[j];
+            let mut bound = 0.0;
+            for &(_, j, a) in map.row(i) {
+                bound += a.abs() * (self.error_box[j] + gamma * self.lambda[j]);
             }
-            if !a_error.is_empty() {
+            if let Some(error) = &map.error {
                 for j in 0..n {
-                    err_part += a_error[i * n + j] * self.lambda[j];
+                    bound += error[i * n + j] * (self.lambda[j] + self.error_box[j]);
                 }
             }
-            self.error_box[i] = widen_up((gamma * abs_part + err_part) * (1.0 + gamma), 0.0);
+            // (row_abs is free again: the new box waits there until the old is read)
+            self.row_abs[i] = widen_up(bound * (1.0 + gamma), 0.0);
         }
-        // c ← Â c (into abs_h as scratch), G ← Â G (into work, then swapped)
-        for i in 0..n {
-            let row = &a[i * n..(i + 1) * n];
-            let mut s = 0.0;
-            for j in 0..n {
-                s += row[j] * self.centre[j];
-            }
-            self.abs_h[i] = s;
-        }
+        self.error_box.copy_from_slice(&self.row_abs);
         self.centre.copy_from_slice(&self.abs_h);
-        for k in 0..self.count {
-            let src = &self.generators[k * n..(k + 1) * n];
-            let dst = &mut self.work[k * n..(k + 1) * n];
-            for i in 0..n {
-                let row = &a[i * n..(i + 1) * n];
-                let mut s = 0.0;
-                for j in 0..n {
-                    s += row[j] * src[j];
-                }
-                dst[i] = s;
-            }
-        }
         std::mem::swap(&mut self.generators, &mut self.work);
     }
 
@@ -329,25 +360,44 @@ impl Zonotope {
     }
 
     /// The interval of hᵀz over the set, outward: hᵀc ± (Σ_k |hᵀg_k| + |h|ᵀ r) with the rounding
-    /// of both dot products. (−∞, ∞) when something is not finite.
+    /// of both dot products (over the non-zero entries of h). (−∞, ∞) when something is not
+    /// finite.
     pub fn project(&self, h: &[f64]) -> (f64, f64) {
         let n = self.n;
         let (mut t, mut t_abs) = (0.0, 0.0);
         let mut radius = 0.0;
+        let mut slack = 0.0;
+        let mut terms = 0;
         for j in 0..n {
-            t += h[j] * self.centre[j];
-            t_abs += (h[j] * self.centre[j]).abs();
-            radius += h[j].abs() * self.error_box[j];
-        }
-        let mut slack = t_abs;
-        for col in self.generators[..n * self.count].chunks_exact(n) {
-            let (mut s, mut s_abs) = (0.0, 0.0);
-            for j in 0..n {
-                s += h[j] * col[j];
-                s_abs += (h[j] * col[j]).abs();
+            let hj = h[j];
+            if hj == 0.0 {
+                continue;
             }
-            radius += s.abs();
-            slack += s_abs;
+            terms += 1;
+            t += hj * self.centre[j];
+            t_abs += (hj * self.centre[j]).abs();
+            radius += hj.abs() * self.error_box[j];
+        }
+        slack += t_abs;
+        if terms == 1 {
+            // one entry: hᵀg_k = h_j g_jk, one rounding each, in the slack below
+            let j = h.iter().position(|v| *v != 0.0).unwrap_or(0);
+            let hj = h[j];
+            for col in self.generators[..n * self.count].chunks_exact(n) {
+                let s = (hj * col[j]).abs();
+                radius += s;
+                slack += s;
+            }
+        } else if terms > 1 {
+            for col in self.generators[..n * self.count].chunks_exact(n) {
+                let (mut s, mut s_abs) = (0.0, 0.0);
+                for j in 0..n {
+                    s += h[j] * col[j];
+                    s_abs += (h[j] * col[j]).abs();
+                }
+                radius += s.abs();
+                slack += s_abs;
+            }
         }
         let gamma = dot_allowance(n + self.count + 2);
         let radius = widen_up(radius * (1.0 + gamma) + gamma * slack, 0.0);
@@ -391,82 +441,126 @@ impl Zonotope {
     /// Σ_k |G_ik − λ_i s_k| + σ'|λ_i| (s = Gᵀh): the weighted median of the breakpoints
     /// G_ik / s_k (weights |s_k|) and 0 (weight σ'), so no row widens (λ_i = 0 is a
     /// candidate) and each narrows as far as one strip can narrow it. y and σ are taken as
-    /// exact: the caller rounds the strip outward. Rounding of every product goes into the
-    /// error box.
+    /// exact: the caller rounds the strip outward. The error box entries on the support of h
+    /// become generators first (the others cannot be narrowed by the strip). Rounding of every
+    /// product goes into the error box; a row with λ_i = 0 and a column with s_k = 0 are not
+    /// touched (exactly).
     pub fn intersect_strip(&mut self, h: &[f64], y: f64, sigma: f64) -> StripOutcome {
         let n = self.n;
         if !(y.is_finite() && sigma.is_finite() && sigma >= 0.0) {
             return StripOutcome::Skipped;
         }
-        self.make_room(1);
-        let (lo, hi) = self.project(h);
+        // room for the strip's generator and the box entries on the support of h
+        let support = h.iter().filter(|v| **v != 0.0).count();
+        self.make_room(support + 1);
+        // the non-zero entries of h; hᵀc, |h|ᵀ|c| and |h|ᵀ r
+        let mut nnz = 0;
+        let (mut t, mut t_abs, mut box_part) = (0.0, 0.0, 0.0);
+        for j in 0..n {
+            if h[j] != 0.0 {
+                self.h_index[nnz] = j;
+                nnz += 1;
+                t += h[j] * self.centre[j];
+                t_abs += (h[j] * self.centre[j]).abs();
+                box_part += h[j].abs() * self.error_box[j];
+            }
+        }
+        // s = Gᵀh, Σ_k |ŝ_k| and the slack Σ_k (|h|ᵀ|g_k| + |ŝ_k|) of the rounding bounds
+        let (mut spread, mut s_slack) = (0.0, 0.0);
+        let mut active = 0;
+        for (k, col) in self.generators[..n * self.count].chunks_exact(n).enumerate() {
+            let (mut s, mut s_abs) = (0.0, 0.0);
+            for &j in &self.h_index[..nnz] {
+                let v = h[j] * col[j];
+                s += v;
+                s_abs += v.abs();
+            }
+            self.per_column[k] = s;
+            spread += s.abs();
+            s_slack += s_abs + s.abs();
+            if s != 0.0 {
+                self.active[active] = k;
+                active += 1;
+            }
+        }
+        // the projection hᵀZ, outward (as Zonotope::project)
+        let gamma = dot_allowance(n + self.count + 2);
+        let radius = widen_up((spread + box_part) * (1.0 + gamma) + gamma * (t_abs + s_slack), 0.0);
+        if !(t.is_finite() && radius.is_finite()) {
+            return StripOutcome::Skipped;
+        }
+        let (lo, hi) = (sum_down(t, -radius), sum_up(t, radius));
         let (lo_s, hi_s) = (sum_down(y, -sigma), sum_up(y, sigma));
         if hi_s < lo || lo_s > hi {
             return StripOutcome::Disjoint;
         }
+        if lo_s <= lo && hi <= hi_s {
+            // the set lies in the strip: the intersection is the set
+            return StripOutcome::Skipped;
+        }
+        // the error box on the support of h becomes diagonal generators (the same set), so
+        // that the strip can narrow it; the rest of the box is uncorrelated with hᵀx and
+        // stays (a strip cannot narrow it)
+        for &j in &self.h_index[..nnz] {
+            let r = self.error_box[j];
+            if r != 0.0 {
+                let k = self.count;
+                let col = &mut self.generators[k * n..(k + 1) * n];
+                col.iter_mut().for_each(|v| *v = 0.0);
+                col[j] = r;
+                self.error_box[j] = 0.0;
+                let v = h[j] * r;
+                self.per_column[k] = v;
+                spread += v.abs();
+                s_slack += 2.0 * v.abs();
+                self.active[active] = k;
+                active += 1;
+                self.count += 1;
+            }
+        }
+        box_part = 0.0;
+        if active == 0 {
+            return StripOutcome::Skipped;
+        }
         // hᵀx lies in the strip and in the projection: the strip narrowed to their overlap
         // (the same intersection, a smaller σ, a centre moved towards the set)
         let (y, sigma) = crate::interval::midpoint_radius((lo_s.max(lo), hi_s.min(hi)));
-        // σ' = σ + |h|ᵀ r, s = Gᵀh, and the magnitudes the rounding bound needs
-        let mut sigma_wide = sigma;
-        let (mut t, mut t_abs) = (0.0, 0.0);
-        for j in 0..n {
-            self.abs_h[j] = h[j].abs();
-            sigma_wide += self.abs_h[j] * self.error_box[j];
-            t += h[j] * self.centre[j];
-            t_abs += self.abs_h[j] * self.centre[j].abs();
-        }
         let terms = n + self.count + 4;
         let gamma = dot_allowance(terms);
+        let sigma_wide = sigma + box_part;
         let sigma_wide = widen_up(sigma_wide, sigma_wide * gamma);
-        let mut denom = sigma_wide * sigma_wide;
-        let mut s_slack = 0.0;
-        for (k, col) in self.generators[..n * self.count].chunks_exact(n).enumerate() {
-            let (mut s, mut s_abs) = (0.0, 0.0);
-            for j in 0..n {
-                s += h[j] * col[j];
-                s_abs += self.abs_h[j] * col[j].abs();
-            }
-            self.per_column[k] = s;
-            denom += s * s;
-            s_slack += s_abs + s.abs();
-        }
-        if !(denom.is_finite() && denom > 0.0 && t.is_finite()) || self.count == 0 {
+        if !sigma_wide.is_finite() {
             return StripOutcome::Skipped;
         }
         // the hull radius of row i depends on λ_i alone: f_i(λ) = Σ_k |G_ik − λ s_k| + σ'|λ|,
         // convex and piecewise linear with breakpoints G_ik / s_k (slope weight |s_k|) and 0
-        // (weight σ'); its minimiser is their weighted median, which gives the narrowest hull
-        // row the strip can give
+        // (weight σ' and the |s_k| of the generators with G_ik = 0); its minimiser is their
+        // weighted median, which gives the narrowest hull row the strip can give. When the
+        // weight at 0 is at least half of the total, 0 is a median.
+        let half = 0.5 * (spread + sigma_wide);
         for i in 0..n {
-            // (a generator with G_ik = 0 puts its weight on the breakpoint 0, with σ')
-            let mut points = 1;
-            let (mut total, mut at_zero) = (0.0, sigma_wide);
-            for k in 0..self.count {
-                let s = self.per_column[k];
+            let mut points = 0;
+            let mut away = 0.0;
+            for &k in &self.active[..active] {
                 let g = self.generators[k * n + i];
-                if g != 0.0 && s != 0.0 {
+                if g != 0.0 {
+                    let s = self.per_column[k];
                     let t = g / s;
                     if t.is_finite() {
                         self.breakpoints[points] = (t, s.abs());
-                        total += s.abs();
+                        away += s.abs();
                         points += 1;
-                        continue;
                     }
                 }
-                at_zero += s.abs();
             }
-            total += at_zero;
-            self.breakpoints[0] = (0.0, at_zero);
-            if points == 1 {
-                self.lambda[i] = 0.0;
+            self.lambda[i] = 0.0;
+            if points == 0 || spread + sigma_wide - away >= half {
                 continue;
             }
-            let points = &mut self.breakpoints[..points];
+            self.breakpoints[points] = (0.0, spread + sigma_wide - away);
+            let points = &mut self.breakpoints[..points + 1];
             points.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-            let half = 0.5 * total;
             let mut below = 0.0;
-            self.lambda[i] = 0.0;
             for &(t, weight) in points.iter() {
                 below += weight;
                 if below >= half {
@@ -478,21 +572,24 @@ impl Zonotope {
         let residual = y - t;
         // T of the module's bound: |y| + |h|ᵀ|c| + |r̂| + Σ_k (|h|ᵀ|g_k| + |ŝ_k|)
         let size = y.abs() + t_abs + residual.abs() + s_slack;
-        // the update, and Σ_k |G'_ik| into row_abs
-        self.row_abs.iter_mut().for_each(|v| *v = 0.0);
-        for (k, col) in self.generators[..n * self.count].chunks_exact_mut(n).enumerate() {
-            let s = self.per_column[k];
-            for i in 0..n {
-                col[i] -= self.lambda[i] * s;
-                self.row_abs[i] += col[i].abs();
-            }
-        }
         let new = self.count * n;
+        self.generators[new..new + n].iter_mut().for_each(|v| *v = 0.0);
         for i in 0..n {
-            self.centre[i] += self.lambda[i] * residual;
-            let g = sigma_wide * self.lambda[i];
+            let l = self.lambda[i];
+            if l == 0.0 {
+                continue;
+            }
+            // the update of row i on the active columns, Σ_k |G'_ik| over them
+            let mut row_abs = 0.0;
+            for &k in &self.active[..active] {
+                let g = &mut self.generators[k * n + i];
+                *g -= l * self.per_column[k];
+                row_abs += g.abs();
+            }
+            self.centre[i] += l * residual;
+            let g = sigma_wide * l;
             self.generators[new + i] = g;
-            let e = gamma * (self.lambda[i].abs() * size + self.centre[i].abs() + self.row_abs[i] + g.abs());
+            let e = gamma * (l.abs() * size + self.centre[i].abs() + row_abs + g.abs());
             self.error_box[i] = widen_up(self.error_box[i] + e * (1.0 + gamma), 0.0);
         }
         self.count += 1;
@@ -599,7 +696,7 @@ mod tests {
                     point(&z, &xi, &eta)
                 })
                 .collect();
-            z.linear_map(&a, &[]);
+            z.linear_map(&LinearMap::new(n, &a, &[]));
             let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
             z.hull(&mut lo, &mut hi);
             for p in &pts {

@@ -27,7 +27,7 @@ use crate::interval::{
 };
 use crate::observer::Step;
 use crate::system::{row_major, Model, NetworkInput};
-use crate::zonotope::{StripOutcome, Zonotope};
+use crate::zonotope::{LinearMap, StripOutcome, Zonotope};
 use nalgebra::DMatrix;
 
 /// The default generator budget per state: 4 n generators in all.
@@ -51,12 +51,10 @@ pub struct SetMember {
     q: usize,
     source: NetworkInput,
     zonotope: Zonotope,
-    /// The time map (A, or A − L C), row-major, and its error radius.
-    map: Vec<f64>,
-    map_error: Vec<f64>,
-    /// A and its error radius (the map of a step without a measurement).
-    open_map: Vec<f64>,
-    open_map_error: Vec<f64>,
+    /// The time map (A, or A − L C) with its error radius.
+    map: LinearMap,
+    /// A with its error radius (the map of a step without a measurement).
+    open_map: LinearMap,
     /// L (n × p, row-major) when a gain is used.
     gain: Option<Vec<f64>>,
     /// −L diag(rad v) columns (column j at j n), −L mid(v) with its error, L y scratch.
@@ -220,7 +218,7 @@ impl SetMember {
         let net = NetworkBounds::new(&model.command_network(model.coupling.source)?, options.bound_method);
         let net_state = NetworkBounds::new(&model.command_network(NetworkInput::StateInterval)?, options.bound_method);
         // between two reductions: n from the error box before the strips, p strips, then the
-        // time update's columns (the Zonotope keeps n more for the error box of the map)
+        // time update's columns
         let room = n + p + q + commands + if l.is_some() { p } else { 0 };
         let zonotope = Zonotope::new(n, options.generators, room)?;
         let net_inputs = net.inputs().max(net_state.inputs());
@@ -231,10 +229,8 @@ impl SetMember {
             q,
             source: model.coupling.source,
             zonotope,
-            map,
-            map_error,
-            open_map: row_major(&model.a),
-            open_map_error: row_major(&model.a_error),
+            map: LinearMap::new(n, &map, &map_error),
+            open_map: LinearMap::new(n, &row_major(&model.a), &row_major(&model.a_error)),
             gain: l,
             gain_noise,
             gain_noise_error,
@@ -385,7 +381,6 @@ impl SetMember {
         for i in 0..p {
             self.faults[i] = (y[i] < lo[i]) | (y[i] > hi[i]);
         }
-        self.zonotope.flush_error_box();
         for i in 0..p {
             if self.faults[i] {
                 continue;
@@ -446,9 +441,9 @@ impl SetMember {
         }
         // without a measurement the gain has nothing to correct with: the open-loop map A
         if y.is_none() && self.gain.is_some() {
-            self.zonotope.linear_map(&self.open_map, &self.open_map_error);
+            self.zonotope.linear_map(&self.open_map);
         } else {
-            self.zonotope.linear_map(&self.map, &self.map_error);
+            self.zonotope.linear_map(&self.map);
         }
         // L y − L mid(v) and −L diag(rad v)
         if let (Some(l), Some(y)) = (&self.gain, y) {
