@@ -1,16 +1,19 @@
 //! The exact limit (docs/method.md §9.1) as the project's yardstick: every sound monitor's interval
-//! contains the LP hull of x\[K\], on the ACC and on random linear plants and measured-input
-//! networks, with disturbances anywhere in their boxes and at their vertices.
+//! (the interval observer's and the set-membership estimator's) contains the LP hull of x\[K\],
+//! on the ACC and on random linear plants and measured-input networks, with disturbances
+//! anywhere in their boxes and at their vertices.
 
 #![allow(clippy::needless_range_loop)]
 
 #[path = "support/random.rs"]
 mod random;
 
+use boundwatch::bounds::BoundMethod;
 use boundwatch::design::{design, spectral_radius, DesignMethod, Gain};
 use boundwatch::io::SystemFile;
 use boundwatch::limit::{hull, limit, Hull, Limit, LimitSettings, Sample};
 use boundwatch::network::{Activation, Layer, Network};
+use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::runtime::Runtime;
 use boundwatch::scenario::{next_state, Rng};
@@ -212,15 +215,21 @@ fn random_case(seed: u64) -> Option<Case> {
 
 const K: usize = 24;
 
-/// Runs the interval observer on a closed loop of the case and checks, at K, that the
-/// observer's prediction of x[K] (from samples 0..K−1) contains the hull's primal values (where
+/// Runs the interval observer and the set-membership estimator on a closed loop of the case and
+/// checks, at K, that each one's prediction of x[K] (from samples 0..K−1) contains the hull's
+/// primal values (where
 /// the commands are points, so that the hull is the limit) and
 /// the truth lies within its dual values, both up to 10⁻⁸ relative plus 10³ × the LP's largest
 /// constraint violation; also the hull with one channel ignored contains the nominal hull.
-/// Returns whether the case was checked.
+/// Returns whether the containment was checked (the commands are points).
 fn run_case(case: &Case, seed: u64) -> Result<bool, TestCaseError> {
     let Case { model, gain, vertices, known_u, gaps } = case;
     let mut obs = Observer::new(model, gain, ObserverOptions::default()).unwrap();
+    // the set-membership estimator on the same samples, at a budget between 2 n and 6 n
+    let generators = 2 * model.n() + (seed % (4 * model.n() as u64 + 1)) as usize;
+    let options = SetMemberOptions { generators, bound_method: BoundMethod::Ibp };
+    let mut est = SetMember::new(model, None, options).unwrap();
+    let mut est_prediction = None;
     let mut rng = Rng::new(seed ^ 0x5EED);
     let b = &model.bounds;
     let mut x = sample_in(&mut rng, &b.x0, *vertices);
@@ -235,6 +244,10 @@ fn run_case(case: &Case, seed: u64) -> Result<bool, TestCaseError> {
         let x_next = next_state(model, &x, &y, &u, &d, &w);
         let (u_lo, u_hi) = if *known_u { (u.clone(), u.clone()) } else { (b.u.lower.clone(), b.u.upper.clone()) };
         let missing = *gaps && k % 7 == 3;
+        let est_step =
+            if missing { est.step_without_measurement(&u_lo, &u_hi, None) } else { est.step(&y, &u_lo, &u_hi) }
+                .unwrap();
+        est_prediction = Some((est_step.x_pred().lower().to_vec(), est_step.x_pred().upper().to_vec()));
         let step = if missing {
             obs.step_without_measurement(&u_lo, &u_hi)
         } else {
@@ -262,13 +275,19 @@ fn run_case(case: &Case, seed: u64) -> Result<bool, TestCaseError> {
         !commands_are_points || contains(&pl, &pu, &lo, &hi, tol),
         "observer [{pl:?}, {pu:?}] does not contain the hull [{lo:?}, {hi:?}]"
     );
+    // the set-membership estimator too: it never returns less than the exact hull
+    let (zl, zu) = est_prediction.unwrap();
+    prop_assert!(
+        !commands_are_points || contains(&zl, &zu, &lo, &hi, tol),
+        "set-membership estimator [{zl:?}, {zu:?}] does not contain the hull [{lo:?}, {hi:?}]"
+    );
     for (_, other) in &lim.ignoring {
         let other = other.as_ref().expect("fewer constraints stay feasible");
         let (ol, ou): (Vec<f64>, Vec<f64>) =
             (other.lower.iter().map(|b| b.value).collect(), other.upper.iter().map(|b| b.value).collect());
         prop_assert!(contains(&ol, &ou, &lo, &hi, tol + 1e3 * other.violation()));
     }
-    Ok(true)
+    Ok(commands_are_points)
 }
 
 proptest! {
@@ -287,12 +306,13 @@ proptest! {
 
 #[test]
 fn property_runs_cover_enough_cases() {
-    let mut checked = 0;
+    let (mut checked, mut contained) = (0, 0);
     for seed in 0..48u64 {
         if let Some(case) = random_case(seed.wrapping_mul(0x9E37_79B9)) {
-            checked += run_case(&case, seed).unwrap() as usize;
+            checked += 1;
+            contained += run_case(&case, seed).unwrap() as usize;
         }
     }
-    println!("{checked} random plants checked against the exact hull");
-    assert!(checked >= 24, "only {checked} cases");
+    println!("{checked} random plants checked against the exact hull, {contained} with point commands");
+    assert!(checked >= 24 && contained >= 12, "only {checked} cases, {contained} with point commands");
 }
