@@ -192,7 +192,7 @@ fn acc_spec(observer: &str) -> boundwatch::Result<boundwatch::io::SystemFile> {
 fn system_file_selects_the_estimator_and_names_its_errors() {
     use boundwatch::observer::Estimator;
     let spec = acc_spec("kind = \"zonotope\"").unwrap();
-    assert_eq!(spec.options.estimator, Estimator::Zonotope { generators: 24 });
+    assert_eq!(spec.options.estimator, Estimator::Zonotope { generators: 12 });
     let spec = acc_spec("kind = \"zonotope\"\ngenerators = 40").unwrap();
     assert_eq!(spec.options.estimator, Estimator::Zonotope { generators: 40 });
     assert_eq!(acc_spec("").unwrap().options.estimator, Estimator::Interval);

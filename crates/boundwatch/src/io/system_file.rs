@@ -150,7 +150,7 @@ struct RawObserver {
     refine_with_measurement: bool,
     /// "interval" (default) or "zonotope".
     kind: Option<String>,
-    /// The zonotope's generator budget (default 4 n).
+    /// The zonotope's generator budget (default 2 n).
     generators: Option<usize>,
 }
 

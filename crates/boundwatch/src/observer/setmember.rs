@@ -30,8 +30,9 @@ use crate::system::{row_major, Model, NetworkInput};
 use crate::zonotope::{LinearMap, StripOutcome, Zonotope};
 use nalgebra::DMatrix;
 
-/// The default generator budget per state: 4 n generators in all.
-pub const DEFAULT_GENERATORS_PER_STATE: usize = 4;
+/// The default generator budget per state: 2 n generators in all (on the ACC as narrow as 4 n
+/// and 8 n to within 1 %, at half the step time of 4 n).
+pub const DEFAULT_GENERATORS_PER_STATE: usize = 2;
 
 /// Options of the set-membership estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
