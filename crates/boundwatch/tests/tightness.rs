@@ -34,9 +34,9 @@ fn acc_run(spec: &SystemFile, generators: usize, steps: usize, seed: u64) -> (Ve
         let y = model.output(&x, &v);
         let x_next = next_state(model, &x, &y, &u, &d, &w);
         let step = est.step(&y, &u, &u).unwrap();
-        for i in 0..model.n() {
+        for (i, x) in x_next.iter().enumerate() {
             let (lo, hi) = step.x_pred().get(i);
-            assert!(lo <= x_next[i] && x_next[i] <= hi, "k={k} prediction {i}: {} not in [{lo}, {hi}]", x_next[i]);
+            assert!(lo <= *x && *x <= hi, "k={k} prediction {i}: {x} not in [{lo}, {hi}]");
         }
         predictions.push((step.x_pred().lower().to_vec(), step.x_pred().upper().to_vec()));
         samples.push(Sample { index: k as u64, y, u: Some(u.clone()) });

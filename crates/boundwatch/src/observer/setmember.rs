@@ -30,8 +30,8 @@ use crate::system::{row_major, Model, NetworkInput};
 use crate::zonotope::{LinearMap, StripOutcome, Zonotope};
 use nalgebra::DMatrix;
 
-/// The default generator budget per state: 2 n generators in all (on the ACC as narrow as 4 n
-/// and 8 n to within 1 %, at half the step time of 4 n).
+/// The default generator budget per state: 2 n generators in all (on the ACC, up to 16 n
+/// narrows no state by more than 2 %, at twice the step time already for 4 n).
 pub const DEFAULT_GENERATORS_PER_STATE: usize = 2;
 
 /// Options of the set-membership estimator.
