@@ -219,26 +219,29 @@ impl Zonotope {
         }
         let removed = &mut order[..remove];
         removed.sort_unstable();
-        // the removed columns into the error box (each |g_ik| added rounding up), then the
-        // kept columns moved down in their order
+        // the removed columns into the error box (each |g_ik| added rounding up)
         for &k in removed.iter() {
             for i in 0..n {
                 self.error_box[i] = sum_up(self.error_box[i], self.generators[k * n + i].abs());
             }
         }
-        let mut next_removed = 0;
-        let mut write = 0;
-        for k in 0..self.count {
-            if next_removed < remove && removed[next_removed] == k {
+        // the holes below `target` are filled with the kept columns above it (the order of
+        // the generators does not matter)
+        let mut next_removed = removed.partition_point(|k| *k < target);
+        let mut source = target;
+        for &hole in removed.iter() {
+            if hole >= target {
+                break;
+            }
+            while next_removed < remove && removed[next_removed] == source {
                 next_removed += 1;
-                continue;
+                source += 1;
             }
-            if write != k {
-                self.generators.copy_within(k * n..(k + 1) * n, write * n);
-            }
-            write += 1;
+            let (low, high) = self.generators.split_at_mut(source * n);
+            low[hole * n..(hole + 1) * n].copy_from_slice(&high[..n]);
+            source += 1;
         }
-        self.count = write;
+        self.count = target;
     }
 
     /// Makes room for `columns` more generators (reducing into the error box if needed).
@@ -290,9 +293,12 @@ impl Zonotope {
         for k in 0..self.count {
             let src = &self.generators[k * n..(k + 1) * n];
             let dst = &mut self.work[k * n..(k + 1) * n];
-            dst.iter_mut().for_each(|v| *v = 0.0);
-            for &(i, j, a) in &map.entries {
-                dst[i] += a * src[j];
+            for (i, d) in dst.iter_mut().enumerate() {
+                let mut s = 0.0;
+                for &(_, j, a) in map.row(i) {
+                    s += a * src[j];
+                }
+                *d = s;
             }
             for (acc, g) in self.row_abs.iter_mut().zip(src) {
                 *acc += g.abs();
