@@ -1,6 +1,7 @@
 //! The run-time steps allocate nothing: a counting global allocator (this test binary's own)
-//! counts the allocations of the calling thread while the observer, the bank, the shield and
-//! the runtime step, after their construction and a first step.
+//! counts the allocations of the calling thread while the observer, the set-membership
+//! estimator, the bank, the shield and the runtime step, after their construction and a first
+//! step.
 
 use boundwatch::design::design;
 use boundwatch::io::SystemFile;
@@ -94,6 +95,34 @@ fn observer_steps_allocate_nothing() {
             }
         });
         assert_eq!(n, 0, "{name}: the observer's steps allocated {n} times");
+    }
+}
+
+#[test]
+fn set_member_steps_allocate_nothing() {
+    use boundwatch::bounds::BoundMethod;
+    use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
+    let spec = example("acc.toml");
+    let model = &spec.model;
+    let (u_lo, u_hi) = (model.bounds.u.lower.clone(), model.bounds.u.upper.clone());
+    let ys = acc_measurements();
+    for generators in [12, 40] {
+        let options = SetMemberOptions { generators, bound_method: BoundMethod::Ibp };
+        let mut est = SetMember::new(model, None, options).unwrap();
+        est.step(&ys[0], &u_lo, &u_hi).unwrap();
+        let n = allocations(|| {
+            for (k, y) in ys.iter().enumerate() {
+                est.step(y, &u_lo, &u_hi).unwrap();
+                if k % 7 == 3 {
+                    est.step_without_measurement(&u_lo, &u_hi, None).unwrap();
+                }
+                if k % 5 == 1 {
+                    est.step_with_applied_output(y, &u_lo, &u_hi, &[0.0]).unwrap();
+                }
+            }
+            est.reset();
+        });
+        assert_eq!(n, 0, "the set-membership estimator's steps allocated {n} times ({generators} generators)");
     }
 }
 
