@@ -1,6 +1,7 @@
 //! The set-membership estimator (zonotope with strips): soundness on random systems, networks
 //! and disturbances (uniform and at the vertices of their boxes), any gain, missing samples;
-//! an exact reference on a scalar plant; tighter than the interval observer on the ACC.
+//! exact references on a scalar and a decoupled three-state plant; tighter than the interval
+//! observer on the ACC.
 
 // the checks index several vectors by state: indices read clearer than zipped iterators
 #![allow(clippy::needless_range_loop)]
@@ -380,6 +381,80 @@ fn scalar_plant_against_an_exact_reference() {
         }
     }
     assert_eq!(checked, 800);
+}
+
+/// The exact reference in 3 states: x⁺ = diag(3/4, 1/2, 1/4) x + diag(1/2, 1/4, 1/2) d + w,
+/// y = x + v, each state with its own d, w and v, so that the consistent set is the product of
+/// three intervals, each computed exactly in dyadic rationals. The estimator (its strips, its
+/// map and its reduction in three dimensions) contains it at every step and is as narrow up to
+/// rounding.
+#[test]
+fn decoupled_three_state_plant_against_an_exact_reference() {
+    let text = "[plant]\na = [[0.75, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.25]]\n\
+                c = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n\
+                e = [[0.5, 0.0, 0.0], [0.0, 0.25, 0.0], [0.0, 0.0, 0.5]]\n\
+                [bounds]\nx0 = { lower = [-1.0, 0.5, -2.0], upper = [1.5, 1.0, 0.0] }\n\
+                v = { lower = [-0.125, -0.0625, -0.25], upper = [0.0625, 0.0625, 0.125] }\n\
+                w = { lower = [-0.03125, 0.0, -0.0625], upper = [0.046875, 0.015625, 0.03125] }\n\
+                d = { lower = [-0.25, -1.0, 0.0], upper = [0.5, 0.5, 0.25] }\n";
+    let spec = boundwatch::io::SystemFile::from_toml_str(text, std::path::Path::new(".")).unwrap();
+    let model = &spec.model;
+    let b = &model.bounds;
+    let a = [0.75, 0.5, 0.25];
+    let e = [0.5, 0.25, 0.5];
+    let q = |x: f64| Dyadic::of(x);
+    let mut checked = 0;
+    for seed in 0..30u64 {
+        let generators = 6 + (seed % 7) as usize;
+        let options = SetMemberOptions { generators, bound_method: BoundMethod::Ibp };
+        let mut est = SetMember::new(model, None, options).unwrap();
+        let mut rng = Rng::new(seed);
+        let vertex = seed % 2 == 0;
+        // values on a grid of 2⁻¹⁰ (exact in f64 for the 20 steps: each a adds at most two bits)
+        let grid = |rng: &mut Rng, lo: f64, hi: f64| -> f64 {
+            if vertex {
+                if rng.next_u64() & 1 == 0 {
+                    lo
+                } else {
+                    hi
+                }
+            } else {
+                (rng.uniform(lo, hi) * 1024.0).floor().max(lo * 1024.0) / 1024.0
+            }
+        };
+        let mut x: Vec<f64> = (0..3).map(|i| grid(&mut rng, b.x0.lower[i], b.x0.upper[i])).collect();
+        let mut lo: Vec<Dyadic> = b.x0.lower.iter().map(|v| q(*v)).collect();
+        let mut hi: Vec<Dyadic> = b.x0.upper.iter().map(|v| q(*v)).collect();
+        for k in 0..20 {
+            let v: Vec<f64> = (0..3).map(|i| grid(&mut rng, b.v.lower[i], b.v.upper[i])).collect();
+            let y: Vec<f64> = (0..3).map(|i| x[i] + v[i]).collect();
+            let step = est.step(&y, &[], &[]).unwrap();
+            for i in 0..3 {
+                // exact: X_i ∩ [y_i − v̄_i, y_i − v̲_i]
+                lo[i] = lo[i].clone().max(q(y[i]).add(&q(-b.v.upper[i])));
+                hi[i] = hi[i].clone().min(q(y[i]).add(&q(-b.v.lower[i])));
+                let (z_lo, z_hi) = step.x().get(i);
+                assert!(q(z_lo).le(&lo[i]) && hi[i].le(&q(z_hi)), "seed {seed} k={k} state {i}: misses the exact set");
+                let exact_width = hi[i].add(&lo[i].mul(&q(-1.0)));
+                assert!(
+                    q(z_hi - z_lo - 1e-9).le(&exact_width),
+                    "seed {seed} k={k} state {i}: far above the exact width"
+                );
+                // exact time update: a_i X_i + e_i [d_i] + [w_i]
+                lo[i] = q(a[i]).mul(&lo[i]).add(&q(e[i] * b.d.lower[i])).add(&q(b.w.lower[i]));
+                hi[i] = q(a[i]).mul(&hi[i]).add(&q(e[i] * b.d.upper[i])).add(&q(b.w.upper[i]));
+                let (p_lo, p_hi) = step.x_pred().get(i);
+                assert!(q(p_lo).le(&lo[i]) && hi[i].le(&q(p_hi)), "seed {seed} k={k} state {i}: prediction misses");
+            }
+            for i in 0..3 {
+                let d = grid(&mut rng, b.d.lower[i], b.d.upper[i]);
+                let w = grid(&mut rng, b.w.lower[i], b.w.upper[i]);
+                x[i] = a[i] * x[i] + e[i] * d + w;
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 600);
 }
 
 #[test]
