@@ -43,7 +43,8 @@ pub(crate) fn runtime_ref<'a>(runtime: *const bw_runtime) -> Outcome<&'a bw_runt
 }
 
 /// An upper bound on the length of one record's JSON line: the fixed keys, `MAX_LEN` and a comma
-/// per number, and the quoted names (a name's character escaped takes at most 6 bytes).
+/// per number, and the quoted names (a name's character escaped takes at most 6 bytes), with the
+/// bank's `hypotheses` too.
 fn json_capacity(runtime: &Runtime, dims: &bw_dims) -> usize {
     let record = runtime.record();
     let quoted = |name: &String| 6 * name.len() + 4;
@@ -51,7 +52,12 @@ fn json_capacity(runtime: &Runtime, dims: &bw_dims) -> usize {
     let numbers = dims.states * (4 + 2 * bank) + dims.outputs * 2 + dims.commands + 2;
     let constraints: usize = record.constraint_names().iter().map(|n| 2 * quoted(n) + 16).sum();
     let units: usize = record.fault_names().iter().map(|n| (1 + 2 * bank) * quoted(n)).sum();
-    512 + (MAX_LEN + 1) * numbers + constraints + units
+    // with the bank, per hypothesis: its interval, the names it ignores, the keys and `since`
+    let hypotheses: usize = record
+        .hypotheses()
+        .map(|h| (MAX_LEN + 1) * 2 * dims.states + h.ignores.iter().map(quoted).sum::<usize>() + 96)
+        .sum();
+    512 + (MAX_LEN + 1) * numbers + constraints + units + hypotheses
 }
 
 /// Builds the monitor of `system` with `gain` (verified for that system): nominal, the bank of

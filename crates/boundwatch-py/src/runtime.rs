@@ -80,7 +80,9 @@ impl Runtime {
     /// {name: verdict}, "alerts": [names], "faults": [output names, or with `[faults]` the names
     /// of the units proven faulty], "degraded": bool, "missed": int, "unbounded": bool}`; with
     /// `[faults]` also `"x_tolerant_lower"`, `"x_tolerant_upper"`, `"suspects"`, `"excluded"`
-    /// (unit names) and `"assumption_refuted"`; with a candidate `"shield": {"accept",
+    /// (unit names), `"assumption_refuted"` and `"hypotheses"` (a list of dicts `{"ignores":
+    /// [output names], "x_lower", "x_upper", "refuted", "since"}`, `since` None while not
+    /// refuted); with a candidate `"shield": {"accept",
     /// "command", "certified", "steps_to_terminal"}` (apply `command`). Bounds are the f64
     /// values themselves (infinite where the JSON lines write `null`).
     #[pyo3(signature = (t, y, u = None, candidate = None))]
@@ -139,6 +141,19 @@ impl Runtime {
                 "suspects" => PyList::new(py, record.suspects())?.into_any(),
                 "excluded" => PyList::new(py, record.excluded())?.into_any(),
                 "assumption_refuted" => PyBool::new(py, record.assumption_refuted()).to_owned().into_any(),
+                "hypotheses" => {
+                    let list = PyList::empty(py);
+                    for h in record.hypotheses() {
+                        let entry = PyDict::new(py);
+                        entry.set_item("ignores", PyList::new(py, h.ignores)?)?;
+                        entry.set_item("x_lower", to_numpy(py, h.x.lower()))?;
+                        entry.set_item("x_upper", to_numpy(py, h.x.upper()))?;
+                        entry.set_item("refuted", h.refuted)?;
+                        entry.set_item("since", h.refuted_since)?;
+                        list.append(entry)?;
+                    }
+                    list.into_any()
+                }
                 "shield" => {
                     let Some(d) = &decision else { continue };
                     let shield = PyDict::new(py);

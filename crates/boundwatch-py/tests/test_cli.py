@@ -190,6 +190,13 @@ def test_runtime_runs_the_bank_and_the_shield_like_the_cli_monitor(cli, acc, tmp
         assert np.all(np.array(written["x_tolerant_lower"]) <= record["x_tolerant_lower"])
         assert np.all(np.array(written["x_tolerant_upper"]) >= record["x_tolerant_upper"])
         assert np.all(record["x_tolerant_lower"] <= record["x_tolerant_upper"])
+        # every hypothesis of the bank, nominal first, as the JSON line has it
+        assert len(record["hypotheses"]) == len(written["hypotheses"]) == 7
+        for ours, theirs in zip(record["hypotheses"], written["hypotheses"]):
+            for key in ("ignores", "refuted", "since"):
+                assert ours[key] == theirs[key], key
+            assert np.all(np.array(theirs["x_lower"]) <= ours["x_lower"])
+            assert np.all(np.array(theirs["x_upper"]) >= ours["x_upper"])
         shield = record["shield"]
         assert shield["accept"] == written["shield"]["accept"]
         assert shield["certified"] == written["shield"]["certified"]

@@ -103,27 +103,31 @@ fn bank_steps_allocate_nothing() {
     let gain = design(&spec.model, &spec.design).unwrap();
     let model = &spec.model;
     let faults = spec.faults.clone().expect("acc.toml has [faults]");
-    let mut bank = Bank::design(model, &gain, &spec.design, spec.options, &faults).unwrap();
-    let (u_lo, u_hi) = (model.bounds.u.lower.clone(), model.bounds.u.upper.clone());
-    let ys = acc_measurements();
-    bank.step(&ys[0], &u_lo, &u_hi).unwrap();
-    let n = allocations(|| {
-        for (k, y) in ys.iter().enumerate() {
-            let mut faulty = *y;
-            // a sensor fault from the middle on: refuted hypotheses, exclusion, re-admission
-            if k > 20 {
-                faulty[3] += 50.0;
+    let mut tight = spec.options;
+    tight.estimator = boundwatch::observer::Estimator::Zonotope { generators: 24 };
+    for options in [spec.options, tight] {
+        let mut bank = Bank::design(model, &gain, &spec.design, options, &faults).unwrap();
+        let (u_lo, u_hi) = (model.bounds.u.lower.clone(), model.bounds.u.upper.clone());
+        let ys = acc_measurements();
+        bank.step(&ys[0], &u_lo, &u_hi).unwrap();
+        let n = allocations(|| {
+            for (k, y) in ys.iter().enumerate() {
+                let mut faulty = *y;
+                // a sensor fault from the middle on: refuted hypotheses, exclusion, re-admission
+                if k > 20 {
+                    faulty[3] += 50.0;
+                }
+                bank.step(&faulty, &u_lo, &u_hi).unwrap();
+                if k % 7 == 3 {
+                    bank.step_without_measurement(&u_lo, &u_hi).unwrap();
+                }
+                if k % 5 == 1 {
+                    bank.step_with_applied_output(&faulty, &u_lo, &u_hi, &[0.0]).unwrap();
+                }
             }
-            bank.step(&faulty, &u_lo, &u_hi).unwrap();
-            if k % 7 == 3 {
-                bank.step_without_measurement(&u_lo, &u_hi).unwrap();
-            }
-            if k % 5 == 1 {
-                bank.step_with_applied_output(&faulty, &u_lo, &u_hi, &[0.0]).unwrap();
-            }
-        }
-    });
-    assert_eq!(n, 0, "the bank's steps allocated {n} times");
+        });
+        assert_eq!(n, 0, "the bank's steps ({:?}) allocated {n} times", options.estimator);
+    }
 }
 
 #[test]
@@ -152,7 +156,10 @@ fn runtime_updates_allocate_nothing() {
     let mut nominal_spec = spec.clone();
     nominal_spec.faults = None;
     nominal_spec.shield = None;
-    for (what, spec) in [("bank and shield", &spec), ("nominal", &nominal_spec)] {
+    let mut tight_spec = spec.clone();
+    tight_spec.options.estimator = boundwatch::observer::Estimator::Zonotope { generators: 24 };
+    for (what, spec) in [("bank and shield", &spec), ("nominal", &nominal_spec), ("tight bank and shield", &tight_spec)]
+    {
         let mut runtime = Runtime::from_system_file(spec, &gain).unwrap();
         runtime.update(0.0, &ys[0], None).unwrap();
         let shielded = spec.shield.is_some();

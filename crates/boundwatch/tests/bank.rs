@@ -12,7 +12,7 @@ use boundwatch::design::{design, spectral_radius, DesignMethod, Gain};
 use boundwatch::io::SystemFile;
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::bank::{design_hypotheses, Bank, FaultModel, GainOrigin, SensorGroup};
-use boundwatch::observer::ObserverOptions;
+use boundwatch::observer::{Estimator, ObserverOptions};
 use boundwatch::scenario::{next_state, Rng};
 use boundwatch::system::{observability_rank, Bounds, BoxBounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
@@ -159,20 +159,24 @@ struct Outcome {
     refuted: usize,
 }
 
-/// Runs the bank on `case` with `faults` injected. With `check_tolerant`, asserts at every
-/// step that the tolerant interval contains x[t] and x[t+1], that the assumption is never
-/// reported refuted, and that no unit is proven before one of its channels has been faulty.
+/// Runs the bank (its members as `options` say) on `case` with `faults` injected. With
+/// `check_tolerant`, asserts at every step that the tolerant interval contains x[t] and
+/// x[t+1], that the assumption is never reported refuted, that no unit is proven before one of
+/// its channels has been faulty, and that every hypothesis ignoring all the channels faulty so
+/// far stands unrefuted with an interval that contains x[t].
 fn run_bank(
     case: &Case,
     fault_model: &FaultModel,
     faults: &[Fault],
     seed: u64,
     check_tolerant: bool,
+    options: ObserverOptions,
 ) -> Result<Outcome, TestCaseError> {
     let model = &case.model;
     let (n, p) = (model.n(), model.p());
-    let mut bank = Bank::design(model, &case.gain, &DesignMethod::default(), ObserverOptions::default(), fault_model)
+    let mut bank = Bank::design(model, &case.gain, &DesignMethod::default(), options, fault_model)
         .map_err(|e| TestCaseError::fail(format!("bank design: {e}")))?;
+    let ignored: Vec<Vec<usize>> = bank.hypotheses().iter().map(|h| h.channels.clone()).collect();
     let units = bank.units().to_vec();
     let mut rng = Rng::new(seed ^ 0x5EED);
     let b = &model.bounds;
@@ -229,6 +233,21 @@ fn run_bank(
             }
             for c in 0..p {
                 prop_assert!(!tol.faults()[c] || ever_faulty[c], "t={t}: healthy channel {c} flagged");
+            }
+            for (h, channels) in ignored.iter().enumerate() {
+                if (0..p).any(|c| ever_faulty[c] && !channels.contains(&c)) {
+                    continue;
+                }
+                // a true hypothesis: never refuted, and its own interval holds the truth
+                prop_assert!(!step.refuted[h], "t={t}: the true hypothesis {h} (ignores {channels:?}) refuted");
+                for i in 0..n {
+                    let (lo, hi) = (step.hypothesis_lower[h * n + i], step.hypothesis_upper[h * n + i]);
+                    prop_assert!(
+                        lo <= x[i] && x[i] <= hi,
+                        "t={t}: hypothesis {h} state {i}: {} not in [{lo}, {hi}]",
+                        x[i]
+                    );
+                }
             }
             if !ever_faulty.iter().any(|f| *f) {
                 // before any fault the nominal estimate is sound too, and nothing is suspected
@@ -293,7 +312,35 @@ fn tolerant_interval_survives_single_faults() {
         };
         let readmit_after = 1 + (rng.next_u64() % 30) as u32;
         let fault_model = FaultModel { readmit_after, ..FaultModel::default() };
-        run_bank(&case, &fault_model, &faults, seed, true)?;
+        run_bank(&case, &fault_model, &faults, seed, true, ObserverOptions::default())?;
+        Ok(true)
+    });
+}
+
+/// The bank on set-membership members (`Estimator::Zonotope`, budgets from 2 n to 6 n): at
+/// most one faulty channel (steps, pulses, drifts of any size, or none), disturbances
+/// uniform or at the vertices of their boxes: the tolerant interval and every true
+/// hypothesis' own interval always contain the truth, no true hypothesis is refuted, nothing
+/// healthy is ever proven or excluded.
+#[test]
+fn tight_bank_survives_single_faults() {
+    check_property("tight_bank_survives_single_faults", MIN_CHECKED, |seed| {
+        let mut rng = Rng::new(seed);
+        let Some(case) = random_case(&mut rng) else {
+            return Ok(false);
+        };
+        let (n, p) = (case.model.n(), case.model.p());
+        let faults = if rng.next_u64().is_multiple_of(5) {
+            vec![]
+        } else {
+            let channel = (rng.next_u64() % p as u64) as usize;
+            vec![Fault::random(&mut rng, channel, STEPS)]
+        };
+        let readmit_after = 1 + (rng.next_u64() % 30) as u32;
+        let fault_model = FaultModel { readmit_after, ..FaultModel::default() };
+        let generators = 2 * n + (rng.next_u64() % (4 * n as u64 + 1)) as usize;
+        let options = ObserverOptions { estimator: Estimator::Zonotope { generators }, ..ObserverOptions::default() };
+        run_bank(&case, &fault_model, &faults, seed, true, options)?;
         Ok(true)
     });
 }
@@ -311,7 +358,7 @@ fn tolerant_interval_survives_double_faults_when_assumed() {
         let second = (first + 1 + (rng.next_u64() % (p as u64 - 1)) as usize) % p;
         let faults = vec![Fault::random(&mut rng, first, STEPS), Fault::random(&mut rng, second, STEPS)];
         let fault_model = FaultModel { max_faulty: 2, ..FaultModel::default() };
-        run_bank(&case, &fault_model, &faults, seed, true)?;
+        run_bank(&case, &fault_model, &faults, seed, true, ObserverOptions::default())?;
         Ok(true)
     });
 }
@@ -333,7 +380,7 @@ fn two_faults_beyond_the_assumption_claim_no_proof() {
         let big = |size: f64| Fault { channel: 0, size, shape: Shape::Step, onset, duration: STEPS, period: 0 };
         let faults = vec![Fault { channel: first, ..big(1e3) }, Fault { channel: second, ..big(-3e3) }];
         let fault_model = FaultModel::default();
-        let outcome = run_bank(&case, &fault_model, &faults, seed, false)?;
+        let outcome = run_bank(&case, &fault_model, &faults, seed, false, ObserverOptions::default())?;
         prop_assert_eq!(outcome.steps, STEPS);
         // the onset step itself: rerun up to it and look
         let mut bank =

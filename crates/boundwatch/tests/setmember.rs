@@ -205,13 +205,13 @@ fn system_file_selects_the_estimator_and_names_its_errors() {
     );
     let e = acc_spec("generators = 40").unwrap_err().to_string();
     assert!(e.contains("observer.generators: is the zonotope's generator budget"), "{e}");
-    // with the bank of observers: refused by name
+    // with the bank of observers: every hypothesis runs its own set-membership estimator
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let text = format!("{}\n[observer]\nkind = \"zonotope\"\n", include_str!("../../../examples/acc.toml"));
     let spec = boundwatch::io::SystemFile::from_toml_str(&text, &dir).unwrap();
     let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
-    let e = boundwatch::runtime::Runtime::from_system_file(&spec, &gain).unwrap_err().to_string();
-    assert!(e.starts_with("observer.kind: \"zonotope\" does not run with the bank"), "{e}");
+    let runtime = boundwatch::runtime::Runtime::from_system_file(&spec, &gain).unwrap();
+    assert!(runtime.bank().is_some_and(|b| b.tight()));
 }
 
 /// The run-time monitor with `kind = "zonotope"` on the ACC closed loop, with missing samples:

@@ -103,6 +103,10 @@ pub struct SetMember {
     both_y_pred: IntervalVec,
     both_y: IntervalVec,
     both_faults: Vec<bool>,
+    /// Per output: its strips are used (see SetMember::ignoring).
+    trusted: Vec<bool>,
+    /// The last measurement's strips missed the set (see SetMember::inconsistent).
+    inconsistent: bool,
 }
 
 /// What drives the time update's network term.
@@ -271,6 +275,8 @@ impl SetMember {
             both_y_pred: IntervalVec::zeros(p),
             both_y: IntervalVec::zeros(p),
             both_faults: vec![false; p],
+            trusted: vec![true; p],
+            inconsistent: false,
         };
         estimator.reset();
         Ok(estimator)
@@ -373,6 +379,7 @@ impl SetMember {
             check_box("commands", lo, hi, self.commands)?;
         }
         self.faults.iter_mut().for_each(|f| *f = false);
+        self.inconsistent = false;
         self.x.copy_at(0, self.x_pred.view());
         self.time_update(None, u_lower, u_upper, Command::Box(commands));
         Ok(self.result())
@@ -386,8 +393,9 @@ impl SetMember {
             self.faults[i] = (y[i] < lo[i]) | (y[i] > hi[i]);
         }
         self.zonotope.flush_error_box();
+        self.inconsistent = false;
         for i in 0..p {
-            if self.faults[i] {
+            if self.faults[i] || !self.trusted[i] {
                 continue;
             }
             // C_i x = y_i − v_i ∈ (y_i − mid v_i) ± rad v_i, the subtraction's rounding added
@@ -397,6 +405,7 @@ impl SetMember {
             let outcome = self.zonotope.intersect_strip(h, centre, sigma);
             if outcome == StripOutcome::Disjoint {
                 // inconsistent with the channels used before it: skipping the strip is sound
+                self.inconsistent = true;
                 continue;
             }
         }
@@ -566,5 +575,67 @@ impl SetMember {
             y: self.both_y.view(),
             faults: &self.both_faults,
         })
+    }
+}
+
+impl SetMember {
+    /// [`SetMember::new`] for an estimator that never uses the measurements of `ignored`
+    /// (output channels, 0-based): their strips are never intersected, so the set is sound
+    /// whenever the other channels are healthy, whatever `ignored` measure. Their predicted
+    /// intervals (`y_pred`, `y`) and fault flags are still computed. A network that reads the
+    /// measured y reads all of it, as the plant's did. With a gain, L must have zero columns
+    /// on `ignored`.
+    ///
+    /// Errors: those of [`SetMember::new`], a channel that does not exist, a gain that uses an
+    /// ignored channel.
+    pub fn ignoring(
+        model: &Model,
+        gain: Option<&DMatrix<f64>>,
+        options: SetMemberOptions,
+        ignored: &[usize],
+    ) -> Result<SetMember> {
+        let p = model.p();
+        if let Some(&c) = ignored.iter().find(|&&c| c >= p) {
+            return Err(Error::invalid(
+                "ignored",
+                format!("channel {c} does not exist (there are {p} outputs, numbered from 0)"),
+            ));
+        }
+        if let Some(l) = gain {
+            if let Some(&c) = ignored.iter().find(|&&c| c < l.ncols() && l.column(c).iter().any(|v| *v != 0.0)) {
+                return Err(Error::invalid("gain", format!("uses channel {c}, which the estimator ignores")));
+            }
+        }
+        let mut estimator = SetMember::new(model, gain, options)?;
+        for &c in ignored {
+            estimator.trusted[c] = false;
+        }
+        Ok(estimator)
+    }
+
+    /// True when the last step's measurement contradicted the set: the strips of the channels
+    /// used, each consistent with the predicted output on its own, have no common point with
+    /// it (beyond rounding). Under the estimator's assumptions that cannot happen, so it proves
+    /// that a channel used was faulty (or another bound failed). Channels outside their
+    /// predicted interval are reported in `faults` instead. False after a step without a
+    /// measurement.
+    pub fn inconsistent(&self) -> bool {
+        self.inconsistent
+    }
+
+    /// The current set becomes its interval hull joined with the box \[lower, upper\] (n entries
+    /// each): for a state that may be any of several sound sets. Never smaller, so still
+    /// sound; a bound that is not finite leaves the set as it is.
+    pub fn hull_state(&mut self, lower: &[f64], upper: &[f64]) -> Result<()> {
+        check_box("state", lower, upper, self.n)?;
+        // (the time update's scratch columns hold the hull: no allocation)
+        let (mut lo, mut hi) = (std::mem::take(&mut self.column), std::mem::take(&mut self.shift));
+        for i in 0..self.n {
+            lo[i] = self.x_pred.lower()[i].min(lower[i]);
+            hi[i] = self.x_pred.upper()[i].max(upper[i]);
+        }
+        let result = self.set_state(&lo, &hi);
+        (self.column, self.shift) = (lo, hi);
+        result
     }
 }

@@ -5,7 +5,10 @@
 //! "x_upper", "x_pred_lower", "x_pred_upper", "y_pred_lower", "y_pred_upper", "verdicts",
 //! "alerts", "faults", "degraded", "missed", "unbounded"}`. With the bank of observers,
 //! `"x_tolerant_lower", "x_tolerant_upper"` follow the predicted output and `"suspects",
-//! "excluded", "assumption_refuted"` follow `faults` (whose names are then the bank's units); a
+//! "excluded", "assumption_refuted", "hypotheses"` follow `faults` (whose names are then the
+//! bank's units; `hypotheses` is an array of `{"ignores": [output names], "x_lower",
+//! "x_upper", "refuted", "since"}`, `since` the index of the record at which the hypothesis was
+//! refuted, `null` while it is not); a
 //! record whose sample came with a candidate command has `"shield": {"accept", "command",
 //! "certified", "steps_to_terminal"}` before `degraded`. Keys of a part that is not there are
 //! left out.
@@ -37,6 +40,8 @@ pub struct JsonLines {
     fault_names: Vec<String>,
     /// The text of the last record's predicted state (lower, upper).
     pred_text: [BoundsText; 2],
+    /// With the bank, per hypothesis: `{"ignores":[names],"x_lower":[`.
+    hypothesis_heads: Vec<Vec<u8>>,
 }
 
 impl JsonLines {
@@ -48,6 +53,15 @@ impl JsonLines {
             verdict_keys: constraint_names.iter().map(|n| [n.as_bytes(), b":"].concat()).collect(),
             constraint_names,
             fault_names: r.fault_names.iter().map(|n| json_string(n)).collect(),
+            hypothesis_heads: r.bank.as_ref().map_or_else(Vec::new, |b| {
+                b.ignores
+                    .iter()
+                    .map(|names| {
+                        let quoted: Vec<String> = names.iter().map(|n| json_string(n)).collect();
+                        format!("{{\"ignores\":[{}],\"x_lower\":[", quoted.join(",")).into_bytes()
+                    })
+                    .collect()
+            }),
             // room for the longest text of n bounds (MAX_LEN bytes and a comma each): the writer
             // allocates nothing per record
             pred_text: std::array::from_fn(|_| BoundsText {
@@ -112,6 +126,26 @@ impl JsonLines {
             } else {
                 b"],\"assumption_refuted\":false"
             });
+            out.extend_from_slice(b",\"hypotheses\":[");
+            let n = record.x.len();
+            for (i, head) in self.hypothesis_heads.iter().enumerate() {
+                if i > 0 {
+                    out.push(b',');
+                }
+                let range = i * n..(i + 1) * n;
+                out.extend_from_slice(head);
+                push_bounds(out, &bank.hypothesis_lower[range.clone()], Direction::Down);
+                out.extend_from_slice(b"],\"x_upper\":[");
+                push_bounds(out, &bank.hypothesis_upper[range], Direction::Up);
+                if bank.refuted[i] {
+                    out.extend_from_slice(b"],\"refuted\":true,\"since\":");
+                    out.extend_from_slice(itoa::Buffer::new().format(bank.refuted_since[i]).as_bytes());
+                    out.push(b'}');
+                } else {
+                    out.extend_from_slice(b"],\"refuted\":false,\"since\":null}");
+                }
+            }
+            out.push(b']');
         } else {
             out.push(b']');
         }

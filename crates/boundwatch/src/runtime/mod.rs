@@ -25,7 +25,8 @@
 //! ([`SetMember`]) runs beside the observer on the same samples (and the same commands through
 //! missing ones): each record's `x`, `x_pred`, `y_pred` and `y` are the intersections of both
 //! (sound, as each is), `faults` those of either, and the observer continues from the
-//! intersected prediction. It does not run with the bank ([`Runtime::with_bank`] refuses it).
+//! intersected prediction. With the bank, every hypothesis runs its own set-membership
+//! estimator instead ([`Bank::tight`]; [`Runtime::from_system_file`] builds it so).
 //!
 //! Two optional parts, added when the monitor is built ([`Runtime::with_bank`],
 //! [`Runtime::with_shield`], or [`Runtime::from_system_file`] for a system file's `[faults]`
@@ -39,7 +40,9 @@
 //!   verdicts and the alerts are those of [`BankStep::for_verdicts`]: the nominal estimate, or the
 //!   tolerant one once a hypothesis is refuted, while a unit is excluded, or always with
 //!   `tolerant_verdicts`. `degraded` is also true while a unit is excluded (or the assumption is
-//!   refuted). Missing samples go through [`Bank::step_without_measurement`].
+//!   refuted). Missing samples go through [`Bank::step_without_measurement`]. Records also
+//!   carry every hypothesis ([`Record::hypotheses`]): the channels it ignores, its interval,
+//!   refuted or not and since which sample.
 //! - **The shield** ([`Shield`], docs/method.md §8.2) decides, for a sample that comes with a candidate
 //!   command ([`Runtime::update_shielded`]), whether the candidate or the backup's command is
 //!   applied, from the sound interval of x\[t\] the monitor holds before y\[t\] arrives: the last
@@ -58,7 +61,7 @@ pub mod jsonl;
 mod record;
 
 pub use csv::{collect_stream, row_problem, run_stream, run_stream_with, Collected, Line, Row, Rows, StreamStats};
-pub use record::{record_field_names, Presence, Record, RecordField, RECORD_FIELDS, SHIELD_FIELDS};
+pub use record::{record_field_names, HypothesisRecord, Presence, Record, RecordField, RECORD_FIELDS, SHIELD_FIELDS};
 
 use record::{BankRecord, ShieldRecord};
 
@@ -244,12 +247,23 @@ impl Runtime {
     /// first sample only; the bank is reset.
     pub fn with_bank(mut self, mut bank: Bank) -> Result<Runtime> {
         self.fresh("the bank")?;
-        if self.set_member.is_some() {
-            return Err(Error::invalid(
-                "observer.kind",
-                "\"zonotope\" does not run with the bank of observers ([faults]) yet: \
-                 use kind = \"interval\", or remove [faults]",
-            ));
+        match (self.set_member.is_some(), bank.tight()) {
+            (true, false) => {
+                return Err(Error::invalid(
+                    "bank",
+                    "has interval members only, but observer.kind = \"zonotope\": build it with the \
+                     runtime's observer options (Bank::design with estimator Zonotope)",
+                ))
+            }
+            (false, true) => {
+                return Err(Error::invalid(
+                    "bank",
+                    "has set-membership members, but observer.kind = \"interval\": build it with the \
+                     runtime's observer options",
+                ))
+            }
+            // the bank's members replace the runtime's own estimator
+            _ => self.set_member = None,
         }
         let (n, p) = (self.x0.len(), self.observer.outputs());
         let l = bank.hypotheses()[0].gain.l();
@@ -268,18 +282,28 @@ impl Runtime {
         self.hull_lower = vec![0.0; size];
         self.hull_upper = vec![0.0; size];
         let units = bank.units().len();
-        let outputs = &self.record.fault_names;
+        let outputs = self.record.fault_names.clone();
         let names = (0..units)
             .map(|u| bank.unit_name(u).map_or_else(|| outputs[bank.units()[u][0]].clone(), str::to_string))
             .collect();
         self.record.fault_names = names;
         self.record.faults = vec![false; units];
+        let hypotheses = bank.hypotheses().len();
         self.record.bank = Some(BankRecord {
             x_tolerant: IntervalVec::zeros(n),
             suspects: vec![false; units],
             excluded: vec![false; units],
             assumption_refuted: false,
             degraded: false,
+            ignores: bank
+                .hypotheses()
+                .iter()
+                .map(|h| h.channels.iter().map(|&c| outputs[c].clone()).collect())
+                .collect(),
+            hypothesis_lower: vec![0.0; hypotheses * n],
+            hypothesis_upper: vec![0.0; hypotheses * n],
+            refuted: vec![false; hypotheses],
+            refuted_since: vec![0; hypotheses],
         });
         self.bank = Some(Box::new(BankRun { bank, tolerant_next: self.x0.clone() }));
         Ok(self)
@@ -580,7 +604,7 @@ impl Runtime {
                     None => run.bank.step(y, u_lo, u_hi)?,
                     Some(a) => run.bank.step_with_applied_output(y, u_lo, u_hi, a)?,
                 };
-                copy_bank_step(&step, &mut self.monitor, &mut self.record)?;
+                copy_bank_step(&step, &mut self.monitor, &mut self.record, k)?;
                 run.tolerant_next.copy_at(0, step.tolerant.x_pred());
             }
         }
@@ -792,7 +816,7 @@ fn copy_step(step: &Step<'_>, monitor: &mut Monitor, r: &mut Record) -> Result<(
 
 /// A bank step into the record: the estimate for verdicts, its verdicts, and the bank's own
 /// fields.
-fn copy_bank_step(step: &BankStep<'_>, monitor: &mut Monitor, r: &mut Record) -> Result<()> {
+fn copy_bank_step(step: &BankStep<'_>, monitor: &mut Monitor, r: &mut Record, k: u64) -> Result<()> {
     copy_step(step.for_verdicts(), monitor, r)?;
     r.faults.copy_from_slice(step.faults);
     // (with_bank gives the record its bank entry)
@@ -802,6 +826,14 @@ fn copy_bank_step(step: &BankStep<'_>, monitor: &mut Monitor, r: &mut Record) ->
         b.excluded.copy_from_slice(step.excluded);
         b.assumption_refuted = step.assumption_refuted;
         b.degraded = step.degraded;
+        b.hypothesis_lower.copy_from_slice(step.hypothesis_lower);
+        b.hypothesis_upper.copy_from_slice(step.hypothesis_upper);
+        for (i, &refuted) in step.refuted.iter().enumerate() {
+            if refuted && !b.refuted[i] {
+                b.refuted_since[i] = k;
+            }
+            b.refuted[i] = refuted;
+        }
     }
     Ok(())
 }

@@ -48,9 +48,14 @@ pub const RECORD_FIELDS: &[RecordField] = &[
     field("verdicts", Presence::Always, "constraint name → SAFE / UNKNOWN / UNSAFE on x[t]"),
     field("alerts", Presence::Always, "names of the constraints whose verdict on x[t + ts] is not SAFE"),
     field("faults", Presence::Always, "names of the outputs (with the bank: units) certainly faulty"),
-    field("suspects", Presence::Bank, "units in a standing hypothesis once the nominal one is refuted"),
+    field("suspects", Presence::Bank, "units in an unrefuted hypothesis once the nominal one is refuted"),
     field("excluded", Presence::Bank, "units proven faulty and not yet re-admitted"),
     field("assumption_refuted", Presence::Bank, "every hypothesis is refuted (x_tolerant not guaranteed)"),
+    field(
+        "hypotheses",
+        Presence::Bank,
+        "per hypothesis: the channels it ignores, its interval of x[t], refuted, and since which sample",
+    ),
     field("shield", Presence::Shield, "the shield's decision: accept, command, certified, steps_to_terminal"),
     field("degraded", Presence::Always, "samples before were missing or rejected, or a unit is excluded"),
     field("missed", Presence::Always, "how many samples before this one were predicted through without a measurement"),
@@ -85,6 +90,30 @@ pub(super) struct BankRecord {
     pub(super) excluded: Vec<bool>,
     pub(super) assumption_refuted: bool,
     pub(super) degraded: bool,
+    /// Per hypothesis (the bank's order): the names of the output channels it ignores.
+    pub(super) ignores: Vec<Vec<String>>,
+    /// Per hypothesis, n each: its interval of x\[t\].
+    pub(super) hypothesis_lower: Vec<f64>,
+    pub(super) hypothesis_upper: Vec<f64>,
+    pub(super) refuted: Vec<bool>,
+    /// The index of the first record at which it was refuted (while `refuted`).
+    pub(super) refuted_since: Vec<u64>,
+}
+
+/// One hypothesis of the bank in a record ([`Record::hypotheses`]).
+#[derive(Debug, Clone, Copy)]
+pub struct HypothesisRecord<'a> {
+    /// The output channels (names) it may not trust; empty for the nominal hypothesis.
+    pub ignores: &'a [String],
+    /// Its interval of x\[t\]: sound whenever the channels it trusts have been healthy since its
+    /// member was last started (always, while it is not refuted, under the bank's assumption).
+    pub x: Intervals<'a>,
+    /// Refuted: some channel it trusts has been faulty since its member was last started
+    /// before `refuted_since` (see [`crate::observer::bank`]). Stays so until a restart of it
+    /// has stood `readmit_after` measured samples.
+    pub refuted: bool,
+    /// While refuted: the index of the first record at which it was.
+    pub refuted_since: Option<u64>,
 }
 
 /// The shield's part of a record.
@@ -193,6 +222,23 @@ impl Record {
     /// named as proven. False without the bank.
     pub fn assumption_refuted(&self) -> bool {
         self.bank.as_ref().is_some_and(|b| b.assumption_refuted)
+    }
+
+    /// With the bank: every hypothesis, nominal first, in the bank's order. Empty without it.
+    pub fn hypotheses(&self) -> impl Iterator<Item = HypothesisRecord<'_>> + '_ {
+        let n = self.x.len();
+        let bank = self.bank.as_ref();
+        let count = bank.map_or(0, |b| b.refuted.len());
+        (0..count).filter_map(move |i| {
+            let b = bank?;
+            let range = i * n..(i + 1) * n;
+            Some(HypothesisRecord {
+                ignores: &b.ignores[i],
+                x: Intervals::from_parts(&b.hypothesis_lower[range.clone()], &b.hypothesis_upper[range]),
+                refuted: b.refuted[i],
+                refuted_since: b.refuted[i].then_some(b.refuted_since[i]),
+            })
+        })
     }
 
     /// The shield's decision for this sample, when it came with a candidate command

@@ -4,8 +4,11 @@
 use super::{FaultModel, Hypothesis};
 use crate::error::{Error, Result};
 use crate::interval::Intervals;
-use crate::observer::{Observer, ObserverOptions, Step};
+use crate::observer::setmember::{SetMember, SetMemberOptions};
+use crate::observer::{Estimator, Observer, ObserverOptions, Step};
 use crate::system::Model;
+
+mod tight;
 
 /// The slices of an observer [`Step`], owned by the bank.
 #[derive(Debug, Clone)]
@@ -107,8 +110,19 @@ pub struct BankStep<'a> {
     pub suspects: &'a [bool],
     /// Units proven faulty and not yet re-admitted; the nominal estimate does not use them.
     pub excluded: &'a [bool],
-    /// Per hypothesis ([`Bank::hypotheses`]): not refuted (after this step's re-initialisations).
+    /// Per hypothesis ([`Bank::hypotheses`]): its member is running unrefuted (after this
+    /// step's re-initialisations; a restarted member stands again at once).
     pub standing: &'a [bool],
+    /// Per hypothesis: refuted, from the step its member was refuted until a restart of it has
+    /// stood `readmit_after` consecutive measured samples (see [`super`]). `faults` and
+    /// `suspects` are decided on this, so a restart alone never changes them.
+    pub refuted: &'a [bool],
+    /// Per hypothesis, n entries each: its member's interval of x\[t\] (the intersection of its
+    /// interval and set-membership estimates when both run). Sound under that hypothesis
+    /// while it is not refuted.
+    pub hypothesis_lower: &'a [f64],
+    /// Upper ends, as `hypothesis_lower`.
+    pub hypothesis_upper: &'a [f64],
     /// The hypothesis "every unit is healthy" stood refuted at this step, before any
     /// re-initialisation: under the assumption, some unit has been faulty since its member's
     /// last start.
@@ -148,6 +162,12 @@ pub struct Bank {
     unit_names: Vec<Option<String>>,
     hypotheses: Vec<Hypothesis>,
     members: Vec<Observer>,
+    /// With `Estimator::Zonotope`: per hypothesis, a set-membership estimator that never uses
+    /// its channels (empty otherwise).
+    tight: Vec<SetMember>,
+    /// Per hypothesis: its set-membership estimator holds a sound set (false after a hull it
+    /// could not take, until it restarts from its interval member's prediction).
+    tight_valid: Vec<bool>,
     /// members × units: member i does not use unit u.
     ignores: Vec<bool>,
     /// members × p: member i uses channel c.
@@ -168,6 +188,13 @@ pub struct Bank {
     counters: Vec<u32>,
     /// Per member: consecutive samples refuted.
     refuted_for: Vec<u32>,
+    /// Per hypothesis: refuted and not yet cleared by a restart that stood (latched).
+    refuted: Vec<bool>,
+    /// Per hypothesis: consecutive measured samples its member has stood since it was refuted.
+    stood_for: Vec<u32>,
+    /// members × n: each member's prediction of x[t+1] (intersected when both estimators run).
+    next_lo: Vec<f64>,
+    next_hi: Vec<f64>,
     proven: Vec<bool>,
     suspects: Vec<bool>,
     excluded: Vec<bool>,
@@ -182,7 +209,10 @@ pub struct Bank {
 impl Bank {
     /// Builds the bank from the hypotheses of [`super::design_hypotheses`] for the same
     /// `model` and `faults`. The nominal member runs with `options`; the others without
-    /// measurement refinement (it would use the channels they must ignore).
+    /// measurement refinement (it would use the channels they must ignore). With
+    /// `options.estimator` = `Estimator::Zonotope`, every hypothesis also runs a
+    /// [`SetMember`] (L = 0, that generator budget and `options.bound_method`) that never uses
+    /// its channels, intersected with its interval member at every step (see [`super`]).
     pub fn new(
         model: &Model,
         hypotheses: Vec<Hypothesis>,
@@ -201,6 +231,7 @@ impl Bank {
         }
         let h_count = hypotheses.len();
         let mut members = Vec::with_capacity(h_count);
+        let mut tight = Vec::new();
         let mut ignores = vec![false; h_count * units.len()];
         let mut trusts = vec![true; h_count * p];
         for (i, h) in hypotheses.iter().enumerate() {
@@ -216,6 +247,10 @@ impl Bank {
                 ));
             }
             members.push(Observer::new(model, &h.gain, member_options)?);
+            if let Estimator::Zonotope { generators } = options.estimator {
+                let sm = SetMemberOptions { generators, bound_method: options.bound_method };
+                tight.push(SetMember::ignoring(model, None, sm, &h.channels)?);
+            }
             for &u in &h.units {
                 ignores[i * units.len() + u] = true;
             }
@@ -240,6 +275,8 @@ impl Bank {
             unit_names,
             hypotheses,
             members,
+            tight,
+            tight_valid: vec![true; h_count],
             ignores,
             trusts,
             standing: vec![true; h_count],
@@ -254,6 +291,10 @@ impl Bank {
             flags: vec![false; h_count * p],
             counters: vec![0; u],
             refuted_for: vec![0; h_count],
+            refuted: vec![false; h_count],
+            stood_for: vec![0; h_count],
+            next_lo: vec![0.0; h_count * n],
+            next_hi: vec![0.0; h_count * n],
             proven: vec![false; u],
             suspects: vec![false; u],
             excluded: vec![false; u],
@@ -283,7 +324,11 @@ impl Bank {
     /// Back to t = 0: every member at [x̲0, x̄0], every hypothesis standing, nothing excluded.
     pub fn reset(&mut self) {
         self.members.iter_mut().for_each(Observer::reset);
+        self.tight.iter_mut().for_each(SetMember::reset);
+        self.tight_valid.fill(true);
         self.standing.fill(true);
+        self.refuted.fill(false);
+        self.stood_for.fill(0);
         self.counters.fill(0);
         self.refuted_for.fill(0);
         self.proven.fill(false);
@@ -310,6 +355,19 @@ impl Bank {
         for (i, member) in self.members.iter_mut().enumerate() {
             member.hull_state(&lower[i * n..(i + 1) * n], &upper[i * n..(i + 1) * n]);
         }
+        for (i, member) in self.tight.iter_mut().enumerate() {
+            // (an end that is not finite cannot be set: the set-membership estimator is then
+            // not used until it restarts from its interval member)
+            if member.hull_state(&lower[i * n..(i + 1) * n], &upper[i * n..(i + 1) * n]).is_err() {
+                self.tight_valid[i] = false;
+            }
+        }
+    }
+
+    /// True when every hypothesis also runs a set-membership estimator
+    /// (`Estimator::Zonotope`).
+    pub fn tight(&self) -> bool {
+        !self.tight.is_empty()
     }
 
     /// The units: channels of each declared group, then one per channel in no group.
@@ -386,6 +444,9 @@ impl Bank {
             suspects: &self.suspects,
             excluded: &self.excluded,
             standing: &self.standing,
+            refuted: &self.refuted,
+            hypothesis_lower: &self.now_lo,
+            hypothesis_upper: &self.now_hi,
             nominal_refuted,
             assumption_refuted: self.assumption_refuted,
             degraded,
@@ -420,9 +481,14 @@ impl Bank {
             self.yp_lo[i * p..(i + 1) * p].copy_from_slice(s.y_pred.lower());
             self.yp_hi[i * p..(i + 1) * p].copy_from_slice(s.y_pred.upper());
             self.flags[i * p..(i + 1) * p].copy_from_slice(s.faults);
-            // refutation: a trusted channel outside this member's predicted output interval
+            self.next_lo[i * n..(i + 1) * n].copy_from_slice(s.x_pred.lower());
+            self.next_hi[i * n..(i + 1) * n].copy_from_slice(s.x_pred.upper());
+            let disjoint = !self.tight.is_empty() && self.step_tight(i, sample, u_lower, u_upper)?;
+            // refutation: a trusted channel outside this member's predicted output interval,
+            // or its estimates contradict each other or the measurement
             let trusts = &self.trusts[i * p..(i + 1) * p];
-            if self.standing[i] && s.faults.iter().zip(trusts).any(|(f, t)| *f && *t) {
+            let flagged = self.flags[i * p..(i + 1) * p].iter().zip(trusts).any(|(f, t)| *f && *t);
+            if self.standing[i] && (flagged || disjoint) {
                 self.standing[i] = false;
             }
         }
@@ -477,18 +543,33 @@ impl Bank {
                 }
             }
         }
+        // the latched refutations: set when the member is refuted, cleared once a restart
+        // of it has stood readmit_after consecutive measured samples
+        for i in 0..count {
+            if !self.standing[i] {
+                self.refuted[i] = true;
+                self.stood_for[i] = 0;
+            } else if self.refuted[i] && measured {
+                self.stood_for[i] = self.stood_for[i].saturating_add(1);
+                if self.stood_for[i] >= self.readmit_after {
+                    self.refuted[i] = false;
+                    self.stood_for[i] = 0;
+                }
+            }
+        }
         // proofs, suspects, exclusion
-        let nominal_standing = self.standing[0];
+        let any_unrefuted = self.refuted.iter().any(|r| !*r);
+        let nominal_refuted = self.refuted[0];
         for u in 0..units {
-            let ignored_by_all = (0..count).filter(|&i| self.standing[i]).all(|i| self.ignores[i * units + u]);
-            self.proven[u] = !self.assumption_refuted && ignored_by_all;
-            self.suspects[u] = if any_standing {
-                !nominal_standing && (0..count).any(|i| self.standing[i] && self.ignores[i * units + u])
+            let ignored_by_all = (0..count).filter(|&i| !self.refuted[i]).all(|i| self.ignores[i * units + u]);
+            self.proven[u] = !self.assumption_refuted && any_unrefuted && ignored_by_all;
+            self.suspects[u] = if any_unrefuted {
+                nominal_refuted && (0..count).any(|i| !self.refuted[i] && self.ignores[i * units + u])
             } else {
-                self.inconsistent[u]
+                any_standing && self.inconsistent[u]
             };
-            // consistent: not flagged by a member that ignores it, and not proven faulty
-            self.counters[u] = if self.inconsistent[u] || self.proven[u] {
+            // consistent: not flagged by a standing member that ignores it
+            self.counters[u] = if self.inconsistent[u] {
                 0
             } else if measured {
                 self.counters[u].saturating_add(1)
@@ -557,13 +638,19 @@ impl Bank {
         }
     }
 
-    /// Member i restarts from the tolerant prediction and stands again (skipped when that
-    /// interval is not finite).
+    /// Member i (both estimators) restarts from the tolerant prediction and stands again
+    /// (skipped when that interval is not finite). Its hypothesis stays refuted until the
+    /// restart has stood `readmit_after` measured samples.
     fn reinitialise(&mut self, i: usize) {
         let t = &self.tolerant;
         if self.members[i].set_state(&t.pred_lo, &t.pred_hi).is_ok() {
+            if let Some(member) = self.tight.get_mut(i) {
+                // (the same box, already checked)
+                self.tight_valid[i] = member.set_state(&t.pred_lo, &t.pred_hi).is_ok();
+            }
             self.standing[i] = true;
             self.refuted_for[i] = 0;
+            self.stood_for[i] = 0;
             self.reinitialised[i] = true;
         }
     }
