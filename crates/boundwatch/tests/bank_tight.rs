@@ -345,11 +345,16 @@ fn paper_controller_tolerant_widths_within_3x_of_the_limit() {
     let u = model.bounds.u.lower.clone();
     let mut predicted = Vec::new();
     let mut nominal = Vec::new();
+    let mut seconds = 0.0;
     for y in &stream.y {
+        let started = std::time::Instant::now();
         let s = bank.step(y, &u, &u).unwrap();
+        seconds += started.elapsed().as_secs_f64();
         predicted.push((0..6).map(|i| s.tolerant.x_pred().width(i)).collect::<Vec<_>>());
         nominal.push((0..6).map(|i| s.nominal.x_pred().width(i)).collect::<Vec<_>>());
     }
+    // (wall time on whatever machine runs the test: an indication, not the benchmark)
+    println!("{:.1} µs per step of the bank", seconds / stream.y.len() as f64 * 1e6);
     let samples: Vec<Sample> = stream
         .y
         .iter()

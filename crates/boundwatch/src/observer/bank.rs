@@ -1,4 +1,5 @@
-//! Fault isolation that stays sound: a bank of interval observers (docs/method.md §8.1).
+//! Fault isolation that stays sound: a bank of interval observers, optionally each beside a
+//! set-membership estimator (docs/method.md §8.1).
 //!
 //! The output channels are partitioned into *units*: the sensor groups the system file
 //! declares (channels that fail together, e.g. a radar giving gap and relative speed) and one
@@ -19,22 +20,34 @@
 //! truth whenever the fault assumption holds. It is never intersected with the nominal estimate,
 //! which is sound only when the channels it uses are healthy.
 //!
-//! **Isolation as proofs.** Unit g is *proven* (in `faults`) when every standing member has g
-//! in its S, i.e. every hypothesis leaving g healthy is refuted. Under the assumption the minimal true hypothesis stands, so a proven unit
-//! has been faulty at some sample since that member's start: a unit healthy throughout is never
-//! named. `suspects` are the units of the standing members once the nominal hypothesis is
-//! refuted. A proven unit is *excluded*: the nominal estimate is then the member that does not
-//! use it (re-initialised from the tolerant interval if it had been refuted). A unit is
-//! *consistent* at a sample when it is not proven and no standing member that does not use it
-//! finds its channels outside the predicted output; after `readmit_after` consecutive
-//! consistent samples an excluded unit is re-admitted. A refuted member is re-initialised from
-//! the tolerant interval when every unit it trusts has been consistent that long, and, as a
-//! probe, after `readmit_after` refuted samples: while the fault persists the probe is refuted
-//! again (and the unit proven again), once it has ended the probe stands and the unit's
-//! consistency count runs. (A member that ignores a unit may predict that unit's channel only
-//! loosely, so its consistency alone is weak evidence; the probes supply the rest.)
-//! Re-initialising only adds members to the hull (the true one still stands), so it never
-//! makes the tolerant interval unsound; it only makes fewer units proven.
+//! **Isolation as proofs.** A hypothesis is *refuted* (latched, [`BankStep::refuted`]) from the
+//! step its member is refuted until a restart of that member has stood `readmit_after`
+//! consecutive measured samples. Unit g is *proven* (in `faults`) when some hypothesis is not
+//! refuted and every one that is not has g in its S. A refutation of S proves that a channel S
+//! trusts was faulty at some sample since S's member started before it; so, if at most
+//! `max_faulty` units were faulty since the earliest of those starts, a proven unit has been
+//! faulty at some sample since then, and a unit healthy throughout is never named. `suspects`
+//! are the units of the hypotheses not refuted once the nominal one is (when every hypothesis is
+//! refuted: the units a standing member that ignores them finds inconsistent). Both change only
+//! when a hypothesis is refuted or cleared, never because a member restarted. A proven unit is
+//! *excluded*: the nominal estimate is then the member that does not use it (re-initialised
+//! from the tolerant interval if it had been refuted). A unit is *consistent* at a sample when
+//! no standing member that does not use it finds its channels outside the predicted output;
+//! an excluded unit is re-admitted once it is no longer proven and has been consistent for
+//! `readmit_after` consecutive samples. A refuted member is re-initialised from the tolerant
+//! interval when every unit it trusts has been consistent that long, and, as a probe, after
+//! `readmit_after` refuted samples: while the fault persists the probe is refuted again (its
+//! hypothesis stays refuted), once it has ended the probe stands and, after `readmit_after`
+//! samples, its hypothesis is cleared. (A member that ignores a unit may predict that unit's
+//! channel only loosely, so its consistency alone is weak evidence; the probes supply the
+//! rest.) Re-initialising only adds members to the hull (the true one still stands), so it
+//! never makes the tolerant interval unsound; it only makes fewer units proven.
+//!
+//! **Set-membership members** (`Estimator::Zonotope` in the options): every hypothesis also
+//! runs a [`crate::observer::setmember::SetMember`] that never intersects the strips of its
+//! channels, intersected with its interval member at every step (the interval member continues
+//! from the intersected prediction). Both are sound under the hypothesis, so it is also refuted
+//! when the strips of its trusted channels miss its zonotope or the two estimates are disjoint.
 //!
 //! **The assumption**, precisely: at every step some hypothesis S (at most `max_faulty` units)
 //! is such that no channel outside S has been faulty since member S was last initialised. It

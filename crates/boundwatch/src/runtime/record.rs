@@ -205,7 +205,7 @@ impl Record {
         self.bank.as_ref().map(|b| b.x_tolerant.view())
     }
 
-    /// With the bank: the units in a standing hypothesis once the nominal one is refuted (the
+    /// With the bank: the units in an unrefuted hypothesis once the nominal one is refuted (the
     /// possible culprits). Empty without the bank.
     pub fn suspects(&self) -> impl Iterator<Item = &str> + '_ {
         flagged(&self.fault_names, self.bank.as_ref().map_or(&[][..], |b| &b.suspects))
