@@ -46,6 +46,13 @@ pub(crate) fn wide_vectors() -> bool {
 /// use.
 macro_rules! vectorised {
     ($($(#[$attr:meta])* $vis:vis fn $name:ident(self: $self_ty:ty $(, $arg:ident: $arg_ty:ty)*) $(-> $ret:ty)? => $kernel:ident;)*) => {
+        $crate::interval::vectorised! {
+            $($(#[$attr])* $vis fn $name(self: $self_ty as $self_ty $(, $arg: $arg_ty)*) $(-> $ret)? => $kernel;)*
+        }
+    };
+    // `self: T as U`: the method takes T, its two compilations U (the same type with its
+    // lifetimes elided, as a nested function cannot name the impl's)
+    ($($(#[$attr:meta])* $vis:vis fn $name:ident(self: $self_ty:ty as $inner_ty:ty $(, $arg:ident: $arg_ty:ty)*) $(-> $ret:ty)? => $kernel:ident;)*) => {
         $(
             $(#[$attr])*
             #[inline]
@@ -54,7 +61,7 @@ macro_rules! vectorised {
                 {
                     #[target_feature(enable = "avx2")]
                     #[inline(never)]
-                    fn wide(this: $self_ty $(, $arg: $arg_ty)*) $(-> $ret)? {
+                    fn wide(this: $inner_ty $(, $arg: $arg_ty)*) $(-> $ret)? {
                         this.$kernel($($arg),*)
                     }
                     if $crate::interval::wide_vectors() {
@@ -63,7 +70,7 @@ macro_rules! vectorised {
                     }
                 }
                 #[inline(never)]
-                fn narrow(this: $self_ty $(, $arg: $arg_ty)*) $(-> $ret)? {
+                fn narrow(this: $inner_ty $(, $arg: $arg_ty)*) $(-> $ret)? {
                     this.$kernel($($arg),*)
                 }
                 narrow(self $(, $arg)*)
@@ -228,16 +235,19 @@ enum Layout {
 }
 
 /// Rows of a panel of [`Layout::Panels`].
-const PANEL: usize = 8;
+pub const PANEL: usize = 8;
 
 /// Row count from which the panel layout is used for a dense map.
 const PANEL_LAYOUT_ROWS: usize = 4;
 
 /// One column of a panel: the PANEL rows' weights Ŵ and |Ŵ| (one cache line).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct PanelColumn {
-    w: [f64; PANEL],
-    abs: [f64; PANEL],
+#[repr(C)]
+pub struct PanelColumn {
+    /// Ŵ of the panel's rows in this column.
+    pub w: [f64; PANEL],
+    /// |Ŵ| of the same entries.
+    pub abs: [f64; PANEL],
 }
 
 impl Layout {
@@ -430,27 +440,77 @@ impl SoundAffine {
         self.apply_with_offset(lower, upper, None, out_lower, out_upper)
     }
 
-    vectorised! {
-        /// Sound enclosure of { W x + b + o : x ∈ [lower, upper], o ∈ [offset.0, offset.1] }:
-        /// [`SoundAffine::apply`] with an interval added to every output, without spending an
-        /// identity block of weights on it. Allocation-free, branch-free in the inner loops.
-        ///
-        /// Rounding: with g = [`dot_allowance`]`(cols + 2)` (at least 12 units of roundoff),
-        /// every non-negative quantity rounded a few times is inflated by (1 + g), which covers
-        /// those roundings; the centre's error, at most g(|b| + |o| + Σ|w||m|), is carried in the
-        /// radius through τ = ρ + g|m|; the final c ∓ R is covered by adding g|c| to R.
-        pub fn apply_with_offset(
-            self: &mut SoundAffine,
-            lower: &[f64],
-            upper: &[f64],
-            offset: Option<(&[f64], &[f64])>,
-            out_lower: &mut [f64],
-            out_upper: &mut [f64]
-        ) => apply_with_offset_kernel;
+    /// The map's constant data and its scratch buffers, borrowed apart (the data every
+    /// evaluation reads, and the buffers it writes).
+    #[inline]
+    pub fn parts(&mut self) -> (AffineRef<'_>, AffineScratch<'_>) {
+        let scratch = AffineScratch { mid_tau: &mut self.mid_tau, centre: &mut self.centre, radius: &mut self.radius };
+        let map = AffineRef {
+            rows: self.rows,
+            cols: self.cols,
+            pairs: &self.pairs,
+            panels: &self.panels,
+            layout: self.layout.as_ref(),
+            dense: &self.dense,
+            err_row: &self.err_row,
+            err_precise: self.err_precise,
+            err: &self.err,
+            bias: &self.bias,
+            bias_err: &self.bias_err,
+            allow: self.allow,
+            has_error: self.has_error,
+            has_bias: self.has_bias,
+            row_const: &self.row_const,
+            abs_row_max: self.abs_row_max,
+            const_max: self.const_max,
+            err_sum_max: self.err_sum_max,
+        };
+        (map, scratch)
     }
 
-    /// [`SoundAffine::apply_with_offset`], compiled twice by [`vectorised`].
-    #[inline(always)]
+    /// The map's constant data, borrowed ([`SoundAffine::parts`] without the scratch).
+    #[inline]
+    pub fn view(&self) -> AffineRef<'_> {
+        AffineRef {
+            rows: self.rows,
+            cols: self.cols,
+            pairs: &self.pairs,
+            panels: &self.panels,
+            layout: self.layout.as_ref(),
+            dense: &self.dense,
+            err_row: &self.err_row,
+            err_precise: self.err_precise,
+            err: &self.err,
+            bias: &self.bias,
+            bias_err: &self.bias_err,
+            allow: self.allow,
+            has_error: self.has_error,
+            has_bias: self.has_bias,
+            row_const: &self.row_const,
+            abs_row_max: self.abs_row_max,
+            const_max: self.const_max,
+            err_sum_max: self.err_sum_max,
+        }
+    }
+
+    /// [`AffineRef::apply_with_offset`] of this map with its own scratch: the sound enclosure of
+    /// { W x + b + o : x ∈ [lower, upper], o ∈ [offset.0, offset.1] }. Allocation-free.
+    #[inline]
+    pub fn apply_with_offset(
+        &mut self,
+        lower: &[f64],
+        upper: &[f64],
+        offset: Option<(&[f64], &[f64])>,
+        out_lower: &mut [f64],
+        out_upper: &mut [f64],
+    ) {
+        let (map, mut scratch) = self.parts();
+        map.apply_with_offset(&mut scratch, lower, upper, offset, out_lower, out_upper)
+    }
+
+    /// The baseline compilation of [`SoundAffine::apply_with_offset`] (for the tests that
+    /// compare it with the dispatched one).
+    #[cfg(test)]
     fn apply_with_offset_kernel(
         &mut self,
         lower: &[f64],
@@ -459,17 +519,241 @@ impl SoundAffine {
         out_lower: &mut [f64],
         out_upper: &mut [f64],
     ) {
+        let (map, mut scratch) = self.parts();
+        map.apply_with_offset_kernel(&mut scratch, lower, upper, offset, out_lower, out_upper)
+    }
+
+    /// W x + b at a point ([`AffineRef::apply_point`]): writes the computed value to `out` and
+    /// returns a bound on its distance from the exact one, x within `e` of an exact input.
+    #[inline]
+    pub fn apply_point(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
+        self.view().apply_point(x, e, out)
+    }
+
+    /// [`AffineRef::apply_point_finite`] of this map.
+    #[inline]
+    pub(crate) fn apply_point_finite(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
+        self.view().apply_point_finite(x, e, out)
+    }
+
+    /// The baseline compilation of [`SoundAffine::apply_point_finite`].
+    #[cfg(test)]
+    fn apply_point_kernel(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
+        self.view().apply_point_kernel(x, e, out)
+    }
+
+    /// |Ŵ| + E, row-major: the width gain of this map (width out ≤ |W| · width in + rounding).
+    pub fn abs_weights(&self) -> Vec<f64> {
+        (0..self.rows * self.cols).map(|k| self.dense[k].abs() + self.err.get(k).copied().unwrap_or(0.0)).collect()
+    }
+}
+
+/// How the weights of an [`AffineRef`] are stored (the borrowed form of the layout a
+/// [`SoundAffine`] picks by shape).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LayoutRef<'a> {
+    /// Row-major pairs (Ŵ_ij, |Ŵ_ij|) in `pairs`.
+    Rows,
+    /// Panels of [`PANEL`] rows in `panels`, column by column, the last one padded with zero
+    /// weights.
+    Panels,
+    /// Row i's non-zeros are `pairs[starts[i]..starts[i + 1]]`, in columns `index[..]`.
+    Sparse {
+        /// rows + 1 offsets into `pairs`, non-decreasing, from 0.
+        starts: &'a [usize],
+        /// The column of each stored pair (below `cols`).
+        index: &'a [usize],
+    },
+    /// Row i is input `index[i]` with the exact weight 1 (`in_order`: row i is input i).
+    Select {
+        /// One column per row (below `cols`).
+        index: &'a [usize],
+        /// Whether `index[i] == i` for every row.
+        in_order: bool,
+    },
+}
+
+impl Layout {
+    fn as_ref(&self) -> LayoutRef<'_> {
+        match self {
+            Layout::Rows => LayoutRef::Rows,
+            Layout::Panels => LayoutRef::Panels,
+            Layout::Sparse { starts, index } => LayoutRef::Sparse { starts, index },
+            Layout::Select { index, in_order } => LayoutRef::Select { index, in_order: *in_order },
+        }
+    }
+}
+
+/// The constant data of a sound affine map, borrowed: what [`SoundAffine`] stores, as slices,
+/// so that the same evaluation runs on a map built at run time and on one stored as constant
+/// arrays (an exported plan, [`crate::plan`]). Every field is what [`SoundAffine::with_error`]
+/// computes from the weights; [`AffineRef::check`] tests the shapes (not the values, whose
+/// soundness rests on having been computed by it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AffineRef<'a> {
+    /// Output dimension.
+    pub rows: usize,
+    /// Input dimension.
+    pub cols: usize,
+    /// (Ŵ, |Ŵ|) for the row-major and sparse layouts (empty otherwise).
+    pub pairs: &'a [[f64; 2]],
+    /// The panels of [`LayoutRef::Panels`] (empty otherwise).
+    pub panels: &'a [PanelColumn],
+    /// The layout.
+    pub layout: LayoutRef<'a>,
+    /// Ŵ row-major (rows × cols).
+    pub dense: &'a [f64],
+    /// Per row, max_j E_ij.
+    pub err_row: &'a [f64],
+    /// Whether the weights' error is bounded entrywise.
+    pub err_precise: bool,
+    /// Elementwise weight error bound (rows × cols, or empty: exact).
+    pub err: &'a [f64],
+    /// The bias, padded with zeros to whole panels.
+    pub bias: &'a [f64],
+    /// Bound on the bias error (rows, or empty: exact).
+    pub bias_err: &'a [f64],
+    /// [`dot_allowance`]`(cols + 2)`.
+    pub allow: f64,
+    /// Whether any weight or bias error bound is non-zero.
+    pub has_error: bool,
+    /// Whether any bias is non-zero.
+    pub has_bias: bool,
+    /// Per row, the input-independent part of the radius.
+    pub row_const: &'a [f64],
+    /// Shared bounds of the point evaluation (see [`SoundAffine`]).
+    pub abs_row_max: f64,
+    /// See [`AffineRef::abs_row_max`].
+    pub const_max: f64,
+    /// See [`AffineRef::abs_row_max`].
+    pub err_sum_max: f64,
+}
+
+/// The buffers an evaluation of an [`AffineRef`] writes: at least `cols` pairs and
+/// [`AffineRef::padded_rows`] centres and radii.
+#[derive(Debug)]
+pub struct AffineScratch<'s> {
+    /// The input box as (midpoint, inflated radius).
+    pub mid_tau: &'s mut [[f64; 2]],
+    /// The rows' centres.
+    pub centre: &'s mut [f64],
+    /// The rows' radii.
+    pub radius: &'s mut [f64],
+}
+
+impl<'a> AffineRef<'a> {
+    /// The rows padded to whole panels: the length of the bias and of the scratch's centres
+    /// and radii.
+    pub const fn padded_rows(&self) -> usize {
+        self.rows.div_ceil(PANEL) * PANEL
+    }
+
+    /// Whether the slices have the lengths the layout needs and every stored index lies in
+    /// range, so that no evaluation reads past a slice; otherwise the first problem.
+    pub fn check(&self) -> Result<(), &'static str> {
+        let (rows, cols) = (self.rows, self.cols);
+        let size = rows.checked_mul(cols).ok_or("rows × cols overflows")?;
+        if self.dense.len() != size {
+            return Err("dense weights are not rows × cols");
+        }
+        if !(self.err.is_empty() || self.err.len() == size) {
+            return Err("weight errors are neither empty nor rows × cols");
+        }
+        if self.err_precise && self.err.is_empty() {
+            return Err("entrywise weight errors without weight errors");
+        }
+        if !(self.bias_err.is_empty() || self.bias_err.len() == rows) {
+            return Err("bias errors are neither empty nor one per row");
+        }
+        if self.bias.len() != self.padded_rows() {
+            return Err("the bias is not padded to whole panels");
+        }
+        if self.err_row.len() != rows || self.row_const.len() != rows {
+            return Err("row constants are not one per row");
+        }
+        match self.layout {
+            LayoutRef::Rows => {
+                if self.pairs.len() != size {
+                    return Err("row-major pairs are not rows × cols");
+                }
+            }
+            LayoutRef::Panels => {
+                if self.panels.len() != rows.div_ceil(PANEL) * cols {
+                    return Err("panels are not whole panels × cols");
+                }
+            }
+            LayoutRef::Sparse { starts, index } => {
+                if starts.len() != rows + 1 || starts[0] != 0 || index.len() != self.pairs.len() {
+                    return Err("sparse offsets do not match the rows and pairs");
+                }
+                if starts.windows(2).any(|w| w[0] > w[1]) || starts[rows] != self.pairs.len() {
+                    return Err("sparse offsets are not non-decreasing up to the pairs");
+                }
+                if index.iter().any(|&j| j >= cols) {
+                    return Err("a sparse column lies outside the inputs");
+                }
+            }
+            LayoutRef::Select { index, in_order } => {
+                if index.len() != rows || index.iter().any(|&j| j >= cols) {
+                    return Err("a selection's columns are not one per row inside the inputs");
+                }
+                if in_order && index.iter().enumerate().any(|(i, &j)| i != j) {
+                    return Err("a selection in order picks another column");
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether `scratch` is large enough for this map.
+    pub fn fits(&self, scratch: &AffineScratch<'_>) -> bool {
+        scratch.mid_tau.len() >= self.cols
+            && scratch.centre.len() >= self.padded_rows()
+            && scratch.radius.len() >= self.padded_rows()
+    }
+
+    vectorised! {
+        /// Sound enclosure of { W x + b + o : x ∈ [lower, upper], o ∈ [offset.0, offset.1] }:
+        /// [`AffineRef::apply`] with an interval added to every output, without spending an
+        /// identity block of weights on it. Allocation-free, branch-free in the inner loops.
+        ///
+        /// Rounding: with g = [`dot_allowance`]`(cols + 2)` (at least 12 units of roundoff),
+        /// every non-negative quantity rounded a few times is inflated by (1 + g), which covers
+        /// those roundings; the centre's error, at most g(|b| + |o| + Σ|w||m|), is carried in the
+        /// radius through τ = ρ + g|m|; the final c ∓ R is covered by adding g|c| to R.
+        pub fn apply_with_offset(
+            self: &AffineRef<'a> as &AffineRef<'_>,
+            scratch: &mut AffineScratch<'_>,
+            lower: &[f64],
+            upper: &[f64],
+            offset: Option<(&[f64], &[f64])>,
+            out_lower: &mut [f64],
+            out_upper: &mut [f64]
+        ) => apply_with_offset_kernel;
+    }
+
+    /// [`AffineRef::apply_with_offset`], compiled twice by [`vectorised`].
+    #[inline(always)]
+    fn apply_with_offset_kernel(
+        &self,
+        scratch: &mut AffineScratch<'_>,
+        lower: &[f64],
+        upper: &[f64],
+        offset: Option<(&[f64], &[f64])>,
+        out_lower: &mut [f64],
+        out_upper: &mut [f64],
+    ) {
         let cols = self.cols;
         let (lower, upper) = (&lower[..cols], &upper[..cols]);
-        if let Layout::Select { index, in_order } = &self.layout {
-            return self.apply_selection(index, *in_order, lower, upper, offset, out_lower, out_upper);
+        if let LayoutRef::Select { index, in_order } = self.layout {
+            return self.apply_selection(index, in_order, lower, upper, offset, out_lower, out_upper);
         }
-        let spread = self.input_midpoints(lower, upper);
-        self.accumulate();
+        let spread = self.input_midpoints(&mut scratch.mid_tau[..cols], lower, upper);
+        self.accumulate(scratch);
         let rows = self.rows;
         let g = self.allow;
         let inflate = 1.0 + g;
-        let (centre, radius) = (&mut self.centre[..rows], &mut self.radius[..rows]);
+        let (centre, radius) = (&mut scratch.centre[..rows], &mut scratch.radius[..rows]);
         if let Some((ol, ou)) = offset {
             let (ol, ou) = (&ol[..rows], &ou[..rows]);
             for i in 0..rows {
@@ -482,7 +766,7 @@ impl SoundAffine {
             // the entrywise error term into the radius (all terms ≥ 0: the computed sum is
             // within γ_cols of the exact one, covered by the factor)
             let up = 1.0 + dot_allowance(cols + 1);
-            let mid_tau = &self.mid_tau[..cols];
+            let mid_tau = &scratch.mid_tau[..cols];
             for (i, row) in self.err.chunks_exact(cols).take(rows).enumerate() {
                 let e: f64 = row.iter().zip(mid_tau).map(|(e, [m, t])| e * (m.abs() + t)).sum();
                 radius[i] += e * up;
@@ -506,7 +790,7 @@ impl SoundAffine {
         }
     }
 
-    /// [`SoundAffine::apply_with_offset`] for a selection: x_j + b_i (+ o_i), each sum rounded
+    /// [`AffineRef::apply_with_offset`] for a selection: x_j + b_i (+ o_i), each sum rounded
     /// outward ([`sum_down`], [`sum_up`]; a zero bias adds nothing and is not rounded). An
     /// infinite input stays infinite on its side; with NaN-free inputs no sum is NaN.
     #[inline(always)]
@@ -536,7 +820,7 @@ impl SoundAffine {
             (*lo, *hi) = (lower[j], upper[j]);
         }
         if self.has_bias {
-            for ((lo, hi), &b) in out_lower.iter_mut().zip(out_upper.iter_mut()).zip(&self.bias) {
+            for ((lo, hi), &b) in out_lower.iter_mut().zip(out_upper.iter_mut()).zip(self.bias) {
                 let (down, up) = (sum_down(*lo, b), sum_up(*hi, b));
                 (*lo, *hi) = if b != 0.0 { (down, up) } else { (*lo, *hi) };
             }
@@ -553,11 +837,9 @@ impl SoundAffine {
     /// Returns Σ_j (|m_j| + τ_j) ≥ Σ_j max(|l_j|, |u_j|), the factor of the weights' own error
     /// (0 without one).
     #[inline(always)]
-    fn input_midpoints(&mut self, lower: &[f64], upper: &[f64]) -> f64 {
+    fn input_midpoints(&self, mid_tau: &mut [[f64; 2]], lower: &[f64], upper: &[f64]) -> f64 {
         let g = self.allow;
         let inflate = 1.0 + g;
-        let cols = self.cols;
-        let mid_tau = &mut self.mid_tau[..cols];
         for ((mt, &l), &u) in mid_tau.iter_mut().zip(lower).zip(upper) {
             let m = l + 0.5 * (u - l);
             let rho = (u - m).max(m - l) * inflate;
@@ -573,14 +855,14 @@ impl SoundAffine {
 
     /// centre = Ŵ m + b̂ and radius = |Ŵ| τ, computed (their rounding is covered by the caller's
     /// allowance), in the dense, panel or sparse layout; a selection is evaluated by
-    /// [`SoundAffine::apply_selection`] instead and never reaches here.
+    /// [`AffineRef::apply_selection`] instead and never reaches here.
     #[inline(always)]
-    fn accumulate(&mut self) {
+    fn accumulate(&self, scratch: &mut AffineScratch<'_>) {
         let (rows, cols) = (self.rows, self.cols);
-        let mid_tau = &self.mid_tau[..cols];
-        let (centre, radius) = (&mut self.centre[..], &mut self.radius[..]);
-        match &self.layout {
-            Layout::Rows => {
+        let mid_tau = &scratch.mid_tau[..cols];
+        let (centre, radius) = (&mut scratch.centre[..], &mut scratch.radius[..]);
+        match self.layout {
+            LayoutRef::Rows => {
                 // the flattened pairs (Ŵ_ij, |Ŵ_ij|) times (m_j, τ_j) in eight lanes: the even
                 // lanes hold centre terms, the odd ones radius terms
                 let mid_tau = mid_tau.as_flattened();
@@ -590,7 +872,7 @@ impl SoundAffine {
                     radius[i] = (l[1] + l[3]) + (l[5] + l[7]);
                 }
             }
-            Layout::Panels => {
+            LayoutRef::Panels => {
                 let blocks = self.panels.chunks_exact(cols);
                 let outs = centre.chunks_exact_mut(PANEL).zip(radius.chunks_exact_mut(PANEL));
                 let bias = self.bias.chunks_exact(PANEL);
@@ -608,7 +890,7 @@ impl SoundAffine {
                     r_out.copy_from_slice(&r);
                 }
             }
-            Layout::Sparse { starts, index } => {
+            LayoutRef::Sparse { starts, index } => {
                 for i in 0..rows {
                     let (s, e) = (starts[i], starts[i + 1]);
                     let (mut c, mut r) = (self.bias[i], 0.0);
@@ -621,11 +903,11 @@ impl SoundAffine {
                     radius[i] = r;
                 }
             }
-            Layout::Select { .. } => unreachable!("a selection is evaluated by apply_selection"),
+            LayoutRef::Select { .. } => unreachable!("a selection is evaluated by apply_selection"),
         }
     }
 
-    /// The rows of [`SoundAffine::apply_with_offset`] whose midpoint-radius bounds are not
+    /// The rows of [`AffineRef::apply_with_offset`] whose midpoint-radius bounds are not
     /// finite (NaN, ±∞, or a width that overflows), evaluated again in endpoint form:
     /// lower_i = Σ_j (Ŵ_ij x̲_j if Ŵ_ij > 0, Ŵ_ij x̄_j if Ŵ_ij < 0) + b̂_i + o̲_i
     /// − Σ_j E_ij max(|x̲_j|, |x̄_j|) − bias error, upper likewise. Zero weights and zero
@@ -705,25 +987,25 @@ impl SoundAffine {
     }
 
     vectorised! {
-        /// [`SoundAffine::apply_point`] for an `x` that is finite or an `e` that is +∞ (as
+        /// [`AffineRef::apply_point`] for an `x` that is finite or an `e` that is +∞ (as
         /// every stage of a network evaluated at a finite point has): then the same bound,
         /// without testing x.
-        pub(crate) fn apply_point_finite(self: &SoundAffine, x: &[f64], e: f64, out: &mut [f64]) -> f64 => apply_point_kernel;
+        pub fn apply_point_finite(self: &AffineRef<'a> as &AffineRef<'_>, x: &[f64], e: f64, out: &mut [f64]) -> f64 => apply_point_kernel;
     }
 
-    /// [`SoundAffine::apply_point_finite`], compiled twice by [`vectorised`].
+    /// [`AffineRef::apply_point_finite`], compiled twice by [`vectorised`].
     #[inline(always)]
     fn apply_point_kernel(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
         let (rows, cols) = (self.rows, self.cols);
         let (x, out) = (&x[..cols], &mut out[..rows]);
-        match &self.layout {
-            Layout::Rows => {
+        match self.layout {
+            LayoutRef::Rows => {
                 for (i, (o, row)) in out.iter_mut().zip(self.dense.chunks_exact(cols)).enumerate() {
                     let l = lane_products::<4>(row, x);
                     *o = self.bias[i] + ((l[0] + l[1]) + (l[2] + l[3]));
                 }
             }
-            Layout::Panels => {
+            LayoutRef::Panels => {
                 // whole panels as one store each, then the last one's real rows
                 let (whole, last) = out.split_at_mut(rows / PANEL * PANEL);
                 for (b, o) in whole.chunks_exact_mut(PANEL).enumerate() {
@@ -733,7 +1015,7 @@ impl SoundAffine {
                     last.copy_from_slice(&self.panel_at_point(rows / PANEL, x)[..last.len()]);
                 }
             }
-            Layout::Sparse { starts, index } => {
+            LayoutRef::Sparse { starts, index } => {
                 for (i, o) in out.iter_mut().enumerate() {
                     let (s, e) = (starts[i], starts[i + 1]);
                     let mut c = self.bias[i];
@@ -743,8 +1025,8 @@ impl SoundAffine {
                     *o = c;
                 }
             }
-            Layout::Select { index, .. } => {
-                for ((o, &j), b) in out.iter_mut().zip(index).zip(&self.bias) {
+            LayoutRef::Select { index, .. } => {
+                for ((o, &j), b) in out.iter_mut().zip(index).zip(self.bias) {
                     *o = b + x[j];
                 }
             }
@@ -777,11 +1059,6 @@ impl SoundAffine {
             }
         }
         c
-    }
-
-    /// |Ŵ| + E, row-major: the width gain of this map (width out ≤ |W| · width in + rounding).
-    pub fn abs_weights(&self) -> Vec<f64> {
-        (0..self.rows * self.cols).map(|k| self.dense[k].abs() + self.err.get(k).copied().unwrap_or(0.0)).collect()
     }
 }
 
