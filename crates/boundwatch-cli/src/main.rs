@@ -110,6 +110,26 @@ enum Command {
         #[arg(long, default_value = "-")]
         output: String,
     },
+    /// Write the verified monitor as constant arrays and a state struct of known size, so that
+    /// firmware runs the step with no allocator.
+    #[command(
+        after_help = "Covers the nominal interval observer with a network reading the measurement (IBP, f64), its\n\
+verdicts, alerts and faults; a file with [faults], [shield], kind = \"zonotope\", source = \"state_interval\",\n\
+CROWN or float32 bounds is refused with the key named. Prints the plan's constant and state bytes.\n\n\
+Example:\n  boundwatch export examples/acc_nominal.toml --format rust --out plan"
+    )]
+    Export {
+        /// System file (TOML).
+        file: PathBuf,
+        #[arg(long)]
+        network: Option<PathBuf>,
+        /// rust: boundwatch_plan.rs (static arrays, PLAN, PlanState).
+        #[arg(long)]
+        format: String,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// The exact limit: the interval hull of x[K] over every history consistent with the data
     /// (a sparse LP), beside the monitor's widths and their ratios.
     #[command(
@@ -170,6 +190,7 @@ fn main() -> ExitCode {
             cmd_bounds(&network, &lower, &upper, spec.as_deref(), &method, &precision, json)
         }
         Command::Monitor { file, network, input, output } => cmd_monitor(&file, network.as_deref(), &input, &output),
+        Command::Export { file, network, format, out } => cmd_export(&file, network.as_deref(), &format, &out),
         Command::Limit { file, network, input, at, json } => limit::run(&file, network.as_deref(), &input, &at, json),
         Command::Demo { out, controller, compare } => demo::run(&out, controller.as_deref(), &compare),
         Command::Campaign(args) => campaign::run(&args),
@@ -398,6 +419,24 @@ fn cmd_bounds(
             println!("output {i}: [{l:.9}, {u:.9}]");
         }
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_export(file: &Path, network: Option<&Path>, format: &str, out: &Path) -> CliResult {
+    if format != "rust" {
+        return Err(CliError::Msg(format!("--format: unknown format '{format}' (known: rust)")));
+    }
+    let spec = SystemFile::load(file, network)?;
+    let gain = design(&spec.model, &spec.design)?;
+    let export = boundwatch::plan::export::Export::new(&spec, &gain)?;
+    let source = file.file_name().map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().into_owned());
+    make_dir(out)?;
+    let path = out.join("boundwatch_plan.rs");
+    write_file(&path, &export.rust_source(&source))?;
+    let (constants, state) = export.memory();
+    println!("wrote {}", path.display());
+    println!("constant bytes: {constants}");
+    println!("state bytes: {state}");
     Ok(ExitCode::SUCCESS)
 }
 

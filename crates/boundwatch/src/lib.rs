@@ -31,6 +31,7 @@ pub mod limit;
 pub mod monitor;
 pub mod network;
 pub mod observer;
+pub mod plan;
 pub mod runtime;
 pub mod scenario;
 pub mod shield;

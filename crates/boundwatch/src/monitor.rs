@@ -88,32 +88,97 @@ impl Constraint {
     /// constraint's (an index past their end, a row c of another length) give `Unknown`, which
     /// claims nothing; [`Monitor::evaluate`] reports such a step as an error instead.
     pub fn verdict(&self, x: Intervals<'_>, y: Intervals<'_>) -> Verdict {
-        match &self.kind {
+        self.kind.borrowed().verdict(x, y)
+    }
+}
+
+impl ConstraintKind {
+    /// The constraint borrowed ([`ConstraintRef`]).
+    pub fn borrowed(&self) -> ConstraintRef<'_> {
+        match self {
             ConstraintKind::State { state, lower, upper } => {
-                if *state >= x.len() {
-                    return Verdict::Unknown;
-                }
-                let (lo, hi) = x.get(*state);
-                box_verdict(lo, hi, *lower, *upper)
+                ConstraintRef::State { state: *state, lower: *lower, upper: *upper }
             }
             ConstraintKind::Output { output, lower, upper } => {
-                if *output >= y.len() {
+                ConstraintRef::Output { output: *output, lower: *lower, upper: *upper }
+            }
+            ConstraintKind::Linear { c, d } => ConstraintRef::Linear { c, d: *d },
+        }
+    }
+}
+
+/// A constraint's kind, borrowed: what the verdicts are computed from, by the monitor and by
+/// an exported plan ([`crate::plan`]) alike (`core` only).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ConstraintRef<'a> {
+    /// lower ≤ x_state ≤ upper.
+    State {
+        /// The state's index.
+        state: usize,
+        /// Lower limit (may be −∞).
+        lower: f64,
+        /// Upper limit (may be +∞).
+        upper: f64,
+    },
+    /// lower ≤ y_output ≤ upper.
+    Output {
+        /// The output's index.
+        output: usize,
+        /// Lower limit (may be −∞).
+        lower: f64,
+        /// Upper limit (may be +∞).
+        upper: f64,
+    },
+    /// cᵀ x ≥ d.
+    Linear {
+        /// The row c (n entries).
+        c: &'a [f64],
+        /// The threshold d.
+        d: f64,
+    },
+}
+
+impl ConstraintRef<'_> {
+    /// The verdict on `x` and `y` (see [`Constraint::verdict`]).
+    pub fn verdict(&self, x: Intervals<'_>, y: Intervals<'_>) -> Verdict {
+        match *self {
+            ConstraintRef::State { state, lower, upper } => {
+                if state >= x.len() {
                     return Verdict::Unknown;
                 }
-                let (lo, hi) = y.get(*output);
-                box_verdict(lo, hi, *lower, *upper)
+                let (lo, hi) = x.get(state);
+                box_verdict(lo, hi, lower, upper)
             }
-            ConstraintKind::Linear { c, d } => {
+            ConstraintRef::Output { output, lower, upper } => {
+                if output >= y.len() {
+                    return Verdict::Unknown;
+                }
+                let (lo, hi) = y.get(output);
+                box_verdict(lo, hi, lower, upper)
+            }
+            ConstraintRef::Linear { c, d } => {
                 let (lo, hi) = linear_range(c, x);
-                if lo >= *d {
+                if lo >= d {
                     Verdict::Safe
-                } else if hi < *d {
+                } else if hi < d {
                     Verdict::Unsafe
                 } else {
                     Verdict::Unknown
                 }
             }
         }
+    }
+
+    /// The verdicts of one step: (now, on the current x and y; predicted, on x_pred and
+    /// y_pred; the alert, the predicted verdict is not `Safe`, eq. 16–17).
+    #[inline]
+    pub fn judge(
+        &self,
+        (x, y): (Intervals<'_>, Intervals<'_>),
+        (x_pred, y_pred): (Intervals<'_>, Intervals<'_>),
+    ) -> (Verdict, Verdict, bool) {
+        let pred = self.verdict(x_pred, y_pred);
+        (self.verdict(x, y), pred, pred != Verdict::Safe)
     }
 }
 
@@ -235,10 +300,10 @@ impl Monitor {
         }
         for (k, c) in self.constraints.iter().enumerate() {
             // the current output interval is the one y[t] was predicted to lie in
-            self.report.now[k] = c.verdict(step.x(), step.y());
-            let pred = c.verdict(step.x_pred(), step.y_pred());
+            let (now, pred, alert) = c.kind.borrowed().judge((step.x(), step.y()), (step.x_pred(), step.y_pred()));
+            self.report.now[k] = now;
             self.report.predicted[k] = pred;
-            self.report.alerts[k] = pred != Verdict::Safe;
+            self.report.alerts[k] = alert;
         }
         self.report.faults.copy_from_slice(step.faults());
         Ok(())

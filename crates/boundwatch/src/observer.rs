@@ -13,6 +13,7 @@
 //! step. A step allocates nothing.
 
 pub mod bank;
+pub mod kernel;
 pub mod setmember;
 
 use crate::bounds::{BoundMethod, LinearMap, NetworkBounds};
@@ -274,13 +275,7 @@ fn rounding_part(ao_error: &nalgebra::DMatrix<f64>, a_error: &nalgebra::DMatrix<
     ao_error.zip_map(a_error, |e, a| widen_up((e - a).max(0.0) + 4.0 * f64::EPSILON * e, 0.0))
 }
 
-/// A row of C that measures one state: y_row = coef · x_state + v_row.
-#[derive(Debug, Clone, Copy)]
-struct DirectRow {
-    row: usize,
-    state: usize,
-    coef: f64,
-}
+use kernel::{detect_faults, refine_with_measurement, DirectRow};
 
 /// The run-time interval observer. Owns every buffer it uses.
 #[derive(Debug, Clone)]
@@ -346,6 +341,17 @@ pub struct Observer {
     /// was measured and its prediction went through the network (bounded here or given by
     /// another member of the bank).
     stage_fresh: bool,
+}
+
+/// The constants of an observer's measured step, borrowed ([`Observer::plan_parts`]).
+pub(crate) struct ObserverParts<'a> {
+    pub(crate) step_map: crate::interval::AffineRef<'a>,
+    pub(crate) output_map: crate::interval::AffineRef<'a>,
+    pub(crate) stages: Vec<(crate::interval::AffineRef<'a>, crate::network::Activation)>,
+    pub(crate) x0: Intervals<'a>,
+    pub(crate) v: Intervals<'a>,
+    pub(crate) refine: bool,
+    pub(crate) direct_rows: &'a [DirectRow],
 }
 
 /// `map` applied to the box `x` plus the box `offset` into `out`: the sound enclosure of
@@ -494,6 +500,34 @@ impl Observer {
         Ok(obs)
     }
 
+    /// What an exported plan ([`crate::plan`]) takes from this observer: its maps, network
+    /// stages and boxes as borrowed constants, or the key of the first part a plan does not
+    /// cover (with the problem).
+    pub(crate) fn plan_parts(&self) -> core::result::Result<ObserverParts<'_>, (&'static str, &'static str)> {
+        if self.source != NetworkInput::Measurement {
+            return Err(("network.source", "a plan covers a network reading the measurement (\"measurement\") only"));
+        }
+        if self.spread.is_some() {
+            return Err((
+                "stream.interval",
+                "a plan covers a plant whose matrix error is rounding-sized (no range of sampling intervals)",
+            ));
+        }
+        let stages = self.net.stage_views().ok_or((
+            "network",
+            "a plan covers an f64 network bounded by interval propagation (bound_method = \"ibp\", precision = \"f64\")",
+        ))?;
+        Ok(ObserverParts {
+            step_map: self.step_map.view(),
+            output_map: self.output_map.view(),
+            stages,
+            x0: self.x0.view(),
+            v: self.v.view(),
+            refine: self.refine,
+            direct_rows: &self.direct_rows,
+        })
+    }
+
     /// Back to t = 0: the state interval is [x̲0, x̄0].
     pub fn reset(&mut self) {
         self.stage_fresh = false;
@@ -590,31 +624,11 @@ impl Observer {
     /// The step on checked inputs: faults, refinement, prediction.
     fn step_unchecked(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64], drive: Drive<'_>) -> Step<'_> {
         let (n, p) = (self.n, self.p);
-        let (y_lo, y_hi) = (self.expected_y.lower(), self.expected_y.upper());
-        for (((fault, &y), &lo), &hi) in self.faults.iter_mut().zip(y).zip(y_lo).zip(y_hi) {
-            *fault = (y < lo) | (y > hi);
-        }
+        detect_faults(&mut self.faults, y, self.expected_y.lower(), self.expected_y.upper());
         if self.refine {
             let (x_lo, x_hi) = self.state.parts_mut();
-            let (v_lo, v_hi) = (self.v.lower(), self.v.upper());
-            for d in &self.direct_rows {
-                if self.faults[d.row] {
-                    continue;
-                }
-                // coef · x = y − v with v ∈ [v̲, v̄]
-                let lo = (y[d.row] - v_hi[d.row]).next_down();
-                let hi = (y[d.row] - v_lo[d.row]).next_up();
-                let (a, b) = if d.coef > 0.0 { (lo / d.coef, hi / d.coef) } else { (hi / d.coef, lo / d.coef) };
-                let (a, b) = (a.next_down(), b.next_up());
-                let (new_lo, new_hi) = (x_lo[d.state].max(a), x_hi[d.state].min(b));
-                if new_lo > new_hi {
-                    // the measurement contradicts the interval: a certain fault on this channel
-                    self.faults[d.row] = true;
-                } else {
-                    x_lo[d.state] = new_lo;
-                    x_hi[d.state] = new_hi;
-                }
-            }
+            let v = (self.v.lower(), self.v.upper());
+            refine_with_measurement(&self.direct_rows, &mut self.faults, y, v, x_lo, x_hi);
         }
         self.state.copy_point_at(n, y);
         self.stage_fresh = !matches!(drive, Drive::Applied(_));

@@ -12,7 +12,7 @@
 
 mod crown;
 pub mod float32;
-mod ibp;
+pub(crate) mod ibp;
 pub mod relaxation;
 
 use crate::error::{check_box, check_finite, Error, Result};
@@ -323,6 +323,13 @@ impl NetworkBounds {
         self.stages[0] = folded.into_stage(activation);
         self.inputs -= k;
         true
+    }
+
+    /// The stages' maps and activations, borrowed, when the network is bounded by interval
+    /// propagation alone in f64 (no CROWN workspace, no float32 guard); None otherwise.
+    pub(crate) fn stage_views(&self) -> Option<Vec<(crate::interval::AffineRef<'_>, Activation)>> {
+        (self.method == BoundMethod::Ibp && self.guard.is_none() && self.crown.is_none())
+            .then(|| self.stages.iter().map(|s| (s.affine.view(), s.activation)).collect())
     }
 
     /// Input width.

@@ -450,7 +450,7 @@ impl SoundAffine {
             cols: self.cols,
             pairs: &self.pairs,
             panels: &self.panels,
-            layout: self.layout.as_ref(),
+            layout: self.layout.borrowed(),
             dense: &self.dense,
             err_row: &self.err_row,
             err_precise: self.err_precise,
@@ -476,7 +476,7 @@ impl SoundAffine {
             cols: self.cols,
             pairs: &self.pairs,
             panels: &self.panels,
-            layout: self.layout.as_ref(),
+            layout: self.layout.borrowed(),
             dense: &self.dense,
             err_row: &self.err_row,
             err_precise: self.err_precise,
@@ -574,7 +574,7 @@ pub enum LayoutRef<'a> {
 }
 
 impl Layout {
-    fn as_ref(&self) -> LayoutRef<'_> {
+    fn borrowed(&self) -> LayoutRef<'_> {
         match self {
             Layout::Rows => LayoutRef::Rows,
             Layout::Panels => LayoutRef::Panels,

@@ -123,6 +123,54 @@ pub struct Record {
 }
 
 impl Record {
+    /// Sets this record to an exported plan's step at time t ([`crate::plan::Plan::step`],
+    /// its verdicts `now` and `alerts`): the record of a nominal runtime of the same system
+    /// (for example [`super::Runtime::record`] cloned), so that a host writes a plan's records
+    /// exactly as the runtime's ([`super::jsonl::JsonLines`]). `missed` is 0.
+    ///
+    /// Errors: a step or verdicts of other dimensions than the record's, or a record with the
+    /// bank's or the shield's fields (a plan has neither).
+    pub fn set_plan_step(
+        &mut self,
+        t: f64,
+        step: &crate::plan::PlanStep<'_>,
+        now: &[Verdict],
+        alerts: &[bool],
+    ) -> crate::error::Result<()> {
+        let (n, p, k) = (self.x.len(), self.y.len(), self.now.len());
+        if step.x.len() != n || step.x_pred.len() != n || step.y.len() != p || step.y_pred.len() != p {
+            return Err(crate::error::Error::invalid(
+                "plan step",
+                format!("has other dimensions than the record ({n} states, {p} outputs)"),
+            ));
+        }
+        if step.faults.len() != self.faults.len() || now.len() != k || alerts.len() != k {
+            return Err(crate::error::Error::invalid(
+                "plan step",
+                format!(
+                    "has other fault flags or verdicts than the record ({} faults, {k} constraints)",
+                    self.faults.len()
+                ),
+            ));
+        }
+        if self.bank.is_some() || self.shield.is_some() {
+            return Err(crate::error::Error::invalid("plan step", "a plan has no bank or shield fields to record"));
+        }
+        self.t = t;
+        self.index = step.index;
+        self.x.copy_at(0, step.x);
+        self.x_pred.copy_at(0, step.x_pred);
+        self.y_pred.copy_at(0, step.y_pred);
+        self.y.copy_at(0, step.y);
+        self.now.copy_from_slice(now);
+        self.alerts.copy_from_slice(alerts);
+        self.faults.copy_from_slice(step.faults);
+        self.missed = 0;
+        Ok(())
+    }
+}
+
+impl Record {
     /// The sample's time, as given.
     pub fn t(&self) -> f64 {
         self.t

@@ -1,0 +1,337 @@
+//! A system file's monitor as a [`Plan`], and the plan written out as source: a Rust file of
+//! `static` arrays or a C header and source of `const` arrays, each with a state struct of
+//! known size (`boundwatch export`, docs/system-file.md). Needs `std`.
+//!
+//! Every f64 is written exactly (Rust: the shortest decimal that reads back to it; C: a
+//! hexadecimal float), so the compiled constants are the runtime's bit for bit.
+
+use super::{Plan, StagePlan};
+use crate::design::Gain;
+use crate::error::{Error, Result};
+use crate::interval::{AffineRef, LayoutRef, PanelColumn};
+use crate::io::SystemFile;
+use crate::monitor::{Constraint, ConstraintRef, Monitor};
+use crate::network::Activation;
+use crate::observer::{Estimator, Observer};
+use std::fmt::Write;
+
+/// A system file's nominal monitor, built and checked for export.
+#[derive(Debug, Clone)]
+pub struct Export {
+    name: String,
+    observer: Observer,
+    constraints: Vec<Constraint>,
+    u_lower: Vec<f64>,
+    u_upper: Vec<f64>,
+    dims: (usize, usize, usize),
+    output_names: Vec<String>,
+}
+
+impl Export {
+    /// The monitor of `spec` with `gain` (verified for its model), as a plan covers it.
+    ///
+    /// Errors: a part of the system file a plan does not cover yet, named by its key
+    /// (`faults`, `shield`, `observer.kind`, `network.source`, `network` for CROWN or float32
+    /// bounds, `stream.interval`), or the errors of [`Observer::new`] and [`Monitor::new`].
+    pub fn new(spec: &SystemFile, gain: &Gain) -> Result<Export> {
+        if spec.faults.is_some() {
+            return Err(Error::invalid(
+                "faults",
+                "a plan does not cover the bank of observers yet: export a file without [faults]",
+            ));
+        }
+        if spec.shield.is_some() {
+            return Err(Error::invalid(
+                "shield",
+                "a plan does not cover the shield yet: export a file without [shield]",
+            ));
+        }
+        if spec.options.estimator != Estimator::Interval {
+            return Err(Error::invalid(
+                "observer.kind",
+                "a plan covers the interval observer only: use kind = \"interval\"",
+            ));
+        }
+        let model = &spec.model;
+        let observer = Observer::new(model, gain, spec.options)?;
+        if let Err((at, problem)) = observer.plan_parts() {
+            return Err(Error::invalid(at, problem));
+        }
+        let (n, p, m) = (model.n(), model.p(), model.m());
+        Monitor::new(spec.safety.clone(), n, p)?;
+        let export = Export {
+            name: spec.name.clone(),
+            observer,
+            constraints: spec.safety.clone(),
+            u_lower: model.bounds.u.lower.clone(),
+            u_upper: model.bounds.u.upper.clone(),
+            dims: (n, p, m),
+            output_names: spec.output_names.clone(),
+        };
+        export.with_plan(|plan| plan.check()).map_err(|e| Error::invalid("plan", e.to_string()))?;
+        Ok(export)
+    }
+
+    /// Calls `visit` with the plan, borrowed from this export.
+    pub fn with_plan<R>(&self, visit: impl FnOnce(&Plan<'_>) -> R) -> R {
+        let parts = match self.observer.plan_parts() {
+            Ok(parts) => parts,
+            // (checked by Export::new, and an observer does not change)
+            Err((at, problem)) => unreachable!("{at}: {problem}"),
+        };
+        let stages: Vec<StagePlan<'_>> =
+            parts.stages.iter().map(|&(affine, activation)| StagePlan { affine, activation }).collect();
+        let constraints: Vec<ConstraintRef<'_>> = self.constraints.iter().map(|c| c.kind.borrowed()).collect();
+        let (n, p, m) = self.dims;
+        let plan = Plan {
+            states: n,
+            outputs: p,
+            inputs: m,
+            x0_lower: parts.x0.lower(),
+            x0_upper: parts.x0.upper(),
+            u_lower: &self.u_lower,
+            u_upper: &self.u_upper,
+            v_lower: parts.v.lower(),
+            v_upper: parts.v.upper(),
+            step_map: parts.step_map,
+            output_map: parts.output_map,
+            network: &stages,
+            refine: parts.refine,
+            direct_rows: parts.direct_rows,
+            constraints: &constraints,
+        };
+        visit(&plan)
+    }
+
+    /// The plan's memory in bytes on this target: (constants, state).
+    pub fn memory(&self) -> (usize, usize) {
+        self.with_plan(|plan| (plan.constant_bytes(), plan.sizes().bytes()))
+    }
+
+    /// The names of the constraints, in the order of the verdicts.
+    pub fn constraint_names(&self) -> Vec<&str> {
+        self.constraints.iter().map(|c| c.name.as_str()).collect()
+    }
+
+    /// The plan as Rust source: `static` arrays, `pub static PLAN`, the buffer sizes and a
+    /// `PlanState` struct holding the buffers (`PlanState::new()` is `const`), for a crate
+    /// that depends on `boundwatch` (with or without its default features). `source` names
+    /// the system file in the header comment.
+    pub fn rust_source(&self, source: &str) -> String {
+        self.with_plan(|plan| RustWriter::default().write(plan, self, source))
+    }
+
+    /// The system's name as the file gives it.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+/// A Rust f64 literal that reads back to exactly `v` (never NaN in a plan).
+fn rust_f64(v: f64) -> String {
+    if v == f64::INFINITY {
+        "f64::INFINITY".into()
+    } else if v == f64::NEG_INFINITY {
+        "f64::NEG_INFINITY".into()
+    } else if v.is_nan() {
+        "f64::NAN".into()
+    } else {
+        // Debug writes the shortest text that reads back to v, as 0.1 or 1e-300: both are
+        // float literals
+        format!("{v:?}")
+    }
+}
+
+/// Rust source for a plan: statics named by their part, then the plan.
+#[derive(Default)]
+struct RustWriter {
+    statics: String,
+    /// f64 entries and bytes of the constants written.
+    bytes: usize,
+}
+
+impl RustWriter {
+    /// A `static NAME: [T; len] = [...]` of the values, returning the expression that borrows
+    /// it (`&[]` for an empty slice).
+    fn array(&mut self, name: &str, ty: &str, values: &[String]) -> String {
+        if values.is_empty() {
+            return "&[]".into();
+        }
+        let _ = writeln!(self.statics, "static {name}: [{ty}; {}] = [", values.len());
+        let per_line = if values.iter().any(|v| v.len() > 40) { 1 } else { 6 };
+        for chunk in values.chunks(per_line) {
+            let _ = writeln!(self.statics, "    {},", chunk.join(", "));
+        }
+        self.statics.push_str("];\n");
+        format!("&{name}")
+    }
+
+    fn floats(&mut self, name: &str, values: &[f64]) -> String {
+        let text: Vec<String> = values.iter().map(|&v| rust_f64(v)).collect();
+        self.bytes += 8 * values.len();
+        self.array(name, "f64", &text)
+    }
+
+    fn indices(&mut self, name: &str, values: &[usize]) -> String {
+        let text: Vec<String> = values.iter().map(|v| v.to_string()).collect();
+        self.array(name, "usize", &text)
+    }
+
+    /// An `AffineRef { .. }` expression of `map`, its slices as statics `PREFIX_*`.
+    fn affine(&mut self, prefix: &str, map: &AffineRef<'_>) -> String {
+        let pairs: Vec<String> =
+            map.pairs.iter().map(|[a, b]| format!("[{}, {}]", rust_f64(*a), rust_f64(*b))).collect();
+        let pairs = self.array(&format!("{prefix}_PAIRS"), "[f64; 2]", &pairs);
+        let column = |c: &PanelColumn| {
+            let w: Vec<String> = c.w.iter().map(|&v| rust_f64(v)).collect();
+            let a: Vec<String> = c.abs.iter().map(|&v| rust_f64(v)).collect();
+            format!("::boundwatch::interval::PanelColumn {{ w: [{}], abs: [{}] }}", w.join(", "), a.join(", "))
+        };
+        let panels: Vec<String> = map.panels.iter().map(column).collect();
+        let panels = self.array(&format!("{prefix}_PANELS"), "::boundwatch::interval::PanelColumn", &panels);
+        let layout = match map.layout {
+            LayoutRef::Rows => "::boundwatch::interval::LayoutRef::Rows".to_string(),
+            LayoutRef::Panels => "::boundwatch::interval::LayoutRef::Panels".to_string(),
+            LayoutRef::Sparse { starts, index } => format!(
+                "::boundwatch::interval::LayoutRef::Sparse {{ starts: {}, index: {} }}",
+                self.indices(&format!("{prefix}_STARTS"), starts),
+                self.indices(&format!("{prefix}_INDEX"), index)
+            ),
+            LayoutRef::Select { index, in_order } => format!(
+                "::boundwatch::interval::LayoutRef::Select {{ index: {}, in_order: {in_order} }}",
+                self.indices(&format!("{prefix}_INDEX"), index)
+            ),
+        };
+        let dense = self.floats(&format!("{prefix}_DENSE"), map.dense);
+        let err_row = self.floats(&format!("{prefix}_ERR_ROW"), map.err_row);
+        let err = self.floats(&format!("{prefix}_ERR"), map.err);
+        let bias = self.floats(&format!("{prefix}_BIAS"), map.bias);
+        let bias_err = self.floats(&format!("{prefix}_BIAS_ERR"), map.bias_err);
+        let row_const = self.floats(&format!("{prefix}_ROW_CONST"), map.row_const);
+        format!(
+            "::boundwatch::interval::AffineRef {{\n        rows: {}, cols: {},\n        pairs: {pairs}, panels: {panels},\n        \
+             layout: {layout},\n        dense: {dense}, err_row: {err_row}, err_precise: {}, err: {err},\n        \
+             bias: {bias}, bias_err: {bias_err}, allow: {}, has_error: {}, has_bias: {},\n        \
+             row_const: {row_const}, abs_row_max: {}, const_max: {}, err_sum_max: {},\n    }}",
+            map.rows,
+            map.cols,
+            map.err_precise,
+            rust_f64(map.allow),
+            map.has_error,
+            map.has_bias,
+            rust_f64(map.abs_row_max),
+            rust_f64(map.const_max),
+            rust_f64(map.err_sum_max),
+        )
+    }
+
+    fn write(mut self, plan: &Plan<'_>, export: &Export, source: &str) -> String {
+        let step_map = self.affine("STEP_MAP", &plan.step_map);
+        let output_map = self.affine("OUTPUT_MAP", &plan.output_map);
+        let mut stages = Vec::new();
+        for (k, stage) in plan.network.iter().enumerate() {
+            let affine = self.affine(&format!("STAGE{k}"), &stage.affine);
+            let activation = match stage.activation {
+                Activation::Linear => "Linear".to_string(),
+                Activation::Relu => "Relu".to_string(),
+                Activation::Tanh => "Tanh".to_string(),
+                Activation::Sigmoid => "Sigmoid".to_string(),
+                Activation::LeakyRelu { slope } => format!("LeakyRelu {{ slope: {} }}", rust_f64(slope)),
+                Activation::Clip { lower, upper } => {
+                    format!("Clip {{ lower: {}, upper: {} }}", rust_f64(lower), rust_f64(upper))
+                }
+            };
+            stages.push(format!(
+                "::boundwatch::plan::StagePlan {{\n    affine: {affine},\n    activation: ::boundwatch::network::Activation::{activation},\n}}"
+            ));
+        }
+        let network = self.array("NETWORK", "::boundwatch::plan::StagePlan<'static>", &stages);
+        let rows: Vec<String> = plan
+            .direct_rows
+            .iter()
+            .map(|d| {
+                format!(
+                    "::boundwatch::observer::kernel::DirectRow {{ row: {}, state: {}, coef: {} }}",
+                    d.row,
+                    d.state,
+                    rust_f64(d.coef)
+                )
+            })
+            .collect();
+        let direct_rows = self.array("DIRECT_ROWS", "::boundwatch::observer::kernel::DirectRow", &rows);
+        let mut constraints = Vec::new();
+        for (k, c) in plan.constraints.iter().enumerate() {
+            constraints.push(match *c {
+                ConstraintRef::State { state, lower, upper } => format!(
+                    "::boundwatch::monitor::ConstraintRef::State {{ state: {state}, lower: {}, upper: {} }}",
+                    rust_f64(lower),
+                    rust_f64(upper)
+                ),
+                ConstraintRef::Output { output, lower, upper } => format!(
+                    "::boundwatch::monitor::ConstraintRef::Output {{ output: {output}, lower: {}, upper: {} }}",
+                    rust_f64(lower),
+                    rust_f64(upper)
+                ),
+                ConstraintRef::Linear { c, d } => format!(
+                    "::boundwatch::monitor::ConstraintRef::Linear {{ c: {}, d: {} }}",
+                    self.floats(&format!("CONSTRAINT{k}_C"), c),
+                    rust_f64(d)
+                ),
+            });
+        }
+        let constraints = self.array("CONSTRAINTS", "::boundwatch::monitor::ConstraintRef<'static>", &constraints);
+        let x0_lower = self.floats("X0_LOWER", plan.x0_lower);
+        let x0_upper = self.floats("X0_UPPER", plan.x0_upper);
+        let u_lower = self.floats("U_LOWER", plan.u_lower);
+        let u_upper = self.floats("U_UPPER", plan.u_upper);
+        let v_lower = self.floats("V_LOWER", plan.v_lower);
+        let v_upper = self.floats("V_UPPER", plan.v_upper);
+        let sizes = plan.sizes();
+        let quoted = |names: &[&str]| names.iter().map(|n| format!("{n:?}")).collect::<Vec<_>>().join(", ");
+        let constraint_names = quoted(&export.constraint_names());
+        let output_names: Vec<&str> = export.output_names.iter().map(String::as_str).collect();
+        let output_names = quoted(&output_names);
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "// The verified monitor of {source} ({}) as constants: written by `boundwatch export --format rust`.\n\
+             // Constants: {} bytes; state: {} bytes (PlanState and the State borrowing it), on a 64-bit target.\n\
+             // Every f64 reads back exactly. Use: `let mut s = PlanState::new(); let mut state = s.state()?;`\n\
+             // then `PLAN.step(&mut state, y, u, &mut now, &mut alerts)` once per sample.\n",
+            export.name(),
+            plan.constant_bytes(),
+            sizes.bytes()
+        );
+        out.push_str(&self.statics);
+        let (n, p, m) = (plan.states, plan.outputs, plan.inputs);
+        let _ = write!(
+            out,
+            "\n/// The plan: every constant the step reads.\n\
+             pub static PLAN: ::boundwatch::plan::Plan<'static> = ::boundwatch::plan::Plan {{\n    \
+             states: {n},\n    outputs: {p},\n    inputs: {m},\n    \
+             x0_lower: {x0_lower},\n    x0_upper: {x0_upper},\n    u_lower: {u_lower},\n    u_upper: {u_upper},\n    \
+             v_lower: {v_lower},\n    v_upper: {v_upper},\n    step_map: {step_map},\n    output_map: {output_map},\n    \
+             network: {network},\n    refine: {},\n    direct_rows: {direct_rows},\n    constraints: {constraints},\n}};\n\n\
+             /// f64 entries of the state's work buffer.\npub const WORK: usize = {};\n\
+             /// Pairs of the kernel's scratch.\npub const PAIRS: usize = {};\n\
+             /// Outputs (fault flags).\npub const OUTPUTS: usize = {p};\n\
+             /// Constraints (verdicts and alerts).\npub const CONSTRAINTS_LEN: usize = {};\n\
+             /// The constraints' names, in the order of the verdicts.\npub const CONSTRAINT_NAMES: [&str; {}] = [{constraint_names}];\n\
+             /// The outputs' names, in the order of the fault flags.\npub const OUTPUT_NAMES: [&str; {p}] = [{output_names}];\n\n\
+             /// The buffers of the plan's state, of fixed size (a `static` or a local).\n\
+             pub struct PlanState {{\n    work: [f64; WORK],\n    pairs: [[f64; 2]; PAIRS],\n    faults: [bool; OUTPUTS],\n}}\n\n\
+             impl PlanState {{\n    /// Zeroed buffers.\n    pub const fn new() -> PlanState {{\n        \
+             PlanState {{ work: [0.0; WORK], pairs: [[0.0; 2]; PAIRS], faults: [false; OUTPUTS] }}\n    }}\n\n    \
+             /// The state at t = 0 in these buffers (checks the plan once).\n    \
+             pub fn state(&mut self) -> Result<::boundwatch::plan::State<'_>, ::boundwatch::plan::PlanError> {{\n        \
+             ::boundwatch::plan::State::new(&PLAN, &mut self.work, &mut self.pairs, &mut self.faults)\n    }}\n}}\n\n\
+             impl Default for PlanState {{\n    fn default() -> PlanState {{\n        PlanState::new()\n    }}\n}}\n",
+            plan.refine,
+            sizes.work,
+            sizes.pairs,
+            plan.constraints.len(),
+            plan.constraints.len(),
+        );
+        out
+    }
+}

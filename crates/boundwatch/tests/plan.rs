@@ -1,0 +1,326 @@
+//! An exported plan (`boundwatch export`, boundwatch::plan) steps with no allocation and gives
+//! the runtime's records bit for bit: the compiled Rust source of tests/plan/acc_fixed.toml
+//! (checked to be what `export` writes now), and plans built in memory from variants of the
+//! ACC system over random streams (known and unknown inputs, noise at the vertices of its
+//! box, sensor faults).
+
+use boundwatch::design::{design, Gain};
+use boundwatch::io::SystemFile;
+use boundwatch::monitor::Verdict;
+use boundwatch::plan::export::Export;
+use boundwatch::plan::{Plan, PlanError, PlanStep, State};
+use boundwatch::runtime::jsonl::JsonLines;
+use boundwatch::runtime::{Record, Runtime};
+use proptest::prelude::*;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+#[allow(dead_code)]
+mod generated {
+    include!("plan/boundwatch_plan.rs");
+}
+
+/// Counts allocations of this test binary's threads (the step must make none).
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A system file (and its gain) from the text of examples/acc_nominal.toml with `edit`
+/// applied.
+fn acc_variant(edit: impl Fn(String) -> String) -> (SystemFile, Gain) {
+    let text = std::fs::read_to_string(root().join("../../examples/acc_nominal.toml")).unwrap();
+    let spec = SystemFile::from_toml_str(&edit(text), &root().join("../../examples")).unwrap();
+    let gain = design(&spec.model, &spec.design).unwrap();
+    (spec, gain)
+}
+
+/// The ACC variants: as shipped (u known), u in a range (the network bounded over a box for
+/// samples without u), and with the measurement refinement.
+fn variants() -> &'static [(SystemFile, Gain)] {
+    static VARIANTS: std::sync::OnceLock<Vec<(SystemFile, Gain)>> = std::sync::OnceLock::new();
+    VARIANTS.get_or_init(|| {
+        let ranged = |t: String| {
+            t.replace(
+                "u = { lower = [30.0, 1.4], upper = [30.0, 1.4] }",
+                "u = { lower = [25.0, 1.2], upper = [35.0, 1.6] }",
+            )
+        };
+        vec![
+            acc_variant(|t| t),
+            acc_variant(ranged),
+            acc_variant(move |t| {
+                ranged(t).replace("[design]", "[observer]\nrefine_with_measurement = true\n\n[design]")
+            }),
+        ]
+    })
+}
+
+/// One sample of a stream: y and, when known, u.
+type Sample = (Vec<f64>, Option<Vec<f64>>);
+
+/// The closed loop from x0 with the lead's command `lead[k]`, measured with noise `noise[k]`
+/// (fractions of the noise box: ±1 is a vertex) and a sensor fault on output 0 (+3 on every
+/// other sample from `fault_from` on); u is given on samples where `known[k]`.
+fn closed_loop(spec: &SystemFile, lead: &[f64], noise: &[Vec<f64>], known: &[bool], fault_from: usize) -> Vec<Sample> {
+    let model = &spec.model;
+    let (v_lo, v_hi) = (&model.bounds.v.lower, &model.bounds.v.upper);
+    let u = vec![30.0, 1.4];
+    let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+    let mut samples = Vec::new();
+    for k in 0..lead.len() {
+        let mut y: Vec<f64> = (0..6)
+            .map(|i| {
+                let s = noise[k][i];
+                x[i] + if s >= 0.0 { s * v_hi[i] } else { -s * v_lo[i] }
+            })
+            .collect();
+        if k >= fault_from && (k - fault_from) % 2 == 0 {
+            y[0] += 3.0;
+        }
+        // the controller reads the measurement, as the model says (a faulty one too)
+        let f = model.network_effect(&y, &u);
+        samples.push((y, known[k].then(|| u.clone())));
+        x = boundwatch::scenario::next_state_with_effect(model, &x, &f, &[lead[k]], &[0.0; 6]);
+    }
+    samples
+}
+
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// Runs `samples` through the runtime and through `plan` (stepped by `step`), and checks
+/// every record: the same bits of every bound, the same verdicts, alerts and faults, the same
+/// JSON line. Returns the number of records compared and of those with a fault.
+fn compare(
+    spec: &SystemFile,
+    gain: &Gain,
+    samples: &[Sample],
+    mut step: impl FnMut(
+        &[f64],
+        Option<&[f64]>,
+        &mut [Verdict],
+        &mut [bool],
+        &mut dyn FnMut(&PlanStep<'_>, &[Verdict], &[bool]),
+    ),
+) -> (usize, usize) {
+    let mut runtime = Runtime::from_system_file(spec, gain).unwrap();
+    let mut writer = JsonLines::new(&runtime);
+    let mut template: Record = runtime.record().clone();
+    let k = spec.safety.len();
+    let (mut now, mut alerts) = (vec![Verdict::Unknown; k], vec![false; k]);
+    let (mut expected, mut got) = (Vec::new(), Vec::new());
+    let (mut compared, mut faulted) = (0, 0);
+    for (i, (y, u)) in samples.iter().enumerate() {
+        let t = i as f64 * spec.model.ts;
+        let record = runtime.update(t, y, u.as_deref()).unwrap().clone();
+        step(y, u.as_deref(), &mut now, &mut alerts, &mut |s: &PlanStep<'_>, now: &[Verdict], alerts: &[bool]| {
+            assert!(
+                same_bits(s.x.lower(), record.x().lower()) && same_bits(s.x.upper(), record.x().upper()),
+                "x at {i}"
+            );
+            assert!(same_bits(s.x_pred.lower(), record.x_pred().lower()), "x_pred at {i}");
+            assert!(same_bits(s.x_pred.upper(), record.x_pred().upper()), "x_pred at {i}");
+            assert!(same_bits(s.y_pred.lower(), record.y_pred().lower()), "y_pred at {i}");
+            assert!(same_bits(s.y_pred.upper(), record.y_pred().upper()), "y_pred at {i}");
+            assert!(
+                same_bits(s.y.lower(), record.y().lower()) && same_bits(s.y.upper(), record.y().upper()),
+                "y at {i}"
+            );
+            assert_eq!(s.faults, record.fault_flags(), "faults at {i}");
+            assert_eq!(s.index, record.index());
+            template.set_plan_step(t, s, now, alerts).unwrap();
+        });
+        assert_eq!(now, record.verdict_values(), "verdicts at {i}");
+        assert_eq!(alerts, record.alert_flags(), "alerts at {i}");
+        expected.clear();
+        got.clear();
+        writer.write_record(&mut expected, &record, None);
+        writer.write_record(&mut got, &template, None);
+        assert_eq!(String::from_utf8_lossy(&got), String::from_utf8_lossy(&expected), "record {i}");
+        compared += 1;
+        faulted += record.fault_flags().contains(&true) as usize;
+    }
+    (compared, faulted)
+}
+
+/// A plan built in memory from `spec`, stepped over `samples` against the runtime.
+fn compare_in_memory(spec: &SystemFile, gain: &Gain, samples: &[Sample]) -> (usize, usize) {
+    let export = Export::new(spec, gain).unwrap();
+    export.with_plan(|plan: &Plan<'_>| {
+        let sizes = plan.sizes();
+        let (mut work, mut pairs, mut faults) =
+            (vec![0.0; sizes.work], vec![[0.0; 2]; sizes.pairs], vec![false; sizes.flags]);
+        let mut state = State::new(plan, &mut work, &mut pairs, &mut faults).unwrap();
+        compare(spec, gain, samples, |y, u, now, alerts, check| {
+            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            let step = plan.step(&mut state, y, u, now, alerts).unwrap();
+            assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), before, "a plan step allocated");
+            check(&step, now, alerts);
+        })
+    })
+}
+
+fn sine(steps: usize) -> Vec<f64> {
+    (0..steps).map(|k| 0.6 * (k as f64 * 0.05 * std::f64::consts::TAU / 40.0).sin()).collect()
+}
+
+/// The compiled plan of tests/plan/acc_fixed.toml: what `export` writes now, and its records
+/// are the runtime's over 600 samples (u known and unknown, noise at the box's vertices, a
+/// sensor fault from sample 400), without an allocation.
+#[test]
+fn the_compiled_plan_is_current_and_gives_the_runtimes_records() {
+    let path = root().join("tests/plan/acc_fixed.toml");
+    let spec = SystemFile::load(&path, None).unwrap();
+    let gain = design(&spec.model, &spec.design).unwrap();
+    let written = Export::new(&spec, &gain).unwrap().rust_source("acc_fixed.toml");
+    assert!(
+        written == include_str!("plan/boundwatch_plan.rs"),
+        "tests/plan/boundwatch_plan.rs is stale: run boundwatch export crates/boundwatch/tests/plan/acc_fixed.toml \
+         --format rust --out crates/boundwatch/tests/plan"
+    );
+    let steps = 600;
+    let noise: Vec<Vec<f64>> =
+        (0..steps).map(|k| (0..6).map(|i| if (k + i) % 3 == 0 { 1.0 } else { -1.0 }).collect()).collect();
+    let known: Vec<bool> = (0..steps).map(|k| k % 4 != 1).collect();
+    let samples = closed_loop(&spec, &sine(steps), &noise, &known, 400);
+    let mut buffers = generated::PlanState::new();
+    let mut state = buffers.state().unwrap();
+    let (compared, faulted) = compare(&spec, &gain, &samples, |y, u, now, alerts, check| {
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let step = generated::PLAN.step(&mut state, y, u, now, alerts).unwrap();
+        assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), before, "a plan step allocated");
+        check(&step, now, alerts);
+    });
+    assert_eq!(compared, steps);
+    // the faulty sensor is caught (the runtime's faults, the plan's the same)
+    assert!(faulted >= 50 && faulted <= 200, "{faulted} records with a fault");
+    assert_eq!(generated::CONSTRAINT_NAMES, ["gap", "ego speed"]);
+    // the sizes the file states are the plan's
+    let sizes = generated::PLAN.sizes();
+    assert_eq!((sizes.work, sizes.pairs, sizes.flags), (generated::WORK, generated::PAIRS, generated::OUTPUTS));
+}
+
+/// The plan refuses bad samples with the entry named and leaves its state as it was: the
+/// next good sample gives the runtime's record.
+#[test]
+fn bad_samples_are_refused_and_change_nothing() {
+    let mut buffers = generated::PlanState::new();
+    let mut state = buffers.state().unwrap();
+    let plan = &generated::PLAN;
+    let (mut now, mut alerts) = ([Verdict::Unknown; 2], [false; 2]);
+    let y = [50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+    let err = |r: Result<PlanStep<'_>, PlanError>| r.map(|_| ()).unwrap_err();
+    assert_eq!(
+        err(plan.step(&mut state, &y[..5], None, &mut now, &mut alerts)),
+        PlanError::Length { at: "y", expected: 6, got: 5 }
+    );
+    let mut bad = y;
+    bad[2] = f64::NAN;
+    assert_eq!(
+        err(plan.step(&mut state, &bad, None, &mut now, &mut alerts)),
+        PlanError::NotFinite { at: "y", index: 2 }
+    );
+    let e = err(plan.step(&mut state, &y, Some(&[40.0, 1.4]), &mut now, &mut alerts));
+    assert_eq!(e.to_string(), "u[0]: = 40 lies outside its bounds [25, 35]");
+    let e = err(plan.step(&mut state, &y, Some(&[30.0]), &mut now, &mut alerts));
+    assert_eq!(e, PlanError::Length { at: "u", expected: 2, got: 1 });
+    let e = err(plan.step(&mut state, &y, None, &mut now[..1], &mut alerts));
+    assert_eq!(e, PlanError::Length { at: "verdicts", expected: 2, got: 1 });
+    assert_eq!(state.steps(), 0);
+    // a plan whose parts disagree is refused when its state is made
+    let mut broken = generated::PLAN;
+    broken.x0_lower = &[0.0; 5];
+    let (mut w, mut p, mut f) = (vec![0.0; generated::WORK], vec![[0.0; 2]; generated::PAIRS], vec![false; 6]);
+    assert_eq!(
+        State::new(&broken, &mut w, &mut p, &mut f).unwrap_err(),
+        PlanError::Plan { at: "x0", problem: "has the wrong length" }
+    );
+    let mut broken = generated::PLAN;
+    broken.network = &generated::PLAN.network[..1];
+    assert!(matches!(State::new(&broken, &mut w, &mut p, &mut f), Err(PlanError::Plan { at: "network", .. })));
+    assert!(matches!(
+        State::new(&generated::PLAN, &mut w[..10], &mut p, &mut f),
+        Err(PlanError::Length { at: "state.work", .. })
+    ));
+}
+
+/// What a plan does not cover is refused with its key named.
+#[test]
+fn export_names_what_a_plan_does_not_cover() {
+    let (spec, gain) = &variants()[0];
+    let refused = |edit: &dyn Fn(&mut SystemFile)| {
+        let mut spec = spec.clone();
+        edit(&mut spec);
+        match Export::new(&spec, gain) {
+            Err(boundwatch::Error::Invalid { at, .. }) => at,
+            other => panic!("expected a refusal, got {other:?}"),
+        }
+    };
+    let acc = SystemFile::load(&root().join("../../examples/acc.toml"), None).unwrap();
+    assert_eq!(refused(&|s| s.faults = acc.faults.clone()), "faults");
+    assert_eq!(refused(&|s| s.shield = acc.shield.clone()), "shield");
+    assert_eq!(
+        refused(&|s| s.options.estimator = boundwatch::observer::Estimator::Zonotope { generators: 24 }),
+        "observer.kind"
+    );
+    assert_eq!(refused(&|s| s.options.bound_method = boundwatch::bounds::BoundMethod::Crown), "network");
+    let state_source = acc_variant(|t| t.replace("source = \"measurement\"", "source = \"state_interval\""));
+    assert!(
+        matches!(Export::new(&state_source.0, &state_source.1), Err(boundwatch::Error::Invalid { at, .. }) if at == "network.source")
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Random streams on each variant (noise anywhere in its box or at a vertex, u known or
+    /// not, a fault or none): the plan's records are the runtime's, bit for bit.
+    #[test]
+    fn plans_give_the_runtimes_records_over_random_streams(
+        variant in 0usize..3,
+        noise in proptest::collection::vec(proptest::collection::vec(prop_oneof![-1.0f64..=1.0, Just(1.0), Just(-1.0)], 6), 80),
+        known in proptest::collection::vec(any::<bool>(), 80),
+        lead in proptest::collection::vec(-3.0f64..=2.0, 80),
+        fault_from in 20usize..120,
+    ) {
+        let (spec, gain) = &variants()[variant];
+        let samples = closed_loop(spec, &lead, &noise, &known, fault_from);
+        prop_assert_eq!(compare_in_memory(spec, gain, &samples).0, 80);
+    }
+}
+
+/// The proptest above ran: every variant's in-memory plan over a fixed stream.
+#[test]
+fn every_variant_runs_a_stream() {
+    let mut ran = 0;
+    for (spec, gain) in variants() {
+        let steps = 200;
+        let noise: Vec<Vec<f64>> =
+            (0..steps).map(|k| (0..6).map(|i| ((k * 7 + i * 3) % 5) as f64 / 2.0 - 1.0).collect()).collect();
+        let known: Vec<bool> = (0..steps).map(|k| k % 3 != 0).collect();
+        let (compared, faulted) = compare_in_memory(spec, gain, &closed_loop(spec, &sine(steps), &noise, &known, 150));
+        assert!(faulted >= 10 && faulted <= 50, "{faulted} records with a fault");
+        ran += compared;
+    }
+    assert_eq!(ran, 600);
+}
