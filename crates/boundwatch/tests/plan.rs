@@ -93,7 +93,7 @@ fn closed_loop(spec: &SystemFile, lead: &[f64], noise: &[Vec<f64>], known: &[boo
                 x[i] + if s >= 0.0 { s * v_hi[i] } else { -s * v_lo[i] }
             })
             .collect();
-        if k >= fault_from && (k - fault_from) % 2 == 0 {
+        if k >= fault_from && (k - fault_from).is_multiple_of(2) {
             y[0] += 3.0;
         }
         // the controller reads the measurement, as the model says (a faulty one too)
@@ -213,7 +213,7 @@ fn the_compiled_plan_is_current_and_gives_the_runtimes_records() {
     });
     assert_eq!(compared, steps);
     // the faulty sensor is caught (the runtime's faults, the plan's the same)
-    assert!(faulted >= 50 && faulted <= 200, "{faulted} records with a fault");
+    assert!((50..=200).contains(&faulted), "{faulted} records with a fault");
     assert_eq!(generated::CONSTRAINT_NAMES, ["gap", "ego speed"]);
     // the sizes the file states are the plan's
     let sizes = generated::PLAN.sizes();
@@ -319,7 +319,7 @@ fn every_variant_runs_a_stream() {
             (0..steps).map(|k| (0..6).map(|i| ((k * 7 + i * 3) % 5) as f64 / 2.0 - 1.0).collect()).collect();
         let known: Vec<bool> = (0..steps).map(|k| k % 3 != 0).collect();
         let (compared, faulted) = compare_in_memory(spec, gain, &closed_loop(spec, &sine(steps), &noise, &known, 150));
-        assert!(faulted >= 10 && faulted <= 50, "{faulted} records with a fault");
+        assert!((10..=50).contains(&faulted), "{faulted} records with a fault");
         ran += compared;
     }
     assert_eq!(ran, 600);

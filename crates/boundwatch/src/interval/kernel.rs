@@ -234,7 +234,7 @@ enum Layout {
     Select { index: Vec<usize>, in_order: bool },
 }
 
-/// Rows of a panel of [`Layout::Panels`].
+/// Rows of a panel of [`LayoutRef::Panels`].
 pub const PANEL: usize = 8;
 
 /// Row count from which the panel layout is used for a dense map.
@@ -714,7 +714,7 @@ impl<'a> AffineRef<'a> {
 
     vectorised! {
         /// Sound enclosure of { W x + b + o : x ∈ [lower, upper], o ∈ [offset.0, offset.1] }:
-        /// [`AffineRef::apply`] with an interval added to every output, without spending an
+        /// [`SoundAffine::apply`] with an interval added to every output, without spending an
         /// identity block of weights on it. Allocation-free, branch-free in the inner loops.
         ///
         /// Rounding: with g = [`dot_allowance`]`(cols + 2)` (at least 12 units of roundoff),

@@ -27,7 +27,7 @@
 pub mod export;
 
 use crate::bounds::ibp::{ibp_through, point_through, Stages};
-use crate::interval::{AffineRef, AffineScratch, Intervals};
+use crate::interval::{AffineRef, AffineScratch, Intervals, LayoutRef};
 use crate::monitor::{ConstraintRef, Verdict};
 use crate::network::Activation;
 use crate::observer::kernel::{detect_faults, refine_with_measurement, DirectRow};
@@ -243,7 +243,7 @@ fn check_box(at: &'static str, lower: &[f64], upper: &[f64], len: usize) -> Resu
     if lower.len() != len || upper.len() != len {
         return Err(PlanError::Plan { at, problem: "has the wrong length" });
     }
-    if lower.iter().zip(upper).any(|(l, u)| !(l <= u)) {
+    if lower.iter().zip(upper).any(|(l, u)| l.partial_cmp(u).is_none_or(|o| o.is_gt())) {
         return Err(PlanError::Plan { at, problem: "needs lower ≤ upper in every entry" });
     }
     Ok(())
@@ -325,39 +325,37 @@ impl<'a> Plan<'a> {
     /// The bytes of the plan's constants as exported: every slice the plan and its maps
     /// borrow, and the structs that hold them.
     pub fn constant_bytes(&self) -> usize {
-        use core::mem::size_of;
-        let f = size_of::<f64>();
+        use core::mem::{size_of, size_of_val};
         let map = |m: &AffineRef<'_>| {
             let layout = match m.layout {
-                crate::interval::LayoutRef::Sparse { starts, index } => {
-                    (starts.len() + index.len()) * size_of::<usize>()
-                }
-                crate::interval::LayoutRef::Select { index, .. } => index.len() * size_of::<usize>(),
-                _ => 0,
+                LayoutRef::Sparse { starts, index } => size_of_val(starts) + size_of_val(index),
+                LayoutRef::Select { index, .. } => size_of_val(index),
+                LayoutRef::Rows | LayoutRef::Panels => 0,
             };
-            (2 * m.pairs.len() + m.dense.len() + m.err_row.len() + m.err.len() + m.bias.len()) * f
-                + (m.bias_err.len() + m.row_const.len()) * f
-                + m.panels.len() * size_of::<crate::interval::PanelColumn>()
+            let floats = [m.dense, m.err_row, m.err, m.bias, m.bias_err, m.row_const];
+            size_of_val(m.pairs)
+                + size_of_val(m.panels)
+                + floats.iter().map(|v| size_of_val(*v)).sum::<usize>()
                 + layout
         };
-        let boxes = (2 * self.states + 2 * self.inputs + 2 * self.outputs) * f;
-        let maps =
-            map(&self.step_map) + map(&self.output_map) + self.network.iter().map(|s| map(&s.affine)).sum::<usize>();
-        let constraints = self
+        let boxes = [self.x0_lower, self.x0_upper, self.u_lower, self.u_upper, self.v_lower, self.v_upper];
+        let rows: usize = self
             .constraints
             .iter()
             .map(|c| match c {
-                ConstraintRef::Linear { c, .. } => c.len() * f,
+                ConstraintRef::Linear { c, .. } => size_of_val(*c),
                 _ => 0,
             })
-            .sum::<usize>();
+            .sum();
         size_of::<Plan<'_>>()
-            + boxes
-            + maps
-            + self.network.len() * size_of::<StagePlan<'_>>()
-            + self.direct_rows.len() * size_of::<DirectRow>()
-            + self.constraints.len() * size_of::<ConstraintRef<'_>>()
-            + constraints
+            + boxes.iter().map(|v| size_of_val(*v)).sum::<usize>()
+            + map(&self.step_map)
+            + map(&self.output_map)
+            + self.network.iter().map(|s| map(&s.affine)).sum::<usize>()
+            + size_of_val(self.network)
+            + size_of_val(self.direct_rows)
+            + size_of_val(self.constraints)
+            + rows
     }
 
     /// One sample: the measurement y (p entries) and the input u (m entries, inside its
