@@ -306,3 +306,31 @@ fn limit_prints_the_exact_hull_beside_the_monitor() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `export` writes the plan's Rust source and prints its memory; a file with [faults] and an
+/// unknown format are refused with the key named.
+#[test]
+fn export_writes_the_plan_and_names_what_it_refuses() {
+    let out_dir = std::env::temp_dir().join(format!("boundwatch-export-{}", std::process::id()));
+    let dir = out_dir.to_str().unwrap();
+    let out = run(&["export", "examples/acc_nominal.toml", "--format", "rust", "--out", dir]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let bytes = |key: &str| -> usize {
+        let line = stdout.lines().find(|l| l.starts_with(key)).unwrap_or_else(|| panic!("no {key} in {stdout}"));
+        line[key.len()..].trim().parse().unwrap()
+    };
+    assert!(bytes("constant bytes:") > 1000 && bytes("state bytes:") > 100, "{stdout}");
+    let source = std::fs::read_to_string(out_dir.join("boundwatch_plan.rs")).unwrap();
+    assert!(
+        source.contains("pub static PLAN: ::boundwatch::plan::Plan<'static>")
+            && source.contains("pub struct PlanState")
+    );
+    std::fs::remove_dir_all(&out_dir).unwrap();
+    let out = run(&["export", "examples/acc.toml", "--format", "rust", "--out", dir]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("faults: a plan does not cover the bank"));
+    let out = run(&["export", "examples/acc_nominal.toml", "--format", "ada", "--out", dir]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--format: unknown format 'ada'"));
+}

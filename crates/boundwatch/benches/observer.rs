@@ -1,11 +1,15 @@
 //! Criterion benchmarks: one observer step (numerical example; 6 states with a 5-20-1 tanh
-//! network; the set-membership estimator on the ACC), the network bound alone, and the Theorem 4 design for n = p = 6.
+//! network; the exported plan of the nominal ACC monitor; the set-membership estimator on the
+//! ACC), the network bound alone, and the Theorem 4 design for n = p = 6.
 
 use boundwatch::bounds::{BoundMethod, NetworkBounds};
 use boundwatch::design::{design, Gain};
 use boundwatch::io::SystemFile;
+use boundwatch::monitor::Verdict;
 use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
 use boundwatch::observer::{Observer, ObserverOptions};
+use boundwatch::plan::export::Export;
+use boundwatch::plan::State;
 use boundwatch::system::NetworkInput;
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
@@ -48,6 +52,23 @@ fn observer_step(c: &mut Criterion) {
             })
         });
     }
+    // the exported plan of the nominal ACC monitor (the measured step above and the verdicts),
+    // stepped with no heap
+    let (nominal, nominal_gain) = load("acc_nominal.toml");
+    let export = Export::new(&nominal, &nominal_gain).unwrap();
+    export.with_plan(|plan| {
+        let sizes = plan.sizes();
+        let (mut work, mut pairs) = (vec![0.0; sizes.work], vec![[0.0; 2]; sizes.pairs]);
+        let mut faults = vec![false; sizes.flags];
+        let mut state = State::new(plan, &mut work, &mut pairs, &mut faults).unwrap();
+        let (mut now, mut alerts) = ([Verdict::Unknown; 2], [false; 2]);
+        group.bench_function("acc_6_states_plan_measured_input", |b| {
+            b.iter(|| {
+                let s = plan.step(&mut state, black_box(&y), None, &mut now, &mut alerts).unwrap();
+                black_box(s.x_pred.upper()[0]);
+            })
+        });
+    });
     // the set-membership estimator (zonotope with strips, L = 0) on the same ACC step, at the
     // default budget (4 n) and at 8 n
     for generators in [24, 48] {
