@@ -113,9 +113,9 @@ enum Command {
     /// Write the verified monitor as constant arrays and a state struct of known size, so that
     /// firmware runs the step with no allocator.
     #[command(
-        after_help = "Covers the nominal interval observer with a network reading the measurement (IBP, f64), its\n\
-verdicts, alerts and faults; a file with [faults], [shield], kind = \"zonotope\", source = \"state_interval\",\n\
-CROWN or float32 bounds is refused with the key named. Prints the plan's constant and state bytes.\n\n\
+        after_help = "Covers the nominal interval observer (network bounds by IBP in f64), its verdicts, alerts and\n\
+faults; a file with [faults], [shield], kind = \"zonotope\", CROWN or float32 bounds or a range of sampling\n\
+intervals is refused with the key named. Prints the plan's constant and state bytes.\n\n\
 Example:\n  boundwatch export examples/acc_nominal.toml --format rust --out plan"
     )]
     Export {

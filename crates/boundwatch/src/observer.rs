@@ -345,6 +345,7 @@ pub struct Observer {
 
 /// The constants of an observer's measured step, borrowed ([`Observer::plan_parts`]).
 pub(crate) struct ObserverParts<'a> {
+    pub(crate) network_reads: crate::plan::NetworkRead,
     pub(crate) step_map: crate::interval::AffineRef<'a>,
     pub(crate) output_map: crate::interval::AffineRef<'a>,
     pub(crate) stages: Vec<(crate::interval::AffineRef<'a>, crate::network::Activation)>,
@@ -504,9 +505,6 @@ impl Observer {
     /// stages and boxes as borrowed constants, or the key of the first part a plan does not
     /// cover (with the problem).
     pub(crate) fn plan_parts(&self) -> core::result::Result<ObserverParts<'_>, (&'static str, &'static str)> {
-        if self.source != NetworkInput::Measurement {
-            return Err(("network.source", "a plan covers a network reading the measurement (\"measurement\") only"));
-        }
         if self.spread.is_some() {
             return Err((
                 "stream.interval",
@@ -517,7 +515,12 @@ impl Observer {
             "network",
             "a plan covers an f64 network bounded by interval propagation (bound_method = \"ibp\", precision = \"f64\")",
         ))?;
+        let network_reads = match self.source {
+            NetworkInput::Measurement => crate::plan::NetworkRead::Measurement,
+            NetworkInput::StateInterval => crate::plan::NetworkRead::State { with_noise: !self.noise_fixed },
+        };
         Ok(ObserverParts {
+            network_reads,
             step_map: self.step_map.view(),
             output_map: self.output_map.view(),
             stages,

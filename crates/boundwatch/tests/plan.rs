@@ -70,6 +70,12 @@ fn variants() -> &'static [(SystemFile, Gain)] {
             acc_variant(move |t| {
                 ranged(t).replace("[design]", "[observer]\nrefine_with_measurement = true\n\n[design]")
             }),
+            acc_variant(move |t| ranged(t).replace("source = \"measurement\"", "source = \"state_interval\"")),
+            acc_variant(move |t| {
+                ranged(t)
+                    .replace("source = \"measurement\"", "source = \"state_interval\"")
+                    .replace("[design]", "[observer]\nrefine_with_measurement = true\n\n[design]")
+            }),
         ]
     })
 }
@@ -284,10 +290,14 @@ fn export_names_what_a_plan_does_not_cover() {
         "observer.kind"
     );
     assert_eq!(refused(&|s| s.options.bound_method = boundwatch::bounds::BoundMethod::Crown), "network");
-    let state_source = acc_variant(|t| t.replace("source = \"measurement\"", "source = \"state_interval\""));
-    assert!(
-        matches!(Export::new(&state_source.0, &state_source.1), Err(boundwatch::Error::Invalid { at, .. }) if at == "network.source")
-    );
+    // a range of sampling intervals (the plant's matrix error beyond rounding)
+    let mut irregular = SystemFile::load(&root().join("../../examples/acc_irregular.toml"), None).unwrap();
+    (irregular.faults, irregular.shield) = (None, None);
+    let irregular_gain = design(&irregular.model, &irregular.design).unwrap();
+    match Export::new(&irregular, &irregular_gain) {
+        Err(boundwatch::Error::Invalid { at, .. }) => assert_eq!(at, "stream.interval"),
+        other => panic!("expected a refusal, got {other:?}"),
+    }
 }
 
 proptest! {
@@ -297,7 +307,7 @@ proptest! {
     /// not, a fault or none): the plan's records are the runtime's, bit for bit.
     #[test]
     fn plans_give_the_runtimes_records_over_random_streams(
-        variant in 0usize..3,
+        variant in 0usize..5,
         noise in proptest::collection::vec(proptest::collection::vec(prop_oneof![-1.0f64..=1.0, Just(1.0), Just(-1.0)], 6), 80),
         known in proptest::collection::vec(any::<bool>(), 80),
         lead in proptest::collection::vec(-3.0f64..=2.0, 80),
@@ -322,5 +332,5 @@ fn every_variant_runs_a_stream() {
         assert!((10..=50).contains(&faulted), "{faulted} records with a fault");
         ran += compared;
     }
-    assert_eq!(ran, 600);
+    assert_eq!(ran, 1000);
 }

@@ -31,8 +31,8 @@ impl Export {
     /// The monitor of `spec` with `gain` (verified for its model), as a plan covers it.
     ///
     /// Errors: a part of the system file a plan does not cover yet, named by its key
-    /// (`faults`, `shield`, `observer.kind`, `network.source`, `network` for CROWN or float32
-    /// bounds, `stream.interval`), or the errors of [`Observer::new`] and [`Monitor::new`].
+    /// (`faults`, `shield`, `observer.kind`, `network` for CROWN or float32 bounds,
+    /// `stream.interval`), or the errors of [`Observer::new`] and [`Monitor::new`].
     pub fn new(spec: &SystemFile, gain: &Gain) -> Result<Export> {
         if spec.faults.is_some() {
             return Err(Error::invalid(
@@ -95,6 +95,7 @@ impl Export {
             v_upper: parts.v.upper(),
             step_map: parts.step_map,
             output_map: parts.output_map,
+            network_reads: parts.network_reads,
             network: &stages,
             refine: parts.refine,
             direct_rows: parts.direct_rows,
@@ -286,6 +287,12 @@ impl RustWriter {
         let u_upper = self.floats("U_UPPER", plan.u_upper);
         let v_lower = self.floats("V_LOWER", plan.v_lower);
         let v_upper = self.floats("V_UPPER", plan.v_upper);
+        let network_reads = match plan.network_reads {
+            super::NetworkRead::Measurement => "::boundwatch::plan::NetworkRead::Measurement".to_string(),
+            super::NetworkRead::State { with_noise } => {
+                format!("::boundwatch::plan::NetworkRead::State {{ with_noise: {with_noise} }}")
+            }
+        };
         let sizes = plan.sizes();
         let quoted = |names: &[&str]| names.iter().map(|n| format!("{n:?}")).collect::<Vec<_>>().join(", ");
         let constraint_names = quoted(&export.constraint_names());
@@ -311,7 +318,7 @@ impl RustWriter {
              states: {n},\n    outputs: {p},\n    inputs: {m},\n    \
              x0_lower: {x0_lower},\n    x0_upper: {x0_upper},\n    u_lower: {u_lower},\n    u_upper: {u_upper},\n    \
              v_lower: {v_lower},\n    v_upper: {v_upper},\n    step_map: {step_map},\n    output_map: {output_map},\n    \
-             network: {network},\n    refine: {},\n    direct_rows: {direct_rows},\n    constraints: {constraints},\n}};\n\n\
+             network_reads: {network_reads},\n    network: {network},\n    refine: {},\n    direct_rows: {direct_rows},\n    constraints: {constraints},\n}};\n\n\
              /// f64 entries of the state's work buffer.\npub const WORK: usize = {};\n\
              /// Pairs of the kernel's scratch.\npub const PAIRS: usize = {};\n\
              /// Outputs (fault flags).\npub const OUTPUTS: usize = {p};\n\

@@ -2,8 +2,8 @@
 //!
 //! A [`Plan`] borrows everything the nominal interval observer and the monitor read at run
 //! time, as slices: the measured step's map [Ao | L | W] over [x; y; h] with the constant drive
-//! in its bias, the output map C, the network reading [y; u] up to its final linear stage, the
-//! boxes x0, u, v, the rows of C that refine the state, and the constraints. A [`State`] is
+//! in its bias, the output map C, the network reading [y; u] (or the state interval) up to its
+//! final linear stage, the boxes x0, u, v, the rows of C that refine the state, and the constraints. A [`State`] is
 //! the caller's buffers (sizes from [`Plan::sizes`]). [`Plan::step`] runs one sample with
 //! neither allocation nor `std`: firmware keeps the plan in constant arrays (`boundwatch
 //! export` writes them, [`export`]) and the state in a static or on the stack.
@@ -17,7 +17,7 @@
 //! under the same assumptions as the runtime.
 //!
 //! Scope: the interval observer (`[observer] kind = "interval"`), a network reading the
-//! measurement (`network.source = "measurement"`) in f64 bounded by interval propagation, a
+//! measurement or the state interval (`network.source`) in f64 bounded by interval propagation, a
 //! plant whose matrix error is rounding-sized, and the monitor's verdicts, alerts and faults;
 //! [`export::Export::new`] refuses anything else, naming the key.
 //!
@@ -39,6 +39,19 @@ pub struct StagePlan<'a> {
     pub affine: AffineRef<'a>,
     /// Its activation.
     pub activation: Activation,
+}
+
+/// What the network reads (`network.source`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NetworkRead {
+    /// [y; u]: the measurement (a point) and the input.
+    Measurement,
+    /// [x; v; u] from the state interval (after the refinement), or [x; u] when the noise box
+    /// is folded into the first stage (`with_noise` false).
+    State {
+        /// Whether the noise box [v] is an input of the network.
+        with_noise: bool,
+    },
 }
 
 /// The monitor of one system as borrowed constants; see the module documentation.
@@ -66,8 +79,10 @@ pub struct Plan<'a> {
     pub step_map: AffineRef<'a>,
     /// C over x (p rows, n columns), applied with the offset \[v\].
     pub output_map: AffineRef<'a>,
-    /// The network reading [y; u] up to its final linear stage (merged into `step_map`); its
-    /// last stage's rows are h.
+    /// What the network reads.
+    pub network_reads: NetworkRead,
+    /// The network up to its final linear stage (merged into `step_map`); its last stage's
+    /// rows are h.
     pub network: &'a [StagePlan<'a>],
     /// Refine the state interval with the rows of C that measure one state.
     pub refine: bool,
@@ -263,6 +278,16 @@ impl<'a> Plan<'a> {
         self.step_map.cols.saturating_sub(self.states + self.outputs)
     }
 
+    /// The network's input width.
+    fn network_inputs(&self) -> usize {
+        let (n, p, m) = (self.states, self.outputs, self.inputs);
+        match self.network_reads {
+            NetworkRead::Measurement => p + m,
+            NetworkRead::State { with_noise: true } => n + p + m,
+            NetworkRead::State { with_noise: false } => n + m,
+        }
+    }
+
     /// Checks that the plan is consistent: every map's layout ([`AffineRef::check`]), the
     /// dimensions of the maps, the network's stages and the boxes, the indices of the direct
     /// rows and of the constraints. [`State::new`] calls it; a plan that passes never makes a
@@ -280,7 +305,7 @@ impl<'a> Plan<'a> {
         let Some(last) = self.network.last() else {
             return Err(PlanError::Plan { at: "network", problem: "has no stage" });
         };
-        let mut cols = p + m;
+        let mut cols = self.network_inputs();
         for stage in self.network {
             check_map("network", &stage.affine, stage.affine.rows, cols)?;
             cols = stage.affine.rows;
@@ -318,7 +343,7 @@ impl<'a> Plan<'a> {
     pub fn sizes(&self) -> Sizes {
         let cols = self.step_map.cols;
         let (width, widest, padded) = self.widths();
-        let work = 4 * cols + 4 * self.outputs + 4 * width + 2 * (self.outputs + self.inputs) + 2 * padded;
+        let work = 4 * cols + 4 * self.outputs + 4 * width + 2 * self.network_inputs() + 2 * padded;
         Sizes { work, pairs: widest, flags: self.outputs }
     }
 
@@ -421,9 +446,26 @@ impl<'a> Plan<'a> {
                 stages: self.network,
                 scratch: AffineScratch { mid_tau: state.pairs, centre: b.centre, radius: b.radius },
             };
-            let (h_lo, h_hi) = (&mut x_lo[n + p..cols], &mut x_hi[n + p..cols]);
-            let (z_lo, z_hi) = (&mut b.net_in.0[..p + m], &mut b.net_in.1[..p + m]);
-            if u_lo == u_hi {
+            let (xy_lo, h_lo) = x_lo[..cols].split_at_mut(n + p);
+            let (xy_hi, h_hi) = x_hi[..cols].split_at_mut(n + p);
+            let (z_lo, z_hi) = (&mut *b.net_in.0, &mut *b.net_in.1);
+            if let NetworkRead::State { with_noise } = self.network_reads {
+                // [x; v; u] or [x; u] from the state interval
+                z_lo[..n].copy_from_slice(&xy_lo[..n]);
+                z_hi[..n].copy_from_slice(&xy_hi[..n]);
+                let mut at = n;
+                if with_noise {
+                    z_lo[at..at + p].copy_from_slice(self.v_lower);
+                    z_hi[at..at + p].copy_from_slice(self.v_upper);
+                    at += p;
+                }
+                z_lo[at..].copy_from_slice(u_lo);
+                z_hi[at..].copy_from_slice(u_hi);
+                let outs = self.stage_width();
+                if !(z_lo == z_hi && point_through(&stages, lo, lo2, outs, z_lo, h_lo, h_hi)) {
+                    ibp_through(&mut stages, (lo, hi), (lo2, hi2), z_lo, z_hi, h_lo, h_hi);
+                }
+            } else if u_lo == u_hi {
                 // a known u: the network at the point [y; u]
                 z_lo[..p].copy_from_slice(y);
                 z_lo[p..].copy_from_slice(u_lo);
@@ -482,14 +524,14 @@ impl<'a> Plan<'a> {
 
     /// The work buffer carved into its parts (lengths from [`Plan::sizes`]).
     fn buffers<'w>(&self, work: &'w mut [f64]) -> Buffers<'w> {
-        let (cols, p, m) = (self.step_map.cols, self.outputs, self.inputs);
+        let (cols, p, k) = (self.step_map.cols, self.outputs, self.network_inputs());
         let (width, _, padded) = self.widths();
         let mut rest = work;
         let pair = |rest: &mut &'w mut [f64], len: usize| (take(rest, len), take(rest, len));
         let state = [pair(&mut rest, cols), pair(&mut rest, cols)];
         let expected = [pair(&mut rest, p), pair(&mut rest, p)];
         let net = [take(&mut rest, width), take(&mut rest, width), take(&mut rest, width), take(&mut rest, width)];
-        let net_in = pair(&mut rest, p + m);
+        let net_in = pair(&mut rest, k);
         let centre = take(&mut rest, padded);
         let radius = take(&mut rest, padded);
         Buffers { state, expected, net, net_in, centre, radius }

@@ -313,6 +313,7 @@ pub static PLAN: ::boundwatch::plan::Plan<'static> = ::boundwatch::plan::Plan {
         bias: &OUTPUT_MAP_BIAS, bias_err: &[], allow: 2.6645352591003757e-15, has_error: false, has_bias: false,
         row_const: &OUTPUT_MAP_ROW_CONST, abs_row_max: 1.0000000000000022, const_max: 0.0, err_sum_max: 0.0,
     },
+    network_reads: ::boundwatch::plan::NetworkRead::Measurement,
     network: &NETWORK,
     refine: true,
     direct_rows: &DIRECT_ROWS,
