@@ -40,7 +40,10 @@ fn observer_step(c: &mut Criterion) {
     for source in [NetworkInput::Measurement, NetworkInput::StateInterval] {
         let mut model = acc.model.clone();
         model.coupling.source = source;
-        let mut obs = Observer::new(&model, &acc_gain, ObserverOptions::default()).unwrap();
+        // a gain is verified for its model's network coupling, the input source included
+        let gain =
+            if source == NetworkInput::Measurement { acc_gain.clone() } else { design(&model, &acc.design).unwrap() };
+        let mut obs = Observer::new(&model, &gain, ObserverOptions::default()).unwrap();
         let name = match source {
             NetworkInput::Measurement => "acc_6_states_5_20_1_tanh_measured_input",
             NetworkInput::StateInterval => "acc_6_states_5_20_1_tanh_state_interval_input",
