@@ -649,7 +649,9 @@ impl<'a> AffineRef<'a> {
     }
 
     /// Whether the slices have the lengths the layout needs and every stored index lies in
-    /// range, so that no evaluation reads past a slice; otherwise the first problem.
+    /// range, so that no evaluation reads past a slice, and whether the values that follow
+    /// from the weights do (the allowance, the stored |Ŵ| and the layout's copies of Ŵ, the
+    /// flags); otherwise the first problem. The error bounds themselves are taken as given.
     pub fn check(&self) -> Result<(), &'static str> {
         let (rows, cols) = (self.rows, self.cols);
         let size = rows.checked_mul(cols).ok_or("rows × cols overflows")?;
@@ -700,7 +702,63 @@ impl<'a> AffineRef<'a> {
                 if in_order && index.iter().enumerate().any(|(i, &j)| i != j) {
                     return Err("a selection in order picks another column");
                 }
+                if self.has_error || (0..rows).any(|i| self.dense[i * cols + index[i]] != 1.0) {
+                    return Err("a selection's weights are not exact ones");
+                }
             }
+        }
+        self.check_values()
+    }
+
+    /// The value checks of [`AffineRef::check`], for a map whose shapes passed.
+    fn check_values(&self) -> Result<(), &'static str> {
+        let (rows, cols) = (self.rows, self.cols);
+        if self.allow.to_bits() != dot_allowance(cols + 2).to_bits() {
+            return Err("the rounding allowance is not the kernel's");
+        }
+        let has_error = self.err.iter().chain(self.bias_err).any(|e| *e != 0.0);
+        if self.has_error != has_error || self.has_bias != self.bias.iter().any(|b| *b != 0.0) {
+            return Err("the error or bias flag does not match the stored values");
+        }
+        if self.err_precise != self.err.iter().any(|e| *e > PRECISE_ERROR) {
+            return Err("the entrywise error flag does not match the stored errors");
+        }
+        if self.bias[rows..].iter().any(|b| *b != 0.0) {
+            return Err("the bias's padding is not zero");
+        }
+        if self.pairs.iter().any(|[w, a]| a.to_bits() != w.abs().to_bits()) {
+            return Err("a stored |Ŵ| is not the weight's magnitude");
+        }
+        match self.layout {
+            LayoutRef::Rows => {
+                if self.pairs.iter().zip(self.dense).any(|([w, _], d)| w.to_bits() != d.to_bits()) {
+                    return Err("the row-major pairs are not the dense weights");
+                }
+            }
+            LayoutRef::Panels => {
+                for (k, column) in self.panels.iter().enumerate() {
+                    let (b, j) = (k / cols, k % cols);
+                    for l in 0..PANEL {
+                        let i = b * PANEL + l;
+                        let w = if i < rows { self.dense[i * cols + j] } else { 0.0 };
+                        if column.w[l].to_bits() != w.to_bits() || column.abs[l].to_bits() != w.abs().to_bits() {
+                            return Err("a panel is not the dense weights");
+                        }
+                    }
+                }
+            }
+            LayoutRef::Sparse { starts, index } => {
+                for i in 0..rows {
+                    let stored = starts[i]..starts[i + 1];
+                    let row = &self.dense[i * cols..(i + 1) * cols];
+                    if row.iter().filter(|v| **v != 0.0).count() != stored.len()
+                        || stored.clone().any(|k| self.pairs[k][0].to_bits() != row[index[k]].to_bits())
+                    {
+                        return Err("the sparse pairs are not the dense weights' non-zeros");
+                    }
+                }
+            }
+            LayoutRef::Select { .. } => {}
         }
         Ok(())
     }
@@ -1440,6 +1498,52 @@ mod tests {
         assert_eq!(widen_up(f64::NAN, 0.0), f64::INFINITY);
         assert_eq!(widen_down(f64::INFINITY, 1.0), f64::NEG_INFINITY);
         assert!(widen_up(f64::MIN, 0.0) > f64::MIN && widen_down(f64::MAX, 0.0) < f64::MAX);
+    }
+
+    /// Every layout a map is built in passes the borrowed form's check, and the borrowed
+    /// evaluation is the map's, bit for bit; a changed allowance, weight copy or flag fails it.
+    #[test]
+    fn borrowed_maps_check_and_evaluate_as_their_owners() {
+        let sparse = [0.0, 2.0, 0.0, 0.0, -1.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.5, 0.0];
+        let mut dense = sparse;
+        dense[2] = 1e-300;
+        let maps = [
+            SoundAffine::new(4, 4, &sparse, &[1.0, 0.0, -1.0, 0.25]),
+            SoundAffine::with_error(4, 4, &dense, &[1.0, 0.0, -1.0, 0.25], &[1e-3; 16], &[]),
+            SoundAffine::new(2, 2, &[1.0, 0.0, 0.0, 1.0], &[0.0, 0.5]),
+            SoundAffine::new(2, 3, &[0.5, -1.0, 2.0, 0.25, 0.0, 1.0], &[0.1, 0.0]),
+        ];
+        let kinds: Vec<_> = maps.iter().map(|m| std::mem::discriminant(&m.layout)).collect();
+        assert!(kinds.iter().enumerate().all(|(i, k)| !kinds[..i].contains(k)), "four layouts");
+        for mut map in maps {
+            let view = map.view();
+            assert_eq!(view.check(), Ok(()));
+            let (cols, rows) = (map.cols(), map.rows());
+            let (lo, hi) = (vec![-0.5; cols], vec![0.75; cols]);
+            let (mut a, mut b) = (vec![0.0; rows], vec![0.0; rows]);
+            map.apply_with_offset(&lo, &hi, None, &mut a, &mut b);
+            let (mut mid_tau, mut centre, mut radius) = (vec![[0.0; 2]; cols], vec![0.0; 8], vec![0.0; 8]);
+            let mut scratch = AffineScratch { mid_tau: &mut mid_tau, centre: &mut centre, radius: &mut radius };
+            let view = map.view();
+            assert!(view.fits(&scratch));
+            let (mut c, mut d) = (vec![0.0; rows], vec![0.0; rows]);
+            view.apply_with_offset(&mut scratch, &lo, &hi, None, &mut c, &mut d);
+            assert!(same_bits(&a, &c) && same_bits(&b, &d));
+            let mut changed = view;
+            changed.allow *= 2.0;
+            assert_eq!(changed.check(), Err("the rounding allowance is not the kernel's"));
+            let mut changed = view;
+            changed.has_bias = !changed.has_bias;
+            assert!(changed.check().is_err());
+            let mut changed = view;
+            changed.rows += 1;
+            assert!(changed.check().is_err());
+        }
+        // a weight copy that differs from the dense weights
+        let map = SoundAffine::new(1, 2, &[0.5, -1.0], &[0.0]);
+        let pairs = [[0.5, 0.5], [-1.0, 2.0]];
+        let changed = AffineRef { pairs: &pairs, ..map.view() };
+        assert_eq!(changed.check(), Err("a stored |Ŵ| is not the weight's magnitude"));
     }
 
     #[test]
