@@ -49,7 +49,7 @@ pub enum NetworkRead {
     /// [x; v; u] from the state interval (after the refinement), or [x; u] when the noise box
     /// is folded into the first stage (`with_noise` false).
     State {
-        /// Whether the noise box [v] is an input of the network.
+        /// Whether the noise box \[v\] is an input of the network.
         with_noise: bool,
     },
 }
