@@ -27,6 +27,7 @@ const LAYERS: &[&str] = &[
     "shield",   // runtime assurance
     "limit",    // the exact LP hull
     "config",   // the system file: assembles the model, design, observer, monitor, bank, shield
+    "plan",     // the nominal monitor as borrowed constants stepped with core only; its export
     "runtime",  // the per-sample monitor, its records and stream adapters
     "scenario", // simulations, campaigns and the paper's studies
 ];

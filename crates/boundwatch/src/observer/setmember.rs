@@ -391,6 +391,13 @@ impl SetMember {
             self.faults[i] = (y[i] < lo[i]) | (y[i] > hi[i]);
         }
         self.inconsistent = false;
+        // A strip turns only the error box entries on its support into generators; a state
+        // whose channel is not used this step (ignored, or flagged) would keep its entry as a
+        // box, uncorrelated with the states that are measured. Then the whole box becomes
+        // generators first, so the strips of the others can narrow it.
+        if (0..p).any(|i| self.faults[i] || !self.trusted[i]) {
+            self.zonotope.flush_error_box();
+        }
         for i in 0..p {
             if self.faults[i] || !self.trusted[i] {
                 continue;
