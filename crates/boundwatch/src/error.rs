@@ -1,5 +1,7 @@
 //! Errors: every variant names what was wrong and where.
 
+use alloc::format;
+use alloc::string::String;
 use thiserror::Error;
 
 /// The one error type of the library.
@@ -22,6 +24,7 @@ pub enum Error {
         problem: String,
     },
     /// A file could not be read or written.
+    #[cfg(feature = "std")]
     #[error("{path}: {source}")]
     Io {
         /// The file.
@@ -45,13 +48,14 @@ impl Error {
         Error::Parse { at: at.into(), problem: problem.into() }
     }
     /// An I/O error on `path`.
+    #[cfg(feature = "std")]
     pub fn io(path: impl Into<String>, source: std::io::Error) -> Self {
         Error::Io { path: path.into(), source }
     }
 }
 
 /// The library's result type.
-pub type Result<T> = std::result::Result<T, Error>;
+pub type Result<T> = core::result::Result<T, Error>;
 
 /// Checks that every entry of `values` is finite; `at` names the field.
 #[inline]

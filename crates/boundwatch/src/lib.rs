@@ -17,21 +17,40 @@
 //! assert!(step.x().lower()[0] <= step.x().upper()[0]);
 //! # Ok::<(), boundwatch::Error>(())
 //! ```
+//!
+//! Features: `std` (the default) is everything. Without it (`default-features = false,
+//! features = ["alloc"]`) the crate is `no_std` and keeps the step path: [`interval`],
+//! [`network`], [`bounds`], [`system::Model`], [`design::Gain`] (verified from matrices or a
+//! report), [`observer`] (the interval observer, the set-membership estimator, the bank's
+//! step), [`monitor`] and [`shield`]; it allocates while building them, never in a step. File
+//! formats, the designs, the system file, the runtime, the scenarios and the exact limit need
+//! `std` (docs/no-std.md).
 
 // numerical kernels index several arrays in step: indices read clearer than zipped iterators
 #![warn(missing_docs)]
 #![allow(clippy::needless_range_loop)]
+#![cfg_attr(not(feature = "std"), no_std)]
+
+#[cfg(not(any(feature = "std", feature = "alloc")))]
+compile_error!("boundwatch needs the feature `std` (the default) or `alloc`");
+
+extern crate alloc;
 
 pub mod bounds;
 pub mod design;
 pub mod error;
+mod float;
 pub mod interval;
+#[cfg(feature = "std")]
 pub mod io;
+#[cfg(feature = "std")]
 pub mod limit;
 pub mod monitor;
 pub mod network;
 pub mod observer;
+#[cfg(feature = "std")]
 pub mod runtime;
+#[cfg(feature = "std")]
 pub mod scenario;
 pub mod shield;
 pub mod system;

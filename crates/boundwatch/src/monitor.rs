@@ -8,6 +8,7 @@
 use crate::error::{check_finite, Error, Result};
 use crate::interval::{dot_allowance, widen_down, widen_up, Intervals};
 use crate::observer::Step;
+use alloc::{format, string::String, vec, vec::Vec};
 use serde::{Deserialize, Serialize};
 
 /// What a constraint is about.

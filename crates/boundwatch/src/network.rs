@@ -11,6 +11,7 @@
 
 use crate::error::{check_finite, Error, Result};
 use crate::interval::vectorised;
+use alloc::{format, vec, vec::Vec};
 use serde::{Deserialize, Serialize};
 
 /// A monotone non-decreasing activation.
@@ -317,7 +318,7 @@ fn exp_small(t: f64) -> f64 {
     const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2⁵²: adding it rounds to an integer
     const LN2_HI: f64 = f64::from_bits(0x3FE6_2E42_FEE0_0000);
     const LN2_LO: f64 = f64::from_bits(0x3DEA_39EF_3579_3C76);
-    let shifted = t * std::f64::consts::LOG2_E + SHIFT;
+    let shifted = t * core::f64::consts::LOG2_E + SHIFT;
     let k = shifted - SHIFT;
     let r = (t - k * LN2_HI) - k * LN2_LO;
     // c_i = 1/i!, i = 0 … 13
@@ -682,7 +683,7 @@ mod tests {
             t += 0.000_917;
         }
         for k in 0..58 {
-            let edge = (k as f64 + 0.5) * std::f64::consts::LN_2;
+            let edge = (k as f64 + 0.5) * core::f64::consts::LN_2;
             let (mut below, mut above) = (edge, edge);
             for _ in 0..64 {
                 check(below);

@@ -20,6 +20,7 @@ use crate::design::Gain;
 use crate::error::{Error, Result};
 use crate::interval::{midpoint_radius, widen_up, IntervalVec, Intervals, SoundAffine};
 use crate::system::{row_major, Model, NetworkInput};
+use alloc::{boxed::Box, format, vec, vec::Vec};
 
 /// What one step of the observer reports; the intervals borrow the observer's buffers.
 ///
@@ -520,6 +521,7 @@ impl Observer {
     /// The current state interval becomes its hull with [lower, upper] (n entries each; any
     /// ends, infinite ones included): for a state that may be any of several sound
     /// intervals. The predicted output follows. Never narrower, so still sound.
+    #[cfg(feature = "std")]
     pub(crate) fn hull_state(&mut self, lower: &[f64], upper: &[f64]) {
         debug_assert!(lower.len() == self.n && upper.len() == self.n);
         let (x_lo, x_hi) = self.state.parts_mut();
@@ -630,7 +632,7 @@ impl Observer {
                 add_boxes(self.effect.view(), self.drive.view(), &mut self.offset);
                 if let Some(spread) = spread {
                     add_boxes(self.offset.view(), spread, &mut self.effect);
-                    std::mem::swap(&mut self.offset, &mut self.effect);
+                    core::mem::swap(&mut self.offset, &mut self.effect);
                 }
                 let xy = Intervals::from_parts(&self.state.lower()[..n + p], &self.state.upper()[..n + p]);
                 apply(&mut self.applied_step_map, xy, Some(self.offset.view()), &mut self.last_state);
@@ -754,7 +756,7 @@ impl Observer {
                     None => self.offset.view(),
                 };
                 apply(&mut self.open_map, self.ahead.view(), Some(offset), &mut self.ahead_next);
-                std::mem::swap(&mut self.ahead, &mut self.ahead_next);
+                core::mem::swap(&mut self.ahead, &mut self.ahead_next);
             }
             visit(k, self.ahead.view());
         }
@@ -794,8 +796,8 @@ impl Observer {
     /// `last_state` this step's x[t].
     fn finish_step(&mut self) -> Step<'_> {
         apply(&mut self.output_map, head(&self.last_state, self.n), Some(self.v.view()), &mut self.last_expected_y);
-        std::mem::swap(&mut self.state, &mut self.last_state);
-        std::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
+        core::mem::swap(&mut self.state, &mut self.last_state);
+        core::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
         Step::from_parts(
             head(&self.last_state, self.n),
             head(&self.state, self.n),

@@ -63,6 +63,7 @@ use crate::error::{check_box, check_finite, Error, Result};
 use crate::interval::{Intervals, SoundAffine};
 use crate::monitor::{Constraint, ConstraintKind, Verdict};
 use crate::system::{row_major, Model};
+use alloc::{boxed::Box, format, string::String, vec, vec::Vec};
 use serde::{Deserialize, Serialize};
 
 /// The backup controller of the `[shield]` section.
@@ -423,7 +424,7 @@ impl Shield {
             &mut self.off_upper,
         );
         if let TubeOutcome::Reaches(len) = self.build_tube(x_lower, x_upper) {
-            std::mem::swap(&mut self.stored, &mut self.scratch);
+            core::mem::swap(&mut self.stored, &mut self.scratch);
             self.stored.len = len;
             self.mode = Mode::Following { next: 1 };
             self.command.copy_from_slice(candidate);
@@ -468,7 +469,7 @@ impl Shield {
             self.command[j] = self.command[j].max(self.u_lower[j]).min(self.u_upper[j]);
         }
         if let TubeOutcome::Reaches(len) = self.build_tube(x_lower, x_upper) {
-            std::mem::swap(&mut self.stored, &mut self.scratch);
+            core::mem::swap(&mut self.stored, &mut self.scratch);
             self.stored.len = len;
             self.mode = Mode::Following { next: 1 };
             return Ok(self.decision(false, true, len));

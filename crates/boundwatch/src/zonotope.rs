@@ -22,6 +22,7 @@
 
 use crate::error::{Error, Result};
 use crate::interval::{dot_allowance, sum_down, sum_up, widen_up};
+use alloc::{format, vec, vec::Vec};
 
 /// A zonotope with an error box and a fixed generator budget; see the module documentation.
 #[derive(Debug, Clone)]
@@ -288,7 +289,7 @@ impl Zonotope {
                 dst[i] = s;
             }
         }
-        std::mem::swap(&mut self.generators, &mut self.work);
+        core::mem::swap(&mut self.generators, &mut self.work);
     }
 
     /// Z ← Z ⊕ {b + e : |e| ≤ b_error}: the centre moves by b (`b_error` empty: exact), the

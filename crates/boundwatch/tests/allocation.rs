@@ -1,11 +1,13 @@
 //! The run-time steps allocate nothing: a counting global allocator (this test binary's own)
 //! counts the allocations of the calling thread while the observer, the bank, the shield and
-//! the runtime step, after their construction and a first step.
+//! the runtime step, after their construction and a first step (CROWN's observers from the
+//! first step on).
 
+use boundwatch::bounds::BoundMethod;
 use boundwatch::design::design;
 use boundwatch::io::SystemFile;
 use boundwatch::observer::bank::Bank;
-use boundwatch::observer::{Ahead, Observer};
+use boundwatch::observer::{Ahead, Observer, ObserverOptions};
 use boundwatch::runtime::Runtime;
 use boundwatch::shield::Shield;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -95,6 +97,30 @@ fn observer_steps_allocate_nothing() {
         });
         assert_eq!(n, 0, "{name}: the observer's steps allocated {n} times");
     }
+}
+
+#[test]
+fn crown_observers_allocate_nothing_from_the_first_step() {
+    // CROWN's workspace fills its per-call sets within the capacity reserved at construction,
+    // also in a clone (the observer clones one network's workspace, a caller may clone the
+    // observer): no first step allocates either
+    let spec = example("acc.toml");
+    let gain = design(&spec.model, &spec.design).unwrap();
+    let model = &spec.model;
+    let options = ObserverOptions { bound_method: BoundMethod::Crown, ..spec.options };
+    let (u_lo, u_hi) = (model.bounds.u.lower.clone(), model.bounds.u.upper.clone());
+    let ys = acc_measurements();
+    let built = Observer::new(model, &gain, options).unwrap();
+    let mut clone = built.clone();
+    let mut observer = built;
+    let n = allocations(|| {
+        for y in &ys {
+            observer.step(y, &u_lo, &u_hi).unwrap();
+            clone.step(y, &u_lo, &u_hi).unwrap();
+        }
+    });
+    assert_eq!(n, 0, "the CROWN observers' steps allocated {n} times");
+    assert_eq!(observer.state().lower(), clone.state().lower());
 }
 
 #[test]

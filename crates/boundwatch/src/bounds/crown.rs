@@ -28,9 +28,43 @@ use super::relaxation::{self, Lines};
 use super::Stage;
 use crate::interval::dot_allowance;
 use crate::network::Activation;
+use alloc::{vec, vec::Vec};
 
 /// Unit roundoff of f64.
 const UNIT: f64 = f64::EPSILON / 2.0;
+
+/// A vector the calls fill by pushing, within the capacity reserved at construction. Unlike a
+/// `Vec`'s, its clone keeps that capacity, so that a cloned workspace's calls do not allocate
+/// either.
+#[derive(Debug)]
+struct Buffer<T>(Vec<T>);
+
+impl<T> Buffer<T> {
+    fn with_capacity(capacity: usize) -> Self {
+        Buffer(Vec::with_capacity(capacity))
+    }
+}
+
+impl<T: Clone> Clone for Buffer<T> {
+    fn clone(&self) -> Self {
+        let mut copy = Vec::with_capacity(self.0.capacity());
+        copy.extend_from_slice(&self.0);
+        Buffer(copy)
+    }
+}
+
+impl<T> core::ops::Deref for Buffer<T> {
+    type Target = Vec<T>;
+    fn deref(&self) -> &Vec<T> {
+        &self.0
+    }
+}
+
+impl<T> core::ops::DerefMut for Buffer<T> {
+    fn deref_mut(&mut self) -> &mut Vec<T> {
+        &mut self.0
+    }
+}
 
 /// The workspace of one layer: its weights and, per call, its bounds and lines.
 #[derive(Debug, Clone)]
@@ -60,13 +94,13 @@ struct Layer {
     /// Per call, the live neurons in increasing order: all of them for a linear layer, else
     /// those whose lines are not 0 ≤ φ ≤ 0. A dead neuron's activation is exactly 0 on its
     /// bounds, so every term it would contribute to a back-substitution is exactly 0.
-    live: Vec<usize>,
+    live: Buffer<usize>,
     /// Per call, per live neuron (indexed like `live`): its lines (of φ on [z_lo, z_hi]), b̂_j,
     /// and the allowance of the activation step then the affine step through it,
     /// t_j = 2u ẑ_j + t_affine_j (t_affine_j alone for a linear layer).
-    live_lines: Vec<Lines>,
-    live_b: Vec<f64>,
-    live_t: Vec<f64>,
+    live_lines: Buffer<Lines>,
+    live_b: Buffer<f64>,
+    live_t: Buffer<f64>,
     /// Per call: whether a live neuron has two different lines (the choice depends on a sign).
     two_lines: bool,
     /// Per call, Ŵ restricted to the live neurons of this layer (columns) and the live neurons
@@ -75,8 +109,8 @@ struct Layer {
     /// both sets are the same: it is a function of them alone (`packed_live`, `packed_below`
     /// are the sets it was packed for).
     packed: Vec<f64>,
-    packed_live: Vec<usize>,
-    packed_below: Vec<usize>,
+    packed_live: Buffer<usize>,
+    packed_below: Buffer<usize>,
 }
 
 /// What is bounded at the output.
@@ -111,7 +145,7 @@ pub(super) struct Crown {
     /// The per-row upper bounds of the last back-substitution.
     upper: Vec<f64>,
     /// Neurons refined by back-substitution in the current layer.
-    select: Vec<usize>,
+    select: Buffer<usize>,
     /// The rows saved by the last back-substitution with a snapshot (entry-major, snap_rows
     /// of them), on the output of layer snap_level − 1 (the inputs for 0); the rows of it
     /// that [`Crown::mirror`] negates.
@@ -121,7 +155,7 @@ pub(super) struct Crown {
     snap_slack: Vec<f64>,
     snap_level: usize,
     snap_rows: usize,
-    picks: Vec<usize>,
+    picks: Buffer<usize>,
     /// The plain interval propagation once it differs from the refined one: the current
     /// layer's pre-activation bounds and the last activation bounds.
     ibp_z_lo: Vec<f64>,
@@ -162,15 +196,20 @@ impl Crown {
                     a_mag: vec![0.0; r],
                     t_affine: vec![0.0; r],
                     scratch: vec![0.0; r],
-                    live: Vec::with_capacity(r),
-                    live_lines: Vec::with_capacity(r),
-                    live_b: Vec::with_capacity(r),
-                    live_t: Vec::with_capacity(r),
+                    live: Buffer::with_capacity(r),
+                    live_lines: Buffer::with_capacity(r),
+                    live_b: Buffer::with_capacity(r),
+                    live_t: Buffer::with_capacity(r),
                     two_lines: false,
                     packed: vec![0.0; r * c],
-                    // (a set no call produces: the first call packs)
-                    packed_live: vec![usize::MAX],
-                    packed_below: Vec::with_capacity(c),
+                    // (a set no call produces: the first call packs; room for every row, so that
+                    // no step allocates)
+                    packed_live: {
+                        let mut never = Buffer::with_capacity(r.max(1));
+                        never.push(usize::MAX);
+                        never
+                    },
+                    packed_below: Buffer::with_capacity(c),
                 }
             })
             .collect();
@@ -187,14 +226,14 @@ impl Crown {
             mag: vec![0.0; rows_capacity],
             slack: vec![0.0; rows_capacity],
             upper: vec![0.0; rows_capacity],
-            select: Vec::with_capacity(width),
+            select: Buffer::with_capacity(width),
             snap_lam: vec![0.0; rows_capacity * width],
             snap_konst: vec![0.0; rows_capacity],
             snap_mag: vec![0.0; rows_capacity],
             snap_slack: vec![0.0; rows_capacity],
             snap_level: 0,
             snap_rows: 0,
-            picks: Vec::with_capacity(rows_capacity),
+            picks: Buffer::with_capacity(rows_capacity),
             ibp_z_lo: vec![0.0; width],
             ibp_z_hi: vec![0.0; width],
             ibp_lo: vec![0.0; width],
@@ -413,7 +452,7 @@ impl Crown {
         let entries = if level == 0 { self.inputs } else { self.layers[level - 1].live.len() };
         for e in 0..entries {
             let (from, to) = (&self.snap_lam[e * old..(e + 1) * old], &mut self.lam[e * n..(e + 1) * n]);
-            for (v, &s) in to.iter_mut().zip(&self.picks) {
+            for (v, &s) in to.iter_mut().zip(self.picks.iter()) {
                 *v = -from[s];
             }
         }
@@ -507,7 +546,7 @@ impl Crown {
             }
             let sources = if k == 0 { self.inputs } else { self.layers[k - 1].live.len() };
             product(&layer.packed[..sources * live], lam, &mut self.next[..sources * n], live, n);
-            std::mem::swap(&mut self.lam, &mut self.next);
+            core::mem::swap(&mut self.lam, &mut self.next);
         }
     }
 
@@ -666,7 +705,7 @@ impl Layer {
             self.live_t.push(t);
         }
         let below_same = below.is_none_or(|b| b == &self.packed_below[..]);
-        if below_same && self.live == self.packed_live {
+        if below_same && *self.live == *self.packed_live {
             return (finite && size.is_finite()).then_some(size);
         }
         self.packed_live.clear();

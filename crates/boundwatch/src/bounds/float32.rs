@@ -46,6 +46,7 @@
 
 use crate::interval::widen_up;
 use crate::network::{Activation, Precision};
+use alloc::{vec, vec::Vec};
 
 /// Unit roundoff of float32: 2⁻²⁴.
 pub const UNIT: f64 = 1.0 / 16_777_216.0;

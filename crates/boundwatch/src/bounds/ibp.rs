@@ -7,6 +7,7 @@
 
 use super::NetworkBounds;
 use crate::interval::{all_finite, max_abs, product_with_error, widen_down, widen_up};
+use alloc::vec::Vec;
 
 impl NetworkBounds {
     /// Interval propagation of [lower, upper] through every stage; allocation-free.

@@ -20,6 +20,7 @@ use crate::interval::{
     dot_allowance, finite_with_error, max_abs, midpoint_radius, product_with_error, widen_up, SoundAffine,
 };
 use crate::network::{Activation, Network, Precision};
+use alloc::{boxed::Box, format, vec, vec::Vec};
 use crown::{Crown, Functionals};
 use float32::{OverflowGuard, ReadError};
 use serde::{Deserialize, Serialize};

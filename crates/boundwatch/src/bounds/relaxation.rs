@@ -8,6 +8,8 @@
 //! libm error ([`Activation::eval_down`], [`Activation::eval_up`]), so a slope that is off by
 //! rounding costs tightness, never soundness.
 
+#[cfg(not(feature = "std"))]
+use crate::float::CoreFloat as _;
 use crate::network::Activation;
 
 /// A number ≥ the exact a·b (one step up only when the product was rounded down; Dekker's

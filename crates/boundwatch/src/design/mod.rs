@@ -9,28 +9,43 @@
 //! (9b) are eliminated before either solver runs (`presolve.rs`), and Theorem 4 falls back to
 //! its other formulation and to the LP before it fails.
 
+#[cfg(feature = "std")]
 mod attempt;
+#[cfg(feature = "std")]
 mod hinf;
+#[cfg(feature = "std")]
 mod lp;
 mod outcome;
+#[cfg(feature = "std")]
 mod presolve;
+#[cfg(feature = "std")]
 mod scaling;
 mod spectral;
 mod verify;
+#[cfg(feature = "std")]
 mod width;
 
+#[cfg(feature = "std")]
 pub use hinf::{design_hinf, Formulation, HinfSettings};
+#[cfg(feature = "std")]
 pub use lp::{design_lp, LpSettings};
 pub use outcome::{Check, Constraint, DesignError, SolveRecord, SolveStatus};
-pub use spectral::{positive_hinf_gain, spectral_radius, spectral_radius_bound, SpectralBound, MAX_POWER_ITERATIONS};
+#[cfg(feature = "std")]
+pub use spectral::spectral_radius;
+pub use spectral::{positive_hinf_gain, spectral_radius_bound, SpectralBound, MAX_POWER_ITERATIONS};
 pub use verify::{Gain, GainReport, NEGATIVE_TOLERANCE};
+#[cfg(feature = "std")]
 pub use width::{design_width, steady_width, SteadyWidth, WidthGain, WidthSettings};
 
+#[cfg(feature = "std")]
 use crate::error::Result;
+#[cfg(feature = "std")]
 use crate::system::Model;
+#[cfg(feature = "std")]
 use nalgebra::DMatrix;
 
 /// How the gain is obtained.
+#[cfg(feature = "std")]
 #[derive(Debug, Clone, PartialEq)]
 pub enum DesignMethod {
     /// Theorem 4: minimise the H∞ bound ρ over diagonal P and G± ≥ 0 (an SOCP with
@@ -42,6 +57,7 @@ pub enum DesignMethod {
     Fixed(DMatrix<f64>),
 }
 
+#[cfg(feature = "std")]
 impl Default for DesignMethod {
     fn default() -> Self {
         DesignMethod::Hinf(HinfSettings::default())
@@ -52,6 +68,7 @@ impl Default for DesignMethod {
 ///
 /// Invariant: an `Ok` gain passed [`Gain::verify`]. Every solver call has an iteration cap, so
 /// this returns on every input.
+#[cfg(feature = "std")]
 pub fn design(model: &Model, method: &DesignMethod) -> Result<Gain> {
     match method {
         DesignMethod::Hinf(settings) => design_hinf(model, settings),

@@ -1,7 +1,10 @@
 //! Typed outcomes of a design: why it failed, or how the solver got the gain it returned.
 
+use alloc::format;
+use alloc::string::String;
+use alloc::vec::Vec;
+use core::fmt;
 use serde::{Deserialize, Serialize};
-use std::fmt;
 
 /// The solver's final status, as reported by Clarabel (mirrored so that it can be stored,
 /// compared and serialised without depending on the solver's types).
@@ -32,6 +35,7 @@ pub enum SolveStatus {
     Unsolved,
 }
 
+#[cfg(feature = "std")]
 impl From<clarabel::solver::SolverStatus> for SolveStatus {
     fn from(s: clarabel::solver::SolverStatus) -> Self {
         use clarabel::solver::SolverStatus as S;

@@ -9,7 +9,10 @@
 //! [`positive_hinf_gain`] are built on bounded iterations as well.
 
 use crate::error::{Error, Result};
+#[cfg(not(feature = "std"))]
+use crate::float::CoreFloat as _;
 use crate::interval::{dot_allowance, widen_down, widen_up};
+use alloc::{format, vec, vec::Vec};
 use nalgebra::DMatrix;
 
 /// Iteration cap of the power iteration behind [`spectral_radius_bound`], before the work cap.
@@ -122,6 +125,7 @@ pub fn spectral_radius_bound(m: &DMatrix<f64>) -> Result<SpectralBound> {
 /// Uses the real Schur form with an iteration cap (100 QR sweeps per row); if that does not
 /// converge, returns the rigorous upper bound ρ(|M|) ≥ ρ(M) of [`spectral_radius_bound`].
 /// Infinity for a matrix with a non-finite entry. Always terminates.
+#[cfg(feature = "std")]
 pub fn spectral_radius(m: &DMatrix<f64>) -> f64 {
     if m.iter().any(|v| !v.is_finite()) || m.nrows() != m.ncols() {
         return f64::INFINITY;

@@ -17,8 +17,11 @@ use super::outcome::{Check, DesignError, SolveRecord};
 use super::spectral::{positive_hinf_gain, spectral_radius_bound};
 use crate::bounds::{BoundMethod, NetworkBounds};
 use crate::error::{Error, Result};
+#[cfg(not(feature = "std"))]
+use crate::float::CoreFloat as _;
 use crate::interval::product_with_error;
 use crate::system::{check_matrix, row_major, Model, ModelFingerprint, NetworkInput};
+use alloc::{format, vec::Vec};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -322,7 +325,7 @@ impl From<&Gain> for GainReport {
             gain_neg: rows(&g.l_neg),
             ao: rows(&g.ao),
             rho: g.rho,
-            hinf_bound: g.rho.map(f64::sqrt),
+            hinf_bound: g.rho.map(|rho| rho.sqrt()),
             gamma: g.gamma,
             hinf_gain: g.hinf_gain,
             spectral_radius: g.spectral_radius,

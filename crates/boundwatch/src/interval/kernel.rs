@@ -13,6 +13,8 @@
 //! one test per row and evaluates only such rows again in a form that handles infinite
 //! inputs (see [`SoundAffine::apply_with_offset`]).
 
+use alloc::{vec, vec::Vec};
+
 /// Unit roundoff of f64 (2⁻⁵³).
 const UNIT: f64 = f64::EPSILON / 2.0;
 /// Absolute allowance for underflow in a dot product (≫ K · 2⁻¹⁰⁷⁴ for any practical K).
@@ -30,10 +32,17 @@ pub fn dot_allowance(terms: usize) -> f64 {
 }
 
 /// Whether the running CPU has 256-bit vectors (AVX2), detected once.
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
 #[inline]
 pub(crate) fn wide_vectors() -> bool {
     std::arch::is_x86_feature_detected!("avx2")
+}
+
+/// Whether the target has 256-bit vectors (AVX2): without std, as the build is configured.
+#[cfg(all(target_arch = "x86_64", not(feature = "std")))]
+#[inline]
+pub(crate) fn wide_vectors() -> bool {
+    cfg!(target_feature = "avx2")
 }
 
 /// Defines methods that run their `#[inline(always)]` kernel method compiled for 256-bit
@@ -384,7 +393,7 @@ impl SoundAffine {
             err_row,
             err_precise,
             err: err.to_vec(),
-            bias: bias.iter().copied().chain(std::iter::repeat(0.0)).take(padded).collect(),
+            bias: bias.iter().copied().chain(core::iter::repeat(0.0)).take(padded).collect(),
             bias_err: bias_err.to_vec(),
             allow: g,
             abs_row_max: (0..rows)

@@ -3,6 +3,7 @@
 //! The types hold no arithmetic; every sound operation on them is in [`super::kernel`].
 
 use crate::error::{Error, Result};
+use alloc::{format, vec, vec::Vec};
 
 /// A borrowed vector of intervals [lower_i, upper_i] (a box), as the observer and the monitor
 /// hand them out.

@@ -44,9 +44,15 @@
 //! the step says so (`assumption_refuted`), names no unit as proven, reports the hull of all
 //! members (no longer guaranteed) and re-initialises every member from it.
 
-use crate::design::{design, DesignMethod, Gain, HinfSettings};
+use crate::design::Gain;
+#[cfg(feature = "std")]
+use crate::design::{design, DesignMethod, HinfSettings};
 use crate::error::{Error, Result};
+#[cfg(feature = "std")]
 use crate::system::Model;
+use alloc::string::{String, ToString};
+use alloc::{format, vec, vec::Vec};
+#[cfg(feature = "std")]
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -226,6 +232,7 @@ impl Hypothesis {
 /// nominal gain was given (`fixed`; its columns cannot simply be dropped). Theorem 4 runs
 /// without the design's own fallbacks: the bank has its own for reduced pairs (the scaled
 /// gains below).
+#[cfg(feature = "std")]
 fn member_method(method: &DesignMethod) -> DesignMethod {
     let alone = |s: &HinfSettings| HinfSettings { fallback_formulation: false, fallback_lp: false, ..s.clone() };
     match method {
@@ -236,9 +243,11 @@ fn member_method(method: &DesignMethod) -> DesignMethod {
 }
 
 /// Scales tried, in order, when no stable gain exists for a reduced pair.
+#[cfg(feature = "std")]
 const FALLBACK_SCALES: [f64; 7] = [1.0005, 1.002, 1.01, 1.05, 1.2, 1.5, 2.0];
 
 /// Designs the gain of the member that never uses `channels` (non-empty).
+#[cfg(feature = "std")]
 fn design_member(model: &Model, channels: &[usize], method: &DesignMethod) -> Result<(Gain, GainOrigin)> {
     let (n, p) = (model.n(), model.p());
     let kept: Vec<usize> = (0..p).filter(|j| !channels.contains(j)).collect();
@@ -284,6 +293,7 @@ fn design_member(model: &Model, channels: &[usize], method: &DesignMethod) -> Re
 /// hypothesis (first) gets `nominal` (verified for `model`). `method` is the nominal design method, reused for the
 /// members (Theorem 4 when it is `fixed`). Errors: an invalid fault model, a nominal gain verified for another model, a
 /// hypothesis for which no gain keeps A − L C ≥ 0.
+#[cfg(feature = "std")]
 pub fn design_hypotheses(
     model: &Model,
     nominal: &Gain,

@@ -28,6 +28,7 @@ use crate::interval::{
 use crate::observer::Step;
 use crate::system::{row_major, Model, NetworkInput};
 use crate::zonotope::{StripOutcome, Zonotope};
+use alloc::{format, vec, vec::Vec};
 use nalgebra::DMatrix;
 
 /// The default generator budget per state: 4 n generators in all.
@@ -278,7 +279,7 @@ impl SetMember {
 
     /// Back to t = 0: the set is the box [x̲0, x̄0].
     pub fn reset(&mut self) {
-        let x0 = std::mem::replace(&mut self.x0, IntervalVec::zeros(0));
+        let x0 = core::mem::replace(&mut self.x0, IntervalVec::zeros(0));
         self.restart(x0.view());
         self.x0 = x0;
     }
@@ -497,7 +498,7 @@ impl SetMember {
         self.zonotope.reduce();
         let (lo, hi) = self.x_pred.parts_mut();
         self.zonotope.hull(lo, hi);
-        std::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
+        core::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
         self.predict_outputs();
     }
 

@@ -15,9 +15,11 @@
 
 use super::{Coupling, Model, NetworkInput};
 use crate::network::{Activation, Precision};
+use alloc::format;
+use alloc::string::{String, ToString};
+use core::fmt;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
-use std::fmt;
 
 /// The fingerprint of a model as a gain sees it: one hash of the plant (A, ΔA, C), one of the
 /// network coupling. Serialised as two 16-digit hexadecimal strings (exact in every JSON reader).
@@ -156,11 +158,11 @@ impl Fnv {
     }
 }
 
-fn hex_out<S: Serializer>(v: &u64, s: S) -> std::result::Result<S::Ok, S::Error> {
+fn hex_out<S: Serializer>(v: &u64, s: S) -> core::result::Result<S::Ok, S::Error> {
     s.serialize_str(&format!("{v:016x}"))
 }
 
-fn hex_in<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<u64, D::Error> {
+fn hex_in<'de, D: Deserializer<'de>>(d: D) -> core::result::Result<u64, D::Error> {
     let text = String::deserialize(d)?;
     if text.len() != 16 {
         return Err(serde::de::Error::custom(format!("a fingerprint is 16 hexadecimal digits, got {text:?}")));

@@ -16,19 +16,26 @@
 //! bounded activation; d by its box). (A, C) need not be observable: a fixed gain's soundness
 //! does not depend on it, and a design decides detectability by succeeding or failing.
 
+#[cfg(feature = "std")]
 pub mod discretise;
 mod fingerprint;
+#[cfg(feature = "std")]
 pub mod signal;
+#[cfg(feature = "std")]
 pub mod timing;
 
+#[cfg(feature = "std")]
 pub use discretise::{zoh, zoh_over, Zoh};
 pub use fingerprint::ModelFingerprint;
+#[cfg(feature = "std")]
 pub use timing::Timing;
 
 use crate::bounds::{compute_bounds, float32, BoundMethod};
 use crate::error::{check_box, check_finite, Error, Result};
 use crate::interval::{widen_down, widen_up};
 use crate::network::{Network, Precision};
+use alloc::vec::Vec;
+use alloc::{format, vec};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -519,6 +526,7 @@ impl Model {
 /// which is exact), and only then are singular values below a relative tolerance discarded.
 /// A pair whose badness is only scale (entries from 1e-7 to 1e14) keeps its full rank.
 /// Informational: no model or gain is rejected on it.
+#[cfg(feature = "std")]
 pub fn observability_rank(a: &DMatrix<f64>, c: &DMatrix<f64>) -> usize {
     let n = a.nrows();
     let p = c.nrows();
@@ -556,6 +564,7 @@ pub fn observability_rank(a: &DMatrix<f64>, c: &DMatrix<f64>) -> usize {
 }
 
 /// The smallest power of two ≥ v (v > 0 finite): dividing by it is exact barring underflow.
+#[cfg(feature = "std")]
 fn power_of_two_at_least(v: f64) -> f64 {
     2f64.powi((v.log2().ceil() as i32).clamp(-1000, 1023))
 }

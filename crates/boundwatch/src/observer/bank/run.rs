@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::interval::Intervals;
 use crate::observer::{Observer, ObserverOptions, Step};
 use crate::system::Model;
+use alloc::{format, string::String, vec, vec::Vec};
 
 /// The slices of an observer [`Step`], owned by the bank.
 #[derive(Debug, Clone)]
@@ -227,7 +228,7 @@ impl Bank {
             .groups
             .iter()
             .map(|g| Some(g.name.clone()))
-            .chain(std::iter::repeat(None))
+            .chain(core::iter::repeat(None))
             .take(units.len())
             .collect();
         let u = units.len();
@@ -269,6 +270,7 @@ impl Bank {
     }
 
     /// Designs every hypothesis' gain ([`super::design_hypotheses`]) and builds the bank.
+    #[cfg(feature = "std")]
     pub fn design(
         model: &Model,
         nominal: &crate::design::Gain,
@@ -296,6 +298,7 @@ impl Bank {
 
     /// Calls `visit(i, x)` with member i's current state interval (x at the next measurement),
     /// in the order of [`Bank::hypotheses`].
+    #[cfg(feature = "std")]
     pub(crate) fn visit_states(&self, mut visit: impl FnMut(usize, Intervals<'_>)) {
         for (i, member) in self.members.iter().enumerate() {
             visit(i, member.state());
@@ -305,6 +308,7 @@ impl Bank {
     /// Every member's state interval becomes its hull with its block of [lower, upper]
     /// (members × n, in the order of [`Bank::hypotheses`]): for states that may be any of
     /// several sound intervals.
+    #[cfg(feature = "std")]
     pub(crate) fn hull_states(&mut self, lower: &[f64], upper: &[f64]) {
         let n = self.n;
         for (i, member) in self.members.iter_mut().enumerate() {
