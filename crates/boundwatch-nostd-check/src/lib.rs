@@ -211,7 +211,12 @@ fn safety() -> Vec<Constraint> {
     ]
 }
 
-/// The shield: backup command 0, terminal box |x| ≤ 2.5, horizon 20 steps.
+/// What the shield enforces: |x1| ≤ 0.8, which the disturbances can break.
+fn shield_safety() -> Vec<Constraint> {
+    vec![Constraint { name: "x1".into(), kind: ConstraintKind::State { state: 0, lower: -0.8, upper: 0.8 } }]
+}
+
+/// The shield: backup command 0, terminal box |x1| ≤ 0.7, |x2| ≤ 1, horizon 20 steps.
 fn shield_spec() -> ShieldSpec {
     let state = |name: &str, state, bound: f64| Constraint {
         name: name.into(),
@@ -221,7 +226,7 @@ fn shield_spec() -> ShieldSpec {
         horizon: 20,
         enforce: Vec::new(),
         backup: Backup::Constant { command: vec![0.0, 0.0] },
-        terminal: vec![state("t1", 0, 2.5), state("t2", 1, 2.5)],
+        terminal: vec![state("t1", 0, 0.7), state("t2", 1, 1.0)],
         invariants: Vec::new(),
     }
 }
@@ -229,8 +234,9 @@ fn shield_spec() -> ShieldSpec {
 /// The signals at step t: w and v on vertices of their boxes, u across its range.
 fn signals(t: usize) -> ([f64; 2], [f64; 2], [f64; 1]) {
     let sign = |bit: usize| if (t >> bit) & 1 == 0 { 1.0 } else { -1.0 };
-    let w = [0.1 * sign(0), 0.1 * sign(1)];
-    let v = [0.01 * sign(2), 0.01 * sign(0) * sign(3)];
+    // w holds each vertex for 64 steps, long enough to push x1 out of the shield's set
+    let w = [0.1 * sign(6), 0.1 * sign(6) * sign(2)];
+    let v = [0.01 * sign(0), 0.01 * sign(1)];
     let u = [10.0 * ((t % 9) as f64 / 4.0 - 1.0)];
     (w, v, u)
 }
@@ -294,7 +300,7 @@ pub fn run(out: &mut dyn Write, allocations: &dyn Fn() -> usize) -> Result<Summa
     let mut bank = Bank::new(&model, hypotheses, options, &faults)?;
     let safety = safety();
     let mut monitor = Monitor::new(safety.clone(), 2, 2)?;
-    let mut shield = Shield::new(&model, &safety, &shield_spec())?;
+    let mut shield = Shield::new(&model, &shield_safety(), &shield_spec())?;
     let mut shielded = Observer::new(&model, &nominal, ObserverOptions::default())?;
     let relu = relu_network()?;
     let mut crown = NetworkBounds::new(&relu, BoundMethod::Crown);

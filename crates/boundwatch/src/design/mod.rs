@@ -8,6 +8,9 @@
 //! certificate, a solver breakdown (a numerical failure) its status. Implicit equalities of
 //! (9b) are eliminated before either solver runs (`presolve.rs`), and Theorem 4 falls back to
 //! its other formulation and to the LP before it fails.
+//!
+//! Without `std` only the verification (`verify.rs`, `spectral.rs`'s certified bound) and the
+//! typed outcomes are compiled: a gain designed elsewhere is verified on the device's model.
 
 #[cfg(feature = "std")]
 mod attempt;
