@@ -1,14 +1,13 @@
 //! `boundwatch campaign`: random closed-loop runs across all cores (rayon) with a progress bar.
-//! The runs and their accounting live in `boundwatch::scenario::campaign`; this file parses
-//! the arguments, shards the run indices and prints the summary.
+//! The runs and their accounting live in `boundwatch::scenario::campaign` (containment) and
+//! `boundwatch_study::acc::campaign` (`--shield`, the ACC assurance campaign); this file
+//! parses the arguments, shards the run indices and prints the summary.
 
 use crate::{CliError, CliResult};
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::SystemFile;
-use boundwatch::scenario::acc::Assurance;
-use boundwatch::scenario::campaign::{
-    random_system, shard_runs, AccShieldRunner, ContainmentRunner, ContainmentSummary, ShieldSummary,
-};
+use boundwatch::scenario::campaign::{random_system, shard_runs, ContainmentRunner, ContainmentSummary};
+use boundwatch_study::acc::{AccShieldRunner, Assurance, ShieldSummary};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -171,7 +170,7 @@ fn run_shield(args: &CampaignArgs, indices: &[u64]) -> CliResult {
         let (summary, seconds) = shield_campaign(file, args, indices, assurance)?;
         rows.push((name, summary, seconds));
     }
-    let ok = rows[0].1.safety_violations == 0 && rows[0].1.collisions == 0 && rows[0].1.invariant_violations == 0;
+    let ok = rows[0].1.kept_safe();
     if args.json {
         let mut value = serde_json::to_value(&rows[0].1).map_err(|e| CliError::Msg(e.to_string()))?;
         value["steps_per_second"] = serde_json::json!(rows[0].1.steps as f64 / rows[0].2.max(1e-9));

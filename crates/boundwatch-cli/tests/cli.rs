@@ -35,6 +35,35 @@ fn design_json_has_the_documented_keys() {
     assert!(v["spectral_radius"].as_f64().unwrap() < 1.0);
 }
 
+/// `design --formulation` replaces the file's `[design] formulation`: "socp" designs and the
+/// solve record says so; "lmi" designs with the same ρ in a build with the `lmi` feature and
+/// otherwise exits with status 2 naming the option and the feature; an unknown name is refused.
+#[test]
+fn design_formulation_option() {
+    let design =
+        |formulation: &str| run(&["design", "examples/numerical.toml", "--json", "--formulation", formulation]);
+    let out = design("socp");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let socp: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(socp["solve"]["formulation"], "socp");
+    let out = design("lmi");
+    if cfg!(feature = "lmi") {
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let lmi: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(lmi["solve"]["formulation"], "lmi");
+        let (rs, rl) = (socp["rho"].as_f64().unwrap(), lmi["rho"].as_f64().unwrap());
+        assert!((rs - rl).abs() <= 1e-4 * rl, "ρ socp {rs}, lmi {rl}");
+    } else {
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--formulation") && err.contains("`lmi` feature"), "{err}");
+        assert!(out.stdout.is_empty());
+    }
+    let out = design("sdp");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--formulation"));
+}
+
 #[test]
 fn bounds_json_contains_the_evaluation() {
     let out = run(&[
@@ -144,7 +173,7 @@ fn monitor_streams_records_and_error_records() {
     assert_eq!(lines[1]["line"], 3);
     assert!(lines[1]["error"].as_str().unwrap().contains("'bad'"));
     // the bounds are the library's run-time monitor's, on the same samples
-    let spec = boundwatch::io::SystemFile::load(&root().join("examples/acc.toml"), None).unwrap();
+    let spec = boundwatch::config::SystemFile::load(&root().join("examples/acc.toml"), None).unwrap();
     let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
     // examples/acc.toml declares [faults]: the monitor runs the bank of observers
     let mut monitor = boundwatch::runtime::Runtime::from_system_file(&spec, &gain).unwrap();
@@ -305,4 +334,42 @@ fn limit_prints_the_exact_hull_beside_the_monitor() {
         String::from_utf8_lossy(&state.stderr)
     );
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `campaign --shield` prints what the study's runner computes (the same runs merged, for each
+/// assurance), and its shards add up to the whole campaign.
+#[test]
+fn shield_campaign_is_the_study_runner_and_shards_add_up() {
+    use boundwatch::config::SystemFile;
+    use boundwatch_study::acc::{AccShieldRunner, Assurance, ShieldSummary};
+    let args = ["campaign", "examples/acc.toml", "--shield", "--runs", "4", "--steps", "150", "--seed", "3", "--json"];
+    let out = run(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let whole: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let spec = SystemFile::load(&root().join("examples/acc.toml"), None).unwrap();
+    let gain = boundwatch::design::design(&spec.model, &spec.design).unwrap();
+    let shield = spec.shield.clone().unwrap();
+    let mut runner = AccShieldRunner::new(&spec.model, &gain, spec.options, &spec.safety, &shield).unwrap();
+    for (assurance, json) in
+        [(Assurance::Shield, &whole), (Assurance::PaperRule, &whole["paper_rule"]), (Assurance::None, &whole["none"])]
+    {
+        let direct = (0..4)
+            .fold(ShieldSummary::default(), |acc, index| acc.merge(&runner.run(3, index, 150, assurance).unwrap()));
+        for key in ["runs", "steps", "safety_violations", "collisions", "interventions", "intervention_steps"] {
+            assert_eq!(json[key], serde_json::to_value(&direct).unwrap()[key], "{assurance:?}: {key}");
+        }
+        assert_eq!(json["min_margin"].as_f64(), Some(direct.min_margin), "{assurance:?}");
+    }
+    assert_eq!(whole["runs"], 4);
+    let mut steps = 0;
+    for shard in ["0/2", "1/2"] {
+        let mut sharded = args.to_vec();
+        sharded.extend(["--shard", shard]);
+        let out = run(&sharded);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["runs"], 2, "{shard}");
+        steps += v["steps"].as_u64().unwrap();
+    }
+    assert_eq!(Some(steps), whole["steps"].as_u64());
 }

@@ -71,6 +71,18 @@ impl From<boundwatch::Error> for Failure {
     }
 }
 
+impl From<boundwatch::check::InputError> for Failure {
+    fn from(e: boundwatch::check::InputError) -> Self {
+        Failure::Library(e.into())
+    }
+}
+
+impl From<boundwatch::design::Failure> for Failure {
+    fn from(e: boundwatch::design::Failure) -> Self {
+        Failure::Library(e.into())
+    }
+}
+
 impl From<fmt::Error> for Failure {
     fn from(_: fmt::Error) -> Self {
         Failure::Write
@@ -145,14 +157,14 @@ pub fn model() -> Result<Model, boundwatch::Error> {
         v: BoxBounds::new(vec![-0.01, -0.01], vec![0.01, 0.01], 2, "bounds.v")?,
         d: BoxBounds::new(Vec::new(), Vec::new(), 0, "bounds.d")?,
     };
-    Model::new(
+    Ok(Model::new(
         DMatrix::from_row_slice(2, 2, &[0.9, 0.05, 0.15, 0.75]),
         DMatrix::identity(2, 2),
         DMatrix::zeros(2, 0),
         ts,
         coupling,
         bounds,
-    )
+    )?)
 }
 
 /// A second controller for CROWN alone: 3 inputs → 6 relu → 4 leaky relu → 2 linear outputs.
@@ -194,12 +206,12 @@ pub fn relu_network() -> Result<Network, boundwatch::Error> {
         Activation::Linear,
         "relu.layers[2]",
     )?;
-    Network::new(vec![first, second, out])
+    Ok(Network::new(vec![first, second, out])?)
 }
 
 /// A gain with the given diagonal (C = I), verified on `model`: A − L C ≥ 0 and Schur stable.
 fn diagonal_gain(model: &Model, l1: f64, l2: f64) -> Result<Gain, boundwatch::Error> {
-    Gain::verify(model, DMatrix::from_row_slice(2, 2, &[l1, 0.0, 0.0, l2]))
+    Ok(Gain::verify(model, DMatrix::from_row_slice(2, 2, &[l1, 0.0, 0.0, l2]))?)
 }
 
 /// The safety constraints the monitor and the shield check.

@@ -4,9 +4,9 @@
 //! [`boundwatch_nostd_check::run`], writes the step lines to stdout and the summary to stderr,
 //! and exits 0 only when every step was sound and allocation-free.
 //!
-//! Built alone with `cargo build --profile nostd -p boundwatch-nostd-check` (panic = "abort");
-//! it is linked by the host's C compiler against libc, which provides only `main`'s start-up,
-//! `write` and `abort`.
+//! Built alone with `cargo build --profile nostd -p boundwatch-nostd-check --features binary`
+//! (panic = "abort"); it is linked by the host's C compiler against libc, which provides only
+//! `main`'s start-up, `write` and `abort`.
 
 #![no_std]
 #![no_main]

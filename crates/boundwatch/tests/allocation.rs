@@ -4,8 +4,8 @@
 //! first step on).
 
 use boundwatch::bounds::BoundMethod;
+use boundwatch::config::SystemFile;
 use boundwatch::design::design;
-use boundwatch::io::SystemFile;
 use boundwatch::observer::bank::Bank;
 use boundwatch::observer::{Ahead, Observer, ObserverOptions};
 use boundwatch::runtime::Runtime;

@@ -1,13 +1,13 @@
 //! Theorem 4 on random systems: a solved design always passes verification, an infeasible
 //! one names the condition; user gains are verified the same way.
 
+use boundwatch::design::Failure;
 use boundwatch::design::{
     design, spectral_radius, Check, Constraint, DesignError, DesignMethod, Formulation, Gain, HinfSettings, LpSettings,
     SolveStatus,
 };
 use boundwatch::scenario::Rng;
 use boundwatch::system::Model;
-use boundwatch::Error;
 use nalgebra::DMatrix;
 
 #[path = "support/plant.rs"]
@@ -56,7 +56,7 @@ fn random_designs_are_verified_or_explained() {
                 assert_eq!(&(g.l_pos() - g.l_neg()), g.l());
                 assert!(g.l_pos().min() >= 0.0 && g.l_neg().min() >= 0.0);
             }
-            Err(Error::Design(DesignError::Infeasible { constraint, .. })) => {
+            Err(Failure::Design(DesignError::Infeasible { constraint, .. })) => {
                 // only a certified infeasibility is acceptable: a solver breakdown fails the test
                 failed += 1;
                 println!("infeasible: {constraint}");
@@ -84,7 +84,7 @@ fn infeasible_nonnegativity_is_named() {
     let c = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
     for method in [DesignMethod::default(), DesignMethod::Lp(LpSettings::default())] {
         match design(&model(a.clone(), c.clone()), &method) {
-            Err(Error::Design(DesignError::Infeasible { constraint: Constraint::Nonnegativity, .. })) => {}
+            Err(Failure::Design(DesignError::Infeasible { constraint: Constraint::Nonnegativity, .. })) => {}
             other => panic!("expected the (9b) infeasibility, got {other:?}"),
         }
     }
@@ -98,7 +98,7 @@ fn infeasible_stability_is_named() {
     let c = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
     for method in [DesignMethod::default(), DesignMethod::Lp(LpSettings::default())] {
         match design(&model(a.clone(), c.clone()), &method) {
-            Err(Error::Design(DesignError::Infeasible { constraint: Constraint::Stability, .. })) => {}
+            Err(Failure::Design(DesignError::Infeasible { constraint: Constraint::Stability, .. })) => {}
             other => panic!("expected the stability infeasibility, got {other:?}"),
         }
     }
@@ -109,7 +109,7 @@ fn user_gains_are_checked() {
     let a = DMatrix::from_row_slice(2, 2, &[0.9, 0.05, 0.15, 0.75]);
     let m = model(a.clone(), DMatrix::identity(2, 2));
     match Gain::verify(&m, DMatrix::from_element(2, 2, 0.5)) {
-        Err(Error::Design(DesignError::Rejected(Check::Negative { row: 0, col: 1, value }))) => {
+        Err(Failure::Design(DesignError::Rejected(Check::Negative { row: 0, col: 1, value }))) => {
             assert_eq!(value, 0.05 - 0.5)
         }
         other => panic!("expected entry (0, 1) to be rejected, got {other:?}"),
@@ -118,7 +118,7 @@ fn user_gains_are_checked() {
     assert!(err.contains("must be 2×2"), "{err}");
     let unstable = model(DMatrix::from_row_slice(2, 2, &[1.2, 0.0, 0.0, 0.5]), DMatrix::identity(2, 2));
     match Gain::verify(&unstable, DMatrix::zeros(2, 2)) {
-        Err(Error::Design(DesignError::Rejected(Check::Unstable { upper, lower }))) => {
+        Err(Failure::Design(DesignError::Rejected(Check::Unstable { upper, lower }))) => {
             // the certified matrix is |Ao| + its rounding-error bound, hence the 1e-12
             assert!((lower - 1.2).abs() <= 1e-12 && 1.2 <= upper && upper - lower <= 1e-9, "[{lower}, {upper}]")
         }
@@ -232,6 +232,7 @@ proptest::proptest! {
 /// A random plant for the formulation comparison: n in [smallest, largest] states, p ≤ n
 /// outputs, A of both signs with structural zeros, C of both signs (full rank by a unit
 /// diagonal).
+#[cfg(feature = "lmi")]
 fn random_plant(seed: u64, smallest: usize, largest: usize) -> Model {
     let mut rng = Rng::new(seed);
     let n = smallest + (rng.next_u64() % (largest - smallest + 1) as u64) as usize;
@@ -256,6 +257,7 @@ fn random_plant(seed: u64, smallest: usize, largest: usize) -> Model {
 /// that certifies it does not depend on the formulation); where only one returns a gain, the
 /// other stopped at the edge of feasibility without a gain that verifies (a solver status),
 /// and the SOCP does so no more often than the LMI.
+#[cfg(feature = "lmi")]
 #[test]
 fn both_formulations_of_theorem_4_agree() {
     let socp_settings = HinfSettings { fallback_formulation: false, fallback_lp: false, ..HinfSettings::default() };
@@ -285,15 +287,15 @@ fn both_formulations_of_theorem_4_agree() {
                 }
             }
             (
-                Err(Error::Design(DesignError::Infeasible { constraint: cs, .. })),
-                Err(Error::Design(DesignError::Infeasible { constraint: cl, .. })),
+                Err(Failure::Design(DesignError::Infeasible { constraint: cs, .. })),
+                Err(Failure::Design(DesignError::Infeasible { constraint: cl, .. })),
             ) => {
                 assert_eq!(cs, cl, "{}", context());
                 infeasible += 1;
             }
-            (Ok(_), Err(Error::Design(DesignError::Solver { .. }))) => only_socp += 1,
-            (Err(Error::Design(DesignError::Solver { .. })), Ok(_)) => only_lmi += 1,
-            (Err(Error::Design(DesignError::Solver { .. })), Err(Error::Design(DesignError::Solver { .. }))) => {}
+            (Ok(_), Err(Failure::Design(DesignError::Solver { .. }))) => only_socp += 1,
+            (Err(Failure::Design(DesignError::Solver { .. })), Ok(_)) => only_lmi += 1,
+            (Err(Failure::Design(DesignError::Solver { .. })), Err(Failure::Design(DesignError::Solver { .. }))) => {}
             _ => panic!("socp {socp:?}\nlmi {lmi:?}\n{}", context()),
         }
     }
@@ -304,6 +306,7 @@ fn both_formulations_of_theorem_4_agree() {
 
 /// The same agreement on 12 larger plants (8 to 14 states, C = I so that a gain exists), where
 /// the LMI's cone has dimension up to 56.
+#[cfg(feature = "lmi")]
 #[test]
 fn both_formulations_agree_on_larger_plants() {
     let socp_settings = HinfSettings { fallback_formulation: false, fallback_lp: false, ..HinfSettings::default() };
@@ -327,4 +330,45 @@ fn both_formulations_agree_on_larger_plants() {
         }
     }
     assert!(compared >= 8, "only {compared} of 12 plants solved as given by both");
+}
+
+/// With the `lmi` feature both formulations are available, the SOCP first, and each names
+/// itself in the gain's solve record.
+#[cfg(feature = "lmi")]
+#[test]
+fn the_lmi_build_offers_both_formulations() {
+    assert_eq!(Formulation::available(), [Formulation::Socp, Formulation::Lmi]);
+    assert!(Formulation::Lmi.is_available() && Formulation::Lmi.check_available("design.formulation").is_ok());
+    let m = model(DMatrix::from_row_slice(2, 2, &[0.5, 0.2, 0.1, 0.4]), DMatrix::identity(2, 2));
+    let settings = HinfSettings { formulation: Formulation::Lmi, ..HinfSettings::default() };
+    let g = design(&m, &DesignMethod::Hinf(settings)).unwrap();
+    assert_eq!(g.solve().and_then(|s| s.formulation.as_deref()), Some("lmi"));
+}
+
+/// Without the `lmi` feature the LMI form is not compiled: only the SOCP is available, and
+/// requesting the LMI (with or without fallbacks) is an error at `design.formulation` that
+/// names the feature, never a silent switch to the SOCP; the default design still designs.
+#[cfg(not(feature = "lmi"))]
+#[test]
+fn the_lmi_formulation_needs_the_lmi_feature() {
+    assert_eq!(Formulation::available(), [Formulation::Socp]);
+    assert!(!Formulation::Lmi.is_available() && Formulation::Socp.is_available());
+    let m = model(DMatrix::from_row_slice(2, 2, &[0.5, 0.2, 0.1, 0.4]), DMatrix::identity(2, 2));
+    for fallback in [true, false] {
+        let settings = HinfSettings {
+            formulation: Formulation::Lmi,
+            fallback_formulation: fallback,
+            fallback_lp: fallback,
+            ..HinfSettings::default()
+        };
+        match design(&m, &DesignMethod::Hinf(settings)) {
+            Err(Failure::Input(boundwatch::check::InputError::Invalid { at, problem })) => {
+                assert_eq!(at, "design.formulation");
+                assert!(problem.contains("\"lmi\"") && problem.contains("`lmi` feature"), "{problem}");
+            }
+            other => panic!("expected the missing feature to be named, got {other:?}"),
+        }
+    }
+    let g = design(&m, &DesignMethod::default()).unwrap();
+    assert_eq!(g.solve().and_then(|s| s.formulation.as_deref()), Some("socp"));
 }

@@ -3,7 +3,8 @@
 
 use boundwatch::bounds::{compute_bounds, BoundMethod};
 use boundwatch::design::Gain;
-use boundwatch::io::decimal::{is_bounded, push_bounds, Direction};
+use boundwatch::interval::{lower_is_bounded, upper_is_bounded};
+use boundwatch::io::decimal::{push_bounds, Direction};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::{Observer, ObserverOptions, Step};
 use boundwatch::system::{Bounds, BoxBounds, Coupling, Model, NetworkInput};
@@ -72,12 +73,16 @@ fn check(step: &Step<'_>, x: f64, next: f64, at: &str) {
             assert!(lo <= truth && truth <= hi, "{at}: {truth} outside [{lo:e}, {hi:e}]");
         }
         for (values, direction) in [(lower, Direction::Down), (upper, Direction::Up)] {
+            let is_bounded = |v: f64| match direction {
+                Direction::Down => lower_is_bounded(v),
+                Direction::Up => upper_is_bounded(v),
+            };
             let mut text = b"[".to_vec();
             push_bounds(&mut text, values, direction);
             text.push(b']');
             let parsed: Vec<Option<f64>> = serde_json::from_slice(&text).expect("a JSON array");
             for (&v, p) in values.iter().zip(&parsed) {
-                assert_eq!(p.is_none(), !is_bounded(v, direction), "{at}: {v} written as {p:?}");
+                assert_eq!(p.is_none(), !is_bounded(v), "{at}: {v} written as {p:?}");
             }
         }
     }

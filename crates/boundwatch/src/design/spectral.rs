@@ -8,7 +8,7 @@
 //! [`spectral_radius`] (any square matrix, an estimate for tests and scaling) and
 //! [`positive_hinf_gain`] are built on bounded iterations as well.
 
-use crate::error::{Error, Result};
+use super::{Failure, Result};
 #[cfg(not(feature = "std"))]
 use crate::float::CoreFloat as _;
 use crate::interval::{dot_allowance, widen_down, widen_up};
@@ -45,18 +45,18 @@ pub struct SpectralBound {
 /// Encloses ρ(M) for a non-negative square matrix M, in a bounded number of steps.
 ///
 /// Invariant: `lower ≤ ρ(M) ≤ upper` for the exact real entries of `m`. Assumption: every
-/// entry is finite and ≥ 0 (checked; an `Error::Invalid` names the first offending entry).
+/// entry is finite and ≥ 0 (checked; a `Failure::Input` names the first offending entry).
 /// The iteration stops when the bounds agree to 1e-10 relative, when the upper bound stalls,
 /// or after at most [`MAX_POWER_ITERATIONS`] (fewer for large n: ≤ 4·10⁸ multiply–adds); the
 /// bound is valid at every stage, the cap only limits how tight it is.
 pub fn spectral_radius_bound(m: &DMatrix<f64>) -> Result<SpectralBound> {
     let n = m.nrows();
     if m.ncols() != n {
-        return Err(Error::invalid("matrix", format!("must be square, got {}×{}", n, m.ncols())));
+        return Err(Failure::invalid("matrix", format!("must be square, got {}×{}", n, m.ncols())));
     }
     if let Some(k) = m.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
         let (i, j) = (k % n.max(1), k / n.max(1));
-        return Err(Error::invalid(
+        return Err(Failure::invalid(
             format!("matrix[{i}][{j}]"),
             format!("must be finite and non-negative for a spectral radius bound, got {}", m[k]),
         ));
@@ -165,6 +165,8 @@ pub fn positive_hinf_gain(m: &DMatrix<f64>, k: &DMatrix<f64>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::Rng;
+    use proptest::test_runner::{RngAlgorithm, TestRng};
 
     #[test]
     fn permutation_and_scaled_identity_are_exact() {
@@ -201,14 +203,12 @@ mod tests {
 
     #[test]
     fn bound_encloses_the_eigenvalues_of_random_positive_matrices() {
-        let mut rng = crate::scenario::Rng::new(3);
+        // a fixed sequence (proptest's deterministic generator): the same matrices every run
+        let mut rng = TestRng::deterministic_rng(RngAlgorithm::ChaCha);
+        let mut unit = || (rng.next_u64() >> 11) as f64 / ((1u64 << 53) - 1) as f64;
         for n in [1usize, 2, 3, 5, 8, 13] {
             for _ in 0..20 {
-                let m = DMatrix::from_fn(
-                    n,
-                    n,
-                    |_, _| if rng.uniform(0.0, 1.0) < 0.4 { 0.0 } else { rng.uniform(0.0, 1.0) },
-                );
+                let m = DMatrix::from_fn(n, n, |_, _| if unit() < 0.4 { 0.0 } else { unit() });
                 let b = spectral_radius_bound(&m).unwrap();
                 let exact = m.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
                 assert!(b.lower <= exact * (1.0 + 1e-12) + 1e-300, "{b:?} vs {exact}");

@@ -29,7 +29,7 @@
 
 use super::outcome::{Check, DesignError};
 use super::spectral::spectral_radius;
-use crate::error::{Error, Result};
+use super::{Failure, Result};
 use crate::interval::{dot_allowance, product_with_error, widen_up};
 use crate::system::{check_matrix, row_major, Model};
 use nalgebra::DMatrix;
@@ -112,13 +112,13 @@ fn drive(model: &Model, l: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// Certifies the steady width of gain `l` for `model` (see the module documentation).
 ///
-/// Errors: `Error::Invalid` for a wrong size or a non-finite entry; `DesignError::Rejected`
+/// Errors: `Failure::Input` for a wrong size or a non-finite entry; `DesignError::Rejected`
 /// (`Check::Unstable`) when ‖|M^T|‖∞ < 1 is not reached within `max_terms` powers (M is then
 /// not proven Schur stable; `lower` is an estimate of ρ(M)).
 pub fn steady_width(model: &Model, l: &DMatrix<f64>, max_terms: usize) -> Result<SteadyWidth> {
     let (n, p) = (model.n(), model.p());
     if l.nrows() != n || l.ncols() != p {
-        return Err(Error::invalid(
+        return Err(Failure::invalid(
             "gain",
             format!("must be {n}×{p} (states × outputs), got {}×{}", l.nrows(), l.ncols()),
         ));
@@ -279,14 +279,14 @@ fn compass(model: &Model, mut l: DMatrix<f64>, mut value: f64, settings: &WidthS
 /// Designs L for the smallest steady width of the Luenberger/zonotope error (see the module
 /// documentation) and certifies it.
 ///
-/// Errors: `Error::Invalid` for a start gain of the wrong size; `DesignError::Rejected` when no
+/// Errors: `Failure::Input` for a start gain of the wrong size; `DesignError::Rejected` when no
 /// start gives a Schur-stable M (for example an undetectable pair: an unmeasured integrator).
 pub fn design_width(model: &Model, settings: &WidthSettings) -> Result<WidthGain> {
     let (n, p) = (model.n(), model.p());
     let mut starts = Vec::new();
     if let Some(l) = &settings.start {
         if l.nrows() != n || l.ncols() != p {
-            return Err(Error::invalid("start gain", format!("must be {n}×{p}, got {}×{}", l.nrows(), l.ncols())));
+            return Err(Failure::invalid("start gain", format!("must be {n}×{p}, got {}×{}", l.nrows(), l.ncols())));
         }
         check_matrix("start gain", l)?;
         starts.push(l.clone());

@@ -1,4 +1,6 @@
-//! Reading user files: the system file (TOML) and networks (JSON; ONNX and NNet by extension).
+//! File formats: networks (JSON, ONNX, NNet; chosen by extension), VNN-LIB properties and the
+//! decimal text of bounds. Formats depend on the network only; the system file, which
+//! assembles the concepts, is read by the `config` module above them.
 //!
 //! Every error names the file and the key path of the offending value.
 
@@ -6,16 +8,13 @@ pub mod decimal;
 mod json;
 mod nnet;
 mod onnx;
-
-mod system_file;
 pub mod vnnlib;
 
 pub use json::{parse_json_network, to_json};
 pub use nnet::parse_nnet;
 pub use onnx::{parse_onnx, to_onnx};
-pub use system_file::{ContinuousPlant, SystemFile};
 
-use crate::error::{Error, Result};
+use crate::check::{InputError, Result};
 use crate::network::Network;
 use std::path::Path;
 
@@ -25,17 +24,19 @@ pub fn load_network(path: &Path) -> Result<Network> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     match ext.as_str() {
         "json" => {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io(&shown, e))?;
+            let text = std::fs::read_to_string(path).map_err(|e| InputError::io(&shown, e))?;
             parse_json_network(&text, &shown)
         }
         "onnx" => {
-            let bytes = std::fs::read(path).map_err(|e| Error::io(&shown, e))?;
+            let bytes = std::fs::read(path).map_err(|e| InputError::io(&shown, e))?;
             parse_onnx(&bytes, &shown)
         }
         "nnet" => {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io(&shown, e))?;
+            let text = std::fs::read_to_string(path).map_err(|e| InputError::io(&shown, e))?;
             parse_nnet(&text, &shown)
         }
-        other => Err(Error::invalid(shown, format!("unknown network format '.{other}' (known: .json, .onnx, .nnet)"))),
+        other => {
+            Err(InputError::invalid(shown, format!("unknown network format '.{other}' (known: .json, .onnx, .nnet)")))
+        }
     }
 }

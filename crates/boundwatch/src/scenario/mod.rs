@@ -2,14 +2,13 @@
 //! with an observer (and the open-loop comparison) running beside it and every step checked
 //! for containment.
 
-pub mod acc;
 pub mod campaign;
 
 pub use crate::system::signal::{Rng, Signal, SimulationSpec};
 
+use crate::config::ContinuousPlant;
 use crate::design::Gain;
 use crate::error::{Error, Result};
-use crate::io::ContinuousPlant;
 use crate::observer::{Observer, ObserverOptions};
 use crate::system::Model;
 use serde::Serialize;

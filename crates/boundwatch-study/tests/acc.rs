@@ -1,10 +1,10 @@
 //! The ACC case study (paper §5.2) with the project's controller and, when present, the
 //! paper's own controller from ../shared/models.
 
+use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain};
 use boundwatch::io::load_network;
-use boundwatch::io::SystemFile;
-use boundwatch::scenario::acc::{study, AccStudy, Controller, FAULT_DURATION_S};
+use boundwatch_study::acc::{study, AccStudy, Controller, FAULT_DURATION_S};
 use std::path::{Path, PathBuf};
 
 fn examples() -> PathBuf {
@@ -34,6 +34,12 @@ fn relu_controller() -> Controller {
 /// detected at or after its onset, and the counts add up.
 fn case_study(network: Option<&Path>) -> AccStudy {
     let (s, _) = setup(network);
+    if network.is_none() {
+        // the embedded inputs the demo runs are the example files
+        let embedded = boundwatch_study::acc::inputs::system_file(None).expect("the embedded ACC file parses");
+        assert_eq!(embedded.model, s.model);
+        assert_eq!(relu_controller().network, boundwatch_study::acc::inputs::relu_controller().unwrap().network);
+    }
     let study = study(&s, "file's controller", &[relu_controller()], &|_| ()).expect("the ACC study runs");
     assert!(study.gain.spectral_radius() < 1.0 && study.gain.min_ao() >= 0.0);
     let checks = study.checks;
@@ -47,6 +53,8 @@ fn case_study(network: Option<&Path>) -> AccStudy {
     assert_eq!(checks.containment_checks, 6 * (5000 + 3 * 4000 + case3));
     // the bank over the whole of every Case 2 run
     assert_eq!(checks.tolerant_checks, 6 * 3 * 5000);
+    assert_eq!(checks.tolerant_checks, study.case2.iter().map(|c| c.tolerant_checks()).sum::<usize>());
+    assert_eq!(study.ts, s.model.ts);
     assert_eq!(checks.isolation_checks, 5 * 3 * 5000);
     assert_eq!(study.case2.len(), 3);
     for c in &study.case2 {
@@ -108,6 +116,7 @@ fn acc_case_study_with_project_controller() {
     assert!(relu.paper_rule.collided);
     assert!(!tanh.paper_rule.alert_times_s.is_empty());
     assert_eq!(study.case3.alert_horizon_steps, 40);
+    assert!((study.alert_horizon_s() - 40.0 * study.ts).abs() < 1e-12 && study.ts > 0.0);
     assert!(!tanh.horizon_rule.collided && tanh.horizon_rule.min_gap_m > 0.0);
 }
 
@@ -129,8 +138,8 @@ fn acc_case_study_with_paper_controller() {
 #[test]
 fn multi_step_prediction_contains_the_future() {
     use boundwatch::observer::{Ahead, Observer};
-    use boundwatch::scenario::acc::{LeadGuard, LeadProfile, A_MAX, A_MIN};
     use boundwatch::scenario::{count_outside, next_state_with_effect, Rng};
+    use boundwatch_study::acc::{LeadGuard, LeadProfile, A_MAX, A_MIN};
     let (s, gain) = setup(None);
     let model = &s.model;
     let mut obs = Observer::new(model, &gain, s.options).unwrap();

@@ -17,17 +17,17 @@
 //!   step is certified, the simulated lead never reverses (the declared invariant);
 //! - **collisions**: the true gap h = p_l − p_e reached 0.
 
+use super::campaign::{AccShieldRunner, ShieldSummary};
 use super::{
     case1, case3, fault_case, paper_faults, smallest_detectable, AccLoop, AccRun, Assurance, FaultOutcome,
     HorizonInput, CHANNELS, FAULT_ONSETS_S, H_SAFE, P_E, P_L,
 };
-use crate::design::{design, Gain, GainReport};
-use crate::error::{Error, Result};
-use crate::io::SystemFile;
-use crate::network::Network;
-use crate::observer::bank::Bank;
-use crate::scenario::campaign::{AccShieldRunner, ShieldSummary};
-use crate::shield::{Shield, ShieldSpec};
+use boundwatch::config::SystemFile;
+use boundwatch::design::{design, Gain, GainReport};
+use boundwatch::network::Network;
+use boundwatch::observer::bank::Bank;
+use boundwatch::shield::{Shield, ShieldSpec};
+use boundwatch::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -112,6 +112,13 @@ pub struct FaultChannel {
     /// The run behind the numbers (not serialised).
     #[serde(skip)]
     pub run: AccRun,
+}
+
+impl FaultChannel {
+    /// Samples × states of the fault-tolerant estimate checked (the whole run).
+    pub fn tolerant_checks(&self) -> usize {
+        6 * self.run.time.len()
+    }
 }
 
 /// Outcome of one Case 3 run.
@@ -255,6 +262,7 @@ impl Checks {
             + case3_runs.iter().map(|r| r.run.time.len()).sum::<usize>()
             + case2.iter().map(pre_fault).sum::<usize>();
         let case2_samples: usize = case2.iter().map(|c| c.run.time.len()).sum();
+        let tolerant_checks = case2.iter().map(FaultChannel::tolerant_checks).sum();
         let shield_runs = case3.controllers.iter().map(|c| &c.shield);
         Checks {
             containment_checks: 6 * fault_free_samples,
@@ -265,7 +273,7 @@ impl Checks {
             false_alarms: case1.false_alarms
                 + case2.iter().map(|c| c.false_alarms_before_faults).sum::<usize>()
                 + case3_runs.iter().map(|r| flags_before(&r.run, f64::INFINITY)).sum::<usize>(),
-            tolerant_checks: 6 * case2_samples,
+            tolerant_checks,
             tolerant_violations: case2.iter().map(|c| c.tolerant_violations).sum(),
             isolation_checks: 5 * case2_samples,
             wrong_isolations: case2.iter().map(|c| c.wrongly_named).sum(),
@@ -316,6 +324,21 @@ pub struct AccStudy {
     /// The verified gain (not serialised).
     #[serde(skip)]
     pub gain: Gain,
+    /// The model's sampling period ts (s; not serialised).
+    #[serde(skip)]
+    pub ts: f64,
+}
+
+impl AccStudy {
+    /// How far the multi-step alert of Case 3 looks ahead (s).
+    pub fn alert_horizon_s(&self) -> f64 {
+        self.case3.alert_horizon_steps as f64 * self.ts
+    }
+
+    /// The length of one campaign run (s).
+    pub fn campaign_run_s(&self) -> f64 {
+        CAMPAIGN_STEPS as f64 * self.ts
+    }
 }
 
 /// Fault flags (sample × channel) in the samples before `until` (s).
@@ -408,7 +431,7 @@ pub fn study(
         .collect::<Result<Vec<ControllerRuns>>>()?;
     let case3 = Case3 { alert_horizon_steps: horizon, controllers };
     let checks = Checks::count(&case1, &case2, &case3, &campaign);
-    Ok(AccStudy { design: GainReport::from(&gain), case1, case2, case3, campaign, checks, gain })
+    Ok(AccStudy { design: GainReport::from(&gain), case1, case2, case3, campaign, checks, gain, ts: spec.model.ts })
 }
 
 /// Case 1: the run and its counts.
@@ -487,7 +510,7 @@ fn shielded_loops(
     };
     let mut loops = vec![(primary.to_string(), shielded(setup.clone())?)];
     for c in compare {
-        let model = spec.model.with_network(c.network.clone()).map_err(|e| match e {
+        let model = spec.model.with_network(c.network.clone()).map_err(|e| match Error::from(e) {
             Error::Invalid { at, problem } => Error::invalid(format!("{at} ({})", c.name), problem),
             other => other,
         })?;
