@@ -1,18 +1,21 @@
 //! The exact limit (docs/method.md §9.1) as the project's yardstick: every sound monitor's interval
-//! contains the LP hull of x\[K\], on the ACC and on random linear plants and measured-input
-//! networks, with disturbances anywhere in their boxes and at their vertices.
+//! (the interval observer's and the set-membership estimator's) contains the LP hull of x\[K\],
+//! on the ACC and on random linear plants and measured-input networks, with disturbances
+//! anywhere in their boxes and at their vertices.
 
 #![allow(clippy::needless_range_loop)]
 
 #[path = "support/random.rs"]
 mod random;
 
+use boundwatch::bounds::BoundMethod;
 use boundwatch::config::SystemFile;
 use boundwatch::design::{design, spectral_radius, DesignMethod, Gain};
-use boundwatch::limit::{hull, limit, Hull, Limit, LimitSettings, Sample};
+use boundwatch::limit::{hull, hull_through, limit, Hull, Limit, LimitSettings, Sample};
 use boundwatch::network::{Activation, Layer, Network};
-use boundwatch::observer::{Observer, ObserverOptions};
-use boundwatch::runtime::Runtime;
+use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
+use boundwatch::observer::{Estimator, Observer, ObserverOptions};
+use boundwatch::runtime::{Runtime, RuntimeConfig};
 use boundwatch::scenario::{next_state, Rng};
 use boundwatch::system::{observability_rank, Bounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
@@ -125,6 +128,41 @@ fn acc_monitor_contains_the_exact_hull() {
     assert_eq!(single.widths(), widths);
 }
 
+/// The hull through sample K (its measurement used) lies inside the hull before it and in the
+/// measurement's box, holds the truth, and the set-membership estimator's record x\[K\] (which
+/// has read sample K) contains it; without sample K it is the hull before it.
+#[test]
+fn hull_through_sample_k_is_inside_the_estimators_record() {
+    let (mut spec, gain) = acc(None);
+    spec.options.estimator = Estimator::Zonotope { generators: 24 };
+    let mut runtime = Runtime::new(RuntimeConfig::from_system_file(&spec, &gain)).unwrap();
+    let x0 = [50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+    const K: usize = 120;
+    let run = closed_loop(&mut runtime, &spec.model, &x0, K + 1, 13, true);
+    let settings = LimitSettings::default();
+    let before = hull(&spec.model, &run.samples, K as u64, &[], &settings).unwrap().unwrap();
+    let through = hull_through(&spec.model, &run.samples, K as u64, &[], &settings).unwrap().unwrap();
+    assert!(before.solved() && through.solved());
+    assert!(truth_inside(&through, &run.truth[K]));
+    let tol = 1e-9 + 10.0 * before.violation().max(through.violation());
+    let y = &run.samples[K].y;
+    let v = &spec.model.bounds.v;
+    for i in 0..6 {
+        let (lo, hi) = (through.lower[i].value, through.upper[i].value);
+        assert!(lo >= before.lower[i].value - tol && hi <= before.upper[i].value + tol, "state {i}");
+        // C = I: the strip of sample K bounds x_K directly
+        assert!(lo >= y[i] - v.upper[i] - tol && hi <= y[i] - v.lower[i] + tol, "state {i}");
+    }
+    // a_l: its sensor narrows it far below what the model gives before the sample
+    assert!(through.widths()[2] < 0.01 * before.widths()[2], "{:?} {:?}", through.widths(), before.widths());
+    let (lo, hi): (Vec<f64>, Vec<f64>) = (0..6).map(|i| (through.lower[i].value, through.upper[i].value)).unzip();
+    let (xl, xu) = &run.x[K];
+    assert!(contains(xl, xu, &lo, &hi, 1e-9), "record {xl:?} {xu:?} hull through K {lo:?} {hi:?}");
+    // without sample K the two are one LP
+    let without = hull_through(&spec.model, &run.samples[..K], K as u64, &[], &settings).unwrap().unwrap();
+    assert_eq!(without.widths(), before.widths());
+}
+
 #[test]
 fn state_interval_networks_are_refused_and_a_hypothesis_can_be_refuted() {
     let spec = SystemFile::load(&examples().join("numerical.toml"), None).expect("numerical.toml loads");
@@ -212,15 +250,21 @@ fn random_case(seed: u64) -> Option<Case> {
 
 const K: usize = 24;
 
-/// Runs the interval observer on a closed loop of the case and checks, at K, that the
-/// observer's prediction of x[K] (from samples 0..K−1) contains the hull's primal values (where
+/// Runs the interval observer and the set-membership estimator on a closed loop of the case and
+/// checks, at K, that each one's prediction of x[K] (from samples 0..K−1) contains the hull's
+/// primal values (where
 /// the commands are points, so that the hull is the limit) and
 /// the truth lies within its dual values, both up to 10⁻⁸ relative plus 10³ × the LP's largest
 /// constraint violation; also the hull with one channel ignored contains the nominal hull.
-/// Returns whether the case was checked.
+/// Returns whether the containment was checked (the commands are points).
 fn run_case(case: &Case, seed: u64) -> Result<bool, TestCaseError> {
     let Case { model, gain, vertices, known_u, gaps } = case;
     let mut obs = Observer::new(model, gain, ObserverOptions::default()).unwrap();
+    // the set-membership estimator on the same samples, at a budget between 2 n and 6 n
+    let generators = 2 * model.n() + (seed % (4 * model.n() as u64 + 1)) as usize;
+    let options = SetMemberOptions { generators, bound_method: BoundMethod::Ibp };
+    let mut est = SetMember::new(model, None, options).unwrap();
+    let mut est_prediction = None;
     let mut rng = Rng::new(seed ^ 0x5EED);
     let b = &model.bounds;
     let mut x = sample_in(&mut rng, &b.x0, *vertices);
@@ -235,6 +279,10 @@ fn run_case(case: &Case, seed: u64) -> Result<bool, TestCaseError> {
         let x_next = next_state(model, &x, &y, &u, &d, &w);
         let (u_lo, u_hi) = if *known_u { (u.clone(), u.clone()) } else { (b.u.lower.clone(), b.u.upper.clone()) };
         let missing = *gaps && k % 7 == 3;
+        let est_step =
+            if missing { est.step_without_measurement(&u_lo, &u_hi, None) } else { est.step(&y, &u_lo, &u_hi) }
+                .unwrap();
+        est_prediction = Some((est_step.x_pred().lower().to_vec(), est_step.x_pred().upper().to_vec()));
         let step = if missing {
             obs.step_without_measurement(&u_lo, &u_hi)
         } else {
@@ -262,13 +310,19 @@ fn run_case(case: &Case, seed: u64) -> Result<bool, TestCaseError> {
         !commands_are_points || contains(&pl, &pu, &lo, &hi, tol),
         "observer [{pl:?}, {pu:?}] does not contain the hull [{lo:?}, {hi:?}]"
     );
+    // the set-membership estimator too: it never returns less than the exact hull
+    let (zl, zu) = est_prediction.unwrap();
+    prop_assert!(
+        !commands_are_points || contains(&zl, &zu, &lo, &hi, tol),
+        "set-membership estimator [{zl:?}, {zu:?}] does not contain the hull [{lo:?}, {hi:?}]"
+    );
     for (_, other) in &lim.ignoring {
         let other = other.as_ref().expect("fewer constraints stay feasible");
         let (ol, ou): (Vec<f64>, Vec<f64>) =
             (other.lower.iter().map(|b| b.value).collect(), other.upper.iter().map(|b| b.value).collect());
         prop_assert!(contains(&ol, &ou, &lo, &hi, tol + 1e3 * other.violation()));
     }
-    Ok(true)
+    Ok(commands_are_points)
 }
 
 proptest! {
@@ -287,12 +341,13 @@ proptest! {
 
 #[test]
 fn property_runs_cover_enough_cases() {
-    let mut checked = 0;
+    let (mut checked, mut contained) = (0, 0);
     for seed in 0..48u64 {
         if let Some(case) = random_case(seed.wrapping_mul(0x9E37_79B9)) {
-            checked += run_case(&case, seed).unwrap() as usize;
+            checked += 1;
+            contained += run_case(&case, seed).unwrap() as usize;
         }
     }
-    println!("{checked} random plants checked against the exact hull");
-    assert!(checked >= 24, "only {checked} cases");
+    println!("{checked} random plants checked against the exact hull, {contained} with point commands");
+    assert!(checked >= 24 && contained >= 12, "only {checked} cases, {contained} with point commands");
 }

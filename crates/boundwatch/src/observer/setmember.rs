@@ -28,12 +28,13 @@ use crate::interval::{
 };
 use crate::observer::Step;
 use crate::system::{row_major, Model, NetworkInput};
-use crate::zonotope::{StripOutcome, Zonotope};
+use crate::zonotope::{LinearMap, StripOutcome, Zonotope};
 use alloc::{format, vec, vec::Vec};
 use nalgebra::DMatrix;
 
-/// The default generator budget per state: 4 n generators in all.
-pub const DEFAULT_GENERATORS_PER_STATE: usize = 4;
+/// The default generator budget per state: 2 n generators in all (on the ACC, up to 16 n
+/// narrows no state by more than 2 %, at twice the step time already for 4 n).
+pub const DEFAULT_GENERATORS_PER_STATE: usize = 2;
 
 /// Options of the set-membership estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,12 +54,10 @@ pub struct SetMember {
     q: usize,
     source: NetworkInput,
     zonotope: Zonotope,
-    /// The time map (A, or A − L C), row-major, and its error radius.
-    map: Vec<f64>,
-    map_error: Vec<f64>,
-    /// A and its error radius (the map of a step without a measurement).
-    open_map: Vec<f64>,
-    open_map_error: Vec<f64>,
+    /// The time map (A, or A − L C) with its error radius.
+    map: LinearMap,
+    /// A with its error radius (the map of a step without a measurement).
+    open_map: LinearMap,
     /// L (n × p, row-major) when a gain is used.
     gain: Option<Vec<f64>>,
     /// −L diag(rad v) columns (column j at j n), −L mid(v) with its error, L y scratch.
@@ -105,6 +104,10 @@ pub struct SetMember {
     both_y_pred: IntervalVec,
     both_y: IntervalVec,
     both_faults: Vec<bool>,
+    /// Per output: its strips are used (see SetMember::ignoring).
+    trusted: Vec<bool>,
+    /// The last measurement's strips missed the set (see SetMember::inconsistent).
+    inconsistent: bool,
 }
 
 /// What drives the time update's network term.
@@ -222,7 +225,7 @@ impl SetMember {
         let net = NetworkBounds::new(&model.command_network(model.coupling.source)?, options.bound_method);
         let net_state = NetworkBounds::new(&model.command_network(NetworkInput::StateInterval)?, options.bound_method);
         // between two reductions: n from the error box before the strips, p strips, then the
-        // time update's columns (the Zonotope keeps n more for the error box of the map)
+        // time update's columns
         let room = n + p + q + commands + if l.is_some() { p } else { 0 };
         let zonotope = Zonotope::new(n, options.generators, room)?;
         let net_inputs = net.inputs().max(net_state.inputs());
@@ -233,10 +236,8 @@ impl SetMember {
             q,
             source: model.coupling.source,
             zonotope,
-            map,
-            map_error,
-            open_map: row_major(&model.a),
-            open_map_error: row_major(&model.a_error),
+            map: LinearMap::new(n, &map, &map_error),
+            open_map: LinearMap::new(n, &row_major(&model.a), &row_major(&model.a_error)),
             gain: l,
             gain_noise,
             gain_noise_error,
@@ -273,6 +274,8 @@ impl SetMember {
             both_y_pred: IntervalVec::zeros(p),
             both_y: IntervalVec::zeros(p),
             both_faults: vec![false; p],
+            trusted: vec![true; p],
+            inconsistent: false,
         };
         estimator.reset();
         Ok(estimator)
@@ -375,6 +378,7 @@ impl SetMember {
             check_box("commands", lo, hi, self.commands)?;
         }
         self.faults.iter_mut().for_each(|f| *f = false);
+        self.inconsistent = false;
         self.x.copy_at(0, self.x_pred.view());
         self.time_update(None, u_lower, u_upper, Command::Box(commands));
         Ok(self.result())
@@ -387,9 +391,9 @@ impl SetMember {
         for i in 0..p {
             self.faults[i] = (y[i] < lo[i]) | (y[i] > hi[i]);
         }
-        self.zonotope.flush_error_box();
+        self.inconsistent = false;
         for i in 0..p {
-            if self.faults[i] {
+            if self.faults[i] || !self.trusted[i] {
                 continue;
             }
             // C_i x = y_i − v_i ∈ (y_i − mid v_i) ± rad v_i, the subtraction's rounding added
@@ -399,6 +403,7 @@ impl SetMember {
             let outcome = self.zonotope.intersect_strip(h, centre, sigma);
             if outcome == StripOutcome::Disjoint {
                 // inconsistent with the channels used before it: skipping the strip is sound
+                self.inconsistent = true;
                 continue;
             }
         }
@@ -448,9 +453,9 @@ impl SetMember {
         }
         // without a measurement the gain has nothing to correct with: the open-loop map A
         if y.is_none() && self.gain.is_some() {
-            self.zonotope.linear_map(&self.open_map, &self.open_map_error);
+            self.zonotope.linear_map(&self.open_map);
         } else {
-            self.zonotope.linear_map(&self.map, &self.map_error);
+            self.zonotope.linear_map(&self.map);
         }
         // L y − L mid(v) and −L diag(rad v)
         if let (Some(l), Some(y)) = (&self.gain, y) {
@@ -568,5 +573,67 @@ impl SetMember {
             y: self.both_y.view(),
             faults: &self.both_faults,
         })
+    }
+}
+
+impl SetMember {
+    /// [`SetMember::new`] for an estimator that never uses the measurements of `ignored`
+    /// (output channels, 0-based): their strips are never intersected, so the set is sound
+    /// whenever the other channels are healthy, whatever `ignored` measure. Their predicted
+    /// intervals (`y_pred`, `y`) and fault flags are still computed. A network that reads the
+    /// measured y reads all of it, as the plant's did. With a gain, L must have zero columns
+    /// on `ignored`.
+    ///
+    /// Errors: those of [`SetMember::new`], a channel that does not exist, a gain that uses an
+    /// ignored channel.
+    pub fn ignoring(
+        model: &Model,
+        gain: Option<&DMatrix<f64>>,
+        options: SetMemberOptions,
+        ignored: &[usize],
+    ) -> Result<SetMember> {
+        let p = model.p();
+        if let Some(&c) = ignored.iter().find(|&&c| c >= p) {
+            return Err(Error::invalid(
+                "ignored",
+                format!("channel {c} does not exist (there are {p} outputs, numbered from 0)"),
+            ));
+        }
+        if let Some(l) = gain {
+            if let Some(&c) = ignored.iter().find(|&&c| c < l.ncols() && l.column(c).iter().any(|v| *v != 0.0)) {
+                return Err(Error::invalid("gain", format!("uses channel {c}, which the estimator ignores")));
+            }
+        }
+        let mut estimator = SetMember::new(model, gain, options)?;
+        for &c in ignored {
+            estimator.trusted[c] = false;
+        }
+        Ok(estimator)
+    }
+
+    /// True when the last step's measurement contradicted the set: the strips of the channels
+    /// used, each consistent with the predicted output on its own, have no common point with
+    /// it (beyond rounding). Under the estimator's assumptions that cannot happen, so it proves
+    /// that a channel used was faulty (or another bound failed). Channels outside their
+    /// predicted interval are reported in `faults` instead. False after a step without a
+    /// measurement.
+    pub fn inconsistent(&self) -> bool {
+        self.inconsistent
+    }
+
+    /// The current set becomes its interval hull joined with the box \[lower, upper\] (n entries
+    /// each): for a state that may be any of several sound sets. Never smaller, so still
+    /// sound; a bound that is not finite leaves the set as it is.
+    pub fn hull_state(&mut self, lower: &[f64], upper: &[f64]) -> Result<()> {
+        check_box("state", lower, upper, self.n)?;
+        // (the time update's scratch columns hold the hull: no allocation)
+        let (mut lo, mut hi) = (core::mem::take(&mut self.column), core::mem::take(&mut self.shift));
+        for i in 0..self.n {
+            lo[i] = self.x_pred.lower()[i].min(lower[i]);
+            hi[i] = self.x_pred.upper()[i].max(upper[i]);
+        }
+        let result = self.set_state(&lo, &hi);
+        (self.column, self.shift) = (lo, hi);
+        result
     }
 }
