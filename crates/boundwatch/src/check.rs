@@ -1,6 +1,8 @@
 //! Validation of user input, the lowest layer: the input error every layer below the design
 //! returns, and the checks they share. The crate's `Error` (above the design) wraps it.
 
+use alloc::format;
+use alloc::string::String;
 use thiserror::Error;
 
 /// A user input is wrong: a value, a file's content, or the file itself. Every variant names
@@ -24,6 +26,7 @@ pub enum InputError {
         problem: String,
     },
     /// A file could not be read or written.
+    #[cfg(feature = "std")]
     #[error("{path}: {source}")]
     Io {
         /// The file.
@@ -44,13 +47,14 @@ impl InputError {
         InputError::Parse { at: at.into(), problem: problem.into() }
     }
     /// An I/O error on `path`.
+    #[cfg(feature = "std")]
     pub fn io(path: impl Into<String>, source: std::io::Error) -> Self {
         InputError::Io { path: path.into(), source }
     }
 }
 
 /// The result of the layers below the design.
-pub type Result<T> = std::result::Result<T, InputError>;
+pub type Result<T> = core::result::Result<T, InputError>;
 
 /// Whether every entry is finite (neither ±∞ nor NaN): no entry has the all-ones exponent.
 /// Branch-free; an integer reduction, so the compiler may vectorise and reorder it.

@@ -8,6 +8,7 @@
 
 use crate::check::InputError;
 use crate::design::{DesignError, Failure};
+use alloc::string::String;
 use thiserror::Error;
 
 /// The one error type of the library's upper layers (observer, monitor, shield, runtime,
@@ -31,6 +32,7 @@ pub enum Error {
         problem: String,
     },
     /// A file could not be read or written.
+    #[cfg(feature = "std")]
     #[error("{path}: {source}")]
     Io {
         /// The file.
@@ -54,6 +56,7 @@ impl Error {
         Error::Parse { at: at.into(), problem: problem.into() }
     }
     /// An I/O error on `path`.
+    #[cfg(feature = "std")]
     pub fn io(path: impl Into<String>, source: std::io::Error) -> Self {
         Error::Io { path: path.into(), source }
     }
@@ -64,6 +67,7 @@ impl From<InputError> for Error {
         match error {
             InputError::Invalid { at, problem } => Error::Invalid { at, problem },
             InputError::Parse { at, problem } => Error::Parse { at, problem },
+            #[cfg(feature = "std")]
             InputError::Io { path, source } => Error::Io { path, source },
         }
     }
@@ -79,7 +83,7 @@ impl From<Failure> for Error {
 }
 
 /// The library's result type.
-pub type Result<T> = std::result::Result<T, Error>;
+pub type Result<T> = core::result::Result<T, Error>;
 
 #[cfg(test)]
 mod tests {

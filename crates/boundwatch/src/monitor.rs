@@ -9,6 +9,7 @@ use crate::check::check_finite;
 use crate::error::{Error, Result};
 use crate::interval::{dot_allowance, widen_down, widen_up, Intervals};
 use crate::observer::Step;
+use alloc::{format, string::String, vec, vec::Vec};
 use serde::{Deserialize, Serialize};
 
 /// What a constraint is about.

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 
 /// The layer order, lowest first: a module may import only modules before it.
 const LAYERS: &[&str] = &[
+    "float",    // the floating-point functions core lacks (libm without std)
     "check",    // input validation: the input error and the checks every layer uses
     "interval", // the outward-rounded kernel and the interval vector types
     "network",  // networks and their exact evaluation

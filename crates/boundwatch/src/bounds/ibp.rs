@@ -9,6 +9,7 @@ use super::{NetworkBounds, Stage};
 use crate::check::all_finite;
 use crate::interval::{max_abs, product_with_error, widen_down, widen_up};
 use crate::network::Activation;
+use alloc::vec::Vec;
 
 /// A compiled network's stages as the traversals below read them: stage k is an affine map
 /// (`shape(k)` = (rows, cols)) then a monotone activation. Implemented by the runtime's

@@ -20,6 +20,7 @@ use crate::interval::{
     dot_allowance, finite_with_error, max_abs, midpoint_radius, product_with_error, widen_up, SoundAffine,
 };
 use crate::network::{Activation, Network, Precision};
+use alloc::{boxed::Box, format, vec, vec::Vec};
 use crown::{Crown, Functionals};
 use float32::{OverflowGuard, ReadError};
 use serde::{Deserialize, Serialize};
@@ -325,6 +326,7 @@ impl NetworkBounds {
         true
     }
 
+    #[cfg(feature = "std")]
     /// The stages' maps and activations, borrowed, when the network is bounded by interval
     /// propagation alone in f64 (no CROWN workspace, no float32 guard); None otherwise.
     pub(crate) fn stage_views(&self) -> Option<Vec<(crate::interval::AffineRef<'_>, Activation)>> {

@@ -8,26 +8,43 @@
 //! with a checked certificate, a solver breakdown (a numerical failure) its status. Implicit equalities of
 //! (9b) are eliminated before either solver runs (`presolve.rs`), and Theorem 4 falls back to
 //! its other formulation and to the LP before it fails.
+//!
+//! Without `std` only the verification (`verify.rs`, `spectral.rs`'s certified bound) and the
+//! typed outcomes are compiled: a gain designed elsewhere is verified on the device's model.
 
+#[cfg(feature = "std")]
 mod attempt;
+#[cfg(feature = "std")]
 mod hinf;
+#[cfg(feature = "std")]
 mod lp;
 mod outcome;
+#[cfg(feature = "std")]
 mod presolve;
+#[cfg(feature = "std")]
 mod scaling;
 mod spectral;
 mod verify;
+#[cfg(feature = "std")]
 mod width;
 
+#[cfg(feature = "std")]
 pub use hinf::{design_hinf, Formulation, HinfSettings};
+#[cfg(feature = "std")]
 pub use lp::{design_lp, LpSettings};
 pub use outcome::{Check, Constraint, DesignError, SolveRecord, SolveStatus};
-pub use spectral::{positive_hinf_gain, spectral_radius, spectral_radius_bound, SpectralBound, MAX_POWER_ITERATIONS};
+#[cfg(feature = "std")]
+pub use spectral::spectral_radius;
+pub use spectral::{positive_hinf_gain, spectral_radius_bound, SpectralBound, MAX_POWER_ITERATIONS};
 pub use verify::{Gain, GainReport, NEGATIVE_TOLERANCE};
+#[cfg(feature = "std")]
 pub use width::{design_width, steady_width, SteadyWidth, WidthGain, WidthSettings};
 
 use crate::check::InputError;
+#[cfg(feature = "std")]
 use crate::system::Model;
+use alloc::string::String;
+#[cfg(feature = "std")]
 use nalgebra::DMatrix;
 
 /// Why a design, or the verification of a gain, failed: an input it was given is invalid, or
@@ -52,9 +69,10 @@ impl Failure {
 }
 
 /// The result of the design layer.
-pub type Result<T> = std::result::Result<T, Failure>;
+pub type Result<T> = core::result::Result<T, Failure>;
 
 /// How the gain is obtained.
+#[cfg(feature = "std")]
 #[derive(Debug, Clone, PartialEq)]
 pub enum DesignMethod {
     /// Theorem 4: minimise the H∞ bound ρ over diagonal P and G± ≥ 0 (an SOCP with
@@ -66,6 +84,7 @@ pub enum DesignMethod {
     Fixed(DMatrix<f64>),
 }
 
+#[cfg(feature = "std")]
 impl Default for DesignMethod {
     fn default() -> Self {
         DesignMethod::Hinf(HinfSettings::default())
@@ -76,6 +95,7 @@ impl Default for DesignMethod {
 ///
 /// Invariant: an `Ok` gain passed [`Gain::verify`]. Every solver call has an iteration cap, so
 /// this returns on every input.
+#[cfg(feature = "std")]
 pub fn design(model: &Model, method: &DesignMethod) -> Result<Gain> {
     match method {
         DesignMethod::Hinf(settings) => design_hinf(model, settings),

@@ -3,6 +3,7 @@
 //! The types hold no arithmetic; every sound operation on them is in [`super::kernel`].
 
 use crate::check::{InputError, Result};
+use alloc::{format, vec, vec::Vec};
 
 /// Whether the lower bound `v` bounds anything: finite, and above −MAX. −MAX is the last float
 /// before −∞, so one outward rounding step (as a bound written as text rounded to its safe side

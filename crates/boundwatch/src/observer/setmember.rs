@@ -29,6 +29,7 @@ use crate::interval::{
 use crate::observer::Step;
 use crate::system::{row_major, Model, NetworkInput};
 use crate::zonotope::{LinearMap, StripOutcome, Zonotope};
+use alloc::{format, vec, vec::Vec};
 use nalgebra::DMatrix;
 
 /// The default generator budget per state: 2 n generators in all (on the ACC, up to 16 n
@@ -282,7 +283,7 @@ impl SetMember {
 
     /// Back to t = 0: the set is the box [x̲0, x̄0].
     pub fn reset(&mut self) {
-        let x0 = std::mem::replace(&mut self.x0, IntervalVec::zeros(0));
+        let x0 = core::mem::replace(&mut self.x0, IntervalVec::zeros(0));
         self.restart(x0.view());
         self.x0 = x0;
     }
@@ -510,7 +511,7 @@ impl SetMember {
         self.zonotope.reduce();
         let (lo, hi) = self.x_pred.parts_mut();
         self.zonotope.hull(lo, hi);
-        std::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
+        core::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
         self.predict_outputs();
     }
 
@@ -633,7 +634,7 @@ impl SetMember {
     pub fn hull_state(&mut self, lower: &[f64], upper: &[f64]) -> Result<()> {
         check_box("state", lower, upper, self.n)?;
         // (the time update's scratch columns hold the hull: no allocation)
-        let (mut lo, mut hi) = (std::mem::take(&mut self.column), std::mem::take(&mut self.shift));
+        let (mut lo, mut hi) = (core::mem::take(&mut self.column), core::mem::take(&mut self.shift));
         for i in 0..self.n {
             lo[i] = self.x_pred.lower()[i].min(lower[i]);
             hi[i] = self.x_pred.upper()[i].max(upper[i]);

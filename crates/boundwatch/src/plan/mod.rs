@@ -24,6 +24,7 @@
 //! This module uses only `core`; [`export`] (building a plan from a system file and writing
 //! it out) needs `std`.
 
+#[cfg(feature = "std")]
 pub mod export;
 
 use crate::bounds::ibp::{ibp_through, point_through, Stages};
