@@ -189,11 +189,7 @@ pub fn hull(
     ignored: &[usize],
     settings: &LimitSettings,
 ) -> Result<Option<Hull>> {
-    if !(settings.tolerance.is_finite() && settings.tolerance > 0.0) {
-        return Err(Error::invalid("tolerance", format!("must be finite and > 0, got {}", settings.tolerance)));
-    }
-    let problem = Problem::build(model, samples, k, ignored, false)?;
-    problem.solve(settings)
+    hull_with(model, samples, k, ignored, settings, false)
 }
 
 /// The hull of x\[k\] given the samples with index ≤ k: as [`hull`], with sample k's measurement
@@ -208,11 +204,22 @@ pub fn hull_through(
     ignored: &[usize],
     settings: &LimitSettings,
 ) -> Result<Option<Hull>> {
+    hull_with(model, samples, k, ignored, settings, true)
+}
+
+/// [`hull`] (`through` false) or [`hull_through`] (`through` true).
+fn hull_with(
+    model: &Model,
+    samples: &[Sample],
+    k: u64,
+    ignored: &[usize],
+    settings: &LimitSettings,
+    through: bool,
+) -> Result<Option<Hull>> {
     if !(settings.tolerance.is_finite() && settings.tolerance > 0.0) {
         return Err(Error::invalid("tolerance", format!("must be finite and > 0, got {}", settings.tolerance)));
     }
-    let problem = Problem::build(model, samples, k, ignored, true)?;
-    problem.solve(settings)
+    Problem::build(model, samples, k, ignored, through)?.solve(settings)
 }
 
 /// A linear constraint lo ≤ Σ coef·z ≤ hi.
