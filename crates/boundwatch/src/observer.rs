@@ -628,7 +628,9 @@ impl Observer {
         state_network_input(&mut self.net_in, head(&self.state, self.n), v, Intervals::from_parts(u_lower, u_upper));
     }
 
-    /// The step on checked inputs: faults, refinement, prediction.
+    /// The step on checked inputs: faults, refinement, prediction (inlined into each entry
+    /// point, which fixes its drive).
+    #[inline(always)]
     fn step_unchecked(&mut self, y: &[f64], u_lower: &[f64], u_upper: &[f64], drive: Drive<'_>) -> Step<'_> {
         let (n, p) = (self.n, self.p);
         detect_faults(&mut self.faults, y, self.expected_y.lower(), self.expected_y.upper());
@@ -813,6 +815,7 @@ impl Observer {
 
     /// Predicted output, then the swap: `state` becomes the prediction x[t+1] and
     /// `last_state` this step's x[t].
+    #[inline(always)]
     fn finish_step(&mut self) -> Step<'_> {
         apply(&mut self.output_map, head(&self.last_state, self.n), Some(self.v.view()), &mut self.last_expected_y);
         core::mem::swap(&mut self.state, &mut self.last_state);
@@ -829,7 +832,7 @@ impl Observer {
 
 /// Checks one sample for an estimator with p outputs and m inputs: y (when given) has p finite
 /// entries, and [u_lower, u_upper] is a valid box of m entries.
-#[inline]
+#[inline(always)]
 pub(crate) fn check_sample(p: usize, m: usize, y: Option<&[f64]>, u_lower: &[f64], u_upper: &[f64]) -> Result<()> {
     if let Some(y) = y {
         if y.len() != p {

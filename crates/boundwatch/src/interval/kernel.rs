@@ -496,24 +496,25 @@ impl SoundAffine {
         }
     }
 
-    /// [`AffineRef::apply_with_offset`] of this map with its own scratch: the sound enclosure of
-    /// { W x + b + o : x ∈ [lower, upper], o ∈ [offset.0, offset.1] }. Allocation-free.
-    #[inline]
-    pub fn apply_with_offset(
-        &mut self,
-        lower: &[f64],
-        upper: &[f64],
-        offset: Option<(&[f64], &[f64])>,
-        out_lower: &mut [f64],
-        out_upper: &mut [f64],
-    ) {
-        let (map, mut scratch) = self.parts();
-        map.apply_with_offset(&mut scratch, lower, upper, offset, out_lower, out_upper)
+    vectorised! {
+        /// [`AffineRef::apply_with_offset`] of this map with its own scratch: the sound enclosure of
+        /// { W x + b + o : x ∈ [lower, upper], o ∈ [offset.0, offset.1] }. Allocation-free.
+        ///
+        /// The dispatch passes the map itself, not its borrowed form: the kernel reads the
+        /// fields it needs from the map, and nothing is copied per call.
+        pub fn apply_with_offset(
+            self: &mut SoundAffine,
+            lower: &[f64],
+            upper: &[f64],
+            offset: Option<(&[f64], &[f64])>,
+            out_lower: &mut [f64],
+            out_upper: &mut [f64]
+        ) => apply_with_offset_kernel;
     }
 
-    /// The baseline compilation of [`SoundAffine::apply_with_offset`] (for the tests that
-    /// compare it with the dispatched one).
-    #[cfg(test)]
+    /// [`SoundAffine::apply_with_offset`], compiled twice by [`vectorised`]: the borrowed form's
+    /// kernel on this map's parts (the same operations, so the same bits).
+    #[inline(always)]
     fn apply_with_offset_kernel(
         &mut self,
         lower: &[f64],
@@ -530,17 +531,22 @@ impl SoundAffine {
     /// returns a bound on its distance from the exact one, x within `e` of an exact input.
     #[inline]
     pub fn apply_point(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
-        self.view().apply_point(x, e, out)
+        let bound = self.apply_point_finite(x, e, out);
+        if all_finite(&x[..self.cols]) {
+            bound
+        } else {
+            f64::INFINITY
+        }
     }
 
-    /// [`AffineRef::apply_point_finite`] of this map.
-    #[inline]
-    pub(crate) fn apply_point_finite(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
-        self.view().apply_point_finite(x, e, out)
+    vectorised! {
+        /// [`AffineRef::apply_point_finite`] of this map (dispatched on the map itself, as
+        /// [`SoundAffine::apply_with_offset`]).
+        pub(crate) fn apply_point_finite(self: &SoundAffine, x: &[f64], e: f64, out: &mut [f64]) -> f64 => apply_point_kernel;
     }
 
-    /// The baseline compilation of [`SoundAffine::apply_point_finite`].
-    #[cfg(test)]
+    /// [`SoundAffine::apply_point_finite`], compiled twice by [`vectorised`].
+    #[inline(always)]
     fn apply_point_kernel(&self, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
         self.view().apply_point_kernel(x, e, out)
     }
@@ -847,7 +853,10 @@ impl<'a> AffineRef<'a> {
             finite &= hi - lo < f64::INFINITY;
         }
         if !finite {
-            self.endpoint_rows(lower, upper, offset, out_lower, out_upper);
+            // a copy of the map for the out-of-line call, made only here: the kernel's own map
+            // (often built from a SoundAffine's fields) then never needs to exist in memory
+            let map = *self;
+            map.endpoint_rows(lower, upper, offset, out_lower, out_upper);
         }
     }
 
