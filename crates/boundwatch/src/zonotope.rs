@@ -21,7 +21,7 @@
 //! generators and keep long axis-aligned ones, which are no better than the box.
 
 use crate::check::{InputError, Result};
-use crate::interval::{dot_allowance, sum_down, sum_up, widen_up};
+use crate::interval::{dot_allowance, sum_down, sum_up, vectorised, widen_up};
 use alloc::{format, vec, vec::Vec};
 
 /// A zonotope with an error box and a fixed generator budget; see the module documentation.
@@ -42,7 +42,6 @@ pub struct Zonotope {
     work: Vec<f64>,
     row_abs: Vec<f64>,
     per_column: Vec<f64>,
-    order: Vec<usize>,
     lambda: Vec<f64>,
     abs_h: Vec<f64>,
     /// (breakpoint, weight) pairs of the strip's λ choice.
@@ -61,7 +60,16 @@ pub struct LinearMap {
     row_start: Vec<usize>,
     entries: Vec<(usize, usize, f64)>,
     error: Option<Vec<f64>>,
+    /// For n ≤ [`DENSE_MAX`]: Â by columns, each padded with zeros to `padded` rows (column j
+    /// at `j * padded`), so that a generator's image is a few whole-vector passes; empty
+    /// otherwise.
+    dense: Vec<f64>,
+    padded: usize,
 }
+
+/// The largest dimension whose linear map runs on dense columns ([`LinearMap`]): the columns
+/// of a generator's image then fit in a few vector registers.
+const DENSE_MAX: usize = 16;
 
 impl LinearMap {
     /// Â (n × n, row-major) and ΔA (row-major, or empty: exact). The caller checks the
@@ -79,7 +87,14 @@ impl LinearMap {
         }
         row_start.push(entries.len());
         let error = a_error.iter().any(|e| *e != 0.0).then(|| a_error.to_vec());
-        LinearMap { n, row_start, entries, error }
+        let (mut dense, padded) = (Vec::new(), n.div_ceil(4) * 4);
+        if n <= DENSE_MAX {
+            dense = vec![0.0; n * padded];
+            for &(i, j, a) in &entries {
+                dense[j * padded + i] = a;
+            }
+        }
+        LinearMap { n, row_start, entries, error, dense, padded }
     }
 
     /// The dimension n.
@@ -89,6 +104,54 @@ impl LinearMap {
 
     fn row(&self, i: usize) -> &[(usize, usize, f64)] {
         &self.entries[self.row_start[i]..self.row_start[i + 1]]
+    }
+}
+
+/// Â G column by column into `dst` (`dense`: Â by columns padded to P rows, P ≥ n), and
+/// Σ_k |G_jk| added into `row_abs`: each entry Σ_j Â_ij g_j summed in increasing j from 0.
+#[inline(always)]
+fn dense_images<const P: usize>(dense: &[f64], src_all: &[f64], dst_all: &mut [f64], row_abs: &mut [f64]) {
+    let n = row_abs.len();
+    for (src, dst) in src_all.chunks_exact(n).zip(dst_all.chunks_exact_mut(n)) {
+        let mut image = [0.0f64; P];
+        for (&g, column) in src.iter().zip(dense.chunks_exact(P)) {
+            for (v, &a) in image.iter_mut().zip(column) {
+                *v += a * g;
+            }
+        }
+        for (d, v) in dst.iter_mut().zip(&image) {
+            *d = *v;
+        }
+        for (acc, g) in row_abs.iter_mut().zip(src) {
+            *acc += g.abs();
+        }
+    }
+}
+
+/// acc\[i\] += Σ_k |G_ik| over the columns of `columns` (column-major, acc.len() rows), in
+/// column order; the common small dimensions compiled with their row count fixed.
+#[inline]
+fn add_abs_columns(columns: &[f64], acc: &mut [f64]) {
+    #[inline(always)]
+    fn fixed<const N: usize>(columns: &[f64], acc: &mut [f64]) {
+        let n = if N == 0 { acc.len() } else { N };
+        let acc = &mut acc[..n];
+        for col in columns.chunks_exact(n) {
+            for (a, g) in acc.iter_mut().zip(col) {
+                *a += g.abs();
+            }
+        }
+    }
+    match acc.len() {
+        0 => {}
+        2 => fixed::<2>(columns, acc),
+        3 => fixed::<3>(columns, acc),
+        4 => fixed::<4>(columns, acc),
+        5 => fixed::<5>(columns, acc),
+        6 => fixed::<6>(columns, acc),
+        7 => fixed::<7>(columns, acc),
+        8 => fixed::<8>(columns, acc),
+        _ => fixed::<0>(columns, acc),
     }
 }
 
@@ -137,7 +200,6 @@ impl Zonotope {
             work: vec![0.0; n * capacity],
             row_abs: vec![0.0; n],
             per_column: vec![0.0; capacity],
-            order: (0..capacity).collect(),
             lambda: vec![0.0; n],
             abs_h: vec![0.0; n],
             breakpoints: vec![(0.0, 0.0); capacity + 1],
@@ -196,53 +258,66 @@ impl Zonotope {
     }
 
     /// Boxes the generators with the smallest Girard score until at most `target` remain.
+    ///
+    /// A column is kept when at least count − target columns rank below it (by score, ties
+    /// by position: the later column ranks higher), so the `target` largest are kept, in their
+    /// order; the others are summed into the error box, Σ_k |g_ik| per row with the a-priori
+    /// bound of the sum ([`sum_allowance`]) rounded up once per row. (A NaN score ranks below
+    /// every column and its column is boxed: the box becomes infinite.)
     fn reduce_to(&mut self, target: usize) {
         let n = self.n;
-        if self.count <= target {
+        let count = self.count;
+        if count <= target {
             return;
         }
-        let remove = self.count - target;
-        for (k, col) in self.generators[..n * self.count].chunks_exact(n).enumerate() {
+        let remove = count - target;
+        let columns = &self.generators[..n * count];
+        let scores = &mut self.per_column[..count];
+        for (score, col) in scores.iter_mut().zip(columns.chunks_exact(n)) {
             let (mut l1, mut linf) = (0.0f64, 0.0f64);
             for g in col {
-                l1 += g.abs();
-                linf = linf.max(g.abs());
+                let a = g.abs();
+                l1 += a;
+                linf = if a > linf { a } else { linf };
             }
-            self.per_column[k] = l1 - linf;
+            *score = l1 - linf;
         }
-        let order = &mut self.order[..self.count];
-        for (k, o) in order.iter_mut().enumerate() {
-            *o = k;
+        // each column's rank: the columns before it with a score ≤ its own, and those after
+        // it with a smaller one (branch-free counts)
+        let scores = &self.per_column[..count];
+        let kept = &mut self.active[..count];
+        for (k, keep) in kept.iter_mut().enumerate() {
+            let s = scores[k];
+            let before = scores[..k].iter().fold(0usize, |c, &m| c + usize::from(m <= s));
+            let after = scores[k + 1..].iter().fold(0usize, |c, &m| c + usize::from(m < s));
+            *keep = usize::from(before + after >= remove);
         }
-        let scores = &self.per_column;
-        if remove < order.len() {
-            order.select_nth_unstable_by(remove, |a, b| scores[*a].total_cmp(&scores[*b]));
-        }
-        let removed = &mut order[..remove];
-        removed.sort_unstable();
-        // the removed columns into the error box (each |g_ik| added rounding up)
-        for &k in removed.iter() {
-            for i in 0..n {
-                self.error_box[i] = sum_up(self.error_box[i], self.generators[k * n + i].abs());
+        // the removed columns' magnitudes per row, then the kept ones moved down in order
+        let sums = &mut self.row_abs[..n];
+        sums.iter_mut().for_each(|v| *v = 0.0);
+        let mut next = 0;
+        for k in 0..count {
+            if kept[k] == 1 {
+                if next != k {
+                    // (next < k: the column moves down, entry by entry)
+                    for i in 0..n {
+                        self.generators[next * n + i] = self.generators[k * n + i];
+                    }
+                }
+                next += 1;
+            } else {
+                for (acc, g) in sums.iter_mut().zip(&self.generators[k * n..(k + 1) * n]) {
+                    *acc += g.abs();
+                }
             }
         }
-        // the holes below `target` are filled with the kept columns above it (the order of
-        // the generators does not matter)
-        let mut next_removed = removed.partition_point(|k| *k < target);
-        let mut source = target;
-        for &hole in removed.iter() {
-            if hole >= target {
-                break;
-            }
-            while next_removed < remove && removed[next_removed] == source {
-                next_removed += 1;
-                source += 1;
-            }
-            let (low, high) = self.generators.split_at_mut(source * n);
-            low[hole * n..(hole + 1) * n].copy_from_slice(&high[..n]);
-            source += 1;
+        let allow = sum_allowance(count - next + 1);
+        for (r, &sum) in self.error_box.iter_mut().zip(sums.iter()) {
+            let total = *r + sum;
+            *r = widen_up(total, total * allow);
         }
-        self.count = target;
+        // (`target` columns, or fewer when a NaN score took a rank; never more)
+        self.count = next;
     }
 
     /// Makes room for `columns` more generators (reducing into the error box if needed).
@@ -277,12 +352,20 @@ impl Zonotope {
         }
     }
 
-    /// Z ← A Z for every A with |A − Â| ≤ ΔA (`map`, of dimension n: the caller checks).
-    ///
-    /// The generators and the centre are mapped by Â; the new error box bounds the rest:
-    /// |Â| r + ΔA r (the old box, mapped as a box), γ |Â| v (the rounding of Â c and Â G) and
-    /// ΔA v, with v = |c| + |G| 1, row-wise.
-    pub fn linear_map(&mut self, map: &LinearMap) {
+    vectorised! {
+        /// Z ← A Z for every A with |A − Â| ≤ ΔA (`map`, of dimension n: the caller checks).
+        ///
+        /// The generators and the centre are mapped by Â; the new error box bounds the rest:
+        /// |Â| r + ΔA r (the old box, mapped as a box), γ |Â| v (the rounding of Â c and Â G) and
+        /// ΔA v, with v = |c| + |G| 1, row-wise.
+        pub fn linear_map(self: &mut Zonotope, map: &LinearMap) => linear_map_kernel;
+    }
+
+    /// [`Zonotope::linear_map`], compiled twice by [`vectorised`]. Each entry of Â G is the sum
+    /// of Â_ij g_j over j in increasing order from 0 (the zero entries of Â add exact zeros on
+    /// the dense path), so both paths and both compilations give the same bits on finite sets.
+    #[inline(always)]
+    fn linear_map_kernel(&mut self, map: &LinearMap) {
         let n = self.n;
         // c ← Â c (into abs_h as scratch), G ← Â G (into work, then swapped), Σ_k |G_jk| of the
         // old G into row_abs on the way
@@ -291,18 +374,30 @@ impl Zonotope {
         for &(i, j, a) in &map.entries {
             self.abs_h[i] += a * self.centre[j];
         }
-        for k in 0..self.count {
-            let src = &self.generators[k * n..(k + 1) * n];
-            let dst = &mut self.work[k * n..(k + 1) * n];
-            for (i, d) in dst.iter_mut().enumerate() {
-                let mut s = 0.0;
-                for &(_, j, a) in map.row(i) {
-                    s += a * src[j];
+        let count = self.count;
+        let (src_all, dst_all) = (&self.generators[..n * count], &mut self.work[..n * count]);
+        if map.dense.is_empty() {
+            for (src, dst) in src_all.chunks_exact(n).zip(dst_all.chunks_exact_mut(n)) {
+                for (i, d) in dst.iter_mut().enumerate() {
+                    let mut s = 0.0;
+                    for &(_, j, a) in map.row(i) {
+                        s += a * src[j];
+                    }
+                    *d = s;
                 }
-                *d = s;
+                for (acc, g) in self.row_abs.iter_mut().zip(src) {
+                    *acc += g.abs();
+                }
             }
-            for (acc, g) in self.row_abs.iter_mut().zip(src) {
-                *acc += g.abs();
+        } else {
+            // the image of a generator as Σ_j g_j Â_:j over whole padded columns, held in
+            // registers (a fixed number of rows per compilation)
+            let row_abs = &mut self.row_abs[..];
+            match map.padded {
+                4 => dense_images::<4>(&map.dense, src_all, dst_all, row_abs),
+                8 => dense_images::<8>(&map.dense, src_all, dst_all, row_abs),
+                12 => dense_images::<12>(&map.dense, src_all, dst_all, row_abs),
+                _ => dense_images::<DENSE_MAX>(&map.dense, src_all, dst_all, row_abs),
             }
         }
         let size_allow = 1.0 + sum_allowance(self.count + 1);
@@ -317,8 +412,8 @@ impl Zonotope {
                 bound += a.abs() * (self.error_box[j] + gamma * self.lambda[j]);
             }
             if let Some(error) = &map.error {
-                for j in 0..n {
-                    bound += error[i * n + j] * (self.lambda[j] + self.error_box[j]);
+                for ((e, l), r) in error[i * n..(i + 1) * n].iter().zip(&self.lambda).zip(&self.error_box) {
+                    bound += e * (l + r);
                 }
             }
             // (row_abs is free again: the new box waits there until the old is read)
@@ -415,17 +510,41 @@ impl Zonotope {
         }
     }
 
+    /// [`Zonotope::project`] on h = coef · e_state for each (state, coef) of `axes` (state < n,
+    /// coef ≠ 0), into `lower[i]`, `upper[i]`: the same bounds, bit for bit, without scanning h.
+    pub fn project_axes(&self, axes: &[(usize, f64)], lower: &mut [f64], upper: &mut [f64]) {
+        let n = self.n;
+        let gamma = dot_allowance(n + self.count + 2);
+        let columns = &self.generators[..n * self.count];
+        for ((&(j, hj), lo), hi) in axes.iter().zip(lower.iter_mut()).zip(upper.iter_mut()) {
+            // (the sums start from 0.0, as in project)
+            let t = 0.0 + hj * self.centre[j];
+            let t_abs = 0.0 + (hj * self.centre[j]).abs();
+            let mut radius = 0.0 + hj.abs() * self.error_box[j];
+            let mut slack = 0.0 + t_abs;
+            for col in columns.chunks_exact(n) {
+                let s = (hj * col[j]).abs();
+                radius += s;
+                slack += s;
+            }
+            let radius = widen_up(radius * (1.0 + gamma) + gamma * slack, 0.0);
+            (*lo, *hi) = if t.is_finite() && radius.is_finite() {
+                (sum_down(t, -radius), sum_up(t, radius))
+            } else {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            };
+        }
+    }
+
     /// The interval hull c ± (|G| 1 + r), rounded outward, into `lower`, `upper` (n each);
     /// (−∞, ∞) on a row that is not finite.
     pub fn hull(&self, lower: &mut [f64], upper: &mut [f64]) {
         let n = self.n;
-        lower[..n].copy_from_slice(&self.error_box);
-        upper[..n].iter_mut().for_each(|v| *v = 0.0);
-        for col in self.generators[..n * self.count].chunks_exact(n) {
-            for (acc, g) in upper.iter_mut().zip(col) {
-                *acc += g.abs();
-            }
+        for (l, r) in lower[..n].iter_mut().zip(&self.error_box) {
+            *l = *r;
         }
+        upper[..n].iter_mut().for_each(|v| *v = 0.0);
+        add_abs_columns(&self.generators[..n * self.count], &mut upper[..n]);
         let allow = sum_allowance(self.count + 1);
         for i in 0..n {
             let radius = lower[i] + upper[i];

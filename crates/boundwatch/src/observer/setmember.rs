@@ -60,21 +60,24 @@ pub struct SetMember {
     open_map: LinearMap,
     /// L (n × p, row-major) when a gain is used.
     gain: Option<Vec<f64>>,
-    /// −L diag(rad v) columns (column j at j n), −L mid(v) with its error, L y scratch.
+    /// −L diag(rad v) columns (column j at j n), −L mid(v) with its error (which includes the
+    /// rounding of the columns), L y scratch.
     gain_noise: Vec<f64>,
-    gain_noise_error: Vec<f64>,
     gain_shift: Vec<f64>,
     gain_shift_error: Vec<f64>,
     /// C (p × n, row-major).
     c: Vec<f64>,
+    /// (state, C_i,state) per output row when every row of C has one non-zero entry (then the
+    /// predicted outputs are projections on axes); empty otherwise.
+    axes: Vec<(usize, f64)>,
     v_mid: Vec<f64>,
     v_rad: Vec<f64>,
     v: IntervalVec,
-    /// \[w\] widened by ΔB|f| + ΔE|d| (E \[d\] is not in it).
-    w: IntervalVec,
-    /// E diag(rad d) columns (column j at j n), their rounding, and E mid(d) with its error.
+    /// E diag(rad d) columns (column j at j n).
     e_columns: Vec<f64>,
-    e_columns_error: Vec<f64>,
+    /// The constant part of every time update, E mid(d) + mid(\[w\]) (\[w\] widened by
+    /// ΔB|f| + ΔE|d|), with its error radius: the rounding of E mid(d), of the columns and of
+    /// this sum, and rad(\[w\]).
     e_shift: Vec<f64>,
     e_shift_error: Vec<f64>,
     /// B (n × commands, row-major).
@@ -189,6 +192,10 @@ impl SetMember {
             }
             let neg_l: Vec<f64> = l.iter().map(|v| -v).collect();
             product(&neg_l, n, p, &v_mid, &mut gain_shift, &mut gain_shift_error);
+            // the columns' rounding as a symmetric radius of the shift
+            for (e, g) in gain_shift_error.iter_mut().zip(&gain_noise_error) {
+                *e = widen_up((*e + g) * (1.0 + 2.0 * f64::EPSILON), 0.0);
+            }
         }
         // [w] + ΔB|f| + ΔE|d|: the disturbance box of the model with d = 0, plus ΔE|d|
         let mut without_d = model.clone();
@@ -222,6 +229,16 @@ impl SetMember {
         }
         let (mut e_shift, mut e_shift_error) = (vec![0.0; n], vec![0.0; n]);
         product(&e, n, q, &d_mid, &mut e_shift, &mut e_shift_error);
+        // E mid(d) + mid[w], one constant shift per step: [w] ⊆ mid ± rad, the sum's rounding
+        // (at most |sum| ε) and the errors (each sum of non-negative terms inflated for its
+        // three roundings) as its radius
+        for i in 0..n {
+            let (w_mid, w_rad) = midpoint_radius(w.view().get(i));
+            let sum = e_shift[i] + w_mid;
+            let radius = e_shift_error[i] + e_columns_error[i] + w_rad + sum.abs() * f64::EPSILON;
+            e_shift[i] = sum;
+            e_shift_error[i] = widen_up(radius * (1.0 + 4.0 * f64::EPSILON), 0.0);
+        }
         let net = NetworkBounds::new(&model.command_network(model.coupling.source)?, options.bound_method);
         let net_state = NetworkBounds::new(&model.command_network(NetworkInput::StateInterval)?, options.bound_method);
         // between two reductions: n from the error box before the strips, p strips, then the
@@ -240,16 +257,23 @@ impl SetMember {
             open_map: LinearMap::new(n, &row_major(&model.a), &row_major(&model.a_error)),
             gain: l,
             gain_noise,
-            gain_noise_error,
             gain_shift,
             gain_shift_error,
             c: row_major(&model.c),
+            axes: {
+                let rows: Vec<Vec<(usize, f64)>> = (0..p)
+                    .map(|i| (0..n).filter(|&j| model.c[(i, j)] != 0.0).map(|j| (j, model.c[(i, j)])).collect())
+                    .collect();
+                if rows.iter().all(|r| r.len() == 1) {
+                    rows.iter().map(|r| r[0]).collect()
+                } else {
+                    Vec::new()
+                }
+            },
             v_mid,
             v_rad,
             v,
-            w,
             e_columns,
-            e_columns_error,
             e_shift,
             e_shift_error,
             b: row_major(&model.coupling.b),
@@ -472,7 +496,6 @@ impl SetMember {
             for j in 0..self.p {
                 self.zonotope.add_generator(&self.gain_noise[j * n..(j + 1) * n], &[]);
             }
-            self.zonotope.add_box(&self.gain_noise_error, &self.gain_noise_error);
         }
         // B [f]: the centre B mid(f), a generator B_j rad(f_j) per command
         let gamma = dot_allowance(outs);
@@ -500,14 +523,12 @@ impl SetMember {
             }
             self.zonotope.add_generator(&self.column, &self.column_error);
         }
-        // E [d]
-        self.zonotope.shift(&self.e_shift, &self.e_shift_error);
+        // E [d] and [w]: the columns E diag(rad d), then one constant shift (E mid(d) + mid[w]
+        // with the radius of both)
         for j in 0..self.q {
             self.zonotope.add_generator(&self.e_columns[j * n..(j + 1) * n], &[]);
         }
-        self.zonotope.add_box(&self.e_columns_error, &self.e_columns_error);
-        // [w]
-        self.zonotope.add_box(self.w.lower(), self.w.upper());
+        self.zonotope.shift(&self.e_shift, &self.e_shift_error);
         self.zonotope.reduce();
         let (lo, hi) = self.x_pred.parts_mut();
         self.zonotope.hull(lo, hi);
@@ -518,6 +539,17 @@ impl SetMember {
     /// expected_y ← hᵀZ + \[v\] per output row (the exact range of C_i over the zonotope).
     fn predict_outputs(&mut self) {
         let n = self.n;
+        if !self.axes.is_empty() {
+            // (the same bounds as the loop below, without scanning the rows of C)
+            let (e_lo, e_hi) = self.expected_y.parts_mut();
+            self.zonotope.project_axes(&self.axes, e_lo, e_hi);
+            let (v_lo, v_hi) = (self.v.lower(), self.v.upper());
+            for i in 0..self.p {
+                e_lo[i] = crate::interval::sum_down(e_lo[i], v_lo[i]);
+                e_hi[i] = crate::interval::sum_up(e_hi[i], v_hi[i]);
+            }
+            return;
+        }
         for i in 0..self.p {
             let (lo, hi) = self.zonotope.project(&self.c[i * n..(i + 1) * n]);
             let (v_lo, v_hi) = self.v.view().get(i);
