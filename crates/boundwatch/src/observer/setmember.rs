@@ -367,6 +367,35 @@ impl SetMember {
         self.result()
     }
 
+    /// [`SetMember::step_prechecked`] with the network's commands already bounded for this
+    /// (y, u): `lower`, `upper` must be what [`SetMember::commands`] of an estimator of the same
+    /// model (same network, same bound method) reports after its step on the same sample, for
+    /// a network that reads the measurement ([`SetMember::reads_measurement`]); the bank shares
+    /// them. The same result as bounding them here.
+    pub(crate) fn step_with_commands(
+        &mut self,
+        y: &[f64],
+        u_lower: &[f64],
+        u_upper: &[f64],
+        lower: &[f64],
+        upper: &[f64],
+    ) -> Step<'_> {
+        debug_assert!(self.reads_measurement() && lower.len() == self.commands && upper.len() == self.commands);
+        self.measure(y);
+        self.time_update(Some(y), u_lower, u_upper, Command::Box(Some((lower, upper))));
+        self.result()
+    }
+
+    /// The network's commands as the last step bounded them (lower, upper).
+    pub(crate) fn commands(&self) -> (&[f64], &[f64]) {
+        (&self.cmd_lo, &self.cmd_hi)
+    }
+
+    /// Whether the network reads the measured y (then its commands depend on (y, u) alone).
+    pub(crate) fn reads_measurement(&self) -> bool {
+        self.source == NetworkInput::Measurement
+    }
+
     /// One step where the network's (clipped) output that reached the plant is known
     /// (`applied`, one entry per network output). Sound when that is what the plant received.
     pub fn step_with_applied_output(
