@@ -259,11 +259,10 @@ impl Zonotope {
 
     /// Boxes the generators with the smallest Girard score until at most `target` remain.
     ///
-    /// A column is kept when at least count − target columns rank below it (by score, ties
-    /// by position: the later column ranks higher), so the `target` largest are kept, in their
-    /// order; the others are summed into the error box, Σ_k |g_ik| per row with the a-priori
-    /// bound of the sum ([`sum_allowance`]) rounded up once per row. (A NaN score ranks below
-    /// every column and its column is boxed: the box becomes infinite.)
+    /// The `target` columns with the largest scores are kept (ties: the later columns), in
+    /// their order; the others are summed into the error box, Σ_k |g_ik| per row with the
+    /// a-priori bound of the sum ([`sum_allowance`]) rounded up once per row. (A column with
+    /// a NaN score is boxed: the box becomes infinite.)
     fn reduce_to(&mut self, target: usize) {
         let n = self.n;
         let count = self.count;
@@ -282,15 +281,24 @@ impl Zonotope {
             }
             *score = l1 - linf;
         }
-        // each column's rank: the columns before it with a score ≤ its own, and those after
-        // it with a smaller one (branch-free counts)
+        // the threshold: the smallest kept score (an expected linear-time selection on a
+        // copy); the columns above it are kept, and of those equal to it the later ones
         let scores = &self.per_column[..count];
+        let copy = &mut self.work[..count];
+        copy.copy_from_slice(scores);
+        let (_, &mut threshold, _) = copy.select_nth_unstable_by(remove, |a, b| a.total_cmp(b));
         let kept = &mut self.active[..count];
-        for (k, keep) in kept.iter_mut().enumerate() {
-            let s = scores[k];
-            let before = scores[..k].iter().fold(0usize, |c, &m| c + usize::from(m <= s));
-            let after = scores[k + 1..].iter().fold(0usize, |c, &m| c + usize::from(m < s));
-            *keep = usize::from(before + after >= remove);
+        let mut above = 0;
+        for (keep, &s) in kept.iter_mut().zip(scores) {
+            *keep = usize::from(s > threshold);
+            above += *keep;
+        }
+        let mut ties = target.saturating_sub(above);
+        for (keep, &s) in kept.iter_mut().zip(scores).rev() {
+            if ties > 0 && s == threshold {
+                *keep = 1;
+                ties -= 1;
+            }
         }
         // the removed columns' magnitudes per row, then the kept ones moved down in order
         let sums = &mut self.row_abs[..n];
@@ -316,7 +324,7 @@ impl Zonotope {
             let total = *r + sum;
             *r = widen_up(total, total * allow);
         }
-        // (`target` columns, or fewer when a NaN score took a rank; never more)
+        // (`target` columns, or fewer when some scores are NaN; never more)
         self.count = next;
     }
 
