@@ -618,13 +618,13 @@ impl SetMember {
                 ),
             ));
         }
+        // (branch-free over the entries)
         fn both(a: Intervals<'_>, b: Intervals<'_>, out: &mut IntervalVec) {
             let (lo, hi) = out.parts_mut();
-            for i in 0..a.len() {
-                let (al, au) = a.get(i);
-                let (bl, bu) = b.get(i);
+            let ends = a.lower().iter().zip(a.upper()).zip(b.lower().iter().zip(b.upper()));
+            for ((lo, hi), ((&al, &au), (&bl, &bu))) in lo.iter_mut().zip(hi.iter_mut()).zip(ends) {
                 let (l, u) = (al.max(bl), au.min(bu));
-                (lo[i], hi[i]) = if l <= u { (l, u) } else { (al, au) };
+                (*lo, *hi) = if l <= u { (l, u) } else { (al, au) };
             }
         }
         both(self.x.view(), other.x, &mut self.both_x);
