@@ -82,6 +82,26 @@ impl LinearMap {
         LinearMap { n, row_start, entries, error }
     }
 
+    /// Replaces Â and ΔA by `a` and `a_error` (n × n row-major each, same n: the caller
+    /// checks, entries finite), in place. Every entry of Â is stored, zeros too (a zero entry
+    /// adds exactly 0), so that the map's size never changes: allocation-free when the map
+    /// was built from a matrix without zeros and a non-zero error radius, and so is a clone.
+    pub fn assign(&mut self, a: &[f64], a_error: &[f64]) {
+        let n = self.n;
+        self.entries.clear();
+        for i in 0..n {
+            self.row_start[i] = self.entries.len();
+            for j in 0..n {
+                self.entries.push((i, j, a[i * n + j]));
+            }
+        }
+        self.row_start[n] = self.entries.len();
+        match &mut self.error {
+            Some(error) => error.copy_from_slice(a_error),
+            None => self.error = Some(a_error.to_vec()),
+        }
+    }
+
     /// The dimension n.
     pub fn dim(&self) -> usize {
         self.n

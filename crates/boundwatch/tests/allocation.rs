@@ -113,6 +113,39 @@ fn set_member_steps_allocate_nothing() {
 }
 
 #[test]
+fn relaxed_set_member_steps_allocate_nothing() {
+    // the numerical example's network reads the state: its term is CROWN's linear relaxation
+    // (the workspace built in SetMember::new), from the first step on, also in a clone
+    use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
+    let spec = example("numerical.toml");
+    let gain = design(&spec.model, &spec.design).unwrap();
+    let model = &spec.model;
+    let (u_lo, u_hi) = (model.bounds.u.lower.clone(), model.bounds.u.upper.clone());
+    let ys: Vec<[f64; 2]> = (0..40).map(|k| [0.5 - 0.01 * k as f64, 0.4 + 0.005 * k as f64]).collect();
+    let options = SetMemberOptions { generators: 8, bound_method: BoundMethod::Ibp };
+    let built = SetMember::new(model, Some(gain.l()), options).unwrap();
+    let mut clone = built.clone();
+    let mut est = built;
+    let n = allocations(|| {
+        for (k, y) in ys.iter().enumerate() {
+            est.step(y, &u_lo, &u_hi).unwrap();
+            clone.step(y, &u_lo, &u_lo).unwrap();
+            if k % 7 == 3 {
+                est.step_without_measurement(&u_lo, &u_hi, None).unwrap();
+            }
+        }
+        est.reset();
+    });
+    assert_eq!(n, 0, "the relaxed set-membership steps allocated {n} times");
+    assert!(
+        est.relaxed_steps() > 20 && clone.relaxed_steps() > 20,
+        "{} {}",
+        est.relaxed_steps(),
+        clone.relaxed_steps()
+    );
+}
+
+#[test]
 fn bank_steps_allocate_nothing() {
     let spec = example("acc.toml");
     let gain = design(&spec.model, &spec.design).unwrap();

@@ -122,6 +122,15 @@ pub(super) enum Functionals<'a> {
     Rows(&'a [f64], usize),
 }
 
+/// Where [`Crown::bound_with_lines`] writes the lines of each functional row (q rows):
+/// slopes row-major (q × inputs), one offset per row.
+pub(super) struct RowLines<'a> {
+    pub(super) lower_slopes: &'a mut [f64],
+    pub(super) lower_offsets: &'a mut [f64],
+    pub(super) upper_slopes: &'a mut [f64],
+    pub(super) upper_offsets: &'a mut [f64],
+}
+
 /// CROWN's workspace, allocated once per compiled network.
 ///
 /// The rows of one back-substitution are stored entry-major: entry s of row q at
@@ -269,6 +278,30 @@ impl Crown {
         out_upper: &mut [f64],
         ibp: (&mut [f64], &mut [f64]),
     ) -> bool {
+        self.bound_with_lines(stages, lower, upper, functionals, out_lower, out_upper, ibp, None)
+    }
+
+    /// [`Crown::bound`], and with `lines` the linear relaxation the output bounds come from
+    /// (docs/method.md §8.3): for every z in [lower, upper] and every functional row c_i,
+    /// `lower_slopes_i·z + lower_offsets_i ≤ c_i·f(z) ≤ upper_slopes_i·z + upper_offsets_i`
+    /// in exact arithmetic on the returned numbers (slopes row-major, rows × inputs). The
+    /// offsets carry every rounding allowance of the back-substitution (the slack of the
+    /// variables' magnitudes over the box, the constant's sum, the underflow term), that is
+    /// what [`Crown::concretise`] adds to the maximum of the slopes over the box; so the
+    /// lines hold on the box only. The output bounds are the lines' extremes over the box
+    /// intersected with interval propagation. Allocation-free.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn bound_with_lines(
+        &mut self,
+        stages: &mut [Stage],
+        lower: &[f64],
+        upper: &[f64],
+        functionals: Functionals<'_>,
+        out_lower: &mut [f64],
+        out_upper: &mut [f64],
+        ibp: (&mut [f64], &mut [f64]),
+        lines: Option<RowLines<'_>>,
+    ) -> bool {
         let n_in = self.inputs;
         let (lower, upper) = (&lower[..n_in], &upper[..n_in]);
         self.scale = 0.0;
@@ -349,7 +382,14 @@ impl Crown {
                 last + 1
             }
         };
-        self.back_substitute(from, n, lower, upper, false);
+        if let Some(lines) = lines {
+            // (back_substitute without a snapshot, the lines read off before concretising)
+            self.descend(from, 0, n);
+            self.read_lines(q, lines);
+            self.concretise(n, lower, upper);
+        } else {
+            self.back_substitute(from, n, lower, upper, false);
+        }
         let out = &self.layers[last];
         for i in 0..q {
             out_lower[i] = -self.upper[q + i];
@@ -547,6 +587,30 @@ impl Crown {
             let sources = if k == 0 { self.inputs } else { self.layers[k - 1].live.len() };
             product(&layer.packed[..sources * live], lam, &mut self.next[..sources * n], live, n);
             core::mem::swap(&mut self.lam, &mut self.next);
+        }
+    }
+
+    /// The `2 q` rows of `lam` on the inputs (+c_i then −c_i) as lines: row i's slopes and
+    /// the offset that bounds its constant with every allowance of [`Crown::concretise`]
+    /// (the same numbers, without the term of the inputs).
+    fn read_lines(&self, q: usize, lines: RowLines<'_>) {
+        let n = 2 * q;
+        let n_in = self.inputs;
+        let g = self.allow;
+        let tiny = 1e-290 * (1.0 + self.scale);
+        let offset = |r: usize| {
+            let slack = (self.slack[r] * (1.0 + g)).next_up();
+            let sum = (self.konst[r] + slack).next_up();
+            let allowance = (g * self.mag[r]).next_up();
+            ((sum + allowance).next_up() + tiny).next_up()
+        };
+        for i in 0..q {
+            for s in 0..n_in {
+                lines.upper_slopes[i * n_in + s] = self.lam[s * n + i];
+                lines.lower_slopes[i * n_in + s] = -self.lam[s * n + q + i];
+            }
+            lines.upper_offsets[i] = offset(i);
+            lines.lower_offsets[i] = -offset(q + i);
         }
     }
 

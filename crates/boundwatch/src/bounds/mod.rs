@@ -21,7 +21,7 @@ use crate::interval::{
 };
 use crate::network::{Activation, Network, Precision};
 use alloc::{boxed::Box, format, vec, vec::Vec};
-use crown::{Crown, Functionals};
+use crown::{Crown, Functionals, RowLines};
 use float32::{OverflowGuard, ReadError};
 use serde::{Deserialize, Serialize};
 
@@ -449,6 +449,128 @@ impl NetworkBounds {
         }
         Ok(())
     }
+}
+
+/// A linear relaxation of a network's outputs over an input box (docs/method.md §8.3, §9.2):
+/// for every z in the box and every output i,
+/// `lower_slopes(i)·z + lower_offset(i) ≤ f_i(z) ≤ upper_slopes(i)·z + upper_offset(i)` in
+/// exact arithmetic on the stored numbers, and `lower(i) ≤ f_i(z) ≤ upper(i)` (the lines'
+/// extremes over the box intersected with interval propagation). The lines hold on that box
+/// only: their offsets carry rounding allowances sized by the box.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearRelaxation {
+    inputs: usize,
+    outputs: usize,
+    lower_slopes: Vec<f64>,
+    lower_offsets: Vec<f64>,
+    upper_slopes: Vec<f64>,
+    upper_offsets: Vec<f64>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+impl LinearRelaxation {
+    /// Buffers for a network of `inputs` inputs and `outputs` outputs (all lines 0).
+    pub fn new(inputs: usize, outputs: usize) -> LinearRelaxation {
+        LinearRelaxation {
+            inputs,
+            outputs,
+            lower_slopes: vec![0.0; outputs * inputs],
+            lower_offsets: vec![0.0; outputs],
+            upper_slopes: vec![0.0; outputs * inputs],
+            upper_offsets: vec![0.0; outputs],
+            lower: vec![0.0; outputs],
+            upper: vec![0.0; outputs],
+        }
+    }
+
+    /// The number of inputs.
+    pub fn inputs(&self) -> usize {
+        self.inputs
+    }
+
+    /// The number of outputs.
+    pub fn outputs(&self) -> usize {
+        self.outputs
+    }
+
+    /// The slopes of output i's lower line (one per input).
+    pub fn lower_slopes(&self, i: usize) -> &[f64] {
+        &self.lower_slopes[i * self.inputs..(i + 1) * self.inputs]
+    }
+
+    /// The offset of output i's lower line.
+    pub fn lower_offset(&self, i: usize) -> f64 {
+        self.lower_offsets[i]
+    }
+
+    /// The slopes of output i's upper line (one per input).
+    pub fn upper_slopes(&self, i: usize) -> &[f64] {
+        &self.upper_slopes[i * self.inputs..(i + 1) * self.inputs]
+    }
+
+    /// The offset of output i's upper line.
+    pub fn upper_offset(&self, i: usize) -> f64 {
+        self.upper_offsets[i]
+    }
+
+    /// The bounds of the outputs over the box: lower ends.
+    pub fn lower(&self) -> &[f64] {
+        &self.lower
+    }
+
+    /// The bounds of the outputs over the box: upper ends.
+    pub fn upper(&self) -> &[f64] {
+        &self.upper
+    }
+}
+
+impl NetworkBounds {
+    /// CROWN's linear relaxation of f over [lower, upper] into `out` (of this network's
+    /// shape: the caller checks), allocation-free. Only for a network compiled with
+    /// [`BoundMethod::Crown`]; returns false (and `out` means nothing) otherwise, for a box
+    /// on which a float32 layer may overflow, or when a bound is not finite (then interval
+    /// propagation is what is left: [`NetworkBounds::bound`]).
+    pub fn relax(&mut self, lower: &[f64], upper: &[f64], out: &mut LinearRelaxation) -> bool {
+        let outs = self.outputs;
+        if !self.admits(lower, upper) || out.outputs != outs || out.inputs != self.inputs {
+            return false;
+        }
+        let Some(crown) = self.crown.as_mut() else { return false };
+        let (lo, hi) = (&mut self.lo2[..outs], &mut self.hi2[..outs]);
+        let lines = RowLines {
+            lower_slopes: &mut out.lower_slopes,
+            lower_offsets: &mut out.lower_offsets,
+            upper_slopes: &mut out.upper_slopes,
+            upper_offsets: &mut out.upper_offsets,
+        };
+        let ibp = (&mut out.lower[..], &mut out.upper[..]);
+        if !crown.bound_with_lines(&mut self.stages, lower, upper, Functionals::Outputs, lo, hi, ibp, Some(lines)) {
+            return false;
+        }
+        for i in 0..outs {
+            out.lower[i] = out.lower[i].max(lo[i]);
+            out.upper[i] = out.upper[i].min(hi[i]);
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        finite(&out.lower_slopes)
+            && finite(&out.upper_slopes)
+            && finite(&out.lower_offsets)
+            && finite(&out.upper_offsets)
+    }
+}
+
+/// CROWN's linear relaxation of `network` over the box [lower, upper]: the one-call entry
+/// point of [`NetworkBounds::relax`] (the box validated). Errors: a box of the wrong length,
+/// non-finite or inverted; a relaxation that is not finite (an overflow), at "network".
+pub fn compute_relaxation(network: &Network, lower: &[f64], upper: &[f64]) -> Result<LinearRelaxation> {
+    check_box("input", lower, upper, network.inputs())?;
+    let mut compiled = NetworkBounds::new(network, BoundMethod::Crown);
+    let mut out = LinearRelaxation::new(network.inputs(), network.outputs());
+    if !compiled.relax(lower, upper, &mut out) {
+        return Err(InputError::invalid("network", "its linear relaxation over the box is not finite"));
+    }
+    Ok(out)
 }
 
 /// (−∞, +∞) in every entry.

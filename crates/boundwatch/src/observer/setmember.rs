@@ -16,15 +16,19 @@
 //! B\[f\] and E\[d\] enter as generators B diag(rad f), E diag(rad d) (they keep the correlation
 //! between the states they drive); the radii ΔB|f|, ΔE|d| of a sampled plant go into the box
 //! \[w\], as in [`crate::system::Model::disturbance_box`]. The network's command f is bounded
-//! from the measured y (a point, with its rounding bound, when u is known) or, for a network
-//! reading the state, over the hull of the zonotope with the bound method (IBP or CROWN, both
-//! giving a box of f). A step allocates nothing.
+//! from the measured y (a point, with its rounding bound, when u is known). For a network
+//! reading the state (and for a step without a measurement) B f enters through CROWN's linear
+//! relaxation over the hull's box (docs/method.md §9.2): B f = Λ z + b + r on the box, the
+//! state part Λ_x added to the time map (so B f keeps its correlation with the state), the
+//! noise and input parts as generators, the rest r as a box; each row falls back to the box
+//! of B f, and the whole step to the bound method's box of f (IBP or CROWN), where that gives
+//! narrower rows. A step allocates nothing.
 
-use crate::bounds::{BoundMethod, NetworkBounds};
+use crate::bounds::{BoundMethod, LinearRelaxation, NetworkBounds};
 use crate::check::check_box;
 use crate::error::{Error, Result};
 use crate::interval::{
-    dot_allowance, finite_with_error, midpoint_radius, product_with_error, widen_up, IntervalVec, Intervals,
+    dot_allowance, finite_with_error, midpoint_radius, product_with_error, widen_down, widen_up, IntervalVec, Intervals,
 };
 use crate::observer::Step;
 use crate::system::{row_major, Model, NetworkInput};
@@ -84,6 +88,8 @@ pub struct SetMember {
     net: NetworkBounds,
     /// From [x; v; u]: for a step without a measurement.
     net_state: NetworkBounds,
+    /// The linear relaxation of B f over [x; v; u] (see SetMember::relax).
+    relaxed: Relaxed,
     x0: IntervalVec,
     // per-step buffers
     x: IntervalVec,
@@ -108,6 +114,59 @@ pub struct SetMember {
     trusted: Vec<bool>,
     /// The last measurement's strips missed the set (see SetMember::inconsistent).
     inconsistent: bool,
+}
+
+/// The workspace of the relaxed network term (docs/method.md §9.2).
+#[derive(Debug, Clone)]
+struct Relaxed {
+    /// Whether steps use the relaxation (see SetMember::set_relaxation).
+    enabled: bool,
+    /// Steps that used it.
+    steps: u64,
+    /// B f (n outputs) from [x; v; u], compiled for CROWN.
+    net: NetworkBounds,
+    lines: LinearRelaxation,
+    /// The time maps dense (row-major) with their error radii: the map with a measurement
+    /// (A or A − L C) and without one (A).
+    map: Vec<f64>,
+    map_error: Vec<f64>,
+    open: Vec<f64>,
+    open_error: Vec<f64>,
+    /// The map of the step, M + Λ_x, its error radius and its sparse form.
+    step_map: Vec<f64>,
+    step_error: Vec<f64>,
+    linear: LinearMap,
+    /// Per row i: the slopes Λ_i chosen (n + p + m), the offset b_i, r_i's bounds.
+    slopes: Vec<f64>,
+    offsets: Vec<f64>,
+    r_lo: Vec<f64>,
+    r_hi: Vec<f64>,
+    /// A row of M + Λ_x (for its projection), the inputs' midpoints and radii.
+    row: Vec<f64>,
+    mid: Vec<f64>,
+    rad: Vec<f64>,
+}
+
+/// An upper bound of max over z ∈ [lo, hi] of Σ_s (a_s − b_s) z_s + (a0 − b0), in exact
+/// arithmetic on the given numbers: each difference within ε|d| of the computed d (one
+/// rounding), each product and the sum within the dot product's a-priori bound.
+fn max_of_difference(a: &[f64], b: &[f64], a0: f64, b0: f64, lo: &[f64], hi: &[f64]) -> f64 {
+    let (mut sum, mut size, mut extra) = (0.0, 0.0, 0.0);
+    for s in 0..a.len() {
+        let d = a[s] - b[s];
+        if d == 0.0 {
+            continue;
+        }
+        let term = (d * lo[s]).max(d * hi[s]);
+        sum += term;
+        size += term.abs();
+        extra += d.abs() * lo[s].abs().max(hi[s].abs());
+    }
+    let d0 = a0 - b0;
+    sum += d0;
+    size += d0.abs();
+    let gamma = dot_allowance(a.len() + 2);
+    widen_up(sum, gamma * size + 2.0 * f64::EPSILON * (extra + d0.abs()))
 }
 
 /// What drives the time update's network term.
@@ -224,9 +283,35 @@ impl SetMember {
         product(&e, n, q, &d_mid, &mut e_shift, &mut e_shift_error);
         let net = NetworkBounds::new(&model.command_network(model.coupling.source)?, options.bound_method);
         let net_state = NetworkBounds::new(&model.command_network(NetworkInput::StateInterval)?, options.bound_method);
+        let inputs = n + p + m;
+        let a = row_major(&model.a);
+        let a_error = row_major(&model.a_error);
+        // (built dense, without zeros and with an error radius: LinearMap::assign then never
+        // allocates, also in a clone)
+        let dense = vec![1.0; n * n];
+        let relaxed = Relaxed {
+            enabled: true,
+            steps: 0,
+            net: NetworkBounds::new(&model.plant_network(NetworkInput::StateInterval)?, BoundMethod::Crown),
+            lines: LinearRelaxation::new(inputs, n),
+            map: map.clone(),
+            map_error: map_error.clone(),
+            open: a.clone(),
+            open_error: a_error.clone(),
+            step_map: vec![0.0; n * n],
+            step_error: vec![0.0; n * n],
+            linear: LinearMap::new(n, &dense, &dense),
+            slopes: vec![0.0; n * inputs],
+            offsets: vec![0.0; n],
+            r_lo: vec![0.0; n],
+            r_hi: vec![0.0; n],
+            row: vec![0.0; n],
+            mid: vec![0.0; inputs],
+            rad: vec![0.0; inputs],
+        };
         // between two reductions: n from the error box before the strips, p strips, then the
-        // time update's columns
-        let room = n + p + q + commands + if l.is_some() { p } else { 0 };
+        // time update's columns (the command's, or the relaxation's noise and input columns)
+        let room = n + p + q + commands.max(p + m) + if l.is_some() { p } else { 0 };
         let zonotope = Zonotope::new(n, options.generators, room)?;
         let net_inputs = net.inputs().max(net_state.inputs());
         let mut estimator = SetMember {
@@ -237,7 +322,7 @@ impl SetMember {
             source: model.coupling.source,
             zonotope,
             map: LinearMap::new(n, &map, &map_error),
-            open_map: LinearMap::new(n, &row_major(&model.a), &row_major(&model.a_error)),
+            open_map: LinearMap::new(n, &a, &a_error),
             gain: l,
             gain_noise,
             gain_noise_error,
@@ -256,6 +341,7 @@ impl SetMember {
             commands,
             net,
             net_state,
+            relaxed,
             x0: IntervalVec::new("bounds.x0", model.bounds.x0.lower.clone(), model.bounds.x0.upper.clone())?,
             x: IntervalVec::zeros(n),
             x_pred: IntervalVec::zeros(n),
@@ -446,20 +532,28 @@ impl SetMember {
     fn time_update(&mut self, y: Option<&[f64]>, u_lower: &[f64], u_upper: &[f64], command: Command<'_>) {
         let n = self.n;
         let outs = self.commands;
-        match command {
-            Command::Network => self.bound_commands(y, u_lower, u_upper),
-            Command::Box(None) => self.bound_commands(None, u_lower, u_upper),
+        // without a measurement the gain has nothing to correct with: the open-loop map A
+        let open = y.is_none() && self.gain.is_some();
+        let relaxed = match command {
+            Command::Network | Command::Box(None) => {
+                self.bound_commands(y, u_lower, u_upper);
+                // the command bounded over [x; v; u]: the linear relaxation may replace it
+                (y.is_none() || self.source == NetworkInput::StateInterval) && self.relax(open)
+            }
             Command::Box(Some((lo, hi))) => {
                 self.cmd_lo.copy_from_slice(lo);
                 self.cmd_hi.copy_from_slice(hi);
+                false
             }
             Command::Applied(a) => {
                 self.cmd_lo.copy_from_slice(a);
                 self.cmd_hi.copy_from_slice(a);
+                false
             }
-        }
-        // without a measurement the gain has nothing to correct with: the open-loop map A
-        if y.is_none() && self.gain.is_some() {
+        };
+        if relaxed {
+            self.zonotope.linear_map(&self.relaxed.linear);
+        } else if open {
             self.zonotope.linear_map(&self.open_map);
         } else {
             self.zonotope.linear_map(&self.map);
@@ -474,7 +568,29 @@ impl SetMember {
             }
             self.zonotope.add_box(&self.gain_noise_error, &self.gain_noise_error);
         }
-        // B [f]: the centre B mid(f), a generator B_j rad(f_j) per command
+        if relaxed {
+            self.add_relaxed_terms();
+        } else {
+            self.add_command_box(outs);
+        }
+        // E [d]
+        self.zonotope.shift(&self.e_shift, &self.e_shift_error);
+        for j in 0..self.q {
+            self.zonotope.add_generator(&self.e_columns[j * n..(j + 1) * n], &[]);
+        }
+        self.zonotope.add_box(&self.e_columns_error, &self.e_columns_error);
+        // [w]
+        self.zonotope.add_box(self.w.lower(), self.w.upper());
+        self.zonotope.reduce();
+        let (lo, hi) = self.x_pred.parts_mut();
+        self.zonotope.hull(lo, hi);
+        core::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
+        self.predict_outputs();
+    }
+
+    /// B \[f\] from the command box: the centre B mid(f), a generator B_j rad(f_j) per command.
+    fn add_command_box(&mut self, outs: usize) {
+        let n = self.n;
         let gamma = dot_allowance(outs);
         for i in 0..n {
             let (mut s, mut s_abs) = (0.0, 0.0);
@@ -500,19 +616,149 @@ impl SetMember {
             }
             self.zonotope.add_generator(&self.column, &self.column_error);
         }
-        // E [d]
-        self.zonotope.shift(&self.e_shift, &self.e_shift_error);
-        for j in 0..self.q {
-            self.zonotope.add_generator(&self.e_columns[j * n..(j + 1) * n], &[]);
+    }
+
+    /// The linear relaxation of B f over the box [x; v; u] in `net_in` (docs/method.md §9.2),
+    /// row by row the narrower of its lines and its box, when that narrows some row of the
+    /// step beyond the command box in (cmd_lo, cmd_hi); then the step's map M + Λ_x and the
+    /// rows' slopes, offsets and r are ready for [`SetMember::add_relaxed_terms`]. Returns
+    /// false (the command box is used) otherwise, or when the relaxation is not finite. The
+    /// choice uses the widths of the hull's rows this step (exact projections of the set);
+    /// it does not affect soundness, every choice is an enclosure.
+    fn relax(&mut self, open: bool) -> bool {
+        let (n, outs) = (self.n, self.commands);
+        let r = &mut self.relaxed;
+        if !r.enabled {
+            return false;
         }
-        self.zonotope.add_box(&self.e_columns_error, &self.e_columns_error);
-        // [w]
-        self.zonotope.add_box(self.w.lower(), self.w.upper());
-        self.zonotope.reduce();
-        let (lo, hi) = self.x_pred.parts_mut();
-        self.zonotope.hull(lo, hi);
-        core::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
-        self.predict_outputs();
+        let k = r.net.inputs();
+        let (lo, hi) = (&self.net_in.lower()[..k], &self.net_in.upper()[..k]);
+        if !crate::check::all_finite(lo) || !crate::check::all_finite(hi) || !r.net.relax(lo, hi, &mut r.lines) {
+            return false;
+        }
+        for s in 0..k {
+            (r.mid[s], r.rad[s]) = midpoint_radius((lo[s], hi[s]));
+        }
+        let (map, map_error) = if open { (&r.open, &r.open_error) } else { (&r.map, &r.map_error) };
+        let mut narrower = false;
+        for i in 0..n {
+            let m_row = &map[i * n..(i + 1) * n];
+            let (p_lo, p_hi) = self.zonotope.project(m_row);
+            let base = p_hi - p_lo;
+            // the command box's row B_i [f], and the box of (B f)_i: the relaxation's bounds
+            // intersected with B_i [f] (both contain it)
+            let (mut centre, mut radius, mut size) = (0.0, 0.0, 0.0);
+            for j in 0..outs {
+                let (mid, rad) = midpoint_radius((self.cmd_lo[j], self.cmd_hi[j]));
+                let bij = self.b[i * outs + j];
+                centre += bij * mid;
+                radius += bij.abs() * rad;
+                size += (bij * mid).abs();
+            }
+            let allowance = dot_allowance(outs + 2) * (size + radius);
+            let (row_lo, row_hi) = (widen_down(centre - radius, allowance), widen_up(centre + radius, allowance));
+            let boxed = base + (row_hi - row_lo);
+            let (mut f_lo, mut f_hi) = (r.lines.lower()[i].max(row_lo), r.lines.upper()[i].min(row_hi));
+            if !(f_lo <= f_hi) {
+                // (disjoint only if an assumption failed: either bound is sound)
+                (f_lo, f_hi) = (r.lines.lower()[i], r.lines.upper()[i]);
+            }
+            let constant = base + (f_hi - f_lo);
+            // the lines: Λ_i = midpoint of the slopes, b_i = of the offsets, r_i their rest
+            let (ls, us) = (r.lines.lower_slopes(i), r.lines.upper_slopes(i));
+            let (lo_off, up_off) = (r.lines.lower_offset(i), r.lines.upper_offset(i));
+            let slopes = &mut r.slopes[i * k..(i + 1) * k];
+            for s in 0..k {
+                slopes[s] = 0.5 * ls[s] + 0.5 * us[s];
+            }
+            let offset = 0.5 * lo_off + 0.5 * up_off;
+            let r_hi = max_of_difference(us, slopes, up_off, offset, lo, hi);
+            let r_lo = -max_of_difference(slopes, ls, offset, lo_off, lo, hi);
+            for j in 0..n {
+                r.row[j] = m_row[j] + slopes[j];
+            }
+            let (q_lo, q_hi) = self.zonotope.project(&r.row);
+            let mut line = (q_hi - q_lo) + (r_hi - r_lo);
+            for s in n..k {
+                line += slopes[s].abs() * 2.0 * r.rad[s];
+            }
+            if line.is_finite() && line < constant {
+                r.offsets[i] = offset;
+                (r.r_lo[i], r.r_hi[i]) = (r_lo, r_hi);
+            } else {
+                // the box of (B f)_i: slopes 0, its midpoint and radius
+                slopes.iter_mut().for_each(|v| *v = 0.0);
+                let (m, rad) = midpoint_radius((f_lo, f_hi));
+                r.offsets[i] = m;
+                (r.r_lo[i], r.r_hi[i]) = (-rad, rad);
+            }
+            narrower |= line.min(constant) < boxed;
+        }
+        if !narrower {
+            return false;
+        }
+        // M + Λ_x with the error of M and the sum's rounding
+        for i in 0..n {
+            for j in 0..n {
+                let (a, l) = (map[i * n + j], r.slopes[i * k + j]);
+                let sum = a + l;
+                r.step_map[i * n + j] = sum;
+                let rounding = if l == 0.0 { 0.0 } else { sum.abs() * f64::EPSILON };
+                r.step_error[i * n + j] = widen_up(map_error[i * n + j] + rounding, 0.0);
+            }
+        }
+        if !crate::check::all_finite(&r.step_map) || !crate::check::all_finite(&r.step_error) {
+            return false;
+        }
+        r.linear.assign(&r.step_map, &r.step_error);
+        r.steps += 1;
+        true
+    }
+
+    /// The relaxation's terms beside the map M + Λ_x: the centre Σ_s Λ_is mid(z_s) + b_i over
+    /// the noise and input entries, a generator Λ_s rad(z_s) per such entry, and the box
+    /// [r_lo, r_hi]; every product with its rounding bound.
+    fn add_relaxed_terms(&mut self) {
+        let n = self.n;
+        let r = &self.relaxed;
+        let k = r.mid.len();
+        let gamma = dot_allowance(k - n + 1);
+        for i in 0..n {
+            let slopes = &r.slopes[i * k..(i + 1) * k];
+            let (mut sum, mut size) = (r.offsets[i], r.offsets[i].abs());
+            for s in n..k {
+                let t = slopes[s] * r.mid[s];
+                sum += t;
+                size += t.abs();
+            }
+            self.shift[i] = sum;
+            self.shift_error[i] = widen_up(gamma * size, 0.0);
+        }
+        self.zonotope.shift(&self.shift, &self.shift_error);
+        for s in n..k {
+            if r.rad[s] == 0.0 {
+                continue;
+            }
+            for i in 0..n {
+                let g = r.slopes[i * k + s] * r.rad[s];
+                self.column[i] = g;
+                self.column_error[i] = widen_up(g.abs() * f64::EPSILON, 0.0);
+            }
+            self.zonotope.add_generator(&self.column, &self.column_error);
+        }
+        self.zonotope.add_box(&r.r_lo, &r.r_hi);
+    }
+
+    /// Whether a step whose network reads [x; v; u] (a network reading the state, or a step
+    /// without a measurement) enters through the linear relaxation (the default) or the bound
+    /// method's box of f alone.
+    pub fn set_relaxation(&mut self, enabled: bool) {
+        self.relaxed.enabled = enabled;
+    }
+
+    /// The number of steps whose network term was the linear relaxation (since construction).
+    pub fn relaxed_steps(&self) -> u64 {
+        self.relaxed.steps
     }
 
     /// expected_y ← hᵀZ + \[v\] per output row (the exact range of C_i over the zonotope).
