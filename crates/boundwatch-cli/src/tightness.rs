@@ -344,11 +344,12 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
             let num_gain = &num.gain;
             let num_paper =
                 pass(nominal_runtime(&interval(&num_spec), num_gain)?, &num_stream, "the interval observer")?;
-            let num_z = pass(
-                nominal_runtime(&with_estimator(&num_spec, zonotope(&num_spec)), num_gain)?,
-                &num_stream,
-                "the set-membership estimator",
-            )?;
+            let num_z_spec = with_estimator(&num_spec, zonotope(&num_spec));
+            let num_z = pass(nominal_runtime(&num_z_spec, num_gain)?, &num_stream, "the set-membership estimator")?;
+            // the same with the network's term as the box of its commands (no linear relaxation)
+            let mut boxed = nominal_runtime(&num_z_spec, num_gain)?;
+            boxed.set_relaxation(false);
+            let num_z_box = pass(boxed, &num_stream, "the set-membership estimator, the network as a box")?;
             let gain = &study.gain;
             let acc_z = with_estimator(acc_spec, zonotope(acc_spec));
             let paper = pass(nominal_runtime(&interval(acc_spec), gain)?, &case1, "the interval observer")?;
@@ -374,17 +375,20 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
                 .iter()
                 .map(|s| pass(bank_runtime.clone(), s, "the bank"))
                 .collect::<Result<Vec<Pass>, CliError>>()?;
-            Ok((num_paper, num_z, paper, z, bank_passes, bank))
+            Ok((num_paper, num_z, num_z_box, paper, z, bank_passes, bank))
         },
     );
     let hulls = hulls?;
     let (case1_hulls, case2_hulls) = hulls.split_at(KS.len());
-    let (num_paper, num_z, paper, z, bank_passes, bank) = passes?;
+    let (num_paper, num_z, num_z_box, paper, z, bank_passes, bank) = passes?;
 
     let paper_name = "paper's interval observer";
     let z_name = "set-membership estimator (kind = \"zonotope\")";
     let mut tables = Vec::new();
-    // the numerical example: its network reads the state interval
+    // the numerical example: its network reads the state interval, and enters the estimator's
+    // time update through CROWN's linear relaxation (docs/method.md §9.2)
+    let z_box_name = "set-membership, network as a box of f";
+    let z_relaxed_name = "set-membership, network relaxed (default)";
     let num_note = (num_spec.model.coupling.source == NetworkInput::StateInterval).then(|| {
         "not a linear program: the network reads the state interval (network.source = \"state_interval\"), \
          so the consistent set is not a polytope"
@@ -401,7 +405,8 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
                 k,
                 estimates: vec![
                     estimate(paper_name, prior(&num_paper, k)?, hull.as_ref()),
-                    estimate(z_name, prior(&num_z, k)?, hull.as_ref()),
+                    estimate(z_box_name, prior(&num_z_box, k)?, hull.as_ref()),
+                    estimate(z_relaxed_name, prior(&num_z, k)?, hull.as_ref()),
                 ],
                 hull_note: num_note.clone(),
                 hull,
@@ -506,6 +511,7 @@ pub fn run(acc_spec: &SystemFile, num: &numerical::Outcome, study: &AccStudy, ou
     // the checks: containment of the truth, and of the hull
     let misses = num_paper.violations
         + num_z.violations
+        + num_z_box.violations
         + paper.violations
         + z.violations
         + bank_passes.iter().map(|p| p.violations).sum::<usize>();
@@ -623,7 +629,11 @@ fn html(r: &Report) -> String {
              measurements of samples 0..K−1 (docs/method.md §9.1, `boundwatch limit`): no sound estimator can be narrower. \
              Each estimator's interval of x[K] is the one it holds before sample K (the x_pred of sample K − 1), from the same \
              data; cells are widths with the ratio to the hull's. The set-membership estimator is the record's interval with \
-             `[observer] kind = \"zonotope\"` (the intersection with the paper's observer). Fault-tolerant: the hull over the \
+             `[observer] kind = \"zonotope\"` (the intersection with the paper's observer). On the numerical example, whose \
+             network reads the state, its time update takes B f through CROWN's linear relaxation over the state's hull \
+             (\"network relaxed\", the default: the part along the state joins the time map and keeps its correlation, \
+             docs/method.md §9.2); \"network as a box of f\" is the same estimator with the network's term the box of its \
+             commands alone. Fault-tolerant: the hull over the \
              hypotheses \"every sensor healthy\" and \"unit i ignored\" for each unit, against the bank's x_tolerant at sample K \
              (its members: {}). Every ratio is ≥ 1 up to the LPs' tolerance (checked); an estimate narrower than the hull \
              before sample K has read sample K, and is compared with the hull through it instead (marked so).",

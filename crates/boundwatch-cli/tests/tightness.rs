@@ -41,7 +41,17 @@ fn demo_tightness_section_has_its_tables_and_every_ratio_is_at_least_one() {
     for a in tables[0]["at"].as_array().unwrap() {
         assert!(a["hull"].is_null());
         assert!(a["hull_note"].as_str().unwrap().contains("not a linear program"));
-        assert_eq!(a["estimates"].as_array().unwrap().len(), 2);
+        // the paper's observer, the estimator with the network's term as a box, with its linear
+        // relaxation: the relaxation is never wider and narrower on some state
+        let estimates = a["estimates"].as_array().unwrap();
+        assert_eq!(estimates.len(), 3);
+        let widths = |e: &serde_json::Value| -> Vec<f64> {
+            e["widths"].as_array().unwrap().iter().map(|w| w.as_f64().unwrap()).collect()
+        };
+        let (boxed, relaxed) = (widths(&estimates[1]), widths(&estimates[2]));
+        assert!(estimates[2]["name"].as_str().unwrap().contains("relaxed"), "{}", estimates[2]["name"]);
+        assert!(relaxed.iter().zip(&boxed).all(|(r, b)| r <= &(b * (1.0 + 1e-9))), "{relaxed:?} {boxed:?}");
+        assert!(relaxed.iter().zip(&boxed).any(|(r, b)| r < &(b * 0.99)), "{relaxed:?} {boxed:?}");
     }
     let mut ratios = 0;
     for t in &tables[1..] {

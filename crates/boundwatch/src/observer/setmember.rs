@@ -659,7 +659,7 @@ impl SetMember {
             let (row_lo, row_hi) = (widen_down(centre - radius, allowance), widen_up(centre + radius, allowance));
             let boxed = base + (row_hi - row_lo);
             let (mut f_lo, mut f_hi) = (r.lines.lower()[i].max(row_lo), r.lines.upper()[i].min(row_hi));
-            if !(f_lo <= f_hi) {
+            if f_lo.is_nan() || f_hi.is_nan() || f_lo > f_hi {
                 // (disjoint only if an assumption failed: either bound is sound)
                 (f_lo, f_hi) = (r.lines.lower()[i], r.lines.upper()[i]);
             }

@@ -379,6 +379,21 @@ impl Runtime {
         self.bank.as_ref().map(|b| &b.bank)
     }
 
+    /// The set-membership estimator run beside the observer (`[observer] kind = "zonotope"`),
+    /// when it runs (the nominal one; the bank's members are the bank's).
+    pub fn set_member(&self) -> Option<&SetMember> {
+        self.set_member.as_deref()
+    }
+
+    /// [`SetMember::set_relaxation`] on the nominal set-membership estimator, when it runs:
+    /// whether a network that reads the state enters through its linear relaxation (the
+    /// default) or the bound method's box alone.
+    pub fn set_relaxation(&mut self, enabled: bool) {
+        if let Some(z) = self.set_member.as_mut() {
+            z.set_relaxation(enabled);
+        }
+    }
+
     /// The shield, when there is one.
     pub fn shield(&self) -> Option<&Shield> {
         self.shield.as_ref().map(|s| &s.shield)
