@@ -340,3 +340,49 @@ fn relaxation_narrows_the_numerical_example() {
         assert!(used as usize * 2 >= steps, "only {used} of {steps} steps relaxed");
     }
 }
+
+/// x⁺ = 0.9 x + f(x + v) + w with the linear network f(y) = −0.8 y (read from the state): the
+/// relaxation is exact, so the predicted width follows δx⁺ = 0.1 δx + 0.8 δv + δw (the
+/// network cancels most of A, and the relaxation keeps that correlation), where the box of f
+/// gives δx⁺ = 0.9 δx + 0.8 (δx + δv) + δw. Without measurements from x0 ∈ [−1, 1].
+#[test]
+fn a_linear_network_that_cancels_the_plant_keeps_the_cancellation() {
+    use boundwatch::network::Layer;
+    let network = Network::new(vec![Layer::new(vec![-0.8], vec![0.0], 1, Activation::Linear, "f").unwrap()]).unwrap();
+    let coupling = Coupling {
+        network,
+        input_from_y: DMatrix::from_element(1, 1, 1.0),
+        input_from_u: DMatrix::zeros(1, 0),
+        input_offset: vec![0.0],
+        b: DMatrix::from_element(1, 1, 1.0),
+        output_clip: None,
+        source: NetworkInput::StateInterval,
+    };
+    let bounds = Bounds {
+        x0: BoxBounds { lower: vec![-1.0], upper: vec![1.0] },
+        u: BoxBounds { lower: vec![], upper: vec![] },
+        w: BoxBounds { lower: vec![-0.01], upper: vec![0.01] },
+        v: BoxBounds { lower: vec![-0.05], upper: vec![0.05] },
+        d: BoxBounds { lower: vec![], upper: vec![] },
+    };
+    let (a, c, e) = (DMatrix::from_element(1, 1, 0.9), DMatrix::from_element(1, 1, 1.0), DMatrix::zeros(1, 0));
+    let model = Model::new(a, c, e, 0.1, coupling, bounds).unwrap();
+    let options = SetMemberOptions { generators: 4, bound_method: BoundMethod::Ibp };
+    let mut relaxed = SetMember::new(&model, None, options).unwrap();
+    let mut boxed = SetMember::new(&model, None, options).unwrap();
+    boxed.set_relaxation(false);
+    let (mut exact, mut exact_box) = (2.0f64, 2.0f64);
+    for k in 0..30 {
+        let r = relaxed.step_without_measurement(&[], &[], None).unwrap();
+        let width = r.x_pred().get(0).1 - r.x_pred().get(0).0;
+        let b = boxed.step_without_measurement(&[], &[], None).unwrap();
+        let width_box = b.x_pred().get(0).1 - b.x_pred().get(0).0;
+        exact = 0.1 * exact + 0.8 * 0.1 + 0.02;
+        exact_box = 0.9 * exact_box + 0.8 * (exact_box + 0.1) + 0.02;
+        // sound (never narrower than the exact width) and within rounding allowances of it
+        assert!(width >= exact * (1.0 - 1e-12) && width <= exact * (1.0 + 1e-9), "k={k}: {width} against {exact}");
+        assert!(width_box >= exact_box * (1.0 - 1e-12) && width_box <= exact_box * (1.0 + 1e-9), "k={k}: {width_box}");
+    }
+    assert_eq!(relaxed.relaxed_steps(), 30);
+    assert_eq!(boxed.relaxed_steps(), 0);
+}
