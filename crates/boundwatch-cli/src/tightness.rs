@@ -631,9 +631,10 @@ fn html(r: &Report) -> String {
              data; cells are widths with the ratio to the hull's. The set-membership estimator is the record's interval with \
              `[observer] kind = \"zonotope\"` (the intersection with the paper's observer). On the numerical example, whose \
              network reads the state, its time update takes B f through CROWN's linear relaxation over the state's hull \
-             (\"network relaxed\", the default: the part along the state joins the time map and keeps its correlation, \
-             docs/method.md §9.2); \"network as a box of f\" is the same estimator with the network's term the box of its \
-             commands alone. Fault-tolerant: the hull over the \
+             (\"network relaxed\", the default: per row its lines, whose part along the state joins the time map and keeps \
+             its correlation, or its box of B f, whichever is narrower; with u only known in its box the box, docs/method.md \
+             §9.2); \"network as a box of f\" is the same estimator with the network's term the box of its commands from the \
+             file's bound method. Fault-tolerant: the hull over the \
              hypotheses \"every sensor healthy\" and \"unit i ignored\" for each unit, against the bank's x_tolerant at sample K \
              (its members: {}). Every ratio is ≥ 1 up to the LPs' tolerance (checked); an estimate narrower than the hull \
              before sample K has read sample K, and is compared with the hull through it instead (marked so).",

@@ -190,8 +190,9 @@ const STEPS: usize = 200;
 
 /// Runs the estimator along a simulated trajectory (u known at some samples, only its box at
 /// others, every 13th sample missing), checks x and x_pred at every step and the absence of
-/// false alarms; returns the steps checked and the steps that used the relaxation.
-fn run_case(case: &Case, seed: u64) -> Result<(usize, u64), TestCaseError> {
+/// false alarms; returns the steps checked, the steps that used the relaxation and the rows of
+/// them along its lines.
+fn run_case(case: &Case, seed: u64) -> Result<(usize, u64, u64), TestCaseError> {
     let model = &case.model;
     let mut est = SetMember::new(model, case.gain.as_ref(), case.options).unwrap();
     let mut rng = Rng::new(seed ^ 0xC0FFEE);
@@ -216,7 +217,7 @@ fn run_case(case: &Case, seed: u64) -> Result<(usize, u64), TestCaseError> {
         prop_assert!(!step.faults().iter().any(|f| *f), "false alarm at t={t}");
         x = x_next;
     }
-    Ok((STEPS, est.relaxed_steps()))
+    Ok((STEPS, est.relaxed_steps(), est.relaxed_line_rows()))
 }
 
 proptest! {
@@ -234,12 +235,13 @@ proptest! {
 fn relaxed_property_runs_cover_enough_steps() {
     // the property above skips seeds that give no valid case, and a step uses the relaxation
     // only where it is narrower: check that enough cases and relaxed steps remain
-    let (mut cases, mut total, mut relaxed, mut with_gain) = (0, 0, 0, 0);
+    let (mut cases, mut total, mut relaxed, mut with_gain, mut line_rows) = (0, 0, 0, 0, 0);
     let mut by_activation = [0u64; 3];
     for seed in 0..200u64 {
         let seed = seed.wrapping_mul(0x9E37_79B9);
         if let Some(case) = random_case(seed) {
-            let (steps, used) = run_case(&case, seed).unwrap();
+            let (steps, used, lines) = run_case(&case, seed).unwrap();
+            line_rows += lines;
             cases += 1;
             total += steps;
             relaxed += used;
@@ -247,17 +249,18 @@ fn relaxed_property_runs_cover_enough_steps() {
             let act = case.model.coupling.network.layers()[0].activation;
             let slot = [Activation::Tanh, Activation::Relu, Activation::Sigmoid].iter().position(|a| *a == act);
             if let (Some(slot), true) = (slot, case.model.coupling.network.layers().len() > 1) {
-                by_activation[slot] += used;
+                by_activation[slot] += lines;
             }
         }
     }
     println!(
-        "{cases} cases, {total} steps checked, {relaxed} through the relaxation (tanh / relu / sigmoid hidden \
-         layers: {by_activation:?}), {with_gain} cases with a gain"
+        "{cases} cases, {total} steps checked, {relaxed} through the relaxation, {line_rows} rows along its lines \
+         (tanh / relu / sigmoid hidden layers: {by_activation:?}), {with_gain} cases with a gain"
     );
     assert!(cases >= 120 && total >= 24_000, "only {cases} cases, {total} steps");
     assert!(relaxed >= 5_000, "only {relaxed} relaxed steps");
-    assert!(by_activation.iter().all(|c| *c >= 300), "relaxed steps per activation {by_activation:?}");
+    assert!(line_rows >= 5_000, "only {line_rows} rows along the lines");
+    assert!(by_activation.iter().all(|c| *c >= 300), "rows along the lines per activation {by_activation:?}");
     assert!(with_gain >= 20, "only {with_gain} cases with a gain");
 }
 
@@ -266,17 +269,17 @@ fn numerical() -> SystemFile {
     SystemFile::load(&path, None).expect("the example loads")
 }
 
-/// The numerical example's stream (its [simulation] signals), through the estimator with the
-/// relaxation and with the box of f alone, the input known (a point) or only its box: both
-/// contain the truth; returns per step the widths of x_pred with and without.
-fn numerical_widths(known_u: bool) -> (Vec<Vec<f64>>, Vec<Vec<f64>>, u64) {
+/// The numerical example's stream (its [simulation] signals), through the estimator (L = 0, as
+/// the runtime runs it) with the relaxation and with the box of f alone, the input known (a
+/// point) or only its box: both contain the truth; returns per step the widths of x_pred with
+/// and without, the relaxed steps and the rows along the lines.
+fn numerical_widths(known_u: bool) -> (Vec<Vec<f64>>, Vec<Vec<f64>>, u64, u64) {
     let spec = numerical();
     let model = &spec.model;
     let sim = spec.simulation.clone().expect("numerical.toml has [simulation]");
-    let gain = boundwatch::design::design(model, &spec.design).unwrap();
     let options = SetMemberOptions { generators: 4 * model.n(), bound_method: model_bound_method(&spec) };
-    let mut relaxed = SetMember::new(model, Some(gain.l()), options).unwrap();
-    let mut boxed = SetMember::new(model, Some(gain.l()), options).unwrap();
+    let mut relaxed = SetMember::new(model, None, options).unwrap();
+    let mut boxed = SetMember::new(model, None, options).unwrap();
     boxed.set_relaxation(false);
     let b = &model.bounds;
     let mut rng = Rng::new(sim.seed);
@@ -300,7 +303,7 @@ fn numerical_widths(known_u: bool) -> (Vec<Vec<f64>>, Vec<Vec<f64>>, u64) {
         }
         x = x_next;
     }
-    (with, without, relaxed.relaxed_steps())
+    (with, without, relaxed.relaxed_steps(), relaxed.relaxed_line_rows())
 }
 
 fn model_bound_method(spec: &SystemFile) -> BoundMethod {
@@ -310,10 +313,10 @@ fn model_bound_method(spec: &SystemFile) -> BoundMethod {
 #[test]
 fn relaxation_narrows_the_numerical_example() {
     for known_u in [true, false] {
-        let (with, without, used) = numerical_widths(known_u);
+        let (with, without, used, line_rows) = numerical_widths(known_u);
         let steps = with.len();
         println!(
-            "numerical example, u {}: {used} of {steps} steps relaxed",
+            "numerical example, u {}: {used} of {steps} steps relaxed, {line_rows} rows along the lines",
             if known_u { "known" } else { "in its box" }
         );
         for k in [10, 100, 400, 1000, 2000] {
@@ -338,6 +341,10 @@ fn relaxation_narrows_the_numerical_example() {
         }
         assert!(sum_with < sum_without * (1.0 - 1e-4), "the relaxation does not narrow the estimator");
         assert!(used as usize * 2 >= steps, "only {used} of {steps} steps relaxed");
+        if known_u {
+            // the network's lines (its dependence on the state) are used, not only its box
+            assert!(line_rows as usize * 2 >= steps, "only {line_rows} rows along the lines");
+        }
     }
 }
 
@@ -384,5 +391,6 @@ fn a_linear_network_that_cancels_the_plant_keeps_the_cancellation() {
         assert!(width_box >= exact_box * (1.0 - 1e-12) && width_box <= exact_box * (1.0 + 1e-9), "k={k}: {width_box}");
     }
     assert_eq!(relaxed.relaxed_steps(), 30);
+    assert_eq!(relaxed.relaxed_line_rows(), 30);
     assert_eq!(boxed.relaxed_steps(), 0);
 }

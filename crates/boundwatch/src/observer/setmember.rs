@@ -121,8 +121,9 @@ pub struct SetMember {
 struct Relaxed {
     /// Whether steps use the relaxation (see SetMember::set_relaxation).
     enabled: bool,
-    /// Steps that used it.
+    /// Steps that used it, and rows of them that took its lines (not a box).
     steps: u64,
+    line_rows: u64,
     /// B f (n outputs) from [x; v; u], compiled for CROWN.
     net: NetworkBounds,
     lines: LinearRelaxation,
@@ -292,6 +293,7 @@ impl SetMember {
         let relaxed = Relaxed {
             enabled: true,
             steps: 0,
+            line_rows: 0,
             net: NetworkBounds::new(&model.plant_network(NetworkInput::StateInterval)?, BoundMethod::Crown),
             lines: LinearRelaxation::new(inputs, n),
             map: map.clone(),
@@ -641,6 +643,7 @@ impl SetMember {
         }
         let (map, map_error) = if open { (&r.open, &r.open_error) } else { (&r.map, &r.map_error) };
         let mut narrower = false;
+        let mut line_rows = 0;
         for i in 0..n {
             let m_row = &map[i * n..(i + 1) * n];
             let (p_lo, p_hi) = self.zonotope.project(m_row);
@@ -683,6 +686,7 @@ impl SetMember {
                 line += slopes[s].abs() * 2.0 * r.rad[s];
             }
             if line.is_finite() && line < constant {
+                line_rows += 1;
                 r.offsets[i] = offset;
                 (r.r_lo[i], r.r_hi[i]) = (r_lo, r_hi);
             } else {
@@ -712,6 +716,7 @@ impl SetMember {
         }
         r.linear.assign(&r.step_map, &r.step_error);
         r.steps += 1;
+        r.line_rows += line_rows;
         true
     }
 
@@ -756,9 +761,16 @@ impl SetMember {
         self.relaxed.enabled = enabled;
     }
 
-    /// The number of steps whose network term was the linear relaxation (since construction).
+    /// The number of steps whose network term came from the linear relaxation, its lines or
+    /// its box of B f per row (since construction).
     pub fn relaxed_steps(&self) -> u64 {
         self.relaxed.steps
+    }
+
+    /// The number of rows, over those steps, that took the relaxation's lines (B f along the
+    /// state) rather than the box of (B f)_i.
+    pub fn relaxed_line_rows(&self) -> u64 {
+        self.relaxed.line_rows
     }
 
     /// expected_y ← hᵀZ + \[v\] per output row (the exact range of C_i over the zonotope).
