@@ -1,6 +1,7 @@
 //! Criterion benchmarks: one observer step (numerical example; 6 states with a 5-20-1 tanh
 //! network; the exported plan of the nominal ACC monitor; the set-membership estimator on the
-//! ACC), the network bound alone, and the Theorem 4 design for n = p = 6.
+//! ACC and on the numerical example, its network's term relaxed or a box), the network bound
+//! alone, and the Theorem 4 design for n = p = 6.
 
 use boundwatch::bounds::{BoundMethod, NetworkBounds};
 use boundwatch::config::SystemFile;
@@ -99,6 +100,46 @@ fn observer_step(c: &mut Criterion) {
                 let s = est.step(black_box(&stream[k]), &u_lo, &u_hi).unwrap();
                 k += 1;
                 black_box(s.x_pred().upper()[0]);
+            })
+        });
+    }
+    // the set-membership estimator on the numerical example, whose network reads the state:
+    // its term through the linear relaxation (the default) or as the box of f, u known or only
+    // in its box [−10, 10]
+    let num_stream: Vec<([f64; 2], [f64; 1])> = {
+        let mut x = vec![0.5, 0.5];
+        (0..4096)
+            .map(|k| {
+                let u = [10.0 * (0.25 * k as f64).sin()];
+                let v = [0.009 * (((k * 7) % 11) as f64 / 5.0 - 1.0), 0.009 * (((k * 3) % 13) as f64 / 6.0 - 1.0)];
+                let y = num.model.output(&x, &v);
+                let w = [0.1 * (0.1 * std::f64::consts::PI * k as f64).cos(); 2];
+                x = boundwatch::scenario::next_state(&num.model, &x, &y, &u, &[], &w);
+                ([y[0], y[1]], u)
+            })
+            .collect()
+    };
+    let (num_lo, num_hi) = (num.model.bounds.u.lower.clone(), num.model.bounds.u.upper.clone());
+    for (relax, known) in [(true, true), (true, false), (false, true)] {
+        let options = SetMemberOptions { generators: 4, bound_method: BoundMethod::Ibp };
+        let mut est = SetMember::new(&num.model, None, options).unwrap();
+        est.set_relaxation(relax);
+        let mut k = 0;
+        let name = format!(
+            "numerical_zonotope_4_generators_{}_u_{}",
+            if relax { "relaxed" } else { "box" },
+            if known { "known" } else { "boxed" }
+        );
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                if k == num_stream.len() {
+                    est.reset();
+                    k = 0;
+                }
+                let (y, u) = &num_stream[k];
+                let s = if known { est.step(black_box(y), u, u) } else { est.step(black_box(y), &num_lo, &num_hi) };
+                k += 1;
+                black_box(s.unwrap().x_pred().upper()[0]);
             })
         });
     }
