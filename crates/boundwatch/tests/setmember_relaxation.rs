@@ -394,3 +394,29 @@ fn a_linear_network_that_cancels_the_plant_keeps_the_cancellation() {
     assert_eq!(relaxed.relaxed_line_rows(), 30);
     assert_eq!(boxed.relaxed_steps(), 0);
 }
+
+/// A map assigned in place (zeros kept as entries) maps a zonotope exactly as the same map
+/// built afresh, error radius included.
+#[test]
+fn an_assigned_linear_map_maps_as_a_new_one() {
+    use boundwatch::zonotope::{LinearMap, Zonotope};
+    let mut rng = Rng::new(5);
+    let n = 3;
+    let mut assigned = LinearMap::new(n, &[1.0; 9], &[1.0; 9]);
+    for _ in 0..20 {
+        let a: Vec<f64> = (0..n * n).map(|k| if k % 4 == 1 { 0.0 } else { rng.uniform(-1.0, 1.0) }).collect();
+        let err: Vec<f64> = (0..n * n).map(|k| if k % 3 == 0 { 1e-9 } else { 0.0 }).collect();
+        assigned.assign(&a, &err);
+        let fresh = LinearMap::new(n, &a, &err);
+        let mut z = Zonotope::new(n, 8, 4).unwrap();
+        z.set_box(&[-1.0, 0.0, 0.5], &[1.0, 0.2, 0.7]);
+        z.add_generator(&[0.3, -0.2, 0.1], &[]);
+        let mut other = z.clone();
+        z.linear_map(&assigned);
+        other.linear_map(&fresh);
+        let (mut lo, mut hi, mut lo2, mut hi2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        z.hull(&mut lo, &mut hi);
+        other.hull(&mut lo2, &mut hi2);
+        assert_eq!((lo, hi), (lo2, hi2));
+    }
+}
