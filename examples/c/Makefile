@@ -4,6 +4,10 @@
 #                                 boundwatch-ffi` first: a no-op when the library is current)
 #   make -C examples/c CARGO=     uses the library already built in target/release
 #   make -C examples/c boundwatch.pc   writes a pkg-config file for this build tree
+#   make -C examples/c plan_monitor    the exported ACC plan (acc_plan/, `boundwatch export
+#                                 examples/acc_nominal.toml --format c --out examples/c/acc_plan`)
+#                                 over the no_std library (`cargo build --profile nostd -p
+#                                 boundwatch-plan-c --no-default-features`), with no allocator
 #
 # Other C projects: `pkg-config --cflags --libs boundwatch` with PKG_CONFIG_PATH set to this
 # folder (after `make boundwatch.pc`): the static library and what it needs, or the flags below.
@@ -24,9 +28,14 @@ NATIVE_LIBS := -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc
 # single-precision paths refer to LAPACK routines the pure-Rust LAPACK shim does not define
 # (only the double-precision ones are used)
 LDFLAGS ?= -Wl,--gc-sections
+# the plan's no_std static library: it needs only the C library's abort (and memcpy, memset)
+PLAN_LIB := $(ROOT)/target/nostd/libboundwatch_plan_c.a
+PLAN_INCLUDE := $(ROOT)/crates/boundwatch-plan-c/include
+# every allocation from the program and the library goes to wrappers that abort
+NO_HEAP := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free
 
-.PHONY: all library clean
-all: monitor bench
+.PHONY: all library plan-library clean
+all: monitor bench plan_monitor
 
 library:
 ifneq ($(CARGO),)
@@ -34,6 +43,17 @@ ifneq ($(CARGO),)
 endif
 
 $(LIB): library
+
+plan-library:
+ifneq ($(CARGO),)
+	cd $(ROOT) && $(CARGO) build --profile nostd -p boundwatch-plan-c --no-default-features
+endif
+
+$(PLAN_LIB): plan-library
+
+plan_monitor: plan_monitor.c acc_plan/boundwatch_plan.c acc_plan/boundwatch_plan.h $(PLAN_INCLUDE)/bw_plan.h $(PLAN_LIB)
+	$(CC) $(CFLAGS) -I$(PLAN_INCLUDE) -Iacc_plan -o $@ plan_monitor.c acc_plan/boundwatch_plan.c $(PLAN_LIB) \
+		$(LDFLAGS) $(NO_HEAP)
 
 monitor: monitor.c $(INCLUDE)/boundwatch.h $(LIB)
 	$(CC) $(CFLAGS) -I$(INCLUDE) -o $@ monitor.c $(LIB) $(LDFLAGS) $(NATIVE_LIBS)
@@ -50,4 +70,4 @@ boundwatch.pc:
 		"$$(sed -n 's/^version = "\(.*\)"/\1/p' $(ROOT)/Cargo.toml | head -1)" '$(LDFLAGS) $(NATIVE_LIBS)' > $@
 
 clean:
-	rm -f monitor bench monitor_cpp boundwatch.pc
+	rm -f monitor bench monitor_cpp plan_monitor boundwatch.pc

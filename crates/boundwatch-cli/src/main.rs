@@ -124,14 +124,16 @@ enum Command {
         after_help = "Covers the nominal interval observer (network bounds by IBP in f64), its verdicts, alerts and\n\
 faults; a file with [faults], [shield], kind = \"zonotope\", CROWN or float32 bounds or a range of sampling\n\
 intervals is refused with the key named. Prints the plan's constant and state bytes.\n\n\
-Example:\n  boundwatch export examples/acc_nominal.toml --format rust --out plan"
+Examples:\n  boundwatch export examples/acc_nominal.toml --format rust --out plan\n  \
+boundwatch export examples/acc_nominal.toml --format c --out plan"
     )]
     Export {
         /// System file (TOML).
         file: PathBuf,
         #[arg(long)]
         network: Option<PathBuf>,
-        /// rust: boundwatch_plan.rs (static arrays, PLAN, PlanState).
+        /// rust: boundwatch_plan.rs (static arrays, PLAN, PlanState); c: boundwatch_plan.h and
+        /// boundwatch_plan.c (const arrays, boundwatch_plan, boundwatch_plan_buffers).
         #[arg(long)]
         format: String,
         /// Output folder.
@@ -462,18 +464,28 @@ fn cmd_bounds(
 }
 
 fn cmd_export(file: &Path, network: Option<&Path>, format: &str, out: &Path) -> CliResult {
-    if format != "rust" {
-        return Err(CliError::Msg(format!("--format: unknown format '{format}' (known: rust)")));
+    if format != "rust" && format != "c" {
+        return Err(CliError::Msg(format!("--format: unknown format '{format}' (known: rust, c)")));
     }
     let spec = SystemFile::load(file, network)?;
     let gain = design(&spec.model, &spec.design)?;
     let export = boundwatch::plan::export::Export::new(&spec, &gain)?;
     let source = file.file_name().map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().into_owned());
     make_dir(out)?;
-    let path = out.join("boundwatch_plan.rs");
-    write_file(&path, &export.rust_source(&source))?;
-    let (constants, state) = export.memory();
-    println!("wrote {}", path.display());
+    let (constants, state) = if format == "rust" {
+        let path = out.join("boundwatch_plan.rs");
+        write_file(&path, &export.rust_source(&source))?;
+        println!("wrote {}", path.display());
+        export.memory()
+    } else {
+        let c = boundwatch_plan_c::write::c_source(&export, &source);
+        for (name, text) in [("boundwatch_plan.h", &c.header), ("boundwatch_plan.c", &c.source)] {
+            let path = out.join(name);
+            write_file(&path, text)?;
+            println!("wrote {}", path.display());
+        }
+        (c.constant_bytes, c.state_bytes)
+    };
     println!("constant bytes: {constants}");
     println!("state bytes: {state}");
     Ok(ExitCode::SUCCESS)

@@ -3,8 +3,10 @@
 //! the rows of C that measure one state. The observer ([`super::Observer`]) and an exported
 //! plan ([`crate::plan`]) both call these; they use only `core`.
 
-/// A row of C that measures one state: y_row = coef · x_state + v_row (coef ≠ 0).
+/// A row of C that measures one state: y_row = coef · x_state + v_row (coef ≠ 0). `repr(C)`:
+/// a C plan's array of rows is read in place.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
 pub struct DirectRow {
     /// The output's index.
     pub row: usize,

@@ -96,10 +96,10 @@ impl Export {
             step_map: parts.step_map,
             output_map: parts.output_map,
             network_reads: parts.network_reads,
-            network: &stages,
+            network: stages.as_slice(),
             refine: parts.refine,
             direct_rows: parts.direct_rows,
-            constraints: &constraints,
+            constraints: constraints.as_slice(),
         };
         visit(&plan)
     }
@@ -120,6 +120,11 @@ impl Export {
     /// the system file in the header comment.
     pub fn rust_source(&self, source: &str) -> String {
         self.with_plan(|plan| RustWriter::default().write(plan, self, source))
+    }
+
+    /// The outputs' names, in the order of the fault flags.
+    pub fn output_names(&self) -> &[String] {
+        &self.output_names
     }
 
     /// The system's name as the file gives it.

@@ -44,9 +44,53 @@ pub struct StagePlan<'a> {
 
 pub use crate::observer::kernel::NetworkRead;
 
+/// The stages of a plan's network, read by index: a slice of [`StagePlan`] (the Rust
+/// export), or a host's own descriptors that borrow the same constants (the C interface).
+pub trait StageList {
+    /// The number of stages.
+    fn count(&self) -> usize;
+    /// Stage `k` (below [`StageList::count`]).
+    fn stage(&self, k: usize) -> StagePlan<'_>;
+}
+
+impl StageList for &[StagePlan<'_>] {
+    #[inline]
+    fn count(&self) -> usize {
+        self.len()
+    }
+
+    #[inline]
+    fn stage(&self, k: usize) -> StagePlan<'_> {
+        self[k]
+    }
+}
+
+/// The safety constraints of a plan, read by index (see [`StageList`]).
+pub trait ConstraintList {
+    /// The number of constraints.
+    fn count(&self) -> usize;
+    /// Constraint `k` (below [`ConstraintList::count`]).
+    fn constraint(&self, k: usize) -> ConstraintRef<'_>;
+}
+
+impl ConstraintList for &[ConstraintRef<'_>] {
+    #[inline]
+    fn count(&self) -> usize {
+        self.len()
+    }
+
+    #[inline]
+    fn constraint(&self, k: usize) -> ConstraintRef<'_> {
+        self[k]
+    }
+}
+
 /// The monitor of one system as borrowed constants; see the module documentation.
+///
+/// The network's stages and the constraints are read through [`StageList`] and
+/// [`ConstraintList`]: slices by default, a host's descriptors read in place otherwise.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Plan<'a> {
+pub struct Plan<'a, N = &'a [StagePlan<'a>], K = &'a [ConstraintRef<'a>]> {
     /// The number of states n.
     pub states: usize,
     /// The number of outputs p.
@@ -73,13 +117,13 @@ pub struct Plan<'a> {
     pub network_reads: NetworkRead,
     /// The network up to its final linear stage (merged into `step_map`); its last stage's
     /// rows are h.
-    pub network: &'a [StagePlan<'a>],
+    pub network: N,
     /// Refine the state interval with the rows of C that measure one state.
     pub refine: bool,
     /// Those rows.
     pub direct_rows: &'a [DirectRow],
     /// The safety constraints, in the order of the verdicts.
-    pub constraints: &'a [ConstraintRef<'a>],
+    pub constraints: K,
 }
 
 /// Why a plan, its state or a sample was refused. Nothing is changed by a refused call.
@@ -204,35 +248,36 @@ struct Buffers<'w> {
 }
 
 /// The plan's network as the traversal reads it, with the state's kernel scratch.
-struct PlanStages<'p, 's> {
-    stages: &'p [StagePlan<'p>],
+struct PlanStages<'p, 's, N> {
+    stages: &'p N,
     scratch: AffineScratch<'s>,
 }
 
-impl Stages for PlanStages<'_, '_> {
+impl<N: StageList> Stages for PlanStages<'_, '_, N> {
     #[inline]
     fn count(&self) -> usize {
-        self.stages.len()
+        self.stages.count()
     }
 
     #[inline]
     fn shape(&self, k: usize) -> (usize, usize) {
-        (self.stages[k].affine.rows, self.stages[k].affine.cols)
+        let affine = self.stages.stage(k).affine;
+        (affine.rows, affine.cols)
     }
 
     #[inline]
     fn activation(&self, k: usize) -> Activation {
-        self.stages[k].activation
+        self.stages.stage(k).activation
     }
 
     #[inline]
     fn apply(&mut self, k: usize, lower: &[f64], upper: &[f64], out_lower: &mut [f64], out_upper: &mut [f64]) {
-        self.stages[k].affine.apply_with_offset(&mut self.scratch, lower, upper, None, out_lower, out_upper)
+        self.stages.stage(k).affine.apply_with_offset(&mut self.scratch, lower, upper, None, out_lower, out_upper)
     }
 
     #[inline]
     fn apply_point_finite(&self, k: usize, x: &[f64], e: f64, out: &mut [f64]) -> f64 {
-        self.stages[k].affine.apply_point_finite(x, e, out)
+        self.stages.stage(k).affine.apply_point_finite(x, e, out)
     }
 }
 
@@ -262,7 +307,7 @@ fn check_map(at: &'static str, map: &AffineRef<'_>, rows: usize, cols: usize) ->
     Ok(())
 }
 
-impl<'a> Plan<'a> {
+impl<N: StageList, K: ConstraintList> Plan<'_, N, K> {
     /// The width h of the network stage the step map reads.
     fn stage_width(&self) -> usize {
         self.step_map.cols.saturating_sub(self.states + self.outputs)
@@ -292,22 +337,23 @@ impl<'a> Plan<'a> {
         }
         check_map("step_map", &self.step_map, n, self.step_map.cols)?;
         check_map("output_map", &self.output_map, p, n)?;
-        let Some(last) = self.network.last() else {
+        if self.network.count() == 0 {
             return Err(PlanError::Plan { at: "network", problem: "has no stage" });
-        };
-        let mut cols = self.network_inputs();
-        for stage in self.network {
-            check_map("network", &stage.affine, stage.affine.rows, cols)?;
-            cols = stage.affine.rows;
         }
-        if last.affine.rows != self.stage_width() {
+        let mut cols = self.network_inputs();
+        for k in 0..self.network.count() {
+            let affine = self.network.stage(k).affine;
+            check_map("network", &affine, affine.rows, cols)?;
+            cols = affine.rows;
+        }
+        if cols != self.stage_width() {
             return Err(PlanError::Plan { at: "network", problem: "outputs another width than the step map reads" });
         }
         if self.direct_rows.iter().any(|d| d.row >= p || d.state >= n || d.coef == 0.0 || !d.coef.is_finite()) {
             return Err(PlanError::Plan { at: "direct_rows", problem: "has a row, state or coefficient out of range" });
         }
-        for c in self.constraints {
-            let fits = match *c {
+        for k in 0..self.constraints.count() {
+            let fits = match self.constraints.constraint(k) {
                 ConstraintRef::State { state, lower, upper } => state < n && lower <= upper,
                 ConstraintRef::Output { output, lower, upper } => output < p && lower <= upper,
                 ConstraintRef::Linear { c, d } => c.len() == n && c.iter().all(|v| v.is_finite()) && d.is_finite(),
@@ -322,8 +368,9 @@ impl<'a> Plan<'a> {
     /// (the widest network stage, the most columns of any map, the most padded rows of any
     /// map).
     fn widths(&self) -> (usize, usize, usize) {
-        let width = self.network.iter().map(|s| s.affine.rows).max().unwrap_or(0);
-        let maps = || [&self.step_map, &self.output_map].into_iter().chain(self.network.iter().map(|s| &s.affine));
+        let stages = (0..self.network.count()).map(|k| self.network.stage(k).affine);
+        let width = stages.clone().map(|a| a.rows).max().unwrap_or(0);
+        let maps = || [self.step_map, self.output_map].into_iter().chain(stages.clone());
         let widest = maps().map(|m| m.cols).max().unwrap_or(0);
         let padded = maps().map(|m| m.padded_rows()).max().unwrap_or(0);
         (width, widest, padded)
@@ -335,42 +382,6 @@ impl<'a> Plan<'a> {
         let (width, widest, padded) = self.widths();
         let work = 4 * cols + 4 * self.outputs + 4 * width + 2 * self.network_inputs() + 2 * padded;
         Sizes { work, pairs: widest, flags: self.outputs }
-    }
-
-    /// The bytes of the plan's constants as exported: every slice the plan and its maps
-    /// borrow, and the structs that hold them.
-    pub fn constant_bytes(&self) -> usize {
-        use core::mem::{size_of, size_of_val};
-        let map = |m: &AffineRef<'_>| {
-            let layout = match m.layout {
-                LayoutRef::Sparse { starts, index } => size_of_val(starts) + size_of_val(index),
-                LayoutRef::Select { index, .. } => size_of_val(index),
-                LayoutRef::Rows | LayoutRef::Panels => 0,
-            };
-            let floats = [m.dense, m.err_row, m.err, m.bias, m.bias_err, m.row_const];
-            size_of_val(m.pairs)
-                + size_of_val(m.panels)
-                + floats.iter().map(|v| size_of_val(*v)).sum::<usize>()
-                + layout
-        };
-        let boxes = [self.x0_lower, self.x0_upper, self.u_lower, self.u_upper, self.v_lower, self.v_upper];
-        let rows: usize = self
-            .constraints
-            .iter()
-            .map(|c| match c {
-                ConstraintRef::Linear { c, .. } => size_of_val(*c),
-                _ => 0,
-            })
-            .sum();
-        size_of::<Plan<'_>>()
-            + boxes.iter().map(|v| size_of_val(*v)).sum::<usize>()
-            + map(&self.step_map)
-            + map(&self.output_map)
-            + self.network.iter().map(|s| map(&s.affine)).sum::<usize>()
-            + size_of_val(self.network)
-            + size_of_val(self.direct_rows)
-            + size_of_val(self.constraints)
-            + rows
     }
 
     /// One sample: the measurement y (p entries) and the input u (m entries, inside its
@@ -389,6 +400,27 @@ impl<'a> Plan<'a> {
         now: &mut [Verdict],
         alerts: &mut [bool],
     ) -> Result<PlanStep<'s>, PlanError> {
+        let k = self.constraints.count();
+        if now.len() != k || alerts.len() != k {
+            let got = if now.len() != k { now.len() } else { alerts.len() };
+            return Err(PlanError::Length { at: "verdicts", expected: k, got });
+        }
+        let step = self.advance(state, y, u)?;
+        for (j, (now, alert)) in now.iter_mut().zip(alerts.iter_mut()).enumerate() {
+            (*now, *alert) = self.judge(&step, j);
+        }
+        Ok(step)
+    }
+
+    /// [`Plan::step`] without the verdicts (a host writes them with [`Plan::judge`]): the
+    /// same intervals and faults, the same errors for y and u, which leave the state
+    /// unchanged.
+    pub fn advance<'s>(
+        &self,
+        state: &'s mut State<'_>,
+        y: &[f64],
+        u: Option<&[f64]>,
+    ) -> Result<PlanStep<'s>, PlanError> {
         let (n, p, m) = (self.states, self.outputs, self.inputs);
         if y.len() != p {
             return Err(PlanError::Length { at: "y", expected: p, got: y.len() });
@@ -404,11 +436,6 @@ impl<'a> Plan<'a> {
             if let Some(i) = (0..m).find(|&i| !(u[i] >= lo[i] && u[i] <= hi[i])) {
                 return Err(PlanError::OutsideBounds { index: i, value: u[i], lower: lo[i], upper: hi[i] });
             }
-        }
-        let k = self.constraints.len();
-        if now.len() != k || alerts.len() != k {
-            let got = if now.len() != k { now.len() } else { alerts.len() };
-            return Err(PlanError::Length { at: "verdicts", expected: k, got });
         }
         let (u_lo, u_hi) = match u {
             Some(u) => (u, u),
@@ -433,7 +460,7 @@ impl<'a> Plan<'a> {
             x_hi[n..n + p].copy_from_slice(y);
             let [lo, hi, lo2, hi2] = &mut b.net;
             let mut stages = PlanStages {
-                stages: self.network,
+                stages: &self.network,
                 scratch: AffineScratch { mid_tau: state.pairs, centre: b.centre, radius: b.radius },
             };
             let (xy_lo, h_lo) = x_lo[..cols].split_at_mut(n + p);
@@ -478,11 +505,15 @@ impl<'a> Plan<'a> {
         state.current = next;
         let index = state.steps;
         state.steps += 1;
-        let step = self.view(state, index);
-        for (c, (now, alert)) in self.constraints.iter().zip(now.iter_mut().zip(alerts.iter_mut())) {
-            (*now, _, *alert) = c.judge((step.x, step.y), (step.x_pred, step.y_pred));
-        }
-        Ok(step)
+        Ok(self.view(state, index))
+    }
+
+    /// Constraint `k`'s verdict on a step's current interval and its alert (the predicted
+    /// verdict is not `Safe`), as [`Plan::step`] writes them.
+    #[inline]
+    pub fn judge(&self, step: &PlanStep<'_>, k: usize) -> (Verdict, bool) {
+        let (now, _, alert) = self.constraints.constraint(k).judge((step.x, step.y), (step.x_pred, step.y_pred));
+        (now, alert)
     }
 
     /// The intervals of the last step from the state (after the swap: `current` holds the
@@ -528,13 +559,51 @@ impl<'a> Plan<'a> {
     }
 }
 
+impl<'a> Plan<'a> {
+    /// The bytes of the plan's constants as exported: every slice the plan and its maps
+    /// borrow, and the structs that hold them.
+    pub fn constant_bytes(&self) -> usize {
+        use core::mem::{size_of, size_of_val};
+        let map = |m: &AffineRef<'_>| {
+            let layout = match m.layout {
+                LayoutRef::Sparse { starts, index } => size_of_val(starts) + size_of_val(index),
+                LayoutRef::Select { index, .. } => size_of_val(index),
+                LayoutRef::Rows | LayoutRef::Panels => 0,
+            };
+            let floats = [m.dense, m.err_row, m.err, m.bias, m.bias_err, m.row_const];
+            size_of_val(m.pairs)
+                + size_of_val(m.panels)
+                + floats.iter().map(|v| size_of_val(*v)).sum::<usize>()
+                + layout
+        };
+        let boxes = [self.x0_lower, self.x0_upper, self.u_lower, self.u_upper, self.v_lower, self.v_upper];
+        let rows: usize = self
+            .constraints
+            .iter()
+            .map(|c| match c {
+                ConstraintRef::Linear { c, .. } => size_of_val(*c),
+                _ => 0,
+            })
+            .sum();
+        size_of::<Plan<'_>>()
+            + boxes.iter().map(|v| size_of_val(*v)).sum::<usize>()
+            + map(&self.step_map)
+            + map(&self.output_map)
+            + self.network.iter().map(|s| map(&s.affine)).sum::<usize>()
+            + size_of_val(self.network)
+            + size_of_val(self.direct_rows)
+            + size_of_val(self.constraints)
+            + rows
+    }
+}
+
 impl<'s> State<'s> {
     /// The state of `plan` at t = 0 in the given buffers (lengths at least those of
     /// [`Plan::sizes`]): x\[0\]'s box and the interval its measurement is predicted in.
     ///
     /// Errors: a plan that fails [`Plan::check`], a buffer too short.
-    pub fn new(
-        plan: &Plan<'_>,
+    pub fn new<N: StageList, K: ConstraintList>(
+        plan: &Plan<'_, N, K>,
         work: &'s mut [f64],
         pairs: &'s mut [[f64; 2]],
         faults: &'s mut [bool],
@@ -556,7 +625,7 @@ impl<'s> State<'s> {
     }
 
     /// Back to t = 0 (for the plan it was made for): the state interval is \[x̲0, x̄0\].
-    pub fn reset(&mut self, plan: &Plan<'_>) {
+    pub fn reset<N: StageList, K: ConstraintList>(&mut self, plan: &Plan<'_, N, K>) {
         let n = plan.states;
         self.current = 0;
         self.steps = 0;
@@ -574,5 +643,39 @@ impl<'s> State<'s> {
     /// The number of steps since the start (the next sample's index).
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// Where the state is: (which half of the work buffer holds the current state, the
+    /// number of steps), for a host that keeps the buffers between steps ([`State::resume`]).
+    pub fn position(&self) -> (usize, u64) {
+        (self.current, self.steps)
+    }
+
+    /// The state a host kept in its own buffers between steps: the buffers as `plan`'s state
+    /// left them and that state's [`State::position`]. Checks the buffers' lengths (as
+    /// [`State::new`]) and the position, not the plan (checked when the state was made) nor
+    /// the buffers' values: buffers another plan's state wrote give meaningless intervals,
+    /// never a read past a slice.
+    pub fn resume<N: StageList, K: ConstraintList>(
+        plan: &Plan<'_, N, K>,
+        work: &'s mut [f64],
+        pairs: &'s mut [[f64; 2]],
+        faults: &'s mut [bool],
+        (current, steps): (usize, u64),
+    ) -> Result<State<'s>, PlanError> {
+        let sizes = plan.sizes();
+        if work.len() < sizes.work {
+            return Err(PlanError::Length { at: "state.work", expected: sizes.work, got: work.len() });
+        }
+        if pairs.len() < sizes.pairs {
+            return Err(PlanError::Length { at: "state.pairs", expected: sizes.pairs, got: pairs.len() });
+        }
+        if faults.len() != sizes.flags {
+            return Err(PlanError::Length { at: "state.faults", expected: sizes.flags, got: faults.len() });
+        }
+        if current > 1 {
+            return Err(PlanError::Plan { at: "state.current", problem: "is neither 0 nor 1" });
+        }
+        Ok(State { work: &mut work[..sizes.work], pairs, faults, current, steps })
     }
 }
