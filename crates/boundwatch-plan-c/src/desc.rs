@@ -318,7 +318,7 @@ impl Read {
 unsafe fn affine<'a>(read: Read, at: &'static str, d: &'a bw_plan_affine) -> Result<AffineRef<'a>, PlanError> {
     // SAFETY (every call below): the caller's
     unsafe {
-        let pairs: &[f64] = read.slice(at, d.pairs, d.pairs_len.checked_mul(2).unwrap_or(usize::MAX))?;
+        let pairs: &[f64] = read.slice(at, d.pairs, d.pairs_len.saturating_mul(2))?;
         // 2·len doubles are len [f64; 2] (same alignment, twice the size)
         let pairs = core::slice::from_raw_parts(pairs.as_ptr().cast::<[f64; 2]>(), pairs.len() / 2);
         let panels: &[bw_plan_panel_column] = read.slice(at, d.panels, d.panels_len)?;
