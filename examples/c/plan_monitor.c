@@ -5,12 +5,18 @@
  * double as its 16 hex digits, the form of `cargo run -p boundwatch-plan-c --example
  * runtime_records -- SYSTEM_FILE CSV` for the runtime.
  *
+ * `plan_monitor CSV --passes N` prints nothing but times the step instead: N passes over the
+ * rows read beforehand (at most MAX_ROWS, in a static array), each from bw_plan_reset, and
+ * writes the fastest and the median pass's time per sample to stderr.
+ *
  * The plan's step uses no allocator: the Makefile links this program with malloc, calloc,
  * realloc and free wrapped (-Wl,--wrap=...) into the functions below, which abort. */
+#define _POSIX_C_SOURCE 200809L
 #include <inttypes.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "boundwatch_plan.h"
 
@@ -72,10 +78,65 @@ static int parse(const char *field, double *out) {
 }
 
 #define MAX_FIELDS (1 + BOUNDWATCH_PLAN_OUTPUTS + BOUNDWATCH_PLAN_INPUTS)
+#define MAX_ROWS 100000
+#define MAX_PASSES 1000
+#define U_LEN (BOUNDWATCH_PLAN_INPUTS > 0 ? BOUNDWATCH_PLAN_INPUTS : 1)
+
+/* the rows of a timed run: y, u and whether u is known */
+static double rows_y[MAX_ROWS][BOUNDWATCH_PLAN_OUTPUTS];
+static double rows_u[MAX_ROWS][U_LEN];
+static bool rows_known[MAX_ROWS];
+static double pass_ns[MAX_PASSES];
+
+static double now_ns(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
+static int compare(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* N passes over the rows kept; the time per sample of the fastest and the median pass */
+static int time_passes(size_t rows, int passes) {
+    uint8_t verdicts[BOUNDWATCH_PLAN_CONSTRAINTS];
+    bool alerts[BOUNDWATCH_PLAN_CONSTRAINTS];
+    bw_plan_record record;
+    double sink = 0.0;
+    for (int pass = 0; pass < passes; pass++) {
+        if (bw_plan_reset(&boundwatch_plan, &buffers.state) != BW_PLAN_OK) return 1;
+        double start = now_ns();
+        for (size_t r = 0; r < rows; r++) {
+            bw_plan_status status =
+                bw_plan_step(&boundwatch_plan, &buffers.state, rows_y[r], BOUNDWATCH_PLAN_OUTPUTS,
+                             rows_known[r] ? rows_u[r] : NULL, BOUNDWATCH_PLAN_INPUTS, verdicts, alerts,
+                             BOUNDWATCH_PLAN_CONSTRAINTS, &record);
+            if (status != BW_PLAN_OK) {
+                fprintf(stderr, "row %zu: %s: %s\n", r, bw_plan_status_name(status), buffers.state.message);
+                return 1;
+            }
+            sink += record.x_upper[0];
+        }
+        pass_ns[pass] = (now_ns() - start) / (double)rows;
+    }
+    qsort(pass_ns, (size_t)passes, sizeof pass_ns[0], compare);
+    fprintf(stderr, "plan step from C: %.1f ns per sample (fastest of %d passes over %zu samples), median %.1f ns%s\n",
+            pass_ns[0], passes, rows, pass_ns[passes / 2], sink == 0.0 ? " " : "");
+    return 0;
+}
 
 int main(int argc, char **argv) {
-    if (argc != 2) {
-        fprintf(stderr, "usage: %s CSV\n", argv[0]);
+    int passes = 0;
+    if (argc == 4 && strcmp(argv[2], "--passes") == 0) {
+        passes = atoi(argv[3]);
+        if (passes < 1 || passes > MAX_PASSES) {
+            fprintf(stderr, "--passes: between 1 and %d\n", MAX_PASSES);
+            return 2;
+        }
+    } else if (argc != 2) {
+        fprintf(stderr, "usage: %s CSV [--passes N]\n", argv[0]);
         return 2;
     }
     FILE *in = fopen(argv[1], "r");
@@ -91,7 +152,8 @@ int main(int argc, char **argv) {
     static char line[1 << 16];
     char *fields[MAX_FIELDS];
     size_t columns = 0, number = 0;
-    double y[BOUNDWATCH_PLAN_OUTPUTS], u[BOUNDWATCH_PLAN_INPUTS > 0 ? BOUNDWATCH_PLAN_INPUTS : 1];
+    size_t rows = 0;
+    double y[BOUNDWATCH_PLAN_OUTPUTS], u[U_LEN];
     uint8_t verdicts[BOUNDWATCH_PLAN_CONSTRAINTS];
     bool alerts[BOUNDWATCH_PLAN_CONSTRAINTS];
     bw_plan_record record;
@@ -127,6 +189,16 @@ int main(int argc, char **argv) {
             fprintf(stderr, "%s:%zu: a field is not a number\n", argv[1], number);
             return 1;
         }
+        if (passes > 0) {
+            if (rows == MAX_ROWS) {
+                fprintf(stderr, "%s: more than %d rows to time\n", argv[1], MAX_ROWS);
+                return 2;
+            }
+            memcpy(rows_y[rows], y, sizeof y);
+            memcpy(rows_u[rows], u, sizeof u);
+            rows_known[rows++] = known;
+            continue;
+        }
         status = bw_plan_step(&boundwatch_plan, &buffers.state, y, BOUNDWATCH_PLAN_OUTPUTS, known ? u : NULL,
                               BOUNDWATCH_PLAN_INPUTS, verdicts, alerts, BOUNDWATCH_PLAN_CONSTRAINTS, &record);
         if (status != BW_PLAN_OK) {
@@ -147,5 +219,5 @@ int main(int argc, char **argv) {
         putchar('\n');
     }
     fclose(in);
-    return 0;
+    return passes > 0 ? time_passes(rows, passes) : 0;
 }

@@ -412,6 +412,16 @@ impl StageList for CStages<'_> {
         // (every code was accepted by `checked`: the fallbacks are never taken)
         StagePlan { affine: affine.unwrap_or(EMPTY), activation: activation(s).unwrap_or(Activation::Linear) }
     }
+
+    #[inline]
+    fn shape(&self, k: usize) -> (usize, usize) {
+        (self.0[k].affine.rows, self.0[k].affine.cols)
+    }
+
+    #[inline]
+    fn activation(&self, k: usize) -> Activation {
+        activation(&self.0[k]).unwrap_or(Activation::Linear)
+    }
 }
 
 /// A map of no rows and no columns (never used by a checked plan: see [`CStages::stage`]).

@@ -28,7 +28,7 @@
 pub mod export;
 
 use crate::bounds::ibp::{ibp_through, point_through, Stages};
-use crate::interval::{AffineRef, AffineScratch, Intervals, LayoutRef};
+use crate::interval::{AffineRef, AffineScratch, Intervals, LayoutRef, PANEL};
 use crate::monitor::{ConstraintRef, Verdict};
 use crate::network::Activation;
 use crate::observer::kernel::{detect_faults, refine_with_measurement, DirectRow};
@@ -51,6 +51,17 @@ pub trait StageList {
     fn count(&self) -> usize;
     /// Stage `k` (below [`StageList::count`]).
     fn stage(&self, k: usize) -> StagePlan<'_>;
+    /// Stage `k`'s (rows, cols) (a host may read them without building the stage).
+    #[inline]
+    fn shape(&self, k: usize) -> (usize, usize) {
+        let affine = self.stage(k).affine;
+        (affine.rows, affine.cols)
+    }
+    /// Stage `k`'s activation.
+    #[inline]
+    fn activation(&self, k: usize) -> Activation {
+        self.stage(k).activation
+    }
 }
 
 impl StageList for &[StagePlan<'_>] {
@@ -261,13 +272,12 @@ impl<N: StageList> Stages for PlanStages<'_, '_, N> {
 
     #[inline]
     fn shape(&self, k: usize) -> (usize, usize) {
-        let affine = self.stages.stage(k).affine;
-        (affine.rows, affine.cols)
+        self.stages.shape(k)
     }
 
     #[inline]
     fn activation(&self, k: usize) -> Activation {
-        self.stages.stage(k).activation
+        self.stages.activation(k)
     }
 
     #[inline]
@@ -368,12 +378,17 @@ impl<N: StageList, K: ConstraintList> Plan<'_, N, K> {
     /// (the widest network stage, the most columns of any map, the most padded rows of any
     /// map).
     fn widths(&self) -> (usize, usize, usize) {
-        let stages = (0..self.network.count()).map(|k| self.network.stage(k).affine);
-        let width = stages.clone().map(|a| a.rows).max().unwrap_or(0);
-        let maps = || [self.step_map, self.output_map].into_iter().chain(stages.clone());
-        let widest = maps().map(|m| m.cols).max().unwrap_or(0);
-        let padded = maps().map(|m| m.padded_rows()).max().unwrap_or(0);
-        (width, widest, padded)
+        let (mut width, mut widest, mut rows) = (0, 0, 0);
+        let maps = [(self.step_map.rows, self.step_map.cols), (self.output_map.rows, self.output_map.cols)];
+        for (k, (r, c)) in maps.into_iter().chain((0..self.network.count()).map(|k| self.network.shape(k))).enumerate()
+        {
+            if k >= 2 {
+                width = width.max(r);
+            }
+            (widest, rows) = (widest.max(c), rows.max(r));
+        }
+        // the padded rows of the widest map (AffineRef::padded_rows)
+        (width, widest, rows.div_ceil(PANEL) * PANEL)
     }
 
     /// The sizes of the state's buffers.
