@@ -374,8 +374,9 @@ fn shield_campaign_is_the_study_runner_and_shards_add_up() {
     assert_eq!(Some(steps), whole["steps"].as_u64());
 }
 
-/// `export` writes the plan's Rust source and prints its memory; a file with [faults] and an
-/// unknown format are refused with the key named.
+/// `export` writes the plan's Rust source, and its C source (the committed
+/// examples/c/acc_plan), and prints its memory; a file with [faults] and an unknown format are
+/// refused with the key named.
 #[test]
 fn export_writes_the_plan_and_names_what_it_refuses() {
     let out_dir = std::env::temp_dir().join(format!("boundwatch-export-{}", std::process::id()));
@@ -394,6 +395,26 @@ fn export_writes_the_plan_and_names_what_it_refuses() {
             && source.contains("pub struct PlanState")
     );
     std::fs::remove_dir_all(&out_dir).unwrap();
+    // C: the committed examples/c/acc_plan, and the bytes the header states
+    let out = run(&["export", "examples/acc_nominal.toml", "--format", "c", "--out", dir]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let bytes = |key: &str| -> usize {
+        let line = stdout.lines().find(|l| l.starts_with(key)).unwrap_or_else(|| panic!("no {key} in {stdout}"));
+        line[key.len()..].trim().parse().unwrap()
+    };
+    for name in ["boundwatch_plan.h", "boundwatch_plan.c"] {
+        let written = std::fs::read_to_string(out_dir.join(name)).unwrap();
+        let committed = std::fs::read_to_string(root().join("examples/c/acc_plan").join(name)).unwrap();
+        assert!(written == committed, "{name} differs from examples/c/acc_plan/{name}");
+    }
+    let header = std::fs::read_to_string(out_dir.join("boundwatch_plan.h")).unwrap();
+    assert!(header.contains(&format!("#define BOUNDWATCH_PLAN_CONSTANT_BYTES {}\n", bytes("constant bytes:"))));
+    assert!(header.contains(&format!("#define BOUNDWATCH_PLAN_STATE_BYTES {}\n", bytes("state bytes:"))));
+    std::fs::remove_dir_all(&out_dir).unwrap();
+    let out = run(&["export", "examples/acc.toml", "--format", "c", "--out", dir]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("faults: a plan does not cover the bank"));
     let out = run(&["export", "examples/acc.toml", "--format", "rust", "--out", dir]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("faults: a plan does not cover the bank"));

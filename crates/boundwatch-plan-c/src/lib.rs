@@ -17,6 +17,9 @@
 // checked for NULL before use); marking them `unsafe` would change nothing for C callers
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 #![warn(missing_docs)]
+// the items' doc comments are also the C header's (cbindgen), where x[t] and u[i] are text, not
+// links
+#![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod desc;
 #[cfg(not(feature = "std"))]

@@ -326,7 +326,7 @@ fn hexadecimal_constants_are_exact() {
         f64::MIN_POSITIVE,
         5e-324,
         f64::MAX,
-        -2.2250738585072009e-308,
+        -f64::from_bits(0x000f_ffff_ffff_ffff),
     ];
     for v in values {
         let text = boundwatch_plan_c::write::c_f64(v);
