@@ -15,8 +15,9 @@
  * Threads: a plan is read only and may be used by any number of states and threads; a state is
  * used by one thread at a time.
  *
- * Errors: every call returns a bw_plan_status (BW_PLAN_OK = 0); a failed call changes nothing
- * but the state's `message` (a NUL-terminated text naming the part or the entry). A plan is
+ * Errors: every call returns a bw_plan_status (BW_PLAN_OK = 0); a failed step or reset changes
+ * nothing but the state's `message` (a NUL-terminated text naming the part or the entry), a
+ * failed bw_plan_init leaves the state unusable until an init succeeds. A plan is
  * checked in full by bw_plan_init (every length, index and value the step relies on); a step
  * checks that the state was made for this plan, and the sample.
  *
@@ -378,8 +379,9 @@ bw_plan_status bw_plan_check(const struct bw_plan *plan,
 
 // Makes `state` the state of `plan` at t = 0 in the given buffers (`work_len` doubles,
 // `pairs_len` pairs = 2·`pairs_len` doubles, `faults_len` flags; at least the sizes of
-// bw_plan_check, exactly `outputs` flags): checks the plan in full, then x[0]'s box and the
-// interval its measurement is predicted in. The state keeps the pointers.
+// bw_plan_check, exactly `outputs` flags; three distinct buffers): checks the plan in full,
+// then x[0]'s box and the interval its measurement is predicted in. The state keeps the
+// pointers. A failure leaves the state unusable until an init succeeds.
 bw_plan_status bw_plan_init(const struct bw_plan *plan,
                             struct bw_plan_state *state,
                             double *work,

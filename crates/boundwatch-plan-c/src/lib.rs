@@ -231,8 +231,9 @@ pub extern "C" fn bw_plan_check(
 
 /// Makes `state` the state of `plan` at t = 0 in the given buffers (`work_len` doubles,
 /// `pairs_len` pairs = 2·`pairs_len` doubles, `faults_len` flags; at least the sizes of
-/// bw_plan_check, exactly `outputs` flags): checks the plan in full, then x[0]'s box and the
-/// interval its measurement is predicted in. The state keeps the pointers.
+/// bw_plan_check, exactly `outputs` flags; three distinct buffers): checks the plan in full,
+/// then x[0]'s box and the interval its measurement is predicted in. The state keeps the
+/// pointers. A failure leaves the state unusable until an init succeeds.
 #[no_mangle]
 pub extern "C" fn bw_plan_init(
     plan: *const bw_plan,
@@ -270,6 +271,20 @@ pub extern "C" fn bw_plan_init(
     let misaligned = [(work as usize) % align_of::<f64>(), (pairs as usize) % align_of::<f64>()];
     if misaligned.iter().any(|&r| r != 0) {
         return fail(&mut st.message, PlanError::Plan { at: "state.work", problem: "is not aligned for doubles" });
+    }
+    // three distinct buffers (each is written through its own slice)
+    let span = |start: usize, bytes: usize| (start, start.saturating_add(bytes));
+    let spans = [
+        span(work as usize, work_len.saturating_mul(8)),
+        span(pairs as usize, pairs_len.saturating_mul(16)),
+        span(faults as usize, faults_len),
+    ];
+    let overlap = |(a0, a1): (usize, usize), (b0, b1): (usize, usize)| a0 < a1 && b0 < b1 && a0 < b1 && b0 < a1;
+    if overlap(spans[0], spans[1]) || overlap(spans[0], spans[2]) || overlap(spans[1], spans[2]) {
+        return fail(
+            &mut st.message,
+            PlanError::Plan { at: "state.work", problem: "overlaps another buffer of the state" },
+        );
     }
     // the flags are written before they are read as bool
     if faults_len > 0 {

@@ -418,6 +418,19 @@ fn bad_descriptors_states_and_samples_are_status_codes() {
         );
         assert_eq!(short_work, BW_PLAN_ERR_STATE);
         assert!(message(&b.state).starts_with("state.work"), "{}", message(&b.state));
+        // the scratch inside the work buffer
+        let overlapping = bw_plan_init(
+            &good,
+            &mut b.state,
+            b.work.as_mut_ptr(),
+            b.work.len(),
+            b.work.as_mut_ptr(),
+            b.pairs.len() / 2,
+            b.faults.as_mut_ptr(),
+            6,
+        );
+        assert_eq!(overlapping, BW_PLAN_ERR_STATE);
+        assert!(message(&b.state).contains("overlaps"), "{}", message(&b.state));
         assert_eq!(b.init(&good), BW_PLAN_OK);
         // a copy of the plan elsewhere is another plan
         let copy = good;
