@@ -1,6 +1,6 @@
 # The C examples over the C interface (crates/boundwatch-ffi), linked against its static library.
 #
-#   make -C examples/c            builds monitor and bench (runs `cargo build --release -p
+#   make -C examples/c            builds monitor, bench and plan_monitor (runs `cargo build --release -p
 #                                 boundwatch-ffi` first: a no-op when the library is current)
 #   make -C examples/c CARGO=     uses the library already built in target/release
 #   make -C examples/c boundwatch.pc   writes a pkg-config file for this build tree
