@@ -111,6 +111,15 @@ impl LinearMap {
             }
         }
         self.row_start[n] = self.entries.len();
+        // the dense columns follow (their padding rows stay zero)
+        if !self.dense.is_empty() {
+            let padded = self.padded;
+            for i in 0..n {
+                for j in 0..n {
+                    self.dense[j * padded + i] = a[i * n + j];
+                }
+            }
+        }
         match &mut self.error {
             Some(error) => error.copy_from_slice(a_error),
             None => self.error = Some(a_error.to_vec()),
@@ -829,6 +838,35 @@ mod tests {
         assert!(inside > 1000);
         // a strip that misses the set: unchanged
         assert_eq!(z.intersect_strip(&h, 10.0, 0.1), StripOutcome::Disjoint);
+    }
+
+    #[test]
+    fn an_assigned_map_maps_as_a_fresh_one_bit_for_bit() {
+        let mut rng = Lcg(5);
+        for n in [2, 3, 6, 17] {
+            let mut z = Zonotope::new(n, 4 * n, 2 * n).unwrap();
+            for _ in 0..n + 2 {
+                let g: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+                z.add_generator(&g, &[]);
+            }
+            z.add_box(&vec![-0.1; n], &vec![0.2; n]);
+            let first: Vec<f64> = (0..n * n).map(|k| if k % 3 == 0 { 0.0 } else { rng.next() }).collect();
+            let a: Vec<f64> = (0..n * n).map(|k| if k % 4 == 1 { 0.0 } else { rng.next() }).collect();
+            let a_error: Vec<f64> = (0..n * n).map(|_| 1e-9 * rng.next().abs()).collect();
+            let mut assigned = LinearMap::new(n, &first, &a_error);
+            assigned.assign(&a, &a_error);
+            let fresh = LinearMap::new(n, &a, &a_error);
+            let (mut z1, mut z2) = (z.clone(), z);
+            z1.linear_map(&assigned);
+            z2.linear_map(&fresh);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(z1.centre()), bits(z2.centre()), "n = {n}");
+            assert_eq!(bits(z1.error_box()), bits(z2.error_box()), "n = {n}");
+            assert_eq!(z1.generator_count(), z2.generator_count());
+            for k in 0..z1.generator_count() {
+                assert_eq!(bits(z1.generator(k)), bits(z2.generator(k)), "n = {n}, generator {k}");
+            }
+        }
     }
 
     #[test]
