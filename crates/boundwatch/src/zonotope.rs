@@ -111,8 +111,9 @@ impl LinearMap {
             }
         }
         self.row_start[n] = self.entries.len();
-        // the dense columns follow (their padding rows stay zero)
         if !self.dense.is_empty() {
+            // the dense columns are the map the step applies: every entry rewritten (the
+            // padding rows stay 0)
             let padded = self.padded;
             for i in 0..n {
                 for j in 0..n {
