@@ -111,6 +111,15 @@ impl LinearMap {
             }
         }
         self.row_start[n] = self.entries.len();
+        if !self.dense.is_empty() {
+            // the dense columns too (their padding rows stay zero)
+            let padded = self.padded;
+            for i in 0..n {
+                for j in 0..n {
+                    self.dense[j * padded + i] = a[i * n + j];
+                }
+            }
+        }
         match &mut self.error {
             Some(error) => error.copy_from_slice(a_error),
             None => self.error = Some(a_error.to_vec()),
