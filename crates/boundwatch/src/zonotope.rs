@@ -50,6 +50,8 @@ pub struct Zonotope {
     /// The columns a strip acts on (hᵀg ≠ 0) and the non-zero entries of its h.
     active: Vec<usize>,
     h_index: Vec<usize>,
+    /// Whether a strip first narrows the factors (see [`Zonotope::set_factor_narrowing`]).
+    narrowing: bool,
 }
 
 /// A square matrix Â with an error radius ΔA, for [`Zonotope::linear_map`]: Â is stored by rows
@@ -97,7 +99,8 @@ impl LinearMap {
 pub enum StripOutcome {
     /// The zonotope now encloses its former self intersected with the strip.
     Applied,
-    /// The strip misses the zonotope (beyond rounding): the set is unchanged.
+    /// The strip misses the zonotope (beyond rounding): the set is unchanged, or (when only
+    /// the narrowed factors show it, by rounding) already narrowed by the strip.
     Disjoint,
     /// The set lies in the strip, or the strip carries no information on the generators (or
     /// is unbounded): unchanged.
@@ -143,6 +146,7 @@ impl Zonotope {
             breakpoints: vec![(0.0, 0.0); capacity + 1],
             active: vec![0; capacity],
             h_index: vec![0; n],
+            narrowing: true,
         })
     }
 
@@ -169,6 +173,15 @@ impl Zonotope {
     /// Generator k (k < [`Zonotope::generator_count`]).
     pub fn generator(&self, k: usize) -> &[f64] {
         &self.generators[k * self.n..(k + 1) * self.n]
+    }
+
+    /// Whether [`Zonotope::intersect_strip`] first narrows the factors ξ_k by the strip
+    /// (on by default; both are sound). Narrowing tightens the hull when a few generators
+    /// dominate the strip's row; it also shrinks those generators, so that the reduction boxes
+    /// them sooner, which can cost more than it gains when the set learns a state only through
+    /// other states' strips (a member ignoring that state's channel).
+    pub fn set_factor_narrowing(&mut self, on: bool) {
+        self.narrowing = on;
     }
 
     /// The error box radii r.
@@ -443,8 +456,10 @@ impl Zonotope {
 
     /// Z ← an enclosure of Z ∩ {x : |hᵀx − y| ≤ σ} (Alamo, Bravo, Camacho 2005):
     /// ⟨c + λ (y − hᵀc), [(I − λ hᵀ) G, σ' λ]⟩ ⊕ box(r), σ' = σ + |h|ᵀ r, which contains the
-    /// intersection for every λ. The strip is first narrowed to its overlap with the
-    /// projection hᵀZ (the same intersection). Each λ_i minimises the hull radius of row i,
+    /// intersection for every λ. First the factors ξ_k are narrowed by the strip (interval
+    /// propagation on the constraint hᵀ(c + Gξ) ∈ strip, each generator rescaled to its
+    /// factor's range: the same intersection, see [`Zonotope::set_factor_narrowing`]), then the
+    /// strip is narrowed to its overlap with the projection hᵀZ (the same intersection). Each λ_i minimises the hull radius of row i,
     /// Σ_k |G_ik − λ_i s_k| + σ'|λ_i| (s = Gᵀh): the weighted median of the breakpoints
     /// G_ik / s_k (weights |s_k|) and 0 (weight σ'), so no row widens (λ_i = 0 is a
     /// candidate) and each narrows as far as one strip can narrow it. y and σ are taken as
@@ -460,50 +475,65 @@ impl Zonotope {
         // room for the strip's generator and the box entries on the support of h
         let support = h.iter().filter(|v| **v != 0.0).count();
         self.make_room(support + 1);
-        // the non-zero entries of h; hᵀc, |h|ᵀ|c| and |h|ᵀ r
-        let mut nnz = 0;
-        let (mut t, mut t_abs, mut box_part) = (0.0, 0.0, 0.0);
-        for j in 0..n {
-            if h[j] != 0.0 {
-                self.h_index[nnz] = j;
-                nnz += 1;
-                t += h[j] * self.centre[j];
-                t_abs += (h[j] * self.centre[j]).abs();
-                box_part += h[j].abs() * self.error_box[j];
-            }
-        }
-        // s = Gᵀh, Σ_k |ŝ_k| and the slack Σ_k (|h|ᵀ|g_k| + |ŝ_k|) of the rounding bounds
-        let (mut spread, mut s_slack) = (0.0, 0.0);
-        let mut active = 0;
-        for (k, col) in self.generators[..n * self.count].chunks_exact(n).enumerate() {
-            let (mut s, mut s_abs) = (0.0, 0.0);
-            for &j in &self.h_index[..nnz] {
-                let v = h[j] * col[j];
-                s += v;
-                s_abs += v.abs();
-            }
-            self.per_column[k] = s;
-            spread += s.abs();
-            s_slack += s_abs + s.abs();
-            if s != 0.0 {
-                self.active[active] = k;
-                active += 1;
-            }
-        }
-        // the projection hᵀZ, outward (as Zonotope::project)
-        let gamma = dot_allowance(n + self.count + 2);
-        let radius = widen_up((spread + box_part) * (1.0 + gamma) + gamma * (t_abs + s_slack), 0.0);
-        if !(t.is_finite() && radius.is_finite()) {
-            return StripOutcome::Skipped;
-        }
-        let (lo, hi) = (sum_down(t, -radius), sum_up(t, radius));
+        // the projection hᵀZ, then (once) the factors narrowed by the strip and the projection
+        // again
+        let mut narrowed = false;
+        let (mut nnz, mut t, mut t_abs, mut box_part, mut spread, mut s_slack, mut active, mut lo, mut hi);
         let (lo_s, hi_s) = (sum_down(y, -sigma), sum_up(y, sigma));
-        if hi_s < lo || lo_s > hi {
-            return StripOutcome::Disjoint;
-        }
-        if lo_s <= lo && hi <= hi_s {
-            // the set lies in the strip: the intersection is the set
-            return StripOutcome::Skipped;
+        loop {
+            // the non-zero entries of h; hᵀc, |h|ᵀ|c| and |h|ᵀ r
+            nnz = 0;
+            (t, t_abs, box_part) = (0.0, 0.0, 0.0);
+            for j in 0..n {
+                if h[j] != 0.0 {
+                    self.h_index[nnz] = j;
+                    nnz += 1;
+                    t += h[j] * self.centre[j];
+                    t_abs += (h[j] * self.centre[j]).abs();
+                    box_part += h[j].abs() * self.error_box[j];
+                }
+            }
+            // s = Gᵀh, Σ_k |ŝ_k| and the slack Σ_k (|h|ᵀ|g_k| + |ŝ_k|) of the rounding bounds
+            (spread, s_slack) = (0.0, 0.0);
+            active = 0;
+            for (k, col) in self.generators[..n * self.count].chunks_exact(n).enumerate() {
+                let (mut s, mut s_abs) = (0.0, 0.0);
+                for &j in &self.h_index[..nnz] {
+                    let v = h[j] * col[j];
+                    s += v;
+                    s_abs += v.abs();
+                }
+                self.per_column[k] = s;
+                self.work[k] = s_abs;
+                spread += s.abs();
+                s_slack += s_abs + s.abs();
+                if s != 0.0 {
+                    self.active[active] = k;
+                    active += 1;
+                }
+            }
+            // the projection hᵀZ, outward (as Zonotope::project)
+            let gamma = dot_allowance(n + self.count + 2);
+            let radius = widen_up((spread + box_part) * (1.0 + gamma) + gamma * (t_abs + s_slack), 0.0);
+            if !(t.is_finite() && radius.is_finite()) {
+                return StripOutcome::Skipped;
+            }
+            (lo, hi) = (sum_down(t, -radius), sum_up(t, radius));
+            if hi_s < lo || lo_s > hi {
+                return StripOutcome::Disjoint;
+            }
+            if lo_s <= lo && hi <= hi_s {
+                // the set lies in the strip: the intersection is the set
+                return StripOutcome::Skipped;
+            }
+            if narrowed || !self.narrowing {
+                break;
+            }
+            match self.narrow_factors(nnz, t, radius, lo_s, hi_s) {
+                Narrowing::Disjoint => return StripOutcome::Disjoint,
+                Narrowing::None => break,
+                Narrowing::Some => narrowed = true,
+            }
         }
         // the error box on the support of h becomes diagonal generators (the same set), so
         // that the strip can narrow it; the rest of the box is uncorrelated with hᵀx and
@@ -604,6 +634,91 @@ impl Zonotope {
     }
 }
 
+/// What [`Zonotope::narrow_factors`] did.
+enum Narrowing {
+    /// No factor narrowed: the set is unchanged.
+    None,
+    /// Some factors narrowed: the set changed (it still contains its intersection with the strip).
+    Some,
+    /// A factor's range is empty: the strip misses the set, which is unchanged.
+    Disjoint,
+}
+
+impl Zonotope {
+    /// Narrows the factors ξ_k by the strip hᵀx ∈ \[lo_s, hi_s\] (docs/method.md §9.2), from
+    /// the projection just computed by [`Zonotope::intersect_strip`]: ŝ_k in `per_column`,
+    /// |h|ᵀ|g_k| in `work`, t = computed hᵀc and `radius` ≥ |hᵀc − t| + Σ_k |s_k| + |h|ᵀ r for the
+    /// exact s_k = hᵀg_k. Every point of the set in the strip has
+    /// s_k ξ_k ∈ \[lo_s − t − D_k, hi_s − t + D_k\], D_k = radius − |s_k| (the other terms at
+    /// their extremes), so ξ_k ∈ \[l_k, u_k\] ∩ \[−1, 1\]; when that is narrower than
+    /// \[−1, 1\], ξ_k = m_k + r_k ζ_k with |ζ_k| ≤ 1 changes the generator to r_k g_k and moves
+    /// the centre by m_k g_k (interval constraint propagation on one constraint, as in the
+    /// rescaling of constrained zonotopes). The result contains the set's intersection with
+    /// the strip, not the set. Rounding: |ŝ_k − s_k| ≤ γ |h|ᵀ|g_k| is added to D_k twice (for
+    /// |s_k| and for using ŝ_k), each quotient is rounded outward, and the rounding of
+    /// m_k g_k, c + m_k g_k and r_k g_k goes into the error box.
+    fn narrow_factors(&mut self, nnz: usize, t: f64, radius: f64, lo_s: f64, hi_s: f64) -> Narrowing {
+        let n = self.n;
+        let (lo_r, hi_r) = (sum_down(lo_s, -t), sum_up(hi_s, -t));
+        let gamma = dot_allowance(nnz + 2);
+        let mut any = false;
+        // the ranges first (into `breakpoints`): an empty one leaves the set unchanged
+        for k in 0..self.count {
+            let s = self.per_column[k];
+            self.breakpoints[k] = (-1.0, 1.0);
+            if s == 0.0 {
+                continue;
+            }
+            let eps = widen_up(gamma * self.work[k], 0.0);
+            let d = widen_up(radius - s.abs(), radius * f64::EPSILON);
+            let d = widen_up(d + 2.0 * eps, 0.0);
+            let (a, b) = (sum_down(lo_r, -d), sum_up(hi_r, d));
+            let (l, u) = if s > 0.0 { (a / s, b / s) } else { (b / s, a / s) };
+            let (l, u) = (l.next_down(), u.next_up());
+            if !(l.is_finite() && u.is_finite()) {
+                continue;
+            }
+            if l > u || l > 1.0 || u < -1.0 {
+                return Narrowing::Disjoint;
+            }
+            // (a narrowing by less than 1 % is not worth the column's rewrite)
+            let (l, u) = (l.max(-1.0), u.min(1.0));
+            if u - l < 1.98 {
+                self.breakpoints[k] = (l, u);
+                any = true;
+            }
+        }
+        if !any {
+            return Narrowing::None;
+        }
+        for k in 0..self.count {
+            let (l, u) = self.breakpoints[k];
+            if l == -1.0 && u == 1.0 {
+                continue;
+            }
+            let m = 0.5 * (l + u);
+            let r = widen_up((u - m).max(m - l), (u.abs() + m.abs() + l.abs()) * f64::EPSILON);
+            if r >= 1.0 {
+                continue;
+            }
+            for i in 0..n {
+                let g = self.generators[k * n + i];
+                if g == 0.0 {
+                    continue;
+                }
+                let shift = g * m;
+                let c = self.centre[i] + shift;
+                let scaled = g * r;
+                self.centre[i] = c;
+                self.generators[k * n + i] = scaled;
+                let e = 2.0 * f64::EPSILON * (c.abs() + shift.abs() + scaled.abs());
+                self.error_box[i] = widen_up(self.error_box[i] + e, 0.0);
+            }
+        }
+        Narrowing::Some
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -682,6 +797,70 @@ mod tests {
         assert!(inside > 1000);
         // a strip that misses the set: unchanged
         assert_eq!(z.intersect_strip(&h, 10.0, 0.1), StripOutcome::Disjoint);
+    }
+
+    /// Factor narrowing and the strip on random zonotopes with a dominant generator (so that
+    /// the narrowing acts): every point of the set inside the strip, at vertices of the
+    /// factor box and inside it, stays in the result (its projection on random directions).
+    #[test]
+    fn narrowed_strips_keep_every_point_of_the_intersection() {
+        let mut rng = Lcg(29);
+        let (mut cases, mut narrowed, mut checked) = (0, 0, 0);
+        for case in 0..300 {
+            let n = 2 + case % 3;
+            let m = 2 + case % 5;
+            let mut z = Zonotope::new(n, 2 * n + m + 2, n + 4).unwrap();
+            for k in 0..m {
+                let scale = if k == 0 { 5.0 } else { 0.3 };
+                let g: Vec<f64> = (0..n).map(|_| rng.next() * scale).collect();
+                z.add_generator(&g, &[]);
+            }
+            z.add_box(&vec![-0.01; n], &vec![0.02; n]);
+            let c: Vec<f64> = (0..n).map(|_| rng.next() * 3.0).collect();
+            z.shift(&c, &[]);
+            let h: Vec<f64> = (0..n).map(|j| if j == 0 || rng.next() > 0.3 { rng.next() } else { 0.0 }).collect();
+            // points of the set: vertices of the factor box and interior points
+            let pts: Vec<Vec<f64>> = (0..400)
+                .map(|p| {
+                    let xi: Vec<f64> =
+                        (0..z.count).map(|_| if p % 2 == 0 { rng.next().signum() } else { rng.next() }).collect();
+                    let eta: Vec<f64> = (0..n).map(|_| rng.next().signum()).collect();
+                    point(&z, &xi, &eta)
+                })
+                .collect();
+            let hx: Vec<f64> = pts.iter().map(|x| (0..n).map(|j| h[j] * x[j]).sum()).collect();
+            // a narrow strip through the projection's interior
+            let (lo, hi) = z.project(&h);
+            let y = lo + (0.2 + 0.6 * (rng.next() + 1.0) / 2.0) * (hi - lo);
+            let sigma = 0.05 * (hi - lo);
+            let before: Vec<f64> = (0..z.count).map(|k| z.generator(k).iter().map(|g| g.abs()).sum()).collect();
+            if z.intersect_strip(&h, y, sigma) != StripOutcome::Applied {
+                continue;
+            }
+            cases += 1;
+            narrowed += usize::from(
+                (0..before.len()).any(|k| z.generator(k).iter().map(|g| g.abs()).sum::<f64>() < 0.99 * before[k]),
+            );
+            let dirs: Vec<Vec<f64>> = (0..6)
+                .map(|d| (0..n).map(|j| if d < n { f64::from(u8::from(j == d)) } else { rng.next() }).collect())
+                .collect();
+            let ranges: Vec<(f64, f64)> = dirs.iter().map(|d| z.project(d)).collect();
+            for (x, hx) in pts.iter().zip(&hx) {
+                if (hx - y).abs() > sigma {
+                    continue;
+                }
+                checked += 1;
+                for (d, (lo, hi)) in dirs.iter().zip(&ranges) {
+                    let dx: f64 = (0..n).map(|j| d[j] * x[j]).sum();
+                    let slack = 1e-12 * (1.0 + dx.abs());
+                    assert!(*lo <= dx + slack && dx <= hi + slack, "case {case}: {dx} not in [{lo}, {hi}]");
+                }
+            }
+        }
+        assert!(
+            cases > 200 && narrowed > 100 && checked > 5000,
+            "{cases} cases, {narrowed} narrowed, {checked} points"
+        );
     }
 
     #[test]

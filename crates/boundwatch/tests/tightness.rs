@@ -1,7 +1,7 @@
 //! Tightness of the set-membership estimator against the exact limit (docs/method.md §9.1): on
 //! fault-free ACC streams with the paper's controller (measured input), its interval of x\[K\]
-//! from rows 0..K−1 against the exact LP hull, at K = 150 and 400: within 2× on every state but
-//! p_l, within 2.5× on p_l (measured 1.7–2.3×: the target of 2× is not reached there).
+//! from rows 0..K−1 against the exact LP hull, at K = 150 and 400: within 2× on every state
+//! (measured at most 1.85×, on p_l, with the strips' factor narrowing; 2.25× without it).
 
 use boundwatch::bounds::BoundMethod;
 use boundwatch::config::SystemFile;
@@ -68,7 +68,7 @@ fn ratios(spec: &SystemFile, samples: &[Sample], predictions: &[(Vec<f64>, Vec<f
     ratio
 }
 
-/// Two seeds, K = 150 and 400, the default budget (or `BOUNDWATCH_GENERATORS`); the widths and
+/// Four seeds, K = 150 and 400, the default budget (or `BOUNDWATCH_GENERATORS`); the widths and
 /// ratios are printed.
 #[test]
 #[ignore = "needs ../shared/models/acc_tanh20_xiang.onnx (or under BOUNDWATCH_SHARED): the paper's controller; CI runs it with --ignored"]
@@ -84,13 +84,12 @@ fn acc_paper_controller_against_the_exact_hull() {
         .and_then(|g| g.parse().ok())
         .unwrap_or(DEFAULT_GENERATORS_PER_STATE * spec.model.n());
     let mut worst: Vec<(u64, usize, usize, f64)> = Vec::new();
-    for seed in [1u64, 2] {
+    for seed in [1u64, 2, 3, 4] {
         let (samples, predictions) = acc_run(&spec, generators, 400, seed);
         for k in [150, 400] {
             let ratio = ratios(&spec, &samples, &predictions, k);
             for (i, r) in ratio.iter().enumerate() {
-                let target = if i == 0 { 2.5 } else { 2.0 };
-                if *r > target {
+                if *r > 2.0 {
                     worst.push((seed, k, i, *r));
                 }
             }

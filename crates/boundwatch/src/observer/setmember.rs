@@ -615,6 +615,12 @@ impl SetMember {
         for &c in ignored {
             estimator.trusted[c] = false;
         }
+        // a state learnt only through the other channels' strips is carried by generators
+        // that factor narrowing would shrink into the reduction's box (on the ACC without
+        // v_e: 2.8× the exact hull at K = 150 without narrowing, 7.8× with it)
+        if !ignored.is_empty() {
+            estimator.zonotope.set_factor_narrowing(false);
+        }
         Ok(estimator)
     }
 
