@@ -175,11 +175,9 @@ impl Zonotope {
         &self.generators[k * self.n..(k + 1) * self.n]
     }
 
-    /// Whether [`Zonotope::intersect_strip`] first narrows the factors ξ_k by the strip
-    /// (on by default; both are sound). Narrowing tightens the hull when a few generators
-    /// dominate the strip's row; it also shrinks those generators, so that the reduction boxes
-    /// them sooner, which can cost more than it gains when the set learns a state only through
-    /// other states' strips (a member ignoring that state's channel).
+    /// Whether [`Zonotope::intersect_strip`] first narrows the factors ξ_k by the strip (on
+    /// by default; the set is sound either way). Narrowing tightens the hull when a few
+    /// generators dominate the strip's row.
     pub fn set_factor_narrowing(&mut self, on: bool) {
         self.narrowing = on;
     }
@@ -468,6 +466,14 @@ impl Zonotope {
     /// product goes into the error box; a row with λ_i = 0 and a column with s_k = 0 are not
     /// touched (exactly).
     pub fn intersect_strip(&mut self, h: &[f64], y: f64, sigma: f64) -> StripOutcome {
+        self.intersect_strip_with_memory(h, y, sigma, &[])
+    }
+
+    /// [`Zonotope::intersect_strip`] where a row whose narrowest choice is λ_i = 0 takes
+    /// λ_i = `memory[i]` instead (`memory` empty, or n entries, 0 where none): a row the strip
+    /// cannot narrow at this sample, correlated with the strip's new generator so that later
+    /// strips can narrow it. Sound for any values (every λ is).
+    pub fn intersect_strip_with_memory(&mut self, h: &[f64], y: f64, sigma: f64, memory: &[f64]) -> StripOutcome {
         let n = self.n;
         if !(y.is_finite() && sigma.is_finite() && sigma >= 0.0) {
             return StripOutcome::Skipped;
@@ -590,10 +596,11 @@ impl Zonotope {
                     }
                 }
             }
-            self.lambda[i] = 0.0;
+            self.lambda[i] = memory.get(i).copied().unwrap_or(0.0);
             if points == 0 || spread + sigma_wide - away >= half {
                 continue;
             }
+            self.lambda[i] = 0.0;
             self.breakpoints[points] = (0.0, spread + sigma_wide - away);
             let points = &mut self.breakpoints[..points + 1];
             points.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
@@ -604,6 +611,9 @@ impl Zonotope {
                     self.lambda[i] = t;
                     break;
                 }
+            }
+            if self.lambda[i] == 0.0 {
+                self.lambda[i] = memory.get(i).copied().unwrap_or(0.0);
             }
         }
         let residual = y - t;

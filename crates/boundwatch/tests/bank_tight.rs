@@ -333,57 +333,67 @@ fn paper_controller_drift_of_p_e_is_isolated_within_100_samples() {
 
 /// Fault-free, the paper's controller: the tight bank's tolerant prediction of x\[K\] (from the
 /// samples 0..K−1, the hull's own data) against the exact hull over the nominal and the
-/// one-channel hypotheses at K = 150 and 400 (widths and ratios printed): within 3× on every
-/// state but v_e, whose hypothesis "v_e ignored" learns it from the p_e strips only and is
-/// 2.8× at K = 150 and 6.5× at K = 400 (any budget from 24 to 96 generators): held below 8×
-/// here, so that a regression shows.
+/// one-channel hypotheses at K = 150 and 400, on five streams (widths and ratios printed):
+/// within 3× on every state. The hypothesis "v_e ignored" learns v_e from the p_e strips only,
+/// through the strips' memory λ (`SetMember::ignoring`): at most 2.8× measured on v_e, the
+/// other states ≤ 1.01×; 6.5× on v_e at K = 400 without it.
 #[test]
 #[ignore = "needs the paper's controller in ../shared (CI runs it with --ignored)"]
 fn paper_controller_tolerant_widths_against_the_limit() {
     let network = paper_controller();
     let (spec, gain) = acc(Some(&network), true);
     let model = &spec.model;
-    let stream = acc_stream(model, 400, 9, |_| [0.0; 6]);
-    let mut bank = bank_of(&spec, &gain);
-    let u = model.bounds.u.lower.clone();
-    let mut predicted = Vec::new();
-    let mut nominal = Vec::new();
-    let mut seconds = 0.0;
-    for y in &stream.y {
-        let started = std::time::Instant::now();
-        let s = bank.step(y, &u, &u).unwrap();
-        seconds += started.elapsed().as_secs_f64();
-        predicted.push((0..6).map(|i| s.tolerant.x_pred().width(i)).collect::<Vec<_>>());
-        nominal.push((0..6).map(|i| s.nominal.x_pred().width(i)).collect::<Vec<_>>());
+    let mut above = Vec::new();
+    for seed in [9u64, 10, 11, 12, 13] {
+        let stream = acc_stream(model, 400, seed, |_| [0.0; 6]);
+        let mut bank = bank_of(&spec, &gain);
+        let u = model.bounds.u.lower.clone();
+        let mut predicted = Vec::new();
+        let mut nominal = Vec::new();
+        let mut seconds = 0.0;
+        for y in &stream.y {
+            let started = std::time::Instant::now();
+            let s = bank.step(y, &u, &u).unwrap();
+            seconds += started.elapsed().as_secs_f64();
+            predicted.push((0..6).map(|i| s.tolerant.x_pred().width(i)).collect::<Vec<_>>());
+            nominal.push((0..6).map(|i| s.nominal.x_pred().width(i)).collect::<Vec<_>>());
+        }
+        // (wall time on whatever machine runs the test: an indication, not the benchmark)
+        println!("seed {seed}: {:.1} µs per step of the bank", seconds / stream.y.len() as f64 * 1e6);
+        let samples: Vec<Sample> = stream
+            .y
+            .iter()
+            .enumerate()
+            .map(|(k, y)| Sample { index: k as u64, y: y.clone(), u: Some(u.clone()) })
+            .collect();
+        let units: Vec<Vec<usize>> = (0..6).map(|c| vec![c]).collect();
+        for k in [150usize, 400] {
+            let lim = limit(model, &samples[..k], k as u64, &units, &LimitSettings::default()).unwrap();
+            let (lo, hi) = lim.tolerant().expect("a hypothesis stands");
+            let exact: Vec<f64> = (0..6).map(|i| hi[i] - lo[i]).collect();
+            let ours = &predicted[k - 1];
+            let ratios: Vec<f64> = (0..6).map(|i| ours[i] / exact[i]).collect();
+            let nominal_exact = lim.nominal.as_ref().unwrap().widths();
+            let nominal_ratios: Vec<f64> = (0..6).map(|i| nominal[k - 1][i] / nominal_exact[i]).collect();
+            let e = |v: &[f64]| v.iter().map(|w| format!("{w:.3e}")).collect::<Vec<_>>().join(" ");
+            let r = |v: &[f64]| v.iter().map(|w| format!("{w:.2}")).collect::<Vec<_>>().join(" ");
+            println!("seed {seed}, K = {k}: tolerant {}", e(ours));
+            println!("seed {seed}, K = {k}: exact    {}", e(&exact));
+            println!("seed {seed}, K = {k}: ratios   {}", r(&ratios));
+            println!(
+                "seed {seed}, K = {k}: nominal {}, exact {}, ratios {}",
+                e(&nominal[k - 1]),
+                e(&nominal_exact),
+                r(&nominal_ratios)
+            );
+            // both are sound: the tolerant interval contains the exact hull (up to the LP's accuracy)
+            assert!((0..6).all(|i| ours[i] >= exact[i] * (1.0 - 1e-6) - 1e-9), "K = {k}: narrower than the limit");
+            for (i, r) in ratios.iter().enumerate() {
+                if *r > 3.0 {
+                    above.push((seed, k, NAMES[i], *r));
+                }
+            }
+        }
     }
-    // (wall time on whatever machine runs the test: an indication, not the benchmark)
-    println!("{:.1} µs per step of the bank", seconds / stream.y.len() as f64 * 1e6);
-    let samples: Vec<Sample> = stream
-        .y
-        .iter()
-        .enumerate()
-        .map(|(k, y)| Sample { index: k as u64, y: y.clone(), u: Some(u.clone()) })
-        .collect();
-    let units: Vec<Vec<usize>> = (0..6).map(|c| vec![c]).collect();
-    let mut worst: f64 = 0.0;
-    for k in [150usize, 400] {
-        let lim = limit(model, &samples[..k], k as u64, &units, &LimitSettings::default()).unwrap();
-        let (lo, hi) = lim.tolerant().expect("a hypothesis stands");
-        let exact: Vec<f64> = (0..6).map(|i| hi[i] - lo[i]).collect();
-        let ours = &predicted[k - 1];
-        let ratios: Vec<f64> = (0..6).map(|i| ours[i] / exact[i]).collect();
-        let nominal_exact = lim.nominal.as_ref().unwrap().widths();
-        let nominal_ratios: Vec<f64> = (0..6).map(|i| nominal[k - 1][i] / nominal_exact[i]).collect();
-        let e = |v: &[f64]| v.iter().map(|w| format!("{w:.3e}")).collect::<Vec<_>>().join(" ");
-        let r = |v: &[f64]| v.iter().map(|w| format!("{w:.2}")).collect::<Vec<_>>().join(" ");
-        println!("K = {k}: tolerant {}", e(ours));
-        println!("K = {k}: exact    {}", e(&exact));
-        println!("K = {k}: ratios   {}", r(&ratios));
-        println!("K = {k}: nominal {}, exact {}, ratios {}", e(&nominal[k - 1]), e(&nominal_exact), r(&nominal_ratios));
-        worst = (0..6).filter(|&i| i != 4).map(|i| ratios[i]).fold(worst, f64::max);
-        assert!(ratios[4] <= 8.0, "K = {k}: v_e is {:.2}× the exact hull", ratios[4]);
-        // both are sound: the tolerant interval contains the exact hull (up to the LP's accuracy)
-        assert!((0..6).all(|i| ours[i] >= exact[i] * (1.0 - 1e-6) - 1e-9), "K = {k}: narrower than the limit");
-    }
-    assert!(worst <= 3.0, "x_tolerant is {worst:.2}× the exact hull on a state other than v_e");
+    assert!(above.is_empty(), "x_tolerant above 3× the exact hull (seed, K, state, ratio): {above:?}");
 }

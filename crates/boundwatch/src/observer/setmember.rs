@@ -23,6 +23,8 @@
 use crate::bounds::{BoundMethod, NetworkBounds};
 use crate::check::check_box;
 use crate::error::{Error, Result};
+#[cfg(not(feature = "std"))]
+use crate::float::CoreFloat as _;
 use crate::interval::{
     dot_allowance, finite_with_error, midpoint_radius, product_with_error, widen_up, IntervalVec, Intervals,
 };
@@ -108,6 +110,9 @@ pub struct SetMember {
     trusted: Vec<bool>,
     /// The last measurement's strips missed the set (see SetMember::inconsistent).
     inconsistent: bool,
+    /// Per output j (row-major p × n, or empty): the memory λ of its strip for the states no
+    /// trusted channel measures (see SetMember::ignoring).
+    memory: Vec<f64>,
 }
 
 /// What drives the time update's network term.
@@ -276,6 +281,7 @@ impl SetMember {
             both_faults: vec![false; p],
             trusted: vec![true; p],
             inconsistent: false,
+            memory: Vec::new(),
         };
         estimator.reset();
         Ok(estimator)
@@ -407,7 +413,8 @@ impl SetMember {
             let centre = y[i] - self.v_mid[i];
             let sigma = widen_up(self.v_rad[i] + centre.abs() * f64::EPSILON, 0.0);
             let h = &self.c[i * n..(i + 1) * n];
-            let outcome = self.zonotope.intersect_strip(h, centre, sigma);
+            let memory = self.memory.get(i * n..(i + 1) * n).unwrap_or(&[]);
+            let outcome = self.zonotope.intersect_strip_with_memory(h, centre, sigma, memory);
             if outcome == StripOutcome::Disjoint {
                 // inconsistent with the channels used before it: skipping the strip is sound
                 self.inconsistent = true;
@@ -615,13 +622,47 @@ impl SetMember {
         for &c in ignored {
             estimator.trusted[c] = false;
         }
-        // a state learnt only through the other channels' strips is carried by generators
-        // that factor narrowing would shrink into the reduction's box (on the ACC without
-        // v_e: 2.8× the exact hull at K = 150 without narrowing, 7.8× with it)
         if !ignored.is_empty() {
-            estimator.zonotope.set_factor_narrowing(false);
+            estimator.memory = estimator.memory_gains(model);
         }
         Ok(estimator)
+    }
+
+    /// The memory λ of each trusted channel's strip (docs/method.md §9.2), p × n row-major:
+    /// for a state i that no trusted channel measures (C_ji = 0 for every trusted j) and that
+    /// enters channel j's next output through g = (C A)_ji ≠ 0,
+    /// λ_ji = 2 max(0, √(q_i|g| / σ_j) − δ_i) / |g| (times the sign of g), q_i the radius of
+    /// \[w\] on state i, σ_j the radius of v_j, δ_i = max(0, 1 − |A_ii|). With a constant λ the
+    /// strip adds λσ_j to the state per step, and an unstructured drift of q_i per step decays
+    /// by λ|g| (the strips) plus δ_i (the model's own damping): the steady radius
+    /// λσ_j + q_i / (λ|g| + δ_i) is least at half this λ; twice it halves the time constant
+    /// of the convergence from the initial box at ≤ 25 % more steady radius (for δ_i = 0). A
+    /// state the model keeps narrow (δ_i ≥ √(q_i|g| / σ_j)) gets none. Empty when no entry
+    /// is non-zero.
+    fn memory_gains(&self, model: &Model) -> Vec<f64> {
+        let (n, p) = (self.n, self.p);
+        let measured: Vec<bool> = (0..n).map(|i| (0..p).any(|j| self.trusted[j] && self.c[j * n + i] != 0.0)).collect();
+        let a = row_major(&model.a);
+        let mut memory = vec![0.0; p * n];
+        for j in (0..p).filter(|&j| self.trusted[j]) {
+            for i in (0..n).filter(|&i| !measured[i]) {
+                let g: f64 = (0..n).map(|l| self.c[j * n + l] * a[l * n + i]).sum();
+                let (w_lo, w_hi) = self.w.view().get(i);
+                let q = 0.5 * (w_hi - w_lo);
+                let sigma = self.v_rad[j];
+                let damping = (1.0 - a[i * n + i].abs()).max(0.0);
+                if g != 0.0 && q > 0.0 && sigma > 0.0 {
+                    let l = 2.0 * ((q * g.abs() / sigma).sqrt() - damping) / g.abs();
+                    if l.is_finite() && l > 0.0 {
+                        memory[j * n + i] = l.copysign(g);
+                    }
+                }
+            }
+        }
+        if memory.iter().all(|l| *l == 0.0) {
+            memory.clear();
+        }
+        memory
     }
 
     /// True when the last step's measurement contradicted the set: the strips of the channels
