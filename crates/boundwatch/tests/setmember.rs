@@ -27,6 +27,8 @@ struct Case {
     gain: Option<DMatrix<f64>>,
     vertices: bool,
     options: SetMemberOptions,
+    /// Channels the estimator never uses (`SetMember::ignoring`; only without a gain).
+    ignored: Vec<usize>,
 }
 
 fn random_case(seed: u64) -> Option<Case> {
@@ -60,7 +62,14 @@ fn random_case(seed: u64) -> Option<Case> {
     let generators = 2 * n + (rng.next_u64() % (8 * n as u64)) as usize;
     let bound_method = if rng.next_u64().is_multiple_of(4) { BoundMethod::Crown } else { BoundMethod::Ibp };
     let vertices = rng.next_u64().is_multiple_of(2);
-    Some(Case { model, gain, vertices, options: SetMemberOptions { generators, bound_method } })
+    // half the cases without a gain ignore some channels (the strips' memory λ then acts on the
+    // states no used channel measures)
+    let ignored = if gain.is_none() && rng.next_u64().is_multiple_of(2) {
+        (0..p).filter(|_| rng.next_u64().is_multiple_of(2)).collect()
+    } else {
+        Vec::new()
+    };
+    Some(Case { model, gain, vertices, options: SetMemberOptions { generators, bound_method }, ignored })
 }
 
 const STEPS: usize = 250;
@@ -69,7 +78,7 @@ const STEPS: usize = 250;
 /// of false alarms at every step; returns the number of steps checked.
 fn run_case(case: &Case, seed: u64) -> Result<usize, TestCaseError> {
     let model = &case.model;
-    let mut est = SetMember::new(model, case.gain.as_ref(), case.options).unwrap();
+    let mut est = SetMember::ignoring(model, case.gain.as_ref(), case.options, &case.ignored).unwrap();
     let mut rng = Rng::new(seed ^ 0x5E7);
     let b = &model.bounds;
     let mut x = sample_in(&mut rng, &b.x0, case.vertices);
@@ -98,6 +107,11 @@ fn run_case(case: &Case, seed: u64) -> Result<usize, TestCaseError> {
     Ok(STEPS)
 }
 
+/// Whether the case's estimator uses a strip memory λ.
+fn with_memory(case: &Case) -> bool {
+    SetMember::ignoring(&case.model, case.gain.as_ref(), case.options, &case.ignored).unwrap().uses_memory()
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
@@ -112,15 +126,19 @@ proptest! {
 #[test]
 fn property_runs_cover_enough_steps() {
     // the property above skips seeds that give no valid case: check enough remain, with gains
-    let (mut total, mut with_gain) = (0, 0);
+    let (mut total, mut with_gain, mut memory) = (0, 0, 0);
     for seed in 0..300u64 {
         if let Some(case) = random_case(seed.wrapping_mul(0x9E37_79B9)) {
             total += run_case(&case, seed).unwrap();
             with_gain += usize::from(case.gain.is_some());
+            memory += usize::from(with_memory(&case));
         }
     }
-    println!("{total} set-membership steps checked ({with_gain} cases with a gain)");
-    assert!(total >= 50_000 && with_gain >= 20, "only {total} steps, {with_gain} with a gain");
+    println!("{total} set-membership steps checked ({with_gain} cases with a gain, {memory} with a strip memory)");
+    assert!(
+        total >= 50_000 && with_gain >= 20 && memory >= 10,
+        "only {total} steps, {with_gain} with a gain, {memory} with a memory"
+    );
 }
 
 /// The ACC closed loop (examples/acc.toml, its controller, or the network named by

@@ -596,7 +596,11 @@ impl SetMember {
     /// whenever the other channels are healthy, whatever `ignored` measure. Their predicted
     /// intervals (`y_pred`, `y`) and fault flags are still computed. A network that reads the
     /// measured y reads all of it, as the plant's did. With a gain, L must have zero columns
-    /// on `ignored`.
+    /// on `ignored`. With channels ignored, a state that no used channel measures gets a
+    /// memory λ in the strips of the channels it drives (see `memory_gains`): where the
+    /// narrowest choice for its row would leave it untouched, the strip still correlates it
+    /// with the measurement, so that it is learnt over many samples rather than dead-reckoned
+    /// (on the ACC without v_e: 2.8× the exact hull at K = 400 instead of 6.5×).
     ///
     /// Errors: those of [`SetMember::new`], a channel that does not exist, a gain that uses an
     /// ignored channel.
@@ -663,6 +667,11 @@ impl SetMember {
             memory.clear();
         }
         memory
+    }
+
+    /// Whether some strip has a memory λ ([`SetMember::ignoring`]).
+    pub fn uses_memory(&self) -> bool {
+        !self.memory.is_empty()
     }
 
     /// True when the last step's measurement contradicted the set: the strips of the channels
