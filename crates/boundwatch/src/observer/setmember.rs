@@ -38,6 +38,13 @@ use nalgebra::DMatrix;
 /// narrows no state by more than 2 %, at twice the step time already for 4 n).
 pub const DEFAULT_GENERATORS_PER_STATE: usize = 2;
 
+/// The least generator budget per state of the bank's set-membership member for a hypothesis
+/// that ignores channels (its budget is the larger of this times n and `generators`): such a
+/// member learns the ignored states through the other strips and their memory λ
+/// ([`SetMember::ignoring`]), which needs more correlations; on the ACC the member without v_e
+/// is 6–18× the exact hull at 2 n, up to 3.04× at 3 n, at most 2.8× at 4 n.
+pub const IGNORING_MEMBER_GENERATORS_PER_STATE: usize = 4;
+
 /// Options of the set-membership estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SetMemberOptions {

@@ -4,7 +4,7 @@
 use super::{FaultModel, Hypothesis};
 use crate::error::{Error, Result};
 use crate::interval::Intervals;
-use crate::observer::setmember::{SetMember, SetMemberOptions};
+use crate::observer::setmember::{SetMember, SetMemberOptions, IGNORING_MEMBER_GENERATORS_PER_STATE};
 use crate::observer::{Estimator, Observer, ObserverOptions, Step};
 use crate::system::Model;
 use alloc::{format, string::String, vec, vec::Vec};
@@ -249,6 +249,13 @@ impl Bank {
             }
             members.push(Observer::new(model, &h.gain, member_options)?);
             if let Estimator::Zonotope { generators } = options.estimator {
+                // a member that ignores channels learns their states through the others' strips
+                // and their memory λ, which needs the correlations of more generators
+                let generators = if h.channels.is_empty() {
+                    generators
+                } else {
+                    generators.max(IGNORING_MEMBER_GENERATORS_PER_STATE * model.n())
+                };
                 let sm = SetMemberOptions { generators, bound_method: options.bound_method };
                 tight.push(SetMember::ignoring(model, None, sm, &h.channels)?);
             }
