@@ -962,7 +962,7 @@ impl SetMember {
     /// for a state i that no trusted channel measures (C_ji = 0 for every trusted j) and that
     /// enters channel j's next output through g = (C A)_ji ≠ 0,
     /// λ_ji = 2 max(0, √(q_i|g| / σ_j) − δ_i) / |g| (times the sign of g), q_i the radius of
-    /// \[w\] on state i, σ_j the radius of v_j, δ_i = max(0, 1 − |A_ii|). With a constant λ the
+    /// the stated \[w\] on state i, σ_j the radius of v_j, δ_i = max(0, 1 − |A_ii|). With a constant λ the
     /// strip adds λσ_j to the state per step, and an unstructured drift of q_i per step decays
     /// by λ|g| (the strips) plus δ_i (the model's own damping): the steady radius
     /// λσ_j + q_i / (λ|g| + δ_i) is least at half this λ; twice it halves the time constant
@@ -977,8 +977,7 @@ impl SetMember {
         for j in (0..p).filter(|&j| self.trusted[j]) {
             for i in (0..n).filter(|&i| !measured[i]) {
                 let g: f64 = (0..n).map(|l| self.c[j * n + l] * a[l * n + i]).sum();
-                let (w_lo, w_hi) = self.w.view().get(i);
-                let q = 0.5 * (w_hi - w_lo);
+                let q = 0.5 * (model.bounds.w.upper[i] - model.bounds.w.lower[i]);
                 let sigma = self.v_rad[j];
                 let damping = (1.0 - a[i * n + i].abs()).max(0.0);
                 if g != 0.0 && q > 0.0 && sigma > 0.0 {
