@@ -4,8 +4,10 @@
 //! The set is Z = {c + G ξ + diag(r) η : ‖ξ‖∞ ≤ 1, ‖η‖∞ ≤ 1}: a centre c (n), a generator
 //! matrix G (n × count, column-major, in a buffer allocated once) and a box part r ≥ 0 (the
 //! *error box*) that collects the a-priori rounding bounds of every operation, the boxes added
-//! to the set and the generators removed by the order reduction. The box part is turned into
-//! n diagonal generators before each linear map, so that the map sees it exactly.
+//! to the set and the generators removed by the order reduction. A linear map maps the box
+//! part as a box (|Â| r, row-wise); a strip first turns the box entries on its support into
+//! diagonal generators ([`Zonotope::flush_error_box`] turns all of them), so that the strip can
+//! narrow them.
 //!
 //! Invariant (soundness): every operation returns a set that contains the exact image (in real
 //! arithmetic) of the set it started from, for every matrix within the stated error radius:
