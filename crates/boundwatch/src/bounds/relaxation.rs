@@ -8,8 +8,6 @@
 //! libm error ([`Activation::eval_down`], [`Activation::eval_up`]), so a slope that is off by
 //! rounding costs tightness, never soundness.
 
-#[cfg(not(feature = "std"))]
-use crate::float::CoreFloat as _;
 use crate::network::Activation;
 
 /// A number ≥ the exact a·b (one step up only when the product was rounded down; Dekker's
@@ -334,7 +332,8 @@ pub trait Curve {
     fn activation(&self) -> Activation;
     /// An enclosure [a, b] ∋ φ'(z) for the exact φ.
     fn slope_bounds(&self, z: f64) -> (f64, f64);
-    /// φ'(z) in plain floating point.
+    /// φ'(z) in plain floating point (libm's functions in every build, so that the std and
+    /// no_std builds choose the same tangents).
     fn slope(&self, z: f64) -> f64;
     /// Approximately the z ≥ 0 with φ'(z) = s (0 for s ≥ φ'(0), +∞ for s ≤ 0); any value
     /// is sound, an accurate one is tight.
@@ -357,7 +356,7 @@ impl Curve for TanhCurve {
     }
 
     fn slope(&self, z: f64) -> f64 {
-        let t = z.tanh();
+        let t = libm::tanh(z);
         1.0 - t * t
     }
 
@@ -368,7 +367,7 @@ impl Curve for TanhCurve {
         if s <= 0.0 {
             return f64::INFINITY;
         }
-        (1.0 - s).sqrt().atanh()
+        libm::atanh(libm::sqrt(1.0 - s))
     }
 }
 
@@ -402,8 +401,8 @@ impl Curve for SigmoidCurve {
         if s <= 0.0 {
             return f64::INFINITY;
         }
-        let r = (1.0 - 4.0 * s).sqrt();
-        ((1.0 + r) / (1.0 - r)).ln()
+        let r = libm::sqrt(1.0 - 4.0 * s);
+        libm::log((1.0 + r) / (1.0 - r))
     }
 }
 
