@@ -333,6 +333,7 @@ pub fn design_hypotheses(
         .collect()
 }
 
+pub mod combine;
 mod run;
 
 pub use run::{Bank, BankStep};

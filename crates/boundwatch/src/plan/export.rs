@@ -5,6 +5,7 @@
 //! Every f64 is written exactly (Rust: the shortest decimal that reads back to it; C: a
 //! hexadecimal float), so the compiled constants are the runtime's bit for bit.
 
+use super::bank::BankPlan;
 use super::{Plan, StagePlan};
 use crate::config::SystemFile;
 use crate::design::Gain;
@@ -12,6 +13,7 @@ use crate::error::{Error, Result};
 use crate::interval::{AffineRef, LayoutRef, PanelColumn};
 use crate::monitor::{Constraint, ConstraintRef, Monitor};
 use crate::network::Activation;
+use crate::observer::bank::Bank;
 use crate::observer::{Estimator, Observer};
 use std::fmt::Write;
 
@@ -25,6 +27,8 @@ pub struct Export {
     u_upper: Vec<f64>,
     dims: (usize, usize, usize),
     output_names: Vec<String>,
+    /// With `[faults]`: the bank of interval observers.
+    bank: Option<Bank>,
 }
 
 impl Export {
@@ -37,9 +41,24 @@ impl Export {
         if spec.faults.is_some() {
             return Err(Error::invalid(
                 "faults",
-                "a plan does not cover the bank of observers yet: export a file without [faults]",
+                "export does not write the bank of observers yet: export a file without [faults] \
+                 (the bank's plan is built in memory by Export::with_bank)",
             ));
         }
+        Export::build(spec, gain)
+    }
+
+    /// The monitor of `spec` with its bank of interval observers (`[faults]`, required), for
+    /// [`Export::with_bank_plan`]; otherwise as [`Export::new`] (the tight bank,
+    /// `observer.kind = "zonotope"`, is refused by that key).
+    pub fn with_bank(spec: &SystemFile, gain: &Gain) -> Result<Export> {
+        if spec.faults.is_none() {
+            return Err(Error::invalid("faults", "a bank plan needs the [faults] table"));
+        }
+        Export::build(spec, gain)
+    }
+
+    fn build(spec: &SystemFile, gain: &Gain) -> Result<Export> {
         if spec.shield.is_some() {
             return Err(Error::invalid(
                 "shield",
@@ -59,6 +78,18 @@ impl Export {
         }
         let (n, p, m) = (model.n(), model.p(), model.m());
         Monitor::new(spec.safety.clone(), n, p)?;
+        let bank = match &spec.faults {
+            None => None,
+            Some(faults) => {
+                let bank = Bank::design(model, gain, &spec.design, spec.options, faults)?;
+                for member in bank.members() {
+                    if let Err((at, problem)) = member.plan_parts() {
+                        return Err(Error::invalid(at, problem));
+                    }
+                }
+                Some(bank)
+            }
+        };
         let export = Export {
             name: spec.name.clone(),
             observer,
@@ -67,8 +98,15 @@ impl Export {
             u_upper: model.bounds.u.upper.clone(),
             dims: (n, p, m),
             output_names: spec.output_names.clone(),
+            bank,
         };
         export.with_plan(|plan| plan.check()).map_err(|e| Error::invalid("plan", e.to_string()))?;
+        if export.bank.is_some() {
+            export
+                .with_bank_plan(|bank| bank.map(|b| b.check()))
+                .transpose()
+                .map_err(|e| Error::invalid("plan", e.to_string()))?;
+        }
         Ok(export)
     }
 
@@ -104,8 +142,67 @@ impl Export {
         visit(&plan)
     }
 
+    /// Calls `visit` with the bank's plan (None without `[faults]`), borrowed from this
+    /// export: one [`Plan`] per hypothesis, nominal first.
+    pub fn with_bank_plan<R>(&self, visit: impl FnOnce(Option<&BankPlan<'_>>) -> R) -> R {
+        let Some(bank) = &self.bank else { return visit(None) };
+        let parts: Vec<_> = bank
+            .members()
+            .iter()
+            .map(|m| match m.plan_parts() {
+                Ok(parts) => parts,
+                // (checked by Export::new, and an observer does not change)
+                Err((at, problem)) => unreachable!("{at}: {problem}"),
+            })
+            .collect();
+        let stages: Vec<Vec<StagePlan<'_>>> = parts
+            .iter()
+            .map(|p| p.stages.iter().map(|&(affine, activation)| StagePlan { affine, activation }).collect())
+            .collect();
+        let constraints: Vec<ConstraintRef<'_>> = self.constraints.iter().map(|c| c.kind.borrowed()).collect();
+        let (n, p, m) = self.dims;
+        let members: Vec<Plan<'_>> = parts
+            .iter()
+            .zip(&stages)
+            .map(|(parts, stages)| Plan {
+                states: n,
+                outputs: p,
+                inputs: m,
+                x0_lower: parts.x0.lower(),
+                x0_upper: parts.x0.upper(),
+                u_lower: &self.u_lower,
+                u_upper: &self.u_upper,
+                v_lower: parts.v.lower(),
+                v_upper: parts.v.upper(),
+                step_map: parts.step_map,
+                output_map: parts.output_map,
+                network_reads: parts.network_reads,
+                network: stages.as_slice(),
+                refine: parts.refine,
+                direct_rows: parts.direct_rows,
+                constraints: constraints.as_slice(),
+            })
+            .collect();
+        let s = bank.structure();
+        let (readmit_after, tolerant_verdicts) = (s.readmit_after, s.tolerant_verdicts);
+        let (unit_starts, unit_channels, ignores, trusts) = (s.unit_starts, s.unit_channels, s.ignores, s.trusts);
+        let plan = BankPlan {
+            members: &members,
+            readmit_after,
+            tolerant_verdicts,
+            unit_starts,
+            unit_channels,
+            ignores,
+            trusts,
+        };
+        visit(Some(&plan))
+    }
+
     /// The plan's memory in bytes on this target: (constants, state).
     pub fn memory(&self) -> (usize, usize) {
+        if let Some(memory) = self.with_bank_plan(|bank| bank.map(|b| (b.constant_bytes(), b.sizes().bytes()))) {
+            return memory;
+        }
         self.with_plan(|plan| (plan.constant_bytes(), plan.sizes().bytes()))
     }
 

@@ -24,6 +24,7 @@
 //! This module uses only `core`; [`export`] (building a plan from a system file and writing
 //! it out) needs `std`.
 
+pub mod bank;
 #[cfg(feature = "std")]
 pub mod export;
 
@@ -653,6 +654,40 @@ impl<'s> State<'s> {
         let mut scratch = AffineScratch { mid_tau: self.pairs, centre: b.centre, radius: b.radius };
         let v = Some((plan.v_lower, plan.v_upper));
         plan.output_map.apply_with_offset(&mut scratch, &x_lo[..n], &x_hi[..n], v, ey_lo, ey_hi);
+    }
+
+    /// Replaces the state interval the next sample starts from (after a step: the
+    /// prediction) with [lower, upper] (n entries each), and the interval its measurement is
+    /// predicted in follows, as [`crate::observer::Observer::set_state`]. False (and nothing
+    /// changed) when an end is not finite or lower > upper somewhere.
+    pub(crate) fn set_current<N: StageList, K: ConstraintList>(
+        &mut self,
+        plan: &Plan<'_, N, K>,
+        lower: &[f64],
+        upper: &[f64],
+    ) -> bool {
+        let n = plan.states;
+        let ordered = lower.iter().zip(upper).fold(true, |ok, (l, u)| ok & (l <= u));
+        if lower.len() != n
+            || upper.len() != n
+            || !crate::check::all_finite(lower)
+            || !crate::check::all_finite(upper)
+            || !ordered
+        {
+            return false;
+        }
+        let cur = self.current;
+        let mut b = plan.buffers(self.work);
+        let [s0, s1] = &mut b.state;
+        let (x_lo, x_hi) = if cur == 0 { s0 } else { s1 };
+        x_lo[..n].copy_from_slice(lower);
+        x_hi[..n].copy_from_slice(upper);
+        let [e0, e1] = &mut b.expected;
+        let (ey_lo, ey_hi) = if cur == 0 { e0 } else { e1 };
+        let mut scratch = AffineScratch { mid_tau: self.pairs, centre: b.centre, radius: b.radius };
+        let v = Some((plan.v_lower, plan.v_upper));
+        plan.output_map.apply_with_offset(&mut scratch, &x_lo[..n], &x_hi[..n], v, ey_lo, ey_hi);
+        true
     }
 
     /// The number of steps since the start (the next sample's index).

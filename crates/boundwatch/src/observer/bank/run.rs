@@ -11,6 +11,8 @@ use alloc::{format, string::String, vec, vec::Vec};
 
 mod tight;
 
+use super::combine::{self, Combination, EstimateMut, Scalars, Structure};
+
 /// The slices of an observer [`Step`], owned by the bank.
 #[derive(Debug, Clone)]
 struct Estimate {
@@ -40,26 +42,18 @@ impl Estimate {
         }
     }
 
-    /// Empty hulls (lower +∞, upper −∞), ready for [`hull_into`].
-    fn clear(&mut self) {
-        for v in [&mut self.x_lo, &mut self.pred_lo, &mut self.ypred_lo, &mut self.y_lo] {
-            v.fill(f64::INFINITY);
+    fn parts(&mut self) -> EstimateMut<'_> {
+        EstimateMut {
+            x_lo: &mut self.x_lo,
+            x_hi: &mut self.x_hi,
+            pred_lo: &mut self.pred_lo,
+            pred_hi: &mut self.pred_hi,
+            ypred_lo: &mut self.ypred_lo,
+            ypred_hi: &mut self.ypred_hi,
+            y_lo: &mut self.y_lo,
+            y_hi: &mut self.y_hi,
+            faults: &mut self.faults,
         }
-        for v in [&mut self.x_hi, &mut self.pred_hi, &mut self.ypred_hi, &mut self.y_hi] {
-            v.fill(f64::NEG_INFINITY);
-        }
-    }
-
-    fn copy_from(&mut self, other: &Estimate) {
-        self.x_lo.copy_from_slice(&other.x_lo);
-        self.x_hi.copy_from_slice(&other.x_hi);
-        self.pred_lo.copy_from_slice(&other.pred_lo);
-        self.pred_hi.copy_from_slice(&other.pred_hi);
-        self.ypred_lo.copy_from_slice(&other.ypred_lo);
-        self.ypred_hi.copy_from_slice(&other.ypred_hi);
-        self.y_lo.copy_from_slice(&other.y_lo);
-        self.y_hi.copy_from_slice(&other.y_hi);
-        self.faults.copy_from_slice(&other.faults);
     }
 
     fn as_step(&self) -> Step<'_> {
@@ -70,14 +64,6 @@ impl Estimate {
             Intervals::from_parts(&self.y_lo, &self.y_hi),
             &self.faults,
         )
-    }
-}
-
-/// Widens [lo, hi] to contain [src_lo, src_hi]; a NaN bound counts as unbounded.
-fn hull_into(lo: &mut [f64], hi: &mut [f64], src_lo: &[f64], src_hi: &[f64]) {
-    for i in 0..lo.len() {
-        lo[i] = if src_lo[i].is_nan() { f64::NEG_INFINITY } else { lo[i].min(src_lo[i]) };
-        hi[i] = if src_hi[i].is_nan() { f64::INFINITY } else { hi[i].max(src_hi[i]) };
     }
 }
 
@@ -200,11 +186,13 @@ pub struct Bank {
     suspects: Vec<bool>,
     excluded: Vec<bool>,
     inconsistent: Vec<bool>,
-    nominal_member: Option<usize>,
     nominal: Estimate,
     tolerant: Estimate,
-    assumption_refuted: bool,
-    use_tolerant: bool,
+    /// The nominal member, the latched refutation of the assumption, the verdicts' estimate.
+    scalars: Scalars,
+    /// The units flattened for [`combine::Structure`].
+    unit_starts: Vec<usize>,
+    unit_channels: Vec<usize>,
 }
 
 impl Bank {
@@ -267,6 +255,13 @@ impl Bank {
             .take(units.len())
             .collect();
         let u = units.len();
+        let unit_starts: Vec<usize> = core::iter::once(0)
+            .chain(units.iter().scan(0, |at, c| {
+                *at += c.len();
+                Some(*at)
+            }))
+            .collect();
+        let unit_channels: Vec<usize> = units.iter().flatten().copied().collect();
         let mut bank = Bank {
             n,
             p,
@@ -300,11 +295,15 @@ impl Bank {
             suspects: vec![false; u],
             excluded: vec![false; u],
             inconsistent: vec![false; u],
-            nominal_member: Some(0),
             nominal: Estimate::new(n, p),
             tolerant: Estimate::new(n, p),
-            assumption_refuted: false,
-            use_tolerant: faults.tolerant_verdicts,
+            scalars: Scalars {
+                nominal_member: Some(0),
+                assumption_refuted: false,
+                use_tolerant: faults.tolerant_verdicts,
+            },
+            unit_starts,
+            unit_channels,
         };
         bank.reset();
         Ok(bank)
@@ -328,17 +327,16 @@ impl Bank {
         self.members.iter_mut().for_each(Observer::reset);
         self.tight.iter_mut().for_each(SetMember::reset);
         self.tight_valid.fill(true);
-        self.standing.fill(true);
-        self.refuted.fill(false);
-        self.stood_for.fill(0);
-        self.counters.fill(0);
-        self.refuted_for.fill(0);
-        self.proven.fill(false);
-        self.suspects.fill(false);
-        self.excluded.fill(false);
-        self.nominal_member = Some(0);
-        self.assumption_refuted = false;
-        self.use_tolerant = self.tolerant_verdicts;
+        combine::reset(
+            self.tolerant_verdicts,
+            &mut self.standing,
+            &mut self.refuted,
+            &mut self.stood_for,
+            &mut self.counters,
+            &mut self.refuted_for,
+            [&mut self.proven, &mut self.suspects, &mut self.excluded],
+            &mut self.scalars,
+        );
     }
 
     /// Calls `visit(i, x)` with member i's current state interval (x at the next measurement),
@@ -365,6 +363,27 @@ impl Bank {
             if member.hull_state(&lower[i * n..(i + 1) * n], &upper[i * n..(i + 1) * n]).is_err() {
                 self.tight_valid[i] = false;
             }
+        }
+    }
+
+    /// The members' interval observers, in the order of [`Bank::hypotheses`].
+    #[cfg(feature = "std")]
+    pub(crate) fn members(&self) -> &[Observer] {
+        &self.members
+    }
+
+    /// The bank's structure: dimensions, units and what each member trusts.
+    #[cfg(feature = "std")]
+    pub(crate) fn structure(&self) -> Structure<'_> {
+        Structure {
+            states: self.n,
+            outputs: self.p,
+            readmit_after: self.readmit_after,
+            tolerant_verdicts: self.tolerant_verdicts,
+            unit_starts: &self.unit_starts,
+            unit_channels: &self.unit_channels,
+            ignores: &self.ignores,
+            trusts: &self.trusts,
         }
     }
 
@@ -422,25 +441,24 @@ impl Bank {
     /// One step of the bank: the members, then the tolerant estimate, the units' evidence,
     /// re-admissions and the nominal estimate, in that order.
     fn advance(&mut self, sample: Sample<'_>, u_lower: &[f64], u_upper: &[f64]) -> Result<BankStep<'_>> {
-        self.was_standing.copy_from_slice(&self.standing);
-        self.reinitialised.fill(false);
+        combine::begin(&self.standing, &mut self.was_standing, &mut self.reinitialised);
         self.step_members(sample, u_lower, u_upper)?;
-        let any_standing = self.standing.iter().any(|s| *s);
-        let nominal_refuted = !self.standing[0];
-        // latched until every unit has been consistent for readmit_after samples
-        self.assumption_refuted =
-            !any_standing || (self.assumption_refuted && self.counters.iter().any(|c| *c < self.readmit_after));
-        let refuted_now = self.standing.iter().any(|s| !*s);
         let measured = match sample {
             Sample::Measured(y) | Sample::Applied(y, _) => Some(y),
             Sample::Missing => None,
         };
-        self.hull_tolerant(any_standing, measured);
-        self.weigh_units(any_standing, measured.is_some());
-        self.readmit(any_standing);
-        self.copy_nominal();
-        let degraded = self.assumption_refuted || self.excluded.iter().any(|e| *e);
-        self.use_tolerant = self.tolerant_verdicts || refuted_now || degraded;
+        let (mut c, members, tight, tight_valid) = self.combination();
+        // member i (both estimators) restarts from the tolerant prediction
+        let outcome = c.finish(measured, |i, lo, hi| {
+            let ok = members[i].set_state(lo, hi).is_ok();
+            if ok {
+                if let Some(member) = tight.get_mut(i) {
+                    // (the same box, already checked)
+                    tight_valid[i] = member.set_state(lo, hi).is_ok();
+                }
+            }
+            ok
+        });
         Ok(BankStep {
             nominal: self.nominal.as_step(),
             tolerant: self.tolerant.as_step(),
@@ -451,10 +469,10 @@ impl Bank {
             refuted: &self.refuted,
             hypothesis_lower: &self.now_lo,
             hypothesis_upper: &self.now_hi,
-            nominal_refuted,
-            assumption_refuted: self.assumption_refuted,
-            degraded,
-            use_tolerant: self.use_tolerant,
+            nominal_refuted: outcome.nominal_refuted,
+            assumption_refuted: self.scalars.assumption_refuted,
+            degraded: outcome.degraded,
+            use_tolerant: self.scalars.use_tolerant,
         })
     }
 
@@ -488,174 +506,67 @@ impl Bank {
             self.next_lo[i * n..(i + 1) * n].copy_from_slice(s.x_pred.lower());
             self.next_hi[i * n..(i + 1) * n].copy_from_slice(s.x_pred.upper());
             let disjoint = !self.tight.is_empty() && self.step_tight(i, sample, u_lower, u_upper)?;
+            if !self.tight.is_empty() {
+                // the member's state after the step (the intersection, when it could be set)
+                let state = self.members[i].state();
+                self.next_lo[i * n..(i + 1) * n].copy_from_slice(state.lower());
+                self.next_hi[i * n..(i + 1) * n].copy_from_slice(state.upper());
+            }
             // refutation: a trusted channel outside this member's predicted output interval,
             // or its estimates contradict each other or the measurement
-            let trusts = &self.trusts[i * p..(i + 1) * p];
-            let flagged = self.flags[i * p..(i + 1) * p].iter().zip(trusts).any(|(f, t)| *f && *t);
-            if self.standing[i] && (flagged || disjoint) {
-                self.standing[i] = false;
-            }
+            let structure = Structure {
+                states: n,
+                outputs: p,
+                readmit_after: self.readmit_after,
+                tolerant_verdicts: self.tolerant_verdicts,
+                unit_starts: &self.unit_starts,
+                unit_channels: &self.unit_channels,
+                ignores: &self.ignores,
+                trusts: &self.trusts,
+            };
+            combine::refute(&structure, &self.flags, &mut self.standing, i, disjoint);
         }
         Ok(())
     }
 
-    /// The tolerant estimate: the hull of the standing members (of all, if none stands), and
-    /// its fault flags for the measurement.
-    fn hull_tolerant(&mut self, any_standing: bool, measured: Option<&[f64]>) {
-        let (n, p) = (self.n, self.p);
-        let count = self.members.len();
-        // the tolerant estimate: hull of the standing members (of all, if none stands)
-        let t = &mut self.tolerant;
-        t.clear();
-        for i in 0..count {
-            if self.was_standing[i] {
-                hull_into(&mut t.y_lo, &mut t.y_hi, &self.yn_lo[i * p..(i + 1) * p], &self.yn_hi[i * p..(i + 1) * p]);
-            }
-            if any_standing && !self.standing[i] {
-                continue;
-            }
-            hull_into(&mut t.x_lo, &mut t.x_hi, &self.now_lo[i * n..(i + 1) * n], &self.now_hi[i * n..(i + 1) * n]);
-            let state = self.members[i].state();
-            hull_into(&mut t.pred_lo, &mut t.pred_hi, state.lower(), state.upper());
-            hull_into(
-                &mut t.ypred_lo,
-                &mut t.ypred_hi,
-                &self.yp_lo[i * p..(i + 1) * p],
-                &self.yp_hi[i * p..(i + 1) * p],
-            );
-        }
-        for c in 0..p {
-            t.faults[c] = measured.is_some_and(|y| y[c] < t.y_lo[c] || y[c] > t.y_hi[c]);
-        }
-    }
-
-    /// Each unit's evidence: consistency, proofs of a fault, suspects, the consistency counts
-    /// (advanced only by a measured sample) and exclusion.
-    fn weigh_units(&mut self, any_standing: bool, measured: bool) {
-        let (p, units) = (self.p, self.units.len());
-        let count = self.members.len();
-        // consistency of each unit: no standing member that ignores it finds it outside its prediction
-        self.inconsistent.fill(false);
-        for i in 0..count {
-            if any_standing && !self.standing[i] {
-                continue;
-            }
-            for u in 0..units {
-                let checked = self.ignores[i * units + u] || !any_standing;
-                if checked && self.units[u].iter().any(|&c| self.flags[i * p + c]) {
-                    self.inconsistent[u] = true;
-                }
-            }
-        }
-        // the latched refutations: set when the member is refuted, cleared once a restart
-        // of it has stood readmit_after consecutive measured samples
-        for i in 0..count {
-            if !self.standing[i] {
-                self.refuted[i] = true;
-                self.stood_for[i] = 0;
-            } else if self.refuted[i] && measured {
-                self.stood_for[i] = self.stood_for[i].saturating_add(1);
-                if self.stood_for[i] >= self.readmit_after {
-                    self.refuted[i] = false;
-                    self.stood_for[i] = 0;
-                }
-            }
-        }
-        // proofs, suspects, exclusion
-        let any_unrefuted = self.refuted.iter().any(|r| !*r);
-        let nominal_refuted = self.refuted[0];
-        for u in 0..units {
-            let ignored_by_all = (0..count).filter(|&i| !self.refuted[i]).all(|i| self.ignores[i * units + u]);
-            self.proven[u] = !self.assumption_refuted && any_unrefuted && ignored_by_all;
-            self.suspects[u] = if any_unrefuted {
-                nominal_refuted && (0..count).any(|i| !self.refuted[i] && self.ignores[i * units + u])
-            } else {
-                any_standing && self.inconsistent[u]
-            };
-            // consistent: not flagged by a standing member that ignores it
-            self.counters[u] = if self.inconsistent[u] {
-                0
-            } else if measured {
-                self.counters[u].saturating_add(1)
-            } else {
-                self.counters[u]
-            };
-            self.excluded[u] = self.proven[u] || (self.excluded[u] && self.counters[u] < self.readmit_after);
-        }
-        for i in 0..count {
-            self.refuted_for[i] = if self.standing[i] { 0 } else { self.refuted_for[i].saturating_add(1) };
-        }
-    }
-
-    /// Re-initialises the refuted members that may stand again, and the member of the
-    /// hypothesis that matches the exclusions when it changes.
-    fn readmit(&mut self, any_standing: bool) {
-        let units = self.units.len();
-        let count = self.members.len();
-        // from the tolerant prediction (never makes the hull unsound)
-        if !any_standing {
-            self.counters.fill(0);
-        }
-        for i in 0..count {
-            if self.standing[i] {
-                continue;
-            }
-            // every unit it trusts has been consistent long enough, or it is probed again after
-            // `readmit_after` refuted samples (a persisting fault refutes it again)
-            let ready = !any_standing
-                || self.refuted_for[i] >= self.readmit_after
-                || (0..units).all(|u| self.ignores[i * units + u] || self.counters[u] >= self.readmit_after);
-            if ready {
-                self.reinitialise(i);
-            }
-        }
-        let nominal_member = (0..count).find(|&i| (0..units).all(|u| self.ignores[i * units + u] == self.excluded[u]));
-        if nominal_member != self.nominal_member {
-            if let Some(i) = nominal_member {
-                if !self.standing[i] {
-                    self.reinitialise(i);
-                }
-            }
-            self.nominal_member = nominal_member;
-        }
-    }
-
-    /// The nominal estimate: a copy of its member (the tolerant one if there is none, or if
-    /// the member was just re-initialised).
-    fn copy_nominal(&mut self) {
-        let (n, p) = (self.n, self.p);
-        match self.nominal_member {
-            Some(i) if !self.reinitialised[i] => {
-                let e = &mut self.nominal;
-                e.x_lo.copy_from_slice(&self.now_lo[i * n..(i + 1) * n]);
-                e.x_hi.copy_from_slice(&self.now_hi[i * n..(i + 1) * n]);
-                e.y_lo.copy_from_slice(&self.yn_lo[i * p..(i + 1) * p]);
-                e.y_hi.copy_from_slice(&self.yn_hi[i * p..(i + 1) * p]);
-                e.faults.copy_from_slice(&self.flags[i * p..(i + 1) * p]);
-                let state = self.members[i].state();
-                e.pred_lo.copy_from_slice(state.lower());
-                e.pred_hi.copy_from_slice(state.upper());
-                e.ypred_lo.copy_from_slice(&self.yp_lo[i * p..(i + 1) * p]);
-                e.ypred_hi.copy_from_slice(&self.yp_hi[i * p..(i + 1) * p]);
-            }
-            _ => self.nominal.copy_from(&self.tolerant),
-        }
-    }
-
-    /// Member i (both estimators) restarts from the tolerant prediction and stands again
-    /// (skipped when that interval is not finite). Its hypothesis stays refuted until the
-    /// restart has stood `readmit_after` measured samples.
-    fn reinitialise(&mut self, i: usize) {
-        let t = &self.tolerant;
-        if self.members[i].set_state(&t.pred_lo, &t.pred_hi).is_ok() {
-            if let Some(member) = self.tight.get_mut(i) {
-                // (the same box, already checked)
-                self.tight_valid[i] = member.set_state(&t.pred_lo, &t.pred_hi).is_ok();
-            }
-            self.standing[i] = true;
-            self.refuted_for[i] = 0;
-            self.stood_for[i] = 0;
-            self.reinitialised[i] = true;
-        }
+    /// The combination's buffers, borrowed from the bank's fields.
+    fn combination(&mut self) -> (Combination<'_>, &mut Vec<Observer>, &mut Vec<SetMember>, &mut Vec<bool>) {
+        let structure = Structure {
+            states: self.n,
+            outputs: self.p,
+            readmit_after: self.readmit_after,
+            tolerant_verdicts: self.tolerant_verdicts,
+            unit_starts: &self.unit_starts,
+            unit_channels: &self.unit_channels,
+            ignores: &self.ignores,
+            trusts: &self.trusts,
+        };
+        let c = Combination {
+            structure,
+            now_lo: &self.now_lo,
+            now_hi: &self.now_hi,
+            next_lo: &self.next_lo,
+            next_hi: &self.next_hi,
+            yn_lo: &self.yn_lo,
+            yn_hi: &self.yn_hi,
+            yp_lo: &self.yp_lo,
+            yp_hi: &self.yp_hi,
+            flags: &self.flags,
+            standing: &mut self.standing,
+            was_standing: &mut self.was_standing,
+            reinitialised: &mut self.reinitialised,
+            refuted: &mut self.refuted,
+            refuted_for: &mut self.refuted_for,
+            stood_for: &mut self.stood_for,
+            proven: &mut self.proven,
+            suspects: &mut self.suspects,
+            excluded: &mut self.excluded,
+            inconsistent: &mut self.inconsistent,
+            counters: &mut self.counters,
+            scalars: &mut self.scalars,
+            tolerant: self.tolerant.parts(),
+            nominal: self.nominal.parts(),
+        };
+        (c, &mut self.members, &mut self.tight, &mut self.tight_valid)
     }
 }
