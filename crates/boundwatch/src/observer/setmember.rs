@@ -27,6 +27,8 @@
 use crate::bounds::{BoundMethod, LinearRelaxation, NetworkBounds};
 use crate::check::check_box;
 use crate::error::{Error, Result};
+#[cfg(not(feature = "std"))]
+use crate::float::CoreFloat as _;
 use crate::interval::{
     dot_allowance, finite_with_error, midpoint_radius, product_with_error, widen_down, widen_up, IntervalVec, Intervals,
 };
@@ -39,6 +41,13 @@ use nalgebra::DMatrix;
 /// The default generator budget per state: 2 n generators in all (on the ACC, up to 16 n
 /// narrows no state by more than 2 %, at twice the step time already for 4 n).
 pub const DEFAULT_GENERATORS_PER_STATE: usize = 2;
+
+/// The least generator budget per state of the bank's set-membership member for a hypothesis
+/// that ignores channels (its budget is the larger of this times n and `generators`): such a
+/// member learns the ignored states through the other strips and their memory λ
+/// ([`SetMember::ignoring`]), which needs more correlations; on the ACC the member without v_e
+/// is 6–18× the exact hull at 2 n, up to 3.04× at 3 n, at most 2.8× at 4 n.
+pub const IGNORING_MEMBER_GENERATORS_PER_STATE: usize = 4;
 
 /// Options of the set-membership estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -117,6 +126,9 @@ pub struct SetMember {
     trusted: Vec<bool>,
     /// The last measurement's strips missed the set (see SetMember::inconsistent).
     inconsistent: bool,
+    /// Per output j (row-major p × n, or empty): the memory λ of its strip for the states no
+    /// trusted channel measures (see SetMember::ignoring).
+    memory: Vec<f64>,
 }
 
 /// The workspace of the relaxed network term (docs/method.md §9.2).
@@ -388,6 +400,7 @@ impl SetMember {
             both_faults: vec![false; p],
             trusted: vec![true; p],
             inconsistent: false,
+            memory: Vec::new(),
         };
         estimator.reset();
         Ok(estimator)
@@ -548,7 +561,8 @@ impl SetMember {
             let centre = y[i] - self.v_mid[i];
             let sigma = widen_up(self.v_rad[i] + centre.abs() * f64::EPSILON, 0.0);
             let h = &self.c[i * n..(i + 1) * n];
-            let outcome = self.zonotope.intersect_strip(h, centre, sigma);
+            let memory = self.memory.get(i * n..(i + 1) * n).unwrap_or(&[]);
+            let outcome = self.zonotope.intersect_strip_with_memory(h, centre, sigma, memory);
             if outcome == StripOutcome::Disjoint {
                 // inconsistent with the channels used before it: skipping the strip is sound
                 self.inconsistent = true;
@@ -876,13 +890,13 @@ impl SetMember {
                 ),
             ));
         }
+        // (branch-free over the entries)
         fn both(a: Intervals<'_>, b: Intervals<'_>, out: &mut IntervalVec) {
             let (lo, hi) = out.parts_mut();
-            for i in 0..a.len() {
-                let (al, au) = a.get(i);
-                let (bl, bu) = b.get(i);
+            let ends = a.lower().iter().zip(a.upper()).zip(b.lower().iter().zip(b.upper()));
+            for ((lo, hi), ((&al, &au), (&bl, &bu))) in lo.iter_mut().zip(hi.iter_mut()).zip(ends) {
                 let (l, u) = (al.max(bl), au.min(bu));
-                (lo[i], hi[i]) = if l <= u { (l, u) } else { (al, au) };
+                (*lo, *hi) = if l <= u { (l, u) } else { (al, au) };
             }
         }
         both(self.x.view(), other.x, &mut self.both_x);
@@ -908,7 +922,11 @@ impl SetMember {
     /// whenever the other channels are healthy, whatever `ignored` measure. Their predicted
     /// intervals (`y_pred`, `y`) and fault flags are still computed. A network that reads the
     /// measured y reads all of it, as the plant's did. With a gain, L must have zero columns
-    /// on `ignored`.
+    /// on `ignored`. With channels ignored, a state that no used channel measures gets a
+    /// memory λ in the strips of the channels it drives (see `memory_gains`): where the
+    /// narrowest choice for its row would leave it untouched, the strip still correlates it
+    /// with the measurement, so that it is learnt over many samples rather than dead-reckoned
+    /// (on the ACC without v_e: 2.8× the exact hull at K = 400 instead of 6.5×).
     ///
     /// Errors: those of [`SetMember::new`], a channel that does not exist, a gain that uses an
     /// ignored channel.
@@ -934,7 +952,51 @@ impl SetMember {
         for &c in ignored {
             estimator.trusted[c] = false;
         }
+        if !ignored.is_empty() {
+            estimator.memory = estimator.memory_gains(model);
+        }
         Ok(estimator)
+    }
+
+    /// The memory λ of each trusted channel's strip (docs/method.md §9.2), p × n row-major:
+    /// for a state i that no trusted channel measures (C_ji = 0 for every trusted j) and that
+    /// enters channel j's next output through g = (C A)_ji ≠ 0,
+    /// λ_ji = 2 max(0, √(q_i|g| / σ_j) − δ_i) / |g| (times the sign of g), q_i the radius of
+    /// the stated \[w\] on state i, σ_j the radius of v_j, δ_i = max(0, 1 − |A_ii|). With a constant λ the
+    /// strip adds λσ_j to the state per step, and an unstructured drift of q_i per step decays
+    /// by λ|g| (the strips) plus δ_i (the model's own damping): the steady radius
+    /// λσ_j + q_i / (λ|g| + δ_i) is least at half this λ; twice it halves the time constant
+    /// of the convergence from the initial box at ≤ 25 % more steady radius (for δ_i = 0). A
+    /// state the model keeps narrow (δ_i ≥ √(q_i|g| / σ_j)) gets none. Empty when no entry
+    /// is non-zero.
+    fn memory_gains(&self, model: &Model) -> Vec<f64> {
+        let (n, p) = (self.n, self.p);
+        let measured: Vec<bool> = (0..n).map(|i| (0..p).any(|j| self.trusted[j] && self.c[j * n + i] != 0.0)).collect();
+        let a = row_major(&model.a);
+        let mut memory = vec![0.0; p * n];
+        for j in (0..p).filter(|&j| self.trusted[j]) {
+            for i in (0..n).filter(|&i| !measured[i]) {
+                let g: f64 = (0..n).map(|l| self.c[j * n + l] * a[l * n + i]).sum();
+                let q = 0.5 * (model.bounds.w.upper[i] - model.bounds.w.lower[i]);
+                let sigma = self.v_rad[j];
+                let damping = (1.0 - a[i * n + i].abs()).max(0.0);
+                if g != 0.0 && q > 0.0 && sigma > 0.0 {
+                    let l = 2.0 * ((q * g.abs() / sigma).sqrt() - damping) / g.abs();
+                    if l.is_finite() && l > 0.0 {
+                        memory[j * n + i] = l.copysign(g);
+                    }
+                }
+            }
+        }
+        if memory.iter().all(|l| *l == 0.0) {
+            memory.clear();
+        }
+        memory
+    }
+
+    /// Whether some strip has a memory λ ([`SetMember::ignoring`]).
+    pub fn uses_memory(&self) -> bool {
+        !self.memory.is_empty()
     }
 
     /// True when the last step's measurement contradicted the set: the strips of the channels
