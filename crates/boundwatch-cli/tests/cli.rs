@@ -414,10 +414,10 @@ fn export_writes_the_plan_and_names_what_it_refuses() {
     std::fs::remove_dir_all(&out_dir).unwrap();
     let out = run(&["export", "examples/acc.toml", "--format", "c", "--out", dir]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("faults: a plan does not cover the bank"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("faults: export does not write the bank of observers yet"));
     let out = run(&["export", "examples/acc.toml", "--format", "rust", "--out", dir]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("faults: a plan does not cover the bank"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("faults: export does not write the bank of observers yet"));
     let out = run(&["export", "examples/acc_nominal.toml", "--format", "ada", "--out", dir]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--format: unknown format 'ada'"));
