@@ -21,37 +21,8 @@ use boundwatch::system::{Bounds, BoxBounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
-use random::{random_box, random_network, sample, sample_in};
+use random::{eval_with_error, random_box, random_network, sample, sample_in};
 use std::path::Path;
-
-/// f(z) in floating point with a bound on its distance from the exact f(z) (as tests/crown.rs
-/// bounds it: every layer's rounding and its propagation, doubled).
-fn eval_with_error(net: &Network, z: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let eps = 4.0 * f64::EPSILON;
-    let mut x = z.to_vec();
-    let mut e = vec![0.0; z.len()];
-    for layer in net.layers() {
-        let mut next = vec![0.0; layer.outputs];
-        let mut next_e = vec![0.0; layer.outputs];
-        for i in 0..layer.outputs {
-            let row = &layer.weights[i * layer.inputs..(i + 1) * layer.inputs];
-            let s: f64 = row.iter().zip(&x).map(|(w, v)| w * v).sum::<f64>() + layer.bias[i];
-            let mag: f64 = row.iter().zip(&x).map(|(w, v)| (w * v).abs()).sum::<f64>() + layer.bias[i].abs();
-            let prop: f64 = row.iter().zip(&e).map(|(w, v)| w.abs() * v).sum();
-            let out = match layer.activation {
-                Activation::Tanh => s.tanh(),
-                a => a.eval(s),
-            };
-            next[i] = out;
-            next_e[i] = 2.0
-                * (layer.activation.max_slope() * (prop + eps * (layer.inputs as f64 + 2.0) * mag) + eps * out.abs())
-                + 1e-300;
-        }
-        x = next;
-        e = next_e;
-    }
-    (x, e)
-}
 
 /// a·z + b in floating point and a bound on its rounding.
 fn line_at(a: &[f64], b: f64, z: &[f64]) -> (f64, f64) {
