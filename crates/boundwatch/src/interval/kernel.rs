@@ -361,6 +361,33 @@ pub struct SoundAffine {
     radius: Vec<f64>,
 }
 
+/// The borrowed form ([`AffineRef`]) of a [`SoundAffine`]'s constant fields, by field so that
+/// [`SoundAffine::parts`] can borrow the scratch buffers mutably beside it.
+macro_rules! borrowed_map {
+    ($map:expr) => {
+        AffineRef {
+            rows: $map.rows,
+            cols: $map.cols,
+            pairs: &$map.pairs,
+            panels: &$map.panels,
+            layout: $map.layout.borrowed(),
+            dense: &$map.dense,
+            err_row: &$map.err_row,
+            err_precise: $map.err_precise,
+            err: &$map.err,
+            bias: &$map.bias,
+            bias_err: &$map.bias_err,
+            allow: $map.allow,
+            has_error: $map.has_error,
+            has_bias: $map.has_bias,
+            row_const: &$map.row_const,
+            abs_row_max: $map.abs_row_max,
+            const_max: $map.const_max,
+            err_sum_max: $map.err_sum_max,
+        }
+    };
+}
+
 impl SoundAffine {
     /// An affine map with exact row-major weights `w` (rows × cols) and exact bias.
     pub fn new(rows: usize, cols: usize, w: &[f64], bias: &[f64]) -> Self {
@@ -448,52 +475,13 @@ impl SoundAffine {
     #[inline]
     pub fn parts(&mut self) -> (AffineRef<'_>, AffineScratch<'_>) {
         let scratch = AffineScratch { mid_tau: &mut self.mid_tau, centre: &mut self.centre, radius: &mut self.radius };
-        let map = AffineRef {
-            rows: self.rows,
-            cols: self.cols,
-            pairs: &self.pairs,
-            panels: &self.panels,
-            layout: self.layout.borrowed(),
-            dense: &self.dense,
-            err_row: &self.err_row,
-            err_precise: self.err_precise,
-            err: &self.err,
-            bias: &self.bias,
-            bias_err: &self.bias_err,
-            allow: self.allow,
-            has_error: self.has_error,
-            has_bias: self.has_bias,
-            row_const: &self.row_const,
-            abs_row_max: self.abs_row_max,
-            const_max: self.const_max,
-            err_sum_max: self.err_sum_max,
-        };
-        (map, scratch)
+        (borrowed_map!(self), scratch)
     }
 
     /// The map's constant data, borrowed ([`SoundAffine::parts`] without the scratch).
     #[inline]
     pub fn view(&self) -> AffineRef<'_> {
-        AffineRef {
-            rows: self.rows,
-            cols: self.cols,
-            pairs: &self.pairs,
-            panels: &self.panels,
-            layout: self.layout.borrowed(),
-            dense: &self.dense,
-            err_row: &self.err_row,
-            err_precise: self.err_precise,
-            err: &self.err,
-            bias: &self.bias,
-            bias_err: &self.bias_err,
-            allow: self.allow,
-            has_error: self.has_error,
-            has_bias: self.has_bias,
-            row_const: &self.row_const,
-            abs_row_max: self.abs_row_max,
-            const_max: self.const_max,
-            err_sum_max: self.err_sum_max,
-        }
+        borrowed_map!(self)
     }
 
     vectorised! {
