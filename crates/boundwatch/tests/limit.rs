@@ -10,18 +10,18 @@ mod random;
 
 use boundwatch::bounds::BoundMethod;
 use boundwatch::config::SystemFile;
-use boundwatch::design::{design, spectral_radius, DesignMethod, Gain};
+use boundwatch::design::{design, DesignMethod, Gain};
 use boundwatch::limit::{hull, hull_through, limit, Hull, Limit, LimitSettings, Sample};
 use boundwatch::network::{Activation, Layer, Network};
 use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
 use boundwatch::observer::{Estimator, Observer, ObserverOptions};
 use boundwatch::runtime::{Runtime, RuntimeConfig};
 use boundwatch::scenario::{next_state, Rng};
-use boundwatch::system::{observability_rank, Bounds, Coupling, Model, NetworkInput};
+use boundwatch::system::{observability_rank, Bounds, Model, NetworkInput};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
-use random::{random_box, random_network, sample_in};
+use random::{random_box, random_network, random_plant, reading_y_then_u, sample_in};
 use std::path::{Path, PathBuf};
 
 fn examples() -> PathBuf {
@@ -195,17 +195,7 @@ struct Case {
 
 fn random_case(seed: u64) -> Option<Case> {
     let mut rng = Rng::new(seed);
-    let n = 1 + (rng.next_u64() % 4) as usize;
-    let p = 1 + (rng.next_u64() % n as u64) as usize;
-    let m = (rng.next_u64() % 2) as usize;
-    let q = (rng.next_u64() % 2) as usize;
-    let mut a = DMatrix::from_fn(n, n, |_, _| rng.uniform(-1.0, 1.0));
-    a *= rng.uniform(0.3, 1.05) / spectral_radius(&a).max(1e-9);
-    let c = if rng.next_u64().is_multiple_of(2) {
-        DMatrix::from_fn(p, n, |i, j| if i == j { 1.0 } else { 0.0 })
-    } else {
-        DMatrix::from_fn(p, n, |_, _| rng.uniform(-1.0, 1.0))
-    };
+    let random::Plant { n, p, m, q, a, c } = random_plant(&mut rng, 4, 2, (0.3, 1.05), 2);
     if observability_rank(&a, &c) < n {
         return None;
     }
@@ -219,15 +209,8 @@ fn random_case(seed: u64) -> Option<Case> {
         random_network(&mut rng, k, outs, 2, 0.6, None)
     };
     let clip = (!rng.next_u64().is_multiple_of(3)).then(|| (-rng.uniform(0.1, 1.0), rng.uniform(0.1, 1.0)));
-    let coupling = Coupling {
-        network,
-        input_from_y: DMatrix::from_fn(k, p, |i, j| if i == j { 1.0 } else { 0.0 }),
-        input_from_u: DMatrix::from_fn(k, m, |i, j| if i == p + j { 1.0 } else { 0.0 }),
-        input_offset: (0..k).map(|_| rng.uniform(-0.2, 0.2)).collect(),
-        b: DMatrix::from_fn(n, outs, |_, _| rng.uniform(-0.3, 0.3)),
-        output_clip: clip,
-        source: if linear { NetworkInput::StateInterval } else { NetworkInput::Measurement },
-    };
+    let source = if linear { NetworkInput::StateInterval } else { NetworkInput::Measurement };
+    let coupling = reading_y_then_u(&mut rng, network, (n, p, m), 0.3, clip, source);
     let bounds = Bounds {
         x0: random_box(&mut rng, n, 1.0, 0.5, 0.0),
         u: random_box(&mut rng, m, 1.0, 0.3, 0.0),

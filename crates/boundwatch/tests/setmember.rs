@@ -10,7 +10,6 @@
 mod random;
 
 use boundwatch::bounds::BoundMethod;
-use boundwatch::design::spectral_radius;
 use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::scenario::{next_state, Rng};
@@ -18,7 +17,7 @@ use boundwatch::system::Model;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
-use random::{random_model, sample_in};
+use random::{any_sign_gain, random_model, random_plant, sample_in};
 
 /// A random plant (ρ(A) ≤ 1, any C), network, bounds, and an estimator configuration.
 struct Case {
@@ -33,32 +32,10 @@ struct Case {
 
 fn random_case(seed: u64) -> Option<Case> {
     let mut rng = Rng::new(seed);
-    let n = 1 + (rng.next_u64() % 5) as usize;
-    let p = 1 + (rng.next_u64() % n as u64) as usize;
-    let m = (rng.next_u64() % 3) as usize;
-    let q = (rng.next_u64() % 3) as usize;
-    let mut a = DMatrix::from_fn(n, n, |_, _| rng.uniform(-1.0, 1.0));
-    let radius = spectral_radius(&a);
-    if radius > 0.0 {
-        a *= rng.uniform(0.3, 1.0) / radius;
-    }
-    let c = if rng.next_u64().is_multiple_of(3) {
-        DMatrix::from_fn(p, n, |i, j| if i == j { 1.0 } else { 0.0 })
-    } else {
-        DMatrix::from_fn(p, n, |_, _| rng.uniform(-1.0, 1.0))
-    };
+    let random::Plant { n, p, m, q, a, c } = random_plant(&mut rng, 5, 3, (0.3, 1.0), 3);
     let model = random_model(&mut rng, a, c, m, q)?;
     // a gain of any sign, kept only when A − L C stays stable enough to run 250 steps
-    let gain = if rng.next_u64().is_multiple_of(3) {
-        let l = DMatrix::from_fn(n, p, |_, _| rng.uniform(-0.5, 0.5));
-        let m = &model.a - &l * &model.c;
-        if spectral_radius(&m) >= 1.0 {
-            return None;
-        }
-        Some(l)
-    } else {
-        None
-    };
+    let gain = any_sign_gain(&mut rng, &model).ok()?;
     let generators = 2 * n + (rng.next_u64() % (8 * n as u64)) as usize;
     let bound_method = if rng.next_u64().is_multiple_of(4) { BoundMethod::Crown } else { BoundMethod::Ibp };
     let vertices = rng.next_u64().is_multiple_of(2);

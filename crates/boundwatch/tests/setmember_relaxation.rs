@@ -13,7 +13,6 @@ mod random;
 
 use boundwatch::bounds::{compute_bounds, compute_relaxation, BoundMethod};
 use boundwatch::config::SystemFile;
-use boundwatch::design::spectral_radius;
 use boundwatch::network::{Activation, Network};
 use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
 use boundwatch::scenario::{next_state, Rng};
@@ -21,7 +20,9 @@ use boundwatch::system::{Bounds, BoxBounds, Coupling, Model, NetworkInput};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
-use random::{eval_with_error, random_box, random_network, sample, sample_in};
+use random::{
+    any_sign_gain, eval_with_error, random_box, random_network, random_plant, reading_y_then_u, sample, sample_in,
+};
 use std::path::Path;
 
 /// a·z + b in floating point and a bound on its rounding.
@@ -105,34 +106,12 @@ struct Case {
 
 fn random_case(seed: u64) -> Option<Case> {
     let mut rng = Rng::new(seed);
-    let n = 1 + (rng.next_u64() % 4) as usize;
-    let p = 1 + (rng.next_u64() % n as u64) as usize;
-    let m = (rng.next_u64() % 2) as usize;
-    let q = (rng.next_u64() % 2) as usize;
-    let mut a = DMatrix::from_fn(n, n, |_, _| rng.uniform(-1.0, 1.0));
-    let radius = spectral_radius(&a);
-    if radius > 0.0 {
-        a *= rng.uniform(0.3, 0.95) / radius;
-    }
-    let c = if rng.next_u64().is_multiple_of(2) {
-        DMatrix::from_fn(p, n, |i, j| if i == j { 1.0 } else { 0.0 })
-    } else {
-        DMatrix::from_fn(p, n, |_, _| rng.uniform(-1.0, 1.0))
-    };
+    let random::Plant { n, p, m, q, a, c } = random_plant(&mut rng, 4, 2, (0.3, 0.95), 2);
     let act = [Activation::Tanh, Activation::Relu, Activation::Sigmoid][(rng.next_u64() % 3) as usize];
     let outs = 1 + (rng.next_u64() % 2) as usize;
-    let k = p + m;
-    let network = random_network(&mut rng, k, outs, 3, 1.0, Some(act));
+    let network = random_network(&mut rng, p + m, outs, 3, 1.0, Some(act));
     let clip = rng.next_u64().is_multiple_of(3).then(|| (-rng.uniform(0.2, 1.0), rng.uniform(0.2, 1.0)));
-    let coupling = Coupling {
-        network,
-        input_from_y: DMatrix::from_fn(k, p, |i, j| if i == j { 1.0 } else { 0.0 }),
-        input_from_u: DMatrix::from_fn(k, m, |i, j| if i == p + j { 1.0 } else { 0.0 }),
-        input_offset: (0..k).map(|_| rng.uniform(-0.2, 0.2)).collect(),
-        b: DMatrix::from_fn(n, outs, |_, _| rng.uniform(-0.3, 0.3)),
-        output_clip: clip,
-        source: NetworkInput::StateInterval,
-    };
+    let coupling = reading_y_then_u(&mut rng, network, (n, p, m), 0.3, clip, NetworkInput::StateInterval);
     let bounds = Bounds {
         x0: random_box(&mut rng, n, 1.0, 0.3, 0.0),
         u: random_box(&mut rng, m, 1.0, 0.3, 0.0),
@@ -142,15 +121,7 @@ fn random_case(seed: u64) -> Option<Case> {
     };
     let e = DMatrix::from_fn(n, q, |_, _| rng.uniform(-0.3, 0.3));
     let model = Model::new(a, c, e, 0.1, coupling, bounds).ok()?;
-    let gain = if rng.next_u64().is_multiple_of(3) {
-        let l = DMatrix::from_fn(n, p, |_, _| rng.uniform(-0.5, 0.5));
-        if spectral_radius(&(&model.a - &l * &model.c)) >= 1.0 {
-            return None;
-        }
-        Some(l)
-    } else {
-        None
-    };
+    let gain = any_sign_gain(&mut rng, &model).ok()?;
     let generators = 2 * n + (rng.next_u64() % (6 * n as u64)) as usize;
     let bound_method = if rng.next_u64().is_multiple_of(4) { BoundMethod::Crown } else { BoundMethod::Ibp };
     let vertices = rng.next_u64().is_multiple_of(2);

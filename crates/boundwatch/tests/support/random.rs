@@ -1,5 +1,5 @@
-//! Random networks, boxes and points in them, for the property tests (soundness.rs, bank.rs,
-//! crown.rs).
+//! Random plants, networks, boxes and points in them, for the property tests (soundness.rs,
+//! bank.rs, crown.rs, setmember*.rs, limit.rs).
 #![allow(dead_code)] // each test file uses part of it
 
 use boundwatch::network::{Activation, Layer, Network};
@@ -88,6 +88,74 @@ pub fn sample_in(rng: &mut Rng, b: &BoxBounds, vertices: bool) -> Vec<f64> {
     sample(rng, &b.lower, &b.upper, vertices, 1e-7)
 }
 
+/// A random plant's dimensions and (A, C): n ∈ 1..=`max_states` states, p ∈ 1..=n outputs,
+/// m and q ∈ 0..`max_inputs` inputs and disturbances, A uniform in [−1, 1] scaled to a spectral
+/// radius drawn in `radius`, C the first p rows of I in one case of `identity_every`, otherwise
+/// uniform in [−1, 1].
+pub struct Plant {
+    pub n: usize,
+    pub p: usize,
+    pub m: usize,
+    pub q: usize,
+    pub a: nalgebra::DMatrix<f64>,
+    pub c: nalgebra::DMatrix<f64>,
+}
+
+pub fn random_plant(rng: &mut Rng, max_states: u64, max_inputs: u64, radius: (f64, f64), identity_every: u64) -> Plant {
+    use nalgebra::DMatrix;
+    let n = 1 + (rng.next_u64() % max_states) as usize;
+    let p = 1 + (rng.next_u64() % n as u64) as usize;
+    let m = (rng.next_u64() % max_inputs) as usize;
+    let q = (rng.next_u64() % max_inputs) as usize;
+    let mut a = DMatrix::from_fn(n, n, |_, _| rng.uniform(-1.0, 1.0));
+    let rho = boundwatch::design::spectral_radius(&a);
+    if rho > 0.0 {
+        a *= rng.uniform(radius.0, radius.1) / rho;
+    }
+    let c = if rng.next_u64().is_multiple_of(identity_every) {
+        DMatrix::from_fn(p, n, |i, j| if i == j { 1.0 } else { 0.0 })
+    } else {
+        DMatrix::from_fn(p, n, |_, _| rng.uniform(-1.0, 1.0))
+    };
+    Plant { n, p, m, q, a, c }
+}
+
+/// The coupling of `network` reading [y; u] (its p + m inputs in that order) with offsets in
+/// [−0.2, 0.2], into n states through B uniform in [−`b`, `b`].
+pub fn reading_y_then_u(
+    rng: &mut Rng,
+    network: Network,
+    (n, p, m): (usize, usize, usize),
+    b: f64,
+    output_clip: Option<(f64, f64)>,
+    source: boundwatch::system::NetworkInput,
+) -> boundwatch::system::Coupling {
+    use nalgebra::DMatrix;
+    let (k, outs) = (p + m, network.outputs());
+    boundwatch::system::Coupling {
+        network,
+        input_from_y: DMatrix::from_fn(k, p, |i, j| if i == j { 1.0 } else { 0.0 }),
+        input_from_u: DMatrix::from_fn(k, m, |i, j| if i == p + j { 1.0 } else { 0.0 }),
+        input_offset: (0..k).map(|_| rng.uniform(-0.2, 0.2)).collect(),
+        b: DMatrix::from_fn(n, outs, |_, _| rng.uniform(-b, b)),
+        output_clip,
+        source,
+    }
+}
+
+/// In one case of three a gain L of any sign (entries in [−0.5, 0.5]), else none; `Err` when
+/// A − L C is not stable enough to run a few hundred steps.
+pub fn any_sign_gain(rng: &mut Rng, model: &boundwatch::system::Model) -> Result<Option<nalgebra::DMatrix<f64>>, ()> {
+    if !rng.next_u64().is_multiple_of(3) {
+        return Ok(None);
+    }
+    let l = nalgebra::DMatrix::from_fn(model.n(), model.c.nrows(), |_, _| rng.uniform(-0.5, 0.5));
+    if boundwatch::design::spectral_radius(&(&model.a - &l * &model.c)) >= 1.0 {
+        return Err(());
+    }
+    Ok(Some(l))
+}
+
 /// A model around the plant (A, C) with m inputs and q disturbances: a random network of [y; u] (1 to 3
 /// outputs, read from the measurement or the state interval, sometimes clipped), random boxes
 /// (w and v never exactly degenerate: they absorb the simulator's own rounding) and a random E;
@@ -99,23 +167,14 @@ pub fn random_model(
     m: usize,
     q: usize,
 ) -> Option<boundwatch::system::Model> {
-    use boundwatch::system::{Bounds, Coupling, Model, NetworkInput};
+    use boundwatch::system::{Bounds, Model, NetworkInput};
     use nalgebra::DMatrix;
     let (n, p) = (a.nrows(), c.nrows());
     let outs = 1 + (rng.next_u64() % 3) as usize;
-    let k = p + m;
-    let network = random_network(rng, k, outs, 3, 0.6, None);
+    let network = random_network(rng, p + m, outs, 3, 0.6, None);
     let source = if rng.next_u64().is_multiple_of(2) { NetworkInput::Measurement } else { NetworkInput::StateInterval };
     let clip = rng.next_u64().is_multiple_of(3).then(|| (-rng.uniform(0.1, 1.0), rng.uniform(0.1, 1.0)));
-    let coupling = Coupling {
-        network,
-        input_from_y: DMatrix::from_fn(k, p, |i, j| if i == j { 1.0 } else { 0.0 }),
-        input_from_u: DMatrix::from_fn(k, m, |i, j| if i == p + j { 1.0 } else { 0.0 }),
-        input_offset: (0..k).map(|_| rng.uniform(-0.2, 0.2)).collect(),
-        b: DMatrix::from_fn(n, outs, |_, _| rng.uniform(-0.2, 0.2)),
-        output_clip: clip,
-        source,
-    };
+    let coupling = reading_y_then_u(rng, network, (n, p, m), 0.2, clip, source);
     let bounds = Bounds {
         x0: random_box(rng, n, 1.0, 0.5, 0.0),
         u: random_box(rng, m, 1.0, 0.5, 0.0),
