@@ -375,8 +375,8 @@ fn shield_campaign_is_the_study_runner_and_shards_add_up() {
 }
 
 /// `export` writes the plan's Rust source, and its C source (the committed
-/// examples/c/acc_plan), and prints its memory; a file with [faults] and an unknown format are
-/// refused with the key named.
+/// examples/c/acc_plan), and prints its memory; with [faults] (examples/acc_bank.toml) the bank
+/// of every member; an unknown format is refused by name.
 #[test]
 fn export_writes_the_plan_and_names_what_it_refuses() {
     let out_dir = std::env::temp_dir().join(format!("boundwatch-export-{}", std::process::id()));
@@ -412,12 +412,25 @@ fn export_writes_the_plan_and_names_what_it_refuses() {
     assert!(header.contains(&format!("#define BOUNDWATCH_PLAN_CONSTANT_BYTES {}\n", bytes("constant bytes:"))));
     assert!(header.contains(&format!("#define BOUNDWATCH_PLAN_STATE_BYTES {}\n", bytes("state bytes:"))));
     std::fs::remove_dir_all(&out_dir).unwrap();
-    let out = run(&["export", "examples/acc.toml", "--format", "c", "--out", dir]);
+    // the bank: every member, its memory larger than the nominal plan's
+    let out = run(&["export", "examples/acc_bank.toml", "--format", "rust", "--out", dir]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let bank_bytes = |key: &str| -> usize {
+        let line = stdout.lines().find(|l| l.starts_with(key)).unwrap_or_else(|| panic!("no {key} in {stdout}"));
+        line[key.len()..].trim().parse().unwrap()
+    };
+    assert!(bank_bytes("constant bytes:") > 12_000 && bank_bytes("state bytes:") > 7 * 2_000, "{stdout}");
+    let source = std::fs::read_to_string(out_dir.join("boundwatch_plan.rs")).unwrap();
+    assert!(
+        source.contains("pub static BANK: ::boundwatch::plan::bank::BankPlan<'static>")
+            && source.contains("pub struct BankPlanState")
+            && source.contains("static M6_STEP_MAP_DENSE")
+    );
+    std::fs::remove_dir_all(&out_dir).unwrap();
+    let out = run(&["export", "examples/acc_bank.toml", "--format", "c", "--out", dir]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("faults: export does not write the bank of observers yet"));
-    let out = run(&["export", "examples/acc.toml", "--format", "rust", "--out", dir]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("faults: export does not write the bank of observers yet"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("faults: export --format c does not write the bank"));
     let out = run(&["export", "examples/acc_nominal.toml", "--format", "ada", "--out", dir]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--format: unknown format 'ada'"));

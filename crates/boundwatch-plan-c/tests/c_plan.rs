@@ -20,65 +20,12 @@ use std::path::Path;
 mod counting;
 use counting::allocations;
 
+#[path = "../../boundwatch/tests/support/plan_acc.rs"]
+mod plan_acc;
+use plan_acc::{closed_loop, every_other, nominal_variants as variants, sine, Sample};
+
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn acc_variant(edit: impl Fn(String) -> String) -> (SystemFile, Gain) {
-    let text = std::fs::read_to_string(root().join("../../examples/acc_nominal.toml")).unwrap();
-    let spec = SystemFile::from_toml_str(&edit(text), &root().join("../../examples")).unwrap();
-    let gain = design(&spec.model, &spec.design).unwrap();
-    (spec, gain)
-}
-
-/// As shipped; u in a range; with the refinement; the network on the state interval (with and
-/// without the refinement).
-fn variants() -> &'static [(SystemFile, Gain)] {
-    static VARIANTS: std::sync::OnceLock<Vec<(SystemFile, Gain)>> = std::sync::OnceLock::new();
-    VARIANTS.get_or_init(|| {
-        let ranged = |t: String| {
-            t.replace(
-                "u = { lower = [30.0, 1.4], upper = [30.0, 1.4] }",
-                "u = { lower = [25.0, 1.2], upper = [35.0, 1.6] }",
-            )
-        };
-        let refine = |t: String| t.replace("[design]", "[observer]\nrefine_with_measurement = true\n\n[design]");
-        let state = |t: String| t.replace("source = \"measurement\"", "source = \"state_interval\"");
-        vec![
-            acc_variant(|t| t),
-            acc_variant(ranged),
-            acc_variant(move |t| refine(ranged(t))),
-            acc_variant(move |t| state(ranged(t))),
-            acc_variant(move |t| refine(state(ranged(t)))),
-        ]
-    })
-}
-
-type Sample = (Vec<f64>, Option<Vec<f64>>);
-
-/// The closed loop with the lead's command `lead[k]`, noise `noise[k]` (fractions of the box:
-/// ±1 a vertex), +3 on output 0 every other sample from `fault_from`, u given where `known[k]`.
-fn closed_loop(spec: &SystemFile, lead: &[f64], noise: &[Vec<f64>], known: &[bool], fault_from: usize) -> Vec<Sample> {
-    let model = &spec.model;
-    let (v_lo, v_hi) = (&model.bounds.v.lower, &model.bounds.v.upper);
-    let u = vec![30.0, 1.4];
-    let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
-    let mut samples = Vec::new();
-    for k in 0..lead.len() {
-        let mut y: Vec<f64> = (0..6)
-            .map(|i| {
-                let s = noise[k][i];
-                x[i] + if s >= 0.0 { s * v_hi[i] } else { -s * v_lo[i] }
-            })
-            .collect();
-        if k >= fault_from && (k - fault_from).is_multiple_of(2) {
-            y[0] += 3.0;
-        }
-        let f = model.network_effect(&y, &u);
-        samples.push((y, known[k].then(|| u.clone())));
-        x = boundwatch::scenario::next_state_with_effect(model, &x, &f, &[lead[k]], &[0.0; 6]);
-    }
-    samples
 }
 
 fn bits(v: &[f64]) -> Vec<u64> {
@@ -239,10 +186,6 @@ fn compare(spec: &SystemFile, gain: &Gain, samples: &[Sample]) -> (usize, usize)
     })
 }
 
-fn sine(steps: usize) -> Vec<f64> {
-    (0..steps).map(|k| 0.6 * (k as f64 * 0.05 * std::f64::consts::TAU / 40.0).sin()).collect()
-}
-
 /// Every variant over a fixed stream with faults: the C interface gives the runtime's records.
 #[test]
 fn every_variant_steps_through_c_as_the_runtime() {
@@ -252,7 +195,8 @@ fn every_variant_steps_through_c_as_the_runtime() {
         let noise: Vec<Vec<f64>> =
             (0..steps).map(|k| (0..6).map(|i| ((k * 7 + i * 3) % 5) as f64 / 2.0 - 1.0).collect()).collect();
         let known: Vec<bool> = (0..steps).map(|k| k % 3 != 0).collect();
-        let (compared, faulted) = compare(spec, gain, &closed_loop(spec, &sine(steps), &noise, &known, 150));
+        let (compared, faulted) =
+            compare(spec, gain, &closed_loop(spec, &sine(steps), &noise, &known, every_other(150)));
         assert!((10..=50).contains(&faulted), "{faulted} records with a fault");
         ran += compared;
     }
@@ -273,7 +217,7 @@ proptest! {
         fault_from in 10usize..90,
     ) {
         let (spec, gain) = &variants()[variant];
-        let samples = closed_loop(spec, &lead, &noise, &known, fault_from);
+        let samples = closed_loop(spec, &lead, &noise, &known, every_other(fault_from));
         prop_assert_eq!(compare(spec, gain, &samples).0, 60);
     }
 }

@@ -23,78 +23,12 @@ mod generated {
 mod counting;
 use counting::allocations;
 
+#[path = "support/plan_acc.rs"]
+mod plan_acc;
+use plan_acc::{closed_loop, every_other, nominal_variants as variants, same_bits, sine, vertex_noise, Sample};
+
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// A system file (and its gain) from the text of examples/acc_nominal.toml with `edit`
-/// applied.
-fn acc_variant(edit: impl Fn(String) -> String) -> (SystemFile, Gain) {
-    let text = std::fs::read_to_string(root().join("../../examples/acc_nominal.toml")).unwrap();
-    let spec = SystemFile::from_toml_str(&edit(text), &root().join("../../examples")).unwrap();
-    let gain = design(&spec.model, &spec.design).unwrap();
-    (spec, gain)
-}
-
-/// The ACC variants: as shipped (u known), u in a range (the network bounded over a box for
-/// samples without u), and with the measurement refinement.
-fn variants() -> &'static [(SystemFile, Gain)] {
-    static VARIANTS: std::sync::OnceLock<Vec<(SystemFile, Gain)>> = std::sync::OnceLock::new();
-    VARIANTS.get_or_init(|| {
-        let ranged = |t: String| {
-            t.replace(
-                "u = { lower = [30.0, 1.4], upper = [30.0, 1.4] }",
-                "u = { lower = [25.0, 1.2], upper = [35.0, 1.6] }",
-            )
-        };
-        vec![
-            acc_variant(|t| t),
-            acc_variant(ranged),
-            acc_variant(move |t| {
-                ranged(t).replace("[design]", "[observer]\nrefine_with_measurement = true\n\n[design]")
-            }),
-            acc_variant(move |t| ranged(t).replace("source = \"measurement\"", "source = \"state_interval\"")),
-            acc_variant(move |t| {
-                ranged(t)
-                    .replace("source = \"measurement\"", "source = \"state_interval\"")
-                    .replace("[design]", "[observer]\nrefine_with_measurement = true\n\n[design]")
-            }),
-        ]
-    })
-}
-
-/// One sample of a stream: y and, when known, u.
-type Sample = (Vec<f64>, Option<Vec<f64>>);
-
-/// The closed loop from x0 with the lead's command `lead[k]`, measured with noise `noise[k]`
-/// (fractions of the noise box: ±1 is a vertex) and a sensor fault on output 0 (+3 on every
-/// other sample from `fault_from` on); u is given on samples where `known[k]`.
-fn closed_loop(spec: &SystemFile, lead: &[f64], noise: &[Vec<f64>], known: &[bool], fault_from: usize) -> Vec<Sample> {
-    let model = &spec.model;
-    let (v_lo, v_hi) = (&model.bounds.v.lower, &model.bounds.v.upper);
-    let u = vec![30.0, 1.4];
-    let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
-    let mut samples = Vec::new();
-    for k in 0..lead.len() {
-        let mut y: Vec<f64> = (0..6)
-            .map(|i| {
-                let s = noise[k][i];
-                x[i] + if s >= 0.0 { s * v_hi[i] } else { -s * v_lo[i] }
-            })
-            .collect();
-        if k >= fault_from && (k - fault_from).is_multiple_of(2) {
-            y[0] += 3.0;
-        }
-        // the controller reads the measurement, as the model says (a faulty one too)
-        let f = model.network_effect(&y, &u);
-        samples.push((y, known[k].then(|| u.clone())));
-        x = boundwatch::scenario::next_state_with_effect(model, &x, &f, &[lead[k]], &[0.0; 6]);
-    }
-    samples
-}
-
-fn same_bits(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 /// Runs `samples` through the runtime and through `plan` (stepped by `step`), and checks
@@ -169,10 +103,6 @@ fn compare_in_memory(spec: &SystemFile, gain: &Gain, samples: &[Sample]) -> (usi
     })
 }
 
-fn sine(steps: usize) -> Vec<f64> {
-    (0..steps).map(|k| 0.6 * (k as f64 * 0.05 * std::f64::consts::TAU / 40.0).sin()).collect()
-}
-
 /// The compiled plan of tests/plan/acc_fixed.toml: what `export` writes now, and its records
 /// are the runtime's over 600 samples (u known and unknown, noise at the box's vertices, a
 /// sensor fault from sample 400), without an allocation.
@@ -188,10 +118,9 @@ fn the_compiled_plan_is_current_and_gives_the_runtimes_records() {
          --format rust --out crates/boundwatch/tests/plan"
     );
     let steps = 600;
-    let noise: Vec<Vec<f64>> =
-        (0..steps).map(|k| (0..6).map(|i| if (k + i) % 3 == 0 { 1.0 } else { -1.0 }).collect()).collect();
+    let noise = vertex_noise(steps);
     let known: Vec<bool> = (0..steps).map(|k| k % 4 != 1).collect();
-    let samples = closed_loop(&spec, &sine(steps), &noise, &known, 400);
+    let samples = closed_loop(&spec, &sine(steps), &noise, &known, every_other(400));
     let mut buffers = generated::PlanState::new();
     let mut state = buffers.state().unwrap();
     let (compared, faulted) = compare(&spec, &gain, &samples, |y, u, now, alerts, check| {
@@ -266,12 +195,14 @@ fn export_names_what_a_plan_does_not_cover() {
         }
     };
     let acc = SystemFile::load(&root().join("../../examples/acc.toml"), None).unwrap();
-    assert_eq!(refused(&|s| s.faults = acc.faults.clone()), "faults");
     assert_eq!(refused(&|s| s.shield = acc.shield.clone()), "shield");
-    assert_eq!(
-        refused(&|s| s.options.estimator = boundwatch::observer::Estimator::Zonotope { generators: 24 }),
-        "observer.kind"
-    );
+    let zonotope = boundwatch::observer::Estimator::Zonotope { generators: 24 };
+    assert_eq!(refused(&|s| s.options.estimator = zonotope), "observer.kind");
+    // the tight bank (zonotope members) is refused by the same key; the interval bank is a plan
+    assert_eq!(refused(&|s| (s.faults, s.options.estimator) = (acc.faults.clone(), zonotope)), "observer.kind");
+    let mut faulted = spec.clone();
+    faulted.faults = acc.faults.clone();
+    assert!(Export::new(&faulted, gain).unwrap().has_bank());
     assert_eq!(refused(&|s| s.options.bound_method = boundwatch::bounds::BoundMethod::Crown), "network");
     // a range of sampling intervals (the plant's matrix error beyond rounding)
     let mut irregular = SystemFile::load(&root().join("../../examples/acc_irregular.toml"), None).unwrap();
@@ -297,7 +228,7 @@ proptest! {
         fault_from in 20usize..120,
     ) {
         let (spec, gain) = &variants()[variant];
-        let samples = closed_loop(spec, &lead, &noise, &known, fault_from);
+        let samples = closed_loop(spec, &lead, &noise, &known, every_other(fault_from));
         prop_assert_eq!(compare_in_memory(spec, gain, &samples).0, 80);
     }
 }
@@ -311,7 +242,8 @@ fn every_variant_runs_a_stream() {
         let noise: Vec<Vec<f64>> =
             (0..steps).map(|k| (0..6).map(|i| ((k * 7 + i * 3) % 5) as f64 / 2.0 - 1.0).collect()).collect();
         let known: Vec<bool> = (0..steps).map(|k| k % 3 != 0).collect();
-        let (compared, faulted) = compare_in_memory(spec, gain, &closed_loop(spec, &sine(steps), &noise, &known, 150));
+        let (compared, faulted) =
+            compare_in_memory(spec, gain, &closed_loop(spec, &sine(steps), &noise, &known, every_other(150)));
         assert!((10..=50).contains(&faulted), "{faulted} records with a fault");
         ran += compared;
     }

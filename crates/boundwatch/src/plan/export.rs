@@ -1,6 +1,7 @@
-//! A system file's monitor as a [`Plan`], and the plan written out as source: a Rust file of
-//! `static` arrays or a C header and source of `const` arrays, each with a state struct of
-//! known size (`boundwatch export`, docs/system-file.md). Needs `std`.
+//! A system file's monitor as a [`Plan`] (with `[faults]`: a [`BankPlan`] of every member), and
+//! the plan written out as source: a Rust file of `static` arrays or a C header and source of
+//! `const` arrays, each with a state struct of known size (`boundwatch export`,
+//! docs/system-file.md). Needs `std`.
 //!
 //! Every f64 is written exactly (Rust: the shortest decimal that reads back to it; C: a
 //! hexadecimal float), so the compiled constants are the runtime's bit for bit.
@@ -14,10 +15,13 @@ use crate::interval::{AffineRef, LayoutRef, PanelColumn};
 use crate::monitor::{Constraint, ConstraintRef, Monitor};
 use crate::network::Activation;
 use crate::observer::bank::Bank;
+use crate::observer::kernel::DirectRow;
 use crate::observer::{Estimator, Observer};
+use std::collections::HashMap;
 use std::fmt::Write;
 
-/// A system file's nominal monitor, built and checked for export.
+/// A system file's monitor (nominal, or with `[faults]` its bank of interval observers), built
+/// and checked for export.
 #[derive(Debug, Clone)]
 pub struct Export {
     name: String,
@@ -29,28 +33,23 @@ pub struct Export {
     output_names: Vec<String>,
     /// With `[faults]`: the bank of interval observers.
     bank: Option<Bank>,
+    /// The bank's units' names (a group's, or its one output's).
+    unit_names: Vec<String>,
 }
 
 impl Export {
-    /// The monitor of `spec` with `gain` (verified for its model), as a plan covers it.
+    /// The monitor of `spec` with `gain` (verified for its model), as a plan covers it: with
+    /// `[faults]`, the bank of interval observers (every member, [`Export::with_bank_plan`]).
     ///
     /// Errors: a part of the system file a plan does not cover yet, named by its key
-    /// (`faults`, `shield`, `observer.kind`, `network` for CROWN or float32 bounds,
-    /// `stream.interval`), or the errors of [`Observer::new`] and [`Monitor::new`].
+    /// (`shield`, `observer.kind` (also for the tight bank), `network` for CROWN or float32
+    /// bounds, `stream.interval`), or the errors of [`Observer::new`], [`Monitor::new`] and
+    /// [`Bank::design`].
     pub fn new(spec: &SystemFile, gain: &Gain) -> Result<Export> {
-        if spec.faults.is_some() {
-            return Err(Error::invalid(
-                "faults",
-                "export does not write the bank of observers yet: export a file without [faults] \
-                 (the bank's plan is built in memory by Export::with_bank)",
-            ));
-        }
         Export::build(spec, gain)
     }
 
-    /// The monitor of `spec` with its bank of interval observers (`[faults]`, required), for
-    /// [`Export::with_bank_plan`]; otherwise as [`Export::new`] (the tight bank,
-    /// `observer.kind = "zonotope"`, is refused by that key).
+    /// As [`Export::new`] for a file that must have `[faults]` (refused by that key without).
     pub fn with_bank(spec: &SystemFile, gain: &Gain) -> Result<Export> {
         if spec.faults.is_none() {
             return Err(Error::invalid("faults", "a bank plan needs the [faults] table"));
@@ -90,6 +89,13 @@ impl Export {
                 Some(bank)
             }
         };
+        let unit_names = bank.as_ref().map_or_else(Vec::new, |bank| {
+            (0..bank.units().len())
+                .map(|u| {
+                    bank.unit_name(u).map_or_else(|| spec.output_names[bank.units()[u][0]].clone(), str::to_string)
+                })
+                .collect()
+        });
         let export = Export {
             name: spec.name.clone(),
             observer,
@@ -99,6 +105,7 @@ impl Export {
             dims: (n, p, m),
             output_names: spec.output_names.clone(),
             bank,
+            unit_names,
         };
         export.with_plan(|plan| plan.check()).map_err(|e| Error::invalid("plan", e.to_string()))?;
         if export.bank.is_some() {
@@ -198,12 +205,17 @@ impl Export {
         visit(Some(&plan))
     }
 
-    /// The plan's memory in bytes on this target: (constants, state).
+    /// Whether the plan is a bank's (the file has `[faults]`).
+    pub fn has_bank(&self) -> bool {
+        self.bank.is_some()
+    }
+
+    /// The plan's memory in bytes on this target as the Rust export writes it: (constants,
+    /// state). A bank's constants count the arrays its members share once.
     pub fn memory(&self) -> (usize, usize) {
-        if let Some(memory) = self.with_bank_plan(|bank| bank.map(|b| (b.constant_bytes(), b.sizes().bytes()))) {
-            return memory;
-        }
-        self.with_plan(|plan| (plan.constant_bytes(), plan.sizes().bytes()))
+        let bank = self
+            .with_bank_plan(|bank| bank.map(|b| (RustWriter::default().write_bank(b, self, "").1, b.sizes().bytes())));
+        bank.unwrap_or_else(|| self.with_plan(|plan| (plan.constant_bytes(), plan.sizes().bytes())))
     }
 
     /// The names of the constraints, in the order of the verdicts.
@@ -213,10 +225,19 @@ impl Export {
 
     /// The plan as Rust source: `static` arrays, `pub static PLAN`, the buffer sizes and a
     /// `PlanState` struct holding the buffers (`PlanState::new()` is `const`), for a crate
-    /// that depends on `boundwatch` (with or without its default features). `source` names
-    /// the system file in the header comment.
+    /// that depends on `boundwatch` (with or without its default features). With `[faults]`:
+    /// every member's arrays (those equal in value once), `pub static BANK` (a [`BankPlan`]),
+    /// the sizes, the units' names and a `BankPlanState`. `source` names the system file in
+    /// the header comment.
     pub fn rust_source(&self, source: &str) -> String {
-        self.with_plan(|plan| RustWriter::default().write(plan, self, source))
+        let bank = self.with_bank_plan(|bank| bank.map(|b| RustWriter::default().write_bank(b, self, source).0));
+        bank.unwrap_or_else(|| self.with_plan(|plan| RustWriter::default().write(plan, self, source)))
+    }
+
+    /// The bank's units' names (a sensor group's, or its one output's), in the order of a bank
+    /// step's faults, suspects and exclusions; empty without `[faults]`.
+    pub fn unit_names(&self) -> &[String] {
+        &self.unit_names
     }
 
     /// The outputs' names, in the order of the fault flags.
@@ -249,49 +270,74 @@ fn rust_f64(v: f64) -> String {
 #[derive(Default)]
 struct RustWriter {
     statics: String,
-    /// f64 entries and bytes of the constants written.
+    /// Bytes of the arrays written.
     bytes: usize,
+    /// Put before every static's name (a bank member's `M{i}_`).
+    prefix: String,
+    /// With `Some`, an array equal in type and value to one written before borrows that one
+    /// (a bank's members share their network, boxes and constraints): its text → its name.
+    reuse: Option<HashMap<String, String>>,
 }
 
 impl RustWriter {
-    /// A `static NAME: [T; len] = [...]` of the values, returning the expression that borrows
-    /// it (`&[]` for an empty slice).
-    fn array(&mut self, name: &str, ty: &str, values: &[String]) -> String {
+    /// A `static NAME: [T; len] = [...]` of the values (each `element_bytes` on this target),
+    /// returning the expression that borrows it (`&[]` for an empty slice).
+    fn array(&mut self, name: &str, ty: &str, values: &[String], element_bytes: usize) -> String {
         if values.is_empty() {
             return "&[]".into();
         }
+        let key = self.reuse.as_ref().map(|_| format!("{ty}|{}", values.join(",")));
+        if let (Some(reuse), Some(key)) = (&self.reuse, &key) {
+            if let Some(name) = reuse.get(key) {
+                return format!("&{name}");
+            }
+        }
+        let name = format!("{}{name}", self.prefix);
+        self.bytes += element_bytes * values.len();
         let _ = writeln!(self.statics, "static {name}: [{ty}; {}] = [", values.len());
         let per_line = if values.iter().any(|v| v.len() > 40) { 1 } else { 6 };
         for chunk in values.chunks(per_line) {
             let _ = writeln!(self.statics, "    {},", chunk.join(", "));
         }
         self.statics.push_str("];\n");
+        if let (Some(reuse), Some(key)) = (&mut self.reuse, key) {
+            reuse.insert(key, name.clone());
+        }
         format!("&{name}")
     }
 
     fn floats(&mut self, name: &str, values: &[f64]) -> String {
         let text: Vec<String> = values.iter().map(|&v| rust_f64(v)).collect();
-        self.bytes += 8 * values.len();
-        self.array(name, "f64", &text)
+        self.array(name, "f64", &text, size_of::<f64>())
     }
 
     fn indices(&mut self, name: &str, values: &[usize]) -> String {
         let text: Vec<String> = values.iter().map(|v| v.to_string()).collect();
-        self.array(name, "usize", &text)
+        self.array(name, "usize", &text, size_of::<usize>())
+    }
+
+    fn flags(&mut self, name: &str, values: &[bool]) -> String {
+        let text: Vec<String> = values.iter().map(|v| v.to_string()).collect();
+        self.array(name, "bool", &text, size_of::<bool>())
     }
 
     /// An `AffineRef { .. }` expression of `map`, its slices as statics `PREFIX_*`.
     fn affine(&mut self, prefix: &str, map: &AffineRef<'_>) -> String {
         let pairs: Vec<String> =
             map.pairs.iter().map(|[a, b]| format!("[{}, {}]", rust_f64(*a), rust_f64(*b))).collect();
-        let pairs = self.array(&format!("{prefix}_PAIRS"), "[f64; 2]", &pairs);
+        let pairs = self.array(&format!("{prefix}_PAIRS"), "[f64; 2]", &pairs, size_of::<[f64; 2]>());
         let column = |c: &PanelColumn| {
             let w: Vec<String> = c.w.iter().map(|&v| rust_f64(v)).collect();
             let a: Vec<String> = c.abs.iter().map(|&v| rust_f64(v)).collect();
             format!("::boundwatch::interval::PanelColumn {{ w: [{}], abs: [{}] }}", w.join(", "), a.join(", "))
         };
         let panels: Vec<String> = map.panels.iter().map(column).collect();
-        let panels = self.array(&format!("{prefix}_PANELS"), "::boundwatch::interval::PanelColumn", &panels);
+        let panels = self.array(
+            &format!("{prefix}_PANELS"),
+            "::boundwatch::interval::PanelColumn",
+            &panels,
+            size_of::<PanelColumn>(),
+        );
         let layout = match map.layout {
             LayoutRef::Rows => "::boundwatch::interval::LayoutRef::Rows".to_string(),
             LayoutRef::Panels => "::boundwatch::interval::LayoutRef::Panels".to_string(),
@@ -328,7 +374,8 @@ impl RustWriter {
         )
     }
 
-    fn write(mut self, plan: &Plan<'_>, export: &Export, source: &str) -> String {
+    /// The `::boundwatch::plan::Plan { .. }` expression of `plan`, its arrays as statics.
+    fn plan_literal(&mut self, plan: &Plan<'_>) -> String {
         let step_map = self.affine("STEP_MAP", &plan.step_map);
         let output_map = self.affine("OUTPUT_MAP", &plan.output_map);
         let mut stages = Vec::new();
@@ -348,7 +395,8 @@ impl RustWriter {
                 "::boundwatch::plan::StagePlan {{\n    affine: {affine},\n    activation: ::boundwatch::network::Activation::{activation},\n}}"
             ));
         }
-        let network = self.array("NETWORK", "::boundwatch::plan::StagePlan<'static>", &stages);
+        let stage_type = "::boundwatch::plan::StagePlan<'static>";
+        let network = self.array("NETWORK", stage_type, &stages, size_of::<StagePlan<'_>>());
         let rows: Vec<String> = plan
             .direct_rows
             .iter()
@@ -361,7 +409,8 @@ impl RustWriter {
                 )
             })
             .collect();
-        let direct_rows = self.array("DIRECT_ROWS", "::boundwatch::observer::kernel::DirectRow", &rows);
+        let row_type = "::boundwatch::observer::kernel::DirectRow";
+        let direct_rows = self.array("DIRECT_ROWS", row_type, &rows, size_of::<DirectRow>());
         let mut constraints = Vec::new();
         for (k, c) in plan.constraints.iter().enumerate() {
             constraints.push(match *c {
@@ -382,7 +431,8 @@ impl RustWriter {
                 ),
             });
         }
-        let constraints = self.array("CONSTRAINTS", "::boundwatch::monitor::ConstraintRef<'static>", &constraints);
+        let constraint_type = "::boundwatch::monitor::ConstraintRef<'static>";
+        let constraints = self.array("CONSTRAINTS", constraint_type, &constraints, size_of::<ConstraintRef<'_>>());
         let x0_lower = self.floats("X0_LOWER", plan.x0_lower);
         let x0_upper = self.floats("X0_UPPER", plan.x0_upper);
         let u_lower = self.floats("U_LOWER", plan.u_lower);
@@ -395,6 +445,19 @@ impl RustWriter {
                 format!("::boundwatch::plan::NetworkRead::State {{ with_noise: {with_noise} }}")
             }
         };
+        let (n, p, m) = (plan.states, plan.outputs, plan.inputs);
+        format!(
+            "::boundwatch::plan::Plan {{\n    \
+             states: {n},\n    outputs: {p},\n    inputs: {m},\n    \
+             x0_lower: {x0_lower},\n    x0_upper: {x0_upper},\n    u_lower: {u_lower},\n    u_upper: {u_upper},\n    \
+             v_lower: {v_lower},\n    v_upper: {v_upper},\n    step_map: {step_map},\n    output_map: {output_map},\n    \
+             network_reads: {network_reads},\n    network: {network},\n    refine: {},\n    direct_rows: {direct_rows},\n    constraints: {constraints},\n}}",
+            plan.refine,
+        )
+    }
+
+    fn write(mut self, plan: &Plan<'_>, export: &Export, source: &str) -> String {
+        let literal = self.plan_literal(plan);
         let sizes = plan.sizes();
         let quoted = |names: &[&str]| names.iter().map(|n| format!("{n:?}")).collect::<Vec<_>>().join(", ");
         let constraint_names = quoted(&export.constraint_names());
@@ -412,15 +475,11 @@ impl RustWriter {
             sizes.bytes()
         );
         out.push_str(&self.statics);
-        let (n, p, m) = (plan.states, plan.outputs, plan.inputs);
+        let p = plan.outputs;
         let _ = write!(
             out,
             "\n/// The plan: every constant the step reads.\n\
-             pub static PLAN: ::boundwatch::plan::Plan<'static> = ::boundwatch::plan::Plan {{\n    \
-             states: {n},\n    outputs: {p},\n    inputs: {m},\n    \
-             x0_lower: {x0_lower},\n    x0_upper: {x0_upper},\n    u_lower: {u_lower},\n    u_upper: {u_upper},\n    \
-             v_lower: {v_lower},\n    v_upper: {v_upper},\n    step_map: {step_map},\n    output_map: {output_map},\n    \
-             network_reads: {network_reads},\n    network: {network},\n    refine: {},\n    direct_rows: {direct_rows},\n    constraints: {constraints},\n}};\n\n\
+             pub static PLAN: ::boundwatch::plan::Plan<'static> = {literal};\n\n\
              /// f64 entries of the state's work buffer.\npub const WORK: usize = {};\n\
              /// Pairs of the kernel's scratch.\npub const PAIRS: usize = {};\n\
              /// Outputs (fault flags).\npub const OUTPUTS: usize = {p};\n\
@@ -435,12 +494,87 @@ impl RustWriter {
              pub fn state(&mut self) -> Result<::boundwatch::plan::State<'_>, ::boundwatch::plan::PlanError> {{\n        \
              ::boundwatch::plan::State::new(&PLAN, &mut self.work, &mut self.pairs, &mut self.faults)\n    }}\n}}\n\n\
              impl Default for PlanState {{\n    fn default() -> PlanState {{\n        PlanState::new()\n    }}\n}}\n",
-            plan.refine,
             sizes.work,
             sizes.pairs,
             plan.constraints.len(),
             plan.constraints.len(),
         );
         out
+    }
+
+    /// The statics of a bank plan (its members', arrays equal in value written once) and the
+    /// `BankPlan { .. }` expression; returns (the expression, the constants' bytes).
+    fn bank_literal(&mut self, bank: &BankPlan<'_>) -> (String, usize) {
+        self.reuse = Some(HashMap::new());
+        let mut members = Vec::new();
+        for (i, member) in bank.members.iter().enumerate() {
+            self.prefix = format!("M{i}_");
+            members.push(self.plan_literal(member));
+        }
+        self.prefix.clear();
+        let members = self.array("MEMBERS", "::boundwatch::plan::Plan<'static>", &members, size_of::<Plan<'_>>());
+        let unit_starts = self.indices("UNIT_STARTS", bank.unit_starts);
+        let unit_channels = self.indices("UNIT_CHANNELS", bank.unit_channels);
+        let ignores = self.flags("IGNORES", bank.ignores);
+        let trusts = self.flags("TRUSTS", bank.trusts);
+        let literal = format!(
+            "::boundwatch::plan::bank::BankPlan {{\n    members: {members},\n    readmit_after: {},\n    \
+             tolerant_verdicts: {},\n    unit_starts: {unit_starts},\n    unit_channels: {unit_channels},\n    \
+             ignores: {ignores},\n    trusts: {trusts},\n}}",
+            bank.readmit_after, bank.tolerant_verdicts,
+        );
+        (literal, self.bytes + size_of::<BankPlan<'_>>())
+    }
+
+    fn write_bank(mut self, bank: &BankPlan<'_>, export: &Export, source: &str) -> (String, usize) {
+        let (literal, constant_bytes) = self.bank_literal(bank);
+        let sizes = bank.sizes();
+        let quoted = |names: &[&str]| names.iter().map(|n| format!("{n:?}")).collect::<Vec<_>>().join(", ");
+        let constraint_names = quoted(&export.constraint_names());
+        let output_names: Vec<&str> = export.output_names.iter().map(String::as_str).collect();
+        let output_names = quoted(&output_names);
+        let unit_names: Vec<&str> = export.unit_names.iter().map(String::as_str).collect();
+        let unit_names = quoted(&unit_names);
+        let (h, u) = (bank.members.len(), bank.unit_starts.len().saturating_sub(1));
+        let (p, k) = (export.dims.1, export.constraints.len());
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "// The verified bank of interval observers of {source} ({}) as constants: written by\n\
+             // `boundwatch export --format rust`. {h} members: the nominal observer, then one per fault hypothesis\n\
+             // (arrays equal in value are written once, named by the first member that has them).\n\
+             // Constants: {constant_bytes} bytes; state: {} bytes (BankPlanState and the BankState borrowing it), on a\n\
+             // 64-bit target. Every f64 reads back exactly. Use: `let mut s = BankPlanState::new();\n\
+             // let mut state = s.state()?;` then `BANK.step(&mut state, y, u, &mut now, &mut alerts)` once per sample.\n",
+            export.name(),
+            sizes.bytes()
+        );
+        out.push_str(&self.statics);
+        let _ = write!(
+            out,
+            "\n/// The bank: every constant the step reads.\n\
+             pub static BANK: ::boundwatch::plan::bank::BankPlan<'static> = {literal};\n\n\
+             /// f64 entries of the state's work buffer.\npub const WORK: usize = {};\n\
+             /// Pairs of the kernel's scratch.\npub const PAIRS: usize = {};\n\
+             /// Flags of the state.\npub const FLAGS: usize = {};\n\
+             /// Counters of the state.\npub const COUNTS: usize = {};\n\
+             /// Outputs.\npub const OUTPUTS: usize = {p};\n\
+             /// Units (the entries of faults, suspects and exclusions).\npub const UNITS: usize = {u};\n\
+             /// Hypotheses (members), the nominal first.\npub const HYPOTHESES: usize = {h};\n\
+             /// Constraints (verdicts and alerts).\npub const CONSTRAINTS_LEN: usize = {k};\n\
+             /// The constraints' names, in the order of the verdicts.\npub const CONSTRAINT_NAMES: [&str; {k}] = [{constraint_names}];\n\
+             /// The outputs' names.\npub const OUTPUT_NAMES: [&str; {p}] = [{output_names}];\n\
+             /// The units' names, in the order of faults, suspects and exclusions.\npub const UNIT_NAMES: [&str; {u}] = [{unit_names}];\n\n\
+             /// The buffers of the bank's state, of fixed size (a `static` or a local).\n\
+             pub struct BankPlanState {{\n    work: [f64; WORK],\n    pairs: [[f64; 2]; PAIRS],\n    flags: [bool; FLAGS],\n    counts: [u32; COUNTS],\n}}\n\n\
+             impl BankPlanState {{\n    /// Zeroed buffers.\n    pub const fn new() -> BankPlanState {{\n        \
+             BankPlanState {{ work: [0.0; WORK], pairs: [[0.0; 2]; PAIRS], flags: [false; FLAGS], counts: [0; COUNTS] }}\n    }}\n\n    \
+             /// The state at t = 0 in these buffers (checks the bank once).\n    \
+             pub fn state(&mut self) -> Result<::boundwatch::plan::bank::BankState<'_>, ::boundwatch::plan::PlanError> {{\n        \
+             ::boundwatch::plan::bank::BankState::new(&BANK, &mut self.work, &mut self.pairs, &mut self.flags, &mut self.counts)\n    }}\n}}\n\n\
+             impl Default for BankPlanState {{\n    fn default() -> BankPlanState {{\n        BankPlanState::new()\n    }}\n}}\n",
+            sizes.work, sizes.pairs, sizes.flags, sizes.counts,
+        );
+        (out, constant_bytes)
     }
 }
