@@ -53,39 +53,75 @@ fn is_bounded(v: f64, direction: Direction) -> bool {
 /// was written as a number ([`lower_is_bounded`] or [`upper_is_bounded`], by `direction`).
 #[inline]
 pub fn push_bound(out: &mut Vec<u8>, v: f64, direction: Direction) -> bool {
-    if is_exact_integer(v) {
-        // exact: the integer and ".0" (−0.0 is written as 0.0)
-        out.extend_from_slice(itoa::Buffer::new().format(v as i64).as_bytes());
-        out.extend_from_slice(b".0");
-        return true;
-    }
-    match safe_neighbour(v, direction) {
-        Some(neighbour) => {
-            out.extend_from_slice(zmij::Buffer::new().format_finite(neighbour).as_bytes());
-            true
-        }
-        None => {
-            out.extend_from_slice(UNBOUNDED);
-            false
-        }
+    match direction {
+        Direction::Down => push_directed::<false>(out, v),
+        Direction::Up => push_directed::<true>(out, v),
     }
 }
 
 /// Appends `values`, each rounded in `direction`, separated by commas; returns true when
 /// every one was written as a number (none as [`UNBOUNDED`]).
 ///
-/// The text goes straight from the formatter into `out` (one copy per number); this is the
-/// monitor's hot path.
+/// The text goes from the formatter into `out` by two fixed-size copies per number; this is
+/// the monitor's hot path.
 pub fn push_bounds(out: &mut Vec<u8>, values: &[f64], direction: Direction) -> bool {
+    match direction {
+        Direction::Down => push_all::<false>(out, values),
+        Direction::Up => push_all::<true>(out, values),
+    }
+}
+
+/// [`push_bounds`] for upper bounds (`UP`) or lower ones.
+fn push_all<const UP: bool>(out: &mut Vec<u8>, values: &[f64]) -> bool {
     out.reserve(values.len() * (MAX_LEN + 1));
     let mut bounded = true;
     for (i, &v) in values.iter().enumerate() {
         if i > 0 {
             out.push(b',');
         }
-        bounded &= push_bound(out, v, direction);
+        bounded &= push_directed::<UP>(out, v);
     }
     bounded
+}
+
+/// [`push_bound`] for upper bounds (`UP`) or lower ones.
+#[inline(always)]
+fn push_directed<const UP: bool>(out: &mut Vec<u8>, v: f64) -> bool {
+    if is_exact_integer(v) {
+        // exact: the integer and ".0" (−0.0 is written as 0.0)
+        push_text(out, itoa::Buffer::new().format(v as i64).as_bytes());
+        out.extend_from_slice(b".0");
+        return true;
+    }
+    if !is_bounded(v, if UP { Direction::Up } else { Direction::Down }) {
+        out.extend_from_slice(UNBOUNDED);
+        return false;
+    }
+    push_text(out, zmij::Buffer::new().format_finite(safe_neighbour::<UP>(v)).as_bytes());
+    true
+}
+
+/// Appends `text` to `out`: for 8 to 32 bytes (every number's text) by two overlapping copies of
+/// a fixed size into room made by one fixed-size extension, which the compiler does inline (a
+/// copy of variable length is a library call).
+#[inline(always)]
+fn push_text(out: &mut Vec<u8>, text: &[u8]) {
+    const ROOM: usize = 32;
+    let (start, len) = (out.len(), text.len());
+    if !(8..=ROOM).contains(&len) {
+        out.extend_from_slice(text);
+        return;
+    }
+    out.extend_from_slice(&[0; ROOM]);
+    let room = &mut out[start..start + ROOM];
+    if len >= 16 {
+        room[..16].copy_from_slice(&text[..16]);
+        room[len - 16..len].copy_from_slice(&text[len - 16..]);
+    } else {
+        room[..8].copy_from_slice(&text[..8]);
+        room[len - 8..len].copy_from_slice(&text[len - 8..]);
+    }
+    out.truncate(start + len);
 }
 
 /// True for an integer of magnitude below 2⁵³ (written exactly). The conversion to i64
@@ -97,14 +133,16 @@ fn is_exact_integer(v: f64) -> bool {
 }
 
 /// The float whose shortest text is v's text on the safe side: next_down(v) for a lower bound,
-/// next_up(v) for an upper one; None for a side without a bound (NaN fails both tests).
-#[inline]
-fn safe_neighbour(v: f64, direction: Direction) -> Option<f64> {
-    match direction {
-        _ if !is_bounded(v, direction) => None,
-        Direction::Down => Some(v.next_down()),
-        Direction::Up => Some(v.next_up()),
-    }
+/// next_up(v) for an upper one (`UP`), for v finite and not zero (zeros are written exactly):
+/// one step of the bit pattern, away from zero on the safe side and toward it on the other (a
+/// positive lower bound steps to its next smaller magnitude, possibly 0.0; a bound that is
+/// not ±MAX on its unbounded side never steps to an infinity).
+#[inline(always)]
+fn safe_neighbour<const UP: bool>(v: f64) -> f64 {
+    debug_assert!(v.is_finite() && v != 0.0);
+    let bits = v.to_bits();
+    let negative = bits >> 63 == 1;
+    f64::from_bits(if negative != UP { bits + 1 } else { bits - 1 })
 }
 
 #[cfg(test)]
@@ -229,6 +267,23 @@ mod tests {
     }
 
     #[test]
+    fn texts_of_every_length_are_appended_whole() {
+        let source: Vec<u8> = (0..40u8).map(|i| b'a' + i % 26).collect();
+        for prefix in [0, 3, 17] {
+            for len in 0..=source.len() {
+                let mut out = vec![b'#'; prefix];
+                push_text(&mut out, &source[..len]);
+                assert_eq!(out.len(), prefix + len);
+                assert!(out[..prefix].iter().all(|&c| c == b'#'));
+                assert_eq!(&out[prefix..], &source[..len], "length {len} after {prefix}");
+            }
+        }
+        for v in [5e-324, -5e-324, f64::MIN_POSITIVE, -f64::MAX, f64::MAX] {
+            check(v);
+        }
+    }
+
+    #[test]
     fn typical_texts() {
         assert_eq!(text(0.5, Direction::Down), "0.49999999999999994");
         assert_eq!(text(20.0, Direction::Up), "20.0");
@@ -271,6 +326,15 @@ mod tests {
         #[test]
         fn values_in_range_are_written_on_the_safe_side(v in -1e6f64..1e6) {
             check(v);
+        }
+
+        #[test]
+        fn the_safe_neighbour_is_next_down_or_next_up(bits in any::<u64>()) {
+            let v = f64::from_bits(bits);
+            if v.is_finite() && v != 0.0 {
+                prop_assert_eq!(safe_neighbour::<false>(v).to_bits(), v.next_down().to_bits());
+                prop_assert_eq!(safe_neighbour::<true>(v).to_bits(), v.next_up().to_bits());
+            }
         }
 
         #[test]
