@@ -165,7 +165,8 @@ fn theorem4(c: &mut Criterion) {
 /// written as JSON lines (to a sink). `acc_1e6_lines` is wall-clock time (the number in
 /// docs/performance.md, on an idle machine); `acc_1e6_lines_cpu` the same run timed by the thread's
 /// own CPU time (Linux: `/proc/thread-self/schedstat`, elsewhere wall-clock), which other jobs
-/// on a shared machine disturb far less.
+/// on a shared machine disturb far less; `acc_1e6_lines_zonotope` the same rows with the
+/// set-membership estimator beside the observer (`[observer] kind = "zonotope"`).
 fn monitor_stream(c: &mut Criterion) {
     let (acc, gain) = load("acc.toml");
     let model = &acc.model;
@@ -212,11 +213,22 @@ fn monitor_stream(c: &mut Criterion) {
         let stats = boundwatch::runtime::run_stream_with(runtime, input, std::io::sink()).unwrap();
         assert_eq!((stats.records, stats.errors), (lines as u64, 0));
     };
+    // the same rows with the set-membership estimator beside the observer (`[observer] kind =
+    // "zonotope"`, 2 n = 12 generators)
+    let mut zonotope = acc.clone();
+    zonotope.options.estimator = boundwatch::observer::Estimator::Zonotope { generators: 12 };
+    let run_zonotope = || {
+        let config = boundwatch::runtime::RuntimeConfig::from_system_file(&zonotope, &gain);
+        let input = std::io::BufReader::with_capacity(1 << 16, csv.as_bytes());
+        let stats = boundwatch::runtime::run_stream(config, input, std::io::sink()).unwrap();
+        assert_eq!(stats.records, lines as u64);
+    };
     let mut group = c.benchmark_group("monitor_stream");
     group.sample_size(10);
     group.throughput(criterion::Throughput::Elements(lines as u64));
     group.bench_function("acc_1e6_lines", |b| b.iter(run));
     group.bench_function("acc_1e6_lines_jitter_2ms", |b| b.iter(run_jittered));
+    group.bench_function("acc_1e6_lines_zonotope", |b| b.iter(run_zonotope));
     group.bench_function("acc_1e6_lines_cpu", |b| {
         b.iter_custom(|iters| {
             let start = thread_cpu_time();
