@@ -46,8 +46,11 @@ pub struct Zonotope {
     per_column: Vec<f64>,
     lambda: Vec<f64>,
     abs_h: Vec<f64>,
-    /// (breakpoint, weight) pairs of the strip's λ choice.
+    /// (breakpoint, weight) pairs of the strip's λ choice, row i's from i (capacity + 1);
+    /// the factors' ranges of the narrowing.
     breakpoints: Vec<(f64, f64)>,
+    /// The number of breakpoints per row.
+    h_points: Vec<usize>,
     /// The columns a strip acts on (hᵀg ≠ 0) and the non-zero entries of its h.
     active: Vec<usize>,
     h_index: Vec<usize>,
@@ -237,7 +240,8 @@ impl Zonotope {
             per_column: vec![0.0; capacity],
             lambda: vec![0.0; n],
             abs_h: vec![0.0; n],
-            breakpoints: vec![(0.0, 0.0); capacity + 1],
+            breakpoints: vec![(0.0, 0.0); n * (capacity + 1)],
+            h_points: vec![0; n],
             active: vec![0; capacity],
             h_index: vec![0; n],
             narrowing: true,
@@ -325,11 +329,15 @@ impl Zonotope {
             *score = l1 - linf;
         }
         // the threshold: the smallest kept score (an expected linear-time selection on a
-        // copy); the columns above it are kept, and of those equal to it the later ones
+        // copy, NaN scores as −∞); the columns above it are kept, and of those equal to it the
+        // later ones
         let scores = &self.per_column[..count];
         let copy = &mut self.work[..count];
-        copy.copy_from_slice(scores);
-        let (_, &mut threshold, _) = copy.select_nth_unstable_by(remove, |a, b| a.total_cmp(b));
+        for (c, &s) in copy.iter_mut().zip(scores) {
+            *c = if s.is_nan() { f64::NEG_INFINITY } else { s };
+        }
+        let (_, &mut threshold, _) =
+            copy.select_nth_unstable_by(remove, |a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
         let kept = &mut self.active[..count];
         let mut above = 0;
         for (keep, &s) in kept.iter_mut().zip(scores) {
@@ -347,13 +355,11 @@ impl Zonotope {
         let sums = &mut self.row_abs[..n];
         sums.iter_mut().for_each(|v| *v = 0.0);
         let mut next = 0;
-        for k in 0..count {
-            if kept[k] == 1 {
+        for (k, &keep) in kept.iter().enumerate() {
+            if keep == 1 {
                 if next != k {
-                    // (next < k: the column moves down, entry by entry)
-                    for i in 0..n {
-                        self.generators[next * n + i] = self.generators[k * n + i];
-                    }
+                    // (next < k: the column moves down)
+                    self.generators.copy_within(k * n..(k + 1) * n, next * n);
                 }
                 next += 1;
             } else {
@@ -562,23 +568,29 @@ impl Zonotope {
     }
 
     /// [`Zonotope::project`] on h = coef · e_state for each (state, coef) of `axes` (state < n,
-    /// coef ≠ 0), into `lower[i]`, `upper[i]`: the same bounds, bit for bit, without scanning h.
+    /// coef ≠ 0), into `lower[i]`, `upper[i]`, without scanning h: the radius
+    /// |coef| r_j + Σ_k |coef G_jk| = |coef| (r_j + Σ_k |G_jk|) from the rows' sums of |G|,
+    /// formed once for all axes (count + 1 non-negative terms and one product: within
+    /// γ_{count+2} of the computed value), and coef c_j within one rounding.
     pub fn project_axes(&self, axes: &[(usize, f64)], lower: &mut [f64], upper: &mut [f64]) {
         let n = self.n;
         let gamma = dot_allowance(n + self.count + 2);
         let columns = &self.generators[..n * self.count];
+        let mut sums = [0.0f64; DENSE_MAX];
+        let sums = if n <= DENSE_MAX {
+            add_abs_columns(columns, &mut sums[..n]);
+            Some(&sums[..n])
+        } else {
+            None
+        };
         for ((&(j, hj), lo), hi) in axes.iter().zip(lower.iter_mut()).zip(upper.iter_mut()) {
-            // (the sums start from 0.0, as in project)
-            let t = 0.0 + hj * self.centre[j];
-            let t_abs = 0.0 + (hj * self.centre[j]).abs();
-            let mut radius = 0.0 + hj.abs() * self.error_box[j];
-            let mut slack = 0.0 + t_abs;
-            for col in columns.chunks_exact(n) {
-                let s = (hj * col[j]).abs();
-                radius += s;
-                slack += s;
-            }
-            let radius = widen_up(radius * (1.0 + gamma) + gamma * slack, 0.0);
+            let t = hj * self.centre[j];
+            let row = match sums {
+                Some(sums) => sums[j],
+                None => columns.chunks_exact(n).fold(0.0, |acc, col| acc + col[j].abs()),
+            };
+            let radius = hj.abs() * (self.error_box[j] + row);
+            let radius = widen_up(radius * (1.0 + gamma) + gamma * t.abs(), 0.0);
             (*lo, *hi) = if t.is_finite() && radius.is_finite() {
                 (sum_down(t, -radius), sum_up(t, radius))
             } else {
@@ -637,44 +649,65 @@ impl Zonotope {
         if !(y.is_finite() && sigma.is_finite() && sigma >= 0.0) {
             return StripOutcome::Skipped;
         }
+        // the non-zero entries of h
+        let mut nnz = 0;
+        for (j, &hj) in h[..n].iter().enumerate() {
+            if hj != 0.0 {
+                self.h_index[nnz] = j;
+                nnz += 1;
+            }
+        }
         // room for the strip's generator and the box entries on the support of h
-        let support = h.iter().filter(|v| **v != 0.0).count();
-        self.make_room(support + 1);
-        // the projection hᵀZ, then (once) the factors narrowed by the strip and the projection
-        // again
+        self.make_room(nnz + 1);
+        // the projection hᵀZ, then (once, when a factor can narrow) the factors narrowed by
+        // the strip and the projection again
         let mut narrowed = false;
-        let (mut nnz, mut t, mut t_abs, mut box_part, mut spread, mut s_slack, mut active, mut lo, mut hi);
+        let (mut t, mut t_abs, mut spread, mut s_slack, mut active, mut lo, mut hi);
         let (lo_s, hi_s) = (sum_down(y, -sigma), sum_up(y, sigma));
         loop {
-            // the non-zero entries of h; hᵀc, |h|ᵀ|c| and |h|ᵀ r
-            nnz = 0;
-            (t, t_abs, box_part) = (0.0, 0.0, 0.0);
-            for j in 0..n {
-                if h[j] != 0.0 {
-                    self.h_index[nnz] = j;
-                    nnz += 1;
-                    t += h[j] * self.centre[j];
-                    t_abs += (h[j] * self.centre[j]).abs();
-                    box_part += h[j].abs() * self.error_box[j];
-                }
+            // hᵀc, |h|ᵀ|c| and |h|ᵀ r
+            let mut box_part = 0.0;
+            (t, t_abs) = (0.0, 0.0);
+            for &j in &self.h_index[..nnz] {
+                t += h[j] * self.centre[j];
+                t_abs += (h[j] * self.centre[j]).abs();
+                box_part += h[j].abs() * self.error_box[j];
             }
-            // s = Gᵀh, Σ_k |ŝ_k| and the slack Σ_k (|h|ᵀ|g_k| + |ŝ_k|) of the rounding bounds
+            // s = Gᵀh, Σ_k |ŝ_k| and the slack Σ_k (|h|ᵀ|g_k| + |ŝ_k|) of the rounding bounds;
+            // the largest |ŝ_k|
             (spread, s_slack) = (0.0, 0.0);
+            let mut largest = 0.0f64;
             active = 0;
-            for (k, col) in self.generators[..n * self.count].chunks_exact(n).enumerate() {
-                let (mut s, mut s_abs) = (0.0, 0.0);
-                for &j in &self.h_index[..nnz] {
-                    let v = h[j] * col[j];
-                    s += v;
-                    s_abs += v.abs();
-                }
-                self.per_column[k] = s;
-                self.work[k] = s_abs;
-                spread += s.abs();
-                s_slack += s_abs + s.abs();
-                if s != 0.0 {
+            let columns = &self.generators[..n * self.count];
+            if nnz == 1 {
+                // h = h_j e_j: ŝ_k = fl(h_j G_jk), one row read per column (|h|ᵀ|g_k| = |ŝ_k|
+                // within the same rounding)
+                let (j, hj) = (self.h_index[0], h[self.h_index[0]]);
+                for (k, col) in columns.chunks_exact(n).enumerate() {
+                    let s = hj * col[j];
+                    self.per_column[k] = s;
+                    self.work[k] = s.abs();
+                    spread += s.abs();
+                    s_slack += s.abs() + s.abs();
+                    largest = largest.max(s.abs());
                     self.active[active] = k;
-                    active += 1;
+                    active += usize::from(s != 0.0);
+                }
+            } else {
+                for (k, col) in columns.chunks_exact(n).enumerate() {
+                    let (mut s, mut s_abs) = (0.0, 0.0);
+                    for &j in &self.h_index[..nnz] {
+                        let v = h[j] * col[j];
+                        s += v;
+                        s_abs += v.abs();
+                    }
+                    self.per_column[k] = s;
+                    self.work[k] = s_abs;
+                    spread += s.abs();
+                    s_slack += s_abs + s.abs();
+                    largest = largest.max(s.abs());
+                    self.active[active] = k;
+                    active += usize::from(s != 0.0);
                 }
             }
             // the projection hᵀZ, outward (as Zonotope::project)
@@ -692,6 +725,12 @@ impl Zonotope {
                 return StripOutcome::Skipped;
             }
             if narrowed || !self.narrowing {
+                break;
+            }
+            // factor k's range is cut only at an end of the strip within 2|s_k| of the far end
+            // of the projection (see narrow_factors: l_k > −1 iff hi − lo_s < 2|s_k|, u_k < 1
+            // iff hi_s − lo < 2|s_k|): otherwise no factor narrows, and none is empty
+            if !(2.0 * largest > (hi - lo_s).min(hi_s - lo)) {
                 break;
             }
             match self.narrow_factors(nnz, t, radius, lo_s, hi_s) {
@@ -720,86 +759,168 @@ impl Zonotope {
                 self.count += 1;
             }
         }
-        box_part = 0.0;
         if active == 0 {
             return StripOutcome::Skipped;
         }
         // hᵀx lies in the strip and in the projection: the strip narrowed to their overlap
-        // (the same intersection, a smaller σ, a centre moved towards the set)
+        // (the same intersection, a smaller σ, a centre moved towards the set); no box is left
+        // on the support of h, so σ' = σ
         let (y, sigma) = crate::interval::midpoint_radius((lo_s.max(lo), hi_s.min(hi)));
         let terms = n + self.count + 4;
         let gamma = dot_allowance(terms);
-        let sigma_wide = sigma + box_part;
-        let sigma_wide = widen_up(sigma_wide, sigma_wide * gamma);
+        let sigma_wide = widen_up(sigma, sigma * gamma);
         if !sigma_wide.is_finite() {
             return StripOutcome::Skipped;
         }
-        // the hull radius of row i depends on λ_i alone: f_i(λ) = Σ_k |G_ik − λ s_k| + σ'|λ|,
-        // convex and piecewise linear with breakpoints G_ik / s_k (slope weight |s_k|) and 0
-        // (weight σ' and the |s_k| of the generators with G_ik = 0); its minimiser is their
-        // weighted median, which gives the narrowest hull row the strip can give. When the
-        // weight at 0 is at least half of the total, 0 is a median.
-        let half = 0.5 * (spread + sigma_wide);
-        for i in 0..n {
-            let mut points = 0;
-            let mut away = 0.0;
-            for &k in &self.active[..active] {
-                let g = self.generators[k * n + i];
-                if g != 0.0 {
-                    let s = self.per_column[k];
-                    let t = g / s;
-                    if t.is_finite() {
-                        self.breakpoints[points] = (t, s.abs());
-                        away += s.abs();
-                        points += 1;
-                    }
-                }
-            }
-            self.lambda[i] = memory.get(i).copied().unwrap_or(0.0);
-            if points == 0 || spread + sigma_wide - away >= half {
-                continue;
-            }
-            self.lambda[i] = 0.0;
-            self.breakpoints[points] = (0.0, spread + sigma_wide - away);
-            let points = &mut self.breakpoints[..points + 1];
-            points.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-            let mut below = 0.0;
-            for &(t, weight) in points.iter() {
-                below += weight;
-                if below >= half {
-                    self.lambda[i] = t;
-                    break;
-                }
-            }
-            if self.lambda[i] == 0.0 {
-                self.lambda[i] = memory.get(i).copied().unwrap_or(0.0);
-            }
-        }
+        self.choose_lambda(h, nnz, active, spread, sigma_wide, memory);
         let residual = y - t;
         // T of the module's bound: |y| + |h|ᵀ|c| + |r̂| + Σ_k (|h|ᵀ|g_k| + |ŝ_k|)
         let size = y.abs() + t_abs + residual.abs() + s_slack;
-        let new = self.count * n;
-        self.generators[new..new + n].iter_mut().for_each(|v| *v = 0.0);
-        for i in 0..n {
-            let l = self.lambda[i];
-            if l == 0.0 {
-                continue;
+        // the active columns G'_ik = G_ik − λ_i ŝ_k (exact where λ_i = 0: ŝ_k is finite), and
+        // Σ_k |G'_ik| over them per row
+        let row_abs = &mut self.row_abs[..n];
+        row_abs.iter_mut().for_each(|v| *v = 0.0);
+        let lambda = &self.lambda[..n];
+        for &k in &self.active[..active] {
+            let s = self.per_column[k];
+            let col = &mut self.generators[k * n..(k + 1) * n];
+            for ((g, acc), &l) in col.iter_mut().zip(row_abs.iter_mut()).zip(lambda) {
+                *g -= l * s;
+                *acc += g.abs();
             }
-            // the update of row i on the active columns, Σ_k |G'_ik| over them
-            let mut row_abs = 0.0;
-            for &k in &self.active[..active] {
-                let g = &mut self.generators[k * n + i];
-                *g -= l * self.per_column[k];
-                row_abs += g.abs();
+        }
+        if lambda.iter().all(|l| *l == 0.0) {
+            // (no row changed: the set is the same)
+            return StripOutcome::Applied;
+        }
+        let new = self.count * n;
+        let column = &mut self.generators[new..new + n];
+        for i in 0..n {
+            let l = lambda[i];
+            if l == 0.0 {
+                column[i] = 0.0;
+                continue;
             }
             self.centre[i] += l * residual;
             let g = sigma_wide * l;
-            self.generators[new + i] = g;
-            let e = gamma * (l.abs() * size + self.centre[i].abs() + row_abs + g.abs());
+            column[i] = g;
+            let e = gamma * (l.abs() * size + self.centre[i].abs() + row_abs[i] + g.abs());
             self.error_box[i] = widen_up(self.error_box[i] + e * (1.0 + gamma), 0.0);
         }
         self.count += 1;
         StripOutcome::Applied
+    }
+
+    /// λ for [`Zonotope::intersect_strip_with_memory`], into `lambda`: per row i the weighted
+    /// median of the breakpoints Ĝ_ik / ŝ_k (weights |ŝ_k|, over the `active` columns) and 0
+    /// (the remaining weight of `spread` + σ'), which minimises row i's hull radius
+    /// Σ_k |G_ik − λ ŝ_k| + σ'|λ|; `memory[i]` (or 0) where that is 0. For h = h_j e_j row j's
+    /// breakpoints are all 1/h_j (ŝ_k = h_j G_jk): its median is 1/h_j when σ' < Σ_k |ŝ_k|.
+    /// Any λ keeps the result sound; this choice only decides its width.
+    fn choose_lambda(&mut self, h: &[f64], nnz: usize, active: usize, spread: f64, sigma_wide: f64, memory: &[f64]) {
+        let n = self.n;
+        let stride = self.capacity + 1;
+        let single = if nnz == 1 { self.h_index[0] } else { n };
+        // the rows' breakpoints, column by column (row i's at i·stride), their weight in `away`
+        let (points, away) = (&mut self.h_points[..n], &mut self.row_abs[..n]);
+        points.iter_mut().for_each(|v| *v = 0);
+        away.iter_mut().for_each(|v| *v = 0.0);
+        for &k in &self.active[..active] {
+            let s = self.per_column[k];
+            let (inverse, weight) = (1.0 / s, s.abs());
+            let col = &self.generators[k * n..(k + 1) * n];
+            for (i, &g) in col.iter().enumerate() {
+                let t = g * inverse;
+                if g != 0.0 && i != single && t.is_finite() {
+                    self.breakpoints[i * stride + points[i]] = (t, weight);
+                    points[i] += 1;
+                    away[i] += weight;
+                }
+            }
+        }
+        let total = spread + sigma_wide;
+        let half = 0.5 * total;
+        for i in 0..n {
+            let fallback = memory.get(i).copied().unwrap_or(0.0);
+            self.lambda[i] = fallback;
+            if i == single {
+                let l = 1.0 / h[i];
+                if sigma_wide < half && l.is_finite() {
+                    self.lambda[i] = l;
+                }
+                continue;
+            }
+            let count = points[i];
+            // (when the weight at 0 is at least half of the total, 0 is a median)
+            let at_zero = total - away[i];
+            if count == 0 || at_zero >= half {
+                continue;
+            }
+            let row = &mut self.breakpoints[i * stride..i * stride + count + 1];
+            row[count] = (0.0, at_zero);
+            match weighted_median(row, half) {
+                Some(t) if t != 0.0 => self.lambda[i] = t,
+                _ => {}
+            }
+        }
+    }
+}
+
+/// The smallest t of `points` (t, weight), t finite and weights ≥ 0, at which the total weight
+/// of the points with t' ≤ t reaches `half` (None when the whole weight stays below it): a
+/// quickselect on t that keeps the side holding it, an insertion sort for the last few points.
+fn weighted_median(points: &mut [(f64, f64)], half: f64) -> Option<f64> {
+    let mut points = points;
+    // the weight of the points already known to lie below the current range
+    let mut below = 0.0;
+    loop {
+        let len = points.len();
+        if len <= 12 {
+            for a in 1..len {
+                let p = points[a];
+                let mut b = a;
+                while b > 0 && points[b - 1].0 > p.0 {
+                    points[b] = points[b - 1];
+                    b -= 1;
+                }
+                points[b] = p;
+            }
+            for &(t, weight) in points.iter() {
+                below += weight;
+                if below >= half {
+                    return Some(t);
+                }
+            }
+            return None;
+        }
+        // the median of three as the pivot; [< pivot | = pivot | > pivot]
+        let (a, b, c) = (points[0].0, points[len / 2].0, points[len - 1].0);
+        let pivot = a.max(b).min(a.min(b).max(c));
+        let (mut less, mut i, mut more) = (0, 0, len);
+        while i < more {
+            let t = points[i].0;
+            if t < pivot {
+                points.swap(less, i);
+                less += 1;
+                i += 1;
+            } else if t > pivot {
+                more -= 1;
+                points.swap(i, more);
+            } else {
+                i += 1;
+            }
+        }
+        let lower: f64 = points[..less].iter().map(|p| p.1).sum();
+        if below + lower >= half {
+            points = &mut core::mem::take(&mut points)[..less];
+            continue;
+        }
+        let equal: f64 = points[less..more].iter().map(|p| p.1).sum();
+        below += lower + equal;
+        if below >= half {
+            return Some(pivot);
+        }
+        points = &mut core::mem::take(&mut points)[more..];
     }
 }
 
@@ -1030,6 +1151,74 @@ mod tests {
             cases > 200 && narrowed > 100 && checked > 5000,
             "{cases} cases, {narrowed} narrowed, {checked} points"
         );
+    }
+
+    #[test]
+    fn the_weighted_median_is_the_sorted_running_sums_first_crossing() {
+        let mut rng = Lcg(41);
+        let mut checked = 0;
+        for case in 0..2000 {
+            let len = 1 + case % 40;
+            // few distinct values (ties) in some cases
+            let levels = if case % 3 == 0 { 4.0 } else { 1e6 };
+            let points: Vec<(f64, f64)> = (0..len).map(|_| ((rng.next() * levels).round(), rng.next().abs())).collect();
+            let total: f64 = points.iter().map(|p| p.1).sum();
+            let half = 0.5 * total;
+            let mut sorted = points.clone();
+            sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut below = 0.0;
+            let expected = sorted.iter().find(|p| {
+                below += p.1;
+                below >= half
+            });
+            let mut work = points.clone();
+            let got = weighted_median(&mut work, half);
+            // (sums in another order may cross half at a neighbouring value only when the
+            // running sum there is within rounding of half)
+            match (expected, got) {
+                (Some(e), Some(g)) if e.0 == g => checked += 1,
+                (e, g) => {
+                    let w = |t: f64| sorted.iter().filter(|p| p.0 <= t).map(|p| p.1).sum::<f64>();
+                    let near = |t: f64| (w(t) - half).abs() <= 1e-12 * total;
+                    assert!(e.map_or(true, |e| near(e.0)) && g.map_or(true, near), "case {case}: {e:?} {g:?}");
+                }
+            }
+        }
+        assert!(checked > 1900, "{checked}");
+    }
+
+    #[test]
+    fn axis_projections_enclose_the_projections() {
+        let mut rng = Lcg(17);
+        for case in 0..200 {
+            let n = 1 + case % 7;
+            let mut z = Zonotope::new(n, 4 * n, 2 * n).unwrap();
+            for _ in 0..(case % 9) {
+                let g: Vec<f64> = (0..n).map(|_| rng.next() * 10f64.powi((case % 5) as i32 - 2)).collect();
+                z.add_generator(&g, &[]);
+            }
+            z.add_box(&vec![-0.01; n], &vec![0.03; n]);
+            let c: Vec<f64> = (0..n).map(|_| rng.next() * 100.0).collect();
+            z.shift(&c, &[]);
+            let axes: Vec<(usize, f64)> =
+                (0..n).map(|j| (j, rng.next() * 3.0 + 4.0 * f64::from(u8::from(j % 2 == 0)))).collect();
+            let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
+            z.project_axes(&axes, &mut lo, &mut hi);
+            for (i, &(j, coef)) in axes.iter().enumerate() {
+                let mut h = vec![0.0; n];
+                h[j] = coef;
+                let (p_lo, p_hi) = z.project(&h);
+                // both outward; the exact range lies within both, they differ by rounding only
+                let slack = 1e-12 * (p_hi - p_lo + p_lo.abs());
+                assert!(
+                    lo[i] <= p_lo + slack && p_hi - slack <= hi[i],
+                    "case {case}: [{}, {}] vs [{p_lo}, {p_hi}]",
+                    lo[i],
+                    hi[i]
+                );
+                assert!(hi[i] - lo[i] <= (p_hi - p_lo) * (1.0 + 1e-12) + slack);
+            }
+        }
     }
 
     #[test]

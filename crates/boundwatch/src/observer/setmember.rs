@@ -841,7 +841,7 @@ impl SetMember {
     fn predict_outputs(&mut self) {
         let n = self.n;
         if !self.axes.is_empty() {
-            // (the same bounds as the loop below, without scanning the rows of C)
+            // (the bounds of the loop below, up to rounding, without scanning the rows of C)
             let (e_lo, e_hi) = self.expected_y.parts_mut();
             self.zonotope.project_axes(&self.axes, e_lo, e_hi);
             let (v_lo, v_hi) = (self.v.lower(), self.v.upper());
