@@ -192,6 +192,86 @@ fn add_abs_columns(columns: &[f64], acc: &mut [f64]) {
     }
 }
 
+/// Calls `f::<N>(n, args…)` with N = n for the common small dimensions, N = 0 (n read at run
+/// time) otherwise: the row loops of a strip then run on fixed-length columns.
+macro_rules! with_fixed_rows {
+    ($n:expr, $f:ident($($arg:expr),*)) => {
+        match $n {
+            2 => $f::<2>(2, $($arg),*),
+            3 => $f::<3>(3, $($arg),*),
+            4 => $f::<4>(4, $($arg),*),
+            5 => $f::<5>(5, $($arg),*),
+            6 => $f::<6>(6, $($arg),*),
+            7 => $f::<7>(7, $($arg),*),
+            8 => $f::<8>(8, $($arg),*),
+            n => $f::<0>(n, $($arg),*),
+        }
+    };
+}
+
+/// The columns a strip acts on: the generator buffer (column k at k n), the active columns'
+/// indices and their ŝ_k.
+#[derive(Clone, Copy)]
+struct Rows<'a> {
+    generators: &'a [f64],
+    active: &'a [usize],
+    per_column: &'a [f64],
+}
+
+/// Row i's breakpoints (Ĝ_ik / ŝ_k, |ŝ_k|) over the active columns, column by column, into
+/// `breakpoints[i · stride..]` (none for row `skip`), their number into `points` and their
+/// weight into `away` (both zero on entry). N = n, or 0 for any n.
+#[inline(always)]
+fn gather_breakpoints<const N: usize>(
+    n: usize,
+    rows: Rows<'_>,
+    skip: usize,
+    stride: usize,
+    breakpoints: &mut [(f64, f64)],
+    points: &mut [usize],
+    away: &mut [f64],
+) {
+    let n = if N == 0 { n } else { N };
+    let (points, away) = (&mut points[..n], &mut away[..n]);
+    for &k in rows.active {
+        let s = rows.per_column[k];
+        let (inverse, weight) = (1.0 / s, s.abs());
+        let col = &rows.generators[k * n..(k + 1) * n];
+        for i in 0..n {
+            let g = col[i];
+            let t = g * inverse;
+            if g != 0.0 && i != skip && t.is_finite() {
+                breakpoints[i * stride + points[i]] = (t, weight);
+                points[i] += 1;
+                away[i] += weight;
+            }
+        }
+    }
+}
+
+/// G_ik ← G_ik − λ_i ŝ_k on the active columns (`columns`: their indices and ŝ), and
+/// Σ_k |G'_ik| over them added into `row_abs`. N = n, or 0 for any n.
+#[inline(always)]
+fn update_rows<const N: usize>(
+    n: usize,
+    generators: &mut [f64],
+    (active, per_column): (&[usize], &[f64]),
+    lambda: &[f64],
+    row_abs: &mut [f64],
+) {
+    let n = if N == 0 { n } else { N };
+    let (lambda, row_abs) = (&lambda[..n], &mut row_abs[..n]);
+    for &k in active {
+        let s = per_column[k];
+        let col = &mut generators[k * n..(k + 1) * n];
+        for i in 0..n {
+            let g = col[i] - lambda[i] * s;
+            col[i] = g;
+            row_abs[i] += g.abs();
+        }
+    }
+}
+
 /// How a strip intersection ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StripOutcome {
@@ -781,14 +861,8 @@ impl Zonotope {
         let row_abs = &mut self.row_abs[..n];
         row_abs.iter_mut().for_each(|v| *v = 0.0);
         let lambda = &self.lambda[..n];
-        for &k in &self.active[..active] {
-            let s = self.per_column[k];
-            let col = &mut self.generators[k * n..(k + 1) * n];
-            for ((g, acc), &l) in col.iter_mut().zip(row_abs.iter_mut()).zip(lambda) {
-                *g -= l * s;
-                *acc += g.abs();
-            }
-        }
+        let columns = (&self.active[..active], &self.per_column[..]);
+        with_fixed_rows!(n, update_rows(&mut self.generators, columns, lambda, row_abs));
         if lambda.iter().all(|l| *l == 0.0) {
             // (no row changed: the set is the same)
             return StripOutcome::Applied;
@@ -825,19 +899,8 @@ impl Zonotope {
         let (points, away) = (&mut self.h_points[..n], &mut self.row_abs[..n]);
         points.iter_mut().for_each(|v| *v = 0);
         away.iter_mut().for_each(|v| *v = 0.0);
-        for &k in &self.active[..active] {
-            let s = self.per_column[k];
-            let (inverse, weight) = (1.0 / s, s.abs());
-            let col = &self.generators[k * n..(k + 1) * n];
-            for (i, &g) in col.iter().enumerate() {
-                let t = g * inverse;
-                if g != 0.0 && i != single && t.is_finite() {
-                    self.breakpoints[i * stride + points[i]] = (t, weight);
-                    points[i] += 1;
-                    away[i] += weight;
-                }
-            }
-        }
+        let rows = Rows { generators: &self.generators, active: &self.active[..active], per_column: &self.per_column };
+        with_fixed_rows!(n, gather_breakpoints(rows, single, stride, &mut self.breakpoints, points, away));
         let total = spread + sigma_wide;
         let half = 0.5 * total;
         for i in 0..n {
