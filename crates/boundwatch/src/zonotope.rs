@@ -165,19 +165,42 @@ fn dense_images<const P: usize>(dense: &[f64], src_all: &[f64], dst_all: &mut [f
     }
 }
 
+/// acc\[i\] += Σ_k |G_ik| over the columns of `columns` (column-major, n rows), in column
+/// order. N = n, or 0 for any n.
+#[inline(always)]
+fn add_abs_columns_fixed<const N: usize>(n: usize, columns: &[f64], acc: &mut [f64]) {
+    let n = if N == 0 { n } else { N };
+    let acc = &mut acc[..n];
+    for col in columns.chunks_exact(n) {
+        for (a, g) in acc.iter_mut().zip(col) {
+            *a += g.abs();
+        }
+    }
+}
+
+/// Girard's score ‖g‖₁ − ‖g‖∞ of each column of `columns` (column-major, n rows) into
+/// `scores`. N = n, or 0 for any n.
+#[inline(always)]
+fn girard_scores<const N: usize>(n: usize, columns: &[f64], scores: &mut [f64]) {
+    let n = if N == 0 { n } else { N };
+    for (score, col) in scores.iter_mut().zip(columns.chunks_exact(n)) {
+        let (mut l1, mut linf) = (0.0f64, 0.0f64);
+        for &g in col {
+            let a = g.abs();
+            l1 += a;
+            linf = if a > linf { a } else { linf };
+        }
+        *score = l1 - linf;
+    }
+}
+
 /// acc\[i\] += Σ_k |G_ik| over the columns of `columns` (column-major, acc.len() rows), in
 /// column order; the common small dimensions compiled with their row count fixed.
 #[inline]
 fn add_abs_columns(columns: &[f64], acc: &mut [f64]) {
     #[inline(always)]
     fn fixed<const N: usize>(columns: &[f64], acc: &mut [f64]) {
-        let n = if N == 0 { acc.len() } else { N };
-        let acc = &mut acc[..n];
-        for col in columns.chunks_exact(n) {
-            for (a, g) in acc.iter_mut().zip(col) {
-                *a += g.abs();
-            }
-        }
+        add_abs_columns_fixed::<N>(acc.len(), columns, acc)
     }
     match acc.len() {
         0 => {}
@@ -398,16 +421,7 @@ impl Zonotope {
         }
         let remove = count - target;
         let columns = &self.generators[..n * count];
-        let scores = &mut self.per_column[..count];
-        for (score, col) in scores.iter_mut().zip(columns.chunks_exact(n)) {
-            let (mut l1, mut linf) = (0.0f64, 0.0f64);
-            for g in col {
-                let a = g.abs();
-                l1 += a;
-                linf = if a > linf { a } else { linf };
-            }
-            *score = l1 - linf;
-        }
+        with_fixed_rows!(n, girard_scores(columns, &mut self.per_column[..count]));
         // the threshold: the smallest kept score (an expected linear-time selection on a
         // copy, NaN scores as −∞); the columns above it are kept, and of those equal to it the
         // later ones
@@ -443,9 +457,7 @@ impl Zonotope {
                 }
                 next += 1;
             } else {
-                for (acc, g) in sums.iter_mut().zip(&self.generators[k * n..(k + 1) * n]) {
-                    *acc += g.abs();
-                }
+                with_fixed_rows!(n, add_abs_columns_fixed(&self.generators[k * n..(k + 1) * n], sums));
             }
         }
         let allow = sum_allowance(count - next + 1);
