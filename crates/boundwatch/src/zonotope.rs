@@ -822,7 +822,7 @@ impl Zonotope {
             // factor k's range is cut only at an end of the strip within 2|s_k| of the far end
             // of the projection (see narrow_factors: l_k > −1 iff hi − lo_s < 2|s_k|, u_k < 1
             // iff hi_s − lo < 2|s_k|): otherwise no factor narrows, and none is empty
-            if !(2.0 * largest > (hi - lo_s).min(hi_s - lo)) {
+            if 2.0 * largest <= (hi - lo_s).min(hi_s - lo) {
                 break;
             }
             match self.narrow_factors(nnz, t, radius, lo_s, hi_s) {
@@ -1255,7 +1255,7 @@ mod tests {
                 (e, g) => {
                     let w = |t: f64| sorted.iter().filter(|p| p.0 <= t).map(|p| p.1).sum::<f64>();
                     let near = |t: f64| (w(t) - half).abs() <= 1e-12 * total;
-                    assert!(e.map_or(true, |e| near(e.0)) && g.map_or(true, near), "case {case}: {e:?} {g:?}");
+                    assert!(e.is_none_or(|e| near(e.0)) && g.is_none_or(near), "case {case}: {e:?} {g:?}");
                 }
             }
         }
