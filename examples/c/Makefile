@@ -8,6 +8,9 @@
 #                                 examples/acc_nominal.toml --format c --out examples/c/acc_plan`)
 #                                 over the no_std library (`cargo build --profile nostd -p
 #                                 boundwatch-plan-c --no-default-features`), with no allocator
+#   make -C examples/c plan_bank_monitor   the same program over the exported ACC bank
+#                                 (acc_bank_plan/, `boundwatch export examples/acc_bank.toml
+#                                 --format c --out examples/c/acc_bank_plan`)
 #
 # Other C projects: `pkg-config --cflags --libs boundwatch` with PKG_CONFIG_PATH set to this
 # folder (after `make boundwatch.pc`): the static library and what it needs, or the flags below.
@@ -35,7 +38,7 @@ PLAN_INCLUDE := $(ROOT)/crates/boundwatch-plan-c/include
 NO_HEAP := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free
 
 .PHONY: all library plan-library clean
-all: monitor bench plan_monitor
+all: monitor bench plan_monitor plan_bank_monitor
 
 library:
 ifneq ($(CARGO),)
@@ -55,6 +58,10 @@ plan_monitor: plan_monitor.c acc_plan/boundwatch_plan.c acc_plan/boundwatch_plan
 	$(CC) $(CFLAGS) -I$(PLAN_INCLUDE) -Iacc_plan -o $@ plan_monitor.c acc_plan/boundwatch_plan.c $(PLAN_LIB) \
 		$(LDFLAGS) $(NO_HEAP)
 
+plan_bank_monitor: plan_monitor.c acc_bank_plan/boundwatch_plan.c acc_bank_plan/boundwatch_plan.h $(PLAN_INCLUDE)/bw_plan.h $(PLAN_LIB)
+	$(CC) $(CFLAGS) -I$(PLAN_INCLUDE) -Iacc_bank_plan -o $@ plan_monitor.c acc_bank_plan/boundwatch_plan.c $(PLAN_LIB) \
+		$(LDFLAGS) $(NO_HEAP)
+
 monitor: monitor.c $(INCLUDE)/boundwatch.h $(LIB)
 	$(CC) $(CFLAGS) -I$(INCLUDE) -o $@ monitor.c $(LIB) $(LDFLAGS) $(NATIVE_LIBS)
 
@@ -70,4 +77,4 @@ boundwatch.pc:
 		"$$(sed -n 's/^version = "\(.*\)"/\1/p' $(ROOT)/Cargo.toml | head -1)" '$(LDFLAGS) $(NATIVE_LIBS)' > $@
 
 clean:
-	rm -f monitor bench monitor_cpp plan_monitor boundwatch.pc
+	rm -f monitor bench monitor_cpp plan_monitor plan_bank_monitor boundwatch.pc

@@ -122,12 +122,12 @@ enum Command {
     /// firmware runs the step with no allocator.
     #[command(
         after_help = "Covers the nominal interval observer (network bounds by IBP in f64), its verdicts, alerts and\n\
-faults, and with [faults] the bank of interval observers (every member; --format rust only for now); a\n\
-file with [shield], kind = \"zonotope\", CROWN or float32 bounds or a range of sampling intervals is\n\
-refused with the key named. Prints the plan's constant and state bytes.\n\n\
+faults, and with [faults] the bank of interval observers (every member); a file with [shield],\n\
+kind = \"zonotope\", CROWN or float32 bounds or a range of sampling intervals is refused with the key\n\
+named. Prints the plan's constant and state bytes.\n\n\
 Examples:\n  boundwatch export examples/acc_nominal.toml --format rust --out plan\n  \
 boundwatch export examples/acc_nominal.toml --format c --out plan\n  \
-boundwatch export examples/acc_bank.toml --format rust --out bank"
+boundwatch export examples/acc_bank.toml --format c --out bank"
     )]
     Export {
         /// System file (TOML).
@@ -472,11 +472,6 @@ fn cmd_export(file: &Path, network: Option<&Path>, format: &str, out: &Path) -> 
     let spec = SystemFile::load(file, network)?;
     let gain = design(&spec.model, &spec.design)?;
     let export = boundwatch::plan::export::Export::new(&spec, &gain)?;
-    if format == "c" && export.has_bank() {
-        return Err(CliError::Msg(
-            "faults: export --format c does not write the bank of observers yet: use --format rust".into(),
-        ));
-    }
     let source = file.file_name().map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().into_owned());
     make_dir(out)?;
     let (constants, state) = if format == "rust" {

@@ -376,7 +376,8 @@ fn shield_campaign_is_the_study_runner_and_shards_add_up() {
 
 /// `export` writes the plan's Rust source, and its C source (the committed
 /// examples/c/acc_plan), and prints its memory; with [faults] (examples/acc_bank.toml) the bank
-/// of every member; an unknown format is refused by name.
+/// of every member (its C source the committed examples/c/acc_bank_plan); an unknown format is
+/// refused by name.
 #[test]
 fn export_writes_the_plan_and_names_what_it_refuses() {
     let out_dir = std::env::temp_dir().join(format!("boundwatch-export-{}", std::process::id()));
@@ -428,9 +429,22 @@ fn export_writes_the_plan_and_names_what_it_refuses() {
             && source.contains("static M6_STEP_MAP_DENSE")
     );
     std::fs::remove_dir_all(&out_dir).unwrap();
+    // the bank as C: the committed examples/c/acc_bank_plan, and the bytes the header states
     let out = run(&["export", "examples/acc_bank.toml", "--format", "c", "--out", dir]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("faults: export --format c does not write the bank"));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    for name in ["boundwatch_plan.h", "boundwatch_plan.c"] {
+        let written = std::fs::read_to_string(out_dir.join(name)).unwrap();
+        let committed = std::fs::read_to_string(root().join("examples/c/acc_bank_plan").join(name)).unwrap();
+        assert!(written == committed, "{name} differs from examples/c/acc_bank_plan/{name}");
+    }
+    let header = std::fs::read_to_string(out_dir.join("boundwatch_plan.h")).unwrap();
+    for (key, define) in [("constant bytes:", "CONSTANT_BYTES"), ("state bytes:", "STATE_BYTES")] {
+        let line = stdout.lines().find(|l| l.starts_with(key)).unwrap_or_else(|| panic!("no {key} in {stdout}"));
+        let value = line[key.len()..].trim();
+        assert!(header.contains(&format!("#define BOUNDWATCH_BANK_{define} {value}\n")), "{key} {value}");
+    }
+    std::fs::remove_dir_all(&out_dir).unwrap();
     let out = run(&["export", "examples/acc_nominal.toml", "--format", "ada", "--out", dir]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--format: unknown format 'ada'"));

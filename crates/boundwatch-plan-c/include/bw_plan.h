@@ -7,6 +7,12 @@
  * --out DIR` (DIR/boundwatch_plan.h, DIR/boundwatch_plan.c). A bw_plan_state lives in the
  * caller's memory (a static, the stack) with buffers of the sizes the export states.
  *
+ * A bw_bank is the bank of interval observers of a file with [faults] (`boundwatch_bank` in the
+ * same files): one bw_plan per hypothesis and how they combine. bw_bank_check, bw_bank_init,
+ * bw_bank_reset and bw_bank_step work as the bw_plan_ functions, with a bw_bank_state, four
+ * buffers and a bw_bank_record; what is said below of a plan and its state holds for a bank and
+ * its state.
+ *
  * Ownership: the library keeps no pointer but those in bw_plan_state (the plan and the buffers
  * given to bw_plan_init) and those it writes into bw_plan_record (into the state's buffers,
  * valid until the next bw_plan_step or bw_plan_reset on that state). The plan and everything it
@@ -43,6 +49,10 @@
 
 // Bytes of a state's message (with its NUL).
 #define BW_PLAN_MESSAGE_BYTES 128
+
+// The bank descriptor's layout version: `bw_bank.abi` must equal it (each member's `abi` is
+// BW_PLAN_ABI).
+#define BW_BANK_ABI 1
 
 // The descriptors' layout version: `bw_plan.abi` must equal it (a plan written for another
 // header is refused).
@@ -344,6 +354,154 @@ typedef struct bw_plan_record {
   const bool *faults;
 } bw_plan_record;
 
+// The verified bank of interval observers as constants (`boundwatch export --format c` of a
+// file with `[faults]`): one plan per hypothesis, the nominal first, and how they combine.
+// Flags are 0 or 1.
+typedef struct bw_bank {
+  // BW_BANK_ABI.
+  uint32_t abi;
+  // One plan per hypothesis, the nominal first; the first one's constraints give the
+  // verdicts.
+  const struct bw_plan *members;
+  // Their number (hypotheses).
+  size_t members_len;
+  // Consecutive consistent samples before a unit or a hypothesis is re-admitted (≥ 1).
+  uint32_t readmit_after;
+  // Verdicts always use the tolerant estimate.
+  uint8_t tolerant_verdicts;
+  // Unit u's channels are `unit_channels[unit_starts[u]..unit_starts[u + 1]]` (units + 1
+  // offsets).
+  const size_t *unit_starts;
+  // Their number.
+  size_t unit_starts_len;
+  // The units' channels (output indices), unit after unit.
+  const size_t *unit_channels;
+  // Their number.
+  size_t unit_channels_len;
+  // members × units: member i does not use unit u.
+  const uint8_t *ignores;
+  // Its length.
+  size_t ignores_len;
+  // members × outputs: member i uses channel c.
+  const uint8_t *trusts;
+  // Its length.
+  size_t trusts_len;
+} bw_bank;
+
+// The sizes of a bank: its dimensions and the lengths of a state's buffers.
+typedef struct bw_bank_sizes {
+  // States n.
+  size_t states;
+  // Outputs p.
+  size_t outputs;
+  // Exogenous inputs m.
+  size_t inputs;
+  // Constraints (verdicts and alerts).
+  size_t constraints;
+  // Units (faults, suspects, exclusions).
+  size_t units;
+  // Hypotheses (members).
+  size_t hypotheses;
+  // Doubles of the work buffer.
+  size_t work;
+  // Pairs of the kernel's scratch.
+  size_t pairs;
+  // Flags.
+  size_t flags;
+  // Counters (uint32_t).
+  size_t counts;
+} bw_bank_sizes;
+
+// The run-time state of one bank in the caller's memory: the buffers given to bw_bank_init and
+// where the step is. Written by the library only; zero it or leave it as bw_bank_init left it.
+typedef struct bw_bank_state {
+  // The bank this state was made for.
+  const struct bw_bank *bank;
+  // The work buffer.
+  double *work;
+  // Its length in doubles.
+  size_t work_len;
+  // The kernel's scratch: 2·`pairs_len` doubles.
+  double *pairs;
+  // Its length in pairs.
+  size_t pairs_len;
+  // The flags.
+  bool *flags;
+  // Their number.
+  size_t flags_len;
+  // The counters.
+  uint32_t *counts;
+  // Their number.
+  size_t counts_len;
+  // Which half of each member's work buffer holds its current state (0 or 1).
+  size_t current;
+  // The number of steps since the start (the next sample's index).
+  uint64_t steps;
+  // The member whose hypothesis matches the exclusions (SIZE_MAX: none).
+  size_t nominal_member;
+  // The fault model's assumption stood refuted (0 or 1).
+  uint8_t assumption_refuted;
+  // Verdicts use the tolerant estimate (0 or 1).
+  uint8_t use_tolerant;
+  // The last failure's text (NUL-terminated; empty after a success of bw_bank_init).
+  char message[BW_PLAN_MESSAGE_BYTES];
+} bw_bank_state;
+
+// One bank step's record: pointers into the state's buffers (valid until the next
+// bw_bank_step or bw_bank_reset on the state); the fields of `boundwatch monitor`'s record with
+// `[faults]`.
+//
+// Invariant (under the system file's assumptions, with at most the fault model's faulty units):
+// [x_tolerant_lower, x_tolerant_upper] ∋ x[t]; without faults also [x_lower, x_upper] ∋ x[t]
+// (the estimate verdicts use), [x_pred_lower, x_pred_upper] ∋ x[t+1], [y_pred_lower,
+// y_pred_upper] ∋ y[t+1]; faults[u]: unit u is certainly faulty.
+typedef struct bw_bank_record {
+  // The sample's index (0 for the first).
+  uint64_t index;
+  // x[t]'s interval verdicts use (the nominal or the tolerant estimate), lower ends (states).
+  const double *x_lower;
+  // Its upper ends.
+  const double *x_upper;
+  // x[t+1]'s interval of that estimate, lower ends (states).
+  const double *x_pred_lower;
+  // Its upper ends.
+  const double *x_pred_upper;
+  // The interval y[t] was predicted in, lower ends (outputs).
+  const double *y_lower;
+  // Its upper ends.
+  const double *y_upper;
+  // y[t+1]'s interval, lower ends (outputs).
+  const double *y_pred_lower;
+  // Its upper ends.
+  const double *y_pred_upper;
+  // The fault-tolerant interval of x[t], lower ends (states).
+  const double *x_tolerant_lower;
+  // Its upper ends.
+  const double *x_tolerant_upper;
+  // Per unit: proven faulty.
+  const bool *faults;
+  // Per unit: a possible culprit.
+  const bool *suspects;
+  // Per unit: excluded from the nominal estimate.
+  const bool *excluded;
+  // Per hypothesis: its member runs unrefuted.
+  const bool *standing;
+  // Per hypothesis: refuted (latched until a restart stood `readmit_after` samples).
+  const bool *refuted;
+  // Per hypothesis, `states` entries each: its member's interval of x[t], lower ends.
+  const double *hypothesis_lower;
+  // Upper ends, as `hypothesis_lower`.
+  const double *hypothesis_upper;
+  // The nominal hypothesis stood refuted at this step.
+  bool nominal_refuted;
+  // More than the fault model's faulty units (or another bound failed).
+  bool assumption_refuted;
+  // A unit is excluded, or the assumption was refuted.
+  bool degraded;
+  // Verdicts use the tolerant estimate.
+  bool use_tolerant;
+} bw_bank_record;
+
 // Success.
 #define BW_PLAN_OK 0
 
@@ -413,6 +571,50 @@ bw_plan_status bw_plan_step(const struct bw_plan *plan,
 
 // A status's name ("BW_PLAN_OK", …; "unknown status" otherwise): static text.
 const char *bw_plan_status_name(bw_plan_status status);
+
+// Checks `bank` in full (as bw_bank_init does) and writes its sizes to `sizes` (may be NULL).
+// On a failure, writes its text to `message` (`message_len` bytes, NUL-terminated; may be
+// NULL): the part, and for a member's part `members[i]`.
+bw_plan_status bw_bank_check(const struct bw_bank *bank,
+                             struct bw_bank_sizes *sizes,
+                             char *message,
+                             size_t message_len);
+
+// Makes `state` the state of `bank` at t = 0 in the given buffers (`work_len` doubles,
+// `pairs_len` pairs = 2·`pairs_len` doubles, `flags_len` flags, `counts_len` counters; at least
+// the sizes of bw_bank_check; four distinct buffers): checks the bank in full, then every
+// member at x[0]'s box, every hypothesis standing, nothing excluded. The state keeps the
+// pointers. A failure leaves the state unusable until an init succeeds.
+bw_plan_status bw_bank_init(const struct bw_bank *bank,
+                            struct bw_bank_state *state,
+                            double *work,
+                            size_t work_len,
+                            double *pairs,
+                            size_t pairs_len,
+                            bool *flags,
+                            size_t flags_len,
+                            uint32_t *counts,
+                            size_t counts_len);
+
+// Back to t = 0 (the state of bw_bank_init, in the same buffers).
+bw_plan_status bw_bank_reset(const struct bw_bank *bank, struct bw_bank_state *state);
+
+// One sample: the measurement `y` (`y_len` = outputs) and the input `u` (`u_len` = inputs,
+// inside its bounds) when known, else `u` NULL (u anywhere in its bounds). Steps every member
+// and combines them; writes each constraint's verdict (BW_PLAN_SAFE, BW_PLAN_UNKNOWN,
+// BW_PLAN_UNSAFE) on the estimate verdicts use into `verdicts` and its alert into `alerts`
+// (`constraints_len` each; NULL when there are none), and the bank's record into `record`. No
+// allocation. A failure leaves the state as it was.
+bw_plan_status bw_bank_step(const struct bw_bank *bank,
+                            struct bw_bank_state *state,
+                            const double *y,
+                            size_t y_len,
+                            const double *u,
+                            size_t u_len,
+                            uint8_t *verdicts,
+                            bool *alerts,
+                            size_t constraints_len,
+                            struct bw_bank_record *record);
 
 // The C library's abort (newlib, picolibc and glibc have it).
 extern void abort(void);

@@ -258,7 +258,7 @@ unsafe impl Sync for bw_plan_constraint {}
 ///
 /// # Safety
 /// A non-NULL `ptr` points to `len` initialised values that stay unchanged for `'a`.
-unsafe fn checked_slice<'a, T>(at: &'static str, ptr: *const T, len: usize) -> Result<&'a [T], PlanError> {
+pub(crate) unsafe fn checked_slice<'a, T>(at: &'static str, ptr: *const T, len: usize) -> Result<&'a [T], PlanError> {
     if len == 0 {
         return Ok(&[]);
     }
@@ -280,7 +280,7 @@ unsafe fn checked_slice<'a, T>(at: &'static str, ptr: *const T, len: usize) -> R
 /// # Safety
 /// `checked_slice(ptr, len)` returned Ok for these values, and the array is unchanged.
 #[inline]
-unsafe fn trusted_slice<'a, T>(ptr: *const T, len: usize) -> &'a [T] {
+pub(crate) unsafe fn trusted_slice<'a, T>(ptr: *const T, len: usize) -> &'a [T] {
     if len == 0 {
         &[]
     } else {

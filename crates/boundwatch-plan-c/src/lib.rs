@@ -10,6 +10,9 @@
 //! [`boundwatch::plan::Plan::judge`], so a C plan's records are the Rust plan's and the
 //! runtime's bit for bit. Without std the library has a panic handler that aborts and a global
 //! allocator that refuses every request (a checked plan reaches neither).
+//!
+//! A file with `[faults]` exports its bank of interval observers as a `bw_bank` (one `bw_plan`
+//! per member), stepped by [`bw_bank_step`] ([`bank`]) with the runtime's bank records.
 
 #![cfg_attr(not(feature = "std"), no_std)]
 #![allow(non_camel_case_types)]
@@ -21,12 +24,14 @@
 // links
 #![allow(rustdoc::broken_intra_doc_links)]
 
+pub mod bank;
 pub mod desc;
 #[cfg(not(feature = "std"))]
 mod firmware;
 #[cfg(feature = "std")]
 pub mod write;
 
+pub use bank::*;
 use boundwatch::monitor::Verdict;
 use boundwatch::plan::{PlanError, State};
 use core::ffi::c_char;
@@ -159,7 +164,7 @@ impl core::fmt::Write for Message<'_> {
 }
 
 /// Writes `text` into `buffer` (truncated, NUL-terminated).
-fn write_message(buffer: &mut [c_char], text: impl core::fmt::Display) {
+pub(crate) fn write_message(buffer: &mut [c_char], text: impl core::fmt::Display) {
     use core::fmt::Write;
     let mut m = Message { buffer, len: 0 };
     if let Some(first) = m.buffer.first_mut() {
@@ -181,7 +186,7 @@ fn status_of(e: &PlanError) -> bw_plan_status {
 }
 
 /// Records a failure in `message` and returns its status.
-fn fail(message: &mut [c_char], e: PlanError) -> bw_plan_status {
+pub(crate) fn fail(message: &mut [c_char], e: PlanError) -> bw_plan_status {
     write_message(message, e);
     status_of(&e)
 }

@@ -1,17 +1,21 @@
-//! The plan as C source (`boundwatch export --format c`), and a plan's descriptor built in
-//! memory over a Rust plan's slices (for hosts and tests). Needs `std`.
+//! The plan as C source (`boundwatch export --format c`; with `[faults]` the bank), and a
+//! plan's or a bank's descriptor built in memory over a Rust plan's slices (for hosts and
+//! tests). Needs `std`.
 //!
 //! Every double is written as a hexadecimal floating constant (C99), so the compiled constants
 //! are the runtime's bit for bit; every array has its length in its declaration and the
 //! descriptor takes the lengths from `sizeof`.
 
+use crate::bank::{bw_bank, bw_bank_state, BW_BANK_ABI};
 use crate::desc::*;
 use crate::{bw_plan_state, BW_PLAN_MESSAGE_BYTES};
 use boundwatch::interval::{AffineRef, LayoutRef};
 use boundwatch::monitor::ConstraintRef;
 use boundwatch::network::Activation;
+use boundwatch::plan::bank::BankPlan;
 use boundwatch::plan::export::Export;
 use boundwatch::plan::{NetworkRead, Plan};
+use std::collections::HashMap;
 use std::fmt::Write;
 use std::marker::PhantomData;
 
@@ -78,6 +82,11 @@ pub fn buffers_bytes(work: usize, pairs: usize, flags: usize) -> usize {
 struct CWriter {
     arrays: String,
     bytes: usize,
+    /// Put before every array's name (a bank member's `m{i}_`).
+    prefix: String,
+    /// With `Some`, an array equal in type and value to one written before is that one (a
+    /// bank's members share their network, boxes and constraints): its text → its name.
+    reuse: Option<HashMap<String, String>>,
 }
 
 impl CWriter {
@@ -87,6 +96,27 @@ impl CWriter {
         if values.is_empty() {
             return "NULL, 0".into();
         }
+        let key = self.reuse.as_ref().map(|_| format!("{ty}|{per}|{}", values.join(",")));
+        let name = match (&self.reuse, &key) {
+            (Some(reuse), Some(key)) if reuse.contains_key(key) => reuse[key].clone(),
+            _ => {
+                let name = format!("{}{name}", self.prefix);
+                self.write_array(&name, ty, values, per, element_bytes);
+                if let (Some(reuse), Some(key)) = (&mut self.reuse, key) {
+                    reuse.insert(key, name.clone());
+                }
+                name
+            }
+        };
+        if per == 1 {
+            format!("{name}, BW_COUNT({name})")
+        } else {
+            format!("{name}, BW_COUNT({name}) / {per}")
+        }
+    }
+
+    /// The array's definition (see [`CWriter::array`]).
+    fn write_array(&mut self, name: &str, ty: &str, values: &[String], per: usize, element_bytes: usize) {
         let elements = values.len() / per;
         self.bytes += elements * element_bytes;
         let dims = if per == 1 { format!("[{elements}]") } else { format!("[{}]", values.len()) };
@@ -96,11 +126,6 @@ impl CWriter {
             let _ = writeln!(self.arrays, "    {},", chunk.join(", "));
         }
         self.arrays.push_str("};\n");
-        if per == 1 {
-            format!("{name}, BW_COUNT({name})")
-        } else {
-            format!("{name}, BW_COUNT({name}) / {per}")
-        }
     }
 
     fn floats(&mut self, name: &str, values: &[f64]) -> String {
@@ -173,7 +198,8 @@ impl CWriter {
         )
     }
 
-    fn write(mut self, plan: &Plan<'_>, export: &Export, source: &str) -> CSource {
+    /// A `bw_plan` initialiser of `plan`, its arrays written before it.
+    fn plan_initializer(&mut self, plan: &Plan<'_>) -> String {
         let step_map = self.affine("step_map", &plan.step_map);
         let output_map = self.affine("output_map", &plan.output_map);
         let mut stages = Vec::new();
@@ -226,6 +252,17 @@ impl CWriter {
             NetworkRead::State { with_noise: false } => "BW_PLAN_READS_STATE",
             NetworkRead::State { with_noise: true } => "BW_PLAN_READS_STATE_WITH_NOISE",
         };
+        let (n, p, m) = (plan.states, plan.outputs, plan.inputs);
+        format!(
+            "{{\n    BW_PLAN_ABI,\n    {n}, {p}, {m},\n    {x0_lower},\n    {x0_upper},\n    \
+             {u_lower},\n    {u_upper},\n    {v_lower},\n    {v_upper},\n    {step_map},\n    {output_map},\n    \
+             {network_reads},\n    {network},\n    {},\n    {direct_rows},\n    {constraints},\n}}",
+            u8::from(plan.refine),
+        )
+    }
+
+    fn write(mut self, plan: &Plan<'_>, export: &Export, source: &str) -> CSource {
+        let init = self.plan_initializer(plan);
         let constant_bytes = self.bytes + size_of::<bw_plan>();
         let sizes = plan.sizes();
         let state_bytes = buffers_bytes(sizes.work, sizes.pairs, sizes.flags);
@@ -280,21 +317,157 @@ impl CWriter {
              * Every double is a hexadecimal constant, the runtime's bit for bit. */\n\
              #include <math.h>\n#include <stddef.h>\n\n#include \"boundwatch_plan.h\"\n\n\
              #define BW_COUNT(a) (sizeof(a) / sizeof((a)[0]))\n\n{}\n\
-             const bw_plan boundwatch_plan = {{\n    BW_PLAN_ABI,\n    {n}, {p}, {m},\n    {x0_lower},\n    {x0_upper},\n    \
-             {u_lower},\n    {u_upper},\n    {v_lower},\n    {v_upper},\n    {step_map},\n    {output_map},\n    \
-             {network_reads},\n    {network},\n    {},\n    {direct_rows},\n    {constraints},\n}};\n\n\
+             const bw_plan boundwatch_plan = {init};\n\n\
              const char *const boundwatch_plan_constraint_names[BOUNDWATCH_PLAN_CONSTRAINTS] = {{ {constraint_names} }};\n\
              const char *const boundwatch_plan_output_names[BOUNDWATCH_PLAN_OUTPUTS] = {{ {output_names} }};\n",
             self.arrays,
-            u8::from(plan.refine),
         );
         CSource { header: h, source: c, constant_bytes, state_bytes }
     }
+
+    fn write_bank(mut self, bank: &BankPlan<'_>, export: &Export, source: &str) -> CSource {
+        self.reuse = Some(HashMap::new());
+        let mut members = Vec::new();
+        for (i, member) in bank.members.iter().enumerate() {
+            self.prefix = format!("m{i}_");
+            members.push(self.plan_initializer(member));
+        }
+        self.prefix.clear();
+        let members = self.array("members", "bw_plan", &members, 1, size_of::<bw_plan>());
+        let unit_starts = self.sizes("unit_starts", bank.unit_starts);
+        let unit_channels = self.sizes("unit_channels", bank.unit_channels);
+        let flags = |v: &[bool]| v.iter().map(|&b| u8::from(b).to_string()).collect::<Vec<_>>();
+        let ignores = self.array("ignores", "uint8_t", &flags(bank.ignores), 1, 1);
+        let trusts = self.array("trusts", "uint8_t", &flags(bank.trusts), 1, 1);
+        let constant_bytes = self.bytes + size_of::<bw_bank>();
+        let sizes = bank.sizes();
+        let state_bytes = bank_buffers_bytes(sizes.work, sizes.pairs, sizes.flags, sizes.counts);
+        let first = &bank.members[0];
+        let (n, p, m, k) = (first.states, first.outputs, first.inputs, first.constraints.len());
+        let (h, units) = (bank.members.len(), bank.unit_count());
+        let source = source.replace("*/", "* /");
+        let name = export.name().replace("*/", "* /");
+        let names = |v: &[&str]| v.iter().map(|s| c_string(s)).collect::<Vec<_>>().join(", ");
+        let constraint_names = names(&export.constraint_names());
+        let outputs: Vec<&str> = export.output_names().iter().map(String::as_str).collect();
+        let output_names = names(&outputs);
+        let unit_names: Vec<&str> = export.unit_names().iter().map(String::as_str).collect();
+        let unit_names = names(&unit_names);
+
+        let mut hd = String::new();
+        let _ = write!(
+            hd,
+            "/* The verified bank of interval observers of {source} ({name}) as constants: written by\n \
+             * `boundwatch export --format c`. {h} members: the nominal observer, then one per fault hypothesis\n \
+             * (arrays equal in value are written once, named by the first member that has them).\n \
+             * Constants: {constant_bytes} bytes; state: {state_bytes} bytes (boundwatch_bank_buffers), on a 64-bit target.\n \
+             * Link with boundwatch_plan.c and libboundwatch_plan_c.a (include/bw_plan.h). Use:\n \
+             *   static boundwatch_bank_buffers b;  boundwatch_bank_start(&b);\n \
+             * then bw_bank_step(&boundwatch_bank, &b.state, y, BOUNDWATCH_BANK_OUTPUTS, u or NULL,\n \
+             * BOUNDWATCH_BANK_INPUTS, verdicts, alerts, BOUNDWATCH_BANK_CONSTRAINTS, &record) once per sample. */\n\
+             #ifndef BOUNDWATCH_BANK_EXPORT_H\n#define BOUNDWATCH_BANK_EXPORT_H\n\n#include \"bw_plan.h\"\n\n\
+             /* the dimensions and the state's buffer sizes */\n\
+             #define BOUNDWATCH_BANK_STATES {n}\n#define BOUNDWATCH_BANK_OUTPUTS {p}\n#define BOUNDWATCH_BANK_INPUTS {m}\n\
+             #define BOUNDWATCH_BANK_CONSTRAINTS {k}\n#define BOUNDWATCH_BANK_UNITS {units}\n#define BOUNDWATCH_BANK_HYPOTHESES {h}\n\
+             #define BOUNDWATCH_BANK_WORK {}\n#define BOUNDWATCH_BANK_PAIRS {}\n#define BOUNDWATCH_BANK_FLAGS {}\n#define BOUNDWATCH_BANK_COUNTS {}\n\
+             /* the memory: the constants (names excluded) and sizeof(boundwatch_bank_buffers), on a 64-bit target */\n\
+             #define BOUNDWATCH_BANK_CONSTANT_BYTES {constant_bytes}\n#define BOUNDWATCH_BANK_STATE_BYTES {state_bytes}\n\n\
+             #ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n\
+             /* the bank (every constant the step reads) */\nextern const bw_bank boundwatch_bank;\n\
+             /* the constraints' names, in the order of the verdicts; the outputs'; the units', in the order of\n   \
+             the record's faults, suspects and exclusions */\n\
+             extern const char *const boundwatch_bank_constraint_names[BOUNDWATCH_BANK_CONSTRAINTS];\n\
+             extern const char *const boundwatch_bank_output_names[BOUNDWATCH_BANK_OUTPUTS];\n\
+             extern const char *const boundwatch_bank_unit_names[BOUNDWATCH_BANK_UNITS];\n\n\
+             /* a state and its buffers, of fixed size (a static or a local) */\n\
+             typedef struct boundwatch_bank_buffers {{\n    bw_bank_state state;\n    double work[BOUNDWATCH_BANK_WORK];\n    \
+             double pairs[BOUNDWATCH_BANK_PAIRS][2];\n    bool flags[BOUNDWATCH_BANK_FLAGS];\n    \
+             uint32_t counts[BOUNDWATCH_BANK_COUNTS];\n}} boundwatch_bank_buffers;\n\n\
+             /* the state at t = 0 in `b` (checks the bank once) */\n\
+             static inline bw_plan_status boundwatch_bank_start(boundwatch_bank_buffers *b) {{\n    \
+             return bw_bank_init(&boundwatch_bank, &b->state, b->work, BOUNDWATCH_BANK_WORK, &b->pairs[0][0],\n                        \
+             BOUNDWATCH_BANK_PAIRS, b->flags, BOUNDWATCH_BANK_FLAGS, b->counts, BOUNDWATCH_BANK_COUNTS);\n}}\n\n\
+             #ifdef __cplusplus\n}}\nstatic_assert(sizeof(boundwatch_bank_buffers) == BOUNDWATCH_BANK_STATE_BYTES || sizeof(void *) != 8,\n              \
+             \"the state's size\");\n#else\n_Static_assert(sizeof(boundwatch_bank_buffers) == BOUNDWATCH_BANK_STATE_BYTES || sizeof(void *) != 8,\n               \
+             \"the state's size\");\n#endif\n\n#endif\n",
+            sizes.work,
+            sizes.pairs,
+            sizes.flags,
+            sizes.counts,
+        );
+
+        let mut c = String::new();
+        let _ = write!(
+            c,
+            "/* The verified bank of interval observers of {source} ({name}): its constants, written by\n \
+             * `boundwatch export --format c`. Every double is a hexadecimal constant, the runtime's bit for bit. */\n\
+             #include <math.h>\n#include <stddef.h>\n#include <stdint.h>\n\n#include \"boundwatch_plan.h\"\n\n\
+             #define BW_COUNT(a) (sizeof(a) / sizeof((a)[0]))\n\n{}\n\
+             const bw_bank boundwatch_bank = {{\n    BW_BANK_ABI,\n    {members},\n    {}, {},\n    {unit_starts},\n    \
+             {unit_channels},\n    {ignores},\n    {trusts},\n}};\n\n\
+             const char *const boundwatch_bank_constraint_names[BOUNDWATCH_BANK_CONSTRAINTS] = {{ {constraint_names} }};\n\
+             const char *const boundwatch_bank_output_names[BOUNDWATCH_BANK_OUTPUTS] = {{ {output_names} }};\n\
+             const char *const boundwatch_bank_unit_names[BOUNDWATCH_BANK_UNITS] = {{ {unit_names} }};\n",
+            self.arrays,
+            bank.readmit_after,
+            u8::from(bank.tolerant_verdicts),
+        );
+        CSource { header: hd, source: c, constant_bytes, state_bytes }
+    }
 }
 
-/// The plan of `export` as C source; `source` names the system file in the comments.
+/// The bytes of `boundwatch_bank_buffers` with these buffer sizes on this target: the state,
+/// the doubles, the pairs, the flags and the counters, each at its alignment.
+pub fn bank_buffers_bytes(work: usize, pairs: usize, flags: usize, counts: usize) -> usize {
+    let bytes = size_of::<bw_bank_state>() + 8 * work + 16 * pairs + flags;
+    let bytes = bytes.div_ceil(align_of::<u32>()) * align_of::<u32>() + 4 * counts;
+    bytes.div_ceil(align_of::<bw_bank_state>()) * align_of::<bw_bank_state>()
+}
+
+/// The plan of `export` as C source (with `[faults]`: the bank, `boundwatch_bank`); `source`
+/// names the system file in the comments.
 pub fn c_source(export: &Export, source: &str) -> CSource {
-    export.with_plan(|plan| CWriter::default().write(plan, export, source))
+    let bank = export.with_bank_plan(|bank| bank.map(|b| CWriter::default().write_bank(b, export, source)));
+    bank.unwrap_or_else(|| export.with_plan(|plan| CWriter::default().write(plan, export, source)))
+}
+
+/// A bank's descriptor over a Rust bank plan's slices, with the members' descriptors it points
+/// to (on the heap, so the descriptor stays valid when this value moves).
+#[derive(Debug)]
+pub struct BankDescriptor<'a> {
+    bank: bw_bank,
+    _members: Vec<Descriptor<'a>>,
+    _plans: Vec<bw_plan>,
+}
+
+impl<'a> BankDescriptor<'a> {
+    /// The descriptor of `bank`, pointing to its slices.
+    pub fn new(bank: &BankPlan<'a>) -> BankDescriptor<'a> {
+        let members: Vec<Descriptor<'a>> = bank.members.iter().map(Descriptor::new).collect();
+        let plans: Vec<bw_plan> = members.iter().map(|d| *d.plan()).collect();
+        let desc = bw_bank {
+            abi: BW_BANK_ABI,
+            members: plans.as_ptr(),
+            members_len: plans.len(),
+            readmit_after: bank.readmit_after,
+            tolerant_verdicts: u8::from(bank.tolerant_verdicts),
+            unit_starts: bank.unit_starts.as_ptr(),
+            unit_starts_len: bank.unit_starts.len(),
+            unit_channels: bank.unit_channels.as_ptr(),
+            unit_channels_len: bank.unit_channels.len(),
+            // a bool is one byte, 0 or 1
+            ignores: bank.ignores.as_ptr().cast(),
+            ignores_len: bank.ignores.len(),
+            trusts: bank.trusts.as_ptr().cast(),
+            trusts_len: bank.trusts.len(),
+        };
+        BankDescriptor { bank: desc, _members: members, _plans: plans }
+    }
+
+    /// The descriptor (valid while `self` lives).
+    pub fn bank(&self) -> &bw_bank {
+        &self.bank
+    }
 }
 
 /// A plan's descriptor over a Rust plan's slices, with the stage and constraint descriptors it

@@ -3,14 +3,17 @@
 //! range, the measurement refinement, a network reading the state interval) over random
 //! streams with noise at the vertices of its box and sensor faults; the committed C export of
 //! examples/acc_nominal.toml is what `export --format c` writes now; a bad descriptor, state or
-//! sample is a status code that changes nothing.
+//! sample is a status code that changes nothing. The same for the bank of interval observers
+//! (`bw_bank_*`): bank descriptors of the ACC variants with `[faults]` over streams with a fault
+//! on one channel, the committed export of examples/acc_bank.toml, bad bank descriptors.
 
 use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain};
 use boundwatch::monitor::Verdict;
+use boundwatch::plan::bank::BankState;
 use boundwatch::plan::export::Export;
 use boundwatch::runtime::Runtime;
-use boundwatch_plan_c::write::{c_source, Descriptor};
+use boundwatch_plan_c::write::{bank_buffers_bytes, c_source, BankDescriptor, Descriptor};
 use boundwatch_plan_c::*;
 use proptest::prelude::*;
 use std::ffi::CStr;
@@ -22,7 +25,9 @@ use counting::allocations;
 
 #[path = "../../boundwatch/tests/support/plan_acc.rs"]
 mod plan_acc;
-use plan_acc::{closed_loop, every_other, nominal_variants as variants, sine, Sample};
+use plan_acc::{
+    bank_variants, closed_loop, every_other, nominal_variants as variants, sine, vertex_noise, window, Sample,
+};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -409,5 +414,358 @@ fn bad_descriptors_states_and_samples_are_status_codes() {
         // SAFETY: bw_plan_status_name returns static NUL-terminated text
         let name = unsafe { CStr::from_ptr(bw_plan_status_name(BW_PLAN_ERR_OUTSIDE_BOUNDS)) };
         assert_eq!(name.to_str().unwrap(), "BW_PLAN_ERR_OUTSIDE_BOUNDS");
+    });
+}
+
+/// A bank state's buffers of the sizes `bw_bank_check` gives.
+struct BankBuffers {
+    state: bw_bank_state,
+    work: Vec<f64>,
+    pairs: Vec<f64>,
+    flags: Vec<bool>,
+    counts: Vec<u32>,
+    sizes: bw_bank_sizes,
+}
+
+fn bank_message(state: &bw_bank_state) -> String {
+    // SAFETY: the library NUL-terminates the message
+    unsafe { CStr::from_ptr(state.message.as_ptr()) }.to_string_lossy().into_owned()
+}
+
+impl BankBuffers {
+    fn new(bank: &bw_bank) -> BankBuffers {
+        let mut sizes = bw_bank_sizes::default();
+        assert_eq!(bw_bank_check(bank, &mut sizes, std::ptr::null_mut(), 0), BW_PLAN_OK);
+        BankBuffers {
+            // SAFETY: a plain C struct of pointers, integers and bytes: all zero is a valid value
+            state: unsafe { std::mem::zeroed() },
+            work: vec![0.0; sizes.work],
+            pairs: vec![0.0; 2 * sizes.pairs],
+            flags: vec![false; sizes.flags],
+            counts: vec![0; sizes.counts],
+            sizes,
+        }
+    }
+
+    fn init(&mut self, bank: &bw_bank) -> bw_plan_status {
+        bw_bank_init(
+            bank,
+            &mut self.state,
+            self.work.as_mut_ptr(),
+            self.work.len(),
+            self.pairs.as_mut_ptr(),
+            self.pairs.len() / 2,
+            self.flags.as_mut_ptr(),
+            self.flags.len(),
+            self.counts.as_mut_ptr(),
+            self.counts.len(),
+        )
+    }
+
+    /// One step with `k` verdicts: (status, record, verdicts, alerts).
+    fn step(
+        &mut self,
+        bank: &bw_bank,
+        y: &[f64],
+        u: Option<&[f64]>,
+        k: usize,
+    ) -> (bw_plan_status, bw_bank_record, Vec<u8>, Vec<bool>) {
+        let (mut verdicts, mut alerts) = (vec![9u8; k], vec![false; k]);
+        // SAFETY: a plain C struct: all zero is a valid value
+        let mut record: bw_bank_record = unsafe { std::mem::zeroed() };
+        let (u_ptr, u_len) = u.map_or((std::ptr::null(), 0), |u| (u.as_ptr(), u.len()));
+        let mut status = 0;
+        let made = allocations(|| {
+            status = bw_bank_step(
+                bank,
+                &mut self.state,
+                y.as_ptr(),
+                y.len(),
+                u_ptr,
+                u_len,
+                verdicts.as_mut_ptr(),
+                alerts.as_mut_ptr(),
+                k,
+                &mut record,
+            )
+        });
+        assert_eq!(made, 0, "a C bank step allocated");
+        (status, record, verdicts, alerts)
+    }
+}
+
+/// `len` flags of a record.
+///
+/// # Safety
+/// `p` points to `len` flags.
+unsafe fn flags<'a>(p: *const bool, len: usize) -> &'a [bool] {
+    unsafe { std::slice::from_raw_parts(p, len) }
+}
+
+/// Runs `samples` through the runtime, through the C interface on a descriptor of the spec's
+/// bank and through the Rust bank plan: every C record's bits, verdicts, alerts, faults,
+/// suspects, exclusions, tolerant interval, hypotheses and flags the runtime's, its standing
+/// members the Rust plan's; no allocation in a C step. Returns (records, records with a proven
+/// fault, records with an excluded unit).
+fn compare_bank(spec: &SystemFile, gain: &Gain, samples: &[Sample]) -> (usize, usize, usize) {
+    let export = Export::new(spec, gain).unwrap();
+    export.with_bank_plan(|plan| {
+        let plan = plan.unwrap();
+        let desc = BankDescriptor::new(plan);
+        let d = desc.bank();
+        let mut b = BankBuffers::new(d);
+        assert_eq!(b.init(d), BW_PLAN_OK, "{}", bank_message(&b.state));
+        let s = plan.sizes();
+        assert_eq!((b.sizes.work, b.sizes.pairs, b.sizes.flags, b.sizes.counts), (s.work, s.pairs, s.flags, s.counts));
+        let (mut work, mut pairs, mut fl, mut counts) =
+            (vec![0.0; s.work], vec![[0.0; 2]; s.pairs], vec![false; s.flags], vec![0u32; s.counts]);
+        let mut rust = BankState::new(plan, &mut work, &mut pairs, &mut fl, &mut counts).unwrap();
+        let mut runtime = Runtime::from_system_file(spec, gain).unwrap();
+        let (n, p, k) = (b.sizes.states, b.sizes.outputs, b.sizes.constraints);
+        let (units, h) = (b.sizes.units, b.sizes.hypotheses);
+        let (mut compared, mut proven, mut excluded) = (0, 0, 0);
+        let (mut now, mut alerts) = (vec![Verdict::Unknown; k], vec![false; k]);
+        for (i, (y, u)) in samples.iter().enumerate() {
+            let record = runtime.update(i as f64 * spec.model.ts, y, u.as_deref()).unwrap();
+            let (status, r, verdicts, c_alerts) = b.step(d, y, u.as_deref(), k);
+            assert_eq!(status, BW_PLAN_OK, "{}", bank_message(&b.state));
+            let step = plan.step(&mut rust, y, u.as_deref(), &mut now, &mut alerts).unwrap();
+            // SAFETY: the record's pointers into the state's buffers, of the sizes above
+            unsafe {
+                let interval = |lo, hi, len| (bits(doubles(lo, len)), bits(doubles(hi, len)));
+                let of = |v: boundwatch::interval::Intervals<'_>| (bits(v.lower()), bits(v.upper()));
+                assert_eq!(interval(r.x_lower, r.x_upper, n), of(record.x()), "x at {i}");
+                assert_eq!(interval(r.x_pred_lower, r.x_pred_upper, n), of(record.x_pred()), "x_pred at {i}");
+                assert_eq!(interval(r.y_lower, r.y_upper, p), of(record.y()), "y at {i}");
+                assert_eq!(interval(r.y_pred_lower, r.y_pred_upper, p), of(record.y_pred()), "y_pred at {i}");
+                let tolerant = record.x_tolerant().unwrap();
+                assert_eq!(interval(r.x_tolerant_lower, r.x_tolerant_upper, n), of(tolerant), "x_tolerant at {i}");
+                assert_eq!(flags(r.faults, units), record.fault_flags(), "faults at {i}");
+                assert_eq!(flags(r.suspects, units), record.suspect_flags(), "suspects at {i}");
+                assert_eq!(flags(r.excluded, units), record.excluded_flags(), "excluded at {i}");
+                for (j, hyp) in record.hypotheses().enumerate() {
+                    let (lo, hi) = (r.hypothesis_lower.add(j * n), r.hypothesis_upper.add(j * n));
+                    assert_eq!(interval(lo, hi, n), of(hyp.x), "hypothesis {j} at {i}");
+                    assert_eq!(*r.refuted.add(j), hyp.refuted, "refuted {j} at {i}");
+                }
+                assert_eq!(flags(r.standing, h), step.standing, "standing at {i}");
+                assert_eq!(flags(r.refuted, h), step.refuted, "refuted at {i}");
+                proven += flags(r.faults, units).contains(&true) as usize;
+                excluded += flags(r.excluded, units).contains(&true) as usize;
+            }
+            assert_eq!((r.assumption_refuted, r.degraded), (record.assumption_refuted(), record.degraded()));
+            assert_eq!((r.nominal_refuted, r.use_tolerant), (step.nominal_refuted, step.use_tolerant));
+            let expected: Vec<u8> = record
+                .verdict_values()
+                .iter()
+                .map(|v| match v {
+                    Verdict::Safe => BW_PLAN_SAFE,
+                    Verdict::Unknown => BW_PLAN_UNKNOWN,
+                    Verdict::Unsafe => BW_PLAN_UNSAFE,
+                })
+                .collect();
+            assert_eq!(verdicts, expected, "verdicts at {i}");
+            assert_eq!(c_alerts, record.alert_flags(), "alerts at {i}");
+            assert_eq!(r.index, record.index());
+            compared += 1;
+        }
+        (compared, proven, excluded)
+    })
+}
+
+/// Every bank variant over a stream with a fault on p_l (+3 m, samples 150..250), then on v_e
+/// (−4 m/s, samples 300..330): the C interface gives the runtime's bank records, faults proven,
+/// units excluded and re-admitted.
+#[test]
+fn every_bank_variant_steps_through_c_as_the_runtime() {
+    let steps = 400;
+    let noise = vertex_noise(steps);
+    let known: Vec<bool> = (0..steps).map(|k| k % 4 != 1).collect();
+    let (p_l, v_e) = (window(0, 3.0, 150, 250), window(4, -4.0, 300, 330));
+    for (v, (spec, gain)) in bank_variants().iter().enumerate() {
+        let samples = closed_loop(spec, &sine(steps), &noise, &known, |k, y: &mut [f64]| {
+            p_l(k, y);
+            v_e(k, y);
+        });
+        let (compared, proven, excluded) = compare_bank(spec, gain, &samples);
+        assert_eq!(compared, steps);
+        assert!(proven > 0 && excluded > 0 && excluded < steps, "variant {v}: {proven} proven, {excluded} excluded");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(8))]
+
+    /// Random streams on each bank variant: noise anywhere in its box or at its vertices, u
+    /// known or not, a fault of random size on a random channel over a random window.
+    #[test]
+    fn c_banks_give_the_runtimes_records_over_random_streams(
+        variant in 0usize..4,
+        noise in proptest::collection::vec(proptest::collection::vec(prop_oneof![-1.0f64..=1.0, Just(1.0), Just(-1.0)], 6), 80),
+        known in proptest::collection::vec(any::<bool>(), 80),
+        lead in proptest::collection::vec(-3.0f64..=2.0, 80),
+        channel in 0usize..6,
+        fault in -6.0f64..6.0,
+        from in 0usize..60,
+        len in 1usize..40,
+    ) {
+        let (spec, gain) = &bank_variants()[variant];
+        let samples = closed_loop(spec, &lead, &noise, &known, window(channel, fault, from, from + len));
+        prop_assert_eq!(compare_bank(spec, gain, &samples).0, 80);
+    }
+}
+
+/// The committed examples/c/acc_bank_plan is what `export --format c` writes for
+/// examples/acc_bank.toml now, and its stated sizes are the bank's.
+#[test]
+fn the_committed_c_bank_export_is_current() {
+    let path = root().join("../../examples/acc_bank.toml");
+    let spec = SystemFile::load(&path, None).unwrap();
+    let gain = design(&spec.model, &spec.design).unwrap();
+    let export = Export::new(&spec, &gain).unwrap();
+    let c = c_source(&export, "acc_bank.toml");
+    let dir = root().join("../../examples/c/acc_bank_plan");
+    let stale =
+        "examples/c/acc_bank_plan is stale: run boundwatch export examples/acc_bank.toml --format c --out examples/c/acc_bank_plan";
+    assert!(std::fs::read_to_string(dir.join("boundwatch_plan.h")).unwrap() == c.header, "{stale}");
+    assert!(std::fs::read_to_string(dir.join("boundwatch_plan.c")).unwrap() == c.source, "{stale}");
+    export.with_bank_plan(|bank| {
+        let bank = bank.unwrap();
+        let s = bank.sizes();
+        for (key, value) in [("WORK", s.work), ("PAIRS", s.pairs), ("FLAGS", s.flags), ("COUNTS", s.counts)] {
+            assert!(c.header.contains(&format!("#define BOUNDWATCH_BANK_{key} {value}\n")), "{key}");
+        }
+        assert_eq!(c.state_bytes, bank_buffers_bytes(s.work, s.pairs, s.flags, s.counts));
+        assert!(c.header.contains(&format!("#define BOUNDWATCH_BANK_STATE_BYTES {}\n", c.state_bytes)));
+        assert!(c.header.contains("#define BOUNDWATCH_BANK_HYPOTHESES 7\n#define"));
+        // the members share their network and boxes: fewer bytes than seven nominal plans
+        let nominal = c_source(&Export::new(&SystemFile { faults: None, ..spec.clone() }, &gain).unwrap(), "");
+        assert!(nominal.constant_bytes < c.constant_bytes && c.constant_bytes < 7 * nominal.constant_bytes);
+    });
+    assert!(c.source.contains("const char *const boundwatch_bank_unit_names[BOUNDWATCH_BANK_UNITS] = { \"p_l\""));
+}
+
+/// What a bank check refuses, its status and its message.
+fn bank_refused(d: &bw_bank) -> (bw_plan_status, String) {
+    let mut text = [0 as std::ffi::c_char; 128];
+    let status = bw_bank_check(d, std::ptr::null_mut(), text.as_mut_ptr(), text.len());
+    // SAFETY: NUL-terminated by the library
+    (status, unsafe { CStr::from_ptr(text.as_ptr()) }.to_string_lossy().into_owned())
+}
+
+/// Bad bank descriptors are BW_PLAN_ERR_PLAN with the part (and the member) named; states of
+/// another bank or with bad buffers, and bad samples, are status codes that leave the state as
+/// it was: the next good sample gives the runtime's record, and a reset starts over.
+#[test]
+fn bad_bank_descriptors_states_and_samples_are_status_codes() {
+    let (spec, gain) = &bank_variants()[1];
+    let export = Export::new(spec, gain).unwrap();
+    export.with_bank_plan(|plan| {
+        let desc = BankDescriptor::new(plan.unwrap());
+        let good = *desc.bank();
+        assert_eq!(bank_refused(&good), (BW_PLAN_OK, String::new()));
+        // SAFETY: the descriptor's arrays, as many as it says
+        let (members, trusts) = unsafe {
+            (
+                std::slice::from_raw_parts(good.members, good.members_len).to_vec(),
+                std::slice::from_raw_parts(good.trusts, good.trusts_len).to_vec(),
+            )
+        };
+        let mut odd_members = members.clone();
+        odd_members[3].abi = 9;
+        let mut short_member = members.clone();
+        short_member[2].x0_lower_len = 5;
+        let mut other_inputs = members.clone();
+        other_inputs[1].u_upper = other_inputs[1].u_lower;
+        let mut odd_trusts = trusts.clone();
+        odd_trusts[4] = 2;
+        let starts = [0usize, 1, 2, 3, 4, 5, 9];
+        let cases: Vec<(bw_bank, &str)> = vec![
+            (bw_bank { abi: 2, ..good }, "plan.abi"),
+            (bw_bank { tolerant_verdicts: 3, ..good }, "plan.tolerant_verdicts"),
+            (bw_bank { members_len: 0, ..good }, "plan.members"),
+            (bw_bank { members: std::ptr::null(), ..good }, "plan.members"),
+            (bw_bank { members: odd_members.as_ptr(), ..good }, "members[3]: plan.abi"),
+            (bw_bank { members: short_member.as_ptr(), ..good }, "members[2]: plan.x0"),
+            (bw_bank { members: other_inputs.as_ptr(), ..good }, "plan.members"),
+            (bw_bank { readmit_after: 0, ..good }, "plan.readmit_after"),
+            (bw_bank { unit_starts: starts.as_ptr(), ..good }, "plan.units"),
+            (bw_bank { trusts: odd_trusts.as_ptr(), ..good }, "plan.trusts"),
+            (bw_bank { trusts_len: good.trusts_len - 1, ..good }, "plan.trusts"),
+            (bw_bank { ignores_len: good.ignores_len + 1, ..good }, "plan.ignores"),
+        ];
+        for (bad, part) in &cases {
+            let (status, text) = bank_refused(bad);
+            assert_eq!(status, BW_PLAN_ERR_PLAN, "{part}: {text}");
+            assert!(text.starts_with(part), "{part}: {text}");
+        }
+        let null = bw_bank_check(std::ptr::null(), std::ptr::null_mut(), std::ptr::null_mut(), 0);
+        assert_eq!(null, BW_PLAN_ERR_NULL);
+
+        // init: a bad bank leaves no usable state; bad buffers are BW_PLAN_ERR_STATE
+        let mut b = BankBuffers::new(&good);
+        let bad = bw_bank { abi: 0, ..good };
+        assert_eq!(b.init(&bad), BW_PLAN_ERR_PLAN);
+        assert_eq!(b.step(&bad, &[0.0; 6], None, 2).0, BW_PLAN_ERR_STATE);
+        let init = |b: &mut BankBuffers, work_len: usize, counts: *mut u32, counts_len: usize| {
+            bw_bank_init(
+                &good,
+                &mut b.state,
+                b.work.as_mut_ptr(),
+                work_len,
+                b.pairs.as_mut_ptr(),
+                b.pairs.len() / 2,
+                b.flags.as_mut_ptr(),
+                b.flags.len(),
+                counts,
+                counts_len,
+            )
+        };
+        let (work_len, counts_len) = (b.work.len(), b.counts.len());
+        let (counts, work) = (b.counts.as_mut_ptr(), b.work.as_mut_ptr());
+        assert_eq!(init(&mut b, 10, counts, counts_len), BW_PLAN_ERR_STATE);
+        assert!(bank_message(&b.state).starts_with("state.work"), "{}", bank_message(&b.state));
+        assert_eq!(init(&mut b, work_len, counts, counts_len - 1), BW_PLAN_ERR_STATE);
+        assert!(bank_message(&b.state).starts_with("state.counts"), "{}", bank_message(&b.state));
+        // the counters inside the work buffer
+        assert_eq!(init(&mut b, work_len, work.cast(), counts_len), BW_PLAN_ERR_STATE);
+        assert!(bank_message(&b.state).contains("overlaps"), "{}", bank_message(&b.state));
+        let misaligned = (counts as usize + 1) as *mut u32;
+        assert_eq!(init(&mut b, work_len, misaligned, counts_len - 1), BW_PLAN_ERR_STATE);
+        assert_eq!(init(&mut b, work_len, std::ptr::null_mut(), counts_len), BW_PLAN_ERR_STATE);
+        assert_eq!(b.init(&good), BW_PLAN_OK);
+        let copy = good;
+        assert_eq!(b.step(&copy, &[0.0; 6], None, 2).0, BW_PLAN_ERR_STATE);
+        assert_eq!(bw_bank_reset(&copy, &mut b.state), BW_PLAN_ERR_STATE);
+
+        // bad samples: the status, the entry named, nothing changed
+        let mut runtime = Runtime::from_system_file(spec, gain).unwrap();
+        let y = [50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+        let mut nan = y;
+        nan[5] = f64::NEG_INFINITY;
+        let (status, ..) = b.step(&good, &y[..5], None, 2);
+        assert_eq!((status, bank_message(&b.state).as_str()), (BW_PLAN_ERR_LENGTH, "y: has 5 entries, expected 6"));
+        assert_eq!(b.step(&good, &nan, None, 2).0, BW_PLAN_ERR_NOT_FINITE);
+        assert_eq!(bank_message(&b.state), "y[5]: is not finite");
+        assert_eq!(b.step(&good, &y, Some(&[30.0, 1.0]), 2).0, BW_PLAN_ERR_OUTSIDE_BOUNDS);
+        assert_eq!(bank_message(&b.state), "u[1]: = 1 lies outside its bounds [1.2, 1.6]");
+        assert_eq!(b.step(&good, &y, None, 3).0, BW_PLAN_ERR_LENGTH);
+        assert_eq!(bank_message(&b.state), "verdicts: has 3 entries, expected 2");
+        assert_eq!(b.state.steps, 0);
+        let record = runtime.update(0.0, &y, None).unwrap();
+        let expected = bits(record.x_tolerant().unwrap().upper());
+        let (status, r, ..) = b.step(&good, &y, None, 2);
+        assert_eq!(status, BW_PLAN_OK);
+        // SAFETY: n doubles in the state's buffer
+        assert_eq!(bits(unsafe { doubles(r.x_tolerant_upper, 6) }), expected);
+        assert_eq!(bw_bank_reset(&good, &mut b.state), BW_PLAN_OK);
+        assert_eq!(b.state.steps, 0);
+        let (_, r, ..) = b.step(&good, &y, None, 2);
+        // SAFETY: as above
+        assert_eq!(bits(unsafe { doubles(r.x_tolerant_upper, 6) }), expected);
+        // a state position the library did not write is refused, not followed
+        b.state.nominal_member = 7;
+        assert_eq!(b.step(&good, &y, None, 2).0, BW_PLAN_ERR_STATE);
+        assert!(bank_message(&b.state).contains("state.nominal_member"), "{}", bank_message(&b.state));
     });
 }

@@ -9,17 +9,49 @@
 //! bank plan exported from a system file gives the runtime's bank records bit for bit, for
 //! the samples of a stream on its grid with none missing. `core` only, no allocation.
 
-use super::{Plan, PlanError, State};
+use super::{ConstraintList, Plan, PlanError, StageList, StagePlan, State};
 use crate::interval::Intervals;
+use crate::monitor::ConstraintRef;
 use crate::monitor::Verdict;
 use crate::observer::bank::combine::{self, Combination, EstimateMut, Scalars, Structure};
 
+/// The members of a bank plan, read by index: a slice of [`Plan`] (the Rust export), or a
+/// host's own descriptors read in place (the C interface), as [`super::StageList`].
+pub trait MemberList {
+    /// The members' network stages.
+    type Stages: StageList;
+    /// The members' constraints.
+    type Constraints: ConstraintList;
+    /// The number of members.
+    fn count(&self) -> usize;
+    /// Member `i` (below [`MemberList::count`]).
+    fn member(&self, i: usize) -> Plan<'_, Self::Stages, Self::Constraints>;
+}
+
+impl<'a> MemberList for &'a [Plan<'a>] {
+    type Stages = &'a [StagePlan<'a>];
+    type Constraints = &'a [ConstraintRef<'a>];
+
+    #[inline]
+    fn count(&self) -> usize {
+        self.len()
+    }
+
+    #[inline]
+    fn member(&self, i: usize) -> Plan<'_, Self::Stages, Self::Constraints> {
+        self[i]
+    }
+}
+
 /// A bank of interval observers as borrowed constants; see the module documentation.
+///
+/// The members are read through [`MemberList`]: a slice by default, a host's descriptors read
+/// in place otherwise.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BankPlan<'a> {
+pub struct BankPlan<'a, M = &'a [Plan<'a>]> {
     /// One plan per hypothesis, nominal first (the order of the runtime's hypotheses); the
     /// first one's constraints give the verdicts.
-    pub members: &'a [Plan<'a>],
+    pub members: M,
     /// Consecutive consistent samples before re-admission (at least 1).
     pub readmit_after: u32,
     /// Verdicts always use the tolerant estimate.
@@ -166,10 +198,14 @@ fn view<'e>(v: [&'e [f64]; 8], faults: &'e [bool]) -> BankEstimate<'e> {
     }
 }
 
-impl<'a> BankPlan<'a> {
+impl<'a, M: MemberList> BankPlan<'a, M> {
+    /// (members, n, p); zeros for a bank with no member (refused by [`BankPlan::check`]).
     fn dims(&self) -> (usize, usize, usize) {
-        let first = &self.members[0];
-        (self.members.len(), first.states, first.outputs)
+        if self.members.count() == 0 {
+            return (0, 0, 0);
+        }
+        let first = self.members.member(0);
+        (self.members.count(), first.states, first.outputs)
     }
 
     fn units(&self) -> usize {
@@ -194,17 +230,19 @@ impl<'a> BankPlan<'a> {
     /// and constraints' count, and the units and flags' consistency. [`BankState::new`] calls
     /// it.
     pub fn check(&self) -> Result<(), PlanError> {
-        let Some(first) = self.members.first() else {
+        if self.members.count() == 0 {
             return Err(PlanError::Plan { at: "members", problem: "has no member" });
-        };
-        for m in self.members {
+        }
+        let first = self.members.member(0);
+        for i in 0..self.members.count() {
+            let m = self.members.member(i);
             m.check()?;
             let same = m.states == first.states
                 && m.outputs == first.outputs
                 && m.inputs == first.inputs
                 && m.u_lower == first.u_lower
                 && m.u_upper == first.u_upper
-                && m.constraints.len() == first.constraints.len();
+                && m.constraints.count() == first.constraints.count();
             if !same {
                 return Err(PlanError::Plan { at: "members", problem: "differ in their dimensions or input bounds" });
             }
@@ -233,8 +271,11 @@ impl<'a> BankPlan<'a> {
     pub fn sizes(&self) -> BankSizes {
         let (h, n, p) = self.dims();
         let u = self.units();
-        let member_work = self.members.iter().map(|m| m.sizes().work).max().unwrap_or(0);
-        let pairs = self.members.iter().map(|m| m.sizes().pairs).max().unwrap_or(0);
+        let (mut member_work, mut pairs) = (0, 0);
+        for i in 0..self.members.count() {
+            let s = self.members.member(i).sizes();
+            (member_work, pairs) = (member_work.max(s.work), pairs.max(s.pairs));
+        }
         let work = h * member_work + 4 * h * (n + p) + 2 * (4 * n + 4 * p);
         BankSizes { member_work, work, pairs, flags: h * p + 4 * h + 4 * u + 2 * p, counts: 2 * h + u }
     }
@@ -289,7 +330,7 @@ impl<'a> BankPlan<'a> {
         now: &mut [Verdict],
         alerts: &mut [bool],
     ) -> Result<BankPlanStep<'s>, PlanError> {
-        let k = self.members[0].constraints.len();
+        let k = self.constraint_count();
         if now.len() != k || alerts.len() != k {
             let got = if now.len() != k { now.len() } else { alerts.len() };
             return Err(PlanError::Length { at: "verdicts", expected: k, got });
@@ -305,8 +346,21 @@ impl<'a> BankPlan<'a> {
     #[inline]
     pub fn judge(&self, step: &BankPlanStep<'_>, k: usize) -> (Verdict, bool) {
         let e = step.for_verdicts();
-        let (now, _, alert) = self.members[0].constraints[k].judge((e.x, e.y), (e.x_pred, e.y_pred));
+        let (now, _, alert) = self.members.member(0).constraints.constraint(k).judge((e.x, e.y), (e.x_pred, e.y_pred));
         (now, alert)
+    }
+
+    /// The number of constraints (verdicts and alerts).
+    pub fn constraint_count(&self) -> usize {
+        if self.members.count() == 0 {
+            return 0;
+        }
+        self.members.member(0).constraints.count()
+    }
+
+    /// The number of units (the entries of a step's faults, suspects and exclusions).
+    pub fn unit_count(&self) -> usize {
+        self.units()
     }
 
     /// [`BankPlan::step`] without the verdicts.
@@ -335,7 +389,7 @@ impl<'a> BankPlan<'a> {
             };
             // the first member validates the sample (an error changes nothing): the others
             // have the same dimensions and bounds
-            let s = self.members[i].advance(&mut ms, y, u)?;
+            let s = self.members.member(i).advance(&mut ms, y, u)?;
             if i == 0 {
                 combine::begin(standing, was_standing, reinitialised);
             }
@@ -389,7 +443,7 @@ impl<'a> BankPlan<'a> {
                     current: next,
                     steps: steps + 1,
                 };
-                ms.set_current(&self.members[i], lo, hi)
+                ms.set_current(&self.members.member(i), lo, hi)
             })
         };
         state.current = next;
@@ -412,8 +466,10 @@ impl<'a> BankPlan<'a> {
             index: steps,
         })
     }
+}
 
-    /// The bytes of the plan's constants as exported: every member's (shared arrays counted
+impl BankPlan<'_> {
+    /// The bytes of the plan's constants, every member's own (arrays equal in value counted
     /// once per member), the units, the flags and this struct.
     pub fn constant_bytes(&self) -> usize {
         use core::mem::{size_of, size_of_val};
@@ -431,8 +487,8 @@ impl<'s> BankState<'s> {
     /// [`BankPlan::sizes`]).
     ///
     /// Errors: a plan that fails [`BankPlan::check`], a buffer too short.
-    pub fn new(
-        plan: &BankPlan<'_>,
+    pub fn new<M: MemberList>(
+        plan: &BankPlan<'_, M>,
         work: &'s mut [f64],
         pairs: &'s mut [[f64; 2]],
         flags: &'s mut [bool],
@@ -466,7 +522,7 @@ impl<'s> BankState<'s> {
 
     /// Back to t = 0: every member at \[x̲0, x̄0\], every hypothesis standing, nothing
     /// excluded.
-    pub fn reset(&mut self, plan: &BankPlan<'_>) {
+    pub fn reset<M: MemberList>(&mut self, plan: &BankPlan<'_, M>) {
         let (h, _, p) = plan.dims();
         let mw = plan.sizes().member_work;
         let Parts { members, member_flags, per_member, per_unit, counts, .. } =
@@ -479,7 +535,7 @@ impl<'s> BankState<'s> {
                 current: 0,
                 steps: 0,
             };
-            ms.reset(&plan.members[i]);
+            ms.reset(&plan.members.member(i));
         }
         let [standing, _, _, refuted] = per_member;
         let [proven, suspects, excluded, _] = per_unit;
@@ -502,4 +558,76 @@ impl<'s> BankState<'s> {
     pub fn steps(&self) -> u64 {
         self.steps
     }
+
+    /// Where the state is, for a host that keeps the buffers between steps
+    /// ([`BankState::resume`]).
+    pub fn position(&self) -> BankPosition {
+        BankPosition {
+            current: self.current,
+            steps: self.steps,
+            nominal_member: self.scalars.nominal_member,
+            assumption_refuted: self.scalars.assumption_refuted,
+            use_tolerant: self.scalars.use_tolerant,
+        }
+    }
+
+    /// The state a host kept in its own buffers between steps: the buffers as `plan`'s state
+    /// left them and that state's [`BankState::position`]. Checks the buffers' lengths (as
+    /// [`BankState::new`]) and the position, not the plan (checked when the state was made)
+    /// nor the buffers' values: buffers another plan's state wrote give meaningless intervals,
+    /// never a read past a slice.
+    pub fn resume<M: MemberList>(
+        plan: &BankPlan<'_, M>,
+        work: &'s mut [f64],
+        pairs: &'s mut [[f64; 2]],
+        flags: &'s mut [bool],
+        counts: &'s mut [u32],
+        position: BankPosition,
+    ) -> Result<BankState<'s>, PlanError> {
+        let sizes = plan.sizes();
+        let short = [
+            ("state.work", sizes.work, work.len()),
+            ("state.pairs", sizes.pairs, pairs.len()),
+            ("state.flags", sizes.flags, flags.len()),
+            ("state.counts", sizes.counts, counts.len()),
+        ];
+        if let Some(&(at, expected, got)) = short.iter().find(|(_, e, g)| g < e) {
+            return Err(PlanError::Length { at, expected, got });
+        }
+        if position.current > 1 {
+            return Err(PlanError::Plan { at: "state.current", problem: "is neither 0 nor 1" });
+        }
+        if position.nominal_member.is_some_and(|i| i >= plan.members.count()) {
+            return Err(PlanError::Plan { at: "state.nominal_member", problem: "names no member" });
+        }
+        let scalars = Scalars {
+            nominal_member: position.nominal_member,
+            assumption_refuted: position.assumption_refuted,
+            use_tolerant: position.use_tolerant,
+        };
+        Ok(BankState {
+            work: &mut work[..sizes.work],
+            pairs,
+            flags: &mut flags[..sizes.flags],
+            counts: &mut counts[..sizes.counts],
+            current: position.current,
+            steps: position.steps,
+            scalars,
+        })
+    }
+}
+
+/// Where a [`BankState`] is between steps ([`BankState::position`], [`BankState::resume`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BankPosition {
+    /// Which half of each member's work buffer holds its current state (0 or 1).
+    pub current: usize,
+    /// The number of steps since the start (the next sample's index).
+    pub steps: u64,
+    /// The member whose hypothesis matches the exclusions (None: none does).
+    pub nominal_member: Option<usize>,
+    /// The fault model's assumption stood refuted.
+    pub assumption_refuted: bool,
+    /// Verdicts use the tolerant estimate.
+    pub use_tolerant: bool,
 }

@@ -194,7 +194,7 @@ impl Export {
         let (readmit_after, tolerant_verdicts) = (s.readmit_after, s.tolerant_verdicts);
         let (unit_starts, unit_channels, ignores, trusts) = (s.unit_starts, s.unit_channels, s.ignores, s.trusts);
         let plan = BankPlan {
-            members: &members,
+            members: members.as_slice(),
             readmit_after,
             tolerant_verdicts,
             unit_starts,
