@@ -101,6 +101,8 @@ pub struct BankState<'s> {
     current: usize,
     steps: u64,
     scalars: Scalars,
+    /// The plan's sizes (computed once, when the state is made or resumed).
+    sizes: BankSizes,
 }
 
 /// One estimate of a bank step.
@@ -280,10 +282,15 @@ impl<'a, M: MemberList> BankPlan<'a, M> {
         BankSizes { member_work, work, pairs, flags: h * p + 4 * h + 4 * u + 2 * p, counts: 2 * h + u }
     }
 
-    fn parts<'w>(&self, work: &'w mut [f64], flags: &'w mut [bool], counts: &'w mut [u32]) -> Parts<'w> {
+    fn parts<'w>(
+        &self,
+        sizes: &BankSizes,
+        work: &'w mut [f64],
+        flags: &'w mut [bool],
+        counts: &'w mut [u32],
+    ) -> Parts<'w> {
         let (h, n, p) = self.dims();
         let u = self.units();
-        let sizes = self.sizes();
         let mut w = work;
         let members = take(&mut w, h * sizes.member_work);
         let rec = [
@@ -371,11 +378,11 @@ impl<'a, M: MemberList> BankPlan<'a, M> {
         u: Option<&[f64]>,
     ) -> Result<BankPlanStep<'s>, PlanError> {
         let (h, n, p) = self.dims();
-        let mw = self.sizes().member_work;
+        let mw = state.sizes.member_work;
         let structure = self.structure();
         let (current, steps) = (state.current, state.steps);
         let Parts { members, member_flags, rec, estimates, estimate_faults, per_member, per_unit, counts } =
-            self.parts(state.work, state.flags, state.counts);
+            self.parts(&state.sizes, state.work, state.flags, state.counts);
         let [now_lo, now_hi, next_lo, next_hi, yn_lo, yn_hi, yp_lo, yp_hi] = rec;
         let [standing, was_standing, reinitialised, refuted] = per_member;
         let pairs = &mut *state.pairs;
@@ -515,6 +522,7 @@ impl<'s> BankState<'s> {
             current: 0,
             steps: 0,
             scalars,
+            sizes,
         };
         state.reset(plan);
         Ok(state)
@@ -524,9 +532,9 @@ impl<'s> BankState<'s> {
     /// excluded.
     pub fn reset<M: MemberList>(&mut self, plan: &BankPlan<'_, M>) {
         let (h, _, p) = plan.dims();
-        let mw = plan.sizes().member_work;
+        let mw = self.sizes.member_work;
         let Parts { members, member_flags, per_member, per_unit, counts, .. } =
-            plan.parts(self.work, self.flags, self.counts);
+            plan.parts(&self.sizes, self.work, self.flags, self.counts);
         for i in 0..h {
             let mut ms = State {
                 work: &mut members[i * mw..(i + 1) * mw],
@@ -613,6 +621,7 @@ impl<'s> BankState<'s> {
             current: position.current,
             steps: position.steps,
             scalars,
+            sizes,
         })
     }
 }

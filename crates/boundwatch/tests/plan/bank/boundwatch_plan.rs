@@ -1,7 +1,7 @@
 // The verified bank of interval observers of acc_bank.toml (Adaptive cruise control (paper §5.2)) as constants: written by
 // `boundwatch export --format rust`. 6 members: the nominal observer, then one per fault hypothesis
 // (arrays equal in value are written once, named by the first member that has them).
-// Constants: 30794 bytes; state: 14216 bytes (BankPlanState and the BankState borrowing it), on a
+// Constants: 30794 bytes; state: 14256 bytes (BankPlanState and the BankState borrowing it), on a
 // 64-bit target. Every f64 reads back exactly. Use: `let mut s = BankPlanState::new();
 // let mut state = s.state()?;` then `BANK.step(&mut state, y, u, &mut now, &mut alerts)` once per sample.
 
