@@ -397,3 +397,90 @@ fn paper_controller_tolerant_widths_against_the_limit() {
     }
     assert!(above.is_empty(), "x_tolerant above 3× the exact hull (seed, K, state, ratio): {above:?}");
 }
+
+/// The demo's Case 2 stream before its faults (`boundwatch-study`'s closed loop): noise
+/// uniform in the full boxes (v then w per sample, from `Rng::new(seed)`), the cruising lead
+/// 0.6 sin(2πt/40 s) + 0.3 sin(2πt/13 s), the paper's initial state.
+fn demo_stream(model: &Model, steps: usize, seed: u64) -> Stream {
+    let mut rng = Rng::new(seed);
+    let b = &model.bounds;
+    let u = b.u.lower.clone();
+    let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+    let mut s = Stream { truth: Vec::new(), y: Vec::new(), faulty: Vec::new() };
+    for k in 0..steps {
+        let t = (k as f64 * model.ts * 1e9).round() / 1e9;
+        let v: Vec<f64> = (0..6).map(|i| rng.uniform(b.v.lower[i], b.v.upper[i])).collect();
+        let y = model.output(&x, &v);
+        let tau = std::f64::consts::TAU;
+        let d = [(0.6 * (tau * t / 40.0).sin() + 0.3 * (tau * t / 13.0).sin()).clamp(-3.0, 2.0)];
+        let w: Vec<f64> = (0..6).map(|i| rng.uniform(b.w.lower[i], b.w.upper[i])).collect();
+        let x_next = next_state(model, &x, &y, &u, &d, &w);
+        s.truth.push(x);
+        s.y.push(y);
+        s.faulty.push([false; 6]);
+        x = x_next;
+    }
+    s
+}
+
+/// The demo's tightness measurement on its own stream (the first Case 2 run before its faults,
+/// the demo's controller and estimator, `[observer] kind = "zonotope"` with its default
+/// budget): the bank's x_tolerant of x\[K\] against the exact hull over "any one unit ignored",
+/// both ways, at K = 150 and 400: the record of sample K (it has read y\[K\]) against the hull
+/// through sample K, and the prediction before sample K against the hull from samples 0..K−1.
+/// Within 3× on every state (measured: v_l ≤ 1.8×, v_e 2.77× at K = 150; before the drift of
+/// v_l was taken from the a_l strips, v_l was 3.6× and 4.6×). About a minute of LPs: CI skips
+/// it (the demo prints the same numbers).
+#[test]
+#[ignore = "a minute of LPs (CI skips it; the demo's tightness section measures the same)"]
+fn tolerant_widths_on_the_demo_stream() {
+    use boundwatch::limit::{hull, hull_through};
+    let mut spec = SystemFile::load(&examples().join("acc.toml"), None).unwrap();
+    spec.options.estimator = Estimator::Zonotope { generators: 2 * 6 };
+    let gain = design(&spec.model, &spec.design).unwrap();
+    let model = &spec.model;
+    let stream = demo_stream(model, 401, 11);
+    let mut bank = bank_of(&spec, &gain);
+    let u = model.bounds.u.lower.clone();
+    let (mut after, mut before) = (Vec::new(), Vec::new());
+    for y in &stream.y {
+        let s = bank.step(y, &u, &u).unwrap();
+        after.push((0..6).map(|i| s.tolerant.x().width(i)).collect::<Vec<_>>());
+        before.push((0..6).map(|i| s.tolerant.x_pred().width(i)).collect::<Vec<_>>());
+    }
+    let samples: Vec<Sample> =
+        stream.y.iter().enumerate().map(|(k, y)| Sample { index: k as u64, y: y.clone(), u: None }).collect();
+    let settings = LimitSettings::default();
+    // the union over the one-unit hypotheses (the nominal one lies inside each)
+    let union = |through: bool, k: usize| -> Vec<f64> {
+        let (mut lo, mut hi) = (vec![f64::INFINITY; 6], vec![f64::NEG_INFINITY; 6]);
+        for c in 0..6 {
+            let h = if through {
+                hull_through(model, &samples[..=k], k as u64, &[c], &settings)
+            } else {
+                hull(model, &samples[..k], k as u64, &[c], &settings)
+            };
+            let h = h.unwrap().expect("a consistent history");
+            for i in 0..6 {
+                lo[i] = lo[i].min(h.lower[i].value);
+                hi[i] = hi[i].max(h.upper[i].value);
+            }
+        }
+        (0..6).map(|i| hi[i] - lo[i]).collect()
+    };
+    let mut above = Vec::new();
+    for k in [150usize, 400] {
+        for (through, ours, what) in [(true, &after[k], "after sample K"), (false, &before[k - 1], "before sample K")] {
+            let exact = union(through, k);
+            let ratios: Vec<f64> = (0..6).map(|i| ours[i] / exact[i]).collect();
+            let r = |v: &[f64]| v.iter().map(|w| format!("{w:.2}")).collect::<Vec<_>>().join(" ");
+            println!("K = {k}, {what}: ratios {}", r(&ratios));
+            assert!(
+                (0..6).all(|i| ours[i] >= exact[i] * (1.0 - 1e-6) - 1e-9),
+                "K = {k}, {what}: narrower than the limit"
+            );
+            above.extend((0..6).filter(|&i| ratios[i] > 3.0).map(|i| (k, what, NAMES[i], ratios[i])));
+        }
+    }
+    assert!(above.is_empty(), "x_tolerant above 3× the exact hull (K, how, state, ratio): {above:?}");
+}

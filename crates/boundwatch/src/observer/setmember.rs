@@ -961,30 +961,52 @@ impl SetMember {
     /// The memory λ of each trusted channel's strip (docs/method.md §9.2), p × n row-major:
     /// for a state i that no trusted channel measures (C_ji = 0 for every trusted j) and that
     /// enters channel j's next output through g = (C A)_ji ≠ 0,
-    /// λ_ji = 2 max(0, √(q_i|g| / σ_j) − δ_i) / |g| (times the sign of g), q_i the radius of
-    /// the stated \[w\] on state i, σ_j the radius of v_j, δ_i = max(0, 1 − |A_ii|). With a constant λ the
-    /// strip adds λσ_j to the state per step, and an unstructured drift of q_i per step decays
-    /// by λ|g| (the strips) plus δ_i (the model's own damping): the steady radius
-    /// λσ_j + q_i / (λ|g| + δ_i) is least at half this λ; twice it halves the time constant
-    /// of the convergence from the initial box at ≤ 25 % more steady radius (for δ_i = 0). A
-    /// state the model keeps narrow (δ_i ≥ √(q_i|g| / σ_j)) gets none. Empty when no entry
+    /// λ_ji = 2 max(0, √(q_i|g| / σ_j) − δ_i) / |g| (times the sign of g), σ_j the radius of
+    /// v_j, δ_i = max(0, 1 − |A_ii|), and q_i the drift of state i per step that the trusted
+    /// strips do not show at once: the radius of the stated \[w\] on state i plus, per
+    /// disturbance d_s, |E_is| times what is left of d_s after the best trusted channel t
+    /// that sees it, min(rad d_s, σ_t / |(C E)_ts|). With a constant λ the strip adds λσ_j to
+    /// the state per step, and a drift of q_i per step decays by λ|g| (the strips) plus δ_i
+    /// (the model's own damping): the steady radius λσ_j + q_i / (λ|g| + δ_i) is least at
+    /// half this λ; twice it halves the time constant of the convergence from the initial box
+    /// at ≤ 25 % more steady radius (for δ_i = 0). On the ACC without v_l, d drives a_l and
+    /// v_l alike and the a_l strips show d to within σ/|E_a_l|: v_l drifts by 2.6e-5 per step,
+    /// not by the 1e-6 of \[w\] (λ 1.45 instead of 0.28; 1.6–1.8× the exact hull instead of
+    /// 3.6–4.6× on the demo's stream). A state the model keeps narrow by itself
+    /// (δ_i ≥ √(w_i|g| / σ_j), w_i the radius of \[w\] on it) gets none. Empty when no entry
     /// is non-zero.
     fn memory_gains(&self, model: &Model) -> Vec<f64> {
         let (n, p) = (self.n, self.p);
         let measured: Vec<bool> = (0..n).map(|i| (0..p).any(|j| self.trusted[j] && self.c[j * n + i] != 0.0)).collect();
         let a = row_major(&model.a);
+        let q = model.e.ncols();
+        // per disturbance: what is left of it after the trusted channel that shows it best
+        let left: Vec<f64> = (0..q)
+            .map(|s| {
+                let mut left = 0.5 * (model.bounds.d.upper[s] - model.bounds.d.lower[s]);
+                for t in (0..p).filter(|&t| self.trusted[t]) {
+                    let seen: f64 = (0..n).map(|r| self.c[t * n + r] * model.e[(r, s)]).sum();
+                    if seen != 0.0 {
+                        left = left.min(self.v_rad[t] / seen.abs());
+                    }
+                }
+                left
+            })
+            .collect();
         let mut memory = vec![0.0; p * n];
         for j in (0..p).filter(|&j| self.trusted[j]) {
             for i in (0..n).filter(|&i| !measured[i]) {
                 let g: f64 = (0..n).map(|l| self.c[j * n + l] * a[l * n + i]).sum();
-                let q = 0.5 * (model.bounds.w.upper[i] - model.bounds.w.lower[i]);
+                let w = 0.5 * (model.bounds.w.upper[i] - model.bounds.w.lower[i]);
                 let sigma = self.v_rad[j];
                 let damping = (1.0 - a[i * n + i].abs()).max(0.0);
-                if g != 0.0 && q > 0.0 && sigma > 0.0 {
-                    let l = 2.0 * ((q * g.abs() / sigma).sqrt() - damping) / g.abs();
-                    if l.is_finite() && l > 0.0 {
-                        memory[j * n + i] = l.copysign(g);
-                    }
+                if g == 0.0 || !(w > 0.0 && sigma > 0.0) || damping >= (w * g.abs() / sigma).sqrt() {
+                    continue;
+                }
+                let drift = w + (0..q).map(|s| model.e[(i, s)].abs() * left[s]).sum::<f64>();
+                let l = 2.0 * ((drift * g.abs() / sigma).sqrt() - damping) / g.abs();
+                if l.is_finite() && l > 0.0 {
+                    memory[j * n + i] = l.copysign(g);
                 }
             }
         }
