@@ -971,7 +971,7 @@ impl SetMember {
     /// half this λ; twice it halves the time constant of the convergence from the initial box
     /// at ≤ 25 % more steady radius (for δ_i = 0). On the ACC without v_l, d drives a_l and
     /// v_l alike and the a_l strips show d to within σ/|E_a_l|: v_l drifts by 2.6e-5 per step,
-    /// not by the 1e-6 of \[w\] (λ 1.45 instead of 0.28; 1.6–1.8× the exact hull instead of
+    /// not by the 1e-6 of \[w\] (λ 1.45 instead of 0.28; 1.55–1.8× the exact hull instead of
     /// 3.6–4.6× on the demo's stream). A state the model keeps narrow by itself
     /// (δ_i ≥ √(w_i|g| / σ_j), w_i the radius of \[w\] on it) gets none. Empty when no entry
     /// is non-zero.
