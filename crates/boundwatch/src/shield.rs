@@ -58,11 +58,19 @@
 //! tube was built with (a point, or a point inside U_j), so (A2) is about that exact value.
 //!
 //! Per decision nothing is allocated: the tubes live in buffers sized at construction.
+//!
+//! # One decision for the runtime and the plan
+//!
+//! The decision is written once, on borrowed constants ([`ShieldRef`]) and caller buffers
+//! (two tubes, the step's boxes, the kernel's scratch, and a [`TubePosition`]): [`Shield`]
+//! owns its constants and buffers and runs it on them, an exported plan
+//! ([`crate::plan::shield`]) on constant arrays, so both decide bit for bit alike.
 
 use crate::check::{check_box, check_finite};
 use crate::error::{Error, Result};
-use crate::interval::{Intervals, SoundAffine};
-use crate::monitor::{Constraint, ConstraintKind, Verdict};
+use crate::interval::{AffineRef, AffineScratch, Intervals, SoundAffine};
+use crate::monitor::{Constraint, ConstraintKind, ConstraintRef, Verdict};
+use crate::plan::ConstraintList;
 use crate::system::{row_major, Model};
 use alloc::{boxed::Box, format, string::String, vec, vec::Vec};
 use serde::{Deserialize, Serialize};
@@ -227,78 +235,188 @@ pub struct Decision<'a> {
     pub steps_to_terminal: usize,
 }
 
-/// One tube: R_1 … R_len (row-major, n per step) and the command boxes U_k used from R_k.
-#[derive(Debug, Clone)]
-struct Tube {
-    lower: Vec<f64>,
-    upper: Vec<f64>,
-    u_lower: Vec<f64>,
-    u_upper: Vec<f64>,
-    /// Number of valid steps (R_len ⊆ T).
-    len: usize,
+/// A declared invariant of the true plant, lower ≤ x_state ≤ upper (assumption A3),
+/// intersected into every box of a tube.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Invariant {
+    /// The state's index.
+    pub state: usize,
+    /// Its lower limit (may be −∞).
+    pub lower: f64,
+    /// Its upper limit (may be +∞).
+    pub upper: f64,
 }
 
-impl Tube {
-    fn new(n: usize, m: usize, horizon: usize) -> Self {
-        Tube {
-            lower: vec![0.0; n * horizon],
-            upper: vec![0.0; n * horizon],
-            u_lower: vec![0.0; m * horizon],
-            u_upper: vec![0.0; m * horizon],
-            len: 0,
-        }
+/// The backup policy as borrowed constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BackupRef<'a> {
+    /// A constant command and the box B a + \[w\] it adds to every step (computed once by
+    /// [`Shield::new`] with the outward-rounded kernel).
+    Constant {
+        /// The command (one entry per network output).
+        command: &'a [f64],
+        /// Lower ends of B a + \[w\] (n).
+        offset_lower: &'a [f64],
+        /// Upper ends of B a + \[w\] (n).
+        offset_upper: &'a [f64],
+    },
+    /// clip(K x + k, lower, upper): K x + k as a sound affine map (commands × states).
+    Affine {
+        /// K x + k.
+        map: AffineRef<'a>,
+        /// Lower actuator limit of each command.
+        lower: &'a [f64],
+        /// Upper actuator limit of each command.
+        upper: &'a [f64],
+    },
+}
+
+/// The shield's constants, borrowed: what a [`Shield`] holds, as slices, so that the same
+/// decision runs on a shield built at run time and on one stored as constant arrays (an
+/// exported plan, [`crate::plan::shield`]). The enforced and terminal constraints are read
+/// through [`ConstraintList`] (slices of [`ConstraintRef`] by default).
+///
+/// Invariant (checked by [`crate::plan::shield::ShieldPlan::check`] for a plan, true by
+/// construction for a [`Shield`]): `a_map` is n × n, `b_map` n × commands, `c_map` (when
+/// present) outputs × n, the boxes have n (w) and outputs (v) entries, the backup's slices
+/// one entry per command (its offset box n), every constraint's and invariant's index in
+/// range, and 1 ≤ horizon ≤ [`MAX_HORIZON`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShieldRef<'a, K = &'a [ConstraintRef<'a>]> {
+    /// The number of states n.
+    pub states: usize,
+    /// The number of outputs p.
+    pub outputs: usize,
+    /// The number of commands (the network's outputs).
+    pub commands: usize,
+    /// The longest tube, in steps.
+    pub horizon: usize,
+    /// Â with its error radius (n × n, no bias).
+    pub a_map: AffineRef<'a>,
+    /// B̂ with its error radius (n × commands, no bias).
+    pub b_map: AffineRef<'a>,
+    /// C (outputs × n), for output constraints (None when no enforced or terminal
+    /// constraint reads an output).
+    pub c_map: Option<AffineRef<'a>>,
+    /// The disturbance box W = \[w\] + E\[d\] (n each).
+    pub w_lower: &'a [f64],
+    /// See [`ShieldRef::w_lower`].
+    pub w_upper: &'a [f64],
+    /// The measurement noise box (p each), the offset of `c_map`.
+    pub v_lower: &'a [f64],
+    /// See [`ShieldRef::v_lower`].
+    pub v_upper: &'a [f64],
+    /// The backup.
+    pub backup: BackupRef<'a>,
+    /// The enforced safety constraints S.
+    pub enforced: K,
+    /// The terminal set T (every constraint must hold).
+    pub terminal: K,
+    /// The declared invariants I.
+    pub invariants: &'a [Invariant],
+}
+
+impl ConstraintList for &[Constraint] {
+    #[inline]
+    fn count(&self) -> usize {
+        self.len()
+    }
+
+    #[inline]
+    fn constraint(&self, k: usize) -> ConstraintRef<'_> {
+        self[k].kind.borrowed()
     }
 }
 
-/// Where the shield stands in its certificate.
+/// Where a shield stands in its certificate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Mode {
+pub enum Certificate {
     /// Nothing certified yet (or since an unrecoverable step).
     None,
     /// The true state lies in R_next of the stored tube (1-based).
-    Following { next: usize },
+    Following {
+        /// The tube's step the state lies in.
+        next: usize,
+    },
     /// The stored tube reached T; the backup applies until a candidate is accepted.
     Terminal,
 }
 
-/// The run-time shield. Owns its buffers; [`Shield::decide`] allocates nothing.
-#[derive(Debug, Clone)]
-pub struct Shield {
-    n: usize,
-    m: usize,
-    horizon: usize,
-    a_map: SoundAffine,
-    b_map: SoundAffine,
-    /// C with offset [v], for output constraints (None when there are none).
-    c_map: Option<SoundAffine>,
-    w_lower: Vec<f64>,
-    w_upper: Vec<f64>,
-    policy: Policy,
-    enforced: Vec<Constraint>,
-    terminal: Vec<Constraint>,
-    /// (state, lower, upper) of each invariant.
-    invariants: Vec<(usize, f64, f64)>,
-    v_lower: Vec<f64>,
-    v_upper: Vec<f64>,
-    stored: Tube,
-    scratch: Tube,
-    mode: Mode,
-    command: Vec<f64>,
-    // buffers
-    off_lower: Vec<f64>,
-    off_upper: Vec<f64>,
-    u_lower: Vec<f64>,
-    u_upper: Vec<f64>,
-    y_lower: Vec<f64>,
-    y_upper: Vec<f64>,
-    point: Vec<f64>,
+/// The scalar part of a shield's state: which of its two tube buffers holds the stored tube,
+/// the tube's length and the certificate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TubePosition {
+    /// Where the shield stands.
+    pub certificate: Certificate,
+    /// The buffer (0 or 1) of the stored tube; the other is built into.
+    pub stored: usize,
+    /// The stored tube's valid steps (R_len ⊆ T).
+    pub len: usize,
+}
+
+impl TubePosition {
+    /// No certificate, no stored tube.
+    pub const START: TubePosition = TubePosition { certificate: Certificate::None, stored: 0, len: 0 };
+
+    /// Whether the position is one a shield of this horizon can be in (for a host that
+    /// keeps it between steps): the buffer 0 or 1, len ≤ horizon, next ≤ len.
+    pub fn fits(&self, horizon: usize) -> bool {
+        let next_ok = match self.certificate {
+            Certificate::Following { next } => next >= 1 && next <= self.len,
+            _ => true,
+        };
+        self.stored <= 1 && self.len <= horizon && next_ok
+    }
+}
+
+/// The sizes of a shield's buffers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ShieldSizes {
+    /// f64 entries: two tubes of horizon × (2 n + 2 commands) each, then the step's boxes.
+    pub work: usize,
+    /// Pairs of f64 (the kernel's midpoint-radius scratch).
+    pub pairs: usize,
+    /// f64 entries of one tube (the boxes R_k and U_k: horizon × (2 n + 2 commands)).
+    pub tube: usize,
+}
+
+/// One tube's buffers: R_1 … R_len (row-major, n per step) and the command boxes U_k used
+/// from R_k (commands per step).
+struct TubeMut<'w> {
+    lower: &'w mut [f64],
+    upper: &'w mut [f64],
+    u_lower: &'w mut [f64],
+    u_upper: &'w mut [f64],
+}
+
+/// A shield's work buffer carved into its parts.
+struct Work<'w> {
+    tubes: [TubeMut<'w>; 2],
+    command: &'w mut [f64],
+    off_lower: &'w mut [f64],
+    off_upper: &'w mut [f64],
+    u_lower: &'w mut [f64],
+    u_upper: &'w mut [f64],
+    y_lower: &'w mut [f64],
+    y_upper: &'w mut [f64],
+    point: &'w mut [f64],
+    scratch: AffineScratch<'w>,
+}
+
+/// Splits `n` entries off the front of `rest`.
+fn take<'w>(rest: &mut &'w mut [f64], n: usize) -> &'w mut [f64] {
+    let (head, tail) = core::mem::take(rest).split_at_mut(n);
+    *rest = tail;
+    head
 }
 
 /// U ⊇ { clip(K x + k) : x ∈ [x_lower, x_upper] } into u_lower/u_upper, with `map` = K x + k
 /// and the clip [lower, upper]: the clip is monotone, so clipping the bounds bounds the
 /// clipped values.
+#[allow(clippy::too_many_arguments)]
 fn affine_backup(
-    map: &mut SoundAffine,
+    map: &AffineRef<'_>,
+    scratch: &mut AffineScratch<'_>,
     lower: &[f64],
     upper: &[f64],
     x_lower: &[f64],
@@ -306,7 +424,7 @@ fn affine_backup(
     u_lower: &mut [f64],
     u_upper: &mut [f64],
 ) {
-    map.apply(x_lower, x_upper, u_lower, u_upper);
+    map.apply_with_offset(scratch, x_lower, x_upper, None, u_lower, u_upper);
     for j in 0..u_lower.len() {
         u_lower[j] = u_lower[j].clamp(lower[j], upper[j]);
         u_upper[j] = u_upper[j].clamp(lower[j], upper[j]);
@@ -318,6 +436,309 @@ enum TubeOutcome {
     /// R_len ⊆ T after `len` steps, all inside S.
     Reaches(usize),
     Fails,
+}
+
+/// The maps a shield evaluates: (the most columns, the most padded rows).
+fn map_widths(maps: &[Option<&AffineRef<'_>>]) -> (usize, usize) {
+    maps.iter().flatten().fold((0, 0), |(c, r), m| (c.max(m.cols), r.max(m.padded_rows())))
+}
+
+impl<'a, K: ConstraintList> ShieldRef<'a, K> {
+    /// The backup's map, when it has one.
+    fn backup_map(&self) -> Option<&AffineRef<'a>> {
+        match &self.backup {
+            BackupRef::Affine { map, .. } => Some(map),
+            BackupRef::Constant { .. } => None,
+        }
+    }
+
+    /// The sizes of the buffers [`ShieldRef`]'s decisions need, None when they overflow.
+    pub fn sizes(&self) -> Option<ShieldSizes> {
+        let (n, p, m) = (self.states, self.outputs, self.commands);
+        let (cols, padded) =
+            map_widths(&[Some(&self.a_map), Some(&self.b_map), self.c_map.as_ref(), self.backup_map()]);
+        let tube = n.checked_add(m)?.checked_mul(2)?.checked_mul(self.horizon)?;
+        let work =
+            tube.checked_mul(2)?.checked_add(m + 2 * n + 2 * m + 2 * p + n)?.checked_add(padded.checked_mul(2)?)?;
+        Some(ShieldSizes { work, pairs: cols, tube })
+    }
+
+    /// The work buffer carved into its parts (`work` at least [`ShieldRef::sizes`] long).
+    fn carve<'w>(&self, work: &'w mut [f64], pairs: &'w mut [[f64; 2]]) -> Work<'w> {
+        let (n, p, m, h) = (self.states, self.outputs, self.commands, self.horizon);
+        let (_, padded) = map_widths(&[Some(&self.a_map), Some(&self.b_map), self.c_map.as_ref(), self.backup_map()]);
+        let mut rest = work;
+        let tube = |rest: &mut &'w mut [f64]| TubeMut {
+            lower: take(rest, n * h),
+            upper: take(rest, n * h),
+            u_lower: take(rest, m * h),
+            u_upper: take(rest, m * h),
+        };
+        let tubes = [tube(&mut rest), tube(&mut rest)];
+        let command = take(&mut rest, m);
+        let (off_lower, off_upper) = (take(&mut rest, n), take(&mut rest, n));
+        let (u_lower, u_upper) = (take(&mut rest, m), take(&mut rest, m));
+        let (y_lower, y_upper) = (take(&mut rest, p), take(&mut rest, p));
+        let point = take(&mut rest, n);
+        let (centre, radius) = (take(&mut rest, padded), take(&mut rest, padded));
+        Work {
+            tubes,
+            command,
+            off_lower,
+            off_upper,
+            u_lower,
+            u_upper,
+            y_lower,
+            y_upper,
+            point,
+            scratch: AffineScratch { mid_tau: pairs, centre, radius },
+        }
+    }
+
+    /// The decision for a sound box `[x_lower, x_upper]` ∋ x\[t\] (n finite entries each,
+    /// lower ≤ upper) and a finite `candidate` (one entry per command), with the buffers
+    /// and position a previous decision left; the rule of the module documentation.
+    /// Allocation-free. The caller checks the inputs and the buffers' lengths
+    /// ([`ShieldRef::sizes`]).
+    pub(crate) fn decide<'w>(
+        &self,
+        work: &'w mut [f64],
+        pairs: &'w mut [[f64; 2]],
+        position: &mut TubePosition,
+        x_lower: &[f64],
+        x_upper: &[f64],
+        candidate: &[f64],
+    ) -> Decision<'w> {
+        let (n, m) = (self.states, self.commands);
+        let mut w = self.carve(work, pairs);
+        let fresh = 1 - position.stored;
+        // candidate now, backup afterwards
+        let w_box = Some((self.w_lower, self.w_upper));
+        self.b_map.apply_with_offset(&mut w.scratch, candidate, candidate, w_box, w.off_lower, w.off_upper);
+        if let TubeOutcome::Reaches(len) = self.build_tube(&mut w, fresh, x_lower, x_upper) {
+            *position = TubePosition { certificate: Certificate::Following { next: 1 }, stored: fresh, len };
+            w.command.copy_from_slice(candidate);
+            return Decision { accept: true, command: w.command, certified: true, steps_to_terminal: len };
+        }
+        // rejected: follow the stored tube, or certify a fresh backup tube
+        match position.certificate {
+            Certificate::Following { next } if next < position.len => {
+                let stored = &w.tubes[position.stored];
+                let base = (next - 1) * n;
+                for i in 0..n {
+                    // X_t ∩ R_next contains the truth; its midpoint (or R's where the two only
+                    // touch through rounding) is the point the backup reads
+                    let lo = x_lower[i].max(stored.lower[base + i]);
+                    let hi = x_upper[i].min(stored.upper[base + i]);
+                    w.point[i] = if lo <= hi {
+                        lo + 0.5 * (hi - lo)
+                    } else {
+                        stored.lower[base + i] + 0.5 * (stored.upper[base + i] - stored.lower[base + i])
+                    };
+                }
+                self.backup_at_point(w.point, w.command);
+                let stored = &w.tubes[position.stored];
+                let ub = (next - 1) * m;
+                for j in 0..m {
+                    w.command[j] = w.command[j].max(stored.u_lower[ub + j]).min(stored.u_upper[ub + j]);
+                }
+                position.certificate = Certificate::Following { next: next + 1 };
+                let left = position.len - next;
+                return Decision { accept: false, command: w.command, certified: true, steps_to_terminal: left };
+            }
+            Certificate::Following { .. } => position.certificate = Certificate::Terminal,
+            _ => {}
+        }
+        // a fresh tube "backup now": U_0 ⊇ b(X_t), then the same scan
+        self.backup_offset(&mut w, x_lower, x_upper);
+        for i in 0..n {
+            w.point[i] = x_lower[i] + 0.5 * (x_upper[i] - x_lower[i]);
+        }
+        self.backup_at_point(w.point, w.command);
+        for j in 0..m {
+            // max/min, not clamp: U may be NaN after an overflow (that tube then fails)
+            w.command[j] = w.command[j].max(w.u_lower[j]).min(w.u_upper[j]);
+        }
+        if let TubeOutcome::Reaches(len) = self.build_tube(&mut w, fresh, x_lower, x_upper) {
+            *position = TubePosition { certificate: Certificate::Following { next: 1 }, stored: fresh, len };
+            return Decision { accept: false, command: w.command, certified: true, steps_to_terminal: len };
+        }
+        let certified = position.certificate == Certificate::Terminal;
+        Decision { accept: false, command: w.command, certified, steps_to_terminal: 0 }
+    }
+
+    /// Whether the fresh "backup now" tube from the box reaches T inside S (built into the
+    /// buffer that does not hold the stored tube). Inputs checked by the caller.
+    pub(crate) fn recoverable(
+        &self,
+        work: &mut [f64],
+        pairs: &mut [[f64; 2]],
+        position: &TubePosition,
+        x_lower: &[f64],
+        x_upper: &[f64],
+    ) -> bool {
+        let mut w = self.carve(work, pairs);
+        self.backup_offset(&mut w, x_lower, x_upper);
+        matches!(self.build_tube(&mut w, 1 - position.stored, x_lower, x_upper), TubeOutcome::Reaches(_))
+    }
+
+    /// The backup's command at the box's midpoint, inside the backup's clip. Inputs checked
+    /// by the caller.
+    pub(crate) fn backup_command<'w>(
+        &self,
+        work: &'w mut [f64],
+        pairs: &'w mut [[f64; 2]],
+        x_lower: &[f64],
+        x_upper: &[f64],
+    ) -> &'w [f64] {
+        let w = self.carve(work, pairs);
+        for i in 0..self.states {
+            w.point[i] = x_lower[i] + 0.5 * (x_upper[i] - x_lower[i]);
+        }
+        self.backup_at_point(w.point, w.command);
+        w.command
+    }
+
+    /// The backup's command at `point` (plain floating point) into `command`.
+    fn backup_at_point(&self, point: &[f64], command: &mut [f64]) {
+        match &self.backup {
+            BackupRef::Constant { command: c, .. } => command.copy_from_slice(c),
+            BackupRef::Affine { map, lower, upper } => {
+                map.apply_point(point, 0.0, command);
+                for j in 0..self.commands {
+                    // an overflowed K x + k (a state box near f64::MAX) reads the clip's midpoint
+                    let c = command[j];
+                    command[j] =
+                        if c.is_nan() { lower[j] + 0.5 * (upper[j] - lower[j]) } else { c.clamp(lower[j], upper[j]) };
+                }
+            }
+        }
+    }
+
+    /// The first step's offset of a fresh "backup now" tube: U ⊇ b([lower, upper]) into
+    /// u_lower/u_upper, then B U + [w] into off_lower/off_upper.
+    fn backup_offset(&self, w: &mut Work<'_>, lower: &[f64], upper: &[f64]) {
+        match &self.backup {
+            BackupRef::Constant { command, .. } => {
+                w.u_lower.copy_from_slice(command);
+                w.u_upper.copy_from_slice(command);
+            }
+            BackupRef::Affine { map, lower: cl, upper: cu } => {
+                affine_backup(map, &mut w.scratch, cl, cu, lower, upper, w.u_lower, w.u_upper)
+            }
+        }
+        let w_box = Some((self.w_lower, self.w_upper));
+        self.b_map.apply_with_offset(&mut w.scratch, w.u_lower, w.u_upper, w_box, w.off_lower, w.off_upper);
+    }
+
+    /// Builds R_1 = (A X + off) ∩ I and the backup steps after it into tube `which`, the
+    /// first step's offset box (B a + W) already in off_lower/off_upper.
+    fn build_tube(&self, w: &mut Work<'_>, which: usize, x_lower: &[f64], x_upper: &[f64]) -> TubeOutcome {
+        let (n, m) = (self.states, self.commands);
+        let tube = &mut w.tubes[which];
+        let w_box = Some((self.w_lower, self.w_upper));
+        for k in 0..self.horizon {
+            let (done, rest) = tube.lower.split_at_mut(k * n);
+            let (done_hi, rest_hi) = tube.upper.split_at_mut(k * n);
+            let (prev_lo, prev_hi) =
+                if k == 0 { (x_lower, x_upper) } else { (&done[(k - 1) * n..], &done_hi[(k - 1) * n..]) };
+            let (next_lo, next_hi) = (&mut rest[..n], &mut rest_hi[..n]);
+            if k > 0 {
+                // the backup from R_k: U_k, then the offset B U_k + W
+                let (ul, uh) = (&mut tube.u_lower[(k - 1) * m..k * m], &mut tube.u_upper[(k - 1) * m..k * m]);
+                match &self.backup {
+                    BackupRef::Constant { command, offset_lower, offset_upper } => {
+                        w.off_lower.copy_from_slice(offset_lower);
+                        w.off_upper.copy_from_slice(offset_upper);
+                        ul.copy_from_slice(command);
+                        uh.copy_from_slice(command);
+                    }
+                    BackupRef::Affine { map, lower, upper } => {
+                        affine_backup(map, &mut w.scratch, lower, upper, prev_lo, prev_hi, ul, uh);
+                        self.b_map.apply_with_offset(&mut w.scratch, ul, uh, w_box, w.off_lower, w.off_upper);
+                    }
+                }
+            }
+            let off = Some((&w.off_lower[..], &w.off_upper[..]));
+            self.a_map.apply_with_offset(&mut w.scratch, prev_lo, prev_hi, off, next_lo, next_hi);
+            for c in self.invariants {
+                next_lo[c.state] = next_lo[c.state].max(c.lower);
+                next_hi[c.state] = next_hi[c.state].min(c.upper);
+            }
+            // an empty box (or NaN from an overflow) certifies nothing
+            if next_lo.iter().zip(next_hi.iter()).any(|(l, h)| !(l.is_finite() && h.is_finite()) || l > h) {
+                return TubeOutcome::Fails;
+            }
+            if let Some(c_map) = &self.c_map {
+                let v = Some((self.v_lower, self.v_upper));
+                c_map.apply_with_offset(&mut w.scratch, next_lo, next_hi, v, w.y_lower, w.y_upper);
+            }
+            let (x, y) = (Intervals::from_parts(next_lo, next_hi), Intervals::from_parts(w.y_lower, w.y_upper));
+            if (0..self.enforced.count()).any(|j| self.enforced.constraint(j).verdict(x, y) != Verdict::Safe) {
+                return TubeOutcome::Fails;
+            }
+            if (0..self.terminal.count()).all(|j| self.terminal.constraint(j).verdict(x, y) == Verdict::Safe) {
+                return TubeOutcome::Reaches(k + 1);
+            }
+        }
+        TubeOutcome::Fails
+    }
+}
+
+/// The run-time shield. Owns its constants and buffers; [`Shield::decide`] allocates nothing
+/// and runs the slice-level decision of [`ShieldRef`] on them (the very code an exported
+/// plan runs).
+#[derive(Debug, Clone)]
+pub struct Shield {
+    n: usize,
+    m: usize,
+    p: usize,
+    horizon: usize,
+    a_map: SoundAffine,
+    b_map: SoundAffine,
+    /// C with offset [v], for output constraints (None when there are none).
+    c_map: Option<SoundAffine>,
+    w_lower: Vec<f64>,
+    w_upper: Vec<f64>,
+    policy: Policy,
+    enforced: Vec<Constraint>,
+    terminal: Vec<Constraint>,
+    invariants: Vec<Invariant>,
+    v_lower: Vec<f64>,
+    v_upper: Vec<f64>,
+    /// The buffers of [`ShieldRef`]'s decisions and where the certificate stands.
+    work: Vec<f64>,
+    pairs: Vec<[f64; 2]>,
+    position: TubePosition,
+}
+
+/// The constants of a [`Shield`] borrowed from its fields (a macro so that the buffers can be
+/// borrowed mutably beside them).
+macro_rules! borrowed_shield {
+    ($s:expr) => {
+        ShieldRef {
+            states: $s.n,
+            outputs: $s.p,
+            commands: $s.m,
+            horizon: $s.horizon,
+            a_map: $s.a_map.view(),
+            b_map: $s.b_map.view(),
+            c_map: $s.c_map.as_ref().map(SoundAffine::view),
+            w_lower: &$s.w_lower,
+            w_upper: &$s.w_upper,
+            v_lower: &$s.v_lower,
+            v_upper: &$s.v_upper,
+            backup: match &$s.policy {
+                Policy::Constant { command, offset_lower, offset_upper } => {
+                    BackupRef::Constant { command, offset_lower, offset_upper }
+                }
+                Policy::Affine { map, lower, upper } => BackupRef::Affine { map: map.view(), lower, upper },
+            },
+            enforced: &$s.enforced[..],
+            terminal: &$s.terminal[..],
+            invariants: &$s.invariants,
+        }
+    };
 }
 
 impl Shield {
@@ -356,15 +777,15 @@ impl Shield {
             .invariants
             .iter()
             .filter_map(|c| match c.kind {
-                ConstraintKind::State { state, lower, upper } => Some((state, lower, upper)),
+                ConstraintKind::State { state, lower, upper } => Some(Invariant { state, lower, upper }),
                 _ => None,
             })
             .collect();
-        let horizon = spec.horizon;
-        Ok(Shield {
+        let mut shield = Shield {
             n,
             m,
-            horizon,
+            p,
+            horizon: spec.horizon,
             a_map,
             b_map,
             c_map,
@@ -376,24 +797,32 @@ impl Shield {
             invariants,
             v_lower: model.bounds.v.lower.clone(),
             v_upper: model.bounds.v.upper.clone(),
-            stored: Tube::new(n, m, horizon),
-            scratch: Tube::new(n, m, horizon),
-            mode: Mode::None,
-            command: vec![0.0; m],
-            off_lower: vec![0.0; n],
-            off_upper: vec![0.0; n],
-            u_lower: vec![0.0; m],
-            u_upper: vec![0.0; m],
-            y_lower: vec![0.0; p],
-            y_upper: vec![0.0; p],
-            point: vec![0.0; n],
-        })
+            work: Vec::new(),
+            pairs: Vec::new(),
+            position: TubePosition::START,
+        };
+        let sizes = shield.constants().sizes().ok_or_else(|| {
+            Error::invalid("shield.horizon", format!("{} steps make the tube buffers overflow", spec.horizon))
+        })?;
+        shield.work = vec![0.0; sizes.work];
+        shield.pairs = vec![[0.0; 2]; sizes.pairs];
+        Ok(shield)
+    }
+
+    /// The shield's constants, borrowed (what an exported plan stores).
+    pub fn constants(&self) -> ShieldRef<'_, &[Constraint]> {
+        borrowed_shield!(self)
+    }
+
+    /// The constants and the buffers, borrowed apart.
+    #[allow(clippy::type_complexity)]
+    fn parts(&mut self) -> (ShieldRef<'_, &[Constraint]>, &mut [f64], &mut [[f64; 2]], &mut TubePosition) {
+        (borrowed_shield!(self), &mut self.work, &mut self.pairs, &mut self.position)
     }
 
     /// Forgets the stored certificate (a new run).
     pub fn reset(&mut self) {
-        self.mode = Mode::None;
-        self.stored.len = 0;
+        self.position = TubePosition::START;
     }
 
     /// Number of commands (the network's outputs).
@@ -406,6 +835,16 @@ impl Shield {
         &self.enforced
     }
 
+    /// The terminal set's constraints.
+    pub fn terminal(&self) -> &[Constraint] {
+        &self.terminal
+    }
+
+    /// Where the certificate stands.
+    pub fn position(&self) -> TubePosition {
+        self.position
+    }
+
     /// Decides the command for this step from a sound box `[x_lower, x_upper]` ∋ x\[t\] and the
     /// `candidate` command. The returned command is what the plant must receive (assumption
     /// A2 of the module doc). Errors (wrong lengths, NaN/Inf, lower > upper) leave the shield
@@ -416,199 +855,33 @@ impl Shield {
             return Err(Error::invalid("candidate", format!("has {} entries, expected {}", candidate.len(), self.m)));
         }
         check_finite("candidate", candidate)?;
-        // candidate now, backup afterwards
-        self.b_map.apply_with_offset(
-            candidate,
-            candidate,
-            Some((&self.w_lower, &self.w_upper)),
-            &mut self.off_lower,
-            &mut self.off_upper,
-        );
-        if let TubeOutcome::Reaches(len) = self.build_tube(x_lower, x_upper) {
-            core::mem::swap(&mut self.stored, &mut self.scratch);
-            self.stored.len = len;
-            self.mode = Mode::Following { next: 1 };
-            self.command.copy_from_slice(candidate);
-            return Ok(self.decision(true, true, len));
-        }
-        // rejected: follow the stored tube, or certify a fresh backup tube
-        match self.mode {
-            Mode::Following { next } if next < self.stored.len => {
-                let (n, m) = (self.n, self.m);
-                let base = (next - 1) * n;
-                for i in 0..n {
-                    // X_t ∩ R_next contains the truth; its midpoint (or R's where the two only
-                    // touch through rounding) is the point the backup reads
-                    let lo = x_lower[i].max(self.stored.lower[base + i]);
-                    let hi = x_upper[i].min(self.stored.upper[base + i]);
-                    self.point[i] = if lo <= hi {
-                        lo + 0.5 * (hi - lo)
-                    } else {
-                        self.stored.lower[base + i] + 0.5 * (self.stored.upper[base + i] - self.stored.lower[base + i])
-                    };
-                }
-                self.backup_at_point();
-                let ub = (next - 1) * m;
-                for j in 0..m {
-                    self.command[j] = self.command[j].max(self.stored.u_lower[ub + j]).min(self.stored.u_upper[ub + j]);
-                }
-                self.mode = Mode::Following { next: next + 1 };
-                let left = self.stored.len - next;
-                return Ok(self.decision(false, true, left));
-            }
-            Mode::Following { .. } => self.mode = Mode::Terminal,
-            _ => {}
-        }
-        // a fresh tube "backup now": U_0 ⊇ b(X_t), then the same scan
-        self.backup_offset(x_lower, x_upper);
-        for i in 0..self.n {
-            self.point[i] = x_lower[i] + 0.5 * (x_upper[i] - x_lower[i]);
-        }
-        self.backup_at_point();
-        for j in 0..self.m {
-            // max/min, not clamp: U may be NaN after an overflow (that tube then fails)
-            self.command[j] = self.command[j].max(self.u_lower[j]).min(self.u_upper[j]);
-        }
-        if let TubeOutcome::Reaches(len) = self.build_tube(x_lower, x_upper) {
-            core::mem::swap(&mut self.stored, &mut self.scratch);
-            self.stored.len = len;
-            self.mode = Mode::Following { next: 1 };
-            return Ok(self.decision(false, true, len));
-        }
-        let certified = self.mode == Mode::Terminal;
-        Ok(self.decision(false, certified, 0))
-    }
-
-    fn decision(&self, accept: bool, certified: bool, steps_to_terminal: usize) -> Decision<'_> {
-        Decision { accept, command: &self.command, certified, steps_to_terminal }
-    }
-
-    /// The backup's command at `self.point` (plain floating point) into `self.command`.
-    fn backup_at_point(&mut self) {
-        match &mut self.policy {
-            Policy::Constant { command, .. } => self.command.copy_from_slice(command),
-            Policy::Affine { map, lower, upper } => {
-                map.apply_point(&self.point, 0.0, &mut self.command);
-                for j in 0..self.m {
-                    // an overflowed K x + k (a state box near f64::MAX) reads the clip's midpoint
-                    let c = self.command[j];
-                    self.command[j] =
-                        if c.is_nan() { lower[j] + 0.5 * (upper[j] - lower[j]) } else { c.clamp(lower[j], upper[j]) };
-                }
-            }
-        }
-    }
-
-    /// The first step's offset of a fresh "backup now" tube: U ⊇ b([lower, upper]) into
-    /// u_lower/u_upper, then B U + [w] into off_lower/off_upper.
-    fn backup_offset(&mut self, lower: &[f64], upper: &[f64]) {
-        self.backup_box(lower, upper);
-        let (ul, uh) = (&self.u_lower, &self.u_upper);
-        self.b_map.apply_with_offset(
-            ul,
-            uh,
-            Some((&self.w_lower, &self.w_upper)),
-            &mut self.off_lower,
-            &mut self.off_upper,
-        );
-    }
-
-    /// A box U ⊇ { b(x) : x ∈ [lower, upper] } into u_lower/u_upper.
-    fn backup_box(&mut self, lower: &[f64], upper: &[f64]) {
-        match &mut self.policy {
-            Policy::Constant { command, .. } => {
-                self.u_lower.copy_from_slice(command);
-                self.u_upper.copy_from_slice(command);
-            }
-            Policy::Affine { map, lower: cl, upper: cu } => {
-                affine_backup(map, cl, cu, lower, upper, &mut self.u_lower, &mut self.u_upper)
-            }
-        }
-    }
-
-    /// Builds R_1 = (A X + off) ∩ I and the backup steps after it into `scratch`, the first
-    /// step's offset box (B a + W) already in off_lower/off_upper.
-    fn build_tube(&mut self, x_lower: &[f64], x_upper: &[f64]) -> TubeOutcome {
-        let (n, m) = (self.n, self.m);
-        for k in 0..self.horizon {
-            let (done, rest) = self.scratch.lower.split_at_mut(k * n);
-            let (done_hi, rest_hi) = self.scratch.upper.split_at_mut(k * n);
-            let (prev_lo, prev_hi) =
-                if k == 0 { (x_lower, x_upper) } else { (&done[(k - 1) * n..], &done_hi[(k - 1) * n..]) };
-            let (next_lo, next_hi) = (&mut rest[..n], &mut rest_hi[..n]);
-            if k > 0 {
-                // the backup from R_k: U_k, then the offset B U_k + W
-                match &mut self.policy {
-                    Policy::Constant { command, offset_lower, offset_upper } => {
-                        self.off_lower.copy_from_slice(offset_lower);
-                        self.off_upper.copy_from_slice(offset_upper);
-                        self.scratch.u_lower[(k - 1) * m..k * m].copy_from_slice(command);
-                        self.scratch.u_upper[(k - 1) * m..k * m].copy_from_slice(command);
-                    }
-                    Policy::Affine { map, lower, upper } => {
-                        let (ul, uh) = (
-                            &mut self.scratch.u_lower[(k - 1) * m..k * m],
-                            &mut self.scratch.u_upper[(k - 1) * m..k * m],
-                        );
-                        affine_backup(map, lower, upper, prev_lo, prev_hi, ul, uh);
-                        self.b_map.apply_with_offset(
-                            ul,
-                            uh,
-                            Some((&self.w_lower, &self.w_upper)),
-                            &mut self.off_lower,
-                            &mut self.off_upper,
-                        );
-                    }
-                }
-            }
-            self.a_map.apply_with_offset(prev_lo, prev_hi, Some((&self.off_lower, &self.off_upper)), next_lo, next_hi);
-            for &(state, lower, upper) in &self.invariants {
-                next_lo[state] = next_lo[state].max(lower);
-                next_hi[state] = next_hi[state].min(upper);
-            }
-            // an empty box (or NaN from an overflow) certifies nothing
-            if next_lo.iter().zip(next_hi.iter()).any(|(l, h)| !(l.is_finite() && h.is_finite()) || l > h) {
-                return TubeOutcome::Fails;
-            }
-            if let Some(c_map) = &mut self.c_map {
-                c_map.apply_with_offset(
-                    next_lo,
-                    next_hi,
-                    Some((&self.v_lower, &self.v_upper)),
-                    &mut self.y_lower,
-                    &mut self.y_upper,
-                );
-            }
-            let (yl, yh) = (&self.y_lower, &self.y_upper);
-            if self.enforced.iter().any(|c| {
-                c.verdict(Intervals::from_parts(next_lo, next_hi), Intervals::from_parts(yl, yh)) != Verdict::Safe
-            }) {
-                return TubeOutcome::Fails;
-            }
-            if self.terminal.iter().all(|c| {
-                c.verdict(Intervals::from_parts(next_lo, next_hi), Intervals::from_parts(yl, yh)) == Verdict::Safe
-            }) {
-                return TubeOutcome::Reaches(k + 1);
-            }
-        }
-        TubeOutcome::Fails
+        let (shield, work, pairs, position) = self.parts();
+        Ok(shield.decide(work, pairs, position, x_lower, x_upper, candidate))
     }
 
     /// Whether the backup alone certifies the box (a recoverable state, assumption A5):
     /// the fresh "backup now" tube reaches T inside S. Does not change the stored tube.
     pub fn recoverable(&mut self, x_lower: &[f64], x_upper: &[f64]) -> Result<bool> {
         check_box("state", x_lower, x_upper, self.n)?;
-        self.backup_offset(x_lower, x_upper);
-        Ok(matches!(self.build_tube(x_lower, x_upper), TubeOutcome::Reaches(_)))
+        let (shield, work, pairs, position) = self.parts();
+        Ok(shield.recoverable(work, pairs, position, x_lower, x_upper))
     }
 
     /// The backup's command for a sound box (at its midpoint, inside the backup's clip).
     pub fn backup_command(&mut self, x_lower: &[f64], x_upper: &[f64]) -> Result<&[f64]> {
         check_box("state", x_lower, x_upper, self.n)?;
-        for i in 0..self.n {
-            self.point[i] = x_lower[i] + 0.5 * (x_upper[i] - x_lower[i]);
-        }
-        self.backup_at_point();
-        Ok(&self.command)
+        let (shield, work, pairs, _) = self.parts();
+        Ok(shield.backup_command(work, pairs, x_lower, x_upper))
+    }
+}
+
+/// The box a shield decides from, from the monitor's interval of x\[t\]: a side without a
+/// finite bound goes in as ±MAX (sound for a true state in the f64 range); a tube that depends
+/// on it overflows, and an overflowing tube fails. `lower`/`upper` have the state's length.
+pub(crate) fn decision_box(state: Intervals<'_>, lower: &mut [f64], upper: &mut [f64]) {
+    for i in 0..state.len() {
+        let (lo, hi) = state.get(i);
+        lower[i] = if lo >= f64::MIN { lo.min(f64::MAX) } else { f64::MIN };
+        upper[i] = if hi <= f64::MAX { hi.max(f64::MIN) } else { f64::MAX };
     }
 }

@@ -786,13 +786,7 @@ impl Runtime {
             Some(b) => b.tolerant_next.view(),
             None => self.observer.state(),
         };
-        // a side without a finite bound goes in as ±MAX (sound for a true state in the f64
-        // range); a tube that depends on it overflows, and an overflowing tube fails
-        for i in 0..state.len() {
-            let (lo, hi) = state.get(i);
-            run.lower[i] = if lo >= f64::MIN { lo.min(f64::MAX) } else { f64::MIN };
-            run.upper[i] = if hi <= f64::MAX { hi.max(f64::MIN) } else { f64::MAX };
-        }
+        crate::shield::decision_box(state, &mut run.lower, &mut run.upper);
         let decision = run.shield.decide(&run.lower, &run.upper, candidate)?;
         // (with_shield gives the record its shield entry)
         if let Some(r) = self.record.shield.as_mut() {
