@@ -176,7 +176,7 @@ fn status_of(e: &PlanError) -> bw_plan_status {
         PlanError::Length { at, .. } if at.starts_with("state.") => BW_PLAN_ERR_STATE,
         PlanError::Length { .. } => BW_PLAN_ERR_LENGTH,
         PlanError::NotFinite { .. } => BW_PLAN_ERR_NOT_FINITE,
-        PlanError::OutsideBounds { .. } => BW_PLAN_ERR_OUTSIDE_BOUNDS,
+        PlanError::OutsideBounds { .. } | PlanError::CandidateOutsideRange { .. } => BW_PLAN_ERR_OUTSIDE_BOUNDS,
     }
 }
 

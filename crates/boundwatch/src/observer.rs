@@ -395,13 +395,7 @@ fn state_network_input(net_in: &mut IntervalVec, x: Intervals<'_>, v: Option<Int
 /// Sound sum of two boxes into `out` (outward rounding by four units of roundoff).
 fn add_boxes(a: Intervals<'_>, b: Intervals<'_>, out: &mut IntervalVec) {
     let (out_lo, out_hi) = out.parts_mut();
-    let (al, au, bl, bu) = (a.lower(), a.upper(), b.lower(), b.upper());
-    for i in 0..out_lo.len() {
-        let lo = al[i] + bl[i];
-        let hi = au[i] + bu[i];
-        out_lo[i] = lo - (al[i].abs() + bl[i].abs()) * (2.0 * f64::EPSILON) - 1e-300;
-        out_hi[i] = hi + (au[i].abs() + bu[i].abs()) * (2.0 * f64::EPSILON) + 1e-300;
-    }
+    kernel::add_boxes((a.lower(), a.upper()), (b.lower(), b.upper()), out_lo, out_hi);
 }
 
 impl Observer {
@@ -532,6 +526,16 @@ impl Observer {
             refine: self.refine,
             direct_rows: &self.direct_rows,
         })
+    }
+
+    #[cfg(feature = "std")]
+    /// What a plan's step with a known applied command takes from this observer: [Ao | L]
+    /// over [x; y], B over the commands (with its error) and the drive \[w\] − L\[v\]
+    /// ([`Observer::step_with_applied_output`]).
+    pub(crate) fn applied_parts(
+        &self,
+    ) -> (crate::interval::AffineRef<'_>, crate::interval::AffineRef<'_>, Intervals<'_>) {
+        (self.applied_step_map.view(), self.applied_map.view(), self.drive.view())
     }
 
     /// Back to t = 0: the state interval is [x̲0, x̄0].

@@ -249,6 +249,8 @@ pub struct Invariant {
 
 /// The backup policy as borrowed constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
+// (a borrowed descriptor, built once: its size does not matter)
+#[allow(clippy::large_enum_variant)]
 pub enum BackupRef<'a> {
     /// A constant command and the box B a + \[w\] it adds to every step (computed once by
     /// [`Shield::new`] with the outward-rounded kernel).
@@ -392,7 +394,6 @@ struct TubeMut<'w> {
 /// A shield's work buffer carved into its parts.
 struct Work<'w> {
     tubes: [TubeMut<'w>; 2],
-    command: &'w mut [f64],
     off_lower: &'w mut [f64],
     off_upper: &'w mut [f64],
     u_lower: &'w mut [f64],
@@ -463,27 +464,29 @@ impl<'a, K: ConstraintList> ShieldRef<'a, K> {
         Some(ShieldSizes { work, pairs: cols, tube })
     }
 
-    /// The work buffer carved into its parts (`work` at least [`ShieldRef::sizes`] long).
-    fn carve<'w>(&self, work: &'w mut [f64], pairs: &'w mut [[f64; 2]]) -> Work<'w> {
+    /// The work buffer carved into the command (in front) and the other parts (`work` at
+    /// least [`ShieldRef::sizes`] long).
+    fn carve<'w, 'p>(&self, work: &'w mut [f64], pairs: &'p mut [[f64; 2]]) -> (&'w mut [f64], Work<'p>)
+    where
+        'w: 'p,
+    {
         let (n, p, m, h) = (self.states, self.outputs, self.commands, self.horizon);
         let (_, padded) = map_widths(&[Some(&self.a_map), Some(&self.b_map), self.c_map.as_ref(), self.backup_map()]);
-        let mut rest = work;
-        let tube = |rest: &mut &'w mut [f64]| TubeMut {
+        let (command, mut rest) = work.split_at_mut(m);
+        let tube = |rest: &mut &'p mut [f64]| TubeMut {
             lower: take(rest, n * h),
             upper: take(rest, n * h),
             u_lower: take(rest, m * h),
             u_upper: take(rest, m * h),
         };
         let tubes = [tube(&mut rest), tube(&mut rest)];
-        let command = take(&mut rest, m);
         let (off_lower, off_upper) = (take(&mut rest, n), take(&mut rest, n));
         let (u_lower, u_upper) = (take(&mut rest, m), take(&mut rest, m));
         let (y_lower, y_upper) = (take(&mut rest, p), take(&mut rest, p));
         let point = take(&mut rest, n);
         let (centre, radius) = (take(&mut rest, padded), take(&mut rest, padded));
-        Work {
+        let work = Work {
             tubes,
-            command,
             off_lower,
             off_upper,
             u_lower,
@@ -492,7 +495,8 @@ impl<'a, K: ConstraintList> ShieldRef<'a, K> {
             y_upper,
             point,
             scratch: AffineScratch { mid_tau: pairs, centre, radius },
-        }
+        };
+        (command, work)
     }
 
     /// The decision for a sound box `[x_lower, x_upper]` ∋ x\[t\] (n finite entries each,
@@ -503,22 +507,22 @@ impl<'a, K: ConstraintList> ShieldRef<'a, K> {
     pub(crate) fn decide<'w>(
         &self,
         work: &'w mut [f64],
-        pairs: &'w mut [[f64; 2]],
+        pairs: &mut [[f64; 2]],
         position: &mut TubePosition,
         x_lower: &[f64],
         x_upper: &[f64],
         candidate: &[f64],
     ) -> Decision<'w> {
         let (n, m) = (self.states, self.commands);
-        let mut w = self.carve(work, pairs);
+        let (command, mut w) = self.carve(work, pairs);
         let fresh = 1 - position.stored;
         // candidate now, backup afterwards
         let w_box = Some((self.w_lower, self.w_upper));
         self.b_map.apply_with_offset(&mut w.scratch, candidate, candidate, w_box, w.off_lower, w.off_upper);
         if let TubeOutcome::Reaches(len) = self.build_tube(&mut w, fresh, x_lower, x_upper) {
             *position = TubePosition { certificate: Certificate::Following { next: 1 }, stored: fresh, len };
-            w.command.copy_from_slice(candidate);
-            return Decision { accept: true, command: w.command, certified: true, steps_to_terminal: len };
+            command.copy_from_slice(candidate);
+            return Decision { accept: true, command, certified: true, steps_to_terminal: len };
         }
         // rejected: follow the stored tube, or certify a fresh backup tube
         match position.certificate {
@@ -536,15 +540,15 @@ impl<'a, K: ConstraintList> ShieldRef<'a, K> {
                         stored.lower[base + i] + 0.5 * (stored.upper[base + i] - stored.lower[base + i])
                     };
                 }
-                self.backup_at_point(w.point, w.command);
+                self.backup_at_point(w.point, command);
                 let stored = &w.tubes[position.stored];
                 let ub = (next - 1) * m;
                 for j in 0..m {
-                    w.command[j] = w.command[j].max(stored.u_lower[ub + j]).min(stored.u_upper[ub + j]);
+                    command[j] = command[j].max(stored.u_lower[ub + j]).min(stored.u_upper[ub + j]);
                 }
                 position.certificate = Certificate::Following { next: next + 1 };
                 let left = position.len - next;
-                return Decision { accept: false, command: w.command, certified: true, steps_to_terminal: left };
+                return Decision { accept: false, command, certified: true, steps_to_terminal: left };
             }
             Certificate::Following { .. } => position.certificate = Certificate::Terminal,
             _ => {}
@@ -554,17 +558,17 @@ impl<'a, K: ConstraintList> ShieldRef<'a, K> {
         for i in 0..n {
             w.point[i] = x_lower[i] + 0.5 * (x_upper[i] - x_lower[i]);
         }
-        self.backup_at_point(w.point, w.command);
+        self.backup_at_point(w.point, command);
         for j in 0..m {
             // max/min, not clamp: U may be NaN after an overflow (that tube then fails)
-            w.command[j] = w.command[j].max(w.u_lower[j]).min(w.u_upper[j]);
+            command[j] = command[j].max(w.u_lower[j]).min(w.u_upper[j]);
         }
         if let TubeOutcome::Reaches(len) = self.build_tube(&mut w, fresh, x_lower, x_upper) {
             *position = TubePosition { certificate: Certificate::Following { next: 1 }, stored: fresh, len };
-            return Decision { accept: false, command: w.command, certified: true, steps_to_terminal: len };
+            return Decision { accept: false, command, certified: true, steps_to_terminal: len };
         }
         let certified = position.certificate == Certificate::Terminal;
-        Decision { accept: false, command: w.command, certified, steps_to_terminal: 0 }
+        Decision { accept: false, command, certified, steps_to_terminal: 0 }
     }
 
     /// Whether the fresh "backup now" tube from the box reaches T inside S (built into the
@@ -577,7 +581,7 @@ impl<'a, K: ConstraintList> ShieldRef<'a, K> {
         x_lower: &[f64],
         x_upper: &[f64],
     ) -> bool {
-        let mut w = self.carve(work, pairs);
+        let (_, mut w) = self.carve(work, pairs);
         self.backup_offset(&mut w, x_lower, x_upper);
         matches!(self.build_tube(&mut w, 1 - position.stored, x_lower, x_upper), TubeOutcome::Reaches(_))
     }
@@ -587,16 +591,16 @@ impl<'a, K: ConstraintList> ShieldRef<'a, K> {
     pub(crate) fn backup_command<'w>(
         &self,
         work: &'w mut [f64],
-        pairs: &'w mut [[f64; 2]],
+        pairs: &mut [[f64; 2]],
         x_lower: &[f64],
         x_upper: &[f64],
     ) -> &'w [f64] {
-        let w = self.carve(work, pairs);
+        let (command, w) = self.carve(work, pairs);
         for i in 0..self.states {
             w.point[i] = x_lower[i] + 0.5 * (x_upper[i] - x_lower[i]);
         }
-        self.backup_at_point(w.point, w.command);
-        w.command
+        self.backup_at_point(w.point, command);
+        command
     }
 
     /// The backup's command at `point` (plain floating point) into `command`.

@@ -8,6 +8,7 @@ use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain};
 use boundwatch::monitor::Verdict;
 use boundwatch::plan::export::Export;
+use boundwatch::plan::shield::{ShieldPlan, ShieldState};
 use boundwatch::plan::{Plan, PlanError, PlanStep, State};
 use boundwatch::runtime::jsonl::JsonLines;
 use boundwatch::runtime::{Record, Runtime};
@@ -316,4 +317,263 @@ fn every_variant_runs_a_stream() {
         ran += compared;
     }
     assert_eq!(ran, 1000);
+}
+
+/// examples/acc_shield.toml (the ACC with its `[shield]`, without `[faults]`) and its gain.
+fn shielded_acc() -> &'static (SystemFile, Gain) {
+    static ACC: std::sync::OnceLock<(SystemFile, Gain)> = std::sync::OnceLock::new();
+    ACC.get_or_init(|| {
+        let spec = SystemFile::load(&root().join("../../examples/acc_shield.toml"), None).unwrap();
+        let gain = design(&spec.model, &spec.design).unwrap();
+        (spec, gain)
+    })
+}
+
+/// One sample of a shielded ACC stream: the lead's command, the noise (fractions of its box:
+/// ±1 is a vertex), u given or not, and the controller's candidate (None: a sample nobody
+/// asks the shield about, the network's command reaches the plant).
+#[derive(Debug, Clone)]
+struct ShieldedSample {
+    lead: f64,
+    noise: Vec<f64>,
+    known: bool,
+    candidate: Option<f64>,
+}
+
+/// How a shielded stream's decisions went.
+#[derive(Debug, Default, Clone, Copy)]
+struct Decided {
+    records: usize,
+    undecided: usize,
+    accepted: usize,
+    /// Rejected, and the stored tube followed or a fresh backup tube certified.
+    certified_backup: usize,
+    /// Rejected inside the terminal set (certified, no steps left).
+    terminal: usize,
+    uncertified: usize,
+}
+
+/// The record's intervals, faults and index are the plan step's, bit for bit.
+fn same_step(i: usize, s: &PlanStep<'_>, record: &Record) {
+    let same = |a: boundwatch::interval::Intervals<'_>, b: boundwatch::interval::Intervals<'_>| {
+        same_bits(a.lower(), b.lower()) && same_bits(a.upper(), b.upper())
+    };
+    assert!(same(s.x, record.x()), "x at {i}");
+    assert!(same(s.x_pred, record.x_pred()), "x_pred at {i}");
+    assert!(same(s.y_pred, record.y_pred()), "y_pred at {i}");
+    assert!(same(s.y, record.y()), "y at {i}");
+    assert_eq!(s.faults, record.fault_flags(), "faults at {i}");
+    assert_eq!(s.index, record.index());
+}
+
+/// The ACC closed loop under the shield, the runtime and `plan` with `shield` side by side:
+/// the plant receives the runtime's decided command (the network's on a sample without a
+/// candidate). Every record's bounds, verdicts, alerts, faults and decision (accepted,
+/// certified, steps to the terminal set, the command's bits) are the plan's, and no plan step
+/// allocates.
+fn run_shielded(
+    (spec, gain): &(SystemFile, Gain),
+    plan: &Plan<'_>,
+    shield: &ShieldPlan<'_>,
+    samples: &[ShieldedSample],
+) -> Decided {
+    let model = &spec.model;
+    let mut runtime = Runtime::from_system_file(spec, gain).unwrap();
+    let (sizes, shield_sizes) = (plan.sizes(), shield.sizes().unwrap());
+    let (mut work, mut pairs, mut faults) =
+        (vec![0.0; sizes.work], vec![[0.0; 2]; sizes.pairs], vec![false; sizes.flags]);
+    let (mut shield_work, mut shield_pairs) = (vec![0.0; shield_sizes.work], vec![[0.0; 2]; shield_sizes.pairs]);
+    let mut state = State::new(plan, &mut work, &mut pairs, &mut faults).unwrap();
+    let mut shield_state = ShieldState::new(shield, plan, &mut shield_work, &mut shield_pairs).unwrap();
+    let k = spec.safety.len();
+    let (mut now, mut alerts) = (vec![Verdict::Unknown; k], vec![false; k]);
+    let (v_lo, v_hi) = (&model.bounds.v.lower, &model.bounds.v.upper);
+    let b = &model.coupling.b;
+    let u = [30.0, 1.4];
+    let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+    let mut decided = Decided::default();
+    for (i, s) in samples.iter().enumerate() {
+        let y: Vec<f64> = (0..6)
+            .map(|j| {
+                let f = s.noise[j];
+                x[j] + if f >= 0.0 { f * v_hi[j] } else { -f * v_lo[j] }
+            })
+            .collect();
+        let t = i as f64 * model.ts;
+        let given = s.known.then_some(&u[..]);
+        let candidate = s.candidate.map(|c| [c]);
+        let record = match &candidate {
+            Some(c) => runtime.update_shielded(t, &y, given, c),
+            None => runtime.update(t, &y, given),
+        }
+        .unwrap()
+        .clone();
+        let mut out = None;
+        let made = allocations(|| {
+            let c = candidate.as_ref().map(|c| &c[..]);
+            out = Some(shield.step(plan, &mut state, &mut shield_state, &y, given, c, &mut now, &mut alerts).unwrap());
+        });
+        assert_eq!(made, 0, "a shielded plan step allocated");
+        let out = out.unwrap();
+        same_step(i, &out.step, &record);
+        // sound: the true state lies in the interval
+        assert!((0..6).all(|j| out.step.x.get(j).0 <= x[j] && x[j] <= out.step.x.get(j).1), "x[{i}] outside");
+        assert_eq!(now, record.verdict_values(), "verdicts at {i}");
+        assert_eq!(alerts, record.alert_flags(), "alerts at {i}");
+        let effect: Vec<f64> = match (out.decision, record.shield()) {
+            (None, None) => {
+                decided.undecided += 1;
+                model.network_effect(&y, &u)
+            }
+            (Some(d), Some(r)) => {
+                assert_eq!(
+                    (d.accept, d.certified, d.steps_to_terminal),
+                    (r.accept, r.certified, r.steps_to_terminal),
+                    "decision at {i}"
+                );
+                assert!(same_bits(d.command, r.command), "command at {i}: {:?} against {:?}", d.command, r.command);
+                assert!(!d.accept || d.command == candidate.unwrap(), "an accepted candidate is the command");
+                match (d.accept, d.certified, d.steps_to_terminal) {
+                    (true, ..) => decided.accepted += 1,
+                    (false, true, 0) => decided.terminal += 1,
+                    (false, true, _) => decided.certified_backup += 1,
+                    (false, false, _) => decided.uncertified += 1,
+                }
+                (0..6).map(|j| b[(j, 0)] * r.command[0]).collect()
+            }
+            other => panic!("decisions differ at {i}: {other:?}"),
+        };
+        decided.records += 1;
+        x = boundwatch::scenario::next_state_with_effect(model, &x, &effect, &[s.lead], &[0.0; 6]);
+    }
+    decided
+}
+
+/// A shielded plan built in memory from examples/acc_shield.toml, run over `samples`.
+fn shielded_in_memory(samples: &[ShieldedSample]) -> Decided {
+    let acc = shielded_acc();
+    let export = Export::with_shield(&acc.0, &acc.1).unwrap();
+    export.with_shield_plan(|plan, shield| run_shielded(acc, plan, shield.unwrap(), samples))
+}
+
+/// A reckless controller behind a lead that brakes and speeds up again (600 samples, 30 s):
+/// full throttle mostly, 0.3 m/s² now and then, its own full braking at times, and stretches
+/// without a candidate; noise at the vertices of its box, u given on most samples.
+fn reckless_stream(steps: usize) -> Vec<ShieldedSample> {
+    (0..steps)
+        .map(|k| ShieldedSample {
+            lead: if (100..250).contains(&(k % 400)) { -2.0 } else { 0.8 * sine(steps)[k] },
+            noise: (0..6).map(|i| if (k + 2 * i) % 3 == 0 { 1.0 } else { -1.0 }).collect(),
+            known: k % 5 != 2,
+            candidate: match k % 60 {
+                0..=40 => Some(2.0),
+                41..=48 => Some(0.3),
+                49..=52 => None,
+                _ => Some(-3.0),
+            },
+        })
+        .collect()
+}
+
+/// The shield of examples/acc_shield.toml as a plan: over a reckless closed loop, every
+/// decision (accepted, the backup along a certified tube, inside the terminal set) and every
+/// record is the runtime's bit for bit, without an allocation.
+#[test]
+fn shielded_plans_give_the_runtimes_decisions_and_records() {
+    let decided = shielded_in_memory(&reckless_stream(600));
+    assert_eq!(decided.records, 600);
+    // every kind of decision occurs
+    assert!(decided.undecided >= 30 && decided.accepted >= 50 && decided.certified_backup >= 50, "{decided:?}");
+    assert!(decided.terminal >= 1 && decided.uncertified >= 1, "{decided:?}");
+}
+
+/// The shield's plan refuses bad candidates, naming them, and leaves both states unchanged; a
+/// shield whose parts disagree with the plan is refused when its state is made.
+#[test]
+fn shielded_plans_refuse_bad_candidates_and_parts() {
+    let acc = shielded_acc();
+    let export = Export::with_shield(&acc.0, &acc.1).unwrap();
+    export.with_shield_plan(|plan, shield| {
+        let shield = shield.unwrap();
+        let (sizes, shield_sizes) = (plan.sizes(), shield.sizes().unwrap());
+        let (mut work, mut pairs, mut faults) =
+            (vec![0.0; sizes.work], vec![[0.0; 2]; sizes.pairs], vec![false; sizes.flags]);
+        let (mut sw, mut sp) = (vec![0.0; shield_sizes.work], vec![[0.0; 2]; shield_sizes.pairs]);
+        let mut state = State::new(plan, &mut work, &mut pairs, &mut faults).unwrap();
+        let mut shield_state = ShieldState::new(shield, plan, &mut sw, &mut sp).unwrap();
+        let (mut now, mut alerts) = ([Verdict::Unknown; 2], [false; 2]);
+        let y = [50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+        let mut err = |c: &[f64]| {
+            shield
+                .step(plan, &mut state, &mut shield_state, &y, None, Some(c), &mut now, &mut alerts)
+                .map(|_| ())
+                .unwrap_err()
+        };
+        assert_eq!(err(&[0.0, 1.0]), PlanError::Length { at: "candidate", expected: 1, got: 2 });
+        assert_eq!(err(&[f64::NAN]), PlanError::NotFinite { at: "candidate", index: 0 });
+        assert_eq!(
+            err(&[2.5]).to_string(),
+            "candidate[0]: = 2.5 lies outside the actuator range network.clip = [-3, 2]"
+        );
+        assert_eq!((state.steps(), shield_state.last_decided()), (0, None));
+        // the states are as new: the next sample decides as a fresh runtime's first one
+        let mut runtime = Runtime::from_system_file(&acc.0, &acc.1).unwrap();
+        let record = runtime.update_shielded(0.0, &y, None, &[2.0]).unwrap();
+        let out =
+            shield.step(plan, &mut state, &mut shield_state, &y, None, Some(&[2.0]), &mut now, &mut alerts).unwrap();
+        same_step(0, &out.step, record);
+        assert_eq!(out.decision, record.shield());
+        // parts that disagree
+        let refused = |edit: &dyn Fn(&mut ShieldPlan<'_>)| {
+            let mut broken = *shield;
+            edit(&mut broken);
+            let (mut w, mut p) = (vec![0.0; shield_sizes.work], vec![[0.0; 2]; shield_sizes.pairs]);
+            match ShieldState::new(&broken, plan, &mut w, &mut p) {
+                Err(PlanError::Plan { at, .. }) => at,
+                other => panic!("expected a refusal, got {other:?}"),
+            }
+        };
+        assert_eq!(refused(&|s| s.shield.horizon = 0), "shield.horizon");
+        assert_eq!(refused(&|s| s.shield.w_lower = &[0.0; 5]), "shield.w");
+        assert_eq!(refused(&|s| s.shield.terminal = &[]), "shield.terminal");
+        assert_eq!(refused(&|s| s.shield.a_map.rows = 5), "shield.a_map");
+        assert_eq!(refused(&|s| s.drive_lower = &[]), "shield.drive");
+        let output = [boundwatch::monitor::ConstraintRef::Output { output: 0, lower: 0.0, upper: 1.0 }];
+        let (mut w, mut p) = (vec![0.0; shield_sizes.work], vec![[0.0; 2]; shield_sizes.pairs]);
+        let mut broken = *shield;
+        broken.shield.enforced = &output;
+        assert!(matches!(
+            ShieldState::new(&broken, plan, &mut w, &mut p),
+            Err(PlanError::Plan { at: "shield.enforced", problem: "reads an output without shield.c_map" })
+        ));
+        assert!(matches!(
+            ShieldState::new(shield, plan, &mut w[..100], &mut p),
+            Err(PlanError::Length { at: "shield_state.work", .. })
+        ));
+    });
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    /// Random candidates anywhere in the actuator range or at its ends, or none, behind a
+    /// random lead with noise anywhere in its box or at a vertex: the shielded plan's
+    /// decisions and records are the runtime's, bit for bit.
+    #[test]
+    fn shielded_plans_give_the_runtimes_decisions_over_random_candidates(
+        candidates in proptest::collection::vec(
+            prop_oneof![4 => (-3.0f64..=2.0).prop_map(Some), 2 => Just(Some(2.0)), 1 => Just(Some(-3.0)), 1 => Just(None)],
+            80,
+        ),
+        noise in proptest::collection::vec(proptest::collection::vec(prop_oneof![-1.0f64..=1.0, Just(1.0), Just(-1.0)], 6), 80),
+        known in proptest::collection::vec(any::<bool>(), 80),
+        lead in proptest::collection::vec(-3.0f64..=2.0, 80),
+    ) {
+        let samples: Vec<ShieldedSample> = (0..80)
+            .map(|k| ShieldedSample { lead: lead[k], noise: noise[k].clone(), known: known[k], candidate: candidates[k] })
+            .collect();
+        let decided = shielded_in_memory(&samples);
+        prop_assert_eq!(decided.records, 80);
+        prop_assert_eq!(decided.undecided, candidates.iter().filter(|c| c.is_none()).count());
+    }
 }

@@ -25,6 +25,23 @@ pub(crate) fn detect_faults(faults: &mut [bool], y: &[f64], expected_lower: &[f6
     }
 }
 
+/// out ⊇ a + b for the boxes a and b (each sum widened by 2ε of its terms' magnitudes and
+/// an underflow term, which covers its rounding).
+#[inline]
+pub(crate) fn add_boxes(
+    (al, au): (&[f64], &[f64]),
+    (bl, bu): (&[f64], &[f64]),
+    out_lo: &mut [f64],
+    out_hi: &mut [f64],
+) {
+    for i in 0..out_lo.len() {
+        let lo = al[i] + bl[i];
+        let hi = au[i] + bu[i];
+        out_lo[i] = lo - (al[i].abs() + bl[i].abs()) * (2.0 * f64::EPSILON) - 1e-300;
+        out_hi[i] = hi + (au[i].abs() + bu[i].abs()) * (2.0 * f64::EPSILON) + 1e-300;
+    }
+}
+
 /// Intersects the state interval \[x_lower, x_upper\] with {x : y − v̄ ≤ coef · x_state ≤ y − v̲}
 /// for every direct row whose channel is not flagged faulty, each quotient rounded outward;
 /// a measurement that contradicts the interval flags its channel instead (a certain fault).

@@ -6,6 +6,7 @@
 //! hexadecimal float), so the compiled constants are the runtime's bit for bit.
 
 use super::bank::BankPlan;
+use super::shield::ShieldPlan;
 use super::{Plan, StagePlan};
 use crate::config::SystemFile;
 use crate::design::Gain;
@@ -15,6 +16,7 @@ use crate::monitor::{Constraint, ConstraintRef, Monitor};
 use crate::network::Activation;
 use crate::observer::bank::Bank;
 use crate::observer::{Estimator, Observer};
+use crate::shield::{Shield, ShieldRef};
 use std::fmt::Write;
 
 /// A system file's nominal monitor, built and checked for export.
@@ -29,6 +31,10 @@ pub struct Export {
     output_names: Vec<String>,
     /// With `[faults]`: the bank of interval observers.
     bank: Option<Bank>,
+    /// With `[shield]`: the shield, and the actuator range a candidate must lie in.
+    shield: Option<Shield>,
+    command_lower: Vec<f64>,
+    command_upper: Vec<f64>,
 }
 
 impl Export {
@@ -38,12 +44,29 @@ impl Export {
     /// (`faults`, `shield`, `observer.kind`, `network` for CROWN or float32 bounds,
     /// `stream.interval`), or the errors of [`Observer::new`] and [`Monitor::new`].
     pub fn new(spec: &SystemFile, gain: &Gain) -> Result<Export> {
+        if spec.shield.is_some() {
+            return Err(Error::invalid(
+                "shield",
+                "export does not write the shield yet: export a file without [shield] \
+                 (the shield's plan is built in memory by Export::with_shield)",
+            ));
+        }
         if spec.faults.is_some() {
             return Err(Error::invalid(
                 "faults",
                 "export does not write the bank of observers yet: export a file without [faults] \
                  (the bank's plan is built in memory by Export::with_bank)",
             ));
+        }
+        Export::build(spec, gain)
+    }
+
+    /// The nominal monitor of `spec` with its shield (`[shield]`, required), for
+    /// [`Export::with_shield_plan`]; otherwise as [`Export::new`] (a shield with the bank,
+    /// `[faults]`, is refused by the key `shield`).
+    pub fn with_shield(spec: &SystemFile, gain: &Gain) -> Result<Export> {
+        if spec.shield.is_none() {
+            return Err(Error::invalid("shield", "a shield plan needs the [shield] table"));
         }
         Export::build(spec, gain)
     }
@@ -59,10 +82,11 @@ impl Export {
     }
 
     fn build(spec: &SystemFile, gain: &Gain) -> Result<Export> {
-        if spec.shield.is_some() {
+        if spec.shield.is_some() && spec.faults.is_some() {
             return Err(Error::invalid(
                 "shield",
-                "a plan does not cover the shield yet: export a file without [shield]",
+                "a plan covers the shield of the nominal monitor, not of the bank: export a file \
+                 without [shield] or without [faults]",
             ));
         }
         if spec.options.estimator != Estimator::Interval {
@@ -90,6 +114,23 @@ impl Export {
                 Some(bank)
             }
         };
+        let shield = match &spec.shield {
+            None => None,
+            Some(section) => {
+                let shield = Shield::new(model, &spec.safety, section)?;
+                // the observer's B over the commands is the shield's (the same map, built alike)
+                let (_, applied_map, _) = observer.applied_parts();
+                if applied_map != shield.constants().b_map {
+                    return Err(Error::invalid("shield", "the observer's and the shield's B differ"));
+                }
+                Some(shield)
+            }
+        };
+        let commands = model.coupling.network.outputs();
+        let (command_lower, command_upper) = match model.coupling.output_clip {
+            Some((lo, hi)) => (vec![lo; commands], vec![hi; commands]),
+            None => (Vec::new(), Vec::new()),
+        };
         let export = Export {
             name: spec.name.clone(),
             observer,
@@ -99,8 +140,15 @@ impl Export {
             dims: (n, p, m),
             output_names: spec.output_names.clone(),
             bank,
+            shield,
+            command_lower,
+            command_upper,
         };
         export.with_plan(|plan| plan.check()).map_err(|e| Error::invalid("plan", e.to_string()))?;
+        export
+            .with_shield_plan(|plan, shield| shield.map(|s| s.check(plan)))
+            .transpose()
+            .map_err(|e| Error::invalid("plan", e.to_string()))?;
         if export.bank.is_some() {
             export
                 .with_bank_plan(|bank| bank.map(|b| b.check()))
@@ -140,6 +188,43 @@ impl Export {
             constraints: constraints.as_slice(),
         };
         visit(&plan)
+    }
+
+    /// Calls `visit` with the plan and its shield's plan (None without `[shield]`), borrowed
+    /// from this export.
+    pub fn with_shield_plan<R>(&self, visit: impl FnOnce(&Plan<'_>, Option<&ShieldPlan<'_>>) -> R) -> R {
+        self.with_plan(|plan| {
+            let Some(shield) = &self.shield else { return visit(plan, None) };
+            let s = shield.constants();
+            let enforced: Vec<_> = s.enforced.iter().map(|c| c.kind.borrowed()).collect();
+            let terminal: Vec<_> = s.terminal.iter().map(|c| c.kind.borrowed()).collect();
+            let (applied_step_map, _, drive) = self.observer.applied_parts();
+            let shield = ShieldPlan {
+                shield: ShieldRef {
+                    states: s.states,
+                    outputs: s.outputs,
+                    commands: s.commands,
+                    horizon: s.horizon,
+                    a_map: s.a_map,
+                    b_map: s.b_map,
+                    c_map: s.c_map,
+                    w_lower: s.w_lower,
+                    w_upper: s.w_upper,
+                    v_lower: s.v_lower,
+                    v_upper: s.v_upper,
+                    backup: s.backup,
+                    enforced: &enforced[..],
+                    terminal: &terminal[..],
+                    invariants: s.invariants,
+                },
+                applied_step_map,
+                drive_lower: drive.lower(),
+                drive_upper: drive.upper(),
+                command_lower: &self.command_lower,
+                command_upper: &self.command_upper,
+            };
+            visit(plan, Some(&shield))
+        })
     }
 
     /// Calls `visit` with the bank's plan (None without `[faults]`), borrowed from this
@@ -203,7 +288,14 @@ impl Export {
         if let Some(memory) = self.with_bank_plan(|bank| bank.map(|b| (b.constant_bytes(), b.sizes().bytes()))) {
             return memory;
         }
-        self.with_plan(|plan| (plan.constant_bytes(), plan.sizes().bytes()))
+        self.with_shield_plan(|plan, shield| {
+            let (mut constants, mut state) = (plan.constant_bytes(), plan.sizes().bytes());
+            if let Some(shield) = shield {
+                constants += shield.constant_bytes();
+                state += shield.sizes().map_or(0, |s| s.bytes());
+            }
+            (constants, state)
+        })
     }
 
     /// The names of the constraints, in the order of the verdicts.

@@ -27,12 +27,13 @@
 pub mod bank;
 #[cfg(feature = "std")]
 pub mod export;
+pub mod shield;
 
 use crate::bounds::ibp::{ibp_through, point_through, Stages};
 use crate::interval::{AffineRef, AffineScratch, Intervals, LayoutRef, PANEL};
 use crate::monitor::{ConstraintRef, Verdict};
 use crate::network::Activation;
-use crate::observer::kernel::{detect_faults, refine_with_measurement, DirectRow};
+use crate::observer::kernel::{add_boxes, detect_faults, refine_with_measurement, DirectRow};
 
 /// One stage of an exported network: an affine map, then a monotone activation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -164,6 +165,17 @@ pub enum PlanError {
         /// The entry.
         index: usize,
     },
+    /// A candidate command\[index\] outside the actuator range `network.clip`.
+    CandidateOutsideRange {
+        /// The command's entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+        /// The range's lower end.
+        lower: f64,
+        /// The range's upper end.
+        upper: f64,
+    },
     /// An input u\[index\] outside its bounds.
     OutsideBounds {
         /// The entry of u.
@@ -183,6 +195,12 @@ impl core::fmt::Display for PlanError {
             PlanError::Plan { at, problem } => write!(f, "plan.{at}: {problem}"),
             PlanError::Length { at, expected, got } => write!(f, "{at}: has {got} entries, expected {expected}"),
             PlanError::NotFinite { at, index } => write!(f, "{at}[{index}]: is not finite"),
+            PlanError::CandidateOutsideRange { index, value, lower, upper } => {
+                write!(
+                    f,
+                    "candidate[{index}]: = {value} lies outside the actuator range network.clip = [{lower}, {upper}]"
+                )
+            }
             PlanError::OutsideBounds { index, value, lower, upper } => {
                 write!(f, "u[{index}]: = {value} lies outside its bounds [{lower}, {upper}]")
             }
@@ -310,6 +328,34 @@ fn check_box(at: &'static str, lower: &[f64], upper: &[f64], len: usize) -> Resu
     Ok(())
 }
 
+/// Every constraint's index inside n states or p outputs, its limits ordered, a linear row of
+/// n finite entries with a finite bound.
+fn check_constraints<K: ConstraintList>(at: &'static str, list: &K, n: usize, p: usize) -> Result<(), PlanError> {
+    for k in 0..list.count() {
+        let fits = match list.constraint(k) {
+            ConstraintRef::State { state, lower, upper } => state < n && lower <= upper,
+            ConstraintRef::Output { output, lower, upper } => output < p && lower <= upper,
+            ConstraintRef::Linear { c, d } => c.len() == n && c.iter().all(|v| v.is_finite()) && d.is_finite(),
+        };
+        if !fits {
+            return Err(PlanError::Plan { at, problem: "has an index, row or limit out of range" });
+        }
+    }
+    Ok(())
+}
+
+/// The bytes of a map's constants as exported: every slice it borrows.
+fn map_bytes(m: &AffineRef<'_>) -> usize {
+    use core::mem::size_of_val;
+    let layout = match m.layout {
+        LayoutRef::Sparse { starts, index } => size_of_val(starts) + size_of_val(index),
+        LayoutRef::Select { index, .. } => size_of_val(index),
+        LayoutRef::Rows | LayoutRef::Panels => 0,
+    };
+    let floats = [m.dense, m.err_row, m.err, m.bias, m.bias_err, m.row_const];
+    size_of_val(m.pairs) + size_of_val(m.panels) + floats.iter().map(|v| size_of_val(*v)).sum::<usize>() + layout
+}
+
 fn check_map(at: &'static str, map: &AffineRef<'_>, rows: usize, cols: usize) -> Result<(), PlanError> {
     map.check().map_err(|problem| PlanError::Plan { at, problem })?;
     if map.rows != rows || map.cols != cols {
@@ -363,17 +409,7 @@ impl<N: StageList, K: ConstraintList> Plan<'_, N, K> {
         if self.direct_rows.iter().any(|d| d.row >= p || d.state >= n || d.coef == 0.0 || !d.coef.is_finite()) {
             return Err(PlanError::Plan { at: "direct_rows", problem: "has a row, state or coefficient out of range" });
         }
-        for k in 0..self.constraints.count() {
-            let fits = match self.constraints.constraint(k) {
-                ConstraintRef::State { state, lower, upper } => state < n && lower <= upper,
-                ConstraintRef::Output { output, lower, upper } => output < p && lower <= upper,
-                ConstraintRef::Linear { c, d } => c.len() == n && c.iter().all(|v| v.is_finite()) && d.is_finite(),
-            };
-            if !fits {
-                return Err(PlanError::Plan { at: "constraints", problem: "has an index, row or limit out of range" });
-            }
-        }
-        Ok(())
+        check_constraints("constraints", &self.constraints, n, p)
     }
 
     /// (the widest network stage, the most columns of any map, the most padded rows of any
@@ -437,7 +473,14 @@ impl<N: StageList, K: ConstraintList> Plan<'_, N, K> {
         y: &[f64],
         u: Option<&[f64]>,
     ) -> Result<PlanStep<'s>, PlanError> {
-        let (n, p, m) = (self.states, self.outputs, self.inputs);
+        self.check_sample(y, u)?;
+        Ok(self.advance_checked(state, y, u, None))
+    }
+
+    /// The checks of a sample: y of p finite entries, u (when given) of m entries inside its
+    /// bounds.
+    fn check_sample(&self, y: &[f64], u: Option<&[f64]>) -> Result<(), PlanError> {
+        let (p, m) = (self.outputs, self.inputs);
         if y.len() != p {
             return Err(PlanError::Length { at: "y", expected: p, got: y.len() });
         }
@@ -453,6 +496,20 @@ impl<N: StageList, K: ConstraintList> Plan<'_, N, K> {
                 return Err(PlanError::OutsideBounds { index: i, value: u[i], lower: lo[i], upper: hi[i] });
             }
         }
+        Ok(())
+    }
+
+    /// [`Plan::advance`] on a checked sample; with `applied`, the prediction uses the
+    /// command the plant received instead of bounding the network
+    /// ([`crate::observer::Observer::step_with_applied_output`]).
+    fn advance_checked<'s>(
+        &self,
+        state: &'s mut State<'_>,
+        y: &[f64],
+        u: Option<&[f64]>,
+        applied: Option<shield::Applied<'_>>,
+    ) -> PlanStep<'s> {
+        let (n, p) = (self.states, self.outputs);
         let (u_lo, u_hi) = match u {
             Some(u) => (u, u),
             None => (self.u_lower, self.u_upper),
@@ -474,54 +531,71 @@ impl<N: StageList, K: ConstraintList> Plan<'_, N, K> {
             }
             x_lo[n..n + p].copy_from_slice(y);
             x_hi[n..n + p].copy_from_slice(y);
-            let [lo, hi, lo2, hi2] = &mut b.net;
-            let mut stages = PlanStages {
-                stages: &self.network,
-                scratch: AffineScratch { mid_tau: state.pairs, centre: b.centre, radius: b.radius },
-            };
-            let (xy_lo, h_lo) = x_lo[..cols].split_at_mut(n + p);
-            let (xy_hi, h_hi) = x_hi[..cols].split_at_mut(n + p);
-            let (z_lo, z_hi) = (&mut *b.net_in.0, &mut *b.net_in.1);
-            if let NetworkRead::State { with_noise } = self.network_reads {
-                // [x; v; u] or [x; u] from the state interval
-                z_lo[..n].copy_from_slice(&xy_lo[..n]);
-                z_hi[..n].copy_from_slice(&xy_hi[..n]);
-                let mut at = n;
-                if with_noise {
-                    z_lo[at..at + p].copy_from_slice(self.v_lower);
-                    z_hi[at..at + p].copy_from_slice(self.v_upper);
-                    at += p;
-                }
-                z_lo[at..].copy_from_slice(u_lo);
-                z_hi[at..].copy_from_slice(u_hi);
-                let outs = self.stage_width();
-                if !(z_lo == z_hi && point_through(&stages, lo, lo2, outs, z_lo, h_lo, h_hi)) {
+            let mut scratch = AffineScratch { mid_tau: state.pairs, centre: b.centre, radius: b.radius };
+            if let Some(shield::Applied { command, b_map, step_map, drive, effect, offset, scratch: mut own }) = applied
+            {
+                // [f] = B · applied, then [Ao | L] [x; y] + [f] + drive
+                let (e_lo, e_hi) = effect;
+                b_map.apply_with_offset(&mut own, command, command, None, e_lo, e_hi);
+                let (o_lo, o_hi) = offset;
+                add_boxes((e_lo, e_hi), drive, o_lo, o_hi);
+                let off = Some((&o_lo[..], &o_hi[..]));
+                step_map.apply_with_offset(&mut own, &x_lo[..n + p], &x_hi[..n + p], off, px_lo, px_hi);
+            } else {
+                let [lo, hi, lo2, hi2] = &mut b.net;
+                let mut stages = PlanStages { stages: &self.network, scratch };
+                let (xy_lo, h_lo) = x_lo[..cols].split_at_mut(n + p);
+                let (xy_hi, h_hi) = x_hi[..cols].split_at_mut(n + p);
+                let (z_lo, z_hi) = (&mut *b.net_in.0, &mut *b.net_in.1);
+                if let NetworkRead::State { with_noise } = self.network_reads {
+                    // [x; v; u] or [x; u] from the state interval
+                    z_lo[..n].copy_from_slice(&xy_lo[..n]);
+                    z_hi[..n].copy_from_slice(&xy_hi[..n]);
+                    let mut at = n;
+                    if with_noise {
+                        z_lo[at..at + p].copy_from_slice(self.v_lower);
+                        z_hi[at..at + p].copy_from_slice(self.v_upper);
+                        at += p;
+                    }
+                    z_lo[at..].copy_from_slice(u_lo);
+                    z_hi[at..].copy_from_slice(u_hi);
+                    let outs = self.stage_width();
+                    if !(z_lo == z_hi && point_through(&stages, lo, lo2, outs, z_lo, h_lo, h_hi)) {
+                        ibp_through(&mut stages, (lo, hi), (lo2, hi2), z_lo, z_hi, h_lo, h_hi);
+                    }
+                } else if u_lo == u_hi {
+                    // a known u: the network at the point [y; u]
+                    z_lo[..p].copy_from_slice(y);
+                    z_lo[p..].copy_from_slice(u_lo);
+                    let outs = self.stage_width();
+                    if !point_through(&stages, lo, lo2, outs, z_lo, h_lo, h_hi) {
+                        ibp_through(&mut stages, (lo, hi), (lo2, hi2), z_lo, z_lo, h_lo, h_hi);
+                    }
+                } else {
+                    z_lo[..p].copy_from_slice(y);
+                    z_hi[..p].copy_from_slice(y);
+                    z_lo[p..].copy_from_slice(u_lo);
+                    z_hi[p..].copy_from_slice(u_hi);
                     ibp_through(&mut stages, (lo, hi), (lo2, hi2), z_lo, z_hi, h_lo, h_hi);
                 }
-            } else if u_lo == u_hi {
-                // a known u: the network at the point [y; u]
-                z_lo[..p].copy_from_slice(y);
-                z_lo[p..].copy_from_slice(u_lo);
-                let outs = self.stage_width();
-                if !point_through(&stages, lo, lo2, outs, z_lo, h_lo, h_hi) {
-                    ibp_through(&mut stages, (lo, hi), (lo2, hi2), z_lo, z_lo, h_lo, h_hi);
-                }
-            } else {
-                z_lo[..p].copy_from_slice(y);
-                z_hi[..p].copy_from_slice(y);
-                z_lo[p..].copy_from_slice(u_lo);
-                z_hi[p..].copy_from_slice(u_hi);
-                ibp_through(&mut stages, (lo, hi), (lo2, hi2), z_lo, z_hi, h_lo, h_hi);
+                scratch = stages.scratch;
+                self.step_map.apply_with_offset(&mut scratch, x_lo, x_hi, None, px_lo, px_hi);
             }
-            let mut scratch = stages.scratch;
-            self.step_map.apply_with_offset(&mut scratch, x_lo, x_hi, None, px_lo, px_hi);
             let v = Some((self.v_lower, self.v_upper));
             self.output_map.apply_with_offset(&mut scratch, &px_lo[..n], &px_hi[..n], v, py_lo, py_hi);
         }
         state.current = next;
         let index = state.steps;
         state.steps += 1;
-        Ok(self.view(state, index))
+        self.view(state, index)
+    }
+
+    /// The current state interval of `state` (x\[t\] before its measurement: x\[0\]'s box,
+    /// then the last prediction).
+    fn current_state<'s>(&self, state: &'s State<'_>) -> Intervals<'s> {
+        let (n, cols) = (self.states, self.step_map.cols);
+        let at = state.current * 2 * cols;
+        Intervals::from_parts(&state.work[at..at + n], &state.work[at + cols..at + cols + n])
     }
 
     /// Constraint `k`'s verdict on a step's current interval and its alert (the predicted
@@ -580,18 +654,7 @@ impl<'a> Plan<'a> {
     /// borrow, and the structs that hold them.
     pub fn constant_bytes(&self) -> usize {
         use core::mem::{size_of, size_of_val};
-        let map = |m: &AffineRef<'_>| {
-            let layout = match m.layout {
-                LayoutRef::Sparse { starts, index } => size_of_val(starts) + size_of_val(index),
-                LayoutRef::Select { index, .. } => size_of_val(index),
-                LayoutRef::Rows | LayoutRef::Panels => 0,
-            };
-            let floats = [m.dense, m.err_row, m.err, m.bias, m.bias_err, m.row_const];
-            size_of_val(m.pairs)
-                + size_of_val(m.panels)
-                + floats.iter().map(|v| size_of_val(*v)).sum::<usize>()
-                + layout
-        };
+        let map = map_bytes;
         let boxes = [self.x0_lower, self.x0_upper, self.u_lower, self.u_upper, self.v_lower, self.v_upper];
         let rows: usize = self
             .constraints
