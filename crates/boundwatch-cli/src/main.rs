@@ -478,6 +478,12 @@ fn cmd_export(file: &Path, network: Option<&Path>, format: &str, out: &Path) -> 
         println!("wrote {}", path.display());
         export.memory()
     } else {
+        if export.has_shield() {
+            return Err(CliError::Msg(
+                "shield: the C format does not cover the shield yet: export it with --format rust, or a file without [shield]"
+                    .into(),
+            ));
+        }
         let c = boundwatch_plan_c::write::c_source(&export, &source);
         for (name, text) in [("boundwatch_plan.h", &c.header), ("boundwatch_plan.c", &c.source)] {
             let path = out.join(name);

@@ -20,6 +20,11 @@ mod generated {
     include!("plan/boundwatch_plan.rs");
 }
 
+#[allow(dead_code)]
+mod generated_shield {
+    include!("plan/shield/boundwatch_plan.rs");
+}
+
 #[path = "support/counting.rs"]
 mod counting;
 use counting::allocations;
@@ -268,7 +273,14 @@ fn export_names_what_a_plan_does_not_cover() {
     };
     let acc = SystemFile::load(&root().join("../../examples/acc.toml"), None).unwrap();
     assert_eq!(refused(&|s| s.faults = acc.faults.clone()), "faults");
-    assert_eq!(refused(&|s| s.shield = acc.shield.clone()), "shield");
+    // the shield is covered, not with the bank
+    let mut shielded = spec.clone();
+    shielded.shield = acc.shield.clone();
+    assert!(Export::new(&shielded, gain).unwrap().has_shield());
+    match Export::with_bank(&acc, &design(&acc.model, &acc.design).unwrap()) {
+        Err(boundwatch::Error::Invalid { at, .. }) => assert_eq!(at, "shield"),
+        other => panic!("expected a refusal, got {other:?}"),
+    }
     assert_eq!(
         refused(&|s| s.options.estimator = boundwatch::observer::Estimator::Zonotope { generators: 24 }),
         "observer.kind"
@@ -373,18 +385,12 @@ fn same_step(i: usize, s: &PlanStep<'_>, record: &Record) {
 /// allocates.
 fn run_shielded(
     (spec, gain): &(SystemFile, Gain),
-    plan: &Plan<'_>,
-    shield: &ShieldPlan<'_>,
+    (plan, shield): (&Plan<'_>, &ShieldPlan<'_>),
+    (state, shield_state): (&mut State<'_>, &mut ShieldState<'_>),
     samples: &[ShieldedSample],
 ) -> Decided {
     let model = &spec.model;
     let mut runtime = Runtime::from_system_file(spec, gain).unwrap();
-    let (sizes, shield_sizes) = (plan.sizes(), shield.sizes().unwrap());
-    let (mut work, mut pairs, mut faults) =
-        (vec![0.0; sizes.work], vec![[0.0; 2]; sizes.pairs], vec![false; sizes.flags]);
-    let (mut shield_work, mut shield_pairs) = (vec![0.0; shield_sizes.work], vec![[0.0; 2]; shield_sizes.pairs]);
-    let mut state = State::new(plan, &mut work, &mut pairs, &mut faults).unwrap();
-    let mut shield_state = ShieldState::new(shield, plan, &mut shield_work, &mut shield_pairs).unwrap();
     let k = spec.safety.len();
     let (mut now, mut alerts) = (vec![Verdict::Unknown; k], vec![false; k]);
     let (v_lo, v_hi) = (&model.bounds.v.lower, &model.bounds.v.upper);
@@ -411,7 +417,7 @@ fn run_shielded(
         let mut out = None;
         let made = allocations(|| {
             let c = candidate.as_ref().map(|c| &c[..]);
-            out = Some(shield.step(plan, &mut state, &mut shield_state, &y, given, c, &mut now, &mut alerts).unwrap());
+            out = Some(shield.step(plan, state, shield_state, &y, given, c, &mut now, &mut alerts).unwrap());
         });
         assert_eq!(made, 0, "a shielded plan step allocated");
         let out = out.unwrap();
@@ -453,7 +459,41 @@ fn run_shielded(
 fn shielded_in_memory(samples: &[ShieldedSample]) -> Decided {
     let acc = shielded_acc();
     let export = Export::with_shield(&acc.0, &acc.1).unwrap();
-    export.with_shield_plan(|plan, shield| run_shielded(acc, plan, shield.unwrap(), samples))
+    export.with_shield_plan(|plan, shield| {
+        let shield = shield.unwrap();
+        let (sizes, shield_sizes) = (plan.sizes(), shield.sizes().unwrap());
+        let (mut work, mut pairs, mut faults) =
+            (vec![0.0; sizes.work], vec![[0.0; 2]; sizes.pairs], vec![false; sizes.flags]);
+        let (mut shield_work, mut shield_pairs) = (vec![0.0; shield_sizes.work], vec![[0.0; 2]; shield_sizes.pairs]);
+        let mut state = State::new(plan, &mut work, &mut pairs, &mut faults).unwrap();
+        let mut shield_state = ShieldState::new(shield, plan, &mut shield_work, &mut shield_pairs).unwrap();
+        run_shielded(acc, (plan, shield), (&mut state, &mut shield_state), samples)
+    })
+}
+
+/// The compiled shielded plan of tests/plan/acc_shield_fixed.toml: what `export` writes now,
+/// and over the reckless closed loop its decisions and records are the runtime's, in the
+/// buffers of its own `PlanState`, without an allocation.
+#[test]
+fn the_compiled_shielded_plan_is_current_and_gives_the_runtimes_decisions() {
+    let path = root().join("tests/plan/acc_shield_fixed.toml");
+    let spec = SystemFile::load(&path, None).unwrap();
+    let gain = design(&spec.model, &spec.design).unwrap();
+    let written = Export::new(&spec, &gain).unwrap().rust_source("acc_shield_fixed.toml");
+    assert!(
+        written == include_str!("plan/shield/boundwatch_plan.rs"),
+        "tests/plan/shield/boundwatch_plan.rs is stale: run boundwatch export \
+         crates/boundwatch/tests/plan/acc_shield_fixed.toml --format rust --out crates/boundwatch/tests/plan/shield"
+    );
+    let mut buffers = Box::new(generated_shield::PlanState::new());
+    let (mut state, mut shield) = buffers.states().unwrap();
+    let plans = (&generated_shield::PLAN, &generated_shield::SHIELD);
+    let decided = run_shielded(&(spec, gain), plans, (&mut state, &mut shield), &reckless_stream(600));
+    assert_eq!(decided.records, 600);
+    assert!(decided.accepted >= 50 && decided.certified_backup >= 50, "{decided:?}");
+    // the sizes the file states are the shield's
+    let sizes = generated_shield::SHIELD.sizes().unwrap();
+    assert_eq!((sizes.work, sizes.pairs), (generated_shield::SHIELD_WORK, generated_shield::SHIELD_PAIRS));
 }
 
 /// A reckless controller behind a lead that brakes and speeds up again (600 samples, 30 s):

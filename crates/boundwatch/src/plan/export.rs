@@ -16,7 +16,7 @@ use crate::monitor::{Constraint, ConstraintRef, Monitor};
 use crate::network::Activation;
 use crate::observer::bank::Bank;
 use crate::observer::{Estimator, Observer};
-use crate::shield::{Shield, ShieldRef};
+use crate::shield::{BackupRef, Shield, ShieldRef};
 use std::fmt::Write;
 
 /// A system file's nominal monitor, built and checked for export.
@@ -41,16 +41,9 @@ impl Export {
     /// The monitor of `spec` with `gain` (verified for its model), as a plan covers it.
     ///
     /// Errors: a part of the system file a plan does not cover yet, named by its key
-    /// (`faults`, `shield`, `observer.kind`, `network` for CROWN or float32 bounds,
+    /// (`faults`, `observer.kind`, `network` for CROWN or float32 bounds,
     /// `stream.interval`), or the errors of [`Observer::new`] and [`Monitor::new`].
     pub fn new(spec: &SystemFile, gain: &Gain) -> Result<Export> {
-        if spec.shield.is_some() {
-            return Err(Error::invalid(
-                "shield",
-                "export does not write the shield yet: export a file without [shield] \
-                 (the shield's plan is built in memory by Export::with_shield)",
-            ));
-        }
         if spec.faults.is_some() {
             return Err(Error::invalid(
                 "faults",
@@ -298,6 +291,11 @@ impl Export {
         })
     }
 
+    /// Whether the plan has a shield (`[shield]`).
+    pub fn has_shield(&self) -> bool {
+        self.shield.is_some()
+    }
+
     /// The names of the constraints, in the order of the verdicts.
     pub fn constraint_names(&self) -> Vec<&str> {
         self.constraints.iter().map(|c| c.name.as_str()).collect()
@@ -308,7 +306,7 @@ impl Export {
     /// that depends on `boundwatch` (with or without its default features). `source` names
     /// the system file in the header comment.
     pub fn rust_source(&self, source: &str) -> String {
-        self.with_plan(|plan| RustWriter::default().write(plan, self, source))
+        self.with_shield_plan(|plan, shield| RustWriter::default().write(plan, shield, self, source))
     }
 
     /// The outputs' names, in the order of the fault flags.
@@ -420,7 +418,109 @@ impl RustWriter {
         )
     }
 
-    fn write(mut self, plan: &Plan<'_>, export: &Export, source: &str) -> String {
+    /// A `ConstraintRef` expression of `c`, a linear row as the static `ROW`.
+    fn constraint(&mut self, row: &str, c: &ConstraintRef<'_>) -> String {
+        match *c {
+            ConstraintRef::State { state, lower, upper } => format!(
+                "::boundwatch::monitor::ConstraintRef::State {{ state: {state}, lower: {}, upper: {} }}",
+                rust_f64(lower),
+                rust_f64(upper)
+            ),
+            ConstraintRef::Output { output, lower, upper } => format!(
+                "::boundwatch::monitor::ConstraintRef::Output {{ output: {output}, lower: {}, upper: {} }}",
+                rust_f64(lower),
+                rust_f64(upper)
+            ),
+            ConstraintRef::Linear { c, d } => format!(
+                "::boundwatch::monitor::ConstraintRef::Linear {{ c: {}, d: {} }}",
+                self.floats(row, c),
+                rust_f64(d)
+            ),
+        }
+    }
+
+    /// The `ShieldPlan { .. }` expression of `shield`, its slices as statics `SHIELD_*`.
+    fn shield(&mut self, shield: &ShieldPlan<'_>) -> String {
+        let s = &shield.shield;
+        let a_map = self.affine("SHIELD_A_MAP", &s.a_map);
+        let b_map = self.affine("SHIELD_B_MAP", &s.b_map);
+        let c_map = match &s.c_map {
+            Some(map) => format!("Some({})", self.affine("SHIELD_C_MAP", map)),
+            None => "None".to_string(),
+        };
+        let backup = match s.backup {
+            BackupRef::Constant { command, offset_lower, offset_upper } => format!(
+                "::boundwatch::shield::BackupRef::Constant {{ command: {}, offset_lower: {}, offset_upper: {} }}",
+                self.floats("SHIELD_BACKUP_COMMAND", command),
+                self.floats("SHIELD_BACKUP_OFFSET_LOWER", offset_lower),
+                self.floats("SHIELD_BACKUP_OFFSET_UPPER", offset_upper)
+            ),
+            BackupRef::Affine { map, lower, upper } => format!(
+                "::boundwatch::shield::BackupRef::Affine {{\n        map: {},\n        lower: {}, upper: {} }}",
+                self.affine("SHIELD_BACKUP_MAP", &map),
+                self.floats("SHIELD_BACKUP_LOWER", lower),
+                self.floats("SHIELD_BACKUP_UPPER", upper)
+            ),
+        };
+        let mut lists = Vec::new();
+        for (name, list) in [("SHIELD_ENFORCED", s.enforced), ("SHIELD_TERMINAL", s.terminal)] {
+            let items: Vec<String> =
+                list.iter().enumerate().map(|(k, c)| self.constraint(&format!("{name}{k}_C"), c)).collect();
+            lists.push(self.array(name, "::boundwatch::monitor::ConstraintRef<'static>", &items));
+        }
+        let invariants: Vec<String> = s
+            .invariants
+            .iter()
+            .map(|c| {
+                format!(
+                    "::boundwatch::shield::Invariant {{ state: {}, lower: {}, upper: {} }}",
+                    c.state,
+                    rust_f64(c.lower),
+                    rust_f64(c.upper)
+                )
+            })
+            .collect();
+        let invariants = self.array("SHIELD_INVARIANTS", "::boundwatch::shield::Invariant", &invariants);
+        let boxes = [
+            self.floats("SHIELD_W_LOWER", s.w_lower),
+            self.floats("SHIELD_W_UPPER", s.w_upper),
+            self.floats("SHIELD_V_LOWER", s.v_lower),
+            self.floats("SHIELD_V_UPPER", s.v_upper),
+        ];
+        let applied_step_map = self.affine("SHIELD_APPLIED_STEP_MAP", &shield.applied_step_map);
+        let drive = [
+            self.floats("SHIELD_DRIVE_LOWER", shield.drive_lower),
+            self.floats("SHIELD_DRIVE_UPPER", shield.drive_upper),
+        ];
+        let range = [
+            self.floats("SHIELD_COMMAND_LOWER", shield.command_lower),
+            self.floats("SHIELD_COMMAND_UPPER", shield.command_upper),
+        ];
+        format!(
+            "::boundwatch::plan::shield::ShieldPlan {{\n    shield: ::boundwatch::shield::ShieldRef {{\n    \
+             states: {}, outputs: {}, commands: {}, horizon: {},\n    a_map: {a_map},\n    b_map: {b_map},\n    \
+             c_map: {c_map},\n    w_lower: {}, w_upper: {}, v_lower: {}, v_upper: {},\n    backup: {backup},\n    \
+             enforced: {}, terminal: {}, invariants: {invariants},\n    }},\n    \
+             applied_step_map: {applied_step_map},\n    drive_lower: {}, drive_upper: {},\n    \
+             command_lower: {}, command_upper: {},\n}}",
+            s.states,
+            s.outputs,
+            s.commands,
+            s.horizon,
+            boxes[0],
+            boxes[1],
+            boxes[2],
+            boxes[3],
+            lists[0],
+            lists[1],
+            drive[0],
+            drive[1],
+            range[0],
+            range[1],
+        )
+    }
+
+    fn write(mut self, plan: &Plan<'_>, shield: Option<&ShieldPlan<'_>>, export: &Export, source: &str) -> String {
         let step_map = self.affine("STEP_MAP", &plan.step_map);
         let output_map = self.affine("OUTPUT_MAP", &plan.output_map);
         let mut stages = Vec::new();
@@ -454,26 +554,8 @@ impl RustWriter {
             })
             .collect();
         let direct_rows = self.array("DIRECT_ROWS", "::boundwatch::observer::kernel::DirectRow", &rows);
-        let mut constraints = Vec::new();
-        for (k, c) in plan.constraints.iter().enumerate() {
-            constraints.push(match *c {
-                ConstraintRef::State { state, lower, upper } => format!(
-                    "::boundwatch::monitor::ConstraintRef::State {{ state: {state}, lower: {}, upper: {} }}",
-                    rust_f64(lower),
-                    rust_f64(upper)
-                ),
-                ConstraintRef::Output { output, lower, upper } => format!(
-                    "::boundwatch::monitor::ConstraintRef::Output {{ output: {output}, lower: {}, upper: {} }}",
-                    rust_f64(lower),
-                    rust_f64(upper)
-                ),
-                ConstraintRef::Linear { c, d } => format!(
-                    "::boundwatch::monitor::ConstraintRef::Linear {{ c: {}, d: {} }}",
-                    self.floats(&format!("CONSTRAINT{k}_C"), c),
-                    rust_f64(d)
-                ),
-            });
-        }
+        let constraints: Vec<String> =
+            plan.constraints.iter().enumerate().map(|(k, c)| self.constraint(&format!("CONSTRAINT{k}_C"), c)).collect();
         let constraints = self.array("CONSTRAINTS", "::boundwatch::monitor::ConstraintRef<'static>", &constraints);
         let x0_lower = self.floats("X0_LOWER", plan.x0_lower);
         let x0_upper = self.floats("X0_UPPER", plan.x0_upper);
@@ -492,17 +574,61 @@ impl RustWriter {
         let constraint_names = quoted(&export.constraint_names());
         let output_names: Vec<&str> = export.output_names.iter().map(String::as_str).collect();
         let output_names = quoted(&output_names);
+        let shield_expr = shield.map(|s| self.shield(s));
         let mut out = String::new();
-        let _ = writeln!(
-            out,
-            "// The verified monitor of {source} ({}) as constants: written by `boundwatch export --format rust`.\n\
-             // Constants: {} bytes; state: {} bytes (PlanState and the State borrowing it), on a 64-bit target.\n\
-             // Every f64 reads back exactly. Use: `let mut s = PlanState::new(); let mut state = s.state()?;`\n\
-             // then `PLAN.step(&mut state, y, u, &mut now, &mut alerts)` once per sample.\n",
-            export.name(),
-            plan.constant_bytes(),
-            sizes.bytes()
-        );
+        let (mut shield_items, mut fields, mut init, mut methods) = Default::default();
+        match (shield, &shield_expr) {
+            (Some(shield), Some(expr)) => {
+                // (a checked shield's sizes do not overflow)
+                let ss = shield.sizes().unwrap_or(super::shield::ShieldSizes { work: 0, pairs: 0, tube: 0 });
+                let s = &shield.shield;
+                let _ = writeln!(
+                    out,
+                    "// The verified monitor of {source} ({}) with its shield as constants: written by `boundwatch export --format rust`.\n\
+                     // Constants: {} bytes; state: {} bytes (PlanState and the State and ShieldState borrowing it), on a 64-bit target;\n\
+                     // of the state, the shield's two tubes are 2 × {} steps × (2·{} + 2·{}) doubles = {} bytes.\n\
+                     // Every f64 reads back exactly. Use: `let mut s = PlanState::new(); let (mut state, mut shield) = s.states()?;`\n\
+                     // then `SHIELD.step(&PLAN, &mut state, &mut shield, y, u, candidate, &mut now, &mut alerts)` once per sample.\n",
+                    export.name(),
+                    plan.constant_bytes() + shield.constant_bytes(),
+                    sizes.bytes() + ss.bytes(),
+                    s.horizon,
+                    s.states,
+                    s.commands,
+                    2 * ss.tube * 8,
+                );
+                shield_items = format!(
+                    "\n/// The shield: every constant its decision and the step with the decided command read.\n\
+                     pub static SHIELD: ::boundwatch::plan::shield::ShieldPlan<'static> = {expr};\n\n\
+                     /// f64 entries of the shield's work buffer (its two tubes: {} each).\npub const SHIELD_WORK: usize = {};\n\
+                     /// Pairs of the shield's kernel scratch.\npub const SHIELD_PAIRS: usize = {};\n",
+                    ss.tube, ss.work, ss.pairs
+                );
+                fields =
+                    "    shield_work: [f64; SHIELD_WORK],\n    shield_pairs: [[f64; 2]; SHIELD_PAIRS],\n".to_string();
+                init = ", shield_work: [0.0; SHIELD_WORK], shield_pairs: [[0.0; 2]; SHIELD_PAIRS]".to_string();
+                methods = "\n    /// The plan's and the shield's states at t = 0 in these buffers (checks both once).\n    \
+                           #[allow(clippy::type_complexity)]\n    \
+                           pub fn states(\n        &mut self,\n    ) -> Result<(::boundwatch::plan::State<'_>, ::boundwatch::plan::shield::ShieldState<'_>), ::boundwatch::plan::PlanError> {\n        \
+                           let state = ::boundwatch::plan::State::new(&PLAN, &mut self.work, &mut self.pairs, &mut self.faults)?;\n        \
+                           let shield = ::boundwatch::plan::shield::ShieldState::new(&SHIELD, &PLAN, &mut self.shield_work, &mut self.shield_pairs)?;\n        \
+                           Ok((state, shield))\n    }\n".to_string();
+            }
+            _ => {
+                let _ = writeln!(
+                    out,
+                    "// The verified monitor of {source} ({}) as constants: written by `boundwatch export --format rust`.\n\
+                     // Constants: {} bytes; state: {} bytes (PlanState and the State borrowing it), on a 64-bit target.\n\
+                     // Every f64 reads back exactly. Use: `let mut s = PlanState::new(); let mut state = s.state()?;`\n\
+                     // then `PLAN.step(&mut state, y, u, &mut now, &mut alerts)` once per sample.\n",
+                    export.name(),
+                    plan.constant_bytes(),
+                    sizes.bytes()
+                );
+            }
+        }
+        let (shield_items, fields, init, methods): (String, String, String, String) =
+            (shield_items, fields, init, methods);
         out.push_str(&self.statics);
         let (n, p, m) = (plan.states, plan.outputs, plan.inputs);
         let _ = write!(
@@ -512,7 +638,7 @@ impl RustWriter {
              states: {n},\n    outputs: {p},\n    inputs: {m},\n    \
              x0_lower: {x0_lower},\n    x0_upper: {x0_upper},\n    u_lower: {u_lower},\n    u_upper: {u_upper},\n    \
              v_lower: {v_lower},\n    v_upper: {v_upper},\n    step_map: {step_map},\n    output_map: {output_map},\n    \
-             network_reads: {network_reads},\n    network: {network},\n    refine: {},\n    direct_rows: {direct_rows},\n    constraints: {constraints},\n}};\n\n\
+             network_reads: {network_reads},\n    network: {network},\n    refine: {},\n    direct_rows: {direct_rows},\n    constraints: {constraints},\n}};\n{shield_items}\n\
              /// f64 entries of the state's work buffer.\npub const WORK: usize = {};\n\
              /// Pairs of the kernel's scratch.\npub const PAIRS: usize = {};\n\
              /// Outputs (fault flags).\npub const OUTPUTS: usize = {p};\n\
@@ -520,12 +646,12 @@ impl RustWriter {
              /// The constraints' names, in the order of the verdicts.\npub const CONSTRAINT_NAMES: [&str; {}] = [{constraint_names}];\n\
              /// The outputs' names, in the order of the fault flags.\npub const OUTPUT_NAMES: [&str; {p}] = [{output_names}];\n\n\
              /// The buffers of the plan's state, of fixed size (a `static` or a local).\n\
-             pub struct PlanState {{\n    work: [f64; WORK],\n    pairs: [[f64; 2]; PAIRS],\n    faults: [bool; OUTPUTS],\n}}\n\n\
+             pub struct PlanState {{\n    work: [f64; WORK],\n    pairs: [[f64; 2]; PAIRS],\n    faults: [bool; OUTPUTS],\n{fields}}}\n\n\
              impl PlanState {{\n    /// Zeroed buffers.\n    pub const fn new() -> PlanState {{\n        \
-             PlanState {{ work: [0.0; WORK], pairs: [[0.0; 2]; PAIRS], faults: [false; OUTPUTS] }}\n    }}\n\n    \
+             PlanState {{ work: [0.0; WORK], pairs: [[0.0; 2]; PAIRS], faults: [false; OUTPUTS]{init} }}\n    }}\n\n    \
              /// The state at t = 0 in these buffers (checks the plan once).\n    \
              pub fn state(&mut self) -> Result<::boundwatch::plan::State<'_>, ::boundwatch::plan::PlanError> {{\n        \
-             ::boundwatch::plan::State::new(&PLAN, &mut self.work, &mut self.pairs, &mut self.faults)\n    }}\n}}\n\n\
+             ::boundwatch::plan::State::new(&PLAN, &mut self.work, &mut self.pairs, &mut self.faults)\n    }}\n{methods}}}\n\n\
              impl Default for PlanState {{\n    fn default() -> PlanState {{\n        PlanState::new()\n    }}\n}}\n",
             plan.refine,
             sizes.work,
