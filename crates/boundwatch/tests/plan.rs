@@ -379,6 +379,11 @@ fn run_shielded(
             other => panic!("decisions differ at {i}: {other:?}"),
         };
         decided.records += 1;
+        // a certified decision's tube is the stored one, R_1 … R_len of n states each
+        if let Some(r) = record.shield().filter(|r| r.accept) {
+            let (tube, len) = shield_state.stored_tube(shield);
+            assert_eq!((len, tube.len()), (r.steps_to_terminal, 6 * r.steps_to_terminal), "tube at {i}");
+        }
         x = boundwatch::scenario::next_state_with_effect(model, &x, &effect, &[s.lead], &[0.0; 6]);
     }
     decided
