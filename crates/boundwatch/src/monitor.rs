@@ -140,6 +140,39 @@ pub enum ConstraintRef<'a> {
     },
 }
 
+/// Safety constraints read by index: a slice of [`ConstraintRef`] or of [`Constraint`], or a
+/// host's own descriptors that borrow the same constants (an exported plan's C interface).
+pub trait ConstraintList {
+    /// The number of constraints.
+    fn count(&self) -> usize;
+    /// Constraint `k` (below [`ConstraintList::count`]).
+    fn constraint(&self, k: usize) -> ConstraintRef<'_>;
+}
+
+impl ConstraintList for &[ConstraintRef<'_>] {
+    #[inline]
+    fn count(&self) -> usize {
+        self.len()
+    }
+
+    #[inline]
+    fn constraint(&self, k: usize) -> ConstraintRef<'_> {
+        self[k]
+    }
+}
+
+impl ConstraintList for &[Constraint] {
+    #[inline]
+    fn count(&self) -> usize {
+        self.len()
+    }
+
+    #[inline]
+    fn constraint(&self, k: usize) -> ConstraintRef<'_> {
+        self[k].kind.borrowed()
+    }
+}
+
 impl ConstraintRef<'_> {
     /// The verdict on `x` and `y` (see [`Constraint::verdict`]).
     pub fn verdict(&self, x: Intervals<'_>, y: Intervals<'_>) -> Verdict {

@@ -69,8 +69,7 @@
 use crate::check::{check_box, check_finite};
 use crate::error::{Error, Result};
 use crate::interval::{AffineRef, AffineScratch, Intervals, SoundAffine};
-use crate::monitor::{Constraint, ConstraintKind, ConstraintRef, Verdict};
-use crate::plan::ConstraintList;
+use crate::monitor::{Constraint, ConstraintKind, ConstraintList, ConstraintRef, Verdict};
 use crate::system::{row_major, Model};
 use alloc::{boxed::Box, format, string::String, vec, vec::Vec};
 use serde::{Deserialize, Serialize};
@@ -275,7 +274,7 @@ pub enum BackupRef<'a> {
 
 /// The shield's constants, borrowed: what a [`Shield`] holds, as slices, so that the same
 /// decision runs on a shield built at run time and on one stored as constant arrays (an
-/// exported plan, [`crate::plan::shield`]). The enforced and terminal constraints are read
+/// exported plan, `plan::shield`). The enforced and terminal constraints are read
 /// through [`ConstraintList`] (slices of [`ConstraintRef`] by default).
 ///
 /// Invariant (checked by [`crate::plan::shield::ShieldPlan::check`] for a plan, true by
@@ -316,18 +315,6 @@ pub struct ShieldRef<'a, K = &'a [ConstraintRef<'a>]> {
     pub terminal: K,
     /// The declared invariants I.
     pub invariants: &'a [Invariant],
-}
-
-impl ConstraintList for &[Constraint] {
-    #[inline]
-    fn count(&self) -> usize {
-        self.len()
-    }
-
-    #[inline]
-    fn constraint(&self, k: usize) -> ConstraintRef<'_> {
-        self[k].kind.borrowed()
-    }
 }
 
 /// Where a shield stands in its certificate.

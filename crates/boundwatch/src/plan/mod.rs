@@ -78,25 +78,7 @@ impl StageList for &[StagePlan<'_>] {
     }
 }
 
-/// The safety constraints of a plan, read by index (see [`StageList`]).
-pub trait ConstraintList {
-    /// The number of constraints.
-    fn count(&self) -> usize;
-    /// Constraint `k` (below [`ConstraintList::count`]).
-    fn constraint(&self, k: usize) -> ConstraintRef<'_>;
-}
-
-impl ConstraintList for &[ConstraintRef<'_>] {
-    #[inline]
-    fn count(&self) -> usize {
-        self.len()
-    }
-
-    #[inline]
-    fn constraint(&self, k: usize) -> ConstraintRef<'_> {
-        self[k]
-    }
-}
+pub use crate::monitor::ConstraintList;
 
 /// The monitor of one system as borrowed constants; see the module documentation.
 ///
