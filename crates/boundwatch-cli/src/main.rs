@@ -472,6 +472,9 @@ fn cmd_export(file: &Path, network: Option<&Path>, format: &str, out: &Path) -> 
     let spec = SystemFile::load(file, network)?;
     let gain = design(&spec.model, &spec.design)?;
     let export = boundwatch::plan::export::Export::new(&spec, &gain)?;
+    if format == "c" && export.has_shield() {
+        return Err(CliError::Msg("shield: export --format c does not write the shield yet: use --format rust".into()));
+    }
     let source = file.file_name().map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().into_owned());
     make_dir(out)?;
     let (constants, state) = if format == "rust" {

@@ -7,6 +7,7 @@
 //! hexadecimal float), so the compiled constants are the runtime's bit for bit.
 
 use super::bank::BankPlan;
+use super::shield::ShieldPlan;
 use super::{Plan, StagePlan};
 use crate::config::SystemFile;
 use crate::design::Gain;
@@ -17,6 +18,7 @@ use crate::network::Activation;
 use crate::observer::bank::Bank;
 use crate::observer::kernel::DirectRow;
 use crate::observer::{Estimator, Observer};
+use crate::shield::{BackupRef, Shield, ShieldRef};
 use std::collections::HashMap;
 use std::fmt::Write;
 
@@ -35,16 +37,21 @@ pub struct Export {
     bank: Option<Bank>,
     /// The bank's units' names (a group's, or its one output's).
     unit_names: Vec<String>,
+    /// With `[shield]`: the shield, and the actuator range a candidate must lie in.
+    shield: Option<Shield>,
+    command_lower: Vec<f64>,
+    command_upper: Vec<f64>,
 }
 
 impl Export {
     /// The monitor of `spec` with `gain` (verified for its model), as a plan covers it: with
-    /// `[faults]`, the bank of interval observers (every member, [`Export::with_bank_plan`]).
+    /// `[faults]`, the bank of interval observers (every member, [`Export::with_bank_plan`]);
+    /// with `[shield]`, the shield ([`Export::with_shield_plan`]).
     ///
     /// Errors: a part of the system file a plan does not cover yet, named by its key
-    /// (`shield`, `observer.kind` (also for the tight bank), `network` for CROWN or float32
-    /// bounds, `stream.interval`), or the errors of [`Observer::new`], [`Monitor::new`] and
-    /// [`Bank::design`].
+    /// (`shield` with `[faults]`, `observer.kind` (also for the tight bank), `network` for
+    /// CROWN or float32 bounds, `stream.interval`), or the errors of [`Observer::new`],
+    /// [`Monitor::new`], [`Bank::design`] and [`Shield::new`].
     pub fn new(spec: &SystemFile, gain: &Gain) -> Result<Export> {
         Export::build(spec, gain)
     }
@@ -57,11 +64,20 @@ impl Export {
         Export::build(spec, gain)
     }
 
+    /// As [`Export::new`] for a file that must have `[shield]` (refused by that key without).
+    pub fn with_shield(spec: &SystemFile, gain: &Gain) -> Result<Export> {
+        if spec.shield.is_none() {
+            return Err(Error::invalid("shield", "a shield plan needs the [shield] table"));
+        }
+        Export::build(spec, gain)
+    }
+
     fn build(spec: &SystemFile, gain: &Gain) -> Result<Export> {
-        if spec.shield.is_some() {
+        if spec.shield.is_some() && spec.faults.is_some() {
             return Err(Error::invalid(
                 "shield",
-                "a plan does not cover the shield yet: export a file without [shield]",
+                "a plan covers the shield of the nominal monitor, not of the bank: export a file \
+                 without [shield] or without [faults]",
             ));
         }
         if spec.options.estimator != Estimator::Interval {
@@ -96,6 +112,23 @@ impl Export {
                 })
                 .collect()
         });
+        let shield = match &spec.shield {
+            None => None,
+            Some(section) => {
+                let shield = Shield::new(model, &spec.safety, section)?;
+                // the observer's B over the commands is the shield's (the same map, built alike)
+                let (_, applied_map, _) = observer.applied_parts();
+                if applied_map != shield.constants().b_map {
+                    return Err(Error::invalid("shield", "the observer's and the shield's B differ"));
+                }
+                Some(shield)
+            }
+        };
+        let commands = model.coupling.network.outputs();
+        let (command_lower, command_upper) = match model.coupling.output_clip {
+            Some((lo, hi)) => (vec![lo; commands], vec![hi; commands]),
+            None => (Vec::new(), Vec::new()),
+        };
         let export = Export {
             name: spec.name.clone(),
             observer,
@@ -106,8 +139,15 @@ impl Export {
             output_names: spec.output_names.clone(),
             bank,
             unit_names,
+            shield,
+            command_lower,
+            command_upper,
         };
         export.with_plan(|plan| plan.check()).map_err(|e| Error::invalid("plan", e.to_string()))?;
+        export
+            .with_shield_plan(|plan, shield| shield.map(|s| s.check(plan)))
+            .transpose()
+            .map_err(|e| Error::invalid("plan", e.to_string()))?;
         if export.bank.is_some() {
             export
                 .with_bank_plan(|bank| bank.map(|b| b.check()))
@@ -147,6 +187,43 @@ impl Export {
             constraints: constraints.as_slice(),
         };
         visit(&plan)
+    }
+
+    /// Calls `visit` with the plan and its shield's plan (None without `[shield]`), borrowed
+    /// from this export.
+    pub fn with_shield_plan<R>(&self, visit: impl FnOnce(&Plan<'_>, Option<&ShieldPlan<'_>>) -> R) -> R {
+        self.with_plan(|plan| {
+            let Some(shield) = &self.shield else { return visit(plan, None) };
+            let s = shield.constants();
+            let enforced: Vec<_> = s.enforced.iter().map(|c| c.kind.borrowed()).collect();
+            let terminal: Vec<_> = s.terminal.iter().map(|c| c.kind.borrowed()).collect();
+            let (applied_step_map, _, drive) = self.observer.applied_parts();
+            let shield = ShieldPlan {
+                shield: ShieldRef {
+                    states: s.states,
+                    outputs: s.outputs,
+                    commands: s.commands,
+                    horizon: s.horizon,
+                    a_map: s.a_map,
+                    b_map: s.b_map,
+                    c_map: s.c_map,
+                    w_lower: s.w_lower,
+                    w_upper: s.w_upper,
+                    v_lower: s.v_lower,
+                    v_upper: s.v_upper,
+                    backup: s.backup,
+                    enforced: &enforced[..],
+                    terminal: &terminal[..],
+                    invariants: s.invariants,
+                },
+                applied_step_map,
+                drive_lower: drive.lower(),
+                drive_upper: drive.upper(),
+                command_lower: &self.command_lower,
+                command_upper: &self.command_upper,
+            };
+            visit(plan, Some(&shield))
+        })
     }
 
     /// Calls `visit` with the bank's plan (None without `[faults]`), borrowed from this
@@ -205,6 +282,11 @@ impl Export {
         visit(Some(&plan))
     }
 
+    /// Whether the plan has a shield (the file has `[shield]`).
+    pub fn has_shield(&self) -> bool {
+        self.shield.is_some()
+    }
+
     /// Whether the plan is a bank's (the file has `[faults]`).
     pub fn has_bank(&self) -> bool {
         self.bank.is_some()
@@ -215,7 +297,16 @@ impl Export {
     pub fn memory(&self) -> (usize, usize) {
         let bank = self
             .with_bank_plan(|bank| bank.map(|b| (RustWriter::default().write_bank(b, self, "").1, b.sizes().bytes())));
-        bank.unwrap_or_else(|| self.with_plan(|plan| (plan.constant_bytes(), plan.sizes().bytes())))
+        bank.unwrap_or_else(|| {
+            self.with_shield_plan(|plan, shield| {
+                let (mut constants, mut state) = (plan.constant_bytes(), plan.sizes().bytes());
+                if let Some(shield) = shield {
+                    constants += shield.constant_bytes();
+                    state += shield.sizes().map_or(0, |s| s.bytes());
+                }
+                (constants, state)
+            })
+        })
     }
 
     /// The names of the constraints, in the order of the verdicts.
@@ -231,7 +322,9 @@ impl Export {
     /// the header comment.
     pub fn rust_source(&self, source: &str) -> String {
         let bank = self.with_bank_plan(|bank| bank.map(|b| RustWriter::default().write_bank(b, self, source).0));
-        bank.unwrap_or_else(|| self.with_plan(|plan| RustWriter::default().write(plan, self, source)))
+        bank.unwrap_or_else(|| {
+            self.with_shield_plan(|plan, shield| RustWriter::default().write(plan, shield, self, source))
+        })
     }
 
     /// The bank's units' names (a sensor group's, or its one output's), in the order of a bank
@@ -374,6 +467,111 @@ impl RustWriter {
         )
     }
 
+    /// A `ConstraintRef` expression of `c`, a linear row as the static `ROW`.
+    fn constraint(&mut self, row: &str, c: &ConstraintRef<'_>) -> String {
+        match *c {
+            ConstraintRef::State { state, lower, upper } => format!(
+                "::boundwatch::monitor::ConstraintRef::State {{ state: {state}, lower: {}, upper: {} }}",
+                rust_f64(lower),
+                rust_f64(upper)
+            ),
+            ConstraintRef::Output { output, lower, upper } => format!(
+                "::boundwatch::monitor::ConstraintRef::Output {{ output: {output}, lower: {}, upper: {} }}",
+                rust_f64(lower),
+                rust_f64(upper)
+            ),
+            ConstraintRef::Linear { c, d } => format!(
+                "::boundwatch::monitor::ConstraintRef::Linear {{ c: {}, d: {} }}",
+                self.floats(row, c),
+                rust_f64(d)
+            ),
+        }
+    }
+
+    /// The `ShieldPlan { .. }` expression of `shield`, its slices as statics `SHIELD_*`.
+    fn shield(&mut self, shield: &ShieldPlan<'_>) -> String {
+        let s = &shield.shield;
+        let a_map = self.affine("SHIELD_A_MAP", &s.a_map);
+        let b_map = self.affine("SHIELD_B_MAP", &s.b_map);
+        let c_map = match &s.c_map {
+            Some(map) => format!("Some({})", self.affine("SHIELD_C_MAP", map)),
+            None => "None".to_string(),
+        };
+        let backup = match s.backup {
+            BackupRef::Constant { command, offset_lower, offset_upper } => format!(
+                "::boundwatch::shield::BackupRef::Constant {{ command: {}, offset_lower: {}, offset_upper: {} }}",
+                self.floats("SHIELD_BACKUP_COMMAND", command),
+                self.floats("SHIELD_BACKUP_OFFSET_LOWER", offset_lower),
+                self.floats("SHIELD_BACKUP_OFFSET_UPPER", offset_upper)
+            ),
+            BackupRef::Affine { map, lower, upper } => format!(
+                "::boundwatch::shield::BackupRef::Affine {{\n        map: {},\n        lower: {}, upper: {} }}",
+                self.affine("SHIELD_BACKUP_MAP", &map),
+                self.floats("SHIELD_BACKUP_LOWER", lower),
+                self.floats("SHIELD_BACKUP_UPPER", upper)
+            ),
+        };
+        let mut lists = Vec::new();
+        for (name, list) in [("SHIELD_ENFORCED", s.enforced), ("SHIELD_TERMINAL", s.terminal)] {
+            let items: Vec<String> =
+                list.iter().enumerate().map(|(k, c)| self.constraint(&format!("{name}{k}_C"), c)).collect();
+            let ty = "::boundwatch::monitor::ConstraintRef<'static>";
+            lists.push(self.array(name, ty, &items, size_of::<ConstraintRef<'_>>()));
+        }
+        let invariants: Vec<String> = s
+            .invariants
+            .iter()
+            .map(|c| {
+                format!(
+                    "::boundwatch::shield::Invariant {{ state: {}, lower: {}, upper: {} }}",
+                    c.state,
+                    rust_f64(c.lower),
+                    rust_f64(c.upper)
+                )
+            })
+            .collect();
+        let invariant_type = "::boundwatch::shield::Invariant";
+        let invariants =
+            self.array("SHIELD_INVARIANTS", invariant_type, &invariants, size_of::<crate::shield::Invariant>());
+        let boxes = [
+            self.floats("SHIELD_W_LOWER", s.w_lower),
+            self.floats("SHIELD_W_UPPER", s.w_upper),
+            self.floats("SHIELD_V_LOWER", s.v_lower),
+            self.floats("SHIELD_V_UPPER", s.v_upper),
+        ];
+        let applied_step_map = self.affine("SHIELD_APPLIED_STEP_MAP", &shield.applied_step_map);
+        let drive = [
+            self.floats("SHIELD_DRIVE_LOWER", shield.drive_lower),
+            self.floats("SHIELD_DRIVE_UPPER", shield.drive_upper),
+        ];
+        let range = [
+            self.floats("SHIELD_COMMAND_LOWER", shield.command_lower),
+            self.floats("SHIELD_COMMAND_UPPER", shield.command_upper),
+        ];
+        format!(
+            "::boundwatch::plan::shield::ShieldPlan {{\n    shield: ::boundwatch::shield::ShieldRef {{\n    \
+             states: {}, outputs: {}, commands: {}, horizon: {},\n    a_map: {a_map},\n    b_map: {b_map},\n    \
+             c_map: {c_map},\n    w_lower: {}, w_upper: {}, v_lower: {}, v_upper: {},\n    backup: {backup},\n    \
+             enforced: {}, terminal: {}, invariants: {invariants},\n    }},\n    \
+             applied_step_map: {applied_step_map},\n    drive_lower: {}, drive_upper: {},\n    \
+             command_lower: {}, command_upper: {},\n}}",
+            s.states,
+            s.outputs,
+            s.commands,
+            s.horizon,
+            boxes[0],
+            boxes[1],
+            boxes[2],
+            boxes[3],
+            lists[0],
+            lists[1],
+            drive[0],
+            drive[1],
+            range[0],
+            range[1],
+        )
+    }
+
     /// The `::boundwatch::plan::Plan { .. }` expression of `plan`, its arrays as statics.
     fn plan_literal(&mut self, plan: &Plan<'_>) -> String {
         let step_map = self.affine("STEP_MAP", &plan.step_map);
@@ -411,26 +609,8 @@ impl RustWriter {
             .collect();
         let row_type = "::boundwatch::observer::kernel::DirectRow";
         let direct_rows = self.array("DIRECT_ROWS", row_type, &rows, size_of::<DirectRow>());
-        let mut constraints = Vec::new();
-        for (k, c) in plan.constraints.iter().enumerate() {
-            constraints.push(match *c {
-                ConstraintRef::State { state, lower, upper } => format!(
-                    "::boundwatch::monitor::ConstraintRef::State {{ state: {state}, lower: {}, upper: {} }}",
-                    rust_f64(lower),
-                    rust_f64(upper)
-                ),
-                ConstraintRef::Output { output, lower, upper } => format!(
-                    "::boundwatch::monitor::ConstraintRef::Output {{ output: {output}, lower: {}, upper: {} }}",
-                    rust_f64(lower),
-                    rust_f64(upper)
-                ),
-                ConstraintRef::Linear { c, d } => format!(
-                    "::boundwatch::monitor::ConstraintRef::Linear {{ c: {}, d: {} }}",
-                    self.floats(&format!("CONSTRAINT{k}_C"), c),
-                    rust_f64(d)
-                ),
-            });
-        }
+        let constraints: Vec<String> =
+            plan.constraints.iter().enumerate().map(|(k, c)| self.constraint(&format!("CONSTRAINT{k}_C"), c)).collect();
         let constraint_type = "::boundwatch::monitor::ConstraintRef<'static>";
         let constraints = self.array("CONSTRAINTS", constraint_type, &constraints, size_of::<ConstraintRef<'_>>());
         let x0_lower = self.floats("X0_LOWER", plan.x0_lower);
@@ -456,30 +636,74 @@ impl RustWriter {
         )
     }
 
-    fn write(mut self, plan: &Plan<'_>, export: &Export, source: &str) -> String {
+    fn write(mut self, plan: &Plan<'_>, shield: Option<&ShieldPlan<'_>>, export: &Export, source: &str) -> String {
         let literal = self.plan_literal(plan);
         let sizes = plan.sizes();
         let quoted = |names: &[&str]| names.iter().map(|n| format!("{n:?}")).collect::<Vec<_>>().join(", ");
         let constraint_names = quoted(&export.constraint_names());
         let output_names: Vec<&str> = export.output_names.iter().map(String::as_str).collect();
         let output_names = quoted(&output_names);
+        let shield_expr = shield.map(|s| self.shield(s));
         let mut out = String::new();
-        let _ = writeln!(
-            out,
-            "// The verified monitor of {source} ({}) as constants: written by `boundwatch export --format rust`.\n\
-             // Constants: {} bytes; state: {} bytes (PlanState and the State borrowing it), on a 64-bit target.\n\
-             // Every f64 reads back exactly. Use: `let mut s = PlanState::new(); let mut state = s.state()?;`\n\
-             // then `PLAN.step(&mut state, y, u, &mut now, &mut alerts)` once per sample.\n",
-            export.name(),
-            plan.constant_bytes(),
-            sizes.bytes()
-        );
+        let (mut shield_items, mut fields, mut init, mut methods) = Default::default();
+        match (shield, &shield_expr) {
+            (Some(shield), Some(expr)) => {
+                // (a checked shield's sizes do not overflow)
+                let ss = shield.sizes().unwrap_or(super::shield::ShieldSizes { work: 0, pairs: 0, tube: 0 });
+                let s = &shield.shield;
+                let _ = writeln!(
+                    out,
+                    "// The verified monitor of {source} ({}) with its shield as constants: written by `boundwatch export --format rust`.\n\
+                     // Constants: {} bytes; state: {} bytes (PlanState and the State and ShieldState borrowing it), on a 64-bit target;\n\
+                     // of the state, the shield's two tubes are 2 × {} steps × (2·{} + 2·{}) doubles = {} bytes.\n\
+                     // Every f64 reads back exactly. Use: `let mut s = PlanState::new(); let (mut state, mut shield) = s.states()?;`\n\
+                     // then `SHIELD.step(&PLAN, &mut state, &mut shield, y, u, candidate, &mut now, &mut alerts)` once per sample.\n",
+                    export.name(),
+                    plan.constant_bytes() + shield.constant_bytes(),
+                    sizes.bytes() + ss.bytes(),
+                    s.horizon,
+                    s.states,
+                    s.commands,
+                    2 * ss.tube * 8,
+                );
+                shield_items = format!(
+                    "\n/// The shield: every constant its decision and the step with the decided command read.\n\
+                     pub static SHIELD: ::boundwatch::plan::shield::ShieldPlan<'static> = {expr};\n\n\
+                     /// f64 entries of the shield's work buffer (its two tubes: {} each).\npub const SHIELD_WORK: usize = {};\n\
+                     /// Pairs of the shield's kernel scratch.\npub const SHIELD_PAIRS: usize = {};\n",
+                    ss.tube, ss.work, ss.pairs
+                );
+                fields =
+                    "    shield_work: [f64; SHIELD_WORK],\n    shield_pairs: [[f64; 2]; SHIELD_PAIRS],\n".to_string();
+                init = ", shield_work: [0.0; SHIELD_WORK], shield_pairs: [[0.0; 2]; SHIELD_PAIRS]".to_string();
+                methods = "\n    /// The plan's and the shield's states at t = 0 in these buffers (checks both once).\n    \
+                           #[allow(clippy::type_complexity)]\n    \
+                           pub fn states(\n        &mut self,\n    ) -> Result<(::boundwatch::plan::State<'_>, ::boundwatch::plan::shield::ShieldState<'_>), ::boundwatch::plan::PlanError> {\n        \
+                           let state = ::boundwatch::plan::State::new(&PLAN, &mut self.work, &mut self.pairs, &mut self.faults)?;\n        \
+                           let shield = ::boundwatch::plan::shield::ShieldState::new(&SHIELD, &PLAN, &mut self.shield_work, &mut self.shield_pairs)?;\n        \
+                           Ok((state, shield))\n    }\n".to_string();
+            }
+            _ => {
+                let _ = writeln!(
+                    out,
+                    "// The verified monitor of {source} ({}) as constants: written by `boundwatch export --format rust`.\n\
+                     // Constants: {} bytes; state: {} bytes (PlanState and the State borrowing it), on a 64-bit target.\n\
+                     // Every f64 reads back exactly. Use: `let mut s = PlanState::new(); let mut state = s.state()?;`\n\
+                     // then `PLAN.step(&mut state, y, u, &mut now, &mut alerts)` once per sample.\n",
+                    export.name(),
+                    plan.constant_bytes(),
+                    sizes.bytes()
+                );
+            }
+        }
+        let (shield_items, fields, init, methods): (String, String, String, String) =
+            (shield_items, fields, init, methods);
         out.push_str(&self.statics);
         let p = plan.outputs;
         let _ = write!(
             out,
             "\n/// The plan: every constant the step reads.\n\
-             pub static PLAN: ::boundwatch::plan::Plan<'static> = {literal};\n\n\
+             pub static PLAN: ::boundwatch::plan::Plan<'static> = {literal};\n{shield_items}\n\
              /// f64 entries of the state's work buffer.\npub const WORK: usize = {};\n\
              /// Pairs of the kernel's scratch.\npub const PAIRS: usize = {};\n\
              /// Outputs (fault flags).\npub const OUTPUTS: usize = {p};\n\
@@ -487,12 +711,12 @@ impl RustWriter {
              /// The constraints' names, in the order of the verdicts.\npub const CONSTRAINT_NAMES: [&str; {}] = [{constraint_names}];\n\
              /// The outputs' names, in the order of the fault flags.\npub const OUTPUT_NAMES: [&str; {p}] = [{output_names}];\n\n\
              /// The buffers of the plan's state, of fixed size (a `static` or a local).\n\
-             pub struct PlanState {{\n    work: [f64; WORK],\n    pairs: [[f64; 2]; PAIRS],\n    faults: [bool; OUTPUTS],\n}}\n\n\
+             pub struct PlanState {{\n    work: [f64; WORK],\n    pairs: [[f64; 2]; PAIRS],\n    faults: [bool; OUTPUTS],\n{fields}}}\n\n\
              impl PlanState {{\n    /// Zeroed buffers.\n    pub const fn new() -> PlanState {{\n        \
-             PlanState {{ work: [0.0; WORK], pairs: [[0.0; 2]; PAIRS], faults: [false; OUTPUTS] }}\n    }}\n\n    \
+             PlanState {{ work: [0.0; WORK], pairs: [[0.0; 2]; PAIRS], faults: [false; OUTPUTS]{init} }}\n    }}\n\n    \
              /// The state at t = 0 in these buffers (checks the plan once).\n    \
              pub fn state(&mut self) -> Result<::boundwatch::plan::State<'_>, ::boundwatch::plan::PlanError> {{\n        \
-             ::boundwatch::plan::State::new(&PLAN, &mut self.work, &mut self.pairs, &mut self.faults)\n    }}\n}}\n\n\
+             ::boundwatch::plan::State::new(&PLAN, &mut self.work, &mut self.pairs, &mut self.faults)\n    }}\n{methods}}}\n\n\
              impl Default for PlanState {{\n    fn default() -> PlanState {{\n        PlanState::new()\n    }}\n}}\n",
             sizes.work,
             sizes.pairs,
