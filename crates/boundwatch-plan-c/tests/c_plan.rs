@@ -285,12 +285,17 @@ fn hexadecimal_constants_are_exact() {
     assert_eq!(boundwatch_plan_c::write::c_f64(f64::NEG_INFINITY), "-HUGE_VAL");
 }
 
-/// What a check refuses, its status and the part its message names.
-fn refused(d: &bw_plan) -> (bw_plan_status, String) {
+/// A check's status and the message it wrote into a buffer of 128 bytes.
+fn checked(check: impl FnOnce(*mut std::ffi::c_char, usize) -> bw_plan_status) -> (bw_plan_status, String) {
     let mut text = [0 as std::ffi::c_char; 128];
-    let status = bw_plan_check(d, std::ptr::null_mut(), text.as_mut_ptr(), text.len());
+    let status = check(text.as_mut_ptr(), text.len());
     // SAFETY: NUL-terminated by the library
     (status, unsafe { CStr::from_ptr(text.as_ptr()) }.to_string_lossy().into_owned())
+}
+
+/// What a check refuses, its status and the part its message names.
+fn refused(d: &bw_plan) -> (bw_plan_status, String) {
+    checked(|text, len| bw_plan_check(d, std::ptr::null_mut(), text, len))
 }
 
 /// Bad descriptors are BW_PLAN_ERR_PLAN with the part named (never a read past an array);
@@ -647,10 +652,7 @@ fn the_committed_c_bank_export_is_current() {
 
 /// What a bank check refuses, its status and its message.
 fn bank_refused(d: &bw_bank) -> (bw_plan_status, String) {
-    let mut text = [0 as std::ffi::c_char; 128];
-    let status = bw_bank_check(d, std::ptr::null_mut(), text.as_mut_ptr(), text.len());
-    // SAFETY: NUL-terminated by the library
-    (status, unsafe { CStr::from_ptr(text.as_ptr()) }.to_string_lossy().into_owned())
+    checked(|text, len| bw_bank_check(d, std::ptr::null_mut(), text, len))
 }
 
 /// Bad bank descriptors are BW_PLAN_ERR_PLAN with the part (and the member) named; states of
