@@ -37,22 +37,24 @@ PLAN_INCLUDE := $(ROOT)/crates/boundwatch-plan-c/include
 # every allocation from the program and the library goes to wrappers that abort
 NO_HEAP := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free
 
-.PHONY: all library plan-library clean
+.PHONY: all library plan-library clean FORCE
 all: monitor bench plan_monitor plan_bank_monitor
 
-library:
+# the libraries are cargo's to keep current: asked every time (FORCE), and the programs are
+# relinked only when cargo rewrote them (make reads a target's time again after its recipe)
+library: $(LIB)
+$(LIB): FORCE
 ifneq ($(CARGO),)
 	cd $(ROOT) && $(CARGO) build --release -p boundwatch-ffi
 endif
 
-$(LIB): library
-
-plan-library:
+plan-library: $(PLAN_LIB)
+$(PLAN_LIB): FORCE
 ifneq ($(CARGO),)
 	cd $(ROOT) && $(CARGO) build --profile nostd -p boundwatch-plan-c --no-default-features
 endif
 
-$(PLAN_LIB): plan-library
+FORCE:
 
 plan_monitor: plan_monitor.c acc_plan/boundwatch_plan.c acc_plan/boundwatch_plan.h $(PLAN_INCLUDE)/bw_plan.h $(PLAN_LIB)
 	$(CC) $(CFLAGS) -I$(PLAN_INCLUDE) -Iacc_plan -o $@ plan_monitor.c acc_plan/boundwatch_plan.c $(PLAN_LIB) \
