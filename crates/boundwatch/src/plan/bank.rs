@@ -337,15 +337,9 @@ impl<'a, M: MemberList> BankPlan<'a, M> {
         now: &mut [Verdict],
         alerts: &mut [bool],
     ) -> Result<BankPlanStep<'s>, PlanError> {
-        let k = self.constraint_count();
-        if now.len() != k || alerts.len() != k {
-            let got = if now.len() != k { now.len() } else { alerts.len() };
-            return Err(PlanError::Length { at: "verdicts", expected: k, got });
-        }
+        super::check_verdicts(self.constraint_count(), now, alerts)?;
         let step = self.advance(state, y, u)?;
-        for (j, (now, alert)) in now.iter_mut().zip(alerts.iter_mut()).enumerate() {
-            (*now, *alert) = self.judge(&step, j);
-        }
+        super::write_verdicts(now, alerts, |j| self.judge(&step, j));
         Ok(step)
     }
 
@@ -503,15 +497,7 @@ impl<'s> BankState<'s> {
     ) -> Result<BankState<'s>, PlanError> {
         plan.check()?;
         let sizes = plan.sizes();
-        let short = [
-            ("state.work", sizes.work, work.len()),
-            ("state.pairs", sizes.pairs, pairs.len()),
-            ("state.flags", sizes.flags, flags.len()),
-            ("state.counts", sizes.counts, counts.len()),
-        ];
-        if let Some(&(at, expected, got)) = short.iter().find(|(_, e, g)| g < e) {
-            return Err(PlanError::Length { at, expected, got });
-        }
+        check_buffers(&sizes, [work.len(), pairs.len(), flags.len(), counts.len()])?;
         let scalars =
             Scalars { nominal_member: Some(0), assumption_refuted: false, use_tolerant: plan.tolerant_verdicts };
         let mut state = BankState {
@@ -593,15 +579,7 @@ impl<'s> BankState<'s> {
         position: BankPosition,
     ) -> Result<BankState<'s>, PlanError> {
         let sizes = plan.sizes();
-        let short = [
-            ("state.work", sizes.work, work.len()),
-            ("state.pairs", sizes.pairs, pairs.len()),
-            ("state.flags", sizes.flags, flags.len()),
-            ("state.counts", sizes.counts, counts.len()),
-        ];
-        if let Some(&(at, expected, got)) = short.iter().find(|(_, e, g)| g < e) {
-            return Err(PlanError::Length { at, expected, got });
-        }
+        check_buffers(&sizes, [work.len(), pairs.len(), flags.len(), counts.len()])?;
         if position.current > 1 {
             return Err(PlanError::Plan { at: "state.current", problem: "is neither 0 nor 1" });
         }
@@ -639,4 +617,18 @@ pub struct BankPosition {
     pub assumption_refuted: bool,
     /// Verdicts use the tolerant estimate.
     pub use_tolerant: bool,
+}
+
+/// The caller's buffers (work, pairs, flags, counts: their lengths) hold at least `sizes`.
+fn check_buffers(sizes: &BankSizes, [work, pairs, flags, counts]: [usize; 4]) -> Result<(), PlanError> {
+    let short = [
+        ("state.work", sizes.work, work),
+        ("state.pairs", sizes.pairs, pairs),
+        ("state.flags", sizes.flags, flags),
+        ("state.counts", sizes.counts, counts),
+    ];
+    if let Some(&(at, expected, got)) = short.iter().find(|(_, e, g)| g < e) {
+        return Err(PlanError::Length { at, expected, got });
+    }
+    Ok(())
 }

@@ -434,15 +434,9 @@ impl<N: StageList, K: ConstraintList> Plan<'_, N, K> {
         now: &mut [Verdict],
         alerts: &mut [bool],
     ) -> Result<PlanStep<'s>, PlanError> {
-        let k = self.constraints.count();
-        if now.len() != k || alerts.len() != k {
-            let got = if now.len() != k { now.len() } else { alerts.len() };
-            return Err(PlanError::Length { at: "verdicts", expected: k, got });
-        }
+        check_verdicts(self.constraints.count(), now, alerts)?;
         let step = self.advance(state, y, u)?;
-        for (j, (now, alert)) in now.iter_mut().zip(alerts.iter_mut()).enumerate() {
-            (*now, *alert) = self.judge(&step, j);
-        }
+        write_verdicts(now, alerts, |j| self.judge(&step, j));
         Ok(step)
     }
 
@@ -772,5 +766,22 @@ impl<'s> State<'s> {
             return Err(PlanError::Plan { at: "state.current", problem: "is neither 0 nor 1" });
         }
         Ok(State { work: &mut work[..sizes.work], pairs, faults, current, steps })
+    }
+}
+
+/// `now` and `alerts` have one entry per constraint (`k` of them).
+pub(crate) fn check_verdicts(k: usize, now: &[Verdict], alerts: &[bool]) -> Result<(), PlanError> {
+    if now.len() != k || alerts.len() != k {
+        let got = if now.len() != k { now.len() } else { alerts.len() };
+        return Err(PlanError::Length { at: "verdicts", expected: k, got });
+    }
+    Ok(())
+}
+
+/// Constraint j's verdict and alert, `judge(j)`, into `now[j]` and `alerts[j]`.
+#[inline]
+pub(crate) fn write_verdicts(now: &mut [Verdict], alerts: &mut [bool], judge: impl Fn(usize) -> (Verdict, bool)) {
+    for (j, (now, alert)) in now.iter_mut().zip(alerts.iter_mut()).enumerate() {
+        (*now, *alert) = judge(j);
     }
 }

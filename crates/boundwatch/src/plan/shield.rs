@@ -222,11 +222,7 @@ impl<'a, K: ConstraintList> ShieldPlan<'a, K> {
         now: &mut [Verdict],
         alerts: &mut [bool],
     ) -> Result<ShieldStep<'s, 't>, PlanError> {
-        let k = plan.constraints.count();
-        if now.len() != k || alerts.len() != k {
-            let got = if now.len() != k { now.len() } else { alerts.len() };
-            return Err(PlanError::Length { at: "verdicts", expected: k, got });
-        }
+        super::check_verdicts(plan.constraints.count(), now, alerts)?;
         plan.check_sample(y, u)?;
         let (step, decision) = match candidate {
             None => (plan.advance_checked(state, y, u, None), None),
@@ -236,9 +232,7 @@ impl<'a, K: ConstraintList> ShieldPlan<'a, K> {
                 (step, Some(decision))
             }
         };
-        for (j, (now, alert)) in now.iter_mut().zip(alerts.iter_mut()).enumerate() {
-            (*now, *alert) = plan.judge(&step, j);
-        }
+        super::write_verdicts(now, alerts, |j| plan.judge(&step, j));
         Ok(ShieldStep { step, decision })
     }
 
