@@ -38,6 +38,31 @@ pub fn c_f64(v: f64) -> String {
     }
 }
 
+/// C string literals of `texts`, separated by commas (an array's initialiser).
+fn c_strings<'t>(texts: impl IntoIterator<Item = &'t str>) -> String {
+    texts.into_iter().map(c_string).collect::<Vec<_>>().join(", ")
+}
+
+/// The texts a written plan quotes: the system file and its name inside comments (with no
+/// comment terminator), the constraints' and the outputs' names as initialisers.
+struct Texts {
+    source: String,
+    name: String,
+    constraint_names: String,
+    output_names: String,
+}
+
+impl Texts {
+    fn new(export: &Export, source: &str) -> Texts {
+        Texts {
+            source: source.replace("*/", "* /"),
+            name: export.name().replace("*/", "* /"),
+            constraint_names: c_strings(export.constraint_names().iter().copied()),
+            output_names: c_strings(export.output_names().iter().map(String::as_str)),
+        }
+    }
+}
+
 /// A C string literal of `text` (printable ASCII as is, every other byte in octal).
 fn c_string(text: &str) -> String {
     let mut out = String::from("\"");
@@ -267,13 +292,7 @@ impl CWriter {
         let sizes = plan.sizes();
         let state_bytes = buffers_bytes(sizes.work, sizes.pairs, sizes.flags);
         let (n, p, m, k) = (plan.states, plan.outputs, plan.inputs, plan.constraints.len());
-        // the file names in comments: no comment terminator
-        let source = source.replace("*/", "* /");
-        let name = export.name().replace("*/", "* /");
-        let names = |v: &[&str]| v.iter().map(|s| c_string(s)).collect::<Vec<_>>().join(", ");
-        let constraint_names = names(&export.constraint_names());
-        let outputs: Vec<&str> = export.output_names().iter().map(String::as_str).collect();
-        let output_names = names(&outputs);
+        let Texts { source, name, constraint_names, output_names } = Texts::new(export, source);
 
         let mut h = String::new();
         let _ = write!(
@@ -345,14 +364,8 @@ impl CWriter {
         let first = &bank.members[0];
         let (n, p, m, k) = (first.states, first.outputs, first.inputs, first.constraints.len());
         let (h, units) = (bank.members.len(), bank.unit_count());
-        let source = source.replace("*/", "* /");
-        let name = export.name().replace("*/", "* /");
-        let names = |v: &[&str]| v.iter().map(|s| c_string(s)).collect::<Vec<_>>().join(", ");
-        let constraint_names = names(&export.constraint_names());
-        let outputs: Vec<&str> = export.output_names().iter().map(String::as_str).collect();
-        let output_names = names(&outputs);
-        let unit_names: Vec<&str> = export.unit_names().iter().map(String::as_str).collect();
-        let unit_names = names(&unit_names);
+        let Texts { source, name, constraint_names, output_names } = Texts::new(export, source);
+        let unit_names = c_strings(export.unit_names().iter().map(String::as_str));
 
         let mut hd = String::new();
         let _ = write!(
