@@ -75,6 +75,38 @@ enum Sample<'a> {
     Missing,
 }
 
+/// Every member's records of one step (members × n or × p entries, member i's at i n or
+/// i p): x\[t\], x\[t+1\], the interval y\[t\] was predicted in, y\[t+1\], the eq. 19 flags.
+struct Records<'r> {
+    n: usize,
+    p: usize,
+    now_lo: &'r mut [f64],
+    now_hi: &'r mut [f64],
+    next_lo: &'r mut [f64],
+    next_hi: &'r mut [f64],
+    yn_lo: &'r mut [f64],
+    yn_hi: &'r mut [f64],
+    yp_lo: &'r mut [f64],
+    yp_hi: &'r mut [f64],
+    flags: &'r mut [bool],
+}
+
+impl Records<'_> {
+    /// Member i's records become those of its step `s`.
+    fn copy(&mut self, i: usize, s: &Step<'_>) {
+        let (n, p) = (self.n, self.p);
+        self.now_lo[i * n..(i + 1) * n].copy_from_slice(s.x.lower());
+        self.now_hi[i * n..(i + 1) * n].copy_from_slice(s.x.upper());
+        self.yn_lo[i * p..(i + 1) * p].copy_from_slice(s.y.lower());
+        self.yn_hi[i * p..(i + 1) * p].copy_from_slice(s.y.upper());
+        self.yp_lo[i * p..(i + 1) * p].copy_from_slice(s.y_pred.lower());
+        self.yp_hi[i * p..(i + 1) * p].copy_from_slice(s.y_pred.upper());
+        self.flags[i * p..(i + 1) * p].copy_from_slice(s.faults);
+        self.next_lo[i * n..(i + 1) * n].copy_from_slice(s.x_pred.lower());
+        self.next_hi[i * n..(i + 1) * n].copy_from_slice(s.x_pred.upper());
+    }
+}
+
 /// What one step of the bank reports; slices borrow the bank's buffers.
 ///
 /// Per-unit slices are indexed like [`Bank::units`]: the declared sensor groups first, then
@@ -503,22 +535,45 @@ impl Bank {
                 (_, Sample::Applied(y, a)) => rest[i - 1].step_with_applied_output(y, u_lower, u_upper, a)?,
                 (_, Sample::Missing) => rest[i - 1].step_without_measurement_prechecked(u_lower, u_upper),
             };
-            self.now_lo[i * n..(i + 1) * n].copy_from_slice(s.x.lower());
-            self.now_hi[i * n..(i + 1) * n].copy_from_slice(s.x.upper());
-            self.yn_lo[i * p..(i + 1) * p].copy_from_slice(s.y.lower());
-            self.yn_hi[i * p..(i + 1) * p].copy_from_slice(s.y.upper());
-            self.yp_lo[i * p..(i + 1) * p].copy_from_slice(s.y_pred.lower());
-            self.yp_hi[i * p..(i + 1) * p].copy_from_slice(s.y_pred.upper());
-            self.flags[i * p..(i + 1) * p].copy_from_slice(s.faults);
-            self.next_lo[i * n..(i + 1) * n].copy_from_slice(s.x_pred.lower());
-            self.next_hi[i * n..(i + 1) * n].copy_from_slice(s.x_pred.upper());
-            let disjoint = !self.tight.is_empty() && self.step_tight(i, sample, u_lower, u_upper)?;
-            if !self.tight.is_empty() {
-                // the member's state after the step (the intersection, when it could be set)
-                let state = self.members[i].state();
-                self.next_lo[i * n..(i + 1) * n].copy_from_slice(state.lower());
-                self.next_hi[i * n..(i + 1) * n].copy_from_slice(state.upper());
-            }
+            let mut records = Records {
+                n,
+                p,
+                now_lo: &mut self.now_lo,
+                now_hi: &mut self.now_hi,
+                next_lo: &mut self.next_lo,
+                next_hi: &mut self.next_hi,
+                yn_lo: &mut self.yn_lo,
+                yn_hi: &mut self.yn_hi,
+                yp_lo: &mut self.yp_lo,
+                yp_hi: &mut self.yp_hi,
+                flags: &mut self.flags,
+            };
+            let disjoint = if self.tight.is_empty() {
+                records.copy(i, &s);
+                false
+            } else {
+                let met = tight::step_tight(
+                    &mut self.tight,
+                    &mut self.tight_valid,
+                    i,
+                    &s,
+                    sample,
+                    (u_lower, u_upper),
+                    &mut records,
+                )?;
+                // the interval member continues from the intersection; its own state stays in
+                // the records when that cannot be set (not finite) or was not taken
+                let continues = met.is_some() && {
+                    let (lo, hi) = (&self.next_lo[i * n..(i + 1) * n], &self.next_hi[i * n..(i + 1) * n]);
+                    self.members[i].set_state(lo, hi).is_ok()
+                };
+                if !continues {
+                    let state = self.members[i].state();
+                    self.next_lo[i * n..(i + 1) * n].copy_from_slice(state.lower());
+                    self.next_hi[i * n..(i + 1) * n].copy_from_slice(state.upper());
+                }
+                met.unwrap_or(false)
+            };
             // refutation: a trusted channel outside this member's predicted output interval,
             // or its estimates contradict each other or the measurement
             let structure = Structure {

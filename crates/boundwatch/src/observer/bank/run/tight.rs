@@ -1,73 +1,88 @@
 //! The bank's set-membership members (`Estimator::Zonotope`): each hypothesis' zonotope is
 //! stepped on the same sample as its interval member and the two estimates are intersected.
 
-use super::{Bank, Sample};
+use super::{Records, Sample};
 use crate::error::Result;
 use crate::interval::Intervals;
+use crate::observer::setmember::SetMember;
+use crate::observer::Step;
 
-impl Bank {
-    /// Steps hypothesis i's set-membership estimator on the same sample and intersects its
-    /// estimate with the interval member's, in the buffers; the interval member continues
-    /// from the intersected prediction (both are sound under the hypothesis, so is their
-    /// intersection). Returns true when the hypothesis is refuted by it: the strips of its
-    /// trusted channels missed the set, or the two estimates are disjoint somewhere.
-    pub(super) fn step_tight(
-        &mut self,
-        i: usize,
-        sample: Sample<'_>,
-        u_lower: &[f64],
-        u_upper: &[f64],
-    ) -> Result<bool> {
-        let (n, p) = (self.n, self.p);
-        // a network reading y is bounded once, by the first member, for every member (the
-        // same model, the same sample: the same commands)
-        let (first, rest) = self.tight.split_at_mut(1);
-        let (member, shared) = match i {
-            0 => (&mut first[0], None),
-            _ => (&mut rest[i - 1], first[0].reads_measurement().then(|| first[0].commands())),
-        };
-        let s = match (sample, shared) {
-            (Sample::Measured(y), Some((lo, hi))) => member.step_with_commands(y, u_lower, u_upper, lo, hi),
-            (Sample::Measured(y), None) => member.step_prechecked(y, u_lower, u_upper),
-            (Sample::Applied(y, a), _) => member.step_with_applied_output(y, u_lower, u_upper, a)?,
-            (Sample::Missing, _) => member.step_without_measurement(u_lower, u_upper, None)?,
-        };
-        if !self.tight_valid[i] {
-            // not a sound set: restart it from the interval member's prediction when finite
-            let (lo, hi) = (&self.next_lo[i * n..(i + 1) * n], &self.next_hi[i * n..(i + 1) * n]);
-            self.tight_valid[i] = member.set_state(lo, hi).is_ok();
-            return Ok(false);
-        }
-        // (both contain the truth under the hypothesis: disjoint ends refute it, and the
-        // interval member's side is kept; neither holds a NaN), branch-free
-        let mut disjoint = false;
-        let mut meet = |lo: &mut [f64], hi: &mut [f64], other: Intervals<'_>| {
-            let ends = lo.iter_mut().zip(hi.iter_mut()).zip(other.lower().iter().zip(other.upper()));
-            for ((lo, hi), (&a, &b)) in ends {
-                let (l, u) = (if a > *lo { a } else { *lo }, if b < *hi { b } else { *hi });
-                let meets = l <= u;
-                (*lo, *hi) = if meets { (l, u) } else { (*lo, *hi) };
-                disjoint |= !meets;
-            }
-        };
-        meet(&mut self.now_lo[i * n..(i + 1) * n], &mut self.now_hi[i * n..(i + 1) * n], s.x());
-        meet(&mut self.next_lo[i * n..(i + 1) * n], &mut self.next_hi[i * n..(i + 1) * n], s.x_pred());
-        meet(&mut self.yn_lo[i * p..(i + 1) * p], &mut self.yn_hi[i * p..(i + 1) * p], s.y());
-        meet(&mut self.yp_lo[i * p..(i + 1) * p], &mut self.yp_hi[i * p..(i + 1) * p], s.y_pred());
-        for (flag, f) in self.flags[i * p..(i + 1) * p].iter_mut().zip(s.faults()) {
-            *flag |= *f;
-        }
-        // the set is bounded when its hull is finite (the hull of a set with a non-finite
-        // centre, generator or box entry is infinite on that row)
-        let bounded = crate::check::all_finite(s.x_pred().lower()) && crate::check::all_finite(s.x_pred().upper());
-        let refuted = disjoint || member.inconsistent();
-        // the interval member continues from the intersection (not finite: it keeps its own);
-        // the set restarts from it only when it has overflowed
-        let (lo, hi) = (&self.next_lo[i * n..(i + 1) * n], &self.next_hi[i * n..(i + 1) * n]);
-        let _ = self.members[i].set_state(lo, hi);
-        if !bounded {
-            let _ = member.set_state(lo, hi);
-        }
-        Ok(refuted)
+/// Member i's records become the intersection of the interval (`lower`, `upper`: the interval
+/// member's, kept where the two are disjoint) and `other` (the set-membership estimate);
+/// returns true when they are disjoint somewhere. Both contain the truth under the
+/// hypothesis, neither holds a NaN; branch-free.
+#[inline]
+fn meet(lower: &mut [f64], upper: &mut [f64], interval: Intervals<'_>, other: Intervals<'_>) -> bool {
+    let mut disjoint = false;
+    let ends = lower.iter_mut().zip(upper.iter_mut());
+    let sides = interval.lower().iter().zip(interval.upper()).zip(other.lower().iter().zip(other.upper()));
+    for ((lo, hi), ((&il, &ih), (&a, &b))) in ends.zip(sides) {
+        let (l, u) = (if a > il { a } else { il }, if b < ih { b } else { ih });
+        let meets = l <= u;
+        (*lo, *hi) = if meets { (l, u) } else { (il, ih) };
+        disjoint |= !meets;
     }
+    disjoint
+}
+
+/// Steps hypothesis i's set-membership estimator (`tight[i]`, a sound set while `valid[i]`)
+/// on the same sample as its interval member, whose step is `interval`, and writes the
+/// intersection of the two estimates into member i's records (both are sound under the
+/// hypothesis, so is their intersection; the flags are either's).
+///
+/// Returns Some(refuted) when the records hold the intersection, from whose prediction the
+/// interval member is to continue: refuted when the strips of its trusted channels missed
+/// the set or the two estimates are disjoint somewhere. Returns None when the set was not
+/// sound: the records are the interval member's and the set restarts from its prediction
+/// (when finite).
+pub(super) fn step_tight(
+    tight: &mut [SetMember],
+    valid: &mut [bool],
+    i: usize,
+    interval: &Step<'_>,
+    sample: Sample<'_>,
+    (u_lower, u_upper): (&[f64], &[f64]),
+    records: &mut Records<'_>,
+) -> Result<Option<bool>> {
+    let (n, p) = (records.n, records.p);
+    // a network reading y is bounded once, by the first member, for every member (the
+    // same model, the same sample: the same commands)
+    let (first, rest) = tight.split_at_mut(1);
+    let (member, shared) = match i {
+        0 => (&mut first[0], None),
+        _ => (&mut rest[i - 1], first[0].reads_measurement().then(|| first[0].commands())),
+    };
+    let s = match (sample, shared) {
+        (Sample::Measured(y), Some((lo, hi))) => member.step_with_commands(y, u_lower, u_upper, lo, hi),
+        (Sample::Measured(y), None) => member.step_prechecked(y, u_lower, u_upper),
+        (Sample::Applied(y, a), _) => member.step_with_applied_output(y, u_lower, u_upper, a)?,
+        (Sample::Missing, _) => member.step_without_measurement(u_lower, u_upper, None)?,
+    };
+    if !valid[i] {
+        // not a sound set: restart it from the interval member's prediction when finite
+        records.copy(i, interval);
+        valid[i] = member.set_state(interval.x_pred.lower(), interval.x_pred.upper()).is_ok();
+        return Ok(None);
+    }
+    let (states, outputs) = (i * n..(i + 1) * n, i * p..(i + 1) * p);
+    let mut disjoint =
+        meet(&mut records.now_lo[states.clone()], &mut records.now_hi[states.clone()], interval.x, s.x());
+    disjoint |=
+        meet(&mut records.next_lo[states.clone()], &mut records.next_hi[states.clone()], interval.x_pred, s.x_pred());
+    disjoint |= meet(&mut records.yn_lo[outputs.clone()], &mut records.yn_hi[outputs.clone()], interval.y, s.y());
+    disjoint |=
+        meet(&mut records.yp_lo[outputs.clone()], &mut records.yp_hi[outputs.clone()], interval.y_pred, s.y_pred());
+    let flags = records.flags[outputs].iter_mut().zip(interval.faults.iter().zip(s.faults()));
+    for (flag, (a, b)) in flags {
+        *flag = *a | *b;
+    }
+    // the set is bounded when its hull is finite (the hull of a set with a non-finite
+    // centre, generator or box entry is infinite on that row)
+    let bounded = crate::check::all_finite(s.x_pred().lower()) && crate::check::all_finite(s.x_pred().upper());
+    let refuted = disjoint || member.inconsistent();
+    // the set restarts from the intersection only when it has overflowed
+    if !bounded {
+        let _ = member.set_state(&records.next_lo[states.clone()], &records.next_hi[states]);
+    }
+    Ok(Some(refuted))
 }
