@@ -8,8 +8,14 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-#[test]
-fn demo_tightness_section_has_its_tables_and_every_ratio_is_at_least_one() {
+/// The demo's output directory: `BOUNDWATCH_DEMO_OUT` when set (CI points it at the output of
+/// its own `demo` run, which has already exited successfully), else a fresh `demo --out` run
+/// here (about a minute), whose stdout must have the tightness tables; true when it is this
+/// test's own (to be removed).
+fn demo_output() -> (PathBuf, bool) {
+    if let Some(dir) = std::env::var_os("BOUNDWATCH_DEMO_OUT") {
+        return (PathBuf::from(dir), false);
+    }
     let out = std::env::temp_dir().join(format!("boundwatch-demo-tightness-{}", std::process::id()));
     let status = Command::new(env!("CARGO_BIN_EXE_boundwatch"))
         .args(["demo", "--out"])
@@ -20,7 +26,13 @@ fn demo_tightness_section_has_its_tables_and_every_ratio_is_at_least_one() {
     let stdout = String::from_utf8_lossy(&status.stdout);
     assert!(status.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&status.stderr));
     assert!(stdout.contains("Tightness (widths of the interval of x[K]"), "{stdout}");
+    (out, true)
+}
 
+#[test]
+#[ignore = "runs the whole demo (about a minute); CI runs it with --ignored on its own demo's output (BOUNDWATCH_DEMO_OUT)"]
+fn demo_tightness_section_has_its_tables_and_every_ratio_is_at_least_one() {
+    let (out, own) = demo_output();
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     let at = html.find("<h2>Tightness: the paper").expect("the report has the tightness section");
     let section = &html[at..html[at..].find("</section>").map_or(html.len(), |e| at + e)];
@@ -85,5 +97,7 @@ fn demo_tightness_section_has_its_tables_and_every_ratio_is_at_least_one() {
         assert!(run["tolerant_checks"].as_u64().unwrap() >= 30_000, "{run}");
         assert_eq!(run["faults"].as_array().unwrap().len(), 3);
     }
-    std::fs::remove_dir_all(&out).ok();
+    if own {
+        std::fs::remove_dir_all(&out).ok();
+    }
 }

@@ -73,9 +73,10 @@ def assert_releases_gil(call, minimum=0.05):
 
 
 def test_the_measure_sees_a_call_that_holds_the_gil():
-    # the builtin sum over a range runs in C without releasing the GIL
-    duration, gap = gaps_inside(lambda: sum(range(3_000_000)))
-    assert gap > 0.8 * duration
+    # the builtin sum over a range runs in C without releasing the GIL; the same threshold as
+    # assert_releases_gil's (a loaded machine may hand this thread a few switch intervals)
+    duration, gap = gaps_inside(lambda: sum(range(10_000_000)))
+    assert gap > 0.5 * duration, f"only {gap:.3f} s without Python in a {duration:.3f} s call"
 
 
 def large_system(n):

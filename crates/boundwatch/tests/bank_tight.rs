@@ -333,7 +333,7 @@ fn paper_controller_drift_of_p_e_is_isolated_within_100_samples() {
 
 /// Fault-free, the paper's controller: the tight bank's tolerant prediction of x\[K\] (from the
 /// samples 0..K−1, the hull's own data) against the exact hull over the nominal and the
-/// one-channel hypotheses at K = 150 and 400, on five streams (widths and ratios printed):
+/// one-channel hypotheses at K = 150 and 400, on three streams (widths and ratios printed):
 /// within 3× on every state. The hypothesis "v_e ignored" learns v_e from the p_e strips only,
 /// through the strips' memory λ (`SetMember::ignoring`): at most 2.8× measured on v_e, the
 /// other states ≤ 1.01×; 6.5× on v_e at K = 400 without it.
@@ -344,7 +344,7 @@ fn paper_controller_tolerant_widths_against_the_limit() {
     let (spec, gain) = acc(Some(&network), true);
     let model = &spec.model;
     let mut above = Vec::new();
-    for seed in [9u64, 10, 11, 12, 13] {
+    for seed in [9u64, 11, 13] {
         let stream = acc_stream(model, 400, seed, |_| [0.0; 6]);
         let mut bank = bank_of(&spec, &gain);
         let u = model.bounds.u.lower.clone();

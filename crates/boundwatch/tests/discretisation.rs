@@ -457,8 +457,11 @@ fn irregular_case(seed: u64, n: usize, kind: u64) -> Result<Option<usize>, TestC
     let bc = DMatrix::from_fn(n, 1, |_, _| rng.uniform(-1.0, 1.0));
     let ec = DMatrix::from_fn(n, 1, |_, _| rng.uniform(-1.0, 1.0));
     let ts = 10f64.powf(rng.uniform(-1.5, -0.5));
-    // the stated range of intervals: from ts·[0.6, 1] to ts·[1, 1.5]
-    let (shortest, longest) = (ts * rng.uniform(0.6, 1.0), ts * rng.uniform(1.0, 1.5));
+    // the stated range of intervals: from ts·[0.6, 1] to ts·[1, 1.5]; every interval and time
+    // on the grid of 2⁻²⁰ s, so that a time plus an interval is exact and each end of the range
+    // is one interval (one exact exponential)
+    let grid = |v: f64| (v * 1_048_576.0).round() / 1_048_576.0;
+    let (shortest, longest) = (grid(ts * rng.uniform(0.6, 1.0)), grid(ts * rng.uniform(1.0, 1.5)));
     let mut both = DMatrix::zeros(n, 2);
     both.set_column(0, &bc.column(0));
     both.set_column(1, &ec.column(0));
@@ -507,6 +510,16 @@ interval = [{shortest:?}, {longest:?}]
         .collect();
     let v_bound = exact(v_radius);
     let (mut t, mut gaps, mut missed) = (0.0f64, 0, false);
+    // the exact exponentials already computed, by interval (the ends of the range recur)
+    let mut exps: Vec<(f64, RefMatrix)> = Vec::new();
+    let exp_at = |cache: &mut Vec<(f64, RefMatrix)>, tau: f64| -> RefMatrix {
+        if let Some((_, r)) = cache.iter().find(|(t, _)| t.to_bits() == tau.to_bits()) {
+            return r.clone();
+        }
+        let r = reference_exp(&ac, &both, tau);
+        cache.push((tau, r.clone()));
+        r
+    };
     for k in 0..20 {
         let y: Vec<f64> = x.iter().map(|xi| approx(&xi.lo)).collect();
         prop_assume!(y.iter().all(|v| v.is_finite()));
@@ -538,12 +551,12 @@ interval = [{shortest:?}, {longest:?}]
         let tau = match rng.next_u64() % 4 {
             0 => shortest,
             1 => longest,
-            _ => rng.uniform(shortest, longest),
+            _ => grid(rng.uniform(shortest, longest)),
         };
         let next_t = t + tau;
-        // the interval the stream will see (the rounding of the sum) stays in the range
+        // the interval the stream will see (exact on the grid) stays in the range
         prop_assume!(next_t - t >= shortest && next_t - t <= longest);
-        let r = reference_exp(&ac, &both, next_t - t);
+        let r = exp_at(&mut exps, next_t - t);
         let z = w
             .iter()
             .zip(&y)
@@ -594,5 +607,5 @@ fn irregular_sampling_keeps_the_exact_state_inside() {
         })
         .unwrap();
     assert!(ran.get() >= 26, "only {} of 32 cases ran", ran.get());
-    assert!(gaps.get() >= 20, "only {} rows after a gap", gaps.get());
+    assert!(gaps.get() >= 60, "only {} rows after a gap", gaps.get());
 }
