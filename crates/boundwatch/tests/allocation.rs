@@ -1,7 +1,8 @@
 //! The run-time steps allocate nothing: a counting global allocator (this test binary's own)
 //! counts the allocations of the calling thread while the observer, the set-membership
 //! estimator, the bank, the shield and the runtime step, after their construction and a first
-//! step (CROWN's observers from the first step on).
+//! step (CROWN's observers from the first step on), and a stream allocates nothing per line
+//! once it runs (on one thread or two).
 
 use boundwatch::bounds::BoundMethod;
 use boundwatch::config::SystemFile;
@@ -14,7 +15,7 @@ use std::path::Path;
 
 #[path = "support/counting.rs"]
 mod counting;
-use counting::allocations;
+use counting::{all_allocations, allocations};
 
 fn example(name: &str) -> SystemFile {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name);
@@ -225,5 +226,55 @@ fn runtime_updates_allocate_nothing() {
             }
         });
         assert_eq!(n, 0, "{what}: the runtime's updates allocated {n} times");
+    }
+}
+
+/// A stream of `lines` ACC rows (the closed loop, noise-free) as CSV with a header.
+fn acc_csv(spec: &SystemFile, lines: usize) -> String {
+    let model = &spec.model;
+    let u = model.bounds.u.lower.clone();
+    let mut x = vec![50.0, 20.0, 0.0, 10.0, 20.0, 0.0];
+    let mut csv = String::from("t,p_l,v_l,a_l,p_e,v_e,a_e\n");
+    for k in 0..lines {
+        let t = k as f64 * model.ts;
+        let row: Vec<String> = x.iter().map(|v| v.to_string()).collect();
+        csv.push_str(&format!("{t},{}\n", row.join(",")));
+        let f = model.network_effect(&x, &u);
+        x = boundwatch::scenario::next_state_with_effect(model, &x, &f, &[0.3], &[0.0; 6]);
+    }
+    csv
+}
+
+/// Three times the lines cost no more allocations (on every thread, the formatting thread's
+/// included) than one time, on one thread and on two, with the set-membership estimator: what a
+/// stream allocates is set up once (the two-thread path's batches fill in the first 1 024 lines).
+#[test]
+fn stream_lines_allocate_nothing_once_running() {
+    use boundwatch::runtime::{run_stream_threads, StreamThreads};
+    let mut spec = example("acc.toml");
+    spec.faults = None;
+    spec.shield = None;
+    spec.options.estimator = boundwatch::observer::Estimator::Zonotope { generators: 12 };
+    let gain = design(&spec.model, &spec.design).unwrap();
+    let (short, long) = (acc_csv(&spec, 1500), acc_csv(&spec, 4500));
+    for threads in [StreamThreads::One, StreamThreads::Two] {
+        let run = |csv: &str| {
+            let runtime = Runtime::from_system_file(&spec, &gain).unwrap();
+            all_allocations(|| {
+                let input = std::io::BufReader::with_capacity(1 << 16, csv.as_bytes());
+                let stats = run_stream_threads(runtime, input, std::io::sink(), threads).unwrap();
+                assert_eq!(stats.errors, 0);
+            })
+        };
+        // other tests of this binary may allocate meanwhile: only ever more, so the least
+        // difference of a few tries is the stream's own
+        let mut extra = usize::MAX;
+        for _ in 0..5 {
+            extra = extra.min(run(&long).saturating_sub(run(&short)));
+            if extra == 0 {
+                break;
+            }
+        }
+        assert_eq!(extra, 0, "{threads:?}: 3 000 more lines allocated {extra} more times");
     }
 }

@@ -6,7 +6,7 @@
 use boundwatch::config::SystemFile;
 use boundwatch::design::{design, Gain};
 use boundwatch::observer::bank::Bank;
-use boundwatch::runtime::{run_stream_with, Runtime, RuntimeConfig, StreamStats};
+use boundwatch::runtime::{run_stream_threads, run_stream_with, Runtime, RuntimeConfig, StreamStats, StreamThreads};
 use boundwatch::scenario::Rng;
 use boundwatch::shield::Shield;
 use proptest::prelude::*;
@@ -375,6 +375,132 @@ proptest! {
             let w: Vec<f64> = (0..6).map(|_| rng.uniform(-9e-7, 9e-7)).collect();
             x = boundwatch::scenario::next_state_with_effect(model, &x, &f, &[lead], &w);
             prop_assert!(x[1] >= 0.0);
+        }
+    }
+}
+
+/// The ACC rows of a long run (the same seed every time), for streams longer than a batch of
+/// the two-thread path.
+fn long_rows() -> &'static [String] {
+    static ROWS: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+    ROWS.get_or_init(|| faulty_run(1400, 2, 0.0, 0, 9).1)
+}
+
+/// A fresh runtime for the thread comparisons: 0 the nominal interval observer, 1 with the
+/// set-membership estimator beside it, 2 the bank and the shield, 3 no shield (a candidate
+/// header then stops the stream).
+fn runtime_of(kind: u8) -> Runtime {
+    let a = acc();
+    match kind {
+        1 => {
+            let mut spec = a.spec.clone();
+            spec.options.estimator = boundwatch::observer::Estimator::Zonotope { generators: 12 };
+            Runtime::new(RuntimeConfig::from_system_file(&spec, &a.gain)).unwrap()
+        }
+        2 => runtime(true, true),
+        _ => runtime(false, false),
+    }
+}
+
+/// The output bytes and the result of a stream on the given threads, read through a buffer of
+/// `capacity` bytes, written to `output`.
+fn threaded<W: std::io::Write + Send>(
+    kind: u8,
+    input: &str,
+    capacity: usize,
+    threads: StreamThreads,
+    output: W,
+) -> Result<StreamStats, String> {
+    let input = BufReader::with_capacity(capacity, input.as_bytes());
+    run_stream_threads(runtime_of(kind), input, output, threads).map_err(|e| e.to_string())
+}
+
+/// An output that takes `room` bytes, then fails.
+struct Full {
+    written: Vec<u8>,
+    room: usize,
+}
+
+impl std::io::Write for Full {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.written.len() + buf.len() > self.room {
+            return Err(std::io::Error::other("the disk is full"));
+        }
+        self.written.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// An output that fails part-way gives the same error after the same bytes on one thread and
+/// on two (the lines before it are written, in the same chunks).
+#[test]
+fn an_output_error_is_the_same_on_one_and_two_threads() {
+    let input = format!("{HEADER}\n{}\n", long_rows().join("\n"));
+    let mut cases = 0;
+    for room in [0, 5_000, 70_000, 300_000] {
+        let mut outputs = Vec::new();
+        for threads in [StreamThreads::One, StreamThreads::Two] {
+            let mut full = Full { written: Vec::new(), room };
+            let result = threaded(0, &input, 1 << 12, threads, &mut full);
+            outputs.push((full.written, result));
+        }
+        assert_eq!(outputs[0], outputs[1], "room {room}");
+        let e = outputs[0].1.as_ref().unwrap_err();
+        assert!(e.contains("output") && e.contains("the disk is full"), "{e}");
+        cases += 1;
+    }
+    assert_eq!(cases, 4);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// One thread and two give the same bytes, the same counts and the same errors, over random
+    /// streams (valid rows, rows dropped or corrupted, comments, blank lines, an unfinished last
+    /// line, a header that stops the stream) read through buffers of random sizes, with every
+    /// kind of runtime: lines cross the buffers and the batches.
+    #[test]
+    fn one_thread_and_two_write_the_same_bytes(
+        kind in 0u8..4,
+        picks in proptest::collection::vec((0u8..12, "[-0-9.,eEnaif x]{0,30}"), 0..1100),
+        capacity in 16usize..6000,
+        newline in any::<bool>(),
+    ) {
+        let rows = long_rows();
+        let candidates = kind >= 2;
+        let mut lines = vec![if candidates { format!("{HEADER},candidate[0]") } else { HEADER.to_string() }];
+        for (k, (pick, noise)) in picks.into_iter().enumerate() {
+            let row = &rows[k % rows.len()];
+            let row = if candidates { format!("{row},0.4") } else { row.clone() };
+            lines.push(match pick {
+                0 => continue,
+                1 => format!("{row},{noise}"),
+                2 => noise,
+                3 => format!("# {noise}"),
+                4 => String::new(),
+                5 if candidates => format!("{row},2.5"),
+                _ => row,
+            });
+        }
+        let mut input = lines.join("\n");
+        if newline {
+            input.push('\n');
+        }
+        let mut one = Vec::new();
+        let one_result = threaded(kind, &input, capacity, StreamThreads::One, &mut one);
+        let mut two = Vec::new();
+        let two_result = threaded(kind, &input, capacity, StreamThreads::Two, &mut two);
+        prop_assert_eq!(&one_result, &two_result);
+        prop_assert!(one == two, "the outputs differ ({} and {} bytes)", one.len(), two.len());
+        if kind == 3 {
+            prop_assert!(one.is_empty() && one_result.unwrap_err().contains("no [shield]"));
+        } else {
+            let stats = one_result.unwrap();
+            prop_assert_eq!(String::from_utf8(one).unwrap().lines().count() as u64, stats.records + stats.errors);
         }
     }
 }

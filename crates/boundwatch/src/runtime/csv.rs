@@ -23,7 +23,7 @@
 //! Without candidate columns a shield decides nothing and the records have no `shield` key.
 
 use super::jsonl::{write_error, JsonLines};
-use super::{Runtime, RuntimeConfig};
+use super::{Record, Runtime, RuntimeConfig};
 use crate::error::{Error, Result};
 use std::io::{BufRead, BufReader, Read, Write};
 
@@ -41,11 +41,15 @@ const MAX_LINE: usize = 1 << 20;
 
 /// Output is handed to the writer once this much has gathered (and whenever the input
 /// buffer is used up).
-const OUTPUT_CHUNK: usize = 1 << 16;
+pub(super) const OUTPUT_CHUNK: usize = 1 << 16;
 
 /// Runs the monitor built from `config` over `input`, writing JSON lines to `output` (the
 /// nominal monitor; [`run_stream_with`] runs any [`Runtime`], with a bank or a shield).
-pub fn run_stream<R: Read, W: Write>(config: RuntimeConfig<'_>, input: BufReader<R>, output: W) -> Result<StreamStats> {
+pub fn run_stream<R: Read, W: Write + Send>(
+    config: RuntimeConfig<'_>,
+    input: BufReader<R>,
+    output: W,
+) -> Result<StreamStats> {
     run_stream_with(Runtime::new(config)?, input, output)
 }
 
@@ -53,14 +57,66 @@ pub fn run_stream<R: Read, W: Write>(config: RuntimeConfig<'_>, input: BufReader
 ///
 /// Lines are handled where they lie in the input buffer (no copy); their output gathers in
 /// one buffer that is handed to `output` in chunks of about 64 KiB and whenever the input
-/// buffer is used up, then flushed before a read that may wait: an interactive stream gets each
-/// record as soon as its row arrives, while a file is processed in large writes. Errors of the
-/// input or output stream, a line longer than 1 MiB and a header the runtime cannot follow
-/// (candidate columns, see the module documentation) are returned, after the lines before
-/// them were written; problems of rows become error records.
-pub fn run_stream_with<R: Read, W: Write>(runtime: Runtime, input: BufReader<R>, output: W) -> Result<StreamStats> {
+/// buffer is used up, then flushed: an interactive stream gets each record as soon as its row
+/// arrives, while a file is processed in large writes. Errors of the input or output stream, a
+/// line longer than 1 MiB and a header the runtime cannot follow (candidate columns, see the
+/// module documentation) are returned, after the lines before them were written; problems of
+/// rows become error records.
+///
+/// On a machine with more than one core, an input that fills the reader's buffer at its
+/// first read is run on two threads ([`StreamThreads::Auto`], see [`run_stream_threads`]); the
+/// output is the same byte for byte.
+pub fn run_stream_with<R: Read, W: Write + Send>(
+    runtime: Runtime,
+    input: BufReader<R>,
+    output: W,
+) -> Result<StreamStats> {
+    run_stream_threads(runtime, input, output, StreamThreads::Auto)
+}
+
+/// How many threads [`run_stream_threads`] runs a stream on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StreamThreads {
+    /// Two when the machine has more than one core (`std::thread::available_parallelism`) and
+    /// the input fills the reader's buffer at its first read (a small input, or one that
+    /// arrives a little at a time from the start, stays on one).
+    #[default]
+    Auto,
+    /// The calling thread reads, steps and writes, in sequence.
+    One,
+    /// The calling thread reads the rows and steps the runtime; a second thread formats the
+    /// records and writes them.
+    Two,
+}
+
+/// [`run_stream_with`] on the given threads. The output, the errors and the counts are the
+/// same whatever the threads; with two, `output` is written from the second thread (hence
+/// `Send`), in the same chunks, and flushed whenever the input buffer is used up, as soon as
+/// the records of its rows are formatted (so an interactive stream still gets each record
+/// without waiting for the next row).
+pub fn run_stream_threads<R: Read, W: Write + Send>(
+    runtime: Runtime,
+    mut input: BufReader<R>,
+    output: W,
+    threads: StreamThreads,
+) -> Result<StreamStats> {
+    let two = match threads {
+        StreamThreads::One => false,
+        StreamThreads::Two => true,
+        StreamThreads::Auto => {
+            let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+            let capacity = input.capacity();
+            // (a failing first read is reported by the sequential path)
+            cores > 1 && input.fill_buf().is_ok_and(|b| b.len() == capacity)
+        }
+    };
     let mut session = Session::new(runtime);
-    drive(&mut session, input, output)?;
+    if two {
+        super::pipeline::run(&mut session, input, output)?;
+    } else {
+        let mut sink = Sequential::new(&session.runtime, output);
+        drive(&mut session, input, &mut sink)?;
+    }
     Ok(session.stats)
 }
 
@@ -80,96 +136,181 @@ pub struct Collected {
 /// with the number of rows.
 pub fn collect_stream<R: Read>(runtime: Runtime, input: BufReader<R>) -> Result<(Vec<Collected>, StreamStats)> {
     let mut session = Session::new(runtime);
-    session.collected = Some(Vec::new());
-    drive(&mut session, input, std::io::sink())?;
-    Ok((session.collected.take().unwrap_or_default(), session.stats))
+    let mut sink = Collect(Vec::new());
+    drive(&mut session, input, &mut sink)?;
+    Ok((sink.0, session.stats))
 }
 
-/// Feeds `input` line by line through `session`, writing its output to `output`.
-fn drive<R: Read, W: Write>(session: &mut Session, mut input: BufReader<R>, mut output: W) -> Result<()> {
-    let io_err = |e: std::io::Error| Error::io("output", e);
-    // a stream-level error: what came before it is written first
-    let stop = |session: &Session, output: &mut W, e: Error| -> Result<()> {
-        output.write_all(&session.out).and_then(|()| output.flush()).map_err(io_err)?;
-        Err(e)
-    };
+/// Where the output of a stream's lines goes, in input order.
+pub(super) trait Sink {
+    /// The record of an accepted row.
+    fn record(&mut self, record: &Record, row: &Row<'_>) -> Result<()>;
+    /// The error record of line `line`.
+    fn error(&mut self, line: u64, problem: &str) -> Result<()>;
+    /// After each line: hands on the output when much has gathered.
+    fn line_done(&mut self) -> Result<()>;
+    /// The input buffer is used up (the next read may wait): hands on and flushes the output.
+    fn buffer_done(&mut self) -> Result<()>;
+    /// The input ended, or the stream stops with an error: hands on and flushes the output.
+    fn finish(&mut self) -> Result<()>;
+}
+
+fn output_error(e: std::io::Error) -> Error {
+    Error::io("output", e)
+}
+
+/// The sequential sink: the records written as JSON lines into one buffer, handed to the output
+/// in chunks of [`OUTPUT_CHUNK`].
+pub(super) struct Sequential<W> {
+    pub(super) writer: JsonLines,
+    pub(super) out: Vec<u8>,
+    pub(super) output: W,
+}
+
+impl<W: Write> Sequential<W> {
+    pub(super) fn new(runtime: &Runtime, output: W) -> Self {
+        Sequential { writer: JsonLines::new(runtime), out: Vec::with_capacity(OUTPUT_CHUNK + 4096), output }
+    }
+
+    /// Hands on what gathered.
+    pub(super) fn hand_on(&mut self) -> Result<()> {
+        self.output.write_all(&self.out).map_err(output_error)?;
+        self.out.clear();
+        Ok(())
+    }
+
+    /// Hands on what gathered once it is at least a chunk.
+    #[inline]
+    pub(super) fn hand_on_chunk(&mut self) -> Result<()> {
+        if self.out.len() >= OUTPUT_CHUNK {
+            self.hand_on()?;
+        }
+        Ok(())
+    }
+
+    /// Hands on what gathered and flushes the output.
+    pub(super) fn hand_on_all(&mut self) -> Result<()> {
+        self.hand_on()?;
+        self.output.flush().map_err(output_error)
+    }
+}
+
+impl<W: Write> Sink for Sequential<W> {
+    fn record(&mut self, record: &Record, row: &Row<'_>) -> Result<()> {
+        self.writer.write_record(&mut self.out, record, Some(row.t_text));
+        Ok(())
+    }
+
+    fn error(&mut self, line: u64, problem: &str) -> Result<()> {
+        write_error(&mut self.out, line, problem);
+        Ok(())
+    }
+
+    fn line_done(&mut self) -> Result<()> {
+        self.hand_on_chunk()
+    }
+
+    fn buffer_done(&mut self) -> Result<()> {
+        self.hand_on_all()
+    }
+
+    fn finish(&mut self) -> Result<()> {
+        self.hand_on_all()
+    }
+}
+
+/// The sink of [`collect_stream`]: the accepted rows with their records (error records are
+/// counted, not kept).
+struct Collect(Vec<Collected>);
+
+impl Sink for Collect {
+    fn record(&mut self, record: &Record, row: &Row<'_>) -> Result<()> {
+        let sample = crate::limit::Sample { index: record.index(), y: row.y.to_vec(), u: row.u.map(<[f64]>::to_vec) };
+        self.0.push(Collected { sample, record: record.clone() });
+        Ok(())
+    }
+
+    fn error(&mut self, _line: u64, _problem: &str) -> Result<()> {
+        Ok(())
+    }
+
+    fn line_done(&mut self) -> Result<()> {
+        Ok(())
+    }
+
+    fn buffer_done(&mut self) -> Result<()> {
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// Feeds `input` line by line through `session` into `sink`. A stream-level error is returned
+/// after the sink has handed on the output of the lines before it.
+pub(super) fn drive<R: Read, S: Sink>(session: &mut Session, mut input: BufReader<R>, sink: &mut S) -> Result<()> {
     let mut partial: Vec<u8> = Vec::new();
     loop {
         let buf = input.fill_buf().map_err(|e| Error::io("input", e))?;
         if buf.is_empty() {
             if !partial.is_empty() {
-                if let Err(e) = session.line(&partial) {
-                    return stop(session, &mut output, e);
+                if let Err(e) = session.line(&partial, sink) {
+                    sink.finish()?;
+                    return Err(e);
                 }
             }
-            output.write_all(&session.out).map_err(io_err)?;
-            break;
+            return sink.finish();
         }
         let mut start = 0;
         while let Some(pos) = memchr::memchr(b'\n', &buf[start..]) {
             let end = start + pos;
             let handled = if partial.is_empty() {
-                session.line(&buf[start..end])
+                session.line(&buf[start..end], sink)
             } else {
                 partial.extend_from_slice(&buf[start..end]);
-                let handled = session.line(&partial);
+                let handled = session.line(&partial, sink);
                 partial.clear();
                 handled
             };
             if let Err(e) = handled {
-                return stop(session, &mut output, e);
+                sink.finish()?;
+                return Err(e);
             }
-            if session.out.len() >= OUTPUT_CHUNK {
-                output.write_all(&session.out).map_err(io_err)?;
-                session.out.clear();
-            }
+            sink.line_done()?;
             start = end + 1;
         }
-        output.write_all(&session.out).map_err(io_err)?;
-        session.out.clear();
+        sink.buffer_done()?;
         partial.extend_from_slice(&buf[start..]);
         if partial.len() > MAX_LINE {
             let e = Error::parse(
                 format!("input line {}", session.rows.number() + 1),
                 format!("is longer than {MAX_LINE} bytes"),
             );
-            return stop(session, &mut output, e);
+            sink.finish()?;
+            return Err(e);
         }
         let used = buf.len();
         input.consume(used);
-        output.flush().map_err(io_err)?;
     }
-    output.flush().map_err(io_err)?;
-    Ok(())
 }
 
 /// The state of a stream between lines.
-struct Session {
-    runtime: Runtime,
+pub(super) struct Session {
+    pub(super) runtime: Runtime,
     rows: Rows,
-    writer: JsonLines,
-    stats: StreamStats,
-    /// What the lines produced since the output was last handed on.
-    out: Vec<u8>,
-    /// When collecting ([`collect_stream`]): the accepted rows with their records.
-    collected: Option<Vec<Collected>>,
+    pub(super) stats: StreamStats,
 }
 
 impl Session {
     fn new(runtime: Runtime) -> Self {
-        Session {
-            rows: Rows::new(&runtime),
-            writer: JsonLines::new(&runtime),
-            runtime,
-            stats: StreamStats::default(),
-            out: Vec::with_capacity(OUTPUT_CHUNK + 4096),
-            collected: None,
-        }
+        Session { rows: Rows::new(&runtime), runtime, stats: StreamStats::default() }
     }
 
-    /// Handles one input line (without its newline); the output line, if any, is appended
-    /// to `out`. Errors: a header the runtime cannot follow.
-    fn line(&mut self, bytes: &[u8]) -> Result<()> {
+    /// Handles one input line (without its newline); its output, if any, goes to `sink`.
+    /// Errors: a header the runtime cannot follow, and the sink's.
+    #[inline]
+    fn line<S: Sink>(&mut self, bytes: &[u8], sink: &mut S) -> Result<()> {
         match self.rows.line(bytes)? {
             Line::Skipped | Line::Header => {}
             Line::Data(row) => {
@@ -179,36 +320,27 @@ impl Session {
                 };
                 match result {
                     Ok(record) => {
-                        match &mut self.collected {
-                            None => self.writer.write_record(&mut self.out, record, Some(row.t_text)),
-                            Some(rows) => rows.push(Collected {
-                                sample: crate::limit::Sample {
-                                    index: record.index(),
-                                    y: row.y.to_vec(),
-                                    u: row.u.map(<[f64]>::to_vec),
-                                },
-                                record: record.clone(),
-                            }),
-                        }
+                        sink.record(record, &row)?;
                         self.stats.records += 1;
                     }
                     Err(e) => {
                         let t = row.t;
-                        self.reject(&row_problem(e), Some(t));
+                        let problem = row_problem(e);
+                        self.runtime.skip(t);
+                        sink.error(self.rows.number, &problem)?;
+                        self.stats.errors += 1;
                     }
                 }
             }
-            Line::Rejected { problem, t } => self.reject(&problem, t),
+            Line::Rejected { problem, t } => {
+                if let Some(t) = t {
+                    self.runtime.skip(t);
+                }
+                sink.error(self.rows.number, &problem)?;
+                self.stats.errors += 1;
+            }
         }
         Ok(())
-    }
-
-    fn reject(&mut self, problem: &str, t: Option<f64>) {
-        if let Some(t) = t {
-            self.runtime.skip(t);
-        }
-        write_error(&mut self.out, self.rows.number(), problem);
-        self.stats.errors += 1;
     }
 }
 

@@ -58,9 +58,13 @@
 
 pub mod csv;
 pub mod jsonl;
+mod pipeline;
 mod record;
 
-pub use csv::{collect_stream, row_problem, run_stream, run_stream_with, Collected, Line, Row, Rows, StreamStats};
+pub use csv::{
+    collect_stream, row_problem, run_stream, run_stream_threads, run_stream_with, Collected, Line, Row, Rows,
+    StreamStats, StreamThreads,
+};
 pub use record::{record_field_names, HypothesisRecord, Presence, Record, RecordField, RECORD_FIELDS, SHIELD_FIELDS};
 
 use record::{BankRecord, ShieldRecord};
@@ -201,7 +205,7 @@ impl Runtime {
             faults: vec![false; p],
             missed: 0,
             constraint_names: config.safety.iter().map(|c| c.name.clone()).collect(),
-            fault_names: config.output_names.to_vec(),
+            fault_names: config.output_names.into(),
             bank: None,
             shield: None,
         };
@@ -284,10 +288,10 @@ impl Runtime {
         self.hull_upper = vec![0.0; size];
         let units = bank.units().len();
         let outputs = self.record.fault_names.clone();
-        let names = (0..units)
+        let names: Vec<String> = (0..units)
             .map(|u| bank.unit_name(u).map_or_else(|| outputs[bank.units()[u][0]].clone(), str::to_string))
             .collect();
-        self.record.fault_names = names;
+        self.record.fault_names = names.into();
         self.record.faults = vec![false; units];
         let hypotheses = bank.hypotheses().len();
         self.record.bank = Some(BankRecord {

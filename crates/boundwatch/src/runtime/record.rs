@@ -3,6 +3,7 @@
 use crate::interval::{IntervalVec, Intervals};
 use crate::monitor::Verdict;
 use crate::shield::Decision;
+use std::sync::Arc;
 
 /// When a record has a field.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -90,8 +91,9 @@ pub(super) struct BankRecord {
     pub(super) excluded: Vec<bool>,
     pub(super) assumption_refuted: bool,
     pub(super) degraded: bool,
-    /// Per hypothesis (the bank's order): the names of the output channels it ignores.
-    pub(super) ignores: Vec<Vec<String>>,
+    /// Per hypothesis (the bank's order): the names of the output channels it ignores
+    /// (shared by the clones of a record).
+    pub(super) ignores: Arc<[Vec<String>]>,
     /// Per hypothesis, n each: its interval of x\[t\].
     pub(super) hypothesis_lower: Vec<f64>,
     pub(super) hypothesis_upper: Vec<f64>,
@@ -144,9 +146,10 @@ pub struct Record {
     /// Per entry of `fault_names`.
     pub(super) faults: Vec<bool>,
     pub(super) missed: u64,
-    pub(super) constraint_names: Vec<String>,
+    /// (The names are shared by the clones of a record.)
+    pub(super) constraint_names: Arc<[String]>,
     /// The outputs, or the bank's units when it runs.
-    pub(super) fault_names: Vec<String>,
+    pub(super) fault_names: Arc<[String]>,
     pub(super) bank: Option<BankRecord>,
     pub(super) shield: Option<ShieldRecord>,
 }
@@ -196,6 +199,42 @@ impl Record {
         self.faults.copy_from_slice(step.faults);
         self.missed = 0;
         Ok(())
+    }
+}
+
+impl Record {
+    /// Copies the values of `other`, a record of the same runtime (both clones of its record:
+    /// the same dimensions, parts and names), into this one without allocating. The names are
+    /// not copied.
+    pub(super) fn copy_values_from(&mut self, other: &Record) {
+        self.t = other.t;
+        self.index = other.index;
+        self.x.copy_at(0, other.x.view());
+        self.x_pred.copy_at(0, other.x_pred.view());
+        self.y_pred.copy_at(0, other.y_pred.view());
+        self.y.copy_at(0, other.y.view());
+        self.now.copy_from_slice(&other.now);
+        self.alerts.copy_from_slice(&other.alerts);
+        self.faults.copy_from_slice(&other.faults);
+        self.missed = other.missed;
+        if let (Some(b), Some(o)) = (self.bank.as_mut(), other.bank.as_ref()) {
+            b.x_tolerant.copy_at(0, o.x_tolerant.view());
+            b.suspects.copy_from_slice(&o.suspects);
+            b.excluded.copy_from_slice(&o.excluded);
+            b.assumption_refuted = o.assumption_refuted;
+            b.degraded = o.degraded;
+            b.hypothesis_lower.copy_from_slice(&o.hypothesis_lower);
+            b.hypothesis_upper.copy_from_slice(&o.hypothesis_upper);
+            b.refuted.copy_from_slice(&o.refuted);
+            b.refuted_since.copy_from_slice(&o.refuted_since);
+        }
+        if let (Some(s), Some(o)) = (self.shield.as_mut(), other.shield.as_ref()) {
+            s.decided = o.decided;
+            s.accept = o.accept;
+            s.certified = o.certified;
+            s.steps_to_terminal = o.steps_to_terminal;
+            s.command.copy_from_slice(&o.command);
+        }
     }
 }
 
