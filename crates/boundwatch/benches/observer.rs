@@ -11,6 +11,7 @@ use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
 use boundwatch::observer::{Observer, ObserverOptions};
 use boundwatch::plan::export::Export;
 use boundwatch::plan::State;
+use boundwatch::runtime::StreamThreads;
 use boundwatch::system::NetworkInput;
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
@@ -217,10 +218,27 @@ fn monitor_stream(c: &mut Criterion) {
     // "zonotope"`, 2 n = 12 generators)
     let mut zonotope = acc.clone();
     zonotope.options.estimator = boundwatch::observer::Estimator::Zonotope { generators: 12 };
+    // on the threads run_stream chooses (two on a machine with more than one core: the rows
+    // read and stepped on this thread, the records formatted and written on another), or on one
+    let run_zonotope_on = |threads: StreamThreads| {
+        let config = boundwatch::runtime::RuntimeConfig::from_system_file(&zonotope, &gain);
+        let runtime = boundwatch::runtime::Runtime::new(config).unwrap();
+        let input = std::io::BufReader::with_capacity(1 << 16, csv.as_bytes());
+        let stats = boundwatch::runtime::run_stream_threads(runtime, input, std::io::sink(), threads).unwrap();
+        assert_eq!(stats.records, lines as u64);
+    };
     let run_zonotope = || {
         let config = boundwatch::runtime::RuntimeConfig::from_system_file(&zonotope, &gain);
         let input = std::io::BufReader::with_capacity(1 << 16, csv.as_bytes());
         let stats = boundwatch::runtime::run_stream(config, input, std::io::sink()).unwrap();
+        assert_eq!(stats.records, lines as u64);
+    };
+    let run_sequential = || {
+        let config = boundwatch::runtime::RuntimeConfig::from_system_file(&acc, &gain);
+        let runtime = boundwatch::runtime::Runtime::new(config).unwrap();
+        let input = std::io::BufReader::with_capacity(1 << 16, csv.as_bytes());
+        let stats =
+            boundwatch::runtime::run_stream_threads(runtime, input, std::io::sink(), StreamThreads::One).unwrap();
         assert_eq!(stats.records, lines as u64);
     };
     let mut group = c.benchmark_group("monitor_stream");
@@ -229,11 +247,23 @@ fn monitor_stream(c: &mut Criterion) {
     group.bench_function("acc_1e6_lines", |b| b.iter(run));
     group.bench_function("acc_1e6_lines_jitter_2ms", |b| b.iter(run_jittered));
     group.bench_function("acc_1e6_lines_zonotope", |b| b.iter(run_zonotope));
+    group.bench_function("acc_1e6_lines_zonotope_sequential", |b| b.iter(|| run_zonotope_on(StreamThreads::One)));
+    // the CPU time of the calling thread: the whole sequential interval stream, and the stepping
+    // thread of the two-thread stream with the set-membership estimator (its critical path)
     group.bench_function("acc_1e6_lines_cpu", |b| {
         b.iter_custom(|iters| {
             let start = thread_cpu_time();
             for _ in 0..iters {
-                run();
+                run_sequential();
+            }
+            thread_cpu_time().saturating_sub(start)
+        })
+    });
+    group.bench_function("acc_1e6_lines_zonotope_cpu", |b| {
+        b.iter_custom(|iters| {
+            let start = thread_cpu_time();
+            for _ in 0..iters {
+                run_zonotope_on(StreamThreads::Two);
             }
             thread_cpu_time().saturating_sub(start)
         })

@@ -13,13 +13,17 @@
 //! sets the generator budget, default 24), `stream` / `streamz` (the nominal monitor end to end
 //! on an N-line ACC CSV, interval / with the set-membership estimator), `streambank` /
 //! `streambankz` (the same with the bank and the shield), `gen` (only the CSV of the stream
-//! modes, whose count per line is to be subtracted from theirs).
+//! modes, whose count per line is to be subtracted from theirs). A third argument `1` or `2`
+//! runs a stream mode on that many threads (default: as `run_stream` chooses); with `2`,
+//! `valgrind --tool=callgrind --separate-threads=yes` counts the stepping thread (the first
+//! file) apart from the formatting one.
 use boundwatch::bounds::BoundMethod;
 use boundwatch::config::SystemFile;
 use boundwatch::design::design;
 use boundwatch::observer::bank::{Bank, FaultModel};
 use boundwatch::observer::setmember::{SetMember, SetMemberOptions};
 use boundwatch::observer::{Estimator, Observer, ObserverOptions};
+use boundwatch::runtime::{run_stream_threads, RuntimeConfig, StreamThreads};
 use boundwatch::scenario::{next_state, Rng};
 use boundwatch::system::NetworkInput;
 use std::hint::black_box;
@@ -102,13 +106,17 @@ fn main() {
                 return;
             }
             let input = std::io::BufReader::with_capacity(1 << 16, csv.as_bytes());
-            let stats = if mode.starts_with("streambank") {
-                let runtime = boundwatch::runtime::Runtime::from_system_file(&spec, &gain).unwrap();
-                boundwatch::runtime::run_stream_with(runtime, input, std::io::sink()).unwrap()
+            let runtime = if mode.starts_with("streambank") {
+                boundwatch::runtime::Runtime::from_system_file(&spec, &gain).unwrap()
             } else {
-                let config = boundwatch::runtime::RuntimeConfig::from_system_file(&spec, &gain);
-                boundwatch::runtime::run_stream(config, input, std::io::sink()).unwrap()
+                boundwatch::runtime::Runtime::new(RuntimeConfig::from_system_file(&spec, &gain)).unwrap()
             };
+            let threads = match args.get(3).map(String::as_str) {
+                Some("1") => StreamThreads::One,
+                Some("2") => StreamThreads::Two,
+                _ => StreamThreads::Auto,
+            };
+            let stats = run_stream_threads(runtime, input, std::io::sink(), threads).unwrap();
             acc += stats.records as f64;
         }
         _ => {

@@ -11,7 +11,8 @@
 //! [`super::Runtime`], u outside its bounds). A rejected row whose time can be read still
 //! counts as a sample: it fixes the time origin when it comes first, and the next accepted
 //! row predicts through it (`"degraded": true`). Memory is constant: one line is held at a
-//! time; every input line gives at most one output line.
+//! time (on two threads, two batches of at most 256 lines' records); every input line gives
+//! at most one output line.
 //!
 //! **Candidate commands** for the shield: a header whose last columns are `candidate[0]`,
 //! `candidate[1]`, … (one per network output, 0-based, in order) declares them; every row then
