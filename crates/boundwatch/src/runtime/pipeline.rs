@@ -53,15 +53,15 @@ struct Batch {
 
 impl Batch {
     /// A batch with room for [`BATCH`] records like `record` (clones of the runtime's).
-    fn new(record: &Record) -> Box<Batch> {
-        Box::new(Batch {
+    fn new(record: &Record) -> Batch {
+        Batch {
             records: vec![record.clone(); BATCH],
             used: 0,
             items: Vec::with_capacity(BATCH),
             times: String::with_capacity(BATCH * 24),
             errors: Vec::new(),
             flush: false,
-        })
+        }
     }
 
     fn clear(&mut self) {
@@ -75,12 +75,12 @@ impl Batch {
 
 /// The stepping thread's end: fills a batch, hands it on, takes a formatted one back.
 struct Handoff {
-    batch: Box<Batch>,
+    batch: Batch,
     /// None once the stream is finished.
-    full: Option<SyncSender<Box<Batch>>>,
-    free: Receiver<Box<Batch>>,
+    full: Option<SyncSender<Batch>>,
+    free: Receiver<Batch>,
     /// Batches not yet used.
-    spare: Vec<Box<Batch>>,
+    spare: Vec<Batch>,
 }
 
 /// What the stepping thread returns when the formatting thread has stopped (the latter's
@@ -114,7 +114,7 @@ impl Handoff {
 
 impl Sink for Handoff {
     fn record(&mut self, record: &Record, row: &Row<'_>) -> Result<()> {
-        let b = &mut *self.batch;
+        let b = &mut self.batch;
         // (a batch is handed on when it holds BATCH lines)
         if let Some(slot) = b.records.get_mut(b.used) {
             slot.copy_values_from(record);
@@ -127,7 +127,7 @@ impl Sink for Handoff {
     }
 
     fn error(&mut self, line: u64, problem: &str) -> Result<()> {
-        let b = &mut *self.batch;
+        let b = &mut self.batch;
         let start = b.errors.len();
         write_error(&mut b.errors, line, problem);
         let end = b.errors.len();
@@ -156,8 +156,8 @@ impl Sink for Handoff {
 /// Runs `session` over `input` with the formatting and writing on a second thread; the
 /// returned error is the output's when there is one (see the module documentation).
 pub(super) fn run<R: Read, W: Write + Send>(session: &mut Session, input: BufReader<R>, output: W) -> Result<()> {
-    let (full_tx, full_rx) = sync_channel::<Box<Batch>>(BATCHES);
-    let (free_tx, free_rx) = sync_channel::<Box<Batch>>(BATCHES);
+    let (full_tx, full_rx) = sync_channel::<Batch>(BATCHES);
+    let (free_tx, free_rx) = sync_channel::<Batch>(BATCHES);
     let sequential = Sequential::new(&session.runtime, output);
     let record = session.runtime.record();
     let mut handoff = Handoff {
@@ -180,9 +180,9 @@ pub(super) fn run<R: Read, W: Write + Send>(session: &mut Session, input: BufRea
 }
 
 /// The formatting thread: writes every batch's lines, returns the batch.
-fn format<W: Write>(mut sink: Sequential<W>, full: Receiver<Box<Batch>>, free: SyncSender<Box<Batch>>) -> Result<()> {
+fn format<W: Write>(mut sink: Sequential<W>, full: Receiver<Batch>, free: SyncSender<Batch>) -> Result<()> {
     while let Ok(mut batch) = full.recv() {
-        let b = &mut *batch;
+        let b = &mut batch;
         let mut records = b.records.iter();
         for item in &b.items {
             match item {
