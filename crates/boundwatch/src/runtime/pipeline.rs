@@ -160,13 +160,16 @@ pub(super) fn run<R: Read, W: Write + Send>(session: &mut Session, input: BufRea
     let (free_tx, free_rx) = sync_channel::<Batch>(BATCHES);
     let sequential = Sequential::new(&session.runtime, output);
     let record = session.runtime.record();
-    let mut handoff = Handoff {
+    let handoff = Handoff {
         batch: Batch::new(record),
         full: Some(full_tx),
         free: free_rx,
         spare: (1..BATCHES).map(|_| Batch::new(record)).collect(),
     };
     std::thread::scope(|scope| {
+        // (owned here: should a step panic, the sender goes with it and the formatting thread
+        // ends, so that the scope can join it)
+        let mut handoff = handoff;
         let formatter = scope.spawn(move || format(sequential, full_rx, free_tx));
         let stepped = drive(session, input, &mut handoff);
         // (an input error leaves the batch unsent: what it holds is written, as in sequence)
