@@ -12,7 +12,8 @@
 //! allocated per line (a batch's records are set up with it and reused).
 //!
 //! Errors: the first error of the output (on the formatting thread) is returned, otherwise that
-//! of the input or the stream's; either way after every line before it was handed on.
+//! of the input or the stream's; either way after every line before it was handed on. Where the
+//! second thread cannot be started, the stream runs on the calling thread alone.
 
 use super::csv::{drive, Row, Sequential, Session, Sink};
 use super::jsonl::write_error;
@@ -170,7 +171,22 @@ pub(super) fn run<R: Read, W: Write + Send>(session: &mut Session, input: BufRea
         // (owned here: should a step panic, the sender goes with it and the formatting thread
         // ends, so that the scope can join it)
         let mut handoff = handoff;
-        let formatter = scope.spawn(move || format(sequential, full_rx, free_tx));
+        // the sink goes to the thread once it runs; where no thread can be started, the stream
+        // runs on this one
+        let (sink_tx, sink_rx) = sync_channel::<Sequential<W>>(1);
+        let started =
+            std::thread::Builder::new().name("boundwatch-stream-writer".into()).spawn_scoped(scope, move || {
+                match sink_rx.recv() {
+                    Ok(sink) => format(sink, full_rx, free_tx),
+                    Err(_) => Ok(()),
+                }
+            });
+        let Ok(formatter) = started else {
+            let mut sequential = sequential;
+            return drive(session, input, &mut sequential);
+        };
+        // (the thread waits for it: this send cannot fail)
+        let _ = sink_tx.send(sequential);
         let stepped = drive(session, input, &mut handoff);
         // (an input error leaves the batch unsent: what it holds is written, as in sequence)
         let finished = handoff.finish();
