@@ -46,14 +46,16 @@ pub struct Zonotope {
     per_column: Vec<f64>,
     lambda: Vec<f64>,
     abs_h: Vec<f64>,
-    /// (breakpoint, weight) pairs of the strip's λ choice, row i's from i (capacity + 1);
-    /// the factors' ranges of the narrowing.
+    /// (breakpoint, weight) pairs of a row in the strip's λ choice (capacity + 1); the
+    /// factors' ranges of the narrowing.
     breakpoints: Vec<(f64, f64)>,
-    /// The number of breakpoints per row.
-    h_points: Vec<usize>,
+    /// 1 / ŝ_k of the strip's active columns.
+    inverse: Vec<f64>,
     /// The columns a strip acts on (hᵀg ≠ 0) and the non-zero entries of its h.
     active: Vec<usize>,
     h_index: Vec<usize>,
+    /// The columns whose factors a strip narrows.
+    narrowed: Vec<usize>,
     /// Whether a strip first narrows the factors (see [`Zonotope::set_factor_narrowing`]).
     narrowing: bool,
 }
@@ -152,6 +154,10 @@ fn dense_images<const P: usize>(dense: &[f64], src_all: &[f64], dst_all: &mut [f
     for (src, dst) in src_all.chunks_exact(n).zip(dst_all.chunks_exact_mut(n)) {
         let mut image = [0.0f64; P];
         for (&g, column) in src.iter().zip(dense.chunks_exact(P)) {
+            if g == 0.0 {
+                // (a zero entry adds exact zeros: the sum starts at +0 and is never −0)
+                continue;
+            }
             for (v, &a) in image.iter_mut().zip(column) {
                 *v += a * g;
             }
@@ -241,33 +247,21 @@ struct Rows<'a> {
     per_column: &'a [f64],
 }
 
-/// Row i's breakpoints (Ĝ_ik / ŝ_k, |ŝ_k|) over the active columns, column by column, into
-/// `breakpoints[i · stride..]` (none for row `skip`), their number into `points` and their
-/// weight into `away` (both zero on entry). N = n, or 0 for any n.
+/// The weight of row i's breakpoints over the active columns, Σ_k |ŝ_k| over the columns with
+/// Ĝ_ik ≠ 0 and Ĝ_ik · (1/ŝ_k) finite, added into `away` in column order (zero on entry);
+/// 1/ŝ_k into `inverse[k]`. Branch-free over the rows. N = n, or 0 for any n.
 #[inline(always)]
-fn gather_breakpoints<const N: usize>(
-    n: usize,
-    rows: Rows<'_>,
-    skip: usize,
-    stride: usize,
-    breakpoints: &mut [(f64, f64)],
-    points: &mut [usize],
-    away: &mut [f64],
-) {
+fn breakpoint_weights<const N: usize>(n: usize, rows: Rows<'_>, inverse: &mut [f64], away: &mut [f64]) {
     let n = if N == 0 { n } else { N };
-    let (points, away) = (&mut points[..n], &mut away[..n]);
+    let away = &mut away[..n];
     for &k in rows.active {
         let s = rows.per_column[k];
-        let (inverse, weight) = (1.0 / s, s.abs());
+        let (inv, weight) = (1.0 / s, s.abs());
+        inverse[k] = inv;
         let col = &rows.generators[k * n..(k + 1) * n];
-        for i in 0..n {
-            let g = col[i];
-            let t = g * inverse;
-            if g != 0.0 && i != skip && t.is_finite() {
-                breakpoints[i * stride + points[i]] = (t, weight);
-                points[i] += 1;
-                away[i] += weight;
-            }
+        for (a, &g) in away.iter_mut().zip(col) {
+            let t = g * inv;
+            *a += if g != 0.0 && t.is_finite() { weight } else { 0.0 };
         }
     }
 }
@@ -343,10 +337,11 @@ impl Zonotope {
             per_column: vec![0.0; capacity],
             lambda: vec![0.0; n],
             abs_h: vec![0.0; n],
-            breakpoints: vec![(0.0, 0.0); n * (capacity + 1)],
-            h_points: vec![0; n],
+            breakpoints: vec![(0.0, 0.0); capacity + 1],
+            inverse: vec![0.0; capacity],
             active: vec![0; capacity],
             h_index: vec![0; n],
+            narrowed: vec![0; capacity],
             narrowing: true,
         })
     }
@@ -419,31 +414,42 @@ impl Zonotope {
         if count <= target {
             return;
         }
-        let remove = count - target;
         let columns = &self.generators[..n * count];
         with_fixed_rows!(n, girard_scores(columns, &mut self.per_column[..count]));
-        // the threshold: the smallest kept score (an expected linear-time selection on a
-        // copy, NaN scores as −∞); the columns above it are kept, and of those equal to it the
-        // later ones
+        // the kept columns: the `target` largest (score, index) pairs, NaN scores never, by
+        // one pass that holds them in increasing order (a few entries: an insertion each)
         let scores = &self.per_column[..count];
-        let copy = &mut self.work[..count];
-        for (c, &s) in copy.iter_mut().zip(scores) {
-            *c = if s.is_nan() { f64::NEG_INFINITY } else { s };
-        }
-        let (_, &mut threshold, _) =
-            copy.select_nth_unstable_by(remove, |a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
-        let kept = &mut self.active[..count];
-        let mut above = 0;
-        for (keep, &s) in kept.iter_mut().zip(scores) {
-            *keep = usize::from(s > threshold);
-            above += *keep;
-        }
-        let mut ties = target.saturating_sub(above);
-        for (keep, &s) in kept.iter_mut().zip(scores).rev() {
-            if ties > 0 && s == threshold {
-                *keep = 1;
-                ties -= 1;
+        let best = &mut self.narrowed[..target];
+        let mut held = 0;
+        for (k, &score) in scores.iter().enumerate() {
+            if score.is_nan() {
+                continue;
             }
+            let mut at;
+            if held < target {
+                // (k is the largest index so far: it goes above the equal scores)
+                at = held;
+                while at > 0 && scores[best[at - 1]] > score {
+                    best[at] = best[at - 1];
+                    at -= 1;
+                }
+                held += 1;
+            } else if held > 0 && score >= scores[best[0]] {
+                // the least held pair leaves
+                at = 0;
+                while at + 1 < held && scores[best[at + 1]] <= score {
+                    best[at] = best[at + 1];
+                    at += 1;
+                }
+            } else {
+                continue;
+            }
+            best[at] = k;
+        }
+        let kept = &mut self.active[..count];
+        kept.iter_mut().for_each(|v| *v = 0);
+        for &k in &best[..held] {
+            kept[k] = 1;
         }
         // the removed columns' magnitudes per row, then the kept ones moved down in order
         let sums = &mut self.row_abs[..n];
@@ -822,10 +828,11 @@ impl Zonotope {
             // factor k's range is cut only at an end of the strip within 2|s_k| of the far end
             // of the projection (see narrow_factors: l_k > −1 iff hi − lo_s < 2|s_k|, u_k < 1
             // iff hi_s − lo < 2|s_k|): otherwise no factor narrows, and none is empty
-            if 2.0 * largest <= (hi - lo_s).min(hi_s - lo) {
+            let cut = (hi - lo_s).min(hi_s - lo);
+            if 2.0 * largest <= cut {
                 break;
             }
-            match self.narrow_factors(nnz, t, radius, lo_s, hi_s) {
+            match self.narrow_factors(nnz, t, radius, (lo_s, hi_s), cut) {
                 Narrowing::Disjoint => return StripOutcome::Disjoint,
                 Narrowing::None => break,
                 Narrowing::Some => narrowed = true,
@@ -905,14 +912,14 @@ impl Zonotope {
     /// Any λ keeps the result sound; this choice only decides its width.
     fn choose_lambda(&mut self, h: &[f64], nnz: usize, active: usize, spread: f64, sigma_wide: f64, memory: &[f64]) {
         let n = self.n;
-        let stride = self.capacity + 1;
         let single = if nnz == 1 { self.h_index[0] } else { n };
-        // the rows' breakpoints, column by column (row i's at i·stride), their weight in `away`
-        let (points, away) = (&mut self.h_points[..n], &mut self.row_abs[..n]);
-        points.iter_mut().for_each(|v| *v = 0);
+        // the weight of each row's breakpoints in `away` (a row without weight, or with at
+        // least half the total at 0, has λ_i = 0 as its median and is not gathered)
+        let away = &mut self.row_abs[..n];
         away.iter_mut().for_each(|v| *v = 0.0);
-        let rows = Rows { generators: &self.generators, active: &self.active[..active], per_column: &self.per_column };
-        with_fixed_rows!(n, gather_breakpoints(rows, single, stride, &mut self.breakpoints, points, away));
+        let active = &self.active[..active];
+        let rows = Rows { generators: &self.generators, active, per_column: &self.per_column };
+        with_fixed_rows!(n, breakpoint_weights(rows, &mut self.inverse, away));
         let total = spread + sigma_wide;
         let half = 0.5 * total;
         for i in 0..n {
@@ -925,13 +932,22 @@ impl Zonotope {
                 }
                 continue;
             }
-            let count = points[i];
             // (when the weight at 0 is at least half of the total, 0 is a median)
             let at_zero = total - away[i];
-            if count == 0 || at_zero >= half {
+            if away[i] == 0.0 || at_zero >= half {
                 continue;
             }
-            let row = &mut self.breakpoints[i * stride..i * stride + count + 1];
+            // row i's breakpoints (Ĝ_ik / ŝ_k, |ŝ_k|), in column order, and 0 with the rest
+            let mut count = 0;
+            for &k in active {
+                let g = self.generators[k * n + i];
+                let t = g * self.inverse[k];
+                if g != 0.0 && t.is_finite() {
+                    self.breakpoints[count] = (t, self.per_column[k].abs());
+                    count += 1;
+                }
+            }
+            let row = &mut self.breakpoints[..count + 1];
             row[count] = (0.0, at_zero);
             match weighted_median(row, half) {
                 Some(t) if t != 0.0 => self.lambda[i] = t,
@@ -1022,16 +1038,17 @@ impl Zonotope {
     /// the strip, not the set. Rounding: |ŝ_k − s_k| ≤ γ |h|ᵀ|g_k| is added to D_k twice (for
     /// |s_k| and for using ŝ_k), each quotient is rounded outward, and the rounding of
     /// m_k g_k, c + m_k g_k and r_k g_k goes into the error box.
-    fn narrow_factors(&mut self, nnz: usize, t: f64, radius: f64, lo_s: f64, hi_s: f64) -> Narrowing {
+    fn narrow_factors(&mut self, nnz: usize, t: f64, radius: f64, (lo_s, hi_s): (f64, f64), cut: f64) -> Narrowing {
         let n = self.n;
         let (lo_r, hi_r) = (sum_down(lo_s, -t), sum_up(hi_s, -t));
         let gamma = dot_allowance(nnz + 2);
-        let mut any = false;
-        // the ranges first (into `breakpoints`): an empty one leaves the set unchanged
+        // the ranges first (column k's into `narrowed`, its range into `breakpoints`, in
+        // column order): an empty one leaves the set unchanged. A column with 2|ŝ_k| ≤ `cut`
+        // keeps [−1, 1] (l_k ≤ −1 and u_k ≥ 1 then, see the caller) and is passed over.
+        let mut narrowed = 0;
         for k in 0..self.count {
             let s = self.per_column[k];
-            self.breakpoints[k] = (-1.0, 1.0);
-            if s == 0.0 {
+            if !(2.0 * s.abs() > cut) {
                 continue;
             }
             let eps = widen_up(gamma * self.work[k], 0.0);
@@ -1049,18 +1066,15 @@ impl Zonotope {
             // (a narrowing by less than 1 % is not worth the column's rewrite)
             let (l, u) = (l.max(-1.0), u.min(1.0));
             if u - l < 1.98 {
-                self.breakpoints[k] = (l, u);
-                any = true;
+                self.narrowed[narrowed] = k;
+                self.breakpoints[narrowed] = (l, u);
+                narrowed += 1;
             }
         }
-        if !any {
+        if narrowed == 0 {
             return Narrowing::None;
         }
-        for k in 0..self.count {
-            let (l, u) = self.breakpoints[k];
-            if l == -1.0 && u == 1.0 {
-                continue;
-            }
+        for (&k, &(l, u)) in self.narrowed[..narrowed].iter().zip(&self.breakpoints[..narrowed]) {
             let m = 0.5 * (l + u);
             let r = widen_up((u - m).max(m - l), (u.abs() + m.abs() + l.abs()) * f64::EPSILON);
             if r >= 1.0 {
