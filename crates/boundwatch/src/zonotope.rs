@@ -56,6 +56,8 @@ pub struct Zonotope {
     h_index: Vec<usize>,
     /// The columns whose factors a strip narrows.
     narrowed: Vec<usize>,
+    /// (score, column) of the columns a reduction keeps, in increasing order.
+    ranked: Vec<(f64, usize)>,
     /// Whether a strip first narrows the factors (see [`Zonotope::set_factor_narrowing`]).
     narrowing: bool,
 }
@@ -342,6 +344,7 @@ impl Zonotope {
             active: vec![0; capacity],
             h_index: vec![0; n],
             narrowed: vec![0; capacity],
+            ranked: vec![(0.0, 0); capacity],
             narrowing: true,
         })
     }
@@ -418,10 +421,9 @@ impl Zonotope {
         with_fixed_rows!(n, girard_scores(columns, &mut self.per_column[..count]));
         // the kept columns: the `target` largest (score, index) pairs, NaN scores never, by
         // one pass that holds them in increasing order (a few entries: an insertion each)
-        let scores = &self.per_column[..count];
-        let best = &mut self.narrowed[..target];
+        let best = &mut self.ranked[..target];
         let mut held = 0;
-        for (k, &score) in scores.iter().enumerate() {
+        for (k, &score) in self.per_column[..count].iter().enumerate() {
             if score.is_nan() {
                 continue;
             }
@@ -429,26 +431,26 @@ impl Zonotope {
             if held < target {
                 // (k is the largest index so far: it goes above the equal scores)
                 at = held;
-                while at > 0 && scores[best[at - 1]] > score {
+                while at > 0 && best[at - 1].0 > score {
                     best[at] = best[at - 1];
                     at -= 1;
                 }
                 held += 1;
-            } else if held > 0 && score >= scores[best[0]] {
+            } else if held > 0 && score >= best[0].0 {
                 // the least held pair leaves
                 at = 0;
-                while at + 1 < held && scores[best[at + 1]] <= score {
+                while at + 1 < held && best[at + 1].0 <= score {
                     best[at] = best[at + 1];
                     at += 1;
                 }
             } else {
                 continue;
             }
-            best[at] = k;
+            best[at] = (score, k);
         }
         let kept = &mut self.active[..count];
         kept.iter_mut().for_each(|v| *v = 0);
-        for &k in &best[..held] {
+        for &(_, k) in &best[..held] {
             kept[k] = 1;
         }
         // the removed columns' magnitudes per row, then the kept ones moved down in order
@@ -672,7 +674,6 @@ impl Zonotope {
     /// γ_{count+2} of the computed value), and coef c_j within one rounding.
     pub fn project_axes(&self, axes: &[(usize, f64)], lower: &mut [f64], upper: &mut [f64]) {
         let n = self.n;
-        let gamma = dot_allowance(n + self.count + 2);
         let columns = &self.generators[..n * self.count];
         let mut sums = [0.0f64; DENSE_MAX];
         let sums = if n <= DENSE_MAX {
@@ -681,6 +682,14 @@ impl Zonotope {
         } else {
             None
         };
+        self.axes_from_sums(sums, axes, lower, upper);
+    }
+
+    /// [`Zonotope::project_axes`] from the rows' sums Σ_k |G_jk| (`sums`, or None: summed here).
+    fn axes_from_sums(&self, sums: Option<&[f64]>, axes: &[(usize, f64)], lower: &mut [f64], upper: &mut [f64]) {
+        let n = self.n;
+        let gamma = dot_allowance(n + self.count + 2);
+        let columns = &self.generators[..n * self.count];
         for ((&(j, hj), lo), hi) in axes.iter().zip(lower.iter_mut()).zip(upper.iter_mut()) {
             let t = hj * self.centre[j];
             let row = match sums {
@@ -697,27 +706,51 @@ impl Zonotope {
         }
     }
 
+    /// [`Zonotope::hull`] into `lower`, `upper` and [`Zonotope::project_axes`] on `axes` into
+    /// `axes_lower`, `axes_upper`, the same bits as the two calls, the rows' sums of |G|
+    /// formed once.
+    pub fn hull_and_project_axes(
+        &self,
+        (lower, upper): (&mut [f64], &mut [f64]),
+        axes: &[(usize, f64)],
+        (axes_lower, axes_upper): (&mut [f64], &mut [f64]),
+    ) {
+        let n = self.n;
+        if n > DENSE_MAX {
+            self.hull(lower, upper);
+            self.project_axes(axes, axes_lower, axes_upper);
+            return;
+        }
+        let mut sums = [0.0f64; DENSE_MAX];
+        add_abs_columns(&self.generators[..n * self.count], &mut sums[..n]);
+        for (i, (l, u)) in lower[..n].iter_mut().zip(upper[..n].iter_mut()).enumerate() {
+            (*l, *u) = self.hull_row(i, sums[i]);
+        }
+        self.axes_from_sums(Some(&sums[..n]), axes, axes_lower, axes_upper);
+    }
+
     /// The interval hull c ± (|G| 1 + r), rounded outward, into `lower`, `upper` (n each);
     /// (−∞, ∞) on a row that is not finite.
     pub fn hull(&self, lower: &mut [f64], upper: &mut [f64]) {
         let n = self.n;
-        for (l, r) in lower[..n].iter_mut().zip(&self.error_box) {
-            *l = *r;
-        }
+        // Σ_k |G_ik| into `upper`, then each row from it
         upper[..n].iter_mut().for_each(|v| *v = 0.0);
         add_abs_columns(&self.generators[..n * self.count], &mut upper[..n]);
-        let allow = sum_allowance(self.count + 1);
-        for i in 0..n {
-            let radius = lower[i] + upper[i];
-            let radius = widen_up(radius, radius * allow);
-            let c = self.centre[i];
-            if c.is_finite() && radius.is_finite() {
-                lower[i] = sum_down(c, -radius);
-                upper[i] = sum_up(c, radius);
-            } else {
-                lower[i] = f64::NEG_INFINITY;
-                upper[i] = f64::INFINITY;
-            }
+        for (i, (l, u)) in lower[..n].iter_mut().zip(upper[..n].iter_mut()).enumerate() {
+            (*l, *u) = self.hull_row(i, *u);
+        }
+    }
+
+    /// Row i of the hull from its sum Σ_k |G_ik| (`sum`).
+    #[inline]
+    fn hull_row(&self, i: usize, sum: f64) -> (f64, f64) {
+        let radius = self.error_box[i] + sum;
+        let radius = widen_up(radius, radius * sum_allowance(self.count + 1));
+        let c = self.centre[i];
+        if c.is_finite() && radius.is_finite() {
+            (sum_down(c, -radius), sum_up(c, radius))
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
         }
     }
 
@@ -738,11 +771,23 @@ impl Zonotope {
         self.intersect_strip_with_memory(h, y, sigma, &[])
     }
 
-    /// [`Zonotope::intersect_strip`] where a row whose narrowest choice is λ_i = 0 takes
-    /// λ_i = `memory[i]` instead (`memory` empty, or n entries, 0 where none): a row the strip
-    /// cannot narrow at this sample, correlated with the strip's new generator so that later
-    /// strips can narrow it. Sound for any values (every λ is).
-    pub fn intersect_strip_with_memory(&mut self, h: &[f64], y: f64, sigma: f64, memory: &[f64]) -> StripOutcome {
+    vectorised! {
+        /// [`Zonotope::intersect_strip`] where a row whose narrowest choice is λ_i = 0 takes
+        /// λ_i = `memory[i]` instead (`memory` empty, or n entries, 0 where none): a row the strip
+        /// cannot narrow at this sample, correlated with the strip's new generator so that later
+        /// strips can narrow it. Sound for any values (every λ is).
+        pub fn intersect_strip_with_memory(
+            self: &mut Zonotope,
+            h: &[f64],
+            y: f64,
+            sigma: f64,
+            memory: &[f64]
+        ) -> StripOutcome => strip_kernel;
+    }
+
+    /// [`Zonotope::intersect_strip_with_memory`], compiled twice by [`vectorised`].
+    #[inline(always)]
+    fn strip_kernel(&mut self, h: &[f64], y: f64, sigma: f64, memory: &[f64]) -> StripOutcome {
         let n = self.n;
         if !(y.is_finite() && sigma.is_finite() && sigma >= 0.0) {
             return StripOutcome::Skipped;
@@ -784,13 +829,13 @@ impl Zonotope {
                 for (k, col) in columns.chunks_exact(n).enumerate() {
                     let s = hj * col[j];
                     self.per_column[k] = s;
-                    self.work[k] = s.abs();
                     spread += s.abs();
-                    s_slack += s.abs() + s.abs();
                     largest = largest.max(s.abs());
                     self.active[active] = k;
                     active += usize::from(s != 0.0);
                 }
+                // Σ_k (|ŝ_k| + |ŝ_k|), the same bits as summing the doubled terms
+                s_slack = spread + spread;
             } else {
                 for (k, col) in columns.chunks_exact(n).enumerate() {
                     let (mut s, mut s_abs) = (0.0, 0.0);
@@ -910,6 +955,7 @@ impl Zonotope {
     /// Σ_k |G_ik − λ ŝ_k| + σ'|λ|; `memory[i]` (or 0) where that is 0. For h = h_j e_j row j's
     /// breakpoints are all 1/h_j (ŝ_k = h_j G_jk): its median is 1/h_j when σ' < Σ_k |ŝ_k|.
     /// Any λ keeps the result sound; this choice only decides its width.
+    #[inline(always)]
     fn choose_lambda(&mut self, h: &[f64], nnz: usize, active: usize, spread: f64, sigma_wide: f64, memory: &[f64]) {
         let n = self.n;
         let single = if nnz == 1 { self.h_index[0] } else { n };
@@ -960,6 +1006,7 @@ impl Zonotope {
 /// The smallest t of `points` (t, weight), t finite and weights ≥ 0, at which the total weight
 /// of the points with t' ≤ t reaches `half` (None when the whole weight stays below it): a
 /// quickselect on t that keeps the side holding it, an insertion sort for the last few points.
+#[inline(always)]
 fn weighted_median(points: &mut [(f64, f64)], half: f64) -> Option<f64> {
     let mut points = points;
     // the weight of the points already known to lie below the current range
@@ -1028,7 +1075,7 @@ enum Narrowing {
 impl Zonotope {
     /// Narrows the factors ξ_k by the strip hᵀx ∈ \[lo_s, hi_s\] (docs/method.md §9.2), from
     /// the projection just computed by [`Zonotope::intersect_strip`]: ŝ_k in `per_column`,
-    /// |h|ᵀ|g_k| in `work`, t = computed hᵀc and `radius` ≥ |hᵀc − t| + Σ_k |s_k| + |h|ᵀ r for the
+    /// |h|ᵀ|g_k| in `work` (for more than one entry of h), t = computed hᵀc and `radius` ≥ |hᵀc − t| + Σ_k |s_k| + |h|ᵀ r for the
     /// exact s_k = hᵀg_k. Every point of the set in the strip has
     /// s_k ξ_k ∈ \[lo_s − t − D_k, hi_s − t + D_k\], D_k = radius − |s_k| (the other terms at
     /// their extremes), so ξ_k ∈ \[l_k, u_k\] ∩ \[−1, 1\]; when that is narrower than
@@ -1038,6 +1085,7 @@ impl Zonotope {
     /// the strip, not the set. Rounding: |ŝ_k − s_k| ≤ γ |h|ᵀ|g_k| is added to D_k twice (for
     /// |s_k| and for using ŝ_k), each quotient is rounded outward, and the rounding of
     /// m_k g_k, c + m_k g_k and r_k g_k goes into the error box.
+    #[inline(always)]
     fn narrow_factors(&mut self, nnz: usize, t: f64, radius: f64, (lo_s, hi_s): (f64, f64), cut: f64) -> Narrowing {
         let n = self.n;
         let (lo_r, hi_r) = (sum_down(lo_s, -t), sum_up(hi_s, -t));
@@ -1051,7 +1099,9 @@ impl Zonotope {
             if !(2.0 * s.abs() > cut) {
                 continue;
             }
-            let eps = widen_up(gamma * self.work[k], 0.0);
+            // (|h|ᵀ|g_k| = |ŝ_k| for one entry: `work` is not filled then)
+            let size = if nnz == 1 { s.abs() } else { self.work[k] };
+            let eps = widen_up(gamma * size, 0.0);
             let d = widen_up(radius - s.abs(), radius * f64::EPSILON);
             let d = widen_up(d + 2.0 * eps, 0.0);
             let (a, b) = (sum_down(lo_r, -d), sum_up(hi_r, d));

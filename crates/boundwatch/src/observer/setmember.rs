@@ -648,10 +648,17 @@ impl SetMember {
         }
         self.zonotope.shift(&self.e_shift, &self.e_shift_error);
         self.zonotope.reduce();
-        let (lo, hi) = self.x_pred.parts_mut();
-        self.zonotope.hull(lo, hi);
         core::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
-        self.predict_outputs();
+        if self.axes.is_empty() {
+            let (lo, hi) = self.x_pred.parts_mut();
+            self.zonotope.hull(lo, hi);
+            self.predict_outputs();
+        } else {
+            // (the hull and the outputs' projections from one pass over the generators)
+            let x_pred = self.x_pred.parts_mut();
+            self.zonotope.hull_and_project_axes(x_pred, &self.axes, self.expected_y.parts_mut());
+            self.add_output_noise();
+        }
     }
 
     /// B \[f\] from the command box: the centre B mid(f), a generator B_j rad(f_j) per command.
@@ -844,11 +851,7 @@ impl SetMember {
             // (the bounds of the loop below, up to rounding, without scanning the rows of C)
             let (e_lo, e_hi) = self.expected_y.parts_mut();
             self.zonotope.project_axes(&self.axes, e_lo, e_hi);
-            let (v_lo, v_hi) = (self.v.lower(), self.v.upper());
-            for i in 0..self.p {
-                e_lo[i] = crate::interval::sum_down(e_lo[i], v_lo[i]);
-                e_hi[i] = crate::interval::sum_up(e_hi[i], v_hi[i]);
-            }
+            self.add_output_noise();
             return;
         }
         for i in 0..self.p {
@@ -857,6 +860,16 @@ impl SetMember {
             let (e_lo, e_hi) = self.expected_y.parts_mut();
             e_lo[i] = crate::interval::sum_down(lo, v_lo);
             e_hi[i] = crate::interval::sum_up(hi, v_hi);
+        }
+    }
+
+    /// expected_y ← expected_y + \[v\], outward (after the axes' projections).
+    fn add_output_noise(&mut self) {
+        let (e_lo, e_hi) = self.expected_y.parts_mut();
+        let (v_lo, v_hi) = (self.v.lower(), self.v.upper());
+        for i in 0..self.p {
+            e_lo[i] = crate::interval::sum_down(e_lo[i], v_lo[i]);
+            e_hi[i] = crate::interval::sum_up(e_hi[i], v_hi[i]);
         }
     }
 
