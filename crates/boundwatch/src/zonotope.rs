@@ -186,6 +186,15 @@ fn add_abs_columns_fixed<const N: usize>(n: usize, columns: &[f64], acc: &mut [f
     }
 }
 
+/// Column `from` of `columns` (column-major, n rows) copied to column `to` < `from`. N = n,
+/// or 0 for any n.
+#[inline(always)]
+fn move_column_down<const N: usize>(n: usize, columns: &mut [f64], from: usize, to: usize) {
+    let n = if N == 0 { n } else { N };
+    let (low, high) = columns.split_at_mut(from * n);
+    low[to * n..(to + 1) * n].copy_from_slice(&high[..n]);
+}
+
 /// Girard's score ‖g‖₁ − ‖g‖∞ of each column of `columns` (column-major, n rows) into
 /// `scores`. N = n, or 0 for any n.
 #[inline(always)]
@@ -461,7 +470,7 @@ impl Zonotope {
             if keep == 1 {
                 if next != k {
                     // (next < k: the column moves down)
-                    self.generators.copy_within(k * n..(k + 1) * n, next * n);
+                    with_fixed_rows!(n, move_column_down(&mut self.generators, k, next));
                 }
                 next += 1;
             } else {

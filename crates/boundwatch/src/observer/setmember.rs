@@ -638,15 +638,16 @@ impl SetMember {
         }
         if relaxed {
             self.add_relaxed_terms();
+            self.zonotope.shift(&self.e_shift, &self.e_shift_error);
         } else {
+            // (with the constant shift of E [d] and [w])
             self.add_command_box(outs);
         }
-        // E [d] and [w]: the columns E diag(rad d), then one constant shift (E mid(d) + mid[w]
-        // with the radius of both)
+        // E [d] and [w]: the columns E diag(rad d) (the constant shift, E mid(d) + mid[w] with
+        // the radius of both, is in above)
         for j in 0..self.q {
             self.zonotope.add_generator(&self.e_columns[j * n..(j + 1) * n], &[]);
         }
-        self.zonotope.shift(&self.e_shift, &self.e_shift_error);
         self.zonotope.reduce();
         core::mem::swap(&mut self.expected_y, &mut self.last_expected_y);
         if self.axes.is_empty() {
@@ -661,7 +662,9 @@ impl SetMember {
         }
     }
 
-    /// B \[f\] from the command box: the centre B mid(f), a generator B_j rad(f_j) per command.
+    /// B \[f\] from the command box: the centre B mid(f), a generator B_j rad(f_j) per command;
+    /// the time update's constant shift (`e_shift`) with the centre, in one shift (the
+    /// rounding of B mid(f) + e_shift and both radii in its error).
     fn add_command_box(&mut self, outs: usize) {
         let n = self.n;
         let gamma = dot_allowance(outs);
@@ -673,8 +676,10 @@ impl SetMember {
                 s += t;
                 s_abs += t.abs();
             }
-            self.shift[i] = s;
-            self.shift_error[i] = widen_up(gamma * s_abs, 0.0);
+            let total = s + self.e_shift[i];
+            self.shift[i] = total;
+            let error = gamma * s_abs + self.e_shift_error[i] + total.abs() * f64::EPSILON;
+            self.shift_error[i] = widen_up(error, error * (2.0 * f64::EPSILON));
         }
         self.zonotope.shift(&self.shift, &self.shift_error);
         for j in 0..outs {
@@ -866,10 +871,11 @@ impl SetMember {
     /// expected_y ← expected_y + \[v\], outward (after the axes' projections).
     fn add_output_noise(&mut self) {
         let (e_lo, e_hi) = self.expected_y.parts_mut();
-        let (v_lo, v_hi) = (self.v.lower(), self.v.upper());
-        for i in 0..self.p {
-            e_lo[i] = crate::interval::sum_down(e_lo[i], v_lo[i]);
-            e_hi[i] = crate::interval::sum_up(e_hi[i], v_hi[i]);
+        for (e, v) in e_lo.iter_mut().zip(self.v.lower()) {
+            *e = crate::interval::sum_down(*e, *v);
+        }
+        for (e, v) in e_hi.iter_mut().zip(self.v.upper()) {
+            *e = crate::interval::sum_up(*e, *v);
         }
     }
 
