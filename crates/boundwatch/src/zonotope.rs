@@ -150,9 +150,16 @@ impl LinearMap {
 
 /// Â G column by column into `dst` (`dense`: Â by columns padded to P rows, P ≥ n), and
 /// Σ_k |G_jk| added into `row_abs`: each entry Σ_j Â_ij g_j summed in increasing j from 0.
+/// N = n (the columns' length fixed at compile time), or 0 for any n.
 #[inline(always)]
-fn dense_images<const P: usize>(dense: &[f64], src_all: &[f64], dst_all: &mut [f64], row_abs: &mut [f64]) {
-    let n = row_abs.len();
+fn dense_images<const P: usize, const N: usize>(
+    dense: &[f64],
+    src_all: &[f64],
+    dst_all: &mut [f64],
+    row_abs: &mut [f64],
+) {
+    let n = if N == 0 { row_abs.len() } else { N };
+    let row_abs = &mut row_abs[..n];
     for (src, dst) in src_all.chunks_exact(n).zip(dst_all.chunks_exact_mut(n)) {
         let mut image = [0.0f64; P];
         for (&g, column) in src.iter().zip(dense.chunks_exact(P)) {
@@ -559,11 +566,18 @@ impl Zonotope {
             // the image of a generator as Σ_j g_j Â_:j over whole padded columns, held in
             // registers (a fixed number of rows per compilation)
             let row_abs = &mut self.row_abs[..];
-            match map.padded {
-                4 => dense_images::<4>(&map.dense, src_all, dst_all, row_abs),
-                8 => dense_images::<8>(&map.dense, src_all, dst_all, row_abs),
-                12 => dense_images::<12>(&map.dense, src_all, dst_all, row_abs),
-                _ => dense_images::<DENSE_MAX>(&map.dense, src_all, dst_all, row_abs),
+            match (map.padded, n) {
+                (4, 2) => dense_images::<4, 2>(&map.dense, src_all, dst_all, row_abs),
+                (4, 3) => dense_images::<4, 3>(&map.dense, src_all, dst_all, row_abs),
+                (4, 4) => dense_images::<4, 4>(&map.dense, src_all, dst_all, row_abs),
+                (4, _) => dense_images::<4, 0>(&map.dense, src_all, dst_all, row_abs),
+                (8, 5) => dense_images::<8, 5>(&map.dense, src_all, dst_all, row_abs),
+                (8, 6) => dense_images::<8, 6>(&map.dense, src_all, dst_all, row_abs),
+                (8, 7) => dense_images::<8, 7>(&map.dense, src_all, dst_all, row_abs),
+                (8, 8) => dense_images::<8, 8>(&map.dense, src_all, dst_all, row_abs),
+                (8, _) => dense_images::<8, 0>(&map.dense, src_all, dst_all, row_abs),
+                (12, _) => dense_images::<12, 0>(&map.dense, src_all, dst_all, row_abs),
+                _ => dense_images::<DENSE_MAX, 0>(&map.dense, src_all, dst_all, row_abs),
             }
         }
         let size_allow = 1.0 + sum_allowance(self.count + 1);
