@@ -1119,7 +1119,7 @@ impl Zonotope {
         let mut narrowed = 0;
         for k in 0..self.count {
             let s = self.per_column[k];
-            if !(2.0 * s.abs() > cut) {
+            if s.is_nan() || 2.0 * s.abs() <= cut {
                 continue;
             }
             // (|h|ᵀ|g_k| = |ŝ_k| for one entry: `work` is not filled then)
@@ -1347,6 +1347,82 @@ mod tests {
             }
         }
         assert!(checked > 1900, "{checked}");
+    }
+
+    #[test]
+    fn the_reduction_keeps_the_largest_scores_and_the_later_of_equal_ones() {
+        let mut rng = Lcg(23);
+        let mut checked = 0;
+        for case in 0..300 {
+            let n = 1 + case % 5;
+            let columns = 2 + case % 13;
+            let target = case % (columns + 1);
+            let mut z = Zonotope::new(n, 2 * n + columns, columns + n).unwrap();
+            let mut added: Vec<Vec<f64>> = Vec::new();
+            for k in 0..columns {
+                // repeated, sign-flipped and axis columns (equal scores), some with a NaN score
+                let g: Vec<f64> = match (case + k) % 5 {
+                    0 if !added.is_empty() => added[added.len() / 2].iter().map(|v| -v).collect(),
+                    1 => (0..n).map(|i| if i == k % n { rng.next() } else { 0.0 }).collect(),
+                    2 if case % 7 == 0 => (0..n).map(|i| if i == 0 { f64::INFINITY } else { 1.0 }).collect(),
+                    _ => (0..n).map(|_| (rng.next() * 4.0).round() / 4.0).collect(),
+                };
+                if g.iter().all(|v| *v == 0.0) {
+                    continue;
+                }
+                z.add_generator(&g, &[]);
+                added.push(g);
+            }
+            // the expected columns: the `target` largest (score, index), NaN never, in order
+            let score = |g: &[f64]| {
+                let (mut l1, mut linf) = (0.0f64, 0.0f64);
+                for v in g {
+                    l1 += v.abs();
+                    linf = if v.abs() > linf { v.abs() } else { linf };
+                }
+                l1 - linf
+            };
+            let mut ranked: Vec<usize> = (0..added.len()).filter(|&k| !score(&added[k]).is_nan()).collect();
+            ranked.sort_by(|&a, &b| score(&added[b]).total_cmp(&score(&added[a])).then(b.cmp(&a)));
+            let mut expected: Vec<usize> = ranked.into_iter().take(target).collect();
+            expected.sort();
+            if added.len() <= target {
+                expected = (0..added.len()).collect();
+            }
+            z.reduce_to(target);
+            assert_eq!(z.generator_count(), expected.len(), "case {case}");
+            for (i, &k) in expected.iter().enumerate() {
+                assert_eq!(z.generator(i), &added[k][..], "case {case}: kept column {i}");
+            }
+            checked += 1;
+        }
+        assert_eq!(checked, 300);
+    }
+
+    #[test]
+    fn hull_and_axes_in_one_pass_equal_the_two_calls_bit_for_bit() {
+        let mut rng = Lcg(31);
+        for case in 0..120 {
+            let n = [1, 2, 3, 5, 6, 8, 9, 17][case % 8];
+            let mut z = Zonotope::new(n, 4 * n, 2 * n).unwrap();
+            for _ in 0..(case % 11) {
+                let g: Vec<f64> = (0..n).map(|_| if rng.next() > 0.4 { rng.next() * 5.0 } else { 0.0 }).collect();
+                z.add_generator(&g, &[]);
+            }
+            z.add_box(&vec![-0.02; n], &vec![0.01; n]);
+            let c: Vec<f64> = (0..n).map(|_| rng.next() * 50.0).collect();
+            z.shift(&c, &[]);
+            let axes: Vec<(usize, f64)> = (0..n + 2).map(|i| (i % n, rng.next() * 3.0 + 0.5)).collect();
+            let (mut lo, mut hi, mut a_lo, mut a_hi) = (vec![0.0; n], vec![0.0; n], vec![0.0; n + 2], vec![0.0; n + 2]);
+            z.hull(&mut lo, &mut hi);
+            z.project_axes(&axes, &mut a_lo, &mut a_hi);
+            let (mut lo2, mut hi2, mut b_lo, mut b_hi) =
+                (vec![0.0; n], vec![0.0; n], vec![0.0; n + 2], vec![0.0; n + 2]);
+            z.hull_and_project_axes((&mut lo2, &mut hi2), &axes, (&mut b_lo, &mut b_hi));
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!((bits(&lo), bits(&hi)), (bits(&lo2), bits(&hi2)), "case {case}");
+            assert_eq!((bits(&a_lo), bits(&a_hi)), (bits(&b_lo), bits(&b_hi)), "case {case}");
+        }
     }
 
     #[test]
