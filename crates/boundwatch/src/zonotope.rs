@@ -49,8 +49,8 @@ pub struct Zonotope {
     /// (breakpoint, weight) pairs of a row in the strip's λ choice (capacity + 1); the
     /// factors' ranges of the narrowing.
     breakpoints: Vec<(f64, f64)>,
-    /// 1 / ŝ_k of the strip's active columns.
-    inverse: Vec<f64>,
+    /// (1 / ŝ_k, |ŝ_k|) of the strip's active columns, in their order.
+    inverse: Vec<(f64, f64)>,
     /// The columns a strip acts on (hᵀg ≠ 0) and the non-zero entries of its h.
     active: Vec<usize>,
     h_index: Vec<usize>,
@@ -267,21 +267,46 @@ struct Rows<'a> {
 
 /// The weight of row i's breakpoints over the active columns, Σ_k |ŝ_k| over the columns with
 /// Ĝ_ik ≠ 0 and Ĝ_ik · (1/ŝ_k) finite, added into `away` in column order (zero on entry);
-/// 1/ŝ_k into `inverse[k]`. Branch-free over the rows. N = n, or 0 for any n.
+/// (1/ŝ_k, |ŝ_k|) of the a-th active column into `inverse[a]`. Branch-free over the rows.
+/// N = n, or 0 for any n.
 #[inline(always)]
-fn breakpoint_weights<const N: usize>(n: usize, rows: Rows<'_>, inverse: &mut [f64], away: &mut [f64]) {
+fn breakpoint_weights<const N: usize>(n: usize, rows: Rows<'_>, inverse: &mut [(f64, f64)], away: &mut [f64]) {
     let n = if N == 0 { n } else { N };
     let away = &mut away[..n];
-    for &k in rows.active {
+    for (&k, slot) in rows.active.iter().zip(inverse.iter_mut()) {
         let s = rows.per_column[k];
         let (inv, weight) = (1.0 / s, s.abs());
-        inverse[k] = inv;
+        *slot = (inv, weight);
         let col = &rows.generators[k * n..(k + 1) * n];
         for (a, &g) in away.iter_mut().zip(col) {
             let t = g * inv;
             *a += if g != 0.0 && t.is_finite() { weight } else { 0.0 };
         }
     }
+}
+
+/// ŝ_k = fl(h_j G_jk) of every column into `per_column` (h = h_j e_j), the columns with
+/// ŝ_k ≠ 0 into `active` in order; returns Σ_k |ŝ_k| (in column order), max_k |ŝ_k| and the
+/// number of active columns. N = n, or 0 for any n.
+#[inline(always)]
+fn axis_products<const N: usize>(
+    n: usize,
+    columns: &[f64],
+    (j, hj): (usize, f64),
+    per_column: &mut [f64],
+    active: &mut [usize],
+) -> (f64, f64, usize) {
+    let n = if N == 0 { n } else { N };
+    let (mut spread, mut largest, mut count) = (0.0, 0.0f64, 0);
+    for (k, (col, out)) in columns.chunks_exact(n).zip(per_column.iter_mut()).enumerate() {
+        let s = hj * col[j];
+        *out = s;
+        spread += s.abs();
+        largest = largest.max(s.abs());
+        active[count] = k;
+        count += usize::from(s != 0.0);
+    }
+    (spread, largest, count)
 }
 
 /// G_ik ← G_ik − λ_i ŝ_k on the active columns (`columns`: their indices and ŝ), and
@@ -356,7 +381,7 @@ impl Zonotope {
             lambda: vec![0.0; n],
             abs_h: vec![0.0; n],
             breakpoints: vec![(0.0, 0.0); capacity + 1],
-            inverse: vec![0.0; capacity],
+            inverse: vec![(0.0, 0.0); capacity],
             active: vec![0; capacity],
             h_index: vec![0; n],
             narrowed: vec![0; capacity],
@@ -849,14 +874,9 @@ impl Zonotope {
                 // h = h_j e_j: ŝ_k = fl(h_j G_jk), one row read per column (|h|ᵀ|g_k| = |ŝ_k|
                 // within the same rounding)
                 let (j, hj) = (self.h_index[0], h[self.h_index[0]]);
-                for (k, col) in columns.chunks_exact(n).enumerate() {
-                    let s = hj * col[j];
-                    self.per_column[k] = s;
-                    spread += s.abs();
-                    largest = largest.max(s.abs());
-                    self.active[active] = k;
-                    active += usize::from(s != 0.0);
-                }
+                let (per_column, active_columns) = (&mut self.per_column, &mut self.active);
+                (spread, largest, active) =
+                    with_fixed_rows!(n, axis_products(columns, (j, hj), per_column, active_columns));
                 // Σ_k (|ŝ_k| + |ŝ_k|), the same bits as summing the doubled terms
                 s_slack = spread + spread;
             } else {
@@ -1008,11 +1028,11 @@ impl Zonotope {
             }
             // row i's breakpoints (Ĝ_ik / ŝ_k, |ŝ_k|), in column order, and 0 with the rest
             let mut count = 0;
-            for &k in active {
+            for (&k, &(inv, weight)) in active.iter().zip(&self.inverse) {
                 let g = self.generators[k * n + i];
-                let t = g * self.inverse[k];
+                let t = g * inv;
                 if g != 0.0 && t.is_finite() {
-                    self.breakpoints[count] = (t, self.per_column[k].abs());
+                    self.breakpoints[count] = (t, weight);
                     count += 1;
                 }
             }
