@@ -46,14 +46,18 @@ pub struct Zonotope {
     per_column: Vec<f64>,
     lambda: Vec<f64>,
     abs_h: Vec<f64>,
-    /// (breakpoint, weight) pairs of the strip's λ choice, row i's from i (capacity + 1);
-    /// the factors' ranges of the narrowing.
+    /// (breakpoint, weight) pairs of a row in the strip's λ choice (capacity + 1); the
+    /// factors' ranges of the narrowing.
     breakpoints: Vec<(f64, f64)>,
-    /// The number of breakpoints per row.
-    h_points: Vec<usize>,
+    /// (1 / ŝ_k, |ŝ_k|) of the strip's active columns, in their order.
+    inverse: Vec<(f64, f64)>,
     /// The columns a strip acts on (hᵀg ≠ 0) and the non-zero entries of its h.
     active: Vec<usize>,
     h_index: Vec<usize>,
+    /// The columns whose factors a strip narrows.
+    narrowed: Vec<usize>,
+    /// (score, column) of the columns a reduction keeps, in increasing order.
+    ranked: Vec<(f64, usize)>,
     /// Whether a strip first narrows the factors (see [`Zonotope::set_factor_narrowing`]).
     narrowing: bool,
 }
@@ -146,12 +150,23 @@ impl LinearMap {
 
 /// Â G column by column into `dst` (`dense`: Â by columns padded to P rows, P ≥ n), and
 /// Σ_k |G_jk| added into `row_abs`: each entry Σ_j Â_ij g_j summed in increasing j from 0.
+/// N = n (the columns' length fixed at compile time), or 0 for any n.
 #[inline(always)]
-fn dense_images<const P: usize>(dense: &[f64], src_all: &[f64], dst_all: &mut [f64], row_abs: &mut [f64]) {
-    let n = row_abs.len();
+fn dense_images<const P: usize, const N: usize>(
+    dense: &[f64],
+    src_all: &[f64],
+    dst_all: &mut [f64],
+    row_abs: &mut [f64],
+) {
+    let n = if N == 0 { row_abs.len() } else { N };
+    let row_abs = &mut row_abs[..n];
     for (src, dst) in src_all.chunks_exact(n).zip(dst_all.chunks_exact_mut(n)) {
         let mut image = [0.0f64; P];
         for (&g, column) in src.iter().zip(dense.chunks_exact(P)) {
+            if g == 0.0 {
+                // (a zero entry adds exact zeros: the sum starts at +0 and is never −0)
+                continue;
+            }
             for (v, &a) in image.iter_mut().zip(column) {
                 *v += a * g;
             }
@@ -176,6 +191,15 @@ fn add_abs_columns_fixed<const N: usize>(n: usize, columns: &[f64], acc: &mut [f
             *a += g.abs();
         }
     }
+}
+
+/// Column `from` of `columns` (column-major, n rows) copied to column `to` < `from`. N = n,
+/// or 0 for any n.
+#[inline(always)]
+fn move_column_down<const N: usize>(n: usize, columns: &mut [f64], from: usize, to: usize) {
+    let n = if N == 0 { n } else { N };
+    let (low, high) = columns.split_at_mut(from * n);
+    low[to * n..(to + 1) * n].copy_from_slice(&high[..n]);
 }
 
 /// Girard's score ‖g‖₁ − ‖g‖∞ of each column of `columns` (column-major, n rows) into
@@ -241,35 +265,48 @@ struct Rows<'a> {
     per_column: &'a [f64],
 }
 
-/// Row i's breakpoints (Ĝ_ik / ŝ_k, |ŝ_k|) over the active columns, column by column, into
-/// `breakpoints[i · stride..]` (none for row `skip`), their number into `points` and their
-/// weight into `away` (both zero on entry). N = n, or 0 for any n.
+/// The weight of row i's breakpoints over the active columns, Σ_k |ŝ_k| over the columns with
+/// Ĝ_ik ≠ 0 and Ĝ_ik · (1/ŝ_k) finite, added into `away` in column order (zero on entry);
+/// (1/ŝ_k, |ŝ_k|) of the a-th active column into `inverse[a]`. Branch-free over the rows.
+/// N = n, or 0 for any n.
 #[inline(always)]
-fn gather_breakpoints<const N: usize>(
-    n: usize,
-    rows: Rows<'_>,
-    skip: usize,
-    stride: usize,
-    breakpoints: &mut [(f64, f64)],
-    points: &mut [usize],
-    away: &mut [f64],
-) {
+fn breakpoint_weights<const N: usize>(n: usize, rows: Rows<'_>, inverse: &mut [(f64, f64)], away: &mut [f64]) {
     let n = if N == 0 { n } else { N };
-    let (points, away) = (&mut points[..n], &mut away[..n]);
-    for &k in rows.active {
+    let away = &mut away[..n];
+    for (&k, slot) in rows.active.iter().zip(inverse.iter_mut()) {
         let s = rows.per_column[k];
-        let (inverse, weight) = (1.0 / s, s.abs());
+        let (inv, weight) = (1.0 / s, s.abs());
+        *slot = (inv, weight);
         let col = &rows.generators[k * n..(k + 1) * n];
-        for i in 0..n {
-            let g = col[i];
-            let t = g * inverse;
-            if g != 0.0 && i != skip && t.is_finite() {
-                breakpoints[i * stride + points[i]] = (t, weight);
-                points[i] += 1;
-                away[i] += weight;
-            }
+        for (a, &g) in away.iter_mut().zip(col) {
+            let t = g * inv;
+            *a += if g != 0.0 && t.is_finite() { weight } else { 0.0 };
         }
     }
+}
+
+/// ŝ_k = fl(h_j G_jk) of every column into `per_column` (h = h_j e_j), the columns with
+/// ŝ_k ≠ 0 into `active` in order; returns Σ_k |ŝ_k| (in column order), max_k |ŝ_k| and the
+/// number of active columns. N = n, or 0 for any n.
+#[inline(always)]
+fn axis_products<const N: usize>(
+    n: usize,
+    columns: &[f64],
+    (j, hj): (usize, f64),
+    per_column: &mut [f64],
+    active: &mut [usize],
+) -> (f64, f64, usize) {
+    let n = if N == 0 { n } else { N };
+    let (mut spread, mut largest, mut count) = (0.0, 0.0f64, 0);
+    for (k, (col, out)) in columns.chunks_exact(n).zip(per_column.iter_mut()).enumerate() {
+        let s = hj * col[j];
+        *out = s;
+        spread += s.abs();
+        largest = largest.max(s.abs());
+        active[count] = k;
+        count += usize::from(s != 0.0);
+    }
+    (spread, largest, count)
 }
 
 /// G_ik ← G_ik − λ_i ŝ_k on the active columns (`columns`: their indices and ŝ), and
@@ -343,10 +380,12 @@ impl Zonotope {
             per_column: vec![0.0; capacity],
             lambda: vec![0.0; n],
             abs_h: vec![0.0; n],
-            breakpoints: vec![(0.0, 0.0); n * (capacity + 1)],
-            h_points: vec![0; n],
+            breakpoints: vec![(0.0, 0.0); capacity + 1],
+            inverse: vec![(0.0, 0.0); capacity],
             active: vec![0; capacity],
             h_index: vec![0; n],
+            narrowed: vec![0; capacity],
+            ranked: vec![(0.0, 0); capacity],
             narrowing: true,
         })
     }
@@ -419,31 +458,41 @@ impl Zonotope {
         if count <= target {
             return;
         }
-        let remove = count - target;
         let columns = &self.generators[..n * count];
         with_fixed_rows!(n, girard_scores(columns, &mut self.per_column[..count]));
-        // the threshold: the smallest kept score (an expected linear-time selection on a
-        // copy, NaN scores as −∞); the columns above it are kept, and of those equal to it the
-        // later ones
-        let scores = &self.per_column[..count];
-        let copy = &mut self.work[..count];
-        for (c, &s) in copy.iter_mut().zip(scores) {
-            *c = if s.is_nan() { f64::NEG_INFINITY } else { s };
-        }
-        let (_, &mut threshold, _) =
-            copy.select_nth_unstable_by(remove, |a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
-        let kept = &mut self.active[..count];
-        let mut above = 0;
-        for (keep, &s) in kept.iter_mut().zip(scores) {
-            *keep = usize::from(s > threshold);
-            above += *keep;
-        }
-        let mut ties = target.saturating_sub(above);
-        for (keep, &s) in kept.iter_mut().zip(scores).rev() {
-            if ties > 0 && s == threshold {
-                *keep = 1;
-                ties -= 1;
+        // the kept columns: the `target` largest (score, index) pairs, NaN scores never, by
+        // one pass that holds them in increasing order (a few entries: an insertion each)
+        let best = &mut self.ranked[..target];
+        let mut held = 0;
+        for (k, &score) in self.per_column[..count].iter().enumerate() {
+            if score.is_nan() {
+                continue;
             }
+            let mut at;
+            if held < target {
+                // (k is the largest index so far: it goes above the equal scores)
+                at = held;
+                while at > 0 && best[at - 1].0 > score {
+                    best[at] = best[at - 1];
+                    at -= 1;
+                }
+                held += 1;
+            } else if held > 0 && score >= best[0].0 {
+                // the least held pair leaves
+                at = 0;
+                while at + 1 < held && best[at + 1].0 <= score {
+                    best[at] = best[at + 1];
+                    at += 1;
+                }
+            } else {
+                continue;
+            }
+            best[at] = (score, k);
+        }
+        let kept = &mut self.active[..count];
+        kept.iter_mut().for_each(|v| *v = 0);
+        for &(_, k) in &best[..held] {
+            kept[k] = 1;
         }
         // the removed columns' magnitudes per row, then the kept ones moved down in order
         let sums = &mut self.row_abs[..n];
@@ -453,7 +502,7 @@ impl Zonotope {
             if keep == 1 {
                 if next != k {
                     // (next < k: the column moves down)
-                    self.generators.copy_within(k * n..(k + 1) * n, next * n);
+                    with_fixed_rows!(n, move_column_down(&mut self.generators, k, next));
                 }
                 next += 1;
             } else {
@@ -542,11 +591,18 @@ impl Zonotope {
             // the image of a generator as Σ_j g_j Â_:j over whole padded columns, held in
             // registers (a fixed number of rows per compilation)
             let row_abs = &mut self.row_abs[..];
-            match map.padded {
-                4 => dense_images::<4>(&map.dense, src_all, dst_all, row_abs),
-                8 => dense_images::<8>(&map.dense, src_all, dst_all, row_abs),
-                12 => dense_images::<12>(&map.dense, src_all, dst_all, row_abs),
-                _ => dense_images::<DENSE_MAX>(&map.dense, src_all, dst_all, row_abs),
+            match (map.padded, n) {
+                (4, 2) => dense_images::<4, 2>(&map.dense, src_all, dst_all, row_abs),
+                (4, 3) => dense_images::<4, 3>(&map.dense, src_all, dst_all, row_abs),
+                (4, 4) => dense_images::<4, 4>(&map.dense, src_all, dst_all, row_abs),
+                (4, _) => dense_images::<4, 0>(&map.dense, src_all, dst_all, row_abs),
+                (8, 5) => dense_images::<8, 5>(&map.dense, src_all, dst_all, row_abs),
+                (8, 6) => dense_images::<8, 6>(&map.dense, src_all, dst_all, row_abs),
+                (8, 7) => dense_images::<8, 7>(&map.dense, src_all, dst_all, row_abs),
+                (8, 8) => dense_images::<8, 8>(&map.dense, src_all, dst_all, row_abs),
+                (8, _) => dense_images::<8, 0>(&map.dense, src_all, dst_all, row_abs),
+                (12, _) => dense_images::<12, 0>(&map.dense, src_all, dst_all, row_abs),
+                _ => dense_images::<DENSE_MAX, 0>(&map.dense, src_all, dst_all, row_abs),
             }
         }
         let size_allow = 1.0 + sum_allowance(self.count + 1);
@@ -666,7 +722,6 @@ impl Zonotope {
     /// γ_{count+2} of the computed value), and coef c_j within one rounding.
     pub fn project_axes(&self, axes: &[(usize, f64)], lower: &mut [f64], upper: &mut [f64]) {
         let n = self.n;
-        let gamma = dot_allowance(n + self.count + 2);
         let columns = &self.generators[..n * self.count];
         let mut sums = [0.0f64; DENSE_MAX];
         let sums = if n <= DENSE_MAX {
@@ -675,6 +730,14 @@ impl Zonotope {
         } else {
             None
         };
+        self.axes_from_sums(sums, axes, lower, upper);
+    }
+
+    /// [`Zonotope::project_axes`] from the rows' sums Σ_k |G_jk| (`sums`, or None: summed here).
+    fn axes_from_sums(&self, sums: Option<&[f64]>, axes: &[(usize, f64)], lower: &mut [f64], upper: &mut [f64]) {
+        let n = self.n;
+        let gamma = dot_allowance(n + self.count + 2);
+        let columns = &self.generators[..n * self.count];
         for ((&(j, hj), lo), hi) in axes.iter().zip(lower.iter_mut()).zip(upper.iter_mut()) {
             let t = hj * self.centre[j];
             let row = match sums {
@@ -691,27 +754,51 @@ impl Zonotope {
         }
     }
 
+    /// [`Zonotope::hull`] into `lower`, `upper` and [`Zonotope::project_axes`] on `axes` into
+    /// `axes_lower`, `axes_upper`, the same bits as the two calls, the rows' sums of |G|
+    /// formed once.
+    pub fn hull_and_project_axes(
+        &self,
+        (lower, upper): (&mut [f64], &mut [f64]),
+        axes: &[(usize, f64)],
+        (axes_lower, axes_upper): (&mut [f64], &mut [f64]),
+    ) {
+        let n = self.n;
+        if n > DENSE_MAX {
+            self.hull(lower, upper);
+            self.project_axes(axes, axes_lower, axes_upper);
+            return;
+        }
+        let mut sums = [0.0f64; DENSE_MAX];
+        add_abs_columns(&self.generators[..n * self.count], &mut sums[..n]);
+        for (i, (l, u)) in lower[..n].iter_mut().zip(upper[..n].iter_mut()).enumerate() {
+            (*l, *u) = self.hull_row(i, sums[i]);
+        }
+        self.axes_from_sums(Some(&sums[..n]), axes, axes_lower, axes_upper);
+    }
+
     /// The interval hull c ± (|G| 1 + r), rounded outward, into `lower`, `upper` (n each);
     /// (−∞, ∞) on a row that is not finite.
     pub fn hull(&self, lower: &mut [f64], upper: &mut [f64]) {
         let n = self.n;
-        for (l, r) in lower[..n].iter_mut().zip(&self.error_box) {
-            *l = *r;
-        }
+        // Σ_k |G_ik| into `upper`, then each row from it
         upper[..n].iter_mut().for_each(|v| *v = 0.0);
         add_abs_columns(&self.generators[..n * self.count], &mut upper[..n]);
-        let allow = sum_allowance(self.count + 1);
-        for i in 0..n {
-            let radius = lower[i] + upper[i];
-            let radius = widen_up(radius, radius * allow);
-            let c = self.centre[i];
-            if c.is_finite() && radius.is_finite() {
-                lower[i] = sum_down(c, -radius);
-                upper[i] = sum_up(c, radius);
-            } else {
-                lower[i] = f64::NEG_INFINITY;
-                upper[i] = f64::INFINITY;
-            }
+        for (i, (l, u)) in lower[..n].iter_mut().zip(upper[..n].iter_mut()).enumerate() {
+            (*l, *u) = self.hull_row(i, *u);
+        }
+    }
+
+    /// Row i of the hull from its sum Σ_k |G_ik| (`sum`).
+    #[inline]
+    fn hull_row(&self, i: usize, sum: f64) -> (f64, f64) {
+        let radius = self.error_box[i] + sum;
+        let radius = widen_up(radius, radius * sum_allowance(self.count + 1));
+        let c = self.centre[i];
+        if c.is_finite() && radius.is_finite() {
+            (sum_down(c, -radius), sum_up(c, radius))
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
         }
     }
 
@@ -732,11 +819,23 @@ impl Zonotope {
         self.intersect_strip_with_memory(h, y, sigma, &[])
     }
 
-    /// [`Zonotope::intersect_strip`] where a row whose narrowest choice is λ_i = 0 takes
-    /// λ_i = `memory[i]` instead (`memory` empty, or n entries, 0 where none): a row the strip
-    /// cannot narrow at this sample, correlated with the strip's new generator so that later
-    /// strips can narrow it. Sound for any values (every λ is).
-    pub fn intersect_strip_with_memory(&mut self, h: &[f64], y: f64, sigma: f64, memory: &[f64]) -> StripOutcome {
+    vectorised! {
+        /// [`Zonotope::intersect_strip`] where a row whose narrowest choice is λ_i = 0 takes
+        /// λ_i = `memory[i]` instead (`memory` empty, or n entries, 0 where none): a row the strip
+        /// cannot narrow at this sample, correlated with the strip's new generator so that later
+        /// strips can narrow it. Sound for any values (every λ is).
+        pub fn intersect_strip_with_memory(
+            self: &mut Zonotope,
+            h: &[f64],
+            y: f64,
+            sigma: f64,
+            memory: &[f64]
+        ) -> StripOutcome => strip_kernel;
+    }
+
+    /// [`Zonotope::intersect_strip_with_memory`], compiled twice by [`vectorised`].
+    #[inline(always)]
+    fn strip_kernel(&mut self, h: &[f64], y: f64, sigma: f64, memory: &[f64]) -> StripOutcome {
         let n = self.n;
         if !(y.is_finite() && sigma.is_finite() && sigma >= 0.0) {
             return StripOutcome::Skipped;
@@ -775,16 +874,11 @@ impl Zonotope {
                 // h = h_j e_j: ŝ_k = fl(h_j G_jk), one row read per column (|h|ᵀ|g_k| = |ŝ_k|
                 // within the same rounding)
                 let (j, hj) = (self.h_index[0], h[self.h_index[0]]);
-                for (k, col) in columns.chunks_exact(n).enumerate() {
-                    let s = hj * col[j];
-                    self.per_column[k] = s;
-                    self.work[k] = s.abs();
-                    spread += s.abs();
-                    s_slack += s.abs() + s.abs();
-                    largest = largest.max(s.abs());
-                    self.active[active] = k;
-                    active += usize::from(s != 0.0);
-                }
+                let (per_column, active_columns) = (&mut self.per_column, &mut self.active);
+                (spread, largest, active) =
+                    with_fixed_rows!(n, axis_products(columns, (j, hj), per_column, active_columns));
+                // Σ_k (|ŝ_k| + |ŝ_k|), the same bits as summing the doubled terms
+                s_slack = spread + spread;
             } else {
                 for (k, col) in columns.chunks_exact(n).enumerate() {
                     let (mut s, mut s_abs) = (0.0, 0.0);
@@ -822,10 +916,11 @@ impl Zonotope {
             // factor k's range is cut only at an end of the strip within 2|s_k| of the far end
             // of the projection (see narrow_factors: l_k > −1 iff hi − lo_s < 2|s_k|, u_k < 1
             // iff hi_s − lo < 2|s_k|): otherwise no factor narrows, and none is empty
-            if 2.0 * largest <= (hi - lo_s).min(hi_s - lo) {
+            let cut = (hi - lo_s).min(hi_s - lo);
+            if 2.0 * largest <= cut {
                 break;
             }
-            match self.narrow_factors(nnz, t, radius, lo_s, hi_s) {
+            match self.narrow_factors(nnz, t, radius, (lo_s, hi_s), cut) {
                 Narrowing::Disjoint => return StripOutcome::Disjoint,
                 Narrowing::None => break,
                 Narrowing::Some => narrowed = true,
@@ -903,16 +998,17 @@ impl Zonotope {
     /// Σ_k |G_ik − λ ŝ_k| + σ'|λ|; `memory[i]` (or 0) where that is 0. For h = h_j e_j row j's
     /// breakpoints are all 1/h_j (ŝ_k = h_j G_jk): its median is 1/h_j when σ' < Σ_k |ŝ_k|.
     /// Any λ keeps the result sound; this choice only decides its width.
+    #[inline(always)]
     fn choose_lambda(&mut self, h: &[f64], nnz: usize, active: usize, spread: f64, sigma_wide: f64, memory: &[f64]) {
         let n = self.n;
-        let stride = self.capacity + 1;
         let single = if nnz == 1 { self.h_index[0] } else { n };
-        // the rows' breakpoints, column by column (row i's at i·stride), their weight in `away`
-        let (points, away) = (&mut self.h_points[..n], &mut self.row_abs[..n]);
-        points.iter_mut().for_each(|v| *v = 0);
+        // the weight of each row's breakpoints in `away` (a row without weight, or with at
+        // least half the total at 0, has λ_i = 0 as its median and is not gathered)
+        let away = &mut self.row_abs[..n];
         away.iter_mut().for_each(|v| *v = 0.0);
-        let rows = Rows { generators: &self.generators, active: &self.active[..active], per_column: &self.per_column };
-        with_fixed_rows!(n, gather_breakpoints(rows, single, stride, &mut self.breakpoints, points, away));
+        let active = &self.active[..active];
+        let rows = Rows { generators: &self.generators, active, per_column: &self.per_column };
+        with_fixed_rows!(n, breakpoint_weights(rows, &mut self.inverse, away));
         let total = spread + sigma_wide;
         let half = 0.5 * total;
         for i in 0..n {
@@ -925,13 +1021,22 @@ impl Zonotope {
                 }
                 continue;
             }
-            let count = points[i];
             // (when the weight at 0 is at least half of the total, 0 is a median)
             let at_zero = total - away[i];
-            if count == 0 || at_zero >= half {
+            if away[i] == 0.0 || at_zero >= half {
                 continue;
             }
-            let row = &mut self.breakpoints[i * stride..i * stride + count + 1];
+            // row i's breakpoints (Ĝ_ik / ŝ_k, |ŝ_k|), in column order, and 0 with the rest
+            let mut count = 0;
+            for (&k, &(inv, weight)) in active.iter().zip(&self.inverse) {
+                let g = self.generators[k * n + i];
+                let t = g * inv;
+                if g != 0.0 && t.is_finite() {
+                    self.breakpoints[count] = (t, weight);
+                    count += 1;
+                }
+            }
+            let row = &mut self.breakpoints[..count + 1];
             row[count] = (0.0, at_zero);
             match weighted_median(row, half) {
                 Some(t) if t != 0.0 => self.lambda[i] = t,
@@ -944,6 +1049,7 @@ impl Zonotope {
 /// The smallest t of `points` (t, weight), t finite and weights ≥ 0, at which the total weight
 /// of the points with t' ≤ t reaches `half` (None when the whole weight stays below it): a
 /// quickselect on t that keeps the side holding it, an insertion sort for the last few points.
+#[inline(always)]
 fn weighted_median(points: &mut [(f64, f64)], half: f64) -> Option<f64> {
     let mut points = points;
     // the weight of the points already known to lie below the current range
@@ -1012,7 +1118,7 @@ enum Narrowing {
 impl Zonotope {
     /// Narrows the factors ξ_k by the strip hᵀx ∈ \[lo_s, hi_s\] (docs/method.md §9.2), from
     /// the projection just computed by [`Zonotope::intersect_strip`]: ŝ_k in `per_column`,
-    /// |h|ᵀ|g_k| in `work`, t = computed hᵀc and `radius` ≥ |hᵀc − t| + Σ_k |s_k| + |h|ᵀ r for the
+    /// |h|ᵀ|g_k| in `work` (for more than one entry of h), t = computed hᵀc and `radius` ≥ |hᵀc − t| + Σ_k |s_k| + |h|ᵀ r for the
     /// exact s_k = hᵀg_k. Every point of the set in the strip has
     /// s_k ξ_k ∈ \[lo_s − t − D_k, hi_s − t + D_k\], D_k = radius − |s_k| (the other terms at
     /// their extremes), so ξ_k ∈ \[l_k, u_k\] ∩ \[−1, 1\]; when that is narrower than
@@ -1022,19 +1128,23 @@ impl Zonotope {
     /// the strip, not the set. Rounding: |ŝ_k − s_k| ≤ γ |h|ᵀ|g_k| is added to D_k twice (for
     /// |s_k| and for using ŝ_k), each quotient is rounded outward, and the rounding of
     /// m_k g_k, c + m_k g_k and r_k g_k goes into the error box.
-    fn narrow_factors(&mut self, nnz: usize, t: f64, radius: f64, lo_s: f64, hi_s: f64) -> Narrowing {
+    #[inline(always)]
+    fn narrow_factors(&mut self, nnz: usize, t: f64, radius: f64, (lo_s, hi_s): (f64, f64), cut: f64) -> Narrowing {
         let n = self.n;
         let (lo_r, hi_r) = (sum_down(lo_s, -t), sum_up(hi_s, -t));
         let gamma = dot_allowance(nnz + 2);
-        let mut any = false;
-        // the ranges first (into `breakpoints`): an empty one leaves the set unchanged
+        // the ranges first (column k's into `narrowed`, its range into `breakpoints`, in
+        // column order): an empty one leaves the set unchanged. A column with 2|ŝ_k| ≤ `cut`
+        // keeps [−1, 1] (l_k ≤ −1 and u_k ≥ 1 then, see the caller) and is passed over.
+        let mut narrowed = 0;
         for k in 0..self.count {
             let s = self.per_column[k];
-            self.breakpoints[k] = (-1.0, 1.0);
-            if s == 0.0 {
+            if s.is_nan() || 2.0 * s.abs() <= cut {
                 continue;
             }
-            let eps = widen_up(gamma * self.work[k], 0.0);
+            // (|h|ᵀ|g_k| = |ŝ_k| for one entry: `work` is not filled then)
+            let size = if nnz == 1 { s.abs() } else { self.work[k] };
+            let eps = widen_up(gamma * size, 0.0);
             let d = widen_up(radius - s.abs(), radius * f64::EPSILON);
             let d = widen_up(d + 2.0 * eps, 0.0);
             let (a, b) = (sum_down(lo_r, -d), sum_up(hi_r, d));
@@ -1049,18 +1159,15 @@ impl Zonotope {
             // (a narrowing by less than 1 % is not worth the column's rewrite)
             let (l, u) = (l.max(-1.0), u.min(1.0));
             if u - l < 1.98 {
-                self.breakpoints[k] = (l, u);
-                any = true;
+                self.narrowed[narrowed] = k;
+                self.breakpoints[narrowed] = (l, u);
+                narrowed += 1;
             }
         }
-        if !any {
+        if narrowed == 0 {
             return Narrowing::None;
         }
-        for k in 0..self.count {
-            let (l, u) = self.breakpoints[k];
-            if l == -1.0 && u == 1.0 {
-                continue;
-            }
+        for (&k, &(l, u)) in self.narrowed[..narrowed].iter().zip(&self.breakpoints[..narrowed]) {
             let m = 0.5 * (l + u);
             let r = widen_up((u - m).max(m - l), (u.abs() + m.abs() + l.abs()) * f64::EPSILON);
             if r >= 1.0 {
@@ -1260,6 +1367,82 @@ mod tests {
             }
         }
         assert!(checked > 1900, "{checked}");
+    }
+
+    #[test]
+    fn the_reduction_keeps_the_largest_scores_and_the_later_of_equal_ones() {
+        let mut rng = Lcg(23);
+        let mut checked = 0;
+        for case in 0..300 {
+            let n = 1 + case % 5;
+            let columns = 2 + case % 13;
+            let target = case % (columns + 1);
+            let mut z = Zonotope::new(n, 2 * n + columns, columns + n).unwrap();
+            let mut added: Vec<Vec<f64>> = Vec::new();
+            for k in 0..columns {
+                // repeated, sign-flipped and axis columns (equal scores), some with a NaN score
+                let g: Vec<f64> = match (case + k) % 5 {
+                    0 if !added.is_empty() => added[added.len() / 2].iter().map(|v| -v).collect(),
+                    1 => (0..n).map(|i| if i == k % n { rng.next() } else { 0.0 }).collect(),
+                    2 if case % 7 == 0 => (0..n).map(|i| if i == 0 { f64::INFINITY } else { 1.0 }).collect(),
+                    _ => (0..n).map(|_| (rng.next() * 4.0).round() / 4.0).collect(),
+                };
+                if g.iter().all(|v| *v == 0.0) {
+                    continue;
+                }
+                z.add_generator(&g, &[]);
+                added.push(g);
+            }
+            // the expected columns: the `target` largest (score, index), NaN never, in order
+            let score = |g: &[f64]| {
+                let (mut l1, mut linf) = (0.0f64, 0.0f64);
+                for v in g {
+                    l1 += v.abs();
+                    linf = if v.abs() > linf { v.abs() } else { linf };
+                }
+                l1 - linf
+            };
+            let mut ranked: Vec<usize> = (0..added.len()).filter(|&k| !score(&added[k]).is_nan()).collect();
+            ranked.sort_by(|&a, &b| score(&added[b]).total_cmp(&score(&added[a])).then(b.cmp(&a)));
+            let mut expected: Vec<usize> = ranked.into_iter().take(target).collect();
+            expected.sort();
+            if added.len() <= target {
+                expected = (0..added.len()).collect();
+            }
+            z.reduce_to(target);
+            assert_eq!(z.generator_count(), expected.len(), "case {case}");
+            for (i, &k) in expected.iter().enumerate() {
+                assert_eq!(z.generator(i), &added[k][..], "case {case}: kept column {i}");
+            }
+            checked += 1;
+        }
+        assert_eq!(checked, 300);
+    }
+
+    #[test]
+    fn hull_and_axes_in_one_pass_equal_the_two_calls_bit_for_bit() {
+        let mut rng = Lcg(31);
+        for case in 0..120 {
+            let n = [1, 2, 3, 5, 6, 8, 9, 17][case % 8];
+            let mut z = Zonotope::new(n, 4 * n, 2 * n).unwrap();
+            for _ in 0..(case % 11) {
+                let g: Vec<f64> = (0..n).map(|_| if rng.next() > 0.4 { rng.next() * 5.0 } else { 0.0 }).collect();
+                z.add_generator(&g, &[]);
+            }
+            z.add_box(&vec![-0.02; n], &vec![0.01; n]);
+            let c: Vec<f64> = (0..n).map(|_| rng.next() * 50.0).collect();
+            z.shift(&c, &[]);
+            let axes: Vec<(usize, f64)> = (0..n + 2).map(|i| (i % n, rng.next() * 3.0 + 0.5)).collect();
+            let (mut lo, mut hi, mut a_lo, mut a_hi) = (vec![0.0; n], vec![0.0; n], vec![0.0; n + 2], vec![0.0; n + 2]);
+            z.hull(&mut lo, &mut hi);
+            z.project_axes(&axes, &mut a_lo, &mut a_hi);
+            let (mut lo2, mut hi2, mut b_lo, mut b_hi) =
+                (vec![0.0; n], vec![0.0; n], vec![0.0; n + 2], vec![0.0; n + 2]);
+            z.hull_and_project_axes((&mut lo2, &mut hi2), &axes, (&mut b_lo, &mut b_hi));
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!((bits(&lo), bits(&hi)), (bits(&lo2), bits(&hi2)), "case {case}");
+            assert_eq!((bits(&a_lo), bits(&a_hi)), (bits(&b_lo), bits(&b_hi)), "case {case}");
+        }
     }
 
     #[test]
