@@ -218,8 +218,8 @@ fn monitor_stream(c: &mut Criterion) {
     // "zonotope"`, 2 n = 12 generators)
     let mut zonotope = acc.clone();
     zonotope.options.estimator = boundwatch::observer::Estimator::Zonotope { generators: 12 };
-    // on the threads run_stream chooses (two on a machine with more than one core: the rows
-    // read and stepped on this thread, the records formatted and written on another), or on one
+    // on one thread (run_stream's choice) or on two (the rows read and stepped on this thread,
+    // the records formatted and written on another)
     let run_zonotope_on = |threads: StreamThreads| {
         let config = boundwatch::runtime::RuntimeConfig::from_system_file(&zonotope, &gain);
         let runtime = boundwatch::runtime::Runtime::new(config).unwrap();
@@ -247,7 +247,7 @@ fn monitor_stream(c: &mut Criterion) {
     group.bench_function("acc_1e6_lines", |b| b.iter(run));
     group.bench_function("acc_1e6_lines_jitter_2ms", |b| b.iter(run_jittered));
     group.bench_function("acc_1e6_lines_zonotope", |b| b.iter(run_zonotope));
-    group.bench_function("acc_1e6_lines_zonotope_sequential", |b| b.iter(|| run_zonotope_on(StreamThreads::One)));
+    group.bench_function("acc_1e6_lines_zonotope_two_threads", |b| b.iter(|| run_zonotope_on(StreamThreads::Two)));
     // the CPU time of the calling thread: the whole sequential interval stream, and the stepping
     // thread of the two-thread stream with the set-membership estimator (its critical path)
     group.bench_function("acc_1e6_lines_cpu", |b| {

@@ -64,15 +64,15 @@ pub fn run_stream<R: Read, W: Write + Send>(
 /// module documentation) are returned, after the lines before them were written; problems of
 /// rows become error records.
 ///
-/// On a machine with more than one core, an input that fills the reader's buffer at its
-/// first read is run on two threads ([`StreamThreads::Auto`], see [`run_stream_threads`]); the
-/// output is the same byte for byte.
+/// On the calling thread ([`StreamThreads::One`]); [`run_stream_threads`] can hand the
+/// formatting to a second thread, with the same output byte for byte (docs/performance.md
+/// measures both: on the project's 2-core machine two threads did not stream faster).
 pub fn run_stream_with<R: Read, W: Write + Send>(
     runtime: Runtime,
     input: BufReader<R>,
     output: W,
 ) -> Result<StreamStats> {
-    run_stream_threads(runtime, input, output, StreamThreads::Auto)
+    run_stream_threads(runtime, input, output, StreamThreads::One)
 }
 
 /// How many threads [`run_stream_threads`] runs a stream on.
@@ -81,9 +81,9 @@ pub enum StreamThreads {
     /// Two when the machine has more than one core (`std::thread::available_parallelism`) and
     /// the input fills the reader's buffer at its first read (a small input, or one that
     /// arrives a little at a time from the start, stays on one).
-    #[default]
     Auto,
-    /// The calling thread reads, steps and writes, in sequence.
+    /// The calling thread reads, steps and writes, in sequence ([`run_stream`]'s choice).
+    #[default]
     One,
     /// The calling thread reads the rows and steps the runtime; a second thread formats the
     /// records and writes them.
