@@ -506,8 +506,8 @@ fn cmd_monitor(file: &Path, network: Option<&Path>, input: &str, output: &str) -
     } else {
         Box::new(std::fs::File::open(input).map_err(|e| CliError::Msg(format!("{input}: {e}")))?)
     };
-    // (written from a second thread when the stream runs on two, so Send: stdout unlocked,
-    // locked per 64 KiB write)
+    // (the stream's output is Send, as the library can write it from a second thread: stdout
+    // unlocked, locked per 64 KiB write)
     let writer: Box<dyn std::io::Write + Send> = if output == "-" {
         Box::new(std::io::stdout())
     } else {
