@@ -233,14 +233,6 @@ fn monitor_stream(c: &mut Criterion) {
         let stats = boundwatch::runtime::run_stream(config, input, std::io::sink()).unwrap();
         assert_eq!(stats.records, lines as u64);
     };
-    let run_sequential = || {
-        let config = boundwatch::runtime::RuntimeConfig::from_system_file(&acc, &gain);
-        let runtime = boundwatch::runtime::Runtime::new(config).unwrap();
-        let input = std::io::BufReader::with_capacity(1 << 16, csv.as_bytes());
-        let stats =
-            boundwatch::runtime::run_stream_threads(runtime, input, std::io::sink(), StreamThreads::One).unwrap();
-        assert_eq!(stats.records, lines as u64);
-    };
     let mut group = c.benchmark_group("monitor_stream");
     group.sample_size(10);
     group.throughput(criterion::Throughput::Elements(lines as u64));
@@ -254,7 +246,7 @@ fn monitor_stream(c: &mut Criterion) {
         b.iter_custom(|iters| {
             let start = thread_cpu_time();
             for _ in 0..iters {
-                run_sequential();
+                run();
             }
             thread_cpu_time().saturating_sub(start)
         })
